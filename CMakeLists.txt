@@ -1,0 +1,33 @@
+cmake_minimum_required(VERSION 3.25)
+project(clearview VERSION 0.1.0 LANGUAGES CXX)
+
+# Occlusion-free visual servoing for shared-autonomy dual-arm teleoperation (Nicolis et al., RA-L 2018).
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# Our own code builds with -Wall -Wextra and no warnings; third-party headers come in as system includes.
+add_compile_options(-Wall -Wextra)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(URDFDOM REQUIRED IMPORTED_TARGET urdfdom)
+find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
+
+# Where the shipped data files (robot model, calibrations, scenarios) live; the CLEARVIEW_DATA environment
+# variable overrides it at run time.
+set(CLEARVIEW_DATA_DIR "${PROJECT_SOURCE_DIR}/data")
+
+add_subdirectory(robots)
+add_subdirectory(app)
+
+include(CTest)
+if(BUILD_TESTING)
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,10 @@
+# The `clearview` executable: subcommands wiring the modules together.
+add_executable(clearview
+  main.cpp
+  model_command.cpp
+  sim_command.cpp
+)
+target_include_directories(clearview PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(clearview PRIVATE clearview_robots Boost::program_options)
+# build/clearview, as README's commands expect.
+set_target_properties(clearview PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -1,0 +1,40 @@
+// clearview: occlusion-free visual servoing for shared-autonomy teleoperation of a dual-arm robot.
+
+#include "app/commands.h"
+
+#include <iostream>
+#include <string>
+#include <vector>
+
+namespace {
+
+void printUsage(std::ostream& out) {
+  out << "usage: clearview <command> [options]\n"
+         "\n"
+         "commands:\n"
+         "  sim     run the shared-autonomy controller on the simulated YuMi (the main job)\n"
+         "  model   print a robot model summary and the tool0/TCP/camera poses at a joint vector\n"
+         "\n"
+         "`clearview <command> --help` describes a command's options.\n";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace clearview::app;
+  if (argc < 2) {
+    printUsage(std::cerr);
+    return kExitUsage;
+  }
+  const std::string command = argv[1];
+  const std::vector<std::string> args(argv + 2, argv + argc);
+  if (command == "-h" || command == "--help" || command == "help") {
+    printUsage(std::cout);
+    return kExitOk;
+  }
+  if (command == "model") return runModelCommand(args);
+  if (command == "sim") return runSimCommand(args);
+  std::cerr << "clearview: unknown command '" << command << "'\n\n";
+  printUsage(std::cerr);
+  return kExitUsage;
+}

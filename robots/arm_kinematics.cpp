@@ -1,0 +1,76 @@
+#include "robots/arm_kinematics.h"
+
+#include <stdexcept>
+
+namespace clearview {
+
+ArmKinematics::ArmKinematics(const ArmDescription& description) : description_(description) {}
+
+void ArmKinematics::compute(const ArmVector& q, const ArmVector& qd, ArmFrames& f) const {
+  Eigen::Isometry3d bMprev = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d omega_prev = Eigen::Vector3d::Zero();
+  Eigen::Vector3d p_prev = Eigen::Vector3d::Zero();
+  Eigen::Vector3d pdot_prev = Eigen::Vector3d::Zero();
+  for (int i = 0; i < kArmDof; ++i) {
+    const Eigen::Isometry3d bMorigin = bMprev * description_.joint_origins[i];
+    const Eigen::Vector3d p = bMorigin.translation();
+    const Eigen::Vector3d z = bMorigin.linear() * description_.joint_axes[i];
+    // The joint origin is fixed on the previous link: it moves with that link's twist.
+    const Eigen::Vector3d pdot = pdot_prev + omega_prev.cross(p - p_prev);
+    f.bMj[i] = bMorigin * Eigen::AngleAxisd(q[i], description_.joint_axes[i]);
+    f.axis.col(i) = z;
+    f.origin.col(i) = p;
+    f.origin_velocity.col(i) = pdot;
+    f.omega.col(i) = omega_prev + z * qd[i];
+    bMprev = f.bMj[i];
+    omega_prev = f.omega.col(i);
+    p_prev = p;
+    pdot_prev = pdot;
+  }
+}
+
+const Eigen::Isometry3d& ArmKinematics::lastLinkToTip(ArmTip tip) const {
+  switch (tip) {
+    case ArmTip::tool0:
+      return description_.lMtool0;
+    case ArmTip::tcp:
+      return description_.lMtcp;
+    case ArmTip::camera:
+      if (!description_.lMc)
+        throw std::logic_error(std::string("the ") + toString(description_.side) +
+                               " arm has no camera frame");
+      return *description_.lMc;
+  }
+  throw std::logic_error("unknown arm tip");
+}
+
+Eigen::Isometry3d ArmKinematics::tipPose(const ArmFrames& frames, ArmTip tip) const {
+  return frames.bMj[kArmDof - 1] * lastLinkToTip(tip);
+}
+
+void ArmKinematics::jacobian(const ArmFrames& f, const Eigen::Vector3d& p, ArmJacobian& J) const {
+  for (int i = 0; i < kArmDof; ++i) {
+    const Eigen::Vector3d z = f.axis.col(i);
+    J.block<3, 1>(0, i) = z.cross(p - f.origin.col(i));
+    J.block<3, 1>(3, i) = z;
+  }
+}
+
+Vector6d ArmKinematics::drift(const ArmFrames& f, const ArmVector& qd, const Eigen::Vector3d& p) const {
+  const int last = kArmDof - 1;
+  // Velocity of p, a point of the last link.
+  const Eigen::Vector3d pdot = f.origin_velocity.col(last) + f.omega.col(last).cross(p - f.origin.col(last));
+  Eigen::Vector3d linear = Eigen::Vector3d::Zero();
+  Eigen::Vector3d angular = Eigen::Vector3d::Zero();
+  for (int i = 0; i < kArmDof; ++i) {
+    const Eigen::Vector3d z = f.axis.col(i);
+    const Eigen::Vector3d zdot = f.omega.col(i).cross(z);
+    linear += qd[i] * (zdot.cross(p - f.origin.col(i)) + z.cross(pdot - f.origin_velocity.col(i)));
+    angular += qd[i] * zdot;
+  }
+  Vector6d d;
+  d << linear, angular;
+  return d;
+}
+
+}  // namespace clearview

@@ -1,0 +1,57 @@
+#pragma once
+/// \file arm_kinematics.h
+/// Forward kinematics, geometric Jacobians and drift terms of one 7-joint revolute arm.
+
+#include "robots/robot_description.h"
+
+#include <Eigen/Geometry>
+
+#include <array>
+
+namespace clearview {
+
+/// Frames and velocities of one arm at a joint state (q, qd), all in the robot base frame b.
+struct ArmFrames {
+  std::array<Eigen::Isometry3d, kArmDof> bMj;  ///< frame of joint i after its rotation (the frame of link i)
+  Eigen::Matrix<double, 3, kArmDof> axis;      ///< z_i: joint axis in b
+  Eigen::Matrix<double, 3, kArmDof> origin;    ///< p_i: joint frame origin in b
+  Eigen::Matrix<double, 3, kArmDof> omega;     ///< angular velocity of link i in b
+  Eigen::Matrix<double, 3, kArmDof> origin_velocity;  ///< linear velocity of p_i in b
+};
+
+/// A fixed frame on an arm's last link.
+enum class ArmTip { tool0, tcp, camera };
+
+/// Kinematics of one arm as described by an ArmDescription. All methods are allocation-free.
+///
+/// The geometric Jacobian at a point p maps joint velocities to the twist [v_p; omega] in b:
+/// \f$ J_i = [z_i \times (p - p_i); z_i] \f$. The drift term is \f$ \dot{J}\dot{q} \f$, the twist's
+/// acceleration when \f$ \ddot{q} = 0 \f$:
+/// \f$ \sum_i \dot{q}_i [\dot{z}_i \times (p - p_i) + z_i \times (\dot{p} - \dot{p}_i); \dot{z}_i] \f$ with
+/// \f$ \dot{z}_i = \omega_i \times z_i \f$.
+class ArmKinematics {
+ public:
+  explicit ArmKinematics(const ArmDescription& description);
+
+  const ArmDescription& description() const { return description_; }
+  bool hasCamera() const { return description_.lMc.has_value(); }
+
+  /// Computes every joint frame and the link velocities at (q, qd).
+  void compute(const ArmVector& q, const ArmVector& qd, ArmFrames& frames) const;
+
+  /// Pose of a tip frame in b (throws std::logic_error for the camera of an arm without camera).
+  Eigen::Isometry3d tipPose(const ArmFrames& frames, ArmTip tip) const;
+  /// Fixed pose of a tip frame in the last joint's frame.
+  const Eigen::Isometry3d& lastLinkToTip(ArmTip tip) const;
+
+  /// Geometric Jacobian (base frame, linear rows first) of a point p (in b) rigidly attached to the last
+  /// link.
+  void jacobian(const ArmFrames& frames, const Eigen::Vector3d& p, ArmJacobian& J) const;
+  /// \f$ \dot{J}\dot{q} \f$ of the same point (linear first), using the velocities stored in `frames`.
+  Vector6d drift(const ArmFrames& frames, const ArmVector& qd, const Eigen::Vector3d& p) const;
+
+ private:
+  ArmDescription description_;
+};
+
+}  // namespace clearview

@@ -1,0 +1,245 @@
+#include "robots/robot_description.h"
+
+#include <console_bridge/console.h>
+#include <urdf_parser/urdf_parser.h>
+#include <boost/program_options.hpp>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <vector>
+
+#ifndef CLEARVIEW_DATA_DIR
+#error "CLEARVIEW_DATA_DIR must be defined by the build"
+#endif
+
+namespace clearview {
+namespace {
+
+namespace po = boost::program_options;
+namespace fs = std::filesystem;
+
+/// Collects urdfdom's console_bridge messages during one parse, so that they can go into our error message
+/// instead of straight to the terminal.
+class CollectingOutputHandler : public console_bridge::OutputHandler {
+ public:
+  void log(const std::string& text, console_bridge::LogLevel level, const char*, int) override {
+    if (level >= console_bridge::CONSOLE_BRIDGE_LOG_WARN) messages_ += (messages_.empty() ? "" : "; ") + text;
+  }
+  const std::string& messages() const { return messages_; }
+
+ private:
+  std::string messages_;
+};
+
+[[noreturn]] void fail(const std::string& file, const std::string& what) {
+  throw ModelFileError(file + ": " + what);
+}
+
+Eigen::Isometry3d toIsometry(const urdf::Pose& pose) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation() << pose.position.x, pose.position.y, pose.position.z;
+  T.linear() = Eigen::Quaterniond(pose.rotation.w, pose.rotation.x, pose.rotation.y, pose.rotation.z)
+                   .normalized()
+                   .toRotationMatrix();
+  return T;
+}
+
+urdf::ModelInterfaceSharedPtr parseUrdf(const std::string& urdf_file) {
+  std::ifstream in(urdf_file);
+  if (!in) fail(urdf_file, "cannot open the URDF file");
+  std::stringstream text;
+  text << in.rdbuf();
+  CollectingOutputHandler collector;
+  console_bridge::useOutputHandler(&collector);
+  urdf::ModelInterfaceSharedPtr model = urdf::parseURDF(text.str());
+  console_bridge::restorePreviousOutputHandler();
+  if (!model)
+    fail(urdf_file, "not a valid URDF: " +
+                        (collector.messages().empty() ? "urdfdom rejected it" : collector.messages()));
+  return model;
+}
+
+/// Joints from `from_link` (exclusive) down to `to_link`, in order from the root side.
+std::vector<urdf::JointConstSharedPtr> jointsBetween(const urdf::ModelInterface& model,
+                                                     const std::string& file, const std::string& key,
+                                                     const std::string& from_link,
+                                                     const std::string& to_link) {
+  urdf::LinkConstSharedPtr link = model.getLink(to_link);
+  if (!link) fail(file, key + " = '" + to_link + "': no such link in the URDF");
+  std::vector<urdf::JointConstSharedPtr> joints;
+  while (link->name != from_link) {
+    if (!link->parent_joint) fail(file, key + " = '" + to_link + "' is not below link '" + from_link + "'");
+    joints.insert(joints.begin(), link->parent_joint);
+    link = model.getLink(link->parent_joint->parent_link_name);
+  }
+  return joints;
+}
+
+bool isActuated(const urdf::Joint& joint) {
+  return joint.type == urdf::Joint::REVOLUTE || joint.type == urdf::Joint::CONTINUOUS;
+}
+
+/// Composes a chain of fixed joints below the last actuated link; anything else is an error.
+Eigen::Isometry3d fixedOffset(const urdf::ModelInterface& model, const std::string& file,
+                              const std::string& key, const std::string& last_link, const std::string& link) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  for (const auto& joint : jointsBetween(model, file, key, last_link, link)) {
+    if (joint->type != urdf::Joint::FIXED)
+      fail(file, key + " = '" + link + "': joint '" + joint->name +
+                     "' between it and the last arm joint is not fixed");
+    T = T * toIsometry(joint->parent_to_joint_origin_transform);
+  }
+  return T;
+}
+
+ArmVector parseVector(const std::string& file, const std::string& key, const std::string& text) {
+  std::istringstream in(text);
+  std::vector<double> values;
+  std::string token;
+  while (in >> token) {
+    char* end = nullptr;
+    const double v = std::strtod(token.c_str(), &end);
+    if (end == token.c_str() || *end != '\0' || !std::isfinite(v))
+      fail(file, key + " = '" + text + "': '" + token + "' is not a number");
+    values.push_back(v);
+  }
+  if (values.size() != static_cast<size_t>(kArmDof))
+    fail(file, key + " = '" + text + "': expected " + std::to_string(kArmDof) + " values, got " +
+                   std::to_string(values.size()));
+  ArmVector v;
+  for (int i = 0; i < kArmDof; ++i)
+    v[i] = values[i];
+  return v;
+}
+
+ArmDescription loadArm(const urdf::ModelInterface& model, const std::string& file,
+                       const po::variables_map& vm, const std::string& base_link, ArmSide side) {
+  const std::string section = toString(side);
+  auto get = [&](const std::string& key) {
+    const std::string full = section + "." + key;
+    if (!vm.count(full)) fail(file, "missing key '" + full + "'");
+    return vm[full].as<std::string>();
+  };
+  ArmDescription arm;
+  arm.side = side;
+  arm.tool0_link = get("tool0_link");
+  arm.tcp_link = get("tcp_link");
+  arm.camera_link = vm.count(section + ".camera_link") ? vm[section + ".camera_link"].as<std::string>() : "";
+
+  const std::string tool0_key = section + ".tool0_link";
+  const auto joints = jointsBetween(model, file, tool0_key, base_link, arm.tool0_link);
+  int n = 0;
+  Eigen::Isometry3d pending = Eigen::Isometry3d::Identity();
+  std::string last_link;
+  for (const auto& joint : joints) {
+    if (joint->type == urdf::Joint::FIXED) {
+      pending = pending * toIsometry(joint->parent_to_joint_origin_transform);
+      continue;
+    }
+    if (!isActuated(*joint))
+      fail(file, tool0_key + " = '" + arm.tool0_link + "': joint '" + joint->name +
+                     "' is neither revolute, continuous nor fixed");
+    if (n == kArmDof)
+      fail(file, tool0_key + " = '" + arm.tool0_link + "': the chain from '" + base_link +
+                     "' has more than " + std::to_string(kArmDof) + " actuated joints");
+    arm.joint_names[n] = joint->name;
+    arm.joint_origins[n] = pending * toIsometry(joint->parent_to_joint_origin_transform);
+    const Eigen::Vector3d axis(joint->axis.x, joint->axis.y, joint->axis.z);
+    if (axis.norm() < 1e-9) fail(file, "joint '" + joint->name + "' has a zero axis");
+    arm.joint_axes[n] = axis.normalized();
+    if (joint->type == urdf::Joint::CONTINUOUS) {
+      arm.lower[n] = -INFINITY;
+      arm.upper[n] = INFINITY;
+    } else {
+      if (!joint->limits) fail(file, "joint '" + joint->name + "' has no <limit>");
+      arm.lower[n] = joint->limits->lower;
+      arm.upper[n] = joint->limits->upper;
+      if (!(arm.lower[n] < arm.upper[n]))
+        fail(file, "joint '" + joint->name + "': lower limit " + std::to_string(arm.lower[n]) +
+                       " is not below upper limit " + std::to_string(arm.upper[n]));
+    }
+    if (!joint->limits || !(joint->limits->velocity > 0))
+      fail(file, "joint '" + joint->name + "' needs a positive velocity limit in its <limit>");
+    arm.velocity[n] = joint->limits->velocity;
+    pending = Eigen::Isometry3d::Identity();
+    last_link = joint->child_link_name;
+    ++n;
+  }
+  if (n != kArmDof)
+    fail(file, tool0_key + " = '" + arm.tool0_link + "': the chain from '" + base_link + "' has " +
+                   std::to_string(n) + " actuated joints, expected " + std::to_string(kArmDof));
+  arm.lMtool0 = pending;
+  arm.lMtcp = fixedOffset(model, file, section + ".tcp_link", last_link, arm.tcp_link);
+  if (!arm.camera_link.empty())
+    arm.lMc = fixedOffset(model, file, section + ".camera_link", last_link, arm.camera_link);
+
+  const std::string acc_key = section + ".acceleration_limits";
+  arm.acceleration = parseVector(file, acc_key, get("acceleration_limits"));
+  for (int i = 0; i < kArmDof; ++i)
+    if (!(arm.acceleration[i] > 0))
+      fail(file, acc_key + " = '" + get("acceleration_limits") + "': every limit must be positive");
+  return arm;
+}
+
+}  // namespace
+
+RobotDescription loadRobotDescription(const std::string& model_file) {
+  std::ifstream in(model_file);
+  if (!in) fail(model_file, "cannot open the robot model file");
+
+  po::options_description keys;
+  keys.add_options()("urdf", po::value<std::string>())("base_link", po::value<std::string>())(
+      "camera_arm", po::value<std::string>());
+  for (const char* side : {"left", "right"}) {
+    const std::string s = side;
+    keys.add_options()((s + ".tool0_link").c_str(), po::value<std::string>())((s + ".tcp_link").c_str(),
+                                                                              po::value<std::string>())(
+        (s + ".camera_link").c_str(), po::value<std::string>())((s + ".acceleration_limits").c_str(),
+                                                                po::value<std::string>());
+  }
+  po::variables_map vm;
+  try {
+    po::store(po::parse_config_file(in, keys, false), vm);
+  } catch (const po::error& e) {
+    fail(model_file, e.what());
+  }
+  for (const char* key : {"urdf", "base_link", "camera_arm"})
+    if (!vm.count(key)) fail(model_file, std::string("missing key '") + key + "'");
+
+  RobotDescription d;
+  d.model_file = model_file;
+  const fs::path urdf_path(vm["urdf"].as<std::string>());
+  d.urdf_file =
+      (urdf_path.is_absolute() ? urdf_path : fs::path(model_file).parent_path() / urdf_path).string();
+  d.base_link = vm["base_link"].as<std::string>();
+  try {
+    d.camera_side = parseArmSide(vm["camera_arm"].as<std::string>());
+  } catch (const std::invalid_argument& e) {
+    fail(model_file, std::string("camera_arm: ") + e.what());
+  }
+
+  const urdf::ModelInterfaceSharedPtr model = parseUrdf(d.urdf_file);
+  d.name = model->getName();
+  if (!model->getLink(d.base_link))
+    fail(model_file, "base_link = '" + d.base_link + "': no such link in " + d.urdf_file);
+  for (ArmSide side : {ArmSide::left, ArmSide::right})
+    d.arms[static_cast<int>(side)] = loadArm(*model, model_file, vm, d.base_link, side);
+  if (!d.arm(d.camera_side).lMc)
+    fail(model_file, std::string("camera_arm = ") + toString(d.camera_side) + " but [" +
+                         toString(d.camera_side) + "] camera_link is empty");
+  return d;
+}
+
+std::string dataDirectory() {
+  if (const char* env = std::getenv("CLEARVIEW_DATA"); env && *env) return env;
+  return CLEARVIEW_DATA_DIR;
+}
+
+std::string defaultRobotModelFile() {
+  return (fs::path(dataDirectory()) / "robots" / "yumi.ini").string();
+}
+
+}  // namespace clearview

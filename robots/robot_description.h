@@ -1,0 +1,63 @@
+#pragma once
+/// \file robot_description.h
+/// A dual-arm robot description loaded from a model file: an INI file (Boost.Program_options syntax) that
+/// names a URDF (read with urdfdom) for kinematics and position/velocity limits, and adds what URDF cannot
+/// hold: acceleration limits, the tool0/TCP/camera frames and which arm carries the camera.
+/// data/robots/yumi.ini documents every key.
+
+#include "robots/joint_layout.h"
+
+#include <Eigen/Geometry>
+
+#include <array>
+#include <optional>
+#include <stdexcept>
+#include <string>
+
+namespace clearview {
+
+/// A model file that cannot be used; the message names the file, the key or element and what is wrong.
+class ModelFileError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// One arm: a chain of kArmDof revolute joints from the base link, and fixed frames on its last link.
+struct ArmDescription {
+  ArmSide side = ArmSide::left;
+  std::array<std::string, kArmDof> joint_names;
+  /// Pose of joint i's frame at q_i = 0 in the previous joint's (moving) frame; for i = 0 in the base frame.
+  /// Fixed joints between actuated ones are folded in.
+  std::array<Eigen::Isometry3d, kArmDof> joint_origins;
+  std::array<Eigen::Vector3d, kArmDof> joint_axes;  ///< unit rotation axis in the joint's own frame
+  ArmVector lower, upper;                           ///< position limits, rad
+  ArmVector velocity;                               ///< velocity limits, rad/s (symmetric)
+  ArmVector acceleration;                           ///< acceleration limits, rad/s^2 (symmetric)
+  std::string tool0_link, tcp_link, camera_link;    ///< camera_link empty when the arm has no camera
+  Eigen::Isometry3d lMtool0 = Eigen::Isometry3d::Identity();  ///< tool0 in the last joint's frame
+  Eigen::Isometry3d lMtcp = Eigen::Isometry3d::Identity();    ///< TCP in the last joint's frame
+  std::optional<Eigen::Isometry3d> lMc;  ///< camera optical frame in the last joint's frame
+};
+
+/// The whole robot as read from a model file.
+struct RobotDescription {
+  std::string name;        ///< URDF robot name
+  std::string model_file;  ///< the INI file it was read from
+  std::string urdf_file;   ///< the URDF it names (resolved path)
+  std::string base_link;
+  ArmSide camera_side = ArmSide::right;  ///< the other arm is teleoperated
+  std::array<ArmDescription, 2> arms;    ///< indexed by ArmSide
+
+  const ArmDescription& arm(ArmSide side) const { return arms[static_cast<int>(side)]; }
+};
+
+/// Reads a model file (see data/robots/yumi.ini); throws ModelFileError naming the file and the fault.
+RobotDescription loadRobotDescription(const std::string& model_file);
+
+/// The model file shipped with clearview (the YuMi), under the data directory.
+std::string defaultRobotModelFile();
+
+/// The data directory: $CLEARVIEW_DATA if set, otherwise the source tree's data/ folder.
+std::string dataDirectory();
+
+}  // namespace clearview

@@ -1,0 +1,16 @@
+# One GoogleTest program per module, registered with ctest.
+include(GoogleTest)
+
+add_executable(robots_tests
+  robots/test_abb_axis_order.cpp
+  robots/test_kinematics.cpp
+  robots/test_robot_description.cpp
+  robots/test_simulated_dual_arm.cpp
+)
+target_link_libraries(robots_tests PRIVATE clearview_robots GTest::gtest_main)
+target_compile_definitions(robots_tests PRIVATE CLEARVIEW_TEST_DATA_DIR="${CLEARVIEW_DATA_DIR}")
+gtest_discover_tests(robots_tests DISCOVERY_TIMEOUT 60)
+
+# The command-line tool itself: a user's check of a model file.
+add_test(NAME app.model_prints_reference_pose
+  COMMAND ${CMAKE_COMMAND} -DCLEARVIEW=$<TARGET_FILE:clearview> -P ${CMAKE_CURRENT_SOURCE_DIR}/app/model_command.cmake)
