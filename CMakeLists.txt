@@ -17,13 +17,16 @@ add_compile_options(-Wall -Wextra)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(URDFDOM REQUIRED IMPORTED_TARGET urdfdom)
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
+find_package(VISP 3.5 REQUIRED COMPONENTS visp_core visp_visual_features)
 
 # Where the shipped data files (robot model, calibrations, scenarios) live; the CLEARVIEW_DATA environment
 # variable overrides it at run time.
 set(CLEARVIEW_DATA_DIR "${PROJECT_SOURCE_DIR}/data")
 
 add_subdirectory(robots)
+add_subdirectory(servo)
 add_subdirectory(app)
 
 include(CTest)

@@ -14,3 +14,9 @@ gtest_discover_tests(robots_tests DISCOVERY_TIMEOUT 60)
 # The command-line tool itself: a user's check of a model file.
 add_test(NAME app.model_prints_reference_pose
   COMMAND ${CMAKE_COMMAND} -DCLEARVIEW=$<TARGET_FILE:clearview> -P ${CMAKE_CURRENT_SOURCE_DIR}/app/model_command.cmake)
+
+add_executable(servo_tests
+  servo/test_qp_solvers.cpp
+)
+target_link_libraries(servo_tests PRIVATE clearview_servo GTest::gtest_main)
+gtest_discover_tests(servo_tests DISCOVERY_TIMEOUT 60)

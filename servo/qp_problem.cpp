@@ -1,0 +1,66 @@
+#include "servo/qp_problem.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace clearview {
+
+void QpProblem::resizeRows(int rows) {
+  if (rows < 0 || rows > kMaxQpRows)
+    throw std::length_error("QP with " + std::to_string(rows) + " inequality rows (capacity " +
+                            std::to_string(kMaxQpRows) + ")");
+  E.resize(rows, kDof);
+  g.resize(rows);
+}
+
+double QpProblem::maxViolation(const QpVector& x) const {
+  double worst = 0.0;
+  for (int i = 0; i < rows(); ++i)
+    worst = std::max(worst, g[i] - E.row(i).dot(x));
+  worst = std::max(worst, (lower - x).maxCoeff());
+  worst = std::max(worst, (x - upper).maxCoeff());
+  return worst;
+}
+
+const char* toString(QpStatus status) {
+  switch (status) {
+    case QpStatus::optimal:
+      return "optimal";
+    case QpStatus::infeasible:
+      return "infeasible";
+    case QpStatus::iteration_limit:
+      return "iteration_limit";
+    case QpStatus::numerical_error:
+      return "numerical_error";
+  }
+  return "unknown";
+}
+
+double KktResiduals::max() const {
+  return std::max({stationarity, primal, dual, complementarity});
+}
+
+KktResiduals kktResiduals(const QpProblem& p, const QpSolution& s) {
+  KktResiduals r;
+  QpVector grad = p.H * s.x + p.c - s.mu_lower + s.mu_upper;
+  for (int i = 0; i < p.rows(); ++i) {
+    grad -= s.lambda[i] * p.E.row(i).transpose();
+    const double slack = p.E.row(i).dot(s.x) - p.g[i];
+    r.primal = std::max(r.primal, -slack);
+    r.dual = std::max(r.dual, -s.lambda[i]);
+    if (std::isfinite(slack)) r.complementarity = std::max(r.complementarity, std::abs(s.lambda[i] * slack));
+  }
+  for (int j = 0; j < kDof; ++j) {
+    const double sl = s.x[j] - p.lower[j], su = p.upper[j] - s.x[j];
+    r.primal = std::max({r.primal, -sl, -su});
+    r.dual = std::max({r.dual, -s.mu_lower[j], -s.mu_upper[j]});
+    if (std::isfinite(sl)) r.complementarity = std::max(r.complementarity, std::abs(s.mu_lower[j] * sl));
+    if (std::isfinite(su)) r.complementarity = std::max(r.complementarity, std::abs(s.mu_upper[j] * su));
+  }
+  r.stationarity = grad.cwiseAbs().maxCoeff();
+  return r;
+}
+
+}  // namespace clearview

@@ -1,0 +1,77 @@
+#pragma once
+/// \file qp_problem.h
+/// The QP solved at every control tick, in one canonical form, with storage sized once so that filling it in
+/// the 250 Hz loop never allocates.
+
+#include "robots/joint_layout.h"
+
+#include <Eigen/Core>
+
+#include <cstdint>
+
+namespace clearview {
+
+/// Most general inequality rows a tick's QP can hold (FoV, occlusion, ... ; bounds are separate).
+inline constexpr int kMaxQpRows = 160;
+
+using QpMatrix = Eigen::Matrix<double, kDof, kDof>;
+using QpVector = JointVector;
+/// Inequality rows, stored row-major with a fixed capacity (no heap allocation).
+using QpRows = Eigen::Matrix<double, Eigen::Dynamic, kDof, Eigen::RowMajor, kMaxQpRows, kDof>;
+using QpRowValues = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxQpRows, 1>;
+
+/// \f[ \min_x \tfrac12 x^T H x + c^T x \quad \text{s.t.} \quad E x \ge g,\quad l \le x \le u \f]
+/// with x the 14 joint accelerations (camera arm, then tool arm). H must be symmetric positive definite.
+/// Infinite bounds (and E rows with g = -inf) are allowed and never active.
+struct QpProblem {
+  QpMatrix H = QpMatrix::Identity();
+  QpVector c = QpVector::Zero();
+  QpRows E;
+  QpRowValues g;
+  QpVector lower = QpVector::Constant(-INFINITY);
+  QpVector upper = QpVector::Constant(INFINITY);
+  /// Identifies the meaning of the rows of E: equal ids mean "row i is the same constraint as last tick", so
+  /// that a solver may warm-start from the previous active set. Assembly sets it; 0 means "unknown".
+  std::uint64_t structure_id = 0;
+
+  int rows() const { return static_cast<int>(E.rows()); }
+  /// Resizes to `rows` inequality rows (at most kMaxQpRows; throws std::length_error beyond).
+  void resizeRows(int rows);
+  double cost(const QpVector& x) const { return 0.5 * x.dot(H * x) + c.dot(x); }
+  /// Largest constraint violation of x (0 when feasible): max over rows of g - Ex and over bounds.
+  double maxViolation(const QpVector& x) const;
+};
+
+enum class QpStatus {
+  optimal,          ///< x is optimal to the solver's tolerances
+  infeasible,       ///< no x satisfies the constraints
+  iteration_limit,  ///< stopped at the iteration cap; x is not to be used
+  numerical_error,  ///< bad data (H not positive definite, NaN) or a numerical breakdown
+};
+
+const char* toString(QpStatus status);
+
+/// A solver's answer: x and the multipliers of the rows and bounds (all >= 0 at an optimum):
+/// \f$ H x + c = E^T \lambda + \mu_l - \mu_u \f$.
+struct QpSolution {
+  QpStatus status = QpStatus::numerical_error;
+  QpVector x = QpVector::Zero();
+  QpRowValues lambda;                    ///< one per row of E
+  QpVector mu_lower = QpVector::Zero();  ///< lower bounds
+  QpVector mu_upper = QpVector::Zero();  ///< upper bounds
+  int iterations = 0;
+  double cost = 0.0;
+};
+
+/// KKT residuals of a solution: each is 0 at an exact optimum.
+struct KktResiduals {
+  double stationarity = 0;     ///< max |H x + c - E^T lambda - mu_l + mu_u|
+  double primal = 0;           ///< max constraint violation
+  double dual = 0;             ///< max negative multiplier
+  double complementarity = 0;  ///< max |multiplier * slack|
+  double max() const;
+};
+
+KktResiduals kktResiduals(const QpProblem& problem, const QpSolution& solution);
+
+}  // namespace clearview
