@@ -1,9 +1,17 @@
 # clearview_servo: features, tasks, constraints, QP assembly and solvers, the FSM, the controller.
 add_library(clearview_servo
   active_set_solver.cpp
+  camera_motion_features.cpp
+  fov_constraint.cpp
+  image_point.cpp
   ipopt_solver.cpp
+  joint_limit_constraint.cpp
+  master_tracking_task.cpp
+  polygon_moments.cpp
+  qp_assembly.cpp
   qp_problem.cpp
   qp_solver.cpp
+  safe_qp_solve.cpp
   vpquadprog_solver.cpp
 )
 target_include_directories(clearview_servo PUBLIC ${PROJECT_SOURCE_DIR})

@@ -11,8 +11,21 @@ void QpProblem::resizeRows(int rows) {
   if (rows < 0 || rows > kMaxQpRows)
     throw std::length_error("QP with " + std::to_string(rows) + " inequality rows (capacity " +
                             std::to_string(kMaxQpRows) + ")");
-  E.resize(rows, kDof);
-  g.resize(rows);
+  rows_ = rows;
+}
+
+void QpProblem::appendRow(const QpRow& row, double g_i) {
+  if (rows_ == kMaxQpRows)
+    throw std::length_error("QP inequality rows exceed the capacity of " + std::to_string(kMaxQpRows));
+  E.row(rows_) = row;
+  g[rows_] = g_i;
+  ++rows_;
+}
+
+void QpProblem::clearConstraints() {
+  rows_ = 0;
+  lower.setConstant(-INFINITY);
+  upper.setConstant(INFINITY);
 }
 
 double QpProblem::maxViolation(const QpVector& x) const {

@@ -16,9 +16,10 @@ inline constexpr int kMaxQpRows = 160;
 
 using QpMatrix = Eigen::Matrix<double, kDof, kDof>;
 using QpVector = JointVector;
-/// Inequality rows, stored row-major with a fixed capacity (no heap allocation).
-using QpRows = Eigen::Matrix<double, Eigen::Dynamic, kDof, Eigen::RowMajor, kMaxQpRows, kDof>;
+/// Inequality rows, stored row-major at full capacity (no heap allocation); rows() of them are in use.
+using QpRows = Eigen::Matrix<double, kMaxQpRows, kDof, Eigen::RowMajor>;
 using QpRowValues = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxQpRows, 1>;
+using QpRow = Eigen::Matrix<double, 1, kDof>;
 
 /// \f[ \min_x \tfrac12 x^T H x + c^T x \quad \text{s.t.} \quad E x \ge g,\quad l \le x \le u \f]
 /// with x the 14 joint accelerations (camera arm, then tool arm). H must be symmetric positive definite.
@@ -26,17 +27,25 @@ using QpRowValues = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxQpRows, 1>;
 struct QpProblem {
   QpMatrix H = QpMatrix::Identity();
   QpVector c = QpVector::Zero();
-  QpRows E;
-  QpRowValues g;
+  QpRows E = QpRows::Zero();  ///< rows [0, rows()) are in use
+  Eigen::Matrix<double, kMaxQpRows, 1> g = Eigen::Matrix<double, kMaxQpRows, 1>::Zero();
   QpVector lower = QpVector::Constant(-INFINITY);
   QpVector upper = QpVector::Constant(INFINITY);
   /// Identifies the meaning of the rows of E: equal ids mean "row i is the same constraint as last tick", so
   /// that a solver may warm-start from the previous active set. Assembly sets it; 0 means "unknown".
   std::uint64_t structure_id = 0;
 
-  int rows() const { return static_cast<int>(E.rows()); }
-  /// Resizes to `rows` inequality rows (at most kMaxQpRows; throws std::length_error beyond).
+ private:
+  int rows_ = 0;
+
+ public:
+  int rows() const { return rows_; }
+  /// Sets the number of inequality rows in use (at most kMaxQpRows; throws std::length_error beyond).
   void resizeRows(int rows);
+  /// Appends the row E_i x >= g_i (throws std::length_error when full).
+  void appendRow(const QpRow& row, double g_i);
+  /// Removes every row and sets infinite bounds (H, c untouched).
+  void clearConstraints();
   double cost(const QpVector& x) const { return 0.5 * x.dot(H * x) + c.dot(x); }
   /// Largest constraint violation of x (0 when feasible): max over rows of g - Ex and over bounds.
   double maxViolation(const QpVector& x) const;

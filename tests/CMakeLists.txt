@@ -16,7 +16,9 @@ add_test(NAME app.model_prints_reference_pose
   COMMAND ${CMAKE_COMMAND} -DCLEARVIEW=$<TARGET_FILE:clearview> -P ${CMAKE_CURRENT_SOURCE_DIR}/app/model_command.cmake)
 
 add_executable(servo_tests
+  servo/test_features.cpp
   servo/test_qp_solvers.cpp
 )
-target_link_libraries(servo_tests PRIVATE clearview_servo GTest::gtest_main)
+target_link_libraries(servo_tests PRIVATE clearview_servo visp_core visp_visual_features GTest::gtest_main)
+target_compile_definitions(servo_tests PRIVATE CLEARVIEW_TEST_DATA_DIR="${CLEARVIEW_DATA_DIR}")
 gtest_discover_tests(servo_tests DISCOVERY_TIMEOUT 60)

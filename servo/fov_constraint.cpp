@@ -1,0 +1,30 @@
+#include "servo/fov_constraint.h"
+
+#include <limits>
+
+namespace clearview {
+
+FovConstraint::FovConstraint(std::string name, const CameraIntrinsics* camera, double margin_px,
+                             double lambda)
+    : Constraint(std::move(name)), camera_(camera), margin_(margin_px), lambda_(lambda) {}
+
+double FovConstraint::apply(QpProblem& problem) const {
+  double smallest = std::numeric_limits<double>::infinity();
+  const double l1 = 2.0 * lambda_, l2 = lambda_ * lambda_;
+  const double limits[2][2] = {{margin_, camera_->width - margin_}, {margin_, camera_->height - margin_}};
+  for (const PointMotion* p : points_) {
+    for (int axis = 0; axis < 2; ++axis) {
+      const double y = p->value[axis], yd = p->rate[axis], d = p->drift[axis];
+      // h = y - y_min:  J qdd + d + l1 yd + l2 h >= 0
+      const double h_lo = y - limits[axis][0];
+      problem.appendRow(p->J.row(axis), -d - l1 * yd - l2 * h_lo);
+      // h = y_max - y: -J qdd - d - l1 yd + l2 h >= 0
+      const double h_hi = limits[axis][1] - y;
+      problem.appendRow(-p->J.row(axis), d + l1 * yd - l2 * h_hi);
+      smallest = std::min({smallest, h_lo, h_hi});
+    }
+  }
+  return smallest;
+}
+
+}  // namespace clearview

@@ -1,0 +1,35 @@
+#pragma once
+/// \file fov_constraint.h
+/// Field of view: protected image points stay inside the image, with a margin.
+
+#include "servo/camera_intrinsics.h"
+#include "servo/constraint.h"
+#include "servo/feature_motion.h"
+
+#include <vector>
+
+namespace clearview {
+
+/// For each protected point and each image border, h = distance to the border minus the margin (px) is kept
+/// non-negative by the second-order barrier (Grönwall's lemma applied twice, with rate lambda):
+/// \f[ \ddot h + 2\lambda \dot h + \lambda^2 h \ge 0 \f]
+/// i.e. \f$ \psi = \dot h + \lambda h \f$ obeys \f$ \dot\psi \ge -\lambda\psi \f$; if \f$ \psi(0) \ge 0 \f$
+/// and h(0) >= 0 then h(t) >= 0 for all t, and otherwise h is driven back at rate lambda. 4 rows per point.
+class FovConstraint final : public Constraint {
+ public:
+  FovConstraint(std::string name, const CameraIntrinsics* camera, double margin_px, double lambda);
+
+  /// The points to keep in view (bound by pointer, refreshed by the caller every tick).
+  void setPoints(std::vector<const PointMotion*> points) { points_ = std::move(points); }
+  int maxRows() const override { return 4 * static_cast<int>(points_.size()); }
+  /// Appends 4 rows per point; returns the smallest h (px).
+  double apply(QpProblem& problem) const override;
+
+ private:
+  const CameraIntrinsics* camera_;
+  double margin_;
+  double lambda_;
+  std::vector<const PointMotion*> points_;
+};
+
+}  // namespace clearview

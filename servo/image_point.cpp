@@ -1,0 +1,71 @@
+#include "servo/image_point.h"
+
+#include <Eigen/Geometry>
+
+namespace clearview {
+namespace {
+
+Eigen::Matrix3d skew(const Eigen::Vector3d& a) {
+  Eigen::Matrix3d S;
+  S << 0, -a.z(), a.y(), a.z(), 0, -a.x(), -a.y(), a.x(), 0;
+  return S;
+}
+
+}  // namespace
+
+Eigen::Matrix<double, 2, 6> pointInteractionMatrix(double x, double y, double Z) {
+  Eigen::Matrix<double, 2, 6> L;
+  L << -1.0 / Z, 0.0, x / Z, x * y, -(1.0 + x * x), y,  //
+      0.0, -1.0 / Z, y / Z, 1.0 + y * y, -x * y, -x;
+  return L;
+}
+
+PointMotion imagePointMotion(const DualArmModel& model, const CameraIntrinsics& camera,
+                             const Eigen::Vector3d& P, PointCarrier carrier,
+                             const Eigen::Vector3d& b_velocity, const Eigen::Vector3d& b_acceleration) {
+  const Eigen::Matrix3d cRb = model.bMc().linear().transpose();
+  const Vector6d& vc = model.cameraVelocity();
+  const Eigen::Vector3d v = vc.head<3>(), w = vc.tail<3>();
+  const ArmJacobian& Jc = model.cameraJacobian();
+  const Vector6d& dc = model.cameraDrift();
+
+  // The point's own motion in the base frame: velocity, and acceleration as M_t qdd_t + a0.
+  Eigen::Vector3d bv = b_velocity, a0 = b_acceleration;
+  Eigen::Matrix<double, 3, kArmDof> Mt = Eigen::Matrix<double, 3, kArmDof>::Zero();
+  if (carrier == PointCarrier::tool) {
+    const ArmJacobian& Jt = model.tcpJacobian(ArmRole::tool);
+    Mt = cRb * Jt.topRows<3>();
+    bv = model.tcpVelocity(ArmRole::tool).head<3>();
+    a0 = model.tcpDrift(ArmRole::tool).head<3>();
+  }
+  const Eigen::Vector3d c_own = cRb * bv;
+  const Eigen::Vector3d Pdot = -v - w.cross(P) + c_own;
+
+  // P'' = M qdd + D.
+  Eigen::Matrix<double, 3, kDof> M = Eigen::Matrix<double, 3, kDof>::Zero();
+  M.leftCols<kArmDof>() = -Jc.topRows<3>() + skew(P) * Jc.bottomRows<3>();
+  M.rightCols<kArmDof>() = Mt;
+  const Eigen::Vector3d D = -dc.head<3>() + P.cross(dc.tail<3>()) - w.cross(Pdot) + cRb * a0 - w.cross(c_own);
+
+  const double Z = P.z(), x = P.x() / Z, y = P.y() / Z;
+  const double xd = (Pdot.x() - x * Pdot.z()) / Z, yd = (Pdot.y() - y * Pdot.z()) / Z;
+  Eigen::Matrix<double, 2, 3> proj;
+  proj << 1.0 / Z, 0.0, -x / Z, 0.0, 1.0 / Z, -y / Z;
+  const Eigen::Vector2d scale(camera.px, camera.py);
+
+  PointMotion m;
+  m.value = camera.toPixel({x, y});
+  m.rate = scale.cwiseProduct(Eigen::Vector2d(xd, yd));
+  m.J = scale.asDiagonal() * (proj * M);
+  m.drift = scale.cwiseProduct(proj * D - 2.0 * Pdot.z() / Z * Eigen::Vector2d(xd, yd));
+  return m;
+}
+
+PointMotion imagePointMotionOfBasePoint(const DualArmModel& model, const CameraIntrinsics& camera,
+                                        const Eigen::Vector3d& bP, PointCarrier carrier,
+                                        const Eigen::Vector3d& b_velocity,
+                                        const Eigen::Vector3d& b_acceleration) {
+  return imagePointMotion(model, camera, model.bMc().inverse() * bP, carrier, b_velocity, b_acceleration);
+}
+
+}  // namespace clearview

@@ -1,0 +1,42 @@
+#pragma once
+/// \file image_point.h
+/// Image points (in pixels) with their second-order kinematics, for static points, points carried by the tool
+/// arm's TCP (paper eq. 2) and points of objects moving with a known velocity.
+
+#include "robots/dual_arm_model.h"
+#include "servo/camera_intrinsics.h"
+#include "servo/feature_motion.h"
+
+namespace clearview {
+
+/// Interaction matrix of a normalized image point (x, y) at depth Z, \f$ \dot{[x\ y]} = L v_c^c \f$:
+/// \f[ L = \begin{bmatrix} -1/Z & 0 & x/Z & xy & -(1+x^2) & y \\ 0 & -1/Z & y/Z & 1+y^2 & -xy & -x
+/// \end{bmatrix} \f]
+/// the same as vpFeaturePoint::interaction() (checked in the tests), computed here without allocating.
+Eigen::Matrix<double, 2, 6> pointInteractionMatrix(double x, double y, double Z);
+
+/// How a 3D point moves, besides the camera's own motion.
+enum class PointCarrier {
+  world,  ///< static in the base frame, or moving with a given velocity/acceleration (object points)
+  tool,   ///< the tool arm's TCP (paper eq. 2: its motion is compensated through the tool Jacobian)
+};
+
+/// The pixel point of a 3D point given in the camera frame (cP, with Z > 0), with its rate, its Jacobian
+/// \f$ P = [P_{c} \; P_{t}] \f$ (eq. 2; \f$ P_{t} = 0 \f$ for world points) and drift. For world points,
+/// `b_velocity` / `b_acceleration` are the point's known motion in the base frame (eq. 11's object terms).
+///
+/// Derivation: in the camera frame \f$ \dot P = -v - \omega \times P + {}^cR_b \dot p_b \f$, hence
+/// \f$ \ddot P = -\dot v - \dot\omega \times P - \omega \times \dot P + {}^cR_b \ddot p_b
+/// - \omega \times {}^cR_b \dot p_b \f$, and \f$ \ddot x = (\ddot X - x \ddot Z - 2 \dot x \dot Z)/Z \f$.
+PointMotion imagePointMotion(const DualArmModel& model, const CameraIntrinsics& camera,
+                             const Eigen::Vector3d& cP, PointCarrier carrier,
+                             const Eigen::Vector3d& b_velocity = Eigen::Vector3d::Zero(),
+                             const Eigen::Vector3d& b_acceleration = Eigen::Vector3d::Zero());
+
+/// The same for a point given in the base frame (bP), at the model's current camera pose.
+PointMotion imagePointMotionOfBasePoint(const DualArmModel& model, const CameraIntrinsics& camera,
+                                        const Eigen::Vector3d& bP, PointCarrier carrier,
+                                        const Eigen::Vector3d& b_velocity = Eigen::Vector3d::Zero(),
+                                        const Eigen::Vector3d& b_acceleration = Eigen::Vector3d::Zero());
+
+}  // namespace clearview

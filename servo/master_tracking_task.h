@@ -1,0 +1,61 @@
+#pragma once
+/// \file master_tracking_task.h
+/// The teleoperated TCP follows the master's velocity reference, expressed in the camera frame (paper eq. 4,
+/// differentiated to the acceleration level), while its orientation is held.
+
+#include "robots/dual_arm_model.h"
+#include "servo/task.h"
+
+#include <Eigen/Geometry>
+
+namespace clearview {
+
+/// Rows (6): the tool arm's TCP acceleration \f$ J_t \ddot q_t + \dot J_t \dot q_t \f$ equal to
+/// \f[ a^* = \dot v^*_b + k_v (v^*_b - v_t), \quad v^*_b = {}^bR_c v^*_c, \quad
+///     \dot v^*_b = \omega_c \times v^*_b + {}^bR_c \dot v^*_c \f]
+/// (eq. 4's \f$ \dot x_t = k_p(x^*-x) + \dot x^* \f$ differentiated: a velocity tracking law; the reference
+/// moves with the camera), and \f$ \dot\omega^* = -k_p\, \theta u(R_t R_{ref}^T) - k_d\, \omega_t \f$ holding
+/// the orientation captured by holdOrientation().
+class MasterTrackingTask final : public Task {
+ public:
+  struct Gains {
+    double kv = 20.0;                                   ///< velocity tracking, 1/s
+    TaskGains orientation = TaskGains::critical(10.0);  ///< orientation hold
+  };
+
+  MasterTrackingTask(const DualArmModel* model, Gains gains);
+
+  /// The master's TCP velocity reference in the camera frame (m/s) and its rate (m/s^2).
+  void setReference(const Eigen::Vector3d& c_velocity,
+                    const Eigen::Vector3d& c_acceleration = Eigen::Vector3d::Zero()) {
+    c_velocity_ = c_velocity;
+    c_acceleration_ = c_acceleration;
+  }
+  const Eigen::Vector3d& reference() const { return c_velocity_; }
+  /// Captures the TCP's current orientation as the one to hold.
+  void holdOrientation() { bRref_ = model_->bMtcp(ArmRole::tool).linear(); }
+  const Eigen::Matrix3d& heldOrientation() const { return bRref_; }
+
+  int dimension() const override { return 6; }
+  void compute(TaskRows& rows) const override;
+
+ private:
+  const DualArmModel* model_;
+  Gains gains_;
+  Eigen::Vector3d c_velocity_ = Eigen::Vector3d::Zero(), c_acceleration_ = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d bRref_ = Eigen::Matrix3d::Identity();
+};
+
+/// Joint-velocity damping over all 14 joints, \f$ \ddot q^* = -k \dot q \f$: resolves redundancy (S_S).
+class JointDampingTask final : public Task {
+ public:
+  JointDampingTask(const DualArmModel* model, double k) : Task("joint_damping"), model_(model), k_(k) {}
+  int dimension() const override { return kDof; }
+  void compute(TaskRows& rows) const override;
+
+ private:
+  const DualArmModel* model_;
+  double k_;
+};
+
+}  // namespace clearview

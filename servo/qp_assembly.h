@@ -1,0 +1,58 @@
+#pragma once
+/// \file qp_assembly.h
+/// Builds the tick's QP from weighted tasks and constraints:
+/// \f$ H = \sum_i A_i^T W_i A_i + \epsilon I,\ c = -\sum_i A_i^T W_i b_i \f$, rows and bounds from the
+/// constraints. It never allocates after construction.
+
+#include "servo/constraint.h"
+#include "servo/qp_problem.h"
+#include "servo/task.h"
+
+#include <array>
+#include <string>
+
+namespace clearview {
+
+/// What the assembly measured, per constraint, for logs.
+struct ConstraintReport {
+  const Constraint* constraint = nullptr;
+  int first_row = 0;
+  int rows = 0;
+  double margin = 0.0;
+};
+
+inline constexpr int kMaxConstraints = 16;
+
+class QpAssembly {
+ public:
+  /// `regularisation`: \f$ \epsilon \f$ added to H's diagonal, making H positive definite whatever the tasks.
+  explicit QpAssembly(double regularisation = 1e-6) : regularisation_(regularisation) {}
+
+  /// Starts a new problem: no task, no row, infinite bounds.
+  void begin();
+  /// Adds \f$ w \|A\ddot q - b\|^2 \f$.
+  void addTask(const Task& task, double weight);
+  /// Adds \f$ \|A\ddot q - b\|^2_{diag(w)} \f$ with one weight per row.
+  void addTask(const Task& task, const TaskVector& weights);
+  void addConstraint(const Constraint& constraint);
+  /// Adds the regularisation and seals the problem (sets structure_id from the constraints and row counts).
+  const QpProblem& finish();
+
+  const QpProblem& problem() const { return problem_; }
+  int constraintCount() const { return constraint_count_; }
+  const ConstraintReport& report(int i) const { return reports_[i]; }
+  /// Wall time of the last begin() .. finish(), microseconds.
+  double buildMicroseconds() const { return build_us_; }
+
+ private:
+  double regularisation_;
+  QpProblem problem_;
+  TaskRows rows_;
+  std::array<ConstraintReport, kMaxConstraints> reports_;
+  int constraint_count_ = 0;
+  std::uint64_t structure_hash_ = 0;
+  long long start_ns_ = 0;
+  double build_us_ = 0.0;
+};
+
+}  // namespace clearview
