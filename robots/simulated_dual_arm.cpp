@@ -25,15 +25,24 @@ SimulatedDualArm::SimulatedDualArm(const DualArmModel& model, const JointVector&
       config_(config) {
   if (config.latency_ticks < 0)
     throw std::invalid_argument("latency_ticks must be >= 0, got " + std::to_string(config.latency_ticks));
-  for (int i = 0; i < kDof; ++i)
-    if (!(q0[i] >= lower_[i] && q0[i] <= upper_[i]))
-      throw std::invalid_argument("initial q[" + std::to_string(i) + "] = " + std::to_string(q0[i]) +
-                                  " is outside its limits [" + std::to_string(lower_[i]) + ", " +
-                                  std::to_string(upper_[i]) + "]");
-  state_.q = q0;
+  resetState(q0, JointVector::Zero());
   pipeline_.resize(config.latency_ticks + 1);
   pipeline_valid_.assign(config.latency_ticks + 1, false);
   faults_.reserve(config.max_stored_faults);
+}
+
+void SimulatedDualArm::resetState(const JointVector& q, const JointVector& qd) {
+  for (int i = 0; i < kDof; ++i) {
+    if (!(q[i] >= lower_[i] && q[i] <= upper_[i]))
+      throw std::invalid_argument("q[" + std::to_string(i) + "] = " + std::to_string(q[i]) +
+                                  " is outside its limits [" + std::to_string(lower_[i]) + ", " +
+                                  std::to_string(upper_[i]) + "]");
+    if (!(std::abs(qd[i]) <= vmax_[i]))
+      throw std::invalid_argument("qd[" + std::to_string(i) + "] = " + std::to_string(qd[i]) +
+                                  " exceeds its velocity limit " + std::to_string(vmax_[i]));
+  }
+  state_.q = q;
+  state_.qd = qd;
 }
 
 void SimulatedDualArm::send(const JointCommand& command) {

@@ -36,6 +36,10 @@ class SimulatedDualArm : public Robot {
   void send(const JointCommand& command) override;
   std::vector<Fault> takeFaults() override;
 
+  /// Puts the robot in a given joint state (for example to start mid-motion); throws std::invalid_argument
+  /// when q is outside the position limits or qd outside the velocity limits.
+  void resetState(const JointVector& q, const JointVector& qd);
+
   /// Advances the simulation by dt > 0 seconds (throws std::invalid_argument otherwise).
   void step(double dt);
 

@@ -8,6 +8,11 @@
 namespace clearview {
 namespace {
 
+/// The share of the acceleration limit that viability counts on for stopping. Braking at the full limit is
+/// then strictly stronger than assumed, so a viable state stays viable with a margin that rounding cannot
+/// eat (with a share of 1 viability is invariant only with equality).
+constexpr double kViabilityDecelerationShare = 0.95;
+
 /// The largest qdd with (qd + qdd dt)^2 <= 2 a (room - qd dt - qdd dt^2 / 2), room = distance to the limit
 /// ahead (>= 0), or -inf when none exists (the joint cannot stop in time whatever it does).
 double viabilityBound(double qd, double room, double a, double dt) {
@@ -36,13 +41,14 @@ void JointLimitConstraint::bounds(JointVector& lower, JointVector& upper) const 
   crossed_ = 0;
   for (int i = 0; i < kDof; ++i) {
     const double hi_pos = qmax[i] - margin_, lo_pos = qmin[i] + margin_;
+    const double a_stop = kViabilityDecelerationShare * a[i];
     double ub = std::min({a[i], (v[i] - qd[i]) / dt, 2.0 * (hi_pos - q[i] - qd[i] * dt) / (dt * dt)});
     double lb = std::max({-a[i], (-v[i] - qd[i]) / dt, 2.0 * (lo_pos - q[i] - qd[i] * dt) / (dt * dt)});
     if (std::isfinite(hi_pos))
-      ub = std::min(ub, viabilityBound(qd[i], std::max(0.0, hi_pos - q[i]), a[i], dt));
+      ub = std::min(ub, viabilityBound(qd[i], std::max(0.0, hi_pos - q[i]), a_stop, dt));
     // The lower limit is the upper one of the mirrored joint (-q).
     if (std::isfinite(lo_pos))
-      lb = std::max(lb, -viabilityBound(-qd[i], std::max(0.0, q[i] - lo_pos), a[i], dt));
+      lb = std::max(lb, -viabilityBound(-qd[i], std::max(0.0, q[i] - lo_pos), a_stop, dt));
     if (lb > ub) {
       ++crossed_;
       const double brake = std::clamp(-qd[i] / dt, -a[i], a[i]);

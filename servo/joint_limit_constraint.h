@@ -14,9 +14,9 @@ namespace clearview {
 /// \f$;
 /// - viability (after Del Prete, "Joint position and velocity bounds in discrete-time acceleration/torque
 ///   control of robot manipulators", RA-L 2018): after the step the joint must still be able to stop before
-///   its position limit with the acceleration limit, \f$ \dot q_+^2 \le 2a(q_{max} - q_+) \f$ when moving
-///   towards it. Substituting \f$ q_+, \dot q_+ \f$ gives a quadratic inequality in \f$ \ddot q \f$ whose
-///   larger root is the bound.
+///   its position limit with 95 % of the acceleration limit, \f$ \dot q_+^2 \le 2 (0.95 a)(q_{max} - q_+)
+///   \f$ when moving towards it (the reserve keeps viability invariant under rounding). Substituting \f$ q_+,
+///   \dot q_+ \f$ gives a quadratic inequality in \f$ \ddot q \f$ whose larger root is the bound.
 /// From a viable state (one that can stop within its limits) the braking acceleration satisfies every bound,
 /// so the bounds are consistent and the QP is feasible in its bounds. From a non-viable state (for example
 /// started too fast next to a limit) the bounds would cross; they are then replaced, joint by joint, by the

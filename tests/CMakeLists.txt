@@ -18,7 +18,8 @@ add_test(NAME app.model_prints_reference_pose
 add_executable(servo_tests
   servo/test_features.cpp
   servo/test_qp_solvers.cpp
+  servo/test_tasks_constraints.cpp
 )
-target_link_libraries(servo_tests PRIVATE clearview_servo visp_core visp_visual_features GTest::gtest_main)
+target_link_libraries(servo_tests PRIVATE clearview_servo clearview_robots visp_core visp_visual_features GTest::gtest_main)
 target_compile_definitions(servo_tests PRIVATE CLEARVIEW_TEST_DATA_DIR="${CLEARVIEW_DATA_DIR}")
 gtest_discover_tests(servo_tests DISCOVERY_TIMEOUT 60)
