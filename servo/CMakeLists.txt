@@ -2,11 +2,14 @@
 add_library(clearview_servo
   active_set_solver.cpp
   camera_motion_features.cpp
+  convex_hull.cpp
   fov_constraint.cpp
   image_point.cpp
   ipopt_solver.cpp
   joint_limit_constraint.cpp
   master_tracking_task.cpp
+  occlusion_constraint.cpp
+  occlusion_geometry.cpp
   polygon_moments.cpp
   qp_assembly.cpp
   qp_problem.cpp

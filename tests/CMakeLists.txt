@@ -17,6 +17,7 @@ add_test(NAME app.model_prints_reference_pose
 
 add_executable(servo_tests
   servo/test_features.cpp
+  servo/test_occlusion.cpp
   servo/test_qp_solvers.cpp
   servo/test_tasks_constraints.cpp
 )

@@ -1,0 +1,222 @@
+#include "servo/occlusion_geometry.h"
+
+#include "servo/convex_hull.h"
+#include "servo/image_point.h"
+#include "servo/polygon_moments.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace clearview {
+namespace {
+
+/// Smoothing of |d'| where it vanishes (px/s): keeps the robust row differentiable.
+constexpr double kRateSmoothing = 1e-3;
+/// Below this distance (px) the direction from the point to the segment is undefined.
+constexpr double kTinyDistance = 1e-9;
+constexpr int kGridPoints = 9;
+/// A point this close (px) to the hull boundary counts as on it (reprojection rounding).
+constexpr double kBoundaryTolerance = 1e-6;
+constexpr int kGoldenIterations = 30;
+
+}  // namespace
+
+ParabolaCoefficients parabolaCoefficients(const Eigen::Vector2d& pa, const Eigen::Vector2d& pb,
+                                          const Eigen::Vector2d& pt, const Eigen::Vector2d& va,
+                                          const Eigen::Vector2d& vb, const Eigen::Vector2d& vt, double t_b) {
+  ParabolaCoefficients c;
+  const Eigen::Vector2d ab = pb - pa, ta = pa - pt, vab = vb - va, vta = va - vt;
+  c.alpha = ab.dot(ab);
+  c.beta = 2.0 * ta.dot(ab);
+  c.gamma = ta.dot(ta);
+  c.alpha_v = t_b * ab.dot(vab);
+  c.beta_v = t_b * (ta.dot(vab) + ab.dot(vta));
+  c.gamma_v = t_b * ta.dot(vta);
+  return c;
+}
+
+double parabolaMinimiser(const ParabolaCoefficients& c, double lo, double hi) {
+  const double A = c.alpha + c.alpha_v, B = c.beta + c.beta_v;
+  if (A > 0.0) return std::clamp(-B / (2.0 * A), lo, hi);
+  return c.value(lo) <= c.value(hi) ? lo : hi;
+}
+
+bool clipByDepth(const Eigen::Vector3d& Pa, const Eigen::Vector3d& Pb, double z, double& lo, double& hi) {
+  const bool a_closer = Pa.z() < z, b_closer = Pb.z() < z;
+  if (!a_closer && !b_closer) return false;
+  lo = 0.0;
+  hi = 1.0;
+  if (a_closer && b_closer) return true;
+  // The 3D point where the segment reaches depth z, and its image parameter.
+  const double sigma = (z - Pa.z()) / (Pb.z() - Pa.z());
+  const Eigen::Vector3d P = Pa + sigma * (Pb - Pa);
+  const Eigen::Vector2d pa = Pa.head<2>() / Pa.z(), pb = Pb.head<2>() / Pb.z(), p = P.head<2>() / P.z();
+  const double len2 = (pb - pa).squaredNorm();
+  const double s = len2 > 0 ? std::clamp((p - pa).dot(pb - pa) / len2, 0.0, 1.0) : 0.0;
+  if (a_closer)
+    hi = s;
+  else
+    lo = s;
+  return hi > lo || (hi == lo && len2 == 0);
+}
+
+double SegmentCriterion::value(double s) const {
+  const Eigen::Vector2d dv = d(s), dd = dRate(s);
+  const double n = dv.norm();
+  const double shrunk = std::max(n - rho_p, 0.0);
+  return shrunk * shrunk + t_b * dv.dot(dd) -
+         t_b * rho_p * std::sqrt(dd.squaredNorm() + kRateSmoothing * kRateSmoothing) -
+         t_b * rho_v * (n + rho_p);
+}
+
+double SegmentCriterion::minimiser(double lo, double hi) const {
+  if (rho_p == 0.0 && rho_v == 0.0)
+    return parabolaMinimiser(
+        parabolaCoefficients(a->value, b->value, t->value, a->rate, b->rate, t->rate, t_b), lo, hi);
+  if (hi <= lo) return lo;
+  // Coarse grid, then golden-section search in the best cell's neighbourhood.
+  int best = 0;
+  double best_value = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < kGridPoints; ++k) {
+    const double v = value(lo + (hi - lo) * k / (kGridPoints - 1));
+    if (v < best_value) {
+      best_value = v;
+      best = k;
+    }
+  }
+  const double step = (hi - lo) / (kGridPoints - 1);
+  double x0 = std::max(lo, lo + (best - 1) * step), x3 = std::min(hi, lo + (best + 1) * step);
+  const double r = 0.5 * (std::sqrt(5.0) - 1.0);
+  double x1 = x3 - r * (x3 - x0), x2 = x0 + r * (x3 - x0);
+  double f1 = value(x1), f2 = value(x2);
+  for (int i = 0; i < kGoldenIterations; ++i) {
+    if (f1 < f2) {
+      x3 = x2;
+      x2 = x1;
+      f2 = f1;
+      x1 = x3 - r * (x3 - x0);
+      f1 = value(x1);
+    } else {
+      x0 = x1;
+      x1 = x2;
+      f1 = f2;
+      x2 = x0 + r * (x3 - x0);
+      f2 = value(x2);
+    }
+  }
+  const double s = f1 < f2 ? x1 : x2;
+  return value(s) <= best_value ? s : lo + best * step;
+}
+
+double SegmentCriterion::row(double s, double delta, Eigen::Matrix<double, 1, kDof>& E, double& g) const {
+  const Eigen::Vector2d dv = d(s), dd = dRate(s);
+  const Eigen::Matrix<double, 2, kDof> Jd = (a->J - t->J) + s * (b->J - a->J);
+  const Eigen::Vector2d drift = (a->drift - t->drift) + s * (b->drift - a->drift);
+  const double n = std::max(dv.norm(), kTinyDistance);
+  const double rate_norm = std::sqrt(dd.squaredNorm() + kRateSmoothing * kRateSmoothing);
+  const double shrunk = std::max(n - rho_p, 0.0);
+  const double F = shrunk * shrunk + t_b * dv.dot(dd) - t_b * rho_p * rate_norm - t_b * rho_v * (n + rho_p);
+  // dF/dt = w^T d'' + rest, with d'' = Jd qdd + drift.
+  const Eigen::Vector2d w = t_b * dv - t_b * rho_p * dd / rate_norm;
+  const double n_rate = dv.dot(dd) / n;  // d|d|/dt
+  const double rest = 2.0 * shrunk * n_rate + t_b * dd.squaredNorm() - t_b * rho_v * n_rate;
+  E = w.transpose() * Jd;
+  g = -delta * F - rest - w.dot(drift);
+  return F;
+}
+
+void OccluderProjection::begin() {
+  count_ = 0;
+  min_depth_ = std::numeric_limits<double>::infinity();
+  max_depth_ = -std::numeric_limits<double>::infinity();
+}
+
+void OccluderProjection::add(const DualArmModel& model, const CameraIntrinsics& camera,
+                             const Eigen::Vector3d& cP, const Eigen::Vector3d& b_velocity,
+                             const Eigen::Vector3d& b_acceleration) {
+  if (count_ == kMaxProjectedOccluderPoints) return;
+  Point& p = points_[count_];
+  p.cP = cP;
+  p.motion = imagePointMotion(model, camera, cP, PointCarrier::world, b_velocity, b_acceleration);
+  pixels_[count_] = p.motion.value;
+  min_depth_ = std::min(min_depth_, cP.z());
+  max_depth_ = std::max(max_depth_, cP.z());
+  ++count_;
+}
+
+void OccluderProjection::finish() {
+  hull_size_ = convexHull(pixels_.data(), count_, hull_.data(), scratch_.data());
+  for (int i = 0; i < hull_size_; ++i)
+    hull_motions_[i] = points_[hull_[i]].motion;
+  area_ = hull_size_ >= 3 ? polygonArea(hull_motions_.data(), hull_size_) : ScalarMotion();
+  centroid_ = hull_size_ >= 1 ? polygonCentroid(hull_motions_.data(), hull_size_) : PointMotion();
+}
+
+void OccluderProjection::update(const DualArmModel& model, const CameraIntrinsics& camera,
+                                const Eigen::Vector3d* b_vertices, int count,
+                                const Eigen::Vector3d& b_velocity, const Eigen::Vector3d& b_acceleration,
+                                double z_near) {
+  if (count > kMaxOccluderVertices)
+    throw std::length_error("occluder with " + std::to_string(count) + " vertices (at most " +
+                            std::to_string(kMaxOccluderVertices) + ")");
+  const Eigen::Isometry3d cMb = model.bMc().inverse();
+  std::array<Eigen::Vector3d, kMaxOccluderVertices> cV;
+  for (int i = 0; i < count; ++i)
+    cV[i] = cMb * b_vertices[i];
+  begin();
+  int in_front = 0;
+  for (int i = 0; i < count; ++i)
+    if (cV[i].z() >= z_near) {
+      add(model, camera, cV[i], b_velocity, b_acceleration);
+      ++in_front;
+    }
+  // Where part of the (convex) occluder is behind the near plane, the crossings of every front-to-back
+  // vertex pair with the plane bound its visible part. They are treated as material points at fixed
+  // parameter on their segment: an approximation of their motion, for this rare case only.
+  if (in_front < count)
+    for (int i = 0; i < count; ++i)
+      for (int j = 0; j < count; ++j)
+        if (cV[i].z() >= z_near && cV[j].z() < z_near) {
+          const double sigma = (cV[i].z() - z_near) / (cV[i].z() - cV[j].z());
+          add(model, camera, cV[i] + sigma * (cV[j] - cV[i]), b_velocity, b_acceleration);
+        }
+  finish();
+}
+
+void OccluderProjection::updateFromImage(const DualArmModel& model, const CameraIntrinsics& camera,
+                                         const Eigen::Vector2d* uv, const double* depth, int count,
+                                         const Eigen::Vector3d& b_velocity,
+                                         const Eigen::Vector3d& b_acceleration, double z_near) {
+  begin();
+  for (int i = 0; i < count; ++i) {
+    if (!(depth[i] >= z_near)) continue;
+    const Eigen::Vector2d xy = camera.toNormalized(uv[i]);
+    add(model, camera, Eigen::Vector3d(xy.x() * depth[i], xy.y() * depth[i], depth[i]), b_velocity,
+        b_acceleration);
+  }
+  finish();
+}
+
+bool OccluderProjection::contains(const Eigen::Vector2d& p, double* signed_distance) const {
+  if (hull_size_ < 3) {
+    if (signed_distance) *signed_distance = std::numeric_limits<double>::infinity();
+    return false;
+  }
+  bool inside = true;
+  double nearest = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < hull_size_; ++i) {
+    const Eigen::Vector2d a = pixels_[hull_[i]], b = pixels_[hull_[(i + 1) % hull_size_]];
+    const Eigen::Vector2d e = b - a;
+    // Counter-clockwise hull: the interior is on the left, cross(e, p - a) >= 0.
+    const double cross = e.x() * (p - a).y() - e.y() * (p - a).x();
+    if (cross < -kBoundaryTolerance * e.norm()) inside = false;
+    const double t = std::clamp((p - a).dot(e) / std::max(e.squaredNorm(), 1e-300), 0.0, 1.0);
+    nearest = std::min(nearest, (a + t * e - p).norm());
+  }
+  if (signed_distance) *signed_distance = inside ? -nearest : nearest;
+  return inside;
+}
+
+}  // namespace clearview

@@ -1,0 +1,120 @@
+#pragma once
+/// \file occlusion_geometry.h
+/// The image-space geometry of the occlusion constraint (paper Section III-A): the occluder's projected
+/// convex hull, depth clipping of its edges, and criterion (7) on a segment with its derivatives.
+
+#include "robots/dual_arm_model.h"
+#include "servo/camera_intrinsics.h"
+#include "servo/feature_motion.h"
+
+#include <array>
+
+namespace clearview {
+
+inline constexpr int kMaxOccluderVertices = 16;
+/// Vertices plus the points where vertex-to-vertex segments cross the near plane.
+inline constexpr int kMaxProjectedOccluderPoints = kMaxOccluderVertices + 64;
+
+/// The coefficients of eqs. (8)-(9): \f$ |p_t - p_s|^2 = \alpha s^2 + \beta s + \gamma \f$ and
+/// \f$ -t_b (p_t - p_s)^T(\dot p_s - \dot p_t) = \alpha' s^2 + \beta' s + \gamma' \f$.
+struct ParabolaCoefficients {
+  double alpha = 0, beta = 0, gamma = 0;
+  double alpha_v = 0, beta_v = 0, gamma_v = 0;  ///< the primed coefficients
+  double value(double s) const { return (alpha + alpha_v) * s * s + (beta + beta_v) * s + (gamma + gamma_v); }
+};
+
+ParabolaCoefficients parabolaCoefficients(const Eigen::Vector2d& pa, const Eigen::Vector2d& pb,
+                                          const Eigen::Vector2d& pt, const Eigen::Vector2d& va,
+                                          const Eigen::Vector2d& vb, const Eigen::Vector2d& vt, double t_b);
+
+/// \f$ \bar s \f$: the minimiser of eq. (10) over [lo, hi] ⊂ [0, 1]. If \f$ \alpha+\alpha' > 0 \f$ the
+/// parabola is convex and \f$ \bar s \f$ is its vertex clamped to the interval; otherwise (concave or
+/// linear, \f$ \alpha+\alpha' \le 0 \f$) the minimum is at an end, the smaller of the two.
+double parabolaMinimiser(const ParabolaCoefficients& c, double lo, double hi);
+
+/// Depth rule: the part of image segment (p_a, p_b), parametrised by s in [0, 1], whose 3D counterpart on
+/// (P_a, P_b) (camera frame) is closer to the camera than depth z. Returns false when no part is; otherwise
+/// sets [lo, hi]. The 3D point at parameter sigma, where the depth equals z, is projected to find its image
+/// parameter s (perspective preserves lines, not ratios).
+bool clipByDepth(const Eigen::Vector3d& Pa, const Eigen::Vector3d& Pb, double z, double& lo, double& hi);
+
+/// Criterion (7) on a segment, in the robust form of eq. (17) (nominal when both bounds are 0), with
+/// d(s) = p_s - p_t:
+/// \f[ F_r(s) = (|d| - \rho_p)_+^2 + t_b d^T\dot d - t_b\rho_p|\dot d| - t_b\rho_v(|d| + \rho_p) \f]
+/// a lower bound of \f$ |d+\Delta_p|^2 + t_b (d+\Delta_p)^T(\dot d+\Delta_{\dot p}) \f$ over every
+/// \f$ |\Delta_p| \le \rho_p, |\Delta_{\dot p}| \le \rho_v \f$ (docs/occlusion-constraint.md derives it).
+struct SegmentCriterion {
+  const PointMotion* a = nullptr;
+  const PointMotion* b = nullptr;
+  const PointMotion* t = nullptr;  ///< the protected point
+  double t_b = 0.3;                ///< braking time, s
+  double rho_p = 0.0;              ///< position uncertainty bound, px
+  double rho_v = 0.0;              ///< velocity uncertainty bound, px/s
+
+  Eigen::Vector2d d(double s) const { return (a->value - t->value) + s * (b->value - a->value); }
+  Eigen::Vector2d dRate(double s) const { return (a->rate - t->rate) + s * (b->rate - a->rate); }
+  double value(double s) const;
+  /// The minimiser of value() over [lo, hi]: the parabola rule when nominal, a grid plus golden-section
+  /// search when robust (F_r is no parabola).
+  double minimiser(double lo, double hi) const;
+  /// The acceleration-level row at fixed s (Grönwall, rate delta): \f$ E\ddot q \ge g \f$ means
+  /// \f$ \dot F_r + \delta F_r \ge 0 \f$; also returns F_r(s). At a minimiser the envelope theorem makes the
+  /// fixed-s derivative the derivative of the minimum.
+  double row(double s, double delta, Eigen::Matrix<double, 1, kDof>& E, double& g) const;
+};
+
+/// The occluder as seen by the camera: the image points of its vertices (and of the near-plane crossings of
+/// vertex-to-vertex segments, when part of it is behind the camera), their convex hull, area and centroid.
+class OccluderProjection {
+ public:
+  struct Point {
+    Eigen::Vector3d cP;  ///< in the camera frame
+    PointMotion motion;  ///< image point and kinematics
+  };
+
+  /// Recomputes from the occluder's vertices in the base frame and its known linear velocity and
+  /// acceleration (zero when unknown). Vertices closer than z_near (m) are not projected.
+  void update(const DualArmModel& model, const CameraIntrinsics& camera, const Eigen::Vector3d* b_vertices,
+              int count, const Eigen::Vector3d& b_velocity = Eigen::Vector3d::Zero(),
+              const Eigen::Vector3d& b_acceleration = Eigen::Vector3d::Zero(), double z_near = 0.05);
+
+  /// The same from measured image points (px) with their depths (m): what tracking delivers. Points with
+  /// depth below z_near are left out.
+  void updateFromImage(const DualArmModel& model, const CameraIntrinsics& camera, const Eigen::Vector2d* uv,
+                       const double* depth, int count,
+                       const Eigen::Vector3d& b_velocity = Eigen::Vector3d::Zero(),
+                       const Eigen::Vector3d& b_acceleration = Eigen::Vector3d::Zero(), double z_near = 0.05);
+
+  int hullSize() const { return hull_size_; }
+  const Point& hullPoint(int i) const { return points_[hull_[i]]; }
+  /// Which projected point hull vertex i is: the index of the input vertex (among those in front of the near
+  /// plane, in input order), stable from tick to tick while the hull's starting vertex may change.
+  int hullIndex(int i) const { return hull_[i]; }
+  /// Smallest and largest depth of the vertices in front of the camera.
+  double minDepth() const { return min_depth_; }
+  double maxDepth() const { return max_depth_; }
+  /// Is p inside the hull or on its boundary (within 1e-6 px)? Also gives the signed distance to the
+  /// boundary (negative inside, px).
+  bool contains(const Eigen::Vector2d& p, double* signed_distance = nullptr) const;
+  /// Area and centroid of the hull (image moments) with their kinematics.
+  const ScalarMotion& area() const { return area_; }
+  const PointMotion& centroid() const { return centroid_; }
+
+ private:
+  void begin();
+  void add(const DualArmModel& model, const CameraIntrinsics& camera, const Eigen::Vector3d& cP,
+           const Eigen::Vector3d& b_velocity, const Eigen::Vector3d& b_acceleration);
+  void finish();
+
+  std::array<Point, kMaxProjectedOccluderPoints> points_;
+  std::array<Eigen::Vector2d, kMaxProjectedOccluderPoints> pixels_;
+  std::array<int, kMaxProjectedOccluderPoints + 1> hull_{};
+  std::array<int, kMaxProjectedOccluderPoints> scratch_{};
+  std::array<PointMotion, kMaxProjectedOccluderPoints> hull_motions_;
+  int count_ = 0, hull_size_ = 0;
+  double min_depth_ = 0, max_depth_ = 0;
+  ScalarMotion area_;
+  PointMotion centroid_;
+};
+
+}  // namespace clearview

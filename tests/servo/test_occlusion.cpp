@@ -1,0 +1,430 @@
+// The occlusion constraint (paper Section III): geometry, degenerate cases, rows against finite differences
+// and against eqs. (13)-(15), soundness of the robust bound, and a closed-loop micro-scenario.
+
+#include "robots/simulated_dual_arm.h"
+#include "servo/active_set_solver.h"
+#include "servo/convex_hull.h"
+#include "servo/image_point.h"
+#include "servo/joint_limit_constraint.h"
+#include "servo/master_tracking_task.h"
+#include "servo/occlusion_constraint.h"
+#include "servo/qp_assembly.h"
+#include "servo/regulation_task.h"
+#include "servo/safe_qp_solve.h"
+#include "servo_test_support.h"
+
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <map>
+
+namespace clearview {
+namespace {
+
+constexpr double kDt = 1.0 / 250.0;
+
+PointMotion still(double u, double v) {
+  PointMotion m;
+  m.value << u, v;
+  return m;
+}
+
+TEST(OcclusionGeometry, ParabolaCoefficientsExpandCriterion7) {
+  const Eigen::Vector2d pa(10, 20), pb(50, -5), pt(30, 40), va(3, -1), vb(-2, 4), vt(1, 1);
+  const double tb = 0.3;
+  const ParabolaCoefficients c = parabolaCoefficients(pa, pb, pt, va, vb, vt, tb);
+  for (double s : {0.0, 0.25, 0.6, 1.0}) {
+    const Eigen::Vector2d ps = pa + s * (pb - pa), vs = va + s * (vb - va);
+    const double direct = (pt - ps).squaredNorm() - tb * (pt - ps).dot(vs - vt);
+    EXPECT_NEAR(c.value(s), direct, 1e-9);
+  }
+}
+
+TEST(OcclusionGeometry, MinimiserFollowsTheSelectionRule) {
+  ParabolaCoefficients convex;
+  convex.alpha = 1;
+  convex.beta = -1;  // vertex at 0.5
+  EXPECT_DOUBLE_EQ(parabolaMinimiser(convex, 0, 1), 0.5);
+  EXPECT_DOUBLE_EQ(parabolaMinimiser(convex, 0.7, 1), 0.7);  // clamped to the interval
+  convex.beta = 3;                                           // vertex at -1.5
+  EXPECT_DOUBLE_EQ(parabolaMinimiser(convex, 0, 1), 0.0);
+  ParabolaCoefficients concave;
+  concave.alpha = 1;
+  concave.alpha_v = -3;  // alpha + alpha' < 0: minimum at an end
+  concave.beta = 0.5;
+  EXPECT_DOUBLE_EQ(parabolaMinimiser(concave, 0, 1), 1.0);
+  ParabolaCoefficients linear;  // alpha + alpha' = 0 (p_a, p_b meet within t_b)
+  linear.alpha = 2;
+  linear.alpha_v = -2;
+  linear.beta = -1;
+  EXPECT_DOUBLE_EQ(parabolaMinimiser(linear, 0, 1), 1.0);
+  linear.beta = 1;
+  EXPECT_DOUBLE_EQ(parabolaMinimiser(linear, 0, 1), 0.0);
+}
+
+TEST(OcclusionGeometry, ConvexHullDropsInteriorCollinearAndDuplicatePoints) {
+  const std::array<Eigen::Vector2d, 9> p = {
+      Eigen::Vector2d(0, 0), {4, 0}, {4, 4}, {0, 4}, {2, 2}, {2, 0}, {4, 4}, {1, 3}, {0, 2}};
+  std::array<int, 10> hull;
+  std::array<int, 9> scratch;
+  const int n = convexHull(p.data(), 9, hull.data(), scratch.data());
+  ASSERT_EQ(n, 4);
+  double area2 = 0;
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector2d a = p[hull[i]], b = p[hull[(i + 1) % n]];
+    area2 += a.x() * b.y() - b.x() * a.y();
+  }
+  EXPECT_DOUBLE_EQ(area2, 32.0);  // counter-clockwise (positive), area 16
+  const std::array<Eigen::Vector2d, 3> same = {Eigen::Vector2d(1, 1), {1, 1}, {1, 1}};
+  EXPECT_EQ(convexHull(same.data(), 3, hull.data(), scratch.data()), 1);
+}
+
+TEST(OcclusionGeometry, DepthClippingKeepsTheCloserPart) {
+  double lo, hi;
+  EXPECT_TRUE(clipByDepth({0, 0, 0.5}, {0.1, 0, 0.5}, 0.8, lo, hi));
+  EXPECT_EQ(lo, 0.0);
+  EXPECT_EQ(hi, 1.0);
+  EXPECT_FALSE(clipByDepth({0, 0, 0.9}, {0.1, 0, 1.0}, 0.8, lo, hi));
+  // Depth 0.5 -> 1.0 along the segment; the protected point at 0.75: the 3D midpoint (0.05, 0, 0.75).
+  ASSERT_TRUE(clipByDepth({0, 0, 0.5}, {0.1, 0, 1.0}, 0.75, lo, hi));
+  EXPECT_EQ(lo, 0.0);
+  // Image of the 3D midpoint: x = 0.05/0.75 = 0.0667 on an image segment from 0 to 0.1: s = 2/3, not 1/2.
+  EXPECT_NEAR(hi, 2.0 / 3.0, 1e-12);
+  ASSERT_TRUE(clipByDepth({0.1, 0, 1.0}, {0, 0, 0.5}, 0.75, lo, hi));
+  EXPECT_NEAR(lo, 1.0 / 3.0, 1e-12);
+  EXPECT_EQ(hi, 1.0);
+}
+
+TEST(OcclusionGeometry, CoincidentSegmentEndsGiveThePointDistance) {
+  const PointMotion a = still(10, 10), t = still(13, 14);
+  SegmentCriterion c{&a, &a, &t, 0.3, 0.0, 0.0};
+  const double s = c.minimiser(0, 1);
+  EXPECT_NEAR(c.value(s), 25.0, 1e-12);
+  Eigen::Matrix<double, 1, kDof> E;
+  double g;
+  EXPECT_NEAR(c.row(s, 5.0, E, g), 25.0, 1e-12);
+  EXPECT_TRUE(E.allFinite() && std::isfinite(g));
+}
+
+class Occlusion : public ::testing::Test {
+ protected:
+  DualArmModel model = DualArmModel::load(test::yumiModelFile());
+  CameraIntrinsics camera = test::testCamera();
+  std::mt19937 rng{31};
+
+  /// A camera pose from which the scene below is in view.
+  JointVector viewingConfiguration() const {
+    JointVector q = JointVector::Zero();
+    q.head<kArmDof>() << 0.0, -1.0, 0.0, 0.5, 0.0, 0.7, 0.0;
+    q.tail<kArmDof>() << 0.0, -1.2, 0.0, 0.4, 0.0, 0.6, 0.0;
+    return q;
+  }
+
+  /// Eight corners of a box centred at c (camera frame, at the current pose), half sizes h, in base frame.
+  std::array<Eigen::Vector3d, 8> boxInView(const Eigen::Vector3d& c, const Eigen::Vector3d& h) const {
+    std::array<Eigen::Vector3d, 8> v;
+    for (int k = 0; k < 8; ++k)
+      v[k] = model.bMc() *
+             (c + Eigen::Vector3d(k & 1 ? h.x() : -h.x(), k & 2 ? h.y() : -h.y(), k & 4 ? h.z() : -h.z()));
+    return v;
+  }
+};
+
+TEST_F(Occlusion, PointOnAnEdgeOrInsideGetsAFiniteExitRowAndIsReported) {
+  model.update(viewingConfiguration(), JointVector::Zero());
+  const auto box = boxInView({0.0, 0.0, 0.5}, {0.05, 0.05, 0.05});
+  OccluderProjection occ;
+  occ.update(model, camera, box.data(), 8);
+  ASSERT_GE(occ.hullSize(), 4);
+  OcclusionConstraint c("occ", &occ, OcclusionConfig());
+  // Behind the box, exactly at the image of a hull vertex (on the boundary), then at its centre.
+  for (const Eigen::Vector2d& where : {occ.hullPoint(0).motion.value, occ.centroid().value}) {
+    const Eigen::Vector2d xy = camera.toNormalized(where);
+    const Eigen::Vector3d bP = model.bMc() * Eigen::Vector3d(xy.x() * 0.9, xy.y() * 0.9, 0.9);
+    const PointMotion pm = imagePointMotionOfBasePoint(model, camera, bP, PointCarrier::world);
+    c.setProtectedPoints({{&pm, 0.9, "point"}});
+    QpProblem p;
+    const double margin = c.apply(p);
+    EXPECT_EQ(c.state(0), OcclusionState::inside);
+    EXPECT_LE(margin, 1e-6);
+    ASSERT_EQ(p.rows(), 1);
+    EXPECT_TRUE(p.E.row(0).allFinite() && std::isfinite(p.g[0]));
+    EXPECT_GT(p.E.row(0).norm(), 0.0);
+  }
+  EXPECT_EQ(c.insideEvents(), 1);  // one entry into the state (it stayed inside)
+  // In front of the whole box: no rows, state clear.
+  const PointMotion front = imagePointMotionOfBasePoint(
+      model, camera, model.bMc() * Eigen::Vector3d(0, 0, 0.3), PointCarrier::world);
+  c.setProtectedPoints({{&front, 0.3, "front"}});
+  QpProblem p;
+  c.apply(p);
+  EXPECT_EQ(p.rows(), 0);
+  EXPECT_EQ(c.state(0), OcclusionState::clear);
+}
+
+TEST_F(Occlusion, VertexBehindTheCameraIsClippedAtTheNearPlane) {
+  model.update(viewingConfiguration(), JointVector::Zero());
+  // A long box reaching from 0.4 m in front of the camera to 0.2 m behind it.
+  const auto box = boxInView({0.1, 0.0, 0.1}, {0.03, 0.03, 0.3});
+  OccluderProjection occ;
+  occ.update(model, camera, box.data(), 8, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), 0.05);
+  ASSERT_GE(occ.hullSize(), 3);
+  EXPECT_GE(occ.minDepth(), 0.05 - 1e-12);
+  for (int i = 0; i < occ.hullSize(); ++i)
+    EXPECT_TRUE(occ.hullPoint(i).motion.value.allFinite());
+}
+
+// Along simulated trajectories: the velocity-level row (12) reproduces criterion (7) at s-bar and equals the
+// paper's eqs. (13)-(15); the acceleration row (16) predicts dF/dt at fixed s-bar (E, E-dot and g-dot) and,
+// for the nominal parabola whose minimiser is unique, also the derivative of min_s F (envelope theorem).
+struct EdgeRow {
+  double F = 0, g = 0, s = 0;
+  Eigen::Matrix<double, 1, kDof> E;
+};
+
+TEST_F(Occlusion, RowsMatchEquations13To15AndFiniteDifferences) {
+  int rows_checked = 0, envelope_checked = 0;
+  for (int n = 0; n < 60; ++n) {
+    test::RandomState s = test::randomState(model, rng, 0.1);
+    s.q = viewingConfiguration() + 0.05 * JointVector::Random();
+    const bool robust = n % 2 == 1;
+    model.update(s.q, s.qd);
+    const auto box = boxInView({0.02, 0.01, 0.5}, {0.04, 0.03, 0.04});
+    const Eigen::Vector3d tool_c = model.bMc().inverse() * model.bMtcp(ArmRole::tool).translation();
+    const bool use_tool = tool_c.z() > 0.6;  // the tool behind the box: E_t != 0 (eq. 14)
+    const Eigen::Vector3d bP = model.bMc() * Eigen::Vector3d(0.15, -0.05, 0.8);
+    OcclusionConfig config;
+    config.robust = robust;
+
+    // Rows keyed by the edge's vertex ids; with `fixed`, evaluated at the given s instead of the minimiser.
+    auto evaluate = [&](const std::map<int, EdgeRow>* fixed, bool check_paper) {
+      std::map<int, EdgeRow> rows;
+      OccluderProjection occ;
+      occ.update(model, camera, box.data(), 8);
+      const Eigen::Vector3d cT =
+          model.bMc().inverse() * (use_tool ? Eigen::Vector3d(model.bMtcp(ArmRole::tool).translation()) : bP);
+      const PointMotion pm =
+          imagePointMotion(model, camera, cT, use_tool ? PointCarrier::tool : PointCarrier::world);
+      SegmentCriterion crit{
+          nullptr, nullptr, &pm, config.t_b, robust ? config.rho_p : 0.0, robust ? config.rho_v : 0.0};
+      for (int i = 0; i < occ.hullSize(); ++i) {
+        const auto& a = occ.hullPoint(i);
+        const auto& b = occ.hullPoint((i + 1) % occ.hullSize());
+        double lo, hi;
+        if (!clipByDepth(a.cP, b.cP, cT.z(), lo, hi)) continue;
+        const int key = occ.hullIndex(i) * 100 + occ.hullIndex((i + 1) % occ.hullSize());
+        crit.a = &a.motion;
+        crit.b = &b.motion;
+        EdgeRow r;
+        if (fixed) {
+          if (!fixed->count(key)) continue;
+          r.s = fixed->at(key).s;
+        } else {
+          r.s = crit.minimiser(lo, hi);
+        }
+        r.F = crit.row(r.s, config.delta, r.E, r.g);
+        rows[key] = r;
+        if (!check_paper || robust) continue;
+        // Eqs. (13)-(15) literally, with P = [P_c P_t] the point Jacobians.
+        const auto& Pa = a.motion.J;
+        const auto& Pb = b.motion.J;
+        const auto& Pt = pm.J;
+        const Eigen::Vector2d ba = b.motion.value - a.motion.value, at = a.motion.value - pm.value;
+        const double tb = config.t_b, sb = r.s;
+        const Eigen::Matrix<double, 1, kArmDof> Ec =
+            tb * (ba.transpose() * (Pb - Pa).leftCols<kArmDof>() * sb * sb +
+                  (ba.transpose() * (Pa - Pt).leftCols<kArmDof>() +
+                   at.transpose() * (Pb - Pa).leftCols<kArmDof>()) *
+                      sb +
+                  at.transpose() * (Pa - Pt).leftCols<kArmDof>());
+        const Eigen::Matrix<double, 1, kArmDof> Et =
+            -tb * (ba.transpose() * sb + at.transpose()) * Pt.rightCols<kArmDof>();
+        const double g15 = -(ba.squaredNorm() * sb * sb + 2 * at.dot(ba) * sb + at.squaredNorm());
+        Eigen::Matrix<double, 1, kDof> Evel;
+        Evel << Ec, Et;
+        const Eigen::Vector2d d = crit.d(sb);
+        const Eigen::Matrix<double, 2, kDof> Jd = (Pa - Pt) + sb * (Pb - Pa);
+        EXPECT_LT((Evel - tb * d.transpose() * Jd).norm(), 1e-9 * std::max(1.0, Evel.norm()));
+        // The velocity-level row of eq. (12): E qd - g = criterion (7) at s-bar.
+        EXPECT_NEAR(Evel.dot(model.qd()) - g15, r.F, 1e-6 * std::max(1.0, std::abs(r.F)));
+        if (use_tool) {
+          EXPECT_GT(Et.norm(), 0.0);
+        }
+      }
+      return rows;
+    };
+    const std::map<int, EdgeRow> rows0 = evaluate(nullptr, true);
+    const double h = 1e-3;
+    const double ts[5] = {-2 * h, -h, 0, h, 2 * h};
+    std::array<std::map<int, EdgeRow>, 5> at_fixed, at_min;
+    for (int k = 0; k < 5; ++k) {
+      model.update(s.q + s.qd * ts[k] + 0.5 * s.qdd * ts[k] * ts[k], s.qd + s.qdd * ts[k]);
+      at_fixed[k] = evaluate(&rows0, false);
+      at_min[k] = evaluate(nullptr, false);
+    }
+    model.update(s.q, s.qd);
+    auto derivative = [&](const std::array<std::map<int, EdgeRow>, 5>& f, int key, double& out) {
+      for (int k = 0; k < 5; ++k)
+        if (!f[k].count(key)) return false;  // the edge appeared or vanished within the stencil
+      out = (8 * (f[3].at(key).F - f[1].at(key).F) - (f[4].at(key).F - f[0].at(key).F)) / (12 * h);
+      return true;
+    };
+    for (const auto& [key, r] : rows0) {
+      const double predicted = r.E.dot(s.qdd) - r.g - config.delta * r.F;
+      double rate;
+      if (derivative(at_fixed, key, rate)) {
+        EXPECT_NEAR(predicted, rate, 1e-5 * std::max(1.0, std::abs(rate)))
+            << (robust ? "robust" : "nominal") << " edge " << key << " s " << r.s;
+        ++rows_checked;
+      }
+      if (!robust && derivative(at_min, key, rate)) {
+        EXPECT_NEAR(predicted, rate, 1e-4 * std::max(1.0, std::abs(rate)))
+            << "envelope, edge " << key << " s " << r.s;
+        ++envelope_checked;
+      }
+    }
+  }
+  std::printf("occlusion rows checked against finite differences: %d at fixed s, %d through the minimum\n",
+              rows_checked, envelope_checked);
+  EXPECT_GT(rows_checked, 100);
+  EXPECT_GT(envelope_checked, 50);
+}
+
+// Soundness of eq. (17): wherever the robust criterion at its minimiser is >= 0, criterion (7) holds for
+// every perturbation inside the bounds and every s of the segment.
+TEST_F(Occlusion, RobustCriterionIsALowerBoundForEveryPerturbationInTheBounds) {
+  std::uniform_real_distribution<double> unit(0, 1), sym(-1, 1);
+  int samples = 0, nonnegative = 0;
+  for (int n = 0; n < 400; ++n) {
+    PointMotion a = still(100 * sym(rng), 100 * sym(rng)), b = still(100 * sym(rng), 100 * sym(rng)),
+                t = still(100 * sym(rng), 100 * sym(rng));
+    a.rate << 50 * sym(rng), 50 * sym(rng);
+    b.rate << 50 * sym(rng), 50 * sym(rng);
+    t.rate << 50 * sym(rng), 50 * sym(rng);
+    SegmentCriterion robust{&a, &b, &t, 0.3, 1 + 4 * unit(rng), 10 + 40 * unit(rng)};
+    const double Fr = robust.value(robust.minimiser(0, 1));
+    if (Fr < 0) continue;
+    ++nonnegative;
+    for (int k = 0; k < 200; ++k, ++samples) {
+      const double s = unit(rng);
+      const double rp = robust.rho_p * std::sqrt(unit(rng)), ap = 2 * M_PI * unit(rng);
+      const double rv = robust.rho_v * std::sqrt(unit(rng)), av = 2 * M_PI * unit(rng);
+      const Eigen::Vector2d e = robust.d(s) + rp * Eigen::Vector2d(std::cos(ap), std::sin(ap));
+      const Eigen::Vector2d ed = robust.dRate(s) + rv * Eigen::Vector2d(std::cos(av), std::sin(av));
+      ASSERT_GE(e.squaredNorm() + 0.3 * e.dot(ed), -1e-9) << "sample " << n << "," << k;
+    }
+  }
+  std::printf("robust bound checked on %d perturbed samples from %d segments with F_r >= 0\n", samples,
+              nonnegative);
+  EXPECT_GT(nonnegative, 100);
+}
+
+/// Closed loop, camera arm only (E_t = 0), as in the paper's scenario: a point 0.9 m away moves sideways
+/// (known velocity) so that it passes behind a box 0.45 m away, while the camera keeps the point's image
+/// where it started. Camera rotations move both images alike; only a translation (parallax) can keep the line
+/// of sight clear. Returns the ticks at which the point was hidden (ground truth: behind the box and inside
+/// its true image polygon). `noise_px` perturbs the measured point and box vertices every tick (uniform in a
+/// disc of that radius).
+int runMicroScenario(DualArmModel& model, const CameraIntrinsics& camera, const JointVector& q0,
+                     bool constrained, bool robust, double noise_px, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> unit(0, 1);
+  auto noise = [&]() {
+    const double r = noise_px * std::sqrt(unit(rng)), a = 2 * M_PI * unit(rng);
+    return Eigen::Vector2d(r * std::cos(a), r * std::sin(a));
+  };
+  model.update(q0, JointVector::Zero());
+  const Eigen::Vector3d start = model.bMc() * Eigen::Vector3d(-0.10, 0.0, 0.9);
+  const Eigen::Vector3d velocity = model.bMc().linear() * Eigen::Vector3d(0.06, 0.0, 0.0);  // m/s
+  std::array<Eigen::Vector3d, 8> box;
+  for (int k = 0; k < 8; ++k)
+    box[k] = model.bMc() * Eigen::Vector3d(0.02 + (k & 1 ? 0.03 : -0.03), k & 2 ? 0.06 : -0.06,
+                                           0.45 + (k & 4 ? 0.03 : -0.03));
+
+  SimulatedDualArm sim(model, q0);
+  PointMotion point;
+  RegulationTask<2> hold("hold", &point, TaskGains::critical(4.0));
+  {
+    const Eigen::Vector3d c0 = model.bMc().inverse() * start;
+    hold.setReference(camera.toPixel({c0.x() / c0.z(), c0.y() / c0.z()}));
+  }
+  JointDampingTask damping(&model, 5.0);
+  JointLimitConstraint limits(&model, kDt);
+  OccluderProjection measured, truth;
+  OcclusionConfig config;
+  config.robust = robust;
+  config.rho_p = 2.5 * noise_px + 0.5;
+  config.rho_v = 20.0;
+  OcclusionConstraint occlusion("occlusion", &measured, config);
+  ActiveSetSolver solver;
+  SafeQpSolve safe(solver);
+  QpAssembly assembly;
+  int hidden = 0;
+  for (int k = 0; k < 750; ++k) {
+    const RobotState st = sim.state();
+    model.update(st.q, st.qd);
+    const Eigen::Vector3d target = start + velocity * st.time;
+    truth.update(model, camera, box.data(), 8);
+    const Eigen::Vector3d cT = model.bMc().inverse() * target;
+    if (cT.z() > truth.maxDepth() && truth.contains(camera.toPixel({cT.x() / cT.z(), cT.y() / cT.z()})))
+      ++hidden;
+    // Measurements: true image points plus noise, with true depths.
+    std::array<Eigen::Vector2d, 8> uv;
+    std::array<double, 8> depth;
+    for (int i = 0; i < 8; ++i) {
+      const Eigen::Vector3d c = model.bMc().inverse() * box[i];
+      uv[i] = camera.toPixel({c.x() / c.z(), c.y() / c.z()}) + noise();
+      depth[i] = c.z();
+    }
+    measured.updateFromImage(model, camera, uv.data(), depth.data(), 8);
+    const Eigen::Vector2d xyT =
+        camera.toNormalized(camera.toPixel({cT.x() / cT.z(), cT.y() / cT.z()}) + noise());
+    point = imagePointMotion(model, camera, Eigen::Vector3d(xyT.x() * cT.z(), xyT.y() * cT.z(), cT.z()),
+                             PointCarrier::world, velocity);
+    occlusion.setProtectedPoints({{&point, cT.z(), "point"}});
+    assembly.begin();
+    assembly.addTask(hold, 1.0);
+    assembly.addTask(damping, 1e-3);
+    assembly.addConstraint(limits);
+    if (constrained) assembly.addConstraint(occlusion);
+    const SafeQpResult r = safe.solve(assembly.finish(), st.qd, kDt);
+    JointVector qdd = r.qdd;
+    qdd.tail<kArmDof>().setZero();  // camera arm only
+    JointCommand c;
+    c.acceleration = qdd;
+    c.has_acceleration = true;
+    sim.send(c);
+    sim.step(kDt);
+  }
+  return hidden;
+}
+
+TEST_F(Occlusion, ClosedLoopMicroScenario) {
+  const JointVector q0 = viewingConfiguration();
+  const int free = runMicroScenario(model, camera, q0, false, false, 0.0, 1);
+  const int nominal = runMicroScenario(model, camera, q0, true, false, 0.0, 1);
+  const int robust = runMicroScenario(model, camera, q0, true, true, 0.0, 1);
+  std::printf("hidden ticks without noise: unconstrained %d, nominal %d, robust %d\n", free, nominal, robust);
+  EXPECT_GT(free, 0);
+  // The nominal form only guarantees F(t) >= F(0) exp(-delta t): pushed against an edge the point converges
+  // onto it with zero margin and the discrete-time step carries it across (the paper's Section III-B). The
+  // robust form keeps a margin: never hidden.
+  EXPECT_EQ(robust, 0);
+
+  int nominal_failures = 0;
+  for (unsigned seed = 1; seed <= 10; ++seed) {
+    const int n = runMicroScenario(model, camera, q0, true, false, 1.5, seed);
+    const int r = runMicroScenario(model, camera, q0, true, true, 1.5, seed);
+    std::printf("noise 1.5 px, seed %u: hidden ticks nominal %d, robust %d\n", seed, n, r);
+    if (n > 0) {
+      ++nominal_failures;
+      EXPECT_EQ(r, 0) << "seed " << seed;
+    }
+  }
+  std::printf("runs where the nominal constraint failed: %d of 10\n", nominal_failures);
+  EXPECT_GT(nominal_failures, 0) << "the noise never defeated the nominal constraint: the test shows nothing";
+}
+
+}  // namespace
+}  // namespace clearview
