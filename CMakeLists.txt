@@ -20,6 +20,7 @@ pkg_check_modules(URDFDOM REQUIRED IMPORTED_TARGET urdfdom)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
 find_package(VISP 3.5 REQUIRED COMPONENTS visp_core visp_visual_features)
+find_package(nlohmann_json 3 REQUIRED)
 
 # Where the shipped data files (robot model, calibrations, scenarios) live; the CLEARVIEW_DATA environment
 # variable overrides it at run time.
@@ -27,6 +28,7 @@ set(CLEARVIEW_DATA_DIR "${PROJECT_SOURCE_DIR}/data")
 
 add_subdirectory(robots)
 add_subdirectory(servo)
+add_subdirectory(teleop)
 add_subdirectory(app)
 
 include(CTest)

@@ -1,19 +1,105 @@
 #include "app/commands.h"
+#include "app/settings.h"
+#include "app/sim_runner.h"
+#include "robots/robot_description.h"
 
+#include <boost/program_options.hpp>
+
+#include <atomic>
+#include <csignal>
+#include <ctime>
+#include <filesystem>
 #include <iostream>
 
 namespace clearview::app {
+namespace {
 
-int runSimCommand(const std::vector<std::string>& /*args*/) {
-  std::cerr
-      << "clearview sim: the simulator is not built yet.\n"
-         "When it is, it will run the shared-autonomy controller of Nicolis et al. (RA-L 2018) on the\n"
-         "simulated ABB YuMi: the camera arm keeps the teleoperated tool and the goal in view and out of\n"
-         "the occluder's shadow (QP over joint accelerations, FSM S_S/S_A/S_C/S_O), driven by a scripted\n"
-         "operator through the reach-behind-occluder scenario, writing log.csv, summary.json and plots\n"
-         "into a run directory.\n"
-         "Available now: `clearview model` (robot model summary and forward kinematics).\n";
-  return kExitFailure;
+namespace po = boost::program_options;
+namespace fs = std::filesystem;
+
+std::atomic<bool> g_stop{false};
+
+void onInterrupt(int) {
+  g_stop.store(true);
+}
+
+std::string timestamp() {
+  const std::time_t now = std::time(nullptr);
+  char text[32];
+  std::strftime(text, sizeof text, "%Y%m%d-%H%M%S", std::localtime(&now));
+  return text;
+}
+
+}  // namespace
+
+int runSimCommand(const std::vector<std::string>& args) {
+  const std::string default_scenario =
+      (fs::path(dataDirectory()) / "scenarios" / "reach-behind-occluder.ini").string();
+  po::options_description options("clearview sim options");
+  options.add_options()("help,h", "show this help")(
+      "scenario", po::value<std::string>()->default_value(default_scenario), "scenario file (INI)")(
+      "out", po::value<std::string>(), "run directory (default: runs/<scenario>-<date>-<time>)")(
+      "set", po::value<std::vector<std::string>>()->composing(), "override a scenario key: --set key=value")(
+      "headless", "do not open a live view")("no-plots", "do not render the PNG plots")(
+      "quiet", "no progress display");
+  po::variables_map vm;
+  try {
+    po::store(po::command_line_parser(args).options(options).run(), vm);
+    po::notify(vm);
+  } catch (const po::error& e) {
+    std::cerr << "clearview sim: " << e.what() << "\n" << options;
+    return kExitUsage;
+  }
+  if (vm.count("help")) {
+    std::cout
+        << "usage: clearview sim [--scenario FILE] [--headless] [--out DIR] [--set key=value]...\n"
+           "Runs the shared-autonomy controller on the simulated YuMi through a scenario and writes\n"
+           "log.csv, summary.json and PNG plots into the run directory. Scenario keys: docs/scenarios.md.\n\n"
+        << options;
+    return kExitOk;
+  }
+  Scenario scenario;
+  try {
+    const std::vector<std::string> sets =
+        vm.count("set") ? vm["set"].as<std::vector<std::string>>() : std::vector<std::string>();
+    scenario = loadScenario(vm["scenario"].as<std::string>(), sets);
+  } catch (const std::exception& e) {
+    std::cerr << "clearview sim: " << e.what() << "\n";
+    return kExitUsage;
+  }
+  SimOptions opt;
+  opt.out_dir = vm.count("out") ? vm["out"].as<std::string>()
+                                : (fs::path("runs") / (scenario.name + "-" + timestamp())).string();
+  opt.progress = !vm.count("quiet");
+  opt.plots = !vm.count("no-plots");
+  opt.stop = &g_stop;
+  if (!vm.count("headless") && std::getenv("DISPLAY"))
+    std::cerr << "clearview sim: the live camera view is not built yet; running headless\n";
+  std::signal(SIGINT, onInterrupt);
+  std::signal(SIGTERM, onInterrupt);
+  try {
+    std::cerr << "clearview sim: scenario " << scenario.file << " (" << toString(scenario.controller.mode)
+              << ", " << toString(scenario.controller.occlusion) << " occlusion constraint, "
+              << scenario.controller.solver << ")\n";
+    const SimSummary s = runSimulation(scenario, opt);
+    std::cout << "states ";
+    for (const auto& st : s.states)
+      std::cout << st;
+    std::cout << "  goal " << (s.goal_reached ? "reached" : "not reached");
+    if (s.goal_reached) std::cout << " at " << s.time_to_goal_s << " s";
+    std::cout << "  occluded ticks " << s.occluded_ticks << "  fov exits " << s.fov_exit_ticks
+              << "  limit violations " << s.joint_limit_violations << "  qp failures " << s.qp_failures
+              << "\n"
+              << "solve p50 " << s.solve_p50_us << " us, p99 " << s.solve_p99_us << " us; real-time factor "
+              << (s.wall_time_s > 0 ? s.sim_time_s / s.wall_time_s : 0)
+              << (s.interrupted ? " (interrupted)" : "") << "\nresults in " << opt.out_dir
+              << "/ (summary.json, log.csv, image_trails.png, velocities.png, "
+              << "states.png)\n";
+    return s.interrupted ? kExitFailure : kExitOk;
+  } catch (const std::exception& e) {
+    std::cerr << "clearview sim: " << e.what() << "\n";
+    return kExitFailure;
+  }
 }
 
 }  // namespace clearview::app

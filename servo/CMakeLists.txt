@@ -2,11 +2,16 @@
 add_library(clearview_servo
   active_set_solver.cpp
   camera_motion_features.cpp
+  controller.cpp
+  controller_config.cpp
   convex_hull.cpp
   fov_constraint.cpp
+  fsm.cpp
+  ibvs_controller.cpp
   image_point.cpp
   ipopt_solver.cpp
   joint_limit_constraint.cpp
+  latency_predictor.cpp
   master_tracking_task.cpp
   occlusion_constraint.cpp
   occlusion_geometry.cpp
@@ -15,6 +20,7 @@ add_library(clearview_servo
   qp_problem.cpp
   qp_solver.cpp
   safe_qp_solve.cpp
+  servo_context.cpp
   vpquadprog_solver.cpp
 )
 target_include_directories(clearview_servo PUBLIC ${PROJECT_SOURCE_DIR})

@@ -5,14 +5,22 @@
 namespace clearview {
 
 FovConstraint::FovConstraint(std::string name, const CameraIntrinsics* camera, double margin_px,
-                             double lambda)
-    : Constraint(std::move(name)), camera_(camera), margin_(margin_px), lambda_(lambda) {}
+                             double lambda, double min_depth)
+    : Constraint(std::move(name)),
+      camera_(camera),
+      margin_(margin_px),
+      lambda_(lambda),
+      min_depth_(min_depth) {
+  points_.reserve(16);
+  depths_.reserve(16);
+}
 
 double FovConstraint::apply(QpProblem& problem) const {
   double smallest = std::numeric_limits<double>::infinity();
   const double l1 = 2.0 * lambda_, l2 = lambda_ * lambda_;
   const double limits[2][2] = {{margin_, camera_->width - margin_}, {margin_, camera_->height - margin_}};
-  for (const PointMotion* p : points_) {
+  for (size_t k = 0; k < points_.size(); ++k) {
+    const PointMotion* p = points_[k];
     for (int axis = 0; axis < 2; ++axis) {
       const double y = p->value[axis], yd = p->rate[axis], d = p->drift[axis];
       // h = y - y_min:  J qdd + d + l1 yd + l2 h >= 0
@@ -22,6 +30,9 @@ double FovConstraint::apply(QpProblem& problem) const {
       const double h_hi = limits[axis][1] - y;
       problem.appendRow(-p->J.row(axis), d + l1 * yd - l2 * h_hi);
       smallest = std::min({smallest, h_lo, h_hi});
+    }
+    if (const ScalarMotion* z = depths_[k]) {  // Z - min_depth >= 0 (a margin in m: not in `smallest`)
+      problem.appendRow(z->J, -z->drift[0] - l1 * z->rate[0] - l2 * (z->value[0] - min_depth_));
     }
   }
   return smallest;

@@ -15,13 +15,26 @@ namespace clearview {
 /// \f[ \ddot h + 2\lambda \dot h + \lambda^2 h \ge 0 \f]
 /// i.e. \f$ \psi = \dot h + \lambda h \f$ obeys \f$ \dot\psi \ge -\lambda\psi \f$; if \f$ \psi(0) \ge 0 \f$
 /// and h(0) >= 0 then h(t) >= 0 for all t, and otherwise h is driven back at rate lambda. 4 rows per point.
+/// Visibility also needs the point in front of the camera: for points given with their depth, a fifth row
+/// keeps Z >= min_depth by the same barrier (without it the camera can run into the tool or the goal, where
+/// the interaction matrix grows without bound).
 class FovConstraint final : public Constraint {
  public:
-  FovConstraint(std::string name, const CameraIntrinsics* camera, double margin_px, double lambda);
+  FovConstraint(std::string name, const CameraIntrinsics* camera, double margin_px, double lambda,
+                double min_depth = 0.0);
 
-  /// The points to keep in view (bound by pointer, refreshed by the caller every tick).
-  void setPoints(std::vector<const PointMotion*> points) { points_ = std::move(points); }
-  int maxRows() const override { return 4 * static_cast<int>(points_.size()); }
+  /// Removes every point (keeps the storage: no allocation once the lists have grown).
+  void clearPoints() {
+    points_.clear();
+    depths_.clear();
+  }
+  /// A point to keep in view (bound by pointer, refreshed by the caller every tick), with its depth motion
+  /// or nullptr.
+  void addPoint(const PointMotion* point, const ScalarMotion* depth = nullptr) {
+    points_.push_back(point);
+    depths_.push_back(depth);
+  }
+  int maxRows() const override { return 5 * static_cast<int>(points_.size()); }
   /// Appends 4 rows per point; returns the smallest h (px).
   double apply(QpProblem& problem) const override;
 
@@ -29,7 +42,9 @@ class FovConstraint final : public Constraint {
   const CameraIntrinsics* camera_;
   double margin_;
   double lambda_;
+  double min_depth_;
   std::vector<const PointMotion*> points_;
+  std::vector<const ScalarMotion*> depths_;
 };
 
 }  // namespace clearview

@@ -22,7 +22,8 @@ Eigen::Matrix<double, 2, 6> pointInteractionMatrix(double x, double y, double Z)
 
 PointMotion imagePointMotion(const DualArmModel& model, const CameraIntrinsics& camera,
                              const Eigen::Vector3d& P, PointCarrier carrier,
-                             const Eigen::Vector3d& b_velocity, const Eigen::Vector3d& b_acceleration) {
+                             const Eigen::Vector3d& b_velocity, const Eigen::Vector3d& b_acceleration,
+                             ScalarMotion* depth) {
   const Eigen::Matrix3d cRb = model.bMc().linear().transpose();
   const Vector6d& vc = model.cameraVelocity();
   const Eigen::Vector3d v = vc.head<3>(), w = vc.tail<3>();
@@ -53,6 +54,12 @@ PointMotion imagePointMotion(const DualArmModel& model, const CameraIntrinsics& 
   proj << 1.0 / Z, 0.0, -x / Z, 0.0, 1.0 / Z, -y / Z;
   const Eigen::Vector2d scale(camera.px, camera.py);
 
+  if (depth) {
+    depth->value[0] = Z;
+    depth->rate[0] = Pdot.z();
+    depth->J = M.row(2);
+    depth->drift[0] = D.z();
+  }
   PointMotion m;
   m.value = camera.toPixel({x, y});
   m.rate = scale.cwiseProduct(Eigen::Vector2d(xd, yd));

@@ -28,10 +28,14 @@ enum class PointCarrier {
 /// Derivation: in the camera frame \f$ \dot P = -v - \omega \times P + {}^cR_b \dot p_b \f$, hence
 /// \f$ \ddot P = -\dot v - \dot\omega \times P - \omega \times \dot P + {}^cR_b \ddot p_b
 /// - \omega \times {}^cR_b \dot p_b \f$, and \f$ \ddot x = (\ddot X - x \ddot Z - 2 \dot x \dot Z)/Z \f$.
+///
+/// When `depth` is given it receives the point's depth Z in the camera frame with its kinematics (the Z row
+/// of the same derivation), for the minimum-depth part of the visibility constraint.
 PointMotion imagePointMotion(const DualArmModel& model, const CameraIntrinsics& camera,
                              const Eigen::Vector3d& cP, PointCarrier carrier,
                              const Eigen::Vector3d& b_velocity = Eigen::Vector3d::Zero(),
-                             const Eigen::Vector3d& b_acceleration = Eigen::Vector3d::Zero());
+                             const Eigen::Vector3d& b_acceleration = Eigen::Vector3d::Zero(),
+                             ScalarMotion* depth = nullptr);
 
 /// The same for a point given in the base frame (bP), at the model's current camera pose.
 PointMotion imagePointMotionOfBasePoint(const DualArmModel& model, const CameraIntrinsics& camera,

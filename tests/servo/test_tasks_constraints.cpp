@@ -215,7 +215,7 @@ TEST_F(Tasks, FovConstraintKeepsAPointInsideTheImageInClosedLoop) {
     pull.setReference(Eigen::Vector2d(-200.0, camera.v0));
     JointDampingTask damping(&model, 5.0);
     FovConstraint fov("fov", &camera, 30.0, 10.0);
-    fov.setPoints({&point});
+    fov.addPoint(&point);
     JointLimitConstraint limits(&model, kDt);
     ActiveSetSolver solver;
     SafeQpSolve safe(solver);

@@ -1,0 +1,257 @@
+#include "app/scenario.h"
+
+#include "app/settings.h"
+#include "robots/robot_description.h"
+
+#include <visp3/core/vpXmlParserCamera.h>
+
+#include <filesystem>
+#include <functional>
+#include <iostream>
+#include <sstream>
+
+namespace clearview::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+/// The controller's keys: name -> how to read it into the config.
+using ConfigSetter = std::function<void(const Settings&, const std::string&, ControllerConfig&)>;
+
+std::vector<std::pair<std::string, ConfigSetter>> controllerKeys() {
+  auto num = [](double ControllerConfig::*field, double lo, double hi) {
+    return
+        [=](const Settings& s, const std::string& k, ControllerConfig& c) { c.*field = s.number(k, lo, hi); };
+  };
+  auto vec2 = [](Eigen::Vector2d ControllerConfig::*field) {
+    return [=](const Settings& s, const std::string& k, ControllerConfig& c) { c.*field = s.vector2(k); };
+  };
+  auto gains = [](TaskGains ControllerConfig::*field) {
+    return [=](const Settings& s, const std::string& k, ControllerConfig& c) {
+      c.*field = TaskGains::critical(s.number(k, 0.01, 100.0));
+    };
+  };
+  auto occ = [](double OcclusionConfig::*field, double lo, double hi) {
+    return [=](const Settings& s, const std::string& k, ControllerConfig& c) {
+      c.occlusion_config.*field = s.number(k, lo, hi);
+    };
+  };
+  const double big = 1e9;
+  return {
+      {"tool_reference_offset", vec2(&ControllerConfig::tool_reference_offset)},
+      {"goal_reference_offset", vec2(&ControllerConfig::goal_reference_offset)},
+      {"goal_area_reference", num(&ControllerConfig::goal_area_reference, 1, big)},
+      {"goal_area_threshold", num(&ControllerConfig::goal_area_threshold, 1, big)},
+      {"occluder_area_threshold", num(&ControllerConfig::occluder_area_threshold, 1, big)},
+      {"error_threshold", num(&ControllerConfig::error_threshold, 0.01, 1000)},
+      {"point_frequency", gains(&ControllerConfig::point_gains)},
+      {"area_frequency", gains(&ControllerConfig::area_gains)},
+      {"roll_frequency", gains(&ControllerConfig::roll_gains)},
+      {"occluder_centroid_frequency", gains(&ControllerConfig::occluder_centroid_gains)},
+      {"orientation_frequency", gains(&ControllerConfig::orientation_gains)},
+      {"damping_gain", num(&ControllerConfig::damping_gain, 0, 1000)},
+      {"joint_damping_gain", num(&ControllerConfig::joint_damping_gain, 0, 1000)},
+      {"tracking_gain", num(&ControllerConfig::tracking_gain, 0, 1000)},
+      {"point_acceleration_scale", num(&ControllerConfig::point_acceleration_scale, 1e-6, big)},
+      {"tcp_acceleration_scale", num(&ControllerConfig::tcp_acceleration_scale, 1e-6, big)},
+      {"area_acceleration_scale", num(&ControllerConfig::area_acceleration_scale, 1e-6, big)},
+      {"roll_acceleration_scale", num(&ControllerConfig::roll_acceleration_scale, 1e-6, big)},
+      {"axial_acceleration_scale", num(&ControllerConfig::axial_acceleration_scale, 1e-6, big)},
+      {"weight_tool", num(&ControllerConfig::weight_tool, 0, big)},
+      {"weight_goal", num(&ControllerConfig::weight_goal, 0, big)},
+      {"weight_tool_rate", num(&ControllerConfig::weight_tool_rate, 0, big)},
+      {"weight_goal_rate", num(&ControllerConfig::weight_goal_rate, 0, big)},
+      {"weight_tracking", num(&ControllerConfig::weight_tracking, 0, big)},
+      {"weight_roll", num(&ControllerConfig::weight_roll, 0, big)},
+      {"weight_area", num(&ControllerConfig::weight_area, 0, big)},
+      {"weight_occluder_centroid", num(&ControllerConfig::weight_occluder_centroid, 0, big)},
+      {"weight_occluder_area", num(&ControllerConfig::weight_occluder_area, 0, big)},
+      {"weight_axial", num(&ControllerConfig::weight_axial, 0, big)},
+      {"weight_joint_damping", num(&ControllerConfig::weight_joint_damping, 0, big)},
+      {"regularisation", num(&ControllerConfig::regularisation, 1e-12, 1)},
+      {"fov_margin", num(&ControllerConfig::fov_margin, 0, 200)},
+      {"fov_lambda", num(&ControllerConfig::fov_lambda, 0.01, 1000)},
+      {"min_depth", num(&ControllerConfig::min_depth, 0, 10)},
+      {"joint_margin", num(&ControllerConfig::joint_margin, 0, 0.5)},
+      {"occlusion_min_dwell", num(&ControllerConfig::occlusion_min_dwell, 0, 60)},
+      {"active_tolerance", num(&ControllerConfig::active_tolerance, 0, 1)},
+      {"occlusion_braking_time", occ(&OcclusionConfig::t_b, 1e-3, 10)},
+      {"occlusion_rate", occ(&OcclusionConfig::delta, 1e-3, 1000)},
+      {"occlusion_position_bound", occ(&OcclusionConfig::rho_p, 0, 100)},
+      {"occlusion_velocity_bound", occ(&OcclusionConfig::rho_v, 0, 10000)},
+      {"occlusion_exit_rate", occ(&OcclusionConfig::exit_lambda, 0.01, 1000)},
+  };
+}
+
+const char* kScenarioKeys[] = {
+    "duration",           "seed",
+    "control.rate_hz",    "vision.rate_hz",
+    "vision.noise_px",    "vision.latency_ms",
+    "controller.mode",    "controller.occlusion",
+    "controller.solver",  "controller.defaults",
+    "goal.position",      "goal.size",
+    "goal.tolerance",     "goal.velocity",
+    "goal.move_start",    "goal.move_stop",
+    "occluder.position",  "occluder.size",
+    "occluder.velocity",  "occluder.move_start",
+    "occluder.move_stop", "operator.waypoints",
+    "operator.speed",     "operator.replay",
+    "operator.gain",      "operator.deadband",
+    "operator.max_speed", "operator.max_acceleration",
+    "robot.model",        "robot.q_camera",
+    "robot.q_tool",       "robot.latency_ticks",
+    "camera.calibration", "camera.name",
+};
+
+void readBox(const Settings& s, const std::string& prefix, SimBox& box) {
+  box.position = s.vector3(prefix + ".position");
+  box.size = s.vector3(prefix + ".size");
+  for (int i = 0; i < 3; ++i)
+    if (!(box.size[i] > 0)) throw SettingsError(s.where(prefix + ".size") + ": every size must be positive");
+  if (s.has(prefix + ".velocity")) box.velocity = s.vector3(prefix + ".velocity");
+  if (s.has(prefix + ".move_start")) box.move_start = s.number(prefix + ".move_start", 0, 1e6);
+  if (s.has(prefix + ".move_stop")) box.move_stop = s.number(prefix + ".move_stop", 0, 1e6);
+  if (box.move_stop < box.move_start)
+    throw SettingsError(s.where(prefix + ".move_stop") + ": must not be before " + prefix + ".move_start");
+}
+
+}  // namespace
+
+Eigen::Vector3d SimBox::centreAt(double t) const {
+  const double moving = std::clamp(t, move_start, move_stop) - move_start;
+  return position + velocity * std::max(0.0, moving);
+}
+
+Eigen::Vector3d SimBox::velocityAt(double t) const {
+  return t >= move_start && t < move_stop ? velocity : Eigen::Vector3d::Zero();
+}
+
+std::array<Eigen::Vector3d, 8> SimBox::cornersAt(double t) const {
+  std::array<Eigen::Vector3d, 8> c;
+  const Eigen::Vector3d o = centreAt(t), h = 0.5 * size;
+  for (int k = 0; k < 8; ++k)
+    c[k] = o + Eigen::Vector3d(k & 1 ? h.x() : -h.x(), k & 2 ? h.y() : -h.y(), k & 4 ? h.z() : -h.z());
+  return c;
+}
+
+std::array<Eigen::Vector3d, 4> SimBox::topCornersAt(double t) const {
+  const Eigen::Vector3d o = centreAt(t), h = 0.5 * size;
+  return {o + Eigen::Vector3d(-h.x(), -h.y(), h.z()), o + Eigen::Vector3d(h.x(), -h.y(), h.z()),
+          o + Eigen::Vector3d(h.x(), h.y(), h.z()), o + Eigen::Vector3d(-h.x(), h.y(), h.z())};
+}
+
+bool SimBox::blocks(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double t) const {
+  const Eigen::Vector3d lo = centreAt(t) - 0.5 * size, hi = centreAt(t) + 0.5 * size, d = b - a;
+  double t0 = 0.0, t1 = 1.0;
+  for (int i = 0; i < 3; ++i) {
+    if (std::abs(d[i]) < 1e-15) {
+      if (a[i] < lo[i] || a[i] > hi[i]) return false;
+      continue;
+    }
+    double ta = (lo[i] - a[i]) / d[i], tb = (hi[i] - a[i]) / d[i];
+    if (ta > tb) std::swap(ta, tb);
+    t0 = std::max(t0, ta);
+    t1 = std::min(t1, tb);
+    if (t0 > t1) return false;
+  }
+  // The segment's end (the protected point itself) touching the box does not count as hidden.
+  return t0 < 1.0 - 1e-9;
+}
+
+CameraIntrinsics loadCameraCalibration(const std::string& file, const std::string& name) {
+  if (!fs::exists(file)) throw SettingsError(file + ": camera calibration file not found");
+  vpXmlParserCamera parser;
+  vpCameraParameters cam;
+  std::ostringstream quiet;
+  std::streambuf* saved = std::cout.rdbuf(quiet.rdbuf());  // the parser prints its own diagnostics
+  const int rc = parser.parse(cam, file, name, vpCameraParameters::perspectiveProjWithoutDistortion);
+  std::cout.rdbuf(saved);
+  if (rc != vpXmlParserCamera::SEQUENCE_OK)
+    throw SettingsError(file + ": no camera '" + name + "' with a perspectiveProjWithoutDistortion model");
+  CameraIntrinsics c;
+  c.px = cam.get_px();
+  c.py = cam.get_py();
+  c.u0 = cam.get_u0();
+  c.v0 = cam.get_v0();
+  c.width = static_cast<int>(parser.getWidth());
+  c.height = static_cast<int>(parser.getHeight());
+  if (c.width <= 0 || c.height <= 0) throw SettingsError(file + ": camera '" + name + "' has no image size");
+  return c;
+}
+
+Scenario loadScenario(const std::string& file, const std::vector<std::string>& overrides) {
+  Settings s;
+  const std::string defaults = (fs::path(dataDirectory()) / "controller" / "default.ini").string();
+  s.loadFile(defaults);
+  s.loadFile(file);
+  for (const std::string& o : overrides)
+    s.set(o);
+  if (s.has("controller.defaults")) {  // a scenario may name another controller parameter file
+    Settings again;
+    again.loadFile(s.path("controller.defaults"));
+    again.loadFile(file);
+    for (const std::string& o : overrides)
+      again.set(o);
+    s = again;
+  }
+
+  std::set<std::string> known(std::begin(kScenarioKeys), std::end(kScenarioKeys));
+  const auto keys = controllerKeys();
+  for (const auto& [k, setter] : keys)
+    known.insert("controller." + k);
+  s.rejectUnknown(known);
+
+  Scenario sc;
+  sc.file = file;
+  sc.name = fs::path(file).stem().string();
+  sc.duration = s.number("duration", 0.01, 3600);
+  sc.seed = static_cast<unsigned>(s.integer("seed", 0, 4294967295L));
+  sc.controller.control_rate_hz = s.number("control.rate_hz", 10, 10000);
+  sc.vision_rate_hz = s.number("vision.rate_hz", 0.1, 1000);
+  sc.vision_noise_px = s.number("vision.noise_px", 0, 100);
+  sc.vision_latency_ms = s.number("vision.latency_ms", 0, 5000);
+
+  const std::string mode = s.choice("controller.mode", {"qp-fsm", "qp-no-occlusion", "ibvs"});
+  sc.controller.mode = mode == "qp-fsm" ? ControllerMode::qp_fsm
+                       : mode == "ibvs" ? ControllerMode::ibvs
+                                        : ControllerMode::qp_no_occlusion;
+  const std::string occlusion = s.choice("controller.occlusion", {"robust", "nominal", "off"});
+  sc.controller.occlusion = occlusion == "robust"    ? OcclusionMode::robust
+                            : occlusion == "nominal" ? OcclusionMode::nominal
+                                                     : OcclusionMode::off;
+  sc.controller.solver = s.choice("controller.solver", {"active-set", "ipopt", "vpquadprog"});
+  for (const auto& [k, setter] : keys) {
+    const std::string key = "controller." + k;
+    if (s.has(key)) setter(s, key, sc.controller);
+  }
+
+  readBox(s, "goal", sc.goal);
+  sc.goal_tolerance = s.number("goal.tolerance", 1e-4, 1);
+  readBox(s, "occluder", sc.occluder);
+
+  if (s.has("operator.replay") && !s.text("operator.replay").empty())
+    sc.operator_replay = s.path("operator.replay");
+  if (sc.operator_replay.empty()) sc.waypoints = s.points("operator.waypoints");
+  sc.operator_speed = s.number("operator.speed", 1e-4, 1.0);
+  if (s.has("operator.gain")) sc.mapping.gain = s.number("operator.gain", 1e-3, 1e3);
+  if (s.has("operator.deadband")) sc.mapping.deadband = s.number("operator.deadband", 0, 0.1);
+  if (s.has("operator.max_speed")) sc.mapping.max_speed = s.number("operator.max_speed", 1e-4, 2);
+  if (s.has("operator.max_acceleration"))
+    sc.mapping.max_acceleration = s.number("operator.max_acceleration", 1e-3, 100);
+
+  sc.robot_model = s.path("robot.model");
+  const auto qc = s.numbers("robot.q_camera", kArmDof), qt = s.numbers("robot.q_tool", kArmDof);
+  for (int i = 0; i < kArmDof; ++i) {
+    sc.q0[i] = qc[i];
+    sc.q0[kArmDof + i] = qt[i];
+  }
+  sc.robot_latency_ticks = static_cast<int>(s.integer("robot.latency_ticks", 0, 100));
+  // The controller compensates the latency it is told of (on hardware: the measured EGM latency).
+  sc.controller.command_latency_ticks = sc.robot_latency_ticks;
+  sc.camera_file = s.path("camera.calibration");
+  sc.camera_name = s.text("camera.name");
+  sc.camera = loadCameraCalibration(sc.camera_file, sc.camera_name);
+  return sc;
+}
+
+}  // namespace clearview::app

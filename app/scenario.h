@@ -1,0 +1,65 @@
+#pragma once
+/// \file scenario.h
+/// A simulation scenario (data/scenarios/*.ini, every key documented in docs/scenarios.md) and the
+/// controller parameters it carries (data/controller/default.ini, overridable from the scenario).
+
+#include "robots/joint_layout.h"
+#include "servo/camera_intrinsics.h"
+#include "servo/controller_config.h"
+#include "teleop/master_device.h"
+
+#include <Eigen/Geometry>
+
+#include <array>
+#include <string>
+#include <vector>
+
+namespace clearview::app {
+
+/// An axis-aligned box in the robot base frame, optionally moving at constant velocity over a time window.
+struct SimBox {
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();  ///< centre at t = 0, m
+  Eigen::Vector3d size = Eigen::Vector3d::Constant(0.05);
+  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  ///< m/s, between move_start and move_stop
+  double move_start = 0.0, move_stop = 0.0;            ///< s
+
+  Eigen::Vector3d centreAt(double t) const;
+  Eigen::Vector3d velocityAt(double t) const;
+  std::array<Eigen::Vector3d, 8> cornersAt(double t) const;
+  /// The top face's corners, in order around it.
+  std::array<Eigen::Vector3d, 4> topCornersAt(double t) const;
+  Eigen::Vector3d topCentreAt(double t) const { return centreAt(t) + Eigen::Vector3d(0, 0, 0.5 * size.z()); }
+  /// Does the segment a -> b pass through the box (slab test)?
+  bool blocks(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double t) const;
+};
+
+struct Scenario {
+  std::string name;  ///< file stem
+  std::string file;
+  double duration = 30.0;
+  unsigned seed = 1;
+  double vision_rate_hz = 20.0;
+  double vision_noise_px = 0.0;
+  double vision_latency_ms = 0.0;
+  ControllerConfig controller;
+  SimBox goal, occluder;
+  double goal_tolerance = 0.02;
+  std::vector<Eigen::Vector3d> waypoints;
+  double operator_speed = 0.04;
+  std::string operator_replay;  ///< CSV of master positions instead of waypoints, if set
+  MasterMapping::Config mapping;
+  std::string robot_model;
+  JointVector q0 = JointVector::Zero();  ///< camera arm, then tool arm
+  int robot_latency_ticks = 0;
+  std::string camera_file, camera_name;
+  CameraIntrinsics camera;
+};
+
+/// Reads data/controller/default.ini, then `file`, then the `--set` overrides (later ones win), and checks
+/// every value. Throws SettingsError naming the file, key and value at fault.
+Scenario loadScenario(const std::string& file, const std::vector<std::string>& overrides);
+
+/// Reads a ViSP XML camera calibration (vpXmlParserCamera), perspective model without distortion.
+CameraIntrinsics loadCameraCalibration(const std::string& file, const std::string& camera_name);
+
+}  // namespace clearview::app

@@ -1,0 +1,65 @@
+#pragma once
+/// \file settings.h
+/// Layered key = value settings from INI files (Boost.Program_options syntax, [section] prefixes keys) and
+/// command-line `--set key=value` overrides. Every error names the file (or "--set"), the key and the value.
+
+#include <Eigen/Core>
+
+#include <map>
+#include <set>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace clearview::app {
+
+/// A setting that cannot be used; what() names where it came from, the key and the value.
+class SettingsError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+class Settings {
+ public:
+  /// Reads an INI file; its keys override those already present. Throws SettingsError if it cannot be read.
+  void loadFile(const std::string& file);
+  /// Applies "key=value" (from --set); overrides everything loaded so far.
+  void set(const std::string& assignment);
+
+  bool has(const std::string& key) const { return entries_.count(key) != 0; }
+  /// Throws SettingsError for any key not in `known`, naming it and where it came from.
+  void rejectUnknown(const std::set<std::string>& known) const;
+
+  std::string text(const std::string& key) const;
+  double number(const std::string& key) const;
+  /// A number that must lie in [lo, hi].
+  double number(const std::string& key, double lo, double hi) const;
+  long integer(const std::string& key, long lo, long hi) const;
+  bool boolean(const std::string& key) const;
+  Eigen::Vector2d vector2(const std::string& key) const;
+  Eigen::Vector3d vector3(const std::string& key) const;
+  /// A fixed number of numbers separated by spaces.
+  std::vector<double> numbers(const std::string& key, size_t count) const;
+  /// "x y z; x y z; ..." (at least one point).
+  std::vector<Eigen::Vector3d> points(const std::string& key) const;
+  /// One of `choices`.
+  std::string choice(const std::string& key, const std::vector<std::string>& choices) const;
+  /// A path, resolved relative to the folder of the file that set it (as given when set by --set).
+  std::string path(const std::string& key) const;
+
+  /// "file: key = 'value'" for messages.
+  std::string where(const std::string& key) const;
+
+ private:
+  struct Entry {
+    std::string value;
+    std::string source;  ///< file path, or "--set"
+  };
+  const Entry& entry(const std::string& key) const;
+  [[noreturn]] void fail(const std::string& key, const std::string& why) const;
+  std::vector<double> parseNumbers(const std::string& key, const std::string& text) const;
+
+  std::map<std::string, Entry> entries_;
+};
+
+}  // namespace clearview::app

@@ -1,0 +1,315 @@
+#include "app/sim_runner.h"
+
+#include "app/run_plots.h"
+#include "robots/simulated_dual_arm.h"
+#include "servo/controller.h"
+#include "servo/ibvs_controller.h"
+#include "servo/image_point.h"
+#include "teleop/scripted_master.h"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <deque>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <random>
+
+namespace clearview::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+/// A camera frame's measurements, stamped with its capture time.
+struct Frame {
+  double time = 0;
+  Observation observation;
+};
+
+ObservedPoint project(const DualArmModel& model, const CameraIntrinsics& cam, const Eigen::Vector3d& bP,
+                      double noise_px, std::mt19937& rng) {
+  const Eigen::Vector3d c = model.bMc().inverse() * bP;
+  ObservedPoint p;
+  if (c.z() <= 0.02) return p;  // behind the camera: not seen
+  std::normal_distribution<double> n(0.0, 1.0);
+  p.uv = cam.toPixel({c.x() / c.z(), c.y() / c.z()});
+  if (noise_px > 0) p.uv += noise_px * Eigen::Vector2d(n(rng), n(rng));
+  p.depth = c.z();
+  p.valid = true;
+  return p;
+}
+
+/// Moves the measured points by their image motion over dt (the camera's known motion through the
+/// interaction matrix, and the occluder's known velocity): how the 250 Hz loop uses 20 Hz measurements.
+void propagate(const DualArmModel& model, const CameraIntrinsics& cam, Observation& obs, double dt) {
+  auto advance = [&](ObservedPoint& p, const Eigen::Vector3d& b_velocity) {
+    if (!p.valid) return;
+    const Eigen::Vector2d xy = cam.toNormalized(p.uv);
+    const Eigen::Vector3d cP(xy.x() * p.depth, xy.y() * p.depth, p.depth);
+    const PointMotion m = imagePointMotion(model, cam, cP, PointCarrier::world, b_velocity);
+    const Vector6d& v = model.cameraVelocity();
+    const Eigen::Vector3d Pdot =
+        -v.head<3>() - v.tail<3>().cross(cP) + model.bMc().linear().transpose() * b_velocity;
+    p.uv += m.rate * dt;
+    p.depth += Pdot.z() * dt;
+  };
+  for (int i = 0; i < obs.goal_count; ++i)
+    advance(obs.goal[i], Eigen::Vector3d::Zero());
+  for (int i = 0; i < obs.occluder_count; ++i)
+    advance(obs.occluder[i], obs.occluder_velocity);
+}
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  const size_t k = std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5));
+  std::nth_element(v.begin(), v.begin() + k, v.end());
+  return v[k];
+}
+
+}  // namespace
+
+void writeSummary(const SimSummary& s, const std::string& file) {
+  nlohmann::json j;
+  j["scenario"] = s.scenario;
+  j["ticks"] = s.ticks;
+  j["sim_time_s"] = s.sim_time_s;
+  j["wall_time_s"] = s.wall_time_s;
+  j["occluded_ticks"] = s.occluded_ticks;
+  j["fov_exit_ticks"] = s.fov_exit_ticks;
+  j["min_occlusion_margin_px"] = std::isfinite(s.min_occlusion_margin_px)
+                                     ? nlohmann::json(s.min_occlusion_margin_px)
+                                     : nlohmann::json(nullptr);
+  j["goal_reached"] = s.goal_reached;
+  j["time_to_goal_s"] = s.goal_reached ? nlohmann::json(s.time_to_goal_s) : nlohmann::json(nullptr);
+  j["states"] = s.states;
+  j["master_tracking_rms"] = s.master_tracking_rms;
+  j["joint_limit_violations"] = s.joint_limit_violations;
+  j["qp_failures"] = s.qp_failures;
+  j["inside_events"] = s.inside_events;
+  j["solve_us"] = {{"p50", s.solve_p50_us}, {"p99", s.solve_p99_us}, {"max", s.solve_max_us}};
+  j["real_time_factor"] = s.wall_time_s > 0 ? s.sim_time_s / s.wall_time_s : 0.0;
+  j["interrupted"] = s.interrupted;
+  j["controller"] = {{"mode", s.controller_mode}, {"occlusion", s.occlusion_mode}, {"solver", s.solver}};
+  std::ofstream out(file);
+  out << j.dump(2) << "\n";
+}
+
+SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
+  fs::create_directories(opt.out_dir);
+  const auto wall0 = std::chrono::steady_clock::now();
+  const double dt = 1.0 / sc.controller.control_rate_hz;
+  const long ticks = static_cast<long>(std::llround(sc.duration / dt));
+
+  DualArmModel model = DualArmModel::load(sc.robot_model);
+  SimulatedDualArmConfig robot_config;
+  robot_config.latency_ticks = sc.robot_latency_ticks;
+  SimulatedDualArm robot(model, sc.q0, robot_config);
+
+  std::unique_ptr<Controller> qp;
+  std::unique_ptr<IbvsController> ibvs;
+  if (sc.controller.mode == ControllerMode::ibvs)
+    ibvs = std::make_unique<IbvsController>(model, sc.camera, sc.controller);
+  else
+    qp = std::make_unique<Controller>(model, sc.camera, sc.controller);
+
+  std::unique_ptr<MasterDevice> master;
+  if (!sc.operator_replay.empty()) {
+    master = std::make_unique<CsvReplayMaster>(sc.operator_replay);
+  } else {
+    ScriptedMaster::Config mc;
+    mc.waypoints = sc.waypoints;
+    mc.speed = sc.operator_speed;
+    master = std::make_unique<ScriptedMaster>(mc, sc.mapping);
+  }
+  MasterMapping mapping(sc.mapping);
+
+  std::mt19937 rng(sc.seed);
+  std::deque<Frame> in_flight;  // captured, not yet delivered (latency)
+  Observation current;          // the latest delivered frame, propagated to now
+  bool have_observation = false;
+  double next_frame = 0.0;
+  const double latency = sc.vision_latency_ms * 1e-3;
+
+  std::ofstream log(fs::path(opt.out_dir) / "log.csv");
+  log << "t,state";
+  for (const char* arm : {"cam", "tool"})
+    for (int i = 1; i <= kArmDof; ++i)
+      log << ",q_" << arm << i;
+  for (const char* arm : {"cam", "tool"})
+    for (int i = 1; i <= kArmDof; ++i)
+      log << ",qd_" << arm << i;
+  log << ",tool_u,tool_v,goal_u,goal_v,goal_area,occluder_u,occluder_v,occluder_area,master_vx,master_vy,"
+         "master_vz,"
+         "tcp_vx,tcp_vy,tcp_vz,fov_margin,occlusion_margin,true_occlusion_margin,occluded,solve_us,build_us,"
+         "qp_rows,"
+         "solver_status,fallback\n";
+  char line[512];
+
+  SimSummary sum;
+  sum.scenario = sc.name;
+  sum.controller_mode = toString(sc.controller.mode);
+  sum.occlusion_mode = toString(sc.controller.occlusion);
+  sum.solver = sc.controller.solver;
+  std::vector<double> solve_times;
+  solve_times.reserve(ticks);
+  double tracking_sq = 0;
+  long tracking_n = 0;
+  OccluderProjection truth;
+  FsmStateId state = FsmStateId::setup;
+  int last_percent = -1;
+
+  long k = 0;
+  for (; k < ticks; ++k) {
+    if (opt.stop && opt.stop->load()) {
+      sum.interrupted = true;
+      break;
+    }
+    const double t = k * dt;
+    const RobotState rs = robot.state();
+    model.update(rs.q, rs.qd);
+
+    // Vision: capture at the vision rate, deliver after the latency, propagate in between.
+    if (t + 1e-12 >= next_frame) {
+      Frame f;
+      f.time = t;
+      const auto goal = sc.goal.topCornersAt(t);
+      f.observation.goal_count = 4;
+      for (int i = 0; i < 4; ++i)
+        f.observation.goal[i] = project(model, sc.camera, goal[i], sc.vision_noise_px, rng);
+      const auto occ = sc.occluder.cornersAt(t);
+      f.observation.occluder_count = 8;
+      for (int i = 0; i < 8; ++i)
+        f.observation.occluder[i] = project(model, sc.camera, occ[i], sc.vision_noise_px, rng);
+      f.observation.time = t;
+      in_flight.push_back(f);
+      next_frame += 1.0 / sc.vision_rate_hz;
+    }
+    if (have_observation) propagate(model, sc.camera, current, dt);
+    while (!in_flight.empty() && in_flight.front().time + latency <= t + 1e-12) {
+      current = in_flight.front().observation;
+      propagate(model, sc.camera, current, t - in_flight.front().time);
+      in_flight.pop_front();
+      have_observation = true;
+    }
+
+    // The operator: teleoperation is enabled once the setup phase is over.
+    SlaveView view;
+    view.b_tcp = model.bMtcp(ArmRole::tool).translation();
+    view.bRc = model.bMc().linear();
+    MasterCommand command;
+    const bool teleop = state != FsmStateId::setup;
+    MasterReading reading = teleop ? master->read(t, view) : MasterReading();
+    command.velocity_c = mapping.map(reading, dt);
+    command.enabled = teleop && reading.enabled;
+
+    const ControlOutput out = qp ? qp->tick(t, rs, current, command) : ibvs->tick(t, rs, current, command);
+    robot.send(out.command);
+    if (sum.states.empty() || sum.states.back() != letter(out.state)) sum.states.push_back(letter(out.state));
+    state = out.state;
+
+    // Ground truth.
+    const Eigen::Vector3d cam = model.bMc().translation(), tcp = view.b_tcp,
+                          goal_top = sc.goal.topCentreAt(t);
+    const bool occluded = sc.occluder.blocks(cam, tcp, t) || sc.occluder.blocks(cam, goal_top, t);
+    if (occluded) ++sum.occluded_ticks;
+    bool out_of_view = false;
+    auto inView = [&](const Eigen::Vector3d& bP) {
+      const Eigen::Vector3d c = model.bMc().inverse() * bP;
+      if (c.z() <= 0) return false;
+      const Eigen::Vector2d uv = sc.camera.toPixel({c.x() / c.z(), c.y() / c.z()});
+      return uv.x() >= 0 && uv.y() >= 0 && uv.x() < sc.camera.width && uv.y() < sc.camera.height;
+    };
+    out_of_view = !inView(tcp);
+    for (const auto& g : sc.goal.topCornersAt(t))
+      out_of_view = out_of_view || !inView(g);
+    if (out_of_view) ++sum.fov_exit_ticks;
+    const auto corners = sc.occluder.cornersAt(t);
+    truth.update(model, sc.camera, corners.data(), 8);
+    double true_margin = INFINITY;
+    for (const Eigen::Vector3d& p : {tcp, goal_top}) {
+      const Eigen::Vector3d c = model.bMc().inverse() * p;
+      if (c.z() <= truth.minDepth() || truth.hullSize() < 3) continue;
+      double sd;
+      truth.contains(sc.camera.toPixel({c.x() / c.z(), c.y() / c.z()}), &sd);
+      true_margin = std::min(true_margin, sd);
+    }
+    sum.min_occlusion_margin_px = std::min(sum.min_occlusion_margin_px, true_margin);
+    if (!sum.goal_reached && (tcp - goal_top).norm() <= sc.goal_tolerance) {
+      sum.goal_reached = true;
+      sum.time_to_goal_s = t;
+    }
+    const Eigen::Vector3d tcp_c =
+        model.bMc().linear().transpose() * model.tcpVelocity(ArmRole::tool).head<3>();
+    if (command.enabled) {
+      tracking_sq += (tcp_c - command.velocity_c).squaredNorm();
+      ++tracking_n;
+    }
+    if (out.qp.fallback != QpFallback::none) ++sum.qp_failures;
+    solve_times.push_back(out.qp.solve_us);
+
+    std::snprintf(line, sizeof line, "%.4f,%s", t, letter(out.state));
+    log << line;
+    for (int i = 0; i < kDof; ++i)
+      log << ',' << rs.q[i];
+    for (int i = 0; i < kDof; ++i)
+      log << ',' << rs.qd[i];
+    const Eigen::Vector3d ct = model.bMc().inverse() * tcp;
+    const Eigen::Vector2d tool_uv = sc.camera.toPixel({ct.x() / ct.z(), ct.y() / ct.z()});
+    Eigen::Vector2d goal_uv(NAN, NAN), occ_uv(NAN, NAN);
+    double goal_area = NAN, occ_area = NAN;
+    if (qp) {
+      const ServoContext& c = qp->context();
+      if (c.goal_seen) {
+        goal_uv = c.goal_centroid.value;
+        goal_area = c.goal_area.value[0];
+      }
+      if (c.occluder_seen) {
+        occ_uv = c.occluder.centroid().value;
+        occ_area = c.occluder.area().value[0];
+      }
+    }
+    std::snprintf(line, sizeof line,
+                  ",%.3f,%.3f,%.3f,%.3f,%.1f,%.3f,%.3f,%.1f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.3f,%.3f,%.3f,%d,%"
+                  ".2f,%.2f,%d,%s,%s\n",
+                  tool_uv.x(), tool_uv.y(), goal_uv.x(), goal_uv.y(), goal_area, occ_uv.x(), occ_uv.y(),
+                  occ_area, command.velocity_c.x(), command.velocity_c.y(), command.velocity_c.z(), tcp_c.x(),
+                  tcp_c.y(), tcp_c.z(), std::isfinite(out.fov_margin) ? out.fov_margin : -1.0,
+                  std::isfinite(out.occlusion_margin) ? out.occlusion_margin : -1.0,
+                  std::isfinite(true_margin) ? true_margin : -1.0, occluded ? 1 : 0, out.qp.solve_us,
+                  out.build_us, out.qp_rows, toString(out.qp.status), toString(out.qp.fallback));
+    log << line;
+    sum.inside_events = out.inside_events;
+
+    robot.step(dt);
+    if (opt.progress) {
+      const int percent = static_cast<int>(100 * (k + 1) / ticks);
+      if (percent / 10 != last_percent / 10) {
+        std::fprintf(stderr, "\rsim %s: %3d%%  t = %5.1f s  state %s", sc.name.c_str(), percent, t,
+                     letter(out.state));
+        std::fflush(stderr);
+      }
+      last_percent = percent;
+    }
+  }
+  if (opt.progress) std::fprintf(stderr, "\n");
+  log.close();
+
+  sum.ticks = k;
+  sum.sim_time_s = k * dt;
+  sum.joint_limit_violations = static_cast<long>(robot.faultCount(FaultKind::position_limit) +
+                                                 robot.faultCount(FaultKind::velocity_limit) +
+                                                 robot.faultCount(FaultKind::acceleration_limit));
+  sum.master_tracking_rms = tracking_n ? std::sqrt(tracking_sq / tracking_n) : 0.0;
+  sum.solve_p50_us = percentile(solve_times, 0.5);
+  sum.solve_p99_us = percentile(solve_times, 0.99);
+  sum.solve_max_us = solve_times.empty() ? 0 : *std::max_element(solve_times.begin(), solve_times.end());
+  sum.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  writeSummary(sum, (fs::path(opt.out_dir) / "summary.json").string());
+  if (opt.plots) renderPlots(opt.out_dir, sc);
+  return sum;
+}
+
+}  // namespace clearview::app

@@ -1,0 +1,46 @@
+#pragma once
+/// \file sim_runner.h
+/// Runs a scenario: the simulated YuMi, the world's objects, the vision measurements and the operator in a
+/// loop with the controller, and writes the run directory (log.csv, summary.json, plots).
+
+#include "app/scenario.h"
+
+#include <atomic>
+#include <string>
+#include <vector>
+
+namespace clearview::app {
+
+struct SimOptions {
+  std::string out_dir;                      ///< created if missing
+  bool progress = true;                     ///< print progress to stderr
+  bool plots = true;                        ///< render the PNG plots (gnuplot)
+  const std::atomic<bool>* stop = nullptr;  ///< set (e.g. by Ctrl-C) to end the run early, outputs kept
+};
+
+/// The figures of summary.json.
+struct SimSummary {
+  std::string scenario;
+  long ticks = 0;
+  double sim_time_s = 0, wall_time_s = 0;
+  long occluded_ticks = 0;  ///< the tool point or the goal's top centre hidden by the occluder (ground truth)
+  long fov_exit_ticks = 0;  ///< the tool point or a goal vertex outside the image (or behind the camera)
+  double min_occlusion_margin_px = INFINITY;
+  bool goal_reached = false;
+  double time_to_goal_s = -1;
+  std::vector<std::string> states;  ///< visited states in order ("S", "A", "O", ...)
+  double master_tracking_rms = 0;   ///< m/s
+  long joint_limit_violations = 0;
+  long qp_failures = 0;    ///< ticks on which the QP's own answer could not be used
+  long inside_events = 0;  ///< entries of a protected point into the measured occluder polygon
+  double solve_p50_us = 0, solve_p99_us = 0, solve_max_us = 0;
+  bool interrupted = false;
+  std::string controller_mode, occlusion_mode, solver;
+};
+
+SimSummary runSimulation(const Scenario& scenario, const SimOptions& options);
+
+/// Writes summary.json.
+void writeSummary(const SimSummary& summary, const std::string& file);
+
+}  // namespace clearview::app

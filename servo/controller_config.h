@@ -1,0 +1,74 @@
+#pragma once
+/// \file controller_config.h
+/// Every parameter of the shared-autonomy controller, with the paper's Section V values where it gives them.
+/// data/controller/default.ini documents the same keys; loadControllerConfig() (app/) reads it.
+
+#include "servo/occlusion_constraint.h"
+#include "servo/task.h"
+
+#include <string>
+
+namespace clearview {
+
+enum class ControllerMode { qp_fsm, qp_no_occlusion, ibvs };
+enum class OcclusionMode { robust, nominal, off };
+
+const char* toString(ControllerMode mode);
+const char* toString(OcclusionMode mode);
+
+struct ControllerConfig {
+  ControllerMode mode = ControllerMode::qp_fsm;
+  OcclusionMode occlusion = OcclusionMode::robust;
+  std::string solver = "active-set";
+  double control_rate_hz = 250.0;
+  /// Ticks between sending a command and its execution by the robot; the controller solves for the state
+  /// predicted at execution time (LatencyPredictor). 0: none.
+  int command_latency_ticks = 0;
+
+  // Section V.
+  Eigen::Vector2d tool_reference_offset{80.0, 60.0};    ///< px from the FoV limits of the tool's quadrant
+  Eigen::Vector2d goal_reference_offset{400.0, 300.0};  ///< px from the same limits (the opposite quadrant)
+  double goal_area_reference = 16500.0;                 ///< a_g*, px^2
+  double goal_area_threshold = 14025.0;                 ///< a_g,thr, px^2
+  double occluder_area_threshold = 62500.0;             ///< a_o,thr, px^2
+  double error_threshold = 5.0;                         ///< e_thr, px
+
+  // Gains of the second-order tasks (kp = w^2, kd = 2w).
+  TaskGains point_gains = TaskGains::critical(3.0);  ///< tool point and goal centroid
+  TaskGains area_gains = TaskGains::critical(2.0);   ///< goal area (S_C), occluder area (S_O)
+  TaskGains roll_gains = TaskGains::critical(3.0);
+  TaskGains occluder_centroid_gains = TaskGains::critical(1.5);
+  double damping_gain = 5.0;        ///< S_O's velocity minimisation, 1/s
+  double joint_damping_gain = 2.0;  ///< redundancy resolution, 1/s
+  double tracking_gain = 15.0;      ///< master tracking kv, 1/s
+  TaskGains orientation_gains = TaskGains::critical(8.0);
+
+  // Task weights at the acceleration level: each residual is normalised by a characteristic acceleration
+  // (weight = relative / scale^2) so that the paper's relative weights keep their meaning.
+  double point_acceleration_scale = 200.0;   ///< px/s^2
+  double tcp_acceleration_scale = 0.2;       ///< m/s^2 (and rad/s^2 for the orientation rows)
+  double area_acceleration_scale = 20000.0;  ///< px^2/s^2
+  double roll_acceleration_scale = 2.0;      ///< rad/s^2
+  double axial_acceleration_scale = 0.05;    ///< m/s^2
+  /// S_S, S_A, S_C: the image regulation dominates master tracking, so that in S_A "the TCP projection never
+  /// moves" (paper IV-B) and its error can reach e_thr.
+  double weight_tool = 20.0, weight_goal = 20.0, weight_tracking = 1.0, weight_roll = 0.5, weight_area = 1.0;
+  /// S_O: the paper's ratios W_t : W_g,com : W_t,tele = 1 : 1 : 1 for the minimised image rates.
+  double weight_tool_rate = 1.0, weight_goal_rate = 1.0;
+  double weight_occluder_centroid = 0.8, weight_occluder_area = 1.0, weight_axial = 0.1;  ///< S_O
+  double weight_joint_damping = 1e-3;
+  double regularisation = 1e-6;
+
+  // Constraints.
+  double fov_margin = 20.0;    ///< px
+  double fov_lambda = 6.0;     ///< 1/s
+  double min_depth = 0.15;     ///< m: protected points stay at least this far in front of the camera
+  double joint_margin = 0.02;  ///< rad
+  OcclusionConfig occlusion_config;
+  /// Least time in S_O before leaving it (avoids S_A <-> S_O chattering; not in the paper), s.
+  double occlusion_min_dwell = 0.5;
+  /// A row counts as active (holds with equality) when its slack is below this (relative), for the FSM.
+  double active_tolerance = 1e-6;
+};
+
+}  // namespace clearview

@@ -1,0 +1,177 @@
+#include "servo/fsm.h"
+
+#include <cmath>
+
+namespace clearview {
+namespace {
+
+/// Does the image segment p -> q cross the occluder's polygon?
+bool crossesOccluder(const OccluderProjection& occ, const Eigen::Vector2d& p, const Eigen::Vector2d& q) {
+  if (occ.hullSize() < 3) return false;
+  if (occ.contains(p) || occ.contains(q)) return true;
+  auto side = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c) {
+    return (b.x() - a.x()) * (c.y() - a.y()) - (b.y() - a.y()) * (c.x() - a.x());
+  };
+  const int n = occ.hullSize();
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector2d a = occ.hullPoint(i).motion.value, b = occ.hullPoint((i + 1) % n).motion.value;
+    if (side(p, q, a) * side(p, q, b) < 0 && side(a, b, p) * side(a, b, q) < 0) return true;
+  }
+  return false;
+}
+
+void addCommonConstraints(ServoContext& c, bool with_tool_fov) {
+  c.assembly.addConstraint(c.limits);
+  c.assembly.addConstraint(with_tool_fov ? c.fov_all : c.fov_goal);
+  if (c.occlusion_enabled && with_tool_fov) c.assembly.addConstraint(c.occlusion);
+}
+
+}  // namespace
+
+const char* letter(FsmStateId id) {
+  switch (id) {
+    case FsmStateId::setup:
+      return "S";
+    case FsmStateId::approach:
+      return "A";
+    case FsmStateId::conclusion:
+      return "C";
+    case FsmStateId::occlusion:
+      return "O";
+  }
+  return "?";
+}
+
+const char* toString(FsmStateId id) {
+  switch (id) {
+    case FsmStateId::setup:
+      return "setup";
+    case FsmStateId::approach:
+      return "approach";
+    case FsmStateId::conclusion:
+      return "conclusion";
+    case FsmStateId::occlusion:
+      return "occlusion";
+  }
+  return "unknown";
+}
+
+// --- S_S -------------------------------------------------------------------------------------------------
+
+void SetupState::start(ServoContext& c) const {
+  // The tool takes the quadrant nearest to where it is seen, the goal the opposite one.
+  c.tool_quadrant = c.tool_projectable ? c.quadrantOf(c.tool.value) : 2;
+  c.tool_task.setReference(c.quadrantReference(c.tool_quadrant, c.config.tool_reference_offset));
+  c.goal_task.setReference(c.quadrantReference(c.tool_quadrant, c.config.goal_reference_offset));
+  c.tracking.holdOrientation();
+}
+
+void SetupState::assemble(ServoContext& c) const {
+  if (c.tool_projectable) c.assembly.addTask(c.tool_task, c.w_tool);
+  if (c.goal_seen) c.assembly.addTask(c.goal_task, c.w_goal);
+  c.tracking.setReference(Eigen::Vector3d::Zero());  // no operator input in S_S: the tool arm holds
+  c.assembly.addTask(c.tracking, c.w_tracking);
+  c.assembly.addTask(c.joint_damping, c.w_joint);
+  addCommonConstraints(c, false);
+}
+
+std::optional<FsmStateId> SetupState::transition(const ServoContext& c, const TickFacts&) const {
+  const double thr = c.config.error_threshold;
+  if (c.tool_projectable && c.goal_seen && c.tool_task.error().norm() <= thr &&
+      c.goal_task.error().norm() <= thr)
+    return FsmStateId::approach;
+  return std::nullopt;
+}
+
+// --- S_A -------------------------------------------------------------------------------------------------
+
+void ApproachState::start(ServoContext& c) const {
+  c.roll_task.setReference(c.roll.value);  // hold the roll the camera has now
+  c.tracking.holdOrientation();
+}
+
+void ApproachState::assemble(ServoContext& c) const {
+  if (c.tool_projectable) c.assembly.addTask(c.tool_task, c.w_tool);
+  if (c.goal_seen) c.assembly.addTask(c.goal_task, c.w_goal);
+  c.assembly.addTask(c.tracking, c.w_tracking);
+  c.assembly.addTask(c.roll_task, c.w_roll);
+  c.assembly.addTask(c.joint_damping, c.w_joint);
+  addCommonConstraints(c, true);
+}
+
+std::optional<FsmStateId> ApproachState::transition(const ServoContext& c, const TickFacts& f) const {
+  if (f.occlusion_active) return FsmStateId::occlusion;
+  if (c.goal_seen && c.tool_task.error().norm() <= c.config.error_threshold &&
+      c.goal_area.value[0] >= c.config.goal_area_threshold)
+    return FsmStateId::conclusion;
+  return std::nullopt;
+}
+
+// --- S_C -------------------------------------------------------------------------------------------------
+
+void ConclusionState::start(ServoContext& c) const {
+  if (!std::isfinite(c.roll_task.reference()[0])) c.roll_task.setReference(c.roll.value);
+}
+
+void ConclusionState::assemble(ServoContext& c) const {
+  if (c.goal_seen) {
+    c.assembly.addTask(c.goal_task, c.w_goal);
+    c.assembly.addTask(c.goal_area_task, c.w_area);
+  }
+  c.assembly.addTask(c.tracking, c.w_tracking);
+  c.assembly.addTask(c.roll_task, c.w_roll);
+  c.assembly.addTask(c.joint_damping, c.w_joint);
+  addCommonConstraints(c, true);
+}
+
+std::optional<FsmStateId> ConclusionState::transition(const ServoContext&, const TickFacts& f) const {
+  if (f.occlusion_active) return FsmStateId::occlusion;
+  if (f.tool_fov_active) return FsmStateId::setup;
+  return std::nullopt;
+}
+
+// --- S_O -------------------------------------------------------------------------------------------------
+
+void OcclusionAvoidanceState::start(ServoContext& c) const {
+  // The occluder's centroid goes to the free quadrant (neither the tool's nor the goal's) nearest to it,
+  // towards that quadrant's image corner: out of the way, and out of the FoV if the camera can.
+  const int tool_q = c.tool_quadrant, goal_q = 3 - c.tool_quadrant;
+  int best = -1;
+  double best_distance = INFINITY;
+  for (int q = 0; q < 4; ++q) {
+    if (q == tool_q || q == goal_q) continue;
+    const Eigen::Vector2d corner = c.quadrantReference(q, Eigen::Vector2d::Zero());
+    const double d = (c.occluder.centroid().value - corner).norm();
+    if (d < best_distance) {
+      best_distance = d;
+      best = q;
+    }
+  }
+  c.occluder_quadrant = best;
+  c.occluder_task.setReference(c.quadrantReference(best, Eigen::Vector2d::Zero()));
+}
+
+void OcclusionAvoidanceState::assemble(ServoContext& c) const {
+  if (c.tool_projectable) c.assembly.addTask(c.tool_damping, c.w_tool_rate);
+  if (c.goal_seen) c.assembly.addTask(c.goal_damping, c.w_goal_rate);
+  c.assembly.addTask(c.tracking, c.w_tracking);
+  if (c.occluder_seen) {
+    c.assembly.addTask(c.occluder_task, c.w_occluder_centroid);
+    c.assembly.addTask(c.occluder_area_task, c.w_occluder_area);
+  }
+  c.assembly.addTask(c.axial_damping, c.w_axial);
+  c.assembly.addTask(c.joint_damping, c.w_joint);
+  addCommonConstraints(c, true);
+}
+
+std::optional<FsmStateId> OcclusionAvoidanceState::transition(const ServoContext& c,
+                                                              const TickFacts& f) const {
+  if (f.time_in_state < c.config.occlusion_min_dwell || f.occlusion_active) return std::nullopt;
+  if (c.occluder_seen && c.occluder.area().value[0] >= c.config.occluder_area_threshold) return std::nullopt;
+  if (c.tool_projectable && c.goal_seen && crossesOccluder(c.occluder, c.tool.value, c.goal_centroid.value))
+    return std::nullopt;
+  return c.goal_seen && c.goal_area.value[0] >= c.config.goal_area_threshold ? FsmStateId::conclusion
+                                                                             : FsmStateId::approach;
+}
+
+}  // namespace clearview

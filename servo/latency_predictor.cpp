@@ -1,0 +1,50 @@
+#include "servo/latency_predictor.h"
+
+namespace clearview {
+
+RobotState LatencyPredictor::predict(const RobotState& measured, double dt) const {
+  RobotState s = measured;
+  const size_t n = pending_.size();
+  for (size_t i = 0; i < n; ++i) {
+    const JointVector& a = pending_[(head_ + i) % n];
+    s.q += s.qd * dt + 0.5 * a * dt * dt;
+    s.qd += a * dt;
+    s.time += dt;
+  }
+  return s;
+}
+
+void LatencyPredictor::sent(const JointVector& qdd) {
+  if (pending_.empty()) return;
+  pending_[head_] = qdd;
+  head_ = (head_ + 1) % pending_.size();
+}
+
+Observation LatencyPredictor::moveObservation(const Observation& obs, const CameraIntrinsics& camera,
+                                              const Eigen::Isometry3d& bMc_now,
+                                              const Eigen::Isometry3d& bMc_then, double horizon) {
+  Observation out = obs;
+  const Eigen::Isometry3d thenMnow = bMc_then.inverse() * bMc_now;
+  auto move = [&](ObservedPoint& p, const Eigen::Vector3d& c_shift) {
+    if (!p.valid) return;
+    const Eigen::Vector2d xy = camera.toNormalized(p.uv);
+    const Eigen::Vector3d c =
+        thenMnow * Eigen::Vector3d(xy.x() * p.depth, xy.y() * p.depth, p.depth) + c_shift;
+    if (c.z() <= 1e-3) {
+      p.valid = false;
+      return;
+    }
+    p.uv = camera.toPixel({c.x() / c.z(), c.y() / c.z()});
+    p.depth = c.z();
+  };
+  const Eigen::Vector3d no_shift = Eigen::Vector3d::Zero();
+  // A known occluder velocity moves its vertices over the horizon too.
+  const Eigen::Vector3d occ_shift = bMc_then.linear().transpose() * (obs.occluder_velocity * horizon);
+  for (int i = 0; i < out.goal_count; ++i)
+    move(out.goal[i], no_shift);
+  for (int i = 0; i < out.occluder_count; ++i)
+    move(out.occluder[i], occ_shift);
+  return out;
+}
+
+}  // namespace clearview

@@ -1,0 +1,44 @@
+#pragma once
+/// \file observation.h
+/// What the controller consumes each tick besides the robot state: image measurements (from tracking or the
+/// simulator) and the master's command. Plain data: servo/ never sees images, trackers or devices.
+
+#include "servo/occlusion_geometry.h"
+
+#include <Eigen/Core>
+
+#include <array>
+
+namespace clearview {
+
+inline constexpr int kMaxGoalVertices = 8;
+
+/// One measured image point: pixel position and depth in the camera frame. `valid` false means "not seen":
+/// the rest is then meaningless and never used.
+struct ObservedPoint {
+  Eigen::Vector2d uv = Eigen::Vector2d::Zero();
+  double depth = 0.0;
+  bool valid = false;
+};
+
+/// The latest measurements, stamped with the time of the image they come from.
+struct Observation {
+  double time = 0.0;
+  /// Goal polygon (e.g. the top face of the goal object), in order around it.
+  std::array<ObservedPoint, kMaxGoalVertices> goal{};
+  int goal_count = 0;
+  /// Vertices of the convex occluder (any order).
+  std::array<ObservedPoint, kMaxOccluderVertices> occluder{};
+  int occluder_count = 0;
+  /// The occluder's linear velocity in the base frame when known (eq. 11's object terms), else zero.
+  Eigen::Vector3d occluder_velocity = Eigen::Vector3d::Zero();
+};
+
+/// The operator's command: the TCP velocity reference in the camera frame (paper Section V: the master's
+/// position mapped to a TCP velocity expressed in F_c).
+struct MasterCommand {
+  Eigen::Vector3d velocity_c = Eigen::Vector3d::Zero();  ///< m/s
+  bool enabled = false;  ///< dead-man switch: when false the reference is zero
+};
+
+}  // namespace clearview

@@ -1,0 +1,55 @@
+#pragma once
+/// \file scripted_master.h
+/// Simulated operators: one that steers the TCP through waypoints as a person watching the camera image
+/// would, and one that replays recorded master positions.
+
+#include "teleop/master_device.h"
+
+#include <vector>
+
+namespace clearview {
+
+/// Steers the TCP towards the next waypoint (base frame) at `speed`, slowing down within `slow_radius`, and
+/// moves on when within `reach_tolerance`. It acts through the device: the handle position it reports is the
+/// one that, through `mapping`'s gain, asks for that velocity in the camera frame (so the camera's motion is
+/// felt as by a real operator who steers by the image). After the last waypoint it lets go (handle centred).
+class ScriptedMaster final : public MasterDevice {
+ public:
+  struct Config {
+    std::vector<Eigen::Vector3d> waypoints;
+    double speed = 0.04;  ///< m/s
+    double slow_radius = 0.02;
+    double reach_tolerance = 0.004;
+    double start_time = 0.0;  ///< s: the operator starts when teleoperation is enabled and this has passed
+  };
+  ScriptedMaster(const Config& config, const MasterMapping::Config& mapping);
+
+  std::string name() const override { return "scripted"; }
+  MasterReading read(double t, const SlaveView& slave) override;
+  /// Index of the waypoint being approached (== waypoint count when done).
+  size_t currentWaypoint() const { return next_; }
+
+ private:
+  Config config_;
+  MasterMapping::Config mapping_;
+  size_t next_ = 0;
+};
+
+/// Replays master handle positions from a CSV file with a header line and rows "t,x,y,z[,enabled]" (s, m),
+/// linearly interpolated; throws std::runtime_error naming the file and line for malformed input.
+class CsvReplayMaster final : public MasterDevice {
+ public:
+  explicit CsvReplayMaster(const std::string& file);
+  std::string name() const override { return "replay"; }
+  MasterReading read(double t, const SlaveView& slave) override;
+
+ private:
+  struct Sample {
+    double t;
+    Eigen::Vector3d x;
+    bool enabled;
+  };
+  std::vector<Sample> samples_;
+};
+
+}  // namespace clearview
