@@ -1,6 +1,6 @@
-# The `clearview` executable: subcommands wiring the modules together.
-add_executable(clearview
-  main.cpp
+# The `clearview` executable: subcommands wiring the modules together. The commands live in a library so
+# that the end-to-end tests can run scenarios in-process.
+add_library(clearview_app STATIC
   model_command.cpp
   run_plots.cpp
   scenario.cpp
@@ -8,8 +8,12 @@ add_executable(clearview
   sim_command.cpp
   sim_runner.cpp
 )
-target_include_directories(clearview PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(clearview PRIVATE clearview_robots clearview_servo clearview_teleop visp_core
-                      nlohmann_json::nlohmann_json Boost::program_options)
+target_include_directories(clearview_app PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(clearview_app
+  PUBLIC clearview_robots clearview_servo clearview_teleop
+  PRIVATE visp_core nlohmann_json::nlohmann_json Boost::program_options)
+
+add_executable(clearview main.cpp)
+target_link_libraries(clearview PRIVATE clearview_app)
 # build/clearview, as README's commands expect.
 set_target_properties(clearview PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

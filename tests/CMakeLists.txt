@@ -24,3 +24,14 @@ add_executable(servo_tests
 target_link_libraries(servo_tests PRIVATE clearview_servo clearview_robots visp_core visp_visual_features GTest::gtest_main)
 target_compile_definitions(servo_tests PRIVATE CLEARVIEW_TEST_DATA_DIR="${CLEARVIEW_DATA_DIR}")
 gtest_discover_tests(servo_tests DISCOVERY_TIMEOUT 60)
+
+# End-to-end scenario runs (the paper's experiments and robustness variants).
+add_executable(scenario_tests scenarios/test_scenarios.cpp)
+target_link_libraries(scenario_tests PRIVATE clearview_app GTest::gtest_main)
+target_compile_definitions(scenario_tests PRIVATE CLEARVIEW_TEST_DATA_DIR="${CLEARVIEW_DATA_DIR}")
+gtest_discover_tests(scenario_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+# The command line: exit codes and messages of `clearview sim`.
+add_test(NAME app.sim_command_line
+  COMMAND ${CMAKE_COMMAND} -DCLEARVIEW=$<TARGET_FILE:clearview> -DOUT=${CMAKE_CURRENT_BINARY_DIR}/sim-cli
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/app/sim_command.cmake)

@@ -1,0 +1,167 @@
+// End-to-end: the paper's experiments on the simulated YuMi, with their outcomes asserted from the run's
+// summary (ground truth), for the controller and the baselines, and robustness variants.
+
+#include "app/scenario.h"
+#include "app/sim_runner.h"
+#include "robots/robot_description.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace clearview::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string scenarioFile(const std::string& name) {
+  return std::string(CLEARVIEW_TEST_DATA_DIR) + "/scenarios/" + name + ".ini";
+}
+
+SimSummary run(const std::string& name, const std::vector<std::string>& sets, bool plots = false,
+               std::string* out_dir = nullptr) {
+  const Scenario sc = loadScenario(scenarioFile(name), sets);
+  SimOptions opt;
+  std::string tag = name;
+  for (const auto& s : sets)
+    tag += "_" + s;
+  for (char& ch : tag)
+    if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+  opt.out_dir = (fs::temp_directory_path() / "clearview-e2e" / tag).string();
+  opt.progress = false;
+  opt.plots = plots;
+  const SimSummary s = runSimulation(sc, opt);
+  if (out_dir) *out_dir = opt.out_dir;
+  std::string states;
+  for (const auto& st : s.states)
+    states += st;
+  std::printf(
+      "%-24s %-44s states %-16s goal %s at %6.2f s, occluded %4ld, fov exits %3ld, min margin %7.1f px, "
+      "limits %ld, qp failures %ld, solve p50/p99 %.1f/%.1f us, RTF %.0f\n",
+      name.c_str(), tag.substr(name.size()).c_str(), states.c_str(), s.goal_reached ? "reached" : "MISSED",
+      s.time_to_goal_s, s.occluded_ticks, s.fov_exit_ticks, s.min_occlusion_margin_px,
+      s.joint_limit_violations, s.qp_failures, s.solve_p50_us, s.solve_p99_us, s.sim_time_s / s.wall_time_s);
+  return s;
+}
+
+bool visited(const SimSummary& s, const std::string& state) {
+  return std::find(s.states.begin(), s.states.end(), state) != s.states.end();
+}
+
+void expectSafeSuccess(const SimSummary& s) {
+  EXPECT_TRUE(s.goal_reached);
+  EXPECT_EQ(s.occluded_ticks, 0);
+  EXPECT_EQ(s.joint_limit_violations, 0);
+  EXPECT_EQ(s.qp_failures, 0);
+}
+
+TEST(ReachBehindOccluder, QpFsmReachesTheGoalUnoccludedThroughSO) {
+  std::string dir;
+  const SimSummary s = run("reach-behind-occluder", {}, true, &dir);
+  expectSafeSuccess(s);
+  EXPECT_TRUE(visited(s, "O"));
+  EXPECT_EQ(s.states.front(), "S");
+  // The run directory holds what the README promises.
+  const std::pair<const char*, std::uintmax_t> files[] = {{"log.csv", 1000000},
+                                                          {"summary.json", 300},
+                                                          {"image_trails.png", 10000},
+                                                          {"velocities.png", 10000},
+                                                          {"states.png", 10000}};
+  for (const auto& [f, least] : files) {
+    const fs::path path = fs::path(dir) / f;
+    EXPECT_GT(fs::exists(path) ? fs::file_size(path) : 0, least) << path;
+  }
+}
+
+TEST(ReachBehindOccluder, BaselinesGetOccluded) {
+  EXPECT_GT(run("reach-behind-occluder", {"controller.mode=ibvs"}).occluded_ticks, 0);
+  EXPECT_GT(run("reach-behind-occluder", {"controller.mode=qp-no-occlusion"}).occluded_ticks, 0);
+}
+
+TEST(MovingOccluder, RobustConstraintKeepsTheToolVisible) {
+  expectSafeSuccess(run("moving-occluder", {}));
+  // The box's motion really would hide the tool from the unprotected controller.
+  EXPECT_GT(run("moving-occluder", {"controller.mode=qp-no-occlusion"}).occluded_ticks, 0);
+}
+
+TEST(NoisyFeatures, RobustConstraintUnderOnePixelNoise) {
+  for (const char* seed : {"seed=1", "seed=2", "seed=3"})
+    expectSafeSuccess(run("noisy-features", {seed}));
+  const SimSummary nominal = run("noisy-features", {"controller.occlusion=nominal"});
+  std::printf("nominal constraint under 1 px noise: %ld occluded ticks, %ld entries inside the polygon\n",
+              nominal.occluded_ticks, nominal.inside_events);
+  EXPECT_EQ(nominal.joint_limit_violations, 0);
+}
+
+TEST(ReachClear, NoOcclusionRiskNoOcclusionState) {
+  const SimSummary s = run("reach-clear", {});
+  expectSafeSuccess(s);
+  EXPECT_FALSE(visited(s, "O"));
+  EXPECT_TRUE(visited(s, "C"));
+}
+
+// The outcome must not hinge on one hand-tuned geometry or speed. Each variant moves the box by 2 cm (off the
+// operator's path) or changes the operator's speed by 30 %; each is one that hides the tool or the goal from
+// the unprotected controller.
+class Variants : public ::testing::TestWithParam<std::pair<const char*, const char*>> {};
+
+TEST_P(Variants, RobustControllerStillSucceeds) {
+  const auto [name, set] = GetParam();
+  expectSafeSuccess(run(name, {set}));
+  EXPECT_GT(run(name, {set, "controller.mode=qp-no-occlusion"}).occluded_ticks, 0);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    OccluderAndSpeed, Variants,
+    ::testing::Values(std::make_pair("reach-behind-occluder", "occluder.position=0.44 0.17 0.06"),
+                      std::make_pair("reach-behind-occluder", "occluder.position=0.44 0.21 0.06"),
+                      std::make_pair("reach-behind-occluder", "occluder.position=0.46 0.19 0.06"),
+                      std::make_pair("reach-behind-occluder", "operator.speed=0.028"),
+                      std::make_pair("reach-behind-occluder", "operator.speed=0.052"),
+                      std::make_pair("moving-occluder", "occluder.position=0.46 0.06 0.06"),
+                      std::make_pair("moving-occluder", "occluder.position=0.46 0.10 0.06"),
+                      std::make_pair("moving-occluder", "occluder.position=0.48 0.08 0.06"),
+                      std::make_pair("moving-occluder", "operator.speed=0.028"),
+                      std::make_pair("moving-occluder", "operator.speed=0.052")));
+
+TEST(Scenario, BadValuesNameFileKeyAndValue) {
+  try {
+    loadScenario(scenarioFile("reach-clear"), {"operator.speed=fast"});
+    FAIL();
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("--set: operator.speed = 'fast': 'fast' is not a number"),
+              std::string::npos)
+        << e.what();
+  }
+  try {
+    loadScenario(scenarioFile("reach-clear"), {"controller.mode=pid"});
+    FAIL();
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find(
+                  "controller.mode = 'pid': expected one of qp-fsm | qp-no-occlusion | ibvs"),
+              std::string::npos)
+        << e.what();
+  }
+  try {
+    loadScenario(scenarioFile("reach-clear"), {"occluder.colour=red"});
+    FAIL();
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("unknown key 'occluder.colour'"), std::string::npos) << e.what();
+  }
+  try {
+    loadScenario(scenarioFile("reach-clear"), {"goal.size=0.04 0 0.04"});
+    FAIL();
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("goal.size = '0.04 0 0.04': every size must be positive"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW(loadScenario("/nonexistent/scenario.ini", {}), std::exception);
+}
+
+}  // namespace
+}  // namespace clearview::app
