@@ -1,6 +1,7 @@
 # The `clearview` executable: subcommands wiring the modules together. The commands live in a library so
 # that the end-to-end tests can run scenarios in-process.
 add_library(clearview_app STATIC
+  bench_command.cpp
   model_command.cpp
   run_plots.cpp
   scenario.cpp

@@ -14,6 +14,7 @@ void printUsage(std::ostream& out) {
          "commands:\n"
          "  sim     run the shared-autonomy controller on the simulated YuMi (the main job)\n"
          "  model   print a robot model summary and the tool0/TCP/camera poses at a joint vector\n"
+         "  bench   benchmarks: `bench qp` (QP solvers), `bench sim` (simulation real-time factor)\n"
          "\n"
          "`clearview <command> --help` describes a command's options.\n";
 }
@@ -34,6 +35,7 @@ int main(int argc, char** argv) {
   }
   if (command == "model") return runModelCommand(args);
   if (command == "sim") return runSimCommand(args);
+  if (command == "bench") return runBenchCommand(args);
   std::cerr << "clearview: unknown command '" << command << "'\n\n";
   printUsage(std::cerr);
   return kExitUsage;

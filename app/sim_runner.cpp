@@ -207,6 +207,7 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
 
     const ControlOutput out = qp ? qp->tick(t, rs, current, command) : ibvs->tick(t, rs, current, command);
     robot.send(out.command);
+    if (qp && opt.on_qp) opt.on_qp(k, qp->lastProblem());
     if (sum.states.empty() || sum.states.back() != letter(out.state)) sum.states.push_back(letter(out.state));
     state = out.state;
 

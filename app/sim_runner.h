@@ -5,7 +5,10 @@
 
 #include "app/scenario.h"
 
+#include "servo/qp_problem.h"
+
 #include <atomic>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -16,6 +19,8 @@ struct SimOptions {
   bool progress = true;                     ///< print progress to stderr
   bool plots = true;                        ///< render the PNG plots (gnuplot)
   const std::atomic<bool>* stop = nullptr;  ///< set (e.g. by Ctrl-C) to end the run early, outputs kept
+  /// Called with every tick's QP (qp-fsm and qp-no-occlusion), e.g. to record a benchmark set.
+  std::function<void(long tick, const QpProblem& problem)> on_qp;
 };
 
 /// The figures of summary.json.

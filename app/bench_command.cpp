@@ -1,0 +1,195 @@
+#include "app/commands.h"
+#include "app/scenario.h"
+#include "app/sim_runner.h"
+#include "robots/robot_description.h"
+#include "servo/qp_solver.h"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <stdexcept>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+namespace clearview::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Figures {
+  double p50 = 0, p99 = 0, max = 0;
+  int optimal = 0;
+};
+
+Figures figures(std::vector<double> v, int optimal) {
+  std::sort(v.begin(), v.end());
+  Figures f;
+  f.p50 = v[v.size() / 2];
+  f.p99 = v[std::min(v.size() - 1, static_cast<size_t>(0.99 * (v.size() - 1) + 0.5))];
+  f.max = v.back();
+  f.optimal = optimal;
+  return f;
+}
+
+/// Solves the QPs in tick order (so that the solver warm-starts as in the loop) in a child process, which
+/// reports each solve time through a pipe. vpQuadProg 3.5 can crash (segfault in solveByProjection) on some
+/// controller QPs: a crash costs that one QP, is counted, and a fresh child goes on from the next one.
+/// Returns the number of crashes; `us` gets one time per solved QP.
+int solveIsolated(const std::string& name, const std::vector<QpProblem>& qps, std::vector<double>& us,
+                  int& optimal) {
+  int crashes = 0;
+  size_t next = 0;
+  while (next < qps.size()) {
+    int fds[2];
+    if (pipe(fds) != 0) throw std::runtime_error("bench qp: pipe() failed");
+    const pid_t pid = fork();
+    if (pid < 0) throw std::runtime_error("bench qp: fork() failed");
+    if (pid == 0) {
+      close(fds[0]);
+            auto solver = createQpSolver(name);
+      QpSolution solution;
+      QpProblem hot;  // in the loop the QP was just assembled: copy it into the cache first (not timed)
+      for (size_t k = next; k < qps.size(); ++k) {
+        hot = qps[k];
+        const auto t0 = std::chrono::steady_clock::now();
+        solver->solve(hot, solution);
+        double record[2] = {
+            std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count(),
+            solution.status == QpStatus::optimal ? 1.0 : 0.0};
+        if (write(fds[1], record, sizeof record) != sizeof record) _exit(3);
+      }
+      _exit(0);
+    }
+    close(fds[1]);
+    double record[2];
+    while (read(fds[0], record, sizeof record) == sizeof record) {
+      us.push_back(record[0]);
+      optimal += record[1] > 0.5;
+      ++next;
+    }
+    close(fds[0]);
+    int status = 0;
+    waitpid(pid, &status, 0);
+    if (!(WIFEXITED(status) && WEXITSTATUS(status) == 0)) {
+      ++crashes;
+      ++next;  // the QP it died on
+    }
+  }
+  return crashes;
+}
+
+std::string scenarioPath(const std::string& name) {
+  return (fs::path(dataDirectory()) / "scenarios" / (name + ".ini")).string();
+}
+
+/// The QPs of a representative controller run: reach-behind-occluder with qp-fsm and the robust constraint
+/// (setup, approach, occlusion and conclusion phases), every tick of the first 12 s.
+std::vector<QpProblem> recordQps(std::vector<int>& rows) {
+  Scenario sc = loadScenario(scenarioPath("reach-behind-occluder"), {"duration=12"});
+  std::vector<QpProblem> qps;
+  qps.reserve(3000);
+  SimOptions opt;
+  opt.out_dir = (fs::temp_directory_path() / "clearview-bench-qp").string();
+  opt.progress = false;
+  opt.plots = false;
+  opt.on_qp = [&](long, const QpProblem& p) {
+    qps.push_back(p);
+    rows.push_back(p.rows());
+  };
+  runSimulation(sc, opt);
+  return qps;
+}
+
+int benchQp(bool json) {
+  std::vector<int> rows;
+  const std::vector<QpProblem> qps = recordQps(rows);
+  std::map<std::string, Figures> results;
+  std::map<std::string, int> crashes;
+  for (const std::string& name : qpSolverNames()) {
+    std::vector<double> us;
+    int optimal = 0;
+    crashes[name] = solveIsolated(name, qps, us, optimal);
+    results[name] = figures(us, optimal);
+    if (!json) std::fprintf(stderr, "bench qp: %s done\n", name.c_str());
+  }
+  const Figures& a = results["active-set"];
+  if (json) {
+    nlohmann::json j;
+    for (const auto& [name, f] : results)
+      j[name] = {{"p50_us", f.p50}, {"p99_us", f.p99}, {"max_us", f.max}};
+    std::cout << j.dump(2) << "\n";
+    return kExitOk;
+  }
+  const auto [rmin, rmax] = std::minmax_element(rows.begin(), rows.end());
+  std::printf(
+      "%zu QPs recorded from reach-behind-occluder (qp-fsm, robust occlusion constraint), 14 variables,\n"
+      "28 bounds, %d to %d inequality rows; each solver solves them in tick order (warm start).\n\n",
+      qps.size(), *rmin, *rmax);
+  std::printf("%-12s %10s %10s %10s %9s %8s %14s\n", "solver", "p50 (us)", "p99 (us)", "max (us)", "optimal",
+              "crashes", "p50 / active");
+  for (const std::string& name : qpSolverNames()) {
+    const Figures& f = results[name];
+    std::printf("%-12s %10.1f %10.1f %10.1f %9d %8d %13.1fx\n", name.c_str(), f.p50, f.p99, f.max, f.optimal,
+                crashes[name], f.p50 / a.p50);
+  }
+  std::printf(
+      "\ntargets: active-set p50 <= 20 us (%s), p99 <= 100 us (%s), >= 100x faster than ipopt (%s) and\n"
+      ">= 10x faster than vpquadprog at the median (%s)\n",
+      a.p50 <= 20 ? "met" : "MISSED", a.p99 <= 100 ? "met" : "MISSED",
+      results["ipopt"].p50 / a.p50 >= 100 ? "met" : "MISSED",
+      results["vpquadprog"].p50 / a.p50 >= 10 ? "met" : "MISSED");
+  return kExitOk;
+}
+
+int benchSim(bool json) {
+  Scenario sc = loadScenario(scenarioPath("reach-behind-occluder"), {});
+  std::vector<double> rtf;
+  for (int i = 0; i < 3; ++i) {
+    SimOptions opt;
+    opt.out_dir = (fs::temp_directory_path() / "clearview-bench-sim").string();
+    opt.progress = false;
+    opt.plots = false;
+    const SimSummary s = runSimulation(sc, opt);
+    rtf.push_back(s.sim_time_s / s.wall_time_s);
+  }
+  std::sort(rtf.begin(), rtf.end());
+  if (json) {
+    std::cout << nlohmann::json(
+                     {{"real_time_factor", {{"min", rtf[0]}, {"median", rtf[1]}, {"max", rtf[2]}}}})
+                     .dump(2)
+              << "\n";
+  } else {
+    std::printf(
+        "headless reach-behind-occluder (%.0f s simulated, log.csv written, no plots), 3 runs:\n"
+        "real-time factor min %.0f, median %.0f, max %.0f (target >= 50: %s)\n",
+        sc.duration, rtf[0], rtf[1], rtf[2], rtf[1] >= 50 ? "met" : "MISSED");
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+int runBenchCommand(const std::vector<std::string>& args) {
+  const bool json = std::find(args.begin(), args.end(), "--json") != args.end();
+  const std::string what = args.empty() ? "" : args[0];
+  try {
+    if (what == "qp") return benchQp(json);
+    if (what == "sim") return benchSim(json);
+  } catch (const std::exception& e) {
+    std::cerr << "clearview bench: " << e.what() << "\n";
+    return kExitFailure;
+  }
+  std::cerr
+      << "usage: clearview bench qp|sim [--json]\n"
+         "  qp   the three QP solvers on the QPs of a recorded controller run (median, p99, max, ratios)\n"
+         "  sim  the real-time factor of the headless reach-behind-occluder simulation\n";
+  return kExitUsage;
+}
+
+}  // namespace clearview::app
