@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 namespace clearview {
@@ -22,12 +23,12 @@ OcclusionConstraint::OcclusionConstraint(std::string name, const OccluderProject
                                          OcclusionConfig config)
     : Constraint(std::move(name)), occluder_(occluder), config_(config) {}
 
-void OcclusionConstraint::setProtectedPoints(std::vector<ProtectedPoint> points) {
+void OcclusionConstraint::setProtectedPoints(const std::vector<ProtectedPoint>& points) {
   // The same points (by name) as before keep their state, so that entries into `inside` count once.
   bool same = points.size() == points_.size();
   for (size_t i = 0; same && i < points.size(); ++i)
-    same = points[i].name == points_[i].name;
-  points_ = std::move(points);
+    same = std::strcmp(points[i].name, points_[i].name) == 0;
+  points_ = points;
   if (!same) states_.assign(points_.size(), OcclusionState::clear);
 }
 

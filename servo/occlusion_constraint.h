@@ -24,7 +24,7 @@ struct OcclusionConfig {
 struct ProtectedPoint {
   const PointMotion* motion = nullptr;
   double depth = 0.0;
-  std::string name;
+  const char* name = "";  ///< identifies the point from tick to tick (a string literal: no allocation)
 };
 
 /// How the constraint treated a protected point at the last apply().
@@ -56,7 +56,9 @@ class OcclusionConstraint final : public Constraint {
  public:
   OcclusionConstraint(std::string name, const OccluderProjection* occluder, OcclusionConfig config);
 
-  void setProtectedPoints(std::vector<ProtectedPoint> points);
+  /// The points to protect this tick. Copied into storage that keeps its capacity: no allocation once the
+  /// list has reached its usual length.
+  void setProtectedPoints(const std::vector<ProtectedPoint>& points);
   void setConfig(const OcclusionConfig& config) { config_ = config; }
   const OcclusionConfig& config() const { return config_; }
 

@@ -63,6 +63,7 @@ ServoContext::ServoContext(const DualArmModel& robot, const CameraIntrinsics& in
   occlusion.setConfig(oc);
   goal_area_task.setReference(Eigen::Matrix<double, 1, 1>(cfg.goal_area_reference));
   occluder_area_task.setReference(Eigen::Matrix<double, 1, 1>(0.0));
+  protected_points.reserve(4);
 }
 
 int ServoContext::quadrantOf(const Eigen::Vector2d& uv) const {
@@ -126,10 +127,10 @@ void ServoContext::updateFeatures(const Observation& obs) {
     fov_all.addPoint(&goal_vertices[i], &goal_vertex_depths[i]);
   }
 
-  std::vector<ProtectedPoint> protect;
-  if (tool_projectable) protect.push_back({&tool, tool_depth, "tool"});
-  if (goal_seen) protect.push_back({&goal_centroid, goal_depth, "goal"});
-  occlusion.setProtectedPoints(std::move(protect));
+  protected_points.clear();  // keeps its capacity: no allocation in the loop
+  if (tool_projectable) protected_points.push_back({&tool, tool_depth, "tool"});
+  if (goal_seen) protected_points.push_back({&goal_centroid, goal_depth, "goal"});
+  occlusion.setProtectedPoints(protected_points);
 }
 
 }  // namespace clearview

@@ -69,6 +69,7 @@ struct ServoContext {
   FovConstraint fov_all;   ///< tool and goal vertices
   FovConstraint fov_goal;  ///< goal vertices only (S_S)
   OcclusionConstraint occlusion;
+  std::vector<ProtectedPoint> protected_points;  ///< this tick's, handed to `occlusion`
   bool occlusion_enabled = true;
 
   // Weights (relative weight / characteristic acceleration^2).

@@ -25,6 +25,12 @@ target_link_libraries(servo_tests PRIVATE clearview_servo clearview_robots visp_
 target_compile_definitions(servo_tests PRIVATE CLEARVIEW_TEST_DATA_DIR="${CLEARVIEW_DATA_DIR}")
 gtest_discover_tests(servo_tests DISCOVERY_TIMEOUT 60)
 
+# The controller's tick, with a global operator new hook (its own program: the hook replaces new everywhere).
+add_executable(controller_allocation_tests servo/test_controller_allocations.cpp)
+target_link_libraries(controller_allocation_tests PRIVATE clearview_servo GTest::gtest_main)
+target_compile_definitions(controller_allocation_tests PRIVATE CLEARVIEW_TEST_DATA_DIR="${CLEARVIEW_DATA_DIR}")
+gtest_discover_tests(controller_allocation_tests DISCOVERY_TIMEOUT 60)
+
 # End-to-end scenario runs (the paper's experiments and robustness variants).
 add_executable(scenario_tests scenarios/test_scenarios.cpp)
 target_link_libraries(scenario_tests PRIVATE clearview_app GTest::gtest_main)

@@ -1,0 +1,76 @@
+// ARCHITECTURE.md: the 250 Hz tick allocates nothing after the first tick. Counted with a global operator new
+// hook in this test program while the full controller (FSM, features, QP, solver) runs.
+
+#include "servo/controller.h"
+#include "servo_test_support.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+namespace {
+std::atomic<long> g_allocations{0};
+}  // namespace
+
+void* operator new(std::size_t size) {
+  ++g_allocations;
+  if (void* p = std::malloc(size ? size : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+  std::free(p);
+}
+
+namespace clearview {
+namespace {
+
+TEST(Controller, TickAllocatesNothingAfterWarmUp) {
+  DualArmModel model = DualArmModel::load(test::yumiModelFile());
+  ControllerConfig config;
+  config.command_latency_ticks = 3;
+  Controller controller(model, test::testCamera(), config);
+  JointVector q = JointVector::Zero();
+  q.head<kArmDof>() << 0.263, -0.230, 0.010, -0.035, -0.530, 1.420, 0.969;
+  q.tail<kArmDof>() << -1.148, -0.736, 1.295, -0.182, 1.150, 1.272, 1.045;
+  model.update(q, JointVector::Zero());
+  // A goal square and an occluder box in view.
+  Observation obs;
+  const CameraIntrinsics cam = test::testCamera();
+  auto observe = [&](const Eigen::Vector3d& c) {
+    ObservedPoint p;
+    p.uv = cam.toPixel({c.x() / c.z(), c.y() / c.z()});
+    p.depth = c.z();
+    p.valid = true;
+    return p;
+  };
+  obs.goal_count = 4;
+  for (int i = 0; i < 4; ++i)
+    obs.goal[i] = observe({0.05 + (i == 1 || i == 2 ? 0.02 : -0.02), -0.02 + (i >= 2 ? 0.02 : -0.02), 0.45});
+  obs.occluder_count = 8;
+  for (int i = 0; i < 8; ++i)
+    obs.occluder[i] =
+        observe({-0.03 + (i & 1 ? 0.02 : -0.02), 0.02 + (i & 2 ? 0.03 : -0.03), 0.35 + (i & 4 ? 0.03 : 0)});
+  MasterCommand master;
+  master.enabled = true;
+  master.velocity_c << 0.02, 0.0, 0.0;
+  RobotState state;
+  state.q = q;
+  for (int k = 0; k < 50; ++k)
+    controller.tick(k * 0.004, state, obs, master);
+  const long before = g_allocations.load();
+  ASSERT_GT(before, 0) << "the operator new hook counts nothing: the test would prove nothing";
+  for (int k = 50; k < 300; ++k) {
+    const ControlOutput out = controller.tick(k * 0.004, state, obs, master);
+    state.qd = out.command.velocity;
+    state.q += state.qd * 0.004;
+  }
+  EXPECT_EQ(g_allocations.load() - before, 0) << "heap allocations in 250 ticks";
+}
+
+}  // namespace
+}  // namespace clearview
