@@ -14,7 +14,8 @@ packages=(
   liburdfdom-dev
   nlohmann-json3-dev
   libgtest-dev
-  gnuplot-nox
+    gnuplot-nox
+  xvfb xauth
 )
 
 missing=()

@@ -1,7 +1,8 @@
 # The `clearview` executable: subcommands wiring the modules together. The commands live in a library so
 # that the end-to-end tests can run scenarios in-process.
 add_library(clearview_app STATIC
-  bench_command.cpp
+    bench_command.cpp
+  camera_view.cpp
   model_command.cpp
   run_plots.cpp
   scenario.cpp
@@ -12,7 +13,7 @@ add_library(clearview_app STATIC
 target_include_directories(clearview_app PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(clearview_app
   PUBLIC clearview_robots clearview_servo clearview_teleop
-  PRIVATE visp_core nlohmann_json::nlohmann_json Boost::program_options)
+    PRIVATE visp_core visp_gui visp_io nlohmann_json::nlohmann_json Boost::program_options)
 
 add_executable(clearview main.cpp)
 target_link_libraries(clearview PRIVATE clearview_app)

@@ -52,7 +52,7 @@ int solveIsolated(const std::string& name, const std::vector<QpProblem>& qps, st
     if (pid < 0) throw std::runtime_error("bench qp: fork() failed");
     if (pid == 0) {
       close(fds[0]);
-            auto solver = createQpSolver(name);
+      auto solver = createQpSolver(name);
       QpSolution solution;
       QpProblem hot;  // in the loop the QP was just assembled: copy it into the cache first (not timed)
       for (size_t k = next; k < qps.size(); ++k) {

@@ -73,8 +73,7 @@ int runSimCommand(const std::vector<std::string>& args) {
   opt.progress = !vm.count("quiet");
   opt.plots = !vm.count("no-plots");
   opt.stop = &g_stop;
-  if (!vm.count("headless") && std::getenv("DISPLAY"))
-    std::cerr << "clearview sim: the live camera view is not built yet; running headless\n";
+  opt.live = !vm.count("headless");
   std::signal(SIGINT, onInterrupt);
   std::signal(SIGTERM, onInterrupt);
   try {

@@ -1,5 +1,6 @@
 #include "app/sim_runner.h"
 
+#include "app/camera_view.h"
 #include "app/run_plots.h"
 #include "robots/simulated_dual_arm.h"
 #include "servo/controller.h"
@@ -17,6 +18,7 @@
 #include <fstream>
 #include <memory>
 #include <random>
+#include <thread>
 
 namespace clearview::app {
 namespace {
@@ -160,6 +162,13 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
   OccluderProjection truth;
   FsmStateId state = FsmStateId::setup;
   int last_percent = -1;
+  CameraView view_window(sc.camera, opt.live);
+  if (opt.live && !view_window.isLive())
+    std::fprintf(stderr, "clearview sim: no display ($DISPLAY unset): running headless\n");
+  if (view_window.isLive())
+    std::fprintf(stderr, "clearview sim: live camera view open (q in the window stops)\n");
+  const double view_period = 1.0 / sc.vision_rate_hz;
+  double next_view = 0.0;
 
   long k = 0;
   for (; k < ticks; ++k) {
@@ -284,6 +293,25 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
     log << line;
     sum.inside_events = out.inside_events;
 
+    // The camera view: live at the vision rate (paced to real time), and its last frame for the run
+    // directory.
+    const ServoContext& context = qp ? qp->context() : ibvs->context();
+    const bool last_tick = k + 1 == ticks;
+    view_window.track(context, tool_uv);
+    if ((view_window.isLive() && t + 1e-12 >= next_view) || last_tick) {
+      view_window.render(t, context, tool_uv, out);
+      next_view += view_period;
+      if (view_window.isLive()) {
+        std::this_thread::sleep_until(wall0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                  std::chrono::duration<double>(t)));
+        if (!view_window.show()) {
+          sum.interrupted = true;
+          ++k;
+          break;
+        }
+      }
+    }
+
     robot.step(dt);
     if (opt.progress) {
       const int percent = static_cast<int>(100 * (k + 1) / ticks);
@@ -309,6 +337,7 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
   sum.solve_max_us = solve_times.empty() ? 0 : *std::max_element(solve_times.begin(), solve_times.end());
   sum.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   writeSummary(sum, (fs::path(opt.out_dir) / "summary.json").string());
+  view_window.save((fs::path(opt.out_dir) / "camera_view.png").string());
   if (opt.plots) renderPlots(opt.out_dir, sc);
   return sum;
 }

@@ -15,9 +15,10 @@
 namespace clearview::app {
 
 struct SimOptions {
-  std::string out_dir;                      ///< created if missing
-  bool progress = true;                     ///< print progress to stderr
-  bool plots = true;                        ///< render the PNG plots (gnuplot)
+  std::string out_dir;   ///< created if missing
+  bool progress = true;  ///< print progress to stderr
+  bool plots = true;     ///< render the PNG plots (gnuplot)
+  bool live = false;     ///< show the camera view in a window (when $DISPLAY is set), at real-time pace
   const std::atomic<bool>* stop = nullptr;  ///< set (e.g. by Ctrl-C) to end the run early, outputs kept
   /// Called with every tick's QP (qp-fsm and qp-no-occlusion), e.g. to record a benchmark set.
   std::function<void(long tick, const QpProblem& problem)> on_qp;

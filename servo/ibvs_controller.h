@@ -21,6 +21,7 @@ class IbvsController {
                  double gain = 1.5);
   ControlOutput tick(double t, const RobotState& robot, const Observation& observation,
                      const MasterCommand& master);
+  const ServoContext& context() const { return context_; }
 
  private:
   ServoContext context_;

@@ -15,3 +15,13 @@ execute_process(COMMAND ${CLEARVIEW} sim --headless --quiet --no-plots --out ${O
 if(NOT rc EQUAL 0 OR NOT out MATCHES "results in ${OUT}" OR NOT EXISTS ${OUT}/summary.json)
   message(FATAL_ERROR "short run: exit ${rc}\n${out}\n${err}")
 endif()
+# The live camera view opens in an X11 window (under Xvfb here: setup.sh installs it) and the run is paced to
+# real time.
+execute_process(COMMAND xvfb-run -a ${CLEARVIEW} sim --quiet --no-plots --out ${OUT}-live --set duration=1
+                OUTPUT_VARIABLE out ERROR_VARIABLE err RESULT_VARIABLE rc)
+if(NOT rc EQUAL 0 OR NOT err MATCHES "live camera view open" OR NOT EXISTS ${OUT}-live/camera_view.png)
+  message(FATAL_ERROR "live view under Xvfb: exit ${rc}\n${out}\n${err}")
+endif()
+if(NOT out MATCHES "real-time factor 0\\.9[5-9]|real-time factor 1\\.0")
+  message(FATAL_ERROR "the live run is not paced to real time:\n${out}")
+endif()

@@ -66,11 +66,9 @@ TEST(ReachBehindOccluder, QpFsmReachesTheGoalUnoccludedThroughSO) {
   EXPECT_TRUE(visited(s, "O"));
   EXPECT_EQ(s.states.front(), "S");
   // The run directory holds what the README promises.
-  const std::pair<const char*, std::uintmax_t> files[] = {{"log.csv", 1000000},
-                                                          {"summary.json", 300},
-                                                          {"image_trails.png", 10000},
-                                                          {"velocities.png", 10000},
-                                                          {"states.png", 10000}};
+  const std::pair<const char*, std::uintmax_t> files[] = {
+      {"log.csv", 1000000},      {"summary.json", 300}, {"image_trails.png", 10000},
+      {"velocities.png", 10000}, {"states.png", 10000}, {"camera_view.png", 5000}};
   for (const auto& [f, least] : files) {
     const fs::path path = fs::path(dir) / f;
     EXPECT_GT(fs::exists(path) ? fs::file_size(path) : 0, least) << path;

@@ -1,0 +1,129 @@
+#include "app/camera_view.h"
+
+#include <visp3/core/vpFont.h>
+#include <visp3/core/vpImageDraw.h>
+#include <visp3/gui/vpDisplayX.h>
+#include <visp3/io/vpImageIo.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <deque>
+
+namespace clearview::app {
+namespace {
+
+constexpr size_t kTrailLength = 2000;  ///< points kept per trail (8 s at 250 Hz)
+const vpColor kBackground(40, 44, 52);
+
+vpImagePoint ip(const Eigen::Vector2d& uv) {
+  return vpImagePoint(uv.y(), uv.x());
+}
+
+bool finite(const Eigen::Vector2d& p) {
+  return std::isfinite(p.x()) && std::isfinite(p.y());
+}
+
+}  // namespace
+
+struct CameraView::Impl {
+  CameraIntrinsics camera;
+  vpImage<vpRGBa> image;
+  std::unique_ptr<vpDisplayX> display;
+  std::deque<Eigen::Vector2d> tool_trail, goal_trail;
+  vpFont font{16, vpFont::GENERIC_MONOSPACE};
+};
+
+CameraView::CameraView(const CameraIntrinsics& camera, bool live) : impl_(std::make_unique<Impl>()) {
+  impl_->camera = camera;
+  impl_->image.resize(camera.height, camera.width, vpRGBa(kBackground.R, kBackground.G, kBackground.B));
+  if (live && std::getenv("DISPLAY")) {
+    impl_->display = std::make_unique<vpDisplayX>();
+    impl_->display->init(impl_->image, 40, 40, "clearview: camera view (q quits)");
+  }
+}
+
+CameraView::~CameraView() = default;
+
+bool CameraView::isLive() const {
+  return impl_->display != nullptr;
+}
+
+void CameraView::render(double t, const ServoContext& c, const Eigen::Vector2d& tool_uv,
+                        const ControlOutput& out) {
+  Impl& v = *impl_;
+  vpImage<vpRGBa>& I = v.image;
+  I = vpRGBa(kBackground.R, kBackground.G, kBackground.B);
+  const double m = c.config.fov_margin, w = v.camera.width, h = v.camera.height;
+  vpImageDraw::drawRectangle(I, vpRect(m, m, w - 2 * m, h - 2 * m), vpColor(90, 96, 110), false, 1);
+
+  // Occluder polygon (measured), goal polygon (measured) and trails.
+  if (c.occluder_seen) {
+    std::vector<vpImagePoint> poly;
+    for (int i = 0; i < c.occluder.hullSize(); ++i)
+      poly.push_back(ip(c.occluder.hullPoint(i).motion.value));
+    vpImageDraw::drawPolygon(I, poly, vpColor(170, 170, 170), 2, true);
+    vpImageDraw::drawCross(I, ip(c.occluder.centroid().value), 10, vpColor(170, 170, 170), 1);
+  }
+  if (c.goal_seen) {
+    std::vector<vpImagePoint> poly;
+    for (int i = 0; i < c.goal_count; ++i)
+      poly.push_back(ip(c.goal_vertices[i].value));
+    vpImageDraw::drawPolygon(I, poly, vpColor(255, 140, 0), 2, true);
+  }
+  auto drawTrail = [&](const std::deque<Eigen::Vector2d>& trail, const vpColor& colour) {
+    for (size_t i = 1; i < trail.size(); ++i)
+      if (finite(trail[i - 1]) && finite(trail[i]))
+        vpImageDraw::drawLine(I, ip(trail[i - 1]), ip(trail[i]), colour, 1);
+  };
+  drawTrail(v.goal_trail, vpColor(255, 190, 110));
+  drawTrail(v.tool_trail, vpColor(110, 170, 255));
+
+  // References of the current state.
+  if (out.state != FsmStateId::occlusion) {
+    if (out.state != FsmStateId::conclusion)
+      vpImageDraw::drawCross(I, ip(c.tool_task.reference()), 14, vpColor(60, 120, 255), 1);
+    vpImageDraw::drawCross(I, ip(c.goal_task.reference()), 14, vpColor(255, 120, 0), 1);
+  } else {
+    vpImageDraw::drawCross(I, ip(c.occluder_task.reference()), 14, vpColor(200, 200, 200), 1);
+  }
+  if (finite(tool_uv)) vpImageDraw::drawCircle(I, ip(tool_uv), 6, vpColor(60, 140, 255), 3);
+  if (c.goal_seen) vpImageDraw::drawCircle(I, ip(c.goal_centroid.value), 5, vpColor(255, 140, 0), 2);
+
+  char text[160];
+  static const char* names[] = {"S_S setup", "S_A approach", "S_C conclusion", "S_O occlusion"};
+  std::snprintf(text, sizeof text, "t %5.2f s  %s", t, names[static_cast<int>(out.state)]);
+  v.font.drawText(I, text, vpImagePoint(8, 8), vpColor::white);
+  if (std::isfinite(out.occlusion_margin))
+    std::snprintf(text, sizeof text, "occlusion margin %.0f px%s", out.occlusion_margin,
+                  out.occlusion_active ? "  (constraint active)" : "");
+  else
+    std::snprintf(text, sizeof text, "occlusion margin -");
+  v.font.drawText(I, text, vpImagePoint(h - 24, 8),
+                  out.occlusion_active ? vpColor(255, 90, 90) : vpColor::white);
+}
+
+void CameraView::track(const ServoContext& c, const Eigen::Vector2d& tool_uv) {
+  Impl& v = *impl_;
+  if (c.goal_seen) v.goal_trail.push_back(c.goal_centroid.value);
+  if (finite(tool_uv)) v.tool_trail.push_back(tool_uv);
+  for (auto* trail : {&v.tool_trail, &v.goal_trail})
+    while (trail->size() > kTrailLength)
+      trail->pop_front();
+}
+
+bool CameraView::show() {
+  Impl& v = *impl_;
+  if (!v.display) return true;
+  vpDisplay::display(v.image);
+  vpDisplay::flush(v.image);
+  std::string key;
+  if (vpDisplay::getKeyboardEvent(v.image, key, false) && (key == "q" || key == "Q" || key == "\x1b"))
+    return false;
+  return true;
+}
+
+void CameraView::save(const std::string& file) const {
+  vpImageIo::write(impl_->image, file);
+}
+
+}  // namespace clearview::app

@@ -1,0 +1,39 @@
+#pragma once
+/// \file camera_view.h
+/// What the operator sees: the camera image with the controller's features drawn over it (tool point and
+/// trail, goal polygon and centroid trail, occluder polygon, image references, FoV margin, FSM state). Drawn
+/// with vpImageDraw into an image, so that it exists without a display (camera_view.png of every run); shown
+/// live in an X11 window (vpDisplayX) when asked and a display is available. The scene behind the overlay is
+/// plain until the rendered camera exists (tracking issue).
+
+#include "servo/controller.h"
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace clearview::app {
+
+class CameraView {
+ public:
+  /// `live`: open an X11 window (only if $DISPLAY is set; check isLive()).
+  CameraView(const CameraIntrinsics& camera, bool live);
+  ~CameraView();
+
+  bool isLive() const;
+  /// Extends the trails (call every tick; cheap).
+  void track(const ServoContext& context, const Eigen::Vector2d& tool_uv);
+  /// Redraws the view from the controller's context, the true tool point and the tick's output.
+  void render(double t, const ServoContext& context, const Eigen::Vector2d& tool_uv,
+              const ControlOutput& out);
+  /// Shows the last render in the window (no-op without one). Returns false when the user asked to quit (q).
+  bool show();
+  /// Writes the last render as an image file (PNG).
+  void save(const std::string& file) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace clearview::app
