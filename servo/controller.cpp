@@ -75,8 +75,6 @@ ControlOutput Controller::tick(double t, const RobotState& robot, const Observat
 
   c.assembly.begin();
   current_->assemble(c);
-  if (current_->id() != FsmStateId::setup)
-    c.tracking.setReference(master.enabled ? master.velocity_c : Eigen::Vector3d::Zero());
   const QpProblem& problem = c.assembly.finish();
   out.build_us = c.assembly.buildMicroseconds();
   out.qp = safe_.solve(problem, predicted.qd, c.dt);

@@ -109,8 +109,8 @@ std::optional<FsmStateId> ApproachState::transition(const ServoContext& c, const
 
 // --- S_C -------------------------------------------------------------------------------------------------
 
-void ConclusionState::start(ServoContext& c) const {
-  if (!std::isfinite(c.roll_task.reference()[0])) c.roll_task.setReference(c.roll.value);
+void ConclusionState::start(ServoContext&) const {
+  // S_C is entered from S_A or S_O and keeps S_A's roll and goal references; the tool is released.
 }
 
 void ConclusionState::assemble(ServoContext& c) const {

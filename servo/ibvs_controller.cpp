@@ -45,7 +45,8 @@ ControlOutput IbvsController::tick(double, const RobotState& robot, const Observ
   const Eigen::AngleAxisd err(c.model.bMtcp(ArmRole::tool).linear() *
                               c.tracking.heldOrientation().transpose());
   x_dot << c.model.bMc().linear() * (master.enabled ? master.velocity_c : Eigen::Vector3d::Zero()),
-      -c.config.orientation_gains.kd * 0.5 * err.angle() * err.axis();
+      // Velocity level: omega = -w theta_u, w the orientation task's natural frequency (kd = 2 w).
+      -0.5 * c.config.orientation_gains.kd * err.angle() * err.axis();
 
   JointVector qd;
   if (c.tool_projectable) {

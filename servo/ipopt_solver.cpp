@@ -130,6 +130,7 @@ struct IpoptSolver::Impl {
   std::uint64_t structure = 0;
   int rows = -1;
   bool have_previous = false;
+  QpSolution previous;  ///< the last optimal iterate, to warm-start from
 };
 
 IpoptSolver::IpoptSolver() : impl_(std::make_unique<Impl>()) {
@@ -161,10 +162,10 @@ void IpoptSolver::solve(const QpProblem& problem, QpSolution& out) {
   const bool warm = im.have_previous && problem.structure_id != 0 && problem.structure_id == im.structure &&
                     problem.rows() == im.rows;
   if (warm) {
-    nlp.x0 = out.x;
-    nlp.zl0 = out.mu_lower;
-    nlp.zu0 = out.mu_upper;
-    nlp.lambda0 = -out.lambda;
+    nlp.x0 = im.previous.x;
+    nlp.zl0 = im.previous.mu_lower;
+    nlp.zu0 = im.previous.mu_upper;
+    nlp.lambda0 = -im.previous.lambda;
   } else {
     nlp.x0.setZero();
   }
@@ -197,6 +198,7 @@ void IpoptSolver::solve(const QpProblem& problem, QpSolution& out) {
   im.structure = problem.structure_id;
   im.rows = problem.rows();
   im.have_previous = out.status == QpStatus::optimal;
+  if (im.have_previous) im.previous = out;
 }
 
 }  // namespace clearview

@@ -3,6 +3,7 @@
 // finite-difference machinery that simulates a constant joint acceleration around a state.
 
 #include "robots/dual_arm_model.h"
+#include "robots/robot.h"
 #include "servo/camera_intrinsics.h"
 
 #include <functional>
@@ -54,6 +55,15 @@ void differentiate(DualArmModel& model, const RandomState& s, double h, const st
   rate = (8.0 * (fp - fm) - (fp2 - fm2)) / (12.0 * h);
   acceleration = (16.0 * (fp + fm) - (fp2 + fm2) - 30.0 * f0) / (12.0 * h * h);
   model.update(s.q, s.qd);
+}
+
+/// A command that applies joint acceleration qdd (the simulated robot integrates it exactly).
+inline JointCommand accelerationCommand(const JointVector& qdd) {
+  JointCommand c;
+  c.acceleration = qdd;
+  c.velocity = JointVector::Zero();
+  c.has_acceleration = true;
+  return c;
 }
 
 template <typename A, typename B>

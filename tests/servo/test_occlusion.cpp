@@ -391,10 +391,7 @@ int runMicroScenario(DualArmModel& model, const CameraIntrinsics& camera, const 
     const SafeQpResult r = safe.solve(assembly.finish(), st.qd, kDt);
     JointVector qdd = r.qdd;
     qdd.tail<kArmDof>().setZero();  // camera arm only
-    JointCommand c;
-    c.acceleration = qdd;
-    c.has_acceleration = true;
-    sim.send(c);
+    sim.send(test::accelerationCommand(qdd));
     sim.step(kDt);
   }
   return hidden;

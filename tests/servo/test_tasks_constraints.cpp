@@ -173,10 +173,7 @@ TEST_F(Tasks, JointLimitBoundsKeepEveryLimitInClosedLoop) {
         const double u = unit(rng);
         qdd[i] = u < 0.4 ? ub[i] : u < 0.8 ? lb[i] : lb[i] + unit(rng) * (ub[i] - lb[i]);
       }
-      JointCommand c;
-      c.acceleration = qdd;
-      c.has_acceleration = true;
-      sim.send(c);
+      sim.send(test::accelerationCommand(qdd));
       sim.step(kDt);
     }
     for (FaultKind kind :
@@ -235,10 +232,7 @@ TEST_F(Tasks, FovConstraintKeepsAPointInsideTheImageInClosedLoop) {
       EXPECT_EQ(r.fallback, QpFallback::none) << "tick " << k;
       JointVector qdd = r.qdd;
       qdd.tail<kArmDof>().setZero();  // the tool arm does not take part (its rows are free)
-      JointCommand c;
-      c.acceleration = qdd;
-      c.has_acceleration = true;
-      sim.send(c);
+      sim.send(test::accelerationCommand(qdd));
       sim.step(kDt);
     }
     return sim.faultCount(FaultKind::position_limit) + sim.faultCount(FaultKind::velocity_limit);
