@@ -29,6 +29,7 @@ set(CLEARVIEW_DATA_DIR "${PROJECT_SOURCE_DIR}/data")
 add_subdirectory(robots)
 add_subdirectory(servo)
 add_subdirectory(teleop)
+add_subdirectory(tracking)
 add_subdirectory(app)
 
 include(CTest)

@@ -12,7 +12,7 @@ add_library(clearview_app STATIC
 )
 target_include_directories(clearview_app PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(clearview_app
-  PUBLIC clearview_robots clearview_servo clearview_teleop
+    PUBLIC clearview_robots clearview_servo clearview_teleop clearview_tracking
     PRIVATE visp_core visp_gui visp_io nlohmann_json::nlohmann_json Boost::program_options)
 
 add_executable(clearview main.cpp)

@@ -2,6 +2,7 @@
 
 #include "app/settings.h"
 #include "robots/robot_description.h"
+#include "servo/observation.h"
 
 #include <visp3/core/vpXmlParserCamera.h>
 
@@ -89,9 +90,10 @@ const char* kScenarioKeys[] = {
     "vision.noise_px",    "vision.latency_ms",
     "controller.mode",    "controller.occlusion",
     "controller.solver",  "controller.defaults",
-    "goal.position",      "goal.size",
-    "goal.tolerance",     "goal.velocity",
-    "goal.move_start",    "goal.move_stop",
+    "goal.model",         "goal.position",
+    "goal.size",          "goal.tolerance",
+    "goal.velocity",      "goal.move_start",
+    "goal.move_stop",     "occluder.model",
     "occluder.position",  "occluder.size",
     "occluder.velocity",  "occluder.move_start",
     "occluder.move_stop", "operator.waypoints",
@@ -104,6 +106,15 @@ const char* kScenarioKeys[] = {
 };
 
 void readBox(const Settings& s, const std::string& prefix, SimBox& box) {
+  const std::string model = s.has(prefix + ".model")
+                                ? s.path(prefix + ".model")
+                                : (fs::path(dataDirectory()) / "objects" / "box.cao").string();
+  try {
+    box.model = std::make_shared<CaoModel>(loadCaoModel(model));
+  } catch (const CaoModelError& e) {
+    throw SettingsError(std::string(e.what()) +
+                        (s.has(prefix + ".model") ? " (" + s.where(prefix + ".model") + ")" : ""));
+  }
   box.position = s.vector3(prefix + ".position");
   box.size = s.vector3(prefix + ".size");
   for (int i = 0; i < 3; ++i)
@@ -126,36 +137,56 @@ Eigen::Vector3d SimBox::velocityAt(double t) const {
   return t >= move_start && t < move_stop ? velocity : Eigen::Vector3d::Zero();
 }
 
-std::array<Eigen::Vector3d, 8> SimBox::cornersAt(double t) const {
-  std::array<Eigen::Vector3d, 8> c;
-  const Eigen::Vector3d o = centreAt(t), h = 0.5 * size;
-  for (int k = 0; k < 8; ++k)
-    c[k] = o + Eigen::Vector3d(k & 1 ? h.x() : -h.x(), k & 2 ? h.y() : -h.y(), k & 4 ? h.z() : -h.z());
+std::vector<Eigen::Vector3d> SimBox::verticesAt(double t) const {
+  std::vector<Eigen::Vector3d> out;
+  for (const auto& v : model->points)
+    out.push_back(toBase(v, t));
+  return out;
+}
+
+int SimBox::topFace() const {
+  int best = 0;
+  for (size_t f = 1; f < model->faces.size(); ++f)
+    if (model->normals[f].z() > model->normals[best].z()) best = static_cast<int>(f);
+  return best;
+}
+
+std::vector<Eigen::Vector3d> SimBox::topFaceAt(double t) const {
+  std::vector<Eigen::Vector3d> out;
+  for (int i : model->faces[topFace()])
+    out.push_back(toBase(model->points[i], t));
+  return out;
+}
+
+Eigen::Vector3d SimBox::topCentreAt(double t) const {
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  const auto face = topFaceAt(t);
+  for (const auto& p : face)
+    c += p / static_cast<double>(face.size());
   return c;
 }
 
-std::array<Eigen::Vector3d, 4> SimBox::topCornersAt(double t) const {
-  const Eigen::Vector3d o = centreAt(t), h = 0.5 * size;
-  return {o + Eigen::Vector3d(-h.x(), -h.y(), h.z()), o + Eigen::Vector3d(h.x(), -h.y(), h.z()),
-          o + Eigen::Vector3d(h.x(), h.y(), h.z()), o + Eigen::Vector3d(-h.x(), h.y(), h.z())};
-}
-
 bool SimBox::blocks(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double t) const {
-  const Eigen::Vector3d lo = centreAt(t) - 0.5 * size, hi = centreAt(t) + 0.5 * size, d = b - a;
-  double t0 = 0.0, t1 = 1.0;
-  for (int i = 0; i < 3; ++i) {
-    if (std::abs(d[i]) < 1e-15) {
-      if (a[i] < lo[i] || a[i] > hi[i]) return false;
+  // Cyrus-Beck: keep the part of a + s (b - a), s in [0, 1], inside every face plane. A scaled model's plane
+  // normals transform with the inverse scale.
+  const Eigen::Vector3d d = b - a;
+  double s0 = 0.0, s1 = 1.0;
+  for (size_t f = 0; f < model->faces.size(); ++f) {
+    const Eigen::Vector3d n = model->normals[f].cwiseQuotient(size);
+    const Eigen::Vector3d p = toBase(model->points[model->faces[f][0]], t);
+    const double num = n.dot(a - p), den = n.dot(d);  // inside: num + s den <= 0
+    if (std::abs(den) < 1e-15) {
+      if (num > 0) return false;
       continue;
     }
-    double ta = (lo[i] - a[i]) / d[i], tb = (hi[i] - a[i]) / d[i];
-    if (ta > tb) std::swap(ta, tb);
-    t0 = std::max(t0, ta);
-    t1 = std::min(t1, tb);
-    if (t0 > t1) return false;
+    const double s = -num / den;
+    if (den > 0)
+      s1 = std::min(s1, s);
+    else
+      s0 = std::max(s0, s);
+    if (s0 > s1) return false;
   }
-  // The segment's end (the protected point itself) touching the box does not count as hidden.
-  return t0 < 1.0 - 1e-9;
+  return s0 < 1.0 - 1e-9;
 }
 
 CameraIntrinsics loadCameraCalibration(const std::string& file, const std::string& name) {
@@ -228,6 +259,11 @@ Scenario loadScenario(const std::string& file, const std::vector<std::string>& o
   readBox(s, "goal", sc.goal);
   sc.goal_tolerance = s.number("goal.tolerance", 1e-4, 1);
   readBox(s, "occluder", sc.occluder);
+  if (sc.goal.model->faces[0].size() > static_cast<size_t>(kMaxGoalVertices) ||
+      sc.occluder.model->points.size() > static_cast<size_t>(kMaxOccluderVertices))
+    throw SettingsError(sc.goal.model->file + ", " + sc.occluder.model->file + ": at most " +
+                        std::to_string(kMaxGoalVertices) + " vertices per goal face and " +
+                        std::to_string(kMaxOccluderVertices) + " occluder vertices");
 
   if (s.has("operator.replay") && !s.text("operator.replay").empty())
     sc.operator_replay = s.path("operator.replay");

@@ -7,17 +7,21 @@
 #include "servo/camera_intrinsics.h"
 #include "servo/controller_config.h"
 #include "teleop/master_device.h"
+#include "tracking/cao_model.h"
 
 #include <Eigen/Geometry>
 
 #include <array>
+#include <memory>
 #include <string>
 #include <vector>
 
 namespace clearview::app {
 
-/// An axis-aligned box in the robot base frame, optionally moving at constant velocity over a time window.
+/// A convex object of the world: a .cao model (data/objects/) scaled by `size` and centred at `position` in
+/// the robot base frame, optionally moving at constant velocity over a time window.
 struct SimBox {
+  std::shared_ptr<const CaoModel> model;               ///< unit-size geometry
   Eigen::Vector3d position = Eigen::Vector3d::Zero();  ///< centre at t = 0, m
   Eigen::Vector3d size = Eigen::Vector3d::Constant(0.05);
   Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  ///< m/s, between move_start and move_stop
@@ -25,12 +29,20 @@ struct SimBox {
 
   Eigen::Vector3d centreAt(double t) const;
   Eigen::Vector3d velocityAt(double t) const;
-  std::array<Eigen::Vector3d, 8> cornersAt(double t) const;
-  /// The top face's corners, in order around it.
-  std::array<Eigen::Vector3d, 4> topCornersAt(double t) const;
-  Eigen::Vector3d topCentreAt(double t) const { return centreAt(t) + Eigen::Vector3d(0, 0, 0.5 * size.z()); }
-  /// Does the segment a -> b pass through the box (slab test)?
+  /// Every vertex, in the base frame.
+  std::vector<Eigen::Vector3d> verticesAt(double t) const;
+  /// The top face (the face whose outward normal points most upwards), its vertices in order around it.
+  std::vector<Eigen::Vector3d> topFaceAt(double t) const;
+  Eigen::Vector3d topCentreAt(double t) const;
+  /// Does the segment a -> b pass through the solid (clipped against every face plane)? The segment's end b
+  /// (a protected point itself) touching the solid does not count.
   bool blocks(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double t) const;
+
+ private:
+  Eigen::Vector3d toBase(const Eigen::Vector3d& v, double t) const {
+    return centreAt(t) + size.cwiseProduct(v);
+  }
+  int topFace() const;
 };
 
 struct Scenario {

@@ -184,13 +184,13 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
     if (t + 1e-12 >= next_frame) {
       Frame f;
       f.time = t;
-      const auto goal = sc.goal.topCornersAt(t);
-      f.observation.goal_count = 4;
-      for (int i = 0; i < 4; ++i)
+      const auto goal = sc.goal.topFaceAt(t);
+      f.observation.goal_count = static_cast<int>(goal.size());
+      for (size_t i = 0; i < goal.size(); ++i)
         f.observation.goal[i] = project(model, sc.camera, goal[i], sc.vision_noise_px, rng);
-      const auto occ = sc.occluder.cornersAt(t);
-      f.observation.occluder_count = 8;
-      for (int i = 0; i < 8; ++i)
+      const auto occ = sc.occluder.verticesAt(t);
+      f.observation.occluder_count = static_cast<int>(occ.size());
+      for (size_t i = 0; i < occ.size(); ++i)
         f.observation.occluder[i] = project(model, sc.camera, occ[i], sc.vision_noise_px, rng);
       f.observation.time = t;
       in_flight.push_back(f);
@@ -233,11 +233,11 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
       return uv.x() >= 0 && uv.y() >= 0 && uv.x() < sc.camera.width && uv.y() < sc.camera.height;
     };
     out_of_view = !inView(tcp);
-    for (const auto& g : sc.goal.topCornersAt(t))
+    for (const auto& g : sc.goal.topFaceAt(t))
       out_of_view = out_of_view || !inView(g);
     if (out_of_view) ++sum.fov_exit_ticks;
-    const auto corners = sc.occluder.cornersAt(t);
-    truth.update(model, sc.camera, corners.data(), 8);
+    const auto corners = sc.occluder.verticesAt(t);
+    truth.update(model, sc.camera, corners.data(), static_cast<int>(corners.size()));
     double true_margin = INFINITY;
     for (const Eigen::Vector3d& p : {tcp, goal_top}) {
       const Eigen::Vector3d c = model.bMc().inverse() * p;

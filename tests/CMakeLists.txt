@@ -41,3 +41,8 @@ gtest_discover_tests(scenario_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 add_test(NAME app.sim_command_line
   COMMAND ${CMAKE_COMMAND} -DCLEARVIEW=$<TARGET_FILE:clearview> -DOUT=${CMAKE_CURRENT_BINARY_DIR}/sim-cli
           -P ${CMAKE_CURRENT_SOURCE_DIR}/app/sim_command.cmake)
+
+add_executable(tracking_tests tracking/test_cao_model.cpp)
+target_link_libraries(tracking_tests PRIVATE clearview_tracking GTest::gtest_main)
+target_compile_definitions(tracking_tests PRIVATE CLEARVIEW_TEST_DATA_DIR="${CLEARVIEW_DATA_DIR}")
+gtest_discover_tests(tracking_tests DISCOVERY_TIMEOUT 60)

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -126,7 +127,48 @@ INSTANTIATE_TEST_SUITE_P(
                       std::make_pair("moving-occluder", "operator.speed=0.028"),
                       std::make_pair("moving-occluder", "operator.speed=0.052")));
 
+// The world's line-of-sight test (a convex polyhedron from the .cao model) against the analytic one for a
+// box.
+TEST(Scenario, ObjectLineOfSightMatchesTheBoxSlabTest) {
+  const Scenario sc = loadScenario(scenarioFile("reach-clear"), {});
+  const SimBox& box = sc.occluder;
+  const Eigen::Vector3d lo = box.position - 0.5 * box.size, hi = box.position + 0.5 * box.size;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-0.05, 0.05);
+  int blocked = 0;
+  for (int n = 0; n < 2000; ++n) {
+    const Eigen::Vector3d a = box.position + Eigen::Vector3d(u(rng), u(rng), u(rng)) * 2;
+    const Eigen::Vector3d b = box.position + Eigen::Vector3d(u(rng), u(rng), u(rng)) * 2;
+    // Slab test on the segment a -> b (excluding its end b).
+    double s0 = 0, s1 = 1;
+    bool hit = true;
+    for (int i = 0; i < 3 && hit; ++i) {
+      const double d = b[i] - a[i];
+      if (std::abs(d) < 1e-15) {
+        hit = a[i] >= lo[i] && a[i] <= hi[i];
+        continue;
+      }
+      double t0 = (lo[i] - a[i]) / d, t1 = (hi[i] - a[i]) / d;
+      if (t0 > t1) std::swap(t0, t1);
+      s0 = std::max(s0, t0);
+      s1 = std::min(s1, t1);
+      hit = s0 <= s1;
+    }
+    hit = hit && s0 < 1.0 - 1e-9;
+    EXPECT_EQ(box.blocks(a, b, 0.0), hit) << n;
+    blocked += hit;
+  }
+  EXPECT_GT(blocked, 200);
+  EXPECT_LT(blocked, 1800);
+}
+
 TEST(Scenario, BadValuesNameFileKeyAndValue) {
+  try {
+    loadScenario(scenarioFile("reach-clear"), {"occluder.model=/nonexistent/box.cao"});
+    FAIL();
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/box.cao: cannot open"), std::string::npos) << e.what();
+  }
   try {
     loadScenario(scenarioFile("reach-clear"), {"operator.speed=fast"});
     FAIL();
