@@ -35,8 +35,9 @@ class ScriptedMaster final : public MasterDevice {
   size_t next_ = 0;
 };
 
-/// Replays master handle positions from a CSV file with a header line and rows "t,x,y,z[,enabled]" (s, m),
-/// linearly interpolated; throws std::runtime_error naming the file and line for malformed input.
+/// Replays master handle positions from a CSV file with a header line and rows "t,x,y,z[,enabled]" (s, m):
+/// positions linearly interpolated, the enable button held from the previous sample; after the last sample
+/// the handle is let go. Throws std::runtime_error naming the file and line for malformed input.
 class CsvReplayMaster final : public MasterDevice {
  public:
   explicit CsvReplayMaster(const std::string& file);

@@ -46,3 +46,7 @@ add_executable(tracking_tests tracking/test_cao_model.cpp)
 target_link_libraries(tracking_tests PRIVATE clearview_tracking GTest::gtest_main)
 target_compile_definitions(tracking_tests PRIVATE CLEARVIEW_TEST_DATA_DIR="${CLEARVIEW_DATA_DIR}")
 gtest_discover_tests(tracking_tests DISCOVERY_TIMEOUT 60)
+
+add_executable(teleop_tests teleop/test_masters.cpp)
+target_link_libraries(teleop_tests PRIVATE clearview_teleop GTest::gtest_main)
+gtest_discover_tests(teleop_tests DISCOVERY_TIMEOUT 60)

@@ -1,0 +1,92 @@
+// Master devices and the master -> camera-frame TCP velocity mapping.
+
+#include "teleop/scripted_master.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+namespace clearview {
+namespace {
+
+TEST(MasterMapping, DeadbandGainSpeedAndRateLimits) {
+  MasterMapping::Config c;
+  c.gain = 5.0;
+  c.deadband = 0.002;
+  c.max_speed = 0.1;
+  c.max_acceleration = 1.0;
+  MasterMapping m(c);
+  MasterReading r;
+  r.enabled = true;
+  r.position << 0.001, 0, 0;  // inside the deadband
+  EXPECT_EQ(m.map(r, 0.004).norm(), 0.0);
+  // Beyond it: gain * (|x| - deadband), reached through the rate limit (1 m/s^2 -> 4 mm/s per tick).
+  r.position << 0.012, 0, 0;
+  Eigen::Vector3d v;
+  for (int k = 0; k < 100; ++k)
+    v = m.map(r, 0.004);
+  EXPECT_NEAR(v.x(), 5.0 * 0.010, 1e-12);
+  MasterMapping fresh(c);
+  EXPECT_NEAR(fresh.map(r, 0.004).norm(), 0.004, 1e-12);  // first tick: limited by the rate
+  // Saturation at max_speed, in the direction of the handle.
+  r.position << 0.0, 0.06, 0.08;
+  for (int k = 0; k < 200; ++k)
+    v = m.map(r, 0.004);
+  EXPECT_NEAR(v.norm(), 0.1, 1e-12);
+  EXPECT_NEAR(v.normalized().dot(Eigen::Vector3d(0, 0.6, 0.8)), 1.0, 1e-12);
+  // Dead-man released: back to zero (rate-limited).
+  r.enabled = false;
+  for (int k = 0; k < 100; ++k)
+    v = m.map(r, 0.004);
+  EXPECT_EQ(v.norm(), 0.0);
+}
+
+TEST(ScriptedMaster, SteersThroughTheWaypointsInTheCameraFrame) {
+  ScriptedMaster::Config c;
+  c.waypoints = {Eigen::Vector3d(0.1, 0, 0), Eigen::Vector3d(0.1, 0.1, 0)};
+  c.speed = 0.05;
+  MasterMapping::Config mc;
+  mc.max_acceleration = 100.0;
+  ScriptedMaster master(c, mc);
+  MasterMapping mapping(mc);
+  SlaveView view;
+  view.bRc = Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  const double dt = 0.004;
+  double t = 0;
+  for (; t < 20 && master.currentWaypoint() < 2; t += dt) {
+    const Eigen::Vector3d v_c = mapping.map(master.read(t, view), dt);
+    view.b_tcp += view.bRc * v_c * dt;  // an ideal slave that follows the reference in the camera frame
+    ASSERT_LE(v_c.norm(), c.speed + 1e-9);
+  }
+  EXPECT_EQ(master.currentWaypoint(), 2u);
+  EXPECT_LT((view.b_tcp - c.waypoints.back()).norm(), c.reach_tolerance);
+  EXPECT_LT(t, 6.0);                                     // 0.2 m at 5 cm/s with the slow-downs
+  EXPECT_EQ(master.read(t, view).position.norm(), 0.0);  // done: handle centred
+}
+
+TEST(CsvReplayMaster, InterpolatesAndValidates) {
+  namespace fs = std::filesystem;
+  const fs::path file = fs::temp_directory_path() / "clearview_master.csv";
+  std::ofstream(file) << "t,x,y,z,enabled\n0,0,0,0,1\n1,0.01,0,0,1\n2,0.01,0.02,0,0\n";
+  CsvReplayMaster replay(file.string());
+  const MasterReading r = replay.read(0.5, SlaveView());
+  EXPECT_NEAR(r.position.x(), 0.005, 1e-12);
+  EXPECT_TRUE(r.enabled);
+    EXPECT_TRUE(replay.read(1.5, SlaveView()).enabled);  // the button's state is held until the next sample
+  EXPECT_NEAR(replay.read(1.5, SlaveView()).position.y(), 0.01, 1e-12);
+  EXPECT_EQ(replay.read(5.0, SlaveView()).position.norm(), 0.0);  // after the recording: let go
+  std::ofstream(file) << "t,x,y,z\n0,0,0,0\n0,1,1\n";
+  try {
+    CsvReplayMaster bad(file.string());
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(file.string() + ":3: expected t,x,y,z"), std::string::npos)
+        << e.what();
+  }
+  std::ofstream(file) << "t,x,y,z\n1,0,0,0\n0.5,0,0,0\n";
+  EXPECT_THROW(CsvReplayMaster(file.string()), std::runtime_error);  // time must increase
+}
+
+}  // namespace
+}  // namespace clearview
