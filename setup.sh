@@ -15,7 +15,8 @@ packages=(
   nlohmann-json3-dev
   libgtest-dev
     gnuplot-nox
-  xvfb xauth
+    xvfb xauth
+  visp-images-data
 )
 
 missing=()

@@ -1,0 +1,51 @@
+#pragma once
+/// \file apriltag_detector.h
+/// AprilTag detection and per-tag pose (ViSP's vpDetectorAprilTag, its bundled apriltag), with the planar
+/// pose ambiguity resolved and a reprojection error in pixels for every pose.
+
+#include "servo/camera_intrinsics.h"
+
+#include <Eigen/Geometry>
+
+#include <array>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+template <class Type>
+class vpImage;
+
+namespace clearview {
+
+struct TagDetection {
+  int id = -1;
+  std::array<Eigen::Vector2d, 4> corners;                 ///< px, in ViSP's order
+  Eigen::Isometry3d cMo = Eigen::Isometry3d::Identity();  ///< tag frame in the camera frame
+  double reprojection_error_px = 0.0;                     ///< RMS over the 4 corners
+  bool ambiguous = false;  ///< the two planar solutions were close in error: temporal consistency chose
+};
+
+/// Detects tags of one family; every tag's size comes from `sizes` (by id) or `default_size` (m).
+///
+/// Planar ambiguity: a square seen from afar has two poses with almost the same reprojection error (a flip
+/// about the image plane). vpDetectorAprilTag returns both; the lower error wins, unless the two are within
+/// `ambiguity_ratio` of each other, in which case the one closer in rotation to the tag's previous pose wins
+/// (temporal consistency across calls).
+class AprilTagDetector {
+ public:
+  /// `family`: 36h11 | 25h9 | 16h5 | circle21h7 (those ViSP 3.5 supports); throws std::invalid_argument.
+  AprilTagDetector(const std::string& family, double default_size, const CameraIntrinsics& camera,
+                   std::map<int, double> sizes = {});
+  ~AprilTagDetector();
+
+  std::vector<TagDetection> detect(const vpImage<unsigned char>& image);
+
+  double ambiguity_ratio = 1.5;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace clearview
