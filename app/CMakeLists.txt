@@ -8,7 +8,8 @@ add_library(clearview_app STATIC
   scenario.cpp
   settings.cpp
   sim_command.cpp
-  sim_runner.cpp
+    sim_runner.cpp
+  track_command.cpp
 )
 target_include_directories(clearview_app PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(clearview_app

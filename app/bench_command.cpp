@@ -3,6 +3,10 @@
 #include "app/sim_runner.h"
 #include "robots/robot_description.h"
 #include "servo/qp_solver.h"
+#include "tracking/apriltag_detector.h"
+
+#include <visp3/core/vpImage.h>
+#include <visp3/io/vpImageIo.h>
 
 #include <nlohmann/json.hpp>
 
@@ -173,6 +177,37 @@ int benchSim(bool json) {
   return kExitOk;
 }
 
+/// AprilTag detection and pose on Debian's recorded 640x480 sheet of 12 tags, repeated.
+int benchTrack(bool json) {
+  const std::string image = "/usr/share/visp-images-data/ViSP-images/AprilTag/AprilTag.pgm";
+  if (!fs::exists(image)) throw std::runtime_error(image + " missing: setup.sh installs visp-images-data");
+  vpImage<unsigned char> I;
+  vpImageIo::read(I, image);
+  const CameraIntrinsics cam = loadCameraCalibration(
+      (fs::path(dataDirectory()) / "cameras" / "visp-images-apriltag.xml").string(), "apriltag-sample");
+  nlohmann::json j;
+  for (double decimate : {1.0, 2.0}) {
+    AprilTagDetector detector("36h11", 0.053, cam, {}, decimate);
+    std::vector<double> ms;
+    size_t tags = 0;
+    for (int i = 0; i < 200; ++i) {
+      const auto t0 = std::chrono::steady_clock::now();
+      tags = detector.detect(I).size();
+      ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    }
+    const Figures f = figures(ms, 0);
+    j["apriltag_decimate_" + std::to_string(static_cast<int>(decimate))] = {
+        {"p50_ms", f.p50}, {"p99_ms", f.p99}, {"max_ms", f.max}};
+    if (!json)
+      std::printf(
+          "AprilTag 36h11 detection + pose, %zu tags, 640x480 (visp-images-data), quad decimation %.0f, 200 "
+          "runs: p50 %.2f ms, p99 %.2f ms, max %.2f ms (target median <= 5 ms: %s)\n",
+          tags, decimate, f.p50, f.p99, f.max, f.p50 <= 5.0 ? "met" : "MISSED");
+  }
+  if (json) std::cout << j.dump(2) << "\n";
+  return kExitOk;
+}
+
 }  // namespace
 
 int runBenchCommand(const std::vector<std::string>& args) {
@@ -181,6 +216,7 @@ int runBenchCommand(const std::vector<std::string>& args) {
   try {
     if (what == "qp") return benchQp(json);
     if (what == "sim") return benchSim(json);
+    if (what == "track") return benchTrack(json);
   } catch (const std::exception& e) {
     std::cerr << "clearview bench: " << e.what() << "\n";
     return kExitFailure;
@@ -188,7 +224,8 @@ int runBenchCommand(const std::vector<std::string>& args) {
   std::cerr
       << "usage: clearview bench qp|sim [--json]\n"
          "  qp   the three QP solvers on the QPs of a recorded controller run (median, p99, max, ratios)\n"
-         "  sim  the real-time factor of the headless reach-behind-occluder simulation\n";
+         "  sim  the real-time factor of the headless reach-behind-occluder simulation\n"
+         "  track  AprilTag detection + pose on a recorded 640x480 frame (median, p99, max)\n";
   return kExitUsage;
 }
 

@@ -15,5 +15,6 @@ inline constexpr int kExitUsage = 2;
 int runModelCommand(const std::vector<std::string>& args);
 int runSimCommand(const std::vector<std::string>& args);
 int runBenchCommand(const std::vector<std::string>& args);
+int runTrackCommand(const std::vector<std::string>& args);
 
 }  // namespace clearview::app

@@ -14,6 +14,7 @@ void printUsage(std::ostream& out) {
          "commands:\n"
          "  sim     run the shared-autonomy controller on the simulated YuMi (the main job)\n"
          "  model   print a robot model summary and the tool0/TCP/camera poses at a joint vector\n"
+         "  track   detect AprilTags and estimate their poses in an image, image sequence or video\n"
          "  bench   benchmarks: `bench qp` (QP solvers), `bench sim` (simulation real-time factor)\n"
          "\n"
          "`clearview <command> --help` describes a command's options.\n";
@@ -36,6 +37,7 @@ int main(int argc, char** argv) {
   if (command == "model") return runModelCommand(args);
   if (command == "sim") return runSimCommand(args);
   if (command == "bench") return runBenchCommand(args);
+  if (command == "track") return runTrackCommand(args);
   std::cerr << "clearview: unknown command '" << command << "'\n\n";
   printUsage(std::cerr);
   return kExitUsage;

@@ -53,3 +53,8 @@ gtest_discover_tests(tracking_tests DISCOVERY_TIMEOUT 60)
 add_executable(teleop_tests teleop/test_masters.cpp)
 target_link_libraries(teleop_tests PRIVATE clearview_teleop GTest::gtest_main)
 gtest_discover_tests(teleop_tests DISCOVERY_TIMEOUT 60)
+
+add_test(NAME app.track_command_line
+  COMMAND ${CMAKE_COMMAND} -DCLEARVIEW=$<TARGET_FILE:clearview> -DDATA=${CLEARVIEW_DATA_DIR}
+          -DIMAGES=${CLEARVIEW_VISP_IMAGES} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/track-cli
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/app/track_command.cmake)

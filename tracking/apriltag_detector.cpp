@@ -57,11 +57,15 @@ struct AprilTagDetector::Impl {
 };
 
 AprilTagDetector::AprilTagDetector(const std::string& family, double default_size,
-                                   const CameraIntrinsics& camera, std::map<int, double> sizes)
+                                   const CameraIntrinsics& camera, std::map<int, double> sizes,
+                                   double quad_decimate)
     : impl_(std::make_unique<Impl>()) {
   if (!(default_size > 0)) throw std::invalid_argument("tag size must be positive");
+  if (!(quad_decimate >= 1.0)) throw std::invalid_argument("quad decimation must be >= 1");
   impl_->detector.setAprilTagFamily(parseFamily(family));
   impl_->detector.setAprilTagPoseEstimationMethod(vpDetectorAprilTag::HOMOGRAPHY_VIRTUAL_VS);
+  impl_->detector.setAprilTagQuadDecimate(static_cast<float>(quad_decimate));
+  impl_->detector.setAprilTagNbThreads(1);  // a second thread only adds overhead on 2 cores (measured)
   impl_->cam.initPersProjWithoutDistortion(camera.px, camera.py, camera.u0, camera.v0);
   impl_->intrinsics = camera;
   impl_->default_size = default_size;

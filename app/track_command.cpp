@@ -1,0 +1,183 @@
+#include "app/commands.h"
+#include "app/scenario.h"
+#include "tracking/apriltag_detector.h"
+
+#include <visp3/core/vpImageConvert.h>
+#include <visp3/core/vpImageDraw.h>
+#include <visp3/io/vpImageIo.h>
+#include <visp3/io/vpVideoReader.h>
+#include <visp3/io/vpVideoWriter.h>
+#include <boost/program_options.hpp>
+
+#include <Eigen/Geometry>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <regex>
+
+namespace clearview::app {
+namespace {
+
+namespace po = boost::program_options;
+namespace fs = std::filesystem;
+
+/// "FAMILY:SIZE", e.g. "36h11:0.053" (a plain sheet of tags of one size).
+void parseScene(const std::string& text, std::string& family, double& size) {
+  const size_t colon = text.find(':');
+  char* end = nullptr;
+  if (colon != std::string::npos) size = std::strtod(text.c_str() + colon + 1, &end);
+  if (colon == std::string::npos || !end || *end != '\0' || !(size > 0))
+    throw std::invalid_argument("--scene '" + text +
+                                "': expected FAMILY:SIZE, e.g. 36h11:0.053 (tag size in m)");
+  family = text.substr(0, colon);
+}
+
+/// The first camera name in a ViSP XML calibration file.
+std::string firstCameraName(const std::string& file) {
+  std::ifstream in(file);
+  if (!in) throw std::invalid_argument(file + ": cannot open the camera calibration");
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::smatch m;
+  if (!std::regex_search(text, m, std::regex("<camera>\\s*<name>\\s*([^<]*?)\\s*</name>")))
+    throw std::invalid_argument(file + ": no <camera><name> in this calibration file");
+  return m[1];
+}
+
+bool isImageFile(const std::string& f) {
+  const std::string ext = fs::path(f).extension().string();
+  return ext == ".pgm" || ext == ".ppm" || ext == ".png" || ext == ".jpg" || ext == ".jpeg";
+}
+
+void annotate(vpImage<vpRGBa>& I, const std::vector<TagDetection>& tags, const CameraIntrinsics& cam) {
+  vpCameraParameters c;
+  c.initPersProjWithoutDistortion(cam.px, cam.py, cam.u0, cam.v0);
+  for (const TagDetection& d : tags) {
+    std::vector<vpImagePoint> poly;
+    for (const auto& p : d.corners)
+      poly.emplace_back(p.y(), p.x());
+    vpImageDraw::drawPolygon(I, poly, vpColor::green, 2, true);
+    vpHomogeneousMatrix cMo;
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j)
+        cMo[i][j] = d.cMo.linear()(i, j);
+      cMo[i][3] = d.cMo.translation()[i];
+    }
+    vpImageDraw::drawFrame(I, cMo, c, 0.025, vpColor::none, 2);
+  }
+}
+
+}  // namespace
+
+int runTrackCommand(const std::vector<std::string>& args) {
+  po::options_description options("clearview track options");
+  options.add_options()("help,h", "show this help")(
+      "input", po::value<std::string>(), "image, printf-style image pattern (image%04d.pgm) or video")(
+      "camera", po::value<std::string>(), "ViSP XML camera calibration")(
+      "camera-name", po::value<std::string>(), "camera name in the calibration file (default: the first)")(
+      "scene", po::value<std::string>(), "FAMILY:SIZE, a sheet of tags (e.g. 36h11:0.053)")(
+      "out", po::value<std::string>(), "per-frame CSV of tag poses (default: standard output)")(
+      "annotate", po::value<std::string>(), "annotated output: an image, an image pattern or a video file")(
+      "quiet", "no progress display");
+  po::variables_map vm;
+  try {
+    po::store(po::command_line_parser(args).options(options).run(), vm);
+    po::notify(vm);
+    if (vm.count("help")) {
+      std::cout
+          << "usage: clearview track --input VIDEO|PATTERN|IMAGE --camera CAM.xml --scene FAMILY:SIZE\n"
+             "                       [--out poses.csv] [--annotate OUT]\n"
+             "Detects AprilTags and estimates their poses in the camera frame, frame by frame. CSV columns:\n"
+             "frame,time,id,detected,tx,ty,tz,tux,tuy,tuz,reprojection_px (m, rad: theta-u).\n\n"
+          << options;
+      return kExitOk;
+    }
+    for (const char* required : {"input", "camera", "scene"})
+      if (!vm.count(required)) throw std::invalid_argument(std::string("--") + required + " is required");
+  } catch (const std::exception& e) {
+    std::cerr << "clearview track: " << e.what() << "\n";
+    return kExitUsage;
+  }
+  try {
+    const std::string input = vm["input"].as<std::string>(), camera_file = vm["camera"].as<std::string>();
+    const std::string name =
+        vm.count("camera-name") ? vm["camera-name"].as<std::string>() : firstCameraName(camera_file);
+    const CameraIntrinsics cam = loadCameraCalibration(camera_file, name);
+    std::string family;
+    double size = 0;
+    parseScene(vm["scene"].as<std::string>(), family, size);
+    AprilTagDetector detector(family, size, cam);
+
+    std::ofstream file;
+    if (vm.count("out")) {
+      file.open(vm["out"].as<std::string>());
+      if (!file) throw std::runtime_error(vm["out"].as<std::string>() + ": cannot write");
+    }
+    std::ostream& csv = vm.count("out") ? file : std::cout;
+    csv << "frame,time,id,detected,tx,ty,tz,tux,tuy,tuz,reprojection_px\n";
+    const std::string annotate_to = vm.count("annotate") ? vm["annotate"].as<std::string>() : "";
+    const bool quiet = vm.count("quiet") != 0;
+
+    vpImage<unsigned char> I;
+    vpImage<vpRGBa> A;
+    vpVideoReader reader;
+    vpVideoWriter writer;
+    const bool single = isImageFile(input) && input.find('%') == std::string::npos;
+    long frames = 1;
+    double fps = 0;
+    if (single) {
+      if (!fs::exists(input)) throw std::runtime_error(input + ": no such image");
+      vpImageIo::read(I, input);
+    } else {
+      reader.setFileName(input);
+      reader.open(I);
+      frames = reader.getLastFrameIndex() - reader.getFirstFrameIndex() + 1;
+      fps = reader.getFramerate();
+    }
+    long k = 0, detections = 0;
+    while (true) {
+      const std::vector<TagDetection> tags = detector.detect(I);
+      const double t = fps > 0 ? k / fps : 0.0;
+      char line[256];
+      for (const TagDetection& d : tags) {
+        const Eigen::AngleAxisd aa(d.cMo.linear());
+        const Eigen::Vector3d tu = aa.angle() * aa.axis(), p = d.cMo.translation();
+        std::snprintf(line, sizeof line, "%ld,%.4f,%d,1,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.3f\n", k, t, d.id,
+                      p.x(), p.y(), p.z(), tu.x(), tu.y(), tu.z(), d.reprojection_error_px);
+        csv << line;
+      }
+      if (tags.empty()) csv << k << "," << t << ",-1,0,,,,,,,\n";
+      detections += static_cast<long>(tags.size());
+      if (!annotate_to.empty()) {
+        vpImageConvert::convert(I, A);
+        annotate(A, tags, cam);
+        if (single) {
+          vpImageIo::write(A, annotate_to);
+        } else {
+          if (k == 0) {
+            writer.setFileName(annotate_to);
+            writer.open(A);
+          }
+          writer.saveFrame(A);
+        }
+      }
+      if (!quiet && !single)
+        std::fprintf(stderr, "\rtrack: frame %ld / %ld, %zu tags", k + 1, frames, tags.size());
+      ++k;
+      if (single || k >= frames) break;  // (vpVideoReader::end() turns true only after reading past the end)
+      reader.acquire(I);
+    }
+    if (!quiet && !single) std::fprintf(stderr, "\n");
+    if (!annotate_to.empty() && !single) writer.close();
+    std::fprintf(stderr, "track: %ld frames, %ld tag poses%s%s\n", k, detections,
+                 vm.count("out") ? (", written to " + vm["out"].as<std::string>()).c_str() : "",
+                 annotate_to.empty() ? "" : (", annotated: " + annotate_to).c_str());
+    return kExitOk;
+  } catch (const std::exception& e) {
+    std::cerr << "clearview track: " << e.what() << "\n";
+    return kExitUsage;
+  }
+}
+
+}  // namespace clearview::app
