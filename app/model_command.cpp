@@ -1,6 +1,7 @@
 #include "app/commands.h"
 #include "robots/abb_axis_order.h"
 #include "robots/dual_arm_model.h"
+#include "robots/number_parsing.h"
 
 #include <boost/program_options.hpp>
 
@@ -51,14 +52,8 @@ ArmVector parseJointVector(const std::string& text) {
   int n = 0;
   std::string token;
   while (in >> token) {
-    size_t used = 0;
     double v = 0;
-    try {
-      v = std::stod(token, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used != token.size() || !std::isfinite(v))
+    if (!parseFiniteNumber(token, v))
       throw std::invalid_argument("--q \"" + text + "\": '" + token + "' is not a number");
     if (n == kArmDof) throw std::invalid_argument("--q \"" + text + "\": more than 7 values");
     q[n++] = v;

@@ -1,5 +1,7 @@
 #include "app/settings.h"
 
+#include "robots/number_parsing.h"
+
 #include <boost/program_options.hpp>
 
 #include <algorithm>
@@ -76,10 +78,8 @@ std::vector<double> Settings::parseNumbers(const std::string& key, const std::st
   std::vector<double> out;
   std::string token;
   while (in >> token) {
-    char* end = nullptr;
-    const double v = std::strtod(token.c_str(), &end);
-    if (end == token.c_str() || *end != '\0' || !std::isfinite(v))
-      fail(key, "'" + token + "' is not a number");
+    double v = 0;
+    if (!parseFiniteNumber(token, v)) fail(key, "'" + token + "' is not a number");
     out.push_back(v);
   }
   return out;

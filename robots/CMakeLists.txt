@@ -3,7 +3,8 @@ add_library(clearview_robots
   abb_axis_order.cpp
   arm_kinematics.cpp
   dual_arm_model.cpp
-  joint_layout.cpp
+    joint_layout.cpp
+  number_parsing.cpp
   robot.cpp
   robot_description.cpp
   simulated_dual_arm.cpp

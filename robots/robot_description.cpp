@@ -1,5 +1,7 @@
 #include "robots/robot_description.h"
 
+#include "robots/number_parsing.h"
+
 #include <console_bridge/console.h>
 #include <urdf_parser/urdf_parser.h>
 #include <boost/program_options.hpp>
@@ -100,10 +102,8 @@ ArmVector parseVector(const std::string& file, const std::string& key, const std
   std::vector<double> values;
   std::string token;
   while (in >> token) {
-    char* end = nullptr;
-    const double v = std::strtod(token.c_str(), &end);
-    if (end == token.c_str() || *end != '\0' || !std::isfinite(v))
-      fail(file, key + " = '" + text + "': '" + token + "' is not a number");
+    double v = 0;
+    if (!parseFiniteNumber(token, v)) fail(file, key + " = '" + text + "': '" + token + "' is not a number");
     values.push_back(v);
   }
   if (values.size() != static_cast<size_t>(kArmDof))

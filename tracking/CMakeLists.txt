@@ -5,4 +5,5 @@ add_library(clearview_tracking
   cao_model.cpp
 )
 target_include_directories(clearview_tracking PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(clearview_tracking PUBLIC clearview_servo Eigen3::Eigen PRIVATE visp_core visp_detection)
+target_link_libraries(clearview_tracking PUBLIC clearview_robots clearview_servo Eigen3::Eigen
+                      PRIVATE visp_core visp_detection)

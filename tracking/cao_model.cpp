@@ -1,5 +1,7 @@
 #include "tracking/cao_model.h"
 
+#include "robots/number_parsing.h"
+
 #include <Eigen/Geometry>
 
 #include <fstream>
@@ -42,14 +44,8 @@ class CaoReader {
     return v;
   }
   double number(const std::string& token) {
-    size_t used = 0;
     double v = 0;
-    try {
-      v = std::stod(token, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used != token.size()) fail("'" + token + "' is not a number");
+    if (!parseFiniteNumber(token, v)) fail("'" + token + "' is not a number");
     return v;
   }
   [[noreturn]] void fail(const std::string& what) const {

@@ -1,0 +1,13 @@
+#pragma once
+/// \file number_parsing.h
+/// Strict parsing of numbers in text inputs (model files, scenarios, command lines, CAD models): the whole
+/// token must be a finite number. One place, so that every input rejects "1.5x", "nan" and "" alike.
+
+#include <string>
+
+namespace clearview {
+
+/// Parses `token` as a finite double; returns false (value untouched) for anything else.
+bool parseFiniteNumber(const std::string& token, double& value);
+
+}  // namespace clearview
