@@ -3,7 +3,8 @@
 add_library(clearview_tracking
   apriltag_detector.cpp
   cao_model.cpp
+  model_tracker.cpp
 )
 target_include_directories(clearview_tracking PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(clearview_tracking PUBLIC clearview_robots clearview_servo Eigen3::Eigen
-                      PRIVATE visp_core visp_detection)
+                                            PRIVATE visp_core visp_detection visp_mbt)

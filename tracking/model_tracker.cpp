@@ -1,0 +1,91 @@
+#include "tracking/model_tracker.h"
+
+#include <visp3/core/vpImage.h>
+#include <visp3/mbt/vpMbGenericTracker.h>
+
+#include <iostream>
+#include <sstream>
+#include <stdexcept>
+
+namespace clearview {
+namespace {
+
+vpHomogeneousMatrix toVisp(const Eigen::Isometry3d& T) {
+  vpHomogeneousMatrix M;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j)
+      M[i][j] = T.linear()(i, j);
+    M[i][3] = T.translation()[i];
+  }
+  return M;
+}
+
+Eigen::Isometry3d toEigen(const vpHomogeneousMatrix& M) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j)
+      T.linear()(i, j) = M[i][j];
+    T.translation()[i] = M[i][3];
+  }
+  return T;
+}
+
+/// ViSP's tracker prints its progress on std::cout: keep it off the program's output.
+class QuietCout {
+ public:
+  QuietCout() : saved_(std::cout.rdbuf(sink_.rdbuf())) {}
+  ~QuietCout() { std::cout.rdbuf(saved_); }
+
+ private:
+  std::ostringstream sink_;
+  std::streambuf* saved_;
+};
+
+}  // namespace
+
+struct ModelTracker::Impl {
+  vpMbGenericTracker tracker;
+  explicit Impl(int type) : tracker(1, type) {}
+};
+
+ModelTracker::ModelTracker(const std::string& cao_model, const CameraIntrinsics& camera, const Config& config,
+                           const std::string& settings_xml)
+    : config_(config) {
+  const int type = vpMbGenericTracker::EDGE_TRACKER | (config.klt ? vpMbGenericTracker::KLT_TRACKER : 0);
+  impl_ = std::make_unique<Impl>(type);
+  QuietCout quiet;
+  try {
+    if (!settings_xml.empty()) impl_->tracker.loadConfigFile(settings_xml, false);
+    vpCameraParameters cam;
+    cam.initPersProjWithoutDistortion(camera.px, camera.py, camera.u0, camera.v0);
+    impl_->tracker.setCameraParameters(cam);
+    impl_->tracker.loadModel(cao_model);
+  } catch (const vpException& e) {
+    throw std::runtime_error(cao_model + ": the model-based tracker rejected it: " + e.getStringMessage());
+  }
+  impl_->tracker.setProjectionErrorComputation(true);
+}
+
+ModelTracker::~ModelTracker() = default;
+
+void ModelTracker::init(const vpImage<unsigned char>& image, const Eigen::Isometry3d& cMo) {
+  QuietCout quiet;
+  impl_->tracker.initFromPose(image, toVisp(cMo));
+  cMo_ = cMo;
+  projection_error_ = 0.0;
+}
+
+bool ModelTracker::track(const vpImage<unsigned char>& image) {
+  try {
+    impl_->tracker.track(image);
+  } catch (const vpException&) {
+    return false;  // lost: ViSP throws when too few features remain
+  }
+  vpHomogeneousMatrix cMo;
+  impl_->tracker.getPose(cMo);
+  cMo_ = toEigen(cMo);
+  projection_error_ = impl_->tracker.getProjectionError();
+  return projection_error_ <= config_.max_projection_error_deg;
+}
+
+}  // namespace clearview
