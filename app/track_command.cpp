@@ -1,6 +1,7 @@
 #include "app/commands.h"
 #include "app/scenario.h"
 #include "tracking/apriltag_detector.h"
+#include "tracking/visp_conversions.h"
 
 #include <visp3/core/vpImageConvert.h>
 #include <visp3/core/vpImageDraw.h>
@@ -58,13 +59,7 @@ void annotate(vpImage<vpRGBa>& I, const std::vector<TagDetection>& tags, const C
     for (const auto& p : d.corners)
       poly.emplace_back(p.y(), p.x());
     vpImageDraw::drawPolygon(I, poly, vpColor::green, 2, true);
-    vpHomogeneousMatrix cMo;
-    for (int i = 0; i < 3; ++i) {
-      for (int j = 0; j < 3; ++j)
-        cMo[i][j] = d.cMo.linear()(i, j);
-      cMo[i][3] = d.cMo.translation()[i];
-    }
-    vpImageDraw::drawFrame(I, cMo, c, 0.025, vpColor::none, 2);
+    vpImageDraw::drawFrame(I, toVisp(d.cMo), c, 0.025, vpColor::none, 2);
   }
 }
 

@@ -1,5 +1,7 @@
 #include "tracking/apriltag_detector.h"
 
+#include "tracking/visp_conversions.h"
+
 #include <visp3/core/vpImage.h>
 #include <visp3/core/vpPoint.h>
 #include <visp3/detection/vpDetectorAprilTag.h>
@@ -17,16 +19,6 @@ vpDetectorAprilTag::vpAprilTagFamily parseFamily(const std::string& f) {
   if (f == "circle21h7") return vpDetectorAprilTag::TAG_CIRCLE21h7;
   throw std::invalid_argument("tag family '" + f +
                               "' is not one ViSP 3.5 detects (36h11, 25h9, 16h5, circle21h7)");
-}
-
-Eigen::Isometry3d toEigen(const vpHomogeneousMatrix& M) {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3; ++j)
-      T.linear()(i, j) = M[i][j];
-    T.translation()[i] = M[i][3];
-  }
-  return T;
 }
 
 }  // namespace

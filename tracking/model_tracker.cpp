@@ -1,5 +1,7 @@
 #include "tracking/model_tracker.h"
 
+#include "tracking/visp_conversions.h"
+
 #include <visp3/core/vpImage.h>
 #include <visp3/mbt/vpMbGenericTracker.h>
 
@@ -9,26 +11,6 @@
 
 namespace clearview {
 namespace {
-
-vpHomogeneousMatrix toVisp(const Eigen::Isometry3d& T) {
-  vpHomogeneousMatrix M;
-  for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3; ++j)
-      M[i][j] = T.linear()(i, j);
-    M[i][3] = T.translation()[i];
-  }
-  return M;
-}
-
-Eigen::Isometry3d toEigen(const vpHomogeneousMatrix& M) {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3; ++j)
-      T.linear()(i, j) = M[i][j];
-    T.translation()[i] = M[i][3];
-  }
-  return T;
-}
 
 /// ViSP's tracker prints its progress on std::cout: keep it off the program's output.
 class QuietCout {

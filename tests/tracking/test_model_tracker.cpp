@@ -2,6 +2,7 @@
 // textured 8.4 cm cube, hand-held camera): it must follow it to the end.
 
 #include "tracking/model_tracker.h"
+#include "tracking/visp_conversions.h"
 
 #include <visp3/core/vpImage.h>
 #include <visp3/core/vpPoseVector.h>
@@ -32,14 +33,9 @@ TEST(ModelTracker, FollowsTheRecordedCubeSequenceToTheEnd) {
   for (double& x : v)
     pos >> x;
   ASSERT_TRUE(pos) << "cube.0.pos";
-  const vpHomogeneousMatrix M(vpPoseVector(v[0], v[1], v[2], v[3], v[4], v[5]));
-  Eigen::Isometry3d cMo = Eigen::Isometry3d::Identity();
-  for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3; ++j)
-      cMo.linear()(i, j) = M[i][j];
-    cMo.translation()[i] = M[i][3];
-  }
-    vpImage<unsigned char> I;
+  const Eigen::Isometry3d cMo =
+      toEigen(vpHomogeneousMatrix(vpPoseVector(v[0], v[1], v[2], v[3], v[4], v[5])));
+  vpImage<unsigned char> I;
   vpImageIo::read(I, kMbt + "/cube/image0000.pgm");
   // The projection error must tell a wrong pose: started 3 cm off, the first frame fits worse (or is lost).
   {
