@@ -1,10 +1,14 @@
-# clearview_tracking: scene objects (.cao models) and AprilTag detection with pose. Model-based refinement,
-# the scene file, video sources in the loop and the synthetic camera come with the rest of the tracking issue.
+# clearview_tracking: the scene (AprilTag-marked .cao objects), tag detection and pose, model-based
+# refinement, the object tracker that produces the controller's Observation, and the synthetic camera.
+pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET apriltag)
 add_library(clearview_tracking
   apriltag_detector.cpp
   cao_model.cpp
   model_tracker.cpp
+  pose_refinement.cpp
+  scene.cpp
+  scene_renderer.cpp
 )
 target_include_directories(clearview_tracking PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(clearview_tracking PUBLIC clearview_robots clearview_servo Eigen3::Eigen
-                                            PRIVATE visp_core visp_detection visp_mbt)
+                                            PRIVATE visp_core visp_detection visp_mbt visp_robot visp_vision nlohmann_json::nlohmann_json PkgConfig::APRILTAG)

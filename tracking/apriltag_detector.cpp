@@ -1,5 +1,6 @@
 #include "tracking/apriltag_detector.h"
 
+#include "tracking/pose_refinement.h"
 #include "tracking/visp_conversions.h"
 
 #include <visp3/core/vpImage.h>
@@ -35,17 +36,6 @@ struct AprilTagDetector::Impl {
     const auto it = sizes.find(id);
     return it == sizes.end() ? default_size : it->second;
   }
-  /// RMS reprojection error (px) of the tag's corners under cMo.
-  double error(const Eigen::Isometry3d& cMo, const std::vector<vpPoint>& object,
-               const std::array<Eigen::Vector2d, 4>& corners) const {
-    double sum = 0;
-    for (size_t k = 0; k < 4; ++k) {
-      const Eigen::Vector3d c =
-          cMo * Eigen::Vector3d(object[k].get_oX(), object[k].get_oY(), object[k].get_oZ());
-      sum += (intrinsics.toPixel({c.x() / c.z(), c.y() / c.z()}) - corners[k]).squaredNorm();
-    }
-    return std::sqrt(sum / 4);
-  }
 };
 
 AprilTagDetector::AprilTagDetector(const std::string& family, double default_size,
@@ -79,12 +69,22 @@ std::vector<TagDetection> AprilTagDetector::detect(const vpImage<unsigned char>&
   for (size_t i = 0; i < ids.size(); ++i) {
     TagDetection d;
     d.id = ids[i];
-    for (int k = 0; k < 4; ++k)
-      d.corners[k] = {corners[i][k].get_u(), corners[i][k].get_v()};
+    // The apriltag library puts pixel centres at half-integers, ViSP's camera model at integers: without
+    // this shift every corner is half a pixel off (measured on rendered tags: +0.5 px in u and v, which on
+    // a 30-pixel tag is a 1.7 % depth error).
+    std::vector<Eigen::Vector3d> oP(4);
+    std::vector<Eigen::Vector2d> uv(4);
+    for (int k = 0; k < 4; ++k) {
+      d.corners[k] = {corners[i][k].get_u() - 0.5, corners[i][k].get_v() - 0.5};
+      uv[k] = d.corners[k];
+      oP[k] = {object[i][k].get_oX(), object[i][k].get_oY(), object[i][k].get_oZ()};
+    }
+    // ViSP's two planar solutions, each refined on the shifted corners.
     vpHomogeneousMatrix cMo1, cMo2;
     if (!im.detector.getPose(i, im.sizeOf(d.id), im.cam, cMo1, &cMo2)) continue;
-    const Eigen::Isometry3d a = toEigen(cMo1), b = toEigen(cMo2);
-    const double ea = im.error(a, object[i], d.corners), eb = im.error(b, object[i], d.corners);
+    double ea = 0, eb = 0;
+    const Eigen::Isometry3d a = refinePose(oP, uv, im.intrinsics, toEigen(cMo1), &ea);
+    const Eigen::Isometry3d b = refinePose(oP, uv, im.intrinsics, toEigen(cMo2), &eb);
     bool pick_a = ea <= eb;
     const double ratio = std::max(ea, eb) / std::max(std::min(ea, eb), 1e-9);
     if (ratio < ambiguity_ratio && im.previous.count(d.id)) {

@@ -1,0 +1,236 @@
+#include "tracking/scene_renderer.h"
+
+#include "tracking/visp_conversions.h"
+
+#include <visp3/core/vpCameraParameters.h>
+#include <visp3/core/vpImage.h>
+#include <visp3/core/vpImageFilter.h>
+#include <visp3/core/vpMatrix.h>
+#include <visp3/core/vpPoint.h>
+#include <visp3/robot/vpImageSimulator.h>
+
+extern "C" {
+#include <apriltag/apriltag.h>
+#include <apriltag/tag16h5.h>
+#include <apriltag/tag25h9.h>
+#include <apriltag/tag36h11.h>
+#include <apriltag/tagCircle21h7.h>
+}
+
+#include <cmath>
+#include <cstdlib>
+#include <list>
+#include <map>
+#include <random>
+#include <stdexcept>
+
+namespace clearview {
+namespace {
+
+/// libapriltag's family objects, destroyed with their own destructor.
+struct Family {
+  apriltag_family_t* fam = nullptr;
+  void (*destroy)(apriltag_family_t*) = nullptr;
+  explicit Family(const std::string& name) {
+    if (name == "36h11") {
+      fam = tag36h11_create();
+      destroy = tag36h11_destroy;
+    } else if (name == "25h9") {
+      fam = tag25h9_create();
+      destroy = tag25h9_destroy;
+    } else if (name == "16h5") {
+      fam = tag16h5_create();
+      destroy = tag16h5_destroy;
+    } else if (name == "circle21h7") {
+      fam = tagCircle21h7_create();
+      destroy = tagCircle21h7_destroy;
+    } else {
+      throw std::invalid_argument("tag family '" + name +
+                                  "' cannot be rendered (36h11, 25h9, 16h5, circle21h7)");
+    }
+  }
+  ~Family() { destroy(fam); }
+  Family(const Family&) = delete;
+  Family& operator=(const Family&) = delete;
+};
+
+/// A tag's bitmap (0 black, 1 white), total_width square, white border included.
+struct Bitmap {
+  int width = 0;
+  std::vector<unsigned char> bits;
+};
+
+}  // namespace
+
+struct SceneRenderer::Impl {
+  CameraIntrinsics intrinsics;
+  vpCameraParameters cam;
+  Config config;
+  Family family;
+  std::map<int, Bitmap> bitmaps;
+  /// Every plane, the table first; objects keep iterators to their faces. A std::list because
+  /// vpImageSimulator cannot be copied or moved safely (see addObject).
+  std::list<vpImageSimulator> planes;
+  vpMatrix zbuffer;
+  struct Object {
+    std::vector<std::list<vpImageSimulator>::iterator> faces;
+    Eigen::Isometry3d wMo = Eigen::Isometry3d::Identity();
+  };
+  std::vector<Object> objects;
+  std::mt19937 rng;
+
+  Impl(const CameraIntrinsics& c, const std::string& fam, const Config& cfg)
+      : intrinsics(c), config(cfg), family(fam), rng(cfg.seed) {
+    cam.initPersProjWithoutDistortion(c.px, c.py, c.u0, c.v0);
+  }
+
+  const Bitmap& bitmap(int id) {
+    auto it = bitmaps.find(id);
+    if (it != bitmaps.end()) return it->second;
+    if (id < 0 || static_cast<uint32_t>(id) >= family.fam->ncodes)
+      throw std::invalid_argument("tag id " + std::to_string(id) + " is not in the family (0.." +
+                                  std::to_string(family.fam->ncodes - 1) + ")");
+    image_u8_t* im = apriltag_to_image(family.fam, id);
+    Bitmap b;
+    b.width = im->width;
+    b.bits.resize(static_cast<size_t>(im->width) * im->height);
+    for (int r = 0; r < im->height; ++r)
+      for (int col = 0; col < im->width; ++col)
+        b.bits[r * im->width + col] = im->buf[r * im->stride + col] > 127 ? 1 : 0;
+    // Debian's libapriltag does not export image_u8_destroy; the image and its buffer are two calloc()
+    // blocks (common/image_u8.c), released here the same way.
+    std::free(im->buf);
+    std::free(im);
+    return bitmaps.emplace(id, std::move(b)).first->second;
+  }
+
+  /// Grey level of a face point p (object frame) on a face with outward normal n: shaded plastic, or the
+  /// tag's bitmap where a tag covers it. The tag's "size" is its black border; the bitmap's outer white
+  /// ring extends beyond it (total_width / width_at_border).
+  unsigned char shade(const Eigen::Vector3d& p, const Eigen::Vector3d& n, const std::vector<SceneTag>& tags) {
+    const Eigen::Vector3d light = Eigen::Vector3d(0.3, 0.2, 1.0).normalized();
+    const double lambert = std::max(0.0, n.dot(light));
+    const double k = 0.55 + 0.45 * lambert;
+    for (const SceneTag& t : tags) {
+      const Eigen::Vector3d q = t.oMt.inverse() * p;
+      if (std::abs(q.z()) > 1e-6) continue;
+      const Bitmap& b = bitmap(t.id);
+      const double full = t.size * family.fam->total_width / family.fam->width_at_border;
+      const double a = q.x() / full + 0.5, c = q.y() / full + 0.5;
+      if (a < 0 || a >= 1 || c < 0 || c >= 1) continue;
+      const int col = std::min(b.width - 1, static_cast<int>(a * b.width));
+      const int row = std::min(b.width - 1, static_cast<int>((1.0 - c) * b.width));  // y is up in the bitmap
+      return static_cast<unsigned char>(std::lround((b.bits[row * b.width + col] ? 235.0 : 25.0) * k));
+    }
+    return static_cast<unsigned char>(std::lround(150.0 * k));
+  }
+};
+
+SceneRenderer::SceneRenderer(const CameraIntrinsics& camera, const std::string& family, const Config& config)
+    : impl_(std::make_unique<Impl>(camera, family, config)) {
+  // The table: a plain grey plane with a faint 5 cm grid, so that it is visibly a surface but offers the tag
+  // detector no quads.
+  const Config& c = impl_->config;
+  const double texel = 0.005;
+  const int w = std::max(2, static_cast<int>((c.table_max.x() - c.table_min.x()) / texel));
+  const int h = std::max(2, static_cast<int>((c.table_max.y() - c.table_min.y()) / texel));
+  vpImage<unsigned char> tex(static_cast<unsigned>(h), static_cast<unsigned>(w), 120);
+  for (int r = 0; r < h; ++r)
+    for (int col = 0; col < w; ++col)
+      if (col % 10 == 0 || r % 10 == 0) tex[r][col] = 112;
+  std::vector<vpPoint> X(4);
+  const double z = c.table_height;
+  // Texture corners: top-left, top-right, bottom-right, bottom-left.
+  X[0].setWorldCoordinates(c.table_max.x(), c.table_max.y(), z);
+  X[1].setWorldCoordinates(c.table_max.x(), c.table_min.y(), z);
+  X[2].setWorldCoordinates(c.table_min.x(), c.table_min.y(), z);
+  X[3].setWorldCoordinates(c.table_min.x(), c.table_max.y(), z);
+  if (c.table) {
+    // Built in place: vpImageSimulator's copy constructor crashes in ViSP 3.5 (it projects points it has
+    // not copied yet).
+    vpImageSimulator& table = impl_->planes.emplace_back(vpImageSimulator::GRAY_SCALED);
+    table.init(tex, X);
+    table.setInterpolationType(vpImageSimulator::BILINEAR_INTERPOLATION);
+  }
+}
+
+SceneRenderer::SceneRenderer(const CameraIntrinsics& camera, const std::string& family)
+    : SceneRenderer(camera, family, Config()) {}
+
+SceneRenderer::~SceneRenderer() = default;
+
+int SceneRenderer::addObject(const CaoModel& model, const std::vector<SceneTag>& tags) {
+  Impl::Object object;
+  const double texel = impl_->config.texel;
+  for (size_t f = 0; f < model.faces.size(); ++f) {
+    const auto& idx = model.faces[f];
+    if (idx.size() != 3 && idx.size() != 4)
+      throw std::invalid_argument(model.file + ": face " + std::to_string(f) + " has " +
+                                  std::to_string(idx.size()) +
+                                  " vertices; the renderer draws triangles and quadrilaterals");
+    // vpImageSimulator maps the texture onto the parallelogram X0 + a (X1 - X0) + b (X3 - X0) (X0 top-left,
+    // X1 top-right, X3 bottom-left) and draws it only from the side where (X1 - X0) x (X2 - X1) points away
+    // from the camera. The .cao faces run counter-clockwise seen from outside, so the texture's columns
+    // follow the face's last edge and its rows the first. A triangle repeats its last vertex.
+    const Eigen::Vector3d p0 = model.points[idx[0]], p1 = model.points[idx[1]], p2 = model.points[idx[2]];
+    const Eigen::Vector3d p3 = idx.size() == 4 ? model.points[idx[3]] : p2;
+    const Eigen::Vector3d U = p3 - p0, V = p1 - p0;
+    const int w = std::max(2, static_cast<int>(std::ceil(U.norm() / texel)));
+    const int h = std::max(2, static_cast<int>(std::ceil(V.norm() / texel)));
+    std::vector<SceneTag> on_face;
+    for (const SceneTag& t : tags)
+      if (t.face == static_cast<int>(f)) on_face.push_back(t);
+    vpImage<unsigned char> tex(static_cast<unsigned>(h), static_cast<unsigned>(w));
+    // vpImageSimulator samples texel (r, c) at X0 + c / (w - 1) U + r / (h - 1) V.
+    for (int r = 0; r < h; ++r)
+      for (int c = 0; c < w; ++c)
+        tex[r][c] = impl_->shade(p0 + c / (w - 1.0) * U + r / (h - 1.0) * V, model.normals[f], on_face);
+    std::vector<vpPoint> X(4);
+    const Eigen::Vector3d corner[4] = {p0, p0 + U, p0 + U + V, p0 + V};
+    for (int k = 0; k < 4; ++k)
+      X[k].setWorldCoordinates(corner[k].x(), corner[k].y(), corner[k].z());
+    const auto face = impl_->planes.emplace(impl_->planes.end(), vpImageSimulator::GRAY_SCALED);
+    face->init(tex, X);
+    face->setInterpolationType(vpImageSimulator::BILINEAR_INTERPOLATION);
+    object.faces.push_back(face);
+  }
+  impl_->objects.push_back(std::move(object));
+  return static_cast<int>(impl_->objects.size()) - 1;
+}
+
+void SceneRenderer::setPose(int object, const Eigen::Isometry3d& wMo) {
+  impl_->objects.at(static_cast<size_t>(object)).wMo = wMo;
+}
+
+void SceneRenderer::render(const Eigen::Isometry3d& wMc, vpImage<unsigned char>& image) {
+  Impl& im = *impl_;
+  image.resize(static_cast<unsigned>(im.intrinsics.height), static_cast<unsigned>(im.intrinsics.width), 0);
+  const Eigen::Isometry3d cMw = wMc.inverse();
+  if (im.config.table) im.planes.front().setCameraPosition(toVisp(cMw));
+  for (Impl::Object& o : im.objects) {
+    const vpHomogeneousMatrix cMo = toVisp(cMw * o.wMo);
+    for (auto& f : o.faces)
+      f->setCameraPosition(cMo);
+  }
+  // One plane at a time into a shared z-buffer (-1: empty). ViSP 3.5's list overload of getImage reads
+  // uninitialised pointers when a plane faces away from the camera, and paints empty pixels white.
+  im.zbuffer.resize(image.getHeight(), image.getWidth(), false);
+  im.zbuffer = -1.0;
+  for (vpImageSimulator& plane : im.planes)
+    plane.getImage(image, im.cam, im.zbuffer);
+  if (im.config.blur_sigma_px > 0) {
+    vpImage<double> blurred;
+    const unsigned size = 2 * static_cast<unsigned>(std::ceil(3 * im.config.blur_sigma_px)) + 1;
+    vpImageFilter::gaussianBlur(image, blurred, size, im.config.blur_sigma_px);
+    for (unsigned i = 0; i < image.getSize(); ++i)
+      image.bitmap[i] = static_cast<unsigned char>(std::clamp(std::lround(blurred.bitmap[i]), 0L, 255L));
+  }
+  if (im.config.noise_sigma > 0) {
+    std::normal_distribution<double> n(0.0, im.config.noise_sigma);
+    for (unsigned i = 0; i < image.getSize(); ++i)
+      image.bitmap[i] =
+          static_cast<unsigned char>(std::clamp(std::lround(image.bitmap[i] + n(im.rng)), 0L, 255L));
+  }
+}
+
+}  // namespace clearview
