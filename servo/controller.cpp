@@ -62,9 +62,12 @@ ControlOutput Controller::tick(double t, const RobotState& robot, const Observat
   }
   c.tracking.setReference(master.enabled ? master.velocity_c : Eigen::Vector3d::Zero());
 
+  out.holding = observation.goal_lost || observation.occluder_lost;
   if (!started_) {
     enter(FsmStateId::setup, t);
     started_ = true;
+  } else if (out.holding) {
+    entered_at_ += c.dt;  // the time spent holding does not count as time in the state
   } else {
     facts_.time_in_state = t - entered_at_;
     if (const auto next = current_->transition(c, facts_)) {
@@ -74,7 +77,10 @@ ControlOutput Controller::tick(double t, const RobotState& robot, const Observat
   }
 
   c.assembly.begin();
-  current_->assemble(c);
+  if (out.holding)
+    assembleCameraHold(c);
+  else
+    current_->assemble(c);
   const QpProblem& problem = c.assembly.finish();
   out.build_us = c.assembly.buildMicroseconds();
   out.qp = safe_.solve(problem, predicted.qd, c.dt);

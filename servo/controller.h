@@ -23,7 +23,8 @@ struct ControlOutput {
   int qp_rows = 0;
   bool occlusion_active = false;
   bool tool_fov_active = false;
-  double fov_margin = INFINITY;        ///< px, smallest over the FoV rows of this tick
+  bool holding = false;          ///< an object is lost: the camera arm is being held (assembleCameraHold)
+  double fov_margin = INFINITY;  ///< px, smallest over the FoV rows of this tick
   double occlusion_margin = INFINITY;  ///< px, smallest signed distance to the occluder boundary
   long inside_events = 0;              ///< entries of a protected point into the occluder polygon so far
 };

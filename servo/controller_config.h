@@ -40,6 +40,7 @@ struct ControllerConfig {
   TaskGains occluder_centroid_gains = TaskGains::critical(1.5);
   double damping_gain = 5.0;        ///< S_O's velocity minimisation, 1/s
   double joint_damping_gain = 2.0;  ///< redundancy resolution, 1/s
+  double camera_hold_gain = 5.0;    ///< braking of the camera arm while an object is lost, 1/s
   double tracking_gain = 15.0;      ///< master tracking kv, 1/s
   TaskGains orientation_gains = TaskGains::critical(8.0);
 
@@ -57,6 +58,7 @@ struct ControllerConfig {
   double weight_tool_rate = 1.0, weight_goal_rate = 1.0;
   double weight_occluder_centroid = 0.8, weight_occluder_area = 1.0, weight_axial = 0.1;  ///< S_O
   double weight_joint_damping = 1e-3;
+  double weight_camera_hold = 100.0;  ///< camera-arm braking while an object is lost ((rad/s^2)^-2)
   double regularisation = 1e-6;
 
   // Constraints.

@@ -175,3 +175,14 @@ std::optional<FsmStateId> OcclusionAvoidanceState::transition(const ServoContext
 }
 
 }  // namespace clearview
+
+namespace clearview {
+
+void assembleCameraHold(ServoContext& c) {
+  c.assembly.addTask(c.camera_hold, c.w_camera_hold);
+  c.assembly.addTask(c.tracking, c.w_tracking);
+  c.assembly.addTask(c.joint_damping, c.w_joint);
+  addCommonConstraints(c, true);
+}
+
+}  // namespace clearview

@@ -77,4 +77,9 @@ class OcclusionAvoidanceState final : public FsmState {
   std::optional<FsmStateId> transition(const ServoContext& c, const TickFacts& f) const override;
 };
 
+/// While the tracker reports an object lost (not in the paper): the camera arm brakes to rest, the tool
+/// arm follows the master; joint limits, the field of view of what is still seen and, when the occluder is
+/// known, the occlusion constraint stay in force. The FSM keeps its state and resumes when vision returns.
+void assembleCameraHold(ServoContext& c);
+
 }  // namespace clearview

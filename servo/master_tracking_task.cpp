@@ -28,9 +28,10 @@ void MasterTrackingTask::compute(TaskRows& rows) const {
 }
 
 void JointDampingTask::compute(TaskRows& rows) const {
-  rows.resize(kDof);
-  rows.A.setIdentity();
-  rows.b = -k_ * model_->qd();
+  rows.resize(count_);
+  rows.A.setZero();
+  rows.A.block(0, first_, count_, count_).setIdentity();
+  rows.b = -k_ * model_->qd().segment(first_, count_);
 }
 
 }  // namespace clearview

@@ -46,16 +46,19 @@ class MasterTrackingTask final : public Task {
   Eigen::Matrix3d bRref_ = Eigen::Matrix3d::Identity();
 };
 
-/// Joint-velocity damping over all 14 joints, \f$ \ddot q^* = -k \dot q \f$: resolves redundancy (S_S).
+/// Joint-velocity damping, \f$ \ddot q^* = -k \dot q \f$, over all 14 joints (resolves redundancy in S_S)
+/// or over the joints first .. first + count - 1 of the QP layout (e.g. the camera arm, to hold it).
 class JointDampingTask final : public Task {
  public:
-  JointDampingTask(const DualArmModel* model, double k) : Task("joint_damping"), model_(model), k_(k) {}
-  int dimension() const override { return kDof; }
+  JointDampingTask(const DualArmModel* model, double k, int first = 0, int count = kDof)
+      : Task("joint_damping"), model_(model), k_(k), first_(first), count_(count) {}
+  int dimension() const override { return count_; }
   void compute(TaskRows& rows) const override;
 
  private:
   const DualArmModel* model_;
   double k_;
+  int first_, count_;
 };
 
 }  // namespace clearview

@@ -21,9 +21,16 @@ struct ObservedPoint {
   bool valid = false;
 };
 
-/// The latest measurements, stamped with the time of the image they come from.
+/// The latest measurements, stamped with the time of the image they come from. An object the tracker did
+/// not find in that image keeps its last measurement, propagated, for a configurable hold time; after that
+/// its points are invalid and it is reported lost, and the controller holds the camera.
 struct Observation {
   double time = 0.0;
+  double goal_time = 0.0, occluder_time = 0.0;  ///< capture time of the goal's / occluder's points
+  bool goal_lost = false, occluder_lost = false;
+  /// The tool's TCP as the camera measures it (a marker on the gripper), when tracked. The controller
+  /// uses kinematics for the tool (eq. 2); this is for the record and for checking the calibration.
+  ObservedPoint tool{};
   /// Goal polygon (e.g. the top face of the goal object), in order around it.
   std::array<ObservedPoint, kMaxGoalVertices> goal{};
   int goal_count = 0;

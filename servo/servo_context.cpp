@@ -41,6 +41,7 @@ ServoContext::ServoContext(const DualArmModel& robot, const CameraIntrinsics& in
       axial_damping("camera_axial_velocity", &axial, dampingOnly(cfg.damping_gain)),
       tracking(&model, trackingGains(cfg)),
       joint_damping(&model, cfg.joint_damping_gain),
+      camera_hold(&model, cfg.camera_hold_gain, offsetOf(ArmRole::camera), kArmDof),
       limits(&model, 1.0 / cfg.control_rate_hz, cfg.joint_margin),
       fov_all("fov", &camera, cfg.fov_margin, cfg.fov_lambda, cfg.min_depth),
       fov_goal("fov_goal", &camera, cfg.fov_margin, cfg.fov_lambda, cfg.min_depth),
@@ -57,6 +58,7 @@ ServoContext::ServoContext(const DualArmModel& robot, const CameraIntrinsics& in
       w_occluder_area(weight(cfg.weight_occluder_area, cfg.area_acceleration_scale)),
       w_axial(weight(cfg.weight_axial, cfg.axial_acceleration_scale)),
       w_joint(cfg.weight_joint_damping),
+      w_camera_hold(cfg.weight_camera_hold),
       assembly(cfg.regularisation) {
   OcclusionConfig oc = cfg.occlusion_config;
   oc.robust = cfg.occlusion == OcclusionMode::robust;

@@ -63,6 +63,7 @@ struct ServoContext {
   RegulationTask<1> goal_area_task, occluder_area_task, roll_task, axial_damping;
   MasterTrackingTask tracking;
   JointDampingTask joint_damping;
+  JointDampingTask camera_hold;  ///< brakes the camera arm while an object is lost
 
   // Constraints.
   JointLimitConstraint limits;
@@ -74,7 +75,7 @@ struct ServoContext {
 
   // Weights (relative weight / characteristic acceleration^2).
   double w_tool, w_goal, w_tool_rate, w_goal_rate, w_tracking, w_roll, w_area, w_occluder_centroid,
-      w_occluder_area, w_axial, w_joint;
+      w_occluder_area, w_axial, w_joint, w_camera_hold;
 
   QpAssembly assembly;
 };
