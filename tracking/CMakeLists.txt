@@ -5,6 +5,7 @@ add_library(clearview_tracking
   apriltag_detector.cpp
   cao_model.cpp
   model_tracker.cpp
+  object_tracker.cpp
   pose_refinement.cpp
   scene.cpp
   scene_renderer.cpp

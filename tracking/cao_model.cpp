@@ -122,3 +122,25 @@ CaoModel loadCaoModel(const std::string& file) {
 }
 
 }  // namespace clearview
+
+namespace clearview {
+
+void writeCaoModel(const CaoModel& m, const std::string& file) {
+  std::ofstream out(file);
+  if (!out) throw CaoModelError(file + ": cannot write the .cao model");
+  out.precision(17);
+  out << "V1\n# written by clearview from " << m.file << "\n" << m.points.size() << "\n";
+  for (const Eigen::Vector3d& p : m.points)
+    out << p.x() << ' ' << p.y() << ' ' << p.z() << '\n';
+  out << "0\n0\n" << m.faces.size() << '\n';
+  for (const auto& f : m.faces) {
+    out << f.size();
+    for (int i : f)
+      out << ' ' << i;
+    out << '\n';
+  }
+  out << "0\n0\n";
+  if (!out) throw CaoModelError(file + ": cannot write the .cao model");
+}
+
+}  // namespace clearview

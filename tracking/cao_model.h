@@ -30,4 +30,8 @@ struct CaoModel {
 /// or circles (not supported), for non-planar faces and for a model that is not convex.
 CaoModel loadCaoModel(const std::string& file);
 
+/// Writes the model as a .cao file (points and faces from points), e.g. a scaled copy for ViSP's tracker,
+/// which reads models only from files. Throws CaoModelError when the file cannot be written.
+void writeCaoModel(const CaoModel& model, const std::string& file);
+
 }  // namespace clearview

@@ -33,7 +33,10 @@ struct ModelTracker::Impl {
 ModelTracker::ModelTracker(const std::string& cao_model, const CameraIntrinsics& camera, const Config& config,
                            const std::string& settings_xml)
     : config_(config) {
-  const int type = vpMbGenericTracker::EDGE_TRACKER | (config.klt ? vpMbGenericTracker::KLT_TRACKER : 0);
+  if (!config.edges && !config.klt)
+    throw std::invalid_argument("model tracker: enable moving edges, KLT points or both");
+  const int type = (config.edges ? vpMbGenericTracker::EDGE_TRACKER : 0) |
+                   (config.klt ? vpMbGenericTracker::KLT_TRACKER : 0);
   impl_ = std::make_unique<Impl>(type);
   QuietCout quiet;
   try {
@@ -66,8 +69,12 @@ bool ModelTracker::track(const vpImage<unsigned char>& image) {
   vpHomogeneousMatrix cMo;
   impl_->tracker.getPose(cMo);
   cMo_ = toEigen(cMo);
+  // ViSP computes the projection error along the model's edges from the image gradient; with KLT points
+  // alone it reads 90 degrees whatever the fit, so only the moving-edge modes are judged by it (a KLT
+  // tracking that loses its points throws above).
   projection_error_ = impl_->tracker.getProjectionError();
-  return projection_error_ <= config_.max_projection_error_deg;
+  klt_points_ = config_.klt ? impl_->tracker.getKltNbPoints() : 0;
+  return !config_.edges || projection_error_ <= config_.max_projection_error_deg;
 }
 
 }  // namespace clearview

@@ -19,7 +19,8 @@ namespace clearview {
 class ModelTracker {
  public:
   struct Config {
-    bool klt = false;  ///< add KLT points to the moving edges
+    bool edges = true;  ///< moving edges along the model's visible edges
+    bool klt = false;   ///< KLT points on the visible faces (at least one of the two)
     /// A tracking whose projection error (degrees, 0..90) exceeds this is reported as lost.
     double max_projection_error_deg = 35.0;
   };
@@ -36,6 +37,8 @@ class ModelTracker {
 
   const Eigen::Isometry3d& pose() const { return cMo_; }
   double projectionErrorDeg() const { return projection_error_; }
+  /// KLT points tracked in the last image (0 without KLT).
+  int kltPoints() const { return klt_points_; }
 
  private:
   struct Impl;
@@ -43,6 +46,7 @@ class ModelTracker {
   Config config_;
   Eigen::Isometry3d cMo_ = Eigen::Isometry3d::Identity();
   double projection_error_ = 0.0;
+  int klt_points_ = 0;
 };
 
 }  // namespace clearview

@@ -170,11 +170,12 @@ int SceneRenderer::addObject(const CaoModel& model, const std::vector<SceneTag>&
                                   " vertices; the renderer draws triangles and quadrilaterals");
     // vpImageSimulator maps the texture onto the parallelogram X0 + a (X1 - X0) + b (X3 - X0) (X0 top-left,
     // X1 top-right, X3 bottom-left) and draws it only from the side where (X1 - X0) x (X2 - X1) points away
-    // from the camera. The .cao faces run counter-clockwise seen from outside, so the texture's columns
-    // follow the face's last edge and its rows the first. A triangle repeats its last vertex.
+    // from the camera: U x V must be the inward normal, whichever way the .cao face winds. A triangle
+    // repeats its last vertex.
     const Eigen::Vector3d p0 = model.points[idx[0]], p1 = model.points[idx[1]], p2 = model.points[idx[2]];
     const Eigen::Vector3d p3 = idx.size() == 4 ? model.points[idx[3]] : p2;
-    const Eigen::Vector3d U = p3 - p0, V = p1 - p0;
+    const bool ccw = (p1 - p0).cross(p3 - p0).dot(model.normals[f]) > 0;  // seen from outside
+    const Eigen::Vector3d U = ccw ? p3 - p0 : p1 - p0, V = ccw ? p1 - p0 : p3 - p0;
     const int w = std::max(2, static_cast<int>(std::ceil(U.norm() / texel)));
     const int h = std::max(2, static_cast<int>(std::ceil(V.norm() / texel)));
     std::vector<SceneTag> on_face;

@@ -1,0 +1,198 @@
+// Object poses from several tags, the model-based tracker's follow-up and fallback, and the Observation the
+// controller gets, on images of the synthetic camera whose ground truth is known exactly.
+
+#include "tracking/object_tracker.h"
+#include "tracking/scene_renderer.h"
+
+#include <visp3/core/vpImage.h>
+#include <visp3/io/vpImageIo.h>
+
+#include <gtest/gtest.h>
+
+namespace clearview {
+namespace {
+
+const std::string kData = CLEARVIEW_TEST_DATA_DIR;
+
+CameraIntrinsics webcam() {
+  CameraIntrinsics c;
+  c.px = c.py = 554.3;
+  c.u0 = 320;
+  c.v0 = 240;
+  return c;
+}
+
+Eigen::Isometry3d lookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  const Eigen::Vector3d z = (target - eye).normalized();
+  const Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitZ()).normalized();
+  T.linear().col(0) = x;
+  T.linear().col(1) = z.cross(x);
+  T.linear().col(2) = z;
+  T.translation() = eye;
+  return T;
+}
+
+Eigen::Isometry3d at(const Eigen::Vector3d& p, double yaw = 0) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  T.translation() = p;
+  return T;
+}
+
+struct World {
+  Scene scene = loadScene(kData + "/scenes/tabletop.json");
+  SceneRenderer renderer{webcam(), "36h11"};
+  // The goal turned by 20 degrees: its tags are not square to the camera's axes.
+  Eigen::Isometry3d wMgoal = at({0.40, 0.10, 0.02}, 0.35), wMocc = at({0.44, 0.19, 0.06});
+  World() {
+    const SceneObject& g = *scene.find(ObjectRole::goal);
+    const SceneObject& o = *scene.find(ObjectRole::occluder);
+    renderer.setPose(renderer.addObject(g.model, g.tags), wMgoal);
+    renderer.setPose(renderer.addObject(o.model, o.tags), wMocc);
+  }
+  const ObjectEstimate& estimate(const std::vector<ObjectEstimate>& es, ObjectRole role) const {
+    for (const ObjectEstimate& e : es)
+      if (e.role == role) return e;
+    throw std::runtime_error("no estimate");
+  }
+};
+
+double angle(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
+  return Eigen::AngleAxisd(a * b.transpose()).angle();
+}
+
+TEST(ObjectTracker, ObjectPosesFromSeveralTagsMatchTheRenderedTruth) {
+  World w;
+  ObjectTracker tracker(w.scene, webcam(), ObjectTracker::Config());
+  const std::vector<Eigen::Vector3d> eyes = {{0.05, 0.10, 0.40}, {0.10, -0.15, 0.35}, {0.15, 0.40, 0.40}};
+  double worst_t = 0, worst_r = 0, worst_px = 0;
+  for (const Eigen::Vector3d& eye : eyes) {
+    const Eigen::Isometry3d wMc = lookAt(eye, {0.42, 0.14, 0.04});
+    vpImage<unsigned char> I;
+    w.renderer.render(wMc, I);
+    const auto es = tracker.track(I);
+    for (ObjectRole role : {ObjectRole::goal, ObjectRole::occluder}) {
+      const ObjectEstimate& e = w.estimate(es, role);
+      ASSERT_TRUE(e.found) << toString(role) << " from " << eye.transpose();
+      EXPECT_GE(e.tags_seen, 2) << toString(role) << " from " << eye.transpose();
+      EXPECT_EQ(e.source, ObjectEstimate::Source::tags);
+      const Eigen::Isometry3d truth = wMc.inverse() * (role == ObjectRole::goal ? w.wMgoal : w.wMocc);
+      // Tags of 30-40 px fix the direction to a fraction of a pixel and the distance to about 1 %.
+      const Eigen::Vector3d ray = truth.translation().normalized();
+      const Eigen::Vector3d err = e.cMo.translation() - truth.translation();
+      const double dt = (err - err.dot(ray) * ray).norm(), along = std::abs(err.dot(ray));
+      const double dr = angle(e.cMo.linear(), truth.linear());
+      EXPECT_LT(dt, 0.0015) << toString(role) << " from " << eye.transpose();
+      EXPECT_LT(along, 0.02 * truth.translation().norm()) << toString(role) << " from " << eye.transpose();
+      EXPECT_LT(dr, 0.02) << toString(role) << " from " << eye.transpose();
+      worst_t = std::max(worst_t, dt);
+      worst_r = std::max(worst_r, dr);
+    }
+    // The controller's measurements: goal polygon and occluder vertices within a pixel or two.
+    const Observation obs = toObservation(w.scene, es, webcam(), 1.5);
+    EXPECT_EQ(obs.goal_count, 4);
+    EXPECT_EQ(obs.occluder_count, 8);
+    EXPECT_DOUBLE_EQ(obs.time, 1.5);
+    const SceneObject& g = *w.scene.find(ObjectRole::goal);
+    for (int k = 0; k < obs.goal_count; ++k) {
+      ASSERT_TRUE(obs.goal[k].valid);
+      const Eigen::Vector3d c = wMc.inverse() * w.wMgoal * g.model.points[g.model.faces[g.goal_face][k]];
+      const double px = (obs.goal[k].uv - webcam().toPixel({c.x() / c.z(), c.y() / c.z()})).norm();
+      EXPECT_LT(px, 2.0);
+      EXPECT_NEAR(obs.goal[k].depth, c.z(), 0.02 * c.z());
+      worst_px = std::max(worst_px, px);
+    }
+    EXPECT_FALSE(obs.tool.valid) << "no tool marker in this world";
+  }
+  std::printf("object poses: worst lateral %.2f mm, %.4f rad; goal vertices worst %.2f px\n", 1e3 * worst_t,
+              worst_r, worst_px);
+}
+
+TEST(ObjectTracker, WhatIsHiddenIsMarkedNotSeen) {
+  World w;
+  ObjectTracker tracker(w.scene, webcam(), ObjectTracker::Config());
+  // From beyond the occluder: the goal is behind it.
+  const Eigen::Vector3d goal = w.wMgoal.translation(), occ = w.wMocc.translation();
+  const Eigen::Vector3d eye = occ + 0.35 * (occ - goal).normalized() + Eigen::Vector3d(0, 0, 0.05);
+  vpImage<unsigned char> I;
+  w.renderer.render(lookAt(eye, goal), I);
+  const auto es = tracker.track(I);
+  EXPECT_FALSE(w.estimate(es, ObjectRole::goal).found);
+  EXPECT_TRUE(w.estimate(es, ObjectRole::occluder).found);
+  const Observation obs = toObservation(w.scene, es, webcam(), 0.0);
+  for (int k = 0; k < obs.goal_count; ++k)
+    EXPECT_FALSE(obs.goal[k].valid);
+  for (int k = 0; k < obs.occluder_count; ++k)
+    EXPECT_TRUE(obs.occluder[k].valid);
+}
+
+TEST(ObjectTracker, TheToolMarkerGivesTheTcp) {
+  const Scene scene = loadScene(kData + "/scenes/tabletop.json");
+  const SceneObject& m = *scene.find(ObjectRole::tool);
+  SceneRenderer renderer(webcam(), "36h11");
+  // A TCP pointing down at the table (its z axis downwards), the marker 9 cm up the gripper.
+  Eigen::Isometry3d wMtcp = Eigen::Isometry3d::Identity();
+  wMtcp.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  wMtcp.translation() << 0.38, 0.05, 0.06;
+  renderer.setPose(renderer.addObject(m.model, m.tags), wMtcp * m.tcpMo);
+  const Eigen::Isometry3d wMc = lookAt({0.05, 0.0, 0.40}, {0.38, 0.05, 0.10});
+  vpImage<unsigned char> I;
+  renderer.render(wMc, I);
+  ObjectTracker tracker(scene, webcam(), ObjectTracker::Config());
+  const Observation obs = toObservation(scene, tracker.track(I), webcam(), 0.0);
+  ASSERT_TRUE(obs.tool.valid);
+  const Eigen::Vector3d c = wMc.inverse() * wMtcp.translation();
+  EXPECT_LT((obs.tool.uv - webcam().toPixel({c.x() / c.z(), c.y() / c.z()})).norm(), 3.0);
+  EXPECT_NEAR(obs.tool.depth, c.z(), 0.01);
+}
+
+TEST(ObjectTracker, TheModelTrackerFollowsTheCameraAndFallsBackToTheTags) {
+  World w;
+  ObjectTracker::Config cfg;
+  cfg.model_tracking = true;
+  cfg.edges = std::getenv("CLEARVIEW_EDGES") != nullptr;
+  if (std::getenv("CLEARVIEW_NOGATE")) cfg.model_gate_m = 1e9, cfg.model_gate_rad = 1e9;
+  ObjectTracker tracker(w.scene, webcam(), cfg);
+  int model_frames = 0;
+  double worst = 0;
+  vpImage<unsigned char> I;
+  for (int k = 0; k < 20; ++k) {  // the camera slides 3 mm per frame (6 cm/s at 20 Hz)
+    const Eigen::Isometry3d wMc = lookAt({0.05 + 0.003 * k, -0.10, 0.40}, {0.42, 0.14, 0.04});
+    w.renderer.render(wMc, I);
+    const ObjectEstimate goal = w.estimate(tracker.track(I), ObjectRole::goal);
+    ASSERT_TRUE(goal.found) << "frame " << k;
+    if (goal.source == ObjectEstimate::Source::model) ++model_frames;
+    const Eigen::Isometry3d truth = wMc.inverse() * w.wMgoal;
+    worst = std::max(worst, (goal.cMo.translation() - truth.translation()).norm());
+    if (std::getenv("CLEARVIEW_DEBUG"))
+      std::printf("frame %d source %d error %.2f mm proj %.1f deg\n", k, static_cast<int>(goal.source),
+                  1e3 * (goal.cMo.translation() - truth.translation()).norm(), goal.projection_error_deg);
+  }
+  // KLT holds the goal (its pose within the gate of the tags' 4-5 mm), else the tags take over again.
+  EXPECT_GE(model_frames, 10) << "the KLT model tracker should hold the goal most of the time";
+  EXPECT_LT(worst, 0.011);
+  std::printf("model tracker: %d of 20 frames, worst position error %.2f mm\n", model_frames, 1e3 * worst);
+  // The camera slides behind the occluder, 5 mm per frame, until the goal is hidden: the KLT points may
+  // follow the occluder's face, but a goal the scene puts behind the occluder is not seen.
+  const Eigen::Vector3d goal = w.wMgoal.translation(), occ = w.wMocc.translation();
+  const Eigen::Vector3d hidden = occ + 0.35 * (occ - goal).normalized() + Eigen::Vector3d(0, 0, 0.05);
+  const Eigen::Vector3d side = (occ - goal).cross(Eigen::Vector3d::UnitZ()).normalized();
+  bool seen_at_start = false;
+  for (int k = 0; k <= 24; ++k) {
+    w.renderer.render(lookAt(hidden + 0.005 * (24 - k) * side, goal), I);
+    const ObjectEstimate e = w.estimate(tracker.track(I), ObjectRole::goal);
+    if (k == 0) seen_at_start = e.found;
+    if (std::getenv("CLEARVIEW_DEBUG"))
+      std::printf("slide %d found %d source %d tags %d\n", k, e.found, static_cast<int>(e.source),
+                  e.tags_seen);
+    if (k == 24) {
+      EXPECT_FALSE(e.found) << "the goal is hidden behind the occluder";
+      if (std::getenv("CLEARVIEW_DUMP_RENDER")) vpImageIo::write(I, std::getenv("CLEARVIEW_DUMP_RENDER"));
+    }
+  }
+  EXPECT_TRUE(seen_at_start);
+}
+
+}  // namespace
+}  // namespace clearview

@@ -1,0 +1,169 @@
+#include "tracking/object_tracker.h"
+
+#include "tracking/model_tracker.h"
+#include "tracking/pose_refinement.h"
+
+#include <visp3/core/vpImage.h>
+
+#include <filesystem>
+#include <map>
+
+#include <unistd.h>
+
+namespace clearview {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::map<int, double> tagSizes(const Scene& scene) {
+  std::map<int, double> sizes;
+  for (const SceneObject& o : scene.objects)
+    for (const SceneTag& t : o.tags)
+      sizes[t.id] = t.size;
+  return sizes;
+}
+
+ObservedPoint observe(const CameraIntrinsics& camera, const Eigen::Vector3d& c) {
+  ObservedPoint p;
+  if (c.z() <= 1e-3) return p;  // behind the camera: not an image point
+  p.uv = camera.toPixel({c.x() / c.z(), c.y() / c.z()});
+  p.depth = c.z();
+  p.valid = true;
+  return p;
+}
+
+}  // namespace
+
+ObjectTracker::ObjectTracker(const Scene& scene, const CameraIntrinsics& camera, const Config& config)
+    : scene_(scene),
+      camera_(camera),
+      config_(config),
+      detector_(scene.family, 0.05, camera, tagSizes(scene), config.quad_decimate) {
+  model_trackers_.resize(scene_.objects.size());
+  model_tracking_.assign(scene_.objects.size(), false);
+  frames_without_tags_.assign(scene_.objects.size(), 0);
+  if (!config_.model_tracking) return;
+  // ViSP's tracker reads its model from a file: write each object's scaled model once.
+  model_dir_ = (fs::temp_directory_path() / ("clearview-models-" + std::to_string(::getpid()))).string();
+  fs::create_directories(model_dir_);
+  ModelTracker::Config mc;
+  mc.edges = config_.edges;
+  mc.klt = config_.klt;
+  mc.max_projection_error_deg = config_.max_projection_error_deg;
+  for (size_t i = 0; i < scene_.objects.size(); ++i) {
+    const std::string file = (fs::path(model_dir_) / (scene_.objects[i].name + ".cao")).string();
+    writeCaoModel(scene_.objects[i].model, file);
+    model_trackers_[i] = std::make_unique<ModelTracker>(file, camera_, mc);
+  }
+}
+
+ObjectTracker::~ObjectTracker() {
+  if (!model_dir_.empty()) {
+    std::error_code ignored;
+    fs::remove_all(model_dir_, ignored);
+  }
+}
+
+std::vector<ObjectEstimate> ObjectTracker::track(const vpImage<unsigned char>& image) {
+  tags_ = detector_.detect(image);
+  std::vector<ObjectEstimate> out;
+  for (size_t i = 0; i < scene_.objects.size(); ++i) {
+    const SceneObject& o = scene_.objects[i];
+    ObjectEstimate e;
+    e.name = o.name;
+    e.role = o.role;
+    // Every corner of every tag of this object found in the image.
+    std::vector<Eigen::Vector3d> oP;
+    std::vector<Eigen::Vector2d> uv;
+    std::vector<Eigen::Isometry3d> candidates;
+    for (const TagDetection& d : tags_)
+      for (const SceneTag& t : o.tags)
+        if (t.id == d.id) {
+          const auto corners = t.corners();
+          for (int k = 0; k < 4; ++k) {
+            oP.push_back(corners[k]);
+            uv.push_back(d.corners[k]);
+          }
+          candidates.push_back(d.cMo * t.oMt.inverse());
+          ++e.tags_seen;
+        }
+    if (e.tags_seen > 0) {
+      // Each tag's own pose starts a refinement over all corners; the best fit wins. Tags on different
+      // faces of the object settle the planar ambiguity of any single one.
+      double best = INFINITY;
+      for (const Eigen::Isometry3d& start : candidates) {
+        double rms = INFINITY;
+        const Eigen::Isometry3d cMo = e.tags_seen == 1 ? start : refinePose(oP, uv, camera_, start, &rms);
+        if (e.tags_seen == 1) rms = reprojectionError(oP, uv, camera_, cMo);
+        if (rms < best) {
+          best = rms;
+          e.cMo = cMo;
+        }
+      }
+      e.reprojection_error_px = best;
+      e.found = best <= config_.max_reprojection_px;
+      if (e.found) e.source = ObjectEstimate::Source::tags;
+    }
+    frames_without_tags_[i] = e.tags_seen > 0 ? 0 : frames_without_tags_[i] + 1;
+    if (model_trackers_[i]) {
+      ModelTracker& mt = *model_trackers_[i];
+      // The model tracker's pose is kept only where it agrees with the tags (when they are seen): on small
+      // tagged objects the tags' inner edges pull the moving edges away (measured on the rendered 4 cm
+      // cube: 42 mm off one frame after the start, at a projection error of only 7 degrees).
+      const bool tracked = model_tracking_[i] && mt.track(image);
+      const bool agrees =
+          !e.found || ((mt.pose().translation() - e.cMo.translation()).norm() <= config_.model_gate_m &&
+                       Eigen::AngleAxisd(mt.pose().linear() * e.cMo.linear().transpose()).angle() <=
+                           config_.model_gate_rad);
+      // Without any of its tags in view, the model tracker bridges at most model_bridge_frames images:
+      // KLT points latch onto whatever slides in front of the object (measured: the goal "tracked" on
+      // behind the occluder for 25 frames).
+      const bool bridged = e.tags_seen > 0 || frames_without_tags_[i] < config_.model_bridge_frames;
+      if (tracked && agrees && bridged) {
+        e.found = true;
+        e.cMo = mt.pose();
+        e.source = ObjectEstimate::Source::model;
+        e.projection_error_deg = mt.projectionErrorDeg();
+      } else if (e.found) {
+        mt.init(image, e.cMo);  // (re)start from the tags
+        model_tracking_[i] = true;
+      } else {
+        model_tracking_[i] = false;
+      }
+    }
+    out.push_back(e);
+  }
+  return out;
+}
+
+Observation toObservation(const Scene& scene, const std::vector<ObjectEstimate>& estimates,
+                          const CameraIntrinsics& camera, double time) {
+  Observation obs;
+  obs.time = obs.goal_time = obs.occluder_time = time;
+  for (size_t i = 0; i < estimates.size() && i < scene.objects.size(); ++i) {
+    const SceneObject& o = scene.objects[i];
+    const ObjectEstimate& e = estimates[i];
+    switch (o.role) {
+      case ObjectRole::goal: {
+        const auto& face = o.model.faces[o.goal_face];
+        obs.goal_count = std::min(static_cast<int>(face.size()), kMaxGoalVertices);
+        for (int k = 0; k < obs.goal_count; ++k)
+          obs.goal[k] = e.found ? observe(camera, e.cMo * o.model.points[face[k]]) : ObservedPoint();
+        break;
+      }
+      case ObjectRole::occluder:
+        obs.occluder_count = std::min(static_cast<int>(o.model.points.size()), kMaxOccluderVertices);
+        for (int k = 0; k < obs.occluder_count; ++k)
+          obs.occluder[k] = e.found ? observe(camera, e.cMo * o.model.points[k]) : ObservedPoint();
+        break;
+      case ObjectRole::tool:
+        obs.tool = e.found ? observe(camera, (e.cMo * o.tcpMo.inverse()).translation()) : ObservedPoint();
+        break;
+      case ObjectRole::other:
+        break;
+    }
+  }
+  return obs;
+}
+
+}  // namespace clearview

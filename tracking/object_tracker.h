@@ -1,0 +1,79 @@
+#pragma once
+/// \file object_tracker.h
+/// Poses of the scene's AprilTag-marked objects in one image: every tag of an object found in the image
+/// contributes its four corners to one pose (virtual visual servoing from the best single-tag solution),
+/// optionally followed by ViSP's model-based tracker (edges, KLT), which falls back to the tags when it
+/// fails or its projection error grows. Also turns the poses into the controller's Observation.
+
+#include "servo/camera_intrinsics.h"
+#include "servo/observation.h"
+#include "tracking/apriltag_detector.h"
+#include "tracking/scene.h"
+
+#include <Eigen/Geometry>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+template <class Type>
+class vpImage;
+
+namespace clearview {
+
+class ModelTracker;
+
+struct ObjectEstimate {
+  std::string name;
+  ObjectRole role = ObjectRole::other;
+  bool found = false;
+  Eigen::Isometry3d cMo = Eigen::Isometry3d::Identity();
+  double reprojection_error_px = 0.0;  ///< RMS over the corners of the tags used (tags), 0 for the model
+  int tags_seen = 0;
+  enum class Source { none, tags, model } source = Source::none;
+  double projection_error_deg = 0.0;  ///< the model tracker's, when it gave the pose
+};
+
+class ObjectTracker {
+ public:
+  struct Config {
+    double quad_decimate = 1.0;  ///< AprilTag quad decimation (speed against accuracy)
+    /// An object whose tags fit their pose worse than this (px RMS) is not found (a wrong or mixed-up tag).
+    double max_reprojection_px = 3.0;
+    bool model_tracking = false;  ///< follow each object with vpMbGenericTracker between tag detections
+    bool edges = false;           ///< ... with moving edges (pulled off by the tags' own edges, see .cpp)
+    bool klt = true;              ///< ... with KLT points (the tags' texture tracks well)
+    double max_projection_error_deg = 35.0;
+    /// Where the tags are seen too, the model tracker's pose is used only within this distance and angle of
+    /// theirs; beyond, it restarts from the tags.
+    double model_gate_m = 0.006, model_gate_rad = 0.1;
+    /// Images in a row the model tracker may carry an object none of whose tags is found (0.5 s at 20 Hz).
+    int model_bridge_frames = 10;
+  };
+  ObjectTracker(const Scene& scene, const CameraIntrinsics& camera, const Config& config);
+  ~ObjectTracker();
+
+  /// One estimate per scene object, in the scene's order.
+  std::vector<ObjectEstimate> track(const vpImage<unsigned char>& image);
+  const std::vector<TagDetection>& lastTags() const { return tags_; }
+  const Scene& scene() const { return scene_; }
+
+ private:
+  Scene scene_;
+  CameraIntrinsics camera_;
+  Config config_;
+  AprilTagDetector detector_;
+  std::vector<std::unique_ptr<ModelTracker>> model_trackers_;  ///< per object when model tracking
+  std::vector<bool> model_tracking_;                           ///< per object: the model tracker holds it
+  std::vector<int> frames_without_tags_;                       ///< per object
+  std::vector<TagDetection> tags_;
+  std::string model_dir_;  ///< scaled .cao copies for ViSP's tracker
+};
+
+/// The measurements the controller needs from the estimates of one image captured at `time`: the goal's
+/// polygon (its goal face), the occluder's vertices and the tool's TCP (through its marker), each point
+/// with depth. What was not found stays invalid (never made up).
+Observation toObservation(const Scene& scene, const std::vector<ObjectEstimate>& estimates,
+                          const CameraIntrinsics& camera, double time);
+
+}  // namespace clearview
