@@ -1,6 +1,7 @@
 # clearview_tracking: the scene (AprilTag-marked .cao objects), tag detection and pose, model-based
 # refinement, the object tracker that produces the controller's Observation, and the synthetic camera.
 pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET apriltag)
+find_package(Threads REQUIRED)
 add_library(clearview_tracking
   apriltag_detector.cpp
   cao_model.cpp
@@ -9,7 +10,8 @@ add_library(clearview_tracking
   pose_refinement.cpp
   scene.cpp
   scene_renderer.cpp
+  vision_thread.cpp
 )
 target_include_directories(clearview_tracking PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(clearview_tracking PUBLIC clearview_robots clearview_servo Eigen3::Eigen
+target_link_libraries(clearview_tracking PUBLIC clearview_robots clearview_servo Eigen3::Eigen Threads::Threads
                                             PRIVATE visp_core visp_detection visp_mbt visp_robot visp_vision nlohmann_json::nlohmann_json PkgConfig::APRILTAG)

@@ -1,0 +1,124 @@
+// The tracker's thread (lossless for the simulator, newest-wins for a live camera) and the merging of each
+// frame into the observation the control loop uses (hold time, lost report).
+
+#include "tracking/scene_renderer.h"
+#include "tracking/vision_thread.h"
+
+#include <visp3/core/vpImage.h>
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <thread>
+
+namespace clearview {
+namespace {
+
+const std::string kData = CLEARVIEW_TEST_DATA_DIR;
+
+CameraIntrinsics webcam() {
+  CameraIntrinsics c;
+  c.px = c.py = 554.3;
+  c.u0 = 320;
+  c.v0 = 240;
+  return c;
+}
+
+/// A rendered view of the tabletop scene's goal.
+vpImage<unsigned char> goalImage(const Scene& scene) {
+  SceneRenderer r(webcam(), scene.family);
+  const SceneObject& g = *scene.find(ObjectRole::goal);
+  Eigen::Isometry3d wMo = Eigen::Isometry3d::Identity();
+  wMo.translation() << 0.4, 0.1, 0.02;
+  r.setPose(r.addObject(g.model, g.tags), wMo);
+  Eigen::Isometry3d wMc = Eigen::Isometry3d::Identity();
+  const Eigen::Vector3d eye(0.2, 0.1, 0.3), z = (Eigen::Vector3d(0.4, 0.1, 0.02) - eye).normalized();
+  const Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitZ()).normalized();
+  wMc.linear() << x, z.cross(x), z;
+  wMc.translation() = eye;
+  vpImage<unsigned char> I;
+  r.render(wMc, I);
+  return I;
+}
+
+TEST(VisionThread, EveryFrameInOrderForTheSimulator) {
+  const Scene scene = loadScene(kData + "/scenes/tabletop.json");
+  const vpImage<unsigned char> I = goalImage(scene);
+  VisionThread vision(std::make_unique<ObjectTracker>(scene, webcam(), ObjectTracker::Config()), false);
+  for (int k = 0; k < 4; ++k)
+    vision.submit(0.05 * k, I);
+  for (int k = 0; k < 4; ++k) {
+    const VisionResult r = vision.waitFor(0.05 * k);
+    EXPECT_EQ(r.frame, k);
+    EXPECT_DOUBLE_EQ(r.capture_time, 0.05 * k);
+    EXPECT_GT(r.processing_ms, 0.0);
+    ASSERT_EQ(r.estimates.size(), scene.objects.size());
+    EXPECT_TRUE(r.estimates[0].found);  // the goal
+  }
+  EXPECT_EQ(vision.dropped(), 0);
+  EXPECT_FALSE(vision.poll().has_value());
+  EXPECT_THROW(vision.waitFor(7.0), std::logic_error);
+}
+
+TEST(VisionThread, ALiveCameraDropsWhatTheTrackerCannotKeepUpWith) {
+  const Scene scene = loadScene(kData + "/scenes/tabletop.json");
+  const vpImage<unsigned char> I = goalImage(scene);
+  VisionThread vision(std::make_unique<ObjectTracker>(scene, webcam(), ObjectTracker::Config()), true);
+  for (int k = 0; k < 10; ++k)  // far faster than one detection (~15 ms)
+    vision.submit(0.001 * k, I);
+  EXPECT_GE(vision.dropped(), 1);
+  // The newest frame is processed; poll never blocks.
+  double newest = -1;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (newest < 0.009 - 1e-12 && std::chrono::steady_clock::now() < deadline) {
+    if (auto r = vision.poll()) newest = r->capture_time;
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  EXPECT_DOUBLE_EQ(newest, 0.009);
+}
+
+Observation frame(double t, bool goal, bool occluder) {
+  Observation o;
+  o.time = t;
+  o.goal_count = 4;
+  o.occluder_count = 8;
+  for (int i = 0; i < 4; ++i) {
+    o.goal[i].valid = goal;
+    o.goal[i].uv = {100.0 + i + t, 100.0};
+    o.goal[i].depth = 0.4;
+  }
+  for (int i = 0; i < 8; ++i) {
+    o.occluder[i].valid = occluder;
+    o.occluder[i].uv = {200.0 + i + t, 100.0};
+    o.occluder[i].depth = 0.3;
+  }
+  return o;
+}
+
+TEST(MergeObservation, MissingObjectsAreHeldThenReportedLost) {
+  Observation current;
+  mergeObservation(frame(0.0, true, true), 0.5, current);
+  EXPECT_TRUE(current.goal[0].valid);
+  EXPECT_FALSE(current.goal_lost);
+  // The goal not found: its last measurement stays while younger than 0.5 s.
+  mergeObservation(frame(0.3, false, true), 0.5, current);
+  EXPECT_TRUE(current.goal[0].valid);
+  EXPECT_DOUBLE_EQ(current.goal[0].uv.x(), 100.0);  // the frame at t = 0
+  EXPECT_DOUBLE_EQ(current.goal_time, 0.0);
+  EXPECT_DOUBLE_EQ(current.occluder[0].uv.x(), 200.3);
+  EXPECT_FALSE(current.goal_lost);
+  // Older than 0.5 s: invalid and reported lost.
+  mergeObservation(frame(0.55, false, true), 0.5, current);
+  EXPECT_FALSE(current.goal[0].valid);
+  EXPECT_TRUE(current.goal_lost);
+  EXPECT_FALSE(current.occluder_lost);
+  // Found again.
+  mergeObservation(frame(0.6, true, false), 0.5, current);
+  EXPECT_TRUE(current.goal[0].valid);
+  EXPECT_FALSE(current.goal_lost);
+  EXPECT_DOUBLE_EQ(current.goal_time, 0.6);
+  EXPECT_TRUE(current.occluder[0].valid);  // held
+}
+
+}  // namespace
+}  // namespace clearview

@@ -1,0 +1,149 @@
+#include "tracking/vision_thread.h"
+
+#include <visp3/core/vpImage.h>
+
+#include <algorithm>
+#include <chrono>
+#include <stdexcept>
+
+namespace clearview {
+
+struct VisionThread::Pending {
+  long frame;
+  double time;
+  vpImage<unsigned char> image;
+};
+
+VisionThread::VisionThread(std::unique_ptr<ObjectTracker> tracker, bool drop_when_busy)
+    : tracker_(std::move(tracker)), drop_when_busy_(drop_when_busy), worker_([this] { run(); }) {}
+
+VisionThread::~VisionThread() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stop_ = true;
+  }
+  wake_.notify_all();
+  worker_.join();
+}
+
+void VisionThread::submit(double capture_time, const vpImage<unsigned char>& image) {
+  auto p = std::make_unique<Pending>();
+  p->time = capture_time;
+  p->image = image;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    p->frame = frames_++;
+    if (drop_when_busy_ && !queue_.empty()) {
+      dropped_ += static_cast<long>(queue_.size());
+      for (const auto& q : queue_)
+        submitted_.erase(std::remove(submitted_.begin(), submitted_.end(), q->time), submitted_.end());
+      queue_.clear();
+    }
+    submitted_.push_back(capture_time);
+    queue_.push_back(std::move(p));
+  }
+  wake_.notify_one();
+}
+
+void VisionThread::run() {
+  for (;;) {
+    std::unique_ptr<Pending> p;
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      wake_.wait(lock, [this] { return stop_ || !queue_.empty(); });
+      if (queue_.empty()) return;  // stopping, nothing left
+      p = std::move(queue_.front());
+      queue_.pop_front();
+    }
+    VisionResult r;
+    r.frame = p->frame;
+    r.capture_time = p->time;
+    const auto t0 = std::chrono::steady_clock::now();
+    r.estimates = tracker_->track(p->image);
+    r.processing_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    r.tags = static_cast<int>(tracker_->lastTags().size());
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      results_.push_back(std::move(r));
+    }
+    done_.notify_all();
+  }
+}
+
+std::optional<VisionResult> VisionThread::poll() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (results_.empty()) return std::nullopt;
+  VisionResult r = std::move(results_.back());
+  results_.clear();
+  submitted_.erase(
+      std::remove_if(submitted_.begin(), submitted_.end(), [&](double t) { return t <= r.capture_time; }),
+      submitted_.end());
+  return r;
+}
+
+VisionResult VisionThread::waitFor(double capture_time) {
+  std::unique_lock<std::mutex> lock(mutex_);
+  if (std::find(submitted_.begin(), submitted_.end(), capture_time) == submitted_.end())
+    throw std::logic_error("VisionThread::waitFor: no frame captured at " + std::to_string(capture_time));
+  auto ready = [&] {
+    return std::any_of(results_.begin(), results_.end(),
+                       [&](const VisionResult& r) { return r.capture_time == capture_time; });
+  };
+  done_.wait(lock, ready);
+  while (results_.front().capture_time != capture_time)
+    results_.pop_front();
+  VisionResult r = std::move(results_.front());
+  results_.pop_front();
+  submitted_.erase(
+      std::remove_if(submitted_.begin(), submitted_.end(), [&](double t) { return t <= capture_time; }),
+      submitted_.end());
+  return r;
+}
+
+long VisionThread::dropped() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return dropped_;
+}
+
+namespace {
+
+template <size_t N>
+bool anyValid(const std::array<ObservedPoint, N>& points, int count) {
+  for (int i = 0; i < count; ++i)
+    if (points[i].valid) return true;
+  return false;
+}
+
+}  // namespace
+
+void mergeObservation(const Observation& fresh, double lost_timeout, Observation& current) {
+  const double t = fresh.time;
+  current.time = t;
+  if (anyValid(fresh.goal, fresh.goal_count)) {
+    current.goal = fresh.goal;
+    current.goal_count = fresh.goal_count;
+    current.goal_time = t;
+    current.goal_lost = false;
+  } else if (t - current.goal_time > lost_timeout) {
+    current.goal_count = fresh.goal_count;
+    for (ObservedPoint& p : current.goal)
+      p.valid = false;
+    current.goal_lost = true;
+  }
+  if (anyValid(fresh.occluder, fresh.occluder_count)) {
+    current.occluder = fresh.occluder;
+    current.occluder_count = fresh.occluder_count;
+    current.occluder_velocity = fresh.occluder_velocity;
+    current.occluder_time = t;
+    current.occluder_lost = false;
+  } else if (t - current.occluder_time > lost_timeout) {
+    current.occluder_count = fresh.occluder_count;
+    for (ObservedPoint& p : current.occluder)
+      p.valid = false;
+    current.occluder_lost = true;
+  }
+  current.tool = fresh.tool;  // for the record only: no hold
+}
+
+}  // namespace clearview

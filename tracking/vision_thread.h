@@ -1,0 +1,71 @@
+#pragma once
+/// \file vision_thread.h
+/// The tracker in its own thread, at camera rate: the control loop hands it images and picks up results
+/// without ever waiting on detection (live), or waits for a given frame's result (the simulator, which must
+/// be deterministic). Also merges each frame's measurements into the observation the 250 Hz loop uses.
+
+#include "servo/observation.h"
+#include "tracking/object_tracker.h"
+
+#include <condition_variable>
+#include <deque>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <thread>
+#include <vector>
+
+template <class Type>
+class vpImage;
+
+namespace clearview {
+
+struct VisionResult {
+  long frame = 0;             ///< submission count, from 0
+  double capture_time = 0.0;  ///< s
+  std::vector<ObjectEstimate> estimates;
+  int tags = 0;                ///< tags detected in the image
+  double processing_ms = 0.0;  ///< detection, pose and model tracking
+};
+
+class VisionThread {
+ public:
+  /// `drop_when_busy`: a live camera's frames replace the one waiting while the tracker is busy (the
+  /// newest image wins, drops are counted); otherwise every frame is processed in order.
+  VisionThread(std::unique_ptr<ObjectTracker> tracker, bool drop_when_busy);
+  ~VisionThread();  ///< finishes the frame in progress and joins
+  VisionThread(const VisionThread&) = delete;
+  VisionThread& operator=(const VisionThread&) = delete;
+
+  void submit(double capture_time, const vpImage<unsigned char>& image);
+  /// The newest finished result not returned before, if any.
+  std::optional<VisionResult> poll();
+  /// Blocks until the frame captured at `capture_time` is processed, and returns its result (and drops
+  /// older unreturned ones). Throws std::logic_error if no such frame was submitted.
+  VisionResult waitFor(double capture_time);
+  long dropped() const;
+  const Scene& scene() const { return tracker_->scene(); }
+
+ private:
+  void run();
+
+  std::unique_ptr<ObjectTracker> tracker_;
+  const bool drop_when_busy_;
+  mutable std::mutex mutex_;
+  std::condition_variable wake_, done_;
+  struct Pending;
+  std::deque<std::unique_ptr<Pending>> queue_;
+  std::deque<VisionResult> results_;
+  std::vector<double> submitted_;  ///< capture times not yet returned
+  long frames_ = 0, dropped_ = 0;
+  bool stop_ = false;
+  std::thread worker_;
+};
+
+/// Merges one frame's measurements (`fresh`, already moved to the present) into `current`: an object found
+/// in the frame replaces its points; one not found keeps its previous points (propagated by the caller)
+/// while its last sighting is younger than `lost_timeout` (s), after which its points become invalid and it
+/// is reported lost. `fresh.time` is the frame's capture time.
+void mergeObservation(const Observation& fresh, double lost_timeout, Observation& current);
+
+}  // namespace clearview
