@@ -1,6 +1,7 @@
 #include "app/camera_view.h"
 
 #include <visp3/core/vpFont.h>
+#include <visp3/core/vpImageConvert.h>
 #include <visp3/core/vpImageDraw.h>
 #include <visp3/gui/vpDisplayX.h>
 #include <visp3/io/vpImageIo.h>
@@ -28,6 +29,7 @@ bool finite(const Eigen::Vector2d& p) {
 struct CameraView::Impl {
   CameraIntrinsics camera;
   vpImage<vpRGBa> image;
+  vpImage<vpRGBa> background;  ///< empty: plain
   std::unique_ptr<vpDisplayX> display;
   std::deque<Eigen::Vector2d> tool_trail, goal_trail;
   vpFont font{16, vpFont::GENERIC_MONOSPACE};
@@ -52,7 +54,10 @@ void CameraView::render(double t, const ServoContext& c, const Eigen::Vector2d& 
                         const ControlOutput& out) {
   Impl& v = *impl_;
   vpImage<vpRGBa>& I = v.image;
-  I = vpRGBa(kBackground.R, kBackground.G, kBackground.B);
+  if (v.background.getSize() == I.getSize())
+    I = v.background;
+  else
+    I = vpRGBa(kBackground.R, kBackground.G, kBackground.B);
   const double m = c.config.fov_margin, w = v.camera.width, h = v.camera.height;
   vpImageDraw::drawRectangle(I, vpRect(m, m, w - 2 * m, h - 2 * m), vpColor(90, 96, 110), false, 1);
 
@@ -93,6 +98,7 @@ void CameraView::render(double t, const ServoContext& c, const Eigen::Vector2d& 
   static const char* names[] = {"S_S setup", "S_A approach", "S_C conclusion", "S_O occlusion"};
   std::snprintf(text, sizeof text, "t %5.2f s  %s", t, names[static_cast<int>(out.state)]);
   v.font.drawText(I, text, vpImagePoint(8, 8), vpColor::white);
+  if (out.holding) v.font.drawText(I, "object lost: camera held", vpImagePoint(30, 8), vpColor(255, 90, 90));
   if (std::isfinite(out.occlusion_margin))
     std::snprintf(text, sizeof text, "occlusion margin %.0f px%s", out.occlusion_margin,
                   out.occlusion_active ? "  (constraint active)" : "");
@@ -124,6 +130,14 @@ bool CameraView::show() {
 
 void CameraView::save(const std::string& file) const {
   vpImageIo::write(impl_->image, file);
+}
+
+void CameraView::setBackground(const vpImage<unsigned char>& image) {
+  vpImageConvert::convert(image, impl_->background);
+}
+
+const vpImage<vpRGBa>& CameraView::image() const {
+  return impl_->image;
 }
 
 }  // namespace clearview::app

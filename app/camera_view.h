@@ -3,14 +3,19 @@
 /// What the operator sees: the camera image with the controller's features drawn over it (tool point and
 /// trail, goal polygon and centroid trail, occluder polygon, image references, FoV margin, FSM state). Drawn
 /// with vpImageDraw into an image, so that it exists without a display (camera_view.png of every run); shown
-/// live in an X11 window (vpDisplayX) when asked and a display is available. The scene behind the overlay is
-/// plain until the rendered camera exists (tracking issue).
+/// live in an X11 window (vpDisplayX) when asked and a display is available. Behind the overlay: the camera
+/// image when there is one (the synthetic camera, a live camera), else a plain background.
 
 #include "servo/controller.h"
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
+
+class vpRGBa;
+template <class Type>
+class vpImage;
 
 namespace clearview::app {
 
@@ -30,6 +35,10 @@ class CameraView {
   bool show();
   /// Writes the last render as an image file (PNG).
   void save(const std::string& file) const;
+  /// The camera image to draw over from the next render() on (grey, the calibration's size).
+  void setBackground(const vpImage<unsigned char>& image);
+  /// The last render (e.g. for a video recording).
+  const vpImage<vpRGBa>& image() const;
 
  private:
   struct Impl;

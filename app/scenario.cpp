@@ -51,7 +51,7 @@ std::vector<std::pair<std::string, ConfigSetter>> controllerKeys() {
       {"occluder_centroid_frequency", gains(&ControllerConfig::occluder_centroid_gains)},
       {"orientation_frequency", gains(&ControllerConfig::orientation_gains)},
       {"damping_gain", num(&ControllerConfig::damping_gain, 0, 1000)},
-            {"joint_damping_gain", num(&ControllerConfig::joint_damping_gain, 0, 1000)},
+      {"joint_damping_gain", num(&ControllerConfig::joint_damping_gain, 0, 1000)},
       {"camera_hold_gain", num(&ControllerConfig::camera_hold_gain, 0, 1000)},
       {"tracking_gain", num(&ControllerConfig::tracking_gain, 0, 1000)},
       {"point_acceleration_scale", num(&ControllerConfig::point_acceleration_scale, 1e-6, big)},
@@ -69,7 +69,7 @@ std::vector<std::pair<std::string, ConfigSetter>> controllerKeys() {
       {"weight_occluder_centroid", num(&ControllerConfig::weight_occluder_centroid, 0, big)},
       {"weight_occluder_area", num(&ControllerConfig::weight_occluder_area, 0, big)},
       {"weight_axial", num(&ControllerConfig::weight_axial, 0, big)},
-            {"weight_joint_damping", num(&ControllerConfig::weight_joint_damping, 0, big)},
+      {"weight_joint_damping", num(&ControllerConfig::weight_joint_damping, 0, big)},
       {"weight_camera_hold", num(&ControllerConfig::weight_camera_hold, 0, big)},
       {"regularisation", num(&ControllerConfig::regularisation, 1e-12, 1)},
       {"fov_margin", num(&ControllerConfig::fov_margin, 0, 200)},
@@ -87,24 +87,49 @@ std::vector<std::pair<std::string, ConfigSetter>> controllerKeys() {
 }
 
 const char* kScenarioKeys[] = {
-    "duration",           "seed",
-    "control.rate_hz",    "vision.rate_hz",
-    "vision.noise_px",    "vision.latency_ms",
-    "controller.mode",    "controller.occlusion",
-    "controller.solver",  "controller.defaults",
-    "goal.model",         "goal.position",
-    "goal.size",          "goal.tolerance",
-    "goal.velocity",      "goal.move_start",
-    "goal.move_stop",     "occluder.model",
-    "occluder.position",  "occluder.size",
-    "occluder.velocity",  "occluder.move_start",
-    "occluder.move_stop", "operator.waypoints",
-    "operator.speed",     "operator.replay",
-    "operator.gain",      "operator.deadband",
-    "operator.max_speed", "operator.max_acceleration",
-    "robot.model",        "robot.q_camera",
-    "robot.q_tool",       "robot.latency_ticks",
-    "camera.calibration", "camera.name",
+    "duration",
+    "seed",
+    "control.rate_hz",
+    "vision.rate_hz",
+    "vision.noise_px",
+    "vision.latency_ms",
+    "vision.source",
+    "vision.scene",
+    "vision.lost_timeout_s",
+    "vision.model_tracking",
+    "vision.quad_decimate",
+    "vision.image_noise",
+    "vision.blur_px",
+    "controller.mode",
+    "controller.occlusion",
+    "controller.solver",
+    "controller.defaults",
+    "goal.model",
+    "goal.position",
+    "goal.size",
+    "goal.tolerance",
+    "goal.velocity",
+    "goal.move_start",
+    "goal.move_stop",
+    "occluder.model",
+    "occluder.position",
+    "occluder.size",
+    "occluder.velocity",
+    "occluder.move_start",
+    "occluder.move_stop",
+    "operator.waypoints",
+    "operator.speed",
+    "operator.replay",
+    "operator.gain",
+    "operator.deadband",
+    "operator.max_speed",
+    "operator.max_acceleration",
+    "robot.model",
+    "robot.q_camera",
+    "robot.q_tool",
+    "robot.latency_ticks",
+    "camera.calibration",
+    "camera.name",
 };
 
 void readBox(const Settings& s, const std::string& prefix, SimBox& box) {
@@ -128,7 +153,59 @@ void readBox(const Settings& s, const std::string& prefix, SimBox& box) {
     throw SettingsError(s.where(prefix + ".move_stop") + ": must not be before " + prefix + ".move_start");
 }
 
+/// The scenario's box and the scene's object of the same role must be the same solid: the renderer draws
+/// the one with the other's tags, the tracker measures with the scene's.
+void checkSameSolid(const Settings& s, const SimBox& box, const SceneObject* object, const char* role,
+                    const std::string& scene_file) {
+  if (!object)
+    throw SettingsError(s.where("vision.scene") + ": " + scene_file + " has no object with role " + role);
+  const CaoModel scaled = box.scaledModel();
+  bool same = scaled.points.size() == object->model.points.size() && scaled.faces == object->model.faces;
+  for (size_t i = 0; same && i < scaled.points.size(); ++i)
+    same = (scaled.points[i] - object->model.points[i]).norm() < 1e-9;
+  if (!same)
+    throw SettingsError(s.where("vision.scene") + ": the " + std::string(role) + " '" + object->name +
+                        "' of " + scene_file + " (" + object->model_file +
+                        " scaled by its scale) is not the scenario's " + role + " (" + role +
+                        ".model scaled by " + role + ".size): make them the same solid");
+}
+
+void readVision(const Settings& s, Scenario& sc) {
+  sc.vision_source = s.has("vision.source") ? s.choice("vision.source", {"truth", "rendered"}) : "truth";
+  if (s.has("vision.lost_timeout_s")) sc.vision_lost_timeout_s = s.number("vision.lost_timeout_s", 0, 60);
+  if (s.has("vision.quad_decimate")) sc.tracker.quad_decimate = s.number("vision.quad_decimate", 1, 8);
+  if (s.has("vision.model_tracking")) {
+    const std::string m = s.choice("vision.model_tracking", {"off", "klt", "edges", "edges+klt"});
+    sc.tracker.model_tracking = m != "off";
+    sc.tracker.edges = m == "edges" || m == "edges+klt";
+    sc.tracker.klt = m == "klt" || m == "edges+klt";
+  }
+  if (s.has("vision.image_noise")) sc.renderer.noise_sigma = s.number("vision.image_noise", 0, 100);
+  if (s.has("vision.blur_px")) sc.renderer.blur_sigma_px = s.number("vision.blur_px", 0, 20);
+  sc.renderer.seed = sc.seed;
+  sc.scene_file = s.has("vision.scene") ? s.path("vision.scene")
+                                        : (fs::path(dataDirectory()) / "scenes" / "tabletop.json").string();
+  if (sc.vision_source != "rendered") return;
+  try {
+    sc.scene = std::make_shared<Scene>(loadScene(sc.scene_file));
+  } catch (const SceneError& e) {
+    throw SettingsError(std::string(e.what()) +
+                        (s.has("vision.scene") ? " (" + s.where("vision.scene") + ")" : ""));
+  }
+  checkSameSolid(s, sc.goal, sc.scene->find(ObjectRole::goal), "goal", sc.scene_file);
+  checkSameSolid(s, sc.occluder, sc.scene->find(ObjectRole::occluder), "occluder", sc.scene_file);
+}
+
 }  // namespace
+
+CaoModel SimBox::scaledModel() const {
+  CaoModel m = *model;
+  for (Eigen::Vector3d& p : m.points)
+    p = size.cwiseProduct(p);
+  for (Eigen::Vector3d& n : m.normals)
+    n = n.cwiseQuotient(size).normalized();
+  return m;
+}
 
 Eigen::Vector3d SimBox::centreAt(double t) const {
   const double moving = std::clamp(t, move_start, move_stop) - move_start;
@@ -289,6 +366,7 @@ Scenario loadScenario(const std::string& file, const std::vector<std::string>& o
   sc.camera_file = s.path("camera.calibration");
   sc.camera_name = s.text("camera.name");
   sc.camera = loadCameraCalibration(sc.camera_file, sc.camera_name);
+  readVision(s, sc);
   return sc;
 }
 

@@ -8,6 +8,9 @@
 #include "servo/controller_config.h"
 #include "teleop/master_device.h"
 #include "tracking/cao_model.h"
+#include "tracking/object_tracker.h"
+#include "tracking/scene.h"
+#include "tracking/scene_renderer.h"
 
 #include <Eigen/Geometry>
 
@@ -28,6 +31,8 @@ struct SimBox {
   double move_start = 0.0, move_stop = 0.0;            ///< s
 
   Eigen::Vector3d centreAt(double t) const;
+  /// The model scaled by `size` (object frame at the centre, metres).
+  CaoModel scaledModel() const;
   Eigen::Vector3d velocityAt(double t) const;
   /// Every vertex, in the base frame.
   std::vector<Eigen::Vector3d> verticesAt(double t) const;
@@ -65,6 +70,15 @@ struct Scenario {
   int robot_latency_ticks = 0;
   std::string camera_file, camera_name;
   CameraIntrinsics camera;
+
+  /// Where the measurements come from: "truth" (the objects' vertices projected, with pixel noise) or
+  /// "rendered" (the synthetic camera's images through the AprilTag tracker, in its own thread).
+  std::string vision_source = "truth";
+  std::string scene_file;              ///< vision.scene
+  std::shared_ptr<const Scene> scene;  ///< loaded for "rendered"
+  double vision_lost_timeout_s = 0.5;  ///< an object unseen longer is reported lost (camera held)
+  ObjectTracker::Config tracker;
+  SceneRenderer::Config renderer;
 };
 
 /// Reads data/controller/default.ini, then `file`, then the `--set` overrides (later ones win), and checks

@@ -41,7 +41,9 @@ int runSimCommand(const std::vector<std::string>& args) {
       "out", po::value<std::string>(), "run directory (default: runs/<scenario>-<date>-<time>)")(
       "set", po::value<std::vector<std::string>>()->composing(), "override a scenario key: --set key=value")(
       "headless", "do not open a live view")("no-plots", "do not render the PNG plots")(
-      "quiet", "no progress display");
+      "record", po::value<std::string>(),
+      "write the camera view with its overlays as a video (.avi, .mp4, .mpeg) or an image sequence "
+      "(e.g. view%04d.png)")("quiet", "no progress display");
   po::variables_map vm;
   try {
     po::store(po::command_line_parser(args).options(options).run(), vm);
@@ -52,7 +54,8 @@ int runSimCommand(const std::vector<std::string>& args) {
   }
   if (vm.count("help")) {
     std::cout
-        << "usage: clearview sim [--scenario FILE] [--headless] [--out DIR] [--set key=value]...\n"
+        << "usage: clearview sim [--scenario FILE] [--headless] [--out DIR] [--record FILE] [--set "
+           "key=value]...\n"
            "Runs the shared-autonomy controller on the simulated YuMi through a scenario and writes\n"
            "log.csv, summary.json and PNG plots into the run directory. Scenario keys: docs/scenarios.md.\n\n"
         << options;
@@ -74,6 +77,7 @@ int runSimCommand(const std::vector<std::string>& args) {
   opt.plots = !vm.count("no-plots");
   opt.stop = &g_stop;
   opt.live = !vm.count("headless");
+  if (vm.count("record")) opt.record = vm["record"].as<std::string>();
   std::signal(SIGINT, onInterrupt);
   std::signal(SIGTERM, onInterrupt);
   try {
@@ -88,8 +92,14 @@ int runSimCommand(const std::vector<std::string>& args) {
     if (s.goal_reached) std::cout << " at " << s.time_to_goal_s << " s";
     std::cout << "  occluded ticks " << s.occluded_ticks << "  fov exits " << s.fov_exit_ticks
               << "  limit violations " << s.joint_limit_violations << "  qp failures " << s.qp_failures
-              << "\n"
-              << "solve p50 " << s.solve_p50_us << " us, p99 " << s.solve_p99_us << " us; real-time factor "
+              << "\n";
+    if (s.vision_source == "rendered")
+      std::cout << "vision: " << s.vision_frames << " frames, goal found in " << s.goal_seen_frames
+                << ", occluder in " << s.occluder_seen_frames << "; goal vertex error p50 "
+                << s.goal_error_px_p50 << " px, max " << s.goal_error_px_max << " px; tracker "
+                << s.vision_ms_p50 << " ms p50, render " << s.render_ms_p50 << " ms; camera held "
+                << s.hold_ticks << " ticks\n";
+    std::cout << "solve p50 " << s.solve_p50_us << " us, p99 " << s.solve_p99_us << " us; real-time factor "
               << (s.wall_time_s > 0 ? s.sim_time_s / s.wall_time_s : 0)
               << (s.interrupted ? " (interrupted)" : "") << "\nresults in " << opt.out_dir
               << "/ (summary.json, log.csv, image_trails.png, velocities.png, "

@@ -7,6 +7,10 @@
 #include "servo/ibvs_controller.h"
 #include "servo/image_point.h"
 #include "teleop/scripted_master.h"
+#include "tracking/vision_thread.h"
+
+#include <visp3/core/vpImage.h>
+#include <visp3/io/vpVideoWriter.h>
 
 #include <nlohmann/json.hpp>
 
@@ -16,6 +20,7 @@
 #include <deque>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <random>
 #include <thread>
@@ -64,6 +69,141 @@ void propagate(const DualArmModel& model, const CameraIntrinsics& cam, Observati
     advance(obs.occluder[i], obs.occluder_velocity);
 }
 
+/// The synthetic camera and the tracker: renders the world from the camera arm's camera, hands the image
+/// to the tracker's thread, and turns its result into measurements. The tool marker (when the scene has
+/// one) rides on the tool arm's TCP.
+class RenderedVision {
+ public:
+  explicit RenderedVision(const Scenario& sc) : scene_(*sc.scene), camera_(sc.camera) {
+    renderer_ = std::make_unique<SceneRenderer>(sc.camera, scene_.family, sc.renderer);
+    goal_ = renderer_->addObject(sc.goal.scaledModel(), scene_.find(ObjectRole::goal)->tags);
+    occluder_ = renderer_->addObject(sc.occluder.scaledModel(), scene_.find(ObjectRole::occluder)->tags);
+    if (const SceneObject* marker = scene_.find(ObjectRole::tool)) {
+      marker_ = renderer_->addObject(marker->model, marker->tags);
+      tcpMmarker_ = marker->tcpMo;
+    }
+    thread_ = std::make_unique<VisionThread>(std::make_unique<ObjectTracker>(scene_, camera_, sc.tracker),
+                                             /*drop_when_busy=*/false);
+  }
+
+  void capture(double t, const DualArmModel& model, const Scenario& sc) {
+    auto at = [](const Eigen::Vector3d& p) {
+      Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+      T.translation() = p;
+      return T;
+    };
+    renderer_->setPose(goal_, at(sc.goal.centreAt(t)));
+    renderer_->setPose(occluder_, at(sc.occluder.centreAt(t)));
+    if (marker_ >= 0) renderer_->setPose(marker_, model.bMtcp(ArmRole::tool) * tcpMmarker_);
+    const auto t0 = std::chrono::steady_clock::now();
+    renderer_->render(model.bMc(), image_);
+    render_ms.push_back(
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    thread_->submit(t, image_);
+    bMc_at_capture_.emplace_back(t, model.bMc());
+  }
+
+  /// The measurements of the frame captured at t (waits for the tracker: the simulation stays
+  /// deterministic whatever the machine's speed).
+  Observation result(double t) {
+    const VisionResult r = thread_->waitFor(t);
+    processing_ms.push_back(r.processing_ms);
+    while (!bMc_at_capture_.empty() && bMc_at_capture_.front().first < t)
+      bMc_at_capture_.pop_front();
+    const Eigen::Isometry3d bMc = bMc_at_capture_.front().second;
+    for (size_t i = 0; i < r.estimates.size(); ++i)
+      if (r.estimates[i].found) {
+        last_bMo_[i] = {t, bMc * r.estimates[i].cMo};
+        motion_[i].add(t, last_bMo_[i].second.translation());
+      }
+    Observation obs = toObservation(scene_, r.estimates, camera_, t);
+    for (size_t i = 0; i < scene_.objects.size(); ++i)
+      if (scene_.objects[i].role == ObjectRole::occluder) obs.occluder_velocity = motion_[i].velocity();
+    return obs;
+  }
+
+  /// Should the tracker find the goal and the occluder now, where they are predicted from their last
+  /// sighting and estimated velocity?
+  /// Never seen: yes (the scenario puts them in view).
+  Expected expected(const DualArmModel& model, double now) {
+    Expected e;
+    const Eigen::Isometry3d cMb = model.bMc().inverse();
+    for (size_t i = 0; i < scene_.objects.size(); ++i) {
+      const auto it = last_bMo_.find(i);
+      if (it == last_bMo_.end()) continue;
+      Eigen::Isometry3d bMo = it->second.second;  // moved on at its estimated velocity
+      bMo.translation() += motion_[i].velocity() * (now - it->second.first);
+      const bool visible = tagsExpectedVisible(scene_.objects[i], cMb * bMo, camera_);
+      if (scene_.objects[i].role == ObjectRole::goal) e.goal = visible;
+      if (scene_.objects[i].role == ObjectRole::occluder) e.occluder = visible;
+    }
+    return e;
+  }
+
+  const vpImage<unsigned char>& image() const { return image_; }
+
+  std::vector<double> processing_ms, render_ms;
+
+ private:
+  Scene scene_;
+  CameraIntrinsics camera_;
+  std::unique_ptr<SceneRenderer> renderer_;
+  std::unique_ptr<VisionThread> thread_;
+  int goal_ = -1, occluder_ = -1, marker_ = -1;
+  Eigen::Isometry3d tcpMmarker_ = Eigen::Isometry3d::Identity();
+  vpImage<unsigned char> image_;
+  std::deque<std::pair<double, Eigen::Isometry3d>> bMc_at_capture_;
+  std::map<size_t, std::pair<double, Eigen::Isometry3d>>
+      last_bMo_;  ///< per object: when and where last found
+  std::map<size_t, VelocityEstimator> motion_;
+};
+
+/// How far each delivered frame's goal vertices are from the truth at delivery (px), and how often the
+/// goal and the occluder were found.
+struct VisionErrors {
+  std::vector<double> goal_px;
+  long frames = 0, goal_seen = 0, occluder_seen = 0;
+};
+
+void measurementError(const DualArmModel& model, const Scenario& sc, double t, const Observation& obs,
+                      VisionErrors& errors) {
+  const auto goal = sc.goal.topFaceAt(t);
+  const Eigen::Isometry3d cMb = model.bMc().inverse();
+  ++errors.frames;
+  double worst = 0;
+  bool seen = false;
+  for (int i = 0; i < obs.goal_count && i < static_cast<int>(goal.size()); ++i) {
+    if (!obs.goal[i].valid) continue;
+    const Eigen::Vector3d c = cMb * goal[i];
+    if (c.z() <= 0) continue;
+    worst = std::max(worst, (obs.goal[i].uv - sc.camera.toPixel({c.x() / c.z(), c.y() / c.z()})).norm());
+    seen = true;
+  }
+  if (seen) {
+    errors.goal_px.push_back(worst);
+    ++errors.goal_seen;
+  }
+  for (int i = 0; i < obs.occluder_count; ++i)
+    if (obs.occluder[i].valid) {
+      ++errors.occluder_seen;
+      break;
+    }
+}
+
+/// Appends the camera view to the recording, opening it on the first frame (vpVideoWriter: a video file
+/// through OpenCV, or an image sequence for a printf-style name).
+void record(std::unique_ptr<vpVideoWriter>& writer, const std::string& file, double rate,
+            const vpImage<vpRGBa>& frame) {
+  if (!writer) {
+    writer = std::make_unique<vpVideoWriter>();
+    writer->setFileName(file);
+    writer->setFramerate(rate);
+    if (fs::path(file).extension() == ".avi") writer->setCodec(cv::VideoWriter::fourcc('M', 'J', 'P', 'G'));
+    writer->open(const_cast<vpImage<vpRGBa>&>(frame));
+  }
+  writer->saveFrame(const_cast<vpImage<vpRGBa>&>(frame));
+}
+
 double percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0;
   const size_t k = std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5));
@@ -93,6 +233,16 @@ void writeSummary(const SimSummary& s, const std::string& file) {
   j["inside_events"] = s.inside_events;
   j["solve_us"] = {{"p50", s.solve_p50_us}, {"p99", s.solve_p99_us}, {"max", s.solve_max_us}};
   j["real_time_factor"] = s.wall_time_s > 0 ? s.sim_time_s / s.wall_time_s : 0.0;
+  j["hold_ticks"] = s.hold_ticks;
+  j["vision"] = {{"source", s.vision_source},
+                 {"frames", s.vision_frames},
+                 {"goal_seen_frames", s.goal_seen_frames},
+                 {"occluder_seen_frames", s.occluder_seen_frames},
+                 {"goal_lost_ticks", s.goal_lost_ticks},
+                 {"occluder_lost_ticks", s.occluder_lost_ticks},
+                 {"goal_error_px", {{"p50", s.goal_error_px_p50}, {"max", s.goal_error_px_max}}},
+                 {"tracker_ms", {{"p50", s.vision_ms_p50}, {"p99", s.vision_ms_p99}}},
+                 {"render_ms_p50", s.render_ms_p50}};
   j["interrupted"] = s.interrupted;
   j["controller"] = {{"mode", s.controller_mode}, {"occlusion", s.occlusion_mode}, {"solver", s.solver}};
   std::ofstream out(file);
@@ -134,6 +284,10 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
   bool have_observation = false;
   double next_frame = 0.0;
   const double latency = sc.vision_latency_ms * 1e-3;
+  // The synthetic camera and the tracker in its thread (vision.source = rendered).
+  std::unique_ptr<RenderedVision> rendered;
+  if (sc.vision_source == "rendered") rendered = std::make_unique<RenderedVision>(sc);
+  std::unique_ptr<vpVideoWriter> recorder;
 
   std::ofstream log(fs::path(opt.out_dir) / "log.csv");
   log << "t,state";
@@ -147,7 +301,7 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
          "master_vz,"
          "tcp_vx,tcp_vy,tcp_vz,fov_margin,occlusion_margin,true_occlusion_margin,occluded,solve_us,build_us,"
          "qp_rows,"
-         "solver_status,fallback\n";
+         "solver_status,fallback,holding\n";
   char line[512];
 
   SimSummary sum;
@@ -157,6 +311,7 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
   sum.solver = sc.controller.solver;
   std::vector<double> solve_times;
   solve_times.reserve(ticks);
+  VisionErrors vision_errors;
   double tracking_sq = 0;
   long tracking_n = 0;
   OccluderProjection truth;
@@ -184,22 +339,31 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
     if (t + 1e-12 >= next_frame) {
       Frame f;
       f.time = t;
-      const auto goal = sc.goal.topFaceAt(t);
-      f.observation.goal_count = static_cast<int>(goal.size());
-      for (size_t i = 0; i < goal.size(); ++i)
-        f.observation.goal[i] = project(model, sc.camera, goal[i], sc.vision_noise_px, rng);
-      const auto occ = sc.occluder.verticesAt(t);
-      f.observation.occluder_count = static_cast<int>(occ.size());
-      for (size_t i = 0; i < occ.size(); ++i)
-        f.observation.occluder[i] = project(model, sc.camera, occ[i], sc.vision_noise_px, rng);
+      if (rendered) {
+        rendered->capture(t, model, sc);
+      } else {
+        const auto goal = sc.goal.topFaceAt(t);
+        f.observation.goal_count = static_cast<int>(goal.size());
+        for (size_t i = 0; i < goal.size(); ++i)
+          f.observation.goal[i] = project(model, sc.camera, goal[i], sc.vision_noise_px, rng);
+        const auto occ = sc.occluder.verticesAt(t);
+        f.observation.occluder_count = static_cast<int>(occ.size());
+        for (size_t i = 0; i < occ.size(); ++i)
+          f.observation.occluder[i] = project(model, sc.camera, occ[i], sc.vision_noise_px, rng);
+        f.observation.occluder_velocity = sc.occluder.velocityAt(t);  // known motion (eq. 11)
+      }
       f.observation.time = t;
       in_flight.push_back(f);
       next_frame += 1.0 / sc.vision_rate_hz;
     }
     if (have_observation) propagate(model, sc.camera, current, dt);
     while (!in_flight.empty() && in_flight.front().time + latency <= t + 1e-12) {
-      current = in_flight.front().observation;
-      propagate(model, sc.camera, current, t - in_flight.front().time);
+      Frame& f = in_flight.front();
+      if (rendered) f.observation = rendered->result(f.time);
+      propagate(model, sc.camera, f.observation, t - f.time);
+      measurementError(model, sc, t, f.observation, vision_errors);
+      mergeObservation(f.observation, sc.vision_lost_timeout_s,
+                       rendered ? rendered->expected(model, t) : Expected(), current);
       in_flight.pop_front();
       have_observation = true;
     }
@@ -258,6 +422,9 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
       ++tracking_n;
     }
     if (out.qp.fallback != QpFallback::none) ++sum.qp_failures;
+    if (out.holding) ++sum.hold_ticks;
+    if (current.goal_lost) ++sum.goal_lost_ticks;
+    if (current.occluder_lost) ++sum.occluder_lost_ticks;
     solve_times.push_back(out.qp.solve_us);
 
     std::snprintf(line, sizeof line, "%.4f,%s", t, letter(out.state));
@@ -283,13 +450,14 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
     }
     std::snprintf(line, sizeof line,
                   ",%.3f,%.3f,%.3f,%.3f,%.1f,%.3f,%.3f,%.1f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.3f,%.3f,%.3f,%d,%"
-                  ".2f,%.2f,%d,%s,%s\n",
+                  ".2f,%.2f,%d,%s,%s,%d\n",
                   tool_uv.x(), tool_uv.y(), goal_uv.x(), goal_uv.y(), goal_area, occ_uv.x(), occ_uv.y(),
                   occ_area, command.velocity_c.x(), command.velocity_c.y(), command.velocity_c.z(), tcp_c.x(),
                   tcp_c.y(), tcp_c.z(), std::isfinite(out.fov_margin) ? out.fov_margin : -1.0,
                   std::isfinite(out.occlusion_margin) ? out.occlusion_margin : -1.0,
                   std::isfinite(true_margin) ? true_margin : -1.0, occluded ? 1 : 0, out.qp.solve_us,
-                  out.build_us, out.qp_rows, toString(out.qp.status), toString(out.qp.fallback));
+                  out.build_us, out.qp_rows, toString(out.qp.status), toString(out.qp.fallback),
+                  out.holding ? 1 : 0);
     log << line;
     sum.inside_events = out.inside_events;
 
@@ -298,9 +466,11 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
     const ServoContext& context = qp ? qp->context() : ibvs->context();
     const bool last_tick = k + 1 == ticks;
     view_window.track(context, tool_uv);
-    if ((view_window.isLive() && t + 1e-12 >= next_view) || last_tick) {
+    if (((view_window.isLive() || !opt.record.empty()) && t + 1e-12 >= next_view) || last_tick) {
+      if (rendered) view_window.setBackground(rendered->image());
       view_window.render(t, context, tool_uv, out);
       next_view += view_period;
+      if (!opt.record.empty()) record(recorder, opt.record, sc.vision_rate_hz, view_window.image());
       if (view_window.isLive()) {
         std::this_thread::sleep_until(wall0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                                   std::chrono::duration<double>(t)));
@@ -325,6 +495,20 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
   }
   if (opt.progress) std::fprintf(stderr, "\n");
   log.close();
+  if (recorder) recorder->close();
+  sum.vision_source = sc.vision_source;
+  sum.vision_frames = vision_errors.frames;
+  sum.goal_error_px_p50 = percentile(vision_errors.goal_px, 0.5);
+  sum.goal_error_px_max = vision_errors.goal_px.empty()
+                              ? 0.0
+                              : *std::max_element(vision_errors.goal_px.begin(), vision_errors.goal_px.end());
+  sum.goal_seen_frames = vision_errors.goal_seen;
+  sum.occluder_seen_frames = vision_errors.occluder_seen;
+  if (rendered) {
+    sum.vision_ms_p50 = percentile(rendered->processing_ms, 0.5);
+    sum.vision_ms_p99 = percentile(rendered->processing_ms, 0.99);
+    sum.render_ms_p50 = percentile(rendered->render_ms, 0.5);
+  }
 
   sum.ticks = k;
   sum.sim_time_s = k * dt;

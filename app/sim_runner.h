@@ -19,6 +19,8 @@ struct SimOptions {
   bool progress = true;  ///< print progress to stderr
   bool plots = true;     ///< render the PNG plots (gnuplot)
   bool live = false;     ///< show the camera view in a window (when $DISPLAY is set), at real-time pace
+  std::string
+      record;  ///< write the camera view (with overlays) as a video or image sequence at the vision rate
   const std::atomic<bool>* stop = nullptr;  ///< set (e.g. by Ctrl-C) to end the run early, outputs kept
   /// Called with every tick's QP (qp-fsm and qp-no-occlusion), e.g. to record a benchmark set.
   std::function<void(long tick, const QpProblem& problem)> on_qp;
@@ -40,6 +42,14 @@ struct SimSummary {
   long qp_failures = 0;    ///< ticks on which the QP's own answer could not be used
   long inside_events = 0;  ///< entries of a protected point into the measured occluder polygon
   double solve_p50_us = 0, solve_p99_us = 0, solve_max_us = 0;
+  long hold_ticks = 0;  ///< ticks the controller held the camera (an object reported lost)
+  std::string vision_source;
+  long vision_frames = 0;  ///< delivered camera frames
+  long goal_seen_frames = 0, occluder_seen_frames = 0;
+  long goal_lost_ticks = 0, occluder_lost_ticks = 0;
+  double goal_error_px_p50 = 0, goal_error_px_max = 0;  ///< worst goal vertex per frame, against the truth
+  double vision_ms_p50 = 0, vision_ms_p99 = 0;          ///< the tracker per frame (rendered)
+  double render_ms_p50 = 0;                             ///< the synthetic camera per frame
   bool interrupted = false;
   std::string controller_mode, occlusion_mode, solver;
 };

@@ -82,9 +82,21 @@ std::vector<TagDetection> AprilTagDetector::detect(const vpImage<unsigned char>&
     // ViSP's two planar solutions, each refined on the shifted corners.
     vpHomogeneousMatrix cMo1, cMo2;
     if (!im.detector.getPose(i, im.sizeOf(d.id), im.cam, cMo1, &cMo2)) continue;
-    double ea = 0, eb = 0;
-    const Eigen::Isometry3d a = refinePose(oP, uv, im.intrinsics, toEigen(cMo1), &ea);
-    const Eigen::Isometry3d b = refinePose(oP, uv, im.intrinsics, toEigen(cMo2), &eb);
+    // A tag seen head-on has no second solution: ViSP then returns a non-finite one (seen in the
+    // simulator: tags dropped as unfit). Such a solution, or a refinement that diverges, never wins.
+    auto finite = [](const Eigen::Isometry3d& T) { return T.matrix().allFinite(); };
+    auto refine = [&](const vpHomogeneousMatrix& start, double& err) {
+      Eigen::Isometry3d T = toEigen(start);
+      err = INFINITY;
+      if (!finite(T)) return T;
+      T = refinePose(oP, uv, im.intrinsics, T, &err);
+      if (!finite(T) || !std::isfinite(err)) err = INFINITY;
+      return T;
+    };
+    double ea = INFINITY, eb = INFINITY;
+    const Eigen::Isometry3d a = refine(cMo1, ea);
+    const Eigen::Isometry3d b = refine(cMo2, eb);
+    if (!std::isfinite(ea) && !std::isfinite(eb)) continue;
     bool pick_a = ea <= eb;
     const double ratio = std::max(ea, eb) / std::max(std::min(ea, eb), 1e-9);
     if (ratio < ambiguity_ratio && im.previous.count(d.id)) {

@@ -5,6 +5,7 @@
 
 #include <visp3/core/vpImage.h>
 
+#include <cmath>
 #include <filesystem>
 #include <map>
 
@@ -134,6 +135,63 @@ std::vector<ObjectEstimate> ObjectTracker::track(const vpImage<unsigned char>& i
     out.push_back(e);
   }
   return out;
+}
+
+void VelocityEstimator::add(double t, const Eigen::Vector3d& p) {
+  samples_.emplace_back(t, p);
+  while (!samples_.empty() && samples_.front().first < t - window_)
+    samples_.erase(samples_.begin());
+}
+
+Eigen::Vector3d VelocityEstimator::velocity() const {
+  if (samples_.size() < 3 || samples_.back().first - samples_.front().first < 0.5 * window_)
+    return Eigen::Vector3d::Zero();
+  double tm = 0;
+  Eigen::Vector3d pm = Eigen::Vector3d::Zero();
+  for (const auto& [t, p] : samples_) {
+    tm += t;
+    pm += p;
+  }
+  tm /= static_cast<double>(samples_.size());
+  pm /= static_cast<double>(samples_.size());
+  double stt = 0;
+  Eigen::Vector3d stp = Eigen::Vector3d::Zero();
+  for (const auto& [t, p] : samples_) {
+    stt += (t - tm) * (t - tm);
+    stp += (t - tm) * (p - pm);
+  }
+  const Eigen::Vector3d v = stp / stt;
+  return v.norm() < min_speed_ ? Eigen::Vector3d::Zero() : v;
+}
+
+bool tagsExpectedVisible(const SceneObject& object, const Eigen::Isometry3d& cMo,
+                         const CameraIntrinsics& camera, double margin_px, double min_side_px) {
+  for (const SceneTag& t : object.tags) {
+    const Eigen::Isometry3d cMt = cMo * t.oMt;
+    const Eigen::Vector3d centre = cMt.translation();
+    if (centre.z() <= 0) continue;
+    // z is the tag's outward normal: it must point back towards the camera.
+    if (cMt.linear().col(2).dot(centre.normalized()) > -std::cos(60.0 * M_PI / 180.0)) continue;
+    bool inside = true;
+    double side = INFINITY;
+    std::array<Eigen::Vector2d, 4> uv;
+    const auto corners = t.corners();
+    for (int k = 0; k < 4 && inside; ++k) {
+      const Eigen::Vector3d c = cMo * corners[k];
+      if (c.z() <= 0) {
+        inside = false;
+        break;
+      }
+      uv[k] = camera.toPixel({c.x() / c.z(), c.y() / c.z()});
+      inside = uv[k].x() >= margin_px && uv[k].y() >= margin_px && uv[k].x() < camera.width - margin_px &&
+               uv[k].y() < camera.height - margin_px;
+    }
+    if (!inside) continue;
+    for (int k = 0; k < 4; ++k)
+      side = std::min(side, (uv[k] - uv[(k + 1) % 4]).norm());
+    if (side >= min_side_px) return true;
+  }
+  return false;
 }
 
 Observation toObservation(const Scene& scene, const std::vector<ObjectEstimate>& estimates,

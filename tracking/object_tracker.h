@@ -70,6 +70,27 @@ class ObjectTracker {
   std::string model_dir_;  ///< scaled .cao copies for ViSP's tracker
 };
 
+/// An object's linear velocity in the world frame from its recent positions: the least-squares slope over
+/// the last `window` seconds, reported once they span at least half the window; speeds under `min_speed`
+/// read as zero (pose noise, not motion).
+class VelocityEstimator {
+ public:
+  explicit VelocityEstimator(double window = 0.5, double min_speed = 0.005)
+      : window_(window), min_speed_(min_speed) {}
+  void add(double t, const Eigen::Vector3d& p);
+  Eigen::Vector3d velocity() const;
+
+ private:
+  double window_, min_speed_;
+  std::vector<std::pair<double, Eigen::Vector3d>> samples_;
+};
+
+/// Would the tracker find this object at cMo: does one of its tags lie wholly inside the image (with a
+/// margin of `margin_px`), face the camera within 75 degrees, and span at least `min_side_px`? (Occlusion
+/// by other objects is not considered: that is what a missing detection then reveals.)
+bool tagsExpectedVisible(const SceneObject& object, const Eigen::Isometry3d& cMo,
+                         const CameraIntrinsics& camera, double margin_px = 4.0, double min_side_px = 12.0);
+
 /// The measurements the controller needs from the estimates of one image captured at `time`: the goal's
 /// polygon (its goal face), the occluder's vertices and the tool's TCP (through its marker), each point
 /// with depth. What was not found stays invalid (never made up).

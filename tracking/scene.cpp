@@ -206,7 +206,7 @@ Scene loadScene(const std::string& file) {
     for (size_t t = 0; t < jo["tags"].size(); ++t) {
       const json& jt = jo["tags"][t];
       const std::string tkey = key + ".tags[" + std::to_string(t) + "]";
-      checkKeys(file, tkey, jt, {"id", "size", "face", "pose"});
+      checkKeys(file, tkey, jt, {"id", "size", "face", "offset", "pose"});
       SceneTag tag;
       if (!jt.contains("id") || !jt["id"].is_number_integer() || jt["id"].get<int>() < 0)
         fail(file, tkey + ".id", jt.contains("id") ? &jt["id"] : nullptr, "expected a tag id >= 0");
@@ -232,7 +232,12 @@ Scene loadScene(const std::string& file) {
         tag.oMt.linear().col(1) = z.cross(x);
         tag.oMt.linear().col(2) = z;
         tag.oMt.translation() = faceCentre(o.model, fi);
+        if (jt.contains("offset")) {  // from the face's centre along the tag's x and y
+          const Eigen::Vector2d d = vector<2>(file, tkey + ".offset", jt["offset"]);
+          tag.oMt.translation() += d.x() * tag.oMt.linear().col(0) + d.y() * tag.oMt.linear().col(1);
+        }
       } else {
+        if (jt.contains("offset")) fail(file, tkey + ".offset", &jt["offset"], "only with face, not with pose");
         tag.oMt = pose(file, tkey + ".pose", jt["pose"]);
       }
       tag.face = faceOfTag(o.model, tag);

@@ -115,34 +115,35 @@ bool anyValid(const std::array<ObservedPoint, N>& points, int count) {
   return false;
 }
 
+/// One object's part of the merge; see mergeObservation.
+template <size_t N>
+void mergeObject(const std::array<ObservedPoint, N>& fresh, int fresh_count, double t, double lost_timeout,
+                 bool expected, std::array<ObservedPoint, N>& points, int& count, double& last_seen,
+                 bool& lost) {
+  if (anyValid(fresh, fresh_count)) {
+    points = fresh;
+    count = fresh_count;
+    last_seen = t;
+    lost = false;
+  } else if (t - last_seen > lost_timeout && expected) {
+    for (ObservedPoint& p : points)
+      p.valid = false;
+    lost = true;
+  }
+}
+
 }  // namespace
 
-void mergeObservation(const Observation& fresh, double lost_timeout, Observation& current) {
+void mergeObservation(const Observation& fresh, double lost_timeout, const Expected& expected,
+                      Observation& current) {
   const double t = fresh.time;
   current.time = t;
-  if (anyValid(fresh.goal, fresh.goal_count)) {
-    current.goal = fresh.goal;
-    current.goal_count = fresh.goal_count;
-    current.goal_time = t;
-    current.goal_lost = false;
-  } else if (t - current.goal_time > lost_timeout) {
-    current.goal_count = fresh.goal_count;
-    for (ObservedPoint& p : current.goal)
-      p.valid = false;
-    current.goal_lost = true;
-  }
-  if (anyValid(fresh.occluder, fresh.occluder_count)) {
-    current.occluder = fresh.occluder;
-    current.occluder_count = fresh.occluder_count;
-    current.occluder_velocity = fresh.occluder_velocity;
-    current.occluder_time = t;
-    current.occluder_lost = false;
-  } else if (t - current.occluder_time > lost_timeout) {
-    current.occluder_count = fresh.occluder_count;
-    for (ObservedPoint& p : current.occluder)
-      p.valid = false;
-    current.occluder_lost = true;
-  }
+  mergeObject(fresh.goal, fresh.goal_count, t, lost_timeout, expected.goal, current.goal, current.goal_count,
+              current.goal_time, current.goal_lost);
+  const bool occluder_found = anyValid(fresh.occluder, fresh.occluder_count);
+  mergeObject(fresh.occluder, fresh.occluder_count, t, lost_timeout, expected.occluder, current.occluder,
+              current.occluder_count, current.occluder_time, current.occluder_lost);
+  if (occluder_found) current.occluder_velocity = fresh.occluder_velocity;
   current.tool = fresh.tool;  // for the record only: no hold
 }
 

@@ -62,10 +62,21 @@ class VisionThread {
   std::thread worker_;
 };
 
-/// Merges one frame's measurements (`fresh`, already moved to the present) into `current`: an object found
-/// in the frame replaces its points; one not found keeps its previous points (propagated by the caller)
-/// while its last sighting is younger than `lost_timeout` (s), after which its points become invalid and it
-/// is reported lost. `fresh.time` is the frame's capture time.
-void mergeObservation(const Observation& fresh, double lost_timeout, Observation& current);
+/// Whether the tracker should find each object where it is now predicted to be (see
+/// tagsExpectedVisible): an object that has left the image, or shows its tags only cut or edge-on, cannot
+/// be expected to be found, and its absence is no sign of trouble.
+struct Expected {
+  bool goal = true, occluder = true;
+};
+
+/// Merges one frame's measurements (`fresh`, already moved to the present; `fresh.time` is its capture
+/// time) into `current`, whose points the caller keeps propagating with the camera's motion:
+/// - an object found in the frame replaces its points;
+/// - one not found keeps its previous points while its last sighting is younger than `lost_timeout` (s);
+/// - after that, if it is not `expected` to be found, its points are kept as they are (predicted from the
+///   camera's motion); if it is, they become invalid and the object is reported lost (it should be seen
+///   and is not: hidden, or the tracker failed), and the controller holds the camera.
+void mergeObservation(const Observation& fresh, double lost_timeout, const Expected& expected,
+                      Observation& current);
 
 }  // namespace clearview

@@ -97,27 +97,60 @@ Observation frame(double t, bool goal, bool occluder) {
 
 TEST(MergeObservation, MissingObjectsAreHeldThenReportedLost) {
   Observation current;
-  mergeObservation(frame(0.0, true, true), 0.5, current);
+  mergeObservation(frame(0.0, true, true), 0.5, Expected(), current);
   EXPECT_TRUE(current.goal[0].valid);
   EXPECT_FALSE(current.goal_lost);
   // The goal not found: its last measurement stays while younger than 0.5 s.
-  mergeObservation(frame(0.3, false, true), 0.5, current);
+  mergeObservation(frame(0.3, false, true), 0.5, Expected(), current);
   EXPECT_TRUE(current.goal[0].valid);
   EXPECT_DOUBLE_EQ(current.goal[0].uv.x(), 100.0);  // the frame at t = 0
   EXPECT_DOUBLE_EQ(current.goal_time, 0.0);
   EXPECT_DOUBLE_EQ(current.occluder[0].uv.x(), 200.3);
   EXPECT_FALSE(current.goal_lost);
   // Older than 0.5 s: invalid and reported lost.
-  mergeObservation(frame(0.55, false, true), 0.5, current);
+  mergeObservation(frame(0.55, false, true), 0.5, Expected(), current);
   EXPECT_FALSE(current.goal[0].valid);
   EXPECT_TRUE(current.goal_lost);
   EXPECT_FALSE(current.occluder_lost);
   // Found again.
-  mergeObservation(frame(0.6, true, false), 0.5, current);
+  mergeObservation(frame(0.6, true, false), 0.5, Expected(), current);
   EXPECT_TRUE(current.goal[0].valid);
   EXPECT_FALSE(current.goal_lost);
   EXPECT_DOUBLE_EQ(current.goal_time, 0.6);
   EXPECT_TRUE(current.occluder[0].valid);  // held
+}
+
+TEST(MergeObservation, AnObjectTheTrackerCannotBeExpectedToFindIsKeptNotLost) {
+  Observation current;
+  mergeObservation(frame(0.0, true, true), 0.5, Expected(), current);
+  // The camera turned away: the occluder's tags are out of view, so its absence is expected.
+  Expected away;
+  away.occluder = false;
+  mergeObservation(frame(1.0, true, false), 0.5, away, current);
+  EXPECT_FALSE(current.occluder_lost) << "out of view is not lost";
+  EXPECT_TRUE(current.occluder[0].valid);
+  EXPECT_DOUBLE_EQ(current.occluder[0].uv.x(), 200.0);
+  EXPECT_DOUBLE_EQ(current.occluder_time, 0.0);
+  // Back in view and still not found: now it is lost.
+  mergeObservation(frame(1.05, true, false), 0.5, Expected(), current);
+  EXPECT_TRUE(current.occluder_lost);
+  EXPECT_FALSE(current.occluder[0].valid);
+}
+
+TEST(TagsExpectedVisible, InViewFacingAndLargeEnough) {
+  const Scene scene = loadScene(kData + "/scenes/tabletop.json");
+  const SceneObject& goal = *scene.find(ObjectRole::goal);
+  // The goal 40 cm in front of the camera, its top face towards it (object z towards the camera).
+  Eigen::Isometry3d cMo = Eigen::Isometry3d::Identity();
+  cMo.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  cMo.translation() << 0, 0, 0.4;
+  EXPECT_TRUE(tagsExpectedVisible(goal, cMo, webcam()));
+  cMo.translation() << 0.40, 0, 0.4;  // beyond the right border
+  EXPECT_FALSE(tagsExpectedVisible(goal, cMo, webcam()));
+  cMo.translation() << 0, 0, 3.0;  // 3 m away: its tags span under 12 px
+  EXPECT_FALSE(tagsExpectedVisible(goal, cMo, webcam()));
+  cMo.translation() << 0, 0, -0.4;  // behind the camera
+  EXPECT_FALSE(tagsExpectedVisible(goal, cMo, webcam()));
 }
 
 }  // namespace
