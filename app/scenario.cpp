@@ -100,6 +100,7 @@ const char* kScenarioKeys[] = {
     "vision.quad_decimate",
     "vision.image_noise",
     "vision.blur_px",
+    "vision.quad_sigma",
     "controller.mode",
     "controller.occlusion",
     "controller.solver",
@@ -174,6 +175,7 @@ void readVision(const Settings& s, Scenario& sc) {
   sc.vision_source = s.has("vision.source") ? s.choice("vision.source", {"truth", "rendered"}) : "truth";
   if (s.has("vision.lost_timeout_s")) sc.vision_lost_timeout_s = s.number("vision.lost_timeout_s", 0, 60);
   if (s.has("vision.quad_decimate")) sc.tracker.quad_decimate = s.number("vision.quad_decimate", 1, 8);
+  if (s.has("vision.quad_sigma")) sc.tracker.quad_sigma = s.number("vision.quad_sigma", 0, 10);
   if (s.has("vision.model_tracking")) {
     const std::string m = s.choice("vision.model_tracking", {"off", "klt", "edges", "edges+klt"});
     sc.tracker.model_tracking = m != "off";

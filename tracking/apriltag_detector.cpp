@@ -56,6 +56,11 @@ AprilTagDetector::AprilTagDetector(const std::string& family, double default_siz
 
 AprilTagDetector::~AprilTagDetector() = default;
 
+void AprilTagDetector::setQuadSigma(double sigma) {
+  if (!(sigma >= 0.0)) throw std::invalid_argument("quad sigma must be >= 0");
+  impl_->detector.setAprilTagQuadSigma(static_cast<float>(sigma));
+}
+
 std::vector<TagDetection> AprilTagDetector::detect(const vpImage<unsigned char>& image) {
   Impl& im = *impl_;
   std::vector<TagDetection> out;

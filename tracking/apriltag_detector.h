@@ -42,6 +42,8 @@ class AprilTagDetector {
   ~AprilTagDetector();
 
   std::vector<TagDetection> detect(const vpImage<unsigned char>& image);
+  /// Gaussian blur (sigma, px) applied to the image the quads are searched in: helps on noisy images.
+  void setQuadSigma(double sigma);
 
   double ambiguity_ratio = 1.5;
 

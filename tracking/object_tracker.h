@@ -38,6 +38,7 @@ class ObjectTracker {
  public:
   struct Config {
     double quad_decimate = 1.0;  ///< AprilTag quad decimation (speed against accuracy)
+    double quad_sigma = 0.0;     ///< AprilTag blur before the quad search, px (noisy images)
     /// An object whose tags fit their pose worse than this (px RMS) is not found (a wrong or mixed-up tag).
     double max_reprojection_px = 3.0;
     bool model_tracking = false;  ///< follow each object with vpMbGenericTracker between tag detections

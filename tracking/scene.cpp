@@ -237,7 +237,8 @@ Scene loadScene(const std::string& file) {
           tag.oMt.translation() += d.x() * tag.oMt.linear().col(0) + d.y() * tag.oMt.linear().col(1);
         }
       } else {
-        if (jt.contains("offset")) fail(file, tkey + ".offset", &jt["offset"], "only with face, not with pose");
+        if (jt.contains("offset"))
+          fail(file, tkey + ".offset", &jt["offset"], "only with face, not with pose");
         tag.oMt = pose(file, tkey + ".pose", jt["pose"]);
       }
       tag.face = faceOfTag(o.model, tag);

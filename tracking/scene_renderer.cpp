@@ -4,7 +4,6 @@
 
 #include <visp3/core/vpCameraParameters.h>
 #include <visp3/core/vpImage.h>
-#include <visp3/core/vpImageFilter.h>
 #include <visp3/core/vpMatrix.h>
 #include <visp3/core/vpPoint.h>
 #include <visp3/robot/vpImageSimulator.h>
@@ -17,6 +16,7 @@ extern "C" {
 #include <apriltag/tagCircle21h7.h>
 }
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <list>
@@ -60,6 +60,34 @@ struct Bitmap {
   std::vector<unsigned char> bits;
 };
 
+/// Separable Gaussian blur in place, single precision. Written here because vpImageFilter::gaussianBlur
+/// goes through a vpImage<double> and took 30 ms per 640x480 frame on this machine (this: about 3 ms).
+void blur(vpImage<unsigned char>& I, double sigma, std::vector<float>& tmp, std::vector<float>& kernel) {
+  const int r = static_cast<int>(std::ceil(3 * sigma));
+  kernel.resize(2 * r + 1);
+  float sum = 0;
+  for (int k = -r; k <= r; ++k)
+    sum += kernel[k + r] = static_cast<float>(std::exp(-0.5 * k * k / (sigma * sigma)));
+  for (float& k : kernel)
+    k /= sum;
+  const int w = static_cast<int>(I.getWidth()), h = static_cast<int>(I.getHeight());
+  tmp.resize(static_cast<size_t>(w) * h);
+  for (int y = 0; y < h; ++y)  // rows into tmp, the borders clamped
+    for (int x = 0; x < w; ++x) {
+      float acc = 0;
+      for (int k = -r; k <= r; ++k)
+        acc += kernel[k + r] * I[y][std::clamp(x + k, 0, w - 1)];
+      tmp[static_cast<size_t>(y) * w + x] = acc;
+    }
+  for (int y = 0; y < h; ++y)  // columns back into the image
+    for (int x = 0; x < w; ++x) {
+      float acc = 0;
+      for (int k = -r; k <= r; ++k)
+        acc += kernel[k + r] * tmp[static_cast<size_t>(std::clamp(y + k, 0, h - 1)) * w + x];
+      I[y][x] = static_cast<unsigned char>(std::clamp(std::lround(acc), 0L, 255L));
+    }
+}
+
 }  // namespace
 
 struct SceneRenderer::Impl {
@@ -78,6 +106,7 @@ struct SceneRenderer::Impl {
   };
   std::vector<Object> objects;
   std::mt19937 rng;
+  std::vector<float> blur_row, blur_kernel;  ///< blur scratch, kept between frames
 
   Impl(const CameraIntrinsics& c, const std::string& fam, const Config& cfg)
       : intrinsics(c), config(cfg), family(fam), rng(cfg.seed) {
@@ -219,13 +248,7 @@ void SceneRenderer::render(const Eigen::Isometry3d& wMc, vpImage<unsigned char>&
   im.zbuffer = -1.0;
   for (vpImageSimulator& plane : im.planes)
     plane.getImage(image, im.cam, im.zbuffer);
-  if (im.config.blur_sigma_px > 0) {
-    vpImage<double> blurred;
-    const unsigned size = 2 * static_cast<unsigned>(std::ceil(3 * im.config.blur_sigma_px)) + 1;
-    vpImageFilter::gaussianBlur(image, blurred, size, im.config.blur_sigma_px);
-    for (unsigned i = 0; i < image.getSize(); ++i)
-      image.bitmap[i] = static_cast<unsigned char>(std::clamp(std::lround(blurred.bitmap[i]), 0L, 255L));
-  }
+  if (im.config.blur_sigma_px > 0) blur(image, im.config.blur_sigma_px, im.blur_row, im.blur_kernel);
   if (im.config.noise_sigma > 0) {
     std::normal_distribution<double> n(0.0, im.config.noise_sigma);
     for (unsigned i = 0; i < image.getSize(); ++i)

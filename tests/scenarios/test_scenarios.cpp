@@ -103,6 +103,55 @@ TEST(ReachClear, NoOcclusionRiskNoOcclusionState) {
   EXPECT_TRUE(visited(s, "C"));
 }
 
+// The same outcomes with vision.source=rendered: the synthetic camera's images through the AprilTag
+// tracker (in its thread) instead of projected ground truth. 15 s suffice: the goal is reached by 13 s.
+SimSummary runRendered(const std::string& name, std::vector<std::string> sets) {
+  sets.insert(sets.begin(), {"vision.source=rendered", "duration=15"});
+  const SimSummary s = run(name, sets);
+  std::printf(
+      "  vision: %ld frames, goal found in %ld, occluder in %ld, goal vertex error p50 %.2f px (max %.2f), "
+      "camera held %ld ticks, tracker p50 %.1f ms\n",
+      s.vision_frames, s.goal_seen_frames, s.occluder_seen_frames, s.goal_error_px_p50, s.goal_error_px_max,
+      s.hold_ticks, s.vision_ms_p50);
+  EXPECT_EQ(s.vision_source, "rendered");
+  EXPECT_GT(s.vision_frames, 250);
+  return s;
+}
+
+TEST(RenderedVision, ReachBehindOccluder) {
+  const SimSummary s = runRendered("reach-behind-occluder", {});
+  expectSafeSuccess(s);
+  EXPECT_TRUE(visited(s, "O"));
+  EXPECT_EQ(s.hold_ticks, 0);
+  EXPECT_EQ(s.goal_seen_frames, s.vision_frames) << "the protected goal is never hidden";
+  EXPECT_LT(s.goal_error_px_p50, 3.0);
+  // Unprotected, the goal disappears behind the box: the tracker loses it and the camera is held.
+  const SimSummary unprotected = runRendered("reach-behind-occluder", {"controller.mode=qp-no-occlusion"});
+  EXPECT_GT(unprotected.occluded_ticks, 0);
+  EXPECT_LT(unprotected.goal_seen_frames, unprotected.vision_frames);
+  EXPECT_GT(unprotected.hold_ticks, 0);
+}
+
+TEST(RenderedVision, MovingOccluder) {
+  const SimSummary s = runRendered("moving-occluder", {});
+  expectSafeSuccess(s);
+  EXPECT_EQ(s.hold_ticks, 0);
+}
+
+TEST(RenderedVision, NoisyBlurredImages) {
+  const SimSummary s =
+      runRendered("noisy-features", {"vision.image_noise=3", "vision.blur_px=0.7", "vision.quad_sigma=0.8"});
+  expectSafeSuccess(s);
+  EXPECT_LT(s.goal_error_px_p50, 3.0);
+}
+
+TEST(RenderedVision, ReachClear) {
+  const SimSummary s = runRendered("reach-clear", {});
+  expectSafeSuccess(s);
+  EXPECT_FALSE(visited(s, "O"));
+  EXPECT_TRUE(visited(s, "C"));
+}
+
 // The outcome must not hinge on one hand-tuned geometry or speed. Each variant moves the box by 2 cm (off the
 // operator's path) or changes the operator's speed by 30 %; each is one that hides the tool or the goal from
 // the unprotected controller.
