@@ -43,7 +43,10 @@ int runSimCommand(const std::vector<std::string>& args) {
       "headless", "do not open a live view")("no-plots", "do not render the PNG plots")(
       "record", po::value<std::string>(),
       "write the camera view with its overlays as a video (.avi, .mp4, .mpeg) or an image sequence "
-      "(e.g. view%04d.png)")("quiet", "no progress display");
+      "(e.g. view%04d.png)")(
+      "record-camera", po::value<std::string>(),
+      "write the synthetic camera's raw images likewise (with vision.source=rendered), e.g. to try "
+      "clearview track on them")("quiet", "no progress display");
   po::variables_map vm;
   try {
     po::store(po::command_line_parser(args).options(options).run(), vm);
@@ -78,6 +81,7 @@ int runSimCommand(const std::vector<std::string>& args) {
   opt.stop = &g_stop;
   opt.live = !vm.count("headless");
   if (vm.count("record")) opt.record = vm["record"].as<std::string>();
+  if (vm.count("record-camera")) opt.record_camera = vm["record-camera"].as<std::string>();
   std::signal(SIGINT, onInterrupt);
   std::signal(SIGTERM, onInterrupt);
   try {

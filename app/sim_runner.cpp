@@ -192,16 +192,19 @@ void measurementError(const DualArmModel& model, const Scenario& sc, double t, c
 
 /// Appends the camera view to the recording, opening it on the first frame (vpVideoWriter: a video file
 /// through OpenCV, or an image sequence for a printf-style name).
+template <class Pixel>
 void record(std::unique_ptr<vpVideoWriter>& writer, const std::string& file, double rate,
-            const vpImage<vpRGBa>& frame) {
+            const vpImage<Pixel>& frame) {
+  // vpVideoWriter takes non-const images but does not modify them.
+  auto& image = const_cast<vpImage<Pixel>&>(frame);
   if (!writer) {
     writer = std::make_unique<vpVideoWriter>();
     writer->setFileName(file);
     writer->setFramerate(rate);
     if (fs::path(file).extension() == ".avi") writer->setCodec(cv::VideoWriter::fourcc('M', 'J', 'P', 'G'));
-    writer->open(const_cast<vpImage<vpRGBa>&>(frame));
+    writer->open(image);
   }
-  writer->saveFrame(const_cast<vpImage<vpRGBa>&>(frame));
+  writer->saveFrame(image);
 }
 
 double percentile(std::vector<double> v, double q) {
@@ -287,7 +290,10 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
   // The synthetic camera and the tracker in its thread (vision.source = rendered).
   std::unique_ptr<RenderedVision> rendered;
   if (sc.vision_source == "rendered") rendered = std::make_unique<RenderedVision>(sc);
-  std::unique_ptr<vpVideoWriter> recorder;
+  std::unique_ptr<vpVideoWriter> recorder, camera_recorder;
+  if (!opt.record_camera.empty() && !rendered)
+    throw std::invalid_argument(
+        "--record-camera needs vision.source=rendered (there is no camera image otherwise)");
 
   std::ofstream log(fs::path(opt.out_dir) / "log.csv");
   log << "t,state";
@@ -341,6 +347,8 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
       f.time = t;
       if (rendered) {
         rendered->capture(t, model, sc);
+        if (!opt.record_camera.empty())
+          record(camera_recorder, opt.record_camera, sc.vision_rate_hz, rendered->image());
       } else {
         const auto goal = sc.goal.topFaceAt(t);
         f.observation.goal_count = static_cast<int>(goal.size());
@@ -496,6 +504,7 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
   if (opt.progress) std::fprintf(stderr, "\n");
   log.close();
   if (recorder) recorder->close();
+  if (camera_recorder) camera_recorder->close();
   sum.vision_source = sc.vision_source;
   sum.vision_frames = vision_errors.frames;
   sum.goal_error_px_p50 = percentile(vision_errors.goal_px, 0.5);

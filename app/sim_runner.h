@@ -19,8 +19,10 @@ struct SimOptions {
   bool progress = true;  ///< print progress to stderr
   bool plots = true;     ///< render the PNG plots (gnuplot)
   bool live = false;     ///< show the camera view in a window (when $DISPLAY is set), at real-time pace
-  std::string
-      record;  ///< write the camera view (with overlays) as a video or image sequence at the vision rate
+  /// Write the camera view (with overlays) as a video or image sequence at the vision rate.
+  std::string record;
+  /// Write the synthetic camera's raw images likewise (vision.source=rendered).
+  std::string record_camera;
   const std::atomic<bool>* stop = nullptr;  ///< set (e.g. by Ctrl-C) to end the run early, outputs kept
   /// Called with every tick's QP (qp-fsm and qp-no-occlusion), e.g. to record a benchmark set.
   std::function<void(long tick, const QpProblem& problem)> on_qp;

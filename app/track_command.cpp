@@ -1,6 +1,7 @@
 #include "app/commands.h"
 #include "app/scenario.h"
 #include "tracking/apriltag_detector.h"
+#include "tracking/object_tracker.h"
 #include "tracking/visp_conversions.h"
 
 #include <visp3/core/vpImageConvert.h>
@@ -24,14 +25,15 @@ namespace {
 namespace po = boost::program_options;
 namespace fs = std::filesystem;
 
-/// "FAMILY:SIZE", e.g. "36h11:0.053" (a plain sheet of tags of one size).
-void parseScene(const std::string& text, std::string& family, double& size) {
+/// "FAMILY:SIZE", e.g. "36h11:0.053" (a plain sheet of tags of one size); a scene file otherwise.
+void parseSheet(const std::string& text, std::string& family, double& size) {
   const size_t colon = text.find(':');
   char* end = nullptr;
   if (colon != std::string::npos) size = std::strtod(text.c_str() + colon + 1, &end);
   if (colon == std::string::npos || !end || *end != '\0' || !(size > 0))
     throw std::invalid_argument("--scene '" + text +
-                                "': expected FAMILY:SIZE, e.g. 36h11:0.053 (tag size in m)");
+                                "': expected a scene file (docs/scenes.md) or FAMILY:SIZE, e.g. 36h11:0.053 "
+                                "(tag size in m)");
   family = text.substr(0, colon);
 }
 
@@ -63,6 +65,43 @@ void annotate(vpImage<vpRGBa>& I, const std::vector<TagDetection>& tags, const C
   }
 }
 
+/// Object estimates: each found object's frame and the outline of its model.
+void annotate(vpImage<vpRGBa>& I, const Scene& scene, const std::vector<ObjectEstimate>& estimates,
+              const CameraIntrinsics& cam) {
+  vpCameraParameters c;
+  c.initPersProjWithoutDistortion(cam.px, cam.py, cam.u0, cam.v0);
+  for (size_t i = 0; i < estimates.size(); ++i) {
+    const ObjectEstimate& e = estimates[i];
+    if (!e.found) continue;
+    const CaoModel& m = scene.objects[i].model;
+    const vpColor colour = e.source == ObjectEstimate::Source::model ? vpColor::cyan : vpColor::yellow;
+    for (const auto& face : m.faces)
+      for (size_t k = 0; k < face.size(); ++k) {
+        const Eigen::Vector3d a = e.cMo * m.points[face[k]],
+                              b = e.cMo * m.points[face[(k + 1) % face.size()]];
+        if (a.z() <= 0 || b.z() <= 0) continue;
+        const Eigen::Vector2d ua = cam.toPixel({a.x() / a.z(), a.y() / a.z()});
+        const Eigen::Vector2d ub = cam.toPixel({b.x() / b.z(), b.y() / b.z()});
+        vpImageDraw::drawLine(I, vpImagePoint(ua.y(), ua.x()), vpImagePoint(ub.y(), ub.x()), colour, 1);
+      }
+    vpImageDraw::drawFrame(I, toVisp(e.cMo), c, 0.03, vpColor::none, 2);
+  }
+}
+
+std::string poseRow(long k, double t, const std::string& id, bool found, const Eigen::Isometry3d& cMo,
+                    double error) {
+  char line[256];
+  if (!found) {
+    std::snprintf(line, sizeof line, "%ld,%.4f,%s,0,,,,,,,\n", k, t, id.c_str());
+    return line;
+  }
+  const Eigen::AngleAxisd aa(cMo.linear());
+  const Eigen::Vector3d tu = aa.angle() * aa.axis(), p = cMo.translation();
+  std::snprintf(line, sizeof line, "%ld,%.4f,%s,1,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.3f\n", k, t, id.c_str(),
+                p.x(), p.y(), p.z(), tu.x(), tu.y(), tu.z(), error);
+  return line;
+}
+
 }  // namespace
 
 int runTrackCommand(const std::vector<std::string>& args) {
@@ -71,7 +110,11 @@ int runTrackCommand(const std::vector<std::string>& args) {
       "input", po::value<std::string>(), "image, printf-style image pattern (image%04d.pgm) or video")(
       "camera", po::value<std::string>(), "ViSP XML camera calibration")(
       "camera-name", po::value<std::string>(), "camera name in the calibration file (default: the first)")(
-      "scene", po::value<std::string>(), "FAMILY:SIZE, a sheet of tags (e.g. 36h11:0.053)")(
+      "scene", po::value<std::string>(),
+      "scene file of AprilTag-marked objects (docs/scenes.md), or FAMILY:SIZE for a sheet of tags (e.g. "
+      "36h11:0.053)")(
+      "model-tracking", po::value<std::string>()->default_value("off"),
+      "with a scene file: off, klt, edges or edges+klt (vpMbGenericTracker between detections)")(
       "out", po::value<std::string>(), "per-frame CSV of tag poses (default: standard output)")(
       "annotate", po::value<std::string>(), "annotated output: an image, an image pattern or a video file")(
       "quiet", "no progress display");
@@ -81,9 +124,11 @@ int runTrackCommand(const std::vector<std::string>& args) {
     po::notify(vm);
     if (vm.count("help")) {
       std::cout
-          << "usage: clearview track --input VIDEO|PATTERN|IMAGE --camera CAM.xml --scene FAMILY:SIZE\n"
-             "                       [--out poses.csv] [--annotate OUT]\n"
-             "Detects AprilTags and estimates their poses in the camera frame, frame by frame. CSV columns:\n"
+          << "usage: clearview track --input VIDEO|PATTERN|IMAGE --camera CAM.xml --scene SCENE|FAMILY:SIZE\n"
+             "                       [--out poses.csv] [--annotate OUT] [--model-tracking MODE]\n"
+             "Estimates, frame by frame, the poses in the camera frame of a scene's objects (id = object "
+             "name)\n"
+             "or of the tags of a sheet (id = tag id). CSV columns:\n"
              "frame,time,id,detected,tx,ty,tz,tux,tuy,tuz,reprojection_px (m, rad: theta-u).\n\n"
           << options;
       return kExitOk;
@@ -99,10 +144,26 @@ int runTrackCommand(const std::vector<std::string>& args) {
     const std::string name =
         vm.count("camera-name") ? vm["camera-name"].as<std::string>() : firstCameraName(camera_file);
     const CameraIntrinsics cam = loadCameraCalibration(camera_file, name);
-    std::string family;
-    double size = 0;
-    parseScene(vm["scene"].as<std::string>(), family, size);
-    AprilTagDetector detector(family, size, cam);
+    const std::string scene_arg = vm["scene"].as<std::string>();
+    std::unique_ptr<Scene> scene;
+    std::unique_ptr<ObjectTracker> tracker;
+    std::unique_ptr<AprilTagDetector> detector;
+    if (fs::is_regular_file(scene_arg)) {
+      scene = std::make_unique<Scene>(loadScene(scene_arg));
+      ObjectTracker::Config tc;
+      const std::string mode = vm["model-tracking"].as<std::string>();
+      if (mode != "off" && mode != "klt" && mode != "edges" && mode != "edges+klt")
+        throw std::invalid_argument("--model-tracking '" + mode + "': expected off, klt, edges or edges+klt");
+      tc.model_tracking = mode != "off";
+      tc.edges = mode == "edges" || mode == "edges+klt";
+      tc.klt = mode == "klt" || mode == "edges+klt";
+      tracker = std::make_unique<ObjectTracker>(*scene, cam, tc);
+    } else {
+      std::string family;
+      double size = 0;
+      parseSheet(scene_arg, family, size);
+      detector = std::make_unique<AprilTagDetector>(family, size, cam);
+    }
 
     std::ofstream file;
     if (vm.count("out")) {
@@ -131,22 +192,33 @@ int runTrackCommand(const std::vector<std::string>& args) {
       fps = reader.getFramerate();
     }
     long k = 0, detections = 0;
+    size_t shown = 0;
     while (true) {
-      const std::vector<TagDetection> tags = detector.detect(I);
       const double t = fps > 0 ? k / fps : 0.0;
-      char line[256];
-      for (const TagDetection& d : tags) {
-        const Eigen::AngleAxisd aa(d.cMo.linear());
-        const Eigen::Vector3d tu = aa.angle() * aa.axis(), p = d.cMo.translation();
-        std::snprintf(line, sizeof line, "%ld,%.4f,%d,1,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.3f\n", k, t, d.id,
-                      p.x(), p.y(), p.z(), tu.x(), tu.y(), tu.z(), d.reprojection_error_px);
-        csv << line;
+      std::vector<TagDetection> tags;
+      std::vector<ObjectEstimate> objects;
+      if (tracker) {
+        objects = tracker->track(I);
+        tags = tracker->lastTags();
+        for (const ObjectEstimate& e : objects) {
+          csv << poseRow(k, t, e.name, e.found, e.cMo, e.reprojection_error_px);
+          detections += e.found ? 1 : 0;
+        }
+        shown = 0;
+        for (const ObjectEstimate& e : objects)
+          shown += e.found ? 1 : 0;
+      } else {
+        tags = detector->detect(I);
+        for (const TagDetection& d : tags)
+          csv << poseRow(k, t, std::to_string(d.id), true, d.cMo, d.reprojection_error_px);
+        if (tags.empty()) csv << poseRow(k, t, "-1", false, Eigen::Isometry3d::Identity(), 0);
+        detections += static_cast<long>(tags.size());
+        shown = tags.size();
       }
-      if (tags.empty()) csv << k << "," << t << ",-1,0,,,,,,,\n";
-      detections += static_cast<long>(tags.size());
       if (!annotate_to.empty()) {
         vpImageConvert::convert(I, A);
         annotate(A, tags, cam);
+        if (scene) annotate(A, *scene, objects, cam);
         if (single) {
           vpImageIo::write(A, annotate_to);
         } else {
@@ -158,14 +230,15 @@ int runTrackCommand(const std::vector<std::string>& args) {
         }
       }
       if (!quiet && !single)
-        std::fprintf(stderr, "\rtrack: frame %ld / %ld, %zu tags", k + 1, frames, tags.size());
+        std::fprintf(stderr, "\rtrack: frame %ld / %ld, %zu %s", k + 1, frames, shown,
+                     tracker ? "objects" : "tags");
       ++k;
       if (single || k >= frames) break;  // (vpVideoReader::end() turns true only after reading past the end)
       reader.acquire(I);
     }
     if (!quiet && !single) std::fprintf(stderr, "\n");
     if (!annotate_to.empty() && !single) writer.close();
-    std::fprintf(stderr, "track: %ld frames, %ld tag poses%s%s\n", k, detections,
+    std::fprintf(stderr, "track: %ld frames, %ld %s poses%s%s\n", k, detections, tracker ? "object" : "tag",
                  vm.count("out") ? (", written to " + vm["out"].as<std::string>()).c_str() : "",
                  annotate_to.empty() ? "" : (", annotated: " + annotate_to).c_str());
     return kExitOk;

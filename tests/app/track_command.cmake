@@ -1,5 +1,7 @@
 # `clearview track` on Debian's recorded AprilTag.pgm: a single image, then a 3-frame image sequence (printf
-# pattern) with annotated frames; a bad --scene exits 2 with a message naming it.
+# pattern) with annotated frames; a bad --scene exits 2 with a message naming it. Then a scene file on the
+# raw images the simulator's synthetic camera recorded (clearview sim --record-camera), with the overlay
+# video of the same run (--record).
 set(IMG ${IMAGES}/AprilTag/AprilTag.pgm)
 file(MAKE_DIRECTORY ${OUT})
 execute_process(COMMAND ${CLEARVIEW} track --input ${IMG} --camera ${DATA}/cameras/visp-images-apriltag.xml
@@ -25,6 +27,48 @@ if(NOT rc EQUAL 0 OR NOT n EQUAL 36 OR NOT err MATCHES "frame 3 / 3")
 endif()
 execute_process(COMMAND ${CLEARVIEW} track --input ${IMG} --camera ${DATA}/cameras/visp-images-apriltag.xml
                         --scene 36h11 RESULT_VARIABLE rc ERROR_VARIABLE err OUTPUT_QUIET)
-if(NOT rc EQUAL 2 OR NOT err MATCHES "--scene '36h11': expected FAMILY:SIZE")
+if(NOT rc EQUAL 2 OR NOT err MATCHES "--scene '36h11': expected a scene file")
   message(FATAL_ERROR "bad scene: exit ${rc}: ${err}")
+endif()
+
+# The synthetic camera's images of 1.5 s of reach-behind-occluder, tracked offline with the scene file.
+file(REMOVE_RECURSE ${OUT}/sim)
+file(MAKE_DIRECTORY ${OUT}/sim/raw ${OUT}/sim/tracked)
+execute_process(COMMAND ${CLEARVIEW} sim --headless --no-plots --quiet --out ${OUT}/sim --set vision.source=rendered
+                        --set duration=1.5 --record-camera ${OUT}/sim/raw/cam%04d.png --record ${OUT}/sim/view.avi
+                RESULT_VARIABLE rc ERROR_VARIABLE err OUTPUT_QUIET)
+file(GLOB raw ${OUT}/sim/raw/cam*.png)
+list(LENGTH raw nraw)
+if(NOT rc EQUAL 0 OR NOT nraw EQUAL 30 OR NOT EXISTS ${OUT}/sim/view.avi)
+  message(FATAL_ERROR "sim --record-camera: exit ${rc}, ${nraw} raw frames (expected 30)\n${err}")
+endif()
+file(SIZE ${OUT}/sim/view.avi avi_size)
+if(avi_size LESS 100000)
+  message(FATAL_ERROR "sim --record: ${OUT}/sim/view.avi has only ${avi_size} bytes")
+endif()
+execute_process(COMMAND ${CLEARVIEW} track --input ${OUT}/sim/raw/cam%04d.png --camera ${DATA}/cameras/webcam-640x480.xml
+                        --scene ${DATA}/scenes/tabletop.json --out ${OUT}/sim/poses.csv
+                        --annotate ${OUT}/sim/tracked/frame%04d.png
+                RESULT_VARIABLE rc ERROR_VARIABLE err)
+file(STRINGS ${OUT}/sim/poses.csv goal REGEX ",goal,1,")
+file(STRINGS ${OUT}/sim/poses.csv occluder REGEX ",occluder,1,")
+file(GLOB tracked ${OUT}/sim/tracked/frame*.png)
+list(LENGTH goal ngoal)
+list(LENGTH occluder nocc)
+list(LENGTH tracked ntracked)
+if(NOT rc EQUAL 0 OR NOT ngoal EQUAL 30 OR NOT nocc EQUAL 30 OR NOT ntracked EQUAL 30 OR NOT err MATCHES "frame 30 / 30")
+  message(FATAL_ERROR "track --scene: exit ${rc}, goal in ${ngoal} and occluder in ${nocc} of 30 frames, "
+                      "${ntracked} annotated\n${err}")
+endif()
+file(WRITE ${OUT}/bad-scene.json "{\"objects\": [{\"name\": \"g\", \"role\": \"goal\", \"model\": \"box.cao\"}]}")
+execute_process(COMMAND ${CLEARVIEW} track --input ${IMG} --camera ${DATA}/cameras/visp-images-apriltag.xml
+                        --scene ${OUT}/bad-scene.json RESULT_VARIABLE rc ERROR_VARIABLE err OUTPUT_QUIET)
+if(NOT rc EQUAL 2 OR NOT err MATCHES "bad-scene.json: objects\\[0\\].model")
+  message(FATAL_ERROR "bad scene file: exit ${rc}: ${err}")
+endif()
+execute_process(COMMAND ${CLEARVIEW} track --input ${IMG} --camera ${DATA}/cameras/visp-images-apriltag.xml
+                        --scene ${DATA}/scenes/tabletop.json --model-tracking mbt
+                RESULT_VARIABLE rc ERROR_VARIABLE err OUTPUT_QUIET)
+if(NOT rc EQUAL 2 OR NOT err MATCHES "--model-tracking 'mbt'")
+  message(FATAL_ERROR "bad --model-tracking: exit ${rc}: ${err}")
 endif()
