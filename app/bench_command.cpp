@@ -14,6 +14,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <map>
 #include <stdexcept>
@@ -185,25 +186,69 @@ int benchTrack(bool json) {
   vpImageIo::read(I, image);
   const CameraIntrinsics cam = loadCameraCalibration(
       (fs::path(dataDirectory()) / "cameras" / "visp-images-apriltag.xml").string(), "apriltag-sample");
-  nlohmann::json j;
-  for (double decimate : {1.0, 2.0}) {
-    AprilTagDetector detector("36h11", 0.053, cam, {}, decimate);
-    std::vector<double> ms;
-    size_t tags = 0;
-    for (int i = 0; i < 200; ++i) {
-      const auto t0 = std::chrono::steady_clock::now();
-      tags = detector.detect(I).size();
-      ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+  // Ground truth of the data set: "36h11_id:_8" then tx ty tz tux tuy tuz per tag.
+  std::map<int, Eigen::Isometry3d> truth;
+  {
+    std::ifstream in("/usr/share/visp-images-data/ViSP-images/AprilTag/ground_truth_pose.txt");
+    std::string name;
+    while (in >> name) {
+      Eigen::Vector3d t, tu;
+      in >> t.x() >> t.y() >> t.z() >> tu.x() >> tu.y() >> tu.z();
+      Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+      T.translation() = t;
+      if (tu.norm() > 0) T.linear() = Eigen::AngleAxisd(tu.norm(), tu.normalized()).toRotationMatrix();
+      truth[std::stoi(name.substr(name.rfind('_') + 1))] = T;
     }
-    const Figures f = figures(ms, 0);
-    j["apriltag_decimate_" + std::to_string(static_cast<int>(decimate))] = {
-        {"p50_ms", f.p50}, {"p99_ms", f.p99}, {"max_ms", f.max}};
-    if (!json)
-      std::printf(
-          "AprilTag 36h11 detection + pose, %zu tags, 640x480 (visp-images-data), quad decimation %.0f, 200 "
-          "runs: p50 %.2f ms, p99 %.2f ms, max %.2f ms (target median <= 5 ms: %s)\n",
-          tags, decimate, f.p50, f.p99, f.max, f.p50 <= 5.0 ? "met" : "MISSED");
   }
+  double whole_p50 = 0;  // the first configuration's median: the reference of the ratios
+  auto reference_p50 = [&](double p50) {
+    if (whole_p50 == 0) whole_p50 = p50;
+    return whole_p50;
+  };
+  if (!json)
+    std::printf(
+        "AprilTag 36h11 detection + pose on Debian's recorded 640x480 sheet (visp-images-data), 200 frames "
+        "each:\n");
+  nlohmann::json j;
+  // Side by side in one run: every frame searched whole, and a video's frames searched around the last
+  // frame's tags (a whole-image pass every 10 frames), each at quad decimation 1 and 2.
+  for (const bool roi : {false, true})
+    for (double decimate : {1.0, 2.0}) {
+      AprilTagDetector detector("36h11", 0.053, cam, {}, decimate);
+      detector.roi_tracking = roi;
+      std::vector<double> ms;
+      std::vector<TagDetection> tags;
+      for (int i = 0; i < 200; ++i) {
+        const auto t0 = std::chrono::steady_clock::now();
+        tags = detector.detect(I);
+        ms.push_back(
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      }
+      const Figures f = figures(ms, 0);
+      // Accuracy of the last frame against the data set's ground truth.
+      double worst_t = 0, worst_r = 0;
+      size_t matched = 0;
+      for (const TagDetection& d : tags) {
+        const auto g = truth.find(d.id);
+        if (g == truth.end()) continue;
+        ++matched;
+        worst_t = std::max(worst_t, (d.cMo.translation() - g->second.translation()).norm());
+        worst_r =
+            std::max(worst_r, Eigen::AngleAxisd(d.cMo.linear() * g->second.linear().transpose()).angle());
+      }
+      const std::string key = std::string(roi ? "video_regions" : "whole_image") + "_decimate_" +
+                              std::to_string(static_cast<int>(decimate));
+      j[key] = {{"p50_ms", f.p50},     {"p99_ms", f.p99},           {"max_ms", f.max},
+                {"tags", tags.size()}, {"worst_mm", 1e3 * worst_t}, {"worst_rad", worst_r}};
+      if (!json)
+        std::printf(
+            "  %-25s decimation %.0f: p50 %5.2f ms, p99 %5.2f ms, max %5.2f ms, p50 ratio %.2f; %zu tags, "
+            "worst "
+            "%.2f mm, %.4f rad against ground truth (%zu matched); median <= 5 ms: %s\n",
+            roi ? "around the last tags," : "whole image every frame,", decimate, f.p50, f.p99, f.max,
+            f.p50 / reference_p50(f.p50), tags.size(), 1e3 * worst_t, worst_r, matched,
+            f.p50 <= 5.0 ? "met" : "MISSED");
+    }
   if (json) std::cout << j.dump(2) << "\n";
   return kExitOk;
 }

@@ -101,6 +101,7 @@ const char* kScenarioKeys[] = {
     "vision.image_noise",
     "vision.blur_px",
     "vision.quad_sigma",
+    "vision.roi_tracking",
     "controller.mode",
     "controller.occlusion",
     "controller.solver",
@@ -176,6 +177,8 @@ void readVision(const Settings& s, Scenario& sc) {
   if (s.has("vision.lost_timeout_s")) sc.vision_lost_timeout_s = s.number("vision.lost_timeout_s", 0, 60);
   if (s.has("vision.quad_decimate")) sc.tracker.quad_decimate = s.number("vision.quad_decimate", 1, 8);
   if (s.has("vision.quad_sigma")) sc.tracker.quad_sigma = s.number("vision.quad_sigma", 0, 10);
+  sc.tracker.roi_tracking =
+      !s.has("vision.roi_tracking") || s.choice("vision.roi_tracking", {"on", "off"}) == "on";
   if (s.has("vision.model_tracking")) {
     const std::string m = s.choice("vision.model_tracking", {"off", "klt", "edges", "edges+klt"});
     sc.tracker.model_tracking = m != "off";

@@ -32,6 +32,8 @@ struct TagDetection {
 /// about the image plane). vpDetectorAprilTag returns both; the lower error wins, unless the two are within
 /// `ambiguity_ratio` of each other, in which case the one closer in rotation to the tag's previous pose wins
 /// (temporal consistency across calls).
+///
+/// With roi_tracking, successive calls are frames of one video.
 class AprilTagDetector {
  public:
   /// `family`: 36h11 | 25h9 | 16h5 | circle21h7 (those ViSP 3.5 supports); throws std::invalid_argument.
@@ -46,6 +48,11 @@ class AprilTagDetector {
   void setQuadSigma(double sigma);
 
   double ambiguity_ratio = 1.5;
+  /// Video: search only around the last frame's tags (regions grown by half a tag), with a full-image pass
+  /// every `full_every` frames, whenever a tag goes missing, and when the regions cover most of the image.
+  /// New tags elsewhere are then found within `full_every` frames. Off: every call searches the whole image.
+  bool roi_tracking = false;
+  int full_every = 10;
 
  private:
   struct Impl;

@@ -42,6 +42,7 @@ ObjectTracker::ObjectTracker(const Scene& scene, const CameraIntrinsics& camera,
       detector_(scene.family, 0.05, camera, tagSizes(scene), config.quad_decimate) {
   model_trackers_.resize(scene_.objects.size());
   detector_.setQuadSigma(config.quad_sigma);
+  detector_.roi_tracking = config.roi_tracking;
   model_tracking_.assign(scene_.objects.size(), false);
   frames_without_tags_.assign(scene_.objects.size(), 0);
   if (!config_.model_tracking) return;

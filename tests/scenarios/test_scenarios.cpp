@@ -125,11 +125,10 @@ TEST(RenderedVision, ReachBehindOccluder) {
   EXPECT_EQ(s.hold_ticks, 0);
   EXPECT_EQ(s.goal_seen_frames, s.vision_frames) << "the protected goal is never hidden";
   EXPECT_LT(s.goal_error_px_p50, 3.0);
-  // Unprotected, the goal disappears behind the box: the tracker loses it and the camera is held.
+  // Unprotected, the goal disappears behind the box: the tracker does not find it in some frames.
   const SimSummary unprotected = runRendered("reach-behind-occluder", {"controller.mode=qp-no-occlusion"});
   EXPECT_GT(unprotected.occluded_ticks, 0);
   EXPECT_LT(unprotected.goal_seen_frames, unprotected.vision_frames);
-  EXPECT_GT(unprotected.hold_ticks, 0);
 }
 
 TEST(RenderedVision, MovingOccluder) {

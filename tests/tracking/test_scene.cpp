@@ -185,6 +185,39 @@ TEST(SceneRenderer, RenderedTagsAreDetectedWhereTheSceneGluedThem) {
       checked, 1e3 * worst_t, 100 * worst_along, worst_r);
 }
 
+TEST(SceneRenderer, SmallFarTagsKeepTheirOrientationThroughThePlanarAmbiguity) {
+  // The goal's 3 cm top tag seen from 0.8 m at 35 degrees: about 20 px, where the two planar solutions fit
+  // the corners almost equally. The camera circles slowly; the pose must never flip to the mirror solution.
+  const Scene s = loadScene(kData + "/scenes/tabletop.json");
+  const SceneObject& g = *s.find(ObjectRole::goal);
+  SceneRenderer renderer(webcam(), "36h11");
+  const Eigen::Isometry3d wMo = at({0.40, 0.10, 0.02});
+  renderer.setPose(renderer.addObject(g.model, g.tags), wMo);
+  AprilTagDetector detector("36h11", 0.03, webcam(), tagSizes(s));
+  int seen = 0, ambiguous = 0;
+  double worst = 0;
+  for (int k = 0; k < 30; ++k) {
+    const double a = 0.02 * k;
+    const Eigen::Vector3d eye = Eigen::Vector3d(0.40, 0.10, 0.04) +
+                                0.8 * Eigen::Vector3d(-std::cos(a) * 0.82, std::sin(a) * 0.82, 0.57);
+    const Eigen::Isometry3d wMc = lookAt(eye, {0.40, 0.10, 0.04});
+    vpImage<unsigned char> I;
+    renderer.render(wMc, I);
+    for (const TagDetection& d : detector.detect(I)) {
+      if (d.id != 0) continue;  // the top tag
+      ++seen;
+      ambiguous += d.ambiguous ? 1 : 0;
+      const Eigen::Isometry3d truth = wMc.inverse() * wMo * g.tags[0].oMt;
+      worst = std::max(worst, Eigen::AngleAxisd(d.cMo.linear() * truth.linear().transpose()).angle());
+    }
+  }
+  std::printf("far tag: seen in %d of 30 frames, %d ambiguous, worst rotation error %.3f rad\n", seen,
+              ambiguous, worst);
+  EXPECT_GE(seen, 25);
+  EXPECT_GT(ambiguous, 0) << "the test should exercise the ambiguous case";
+  EXPECT_LT(worst, 0.25) << "a flip to the mirror solution is about 1.2 rad here";
+}
+
 TEST(SceneRenderer, TheOccluderHidesTheGoalBehindIt) {
   RenderedWorld w;
   AprilTagDetector detector("36h11", 0.03, webcam(), tagSizes(w.scene));
