@@ -45,8 +45,8 @@ add_test(NAME app.sim_command_line
 
 add_executable(tracking_tests tracking/test_apriltag.cpp tracking/test_cao_model.cpp tracking/test_model_tracker.cpp
                               tracking/test_scene.cpp tracking/test_object_tracker.cpp
-                              tracking/test_vision_thread.cpp)
-target_link_libraries(tracking_tests PRIVATE clearview_tracking visp_core visp_io GTest::gtest_main)
+                              tracking/test_vision_thread.cpp tracking/test_pose_refinement.cpp)
+target_link_libraries(tracking_tests PRIVATE clearview_tracking visp_core visp_io visp_vision GTest::gtest_main)
 # Real recorded test data shipped by Debian (visp-images-data, installed by setup.sh).
 set(CLEARVIEW_VISP_IMAGES "/usr/share/visp-images-data/ViSP-images" CACHE PATH "visp-images-data folder")
 target_compile_definitions(tracking_tests PRIVATE CLEARVIEW_TEST_DATA_DIR="${CLEARVIEW_DATA_DIR}"

@@ -37,6 +37,13 @@ file(MAKE_DIRECTORY ${OUT}/sim/raw ${OUT}/sim/tracked)
 execute_process(COMMAND ${CLEARVIEW} sim --headless --no-plots --quiet --out ${OUT}/sim --set vision.source=rendered
                         --set duration=1.5 --record-camera ${OUT}/sim/raw/cam%04d.png --record ${OUT}/sim/view.avi
                 RESULT_VARIABLE rc ERROR_VARIABLE err OUTPUT_QUIET)
+# The same images as a video file (MJPG through OpenCV), for the video input path.
+execute_process(COMMAND ${CLEARVIEW} sim --headless --no-plots --quiet --out ${OUT}/sim-video
+                        --set vision.source=rendered --set duration=1.5 --record-camera ${OUT}/sim/camera.avi
+                RESULT_VARIABLE rc2 ERROR_VARIABLE err2 OUTPUT_QUIET)
+if(NOT rc2 EQUAL 0 OR NOT EXISTS ${OUT}/sim/camera.avi)
+  message(FATAL_ERROR "sim --record-camera camera.avi: exit ${rc2}\n${err2}")
+endif()
 file(GLOB raw ${OUT}/sim/raw/cam*.png)
 list(LENGTH raw nraw)
 if(NOT rc EQUAL 0 OR NOT nraw EQUAL 30 OR NOT EXISTS ${OUT}/sim/view.avi)
@@ -59,6 +66,15 @@ list(LENGTH tracked ntracked)
 if(NOT rc EQUAL 0 OR NOT ngoal EQUAL 30 OR NOT nocc EQUAL 30 OR NOT ntracked EQUAL 30 OR NOT err MATCHES "frame 30 / 30")
   message(FATAL_ERROR "track --scene: exit ${rc}, goal in ${ngoal} and occluder in ${nocc} of 30 frames, "
                       "${ntracked} annotated\n${err}")
+endif()
+execute_process(COMMAND ${CLEARVIEW} track --input ${OUT}/sim/camera.avi --camera ${DATA}/cameras/webcam-640x480.xml
+                        --scene ${DATA}/scenes/tabletop.json --out ${OUT}/sim/video-poses.csv
+                        --annotate ${OUT}/sim/video-tracked.avi
+                RESULT_VARIABLE rc ERROR_VARIABLE err)
+file(STRINGS ${OUT}/sim/video-poses.csv goal REGEX ",goal,1,")
+list(LENGTH goal ngoal)
+if(NOT rc EQUAL 0 OR ngoal LESS 28 OR NOT EXISTS ${OUT}/sim/video-tracked.avi)
+  message(FATAL_ERROR "track on a video file: exit ${rc}, goal in ${ngoal} of 30 frames\n${err}")
 endif()
 file(WRITE ${OUT}/bad-scene.json "{\"objects\": [{\"name\": \"g\", \"role\": \"goal\", \"model\": \"box.cao\"}]}")
 execute_process(COMMAND ${CLEARVIEW} track --input ${IMG} --camera ${DATA}/cameras/visp-images-apriltag.xml
