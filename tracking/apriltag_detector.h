@@ -37,8 +37,9 @@ struct TagDetection {
 class AprilTagDetector {
  public:
   /// `family`: 36h11 | 25h9 | 16h5 | circle21h7 (those ViSP 3.5 supports); throws std::invalid_argument.
-  /// `quad_decimate` > 1 detects quads on a decimated image: faster, less accurate (measured on the recorded
-  /// sheet: 1 -> 15 ms, 0.41 mm / 0.0016 rad; 2 -> 6.6 ms, 1.9 mm / 0.0047 rad).
+  /// `quad_decimate` > 1 detects quads on a decimated image: faster, less accurate (`clearview bench track`
+  /// on the recorded sheet: whole image at 2 takes 0.3 of the time at 1; 0.76 -> 1.9 mm, 0.0017 -> 0.0056
+  /// rad worst).
   AprilTagDetector(const std::string& family, double default_size, const CameraIntrinsics& camera,
                    std::map<int, double> sizes = {}, double quad_decimate = 1.0);
   ~AprilTagDetector();
