@@ -13,6 +13,7 @@ packages=(
   libboost-program-options-dev
   liburdfdom-dev
   nlohmann-json3-dev
+  libprotobuf-dev protobuf-compiler
   libgtest-dev
     gnuplot-nox
     xvfb xauth

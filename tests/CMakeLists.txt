@@ -5,9 +5,10 @@ add_executable(robots_tests
   robots/test_abb_axis_order.cpp
   robots/test_kinematics.cpp
   robots/test_robot_description.cpp
+  robots/test_egm.cpp
   robots/test_simulated_dual_arm.cpp
 )
-target_link_libraries(robots_tests PRIVATE clearview_robots GTest::gtest_main)
+target_link_libraries(robots_tests PRIVATE clearview_robots clearview_egm_proto GTest::gtest_main)
 target_compile_definitions(robots_tests PRIVATE CLEARVIEW_TEST_DATA_DIR="${CLEARVIEW_DATA_DIR}")
 gtest_discover_tests(robots_tests DISCOVERY_TIMEOUT 60)
 
