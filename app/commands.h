@@ -16,5 +16,7 @@ int runModelCommand(const std::vector<std::string>& args);
 int runSimCommand(const std::vector<std::string>& args);
 int runBenchCommand(const std::vector<std::string>& args);
 int runTrackCommand(const std::vector<std::string>& args);
+int runRunCommand(const std::vector<std::string>& args);
+int runFakeEgmCommand(const std::vector<std::string>& args);
 
 }  // namespace clearview::app

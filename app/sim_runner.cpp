@@ -207,6 +207,26 @@ void record(std::unique_ptr<vpVideoWriter>& writer, const std::string& file, dou
   writer->saveFrame(image);
 }
 
+/// Ramps a real robot's velocity command to zero within the acceleration limits, then holds zero until its
+/// measured velocity is (nearly) zero or 2 s have passed.
+void bringToRest(Robot& robot, const DualArmModel& model, double dt) {
+  JointCommand cmd;
+  cmd.velocity = robot.state().qd;
+  const auto start = std::chrono::steady_clock::now();
+  for (long k = 0;; ++k) {
+    for (int j = 0; j < kDof; ++j) {
+      const double dv = model.accelerationLimits()[j] * dt;
+      cmd.velocity[j] -= std::clamp(cmd.velocity[j], -dv, dv);
+    }
+    robot.send(cmd);
+    std::this_thread::sleep_until(start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                              std::chrono::duration<double>((k + 1) * dt)));
+    if ((cmd.velocity.cwiseAbs().maxCoeff() == 0 && robot.state().qd.cwiseAbs().maxCoeff() < 1e-3) ||
+        std::chrono::steady_clock::now() - start > std::chrono::seconds(2))
+      break;
+  }
+}
+
 double percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0;
   const size_t k = std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5));
@@ -247,6 +267,8 @@ void writeSummary(const SimSummary& s, const std::string& file) {
                  {"tracker_ms", {{"p50", s.vision_ms_p50}, {"p99", s.vision_ms_p99}}},
                  {"render_ms_p50", s.render_ms_p50}};
   j["interrupted"] = s.interrupted;
+  j["robot"] = s.robot;
+  j["robot_fault"] = s.robot_fault.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.robot_fault);
   j["controller"] = {{"mode", s.controller_mode}, {"occlusion", s.occlusion_mode}, {"solver", s.solver}};
   std::ofstream out(file);
   out << j.dump(2) << "\n";
@@ -338,7 +360,7 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
       break;
     }
     const double t = k * dt;
-    const RobotState rs = robot.state();
+    const RobotState rs = opt.robot ? opt.robot->state() : robot.state();
     model.update(rs.q, rs.qd);
 
     // Vision: capture at the vision rate, deliver after the latency, propagate in between.
@@ -387,7 +409,16 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
     command.enabled = teleop && reading.enabled;
 
     const ControlOutput out = qp ? qp->tick(t, rs, current, command) : ibvs->tick(t, rs, current, command);
-    robot.send(out.command);
+    if (opt.robot) {
+      opt.robot->send(out.command);
+      const std::vector<Fault> faults = opt.robot->takeFaults();
+      if (!faults.empty()) {
+        sum.robot_fault = faults.front().describe();
+        std::fprintf(stderr, "\nclearview: robot fault: %s\n", sum.robot_fault.c_str());
+      }
+    } else {
+      robot.send(out.command);
+    }
     if (qp && opt.on_qp) opt.on_qp(k, qp->lastProblem());
     if (sum.states.empty() || sum.states.back() != letter(out.state)) sum.states.push_back(letter(out.state));
     state = out.state;
@@ -490,7 +521,19 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
       }
     }
 
-    robot.step(dt);
+    if (opt.robot) {  // a real robot runs on its own clock: keep pace with it
+      std::this_thread::sleep_until(wall0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                std::chrono::duration<double>(t + dt)));
+      if (!sum.robot_fault.empty()) {
+        ++k;
+        break;
+      }
+    } else {
+      robot.step(dt);
+      if (opt.realtime)
+        std::this_thread::sleep_until(wall0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                  std::chrono::duration<double>(t + dt)));
+    }
     if (opt.progress) {
       const int percent = static_cast<int>(100 * (k + 1) / ticks);
       if (percent / 10 != last_percent / 10) {
@@ -502,6 +545,7 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
     }
   }
   if (opt.progress) std::fprintf(stderr, "\n");
+  if (opt.robot) bringToRest(*opt.robot, model, dt);  // the robot first, then the logs
   log.close();
   if (recorder) recorder->close();
   if (camera_recorder) camera_recorder->close();
@@ -521,6 +565,7 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
 
   sum.ticks = k;
   sum.sim_time_s = k * dt;
+  if (opt.robot) sum.robot = "external";
   sum.joint_limit_violations = static_cast<long>(robot.faultCount(FaultKind::position_limit) +
                                                  robot.faultCount(FaultKind::velocity_limit) +
                                                  robot.faultCount(FaultKind::acceleration_limit));

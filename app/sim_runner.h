@@ -5,6 +5,7 @@
 
 #include "app/scenario.h"
 
+#include "robots/robot.h"
 #include "servo/qp_problem.h"
 
 #include <atomic>
@@ -15,15 +16,20 @@
 namespace clearview::app {
 
 struct SimOptions {
-  std::string out_dir;   ///< created if missing
-  bool progress = true;  ///< print progress to stderr
-  bool plots = true;     ///< render the PNG plots (gnuplot)
-  bool live = false;     ///< show the camera view in a window (when $DISPLAY is set), at real-time pace
+  std::string out_dir;    ///< created if missing
+  bool progress = true;   ///< print progress to stderr
+  bool plots = true;      ///< render the PNG plots (gnuplot)
+  bool live = false;      ///< show the camera view in a window (when $DISPLAY is set), at real-time pace
+  bool realtime = false;  ///< keep real-time pace even without a window
   /// Write the camera view (with overlays) as a video or image sequence at the vision rate.
   std::string record;
   /// Write the synthetic camera's raw images likewise (vision.source=rendered).
   std::string record_camera;
   const std::atomic<bool>* stop = nullptr;  ///< set (e.g. by Ctrl-C) to end the run early, outputs kept
+  /// A real robot (e.g. EgmRobot) instead of the simulated one: its state is read and commands sent every
+  /// tick, at real-time pace; a robot fault ends the run. At the end, or on Ctrl-C, the robot is brought to
+  /// rest within its acceleration limits before the logs are closed.
+  Robot* robot = nullptr;
   /// Called with every tick's QP (qp-fsm and qp-no-occlusion), e.g. to record a benchmark set.
   std::function<void(long tick, const QpProblem& problem)> on_qp;
 };
@@ -53,6 +59,8 @@ struct SimSummary {
   double vision_ms_p50 = 0, vision_ms_p99 = 0;          ///< the tracker per frame (rendered)
   double render_ms_p50 = 0;                             ///< the synthetic camera per frame
   bool interrupted = false;
+  std::string robot = "simulated";
+  std::string robot_fault;  ///< the fault that ended the run, if any
   std::string controller_mode, occlusion_mode, solver;
 };
 

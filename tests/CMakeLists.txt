@@ -62,3 +62,8 @@ add_test(NAME app.track_command_line
   COMMAND ${CMAKE_COMMAND} -DCLEARVIEW=$<TARGET_FILE:clearview> -DDATA=${CLEARVIEW_DATA_DIR}
           -DIMAGES=${CLEARVIEW_VISP_IMAGES} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/track-cli
           -P ${CMAKE_CURRENT_SOURCE_DIR}/app/track_command.cmake)
+
+# `clearview run` on the simulated robot and, over EGM, on `clearview fake-egm` (127.0.0.1).
+add_test(NAME app.run_command_line
+  COMMAND ${CMAKE_COMMAND} -DCLEARVIEW=$<TARGET_FILE:clearview> -DOUT=${CMAKE_CURRENT_BINARY_DIR}/run-cli
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/app/run_command.cmake)

@@ -1,0 +1,244 @@
+// `clearview run`: the shared-autonomy controller on a robot in real time, the simulated YuMi or an ABB
+// YuMi over EGM; and `clearview fake-egm`, a stand-in robot controller speaking EGM on this machine, so that
+// `clearview run --robot egm` can be exercised without a robot.
+
+#include "app/commands.h"
+#include "app/scenario.h"
+#include "app/settings.h"
+#include "app/sim_runner.h"
+#include "robots/egm_robot.h"
+#include "robots/fake_egm_controller.h"
+
+#include <boost/program_options.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <filesystem>
+#include <iostream>
+#include <thread>
+
+namespace clearview::app {
+namespace {
+
+namespace po = boost::program_options;
+namespace fs = std::filesystem;
+
+std::atomic<bool> g_stop{false};
+void onSignal(int) {
+  g_stop = true;
+}
+
+std::string defaultScenario() {
+  return (fs::path(dataDirectory()) / "scenarios" / "reach-behind-occluder.ini").string();
+}
+
+/// Reads the command line, then the --config file (INI, the same keys; the command line wins).
+bool parse(const std::vector<std::string>& args, po::options_description& options, po::variables_map& vm,
+           const char* command) {
+  try {
+    po::store(po::command_line_parser(args).options(options).run(), vm);
+    if (vm.count("config")) {
+      const std::string file = vm["config"].as<std::string>();
+      if (!fs::is_regular_file(file)) throw std::invalid_argument("--config " + file + ": no such file");
+      po::store(po::parse_config_file<char>(file.c_str(), options), vm);
+    }
+    po::notify(vm);
+  } catch (const std::exception& e) {
+    std::cerr << "clearview " << command << ": " << e.what() << "\n";
+    return false;
+  }
+  return true;
+}
+
+int checkedPort(const po::variables_map& vm, const char* key) {
+  const int p = vm[key].as<int>();
+  if (p < 1 || p > 65535)
+    throw std::invalid_argument(std::string(key) + " = " + std::to_string(p) + ": not a UDP port (1..65535)");
+  return p;
+}
+
+}  // namespace
+
+int runRunCommand(const std::vector<std::string>& args) {
+  po::options_description options("clearview run options (also as KEY = VALUE lines of a --config file)");
+  options.add_options()("help,h", "show this help")("config", po::value<std::string>(),
+                                                    "configuration file (INI)")(
+      "robot", po::value<std::string>()->default_value("sim"), "sim (the simulated YuMi) or egm (ABB EGM)")(
+      "scenario", po::value<std::string>()->default_value(defaultScenario()),
+      "scenario: the world, the operator and the controller's parameters")(
+      "set", po::value<std::vector<std::string>>()->composing(), "override a scenario key: --set key=value")(
+      "out", po::value<std::string>(), "run directory (default: runs/run-<scenario>)")(
+      "egm.host", po::value<std::string>()->default_value("127.0.0.1"),
+      "the robot controller's IPv4 address")("egm.bind", po::value<std::string>()->default_value("0.0.0.0"),
+                                             "the address to listen on")(
+      "egm.port_left", po::value<int>()->default_value(6511), "UDP port of the left arm's EGM channel")(
+      "egm.port_right", po::value<int>()->default_value(6512), "UDP port of the right arm's EGM channel")(
+      "egm.watchdog_ms", po::value<double>()->default_value(50), "no datagram for this long: fault, stop")(
+      "egm.connect_s", po::value<double>()->default_value(5),
+      "wait this long for both arms' first datagrams")("headless", "no live view")("quiet",
+                                                                                   "no progress display");
+  po::variables_map vm;
+  if (!parse(args, options, vm, "run")) return kExitUsage;
+  if (vm.count("help")) {
+    std::cout
+        << "usage: clearview run [--robot sim|egm] [--config FILE] [--scenario FILE] [--egm.host IP] ...\n"
+           "Runs the controller in real time on the simulated YuMi or on a YuMi over ABB EGM (one UDP port\n"
+           "per arm; the robot controller sends first). Ctrl-C brings the robot to rest, then closes the\n"
+           "logs. Writes the same run directory as clearview sim.\n\n"
+        << options;
+    return kExitOk;
+  }
+  Scenario scenario;
+  EgmConfig egm;
+  std::string robot_kind;
+  double connect_s = 0;
+  try {
+    robot_kind = vm["robot"].as<std::string>();
+    if (robot_kind != "sim" && robot_kind != "egm")
+      throw std::invalid_argument("robot = " + robot_kind + ": expected sim or egm");
+    const std::vector<std::string> sets =
+        vm.count("set") ? vm["set"].as<std::vector<std::string>>() : std::vector<std::string>();
+    scenario = loadScenario(vm["scenario"].as<std::string>(), sets);
+    egm.robot_host = vm["egm.host"].as<std::string>();
+    egm.bind_host = vm["egm.bind"].as<std::string>();
+    egm.port_left = checkedPort(vm, "egm.port_left");
+    egm.port_right = checkedPort(vm, "egm.port_right");
+    const double watchdog_ms = vm["egm.watchdog_ms"].as<double>();
+    if (!(watchdog_ms >= 8 && watchdog_ms <= 1000))
+      throw std::invalid_argument("egm.watchdog_ms = " + std::to_string(watchdog_ms) + ": expected 8..1000");
+    egm.watchdog = watchdog_ms * 1e-3;
+    connect_s = vm["egm.connect_s"].as<double>();
+    if (!(connect_s > 0 && connect_s <= 600))
+      throw std::invalid_argument("egm.connect_s = " + std::to_string(connect_s) + ": expected 0..600");
+  } catch (const std::exception& e) {
+    std::cerr << "clearview run: " << e.what() << "\n";
+    return kExitUsage;
+  }
+
+  std::signal(SIGINT, onSignal);
+  std::signal(SIGTERM, onSignal);
+  SimOptions opt;
+  opt.out_dir =
+      vm.count("out") ? vm["out"].as<std::string>() : (fs::path("runs") / ("run-" + scenario.name)).string();
+  opt.progress = !vm.count("quiet");
+  opt.live = !vm.count("headless");
+  opt.realtime = true;
+  opt.stop = &g_stop;
+  try {
+    std::unique_ptr<EgmRobot> robot;
+    if (robot_kind == "egm") {
+      const DualArmModel model = DualArmModel::load(scenario.robot_model);
+      robot = std::make_unique<EgmRobot>(model, egm);
+      std::cerr << "clearview run: waiting for EGM datagrams from " << egm.robot_host << " on ports "
+                << egm.port_left << " (left) and " << egm.port_right << " (right)\n";
+      const auto t0 = std::chrono::steady_clock::now();
+      while (!robot->connected() && !g_stop) {
+        if (std::chrono::steady_clock::now() - t0 > std::chrono::duration<double>(connect_s)) {
+          std::cerr << "clearview run: no EGM session on both arms within " << connect_s
+                    << " s (is the robot's RAPID program running EGMRunJoint, and its UDPUC device pointing "
+                       "here?)\n";
+          return kExitFailure;
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(4));
+      }
+      opt.robot = robot.get();
+    }
+    const SimSummary s = runSimulation(scenario, opt);
+    std::cout << "robot " << robot_kind << ": " << s.ticks << " ticks, goal "
+              << (s.goal_reached ? "reached" : "not reached") << ", occluded ticks " << s.occluded_ticks
+              << (s.robot_fault.empty() ? "" : ", robot fault: " + s.robot_fault)
+              << (s.interrupted ? " (interrupted)" : "") << "\nresults in " << opt.out_dir << "/\n";
+    if (robot) {
+      for (ArmSide side : {ArmSide::left, ArmSide::right}) {
+        const EgmChannelStats st = robot->stats(side);
+        std::cout << "EGM " << toString(side) << ": " << st.received << " datagrams, " << st.replies
+                  << " replies, " << st.stale << " stale, " << st.malformed << " malformed, " << st.foreign
+                  << " foreign, " << st.restarts << " sessions\n";
+      }
+    }
+    return s.robot_fault.empty() ? kExitOk : kExitFailure;
+  } catch (const std::exception& e) {
+    std::cerr << "clearview run: " << e.what() << "\n";
+    return kExitFailure;
+  }
+}
+
+int runFakeEgmCommand(const std::vector<std::string>& args) {
+  po::options_description options("clearview fake-egm options");
+  options.add_options()("help,h", "show this help")("config", po::value<std::string>(),
+                                                    "configuration file (INI)")(
+      "scenario", po::value<std::string>()->default_value(defaultScenario()),
+      "the robot model and initial joints come from this scenario")(
+      "driver", po::value<std::string>()->default_value("127.0.0.1"),
+      "the EGM server's (clearview's) address")("egm.port_left", po::value<int>()->default_value(6511),
+                                                "UDP port of the left arm's channel")(
+      "egm.port_right", po::value<int>()->default_value(6512), "UDP port of the right arm's channel")(
+      "duration", po::value<double>()->default_value(30), "s, then stop")(
+      "until-idle", po::value<double>(), "stop this many s after the last reference once references came")(
+      "loss", po::value<double>()->default_value(0), "probability of losing a datagram, either way")(
+      "delay_ms", po::value<double>()->default_value(0), "added to every datagram")(
+      "jitter_ms", po::value<double>()->default_value(0), "uniform 0..jitter on top");
+  po::variables_map vm;
+  if (!parse(args, options, vm, "fake-egm")) return kExitUsage;
+  if (vm.count("help")) {
+    std::cout << "usage: clearview fake-egm [--scenario FILE] [--driver IP] [--duration S] [--loss P] ...\n"
+                 "A stand-in ABB robot controller: streams EGM states of both YuMi arms at 250 Hz to\n"
+                 "clearview run --robot egm and follows its references.\n\n"
+              << options;
+    return kExitOk;
+  }
+  try {
+    const Scenario sc = loadScenario(vm["scenario"].as<std::string>(), {});
+    const DualArmModel model = DualArmModel::load(sc.robot_model);
+    FakeEgmController::Config fc;
+    fc.driver_host = vm["driver"].as<std::string>();
+    fc.port_left = checkedPort(vm, "egm.port_left");
+    fc.port_right = checkedPort(vm, "egm.port_right");
+    fc.faults.loss = vm["loss"].as<double>();
+    fc.faults.delay_ms = vm["delay_ms"].as<double>();
+    fc.faults.jitter_ms = vm["jitter_ms"].as<double>();
+    if (!(fc.faults.loss >= 0 && fc.faults.loss <= 1)) throw std::invalid_argument("loss: expected 0..1");
+    for (ArmSide side : {ArmSide::left, ArmSide::right}) {
+      const int s = static_cast<int>(side);
+      const ArmRole role = model.sideOf(ArmRole::camera) == side ? ArmRole::camera : ArmRole::tool;
+      const int off = offsetOf(role);
+      fc.q0[s] = sc.q0.segment<kArmDof>(off);
+      fc.lower[s] = model.lowerLimits().segment<kArmDof>(off);
+      fc.upper[s] = model.upperLimits().segment<kArmDof>(off);
+      fc.vmax[s] = model.velocityLimits().segment<kArmDof>(off);
+      fc.amax[s] = model.accelerationLimits().segment<kArmDof>(off);
+    }
+    std::signal(SIGINT, onSignal);
+    std::signal(SIGTERM, onSignal);
+    FakeEgmController robot(fc);
+    const double duration = vm["duration"].as<double>();
+    const double idle = vm.count("until-idle") ? vm["until-idle"].as<double>() : -1;
+    long last_count = 0;
+    double last_change = 0;
+    while (!g_stop && robot.time() < duration) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      const long count = robot.checks(ArmSide::left).references;
+      if (count != last_count) {
+        last_count = count;
+        last_change = robot.time();
+      } else if (idle > 0 && count > 0 && robot.time() - last_change > idle) {
+        break;  // clearview stopped answering
+      }
+    }
+    long bad = 0;
+    for (ArmSide side : {ArmSide::left, ArmSide::right}) {
+      const FakeEgmChecks c = robot.checks(side);
+      bad += c.non_finite + c.beyond_limits + c.jumps;
+      std::cout << "fake EGM " << toString(side) << ": " << robot.sent(side) << " states sent, "
+                << c.references << " references, " << c.non_finite << " non-finite, " << c.beyond_limits
+                << " beyond limits, " << c.jumps << " jumps\n";
+    }
+    return bad == 0 ? kExitOk : kExitFailure;
+  } catch (const std::exception& e) {
+    std::cerr << "clearview fake-egm: " << e.what() << "\n";
+    return kExitUsage;
+  }
+}
+
+}  // namespace clearview::app

@@ -1,0 +1,53 @@
+# `clearview run`: against a stand-in robot controller speaking EGM on 127.0.0.1 (clearview fake-egm, run
+# alongside in the same pipeline), on the simulated robot, and its input errors. Ctrl-C (SIGINT) brings the
+# robot to rest and still writes the run directory.
+file(REMOVE_RECURSE ${OUT})
+file(MAKE_DIRECTORY ${OUT})
+# A pipeline runs both at once; fake-egm comes last (CMake reads the last one's output) and stops 1 s after
+# clearview run stops answering.
+execute_process(COMMAND ${CLEARVIEW} run --robot egm --egm.port_left 28511 --egm.port_right 28512 --headless --quiet
+                        --set duration=12 --out ${OUT}/egm
+                COMMAND ${CLEARVIEW} fake-egm --duration 30 --until-idle 1 --egm.port_left 28511 --egm.port_right 28512
+                RESULTS_VARIABLE rcs OUTPUT_VARIABLE out ERROR_VARIABLE err)
+file(READ ${OUT}/egm/summary.json summary)
+# The whole run on the link (3000 ticks, no fault), the teleoperation started (S_A visited). Whether the
+# goal is reached in 12 s depends on the machine's timing here; it is not what this test is about.
+if(NOT rcs STREQUAL "0;0" OR NOT summary MATCHES "\"ticks\": 3000," OR NOT summary MATCHES "\"A\""
+   OR NOT summary MATCHES "\"robot\": \"external\"" OR NOT summary MATCHES "\"robot_fault\": null")
+  message(FATAL_ERROR "run --robot egm against fake-egm: exits ${rcs}\n${summary}\n${out}\n${err}")
+endif()
+# fake-egm checked every reference it got: finite, within the limits, no jump.
+if(NOT out MATCHES "fake EGM left: [0-9]+ states sent, [0-9]+ references, 0 non-finite, 0 beyond limits, 0 jumps")
+  message(FATAL_ERROR "fake-egm's checks:\n${out}\n${err}")
+endif()
+
+execute_process(COMMAND ${CLEARVIEW} run --robot sim --headless --quiet --set duration=1 --out ${OUT}/sim
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT rc EQUAL 0 OR NOT EXISTS ${OUT}/sim/summary.json)
+  message(FATAL_ERROR "run --robot sim: exit ${rc}\n${out}\n${err}")
+endif()
+
+file(WRITE ${OUT}/bad.ini "robot = egm\negm.port_left = 70000\n")
+execute_process(COMMAND ${CLEARVIEW} run --config ${OUT}/bad.ini --headless RESULT_VARIABLE rc ERROR_VARIABLE err)
+if(NOT rc EQUAL 2 OR NOT err MATCHES "egm.port_left = 70000")
+  message(FATAL_ERROR "bad config value: exit ${rc}: ${err}")
+endif()
+execute_process(COMMAND ${CLEARVIEW} run --robot ur5 --headless RESULT_VARIABLE rc ERROR_VARIABLE err)
+if(NOT rc EQUAL 2 OR NOT err MATCHES "robot = ur5")
+  message(FATAL_ERROR "bad --robot: exit ${rc}: ${err}")
+endif()
+execute_process(COMMAND ${CLEARVIEW} run --robot egm --egm.port_left 28611 --egm.port_right 28612 --egm.connect_s 0.3
+                        --headless RESULT_VARIABLE rc ERROR_VARIABLE err)
+if(NOT rc EQUAL 1 OR NOT err MATCHES "no EGM session")
+  message(FATAL_ERROR "no robot: exit ${rc}: ${err}")
+endif()
+
+# Ctrl-C after 2 s of a 10 s run on the fake robot: stopped, at rest, outputs written.
+execute_process(COMMAND timeout -s INT 2.5 ${CLEARVIEW} run --robot egm --egm.port_left 28711 --egm.port_right 28712
+                        --headless --quiet --set duration=10 --out ${OUT}/interrupted
+                COMMAND ${CLEARVIEW} fake-egm --duration 30 --until-idle 1 --egm.port_left 28711 --egm.port_right 28712
+                RESULTS_VARIABLE rcs OUTPUT_VARIABLE out ERROR_VARIABLE err)
+file(READ ${OUT}/interrupted/summary.json summary)
+if(NOT summary MATCHES "\"interrupted\": true" OR NOT EXISTS ${OUT}/interrupted/log.csv)
+  message(FATAL_ERROR "Ctrl-C: exits ${rcs}\n${summary}\n${err}")
+endif()
