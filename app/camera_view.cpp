@@ -6,6 +6,7 @@
 #include <visp3/gui/vpDisplayX.h>
 #include <visp3/io/vpImageIo.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <deque>
@@ -32,6 +33,7 @@ struct CameraView::Impl {
   vpImage<vpRGBa> background;  ///< empty: plain
   std::unique_ptr<vpDisplayX> display;
   std::deque<Eigen::Vector2d> tool_trail, goal_trail;
+  std::vector<std::string> keys;
   vpFont font{16, vpFont::GENERIC_MONOSPACE};
 };
 
@@ -123,9 +125,33 @@ bool CameraView::show() {
   vpDisplay::display(v.image);
   vpDisplay::flush(v.image);
   std::string key;
-  if (vpDisplay::getKeyboardEvent(v.image, key, false) && (key == "q" || key == "Q" || key == "\x1b"))
-    return false;
+  while (vpDisplay::getKeyboardEvent(v.image, key, false)) {
+    if (key == "q" || key == "Q" || key == "\x1b") return false;
+    v.keys.push_back(key);
+  }
   return true;
+}
+
+std::vector<std::string> CameraView::takeKeys() {
+  std::vector<std::string> out;
+  out.swap(impl_->keys);
+  return out;
+}
+
+double CameraView::screenshot(const std::string& file) const {
+  if (!impl_->display) return -1;
+  vpImage<vpRGBa> capture;
+  vpDisplay::getImage(impl_->image, capture);
+  vpImageIo::write(capture, file);
+  double sum = 0, sq = 0;
+  for (unsigned i = 0; i < capture.getSize(); ++i) {
+    const vpRGBa& p = capture.bitmap[i];
+    const double g = (p.R + p.G + p.B) / 3.0;
+    sum += g;
+    sq += g * g;
+  }
+  const double n = std::max(1u, capture.getSize());
+  return std::sqrt(std::max(0.0, sq / n - (sum / n) * (sum / n)));
 }
 
 void CameraView::save(const std::string& file) const {

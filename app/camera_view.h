@@ -31,8 +31,14 @@ class CameraView {
   /// Redraws the view from the controller's context, the true tool point and the tick's output.
   void render(double t, const ServoContext& context, const Eigen::Vector2d& tool_uv,
               const ControlOutput& out);
-  /// Shows the last render in the window (no-op without one). Returns false when the user asked to quit (q).
+  /// Shows the last render in the window (no-op without one). Returns false when the user asked to quit (q
+  /// or Escape); other keys pressed meanwhile are kept for takeKeys().
   bool show();
+  /// The keys pressed in the window since the last call (as vpDisplay names them).
+  std::vector<std::string> takeKeys();
+  /// Grabs the window as the X server shows it (overlays included) into a PNG; returns the grey-level
+  /// standard deviation of the capture (0 for a blank window), or -1 without a window.
+  double screenshot(const std::string& file) const;
   /// Writes the last render as an image file (PNG).
   void save(const std::string& file) const;
   /// The camera image to draw over from the next render() on (grey, the calibration's size).

@@ -14,6 +14,7 @@
 #include <atomic>
 #include <chrono>
 #include <csignal>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <thread>
@@ -76,8 +77,12 @@ int runRunCommand(const std::vector<std::string>& args) {
       "egm.port_right", po::value<int>()->default_value(6512), "UDP port of the right arm's EGM channel")(
       "egm.watchdog_ms", po::value<double>()->default_value(50), "no datagram for this long: fault, stop")(
       "egm.connect_s", po::value<double>()->default_value(5),
-      "wait this long for both arms' first datagrams")("headless", "no live view")("quiet",
-                                                                                   "no progress display");
+      "wait this long for both arms' first datagrams")(
+      "master", po::value<std::string>()->default_value("scripted"),
+      "scripted (the scenario's operator) or keyboard (in the live window: d/a, s/w, f/r nudge the handle, c "
+      "recentres, space toggles the dead-man)")("screenshot", po::value<std::string>(),
+                                                "grab the live window into this PNG at the end")(
+      "headless", "no live view")("quiet", "no progress display");
   po::variables_map vm;
   if (!parse(args, options, vm, "run")) return kExitUsage;
   if (vm.count("help")) {
@@ -108,6 +113,11 @@ int runRunCommand(const std::vector<std::string>& args) {
     if (!(watchdog_ms >= 8 && watchdog_ms <= 1000))
       throw std::invalid_argument("egm.watchdog_ms = " + std::to_string(watchdog_ms) + ": expected 8..1000");
     egm.watchdog = watchdog_ms * 1e-3;
+    const std::string master = vm["master"].as<std::string>();
+    if (master != "scripted" && master != "keyboard")
+      throw std::invalid_argument("master = " + master + ": expected scripted or keyboard");
+    if (master == "keyboard" && (vm.count("headless") || !std::getenv("DISPLAY")))
+      throw std::invalid_argument("master = keyboard needs the live window (a display, no --headless)");
     connect_s = vm["egm.connect_s"].as<double>();
     if (!(connect_s > 0 && connect_s <= 600))
       throw std::invalid_argument("egm.connect_s = " + std::to_string(connect_s) + ": expected 0..600");
@@ -124,7 +134,14 @@ int runRunCommand(const std::vector<std::string>& args) {
   opt.progress = !vm.count("quiet");
   opt.live = !vm.count("headless");
   opt.realtime = true;
+  opt.live_plot = opt.live;
   opt.stop = &g_stop;
+  KeyboardMaster keyboard;
+  if (vm["master"].as<std::string>() == "keyboard") {
+    opt.master = &keyboard;
+    opt.keyboard = &keyboard;
+  }
+  if (vm.count("screenshot")) opt.screenshot = vm["screenshot"].as<std::string>();
   try {
     std::unique_ptr<EgmRobot> robot;
     if (robot_kind == "egm") {
@@ -148,7 +165,13 @@ int runRunCommand(const std::vector<std::string>& args) {
     std::cout << "robot " << robot_kind << ": " << s.ticks << " ticks, goal "
               << (s.goal_reached ? "reached" : "not reached") << ", occluded ticks " << s.occluded_ticks
               << (s.robot_fault.empty() ? "" : ", robot fault: " + s.robot_fault)
-              << (s.interrupted ? " (interrupted)" : "") << "\nresults in " << opt.out_dir << "/\n";
+              << (s.estop         ? " (e-stop)"
+                  : s.interrupted ? " (interrupted)"
+                                  : "")
+              << "\nresults in " << opt.out_dir << "/\n";
+    if (!opt.screenshot.empty())
+      std::cout << "screenshot " << opt.screenshot << ": grey-level std " << s.screenshot_std
+                << (s.screenshot_std < 0 ? " (no live window)" : "") << "\n";
     if (robot) {
       for (ArmSide side : {ArmSide::left, ArmSide::right}) {
         const EgmChannelStats st = robot->stats(side);

@@ -2,6 +2,7 @@
 
 #include "app/camera_view.h"
 #include "app/run_plots.h"
+#include "app/velocity_plot.h"
 #include "robots/simulated_dual_arm.h"
 #include "servo/controller.h"
 #include "servo/ibvs_controller.h"
@@ -268,6 +269,7 @@ void writeSummary(const SimSummary& s, const std::string& file) {
                  {"render_ms_p50", s.render_ms_p50}};
   j["interrupted"] = s.interrupted;
   j["robot"] = s.robot;
+  j["estop"] = s.estop;
   j["robot_fault"] = s.robot_fault.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.robot_fault);
   j["controller"] = {{"mode", s.controller_mode}, {"occlusion", s.occlusion_mode}, {"solver", s.solver}};
   std::ofstream out(file);
@@ -302,6 +304,7 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
     master = std::make_unique<ScriptedMaster>(mc, sc.mapping);
   }
   MasterMapping mapping(sc.mapping);
+  MasterDevice& operator_device = opt.master ? *opt.master : *master;
 
   std::mt19937 rng(sc.seed);
   std::deque<Frame> in_flight;  // captured, not yet delivered (latency)
@@ -351,6 +354,8 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
   if (view_window.isLive())
     std::fprintf(stderr, "clearview sim: live camera view open (q in the window stops)\n");
   const double view_period = 1.0 / sc.vision_rate_hz;
+  std::unique_ptr<VelocityPlot> plot;
+  if (view_window.isLive() && opt.live_plot) plot = std::make_unique<VelocityPlot>();
   double next_view = 0.0;
 
   long k = 0;
@@ -404,7 +409,7 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
     view.bRc = model.bMc().linear();
     MasterCommand command;
     const bool teleop = state != FsmStateId::setup;
-    MasterReading reading = teleop ? master->read(t, view) : MasterReading();
+    MasterReading reading = teleop ? operator_device.read(t, view) : MasterReading();
     command.velocity_c = mapping.map(reading, dt);
     command.enabled = teleop && reading.enabled;
 
@@ -513,7 +518,18 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
       if (view_window.isLive()) {
         std::this_thread::sleep_until(wall0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                                   std::chrono::duration<double>(t)));
-        if (!view_window.show()) {
+        bool quit = !view_window.show();
+        for (const std::string& key : view_window.takeKeys()) {
+          if (key == "e" || key == "E") {
+            sum.estop = true;
+            quit = true;
+            std::fprintf(stderr, "\nclearview: e-stop\n");
+          } else if (opt.keyboard) {
+            opt.keyboard->key(key);
+          }
+        }
+        if (plot) plot->add(t, command.velocity_c, tcp_c);
+        if (quit) {
           sum.interrupted = true;
           ++k;
           break;
@@ -546,6 +562,7 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
   }
   if (opt.progress) std::fprintf(stderr, "\n");
   if (opt.robot) bringToRest(*opt.robot, model, dt);  // the robot first, then the logs
+  if (!opt.screenshot.empty()) sum.screenshot_std = view_window.screenshot(opt.screenshot);
   log.close();
   if (recorder) recorder->close();
   if (camera_recorder) camera_recorder->close();

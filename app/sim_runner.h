@@ -7,6 +7,7 @@
 
 #include "robots/robot.h"
 #include "servo/qp_problem.h"
+#include "teleop/keyboard_master.h"
 
 #include <atomic>
 #include <functional>
@@ -30,6 +31,12 @@ struct SimOptions {
   /// tick, at real-time pace; a robot fault ends the run. At the end, or on Ctrl-C, the robot is brought to
   /// rest within its acceleration limits before the logs are closed.
   Robot* robot = nullptr;
+  /// The operator's device instead of the scenario's scripted one (e.g. the keyboard).
+  MasterDevice* master = nullptr;
+  /// Receives the keys pressed in the live window (q quits, e is the e-stop, both handled here).
+  KeyboardMaster* keyboard = nullptr;
+  bool live_plot = false;  ///< with a live window: also plot master vs TCP velocity (vpPlot)
+  std::string screenshot;  ///< with a live window: grab it into this PNG at the end
   /// Called with every tick's QP (qp-fsm and qp-no-occlusion), e.g. to record a benchmark set.
   std::function<void(long tick, const QpProblem& problem)> on_qp;
 };
@@ -60,7 +67,9 @@ struct SimSummary {
   double render_ms_p50 = 0;                             ///< the synthetic camera per frame
   bool interrupted = false;
   std::string robot = "simulated";
-  std::string robot_fault;  ///< the fault that ended the run, if any
+  std::string robot_fault;     ///< the fault that ended the run, if any
+  bool estop = false;          ///< the operator pressed the e-stop key
+  double screenshot_std = -1;  ///< grey-level standard deviation of the screenshot (-1: none taken)
   std::string controller_mode, occlusion_mode, solver;
 };
 

@@ -51,3 +51,16 @@ file(READ ${OUT}/interrupted/summary.json summary)
 if(NOT summary MATCHES "\"interrupted\": true" OR NOT EXISTS ${OUT}/interrupted/log.csv)
   message(FATAL_ERROR "Ctrl-C: exits ${rcs}\n${summary}\n${err}")
 endif()
+
+# The GUI under Xvfb: the camera view over the synthetic image, the live velocity plot, the keyboard master;
+# the window grabbed from the X server must not be blank.
+execute_process(COMMAND xvfb-run -a ${CLEARVIEW} run --robot sim --master keyboard --quiet --set duration=1.5
+                        --set vision.source=rendered --out ${OUT}/gui --screenshot ${OUT}/gui/screenshot.png
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT rc EQUAL 0 OR NOT EXISTS ${OUT}/gui/screenshot.png OR NOT out MATCHES "grey-level std [1-9][0-9]")
+  message(FATAL_ERROR "GUI under Xvfb: exit ${rc}\n${out}\n${err}")
+endif()
+execute_process(COMMAND ${CLEARVIEW} run --robot sim --master keyboard --headless RESULT_VARIABLE rc ERROR_VARIABLE err)
+if(NOT rc EQUAL 2 OR NOT err MATCHES "keyboard needs the live window")
+  message(FATAL_ERROR "keyboard without a window: exit ${rc}: ${err}")
+endif()

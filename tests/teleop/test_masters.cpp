@@ -1,5 +1,6 @@
 // Master devices and the master -> camera-frame TCP velocity mapping.
 
+#include "teleop/keyboard_master.h"
 #include "teleop/scripted_master.h"
 
 #include <gtest/gtest.h>
@@ -73,7 +74,7 @@ TEST(CsvReplayMaster, InterpolatesAndValidates) {
   const MasterReading r = replay.read(0.5, SlaveView());
   EXPECT_NEAR(r.position.x(), 0.005, 1e-12);
   EXPECT_TRUE(r.enabled);
-    EXPECT_TRUE(replay.read(1.5, SlaveView()).enabled);  // the button's state is held until the next sample
+  EXPECT_TRUE(replay.read(1.5, SlaveView()).enabled);  // the button's state is held until the next sample
   EXPECT_NEAR(replay.read(1.5, SlaveView()).position.y(), 0.01, 1e-12);
   EXPECT_EQ(replay.read(5.0, SlaveView()).position.norm(), 0.0);  // after the recording: let go
   std::ofstream(file) << "t,x,y,z\n0,0,0,0\n0,1,1\n";
@@ -86,6 +87,37 @@ TEST(CsvReplayMaster, InterpolatesAndValidates) {
   }
   std::ofstream(file) << "t,x,y,z\n1,0,0,0\n0.5,0,0,0\n";
   EXPECT_THROW(CsvReplayMaster(file.string()), std::runtime_error);  // time must increase
+}
+
+TEST(KeyboardMaster, KeysNudgeTheHandleAndToggleTheDeadMan) {
+  KeyboardMaster k(0.005, 0.012);
+  const SlaveView view;
+  EXPECT_FALSE(k.read(0, view).enabled);
+  EXPECT_TRUE(k.key(" "));
+  EXPECT_TRUE(k.read(0, view).enabled);
+  k.key("d");
+  k.key("d");
+  k.key("w");
+  k.key("f");
+  MasterReading r = k.read(0, view);
+  EXPECT_NEAR(r.position.x(), 0.010, 1e-12);
+  EXPECT_NEAR(r.position.y(), -0.005, 1e-12);  // up in the image
+  EXPECT_NEAR(r.position.z(), 0.005, 1e-12);
+  k.key("d");
+  k.key("d");  // clamped at 12 mm
+  EXPECT_NEAR(k.read(0, view).position.x(), 0.012, 1e-12);
+  EXPECT_FALSE(k.key("z"));
+  k.key("c");
+  EXPECT_TRUE(k.read(0, view).position.isZero());
+  k.key(" ");
+  EXPECT_FALSE(k.read(0, view).enabled);
+  // Through the mapping: right in the image at gain x displacement.
+  MasterMapping::Config mc;
+  mc.max_acceleration = 1e6;
+  MasterMapping m(mc);
+  k.key(" ");
+  k.key("d");
+  EXPECT_NEAR(m.map(k.read(0, view), 0.004).x(), mc.gain * (0.005 - mc.deadband), 1e-9);
 }
 
 }  // namespace
