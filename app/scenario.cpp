@@ -102,6 +102,7 @@ const char* kScenarioKeys[] = {
     "vision.blur_px",
     "vision.quad_sigma",
     "vision.roi_tracking",
+    "vision.camera",
     "controller.mode",
     "controller.occlusion",
     "controller.solver",
@@ -173,7 +174,12 @@ void checkSameSolid(const Settings& s, const SimBox& box, const SceneObject* obj
 }
 
 void readVision(const Settings& s, Scenario& sc) {
-  sc.vision_source = s.has("vision.source") ? s.choice("vision.source", {"truth", "rendered"}) : "truth";
+  sc.vision_source =
+      s.has("vision.source") ? s.choice("vision.source", {"truth", "rendered", "camera"}) : "truth";
+  if (s.has("vision.camera")) sc.vision_camera = s.text("vision.camera");
+  if (sc.vision_source == "camera" && sc.vision_camera.empty())
+    throw SettingsError(s.where("vision.source") +
+                        ": camera needs vision.camera (a device index, /dev/videoN or a video file)");
   if (s.has("vision.lost_timeout_s")) sc.vision_lost_timeout_s = s.number("vision.lost_timeout_s", 0, 60);
   if (s.has("vision.quad_decimate")) sc.tracker.quad_decimate = s.number("vision.quad_decimate", 1, 8);
   if (s.has("vision.quad_sigma")) sc.tracker.quad_sigma = s.number("vision.quad_sigma", 0, 10);
@@ -190,7 +196,7 @@ void readVision(const Settings& s, Scenario& sc) {
   sc.renderer.seed = sc.seed;
   sc.scene_file = s.has("vision.scene") ? s.path("vision.scene")
                                         : (fs::path(dataDirectory()) / "scenes" / "tabletop.json").string();
-  if (sc.vision_source != "rendered") return;
+  if (sc.vision_source == "truth") return;
   try {
     sc.scene = std::make_shared<Scene>(loadScene(sc.scene_file));
   } catch (const SceneError& e) {

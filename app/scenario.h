@@ -73,10 +73,11 @@ struct Scenario {
 
   /// Where the measurements come from: "truth" (the objects' vertices projected, with pixel noise) or
   /// "rendered" (the synthetic camera's images through the AprilTag tracker, in its own thread).
-  std::string vision_source = "truth";
-  std::string scene_file;              ///< vision.scene
-  std::shared_ptr<const Scene> scene;  ///< loaded for "rendered"
-  double vision_lost_timeout_s = 0.5;  ///< an object unseen longer is reported lost (camera held)
+  std::string vision_source = "truth";  ///< or "camera": a live camera (vision.camera), clearview run only
+  std::string vision_camera;            ///< device index, /dev/videoN or a video file
+  std::string scene_file;               ///< vision.scene
+  std::shared_ptr<const Scene> scene;   ///< loaded for "rendered"
+  double vision_lost_timeout_s = 0.5;   ///< an object unseen longer is reported lost (camera held)
   ObjectTracker::Config tracker;
   SceneRenderer::Config renderer;
 };

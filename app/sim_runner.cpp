@@ -8,6 +8,7 @@
 #include "servo/ibvs_controller.h"
 #include "servo/image_point.h"
 #include "teleop/scripted_master.h"
+#include "tracking/camera_capture.h"
 #include "tracking/vision_thread.h"
 
 #include <visp3/core/vpImage.h>
@@ -23,6 +24,7 @@
 #include <fstream>
 #include <map>
 #include <memory>
+#include <optional>
 #include <random>
 #include <thread>
 
@@ -157,6 +159,33 @@ class RenderedVision {
   std::map<size_t, std::pair<double, Eigen::Isometry3d>>
       last_bMo_;  ///< per object: when and where last found
   std::map<size_t, VelocityEstimator> motion_;
+};
+
+/// A live camera (or a video file played as one) and the tracker, each in its own thread: the loop picks up
+/// the newest result without waiting.
+class LiveVision {
+ public:
+  LiveVision(const Scenario& sc, std::chrono::steady_clock::time_point epoch)
+      : scene_(*sc.scene),
+        camera_(sc.camera),
+        thread_(std::make_unique<ObjectTracker>(scene_, camera_, sc.tracker), /*drop_when_busy=*/true),
+        capture_(sc.vision_camera, sc.camera, thread_, epoch) {}
+
+  std::optional<Observation> poll() {
+    auto r = thread_.poll();
+    if (!r) return std::nullopt;
+    processing_ms.push_back(r->processing_ms);
+    return toObservation(scene_, r->estimates, camera_, r->capture_time);
+  }
+  long dropped() const { return thread_.dropped(); }
+
+  std::vector<double> processing_ms;
+
+ private:
+  Scene scene_;
+  CameraIntrinsics camera_;
+  VisionThread thread_;
+  CameraCapture capture_;
 };
 
 /// How far each delivered frame's goal vertices are from the truth at delivery (px), and how often the
@@ -315,6 +344,12 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
   // The synthetic camera and the tracker in its thread (vision.source = rendered).
   std::unique_ptr<RenderedVision> rendered;
   if (sc.vision_source == "rendered") rendered = std::make_unique<RenderedVision>(sc);
+  std::unique_ptr<LiveVision> live_camera;
+  if (sc.vision_source == "camera") {
+    if (!opt.realtime && !opt.robot)
+      throw std::invalid_argument("vision.source = camera runs in real time only: use clearview run");
+    live_camera = std::make_unique<LiveVision>(sc, wall0);
+  }
   std::unique_ptr<vpVideoWriter> recorder, camera_recorder;
   if (!opt.record_camera.empty() && !rendered)
     throw std::invalid_argument(
@@ -369,7 +404,15 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
     model.update(rs.q, rs.qd);
 
     // Vision: capture at the vision rate, deliver after the latency, propagate in between.
-    if (t + 1e-12 >= next_frame) {
+    if (live_camera) {
+      if (have_observation) propagate(model, sc.camera, current, dt);
+      if (auto fresh = live_camera->poll()) {
+        propagate(model, sc.camera, *fresh, t - fresh->time);
+        measurementError(model, sc, t, *fresh, vision_errors);
+        mergeObservation(*fresh, sc.vision_lost_timeout_s, Expected(), current);
+        have_observation = true;
+      }
+    } else if (t + 1e-12 >= next_frame) {
       Frame f;
       f.time = t;
       if (rendered) {
@@ -391,7 +434,7 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
       in_flight.push_back(f);
       next_frame += 1.0 / sc.vision_rate_hz;
     }
-    if (have_observation) propagate(model, sc.camera, current, dt);
+    if (have_observation && !live_camera) propagate(model, sc.camera, current, dt);
     while (!in_flight.empty() && in_flight.front().time + latency <= t + 1e-12) {
       Frame& f = in_flight.front();
       if (rendered) f.observation = rendered->result(f.time);
@@ -574,6 +617,10 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
                               : *std::max_element(vision_errors.goal_px.begin(), vision_errors.goal_px.end());
   sum.goal_seen_frames = vision_errors.goal_seen;
   sum.occluder_seen_frames = vision_errors.occluder_seen;
+  if (live_camera) {
+    sum.vision_ms_p50 = percentile(live_camera->processing_ms, 0.5);
+    sum.vision_ms_p99 = percentile(live_camera->processing_ms, 0.99);
+  }
   if (rendered) {
     sum.vision_ms_p50 = percentile(rendered->processing_ms, 0.5);
     sum.vision_ms_p99 = percentile(rendered->processing_ms, 0.99);

@@ -2,8 +2,10 @@
 # refinement, the object tracker that produces the controller's Observation, and the synthetic camera.
 pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET apriltag)
 find_package(Threads REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc videoio)
 add_library(clearview_tracking
   apriltag_detector.cpp
+  camera_capture.cpp
   cao_model.cpp
   model_tracker.cpp
   object_tracker.cpp
@@ -14,4 +16,5 @@ add_library(clearview_tracking
 )
 target_include_directories(clearview_tracking PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(clearview_tracking PUBLIC clearview_robots clearview_servo Eigen3::Eigen Threads::Threads
-                                            PRIVATE visp_core visp_detection visp_mbt visp_robot visp_vision nlohmann_json::nlohmann_json PkgConfig::APRILTAG)
+                                            PRIVATE visp_core visp_detection visp_mbt visp_robot visp_vision nlohmann_json::nlohmann_json PkgConfig::APRILTAG
+                                                    opencv_core opencv_imgproc opencv_videoio)

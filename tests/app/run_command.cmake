@@ -64,3 +64,21 @@ execute_process(COMMAND ${CLEARVIEW} run --robot sim --master keyboard --headles
 if(NOT rc EQUAL 2 OR NOT err MATCHES "keyboard needs the live window")
   message(FATAL_ERROR "keyboard without a window: exit ${rc}: ${err}")
 endif()
+
+# A camera source: a video file played as a live camera (its own capture thread, the tracker's thread, the
+# loop polling), here the synthetic camera's images recorded by clearview sim.
+execute_process(COMMAND ${CLEARVIEW} sim --headless --no-plots --quiet --out ${OUT}/record --set vision.source=rendered
+                        --set duration=2 --record-camera ${OUT}/camera.avi RESULT_VARIABLE rc ERROR_VARIABLE err)
+execute_process(COMMAND ${CLEARVIEW} run --robot sim --headless --quiet --set duration=1.5 --set vision.source=camera
+                        --set vision.camera=${OUT}/camera.avi --out ${OUT}/camera
+                RESULT_VARIABLE rc2 OUTPUT_VARIABLE out ERROR_VARIABLE err2)
+file(READ ${OUT}/camera/summary.json summary)
+string(REGEX MATCH "\"goal_seen_frames\": ([0-9]+)" m "${summary}")
+if(NOT rc EQUAL 0 OR NOT rc2 EQUAL 0 OR NOT summary MATCHES "\"source\": \"camera\"" OR CMAKE_MATCH_1 LESS 15)
+  message(FATAL_ERROR "camera source: exits ${rc} ${rc2}, goal seen in ${CMAKE_MATCH_1} frames\n${summary}\n${err}\n${err2}")
+endif()
+execute_process(COMMAND ${CLEARVIEW} run --robot sim --headless --set vision.source=camera
+                        --set vision.camera=${OUT}/no-such.avi RESULT_VARIABLE rc ERROR_VARIABLE err)
+if(NOT rc EQUAL 1 OR NOT err MATCHES "camera '.*no-such.avi': cannot open it")
+  message(FATAL_ERROR "missing camera: exit ${rc}: ${err}")
+endif()
