@@ -14,6 +14,7 @@ packages=(
   liburdfdom-dev
   nlohmann-json3-dev
   libprotobuf-dev protobuf-compiler
+  libsdl2-dev
   libgtest-dev
     gnuplot-nox
     xvfb xauth

@@ -8,6 +8,7 @@
 #include "app/sim_runner.h"
 #include "robots/egm_robot.h"
 #include "robots/fake_egm_controller.h"
+#include "teleop/gamepad_master.h"
 
 #include <boost/program_options.hpp>
 
@@ -79,9 +80,10 @@ int runRunCommand(const std::vector<std::string>& args) {
       "egm.connect_s", po::value<double>()->default_value(5),
       "wait this long for both arms' first datagrams")(
       "master", po::value<std::string>()->default_value("scripted"),
-      "scripted (the scenario's operator) or keyboard (in the live window: d/a, s/w, f/r nudge the handle, c "
-      "recentres, space toggles the dead-man)")("screenshot", po::value<std::string>(),
-                                                "grab the live window into this PNG at the end")(
+      "scripted (the scenario's operator), keyboard (in the live window: d/a, s/w, f/r nudge the handle, c "
+      "recentres, space toggles the dead-man) or gamepad[:N] (SDL2 game controller N, default 0: left stick "
+      "in the image plane, right stick along the optical axis, right shoulder button held = dead-man)")(
+      "screenshot", po::value<std::string>(), "grab the live window into this PNG at the end")(
       "headless", "no live view")("quiet", "no progress display");
   po::variables_map vm;
   if (!parse(args, options, vm, "run")) return kExitUsage;
@@ -114,8 +116,8 @@ int runRunCommand(const std::vector<std::string>& args) {
       throw std::invalid_argument("egm.watchdog_ms = " + std::to_string(watchdog_ms) + ": expected 8..1000");
     egm.watchdog = watchdog_ms * 1e-3;
     const std::string master = vm["master"].as<std::string>();
-    if (master != "scripted" && master != "keyboard")
-      throw std::invalid_argument("master = " + master + ": expected scripted or keyboard");
+    if (master != "scripted" && master != "keyboard" && master.rfind("gamepad", 0) != 0)
+      throw std::invalid_argument("master = " + master + ": expected scripted, keyboard or gamepad[:N]");
     if (master == "keyboard" && (vm.count("headless") || !std::getenv("DISPLAY")))
       throw std::invalid_argument("master = keyboard needs the live window (a display, no --headless)");
     connect_s = vm["egm.connect_s"].as<double>();
@@ -137,9 +139,32 @@ int runRunCommand(const std::vector<std::string>& args) {
   opt.live_plot = opt.live;
   opt.stop = &g_stop;
   KeyboardMaster keyboard;
-  if (vm["master"].as<std::string>() == "keyboard") {
+  std::unique_ptr<GamepadMaster> gamepad;
+  const std::string master = vm["master"].as<std::string>();
+  if (master == "keyboard") {
     opt.master = &keyboard;
     opt.keyboard = &keyboard;
+  } else if (master.rfind("gamepad", 0) == 0) {
+    GamepadMaster::Config gc;
+    try {
+      if (master.size() > 7) {
+        if (master[7] != ':') throw std::invalid_argument("");
+        size_t used = 0;
+        gc.index = std::stoi(master.substr(8), &used);
+        if (used != master.size() - 8) throw std::invalid_argument("");
+      }
+    } catch (const std::exception&) {
+      std::cerr << "clearview run: master = " << master << ": expected gamepad or gamepad:N\n";
+      return kExitUsage;
+    }
+    try {
+      gamepad = std::make_unique<GamepadMaster>(gc);
+    } catch (const std::exception& e) {
+      std::cerr << "clearview run: " << e.what() << "\n";
+      return kExitUsage;
+    }
+    opt.master = gamepad.get();
+    std::cerr << "clearview run: master " << gamepad->name() << "\n";
   }
   if (vm.count("screenshot")) opt.screenshot = vm["screenshot"].as<std::string>();
   try {

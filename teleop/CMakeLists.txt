@@ -1,4 +1,6 @@
-#clearview_teleop : master devices and the master->TCP velocity mapping.
-add_library(clearview_teleop keyboard_master.cpp master_mapping.cpp scripted_master.cpp)
-    target_include_directories(clearview_teleop PUBLIC ${PROJECT_SOURCE_DIR})
-        target_link_libraries(clearview_teleop PUBLIC Eigen3::Eigen)
+# clearview_teleop: master devices (scripted, CSV replay, keyboard, gamepad through SDL2) and the
+# master -> TCP velocity mapping.
+pkg_check_modules(SDL2 REQUIRED IMPORTED_TARGET GLOBAL sdl2)
+add_library(clearview_teleop gamepad_master.cpp keyboard_master.cpp master_mapping.cpp scripted_master.cpp)
+target_include_directories(clearview_teleop PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(clearview_teleop PUBLIC Eigen3::Eigen PRIVATE PkgConfig::SDL2)

@@ -55,7 +55,7 @@ target_compile_definitions(tracking_tests PRIVATE CLEARVIEW_TEST_DATA_DIR="${CLE
 gtest_discover_tests(tracking_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(teleop_tests teleop/test_masters.cpp)
-target_link_libraries(teleop_tests PRIVATE clearview_teleop GTest::gtest_main)
+target_link_libraries(teleop_tests PRIVATE clearview_teleop PkgConfig::SDL2 GTest::gtest_main)
 gtest_discover_tests(teleop_tests DISCOVERY_TIMEOUT 60)
 
 add_test(NAME app.track_command_line

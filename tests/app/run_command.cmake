@@ -82,3 +82,7 @@ execute_process(COMMAND ${CLEARVIEW} run --robot sim --headless --set vision.sou
 if(NOT rc EQUAL 1 OR NOT err MATCHES "camera '.*no-such.avi': cannot open it")
   message(FATAL_ERROR "missing camera: exit ${rc}: ${err}")
 endif()
+execute_process(COMMAND ${CLEARVIEW} run --robot sim --headless --master gamepad:3 RESULT_VARIABLE rc ERROR_VARIABLE err)
+if(NOT rc EQUAL 2 OR NOT err MATCHES "gamepad 3: not a game controller SDL knows")
+  message(FATAL_ERROR "missing gamepad: exit ${rc}: ${err}")
+endif()

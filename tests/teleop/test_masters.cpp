@@ -1,6 +1,9 @@
 // Master devices and the master -> camera-frame TCP velocity mapping.
 
+#include "teleop/gamepad_master.h"
 #include "teleop/keyboard_master.h"
+
+#include <SDL.h>
 #include "teleop/scripted_master.h"
 
 #include <gtest/gtest.h>
@@ -118,6 +121,45 @@ TEST(KeyboardMaster, KeysNudgeTheHandleAndToggleTheDeadMan) {
   k.key(" ");
   k.key("d");
   EXPECT_NEAR(m.map(k.read(0, view), 0.004).x(), mc.gain * (0.005 - mc.deadband), 1e-9);
+}
+
+// SDL's virtual joystick stands in for a real gamepad: the same game controller API, sticks and buttons
+// set by the test.
+TEST(GamepadMaster, SticksMoveTheHandleAndTheShoulderButtonIsTheDeadMan) {
+  ASSERT_EQ(SDL_Init(SDL_INIT_GAMECONTROLLER), 0) << SDL_GetError();
+  const int index = SDL_JoystickAttachVirtual(SDL_JOYSTICK_TYPE_GAMECONTROLLER, SDL_CONTROLLER_AXIS_MAX,
+                                              SDL_CONTROLLER_BUTTON_MAX, 0);
+  ASSERT_GE(index, 0) << SDL_GetError();
+  SDL_Joystick* stick = SDL_JoystickOpen(index);
+  ASSERT_NE(stick, nullptr) << SDL_GetError();
+  {
+    GamepadMaster::Config cfg;
+    cfg.index = index;
+    cfg.max_displacement = 0.02;
+    cfg.deadzone = 0.1;
+    GamepadMaster pad(cfg);
+    const SlaveView view;
+    MasterReading r = pad.read(0, view);
+    EXPECT_FALSE(r.enabled);
+    EXPECT_TRUE(r.position.isZero());
+    SDL_JoystickSetVirtualAxis(stick, SDL_CONTROLLER_AXIS_LEFTX, 32767);
+    SDL_JoystickSetVirtualAxis(stick, SDL_CONTROLLER_AXIS_LEFTY, -16384);
+    SDL_JoystickSetVirtualAxis(stick, SDL_CONTROLLER_AXIS_RIGHTY, 2000);  // inside the deadzone
+    SDL_JoystickSetVirtualButton(stick, SDL_CONTROLLER_BUTTON_RIGHTSHOULDER, 1);
+    r = pad.read(0, view);
+    EXPECT_TRUE(r.enabled);
+    EXPECT_NEAR(r.position.x(), 0.02, 1e-9);
+    EXPECT_NEAR(r.position.y(), -0.02 * (16384 / 32767.0 - 0.1) / 0.9, 1e-6);
+    EXPECT_EQ(r.position.z(), 0.0);
+    SDL_JoystickSetVirtualButton(stick, SDL_CONTROLLER_BUTTON_RIGHTSHOULDER, 0);
+    EXPECT_FALSE(pad.read(0, view).enabled);
+  }
+  GamepadMaster::Config missing;
+  missing.index = 7;
+  EXPECT_THROW(GamepadMaster{missing}, std::runtime_error);
+  SDL_JoystickClose(stick);
+  SDL_JoystickDetachVirtual(index);
+  SDL_Quit();
 }
 
 }  // namespace
