@@ -5,7 +5,6 @@
 #include "tracking/scene_renderer.h"
 
 #include <visp3/core/vpImage.h>
-#include <visp3/io/vpImageIo.h>
 
 #include <gtest/gtest.h>
 
@@ -151,8 +150,6 @@ TEST(ObjectTracker, TheModelTrackerFollowsTheCameraAndFallsBackToTheTags) {
   World w;
   ObjectTracker::Config cfg;
   cfg.model_tracking = true;
-  cfg.edges = std::getenv("CLEARVIEW_EDGES") != nullptr;
-  if (std::getenv("CLEARVIEW_NOGATE")) cfg.model_gate_m = 1e9, cfg.model_gate_rad = 1e9;
   ObjectTracker tracker(w.scene, webcam(), cfg);
   int model_frames = 0;
   double worst = 0;
@@ -165,33 +162,26 @@ TEST(ObjectTracker, TheModelTrackerFollowsTheCameraAndFallsBackToTheTags) {
     if (goal.source == ObjectEstimate::Source::model) ++model_frames;
     const Eigen::Isometry3d truth = wMc.inverse() * w.wMgoal;
     worst = std::max(worst, (goal.cMo.translation() - truth.translation()).norm());
-    if (std::getenv("CLEARVIEW_DEBUG"))
-      std::printf("frame %d source %d error %.2f mm proj %.1f deg\n", k, static_cast<int>(goal.source),
-                  1e3 * (goal.cMo.translation() - truth.translation()).norm(), goal.projection_error_deg);
   }
   // KLT holds the goal (its pose within the gate of the tags' 4-5 mm), else the tags take over again.
   EXPECT_GE(model_frames, 10) << "the KLT model tracker should hold the goal most of the time";
   EXPECT_LT(worst, 0.011);
   std::printf("model tracker: %d of 20 frames, worst position error %.2f mm\n", model_frames, 1e3 * worst);
-  // The camera slides behind the occluder, 5 mm per frame, until the goal is hidden: the KLT points may
-  // follow the occluder's face, but a goal the scene puts behind the occluder is not seen.
+  // The camera slides behind the occluder, 5 mm per frame, until the goal is hidden. The KLT points latch
+  // onto the occluder's face and would carry a phantom goal on; without any of its tags the model tracker
+  // bridges only model_bridge_frames (10) images, then the goal is not seen.
   const Eigen::Vector3d goal = w.wMgoal.translation(), occ = w.wMocc.translation();
   const Eigen::Vector3d hidden = occ + 0.35 * (occ - goal).normalized() + Eigen::Vector3d(0, 0, 0.05);
   const Eigen::Vector3d side = (occ - goal).cross(Eigen::Vector3d::UnitZ()).normalized();
-  bool seen_at_start = false;
+  int last_found = -1;
   for (int k = 0; k <= 24; ++k) {
     w.renderer.render(lookAt(hidden + 0.005 * (24 - k) * side, goal), I);
     const ObjectEstimate e = w.estimate(tracker.track(I), ObjectRole::goal);
-    if (k == 0) seen_at_start = e.found;
-    if (std::getenv("CLEARVIEW_DEBUG"))
-      std::printf("slide %d found %d source %d tags %d\n", k, e.found, static_cast<int>(e.source),
-                  e.tags_seen);
-    if (k == 24) {
-      EXPECT_FALSE(e.found) << "the goal is hidden behind the occluder";
-      if (std::getenv("CLEARVIEW_DUMP_RENDER")) vpImageIo::write(I, std::getenv("CLEARVIEW_DUMP_RENDER"));
-    }
+    if (e.found) last_found = k;
   }
-  EXPECT_TRUE(seen_at_start);
+  EXPECT_GE(last_found, 0) << "the goal should be followed into the slide";
+  EXPECT_LT(last_found, 24) << "the goal is hidden behind the occluder at the end";
+  std::printf("sliding behind the occluder: goal last reported in frame %d of 24\n", last_found);
 }
 
 }  // namespace

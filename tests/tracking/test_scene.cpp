@@ -6,12 +6,10 @@
 #include "tracking/scene_renderer.h"
 
 #include <visp3/core/vpImage.h>
-#include <visp3/io/vpImageIo.h>
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <chrono>
 #include <filesystem>
 #include <fstream>
 
@@ -263,7 +261,6 @@ TEST(SceneRenderer, BlurAndNoiseChangeTheImageButNotItsSize) {
   // Still detectable.
   AprilTagDetector detector("36h11", 0.03, webcam(), tagSizes(s));
   EXPECT_FALSE(detector.detect(b).empty());
-  if (const char* dump = std::getenv("CLEARVIEW_DUMP_RENDER")) vpImageIo::write(b, dump);
 }
 
 }  // namespace
