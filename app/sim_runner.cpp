@@ -334,6 +334,7 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
   }
   MasterMapping mapping(sc.mapping);
   MasterDevice& operator_device = opt.master ? *opt.master : *master;
+  bool teleop_on = true;  ///< the live window's t key stops and restarts teleoperation
 
   std::mt19937 rng(sc.seed);
   std::deque<Frame> in_flight;  // captured, not yet delivered (latency)
@@ -451,7 +452,7 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
     view.b_tcp = model.bMtcp(ArmRole::tool).translation();
     view.bRc = model.bMc().linear();
     MasterCommand command;
-    const bool teleop = state != FsmStateId::setup;
+    const bool teleop = state != FsmStateId::setup && teleop_on;
     MasterReading reading = teleop ? operator_device.read(t, view) : MasterReading();
     command.velocity_c = mapping.map(reading, dt);
     command.enabled = teleop && reading.enabled;
@@ -563,7 +564,10 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
                                                   std::chrono::duration<double>(t)));
         bool quit = !view_window.show();
         for (const std::string& key : view_window.takeKeys()) {
-          if (key == "e" || key == "E") {
+          if (key == "t" || key == "T") {
+            teleop_on = !teleop_on;
+            std::fprintf(stderr, "\nclearview: teleoperation %s\n", teleop_on ? "on" : "off");
+          } else if (key == "e" || key == "E") {
             sum.estop = true;
             quit = true;
             std::fprintf(stderr, "\nclearview: e-stop\n");

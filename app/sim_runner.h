@@ -33,7 +33,8 @@ struct SimOptions {
   Robot* robot = nullptr;
   /// The operator's device instead of the scenario's scripted one (e.g. the keyboard).
   MasterDevice* master = nullptr;
-  /// Receives the keys pressed in the live window (q quits, e is the e-stop, both handled here).
+  /// Receives the keys pressed in the live window (q quits, e is the e-stop, t stops and restarts
+  /// teleoperation: those are handled here).
   KeyboardMaster* keyboard = nullptr;
   bool live_plot = false;  ///< with a live window: also plot master vs TCP velocity (vpPlot)
   std::string screenshot;  ///< with a live window: grab it into this PNG at the end
