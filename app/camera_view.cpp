@@ -34,6 +34,7 @@ struct CameraView::Impl {
   std::unique_ptr<vpDisplayX> display;
   std::deque<Eigen::Vector2d> tool_trail, goal_trail;
   std::vector<std::string> keys;
+  std::vector<Eigen::Vector2d> clicks;
   vpFont font{16, vpFont::GENERIC_MONOSPACE};
 };
 
@@ -129,7 +130,17 @@ bool CameraView::show() {
     if (key == "q" || key == "Q" || key == "\x1b") return false;
     v.keys.push_back(key);
   }
+  vpImagePoint where;
+  vpMouseButton::vpMouseButtonType button;
+  while (vpDisplay::getClick(v.image, where, button, false))
+    if (button == vpMouseButton::button1) v.clicks.emplace_back(where.get_u(), where.get_v());
   return true;
+}
+
+std::vector<Eigen::Vector2d> CameraView::takeClicks() {
+  std::vector<Eigen::Vector2d> out;
+  out.swap(impl_->clicks);
+  return out;
 }
 
 std::vector<std::string> CameraView::takeKeys() {

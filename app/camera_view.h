@@ -36,6 +36,8 @@ class CameraView {
   bool show();
   /// The keys pressed in the window since the last call (as vpDisplay names them).
   std::vector<std::string> takeKeys();
+  /// The left clicks in the window since the last call (px).
+  std::vector<Eigen::Vector2d> takeClicks();
   /// Grabs the window as the X server shows it (overlays included) into a PNG; returns the grey-level
   /// standard deviation of the capture (0 for a blank window), or -1 without a window.
   double screenshot(const std::string& file) const;

@@ -111,6 +111,7 @@ class RenderedVision {
   Observation result(double t) {
     const VisionResult r = thread_->waitFor(t);
     processing_ms.push_back(r.processing_ms);
+    last_tags_ = r.tag_detections;
     while (!bMc_at_capture_.empty() && bMc_at_capture_.front().first < t)
       bMc_at_capture_.pop_front();
     const Eigen::Isometry3d bMc = bMc_at_capture_.front().second;
@@ -144,6 +145,8 @@ class RenderedVision {
   }
 
   const vpImage<unsigned char>& image() const { return image_; }
+  Scene& scene() { return scene_; }
+  const std::vector<TagDetection>& lastTags() const { return last_tags_; }
 
   std::vector<double> processing_ms, render_ms;
 
@@ -159,6 +162,7 @@ class RenderedVision {
   std::map<size_t, std::pair<double, Eigen::Isometry3d>>
       last_bMo_;  ///< per object: when and where last found
   std::map<size_t, VelocityEstimator> motion_;
+  std::vector<TagDetection> last_tags_;
 };
 
 /// A live camera (or a video file played as one) and the tracker, each in its own thread: the loop picks up
@@ -175,9 +179,12 @@ class LiveVision {
     auto r = thread_.poll();
     if (!r) return std::nullopt;
     processing_ms.push_back(r->processing_ms);
+    last_tags_ = r->tag_detections;
     return toObservation(scene_, r->estimates, camera_, r->capture_time);
   }
   long dropped() const { return thread_.dropped(); }
+  Scene& scene() { return scene_; }
+  const std::vector<TagDetection>& lastTags() const { return last_tags_; }
 
   std::vector<double> processing_ms;
 
@@ -186,7 +193,24 @@ class LiveVision {
   CameraIntrinsics camera_;
   VisionThread thread_;
   CameraCapture capture_;
+  std::vector<TagDetection> last_tags_;
 };
+
+/// A click in the live window on a tag makes that tag's object the goal (tracking/object_tracker.h).
+void pickGoal(Scene& scene, const std::vector<TagDetection>& tags, const Eigen::Vector2d& click) {
+  const int i = objectAtPixel(scene, tags, click);
+  if (i < 0) {
+    std::fprintf(stderr, "\nclearview: no tag at (%.0f, %.0f)\n", click.x(), click.y());
+    return;
+  }
+  try {
+    setGoal(scene, i);
+    std::fprintf(stderr, "\nclearview: the goal is now '%s'\n",
+                 scene.objects[static_cast<size_t>(i)].name.c_str());
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "\nclearview: %s\n", e.what());
+  }
+}
 
 /// How far each delivered frame's goal vertices are from the truth at delivery (px), and how often the
 /// goal and the occluder were found.
@@ -574,6 +598,10 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
           } else if (opt.keyboard) {
             opt.keyboard->key(key);
           }
+        }
+        for (const Eigen::Vector2d& click : view_window.takeClicks()) {
+          if (rendered) pickGoal(rendered->scene(), rendered->lastTags(), click);
+          if (live_camera) pickGoal(live_camera->scene(), live_camera->lastTags(), click);
         }
         if (plot) plot->add(t, command.velocity_c, tcp_c);
         if (quit) {

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <stdexcept>
 
 #include <unistd.h>
 
@@ -194,6 +195,37 @@ bool tagsExpectedVisible(const SceneObject& object, const Eigen::Isometry3d& cMo
     if (side >= min_side_px) return true;
   }
   return false;
+}
+
+int objectAtPixel(const Scene& scene, const std::vector<TagDetection>& tags, const Eigen::Vector2d& uv) {
+  for (const TagDetection& d : tags) {
+    // Inside the quadrilateral: the same side of all four edges (either winding).
+    int sign = 0;
+    bool inside = true;
+    for (int k = 0; k < 4 && inside; ++k) {
+      const Eigen::Vector2d a = d.corners[k], b = d.corners[(k + 1) % 4];
+      const double cross = (b - a).x() * (uv - a).y() - (b - a).y() * (uv - a).x();
+      const int s = cross > 0 ? 1 : cross < 0 ? -1 : 0;
+      if (s != 0 && sign != 0 && s != sign) inside = false;
+      if (s != 0) sign = s;
+    }
+    if (!inside) continue;
+    for (size_t i = 0; i < scene.objects.size(); ++i)
+      for (const SceneTag& t : scene.objects[i].tags)
+        if (t.id == d.id) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+void setGoal(Scene& scene, int index) {
+  if (index < 0 || static_cast<size_t>(index) >= scene.objects.size())
+    throw std::invalid_argument("no scene object " + std::to_string(index));
+  SceneObject& o = scene.objects[static_cast<size_t>(index)];
+  if (o.role == ObjectRole::occluder || o.role == ObjectRole::tool)
+    throw std::invalid_argument("'" + o.name + "' is the " + toString(o.role) + ", it cannot be the goal");
+  for (SceneObject& other : scene.objects)
+    if (other.role == ObjectRole::goal) other.role = ObjectRole::other;
+  o.role = ObjectRole::goal;
 }
 
 Observation toObservation(const Scene& scene, const std::vector<ObjectEstimate>& estimates,

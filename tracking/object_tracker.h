@@ -94,6 +94,14 @@ class VelocityEstimator {
 bool tagsExpectedVisible(const SceneObject& object, const Eigen::Isometry3d& cMo,
                          const CameraIntrinsics& camera, double margin_px = 4.0, double min_side_px = 12.0);
 
+/// The scene object one of whose tags, as detected, contains the image point `uv` (px), or -1: how the
+/// operator picks the goal by clicking its tag.
+int objectAtPixel(const Scene& scene, const std::vector<TagDetection>& tags, const Eigen::Vector2d& uv);
+
+/// Makes object `index` the goal; the previous goal becomes an "other" object. Throws std::invalid_argument
+/// for the occluder or the tool marker (they cannot be the goal) and for an index out of range.
+void setGoal(Scene& scene, int index);
+
 /// The measurements the controller needs from the estimates of one image captured at `time`: the goal's
 /// polygon (its goal face), the occluder's vertices and the tool's TCP (through its marker), each point
 /// with depth. What was not found stays invalid (never made up).

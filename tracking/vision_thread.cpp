@@ -62,7 +62,8 @@ void VisionThread::run() {
     r.estimates = tracker_->track(p->image);
     r.processing_ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    r.tags = static_cast<int>(tracker_->lastTags().size());
+    r.tag_detections = tracker_->lastTags();
+    r.tags = static_cast<int>(r.tag_detections.size());
     {
       std::lock_guard<std::mutex> lock(mutex_);
       results_.push_back(std::move(r));

@@ -24,7 +24,8 @@ struct VisionResult {
   long frame = 0;             ///< submission count, from 0
   double capture_time = 0.0;  ///< s
   std::vector<ObjectEstimate> estimates;
-  int tags = 0;                ///< tags detected in the image
+  int tags = 0;  ///< tags detected in the image
+  std::vector<TagDetection> tag_detections;
   double processing_ms = 0.0;  ///< detection, pose and model tracking
 };
 

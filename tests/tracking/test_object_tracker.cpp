@@ -184,5 +184,41 @@ TEST(ObjectTracker, TheModelTrackerFollowsTheCameraAndFallsBackToTheTags) {
   std::printf("sliding behind the occluder: goal last reported in frame %d of 24\n", last_found);
 }
 
+TEST(ObjectTracker, ClickingATagPicksTheGoal) {
+  // The tabletop scene plus a second cube the operator may choose as the goal instead.
+  Scene scene = loadScene(kData + "/scenes/tabletop.json");
+  SceneObject spare = *scene.find(ObjectRole::goal);
+  spare.name = "spare";
+  spare.role = ObjectRole::other;
+  for (size_t k = 0; k < spare.tags.size(); ++k)
+    spare.tags[k].id = 40 + static_cast<int>(k);
+  scene.objects.push_back(spare);
+  SceneRenderer renderer(webcam(), "36h11");
+  const SceneObject& g = *scene.find(ObjectRole::goal);
+  renderer.setPose(renderer.addObject(g.model, g.tags), at({0.40, 0.10, 0.02}));
+  renderer.setPose(renderer.addObject(spare.model, spare.tags), at({0.36, 0.00, 0.02}));
+  const Eigen::Isometry3d wMc = lookAt({0.10, 0.05, 0.40}, {0.38, 0.05, 0.02});
+  vpImage<unsigned char> I;
+  renderer.render(wMc, I);
+  ObjectTracker tracker(scene, webcam(), ObjectTracker::Config());
+  tracker.track(I);
+  // A click on the spare cube's top tag (the projection of its top centre).
+  const Eigen::Vector3d c = wMc.inverse() * Eigen::Vector3d(0.36, 0.00, 0.04);
+  const Eigen::Vector2d click = webcam().toPixel({c.x() / c.z(), c.y() / c.z()});
+  const int picked = objectAtPixel(scene, tracker.lastTags(), click);
+  ASSERT_EQ(picked, 3);
+  setGoal(scene, picked);
+  EXPECT_EQ(scene.find(ObjectRole::goal)->name, "spare");
+  EXPECT_EQ(scene.objects[0].role, ObjectRole::other);
+  // The goal polygon now comes from the spare cube.
+  const Observation obs = toObservation(scene, tracker.track(I), webcam(), 0.0);
+  ASSERT_TRUE(obs.goal[0].valid);
+  const Eigen::Vector2d centroid = 0.25 * (obs.goal[0].uv + obs.goal[1].uv + obs.goal[2].uv + obs.goal[3].uv);
+  EXPECT_LT((centroid - click).norm(), 3.0);
+  // Nowhere, or the occluder: nothing picked / refused.
+  EXPECT_EQ(objectAtPixel(scene, tracker.lastTags(), {2, 2}), -1);
+  EXPECT_THROW(setGoal(scene, 1), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace clearview
