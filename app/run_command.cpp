@@ -9,6 +9,7 @@
 #include "robots/egm_robot.h"
 #include "robots/fake_egm_controller.h"
 #include "teleop/gamepad_master.h"
+#include "teleop/spacemouse_master.h"
 
 #include <boost/program_options.hpp>
 
@@ -82,7 +83,10 @@ int runRunCommand(const std::vector<std::string>& args) {
       "master", po::value<std::string>()->default_value("scripted"),
       "scripted (the scenario's operator), keyboard (in the live window: d/a, s/w, f/r nudge the handle, c "
       "recentres, space toggles the dead-man) or gamepad[:N] (SDL2 game controller N, default 0: left stick "
-      "in the image plane, right stick along the optical axis, right shoulder button held = dead-man)")(
+      "in the image plane, right stick along the optical axis, right shoulder button held = dead-man) or "
+      "spacemouse[:SOCKET] (3Dconnexion SpaceMouse through spacenavd, default socket /var/run/spnav.sock: "
+      "the "
+      "cap's translation moves the tool, button 0 held = dead-man)")(
       "screenshot", po::value<std::string>(), "grab the live window into this PNG at the end")(
       "headless", "no live view")("quiet", "no progress display");
   po::variables_map vm;
@@ -116,8 +120,10 @@ int runRunCommand(const std::vector<std::string>& args) {
       throw std::invalid_argument("egm.watchdog_ms = " + std::to_string(watchdog_ms) + ": expected 8..1000");
     egm.watchdog = watchdog_ms * 1e-3;
     const std::string master = vm["master"].as<std::string>();
-    if (master != "scripted" && master != "keyboard" && master.rfind("gamepad", 0) != 0)
-      throw std::invalid_argument("master = " + master + ": expected scripted, keyboard or gamepad[:N]");
+    if (master != "scripted" && master != "keyboard" && master.rfind("gamepad", 0) != 0 &&
+        master != "spacemouse" && master.rfind("spacemouse:", 0) != 0)
+      throw std::invalid_argument("master = " + master +
+                                  ": expected scripted, keyboard, gamepad[:N] or spacemouse[:SOCKET]");
     if (master == "keyboard" && (vm.count("headless") || !std::getenv("DISPLAY")))
       throw std::invalid_argument("master = keyboard needs the live window (a display, no --headless)");
     connect_s = vm["egm.connect_s"].as<double>();
@@ -140,10 +146,22 @@ int runRunCommand(const std::vector<std::string>& args) {
   opt.stop = &g_stop;
   KeyboardMaster keyboard;
   std::unique_ptr<GamepadMaster> gamepad;
+  std::unique_ptr<SpaceMouseMaster> spacemouse;
   const std::string master = vm["master"].as<std::string>();
   if (master == "keyboard") {
     opt.master = &keyboard;
     opt.keyboard = &keyboard;
+  } else if (master.rfind("spacemouse", 0) == 0) {
+    SpaceMouseMaster::Config sc;
+    if (master.size() > 11) sc.socket = master.substr(11);
+    try {
+      spacemouse = std::make_unique<SpaceMouseMaster>(sc);
+    } catch (const std::exception& e) {
+      std::cerr << "clearview run: " << e.what() << "\n";
+      return kExitUsage;
+    }
+    opt.master = spacemouse.get();
+    std::cerr << "clearview run: master " << spacemouse->name() << "\n";
   } else if (master.rfind("gamepad", 0) == 0) {
     GamepadMaster::Config gc;
     try {

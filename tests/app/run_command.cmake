@@ -86,3 +86,8 @@ execute_process(COMMAND ${CLEARVIEW} run --robot sim --headless --master gamepad
 if(NOT rc EQUAL 2 OR NOT err MATCHES "gamepad 3: not a game controller SDL knows")
   message(FATAL_ERROR "missing gamepad: exit ${rc}: ${err}")
 endif()
+execute_process(COMMAND ${CLEARVIEW} run --robot sim --headless --master spacemouse:${OUT}/no-daemon.sock
+                RESULT_VARIABLE rc ERROR_VARIABLE err)
+if(NOT rc EQUAL 2 OR NOT err MATCHES "cannot connect to spacenavd at .*no-daemon.sock")
+  message(FATAL_ERROR "missing spacenavd: exit ${rc}: ${err}")
+endif()

@@ -2,8 +2,16 @@
 
 #include "teleop/gamepad_master.h"
 #include "teleop/keyboard_master.h"
+#include "teleop/spacemouse_master.h"
 
 #include <SDL.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <unistd.h>
+
+#include <cstdint>
+#include <cstring>
+#include <thread>
 #include "teleop/scripted_master.h"
 
 #include <gtest/gtest.h>
@@ -160,6 +168,63 @@ TEST(GamepadMaster, SticksMoveTheHandleAndTheShoulderButtonIsTheDeadMan) {
   SDL_JoystickClose(stick);
   SDL_JoystickDetachVirtual(index);
   SDL_Quit();
+}
+
+// A stand-in spacenavd on a socket of our own: motion and button events in the daemon's protocol, one of
+// them split across two writes, then the daemon going away.
+TEST(SpaceMouseMaster, TheCapMovesTheHandleAndButtonZeroIsTheDeadMan) {
+  const std::string path = (std::filesystem::temp_directory_path() / "clearview-spnav-test.sock").string();
+  std::filesystem::remove(path);
+  const int listener = socket(AF_UNIX, SOCK_STREAM, 0);
+  sockaddr_un addr{};
+  addr.sun_family = AF_UNIX;
+  std::strncpy(addr.sun_path, path.c_str(), sizeof addr.sun_path - 1);
+  ASSERT_EQ(bind(listener, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
+  ASSERT_EQ(listen(listener, 1), 0);
+  SpaceMouseMaster::Config cfg;
+  cfg.socket = path;
+  cfg.full_scale = 350;
+  cfg.max_displacement = 0.02;
+  SpaceMouseMaster mouse(cfg);
+  const int daemon = accept(listener, nullptr, nullptr);
+  ASSERT_GE(daemon, 0);
+  auto send = [&](std::initializer_list<int32_t> values, size_t split = 0) {
+    int32_t ev[8] = {0};
+    std::copy(values.begin(), values.end(), ev);
+    const char* bytes = reinterpret_cast<const char*>(ev);
+    if (split) {
+      ASSERT_EQ(write(daemon, bytes, split), static_cast<ssize_t>(split));
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      (void)mouse.read(0, SlaveView());  // half an event: nothing yet
+    }
+    ASSERT_EQ(write(daemon, bytes + split, sizeof ev - split), static_cast<ssize_t>(sizeof ev - split));
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  };
+  const SlaveView view;
+  EXPECT_FALSE(mouse.read(0, view).enabled);
+  send({0, 175, -350, 70, 0, 0, 0, 16}, 12);
+  MasterReading r = mouse.read(0, view);
+  EXPECT_NEAR(r.position.x(), 0.01, 1e-12);
+  EXPECT_NEAR(r.position.y(), 0.02, 1e-12);  // cap pushed down: the tool moves down in the image
+  EXPECT_NEAR(r.position.z(), -0.004, 1e-12);
+  EXPECT_FALSE(r.enabled);
+  send({1, 0});  // button 0 pressed
+  EXPECT_TRUE(mouse.read(0, view).enabled);
+  send({1, 1});  // another button: no effect
+  send({2, 0});  // released
+  EXPECT_FALSE(mouse.read(0, view).enabled);
+  send({1, 0});
+  EXPECT_TRUE(mouse.read(0, view).enabled);
+  close(daemon);  // the daemon goes away: the dead-man drops, the handle recentres
+  std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  r = mouse.read(0, view);
+  EXPECT_FALSE(r.enabled);
+  EXPECT_TRUE(r.position.isZero());
+  EXPECT_FALSE(mouse.connected());
+  close(listener);
+  std::filesystem::remove(path);
+  cfg.socket = path;  // nobody listening now
+  EXPECT_THROW(SpaceMouseMaster{cfg}, std::runtime_error);
 }
 
 }  // namespace
