@@ -5,6 +5,7 @@
 #include "robots/dual_arm_model.h"
 #include "robots/robot.h"
 #include "servo/camera_intrinsics.h"
+#include "servo/observation.h"
 
 #include <functional>
 #include <random>
@@ -69,6 +70,24 @@ inline JointCommand accelerationCommand(const JointVector& qdd) {
 template <typename A, typename B>
 double relativeError(const A& a, const B& b, double floor = 1.0) {
   return (a - b).norm() / std::max(b.norm(), floor);
+}
+
+/// The scenarios' starting joints (camera arm, then tool arm): the goal and the TCP area in front of the
+/// camera.
+inline JointVector scenarioJoints() {
+  JointVector q;
+  q.head<kArmDof>() << 0.263, -0.230, 0.010, -0.035, -0.530, 1.420, 0.969;
+  q.tail<kArmDof>() << -1.148, -0.736, 1.295, -0.182, 1.150, 1.272, 1.045;
+  return q;
+}
+
+/// The measurement of a point at `c` in the camera frame.
+inline ObservedPoint observePoint(const CameraIntrinsics& cam, const Eigen::Vector3d& c) {
+  ObservedPoint p;
+  p.uv = cam.toPixel({c.x() / c.z(), c.y() / c.z()});
+  p.depth = c.z();
+  p.valid = true;
+  return p;
 }
 
 }  // namespace clearview::test

@@ -13,18 +13,10 @@ TEST(ControllerHold, ALostObjectBrakesTheCameraArmAndKeepsTeleoperation) {
   DualArmModel model = DualArmModel::load(test::yumiModelFile());
   ControllerConfig config;
   Controller controller(model, test::testCamera(), config);
-  JointVector q = JointVector::Zero();
-  q.head<kArmDof>() << 0.263, -0.230, 0.010, -0.035, -0.530, 1.420, 0.969;
-  q.tail<kArmDof>() << -1.148, -0.736, 1.295, -0.182, 1.150, 1.272, 1.045;
+  const JointVector q = test::scenarioJoints();
   const CameraIntrinsics cam = test::testCamera();
   Observation obs;
-  auto observe = [&](const Eigen::Vector3d& c) {
-    ObservedPoint p;
-    p.uv = cam.toPixel({c.x() / c.z(), c.y() / c.z()});
-    p.depth = c.z();
-    p.valid = true;
-    return p;
-  };
+  auto observe = [&](const Eigen::Vector3d& c) { return test::observePoint(cam, c); };
   obs.goal_count = 4;
   for (int i = 0; i < 4; ++i)
     obs.goal[i] = observe({0.05 + (i == 1 || i == 2 ? 0.02 : -0.02), -0.02 + (i >= 2 ? 0.02 : -0.02), 0.45});

@@ -3,6 +3,7 @@
 
 #include "tracking/object_tracker.h"
 #include "tracking/scene_renderer.h"
+#include "tracking_test_support.h"
 
 #include <visp3/core/vpImage.h>
 
@@ -11,33 +12,10 @@
 namespace clearview {
 namespace {
 
-const std::string kData = CLEARVIEW_TEST_DATA_DIR;
-
-CameraIntrinsics webcam() {
-  CameraIntrinsics c;
-  c.px = c.py = 554.3;
-  c.u0 = 320;
-  c.v0 = 240;
-  return c;
-}
-
-Eigen::Isometry3d lookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target) {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  const Eigen::Vector3d z = (target - eye).normalized();
-  const Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitZ()).normalized();
-  T.linear().col(0) = x;
-  T.linear().col(1) = z.cross(x);
-  T.linear().col(2) = z;
-  T.translation() = eye;
-  return T;
-}
-
-Eigen::Isometry3d at(const Eigen::Vector3d& p, double yaw = 0) {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  T.translation() = p;
-  return T;
-}
+using test::at;
+using test::kData;
+using test::lookAt;
+using test::webcam;
 
 struct World {
   Scene scene = loadScene(kData + "/scenes/tabletop.json");

@@ -4,6 +4,7 @@
 #include "tracking/apriltag_detector.h"
 #include "tracking/scene.h"
 #include "tracking/scene_renderer.h"
+#include "tracking_test_support.h"
 
 #include <visp3/core/vpImage.h>
 
@@ -16,44 +17,13 @@
 namespace clearview {
 namespace {
 
+using test::at;
+using test::kData;
+using test::lookAt;
+using test::tagSizes;
+using test::webcam;
+
 namespace fs = std::filesystem;
-const std::string kData = CLEARVIEW_TEST_DATA_DIR;
-
-CameraIntrinsics webcam() {
-  CameraIntrinsics c;
-  c.px = c.py = 554.3;
-  c.u0 = 320;
-  c.v0 = 240;
-  return c;
-}
-
-/// A camera at `eye` looking at `target`, its x axis kept horizontal.
-Eigen::Isometry3d lookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target) {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  const Eigen::Vector3d z = (target - eye).normalized();
-  Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitZ());
-  if (x.norm() < 1e-6) x = Eigen::Vector3d::UnitY();
-  x.normalize();
-  T.linear().col(0) = x;
-  T.linear().col(1) = z.cross(x);
-  T.linear().col(2) = z;
-  T.translation() = eye;
-  return T;
-}
-
-Eigen::Isometry3d at(const Eigen::Vector3d& p) {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.translation() = p;
-  return T;
-}
-
-std::map<int, double> tagSizes(const Scene& s) {
-  std::map<int, double> sizes;
-  for (const SceneObject& o : s.objects)
-    for (const SceneTag& t : o.tags)
-      sizes[t.id] = t.size;
-  return sizes;
-}
 
 TEST(Scene, TabletopSceneLoads) {
   const Scene s = loadScene(kData + "/scenes/tabletop.json");

@@ -3,6 +3,7 @@
 
 #include "tracking/scene_renderer.h"
 #include "tracking/vision_thread.h"
+#include "tracking_test_support.h"
 
 #include <visp3/core/vpImage.h>
 
@@ -14,30 +15,18 @@
 namespace clearview {
 namespace {
 
-const std::string kData = CLEARVIEW_TEST_DATA_DIR;
-
-CameraIntrinsics webcam() {
-  CameraIntrinsics c;
-  c.px = c.py = 554.3;
-  c.u0 = 320;
-  c.v0 = 240;
-  return c;
-}
+using test::at;
+using test::kData;
+using test::lookAt;
+using test::webcam;
 
 /// A rendered view of the tabletop scene's goal.
 vpImage<unsigned char> goalImage(const Scene& scene) {
   SceneRenderer r(webcam(), scene.family);
   const SceneObject& g = *scene.find(ObjectRole::goal);
-  Eigen::Isometry3d wMo = Eigen::Isometry3d::Identity();
-  wMo.translation() << 0.4, 0.1, 0.02;
-  r.setPose(r.addObject(g.model, g.tags), wMo);
-  Eigen::Isometry3d wMc = Eigen::Isometry3d::Identity();
-  const Eigen::Vector3d eye(0.2, 0.1, 0.3), z = (Eigen::Vector3d(0.4, 0.1, 0.02) - eye).normalized();
-  const Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitZ()).normalized();
-  wMc.linear() << x, z.cross(x), z;
-  wMc.translation() = eye;
+  r.setPose(r.addObject(g.model, g.tags), at({0.4, 0.1, 0.02}));
   vpImage<unsigned char> I;
-  r.render(wMc, I);
+  r.render(lookAt({0.2, 0.1, 0.3}, {0.4, 0.1, 0.02}), I);
   return I;
 }
 
