@@ -73,8 +73,8 @@ int runRunCommand(const std::vector<std::string>& args) {
       "set", po::value<std::vector<std::string>>()->composing(), "override a scenario key: --set key=value")(
       "out", po::value<std::string>(), "run directory (default: runs/run-<scenario>)")(
       "egm.host", po::value<std::string>()->default_value("127.0.0.1"),
-      "the robot controller's IPv4 address")("egm.bind", po::value<std::string>()->default_value("0.0.0.0"),
-                                             "the address to listen on")(
+      "the robot controller's IPv4 address")("egm-host", po::value<std::string>(), "the same as --egm.host")(
+      "egm.bind", po::value<std::string>()->default_value("0.0.0.0"), "the address to listen on")(
       "egm.port_left", po::value<int>()->default_value(6511), "UDP port of the left arm's EGM channel")(
       "egm.port_right", po::value<int>()->default_value(6512), "UDP port of the right arm's EGM channel")(
       "egm.watchdog_ms", po::value<double>()->default_value(50), "no datagram for this long: fault, stop")(
@@ -111,7 +111,8 @@ int runRunCommand(const std::vector<std::string>& args) {
     const std::vector<std::string> sets =
         vm.count("set") ? vm["set"].as<std::vector<std::string>>() : std::vector<std::string>();
     scenario = loadScenario(vm["scenario"].as<std::string>(), sets);
-    egm.robot_host = vm["egm.host"].as<std::string>();
+    egm.robot_host =
+        vm.count("egm-host") ? vm["egm-host"].as<std::string>() : vm["egm.host"].as<std::string>();
     egm.bind_host = vm["egm.bind"].as<std::string>();
     egm.port_left = checkedPort(vm, "egm.port_left");
     egm.port_right = checkedPort(vm, "egm.port_right");

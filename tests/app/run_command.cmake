@@ -5,7 +5,8 @@ file(REMOVE_RECURSE ${OUT})
 file(MAKE_DIRECTORY ${OUT})
 # A pipeline runs both at once; fake-egm comes last (CMake reads the last one's output) and stops 1 s after
 # clearview run stops answering.
-execute_process(COMMAND ${CLEARVIEW} run --robot egm --egm.port_left 28511 --egm.port_right 28512 --headless --quiet
+execute_process(COMMAND ${CLEARVIEW} run --robot egm --egm-host 127.0.0.1 --egm.port_left 28511 --egm.port_right 28512
+                        --headless --quiet
                         --set duration=12 --out ${OUT}/egm
                 COMMAND ${CLEARVIEW} fake-egm --duration 30 --until-idle 1 --egm.port_left 28511 --egm.port_right 28512
                 RESULTS_VARIABLE rcs OUTPUT_VARIABLE out ERROR_VARIABLE err)
