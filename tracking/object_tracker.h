@@ -89,7 +89,7 @@ class VelocityEstimator {
 };
 
 /// Would the tracker find this object at cMo: does one of its tags lie wholly inside the image (with a
-/// margin of `margin_px`), face the camera within 75 degrees, and span at least `min_side_px`? (Occlusion
+/// margin of `margin_px`), face the camera within 60 degrees, and span at least `min_side_px`? (Occlusion
 /// by other objects is not considered: that is what a missing detection then reveals.)
 bool tagsExpectedVisible(const SceneObject& object, const Eigen::Isometry3d& cMo,
                          const CameraIntrinsics& camera, double margin_px = 4.0, double min_side_px = 12.0);
