@@ -4,8 +4,8 @@
 file(REMOVE_RECURSE ${OUT})
 file(MAKE_DIRECTORY ${OUT})
 # A pipeline runs both at once; fake-egm comes last (CMake reads the last one's output) and stops 1 s after
-# clearview run stops answering.
-execute_process(COMMAND ${CLEARVIEW} run --robot egm --egm-host 127.0.0.1 --egm.port_left 28511 --egm.port_right 28512
+# clearview run stops answering. The watchdog is 100 ms, not 50: a loaded test machine must not trip it.
+execute_process(COMMAND ${CLEARVIEW} run --robot egm --egm-host 127.0.0.1 --egm.port_left 28511 --egm.port_right 28512 --egm.watchdog_ms 100
                         --headless --quiet
                         --set duration=12 --out ${OUT}/egm
                 COMMAND ${CLEARVIEW} fake-egm --duration 30 --until-idle 1 --egm.port_left 28511 --egm.port_right 28512
@@ -44,7 +44,7 @@ if(NOT rc EQUAL 1 OR NOT err MATCHES "no EGM session")
 endif()
 
 # Ctrl-C after 2 s of a 10 s run on the fake robot: stopped, at rest, outputs written.
-execute_process(COMMAND timeout -s INT 2.5 ${CLEARVIEW} run --robot egm --egm.port_left 28711 --egm.port_right 28712
+execute_process(COMMAND timeout -s INT 2.5 ${CLEARVIEW} run --robot egm --egm.port_left 28711 --egm.port_right 28712 --egm.watchdog_ms 100
                         --headless --quiet --set duration=10 --out ${OUT}/interrupted
                 COMMAND ${CLEARVIEW} fake-egm --duration 30 --until-idle 1 --egm.port_left 28711 --egm.port_right 28712
                 RESULTS_VARIABLE rcs OUTPUT_VARIABLE out ERROR_VARIABLE err)

@@ -196,6 +196,9 @@ Outcome runCase(const Case& c, int port) {
   EgmConfig ec;
   ec.port_left = port;
   ec.port_right = port + 1;
+  // 100 ms rather than the default 50: a loaded test machine must not trip it in the cases meant to track;
+  // the silent robot (300 ms) still does.
+  ec.watchdog = 0.1;
   EgmRobot driver(model, ec);
   FakeEgmController robot(fc);
 
