@@ -14,7 +14,6 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <map>
 #include <stdexcept>
@@ -186,20 +185,8 @@ int benchTrack(bool json) {
   vpImageIo::read(I, image);
   const CameraIntrinsics cam = loadCameraCalibration(
       (fs::path(dataDirectory()) / "cameras" / "visp-images-apriltag.xml").string(), "apriltag-sample");
-  // Ground truth of the data set: "36h11_id:_8" then tx ty tz tux tuy tuz per tag.
-  std::map<int, Eigen::Isometry3d> truth;
-  {
-    std::ifstream in("/usr/share/visp-images-data/ViSP-images/AprilTag/ground_truth_pose.txt");
-    std::string name;
-    while (in >> name) {
-      Eigen::Vector3d t, tu;
-      in >> t.x() >> t.y() >> t.z() >> tu.x() >> tu.y() >> tu.z();
-      Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-      T.translation() = t;
-      if (tu.norm() > 0) T.linear() = Eigen::AngleAxisd(tu.norm(), tu.normalized()).toRotationMatrix();
-      truth[std::stoi(name.substr(name.rfind('_') + 1))] = T;
-    }
-  }
+  const std::map<int, Eigen::Isometry3d> truth =
+      loadTagGroundTruth("/usr/share/visp-images-data/ViSP-images/AprilTag/ground_truth_pose.txt");
   double whole_p50 = 0;  // the first configuration's median: the reference of the ratios
   auto reference_p50 = [&](double p50) {
     if (whole_p50 == 0) whole_p50 = p50;

@@ -8,7 +8,6 @@
 
 #include "servo/controller.h"
 
-#include <functional>
 #include <memory>
 #include <string>
 #include <vector>

@@ -266,16 +266,7 @@ int runFakeEgmCommand(const std::vector<std::string>& args) {
     fc.faults.delay_ms = vm["delay_ms"].as<double>();
     fc.faults.jitter_ms = vm["jitter_ms"].as<double>();
     if (!(fc.faults.loss >= 0 && fc.faults.loss <= 1)) throw std::invalid_argument("loss: expected 0..1");
-    for (ArmSide side : {ArmSide::left, ArmSide::right}) {
-      const int s = static_cast<int>(side);
-      const ArmRole role = model.sideOf(ArmRole::camera) == side ? ArmRole::camera : ArmRole::tool;
-      const int off = offsetOf(role);
-      fc.q0[s] = sc.q0.segment<kArmDof>(off);
-      fc.lower[s] = model.lowerLimits().segment<kArmDof>(off);
-      fc.upper[s] = model.upperLimits().segment<kArmDof>(off);
-      fc.vmax[s] = model.velocityLimits().segment<kArmDof>(off);
-      fc.amax[s] = model.accelerationLimits().segment<kArmDof>(off);
-    }
+    fc.setRobot(model, sc.q0);
     std::signal(SIGINT, onSignal);
     std::signal(SIGTERM, onSignal);
     FakeEgmController robot(fc);

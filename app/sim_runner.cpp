@@ -212,15 +212,16 @@ void pickGoal(Scene& scene, const std::vector<TagDetection>& tags, const Eigen::
   }
 }
 
-/// How far each delivered frame's goal vertices are from the truth at delivery (px), and how often the
+/// How far each delivered frame's goal vertices are from the simulated world's truth at delivery (px; not
+/// for a real camera, whose world the scenario does not know), and how often the
 /// goal and the occluder were found.
 struct VisionErrors {
   std::vector<double> goal_px;
   long frames = 0, goal_seen = 0, occluder_seen = 0;
 };
 
-void measurementError(const DualArmModel& model, const Scenario& sc, double t, const Observation& obs,
-                      VisionErrors& errors) {
+void recordVisionFrame(const DualArmModel& model, const Scenario& sc, double t, const Observation& obs,
+                      bool against_truth, VisionErrors& errors) {
   const auto goal = sc.goal.topFaceAt(t);
   const Eigen::Isometry3d cMb = model.bMc().inverse();
   ++errors.frames;
@@ -228,13 +229,13 @@ void measurementError(const DualArmModel& model, const Scenario& sc, double t, c
   bool seen = false;
   for (int i = 0; i < obs.goal_count && i < static_cast<int>(goal.size()); ++i) {
     if (!obs.goal[i].valid) continue;
-    const Eigen::Vector3d c = cMb * goal[i];
-    if (c.z() <= 0) continue;
-    worst = std::max(worst, (obs.goal[i].uv - sc.camera.toPixel({c.x() / c.z(), c.y() / c.z()})).norm());
     seen = true;
+    const Eigen::Vector3d c = cMb * goal[i];
+    if (against_truth && c.z() > 0)
+      worst = std::max(worst, (obs.goal[i].uv - sc.camera.toPixel({c.x() / c.z(), c.y() / c.z()})).norm());
   }
   if (seen) {
-    errors.goal_px.push_back(worst);
+    if (against_truth) errors.goal_px.push_back(worst);
     ++errors.goal_seen;
   }
   for (int i = 0; i < obs.occluder_count; ++i)
@@ -433,7 +434,7 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
       if (have_observation) propagate(model, sc.camera, current, dt);
       if (auto fresh = live_camera->poll()) {
         propagate(model, sc.camera, *fresh, t - fresh->time);
-        measurementError(model, sc, t, *fresh, vision_errors);
+        recordVisionFrame(model, sc, t, *fresh, /*against_truth=*/false, vision_errors);
         mergeObservation(*fresh, sc.vision_lost_timeout_s, Expected(), current);
         have_observation = true;
       }
@@ -464,7 +465,7 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
       Frame& f = in_flight.front();
       if (rendered) f.observation = rendered->result(f.time);
       propagate(model, sc.camera, f.observation, t - f.time);
-      measurementError(model, sc, t, f.observation, vision_errors);
+      recordVisionFrame(model, sc, t, f.observation, /*against_truth=*/true, vision_errors);
       mergeObservation(f.observation, sc.vision_lost_timeout_s,
                        rendered ? rendered->expected(model, t) : Expected(), current);
       in_flight.pop_front();

@@ -27,6 +27,7 @@ class DualArmModel {
   ArmSide sideOf(ArmRole role) const {
     return role == ArmRole::camera ? camera_side_ : otherSide(camera_side_);
   }
+  ArmRole roleOf(ArmSide side) const { return side == camera_side_ ? ArmRole::camera : ArmRole::tool; }
   const ArmKinematics& arm(ArmRole role) const { return arms_[static_cast<int>(role)]; }
 
   /// Limits in the QP layout.

@@ -222,7 +222,7 @@ EgmRobot::EgmRobot(const DualArmModel& model, const EgmConfig& config) : impl_(s
   for (ArmSide side : {ArmSide::left, ArmSide::right}) {
     Impl::Channel& c = im.channels[static_cast<int>(side)];
     c.side = side;
-    c.role = model.sideOf(ArmRole::camera) == side ? ArmRole::camera : ArmRole::tool;
+    c.role = model.roleOf(side);
     c.port = side == ArmSide::left ? config.port_left : config.port_right;
     const int off = offsetOf(c.role);
     c.lower = model.lowerLimits().segment<kArmDof>(off);
@@ -270,8 +270,20 @@ RobotState EgmRobot::state() const {
 void EgmRobot::send(const JointCommand& command) {
   std::lock_guard<std::mutex> lock(impl_->mutex);
   if (!command.velocity.allFinite()) {
-    if (!impl_->latched)
-      impl_->fault(FaultKind::invalid_command, impl_->channels[0], "non-finite velocity command");
+    if (!impl_->latched) {  // the fault names the joint, not a channel: the command is for both arms
+      int j = 0;
+      while (std::isfinite(command.velocity[j]))
+        ++j;
+      Fault f;
+      f.time = impl_->now();
+      f.kind = FaultKind::invalid_command;
+      f.role = j < kArmDof ? ArmRole::camera : ArmRole::tool;
+      f.joint = j % kArmDof;
+      f.value = command.velocity[j];
+      f.detail = "EGM: non-finite velocity command";
+      impl_->faults.push_back(f);
+      impl_->latched = true;
+    }
     return;
   }
   impl_->command = command.velocity;

@@ -210,6 +210,17 @@ struct FakeEgmController::Impl {
   }
 };
 
+void FakeEgmController::Config::setRobot(const DualArmModel& model, const JointVector& q) {
+  for (ArmSide side : {ArmSide::left, ArmSide::right}) {
+    const int s = static_cast<int>(side), off = offsetOf(model.roleOf(side));
+    q0[s] = q.segment<kArmDof>(off);
+    lower[s] = model.lowerLimits().segment<kArmDof>(off);
+    upper[s] = model.upperLimits().segment<kArmDof>(off);
+    vmax[s] = model.velocityLimits().segment<kArmDof>(off);
+    amax[s] = model.accelerationLimits().segment<kArmDof>(off);
+  }
+}
+
 FakeEgmController::FakeEgmController(const Config& config) : impl_(std::make_unique<Impl>()) {
   Impl& im = *impl_;
   im.config = config;

@@ -6,7 +6,7 @@
 /// integrate their joints, and inject faults on the way. Every reference received is checked: finite, within
 /// the limits given, no jump.
 
-#include "robots/joint_layout.h"
+#include "robots/dual_arm_model.h"
 
 #include <array>
 #include <atomic>
@@ -51,6 +51,8 @@ class FakeEgmController {
     std::array<ArmVector, 2> lower, upper, vmax, amax;                  ///< limits to check against
     unsigned seed = 1;
     FakeEgmFaults faults;
+    /// Takes the initial joints (QP layout) and every limit from a robot model.
+    void setRobot(const DualArmModel& model, const JointVector& q);
   };
   explicit FakeEgmController(const Config& config);
   ~FakeEgmController();  ///< stops the thread

@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <stdexcept>
 
 namespace clearview {
@@ -79,6 +80,25 @@ AprilTagDetector::AprilTagDetector(const std::string& family, double default_siz
 }
 
 AprilTagDetector::~AprilTagDetector() = default;
+
+std::map<int, Eigen::Isometry3d> loadTagGroundTruth(const std::string& file) {
+  std::ifstream in(file);
+  if (!in) throw std::runtime_error(file + ": cannot open the ground truth");
+  std::map<int, Eigen::Isometry3d> truth;
+  std::string name;
+  while (in >> name) {
+    Eigen::Vector3d t, tu;
+    if (!(in >> t.x() >> t.y() >> t.z() >> tu.x() >> tu.y() >> tu.z()) ||
+        name.rfind('_') == std::string::npos)
+      throw std::runtime_error(file + ": '" + name + "' is not followed by tx ty tz tux tuy tuz");
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.translation() = t;
+    if (tu.norm() > 0) T.linear() = Eigen::AngleAxisd(tu.norm(), tu.normalized()).toRotationMatrix();
+    truth[std::stoi(name.substr(name.rfind('_') + 1))] = T;
+  }
+  if (truth.empty()) throw std::runtime_error(file + ": no tag pose in it");
+  return truth;
+}
 
 void AprilTagDetector::setQuadSigma(double sigma) {
   if (!(sigma >= 0.0)) throw std::invalid_argument("quad sigma must be >= 0");

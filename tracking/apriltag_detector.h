@@ -60,4 +60,9 @@ class AprilTagDetector {
   std::unique_ptr<Impl> impl_;
 };
 
+/// Tag poses in the format of ViSP's recorded data (visp-images-data AprilTag/ground_truth_pose.txt): per
+/// tag a name ending in "_<id>", then tx ty tz θux θuy θuz (m, rad). Throws std::runtime_error naming the
+/// file when it cannot be read or holds no pose.
+std::map<int, Eigen::Isometry3d> loadTagGroundTruth(const std::string& file);
+
 }  // namespace clearview

@@ -73,7 +73,6 @@ bool ModelTracker::track(const vpImage<unsigned char>& image) {
   // alone it reads 90 degrees whatever the fit, so only the moving-edge modes are judged by it (a KLT
   // tracking that loses its points throws above).
   projection_error_ = impl_->tracker.getProjectionError();
-  klt_points_ = config_.klt ? impl_->tracker.getKltNbPoints() : 0;
   return !config_.edges || projection_error_ <= config_.max_projection_error_deg;
 }
 

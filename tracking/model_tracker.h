@@ -37,8 +37,6 @@ class ModelTracker {
 
   const Eigen::Isometry3d& pose() const { return cMo_; }
   double projectionErrorDeg() const { return projection_error_; }
-  /// KLT points tracked in the last image (0 without KLT).
-  int kltPoints() const { return klt_points_; }
 
  private:
   struct Impl;
@@ -46,7 +44,6 @@ class ModelTracker {
   Config config_;
   Eigen::Isometry3d cMo_ = Eigen::Isometry3d::Identity();
   double projection_error_ = 0.0;
-  int klt_points_ = 0;
 };
 
 }  // namespace clearview

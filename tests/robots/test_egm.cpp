@@ -183,16 +183,7 @@ Outcome runCase(const Case& c, int port) {
   fc.port_right = port + 1;
   fc.faults = c.faults;
   fc.seed = static_cast<unsigned>(port);
-  for (ArmSide side : {ArmSide::left, ArmSide::right}) {
-    const int s = static_cast<int>(side);
-    const ArmRole role = model.sideOf(ArmRole::camera) == side ? ArmRole::camera : ArmRole::tool;
-    const int off = offsetOf(role);
-    fc.q0[s] = q0.segment<kArmDof>(off);
-    fc.lower[s] = model.lowerLimits().segment<kArmDof>(off);
-    fc.upper[s] = model.upperLimits().segment<kArmDof>(off);
-    fc.vmax[s] = model.velocityLimits().segment<kArmDof>(off);
-    fc.amax[s] = model.accelerationLimits().segment<kArmDof>(off);
-  }
+  fc.setRobot(model, q0);
   EgmConfig ec;
   ec.port_left = port;
   ec.port_right = port + 1;
@@ -225,8 +216,7 @@ Outcome runCase(const Case& c, int port) {
     if (k >= 250 && out.faults.empty()) {  // the last 0.5 s: the robot where the commands lead
       JointVector actual;
       for (ArmSide side : {ArmSide::left, ArmSide::right}) {
-        const ArmRole role = model.sideOf(ArmRole::camera) == side ? ArmRole::camera : ArmRole::tool;
-        actual.segment<kArmDof>(offsetOf(role)) = robot.position(side);
+        actual.segment<kArmDof>(offsetOf(model.roleOf(side))) = robot.position(side);
       }
       out.tracking_error = std::max(out.tracking_error, (actual - expected).cwiseAbs().maxCoeff());
       out.state_error = std::max(out.state_error, (driver.state().q - actual).cwiseAbs().maxCoeff());

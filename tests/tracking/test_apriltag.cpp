@@ -9,32 +9,12 @@
 
 #include <algorithm>
 #include <filesystem>
-#include <fstream>
 #include <map>
-#include <sstream>
 
 namespace clearview {
 namespace {
 
 const std::string kImages = CLEARVIEW_VISP_IMAGES;
-
-struct GroundTruth {
-  Eigen::Vector3d t;
-  Eigen::Vector3d theta_u;
-};
-
-std::map<int, GroundTruth> readGroundTruth(const std::string& file) {
-  std::ifstream in(file);
-  std::map<int, GroundTruth> gt;
-  std::string name;
-  while (in >> name) {
-    const int id = std::stoi(name.substr(name.rfind('_') + 1));  // "36h11_id:_8"
-    GroundTruth g;
-    in >> g.t.x() >> g.t.y() >> g.t.z() >> g.theta_u.x() >> g.theta_u.y() >> g.theta_u.z();
-    gt[id] = g;
-  }
-  return gt;
-}
 
 TEST(AprilTag, PosesOnTheRecordedSheetMatchGroundTruth) {
   const std::string image_file = kImages + "/AprilTag/AprilTag.pgm";
@@ -49,18 +29,15 @@ TEST(AprilTag, PosesOnTheRecordedSheetMatchGroundTruth) {
   cam.v0 = 243.4373779;
   AprilTagDetector detector("36h11", 0.053, cam);
   const std::vector<TagDetection> tags = detector.detect(I);
-  const auto gt = readGroundTruth(kImages + "/AprilTag/ground_truth_pose.txt");
+  const auto gt = loadTagGroundTruth(kImages + "/AprilTag/ground_truth_pose.txt");
   ASSERT_GE(gt.size(), 8u);
   int matched = 0;
   double worst_t = 0, worst_r = 0;
   for (const auto& [id, g] : gt) {
     const auto it = std::find_if(tags.begin(), tags.end(), [&](const TagDetection& d) { return d.id == id; });
     ASSERT_NE(it, tags.end()) << "tag " << id << " not detected";
-    const double dt = (it->cMo.translation() - g.t).norm();
-    const Eigen::Matrix3d R_gt =
-        g.theta_u.norm() > 0 ? Eigen::AngleAxisd(g.theta_u.norm(), g.theta_u.normalized()).toRotationMatrix()
-                             : Eigen::Matrix3d::Identity();
-    const double dr = Eigen::AngleAxisd(it->cMo.linear() * R_gt.transpose()).angle();
+    const double dt = (it->cMo.translation() - g.translation()).norm();
+    const double dr = Eigen::AngleAxisd(it->cMo.linear() * g.linear().transpose()).angle();
     EXPECT_LE(dt, 0.005) << "tag " << id;
     EXPECT_LE(dr, 0.005) << "tag " << id;
     EXPECT_LT(it->reprojection_error_px, 1.0) << "tag " << id;
