@@ -9,6 +9,8 @@ add_library(clearview_app STATIC
   scenario.cpp
   settings.cpp
   sim_command.cpp
+  sweep.cpp
+  sweep_command.cpp
   run_command.cpp
     sim_runner.cpp
   track_command.cpp

@@ -18,5 +18,6 @@ int runBenchCommand(const std::vector<std::string>& args);
 int runTrackCommand(const std::vector<std::string>& args);
 int runRunCommand(const std::vector<std::string>& args);
 int runFakeEgmCommand(const std::vector<std::string>& args);
+int runSweepCommand(const std::vector<std::string>& args);
 
 }  // namespace clearview::app

@@ -15,6 +15,7 @@ void printUsage(std::ostream& out) {
          "  sim     run the shared-autonomy controller on the simulated YuMi (the main job)\n"
          "  run     run it in real time on a robot: the simulated YuMi, or an ABB YuMi over EGM\n"
          "  fake-egm  a stand-in ABB robot controller speaking EGM, for `run --robot egm` without a robot\n"
+         "  sweep   run a randomised family of scenes with several controllers and report the rates\n"
          "  model   print a robot model summary and the tool0/TCP/camera poses at a joint vector\n"
          "  track   detect AprilTags and estimate their poses in an image, image sequence or video\n"
          "  bench   benchmarks: `bench qp` (QP solvers), `bench sim` (simulation real-time factor)\n"
@@ -42,6 +43,7 @@ int main(int argc, char** argv) {
   if (command == "track") return runTrackCommand(args);
   if (command == "run") return runRunCommand(args);
   if (command == "fake-egm") return runFakeEgmCommand(args);
+  if (command == "sweep") return runSweepCommand(args);
   std::cerr << "clearview: unknown command '" << command << "'\n\n";
   printUsage(std::cerr);
   return kExitUsage;

@@ -77,6 +77,10 @@ std::vector<std::pair<std::string, ConfigSetter>> controllerKeys() {
       {"min_depth", num(&ControllerConfig::min_depth, 0, 10)},
       {"joint_margin", num(&ControllerConfig::joint_margin, 0, 0.5)},
       {"occlusion_min_dwell", num(&ControllerConfig::occlusion_min_dwell, 0, 60)},
+      {"occlusion_enter_margin", num(&ControllerConfig::occlusion_enter_margin, 0, 10000)},
+      {"occlusion_exit_clearance", num(&ControllerConfig::occlusion_exit_clearance, 0, 10000)},
+      {"occluder_area_exit_ratio", num(&ControllerConfig::occluder_area_exit_ratio, 0.01, 100)},
+      {"setup_return_margin", num(&ControllerConfig::setup_return_margin, 0, 10000)},
       {"active_tolerance", num(&ControllerConfig::active_tolerance, 0, 1)},
       {"occlusion_braking_time", occ(&OcclusionConfig::t_b, 1e-3, 10)},
       {"occlusion_rate", occ(&OcclusionConfig::delta, 1e-3, 1000)},
@@ -256,15 +260,17 @@ Eigen::Vector3d SimBox::topCentreAt(double t) const {
   return c;
 }
 
-bool SimBox::blocks(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double t) const {
-  // Cyrus-Beck: keep the part of a + s (b - a), s in [0, 1], inside every face plane. A scaled model's plane
-  // normals transform with the inverse scale.
+bool SimBox::clip(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double t, double clearance, double& s0,
+                  double& s1) const {
+  // Cyrus-Beck: keep the part of a + s (b - a), s in [0, 1], inside every face plane (moved outwards by
+  // `clearance`). A scaled model's plane normals transform with the inverse scale.
   const Eigen::Vector3d d = b - a;
-  double s0 = 0.0, s1 = 1.0;
+  s0 = 0.0;
+  s1 = 1.0;
   for (size_t f = 0; f < model->faces.size(); ++f) {
     const Eigen::Vector3d n = model->normals[f].cwiseQuotient(size);
     const Eigen::Vector3d p = toBase(model->points[model->faces[f][0]], t);
-    const double num = n.dot(a - p), den = n.dot(d);  // inside: num + s den <= 0
+    const double num = n.dot(a - p) - clearance * n.norm(), den = n.dot(d);  // inside: num + s den <= 0
     if (std::abs(den) < 1e-15) {
       if (num > 0) return false;
       continue;
@@ -276,7 +282,34 @@ bool SimBox::blocks(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double t
       s0 = std::max(s0, s);
     if (s0 > s1) return false;
   }
-  return s0 < 1.0 - 1e-9;
+  return true;
+}
+
+bool SimBox::blocks(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double t) const {
+  double s0, s1;
+  return clip(a, b, t, 0.0, s0, s1) && s0 < 1.0 - 1e-9;
+}
+
+bool SimBox::passesWithin(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double t, double clearance) const {
+  double s0, s1;
+  return clip(a, b, t, clearance, s0, s1);
+}
+
+bool SimBox::overlaps(const SimBox& other, double t, double clearance) const {
+  // Separating axes of two convex solids, enough for the boxes of the scenarios: every face normal of either.
+  const auto mine = verticesAt(t), theirs = other.verticesAt(t);
+  auto separated = [&](const SimBox& owner, const std::vector<Eigen::Vector3d>& own,
+                       const std::vector<Eigen::Vector3d>& others) {
+    for (size_t f = 0; f < owner.model->faces.size(); ++f) {
+      const Eigen::Vector3d n = owner.model->normals[f].cwiseQuotient(owner.size).normalized();
+      double own_max = -INFINITY, other_min = INFINITY;
+      for (const auto& v : own) own_max = std::max(own_max, n.dot(v));
+      for (const auto& v : others) other_min = std::min(other_min, n.dot(v));
+      if (other_min > own_max + clearance) return true;
+    }
+    return false;
+  };
+  return !separated(*this, mine, theirs) && !separated(other, theirs, mine);
 }
 
 CameraIntrinsics loadCameraCalibration(const std::string& file, const std::string& name) {
@@ -300,7 +333,7 @@ CameraIntrinsics loadCameraCalibration(const std::string& file, const std::strin
   return c;
 }
 
-Scenario loadScenario(const std::string& file, const std::vector<std::string>& overrides) {
+Settings scenarioSettings(const std::string& file, const std::vector<std::string>& overrides) {
   Settings s;
   const std::string defaults = (fs::path(dataDirectory()) / "controller" / "default.ini").string();
   s.loadFile(defaults);
@@ -315,6 +348,11 @@ Scenario loadScenario(const std::string& file, const std::vector<std::string>& o
       again.set(o);
     s = again;
   }
+  return s;
+}
+
+Scenario loadScenario(const std::string& file, const std::vector<std::string>& overrides) {
+  const Settings s = scenarioSettings(file, overrides);
 
   std::set<std::string> known(std::begin(kScenarioKeys), std::end(kScenarioKeys));
   const auto keys = controllerKeys();

@@ -42,12 +42,20 @@ struct SimBox {
   /// Does the segment a -> b pass through the solid (clipped against every face plane)? The segment's end b
   /// (a protected point itself) touching the solid does not count.
   bool blocks(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double t) const;
+  /// Does the segment a -> b come within `clearance` (m) of the solid at time t (every face plane moved out
+  /// by the clearance: a slightly larger region than the exact offset solid near edges and corners)?
+  bool passesWithin(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double t, double clearance) const;
+  /// Do the two solids at time t come closer than `clearance` (m) along any face normal of either (exact for
+  /// boxes when clearance is 0; face normals only, a conservative separating-axis test otherwise)?
+  bool overlaps(const SimBox& other, double t, double clearance) const;
 
  private:
   Eigen::Vector3d toBase(const Eigen::Vector3d& v, double t) const {
     return centreAt(t) + size.cwiseProduct(v);
   }
   int topFace() const;
+  bool clip(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double t, double clearance, double& s0,
+            double& s1) const;
 };
 
 struct Scenario {
@@ -81,6 +89,12 @@ struct Scenario {
   ObjectTracker::Config tracker;
   SceneRenderer::Config renderer;
 };
+
+class Settings;
+
+/// The layered settings of a scenario before they are checked: data/controller/default.ini (or the file its
+/// `controller.defaults` names), then `file`, then the overrides.
+Settings scenarioSettings(const std::string& file, const std::vector<std::string>& overrides);
 
 /// Reads data/controller/default.ini, then `file`, then the `--set` overrides (later ones win), and checks
 /// every value. Throws SettingsError naming the file, key and value at fault.

@@ -115,6 +115,12 @@ bool Settings::boolean(const std::string& key) const {
   fail(key, "expected true or false");
 }
 
+std::vector<double> Settings::numberList(const std::string& key) const {
+  std::vector<double> v = parseNumbers(key, text(key));
+  if (v.empty()) fail(key, "expected a number");
+  return v;
+}
+
 std::vector<double> Settings::numbers(const std::string& key, size_t count) const {
   const std::vector<double> v = parseNumbers(key, text(key));
   if (v.size() != count)

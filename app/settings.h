@@ -38,6 +38,8 @@ class Settings {
   bool boolean(const std::string& key) const;
   Eigen::Vector2d vector2(const std::string& key) const;
   Eigen::Vector3d vector3(const std::string& key) const;
+  /// Numbers separated by spaces, as many as there are (at least one).
+  std::vector<double> numberList(const std::string& key) const;
   /// A fixed number of numbers separated by spaces.
   std::vector<double> numbers(const std::string& key, size_t count) const;
   /// "x y z; x y z; ..." (at least one point).

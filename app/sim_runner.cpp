@@ -299,6 +299,7 @@ void writeSummary(const SimSummary& s, const std::string& file) {
   j["wall_time_s"] = s.wall_time_s;
   j["occluded_ticks"] = s.occluded_ticks;
   j["fov_exit_ticks"] = s.fov_exit_ticks;
+  j["fov_exit_ticks_start"] = s.fov_exit_ticks_start;
   j["min_occlusion_margin_px"] = std::isfinite(s.min_occlusion_margin_px)
                                      ? nlohmann::json(s.min_occlusion_margin_px)
                                      : nlohmann::json(nullptr);
@@ -308,6 +309,7 @@ void writeSummary(const SimSummary& s, const std::string& file) {
   j["master_tracking_rms"] = s.master_tracking_rms;
   j["joint_limit_violations"] = s.joint_limit_violations;
   j["qp_failures"] = s.qp_failures;
+  j["qp_failures_by_cause"] = s.qp_failures_by_cause;
   j["inside_events"] = s.inside_events;
   j["solve_us"] = {{"p50", s.solve_p50_us}, {"p99", s.solve_p99_us}, {"max", s.solve_max_us}};
   j["real_time_factor"] = s.wall_time_s > 0 ? s.sim_time_s / s.wall_time_s : 0.0;
@@ -381,7 +383,8 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
     throw std::invalid_argument(
         "--record-camera needs vision.source=rendered (there is no camera image otherwise)");
 
-  std::ofstream log(fs::path(opt.out_dir) / "log.csv");
+  std::ofstream log;  // left closed (writes are no-ops) when the run keeps no files
+  if (opt.files) log.open(fs::path(opt.out_dir) / "log.csv");
   log << "t,state";
   for (const char* arm : {"cam", "tool"})
     for (int i = 1; i <= kArmDof; ++i)
@@ -418,6 +421,7 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
   std::unique_ptr<VelocityPlot> plot;
   if (view_window.isLive() && opt.live_plot) plot = std::make_unique<VelocityPlot>();
   double next_view = 0.0;
+  bool all_in_view_once = false;  ///< the tool and the goal have both been in view (start-of-run exits end)
 
   long k = 0;
   for (; k < ticks; ++k) {
@@ -513,6 +517,8 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
     for (const auto& g : sc.goal.topFaceAt(t))
       out_of_view = out_of_view || !inView(g);
     if (out_of_view) ++sum.fov_exit_ticks;
+    if (!out_of_view) all_in_view_once = true;
+    if (out_of_view && !all_in_view_once) ++sum.fov_exit_ticks_start;
     const auto corners = sc.occluder.verticesAt(t);
     truth.update(model, sc.camera, corners.data(), static_cast<int>(corners.size()));
     double true_margin = INFINITY;
@@ -534,7 +540,10 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
       tracking_sq += (tcp_c - command.velocity_c).squaredNorm();
       ++tracking_n;
     }
-    if (out.qp.fallback != QpFallback::none) ++sum.qp_failures;
+    if (out.qp.fallback != QpFallback::none) {
+      ++sum.qp_failures;
+      ++sum.qp_failures_by_cause[qp ? qp->failureCause(out) : std::string(toString(out.qp.status))];
+    }
     if (out.holding) ++sum.hold_ticks;
     if (current.goal_lost) ++sum.goal_lost_ticks;
     if (current.occluder_lost) ++sum.occluder_lost_ticks;
@@ -672,7 +681,7 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
   sum.solve_max_us = solve_times.empty() ? 0 : *std::max_element(solve_times.begin(), solve_times.end());
   sum.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   writeSummary(sum, (fs::path(opt.out_dir) / "summary.json").string());
-  view_window.save((fs::path(opt.out_dir) / "camera_view.png").string());
+  if (opt.files) view_window.save((fs::path(opt.out_dir) / "camera_view.png").string());
   if (opt.plots) renderPlots(opt.out_dir, sc);
   return sum;
 }

@@ -11,6 +11,7 @@
 
 #include <atomic>
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -20,6 +21,7 @@ struct SimOptions {
   std::string out_dir;    ///< created if missing
   bool progress = true;   ///< print progress to stderr
   bool plots = true;      ///< render the PNG plots (gnuplot)
+  bool files = true;      ///< write log.csv and camera_view.png (a sweep keeps only summary.json)
   bool live = false;      ///< show the camera view in a window (when $DISPLAY is set), at real-time pace
   bool realtime = false;  ///< keep real-time pace even without a window
   /// Write the camera view (with overlays) as a video or image sequence at the vision rate.
@@ -49,6 +51,7 @@ struct SimSummary {
   double sim_time_s = 0, wall_time_s = 0;
   long occluded_ticks = 0;  ///< the tool point or the goal's top centre hidden by the occluder (ground truth)
   long fov_exit_ticks = 0;  ///< the tool point or a goal vertex outside the image (or behind the camera)
+  long fov_exit_ticks_start = 0;  ///< of those, the ones before both were first in view (the start of a run)
   double min_occlusion_margin_px = INFINITY;
   bool goal_reached = false;
   double time_to_goal_s = -1;
@@ -56,6 +59,8 @@ struct SimSummary {
   double master_tracking_rms = 0;   ///< m/s
   long joint_limit_violations = 0;
   long qp_failures = 0;    ///< ticks on which the QP's own answer could not be used
+  /// Those ticks by cause: "<solver status>:<constraints relaxed>", e.g. "infeasible:fov+occlusion".
+  std::map<std::string, long> qp_failures_by_cause;
   long inside_events = 0;  ///< entries of a protected point into the measured occluder polygon
   double solve_p50_us = 0, solve_p99_us = 0, solve_max_us = 0;
   long hold_ticks = 0;  ///< ticks the controller held the camera (an object reported lost)

@@ -12,6 +12,8 @@ using Mat = QpMatrix;
 using Vec = QpVector;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+/// |z| / |d| below this: the violated row is a combination of the active ones (for 14 unknowns in double).
+constexpr double kDependenceTolerance = 1e-10;
 constexpr int n = kDof;
 
 /// A view of constraint k of the problem in the form n_k^T x >= b_k.
@@ -172,9 +174,13 @@ void ActiveSetSolver::solve(const QpProblem& problem, QpSolution& out) {
           t1 = u[i] / r[i];
           drop = i;
         }
-      // Full step: the one that satisfies p with equality.
+      // Full step: the one that satisfies p with equality. p is dependent on the active set when the part
+      // of d = J^T n_p outside the active span vanishes relative to d itself (|z| = |d_tail|, J orthogonal):
+      // then only a partial (dual) step exists. One relative test here, not an absolute threshold on z that
+      // a well-scaled row can fail and a large one pass, which would leave R singular below.
+      const bool dependent = d.tail(n - q).norm() <= kDependenceTolerance * d.norm();
       const double zn = con.dotNormal(p, z);
-      const double t2 = z.squaredNorm() > 1e-24 ? -con.slack(p, x) / zn : kInf;
+      const double t2 = dependent || zn == 0.0 ? kInf : -con.slack(p, x) / zn;
       const double t = std::min(t1, t2);
       if (!std::isfinite(t)) {  // no step can satisfy p: the problem is infeasible
         out.status = QpStatus::infeasible;
@@ -195,8 +201,8 @@ void ActiveSetSolver::solve(const QpProblem& problem, QpSolution& out) {
           d[j] = 0.0;
           rotateColumns(J, j - 1, j, c, s);
         }
-        if (std::abs(d[q]) < 1e-14 * std::max(1.0, R.diagonal().head(q).cwiseAbs().maxCoeff())) {
-          out.status = QpStatus::numerical_error;  // p is (numerically) dependent on the active set
+        if (!(std::abs(d[q]) > 0.0)) {
+          out.status = QpStatus::numerical_error;  // cannot happen after the dependence test; kept as a guard
           out.x = x;
           out.iterations = iterations;
           return;

@@ -25,6 +25,46 @@ Controller::Controller(const DualArmModel& model, const CameraIntrinsics& camera
       safe_(*solver_),
       current_(&setup_) {}
 
+void Controller::solveCurrent(const FsmState& state, const JointVector& qd, ControlOutput& out) {
+  context_.assembly.begin();
+  state.assemble(context_);
+  solveAssembled(qd, out);
+}
+
+void Controller::solveHold(const JointVector& qd, ControlOutput& out) {
+  context_.assembly.begin();
+  assembleCameraHold(context_);
+  solveAssembled(qd, out);
+}
+
+void Controller::solveAssembled(const JointVector& qd, ControlOutput& out) {
+  ServoContext& c = context_;
+  const QpProblem& problem = c.assembly.finish();
+  out.build_us = c.assembly.buildMicroseconds();
+  out.qp = safe_.solve(problem, qd, c.dt);
+  out.qp_rows = problem.rows();
+
+  // Which constraints hold with equality: the FSM's t_SA->SO, t_SC->SO and t_SC->SS.
+  const double time_in_state = facts_.time_in_state;
+  facts_ = TickFacts();
+  facts_.time_in_state = time_in_state;
+  out.occlusion_margin = INFINITY;
+  out.fov_margin = INFINITY;
+  for (int i = 0; i < c.assembly.constraintCount(); ++i) {
+    const ConstraintReport& r = c.assembly.report(i);
+    if (r.constraint == &c.occlusion) {
+      facts_.occlusion_active = anyActive(problem, r, out.qp.qdd, c.config.active_tolerance);
+      facts_.occlusion_margin = r.margin;
+      out.occlusion_margin = r.margin;
+    } else if (r.constraint == &c.fov_all || r.constraint == &c.fov_goal) {
+      out.fov_margin = r.margin;
+      // The tool's rows come first in fov_all (4 rows).
+      if (r.constraint == &c.fov_all && c.tool_projectable)
+        facts_.tool_fov_active = anyActive(problem, r, out.qp.qdd, c.config.active_tolerance, 0, 4);
+    }
+  }
+}
+
 const FsmState& Controller::stateObject(FsmStateId id) const {
   switch (id) {
     case FsmStateId::setup:
@@ -63,6 +103,7 @@ ControlOutput Controller::tick(double t, const RobotState& robot, const Observat
   c.tracking.setReference(master.enabled ? master.velocity_c : Eigen::Vector3d::Zero());
 
   out.holding = observation.goal_lost || observation.occluder_lost;
+  bool solved = false;
   if (!started_) {
     enter(FsmStateId::setup, t);
     started_ = true;
@@ -71,36 +112,36 @@ ControlOutput Controller::tick(double t, const RobotState& robot, const Observat
   } else {
     facts_.time_in_state = t - entered_at_;
     if (const auto next = current_->transition(c, facts_)) {
-      enter(*next, t);
-      out.state_changed = true;
+      if (current_->id() == FsmStateId::occlusion) {
+        // Leave S_O only if the destination's own QP, solved now, shows no risk: otherwise S_O would be
+        // re-entered on the next tick (the O -> A -> O chatter of a test made on S_O's damped QP).
+        const double roll_reference = c.roll_task.reference()[0];
+        const Eigen::Matrix3d held = c.tracking.heldOrientation();
+        const FsmState& destination = stateObject(*next);
+        destination.start(c);
+        solveCurrent(destination, predicted.qd, out);
+        if (out.qp.fallback == QpFallback::none && !occlusionRisk(c, facts_)) {
+          current_ = &destination;
+          entered_at_ = t;
+          out.state_changed = true;
+          solved = true;
+        } else {
+          c.roll_task.setReference(Eigen::Matrix<double, 1, 1>(roll_reference));
+          c.tracking.holdOrientation(held);
+        }
+      } else {
+        enter(*next, t);
+        out.state_changed = true;
+      }
     }
   }
-
-  c.assembly.begin();
-  if (out.holding)
-    assembleCameraHold(c);
-  else
-    current_->assemble(c);
-  const QpProblem& problem = c.assembly.finish();
-  out.build_us = c.assembly.buildMicroseconds();
-  out.qp = safe_.solve(problem, predicted.qd, c.dt);
+  if (!solved) {
+    if (out.holding)
+      solveHold(predicted.qd, out);
+    else
+      solveCurrent(*current_, predicted.qd, out);
+  }
   predictor_.sent(out.qp.qdd);
-  out.qp_rows = problem.rows();
-
-  // Which constraints hold with equality: the FSM's t_SA->SO, t_SC->SO and t_SC->SS.
-  facts_ = TickFacts();
-  for (int i = 0; i < c.assembly.constraintCount(); ++i) {
-    const ConstraintReport& r = c.assembly.report(i);
-    if (r.constraint == &c.occlusion) {
-      facts_.occlusion_active = anyActive(problem, r, out.qp.qdd, c.config.active_tolerance);
-      out.occlusion_margin = r.margin;
-    } else if (r.constraint == &c.fov_all || r.constraint == &c.fov_goal) {
-      out.fov_margin = r.margin;
-      // The tool's rows come first in fov_all (4 rows).
-      if (r.constraint == &c.fov_all && c.tool_projectable)
-        facts_.tool_fov_active = anyActive(problem, r, out.qp.qdd, c.config.active_tolerance, 0, 4);
-    }
-  }
   out.occlusion_active = facts_.occlusion_active;
   out.tool_fov_active = facts_.tool_fov_active;
   out.inside_events = c.occlusion.insideEvents();
@@ -109,6 +150,25 @@ ControlOutput Controller::tick(double t, const RobotState& robot, const Observat
   out.command.velocity = predicted.qd + out.qp.qdd * c.dt;
   out.command.has_acceleration = true;
   return out;
+}
+
+std::string Controller::failureCause(const ControlOutput& out) const {
+  std::string cause = toString(out.qp.status);
+  cause += ':';
+  const QpProblem& p = context_.assembly.problem();
+  bool any = false;
+  for (int i = 0; i < context_.assembly.constraintCount(); ++i) {
+    const ConstraintReport& r = context_.assembly.report(i);
+    bool relaxed = false;
+    for (int row = r.first_row; row < r.first_row + r.rows && !relaxed; ++row)
+      relaxed = safe_.relaxed(p, row);
+    if (!relaxed) continue;
+    cause += (any ? "+" : "") + r.constraint->name();
+    any = true;
+  }
+  if (!any) cause += "none";
+  if (out.qp.fallback == QpFallback::brake) cause += "/brake";
+  return cause;
 }
 
 }  // namespace clearview

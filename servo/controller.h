@@ -40,12 +40,19 @@ class Controller {
                      const MasterCommand& master);
 
   FsmStateId state() const { return current_->id(); }
+  /// Why the last tick's QP fell back (out from the last tick): "<solver status>:<relaxed constraints>", e.g.
+  /// "infeasible:fov+occlusion", with "/brake" when the relaxed QP failed too. Allocates: for the log only.
+  std::string failureCause(const ControlOutput& out) const;
   const ServoContext& context() const { return context_; }
   const QpProblem& lastProblem() const { return context_.assembly.problem(); }
 
  private:
   const FsmState& stateObject(FsmStateId id) const;
   void enter(FsmStateId id, double t);
+  /// Assembles `state`'s (or the camera hold's) QP, solves it into out and sets facts_ from the solution.
+  void solveCurrent(const FsmState& state, const JointVector& qd, ControlOutput& out);
+  void solveHold(const JointVector& qd, ControlOutput& out);
+  void solveAssembled(const JointVector& qd, ControlOutput& out);
 
   ServoContext context_;
   LatencyPredictor predictor_;

@@ -67,8 +67,19 @@ struct ControllerConfig {
   double min_depth = 0.15;     ///< m: protected points stay at least this far in front of the camera
   double joint_margin = 0.02;  ///< rad
   OcclusionConfig occlusion_config;
-  /// Least time in S_O before leaving it (avoids S_A <-> S_O chattering; not in the paper), s.
-  double occlusion_min_dwell = 0.5;
+  // FSM transitions on geometric facts with hysteresis (docs/fsm.md; not in the paper).
+  /// t_SA->SO, t_SC->SO: an occlusion row holds with equality while the occlusion margin (image distance of a
+  /// protected point to the depth-clipped occluder boundary) is below this, px; or a point is hidden.
+  double occlusion_enter_margin = 40.0;
+  /// t_SO->SA/SC: the 3D segment tool -> goal, seen from the camera, clears the occluder by at least this
+  /// (image distance of its points that lie behind the occluder's nearest vertex), px.
+  double occlusion_exit_clearance = 45.0;
+  /// t_SO->SA/SC: the occluder's image area is at most this fraction of its area when S_O was entered.
+  double occluder_area_exit_ratio = 1.0;
+  /// Least time in S_O before leaving it, s.
+  double occlusion_min_dwell = 0.1;
+  /// t_SC->SS: the tool's FoV row holds with equality and the tool is within this of the FoV limit, px.
+  double setup_return_margin = 5.0;
   /// A row counts as active (holds with equality) when its slack is below this (relative), for the FSM.
   double active_tolerance = 1e-6;
 };

@@ -1,24 +1,10 @@
 #include "servo/fsm.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace clearview {
 namespace {
-
-/// Does the image segment p -> q cross the occluder's polygon?
-bool crossesOccluder(const OccluderProjection& occ, const Eigen::Vector2d& p, const Eigen::Vector2d& q) {
-  if (occ.hullSize() < 3) return false;
-  if (occ.contains(p) || occ.contains(q)) return true;
-  auto side = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c) {
-    return (b.x() - a.x()) * (c.y() - a.y()) - (b.y() - a.y()) * (c.x() - a.x());
-  };
-  const int n = occ.hullSize();
-  for (int i = 0; i < n; ++i) {
-    const Eigen::Vector2d a = occ.hullPoint(i).motion.value, b = occ.hullPoint((i + 1) % n).motion.value;
-    if (side(p, q, a) * side(p, q, b) < 0 && side(a, b, p) * side(a, b, q) < 0) return true;
-  }
-  return false;
-}
 
 void addCommonConstraints(ServoContext& c, bool with_tool_fov) {
   c.assembly.addConstraint(c.limits);
@@ -27,6 +13,28 @@ void addCommonConstraints(ServoContext& c, bool with_tool_fov) {
 }
 
 }  // namespace
+
+bool occlusionRisk(const ServoContext& c, const TickFacts& f) {
+  return f.occlusion_margin < 0.0 || (f.occlusion_active && f.occlusion_margin < c.config.occlusion_enter_margin);
+}
+
+double pathClearance(const ServoContext& c) {
+  const OccluderProjection& occ = c.occluder;
+  if (!c.tool_projectable || !c.goal_seen || occ.hullSize() < 3) return INFINITY;
+  constexpr int kSamples = 32;  // a 0.3 m path: about 1 cm apart
+  double clearance = INFINITY;
+  for (int k = 0; k <= kSamples; ++k) {
+    const Eigen::Vector3d P = c.tool_c + (c.goal_c - c.tool_c) * (static_cast<double>(k) / kSamples);
+    if (P.z() <= occ.minDepth()) continue;  // in front of the whole occluder
+    double sd;
+    if (occ.contains(c.camera.toPixel(P.head<2>() / P.z()), &sd)) {
+      if (occ.hides(P)) return sd;  // hidden: negative
+      continue;                     // inside the outline but in front of the solid
+    }
+    clearance = std::min(clearance, sd);
+  }
+  return clearance;
+}
 
 const char* letter(FsmStateId id) {
   switch (id) {
@@ -100,7 +108,7 @@ void ApproachState::assemble(ServoContext& c) const {
 }
 
 std::optional<FsmStateId> ApproachState::transition(const ServoContext& c, const TickFacts& f) const {
-  if (f.occlusion_active) return FsmStateId::occlusion;
+  if (occlusionRisk(c, f)) return FsmStateId::occlusion;
   if (c.goal_seen && c.tool_task.error().norm() <= c.config.error_threshold &&
       c.goal_area.value[0] >= c.config.goal_area_threshold)
     return FsmStateId::conclusion;
@@ -124,9 +132,16 @@ void ConclusionState::assemble(ServoContext& c) const {
   addCommonConstraints(c, true);
 }
 
-std::optional<FsmStateId> ConclusionState::transition(const ServoContext&, const TickFacts& f) const {
-  if (f.occlusion_active) return FsmStateId::occlusion;
-  if (f.tool_fov_active) return FsmStateId::setup;
+std::optional<FsmStateId> ConclusionState::transition(const ServoContext& c, const TickFacts& f) const {
+  if (occlusionRisk(c, f)) return FsmStateId::occlusion;
+  // The paper's abort: the user leaves the FoV moving away from the goal. Touching the FoV limit on the
+  // way to the goal is not an abort: the FoV row and the camera handle it.
+  if (f.tool_fov_active && c.tool_projectable) {
+    const Eigen::Vector2d& p = c.tool.value;
+    const double border = std::min({p.x(), p.y(), c.camera.width - p.x(), c.camera.height - p.y()});
+    const bool away = !c.goal_seen || (c.tool_c - c.goal_c).dot(c.tracking.reference()) > 0.0;
+    if (border - c.config.fov_margin < c.config.setup_return_margin && away) return FsmStateId::setup;
+  }
   return std::nullopt;
 }
 
@@ -148,6 +163,7 @@ void OcclusionAvoidanceState::start(ServoContext& c) const {
     }
   }
   c.occluder_quadrant = best;
+  c.occluder_area_at_entry = c.occluder_seen ? c.occluder.area().value[0] : INFINITY;
   c.occluder_task.setReference(c.quadrantReference(best, Eigen::Vector2d::Zero()));
 }
 
@@ -166,10 +182,10 @@ void OcclusionAvoidanceState::assemble(ServoContext& c) const {
 
 std::optional<FsmStateId> OcclusionAvoidanceState::transition(const ServoContext& c,
                                                               const TickFacts& f) const {
-  if (f.time_in_state < c.config.occlusion_min_dwell || f.occlusion_active) return std::nullopt;
-  if (c.occluder_seen && c.occluder.area().value[0] >= c.config.occluder_area_threshold) return std::nullopt;
-  if (c.tool_projectable && c.goal_seen && crossesOccluder(c.occluder, c.tool.value, c.goal_centroid.value))
+  if (f.time_in_state < c.config.occlusion_min_dwell) return std::nullopt;
+  if (c.occluder_seen && c.occluder.area().value[0] > c.config.occluder_area_exit_ratio * c.occluder_area_at_entry)
     return std::nullopt;
+  if (pathClearance(c) < c.config.occlusion_exit_clearance) return std::nullopt;
   return c.goal_seen && c.goal_area.value[0] >= c.config.goal_area_threshold ? FsmStateId::conclusion
                                                                              : FsmStateId::approach;
 }

@@ -5,6 +5,7 @@
 
 #include "servo/servo_context.h"
 
+#include <cmath>
 #include <optional>
 
 namespace clearview {
@@ -19,8 +20,17 @@ const char* toString(FsmStateId id);
 struct TickFacts {
   bool occlusion_active = false;  ///< an occlusion row held with equality at the last solution
   bool tool_fov_active = false;   ///< a FoV row of the tool point held with equality
-  double time_in_state = 0.0;     ///< s
+  double occlusion_margin = INFINITY;  ///< px, the occlusion constraint's margin (negative: a point hidden)
+  double time_in_state = 0.0;          ///< s
 };
+
+/// The entry test of S_O from S_A and S_C: an occlusion row active near the occluder, or a point hidden.
+bool occlusionRisk(const ServoContext& c, const TickFacts& f);
+
+/// Smallest image distance (px) from the occluder's hull to the points of the 3D segment tool -> goal
+/// centroid that lie behind the occluder's nearest vertex; negative when one of them is hidden (ray cast
+/// against the solid); +inf when the segment lies wholly in front of the occluder or there is none.
+double pathClearance(const ServoContext& c);
 
 class FsmState {
  public:
@@ -51,7 +61,7 @@ class ApproachState final : public FsmState {
   FsmStateId id() const override { return FsmStateId::approach; }
   void start(ServoContext& c) const override;
   void assemble(ServoContext& c) const override;
-  /// -> S_O when the occlusion constraint is active; -> S_C when ||e_t|| <= e_thr and a_g >= a_g,thr.
+  /// -> S_O on occlusionRisk(); -> S_C when ||e_t|| <= e_thr and a_g >= a_g,thr.
   std::optional<FsmStateId> transition(const ServoContext& c, const TickFacts& f) const override;
 };
 
@@ -61,7 +71,8 @@ class ConclusionState final : public FsmState {
   FsmStateId id() const override { return FsmStateId::conclusion; }
   void start(ServoContext& c) const override;
   void assemble(ServoContext& c) const override;
-  /// -> S_O when the occlusion constraint is active; -> S_S when the tool's FoV constraint is active.
+  /// -> S_O on occlusionRisk(); -> S_S when the tool's FoV row is active within setup_return_margin of
+  /// the FoV limit while the operator commands the tool away from the goal (the paper's abort).
   std::optional<FsmStateId> transition(const ServoContext& c, const TickFacts& f) const override;
 };
 
@@ -72,8 +83,9 @@ class OcclusionAvoidanceState final : public FsmState {
   FsmStateId id() const override { return FsmStateId::occlusion; }
   void start(ServoContext& c) const override;
   void assemble(ServoContext& c) const override;
-  /// After the dwell time, when a straight image path from p_t to p_g,com exists, a_o < a_o,thr and the
-  /// occlusion constraint is not active: -> S_A if a_g < a_g,thr, else -> S_C.
+  /// The candidate exit: after the dwell time, when pathClearance() >= occlusion_exit_clearance and the
+  /// occluder's area is at most occluder_area_exit_ratio of its area at entry: S_A if a_g < a_g,thr, else
+  /// S_C. Controller then solves the destination's QP and leaves only if that shows no occlusionRisk().
   std::optional<FsmStateId> transition(const ServoContext& c, const TickFacts& f) const override;
 };
 

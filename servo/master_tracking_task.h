@@ -35,6 +35,8 @@ class MasterTrackingTask final : public Task {
   /// Captures the TCP's current orientation as the one to hold.
   void holdOrientation() { bRref_ = model_->bMtcp(ArmRole::tool).linear(); }
   const Eigen::Matrix3d& heldOrientation() const { return bRref_; }
+  /// Holds a given orientation (base frame), e.g. one captured before.
+  void holdOrientation(const Eigen::Matrix3d& bR) { bRref_ = bR; }
 
   int dimension() const override { return 6; }
   void compute(TaskRows& rows) const override;

@@ -48,6 +48,9 @@ double OcclusionConstraint::apply(QpProblem& problem) const {
 
     double signed_distance = 0;
     if (n >= 3 && occluder_->contains(pt, &signed_distance)) {
+      // Inside the outline: hidden only if the solid lies between the camera and the point (ray cast). A
+      // point in front of the solid cannot become hidden without passing through it: no rows.
+      if (!occluder_->hides(pp.cP)) continue;
       // Exit barrier on the nearest edge's line.
       int nearest = 0;
       double best = std::numeric_limits<double>::infinity();

@@ -24,12 +24,13 @@ struct OcclusionConfig {
 struct ProtectedPoint {
   const PointMotion* motion = nullptr;
   double depth = 0.0;
+  Eigen::Vector3d cP = Eigen::Vector3d::Zero();  ///< the point in the camera frame, m (for the ray cast)
   const char* name = "";  ///< identifies the point from tick to tick (a string literal: no allocation)
 };
 
 /// How the constraint treated a protected point at the last apply().
 enum class OcclusionState {
-  clear,    ///< nothing of the occluder is closer than the point: no rows
+  clear,    ///< nothing of the occluder is closer than the point, or the point is in front of the solid: no rows
   guarded,  ///< outside the polygon: one row per depth-clipped hull edge
   inside,   ///< inside the polygon and behind (part of) the occluder: exit row (see OcclusionConstraint)
 };

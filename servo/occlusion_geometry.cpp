@@ -199,6 +199,30 @@ void OccluderProjection::updateFromImage(const DualArmModel& model, const Camera
   finish();
 }
 
+double OccluderProjection::frontDepth(const Eigen::Vector2d& xy) const {
+  // Moeller-Trumbore on every triangle of points; the ray is t d with d = (x, y, 1), so t is the depth.
+  const Eigen::Vector3d d(xy.x(), xy.y(), 1.0);
+  double best = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < count_; ++i)
+    for (int j = i + 1; j < count_; ++j)
+      for (int k = j + 1; k < count_; ++k) {
+        const Eigen::Vector3d& a = points_[i].cP;
+        const Eigen::Vector3d e1 = points_[j].cP - a, e2 = points_[k].cP - a;
+        const Eigen::Vector3d p = d.cross(e2);
+        const double det = e1.dot(p);
+        if (std::abs(det) < 1e-12 * e1.norm() * e2.norm()) continue;  // degenerate or edge-on
+        const Eigen::Vector3d s = -a;
+        const double u = s.dot(p) / det;
+        if (u < -1e-9 || u > 1 + 1e-9) continue;
+        const Eigen::Vector3d q = s.cross(e1);
+        const double v = d.dot(q) / det;
+        if (v < -1e-9 || u + v > 1 + 1e-9) continue;
+        const double t = e2.dot(q) / det;
+        if (t > 0) best = std::min(best, t);
+      }
+  return best;
+}
+
 bool OccluderProjection::contains(const Eigen::Vector2d& p, double* signed_distance) const {
   if (hull_size_ < 3) {
     if (signed_distance) *signed_distance = std::numeric_limits<double>::infinity();

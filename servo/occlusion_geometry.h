@@ -96,6 +96,16 @@ class OccluderProjection {
   /// Is p inside the hull or on its boundary (within 1e-6 px)? Also gives the signed distance to the
   /// boundary (negative inside, px).
   bool contains(const Eigen::Vector2d& p, double* signed_distance = nullptr) const;
+  /// Depth (m) at which the ray from the camera through normalised image point xy = (x/z, y/z) first meets
+  /// the convex solid spanned by the points, +inf when it misses. Ray cast without faces: every triangle of
+  /// three points lies inside the convex solid, and its front surface is made of such triangles, so the
+  /// nearest ray-triangle hit over all triangles is the entry point (O(n^3): 560 triangles for 16 points).
+  double frontDepth(const Eigen::Vector2d& xy) const;
+  /// Is the point (camera frame) hidden: does the solid lie on the segment from the camera to it? `slack`
+  /// (m) keeps a point on the front surface visible.
+  bool hides(const Eigen::Vector3d& cP, double slack = 1e-4) const {
+    return cP.z() > min_depth_ && frontDepth(cP.head<2>() / cP.z()) < cP.z() - slack;
+  }
   /// Area and centroid of the hull (image moments) with their kinematics.
   const ScalarMotion& area() const { return area_; }
   const PointMotion& centroid() const { return centroid_; }

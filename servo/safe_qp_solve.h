@@ -34,6 +34,8 @@ class SafeQpSolve {
  public:
   explicit SafeQpSolve(QpSolver& solver) : solver_(solver) {}
   SafeQpResult solve(const QpProblem& problem, const JointVector& qd, double dt);
+  /// After a solve that fell back: was row i relaxed?
+  bool relaxed(const QpProblem& problem, int i) const { return relaxed_.g[i] != problem.g[i]; }
 
  private:
   QpSolver& solver_;

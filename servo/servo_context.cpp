@@ -82,6 +82,7 @@ void ServoContext::updateFeatures(const Observation& obs) {
   const Eigen::Isometry3d cMb = model.bMc().inverse();
   const Eigen::Vector3d cT = cMb * model.bMtcp(ArmRole::tool).translation();
   tool_depth = cT.z();
+  tool_c = cT;
   tool_projectable = tool_depth > 0.05;
   if (tool_projectable)
     tool = imagePointMotion(model, camera, cT, PointCarrier::tool, Eigen::Vector3d::Zero(),
@@ -104,6 +105,8 @@ void ServoContext::updateFeatures(const Observation& obs) {
   if (goal_seen) {
     goal_area = polygonArea(goal_vertices.data(), goal_count);
     goal_centroid = polygonCentroid(goal_vertices.data(), goal_count);
+    const Eigen::Vector2d xy = camera.toNormalized(goal_centroid.value);
+    goal_c = Eigen::Vector3d(xy.x() * goal_depth, xy.y() * goal_depth, goal_depth);
   }
 
   std::array<Eigen::Vector2d, kMaxOccluderVertices> uv;
@@ -130,8 +133,8 @@ void ServoContext::updateFeatures(const Observation& obs) {
   }
 
   protected_points.clear();  // keeps its capacity: no allocation in the loop
-  if (tool_projectable) protected_points.push_back({&tool, tool_depth, "tool"});
-  if (goal_seen) protected_points.push_back({&goal_centroid, goal_depth, "goal"});
+  if (tool_projectable) protected_points.push_back({&tool, tool_depth, tool_c, "tool"});
+  if (goal_seen) protected_points.push_back({&goal_centroid, goal_depth, goal_c, "goal"});
   occlusion.setProtectedPoints(protected_points);
 }
 

@@ -40,6 +40,8 @@ struct ServoContext {
 
   // Features.
   PointMotion tool;  ///< the tool arm's TCP, from kinematics (carried by the tool arm: eq. 2)
+  Eigen::Vector3d tool_c = Eigen::Vector3d::Zero();  ///< the TCP in the camera frame, m
+  Eigen::Vector3d goal_c = Eigen::Vector3d::Zero();  ///< the goal centroid at the goal's mean depth, camera frame
   ScalarMotion tool_depth_motion;
   double tool_depth = 0.0;
   bool tool_projectable = false;  ///< in front of the camera
@@ -57,6 +59,7 @@ struct ServoContext {
   // References.
   int tool_quadrant = 2;
   int occluder_quadrant = 1;
+  double occluder_area_at_entry = INFINITY;  ///< a_o when S_O was entered, px^2
 
   // Tasks.
   RegulationTask<2> tool_task, goal_task, occluder_task, tool_damping, goal_damping;

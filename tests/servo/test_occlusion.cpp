@@ -143,7 +143,7 @@ TEST_F(Occlusion, PointOnAnEdgeOrInsideGetsAFiniteExitRowAndIsReported) {
     const Eigen::Vector2d xy = camera.toNormalized(where);
     const Eigen::Vector3d bP = model.bMc() * Eigen::Vector3d(xy.x() * 0.9, xy.y() * 0.9, 0.9);
     const PointMotion pm = imagePointMotionOfBasePoint(model, camera, bP, PointCarrier::world);
-    c.setProtectedPoints({{&pm, 0.9, "point"}});
+    c.setProtectedPoints({{&pm, 0.9, Eigen::Vector3d(xy.x() * 0.9, xy.y() * 0.9, 0.9), "point"}});
     QpProblem p;
     const double margin = c.apply(p);
     EXPECT_EQ(c.state(0), OcclusionState::inside);
@@ -156,7 +156,7 @@ TEST_F(Occlusion, PointOnAnEdgeOrInsideGetsAFiniteExitRowAndIsReported) {
   // In front of the whole box: no rows, state clear.
   const PointMotion front = imagePointMotionOfBasePoint(
       model, camera, model.bMc() * Eigen::Vector3d(0, 0, 0.3), PointCarrier::world);
-  c.setProtectedPoints({{&front, 0.3, "front"}});
+  c.setProtectedPoints({{&front, 0.3, Eigen::Vector3d(0, 0, 0.3), "front"}});
   QpProblem p;
   c.apply(p);
   EXPECT_EQ(p.rows(), 0);
@@ -382,7 +382,8 @@ int runMicroScenario(DualArmModel& model, const CameraIntrinsics& camera, const 
         camera.toNormalized(camera.toPixel({cT.x() / cT.z(), cT.y() / cT.z()}) + noise());
     point = imagePointMotion(model, camera, Eigen::Vector3d(xyT.x() * cT.z(), xyT.y() * cT.z(), cT.z()),
                              PointCarrier::world, velocity);
-    occlusion.setProtectedPoints({{&point, cT.z(), "point"}});
+    occlusion.setProtectedPoints(
+        {{&point, cT.z(), Eigen::Vector3d(xyT.x() * cT.z(), xyT.y() * cT.z(), cT.z()), "point"}});
     assembly.begin();
     assembly.addTask(hold, 1.0);
     assembly.addTask(damping, 1e-3);

@@ -1,0 +1,333 @@
+#include "app/sweep.h"
+
+#include "app/settings.h"
+#include "robots/dual_arm_model.h"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <random>
+#include <sstream>
+
+namespace clearview::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string formatNumber(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.6g", v);
+  return text;
+}
+
+double parseBound(const std::string& spec, const std::string& text) {
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(v))
+    throw SettingsError("--vary '" + spec + "': '" + text + "' is not a number");
+  return v;
+}
+
+/// Nearest-rank percentile of whole numbers (0 for none).
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const size_t k = std::min(v.size() - 1, static_cast<size_t>(std::ceil(q * v.size())) - (q > 0 ? 1 : 0));
+  return v[k];
+}
+
+long visits(const SimSummary& s, const char* state) {
+  return std::count(s.states.begin(), s.states.end(), std::string(state));
+}
+
+long transitions(const SimSummary& s) {
+  return s.states.empty() ? 0 : static_cast<long>(s.states.size()) - 1;
+}
+
+std::string causes(const SimSummary& s) {
+  std::string out;
+  for (const auto& [cause, n] : s.qp_failures_by_cause)
+    out += (out.empty() ? "" : ";") + cause + ":" + std::to_string(n);
+  return out;
+}
+
+std::string quoted(const std::string& s) {
+  std::string out = "\"";
+  for (char ch : s)
+    out += ch == '"' ? std::string("\"\"") : std::string(1, ch);
+  return out + "\"";
+}
+
+}  // namespace
+
+std::string SweepVariation::label() const {
+  std::string l = key;
+  if (component >= 0) l += std::string(".") + "xyz"[component];
+  if (op == Op::add) l += "+";
+  if (op == Op::scale) l += "*";
+  return l;
+}
+
+SweepVariation parseVariation(const std::string& spec) {
+  SweepVariation v;
+  v.spec = spec;
+  const size_t eq = spec.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw SettingsError("--vary '" + spec + "': expected KEY=LO:HI, KEY+=LO:HI or KEY*=LO:HI");
+  std::string key = spec.substr(0, eq);
+  const std::string range = spec.substr(eq + 1);
+  if (key.back() == '+' || key.back() == '*') {
+    v.op = key.back() == '+' ? SweepVariation::Op::add : SweepVariation::Op::scale;
+    key.pop_back();
+  }
+  const size_t colon = range.find(':');
+  if (colon == std::string::npos)
+    throw SettingsError("--vary '" + spec + "': the range '" + range + "' is not LO:HI");
+  v.lo = parseBound(spec, range.substr(0, colon));
+  v.hi = parseBound(spec, range.substr(colon + 1));
+  if (v.lo > v.hi)
+    throw SettingsError("--vary '" + spec + "': LO " + formatNumber(v.lo) + " is above HI " + formatNumber(v.hi));
+  if (key.size() > 2 && key[key.size() - 2] == '.' && std::string("xyz").find(key.back()) != std::string::npos) {
+    v.component = static_cast<int>(std::string("xyz").find(key.back()));
+    key.resize(key.size() - 2);
+  }
+  if (key.empty()) throw SettingsError("--vary '" + spec + "': no key");
+  v.key = key;
+  return v;
+}
+
+SweepCase makeSweepCase(int index, const std::vector<std::string>& scenarios,
+                        const std::vector<SweepVariation>& variations, unsigned long seed) {
+  SweepCase c;
+  c.index = index;
+  c.scenario_file = scenarios.at(index % scenarios.size());
+  const Settings base = scenarioSettings(c.scenario_file, {});
+  std::seed_seq seq{static_cast<unsigned long>(seed), static_cast<unsigned long>(index)};
+  std::mt19937_64 rng(seq);
+  // Later variations of the same key build on earlier ones (e.g. .x then .y of one position).
+  std::map<std::string, std::vector<double>> values;
+  bool seed_varied = false;
+  for (const SweepVariation& v : variations) {
+    if (!base.has(v.key))
+      throw SettingsError("--vary '" + v.spec + "': " + c.scenario_file + " has no key '" + v.key + "'");
+    if (!values.count(v.key)) values[v.key] = base.numberList(v.key);
+    std::vector<double>& value = values[v.key];
+    if (v.component >= 0 && value.size() != 3)
+      throw SettingsError("--vary '" + v.spec + "': " + base.where(v.key) + " is not three numbers");
+    if (v.component < 0 && value.size() != 1 && v.op != SweepVariation::Op::scale)
+      throw SettingsError("--vary '" + v.spec + "': " + base.where(v.key) +
+                          " has several numbers: name a component (.x, .y, .z) or scale it (*=)");
+    const double r = std::uniform_real_distribution<double>(v.lo, v.hi)(rng);
+    c.drawn.push_back(r);
+    for (size_t i = 0; i < value.size(); ++i) {
+      if (v.component >= 0 && static_cast<int>(i) != v.component) continue;
+      value[i] = v.op == SweepVariation::Op::set ? r : v.op == SweepVariation::Op::add ? value[i] + r : value[i] * r;
+    }
+    if (v.key == "seed") seed_varied = true;
+  }
+  for (const auto& [key, value] : values) {
+    std::string text;
+    for (double x : value)
+      text += (text.empty() ? "" : " ") + formatNumber(key == "seed" ? std::round(x) : x);
+    c.overrides.push_back(key + "=" + text);
+  }
+  if (!seed_varied)
+    c.overrides.push_back("seed=" + std::to_string(std::uniform_int_distribution<unsigned>(1, 999999)(rng)));
+  return c;
+}
+
+std::string physicallyImpossible(const Scenario& sc, double clearance) {
+  DualArmModel model = DualArmModel::load(sc.robot_model);
+  model.update(sc.q0, JointVector::Zero());
+  const Eigen::Vector3d tcp = model.bMtcp(ArmRole::tool).translation(), cam = model.bMc().translation();
+  if (sc.occluder.blocks(cam, tcp, 0.0) || sc.occluder.blocks(cam, sc.goal.topCentreAt(0.0), 0.0))
+    return "hidden at the start";
+  std::vector<Eigen::Vector3d> path{tcp};
+  path.insert(path.end(), sc.waypoints.begin(), sc.waypoints.end());
+  for (double t : {0.0, sc.occluder.move_stop})
+    for (size_t i = 0; i + 1 < path.size(); ++i)
+      if (sc.occluder.passesWithin(path[i], path[i + 1], t, clearance)) return "operator path through the occluder";
+  const double step = 0.02;  // s: the boxes move a few cm/s, well under the clearance in one step
+  for (double t = 0.0; t <= sc.duration + 1e-9; t += step) {
+    if (sc.occluder.overlaps(sc.goal, t, clearance)) return "occluder through the goal";
+    if (t > sc.occluder.move_stop) break;
+  }
+  return "";
+}
+
+bool sweepSuccess(const SimSummary& s) {
+  return s.goal_reached && s.occluded_ticks == 0;
+}
+
+std::string reproduceCommand(const SweepCase& c, const std::string& mode) {
+  std::string cmd = "clearview sim --headless --scenario " + c.scenario_file;
+  for (const std::string& o : c.overrides) {
+    const bool space = o.find(' ') != std::string::npos;
+    cmd += " --set " + (space ? "'" + o + "'" : o);
+  }
+  return cmd + " --set controller.mode=" + mode;
+}
+
+std::string writeSweepReport(const std::string& dir, const std::vector<SweepCase>& cases,
+                             const std::vector<SweepVariation>& variations, const std::vector<std::string>& modes,
+                             const std::vector<SweepRun>& runs, bool plots) {
+  fs::create_directories(dir);
+  // sweep.csv
+  std::ofstream csv(fs::path(dir) / "sweep.csv");
+  csv << "case,scenario,mode,valid,invalid_reason";
+  for (const SweepVariation& v : variations)
+    csv << "," << v.label();
+  csv << ",done,success,goal_reached,time_to_goal_s,occluded_ticks,fov_exit_ticks,fov_exit_ticks_start,"
+         "qp_failures,qp_failures_by_cause,transitions,o_visits,states,inside_events,min_occlusion_margin_px,"
+         "joint_limit_violations,wall_time_s,command\n";
+  std::map<std::pair<int, std::string>, const SweepRun*> by_case;
+  for (const SweepRun& r : runs)
+    by_case[{r.case_index, r.mode}] = &r;
+  for (const SweepCase& c : cases)
+    for (const std::string& mode : modes) {
+      csv << c.index << "," << fs::path(c.scenario_file).stem().string() << "," << mode << ","
+          << (c.invalid.empty() ? 1 : 0) << "," << quoted(c.invalid);
+      for (double d : c.drawn)
+        csv << "," << formatNumber(d);
+      const auto it = by_case.find({c.index, mode});
+      if (it == by_case.end() || !it->second->done) {
+        csv << ",0,,,,,,,,,,,,,,,," << quoted(reproduceCommand(c, mode)) << "\n";
+        continue;
+      }
+      const SimSummary& s = it->second->summary;
+      std::string states;
+      for (const std::string& st : s.states)
+        states += st;
+      csv << ",1," << (sweepSuccess(s) ? 1 : 0) << "," << (s.goal_reached ? 1 : 0) << ","
+          << (s.goal_reached ? formatNumber(s.time_to_goal_s) : "") << "," << s.occluded_ticks << ","
+          << s.fov_exit_ticks << "," << s.fov_exit_ticks_start << "," << s.qp_failures << "," << quoted(causes(s))
+          << "," << transitions(s) << "," << visits(s, "O") << "," << states << "," << s.inside_events << ","
+          << (std::isfinite(s.min_occlusion_margin_px) ? formatNumber(s.min_occlusion_margin_px) : "") << ","
+          << s.joint_limit_violations << "," << formatNumber(s.wall_time_s) << ","
+          << quoted(reproduceCommand(c, mode)) << "\n";
+    }
+  csv.close();
+
+  // sweep.json
+  nlohmann::json j;
+  long valid = 0;
+  std::map<std::string, long> invalid;
+  for (const SweepCase& c : cases)
+    c.invalid.empty() ? ++valid : ++invalid[c.invalid];
+  j["cases"] = cases.size();
+  j["valid_cases"] = valid;
+  j["invalid_cases"] = invalid;
+  std::vector<std::string> specs;
+  for (const SweepVariation& v : variations)
+    specs.push_back(v.spec);
+  j["variations"] = specs;
+  std::set<int> ibvs_occluded;
+  for (const SweepRun& r : runs)
+    if (r.done && r.mode == "ibvs" && r.summary.occluded_ticks > 0) ibvs_occluded.insert(r.case_index);
+  nlohmann::json table;
+  for (const std::string& mode : modes) {
+    long n = 0, success = 0, reached = 0, occluded = 0, qp_failing = 0, chattering = 0, start_exits = 0,
+         late_exits = 0, n_hard = 0, success_hard = 0;
+    std::vector<double> o_visits, trans;
+    std::map<std::string, long> by_cause;
+    for (const SweepRun& r : runs) {
+      if (!r.done || r.mode != mode) continue;
+      const SimSummary& s = r.summary;
+      ++n;
+      success += sweepSuccess(s);
+      reached += s.goal_reached;
+      occluded += s.occluded_ticks > 0;
+      qp_failing += s.qp_failures > 0;
+      chattering += transitions(s) > 10;
+      start_exits += s.fov_exit_ticks_start > 0;
+      late_exits += s.fov_exit_ticks > s.fov_exit_ticks_start;
+      o_visits.push_back(static_cast<double>(visits(s, "O")));
+      trans.push_back(static_cast<double>(transitions(s)));
+      for (const auto& [cause, k] : s.qp_failures_by_cause)
+        by_cause[cause] += k;
+      if (ibvs_occluded.count(r.case_index)) {
+        ++n_hard;
+        success_hard += sweepSuccess(s);
+      }
+    }
+    auto rate = [](long k, long total) { return total ? static_cast<double>(k) / total : 0.0; };
+    table[mode] = {{"runs", n},
+                   {"success_rate", rate(success, n)},
+                   {"goal_reached_rate", rate(reached, n)},
+                   {"occluded_runs", occluded},
+                   {"qp_failure_runs", qp_failing},
+                   {"zero_qp_failure_rate", rate(n - qp_failing, n)},
+                   {"median_o_visits", percentile(o_visits, 0.5)},
+                   {"p99_transitions", percentile(trans, 0.99)},
+                   {"max_transitions", trans.empty() ? 0.0 : *std::max_element(trans.begin(), trans.end())},
+                   {"runs_over_10_transitions", chattering},
+                   {"runs_with_fov_exit_at_start", start_exits},
+                   {"runs_with_later_fov_exit", late_exits},
+                   {"qp_failures_by_cause", by_cause},
+                   {"cases_where_ibvs_occluded", n_hard},
+                   {"success_rate_where_ibvs_occluded", rate(success_hard, n_hard)}};
+  }
+  j["modes"] = table;
+  std::ofstream(fs::path(dir) / "sweep.json") << j.dump(2) << "\n";
+
+  // success.png: success rate against each varied key, in bins of equal width.
+  if (plots && !variations.empty()) {
+    constexpr int kBins = 6;
+    std::ofstream dat(fs::path(dir) / "success_by_key.dat");
+    for (size_t vi = 0; vi < variations.size(); ++vi) {
+      const SweepVariation& v = variations[vi];
+      dat << "# " << v.label() << "\n";
+      for (int b = 0; b < kBins; ++b) {
+        const double lo = v.lo + (v.hi - v.lo) * b / kBins, hi = v.lo + (v.hi - v.lo) * (b + 1) / kBins;
+        dat << formatNumber(0.5 * (lo + hi));
+        for (const std::string& mode : modes) {
+          long n = 0, k = 0;
+          for (const SweepRun& r : runs) {
+            if (!r.done || r.mode != mode) continue;
+            const double x = cases[r.case_index].drawn[vi];
+            if (x < lo || (x >= hi && b + 1 < kBins) || x > hi) continue;
+            ++n;
+            k += sweepSuccess(r.summary);
+          }
+          dat << " " << (n ? formatNumber(100.0 * k / n) : "NaN");
+        }
+        dat << "\n";
+      }
+      dat << "\n\n";
+    }
+    dat.close();
+    const int columns = std::min<int>(3, static_cast<int>(variations.size()));
+    const int rows = (static_cast<int>(variations.size()) + columns - 1) / columns;
+    std::ofstream gp(fs::path(dir) / "sweep.gp");
+    gp << "# gnuplot script of clearview sweep; run: gnuplot sweep.gp\n"
+          "set terminal pngcairo size "
+       << 380 * columns << "," << 300 * rows + 40
+       << " font ',9'\n"
+          "set output 'success.png'\n"
+          "set multiplot layout "
+       << rows << "," << columns
+       << " title 'Success rate (goal reached, never occluded) against each varied key'\n"
+          "set yrange [0:105]; set ylabel 'success (%)'; set key bottom left; set grid\n";
+    for (size_t vi = 0; vi < variations.size(); ++vi) {
+      gp << "set xlabel '" << variations[vi].label() << "'\nplot ";
+      for (size_t m = 0; m < modes.size(); ++m)
+        gp << (m ? ", " : "") << "'success_by_key.dat' index " << vi << " using 1:" << m + 2
+           << " with linespoints lw 2 title '" << modes[m] << "'";
+      gp << "\n";
+    }
+    gp << "unset multiplot\n";
+    gp.close();
+    const std::string cmd = "cd '" + dir + "' && gnuplot sweep.gp > sweep_plot.log 2>&1";
+    if (std::system(cmd.c_str()) != 0)
+      std::fprintf(stderr, "warning: gnuplot could not render success.png (see %s/sweep_plot.log)\n", dir.c_str());
+  }
+  return table.dump(2);
+}
+
+}  // namespace clearview::app

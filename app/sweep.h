@@ -1,0 +1,73 @@
+#pragma once
+/// \file sweep.h
+/// `clearview sweep`: a randomised family of scenes around shipped scenarios, every case run with several
+/// controllers, and the rates that judge them (docs/sweep.md).
+
+#include "app/sim_runner.h"
+
+#include <string>
+#include <vector>
+
+namespace clearview::app {
+
+/// One varied key. "KEY=LO:HI" draws the value uniformly from [LO, HI]; "KEY+=LO:HI" adds such an offset to
+/// the scenario's value; "KEY*=LO:HI" multiplies it by such a factor (every component of a vector key by the
+/// same factor: a scale). KEY may name one component of a three-number key: occluder.position.x (.y, .z).
+struct SweepVariation {
+  enum class Op { set, add, scale };
+  std::string spec;    ///< as given
+  std::string key;     ///< the settings key (without the component)
+  int component = -1;  ///< 0..2 for .x/.y/.z, -1 for the whole key
+  Op op = Op::set;
+  double lo = 0, hi = 0;
+
+  /// The column name: the key with its component and operator, e.g. "occluder.position.x+".
+  std::string label() const;
+};
+
+/// Parses a --vary argument; throws SettingsError naming the argument and what is wrong.
+SweepVariation parseVariation(const std::string& spec);
+
+/// One scene of the family: a scenario file and the --set assignments that vary it.
+struct SweepCase {
+  int index = 0;
+  std::string scenario_file;
+  std::vector<double> drawn;           ///< per variation, the value drawn from [lo, hi]
+  std::vector<std::string> overrides;  ///< "key=value", seed included
+  std::string invalid;                 ///< why the case cannot be a fair test; empty when valid
+};
+
+/// Case `index`: scenario index mod count, its values drawn from a generator seeded by (seed, index) alone, so
+/// that any case can be rebuilt without the others. Each case also gets its own `seed` (the noise). Throws
+/// SettingsError when a varied key is missing from the scenario or is not numeric (naming file and key).
+SweepCase makeSweepCase(int index, const std::vector<std::string>& scenarios,
+                        const std::vector<SweepVariation>& variations, unsigned long seed);
+
+/// Why the scene is physically impossible (empty when it is not): the operator's path (from the TCP at q0
+/// through the waypoints) comes within `clearance` of the occluder at rest (before or after its motion); the
+/// occluder comes within `clearance` of the goal at any time of the run; or the tool or the goal is hidden
+/// behind the occluder at the start.
+std::string physicallyImpossible(const Scenario& scenario, double clearance);
+
+/// A run the sweep counts as a success: the goal reached and neither the tool nor the goal ever hidden.
+bool sweepSuccess(const SimSummary& s);
+
+/// One case run with one controller mode.
+struct SweepRun {
+  int case_index = 0;
+  std::string mode;
+  SimSummary summary;
+  bool done = false;  ///< ran to the end (not interrupted)
+};
+
+/// The command that reruns one case with one mode, for the report.
+std::string reproduceCommand(const SweepCase& c, const std::string& mode);
+
+/// Writes sweep.csv (one row per case and mode), sweep.json (per-mode rates) and success.png (success rate
+/// against each varied key, gnuplot) into `dir`. Runs not done are left out of the rates. Returns the JSON
+/// text of the per-mode table for printing.
+std::string writeSweepReport(const std::string& dir, const std::vector<SweepCase>& cases,
+                             const std::vector<SweepVariation>& variations, const std::vector<std::string>& modes,
+                             const std::vector<SweepRun>& runs, bool plots);
+
+}  // namespace clearview::app

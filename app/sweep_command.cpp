@@ -1,0 +1,236 @@
+// clearview sweep: runs a randomised family of scenes with several controllers, in parallel, and writes the
+// report (docs/sweep.md).
+
+#include "app/commands.h"
+#include "app/settings.h"
+#include "app/sweep.h"
+#include "robots/robot_description.h"
+
+#include <boost/program_options.hpp>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include <unistd.h>
+
+namespace clearview::app {
+namespace {
+
+namespace po = boost::program_options;
+namespace fs = std::filesystem;
+
+std::atomic<bool> g_sweep_stop{false};
+
+void onSweepInterrupt(int) {
+  g_sweep_stop.store(true);
+}
+
+std::vector<std::string> splitList(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ','))
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+void printProgress(long done, long total, double elapsed_s) {
+  // On a terminal the bar redraws in place; into a file or pipe, one line every tenth.
+  static long last_tenth = -1;
+  const bool tty = isatty(fileno(stderr));
+  const long tenth = total ? 10 * done / total : 10;
+  if (!tty && tenth == last_tenth) return;
+  last_tenth = tenth;
+  constexpr int kWidth = 30;
+  const int filled = total ? static_cast<int>(kWidth * done / total) : kWidth;
+  const double eta = done ? elapsed_s * (total - done) / done : 0.0;
+  std::fprintf(stderr, "%ssweep [%s%s] %ld/%ld runs  %.0f s elapsed, about %.0f s left %s", tty ? "\r" : "",
+               std::string(filled, '#').c_str(), std::string(kWidth - filled, '.').c_str(), done, total, elapsed_s,
+               eta, tty ? "" : "\n");
+  std::fflush(stderr);
+}
+
+}  // namespace
+
+int runSweepCommand(const std::vector<std::string>& args) {
+  po::options_description options("clearview sweep options");
+  options.add_options()("help,h", "show this help")(
+      "config", po::value<std::string>(),
+      "sweep file (INI): any option below as key = value; scenario paths are relative to the file")(
+      "scenario", po::value<std::vector<std::string>>()->composing(), "scenario file (repeatable)")(
+      "samples", po::value<int>(), "number of cases (scenarios taken in turn; default 200)")(
+      "seed", po::value<unsigned long>(), "seed of the family (default 1)")(
+      "vary", po::value<std::vector<std::string>>()->composing(),
+      "KEY=LO:HI (a value), KEY+=LO:HI (an offset), KEY*=LO:HI (a factor); KEY.x/.y/.z names a component")(
+      "set", po::value<std::vector<std::string>>()->composing(), "key=value applied to every case")(
+      "modes", po::value<std::string>(), "controller modes, comma-separated (default qp-fsm,ibvs,qp-no-occlusion)")(
+      "jobs,j", po::value<int>(), "parallel runs (default: the number of cores)")(
+      "clearance", po::value<double>(),
+      "m: a case whose operator path or goal comes this close to the occluder is invalid (default 0.01)")(
+      "out", po::value<std::string>(), "output folder (default runs/sweep-<first scenario>)")(
+      "no-plots", "do not render success.png")("quiet", "no progress bar")(
+      "dry-run", "draw and classify the cases, write sweep.csv and sweep.json, run nothing");
+  po::variables_map vm;
+  std::string config_dir;
+  try {
+    po::store(po::command_line_parser(args).options(options).run(), vm);
+    if (vm.count("config")) {
+      const std::string file = vm["config"].as<std::string>();
+      std::ifstream in(file);
+      if (!in) {
+        std::cerr << "clearview sweep: " << file << ": cannot open the sweep file\n";
+        return kExitUsage;
+      }
+      try {
+        po::store(po::parse_config_file(in, options), vm);
+      } catch (const po::error& e) {
+        std::cerr << "clearview sweep: " << file << ": " << e.what() << "\n";
+        return kExitUsage;
+      }
+      config_dir = fs::path(file).parent_path().string();
+    }
+    po::notify(vm);
+  } catch (const po::error& e) {
+    std::cerr << "clearview sweep: " << e.what() << "\n" << options;
+    return kExitUsage;
+  }
+  if (vm.count("help")) {
+    std::cout << "usage: clearview sweep [--config FILE] [--scenario FILE]... [--samples N] [--seed S]\n"
+                 "                       [--vary KEY=LO:HI]... [--modes M,M] [--jobs J] [--out DIR]\n"
+                 "Runs a randomised family of scenes around the scenarios with each controller mode and writes\n"
+                 "sweep.csv, sweep.json and success.png (docs/sweep.md). Ctrl-C writes what is done.\n\n"
+              << options;
+    return kExitOk;
+  }
+
+  std::vector<std::string> scenarios;
+  if (vm.count("scenario"))
+    for (std::string s : vm["scenario"].as<std::vector<std::string>>()) {
+      // A path from the sweep file is relative to it; from the command line, to the working directory.
+      if (!config_dir.empty() && fs::path(s).is_relative() && !fs::exists(s)) s = (fs::path(config_dir) / s).string();
+      scenarios.push_back(fs::path(s).lexically_normal().string());
+    }
+  if (scenarios.empty())
+    scenarios.push_back((fs::path(dataDirectory()) / "scenarios" / "reach-behind-occluder.ini").string());
+  const int samples = vm.count("samples") ? vm["samples"].as<int>() : 200;
+  const unsigned long seed = vm.count("seed") ? vm["seed"].as<unsigned long>() : 1;
+  const std::vector<std::string> modes =
+      splitList(vm.count("modes") ? vm["modes"].as<std::string>() : "qp-fsm,ibvs,qp-no-occlusion");
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int jobs = vm.count("jobs") ? vm["jobs"].as<int>() : cores;
+  const double clearance = vm.count("clearance") ? vm["clearance"].as<double>() : 0.01;
+  const std::vector<std::string> sets =
+      vm.count("set") ? vm["set"].as<std::vector<std::string>>() : std::vector<std::string>();
+  if (samples < 1 || jobs < 1 || modes.empty() || !(clearance >= 0)) {
+    std::cerr << "clearview sweep: --samples and --jobs must be at least 1, --modes not empty, --clearance >= 0\n";
+    return kExitUsage;
+  }
+  for (const std::string& m : modes)
+    if (m != "qp-fsm" && m != "ibvs" && m != "qp-no-occlusion") {
+      std::cerr << "clearview sweep: --modes: unknown mode '" << m << "' (qp-fsm, ibvs, qp-no-occlusion)\n";
+      return kExitUsage;
+    }
+  const std::string out_dir =
+      vm.count("out") ? vm["out"].as<std::string>()
+                      : (fs::path("runs") / ("sweep-" + fs::path(scenarios.front()).stem().string())).string();
+
+  // The family, and every run's scenario, loaded here: loading is not thread-safe (the camera XML parser
+  // redirects std::cout) and a bad key should stop the sweep before anything runs.
+  std::vector<SweepVariation> variations;
+  std::vector<SweepCase> cases;
+  std::vector<std::pair<int, Scenario>> work;  // (index into runs, scenario)
+  std::vector<SweepRun> runs;
+  try {
+    if (vm.count("vary"))
+      for (const std::string& v : vm["vary"].as<std::vector<std::string>>())
+        variations.push_back(parseVariation(v));
+    for (int i = 0; i < samples; ++i) {
+      SweepCase c = makeSweepCase(i, scenarios, variations, seed);
+      c.overrides.insert(c.overrides.begin(), sets.begin(), sets.end());
+      const Scenario probe = loadScenario(c.scenario_file, c.overrides);
+      c.invalid = physicallyImpossible(probe, clearance);
+      if (c.invalid.empty())
+        for (const std::string& mode : modes) {
+          std::vector<std::string> o = c.overrides;
+          o.push_back("controller.mode=" + mode);
+          SweepRun r;
+          r.case_index = i;
+          r.mode = mode;
+          runs.push_back(r);
+          work.emplace_back(static_cast<int>(runs.size()) - 1, loadScenario(c.scenario_file, o));
+        }
+      cases.push_back(std::move(c));
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "clearview sweep: " << e.what() << "\n";
+    return kExitUsage;
+  }
+  const long valid = std::count_if(cases.begin(), cases.end(), [](const SweepCase& c) { return c.invalid.empty(); });
+  std::cerr << "clearview sweep: " << samples << " cases (" << valid << " valid, " << samples - valid
+            << " physically impossible, not run) x " << modes.size() << " modes = " << work.size() << " runs on "
+            << jobs << " jobs; results in " << out_dir << "/\n";
+
+  if (vm.count("dry-run")) work.clear();
+  std::signal(SIGINT, onSweepInterrupt);
+  std::signal(SIGTERM, onSweepInterrupt);
+  std::atomic<size_t> next{0};
+  std::atomic<long> finished{0};
+  std::mutex report_mutex;
+  std::string first_error;
+  const auto start = std::chrono::steady_clock::now();
+  auto worker = [&]() {
+    for (size_t w; !g_sweep_stop.load() && (w = next.fetch_add(1)) < work.size();) {
+      const auto& [run_index, scenario] = work[w];
+      SweepRun& r = runs[run_index];
+      SimOptions opt;
+      opt.out_dir = (fs::path(out_dir) / "cases" / (std::to_string(r.case_index) + "-" + r.mode)).string();
+      opt.progress = false;
+      opt.plots = false;
+      opt.files = false;
+      opt.stop = &g_sweep_stop;
+      try {
+        r.summary = runSimulation(scenario, opt);
+        r.done = !r.summary.interrupted;
+      } catch (const std::exception& e) {
+        std::lock_guard<std::mutex> lock(report_mutex);
+        if (first_error.empty()) first_error = opt.out_dir + ": " + e.what();
+      }
+      ++finished;
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int i = 0; i < jobs; ++i)
+    pool.emplace_back(worker);
+  const bool progress = !vm.count("quiet");
+  while (finished.load() < static_cast<long>(work.size()) && !g_sweep_stop.load()) {
+    if (progress)
+      printProgress(finished.load(), static_cast<long>(work.size()),
+                    std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    std::this_thread::sleep_for(std::chrono::milliseconds(250));
+  }
+  for (std::thread& t : pool)
+    t.join();
+  if (progress) {
+    printProgress(finished.load(), static_cast<long>(work.size()),
+                  std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    if (isatty(fileno(stderr))) std::fprintf(stderr, "\n");
+  }
+  if (!first_error.empty()) std::cerr << "clearview sweep: a run failed: " << first_error << "\n";
+  const std::string table = writeSweepReport(out_dir, cases, variations, modes, runs, !vm.count("no-plots"));
+  std::cout << table << "\n";
+  const bool interrupted = g_sweep_stop.load();
+  std::cerr << "clearview sweep: " << (interrupted ? "interrupted; what was done is in " : "results in ") << out_dir
+            << "/ (sweep.csv, sweep.json" << (vm.count("no-plots") ? "" : ", success.png") << ")\n";
+  return interrupted || !first_error.empty() ? kExitFailure : kExitOk;
+}
+
+}  // namespace clearview::app
