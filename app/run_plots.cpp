@@ -33,7 +33,7 @@ bool renderPlots(const std::string& run_dir, const Scenario& sc) {
         "\\\n"
         "     '' using 'tool_u':'tool_v' every ::0::0 with points pt 7 ps 1.5 lc rgb '#1f77b4' notitle, \\\n"
         "     '' using 'goal_u':'goal_v' every ::0::0 with points pt 7 ps 1.5 lc rgb '#ff7f0e' notitle\n"
-        "unset size; set size noratio; set autoscale\n"
+        "unset size; set size noratio; set autoscale; unset title\n"
         "\n# Master vs slave velocity in the camera frame (Fig. 5 style)\n"
         "set output 'velocities.png'\n"
         "set multiplot layout 3,1 title 'Master (dashed) and slave (solid) TCP velocity in the camera "
@@ -59,13 +59,16 @@ bool renderPlots(const std::string& run_dir, const Scenario& sc) {
         "set xlabel ''; set ylabel 'state'\n"
         "set ytics ('S_S' 0, 'S_A' 1, 'S_C' 2, 'S_O' 3); set yrange [-0.5:3.5]\n"
         "plot 'log.csv' using 't':(state(strcol('state'))) with steps lw 2 lc rgb '#9467bd' notitle\n"
-        "set ytics auto; set autoscale y; set xlabel 't (s)'; set ylabel 'margin (px)'\n"
+        "set ytics auto; set yrange [-60:260]; set xlabel 't (s)'; set ylabel 'margin (px, clipped to 260)'\n"
         "set key inside top right\n"
         "plot 'log.csv' using 't':(nan(column('true_occlusion_margin'))) with lines lc rgb '#8c564b' title "
         "'true "
         "(signed, negative = hidden)', '' using 't':(nan(column('occlusion_margin'))) with lines dt 2 lc rgb "
         "'#17becf' "
-        "title 'measured, controller', 0 with lines lc rgb 'black' notitle\n"
+        "title 'measured, controller', 0 with lines lc rgb 'black' notitle, "
+     << sc.controller.occlusion_enter_margin << " with lines dt 3 lc rgb '#d62728' title 'S_O entry margin', "
+     << sc.controller.occlusion_exit_clearance
+     << " with lines dt 4 lc rgb '#2ca02c' title 'S_O exit clearance'\n"
         "unset multiplot\n";
   gp.close();
   const std::string cmd = "cd '" + dir.string() + "' && gnuplot plots.gp > plots.log 2>&1";

@@ -290,7 +290,8 @@ bool SimBox::blocks(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double t
   return clip(a, b, t, 0.0, s0, s1) && s0 < 1.0 - 1e-9;
 }
 
-bool SimBox::passesWithin(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double t, double clearance) const {
+bool SimBox::passesWithin(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double t,
+                          double clearance) const {
   double s0, s1;
   return clip(a, b, t, clearance, s0, s1);
 }
@@ -303,8 +304,10 @@ bool SimBox::overlaps(const SimBox& other, double t, double clearance) const {
     for (size_t f = 0; f < owner.model->faces.size(); ++f) {
       const Eigen::Vector3d n = owner.model->normals[f].cwiseQuotient(owner.size).normalized();
       double own_max = -INFINITY, other_min = INFINITY;
-      for (const auto& v : own) own_max = std::max(own_max, n.dot(v));
-      for (const auto& v : others) other_min = std::min(other_min, n.dot(v));
+      for (const auto& v : own)
+        own_max = std::max(own_max, n.dot(v));
+      for (const auto& v : others)
+        other_min = std::min(other_min, n.dot(v));
       if (other_min > own_max + clearance) return true;
     }
     return false;

@@ -221,7 +221,7 @@ struct VisionErrors {
 };
 
 void recordVisionFrame(const DualArmModel& model, const Scenario& sc, double t, const Observation& obs,
-                      bool against_truth, VisionErrors& errors) {
+                       bool against_truth, VisionErrors& errors) {
   const auto goal = sc.goal.topFaceAt(t);
   const Eigen::Isometry3d cMb = model.bMc().inverse();
   ++errors.frames;
@@ -394,7 +394,9 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
       log << ",qd_" << arm << i;
   log << ",tool_u,tool_v,goal_u,goal_v,goal_area,occluder_u,occluder_v,occluder_area,master_vx,master_vy,"
          "master_vz,"
-         "tcp_vx,tcp_vy,tcp_vz,fov_margin,occlusion_margin,true_occlusion_margin,occluded,solve_us,build_us,"
+         "tcp_vx,tcp_vy,tcp_vz,fov_margin,occlusion_margin,true_occlusion_margin,path_clearance,occluded,"
+         "solve_us,"
+         "build_us,"
          "qp_rows,"
          "solver_status,fallback,holding\n";
   char line[512];
@@ -570,16 +572,17 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
         occ_area = c.occluder.area().value[0];
       }
     }
-    std::snprintf(line, sizeof line,
-                  ",%.3f,%.3f,%.3f,%.3f,%.1f,%.3f,%.3f,%.1f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.3f,%.3f,%.3f,%d,%"
-                  ".2f,%.2f,%d,%s,%s,%d\n",
-                  tool_uv.x(), tool_uv.y(), goal_uv.x(), goal_uv.y(), goal_area, occ_uv.x(), occ_uv.y(),
-                  occ_area, command.velocity_c.x(), command.velocity_c.y(), command.velocity_c.z(), tcp_c.x(),
-                  tcp_c.y(), tcp_c.z(), std::isfinite(out.fov_margin) ? out.fov_margin : -1.0,
-                  std::isfinite(out.occlusion_margin) ? out.occlusion_margin : -1.0,
-                  std::isfinite(true_margin) ? true_margin : -1.0, occluded ? 1 : 0, out.qp.solve_us,
-                  out.build_us, out.qp_rows, toString(out.qp.status), toString(out.qp.fallback),
-                  out.holding ? 1 : 0);
+    std::snprintf(
+        line, sizeof line,
+        ",%.3f,%.3f,%.3f,%.3f,%.1f,%.3f,%.3f,%.1f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.3f,%.3f,%.3f,%.3f,%d,%"
+        ".2f,%.2f,%d,%s,%s,%d\n",
+        tool_uv.x(), tool_uv.y(), goal_uv.x(), goal_uv.y(), goal_area, occ_uv.x(), occ_uv.y(), occ_area,
+        command.velocity_c.x(), command.velocity_c.y(), command.velocity_c.z(), tcp_c.x(), tcp_c.y(),
+        tcp_c.z(), std::isfinite(out.fov_margin) ? out.fov_margin : -1.0,
+        std::isfinite(out.occlusion_margin) ? out.occlusion_margin : -1.0,
+        std::isfinite(true_margin) ? true_margin : -1.0,
+        std::isfinite(out.path_clearance) ? out.path_clearance : NAN, occluded ? 1 : 0, out.qp.solve_us,
+        out.build_us, out.qp_rows, toString(out.qp.status), toString(out.qp.fallback), out.holding ? 1 : 0);
     log << line;
     sum.inside_events = out.inside_events;
 

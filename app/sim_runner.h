@@ -58,7 +58,7 @@ struct SimSummary {
   std::vector<std::string> states;  ///< visited states in order ("S", "A", "O", ...)
   double master_tracking_rms = 0;   ///< m/s
   long joint_limit_violations = 0;
-  long qp_failures = 0;    ///< ticks on which the QP's own answer could not be used
+  long qp_failures = 0;  ///< ticks on which the QP's own answer could not be used
   /// Those ticks by cause: "<solver status>:<constraints relaxed>", e.g. "infeasible:fov+occlusion".
   std::map<std::string, long> qp_failures_by_cause;
   long inside_events = 0;  ///< entries of a protected point into the measured occluder polygon

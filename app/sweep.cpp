@@ -92,8 +92,10 @@ SweepVariation parseVariation(const std::string& spec) {
   v.lo = parseBound(spec, range.substr(0, colon));
   v.hi = parseBound(spec, range.substr(colon + 1));
   if (v.lo > v.hi)
-    throw SettingsError("--vary '" + spec + "': LO " + formatNumber(v.lo) + " is above HI " + formatNumber(v.hi));
-  if (key.size() > 2 && key[key.size() - 2] == '.' && std::string("xyz").find(key.back()) != std::string::npos) {
+    throw SettingsError("--vary '" + spec + "': LO " + formatNumber(v.lo) + " is above HI " +
+                        formatNumber(v.hi));
+  if (key.size() > 2 && key[key.size() - 2] == '.' &&
+      std::string("xyz").find(key.back()) != std::string::npos) {
     v.component = static_cast<int>(std::string("xyz").find(key.back()));
     key.resize(key.size() - 2);
   }
@@ -127,7 +129,9 @@ SweepCase makeSweepCase(int index, const std::vector<std::string>& scenarios,
     c.drawn.push_back(r);
     for (size_t i = 0; i < value.size(); ++i) {
       if (v.component >= 0 && static_cast<int>(i) != v.component) continue;
-      value[i] = v.op == SweepVariation::Op::set ? r : v.op == SweepVariation::Op::add ? value[i] + r : value[i] * r;
+      value[i] = v.op == SweepVariation::Op::set   ? r
+                 : v.op == SweepVariation::Op::add ? value[i] + r
+                                                   : value[i] * r;
     }
     if (v.key == "seed") seed_varied = true;
   }
@@ -152,7 +156,8 @@ std::string physicallyImpossible(const Scenario& sc, double clearance) {
   path.insert(path.end(), sc.waypoints.begin(), sc.waypoints.end());
   for (double t : {0.0, sc.occluder.move_stop})
     for (size_t i = 0; i + 1 < path.size(); ++i)
-      if (sc.occluder.passesWithin(path[i], path[i + 1], t, clearance)) return "operator path through the occluder";
+      if (sc.occluder.passesWithin(path[i], path[i + 1], t, clearance))
+        return "operator path through the occluder";
   const double step = 0.02;  // s: the boxes move a few cm/s, well under the clearance in one step
   for (double t = 0.0; t <= sc.duration + 1e-9; t += step) {
     if (sc.occluder.overlaps(sc.goal, t, clearance)) return "occluder through the goal";
@@ -175,8 +180,9 @@ std::string reproduceCommand(const SweepCase& c, const std::string& mode) {
 }
 
 std::string writeSweepReport(const std::string& dir, const std::vector<SweepCase>& cases,
-                             const std::vector<SweepVariation>& variations, const std::vector<std::string>& modes,
-                             const std::vector<SweepRun>& runs, bool plots) {
+                             const std::vector<SweepVariation>& variations,
+                             const std::vector<std::string>& modes, const std::vector<SweepRun>& runs,
+                             bool plots) {
   fs::create_directories(dir);
   // sweep.csv
   std::ofstream csv(fs::path(dir) / "sweep.csv");
@@ -206,8 +212,9 @@ std::string writeSweepReport(const std::string& dir, const std::vector<SweepCase
         states += st;
       csv << ",1," << (sweepSuccess(s) ? 1 : 0) << "," << (s.goal_reached ? 1 : 0) << ","
           << (s.goal_reached ? formatNumber(s.time_to_goal_s) : "") << "," << s.occluded_ticks << ","
-          << s.fov_exit_ticks << "," << s.fov_exit_ticks_start << "," << s.qp_failures << "," << quoted(causes(s))
-          << "," << transitions(s) << "," << visits(s, "O") << "," << states << "," << s.inside_events << ","
+          << s.fov_exit_ticks << "," << s.fov_exit_ticks_start << "," << s.qp_failures << ","
+          << quoted(causes(s)) << "," << transitions(s) << "," << visits(s, "O") << "," << states << ","
+          << s.inside_events << ","
           << (std::isfinite(s.min_occlusion_margin_px) ? formatNumber(s.min_occlusion_margin_px) : "") << ","
           << s.joint_limit_violations << "," << formatNumber(s.wall_time_s) << ","
           << quoted(reproduceCommand(c, mode)) << "\n";
@@ -234,7 +241,7 @@ std::string writeSweepReport(const std::string& dir, const std::vector<SweepCase
   for (const std::string& mode : modes) {
     long n = 0, success = 0, reached = 0, occluded = 0, qp_failing = 0, chattering = 0, start_exits = 0,
          late_exits = 0, n_hard = 0, success_hard = 0;
-    std::vector<double> o_visits, trans;
+    std::vector<double> o_visits, o_visited, trans;
     std::map<std::string, long> by_cause;
     for (const SweepRun& r : runs) {
       if (!r.done || r.mode != mode) continue;
@@ -248,6 +255,7 @@ std::string writeSweepReport(const std::string& dir, const std::vector<SweepCase
       start_exits += s.fov_exit_ticks_start > 0;
       late_exits += s.fov_exit_ticks > s.fov_exit_ticks_start;
       o_visits.push_back(static_cast<double>(visits(s, "O")));
+      if (visits(s, "O") > 0) o_visited.push_back(static_cast<double>(visits(s, "O")));
       trans.push_back(static_cast<double>(transitions(s)));
       for (const auto& [cause, k] : s.qp_failures_by_cause)
         by_cause[cause] += k;
@@ -264,6 +272,7 @@ std::string writeSweepReport(const std::string& dir, const std::vector<SweepCase
                    {"qp_failure_runs", qp_failing},
                    {"zero_qp_failure_rate", rate(n - qp_failing, n)},
                    {"median_o_visits", percentile(o_visits, 0.5)},
+                   {"median_o_visits_when_visited", percentile(o_visited, 0.5)},
                    {"p99_transitions", percentile(trans, 0.99)},
                    {"max_transitions", trans.empty() ? 0.0 : *std::max_element(trans.begin(), trans.end())},
                    {"runs_over_10_transitions", chattering},
@@ -325,7 +334,8 @@ std::string writeSweepReport(const std::string& dir, const std::vector<SweepCase
     gp.close();
     const std::string cmd = "cd '" + dir + "' && gnuplot sweep.gp > sweep_plot.log 2>&1";
     if (std::system(cmd.c_str()) != 0)
-      std::fprintf(stderr, "warning: gnuplot could not render success.png (see %s/sweep_plot.log)\n", dir.c_str());
+      std::fprintf(stderr, "warning: gnuplot could not render success.png (see %s/sweep_plot.log)\n",
+                   dir.c_str());
   }
   return table.dump(2);
 }

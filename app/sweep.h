@@ -37,8 +37,8 @@ struct SweepCase {
   std::string invalid;                 ///< why the case cannot be a fair test; empty when valid
 };
 
-/// Case `index`: scenario index mod count, its values drawn from a generator seeded by (seed, index) alone, so
-/// that any case can be rebuilt without the others. Each case also gets its own `seed` (the noise). Throws
+/// Case `index`: scenario index mod count, its values drawn from a generator seeded by (seed, index) alone,
+/// so that any case can be rebuilt without the others. Each case also gets its own `seed` (the noise). Throws
 /// SettingsError when a varied key is missing from the scenario or is not numeric (naming file and key).
 SweepCase makeSweepCase(int index, const std::vector<std::string>& scenarios,
                         const std::vector<SweepVariation>& variations, unsigned long seed);
@@ -67,7 +67,8 @@ std::string reproduceCommand(const SweepCase& c, const std::string& mode);
 /// against each varied key, gnuplot) into `dir`. Runs not done are left out of the rates. Returns the JSON
 /// text of the per-mode table for printing.
 std::string writeSweepReport(const std::string& dir, const std::vector<SweepCase>& cases,
-                             const std::vector<SweepVariation>& variations, const std::vector<std::string>& modes,
-                             const std::vector<SweepRun>& runs, bool plots);
+                             const std::vector<SweepVariation>& variations,
+                             const std::vector<std::string>& modes, const std::vector<SweepRun>& runs,
+                             bool plots);
 
 }  // namespace clearview::app

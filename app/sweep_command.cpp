@@ -54,8 +54,8 @@ void printProgress(long done, long total, double elapsed_s) {
   const int filled = total ? static_cast<int>(kWidth * done / total) : kWidth;
   const double eta = done ? elapsed_s * (total - done) / done : 0.0;
   std::fprintf(stderr, "%ssweep [%s%s] %ld/%ld runs  %.0f s elapsed, about %.0f s left %s", tty ? "\r" : "",
-               std::string(filled, '#').c_str(), std::string(kWidth - filled, '.').c_str(), done, total, elapsed_s,
-               eta, tty ? "" : "\n");
+               std::string(filled, '#').c_str(), std::string(kWidth - filled, '.').c_str(), done, total,
+               elapsed_s, eta, tty ? "" : "\n");
   std::fflush(stderr);
 }
 
@@ -72,7 +72,8 @@ int runSweepCommand(const std::vector<std::string>& args) {
       "vary", po::value<std::vector<std::string>>()->composing(),
       "KEY=LO:HI (a value), KEY+=LO:HI (an offset), KEY*=LO:HI (a factor); KEY.x/.y/.z names a component")(
       "set", po::value<std::vector<std::string>>()->composing(), "key=value applied to every case")(
-      "modes", po::value<std::string>(), "controller modes, comma-separated (default qp-fsm,ibvs,qp-no-occlusion)")(
+      "modes", po::value<std::string>(),
+      "controller modes, comma-separated (default qp-fsm,ibvs,qp-no-occlusion)")(
       "jobs,j", po::value<int>(), "parallel runs (default: the number of cores)")(
       "clearance", po::value<double>(),
       "m: a case whose operator path or goal comes this close to the occluder is invalid (default 0.01)")(
@@ -104,11 +105,12 @@ int runSweepCommand(const std::vector<std::string>& args) {
     return kExitUsage;
   }
   if (vm.count("help")) {
-    std::cout << "usage: clearview sweep [--config FILE] [--scenario FILE]... [--samples N] [--seed S]\n"
-                 "                       [--vary KEY=LO:HI]... [--modes M,M] [--jobs J] [--out DIR]\n"
-                 "Runs a randomised family of scenes around the scenarios with each controller mode and writes\n"
-                 "sweep.csv, sweep.json and success.png (docs/sweep.md). Ctrl-C writes what is done.\n\n"
-              << options;
+    std::cout
+        << "usage: clearview sweep [--config FILE] [--scenario FILE]... [--samples N] [--seed S]\n"
+           "                       [--vary KEY=LO:HI]... [--modes M,M] [--jobs J] [--out DIR]\n"
+           "Runs a randomised family of scenes around the scenarios with each controller mode and writes\n"
+           "sweep.csv, sweep.json and success.png (docs/sweep.md). Ctrl-C writes what is done.\n\n"
+        << options;
     return kExitOk;
   }
 
@@ -116,7 +118,8 @@ int runSweepCommand(const std::vector<std::string>& args) {
   if (vm.count("scenario"))
     for (std::string s : vm["scenario"].as<std::vector<std::string>>()) {
       // A path from the sweep file is relative to it; from the command line, to the working directory.
-      if (!config_dir.empty() && fs::path(s).is_relative() && !fs::exists(s)) s = (fs::path(config_dir) / s).string();
+      if (!config_dir.empty() && fs::path(s).is_relative() && !fs::exists(s))
+        s = (fs::path(config_dir) / s).string();
       scenarios.push_back(fs::path(s).lexically_normal().string());
     }
   if (scenarios.empty())
@@ -131,7 +134,8 @@ int runSweepCommand(const std::vector<std::string>& args) {
   const std::vector<std::string> sets =
       vm.count("set") ? vm["set"].as<std::vector<std::string>>() : std::vector<std::string>();
   if (samples < 1 || jobs < 1 || modes.empty() || !(clearance >= 0)) {
-    std::cerr << "clearview sweep: --samples and --jobs must be at least 1, --modes not empty, --clearance >= 0\n";
+    std::cerr
+        << "clearview sweep: --samples and --jobs must be at least 1, --modes not empty, --clearance >= 0\n";
     return kExitUsage;
   }
   for (const std::string& m : modes)
@@ -140,8 +144,9 @@ int runSweepCommand(const std::vector<std::string>& args) {
       return kExitUsage;
     }
   const std::string out_dir =
-      vm.count("out") ? vm["out"].as<std::string>()
-                      : (fs::path("runs") / ("sweep-" + fs::path(scenarios.front()).stem().string())).string();
+      vm.count("out")
+          ? vm["out"].as<std::string>()
+          : (fs::path("runs") / ("sweep-" + fs::path(scenarios.front()).stem().string())).string();
 
   // The family, and every run's scenario, loaded here: loading is not thread-safe (the camera XML parser
   // redirects std::cout) and a bad key should stop the sweep before anything runs.
@@ -174,10 +179,11 @@ int runSweepCommand(const std::vector<std::string>& args) {
     std::cerr << "clearview sweep: " << e.what() << "\n";
     return kExitUsage;
   }
-  const long valid = std::count_if(cases.begin(), cases.end(), [](const SweepCase& c) { return c.invalid.empty(); });
+  const long valid =
+      std::count_if(cases.begin(), cases.end(), [](const SweepCase& c) { return c.invalid.empty(); });
   std::cerr << "clearview sweep: " << samples << " cases (" << valid << " valid, " << samples - valid
-            << " physically impossible, not run) x " << modes.size() << " modes = " << work.size() << " runs on "
-            << jobs << " jobs; results in " << out_dir << "/\n";
+            << " physically impossible, not run) x " << modes.size() << " modes = " << work.size()
+            << " runs on " << jobs << " jobs; results in " << out_dir << "/\n";
 
   if (vm.count("dry-run")) work.clear();
   std::signal(SIGINT, onSweepInterrupt);
@@ -228,8 +234,9 @@ int runSweepCommand(const std::vector<std::string>& args) {
   const std::string table = writeSweepReport(out_dir, cases, variations, modes, runs, !vm.count("no-plots"));
   std::cout << table << "\n";
   const bool interrupted = g_sweep_stop.load();
-  std::cerr << "clearview sweep: " << (interrupted ? "interrupted; what was done is in " : "results in ") << out_dir
-            << "/ (sweep.csv, sweep.json" << (vm.count("no-plots") ? "" : ", success.png") << ")\n";
+  std::cerr << "clearview sweep: " << (interrupted ? "interrupted; what was done is in " : "results in ")
+            << out_dir << "/ (sweep.csv, sweep.json" << (vm.count("no-plots") ? "" : ", success.png")
+            << ")\n";
   return interrupted || !first_error.empty() ? kExitFailure : kExitOk;
 }
 

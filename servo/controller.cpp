@@ -145,6 +145,7 @@ ControlOutput Controller::tick(double t, const RobotState& robot, const Observat
   out.occlusion_active = facts_.occlusion_active;
   out.tool_fov_active = facts_.tool_fov_active;
   out.inside_events = c.occlusion.insideEvents();
+  out.path_clearance = pathClearance(c);
   out.state = current_->id();
   out.command.acceleration = out.qp.qdd;
   out.command.velocity = predicted.qd + out.qp.qdd * c.dt;

@@ -27,6 +27,7 @@ struct ControlOutput {
   double fov_margin = INFINITY;  ///< px, smallest over the FoV rows of this tick
   double occlusion_margin = INFINITY;  ///< px, smallest signed distance to the occluder boundary
   long inside_events = 0;              ///< entries of a protected point into the occluder polygon so far
+  double path_clearance = INFINITY;    ///< px, pathClearance() of the tool -> goal segment (docs/fsm.md)
 };
 
 /// Runs the FSM (qp-fsm, qp-no-occlusion) on a QP per tick. Allocation-free after the first tick except for

@@ -15,7 +15,8 @@ void addCommonConstraints(ServoContext& c, bool with_tool_fov) {
 }  // namespace
 
 bool occlusionRisk(const ServoContext& c, const TickFacts& f) {
-  return f.occlusion_margin < 0.0 || (f.occlusion_active && f.occlusion_margin < c.config.occlusion_enter_margin);
+  return f.occlusion_margin < 0.0 ||
+         (f.occlusion_active && f.occlusion_margin < c.config.occlusion_enter_margin);
 }
 
 double pathClearance(const ServoContext& c) {
@@ -183,7 +184,8 @@ void OcclusionAvoidanceState::assemble(ServoContext& c) const {
 std::optional<FsmStateId> OcclusionAvoidanceState::transition(const ServoContext& c,
                                                               const TickFacts& f) const {
   if (f.time_in_state < c.config.occlusion_min_dwell) return std::nullopt;
-  if (c.occluder_seen && c.occluder.area().value[0] > c.config.occluder_area_exit_ratio * c.occluder_area_at_entry)
+  if (c.occluder_seen &&
+      c.occluder.area().value[0] > c.config.occluder_area_exit_ratio * c.occluder_area_at_entry)
     return std::nullopt;
   if (pathClearance(c) < c.config.occlusion_exit_clearance) return std::nullopt;
   return c.goal_seen && c.goal_area.value[0] >= c.config.goal_area_threshold ? FsmStateId::conclusion

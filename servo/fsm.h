@@ -18,8 +18,8 @@ const char* toString(FsmStateId id);
 
 /// Facts about the last tick that transitions need, besides the context.
 struct TickFacts {
-  bool occlusion_active = false;  ///< an occlusion row held with equality at the last solution
-  bool tool_fov_active = false;   ///< a FoV row of the tool point held with equality
+  bool occlusion_active = false;       ///< an occlusion row held with equality at the last solution
+  bool tool_fov_active = false;        ///< a FoV row of the tool point held with equality
   double occlusion_margin = INFINITY;  ///< px, the occlusion constraint's margin (negative: a point hidden)
   double time_in_state = 0.0;          ///< s
 };

@@ -30,7 +30,8 @@ struct ProtectedPoint {
 
 /// How the constraint treated a protected point at the last apply().
 enum class OcclusionState {
-  clear,    ///< nothing of the occluder is closer than the point, or the point is in front of the solid: no rows
+  clear,    ///< nothing of the occluder is closer than the point, or the point is in front of the solid: no
+            ///< rows
   guarded,  ///< outside the polygon: one row per depth-clipped hull edge
   inside,   ///< inside the polygon and behind (part of) the occluder: exit row (see OcclusionConstraint)
 };

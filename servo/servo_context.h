@@ -41,7 +41,8 @@ struct ServoContext {
   // Features.
   PointMotion tool;  ///< the tool arm's TCP, from kinematics (carried by the tool arm: eq. 2)
   Eigen::Vector3d tool_c = Eigen::Vector3d::Zero();  ///< the TCP in the camera frame, m
-  Eigen::Vector3d goal_c = Eigen::Vector3d::Zero();  ///< the goal centroid at the goal's mean depth, camera frame
+  Eigen::Vector3d goal_c =
+      Eigen::Vector3d::Zero();  ///< the goal centroid at the goal's mean depth, camera frame
   ScalarMotion tool_depth_motion;
   double tool_depth = 0.0;
   bool tool_projectable = false;  ///< in front of the camera

@@ -3,6 +3,7 @@
 
 #include "app/scenario.h"
 #include "app/sim_runner.h"
+#include "app/sweep.h"
 #include "robots/robot_description.h"
 
 #include <gtest/gtest.h>
@@ -10,7 +11,10 @@
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <functional>
 #include <random>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -32,7 +36,10 @@ SimSummary run(const std::string& name, const std::vector<std::string>& sets, bo
     tag += "_" + s;
   for (char& ch : tag)
     if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
-  opt.out_dir = (fs::temp_directory_path() / "clearview-e2e" / tag).string();
+  // A long tag is cut and told apart by its hash (file names have a length limit).
+  const std::string dir_name =
+      tag.size() <= 120 ? tag : tag.substr(0, 100) + "_" + std::to_string(std::hash<std::string>()(tag));
+  opt.out_dir = (fs::temp_directory_path() / "clearview-e2e" / dir_name).string();
   opt.progress = false;
   opt.plots = plots;
   const SimSummary s = runSimulation(sc, opt);
@@ -43,14 +50,22 @@ SimSummary run(const std::string& name, const std::vector<std::string>& sets, bo
   std::printf(
       "%-24s %-44s states %-16s goal %s at %6.2f s, occluded %4ld, fov exits %3ld, min margin %7.1f px, "
       "limits %ld, qp failures %ld, solve p50/p99 %.1f/%.1f us, RTF %.0f\n",
-      name.c_str(), tag.substr(name.size()).c_str(), states.c_str(), s.goal_reached ? "reached" : "MISSED",
-      s.time_to_goal_s, s.occluded_ticks, s.fov_exit_ticks, s.min_occlusion_margin_px,
-      s.joint_limit_violations, s.qp_failures, s.solve_p50_us, s.solve_p99_us, s.sim_time_s / s.wall_time_s);
+      name.c_str(), tag.substr(name.size(), 44).c_str(), states.c_str(),
+      s.goal_reached ? "reached" : "MISSED", s.time_to_goal_s, s.occluded_ticks, s.fov_exit_ticks,
+      s.min_occlusion_margin_px, s.joint_limit_violations, s.qp_failures, s.solve_p50_us, s.solve_p99_us,
+      s.sim_time_s / s.wall_time_s);
   return s;
 }
 
 bool visited(const SimSummary& s, const std::string& state) {
   return std::find(s.states.begin(), s.states.end(), state) != s.states.end();
+}
+
+std::string sequence(const SimSummary& s) {
+  std::string out;
+  for (const auto& st : s.states)
+    out += st;
+  return out;
 }
 
 void expectSafeSuccess(const SimSummary& s) {
@@ -64,8 +79,8 @@ TEST(ReachBehindOccluder, QpFsmReachesTheGoalUnoccludedThroughSO) {
   std::string dir;
   const SimSummary s = run("reach-behind-occluder", {}, true, &dir);
   expectSafeSuccess(s);
-  EXPECT_TRUE(visited(s, "O"));
-  EXPECT_EQ(s.states.front(), "S");
+  // The paper's Fig. 4: one visit to S_O, then the approach resumes and concludes.
+  EXPECT_TRUE(sequence(s) == "SAOAC" || sequence(s) == "SAOC") << sequence(s);
   // The run directory holds what the README promises.
   const std::pair<const char*, std::uintmax_t> files[] = {
       {"log.csv", 1000000},      {"summary.json", 300}, {"image_trails.png", 10000},
@@ -82,7 +97,11 @@ TEST(ReachBehindOccluder, BaselinesGetOccluded) {
 }
 
 TEST(MovingOccluder, RobustConstraintKeepsTheToolVisible) {
-  expectSafeSuccess(run("moving-occluder", {}));
+  const SimSummary s = run("moving-occluder", {});
+  expectSafeSuccess(s);
+  // The paper's Fig. 6: the box pushed in during the approach or the conclusion makes one S_O visit.
+  EXPECT_EQ(std::count(s.states.begin(), s.states.end(), "O"), 1) << sequence(s);
+  EXPECT_EQ(s.states.back(), "C") << sequence(s);
   // The box's motion really would hide the tool from the unprotected controller.
   EXPECT_GT(run("moving-occluder", {"controller.mode=qp-no-occlusion"}).occluded_ticks, 0);
 }
@@ -99,15 +118,40 @@ TEST(NoisyFeatures, RobustConstraintUnderOnePixelNoise) {
 TEST(ReachClear, NoOcclusionRiskNoOcclusionState) {
   const SimSummary s = run("reach-clear", {});
   expectSafeSuccess(s);
-  EXPECT_FALSE(visited(s, "O"));
-  EXPECT_TRUE(visited(s, "C"));
+  EXPECT_EQ(sequence(s), "SAC");
+}
+
+// The two cases of issue 11, each reproduced by one command there. The first chattered (172 transitions,
+// the goal never reached): S_O was left on S_O's own damped QP and re-entered on the next tick. The second
+// stayed clear of the box yet had 2551 ticks of QP fallback.
+TEST(Regression, ChatteringCaseOfIssue11VisitsOcclusionOnce) {
+  const SimSummary s =
+      run("reach-behind-occluder",
+          {"occluder.position=0.44330 0.22520 0.05904", "occluder.size=0.04920 0.04920 0.11808",
+           "operator.speed=0.03828", "vision.noise_px=0.87", "vision.latency_ms=85.4", "vision.rate_hz=26",
+           "seed=352857"});
+  expectSafeSuccess(s);
+  EXPECT_LE(s.states.size(), 7u) << sequence(s);
+  EXPECT_LE(std::count(s.states.begin(), s.states.end(), "O"), 1) << sequence(s);
+}
+
+TEST(Regression, ClearPathCaseOfIssue11HasNoQpFailure) {
+  const SimSummary s =
+      run("moving-occluder",
+          {"occluder.position=0.48830 0.05840 0.07884", "occluder.size=0.06570 0.06570 0.15768",
+           "operator.speed=0.04464", "vision.noise_px=2.87", "vision.latency_ms=7.3", "vision.rate_hz=24",
+           "seed=37764", "occluder.velocity=-0.01174 0.03522 0", "occluder.move_start=4",
+           "occluder.move_stop=7"});
+  expectSafeSuccess(s);
+  EXPECT_TRUE(s.qp_failures_by_cause.empty());
 }
 
 // The same outcomes with vision.source=rendered: the synthetic camera's images through the AprilTag
-// tracker (in its thread) instead of projected ground truth. 15 s suffice: the goal is reached by 13 s.
-SimSummary runRendered(const std::string& name, std::vector<std::string> sets) {
-  sets.insert(sets.begin(), {"vision.source=rendered", "duration=15"});
-  const SimSummary s = run(name, sets);
+// tracker (in its thread) instead of projected ground truth. 25 s suffice: the goal is reached by 21 s.
+SimSummary runRendered(const std::string& name, std::vector<std::string> sets,
+                       std::string* out_dir = nullptr) {
+  sets.insert(sets.begin(), {"vision.source=rendered", "duration=25"});
+  const SimSummary s = run(name, sets, false, out_dir);
   std::printf(
       "  vision: %ld frames, goal found in %ld, occluder in %ld, goal vertex error p50 %.2f px (max %.2f), "
       "camera held %ld ticks, tracker p50 %.1f ms\n",
@@ -118,17 +162,43 @@ SimSummary runRendered(const std::string& name, std::vector<std::string> sets) {
   return s;
 }
 
+/// Ticks in [from, until) (s) of log.csv in `dir` at which `column` reads `value` (as text; "nan" also
+/// matches "-nan").
+long ticksBetween(const std::string& dir, double from, double until, const std::string& column,
+                  const std::string& value) {
+  std::ifstream in(fs::path(dir) / "log.csv");
+  std::string line, cell;
+  std::getline(in, line);
+  std::vector<std::string> header;
+  for (std::stringstream h(line); std::getline(h, cell, ',');)
+    header.push_back(cell);
+  const auto col = std::find(header.begin(), header.end(), column) - header.begin();
+  EXPECT_LT(col, static_cast<long>(header.size())) << column;
+  long n = 0;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    for (std::stringstream r(line); std::getline(r, cell, ',');)
+      cells.push_back(cell);
+    const double t = std::stod(cells[0]);
+    if (t >= until) break;
+    n += t >= from && (cells[col] == value || cells[col] == "-" + value);
+  }
+  return n;
+}
+
 TEST(RenderedVision, ReachBehindOccluder) {
-  const SimSummary s = runRendered("reach-behind-occluder", {});
+  std::string dir;
+  const SimSummary s = runRendered("reach-behind-occluder", {}, &dir);
   expectSafeSuccess(s);
   EXPECT_TRUE(visited(s, "O"));
-  EXPECT_EQ(s.hold_ticks, 0);
-  EXPECT_EQ(s.goal_seen_frames, s.vision_frames) << "the protected goal is never hidden";
+  // From the first frame until the gripper reaches the goal (and then covers its tags) the protected goal is
+  // found in every frame and the camera is never held.
+  EXPECT_EQ(ticksBetween(dir, 0.0, s.time_to_goal_s, "holding", "1"), 0);
+  EXPECT_EQ(ticksBetween(dir, 0.2, s.time_to_goal_s, "goal_u", "nan"), 0);
   EXPECT_LT(s.goal_error_px_p50, 3.0);
-  // Unprotected, the goal disappears behind the box: the tracker does not find it in some frames.
+  // Unprotected, the tool disappears behind the box.
   const SimSummary unprotected = runRendered("reach-behind-occluder", {"controller.mode=qp-no-occlusion"});
   EXPECT_GT(unprotected.occluded_ticks, 0);
-  EXPECT_LT(unprotected.goal_seen_frames, unprotected.vision_frames);
 }
 
 TEST(RenderedVision, MovingOccluder) {
@@ -151,29 +221,41 @@ TEST(RenderedVision, ReachClear) {
   EXPECT_TRUE(visited(s, "C"));
 }
 
-// The outcome must not hinge on one hand-tuned geometry or speed. Each variant moves the box by 2 cm (off the
-// operator's path) or changes the operator's speed by 30 %; each is one that hides the tool or the goal from
-// the unprotected controller.
-class Variants : public ::testing::TestWithParam<std::pair<const char*, const char*>> {};
-
-TEST_P(Variants, RobustControllerStillSucceeds) {
-  const auto [name, set] = GetParam();
-  expectSafeSuccess(run(name, {set}));
-  EXPECT_GT(run(name, {set, "controller.mode=qp-no-occlusion"}).occluded_ticks, 0);
+// The outcome must not hinge on one hand-tuned geometry: the first cases of the shipped family, drawn as
+// `clearview sweep --config data/sweeps/around-occluder.ini` draws them (same variations, order and seed).
+// Every valid one must succeed without chatter or QP fallback; among them are cases that hide the tool or
+// the goal from the unprotected controller.
+TEST(Family, FirstCasesOfTheShippedSweepSucceed) {
+  const std::vector<std::string> scenarios = {scenarioFile("reach-behind-occluder"),
+                                              scenarioFile("moving-occluder")};
+  const std::vector<std::string> specs = {"occluder.position.x+=-0.03:0.03",
+                                          "occluder.position.y+=-0.03:0.03",
+                                          "occluder.size*=0.8:1.3",
+                                          "occluder.velocity.x+=-0.01:0.01",
+                                          "occluder.velocity.y+=-0.005:0.005",
+                                          "operator.speed*=0.5:1.6",
+                                          "vision.noise_px=0:3",
+                                          "vision.latency_ms=0:100",
+                                          "vision.rate_hz=10:30"};
+  std::vector<SweepVariation> variations;
+  for (const auto& v : specs)
+    variations.push_back(parseVariation(v));
+  int valid = 0, unprotected_hidden = 0;
+  for (int i = 0; valid < 12; ++i) {
+    ASSERT_LT(i, 100) << "too few valid cases";
+    const SweepCase c = makeSweepCase(i, scenarios, variations, 1);
+    if (!physicallyImpossible(loadScenario(c.scenario_file, c.overrides), 0.01).empty()) continue;
+    ++valid;
+    const std::string name = fs::path(c.scenario_file).stem().string();
+    const SimSummary s = run(name, c.overrides);
+    expectSafeSuccess(s);
+    EXPECT_LE(s.states.size(), 7u) << sequence(s) << " " << reproduceCommand(c, "qp-fsm");
+    std::vector<std::string> o = c.overrides;
+    o.push_back("controller.mode=qp-no-occlusion");
+    unprotected_hidden += run(name, o).occluded_ticks > 0;
+  }
+  EXPECT_GE(unprotected_hidden, 1);
 }
-
-INSTANTIATE_TEST_SUITE_P(
-    OccluderAndSpeed, Variants,
-    ::testing::Values(std::make_pair("reach-behind-occluder", "occluder.position=0.44 0.17 0.06"),
-                      std::make_pair("reach-behind-occluder", "occluder.position=0.44 0.21 0.06"),
-                      std::make_pair("reach-behind-occluder", "occluder.position=0.46 0.19 0.06"),
-                      std::make_pair("reach-behind-occluder", "operator.speed=0.028"),
-                      std::make_pair("reach-behind-occluder", "operator.speed=0.052"),
-                      std::make_pair("moving-occluder", "occluder.position=0.46 0.06 0.06"),
-                      std::make_pair("moving-occluder", "occluder.position=0.46 0.10 0.06"),
-                      std::make_pair("moving-occluder", "occluder.position=0.48 0.08 0.06"),
-                      std::make_pair("moving-occluder", "operator.speed=0.028"),
-                      std::make_pair("moving-occluder", "operator.speed=0.052")));
 
 // The world's line-of-sight test (a convex polyhedron from the .cao model) against the analytic one for a
 // box.

@@ -320,6 +320,124 @@ TEST_F(Occlusion, RobustCriterionIsALowerBoundForEveryPerturbationInTheBounds) {
   EXPECT_GT(nonnegative, 100);
 }
 
+// Eq. (17) against its exact worst case, not samples: for fixed s and position error D (|D| <= rho_p), the
+// inner minimum over the velocity error V (|V| <= rho_v) of e^T(d' + V), e = d + D, is e^T d' - rho_v |e|
+// (V = -rho_v e/|e|); the outer minimum over D is found by a grid on the disc refined by coordinate search.
+// F_r must lie below that minimum for every s (it is a bound).
+TEST_F(Occlusion, RobustCriterionBoundsTheExactWorstCase) {
+  std::uniform_real_distribution<double> unit(0, 1), sym(-1, 1);
+  const double t_b = 0.3;
+  double worst_gap = 0;
+  int checked = 0;
+  for (int n = 0; n < 60; ++n) {
+    PointMotion a = still(100 * sym(rng), 100 * sym(rng)), b = still(100 * sym(rng), 100 * sym(rng)),
+                t = still(100 * sym(rng), 100 * sym(rng));
+    a.rate << 50 * sym(rng), 50 * sym(rng);
+    b.rate << 50 * sym(rng), 50 * sym(rng);
+    t.rate << 50 * sym(rng), 50 * sym(rng);
+    const SegmentCriterion robust{&a, &b, &t, t_b, 1 + 4 * unit(rng), 10 + 40 * unit(rng)};
+    for (int k = 0; k <= 20; ++k, ++checked) {
+      const double s = k / 20.0;
+      const Eigen::Vector2d d = robust.d(s), dd = robust.dRate(s);
+      auto inner = [&](const Eigen::Vector2d& D) {
+        const Eigen::Vector2d e = d + D;
+        return e.squaredNorm() + t_b * (e.dot(dd) - robust.rho_v * e.norm());
+      };
+      Eigen::Vector2d best = Eigen::Vector2d::Zero();
+      double exact = inner(best);
+      for (int ir = 1; ir <= 10; ++ir)
+        for (int ia = 0; ia < 72; ++ia) {
+          const double r = robust.rho_p * ir / 10.0, ang = 2 * M_PI * ia / 72.0;
+          const Eigen::Vector2d D(r * std::cos(ang), r * std::sin(ang));
+          if (inner(D) < exact) {
+            exact = inner(D);
+            best = D;
+          }
+        }
+      for (double step = robust.rho_p / 20; step > 1e-7; step /= 2)
+        for (bool improved = true; improved;) {
+          improved = false;
+          for (const Eigen::Vector2d& dir : {Eigen::Vector2d(1, 0), Eigen::Vector2d(-1, 0),
+                                             Eigen::Vector2d(0, 1), Eigen::Vector2d(0, -1)}) {
+            Eigen::Vector2d D = best + step * dir;
+            if (D.norm() > robust.rho_p) D *= robust.rho_p / D.norm();
+            if (inner(D) < exact - 1e-12) {
+              exact = inner(D);
+              best = D;
+              improved = true;
+            }
+          }
+        }
+      const double bound = robust.value(s);
+      ASSERT_LE(bound, exact + 1e-9) << "segment " << n << " s " << s;
+      // Relative to the criterion's own scale (|d|^2 and the t_b |d| |d'| term), as exact may cross zero.
+      const double scale = d.squaredNorm() + t_b * d.norm() * (dd.norm() + robust.rho_v) + 1.0;
+      worst_gap = std::max(worst_gap, (exact - bound) / scale);
+    }
+  }
+  std::printf("robust bound against the exact worst case on %d (segment, s): worst relative gap %.3f\n",
+              checked, worst_gap);
+  EXPECT_GT(checked, 1000);
+  // How conservative the bound is (the worst D and V taken apart) is reported, not asserted.
+}
+
+// "Hidden" is decided by the solid, not the nearest vertex (issue: a point 1 cm in front of the front face of
+// a 5 x 5 x 12 cm box, seen from 45 degrees above, projects inside the outline and is deeper than the
+// nearest vertex, yet is visible). OccluderProjection::hides() (a ray cast without faces) against the slab
+// test of the line of sight through the box.
+TEST_F(Occlusion, HiddenMeansTheSolidLiesOnTheLineOfSight) {
+  // Camera frame: the box's centre 0.6 m ahead, its long axis tilted 45 degrees towards the camera.
+  const double c45 = std::cos(M_PI / 4), s45 = std::sin(M_PI / 4);
+  Eigen::Matrix3d R;  // box axes in the camera frame: x sideways, y "up" tilted, z towards the back
+  R << 1, 0, 0, 0, c45, s45, 0, -s45, c45;
+  const Eigen::Vector3d centre(0, 0, 0.6), half(0.025, 0.06, 0.025);
+  std::array<Eigen::Vector3d, 8> cV, bV;
+  for (int k = 0; k < 8; ++k) {
+    cV[k] = centre + R * Eigen::Vector3d(k & 1 ? half.x() : -half.x(), k & 2 ? half.y() : -half.y(),
+                                         k & 4 ? half.z() : -half.z());
+    bV[k] = model.bMc() * cV[k];
+  }
+  OccluderProjection occ;
+  occ.update(model, camera, bV.data(), 8);
+  auto inside = [&](const Eigen::Vector3d& P) {
+    const Eigen::Vector3d l = R.transpose() * (P - centre);
+    return std::abs(l.x()) <= half.x() && std::abs(l.y()) <= half.y() && std::abs(l.z()) <= half.z();
+  };
+  auto marched = [&](const Eigen::Vector3d& P) {  // slab test of the segment camera -> P, box frame
+    const Eigen::Vector3d o = R.transpose() * -centre, d = R.transpose() * P;
+    double lo = 0, hi = 1 - 1e-9;
+    for (int i = 0; i < 3; ++i) {
+      if (std::abs(d[i]) < 1e-15) {
+        if (std::abs(o[i]) > half[i]) return false;
+        continue;
+      }
+      double s0 = (-half[i] - o[i]) / d[i], s1 = (half[i] - o[i]) / d[i];
+      if (s0 > s1) std::swap(s0, s1);
+      lo = std::max(lo, s0);
+      hi = std::min(hi, s1);
+    }
+    return lo <= hi;
+  };
+  // The issue's point: 1 cm in front of the front face's middle (towards the camera along the face normal).
+  const Eigen::Vector3d front_normal = R * Eigen::Vector3d(0, 0, -1);
+  const Eigen::Vector3d in_front = centre + R * Eigen::Vector3d(0, 0, -half.z()) + 0.01 * front_normal;
+  ASSERT_TRUE(occ.contains(camera.toPixel(in_front.head<2>() / in_front.z())));
+  EXPECT_GT(in_front.z(), occ.minDepth()) << "deeper than the nearest vertex";
+  EXPECT_FALSE(occ.hides(in_front));
+  EXPECT_TRUE(occ.hides(centre + R * Eigen::Vector3d(0, 0, half.z() + 0.01)));  // 1 cm behind the back face
+  std::uniform_real_distribution<double> sym(-1, 1);
+  int hidden = 0, n = 0;
+  for (; n < 3000; ++n) {
+    const Eigen::Vector3d P = centre + Eigen::Vector3d(0.08 * sym(rng), 0.08 * sym(rng), 0.1 * sym(rng));
+    if (inside(P)) continue;
+    const bool truth = marched(P);
+    hidden += truth;
+    ASSERT_EQ(occ.hides(P), truth) << "point " << P.transpose();
+  }
+  EXPECT_GT(hidden, 300);
+  EXPECT_LT(hidden, n - 300);
+}
+
 /// Closed loop, camera arm only (E_t = 0), as in the paper's scenario: a point 0.9 m away moves sideways
 /// (known velocity) so that it passes behind a box 0.45 m away, while the camera keeps the point's image
 /// where it started. Camera rotations move both images alike; only a translation (parallax) can keep the line

@@ -222,6 +222,49 @@ TEST(QpSolvers, AgreeAndSatisfyKktOnRandomProblems) {
   EXPECT_GT(cmp.allOptimal(), cmp.feasible() * 9 / 10);
 }
 
+// Linearly dependent rows, as the controller's constraints produce them (the same occlusion row from two
+// edges meeting at a vertex, a FoV row and an occlusion row along one direction, an equality written as two
+// inequalities): scaled copies (1e-3 and 1e3), sums of rows and opposite pairs. The active-set solver must
+// still find the optimum, agree with Ipopt and satisfy the KKT conditions, never report numerical_error.
+TEST(ActiveSetSolver, DependentRowsAreHandledByTheDualStep) {
+  std::mt19937 rng(515);
+  auto active = createQpSolver("active-set"), ipopt = createQpSolver("ipopt");
+  int solved = 0;
+  for (int n = 0; n < 150; ++n) {
+    RandomQp q = randomQp(rng, Kind::many_active);
+    QpProblem& p = q.problem;
+    const int m = p.rows();
+    int tight = 0;  // a row active at x0, for the opposite pair
+    while (tight < m - 1 && q.slack[tight] > 0)
+      ++tight;
+    std::vector<std::pair<QpVector, double>> extra;
+    for (double scale : {1e-3, 1e3})
+      extra.emplace_back(scale * p.E.row(n % m).transpose(), scale * p.g[n % m]);
+    extra.emplace_back((p.E.row(0) + p.E.row(1)).transpose(), p.g[0] + p.g[1]);
+    extra.emplace_back((p.E.row(2) - 0.5 * p.E.row(3)).transpose(),
+                       p.E.row(2).dot(q.x0) - 0.5 * p.E.row(3).dot(q.x0));
+    if (q.slack[tight] == 0) extra.emplace_back(-p.E.row(tight).transpose(), -p.g[tight]);
+    p.resizeRows(m + static_cast<int>(extra.size()));
+    for (size_t k = 0; k < extra.size(); ++k) {
+      p.E.row(m + k) = extra[k].first.transpose();
+      p.g[m + k] = extra[k].second;
+    }
+    ASSERT_LE(p.maxViolation(q.x0), 1e-9) << "test setup " << n;
+    QpSolution sa, si;
+    active->reset();
+    active->solve(p, sa);
+    ipopt->solve(p, si);
+    ASSERT_EQ(sa.status, QpStatus::optimal) << "problem " << n << ": " << toString(sa.status);
+    const KktResiduals kkt = kktResiduals(p, sa);
+    EXPECT_LT(kkt.max(), 1e-7) << "problem " << n;
+    if (si.status == QpStatus::optimal) {
+      EXPECT_NEAR(p.cost(sa.x), p.cost(si.x), 1e-5 * (1 + std::abs(p.cost(si.x)))) << "problem " << n;
+      ++solved;
+    }
+  }
+  EXPECT_GT(solved, 120);
+}
+
 TEST(ActiveSetSolver, WarmStartGivesTheSameAnswerWithFewerIterations) {
   std::mt19937 rng(7);
   ActiveSetSolver solver;
