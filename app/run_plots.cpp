@@ -65,7 +65,8 @@ bool renderPlots(const std::string& run_dir, const Scenario& sc) {
         "'true "
         "(signed, negative = hidden)', '' using 't':(nan(column('occlusion_margin'))) with lines dt 2 lc rgb "
         "'#17becf' "
-        "title 'measured, controller', 0 with lines lc rgb 'black' notitle, "
+        "title 'measured, controller', '' using 't':'path_clearance' with lines lc rgb '#ff7f0e' title 'tool-goal "
+        "path clearance', 0 with lines lc rgb 'black' notitle, "
      << sc.controller.occlusion_enter_margin << " with lines dt 3 lc rgb '#d62728' title 'S_O entry margin', "
      << sc.controller.occlusion_exit_clearance
      << " with lines dt 4 lc rgb '#2ca02c' title 'S_O exit clearance'\n"

@@ -81,6 +81,12 @@ std::vector<std::pair<std::string, ConfigSetter>> controllerKeys() {
       {"occlusion_exit_clearance", num(&ControllerConfig::occlusion_exit_clearance, 0, 10000)},
       {"occluder_area_exit_ratio", num(&ControllerConfig::occluder_area_exit_ratio, 0.01, 100)},
       {"setup_return_margin", num(&ControllerConfig::setup_return_margin, 0, 10000)},
+      {"occluder_reference",
+       [](const Settings& s, const std::string& k, ControllerConfig& c) {
+         c.occluder_reference = s.choice(k, {"quadrant", "away-from-path"}) == "quadrant"
+                                    ? OccluderReference::quadrant
+                                    : OccluderReference::away_from_path;
+       }},
       {"active_tolerance", num(&ControllerConfig::active_tolerance, 0, 1)},
       {"occlusion_braking_time", occ(&OcclusionConfig::t_b, 1e-3, 10)},
       {"occlusion_rate", occ(&OcclusionConfig::delta, 1e-3, 1000)},

@@ -322,7 +322,9 @@ std::string writeSweepReport(const std::string& dir, const std::vector<SweepCase
           "set multiplot layout "
        << rows << "," << columns
        << " title 'Success rate (goal reached, never occluded) against each varied key'\n"
-          "set yrange [0:105]; set ylabel 'success (%)'; set key bottom left; set grid\n";
+          "set termoption noenhanced\n"
+          "set yrange [0:105]; set ylabel 'success (%)'; set key bottom left; set grid\n"
+          "set xtics font ',7'; set format x '%g'\n";
     for (size_t vi = 0; vi < variations.size(); ++vi) {
       gp << "set xlabel '" << variations[vi].label() << "'\nplot ";
       for (size_t m = 0; m < modes.size(); ++m)

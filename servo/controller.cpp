@@ -80,6 +80,8 @@ const FsmState& Controller::stateObject(FsmStateId id) const {
 }
 
 void Controller::enter(FsmStateId id, double t) {
+  if (id == FsmStateId::occlusion)
+    context_.occlusion_from_conclusion = started_ && current_->id() == FsmStateId::conclusion;
   current_ = &stateObject(id);
   entered_at_ = t;
   current_->start(context_);

@@ -12,6 +12,9 @@ namespace clearview {
 
 enum class ControllerMode { qp_fsm, qp_no_occlusion, ibvs };
 enum class OcclusionMode { robust, nominal, off };
+/// Where S_O sends the occluder's image centroid: the paper's free quadrant (its image corner), or away from
+/// the tool -> goal image segment to the image border (docs/fsm.md).
+enum class OccluderReference { quadrant, away_from_path };
 
 const char* toString(ControllerMode mode);
 const char* toString(OcclusionMode mode);
@@ -73,9 +76,10 @@ struct ControllerConfig {
   double occlusion_enter_margin = 40.0;
   /// t_SO->SA/SC: the 3D segment tool -> goal, seen from the camera, clears the occluder by at least this
   /// (image distance of its points that lie behind the occluder's nearest vertex), px.
-  double occlusion_exit_clearance = 45.0;
+  double occlusion_exit_clearance = 60.0;
   /// t_SO->SA/SC: the occluder's image area is at most this fraction of its area when S_O was entered.
   double occluder_area_exit_ratio = 1.0;
+  OccluderReference occluder_reference = OccluderReference::away_from_path;
   /// Least time in S_O before leaving it, s.
   double occlusion_min_dwell = 0.1;
   /// t_SC->SS: the tool's FoV row holds with equality and the tool is within this of the FoV limit, px.

@@ -61,6 +61,7 @@ struct ServoContext {
   int tool_quadrant = 2;
   int occluder_quadrant = 1;
   double occluder_area_at_entry = INFINITY;  ///< a_o when S_O was entered, px^2
+  bool occlusion_from_conclusion = false;    ///< S_O was entered from S_C (it returns there)
 
   // Tasks.
   RegulationTask<2> tool_task, goal_task, occluder_task, tool_damping, goal_damping;
