@@ -44,6 +44,11 @@ add_test(NAME app.sim_command_line
   COMMAND ${CMAKE_COMMAND} -DCLEARVIEW=$<TARGET_FILE:clearview> -DOUT=${CMAKE_CURRENT_BINARY_DIR}/sim-cli
           -P ${CMAKE_CURRENT_SOURCE_DIR}/app/sim_command.cmake)
 
+# `clearview sweep`: argument errors, a small family, a dry run, Ctrl-C.
+add_test(NAME app.sweep_command_line
+  COMMAND ${CMAKE_COMMAND} -DCLEARVIEW=$<TARGET_FILE:clearview> -DDATA=${CLEARVIEW_DATA_DIR}
+          -DOUT=${CMAKE_CURRENT_BINARY_DIR}/sweep-cli -P ${CMAKE_CURRENT_SOURCE_DIR}/app/sweep_command.cmake)
+
 add_executable(tracking_tests tracking/test_apriltag.cpp tracking/test_cao_model.cpp tracking/test_model_tracker.cpp
                               tracking/test_scene.cpp tracking/test_object_tracker.cpp
                               tracking/test_vision_thread.cpp tracking/test_pose_refinement.cpp)

@@ -2,6 +2,7 @@
 // summary (ground truth), for the controller and the baselines, and robustness variants.
 
 #include "app/scenario.h"
+#include "app/settings.h"
 #include "app/sim_runner.h"
 #include "app/sweep.h"
 #include "robots/robot_description.h"
@@ -255,6 +256,82 @@ TEST(Family, FirstCasesOfTheShippedSweepSucceed) {
     unprotected_hidden += run(name, o).occluded_ticks > 0;
   }
   EXPECT_GE(unprotected_hidden, 1);
+}
+
+TEST(Sweep, VariationsParseWithTheirOperatorAndComponent) {
+  const SweepVariation v = parseVariation("occluder.position.x+=-0.03:0.03");
+  EXPECT_EQ(v.key, "occluder.position");
+  EXPECT_EQ(v.component, 0);
+  EXPECT_EQ(v.op, SweepVariation::Op::add);
+  EXPECT_DOUBLE_EQ(v.lo, -0.03);
+  EXPECT_DOUBLE_EQ(v.hi, 0.03);
+  EXPECT_EQ(v.label(), "occluder.position.x+");
+  EXPECT_EQ(parseVariation("occluder.size*=0.8:1.3").op, SweepVariation::Op::scale);
+  EXPECT_EQ(parseVariation("vision.noise_px=0:3").op, SweepVariation::Op::set);
+  EXPECT_THROW(parseVariation("vision.noise_px"), SettingsError);
+  EXPECT_THROW(parseVariation("vision.noise_px=3"), SettingsError);
+  EXPECT_THROW(parseVariation("vision.noise_px=2:1"), SettingsError);
+}
+
+/// The numbers of `key=...` among the overrides.
+std::vector<double> overrideValues(const SweepCase& c, const std::string& key) {
+  for (const std::string& o : c.overrides)
+    if (o.rfind(key + "=", 0) == 0) {
+      std::vector<double> v;
+      std::istringstream in(o.substr(key.size() + 1));
+      for (double x; in >> x;)
+        v.push_back(x);
+      return v;
+    }
+  ADD_FAILURE() << "no override of " << key;
+  return {};
+}
+
+TEST(Sweep, CasesAreDrawnInTheirRangesAndRebuiltFromTheirIndexAlone) {
+  const std::vector<std::string> scenarios = {scenarioFile("reach-behind-occluder")};
+  const std::vector<SweepVariation> vars = {parseVariation("occluder.position.x+=-0.03:0.03"),
+                                            parseVariation("occluder.size*=2:2"),
+                                            parseVariation("vision.noise_px=1:3")};
+  for (int i = 0; i < 50; ++i) {
+    const SweepCase c = makeSweepCase(i, scenarios, vars, 7);
+    const auto p = overrideValues(c, "occluder.position"), size = overrideValues(c, "occluder.size"),
+               noise = overrideValues(c, "vision.noise_px");
+    ASSERT_EQ(p.size(), 3u);
+    EXPECT_GE(p[0], 0.44 - 0.03 - 1e-9);
+    EXPECT_LE(p[0], 0.44 + 0.03 + 1e-9);
+    EXPECT_DOUBLE_EQ(p[1], 0.19);  // other components untouched
+    ASSERT_EQ(size.size(), 3u);
+    EXPECT_NEAR(size[0], 0.10, 1e-9);
+    EXPECT_NEAR(size[2], 0.24, 1e-9);  // one factor for every component
+    ASSERT_EQ(noise.size(), 1u);
+    EXPECT_TRUE(noise[0] >= 1 && noise[0] <= 3) << noise[0];
+    EXPECT_EQ(c.overrides, makeSweepCase(i, scenarios, vars, 7).overrides);  // index alone rebuilds it
+    if (i > 0) {
+      EXPECT_NE(c.overrides, makeSweepCase(i - 1, scenarios, vars, 7).overrides);
+    }
+  }
+  EXPECT_THROW(makeSweepCase(0, scenarios, {parseVariation("occluder.colour=0:1")}, 1), SettingsError);
+}
+
+TEST(Sweep, PhysicallyImpossibleScenesAreNamed) {
+  for (const char* name : {"reach-behind-occluder", "moving-occluder", "noisy-features", "reach-clear"})
+    EXPECT_EQ(physicallyImpossible(loadScenario(scenarioFile(name), {}), 0.01), "") << name;
+  // The first waypoint inside the box.
+  EXPECT_EQ(physicallyImpossible(loadScenario(scenarioFile("reach-behind-occluder"),
+                                              {"occluder.position=0.40 0.23 0.06"}),
+                                 0.01),
+            "operator path through the occluder");
+  // The moving box driven through the goal, at rest well away from the operator's path before and after.
+  EXPECT_EQ(physicallyImpossible(loadScenario(scenarioFile("moving-occluder"),
+                                              {"occluder.position=0.50 0.10 0.06", "occluder.velocity=-0.2 0 0",
+                                               "occluder.move_start=1", "occluder.move_stop=2"}),
+                                 0.01),
+            "occluder through the goal");
+  // Between the camera and the goal from the start.
+  EXPECT_EQ(physicallyImpossible(loadScenario(scenarioFile("reach-clear"), {"occluder.position=0.43 0.07 0.25",
+                                                                            "occluder.size=0.04 0.04 0.04"}),
+                                 0.0),
+            "hidden at the start");
 }
 
 // The world's line-of-sight test (a convex polyhedron from the .cao model) against the analytic one for a
