@@ -41,7 +41,14 @@ void Controller::solveAssembled(const JointVector& qd, ControlOutput& out) {
   ServoContext& c = context_;
   const QpProblem& problem = c.assembly.finish();
   out.build_us = c.assembly.buildMicroseconds();
-  out.qp = safe_.solve(problem, qd, c.dt);
+  // Degrade by priority (SafeQpSolve): the occlusion rows are the protected ones, relaxed after the others.
+  int protected_first = 0, protected_count = 0;
+  for (int i = 0; i < c.assembly.constraintCount(); ++i)
+    if (c.assembly.report(i).constraint == &c.occlusion) {
+      protected_first = c.assembly.report(i).first_row;
+      protected_count = c.assembly.report(i).rows;
+    }
+  out.qp = safe_.solve(problem, qd, c.dt, protected_first, protected_count);
   out.qp_rows = problem.rows();
 
   // Which constraints hold with equality: the FSM's t_SA->SO, t_SC->SO and t_SC->SS.

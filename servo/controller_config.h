@@ -48,7 +48,8 @@ struct ControllerConfig {
   TaskGains orientation_gains = TaskGains::critical(8.0);
 
   // Task weights at the acceleration level: each residual is normalised by a characteristic acceleration
-  // (weight = relative / scale^2) so that the paper's relative weights keep their meaning.
+  // (weight = relative / scale^2). A re-tuning, not the paper's normalisations converted: default.ini gives
+  // the exact conversion and why these values were kept.
   double point_acceleration_scale = 200.0;   ///< px/s^2
   double tcp_acceleration_scale = 0.2;       ///< m/s^2 (and rad/s^2 for the orientation rows)
   double area_acceleration_scale = 20000.0;  ///< px^2/s^2
@@ -57,7 +58,7 @@ struct ControllerConfig {
   /// S_S, S_A, S_C: the image regulation dominates master tracking, so that in S_A "the TCP projection never
   /// moves" (paper IV-B) and its error can reach e_thr.
   double weight_tool = 20.0, weight_goal = 20.0, weight_tracking = 1.0, weight_roll = 0.5, weight_area = 1.0;
-  /// S_O: the paper's ratios W_t : W_g,com : W_t,tele = 1 : 1 : 1 for the minimised image rates.
+  /// S_O: the paper's relative factors on the characteristic accelerations (a re-tuning, see default.ini).
   double weight_tool_rate = 1.0, weight_goal_rate = 1.0;
   double weight_occluder_centroid = 0.8, weight_occluder_area = 1.0, weight_axial = 0.1;  ///< S_O
   double weight_joint_damping = 1e-3;

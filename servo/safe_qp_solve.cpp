@@ -19,6 +19,8 @@ const char* toString(QpFallback f) {
   switch (f) {
     case QpFallback::none:
       return "none";
+    case QpFallback::relaxed_lower:
+      return "relaxed_lower";
     case QpFallback::relaxed:
       return "relaxed";
     case QpFallback::brake:
@@ -27,7 +29,8 @@ const char* toString(QpFallback f) {
   return "unknown";
 }
 
-SafeQpResult SafeQpSolve::solve(const QpProblem& problem, const JointVector& qd, double dt) {
+SafeQpResult SafeQpSolve::solve(const QpProblem& problem, const JointVector& qd, double dt,
+                                int protected_first, int protected_count) {
   SafeQpResult r;
   const auto t0 = std::chrono::steady_clock::now();
   solver_.solve(problem, solution_);
@@ -38,19 +41,34 @@ SafeQpResult SafeQpSolve::solve(const QpProblem& problem, const JointVector& qd,
     // The braking acceleration, inside the bounds (if the bounds cross, the lower one wins).
     const JointVector brake = (-qd / dt).cwiseMin(problem.upper).cwiseMax(problem.lower);
     relaxed_ = problem;
-    for (int i = 0; i < problem.rows(); ++i) {
-      const double at_brake = problem.E.row(i).dot(brake);
-      if (at_brake < problem.g[i]) {
-        relaxed_.g[i] = at_brake;
-        ++r.relaxed_rows;
-      }
-    }
     relaxed_.structure_id = 0;  // different data: no warm start from or into it
-    solver_.solve(relaxed_, solution_);
-    if (usable(relaxed_, solution_)) {
+    // Relaxes to the braking value every violated row (the protected ones too, or not); false if none was.
+    auto relax = [&](bool protected_too) {
+      bool any = false;
+      for (int i = 0; i < problem.rows(); ++i) {
+        const bool is_protected = i >= protected_first && i < protected_first + protected_count;
+        const double at_brake = problem.E.row(i).dot(brake);
+        if ((protected_too || !is_protected) && at_brake < relaxed_.g[i]) {
+          relaxed_.g[i] = at_brake;
+          ++r.relaxed_rows;
+          any = true;
+        }
+      }
+      return any;
+    };
+    auto solveRelaxed = [&](QpFallback fallback) {
+      solver_.solve(relaxed_, solution_);
+      if (!usable(relaxed_, solution_)) return false;
       r.qdd = solution_.x;
-      r.fallback = QpFallback::relaxed;
-    } else {
+      r.fallback = fallback;
+      return true;
+    };
+    bool ok = protected_count > 0 && relax(false) && solveRelaxed(QpFallback::relaxed_lower);
+    if (!ok) {
+      relax(true);
+      ok = solveRelaxed(QpFallback::relaxed);
+    }
+    if (!ok) {
       r.qdd = brake.allFinite() ? brake : JointVector::Zero();
       r.fallback = QpFallback::brake;
     }

@@ -8,7 +8,8 @@ namespace clearview {
 
 /// How the tick's acceleration was obtained.
 enum class QpFallback {
-  none,     ///< the QP's optimum
+  none,           ///< the QP's optimum
+  relaxed_lower,  ///< only rows outside the protected range were relaxed (see SafeQpSolve)
   relaxed,  ///< the QP was infeasible or failed: the violated rows were relaxed to what braking satisfies
   brake,    ///< the relaxed QP failed too: the braking acceleration itself
 };
@@ -23,17 +24,23 @@ struct SafeQpResult {
   double solve_us = 0.0;  ///< all solves of this tick
 };
 
-/// Solves the tick's QP and, when that fails, falls back in two steps:
-/// 1. relax: the braking acceleration \f$ \ddot q_b = \mathrm{clamp}(-\dot q / dt, l, u) \f$ satisfies the
-///    bounds (the joint-limit bounds contain it by construction); every row it violates gets
-///    \f$ g_i \leftarrow E_i \ddot q_b \f$, which makes the relaxed QP feasible, and the QP is solved again:
-///    the tasks are still served as well as the relaxed constraints allow;
-/// 2. brake: if that fails as well, \f$ \ddot q_b \f$ itself.
+/// Solves the tick's QP and, when that fails, degrades by priority: the bounds (joint limits) are never
+/// relaxed, the protected rows (the occlusion constraint) only when relaxing the others is not enough, the
+/// other rows (the field of view) first:
+/// 1. relax the lower rows: the braking acceleration \f$ \ddot q_b = \mathrm{clamp}(-\dot q / dt, l, u) \f$
+///    satisfies the bounds (the joint-limit bounds contain it by construction); every row outside the
+///    protected range that it violates gets \f$ g_i \leftarrow E_i \ddot q_b \f$ (no worse than braking) and
+///    the QP is solved again with the protected rows as they are;
+/// 2. relax every row \f$ \ddot q_b \f$ violates, which makes the QP feasible, and solve again: the tasks are
+///    still served as well as the relaxed constraints allow;
+/// 3. brake: if that fails as well, \f$ \ddot q_b \f$ itself.
 /// Any result is checked to be finite and within the bounds.
 class SafeQpSolve {
  public:
   explicit SafeQpSolve(QpSolver& solver) : solver_(solver) {}
-  SafeQpResult solve(const QpProblem& problem, const JointVector& qd, double dt);
+  /// Rows [protected_first, protected_first + protected_count) are the protected ones.
+  SafeQpResult solve(const QpProblem& problem, const JointVector& qd, double dt, int protected_first = 0,
+                     int protected_count = 0);
   /// After a solve that fell back: was row i relaxed?
   bool relaxed(const QpProblem& problem, int i) const { return relaxed_.g[i] != problem.g[i]; }
 

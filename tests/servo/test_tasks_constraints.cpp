@@ -276,5 +276,38 @@ TEST_F(Tasks, SafeSolveRelaxesAnInfeasibleQpAndBrakesOnBadData) {
   EXPECT_LT((b.qdd - brake).norm(), 1e-12);
 }
 
+// Degrading by priority: a protected row (as the occlusion rows are) that conflicts with a lower one (as a
+// FoV row) stays in force; only the lower row is relaxed, to what braking satisfies.
+TEST_F(Tasks, SafeSolveRelaxesLowerRowsBeforeProtectedOnes) {
+  const test::RandomState s = test::randomState(model, rng);
+  model.update(s.q, s.qd);
+  JointLimitConstraint limits(&model, kDt);
+  QpAssembly assembly;
+  JointDampingTask damping(&model, 1.0);
+  assembly.begin();
+  assembly.addTask(damping, 1.0);
+  assembly.addConstraint(limits);
+  QpProblem p = assembly.finish();
+  const JointVector brake = (-s.qd / kDt).cwiseMin(p.upper).cwiseMax(p.lower);
+  const double range = p.upper[1] - p.lower[1], a = brake[1] - 0.1 * range;
+  QpRow row = QpRow::Zero();
+  row[1] = 1.0;
+  const int protected_row = p.rows();
+  p.appendRow(row, a);                    // protected: qdd_1 >= a (braking satisfies it)
+  p.appendRow(-row, -(a - 0.1 * range));  // lower: qdd_1 <= a - 0.1 range, in conflict with it
+  ActiveSetSolver solver;
+  SafeQpSolve safe(solver);
+  const SafeQpResult r = safe.solve(p, s.qd, kDt, protected_row, 1);
+  EXPECT_EQ(r.status, QpStatus::infeasible);
+  ASSERT_EQ(r.fallback, QpFallback::relaxed_lower);
+  EXPECT_EQ(r.relaxed_rows, 1);
+  EXPECT_GE(r.qdd[1], a - 1e-9) << "the protected row holds";
+  EXPECT_LE(r.qdd[1], brake[1] + 1e-9) << "the lower row is no worse than braking";
+  EXPECT_TRUE(safe.relaxed(p, protected_row + 1));
+  EXPECT_FALSE(safe.relaxed(p, protected_row));
+  // Without a protected range every violated row is relaxed alike (the previous behaviour).
+  EXPECT_EQ(safe.solve(p, s.qd, kDt).fallback, QpFallback::relaxed);
+}
+
 }  // namespace
 }  // namespace clearview
