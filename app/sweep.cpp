@@ -13,7 +13,7 @@
 #include <fstream>
 #include <map>
 #include <random>
-#include <sstream>
+#include <set>
 
 namespace clearview::app {
 namespace {
@@ -38,8 +38,8 @@ double parseBound(const std::string& spec, const std::string& text) {
 double percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());
-  const size_t k = std::min(v.size() - 1, static_cast<size_t>(std::ceil(q * v.size())) - (q > 0 ? 1 : 0));
-  return v[k];
+  const size_t rank = std::max<size_t>(1, static_cast<size_t>(std::ceil(q * v.size())));  // 1-based
+  return v[std::min(rank, v.size()) - 1];
 }
 
 long visits(const SimSummary& s, const char* state) {

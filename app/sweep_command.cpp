@@ -232,7 +232,7 @@ int runSweepCommand(const std::vector<std::string>& args) {
   }
   if (!first_error.empty()) std::cerr << "clearview sweep: a run failed: " << first_error << "\n";
   const std::string table = writeSweepReport(out_dir, cases, variations, modes, runs, !vm.count("no-plots"));
-  std::cout << table << "\n";
+  if (!vm.count("dry-run")) std::cout << table << "\n";
   const bool interrupted = g_sweep_stop.load();
   std::cerr << "clearview sweep: " << (interrupted ? "interrupted; what was done is in " : "results in ")
             << out_dir << "/ (sweep.csv, sweep.json" << (vm.count("no-plots") ? "" : ", success.png")

@@ -113,6 +113,7 @@ ControlOutput Controller::tick(double t, const RobotState& robot, const Observat
 
   out.holding = observation.goal_lost || observation.occluder_lost;
   bool solved = false;
+  double probe_us = 0.0;  ///< a rejected S_O exit's solve, counted in the tick's solve time
   if (!started_) {
     enter(FsmStateId::setup, t);
     started_ = true;
@@ -135,6 +136,7 @@ ControlOutput Controller::tick(double t, const RobotState& robot, const Observat
           out.state_changed = true;
           solved = true;
         } else {
+          probe_us = out.qp.solve_us;
           c.roll_task.setReference(Eigen::Matrix<double, 1, 1>(roll_reference));
           c.tracking.holdOrientation(held);
         }
@@ -149,6 +151,7 @@ ControlOutput Controller::tick(double t, const RobotState& robot, const Observat
       solveHold(predicted.qd, out);
     else
       solveCurrent(*current_, predicted.qd, out);
+    out.qp.solve_us += probe_us;
   }
   predictor_.sent(out.qp.qdd);
   out.occlusion_active = facts_.occlusion_active;

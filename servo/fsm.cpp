@@ -166,7 +166,8 @@ void OcclusionAvoidanceState::start(ServoContext& c) const {
   c.occluder_quadrant = best;
   c.occluder_area_at_entry = c.occluder_seen ? c.occluder.area().value[0] : INFINITY;
   Eigen::Vector2d reference = c.quadrantReference(best, Eigen::Vector2d::Zero());
-  if (c.config.occluder_reference == OccluderReference::away_from_path && c.tool_projectable && c.goal_seen) {
+  if (c.config.occluder_reference == OccluderReference::away_from_path && c.tool_projectable && c.goal_seen &&
+      (c.goal_centroid.value - c.tool.value).norm() > 1.0) {
     // Away from the image segment tool -> goal, on the side where the occluder already is, to the image
     // border: the occluder's projection leaves the path the operator is on (the corner of a "free" quadrant
     // can lie beyond the tool, and the tool and goal drift after it).
@@ -174,15 +175,17 @@ void OcclusionAvoidanceState::start(ServoContext& c) const {
     const Eigen::Vector2d u = (to - from).normalized();
     Eigen::Vector2d n(-u.y(), u.x());
     const double side = n.dot(o - from);
-    if (std::abs(side) > 1e-9) n *= side > 0 ? 1.0 : -1.0;
-    else n *= n.dot(Eigen::Vector2d(0.5 * c.camera.width, 0.5 * c.camera.height) - o) > 0 ? -1.0 : 1.0;
+    if (std::abs(side) > 1e-9)
+      n *= side > 0 ? 1.0 : -1.0;
+    else
+      n *= n.dot(Eigen::Vector2d(0.5 * c.camera.width, 0.5 * c.camera.height) - o) > 0 ? -1.0 : 1.0;
     double reach = INFINITY;  // along n from o to the image border
     for (int axis = 0; axis < 2; ++axis) {
       const double extent = axis == 0 ? c.camera.width : c.camera.height;
       if (n[axis] > 1e-12) reach = std::min(reach, (extent - o[axis]) / n[axis]);
       if (n[axis] < -1e-12) reach = std::min(reach, -o[axis] / n[axis]);
     }
-    if (std::isfinite(reach) && reach > 0) reference = o + std::max(reach, 0.0) * n;
+    if (std::isfinite(reach) && reach > 0) reference = o + reach * n;
   }
   c.occluder_task.setReference(reference);
 }

@@ -123,19 +123,26 @@ TEST(ReachClear, NoOcclusionRiskNoOcclusionState) {
 }
 
 // The two cases of issue 11, each reproduced by one command there. The first chattered (172 transitions,
-// the goal never reached): S_O was left on S_O's own damped QP and re-entered on the next tick. The second
-// stayed clear of the box yet had 2551 ticks of QP fallback.
-TEST(Regression, ChatteringCaseOfIssue11VisitsOcclusionOnce) {
-  const SimSummary s =
-      run("reach-behind-occluder",
-          {"occluder.position=0.44330 0.22520 0.05904", "occluder.size=0.04920 0.04920 0.11808",
-           "operator.speed=0.03828", "vision.noise_px=0.87", "vision.latency_ms=85.4", "vision.rate_hz=26",
-           "seed=352857"});
-  expectSafeSuccess(s);
+// the goal never reached): S_O was left on S_O's own damped QP and re-entered on the next tick. Its scene is
+// physically impossible (the operator's path runs through the box: `clearview sweep` would not run it), so
+// the tool is hidden while it is inside the box; what must hold is a calm FSM and the goal reached.
+TEST(Regression, ChatteringCaseOfIssue11IsCalm) {
+  const std::vector<std::string> sets = {"occluder.position=0.44330 0.22520 0.05904",
+                                         "occluder.size=0.04920 0.04920 0.11808",
+                                         "operator.speed=0.03828",
+                                         "vision.noise_px=0.87",
+                                         "vision.latency_ms=85.4",
+                                         "vision.rate_hz=26",
+                                         "seed=352857"};
+  EXPECT_EQ(physicallyImpossible(loadScenario(scenarioFile("reach-behind-occluder"), sets), 0.0),
+            "operator path through the occluder");
+  const SimSummary s = run("reach-behind-occluder", sets);
+  EXPECT_TRUE(s.goal_reached);
+  EXPECT_EQ(s.qp_failures, 0);
   EXPECT_LE(s.states.size(), 7u) << sequence(s);
-  EXPECT_LE(std::count(s.states.begin(), s.states.end(), "O"), 1) << sequence(s);
 }
 
+// The second stayed clear of the box yet had 2551 ticks of QP fallback.
 TEST(Regression, ClearPathCaseOfIssue11HasNoQpFailure) {
   const SimSummary s =
       run("moving-occluder",
@@ -317,21 +324,23 @@ TEST(Sweep, PhysicallyImpossibleScenesAreNamed) {
   for (const char* name : {"reach-behind-occluder", "moving-occluder", "noisy-features", "reach-clear"})
     EXPECT_EQ(physicallyImpossible(loadScenario(scenarioFile(name), {}), 0.01), "") << name;
   // The first waypoint inside the box.
-  EXPECT_EQ(physicallyImpossible(loadScenario(scenarioFile("reach-behind-occluder"),
-                                              {"occluder.position=0.40 0.23 0.06"}),
-                                 0.01),
-            "operator path through the occluder");
+  EXPECT_EQ(
+      physicallyImpossible(
+          loadScenario(scenarioFile("reach-behind-occluder"), {"occluder.position=0.40 0.23 0.06"}), 0.01),
+      "operator path through the occluder");
   // The moving box driven through the goal, at rest well away from the operator's path before and after.
-  EXPECT_EQ(physicallyImpossible(loadScenario(scenarioFile("moving-occluder"),
-                                              {"occluder.position=0.50 0.10 0.06", "occluder.velocity=-0.2 0 0",
-                                               "occluder.move_start=1", "occluder.move_stop=2"}),
-                                 0.01),
-            "occluder through the goal");
+  EXPECT_EQ(
+      physicallyImpossible(loadScenario(scenarioFile("moving-occluder"),
+                                        {"occluder.position=0.50 0.10 0.06", "occluder.velocity=-0.2 0 0",
+                                         "occluder.move_start=1", "occluder.move_stop=2"}),
+                           0.01),
+      "occluder through the goal");
   // Between the camera and the goal from the start.
-  EXPECT_EQ(physicallyImpossible(loadScenario(scenarioFile("reach-clear"), {"occluder.position=0.43 0.07 0.25",
-                                                                            "occluder.size=0.04 0.04 0.04"}),
-                                 0.0),
-            "hidden at the start");
+  EXPECT_EQ(
+      physicallyImpossible(loadScenario(scenarioFile("reach-clear"),
+                                        {"occluder.position=0.43 0.07 0.25", "occluder.size=0.04 0.04 0.04"}),
+                           0.0),
+      "hidden at the start");
 }
 
 // The world's line-of-sight test (a convex polyhedron from the .cao model) against the analytic one for a
