@@ -107,6 +107,22 @@ TEST(MovingOccluder, RobustConstraintKeepsTheToolVisible) {
   EXPECT_GT(run("moving-occluder", {"controller.mode=qp-no-occlusion"}).occluded_ticks, 0);
 }
 
+// The constraint alone at the occluder's boundary: with S_O entered only once a point is hidden
+// (occlusion_enter_margin = 0), the tool presses against the box's outline on its way behind it. The nominal
+// constraint (eq. 16) converges onto the edge and the discrete step carries the point across (the paper's
+// Section III-B warning); the robust one (eq. 17) keeps it out, even without noise.
+TEST(ReachBehindOccluder, AtTheBoundaryTheNominalConstraintSlipsAndTheRobustOneHolds) {
+  for (const char* noise : {"vision.noise_px=0", "vision.noise_px=1"}) {
+    const SimSummary nominal =
+        run("reach-behind-occluder", {"controller.occlusion_enter_margin=0", "controller.occlusion=nominal", noise});
+    EXPECT_GT(nominal.occluded_ticks, 0) << noise;
+    EXPECT_GT(nominal.inside_events, 0) << noise;
+    const SimSummary robust = run("reach-behind-occluder", {"controller.occlusion_enter_margin=0", noise});
+    expectSafeSuccess(robust);
+    EXPECT_EQ(robust.inside_events, 0) << noise;
+  }
+}
+
 TEST(NoisyFeatures, RobustConstraintUnderOnePixelNoise) {
   for (const char* seed : {"seed=1", "seed=2", "seed=3"})
     expectSafeSuccess(run("noisy-features", {seed}));
