@@ -3,6 +3,7 @@
 // `clearview run --robot egm` can be exercised without a robot.
 
 #include "app/commands.h"
+#include "app/interrupt.h"
 #include "app/scenario.h"
 #include "app/settings.h"
 #include "app/sim_runner.h"
@@ -15,7 +16,6 @@
 
 #include <atomic>
 #include <chrono>
-#include <csignal>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
@@ -26,11 +26,6 @@ namespace {
 
 namespace po = boost::program_options;
 namespace fs = std::filesystem;
-
-std::atomic<bool> g_stop{false};
-void onSignal(int) {
-  g_stop = true;
-}
 
 std::string defaultScenario() {
   return (fs::path(dataDirectory()) / "scenarios" / "reach-behind-occluder.ini").string();
@@ -135,8 +130,7 @@ int runRunCommand(const std::vector<std::string>& args) {
     return kExitUsage;
   }
 
-  std::signal(SIGINT, onSignal);
-  std::signal(SIGTERM, onSignal);
+  const std::atomic<bool>& g_stop = stopOnInterrupt();
   SimOptions opt;
   opt.out_dir =
       vm.count("out") ? vm["out"].as<std::string>() : (fs::path("runs") / ("run-" + scenario.name)).string();
@@ -267,8 +261,7 @@ int runFakeEgmCommand(const std::vector<std::string>& args) {
     fc.faults.jitter_ms = vm["jitter_ms"].as<double>();
     if (!(fc.faults.loss >= 0 && fc.faults.loss <= 1)) throw std::invalid_argument("loss: expected 0..1");
     fc.setRobot(model, sc.q0);
-    std::signal(SIGINT, onSignal);
-    std::signal(SIGTERM, onSignal);
+    const std::atomic<bool>& g_stop = stopOnInterrupt();
     FakeEgmController robot(fc);
     const double duration = vm["duration"].as<double>();
     const double idle = vm.count("until-idle") ? vm["until-idle"].as<double>() : -1;

@@ -1,4 +1,5 @@
 #include "app/commands.h"
+#include "app/interrupt.h"
 #include "app/settings.h"
 #include "app/sim_runner.h"
 #include "robots/robot_description.h"
@@ -6,7 +7,6 @@
 #include <boost/program_options.hpp>
 
 #include <atomic>
-#include <csignal>
 #include <ctime>
 #include <filesystem>
 #include <iostream>
@@ -16,12 +16,6 @@ namespace {
 
 namespace po = boost::program_options;
 namespace fs = std::filesystem;
-
-std::atomic<bool> g_stop{false};
-
-void onInterrupt(int) {
-  g_stop.store(true);
-}
 
 std::string timestamp() {
   const std::time_t now = std::time(nullptr);
@@ -78,12 +72,10 @@ int runSimCommand(const std::vector<std::string>& args) {
                                 : (fs::path("runs") / (scenario.name + "-" + timestamp())).string();
   opt.progress = !vm.count("quiet");
   opt.plots = !vm.count("no-plots");
-  opt.stop = &g_stop;
+  opt.stop = &stopOnInterrupt();
   opt.live = !vm.count("headless");
   if (vm.count("record")) opt.record = vm["record"].as<std::string>();
   if (vm.count("record-camera")) opt.record_camera = vm["record-camera"].as<std::string>();
-  std::signal(SIGINT, onInterrupt);
-  std::signal(SIGTERM, onInterrupt);
   try {
     std::cerr << "clearview sim: scenario " << scenario.file << " (" << toString(scenario.controller.mode)
               << ", " << toString(scenario.controller.occlusion) << " occlusion constraint, "

@@ -2,6 +2,7 @@
 // report (docs/sweep.md).
 
 #include "app/commands.h"
+#include "app/interrupt.h"
 #include "app/settings.h"
 #include "app/sweep.h"
 #include "robots/robot_description.h"
@@ -11,7 +12,6 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
-#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -27,12 +27,6 @@ namespace {
 
 namespace po = boost::program_options;
 namespace fs = std::filesystem;
-
-std::atomic<bool> g_sweep_stop{false};
-
-void onSweepInterrupt(int) {
-  g_sweep_stop.store(true);
-}
 
 std::vector<std::string> splitList(const std::string& text) {
   std::vector<std::string> out;
@@ -186,8 +180,7 @@ int runSweepCommand(const std::vector<std::string>& args) {
             << " runs on " << jobs << " jobs; results in " << out_dir << "/\n";
 
   if (vm.count("dry-run")) work.clear();
-  std::signal(SIGINT, onSweepInterrupt);
-  std::signal(SIGTERM, onSweepInterrupt);
+  const std::atomic<bool>& g_sweep_stop = stopOnInterrupt();
   std::atomic<size_t> next{0};
   std::atomic<long> finished{0};
   std::mutex report_mutex;

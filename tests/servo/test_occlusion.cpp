@@ -107,6 +107,17 @@ TEST(OcclusionGeometry, CoincidentSegmentEndsGiveThePointDistance) {
   EXPECT_TRUE(E.allFinite() && std::isfinite(g));
 }
 
+/// A segment (a, b) and a point t at random image positions (within 100 px) with random rates (50 px/s).
+std::array<PointMotion, 3> randomMovingSegment(std::mt19937& rng) {
+  std::uniform_real_distribution<double> sym(-1, 1);
+  std::array<PointMotion, 3> m;
+  for (PointMotion& p : m) {
+    p = still(100 * sym(rng), 100 * sym(rng));
+    p.rate << 50 * sym(rng), 50 * sym(rng);
+  }
+  return m;
+}
+
 class Occlusion : public ::testing::Test {
  protected:
   DualArmModel model = DualArmModel::load(test::yumiModelFile());
@@ -297,11 +308,7 @@ TEST_F(Occlusion, RobustCriterionIsALowerBoundForEveryPerturbationInTheBounds) {
   std::uniform_real_distribution<double> unit(0, 1), sym(-1, 1);
   int samples = 0, nonnegative = 0;
   for (int n = 0; n < 400; ++n) {
-    PointMotion a = still(100 * sym(rng), 100 * sym(rng)), b = still(100 * sym(rng), 100 * sym(rng)),
-                t = still(100 * sym(rng), 100 * sym(rng));
-    a.rate << 50 * sym(rng), 50 * sym(rng);
-    b.rate << 50 * sym(rng), 50 * sym(rng);
-    t.rate << 50 * sym(rng), 50 * sym(rng);
+    const auto [a, b, t] = randomMovingSegment(rng);
     SegmentCriterion robust{&a, &b, &t, 0.3, 1 + 4 * unit(rng), 10 + 40 * unit(rng)};
     const double Fr = robust.value(robust.minimiser(0, 1));
     if (Fr < 0) continue;
@@ -330,11 +337,7 @@ TEST_F(Occlusion, RobustCriterionBoundsTheExactWorstCase) {
   double worst_gap = 0;
   int checked = 0;
   for (int n = 0; n < 60; ++n) {
-    PointMotion a = still(100 * sym(rng), 100 * sym(rng)), b = still(100 * sym(rng), 100 * sym(rng)),
-                t = still(100 * sym(rng), 100 * sym(rng));
-    a.rate << 50 * sym(rng), 50 * sym(rng);
-    b.rate << 50 * sym(rng), 50 * sym(rng);
-    t.rate << 50 * sym(rng), 50 * sym(rng);
+    const auto [a, b, t] = randomMovingSegment(rng);
     const SegmentCriterion robust{&a, &b, &t, t_b, 1 + 4 * unit(rng), 10 + 40 * unit(rng)};
     for (int k = 0; k <= 20; ++k, ++checked) {
       const double s = k / 20.0;

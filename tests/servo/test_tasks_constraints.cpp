@@ -28,6 +28,19 @@ class Tasks : public ::testing::Test {
   DualArmModel model = DualArmModel::load(test::yumiModelFile());
   CameraIntrinsics camera = test::testCamera();
   std::mt19937 rng{21};
+
+  /// The QP of joint damping under the joint limits at a random state, which is returned in s.
+  QpProblem dampingUnderLimits(test::RandomState& s) {
+    s = test::randomState(model, rng);
+    model.update(s.q, s.qd);
+    JointLimitConstraint limits(&model, kDt);
+    QpAssembly assembly;
+    JointDampingTask damping(&model, 1.0);
+    assembly.begin();
+    assembly.addTask(damping, 1.0);
+    assembly.addConstraint(limits);
+    return assembly.finish();
+  }
 };
 
 // For y = a point feature regulated with (kp, kd): A qdd - b must equal the simulated y'' minus the desired
@@ -247,15 +260,8 @@ TEST_F(Tasks, FovConstraintKeepsAPointInsideTheImageInClosedLoop) {
 }
 
 TEST_F(Tasks, SafeSolveRelaxesAnInfeasibleQpAndBrakesOnBadData) {
-  const test::RandomState s = test::randomState(model, rng);
-  model.update(s.q, s.qd);
-  JointLimitConstraint limits(&model, kDt);
-  QpAssembly assembly;
-  JointDampingTask damping(&model, 1.0);
-  assembly.begin();
-  assembly.addTask(damping, 1.0);
-  assembly.addConstraint(limits);
-  QpProblem p = assembly.finish();
+  test::RandomState s;
+  QpProblem p = dampingUnderLimits(s);
   QpRow row = QpRow::Zero();
   row[0] = 1.0;
   p.appendRow(row, 1e3);   // qdd_0 >= 1000: beyond the bounds
@@ -279,15 +285,8 @@ TEST_F(Tasks, SafeSolveRelaxesAnInfeasibleQpAndBrakesOnBadData) {
 // Degrading by priority: a protected row (as the occlusion rows are) that conflicts with a lower one (as a
 // FoV row) stays in force; only the lower row is relaxed, to what braking satisfies.
 TEST_F(Tasks, SafeSolveRelaxesLowerRowsBeforeProtectedOnes) {
-  const test::RandomState s = test::randomState(model, rng);
-  model.update(s.q, s.qd);
-  JointLimitConstraint limits(&model, kDt);
-  QpAssembly assembly;
-  JointDampingTask damping(&model, 1.0);
-  assembly.begin();
-  assembly.addTask(damping, 1.0);
-  assembly.addConstraint(limits);
-  QpProblem p = assembly.finish();
+  test::RandomState s;
+  QpProblem p = dampingUnderLimits(s);
   const JointVector brake = (-s.qd / kDt).cwiseMin(p.upper).cwiseMax(p.lower);
   const double range = p.upper[1] - p.lower[1], a = brake[1] - 0.1 * range;
   QpRow row = QpRow::Zero();
