@@ -180,14 +180,14 @@ int runSweepCommand(const std::vector<std::string>& args) {
             << " runs on " << jobs << " jobs; results in " << out_dir << "/\n";
 
   if (vm.count("dry-run")) work.clear();
-  const std::atomic<bool>& g_sweep_stop = stopOnInterrupt();
+  const std::atomic<bool>& stop = stopOnInterrupt();
   std::atomic<size_t> next{0};
   std::atomic<long> finished{0};
   std::mutex report_mutex;
   std::string first_error;
   const auto start = std::chrono::steady_clock::now();
   auto worker = [&]() {
-    for (size_t w; !g_sweep_stop.load() && (w = next.fetch_add(1)) < work.size();) {
+    for (size_t w; !stop.load() && (w = next.fetch_add(1)) < work.size();) {
       const auto& [run_index, scenario] = work[w];
       SweepRun& r = runs[run_index];
       SimOptions opt;
@@ -195,7 +195,7 @@ int runSweepCommand(const std::vector<std::string>& args) {
       opt.progress = false;
       opt.plots = false;
       opt.files = false;
-      opt.stop = &g_sweep_stop;
+      opt.stop = &stop;
       try {
         r.summary = runSimulation(scenario, opt);
         r.done = !r.summary.interrupted;
@@ -210,7 +210,7 @@ int runSweepCommand(const std::vector<std::string>& args) {
   for (int i = 0; i < jobs; ++i)
     pool.emplace_back(worker);
   const bool progress = !vm.count("quiet");
-  while (finished.load() < static_cast<long>(work.size()) && !g_sweep_stop.load()) {
+  while (finished.load() < static_cast<long>(work.size()) && !stop.load()) {
     if (progress)
       printProgress(finished.load(), static_cast<long>(work.size()),
                     std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
@@ -226,7 +226,7 @@ int runSweepCommand(const std::vector<std::string>& args) {
   if (!first_error.empty()) std::cerr << "clearview sweep: a run failed: " << first_error << "\n";
   const std::string table = writeSweepReport(out_dir, cases, variations, modes, runs, !vm.count("no-plots"));
   if (!vm.count("dry-run")) std::cout << table << "\n";
-  const bool interrupted = g_sweep_stop.load();
+  const bool interrupted = stop.load();
   std::cerr << "clearview sweep: " << (interrupted ? "interrupted; what was done is in " : "results in ")
             << out_dir << "/ (sweep.csv, sweep.json" << (vm.count("no-plots") ? "" : ", success.png")
             << ")\n";
