@@ -5,7 +5,10 @@
 #include <Eigen/Cholesky>
 #include <Eigen/QR>
 
+#include <algorithm>
+#include <cmath>
 #include <iostream>
+#include <numeric>
 #include <sstream>
 #include <vector>
 
@@ -56,12 +59,84 @@ bool independentRows(const vpMatrix& C, const std::vector<unsigned int>& set) {
   return qr.rank() == static_cast<Eigen::Index>(set.size());
 }
 
+/// The rows C x <= d as vpQuadProg may see them. ViSP 3.5's vpMatrix::qrPivot (GSL branch, Debian's build)
+/// overflows its output for a rank-deficient input, and solveByProjection reaches it whenever the active rows
+/// are linearly dependent: a zero row, a repeated or scaled row, an inequality pair that is an equality
+/// (issue 12: 71 to 187 crashes in 300 QPs per kind, 0 with rows like these removed). So every row is
+/// normalised; zero rows are dropped (or the QP is infeasible); parallel rows are merged into the tightest;
+/// an anti-parallel pair that pins C x to one value becomes one equality (A x = b) instead of two
+/// inequalities. Three or more dependent rows in general position are not caught here.
+struct Preconditioned {
+  std::vector<int> rows;      ///< kept inequality rows: index into the caller's C
+  std::vector<int> eq_upper;  ///< equalities: the row whose C x <= d they keep (index into C)
+  std::vector<int> eq_lower;  ///< and its anti-parallel partner
+  std::vector<double> norm;   ///< of every caller's row
+  bool infeasible = false;
+};
+
+Preconditioned precondition(const vpMatrix& C, const vpColVector& d) {
+  constexpr double kZero = 1e-12, kSame = 1e-10, kTol = 1e-9;
+  const int m = static_cast<int>(C.getRows()), n = static_cast<int>(C.getCols());
+  Preconditioned out;
+  out.norm.assign(m, 0.0);
+  auto unit = [&](int k, int j) { return C[k][j] / out.norm[k]; };
+  auto compare = [&](int a, int b) {  // +1 parallel, -1 anti-parallel, 0 neither
+    double same = 0, opposite = 0;
+    for (int j = 0; j < n; ++j) {
+      same = std::max(same, std::abs(unit(a, j) - unit(b, j)));
+      opposite = std::max(opposite, std::abs(unit(a, j) + unit(b, j)));
+    }
+    return same < kSame ? 1 : opposite < kSame ? -1 : 0;
+  };
+  for (int k = 0; k < m && !out.infeasible; ++k) {
+    double sq = 0;
+    for (int j = 0; j < n; ++j)
+      sq += C[k][j] * C[k][j];
+    out.norm[k] = std::sqrt(sq);
+    const double dk = d[k] / std::max(out.norm[k], kZero);
+    if (out.norm[k] < kZero) {  // 0 <= d: always true, or never
+      out.infeasible = d[k] < -kTol;
+      continue;
+    }
+    bool merged = false;
+    for (size_t e = 0; e < out.eq_upper.size() && !merged; ++e) {  // against an equality C_e x = d_e
+      const int u = out.eq_upper[e];
+      const int how = compare(k, u);
+      if (how == 0) continue;
+      const double de = d[u] / out.norm[u];
+      out.infeasible = how > 0 ? dk < de - kTol : -dk > de + kTol;
+      merged = true;
+    }
+    for (size_t i = 0; i < out.rows.size() && !merged && !out.infeasible; ++i) {
+      const int j = out.rows[i];
+      const int how = compare(k, j);
+      if (how == 0) continue;
+      const double dj = d[j] / out.norm[j];
+      merged = true;
+      if (how > 0) {
+        if (dk < dj) out.rows[i] = k;  // the tighter of two parallel rows
+      } else if (dk + dj < -kTol) {
+        out.infeasible = true;  // C_j x <= dj and C_j x >= -dk with -dk > dj
+      } else if (dk + dj <= kTol) {
+        out.eq_upper.push_back(j);  // C_j x = dj
+        out.eq_lower.push_back(k);
+        out.rows.erase(out.rows.begin() + static_cast<long>(i));
+      } else {
+        merged = false;  // a slab: both rows stay (they cannot be active together)
+      }
+    }
+    if (!merged && !out.infeasible) out.rows.push_back(k);
+  }
+  return out;
+}
+
 }  // namespace
 
 struct VpQuadProgSolver::Impl {
   InspectableQuadProg qp;
   std::uint64_t structure = 0;
-  std::vector<RowSource> sources, previous_sources;
+  std::vector<RowSource> all_sources;                ///< every finite row and bound, in C's order
+  std::vector<RowSource> sources, previous_sources;  ///< what vpQuadProg saw: kept rows, then equalities
   long resolves = 0;
 };
 
@@ -91,21 +166,15 @@ void VpQuadProgSolver::solve(const QpProblem& p, QpSolution& out) {
   const QpVector r = llt.matrixL().solve(-p.c);
 
   // C x <= d in a fixed order: rows of E (finite g), then finite upper bounds, then finite lower bounds.
-  im.sources.clear();
+  std::vector<RowSource>& all = im.all_sources;
+  all.clear();
   for (int i = 0; i < p.rows(); ++i)
-    if (std::isfinite(p.g[i])) im.sources.push_back({RowSource::row, i});
+    if (std::isfinite(p.g[i])) all.push_back({RowSource::row, i});
   for (int j = 0; j < kDof; ++j)
-    if (std::isfinite(p.upper[j])) im.sources.push_back({RowSource::upper, j});
+    if (std::isfinite(p.upper[j])) all.push_back({RowSource::upper, j});
   for (int j = 0; j < kDof; ++j)
-    if (std::isfinite(p.lower[j])) im.sources.push_back({RowSource::lower, j});
-  // vpQuadProg silently reuses its stored active set for any problem with the same row count: reset it
-  // unless the rows mean the same constraints as last time.
-  if (p.structure_id == 0 || p.structure_id != im.structure || im.sources != im.previous_sources)
-    im.qp.resetActiveSet();
-  im.structure = p.structure_id;
-  im.previous_sources = im.sources;
-
-  const int rows = static_cast<int>(im.sources.size());
+    if (std::isfinite(p.lower[j])) all.push_back({RowSource::lower, j});
+  const int rows = static_cast<int>(all.size());
   vpMatrix Q(kDof, kDof), C(rows, kDof);
   vpColVector rv(kDof), d(rows), x(kDof);
   for (int i = 0; i < kDof; ++i) {
@@ -114,7 +183,7 @@ void VpQuadProgSolver::solve(const QpProblem& p, QpSolution& out) {
       Q[i][j] = Lt(i, j);
   }
   for (int k = 0; k < rows; ++k) {
-    const RowSource& s = im.sources[k];
+    const RowSource& s = all[k];
     for (int j = 0; j < kDof; ++j)
       C[k][j] = 0.0;
     if (s.kind == RowSource::row) {
@@ -130,7 +199,48 @@ void VpQuadProgSolver::solve(const QpProblem& p, QpSolution& out) {
     }
   }
 
-  if (!independentRows(C, im.qp.activeSet())) im.qp.resetActiveSet();
+  // What vpQuadProg sees: normalised rows, no zero, parallel or equality-pair rows (see precondition()).
+  const Preconditioned pre = precondition(C, d);
+  if (pre.infeasible) {
+    out.status = QpStatus::infeasible;
+    im.qp.resetActiveSet();
+    return;
+  }
+  const int m = static_cast<int>(pre.rows.size()), neq = static_cast<int>(pre.eq_upper.size());
+  vpMatrix Cr(m, kDof), A(neq, kDof);
+  vpColVector dr(m), b(neq);
+  for (int i = 0; i < m; ++i) {
+    const int k = pre.rows[i];
+    for (int j = 0; j < kDof; ++j)
+      Cr[i][j] = C[k][j] / pre.norm[k];
+    dr[i] = d[k] / pre.norm[k];
+  }
+  for (int e = 0; e < neq; ++e) {
+    const int k = pre.eq_upper[e];
+    for (int j = 0; j < kDof; ++j)
+      A[e][j] = C[k][j] / pre.norm[k];
+    b[e] = d[k] / pre.norm[k];
+  }
+  std::vector<unsigned int> equalities(neq);
+  std::iota(equalities.begin(), equalities.end(), 0u);
+  if (!independentRows(A, equalities)) {
+    out.status = QpStatus::numerical_error;  // dependent equalities: qrPivot would overflow on them
+    im.qp.resetActiveSet();
+    return;
+  }
+
+  // vpQuadProg silently reuses its stored active set for any problem with the same row count: reset it
+  // unless the rows it sees mean the same constraints as last time.
+  im.sources.clear();
+  for (int k : pre.rows)
+    im.sources.push_back(all[k]);
+  for (int k : pre.eq_upper)
+    im.sources.push_back(all[k]);
+  if (p.structure_id == 0 || p.structure_id != im.structure || im.sources != im.previous_sources)
+    im.qp.resetActiveSet();
+  im.structure = p.structure_id;
+  im.previous_sources = im.sources;
+  if (!independentRows(Cr, im.qp.activeSet())) im.qp.resetActiveSet();
 
   QpVector xe = QpVector::Zero();
   bool multipliers_ok = false;
@@ -141,7 +251,8 @@ void VpQuadProgSolver::solve(const QpProblem& p, QpSolution& out) {
     {
       SilenceStdout quiet;
       try {
-        feasible = im.qp.solveQPi(Q, rv, C, d, x, false, 1e-9);
+        feasible = neq == 0 ? im.qp.solveQPi(Q, rv, Cr, dr, x, false, 1e-9)
+                            : im.qp.solveQP(Q, rv, A, b, Cr, dr, x, 1e-9);
       } catch (const vpException&) {
         out.status = QpStatus::numerical_error;
         im.qp.resetActiveSet();
@@ -160,22 +271,27 @@ void VpQuadProgSolver::solve(const QpProblem& p, QpSolution& out) {
       im.qp.resetActiveSet();
       return;
     }
-    // Multipliers of the active rows from stationarity H x + c + C_A^T mu = 0, in the least-squares sense.
+    // Multipliers from stationarity H x + c + Cr_A^T mu + A^T nu = 0 (least squares): mu >= 0 on the active
+    // inequality rows, nu free on the equalities.
     act.clear();
-    for (int k = 0; k < rows; ++k) {
+    for (int k = 0; k < m; ++k) {
       double ck = 0;
       for (int j = 0; j < kDof; ++j)
-        ck += C[k][j] * xe[j];
-      if (std::abs(ck - d[k]) <= kActiveTol * std::max(1.0, std::abs(d[k]))) act.push_back(k);
+        ck += Cr[k][j] * xe[j];
+      if (std::abs(ck - dr[k]) <= kActiveTol * std::max(1.0, std::abs(dr[k]))) act.push_back(k);
     }
     const QpVector grad = p.H * xe + p.c;
-    Eigen::MatrixXd CA(kDof, act.size());
-    for (size_t a = 0; a < act.size(); ++a)
+    const int na = static_cast<int>(act.size());
+    Eigen::MatrixXd CA(kDof, na + neq);
+    for (int a = 0; a < na; ++a)
       for (int j = 0; j < kDof; ++j)
-        CA(j, a) = C[act[a]][j];
-    mu = act.empty() ? Eigen::VectorXd() : Eigen::VectorXd(CA.colPivHouseholderQr().solve(-grad));
+        CA(j, a) = Cr[act[a]][j];
+    for (int e = 0; e < neq; ++e)
+      for (int j = 0; j < kDof; ++j)
+        CA(j, na + e) = A[e][j];
+    mu = na + neq == 0 ? Eigen::VectorXd() : Eigen::VectorXd(CA.colPivHouseholderQr().solve(-grad));
     const double scale = std::max(1.0, grad.cwiseAbs().maxCoeff());
-    multipliers_ok = act.empty() || mu.minCoeff() >= -kMultiplierTol * scale;
+    multipliers_ok = na == 0 || mu.head(na).minCoeff() >= -kMultiplierTol * scale;
   }
   out.x = xe;
   out.cost = p.cost(xe);
@@ -184,14 +300,25 @@ void VpQuadProgSolver::solve(const QpProblem& p, QpSolution& out) {
     im.qp.resetActiveSet();
     return;
   }
-  for (size_t a = 0; a < act.size(); ++a) {
-    const RowSource& s = im.sources[act[a]];
+  // Back to the caller's rows: a normalised row's multiplier divided by the row's norm; an equality's goes
+  // to whichever of its two rows it pushes against.
+  auto assign = [&](int k, double value) {
+    const RowSource& s = all[k];
     if (s.kind == RowSource::row)
-      out.lambda[s.index] = mu[a];
+      out.lambda[s.index] = value;
     else if (s.kind == RowSource::upper)
-      out.mu_upper[s.index] = mu[a];
+      out.mu_upper[s.index] = value;
     else
-      out.mu_lower[s.index] = mu[a];
+      out.mu_lower[s.index] = value;
+  };
+  for (size_t a = 0; a < act.size(); ++a)
+    assign(pre.rows[act[a]], mu[a] / pre.norm[pre.rows[act[a]]]);
+  for (int e = 0; e < neq; ++e) {
+    const double nu = mu[act.size() + e];
+    if (nu >= 0)
+      assign(pre.eq_upper[e], nu / pre.norm[pre.eq_upper[e]]);
+    else
+      assign(pre.eq_lower[e], -nu / pre.norm[pre.eq_lower[e]]);
   }
   out.status = QpStatus::optimal;
 }

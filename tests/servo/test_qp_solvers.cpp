@@ -265,6 +265,52 @@ TEST(ActiveSetSolver, DependentRowsAreHandledByTheDualStep) {
   EXPECT_GT(solved, 120);
 }
 
+// ViSP 3.5's vpQuadProg overflows the heap (vpMatrix::qrPivot) when the rows it works on are linearly
+// dependent (issue 12: 71 to 187 crashes in 300 QPs per kind). VpQuadProgSolver preconditions the rows; on
+// the issue's four kinds of dependence it must neither crash nor disagree with the active-set solver.
+TEST(VpQuadProgSolver, DependentRowsNeitherCrashNorMislead) {
+  std::mt19937 rng(1212);
+  auto quadprog = createQpSolver("vpquadprog"), active = createQpSolver("active-set");
+  const char* kinds[] = {"duplicated", "scaled", "zero", "opposite pair"};
+  constexpr int kPerKind = 25;  // vpQuadProg takes about 0.3 s on one of these
+  for (int kind = 0; kind < 4; ++kind) {
+    int agreed = 0;
+    for (int n = 0; n < kPerKind; ++n) {
+      RandomQp q = randomQp(rng, n % 2 ? Kind::many_active : Kind::feasible);
+      QpProblem& p = q.problem;
+      const int m = p.rows();
+      std::vector<std::pair<QpVector, double>> extra;
+      for (int k = 0; k < 3; ++k) {
+        const int i = (n + 7 * k) % m;
+        if (kind == 0) extra.emplace_back(p.E.row(i).transpose(), p.g[i]);
+        if (kind == 1) extra.emplace_back(5.0 * (k + 1) * p.E.row(i).transpose(), 5.0 * (k + 1) * p.g[i]);
+        if (kind == 2) extra.emplace_back(QpVector::Zero(), -1.0 - k);  // 0 >= -1: always true
+        if (kind == 3) {  // an equality written as two rows, at x0
+          const double at = p.E.row(i).dot(q.x0);
+          p.g[i] = at;
+          extra.emplace_back(-p.E.row(i).transpose(), -at);
+        }
+      }
+      p.resizeRows(m + static_cast<int>(extra.size()));
+      for (size_t k = 0; k < extra.size(); ++k) {
+        p.E.row(m + k) = extra[k].first.transpose();
+        p.g[m + k] = extra[k].second;
+      }
+      ASSERT_LE(p.maxViolation(q.x0), 1e-9) << "test setup";
+      QpSolution sq, sa;
+      quadprog->solve(p, sq);  // a crash here ends the test program
+      active->solve(p, sa);
+      ASSERT_EQ(sa.status, QpStatus::optimal) << kinds[kind] << " " << n;
+      if (sq.status != QpStatus::optimal) continue;
+      EXPECT_NEAR(p.cost(sq.x), p.cost(sa.x), 1e-6 * (1 + std::abs(p.cost(sa.x)))) << kinds[kind] << " " << n;
+      EXPECT_LT(kktResiduals(p, sq).max(), 1e-6) << kinds[kind] << " " << n;
+      ++agreed;
+    }
+    std::printf("vpquadprog on %s rows: optimal and agreeing on %d of %d\n", kinds[kind], agreed, kPerKind);
+    EXPECT_GE(agreed, kPerKind * 4 / 5) << kinds[kind];
+  }
+}
+
 TEST(ActiveSetSolver, WarmStartGivesTheSameAnswerWithFewerIterations) {
   std::mt19937 rng(7);
   ActiveSetSolver solver;
