@@ -388,6 +388,15 @@ Scenario loadScenario(const std::string& file, const std::vector<std::string>& o
                             : occlusion == "nominal" ? OcclusionMode::nominal
                                                      : OcclusionMode::off;
   sc.controller.solver = s.choice("controller.solver", {"active-set", "ipopt", "vpquadprog"});
+  // Preconditioned rows keep it from most crashes, not all: three or more dependent rows in general position
+  // still reach ViSP 3.5's qrPivot heap overflow in closed loop (a case of the shipped sweep family did). A
+  // controller that can take the process down is refused; `clearview bench qp` still compares it.
+  if (sc.controller.solver == "vpquadprog")
+    throw SettingsError(
+        s.where("controller.solver") +
+        ": vpquadprog is refused for a control loop: ViSP 3.5's vpQuadProg can crash the process "
+        "on linearly dependent constraint rows (vpMatrix::qrPivot heap overflow); use active-set "
+        "or ipopt (clearview bench qp compares all three)");
   for (const auto& [k, setter] : keys) {
     const std::string key = "controller." + k;
     if (s.has(key)) setter(s, key, sc.controller);

@@ -5,6 +5,11 @@ execute_process(COMMAND ${CLEARVIEW} sim --headless --quiet --set duration=abc O
 if(NOT rc EQUAL 2 OR NOT err MATCHES "--set: duration = 'abc': 'abc' is not a number")
   message(FATAL_ERROR "bad value: exit ${rc}, message: ${err}")
 endif()
+execute_process(COMMAND ${CLEARVIEW} sim --headless --quiet --set controller.solver=vpquadprog
+                OUTPUT_VARIABLE out ERROR_VARIABLE err RESULT_VARIABLE rc)
+if(NOT rc EQUAL 2 OR NOT err MATCHES "controller.solver = 'vpquadprog': vpquadprog is refused for a control loop")
+  message(FATAL_ERROR "vpquadprog in the loop: exit ${rc}, message: ${err}")
+endif()
 execute_process(COMMAND ${CLEARVIEW} sim --scenario /nonexistent.ini OUTPUT_VARIABLE out ERROR_VARIABLE err
                 RESULT_VARIABLE rc)
 if(NOT rc EQUAL 2 OR NOT err MATCHES "/nonexistent.ini: cannot open")
