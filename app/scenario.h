@@ -46,7 +46,8 @@ struct SimBox {
   /// by the clearance: a slightly larger region than the exact offset solid near edges and corners)?
   bool passesWithin(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double t, double clearance) const;
   /// Do the two solids at time t come closer than `clearance` (m) along any face normal of either (exact for
-  /// boxes when clearance is 0; face normals only, a conservative separating-axis test otherwise)?
+  /// axis-aligned boxes, as SimBox's are, when clearance is 0; face normals only, a conservative
+  /// separating-axis test otherwise)?
   bool overlaps(const SimBox& other, double t, double clearance) const;
 
  private:

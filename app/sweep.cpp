@@ -105,11 +105,13 @@ SweepVariation parseVariation(const std::string& spec) {
 }
 
 SweepCase makeSweepCase(int index, const std::vector<std::string>& scenarios,
-                        const std::vector<SweepVariation>& variations, unsigned long seed) {
+                        const std::vector<SweepVariation>& variations, unsigned long seed,
+                        const std::vector<std::string>& sets) {
   SweepCase c;
   c.index = index;
   c.scenario_file = scenarios.at(index % scenarios.size());
-  const Settings base = scenarioSettings(c.scenario_file, {});
+  c.overrides = sets;
+  const Settings base = scenarioSettings(c.scenario_file, sets);
   std::seed_seq seq{static_cast<unsigned long>(seed), static_cast<unsigned long>(index)};
   std::mt19937_64 rng(seq);
   // Later variations of the same key build on earlier ones (e.g. .x then .y of one position).

@@ -38,10 +38,12 @@ struct SweepCase {
 };
 
 /// Case `index`: scenario index mod count, its values drawn from a generator seeded by (seed, index) alone,
-/// so that any case can be rebuilt without the others. Each case also gets its own `seed` (the noise). Throws
+/// so that any case can be rebuilt without the others. `sets` ("key=value", applied to every case) come first
+/// and are the base that offsets and factors apply to. Each case also gets its own `seed` (the noise). Throws
 /// SettingsError when a varied key is missing from the scenario or is not numeric (naming file and key).
 SweepCase makeSweepCase(int index, const std::vector<std::string>& scenarios,
-                        const std::vector<SweepVariation>& variations, unsigned long seed);
+                        const std::vector<SweepVariation>& variations, unsigned long seed,
+                        const std::vector<std::string>& sets = {});
 
 /// Why the scene is physically impossible (empty when it is not): the operator's path (from the TCP at q0
 /// through the waypoints) comes within `clearance` of the occluder at rest (before or after its motion); the

@@ -153,8 +153,7 @@ int runSweepCommand(const std::vector<std::string>& args) {
       for (const std::string& v : vm["vary"].as<std::vector<std::string>>())
         variations.push_back(parseVariation(v));
     for (int i = 0; i < samples; ++i) {
-      SweepCase c = makeSweepCase(i, scenarios, variations, seed);
-      c.overrides.insert(c.overrides.begin(), sets.begin(), sets.end());
+      SweepCase c = makeSweepCase(i, scenarios, variations, seed, sets);
       const Scenario probe = loadScenario(c.scenario_file, c.overrides);
       c.invalid = physicallyImpossible(probe, clearance);
       if (c.invalid.empty())

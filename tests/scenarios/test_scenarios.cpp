@@ -113,8 +113,8 @@ TEST(MovingOccluder, RobustConstraintKeepsTheToolVisible) {
 // Section III-B warning); the robust one (eq. 17) keeps it out, even without noise.
 TEST(ReachBehindOccluder, AtTheBoundaryTheNominalConstraintSlipsAndTheRobustOneHolds) {
   for (const char* noise : {"vision.noise_px=0", "vision.noise_px=1"}) {
-    const SimSummary nominal =
-        run("reach-behind-occluder", {"controller.occlusion_enter_margin=0", "controller.occlusion=nominal", noise});
+    const SimSummary nominal = run("reach-behind-occluder", {"controller.occlusion_enter_margin=0",
+                                                             "controller.occlusion=nominal", noise});
     EXPECT_GT(nominal.occluded_ticks, 0) << noise;
     EXPECT_GT(nominal.inside_events, 0) << noise;
     const SimSummary robust = run("reach-behind-occluder", {"controller.occlusion_enter_margin=0", noise});
@@ -296,10 +296,10 @@ TEST(Sweep, VariationsParseWithTheirOperatorAndComponent) {
   EXPECT_THROW(parseVariation("vision.noise_px=2:1"), SettingsError);
 }
 
-/// The numbers of `key=...` among the overrides.
+/// The numbers of the last `key=...` among the overrides (the one that wins, as later ones do).
 std::vector<double> overrideValues(const SweepCase& c, const std::string& key) {
-  for (const std::string& o : c.overrides)
-    if (o.rfind(key + "=", 0) == 0) {
+  for (auto it = c.overrides.rbegin(); it != c.overrides.rend(); ++it)
+    if (const std::string& o = *it; o.rfind(key + "=", 0) == 0) {
       std::vector<double> v;
       std::istringstream in(o.substr(key.size() + 1));
       for (double x; in >> x;)
@@ -334,6 +334,11 @@ TEST(Sweep, CasesAreDrawnInTheirRangesAndRebuiltFromTheirIndexAlone) {
     }
   }
   EXPECT_THROW(makeSweepCase(0, scenarios, {parseVariation("occluder.colour=0:1")}, 1), SettingsError);
+  // An offset applies to a value set for every case, which comes first among the overrides.
+  const SweepCase moved = makeSweepCase(3, scenarios, {parseVariation("occluder.position.x+=0.01:0.01")}, 7,
+                                        {"occluder.position=0.50 0.19 0.06"});
+  EXPECT_EQ(moved.overrides.front(), "occluder.position=0.50 0.19 0.06");
+  EXPECT_NEAR(overrideValues(moved, "occluder.position")[0], 0.51, 1e-9);
 }
 
 TEST(Sweep, PhysicallyImpossibleScenesAreNamed) {
