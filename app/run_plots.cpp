@@ -65,7 +65,8 @@ bool renderPlots(const std::string& run_dir, const Scenario& sc) {
         "'true "
         "(signed, negative = hidden)', '' using 't':(nan(column('occlusion_margin'))) with lines dt 2 lc rgb "
         "'#17becf' "
-        "title 'measured, controller', '' using 't':'path_clearance' with lines lc rgb '#ff7f0e' title 'tool-goal "
+        "title 'measured, controller', '' using 't':'path_clearance' with lines lc rgb '#ff7f0e' title "
+        "'tool-goal "
         "path clearance', 0 with lines lc rgb 'black' notitle, "
      << sc.controller.occlusion_enter_margin << " with lines dt 3 lc rgb '#d62728' title 'S_O entry margin', "
      << sc.controller.occlusion_exit_clearance

@@ -90,11 +90,13 @@ int runSimCommand(const std::vector<std::string>& args) {
               << "  limit violations " << s.joint_limit_violations << "  qp failures " << s.qp_failures
               << "\n";
     if (s.vision_source == "rendered")
-      std::cout << "vision: " << s.vision_frames << " frames, goal found in " << s.goal_seen_frames
-                << ", occluder in " << s.occluder_seen_frames << "; goal vertex error p50 "
-                << s.goal_error_px_p50 << " px, max " << s.goal_error_px_max << " px; tracker "
-                << s.vision_ms_p50 << " ms p50, render " << s.render_ms_p50 << " ms; camera held "
-                << s.hold_ticks << " ticks\n";
+      std::cout << "vision: " << s.vision_frames << " frames, goal found in " << s.goal_seen_frames << " ("
+                << s.goal_found_when_detectable << " of the " << s.goal_detectable_frames
+                << " showing one of its tags), occluder in " << s.occluder_seen_frames << " ("
+                << s.occluder_found_when_detectable << " of " << s.occluder_detectable_frames
+                << "); goal vertex error p50 " << s.goal_error_px_p50 << " px, max " << s.goal_error_px_max
+                << " px; tracker " << s.vision_ms_p50 << " ms p50, render " << s.render_ms_p50
+                << " ms; camera held " << s.hold_ticks << " ticks\n";
     std::cout << "solve p50 " << s.solve_p50_us << " us, p99 " << s.solve_p99_us << " us; real-time factor "
               << (s.wall_time_s > 0 ? s.sim_time_s / s.wall_time_s : 0)
               << (s.interrupted ? " (interrupted)" : "") << "\nresults in " << opt.out_dir

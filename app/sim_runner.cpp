@@ -84,6 +84,7 @@ class RenderedVision {
     if (const SceneObject* marker = scene_.find(ObjectRole::tool)) {
       marker_ = renderer_->addObject(marker->model, marker->tags);
       tcpMmarker_ = marker->tcpMo;
+      marker_object_ = static_cast<int>(marker - scene_.objects.data());
     }
     thread_ = std::make_unique<VisionThread>(std::make_unique<ObjectTracker>(scene_, camera_, sc.tracker),
                                              /*drop_when_busy=*/false);
@@ -95,9 +96,27 @@ class RenderedVision {
       T.translation() = p;
       return T;
     };
-    renderer_->setPose(goal_, at(sc.goal.centreAt(t)));
-    renderer_->setPose(occluder_, at(sc.occluder.centreAt(t)));
-    if (marker_ >= 0) renderer_->setPose(marker_, model.bMtcp(ArmRole::tool) * tcpMmarker_);
+    const Eigen::Isometry3d bMgoal = at(sc.goal.centreAt(t)), bMocc = at(sc.occluder.centreAt(t));
+    const Eigen::Isometry3d bMmarker = model.bMtcp(ArmRole::tool) * tcpMmarker_;
+    renderer_->setPose(goal_, bMgoal);
+    renderer_->setPose(occluder_, bMocc);
+    if (marker_ >= 0) renderer_->setPose(marker_, bMmarker);
+    // What a perfect tracker could find in this image: the truth's own Expected.
+    const Eigen::Isometry3d cMb = model.bMc().inverse();
+    std::vector<PlacedSolid> solids;
+    const SceneObject* goal = scene_.find(ObjectRole::goal);
+    const SceneObject* occluder = scene_.find(ObjectRole::occluder);
+    const SceneObject* marker = scene_.find(ObjectRole::tool);
+    const PlacedSolid goal_at{&goal->model, cMb * bMgoal}, occluder_at{&occluder->model, cMb * bMocc};
+    std::vector<PlacedSolid> in_front_of_goal{occluder_at}, in_front_of_occluder{goal_at};
+    if (marker) {
+      in_front_of_goal.push_back({&marker->model, cMb * bMmarker});
+      in_front_of_occluder.push_back(in_front_of_goal.back());
+    }
+    Expected detectable;
+    detectable.goal = tagsExpectedVisible(*goal, goal_at.cMo, camera_, in_front_of_goal);
+    detectable.occluder = tagsExpectedVisible(*occluder, occluder_at.cMo, camera_, in_front_of_occluder);
+    detectable_at_capture_.emplace_back(t, detectable);
     const auto t0 = std::chrono::steady_clock::now();
     renderer_->render(model.bMc(), image_);
     render_ms.push_back(
@@ -114,6 +133,9 @@ class RenderedVision {
     last_tags_ = r.tag_detections;
     while (!bMc_at_capture_.empty() && bMc_at_capture_.front().first < t)
       bMc_at_capture_.pop_front();
+    while (!detectable_at_capture_.empty() && detectable_at_capture_.front().first < t)
+      detectable_at_capture_.pop_front();
+    if (!detectable_at_capture_.empty()) detectable = detectable_at_capture_.front().second;
     const Eigen::Isometry3d bMc = bMc_at_capture_.front().second;
     for (size_t i = 0; i < r.estimates.size(); ++i)
       if (r.estimates[i].found) {
@@ -129,15 +151,32 @@ class RenderedVision {
   /// Should the tracker find the goal and the occluder now, where they are predicted from their last
   /// sighting and estimated velocity?
   /// Never seen: yes (the scenario puts them in view).
+  /// An object's tags hidden behind another object where that one is believed to be (the tool marker
+  /// where the robot puts it) are not expected either.
   Expected expected(const DualArmModel& model, double now) {
     Expected e;
     const Eigen::Isometry3d cMb = model.bMc().inverse();
+    std::vector<PlacedSolid> believed(scene_.objects.size());
     for (size_t i = 0; i < scene_.objects.size(); ++i) {
       const auto it = last_bMo_.find(i);
-      if (it == last_bMo_.end()) continue;
-      Eigen::Isometry3d bMo = it->second.second;  // moved on at its estimated velocity
-      bMo.translation() += motion_[i].velocity() * (now - it->second.first);
-      const bool visible = tagsExpectedVisible(scene_.objects[i], cMb * bMo, camera_);
+      if (static_cast<int>(i) == marker_object_) {
+        believed[i] = {&scene_.objects[i].model, cMb * model.bMtcp(ArmRole::tool) * tcpMmarker_};
+      } else if (it != last_bMo_.end()) {
+        // Moved on at its estimated velocity, for at most the estimator's window: beyond, the velocity
+        // is as old as the sighting (measured: a static goal's last, partly hidden, sightings gave it 2
+        // cm/s, and its belief drifted on until the camera was held for a goal believed in view).
+        Eigen::Isometry3d bMo = it->second.second;
+        bMo.translation() += motion_[i].velocity() * std::min(now - it->second.first, motion_[i].window());
+        believed[i] = {&scene_.objects[i].model, cMb * bMo};
+      }
+    }
+    std::vector<PlacedSolid> hiders;
+    for (size_t i = 0; i < scene_.objects.size(); ++i) {
+      if (!last_bMo_.count(i)) continue;
+      hiders.clear();
+      for (size_t j = 0; j < believed.size(); ++j)
+        if (j != i && believed[j].model) hiders.push_back(believed[j]);
+      const bool visible = tagsExpectedVisible(scene_.objects[i], believed[i].cMo, camera_, hiders);
       if (scene_.objects[i].role == ObjectRole::goal) e.goal = visible;
       if (scene_.objects[i].role == ObjectRole::occluder) e.occluder = visible;
     }
@@ -149,6 +188,9 @@ class RenderedVision {
   const std::vector<TagDetection>& lastTags() const { return last_tags_; }
 
   std::vector<double> processing_ms, render_ms;
+  /// Could the last result's image show a tag of the goal, of the occluder, wholly and unhidden (from the
+  /// simulated world's truth)?
+  Expected detectable;
 
  private:
   Scene scene_;
@@ -156,9 +198,11 @@ class RenderedVision {
   std::unique_ptr<SceneRenderer> renderer_;
   std::unique_ptr<VisionThread> thread_;
   int goal_ = -1, occluder_ = -1, marker_ = -1;
+  int marker_object_ = -1;  ///< the tool marker's index in scene_.objects
   Eigen::Isometry3d tcpMmarker_ = Eigen::Isometry3d::Identity();
   vpImage<unsigned char> image_;
   std::deque<std::pair<double, Eigen::Isometry3d>> bMc_at_capture_;
+  std::deque<std::pair<double, Expected>> detectable_at_capture_;
   std::map<size_t, std::pair<double, Eigen::Isometry3d>>
       last_bMo_;  ///< per object: when and where last found
   std::map<size_t, VelocityEstimator> motion_;
@@ -215,13 +259,16 @@ void pickGoal(Scene& scene, const std::vector<TagDetection>& tags, const Eigen::
 /// How far each delivered frame's goal vertices are from the simulated world's truth at delivery (px; not
 /// for a real camera, whose world the scenario does not know), and how often the
 /// goal and the occluder were found.
+/// With rendered vision, also how often each could have been found (a tag wholly in view and unhidden).
 struct VisionErrors {
   std::vector<double> goal_px;
   long frames = 0, goal_seen = 0, occluder_seen = 0;
+  long goal_detectable = 0, occluder_detectable = 0;
+  long goal_found_when_detectable = 0, occluder_found_when_detectable = 0;
 };
 
 void recordVisionFrame(const DualArmModel& model, const Scenario& sc, double t, const Observation& obs,
-                       bool against_truth, VisionErrors& errors) {
+                       bool against_truth, VisionErrors& errors, const Expected* detectable = nullptr) {
   const auto goal = sc.goal.topFaceAt(t);
   const Eigen::Isometry3d cMb = model.bMc().inverse();
   ++errors.frames;
@@ -238,11 +285,16 @@ void recordVisionFrame(const DualArmModel& model, const Scenario& sc, double t, 
     if (against_truth) errors.goal_px.push_back(worst);
     ++errors.goal_seen;
   }
+  bool occluder_seen = false;
   for (int i = 0; i < obs.occluder_count; ++i)
-    if (obs.occluder[i].valid) {
-      ++errors.occluder_seen;
-      break;
-    }
+    occluder_seen = occluder_seen || obs.occluder[i].valid;
+  if (occluder_seen) ++errors.occluder_seen;
+  if (detectable) {
+    errors.goal_detectable += detectable->goal;
+    errors.goal_found_when_detectable += detectable->goal && seen;
+    errors.occluder_detectable += detectable->occluder;
+    errors.occluder_found_when_detectable += detectable->occluder && occluder_seen;
+  }
 }
 
 /// Appends the camera view to the recording, opening it on the first frame (vpVideoWriter: a video file
@@ -318,6 +370,10 @@ void writeSummary(const SimSummary& s, const std::string& file) {
                  {"frames", s.vision_frames},
                  {"goal_seen_frames", s.goal_seen_frames},
                  {"occluder_seen_frames", s.occluder_seen_frames},
+                 {"goal_detectable_frames", s.goal_detectable_frames},
+                 {"goal_found_when_detectable", s.goal_found_when_detectable},
+                 {"occluder_detectable_frames", s.occluder_detectable_frames},
+                 {"occluder_found_when_detectable", s.occluder_found_when_detectable},
                  {"goal_lost_ticks", s.goal_lost_ticks},
                  {"occluder_lost_ticks", s.occluder_lost_ticks},
                  {"goal_error_px", {{"p50", s.goal_error_px_p50}, {"max", s.goal_error_px_max}}},
@@ -471,7 +527,8 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
       Frame& f = in_flight.front();
       if (rendered) f.observation = rendered->result(f.time);
       propagate(model, sc.camera, f.observation, t - f.time);
-      recordVisionFrame(model, sc, t, f.observation, /*against_truth=*/true, vision_errors);
+      recordVisionFrame(model, sc, t, f.observation, /*against_truth=*/true, vision_errors,
+                        rendered ? &rendered->detectable : nullptr);
       mergeObservation(f.observation, sc.vision_lost_timeout_s,
                        rendered ? rendered->expected(model, t) : Expected(), current);
       in_flight.pop_front();
@@ -662,6 +719,10 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
                               : *std::max_element(vision_errors.goal_px.begin(), vision_errors.goal_px.end());
   sum.goal_seen_frames = vision_errors.goal_seen;
   sum.occluder_seen_frames = vision_errors.occluder_seen;
+  sum.goal_detectable_frames = vision_errors.goal_detectable;
+  sum.occluder_detectable_frames = vision_errors.occluder_detectable;
+  sum.goal_found_when_detectable = vision_errors.goal_found_when_detectable;
+  sum.occluder_found_when_detectable = vision_errors.occluder_found_when_detectable;
   if (live_camera) {
     sum.vision_ms_p50 = percentile(live_camera->processing_ms, 0.5);
     sum.vision_ms_p99 = percentile(live_camera->processing_ms, 0.99);

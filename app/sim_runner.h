@@ -67,6 +67,10 @@ struct SimSummary {
   std::string vision_source;
   long vision_frames = 0;  ///< delivered camera frames
   long goal_seen_frames = 0, occluder_seen_frames = 0;
+  /// Rendered: frames showing a tag of the object wholly and unhidden (truth), and in how many of those
+  /// the tracker found it.
+  long goal_detectable_frames = 0, occluder_detectable_frames = 0;
+  long goal_found_when_detectable = 0, occluder_found_when_detectable = 0;
   long goal_lost_ticks = 0, occluder_lost_ticks = 0;
   double goal_error_px_p50 = 0, goal_error_px_max = 0;  ///< worst goal vertex per frame, against the truth
   double vision_ms_p50 = 0, vision_ms_p99 = 0;          ///< the tracker per frame (rendered)

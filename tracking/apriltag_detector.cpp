@@ -36,6 +36,7 @@ struct AprilTagDetector::Impl {
   std::map<int, Eigen::Isometry3d> previous;  ///< last pose per tag id
   std::vector<TagDetection> last;             ///< the last frame's tags (regions of interest)
   int frames_since_full = 0;
+  int full_frames_left = 0;  ///< whole-image searches still due after a tag went missing
 
   /// A pixel rectangle [left, right) x [top, bottom).
   struct Roi {
@@ -111,7 +112,9 @@ std::vector<TagDetection> AprilTagDetector::detect(const vpImage<unsigned char>&
   std::vector<TagDetection> out;
   // Regions around last frame's tags, grown by half a tag (and 16 px) each way, overlapping ones merged.
   std::vector<Impl::Roi> rois;
-  bool full = !roi_tracking || im.last.empty() || im.frames_since_full + 1 >= full_every;
+  bool full =
+      !roi_tracking || im.last.empty() || im.frames_since_full + 1 >= full_every || im.full_frames_left > 0;
+  im.full_frames_left = std::max(0, im.full_frames_left - 1);
   if (!full) {
     for (const TagDetection& d : im.last) {
       double u0 = W, v0 = H, u1 = 0, v1 = 0;
@@ -152,11 +155,12 @@ std::vector<TagDetection> AprilTagDetector::detect(const vpImage<unsigned char>&
       im.detectIn(crop, r.left, r.top, ambiguity_ratio, out);
     }
     ++im.frames_since_full;
-    // A tag of the last frame missing: look at the whole image next time.
-    for (const TagDetection& d : im.last)
-      if (std::none_of(out.begin(), out.end(), [&](const TagDetection& o) { return o.id == d.id; }))
-        im.frames_since_full = full_every;
   }
+  // A tag of the last frame missing: search the whole image for the next full_every frames (it may be
+  // anywhere now, or come back from behind something), then every full_every frames again.
+  for (const TagDetection& d : im.last)
+    if (std::none_of(out.begin(), out.end(), [&](const TagDetection& o) { return o.id == d.id; }))
+      im.full_frames_left = full_every;
   // The same tag found twice (in two regions, or two copies in view): keep the better fit.
   std::sort(out.begin(), out.end(), [](const TagDetection& a, const TagDetection& b) {
     return a.id != b.id ? a.id < b.id : a.reprojection_error_px < b.reprojection_error_px;

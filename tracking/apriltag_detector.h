@@ -50,8 +50,9 @@ class AprilTagDetector {
 
   double ambiguity_ratio = 1.5;
   /// Video: search only around the last frame's tags (regions grown by half a tag), with a full-image pass
-  /// every `full_every` frames, whenever a tag goes missing, and when the regions cover most of the image.
-  /// New tags elsewhere are then found within `full_every` frames. Off: every call searches the whole image.
+  /// every `full_every` frames, on each of the `full_every` frames after a tag goes missing, and when the
+  /// regions cover most of the image. New tags elsewhere are then found within `full_every` frames. Off:
+  /// every call searches the whole image.
   bool roi_tracking = false;
   int full_every = 10;
 

@@ -5,6 +5,7 @@
 
 #include <visp3/core/vpImage.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -167,8 +168,29 @@ Eigen::Vector3d VelocityEstimator::velocity() const {
   return v.norm() < min_speed_ ? Eigen::Vector3d::Zero() : v;
 }
 
+bool hidesPoint(const PlacedSolid& solid, const Eigen::Vector3d& cP, double slack) {
+  const double length = cP.norm();
+  if (!solid.model || length <= slack) return false;
+  // x(s) = s cP for s in [0, s_max]; inside the solid where n . (x - p) <= 0 for every face.
+  double lo = 0.0, hi = 1.0 - slack / length;
+  const CaoModel& m = *solid.model;
+  for (size_t f = 0; f < m.faces.size() && lo < hi; ++f) {
+    const Eigen::Vector3d n = solid.cMo.linear() * m.normals[f];
+    const double np = n.dot(solid.cMo * m.points[static_cast<size_t>(m.faces[f][0])]), nd = n.dot(cP);
+    if (std::abs(nd) < 1e-12) {
+      if (np < 0) return false;  // parallel to the face and outside it
+    } else if (nd > 0) {
+      hi = std::min(hi, np / nd);
+    } else {
+      lo = std::max(lo, np / nd);
+    }
+  }
+  return lo < hi;
+}
+
 bool tagsExpectedVisible(const SceneObject& object, const Eigen::Isometry3d& cMo,
-                         const CameraIntrinsics& camera, double margin_px, double min_side_px) {
+                         const CameraIntrinsics& camera, const std::vector<PlacedSolid>& hiders,
+                         double margin_px, double min_side_px) {
   for (const SceneTag& t : object.tags) {
     const Eigen::Isometry3d cMt = cMo * t.oMt;
     const Eigen::Vector3d centre = cMt.translation();
@@ -190,6 +212,21 @@ bool tagsExpectedVisible(const SceneObject& object, const Eigen::Isometry3d& cMo
                uv[k].y() < camera.height - margin_px;
     }
     if (!inside) continue;
+    // Nothing in front of the tag and the quiet ring around it: a 5x5 grid over the square 1.5 times the
+    // tag's side (the white ring of the 36h11 family alone is 1.25; the detector loses a tag whose ring
+    // another object touches, measured on the tool marker over the goal's top tag).
+    const Eigen::Vector3d mid = 0.25 * (corners[0] + corners[1] + corners[2] + corners[3]);
+    bool hidden = false;
+    for (int i = 0; i < 5 && !hidden && !hiders.empty(); ++i)
+      for (int j = 0; j < 5 && !hidden; ++j) {
+        const double a = i / 4.0, b = j / 4.0;
+        const Eigen::Vector3d p = (1 - a) * (1 - b) * corners[0] + a * (1 - b) * corners[1] +
+                                  a * b * corners[2] + (1 - a) * b * corners[3];
+        const Eigen::Vector3d c = cMo * (mid + 1.5 * (p - mid));
+        hidden =
+            std::any_of(hiders.begin(), hiders.end(), [&](const PlacedSolid& h) { return hidesPoint(h, c); });
+      }
+    if (hidden) continue;
     for (int k = 0; k < 4; ++k)
       side = std::min(side, (uv[k] - uv[(k + 1) % 4]).norm());
     if (side >= min_side_px) return true;

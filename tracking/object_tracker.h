@@ -82,17 +82,31 @@ class VelocityEstimator {
       : window_(window), min_speed_(min_speed) {}
   void add(double t, const Eigen::Vector3d& p);
   Eigen::Vector3d velocity() const;
+  double window() const { return window_; }
 
  private:
   double window_, min_speed_;
   std::vector<std::pair<double, Eigen::Vector3d>> samples_;
 };
 
+/// A convex solid where it is believed to be: a model and its pose in the camera frame.
+struct PlacedSolid {
+  const CaoModel* model = nullptr;
+  Eigen::Isometry3d cMo = Eigen::Isometry3d::Identity();
+};
+
 /// Would the tracker find this object at cMo: does one of its tags lie wholly inside the image (with a
-/// margin of `margin_px`), face the camera within 60 degrees, and span at least `min_side_px`? (Occlusion
-/// by other objects is not considered: that is what a missing detection then reveals.)
+/// margin of `margin_px`), face the camera within 60 degrees, span at least `min_side_px`, and have no
+/// part of it or of its quiet ring behind one of the `hiders` (the other objects where they are believed to
+/// be)? A tag hidden behind an object the tracker does not know of is what a missing detection then
+/// reveals.
 bool tagsExpectedVisible(const SceneObject& object, const Eigen::Isometry3d& cMo,
-                         const CameraIntrinsics& camera, double margin_px = 4.0, double min_side_px = 12.0);
+                         const CameraIntrinsics& camera, const std::vector<PlacedSolid>& hiders = {},
+                         double margin_px = 4.0, double min_side_px = 12.0);
+
+/// Does the convex solid cut the segment from the camera centre to cP (camera frame), short of cP by
+/// `slack` (m)? Clips the segment against every face's plane (Cyrus-Beck).
+bool hidesPoint(const PlacedSolid& solid, const Eigen::Vector3d& cP, double slack = 1e-3);
 
 /// The scene object one of whose tags, as detected, contains the image point `uv` (px), or -1: how the
 /// operator picks the goal by clicking its tag.

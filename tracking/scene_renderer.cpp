@@ -136,7 +136,7 @@ struct SceneRenderer::Impl {
   /// Grey level of a face point p (object frame) on a face with outward normal n: shaded plastic, or the
   /// tag's bitmap where a tag covers it. The tag's "size" is its black border; the bitmap's outer white
   /// ring extends beyond it (total_width / width_at_border).
-  unsigned char shade(const Eigen::Vector3d& p, const Eigen::Vector3d& n, const std::vector<SceneTag>& tags) {
+  double shade(const Eigen::Vector3d& p, const Eigen::Vector3d& n, const std::vector<SceneTag>& tags) {
     const Eigen::Vector3d light = Eigen::Vector3d(0.3, 0.2, 1.0).normalized();
     const double lambert = std::max(0.0, n.dot(light));
     const double k = 0.55 + 0.45 * lambert;
@@ -149,9 +149,24 @@ struct SceneRenderer::Impl {
       if (a < 0 || a >= 1 || c < 0 || c >= 1) continue;
       const int col = std::min(b.width - 1, static_cast<int>(a * b.width));
       const int row = std::min(b.width - 1, static_cast<int>((1.0 - c) * b.width));  // y is up in the bitmap
-      return static_cast<unsigned char>(std::lround((b.bits[row * b.width + col] ? 235.0 : 25.0) * k));
+      return (b.bits[row * b.width + col] ? 235.0 : 25.0) * k;
     }
-    return static_cast<unsigned char>(std::lround(150.0 * k));
+    return 150.0 * k;
+  }
+
+  /// The texel centred on p, spanning du and dv: the mean of shade() over a 5x5 grid of its footprint.
+  /// Point samples would put every tag edge on the texel grid: up to half a texel off (0.25 mm, about
+  /// 0.4 px at 35 cm), the same error every frame (measured: a steady 1.1 px on the goal's vertices
+  /// whatever the image noise). With area means, the bilinear interpolation crosses the middle grey where
+  /// the edge really is.
+  unsigned char texel(const Eigen::Vector3d& p, const Eigen::Vector3d& du, const Eigen::Vector3d& dv,
+                      const Eigen::Vector3d& n, const std::vector<SceneTag>& tags) {
+    constexpr int kSamples = 5;
+    double sum = 0;
+    for (int i = 0; i < kSamples; ++i)
+      for (int j = 0; j < kSamples; ++j)
+        sum += shade(p + ((i + 0.5) / kSamples - 0.5) * du + ((j + 0.5) / kSamples - 0.5) * dv, n, tags);
+    return static_cast<unsigned char>(std::lround(sum / (kSamples * kSamples)));
   }
 };
 
@@ -214,7 +229,8 @@ int SceneRenderer::addObject(const CaoModel& model, const std::vector<SceneTag>&
     // vpImageSimulator samples texel (r, c) at X0 + c / (w - 1) U + r / (h - 1) V.
     for (int r = 0; r < h; ++r)
       for (int c = 0; c < w; ++c)
-        tex[r][c] = impl_->shade(p0 + c / (w - 1.0) * U + r / (h - 1.0) * V, model.normals[f], on_face);
+        tex[r][c] = impl_->texel(p0 + c / (w - 1.0) * U + r / (h - 1.0) * V, U / (w - 1.0), V / (h - 1.0),
+                                 model.normals[f], on_face);
     std::vector<vpPoint> X(4);
     const Eigen::Vector3d corner[4] = {p0, p0 + U, p0 + U + V, p0 + V};
     for (int k = 0; k < 4; ++k)

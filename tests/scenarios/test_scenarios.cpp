@@ -178,9 +178,10 @@ SimSummary runRendered(const std::string& name, std::vector<std::string> sets,
   const SimSummary s = run(name, sets, false, out_dir);
   std::printf(
       "  vision: %ld frames, goal found in %ld, occluder in %ld, goal vertex error p50 %.2f px (max %.2f), "
-      "camera held %ld ticks, tracker p50 %.1f ms\n",
+      "camera held %ld ticks, tracker p50 %.1f ms; found when detectable: goal %ld/%ld, occluder %ld/%ld\n",
       s.vision_frames, s.goal_seen_frames, s.occluder_seen_frames, s.goal_error_px_p50, s.goal_error_px_max,
-      s.hold_ticks, s.vision_ms_p50);
+      s.hold_ticks, s.vision_ms_p50, s.goal_found_when_detectable, s.goal_detectable_frames,
+      s.occluder_found_when_detectable, s.occluder_detectable_frames);
   EXPECT_EQ(s.vision_source, "rendered");
   EXPECT_GT(s.vision_frames, 250);
   return s;
@@ -228,7 +229,14 @@ TEST(RenderedVision, ReachBehindOccluder) {
 TEST(RenderedVision, MovingOccluder) {
   const SimSummary s = runRendered("moving-occluder", {});
   expectSafeSuccess(s);
+  // Found whenever one of its tags is wholly in view and unhidden, and the camera never held: late in the
+  // run the tool marker stands in front of the occluder's last tag in view (a real loss, expected).
+  EXPECT_GE(s.occluder_found_when_detectable, 0.99 * s.occluder_detectable_frames);
+  EXPECT_GE(s.goal_found_when_detectable, 0.99 * s.goal_detectable_frames);
+  EXPECT_GT(s.occluder_detectable_frames, 100);
   EXPECT_EQ(s.hold_ticks, 0);
+  // The renderer's tag edges are where the scene puts them (no texel-grid bias).
+  EXPECT_LT(s.goal_error_px_p50, 0.5);
 }
 
 TEST(RenderedVision, NoisyBlurredImages) {

@@ -86,6 +86,70 @@ TEST(ObjectTracker, ObjectPosesFromSeveralTagsMatchTheRenderedTruth) {
               worst_r, worst_px);
 }
 
+TEST(ObjectTracker, TheRegionSearchFindsWhatTheWholeImageSearchFinds) {
+  // A video in which the camera circles the objects and swings away and back, so that they leave the
+  // image and come back, while the occluder slides: the tracker that searches around the last frame's tags
+  // must find every object the whole-image tracker finds in the same frame, except for an object coming
+  // back into view, which its periodic whole-image pass must find within full_every (10) frames.
+  for (const double noise : {0.0, 3.0}) {
+    SceneRenderer::Config rc;
+    rc.noise_sigma = noise;
+    World w;
+    SceneRenderer renderer(webcam(), "36h11", rc);
+    const SceneObject& g = *w.scene.find(ObjectRole::goal);
+    const SceneObject& o = *w.scene.find(ObjectRole::occluder);
+    const int goal = renderer.addObject(g.model, g.tags), occluder = renderer.addObject(o.model, o.tags);
+    renderer.setPose(goal, w.wMgoal);
+    ObjectTracker::Config regions;
+    regions.roi_tracking = true;
+    ObjectTracker by_regions(w.scene, webcam(), regions), whole(w.scene, webcam(), ObjectTracker::Config());
+    int found_whole[2] = {0, 0}, missed[2] = {0, 0}, returns[2] = {0, 0}, worst_return[2] = {0, 0};
+    bool was_seen[2] = {false, false}, returning[2] = {false, false};
+    int return_frames[2] = {0, 0};
+    const int frames = 160;
+    for (int k = 0; k < frames; ++k) {
+      const double a = 2.0 * M_PI * k / frames;
+      Eigen::Isometry3d wMocc = w.wMocc;
+      wMocc.translation().x() += 0.06 * std::sin(3 * a);
+      renderer.setPose(occluder, wMocc);
+      const Eigen::Vector3d centre(0.42, 0.14, 0.04);
+      const Eigen::Vector3d eye = centre + Eigen::Vector3d(0.3 * std::cos(a), 0.3 * std::sin(a), 0.3);
+      const Eigen::Vector3d target = centre + Eigen::Vector3d(0, 0, 0.25 * std::max(0.0, std::sin(4 * a)));
+      vpImage<unsigned char> I;
+      renderer.render(lookAt(eye, target), I);
+      const auto a_es = by_regions.track(I), b_es = whole.track(I);
+      int i = 0;
+      for (ObjectRole role : {ObjectRole::goal, ObjectRole::occluder}) {
+        const bool in_regions = w.estimate(a_es, role).found, in_whole = w.estimate(b_es, role).found;
+        found_whole[i] += in_whole;
+        if (in_whole && !was_seen[i]) {  // back in view (for the whole-image search)
+          returning[i] = true;
+          return_frames[i] = 0;
+          ++returns[i];
+        }
+        if (in_regions || !in_whole) returning[i] = false;
+        if (returning[i]) worst_return[i] = std::max(worst_return[i], ++return_frames[i]);
+        missed[i] += in_whole && !in_regions && !returning[i];
+        was_seen[i] = in_whole;
+        ++i;
+      }
+    }
+    std::printf(
+        "noise %.0f: whole image found the goal in %d of %d frames (%d returns), the occluder in %d "
+        "(%d returns); the regions missed %d and %d of those, and found them back after at most %d "
+        "and %d frames\n",
+        noise, found_whole[0], frames, returns[0], found_whole[1], returns[1], missed[0], missed[1],
+        worst_return[0], worst_return[1]);
+    for (int i = 0; i < 2; ++i) {
+      const char* name = i == 0 ? "goal" : "occluder";
+      EXPECT_GT(found_whole[i], frames / 3) << name << ": the video must show each object often";
+      EXPECT_GE(returns[i], 2) << name << ": ... and it must leave the image and come back";
+      EXPECT_EQ(missed[i], 0) << name << ", noise " << noise;
+      EXPECT_LE(worst_return[i], 10) << name << ", noise " << noise;
+    }
+  }
+}
+
 TEST(ObjectTracker, WhatIsHiddenIsMarkedNotSeen) {
   World w;
   ObjectTracker tracker(w.scene, webcam(), ObjectTracker::Config());

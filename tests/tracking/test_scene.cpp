@@ -154,7 +154,7 @@ TEST(SceneRenderer, RenderedTagsAreDetectedWhereTheSceneGluedThem) {
 }
 
 TEST(SceneRenderer, SmallFarTagsKeepTheirOrientationThroughThePlanarAmbiguity) {
-  // The goal's 3 cm top tag seen from 0.8 m at 35 degrees: about 20 px, where the two planar solutions fit
+  // The goal's 3 cm top tag seen from 1 m at 35 degrees: about 16 px, where the two planar solutions fit
   // the corners almost equally. The camera circles slowly; the pose must never flip to the mirror solution.
   const Scene s = loadScene(kData + "/scenes/tabletop.json");
   const SceneObject& g = *s.find(ObjectRole::goal);
@@ -167,7 +167,7 @@ TEST(SceneRenderer, SmallFarTagsKeepTheirOrientationThroughThePlanarAmbiguity) {
   for (int k = 0; k < 30; ++k) {
     const double a = 0.02 * k;
     const Eigen::Vector3d eye = Eigen::Vector3d(0.40, 0.10, 0.04) +
-                                0.8 * Eigen::Vector3d(-std::cos(a) * 0.82, std::sin(a) * 0.82, 0.57);
+                                1.0 * Eigen::Vector3d(-std::cos(a) * 0.82, std::sin(a) * 0.82, 0.57);
     const Eigen::Isometry3d wMc = lookAt(eye, {0.40, 0.10, 0.04});
     vpImage<unsigned char> I;
     renderer.render(wMc, I);

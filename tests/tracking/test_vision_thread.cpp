@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <random>
 #include <thread>
 
 namespace clearview {
@@ -140,6 +141,57 @@ TEST(TagsExpectedVisible, InViewFacingAndLargeEnough) {
   EXPECT_FALSE(tagsExpectedVisible(goal, cMo, webcam()));
   cMo.translation() << 0, 0, -0.4;  // behind the camera
   EXPECT_FALSE(tagsExpectedVisible(goal, cMo, webcam()));
+}
+
+TEST(TagsExpectedVisible, NotBehindAnotherObject) {
+  // The issue-12 hold: the tool marker in front of the occluder's only wholly visible tag kept the camera
+  // held for 14 s, waiting for a tag that could not be seen.
+  const Scene scene = loadScene(kData + "/scenes/tabletop.json");
+  const SceneObject& goal = *scene.find(ObjectRole::goal);
+  const SceneObject& marker = *scene.find(ObjectRole::tool);
+  Eigen::Isometry3d cMo = Eigen::Isometry3d::Identity();
+  cMo.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  cMo.translation() << 0, 0, 0.4;
+  PlacedSolid in_front{&marker.model, Eigen::Isometry3d::Identity()};
+  in_front.cMo.translation() << 0.005, 0.0, 0.25;  // on the line of sight to the top tag's centre
+  EXPECT_FALSE(tagsExpectedVisible(goal, cMo, webcam(), {in_front}));
+  in_front.cMo.translation() << 0.0, 0.0, 0.6;  // behind the goal: hides nothing
+  EXPECT_TRUE(tagsExpectedVisible(goal, cMo, webcam(), {in_front}));
+  in_front.cMo.translation() << 0.08, 0.0, 0.25;  // beside the line of sight
+  EXPECT_TRUE(tagsExpectedVisible(goal, cMo, webcam(), {in_front}));
+}
+
+TEST(HidesPoint, AgreesWithSamplingTheSegment) {
+  // Against brute force: does any of 2000 points along the segment lie inside the solid (all face planes)?
+  const Scene scene = loadScene(kData + "/scenes/tabletop.json");
+  const CaoModel& box = scene.find(ObjectRole::occluder)->model;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int hits = 0, checked = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    PlacedSolid s{&box, Eigen::Isometry3d::Identity()};
+    s.cMo.linear() = Eigen::Quaterniond(u(rng), u(rng), u(rng), u(rng)).normalized().toRotationMatrix();
+    s.cMo.translation() << 0.05 * u(rng), 0.05 * u(rng), 0.3 + 0.1 * u(rng);
+    const Eigen::Vector3d p(0.1 * u(rng), 0.1 * u(rng), 0.3 + 0.25 * u(rng));
+    bool sampled = false, near_boundary = false;
+    for (int k = 0; k <= 2000 && !sampled; ++k) {
+      const Eigen::Vector3d x = (k / 2000.0) * (1.0 - 1e-3 / p.norm()) * p;
+      double worst = -INFINITY;
+      for (size_t f = 0; f < box.faces.size(); ++f) {
+        const Eigen::Vector3d n = s.cMo.linear() * box.normals[f];
+        worst = std::max(worst, n.dot(x - s.cMo * box.points[static_cast<size_t>(box.faces[f][0])]));
+      }
+      sampled = worst < 0;
+      near_boundary = near_boundary || std::abs(worst) < 2e-4;
+    }
+    if (near_boundary && !sampled) continue;  // grazing: the sampling cannot decide
+    EXPECT_EQ(hidesPoint(s, p), sampled) << "trial " << trial;
+    hits += sampled;
+    ++checked;
+  }
+  EXPECT_GT(checked, 350);
+  EXPECT_GT(hits, 40);
+  EXPECT_LT(hits, checked - 40);
 }
 
 }  // namespace
