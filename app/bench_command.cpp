@@ -4,6 +4,8 @@
 #include "robots/robot_description.h"
 #include "servo/qp_solver.h"
 #include "tracking/apriltag_detector.h"
+#include "tracking/scene.h"
+#include "tracking/scene_renderer.h"
 
 #include <visp3/core/vpImage.h>
 #include <visp3/io/vpImageIo.h>
@@ -177,6 +179,98 @@ int benchSim(bool json) {
   return kExitOk;
 }
 
+/// The detector on the synthetic camera's frames of the table-top scene (20 viewpoints around the goal and
+/// the occluder, 30-45 cm away), clean and with image noise and blur, side by side: time per frame, tags
+/// found, and the corners' error against the rendered truth.
+void benchNoisyFrames(bool json, nlohmann::json& j) {
+  const Scene scene = loadScene((fs::path(dataDirectory()) / "scenes" / "tabletop.json").string());
+  const CameraIntrinsics cam = loadCameraCalibration(
+      (fs::path(dataDirectory()) / "cameras" / "webcam-640x480.xml").string(), "webcam");
+  std::map<int, double> sizes;
+  std::map<int, std::array<Eigen::Vector3d, 4>> world_corners;
+  auto at = [](const Eigen::Vector3d& p) {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.translation() = p;
+    return T;
+  };
+  const std::map<ObjectRole, Eigen::Isometry3d> poses = {{ObjectRole::goal, at({0.40, 0.10, 0.02})},
+                                                         {ObjectRole::occluder, at({0.44, 0.19, 0.06})}};
+  for (const auto& [role, wMo] : poses)
+    for (const SceneTag& t : scene.find(role)->tags) {
+      sizes[t.id] = t.size;
+      auto c = t.corners();
+      for (auto& p : c)
+        p = wMo * p;
+      world_corners[t.id] = c;
+    }
+  if (!json) std::printf("Rendered table-top frames (synthetic camera, 640x480, 20 viewpoints, 3 passes):\n");
+  double clean_p50 = 0;
+  for (const auto& [noise, blur] :
+       std::vector<std::pair<double, double>>{{0, 0}, {3, 0}, {3, 0.7}, {8, 1.5}}) {
+    SceneRenderer::Config rc;
+    rc.noise_sigma = noise;
+    rc.blur_sigma_px = blur;
+    SceneRenderer renderer(cam, scene.family, rc);
+    for (const auto& [role, wMo] : poses) {
+      const SceneObject& o = *scene.find(role);
+      renderer.setPose(renderer.addObject(o.model, o.tags), wMo);
+    }
+    std::vector<vpImage<unsigned char>> frames(20);
+    std::vector<Eigen::Isometry3d> wMc(frames.size());
+    for (size_t i = 0; i < frames.size(); ++i) {
+      const double a = 0.3 * static_cast<double>(i);
+      const Eigen::Vector3d eye(0.40 + 0.3 * std::cos(a), 0.10 + 0.3 * std::sin(a), 0.30 + 0.005 * i);
+      const Eigen::Vector3d z = (Eigen::Vector3d(0.42, 0.14, 0.04) - eye).normalized();
+      const Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitZ()).normalized();
+      wMc[i].setIdentity();
+      wMc[i].linear() << x, z.cross(x), z;
+      wMc[i].translation() = eye;
+      renderer.render(wMc[i], frames[i]);
+    }
+    AprilTagDetector detector(scene.family, 0.03, cam, sizes);
+    std::vector<double> ms;
+    long tags = 0, corners = 0;
+    double squared = 0;
+    for (int pass = 0; pass < 3; ++pass)
+      for (size_t i = 0; i < frames.size(); ++i) {
+        const auto t0 = std::chrono::steady_clock::now();
+        const std::vector<TagDetection> found = detector.detect(frames[i]);
+        ms.push_back(
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+        if (pass > 0) continue;
+        tags += static_cast<long>(found.size());
+        for (const TagDetection& d : found) {
+          const auto it = world_corners.find(d.id);
+          if (it == world_corners.end()) continue;
+          for (int k = 0; k < 4; ++k) {
+            const Eigen::Vector3d c = wMc[i].inverse() * it->second[static_cast<size_t>(k)];
+            squared += (d.corners[static_cast<size_t>(k)] - cam.toPixel({c.x() / c.z(), c.y() / c.z()}))
+                           .squaredNorm();
+            ++corners;
+          }
+        }
+      }
+    const Figures f = figures(ms, 0);
+    if (clean_p50 == 0) clean_p50 = f.p50;
+    const double rms = corners ? std::sqrt(squared / static_cast<double>(corners)) : 0.0;
+    const double per_frame = static_cast<double>(tags) / static_cast<double>(frames.size());
+    char key[64];
+    std::snprintf(key, sizeof key, "rendered_noise_%.0f_blur_%.1f", noise, blur);
+    j[key] = {{"p50_ms", f.p50},
+              {"p99_ms", f.p99},
+              {"max_ms", f.max},
+              {"tags_per_frame", per_frame},
+              {"corner_rms_px", rms}};
+    if (!json)
+      std::printf(
+          "  noise sigma %.0f, blur %.1f px: p50 %5.2f ms, p99 %5.2f ms, max %5.2f ms, p50 ratio to clean "
+          "%.2f; "
+          "%.1f tags per frame, corners %.2f px RMS from the truth; 20 Hz (p99 <= 50 ms): %s\n",
+          noise, blur, f.p50, f.p99, f.max, f.p50 / clean_p50, per_frame, rms,
+          f.p99 <= 50.0 ? "met" : "MISSED");
+  }
+}
+
 /// AprilTag detection and pose on Debian's recorded 640x480 sheet of 12 tags, repeated.
 int benchTrack(bool json) {
   const std::string image = "/usr/share/visp-images-data/ViSP-images/AprilTag/AprilTag.pgm";
@@ -236,6 +330,7 @@ int benchTrack(bool json) {
             f.p50 / reference_p50(f.p50), tags.size(), 1e3 * worst_t, worst_r, matched,
             f.p50 <= 5.0 ? "met" : "MISSED");
     }
+  benchNoisyFrames(json, j);
   if (json) std::cout << j.dump(2) << "\n";
   return kExitOk;
 }

@@ -5,6 +5,7 @@ find_package(Threads REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc videoio)
 add_library(clearview_tracking
   apriltag_detector.cpp
+  apriltag_family.cpp
   camera_capture.cpp
   cao_model.cpp
   model_tracker.cpp

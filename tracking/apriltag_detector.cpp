@@ -1,14 +1,19 @@
 #include "tracking/apriltag_detector.h"
 
+#include "tracking/apriltag_family.h"
 #include "tracking/pose_refinement.h"
-#include "tracking/visp_conversions.h"
 
 #include <visp3/core/vpImage.h>
-#include <visp3/core/vpImageTools.h>
-#include <visp3/core/vpPoint.h>
-#include <visp3/detection/vpDetectorAprilTag.h>
+
+extern "C" {
+#include <apriltag/apriltag.h>
+}
+
+#include <Eigen/LU>
+#include <Eigen/SVD>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <fstream>
 #include <stdexcept>
@@ -16,20 +21,75 @@
 namespace clearview {
 namespace {
 
-vpDetectorAprilTag::vpAprilTagFamily parseFamily(const std::string& f) {
-  if (f == "36h11") return vpDetectorAprilTag::TAG_36h11;
-  if (f == "25h9") return vpDetectorAprilTag::TAG_25h9;
-  if (f == "16h5") return vpDetectorAprilTag::TAG_16h5;
-  if (f == "circle21h7") return vpDetectorAprilTag::TAG_CIRCLE21h7;
-  throw std::invalid_argument("tag family '" + f +
-                              "' is not one ViSP 3.5 detects (36h11, 25h9, 16h5, circle21h7)");
+/// min_white_black_diff = this times noiseSpan (clamped to 5..60): with sigma = 3 the span is about 10 and
+/// 30 was the smallest minimum as fast as a clean image; 60 keeps tags of 60 grey levels' contrast.
+constexpr int kNoiseSpanFactor = 3;
+
+/// The grey-level span of image noise: over 4x4 tiles (apriltag's threshold tiles; every other one), the
+/// median of max - min. Flat surfaces fill most tiles, so edges hardly move the median.
+int noiseSpan(const vpImage<unsigned char>& I) {
+  const unsigned W = I.getWidth(), H = I.getHeight();
+  std::array<long, 256> histogram{};
+  long tiles = 0;
+  for (unsigned y = 0; y + 4 <= H; y += 8)
+    for (unsigned x = 0; x + 4 <= W; x += 8) {
+      unsigned char lo = 255, hi = 0;
+      for (unsigned r = y; r < y + 4; ++r)
+        for (unsigned c = x; c < x + 4; ++c) {
+          lo = std::min(lo, I[r][c]);
+          hi = std::max(hi, I[r][c]);
+        }
+      ++histogram[hi - lo];
+      ++tiles;
+    }
+  long below = 0;
+  for (int span = 0; span < 256; ++span)
+    if ((below += histogram[static_cast<size_t>(span)]) * 2 >= tiles) return span;
+  return 0;
+}
+
+/// The pose of a square tag of side `size` (corners in ViSP's order, object frame z = 0) from its corners
+/// in normalised image coordinates: the plane-to-image homography (DLT with h33 = 1) decomposed, its
+/// rotation made orthonormal. A start for refinePose, not a final pose.
+Eigen::Isometry3d squarePose(const std::array<Eigen::Vector2d, 4>& xy, double size) {
+  const double h = size / 2;
+  const Eigen::Vector2d X[4] = {{-h, -h}, {h, -h}, {h, h}, {-h, h}};
+  Eigen::Matrix<double, 8, 8> A;
+  Eigen::Matrix<double, 8, 1> b;
+  for (int k = 0; k < 4; ++k) {
+    const double x = xy[k].x(), y = xy[k].y(), U = X[k].x(), V = X[k].y();
+    A.row(2 * k) << U, V, 1, 0, 0, 0, -x * U, -x * V;
+    A.row(2 * k + 1) << 0, 0, 0, U, V, 1, -y * U, -y * V;
+    b(2 * k) = x;
+    b(2 * k + 1) = y;
+  }
+  const Eigen::Matrix<double, 8, 1> g = A.fullPivLu().solve(b);
+  Eigen::Matrix3d H;
+  H << g(0), g(1), g(2), g(3), g(4), g(5), g(6), g(7), 1.0;
+  double scale = 2.0 / (H.col(0).norm() + H.col(1).norm());
+  if (H(2, 2) * scale < 0) scale = -scale;  // the tag in front of the camera
+  Eigen::Matrix3d R;
+  R.col(0) = scale * H.col(0);
+  R.col(1) = scale * H.col(1);
+  R.col(2) = R.col(0).cross(R.col(1));
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(R, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
+  D(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1 : 1;
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = svd.matrixU() * D * svd.matrixV().transpose();
+  T.translation() = scale * H.col(2);
+  return T;
 }
 
 }  // namespace
 
+/// Debian's libapriltag, called directly rather than through vpDetectorAprilTag: ViSP 3.5 does not expose
+/// the quad threshold's minimum contrast (qtp.min_white_black_diff), and with image noise that one setting
+/// decides the speed (measured on rendered frames at sigma = 3: 23 ms at apriltag's default of 5, 2.2 ms at
+/// 30, with the same tags found).
 struct AprilTagDetector::Impl {
-  vpDetectorAprilTag detector;
-  vpCameraParameters cam;
+  TagFamily family;
+  apriltag_detector_t* detector = nullptr;
   CameraIntrinsics intrinsics;
   double default_size;
   std::map<int, double> sizes;
@@ -52,8 +112,15 @@ struct AprilTagDetector::Impl {
     }
   };
 
-  /// Detects in `image`, whose pixel (0, 0) is (left, top) of the full image, appending to `out`.
-  void detectIn(const vpImage<unsigned char>& image, int left, int top, double ambiguity_ratio,
+  explicit Impl(const std::string& name) : family(name), detector(apriltag_detector_create()) {
+    apriltag_detector_add_family(detector, family.get());
+  }
+  ~Impl() { apriltag_detector_destroy(detector); }
+  Impl(const Impl&) = delete;
+  Impl& operator=(const Impl&) = delete;
+
+  /// Detects in the region r of `image`, appending to `out`.
+  void detectIn(const vpImage<unsigned char>& image, const Roi& r, double ambiguity_ratio,
                 std::vector<TagDetection>& out);
 
   double sizeOf(int id) const {
@@ -65,16 +132,15 @@ struct AprilTagDetector::Impl {
 AprilTagDetector::AprilTagDetector(const std::string& family, double default_size,
                                    const CameraIntrinsics& camera, std::map<int, double> sizes,
                                    double quad_decimate)
-    : impl_(std::make_unique<Impl>()) {
+    : impl_(std::make_unique<Impl>(family)) {
   if (!(default_size > 0)) throw std::invalid_argument("tag size must be positive");
   if (!(quad_decimate >= 1.0)) throw std::invalid_argument("quad decimation must be >= 1");
-  impl_->detector.setAprilTagFamily(parseFamily(family));
-  // The homography's two solutions only start our own refinement (pose_refinement.h), on corners in ViSP's
-  // pixel convention: ViSP's own virtual visual servoing on top would be spent twice.
-  impl_->detector.setAprilTagPoseEstimationMethod(vpDetectorAprilTag::HOMOGRAPHY);
-  impl_->detector.setAprilTagQuadDecimate(static_cast<float>(quad_decimate));
-  impl_->detector.setAprilTagNbThreads(1);  // a second thread only adds overhead on 2 cores (measured)
-  impl_->cam.initPersProjWithoutDistortion(camera.px, camera.py, camera.u0, camera.v0);
+  apriltag_detector_t* td = impl_->detector;
+  td->quad_decimate = static_cast<float>(quad_decimate);
+  td->quad_sigma = 0.0f;
+  td->nthreads = 1;  // a second thread only adds overhead on 2 cores (measured)
+  td->refine_edges = 1;
+  td->decode_sharpening = 0.25;
   impl_->intrinsics = camera;
   impl_->default_size = default_size;
   impl_->sizes = std::move(sizes);
@@ -103,7 +169,7 @@ std::map<int, Eigen::Isometry3d> loadTagGroundTruth(const std::string& file) {
 
 void AprilTagDetector::setQuadSigma(double sigma) {
   if (!(sigma >= 0.0)) throw std::invalid_argument("quad sigma must be >= 0");
-  impl_->detector.setAprilTagQuadSigma(static_cast<float>(sigma));
+  impl_->detector->quad_sigma = static_cast<float>(sigma);
 }
 
 std::vector<TagDetection> AprilTagDetector::detect(const vpImage<unsigned char>& image) {
@@ -144,16 +210,15 @@ std::vector<TagDetection> AprilTagDetector::detect(const vpImage<unsigned char>&
       area += static_cast<long>(r.width()) * r.height();
     full = area > 0.6 * W * H;  // nearly the whole image: one pass is cheaper
   }
+  // A tile of the quad threshold counts as an edge only where its grey levels span more than noise does
+  // (apriltag's default of 5 lets every noisy tile through: 10 times slower at sigma = 3, same tags).
+  im.detector->qtp.min_white_black_diff = std::clamp(kNoiseSpanFactor * noiseSpan(image), 5, 60);
   if (full) {
-    im.detectIn(image, 0, 0, ambiguity_ratio, out);
+    im.detectIn(image, {0, 0, W, H}, ambiguity_ratio, out);
     im.frames_since_full = 0;
   } else {
-    vpImage<unsigned char> crop;
-    for (const Impl::Roi& r : rois) {
-      vpImageTools::crop(image, static_cast<unsigned>(r.top), static_cast<unsigned>(r.left),
-                         static_cast<unsigned>(r.height()), static_cast<unsigned>(r.width()), crop);
-      im.detectIn(crop, r.left, r.top, ambiguity_ratio, out);
-    }
+    for (const Impl::Roi& r : rois)
+      im.detectIn(image, r, ambiguity_ratio, out);
     ++im.frames_since_full;
   }
   // A tag of the last frame missing: search the whole image for the next full_every frames (it may be
@@ -174,38 +239,33 @@ std::vector<TagDetection> AprilTagDetector::detect(const vpImage<unsigned char>&
   return out;
 }
 
-void AprilTagDetector::Impl::detectIn(const vpImage<unsigned char>& image, int left, int top,
+void AprilTagDetector::Impl::detectIn(const vpImage<unsigned char>& image, const Roi& r,
                                       double ambiguity_ratio, std::vector<TagDetection>& out) {
-  if (!detector.detect(image)) return;
-  // The region's pixels are the image's shifted by (left, top): the same camera with its principal point
-  // moved gives poses in the camera frame.
-  vpCameraParameters roi_cam;
-  roi_cam.initPersProjWithoutDistortion(intrinsics.px, intrinsics.py, intrinsics.u0 - left,
-                                        intrinsics.v0 - top);
-  const std::vector<int> ids = detector.getTagsId();
-  const std::vector<std::vector<vpImagePoint>> corners = detector.getTagsCorners();
-  std::map<int, double> size_map;
-  for (int id : ids)
-    size_map[id] = sizeOf(id);
-  const std::vector<std::vector<vpPoint>> object = detector.getTagsPoints3D(ids, size_map);
-  for (size_t i = 0; i < ids.size(); ++i) {
+  // The region in place: apriltag reads rows through the stride, nothing is copied.
+  image_u8_t region{r.width(), r.height(), static_cast<int32_t>(image.getWidth()),
+                    const_cast<unsigned char*>(image.bitmap) + static_cast<size_t>(r.top) * image.getWidth() +
+                        static_cast<size_t>(r.left)};
+  zarray_t* found = apriltag_detector_detect(detector, &region);
+  for (int i = 0; i < zarray_size(found); ++i) {
+    apriltag_detection_t* det = nullptr;
+    zarray_get(found, i, &det);
     TagDetection d;
-    d.id = ids[i];
+    d.id = det->id;
     // The apriltag library puts pixel centres at half-integers, ViSP's camera model at integers: without
     // this shift every corner is half a pixel off (measured on rendered tags: +0.5 px in u and v, which on
-    // a 30-pixel tag is a 1.7 % depth error).
-    std::vector<Eigen::Vector3d> oP(4);
+    // a 30-pixel tag is a 1.7 % depth error). apriltag's corner order is the one of ViSP's tag points.
+    const double h = sizeOf(d.id) / 2;
+    const std::vector<Eigen::Vector3d> oP = {{-h, -h, 0}, {h, -h, 0}, {h, h, 0}, {-h, h, 0}};
     std::vector<Eigen::Vector2d> uv(4);
+    std::array<Eigen::Vector2d, 4> xy;
     for (int k = 0; k < 4; ++k) {
-      d.corners[k] = {corners[i][k].get_u() - 0.5 + left, corners[i][k].get_v() - 0.5 + top};
+      d.corners[k] = {det->p[k][0] - 0.5 + r.left, det->p[k][1] - 0.5 + r.top};
       uv[k] = d.corners[k];
-      oP[k] = {object[i][k].get_oX(), object[i][k].get_oY(), object[i][k].get_oZ()};
+      xy[k] = intrinsics.toNormalized(uv[k]);
     }
     // The homography's pose, refined on the shifted corners, and the planar ambiguity's other local
     // minimum, reached by refining from the tag's normal reflected about the line of sight. (ViSP's own
     // second solution, apriltag's orthogonal iteration, cost 2.7 ms per frame of 12 tags here.)
-    vpHomogeneousMatrix cMo1;
-    if (!detector.getPose(i, sizeOf(d.id), roi_cam, cMo1)) continue;
     auto finite = [](const Eigen::Isometry3d& T) { return T.matrix().allFinite(); };
     auto refine = [&](const Eigen::Isometry3d& start, double& err) {
       err = INFINITY;
@@ -215,7 +275,7 @@ void AprilTagDetector::Impl::detectIn(const vpImage<unsigned char>& image, int l
       return T;
     };
     double ea = INFINITY, eb = INFINITY;
-    const Eigen::Isometry3d a = refine(toEigen(cMo1), ea);
+    const Eigen::Isometry3d a = refine(squarePose(xy, 2 * h), ea);
     Eigen::Isometry3d b = a;
     if (std::isfinite(ea)) {
       const Eigen::Vector3d n = a.linear().col(2), v = a.translation().normalized();
@@ -245,6 +305,7 @@ void AprilTagDetector::Impl::detectIn(const vpImage<unsigned char>& image, int l
     d.reprojection_error_px = pick_a ? ea : eb;
     out.push_back(d);
   }
+  apriltag_detections_destroy(found);
 }
 
 }  // namespace clearview

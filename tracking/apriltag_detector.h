@@ -1,7 +1,7 @@
 #pragma once
 /// \file apriltag_detector.h
-/// AprilTag detection and per-tag pose (ViSP's vpDetectorAprilTag, its bundled apriltag), with the planar
-/// pose ambiguity resolved and a reprojection error in pixels for every pose.
+/// AprilTag detection (Debian's libapriltag, its quad threshold adapted to the image's noise) and per-tag
+/// pose, with the planar pose ambiguity resolved and a reprojection error in pixels for every pose.
 
 #include "servo/camera_intrinsics.h"
 
@@ -29,9 +29,9 @@ struct TagDetection {
 /// Detects tags of one family; every tag's size comes from `sizes` (by id) or `default_size` (m).
 ///
 /// Planar ambiguity: a square seen from afar has two poses with almost the same reprojection error (a flip
-/// about the image plane). vpDetectorAprilTag returns both; the lower error wins, unless the two are within
-/// `ambiguity_ratio` of each other, in which case the one closer in rotation to the tag's previous pose wins
-/// (temporal consistency across calls).
+/// about the image plane). Both are refined (from the homography and from its mirror); the lower error wins,
+/// unless the two are within `ambiguity_ratio` of each other, in which case the one closer in rotation to the
+/// tag's previous pose wins (temporal consistency across calls).
 ///
 /// With roi_tracking, successive calls are frames of one video.
 class AprilTagDetector {

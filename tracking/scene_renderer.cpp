@@ -1,5 +1,6 @@
 #include "tracking/scene_renderer.h"
 
+#include "tracking/apriltag_family.h"
 #include "tracking/visp_conversions.h"
 
 #include <visp3/core/vpCameraParameters.h>
@@ -10,10 +11,6 @@
 
 extern "C" {
 #include <apriltag/apriltag.h>
-#include <apriltag/tag16h5.h>
-#include <apriltag/tag25h9.h>
-#include <apriltag/tag36h11.h>
-#include <apriltag/tagCircle21h7.h>
 }
 
 #include <algorithm>
@@ -26,33 +23,6 @@ extern "C" {
 
 namespace clearview {
 namespace {
-
-/// libapriltag's family objects, destroyed with their own destructor.
-struct Family {
-  apriltag_family_t* fam = nullptr;
-  void (*destroy)(apriltag_family_t*) = nullptr;
-  explicit Family(const std::string& name) {
-    if (name == "36h11") {
-      fam = tag36h11_create();
-      destroy = tag36h11_destroy;
-    } else if (name == "25h9") {
-      fam = tag25h9_create();
-      destroy = tag25h9_destroy;
-    } else if (name == "16h5") {
-      fam = tag16h5_create();
-      destroy = tag16h5_destroy;
-    } else if (name == "circle21h7") {
-      fam = tagCircle21h7_create();
-      destroy = tagCircle21h7_destroy;
-    } else {
-      throw std::invalid_argument("tag family '" + name +
-                                  "' cannot be rendered (36h11, 25h9, 16h5, circle21h7)");
-    }
-  }
-  ~Family() { destroy(fam); }
-  Family(const Family&) = delete;
-  Family& operator=(const Family&) = delete;
-};
 
 /// A tag's bitmap (0 black, 1 white), total_width square, white border included.
 struct Bitmap {
@@ -94,7 +64,7 @@ struct SceneRenderer::Impl {
   CameraIntrinsics intrinsics;
   vpCameraParameters cam;
   Config config;
-  Family family;
+  TagFamily family;
   std::map<int, Bitmap> bitmaps;
   /// Every plane, the table first; objects keep iterators to their faces. A std::list because
   /// vpImageSimulator cannot be copied or moved safely (see addObject).
@@ -116,10 +86,10 @@ struct SceneRenderer::Impl {
   const Bitmap& bitmap(int id) {
     auto it = bitmaps.find(id);
     if (it != bitmaps.end()) return it->second;
-    if (id < 0 || static_cast<uint32_t>(id) >= family.fam->ncodes)
+    if (id < 0 || static_cast<uint32_t>(id) >= family.get()->ncodes)
       throw std::invalid_argument("tag id " + std::to_string(id) + " is not in the family (0.." +
-                                  std::to_string(family.fam->ncodes - 1) + ")");
-    image_u8_t* im = apriltag_to_image(family.fam, id);
+                                  std::to_string(family.get()->ncodes - 1) + ")");
+    image_u8_t* im = apriltag_to_image(family.get(), id);
     Bitmap b;
     b.width = im->width;
     b.bits.resize(static_cast<size_t>(im->width) * im->height);
@@ -144,7 +114,7 @@ struct SceneRenderer::Impl {
       const Eigen::Vector3d q = t.oMt.inverse() * p;
       if (std::abs(q.z()) > 1e-6) continue;
       const Bitmap& b = bitmap(t.id);
-      const double full = t.size * family.fam->total_width / family.fam->width_at_border;
+      const double full = t.size * family.get()->total_width / family.get()->width_at_border;
       const double a = q.x() / full + 0.5, c = q.y() / full + 0.5;
       if (a < 0 || a >= 1 || c < 0 || c >= 1) continue;
       const int col = std::min(b.width - 1, static_cast<int>(a * b.width));
