@@ -8,6 +8,7 @@ add_library(clearview_app STATIC
   model_command.cpp
   run_plots.cpp
   scenario.cpp
+  output_files.cpp
   settings.cpp
   sim_command.cpp
   sweep.cpp

@@ -21,6 +21,8 @@
 #include <iostream>
 #include <thread>
 
+#include <arpa/inet.h>
+
 namespace clearview::app {
 namespace {
 
@@ -109,6 +111,12 @@ int runRunCommand(const std::vector<std::string>& args) {
     egm.robot_host =
         vm.count("egm-host") ? vm["egm-host"].as<std::string>() : vm["egm.host"].as<std::string>();
     egm.bind_host = vm["egm.bind"].as<std::string>();
+    for (const auto& [key, host] : {std::pair<const char*, std::string>{"egm.host", egm.robot_host},
+                                    std::pair<const char*, std::string>{"egm.bind", egm.bind_host}}) {
+      in_addr address{};
+      if (inet_pton(AF_INET, host.c_str(), &address) != 1)
+        throw std::invalid_argument(std::string(key) + " = " + host + ": expected an IPv4 address (a.b.c.d)");
+    }
     egm.port_left = checkedPort(vm, "egm.port_left");
     egm.port_right = checkedPort(vm, "egm.port_right");
     const double watchdog_ms = vm["egm.watchdog_ms"].as<double>();

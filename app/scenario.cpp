@@ -1,11 +1,13 @@
 #include "app/scenario.h"
 
 #include "app/settings.h"
+#include "robots/dual_arm_model.h"
 #include "robots/robot_description.h"
 #include "servo/observation.h"
 
 #include <visp3/core/vpXmlParserCamera.h>
 
+#include <cmath>
 #include <filesystem>
 #include <functional>
 #include <iostream>
@@ -325,10 +327,22 @@ CameraIntrinsics loadCameraCalibration(const std::string& file, const std::strin
   if (!fs::exists(file)) throw SettingsError(file + ": camera calibration file not found");
   vpXmlParserCamera parser;
   vpCameraParameters cam;
-  std::ostringstream quiet;
-  std::streambuf* saved = std::cout.rdbuf(quiet.rdbuf());  // the parser prints its own diagnostics
-  const int rc = parser.parse(cam, file, name, vpCameraParameters::perspectiveProjWithoutDistortion);
-  std::cout.rdbuf(saved);
+  int rc = vpXmlParserCamera::SEQUENCE_ERROR;
+  {
+    // The parser prints its own diagnostics on std::cout: silenced, and std::cout given back however the
+    // parse ends (the parser throws on some values, e.g. px = 0; a std::cout left on a dead buffer crashed
+    // the next message).
+    std::ostringstream quiet;
+    struct Restore {
+      std::streambuf* saved;
+      ~Restore() { std::cout.rdbuf(saved); }
+    } restore{std::cout.rdbuf(quiet.rdbuf())};
+    try {
+      rc = parser.parse(cam, file, name, vpCameraParameters::perspectiveProjWithoutDistortion);
+    } catch (const std::exception& e) {
+      throw SettingsError(file + ": camera '" + name + "' cannot be read: " + e.what());
+    }
+  }
   if (rc != vpXmlParserCamera::SEQUENCE_OK)
     throw SettingsError(file + ": no camera '" + name + "' with a perspectiveProjWithoutDistortion model");
   CameraIntrinsics c;
@@ -336,10 +350,32 @@ CameraIntrinsics loadCameraCalibration(const std::string& file, const std::strin
   c.py = cam.get_py();
   c.u0 = cam.get_u0();
   c.v0 = cam.get_v0();
-  c.width = static_cast<int>(parser.getWidth());
-  c.height = static_cast<int>(parser.getHeight());
-  if (c.width <= 0 || c.height <= 0) throw SettingsError(file + ": camera '" + name + "' has no image size");
+  const unsigned width = parser.getWidth(), height = parser.getHeight();
+  checkCameraIntrinsics(file + ": camera '" + name + "'", c.px, c.py, c.u0, c.v0, width, height);
+  c.width = static_cast<int>(width);
+  c.height = static_cast<int>(height);
   return c;
+}
+
+void checkCameraIntrinsics(const std::string& where, double px, double py, double u0, double v0,
+                           unsigned width, unsigned height) {
+  auto bad = [&](const std::string& key, const std::string& value, const std::string& why) {
+    throw SettingsError(where + ": " + key + " = " + value + ": " + why);
+  };
+  auto text = [](double v) {
+    std::ostringstream o;
+    o << v;
+    return o.str();
+  };
+  if (!(std::isfinite(px) && px > 0)) bad("px", text(px), "must be a positive focal length in pixels");
+  if (!(std::isfinite(py) && py > 0)) bad("py", text(py), "must be a positive focal length in pixels");
+  if (width < kMinImageSide || width > kMaxImageSide || height < kMinImageSide || height > kMaxImageSide)
+    bad("image_width x image_height", std::to_string(width) + " x " + std::to_string(height),
+        "each side must be " + std::to_string(kMinImageSide) + ".." + std::to_string(kMaxImageSide) + " px");
+  if (!(std::isfinite(u0) && u0 >= 0 && u0 <= width))
+    bad("u0", text(u0), "must lie in the image, 0.." + std::to_string(width));
+  if (!(std::isfinite(v0) && v0 >= 0 && v0 <= height))
+    bad("v0", text(v0), "must lie in the image, 0.." + std::to_string(height));
 }
 
 Settings scenarioSettings(const std::string& file, const std::vector<std::string>& overrides) {
@@ -413,6 +449,9 @@ Scenario loadScenario(const std::string& file, const std::vector<std::string>& o
 
   if (s.has("operator.replay") && !s.text("operator.replay").empty())
     sc.operator_replay = s.path("operator.replay");
+  if (!sc.operator_replay.empty() && !fs::is_regular_file(sc.operator_replay))
+    throw SettingsError(s.where("operator.replay") + ": " + sc.operator_replay +
+                        ": no such master recording");
   if (sc.operator_replay.empty()) sc.waypoints = s.points("operator.waypoints");
   sc.operator_speed = s.number("operator.speed", 1e-4, 1.0);
   if (s.has("operator.gain")) sc.mapping.gain = s.number("operator.gain", 1e-3, 1e3);
@@ -422,10 +461,24 @@ Scenario loadScenario(const std::string& file, const std::vector<std::string>& o
     sc.mapping.max_acceleration = s.number("operator.max_acceleration", 1e-3, 100);
 
   sc.robot_model = s.path("robot.model");
+  if (!fs::is_regular_file(sc.robot_model))
+    throw SettingsError(s.where("robot.model") + ": " + sc.robot_model + ": no such robot model file");
   const auto qc = s.numbers("robot.q_camera", kArmDof), qt = s.numbers("robot.q_tool", kArmDof);
   for (int i = 0; i < kArmDof; ++i) {
     sc.q0[i] = qc[i];
     sc.q0[kArmDof + i] = qt[i];
+  }
+  {  // the start inside the model's joint limits (the simulated arm would refuse it at run time)
+    const DualArmModel model = DualArmModel::load(sc.robot_model);
+    for (int i = 0; i < kDof; ++i)
+      if (!(sc.q0[i] >= model.lowerLimits()[i] && sc.q0[i] <= model.upperLimits()[i])) {
+        const char* key = i < kArmDof ? "robot.q_camera" : "robot.q_tool";
+        std::ostringstream o;
+        o << s.where(key) << ": joint " << i % kArmDof + 1 << " = " << sc.q0[i]
+          << " rad is outside its limits [" << model.lowerLimits()[i] << ", " << model.upperLimits()[i]
+          << "] of " << sc.robot_model;
+        throw SettingsError(o.str());
+      }
   }
   sc.robot_latency_ticks = static_cast<int>(s.integer("robot.latency_ticks", 0, 100));
   // The controller compensates the latency it is told of (on hardware: the measured EGM latency).

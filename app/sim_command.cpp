@@ -1,5 +1,6 @@
 #include "app/commands.h"
 #include "app/interrupt.h"
+#include "app/output_files.h"
 #include "app/settings.h"
 #include "app/sim_runner.h"
 #include "robots/robot_description.h"
@@ -76,6 +77,13 @@ int runSimCommand(const std::vector<std::string>& args) {
   opt.live = !vm.count("headless");
   if (vm.count("record")) opt.record = vm["record"].as<std::string>();
   if (vm.count("record-camera")) opt.record_camera = vm["record-camera"].as<std::string>();
+  try {
+    if (!opt.record.empty()) checkOutputName("--record", opt.record);
+    if (!opt.record_camera.empty()) checkOutputName("--record-camera", opt.record_camera);
+  } catch (const std::exception& e) {
+    std::cerr << "clearview sim: " << e.what() << "\n";
+    return kExitUsage;
+  }
   try {
     std::cerr << "clearview sim: scenario " << scenario.file << " (" << toString(scenario.controller.mode)
               << ", " << toString(scenario.controller.occlusion) << " occlusion constraint, "

@@ -1,6 +1,7 @@
 #include "app/sim_runner.h"
 
 #include "app/camera_view.h"
+#include "app/output_files.h"
 #include "app/run_plots.h"
 #include "app/velocity_plot.h"
 #include "robots/simulated_dual_arm.h"
@@ -386,10 +387,26 @@ void writeSummary(const SimSummary& s, const std::string& file) {
   j["controller"] = {{"mode", s.controller_mode}, {"occlusion", s.occlusion_mode}, {"solver", s.solver}};
   std::ofstream out(file);
   out << j.dump(2) << "\n";
+  out.close();
+  if (!out) throw std::runtime_error(file + ": the summary could not be written");
+}
+
+/// Closes a recording and checks that it was written: the file, or an image sequence's first and last
+/// frames.
+void closeRecording(std::unique_ptr<vpVideoWriter>& writer, const std::string& file, long frames) {
+  if (!writer) return;
+  writer->close();
+  writer.reset();
+  if (!isFramePattern(file)) {
+    checkWritten(file);
+    return;
+  }
+  checkWritten(frameFileName(file, 0));
+  checkWritten(frameFileName(file, frames - 1));
 }
 
 SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
-  fs::create_directories(opt.out_dir);
+  if (opt.files) checkWritableDirectory(opt.out_dir);
   const auto wall0 = std::chrono::steady_clock::now();
   const double dt = 1.0 / sc.controller.control_rate_hz;
   const long ticks = static_cast<long>(std::llround(sc.duration / dt));
@@ -435,12 +452,17 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
     live_camera = std::make_unique<LiveVision>(sc, wall0);
   }
   std::unique_ptr<vpVideoWriter> recorder, camera_recorder;
+  long recorded_frames = 0, camera_frames = 0;
   if (!opt.record_camera.empty() && !rendered)
     throw std::invalid_argument(
         "--record-camera needs vision.source=rendered (there is no camera image otherwise)");
 
   std::ofstream log;  // left closed (writes are no-ops) when the run keeps no files
-  if (opt.files) log.open(fs::path(opt.out_dir) / "log.csv");
+  const std::string log_file = (fs::path(opt.out_dir) / "log.csv").string();
+  if (opt.files) {
+    log.open(log_file);
+    if (!log) throw std::runtime_error(log_file + ": cannot write the log");
+  }
   log << "t,state";
   for (const char* arm : {"cam", "tool"})
     for (int i = 1; i <= kArmDof; ++i)
@@ -505,8 +527,10 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
       f.time = t;
       if (rendered) {
         rendered->capture(t, model, sc);
-        if (!opt.record_camera.empty())
+        if (!opt.record_camera.empty()) {
           record(camera_recorder, opt.record_camera, sc.vision_rate_hz, rendered->image());
+          ++camera_frames;
+        }
       } else {
         const auto goal = sc.goal.topFaceAt(t);
         f.observation.goal_count = static_cast<int>(goal.size());
@@ -652,7 +676,10 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
       if (rendered) view_window.setBackground(rendered->image());
       view_window.render(t, context, tool_uv, out);
       next_view += view_period;
-      if (!opt.record.empty()) record(recorder, opt.record, sc.vision_rate_hz, view_window.image());
+      if (!opt.record.empty()) {
+        record(recorder, opt.record, sc.vision_rate_hz, view_window.image());
+        ++recorded_frames;
+      }
       if (view_window.isLive()) {
         std::this_thread::sleep_until(wall0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                                   std::chrono::duration<double>(t)));
@@ -708,9 +735,12 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
   if (opt.progress) std::fprintf(stderr, "\n");
   if (opt.robot) bringToRest(*opt.robot, model, dt);  // the robot first, then the logs
   if (!opt.screenshot.empty()) sum.screenshot_std = view_window.screenshot(opt.screenshot);
-  log.close();
-  if (recorder) recorder->close();
-  if (camera_recorder) camera_recorder->close();
+  if (opt.files) {
+    log.close();
+    if (!log) throw std::runtime_error(log_file + ": the log could not be written in full");
+  }
+  closeRecording(recorder, opt.record, recorded_frames);
+  closeRecording(camera_recorder, opt.record_camera, camera_frames);
   sum.vision_source = sc.vision_source;
   sum.vision_frames = vision_errors.frames;
   sum.goal_error_px_p50 = percentile(vision_errors.goal_px, 0.5);

@@ -1,4 +1,5 @@
 #include "app/commands.h"
+#include "app/output_files.h"
 #include "app/scenario.h"
 #include "tracking/apriltag_detector.h"
 #include "tracking/object_tracker.h"
@@ -102,6 +103,9 @@ std::string poseRow(long k, double t, const std::string& id, bool found, const E
   return line;
 }
 
+/// Frame numbers looked through past a gap in an image sequence.
+constexpr long kGapSearch = 1000;
+
 }  // namespace
 
 int runTrackCommand(const std::vector<std::string>& args) {
@@ -135,10 +139,14 @@ int runTrackCommand(const std::vector<std::string>& args) {
     }
     for (const char* required : {"input", "camera", "scene"})
       if (!vm.count(required)) throw std::invalid_argument(std::string("--") + required + " is required");
+    if (vm.count("annotate")) checkOutputName("--annotate", vm["annotate"].as<std::string>());
+    if (vm.count("out")) checkOutputName("--out", vm["out"].as<std::string>());
   } catch (const std::exception& e) {
     std::cerr << "clearview track: " << e.what() << "\n";
     return kExitUsage;
   }
+  // Bad input (files, their contents) exits 2; a failure while tracking or writing exits 1.
+  int failure = kExitUsage;
   try {
     const std::string input = vm["input"].as<std::string>(), camera_file = vm["camera"].as<std::string>();
     const std::string name =
@@ -168,7 +176,10 @@ int runTrackCommand(const std::vector<std::string>& args) {
     std::ofstream file;
     if (vm.count("out")) {
       file.open(vm["out"].as<std::string>());
-      if (!file) throw std::runtime_error(vm["out"].as<std::string>() + ": cannot write");
+      if (!file) {
+        std::cerr << "clearview track: " << vm["out"].as<std::string>() << ": cannot write\n";
+        return kExitFailure;
+      }
     }
     std::ostream& csv = vm.count("out") ? file : std::cout;
     csv << "frame,time,id,detected,tx,ty,tz,tux,tuy,tuz,reprojection_px\n";
@@ -180,19 +191,37 @@ int runTrackCommand(const std::vector<std::string>& args) {
     vpVideoReader reader;
     vpVideoWriter writer;
     const bool single = isImageFile(input) && input.find('%') == std::string::npos;
-    long frames = 1;
+    long frames = 1, first = 0;
     double fps = 0;
     if (single) {
       if (!fs::exists(input)) throw std::runtime_error(input + ": no such image");
       vpImageIo::read(I, input);
     } else {
+      const bool pattern = input.find('%') != std::string::npos;
+      if (pattern) checkOutputName("--input", input);  // ViSP formats it with sprintf too
       reader.setFileName(input);
-      reader.open(I);
-      frames = reader.getLastFrameIndex() - reader.getFirstFrameIndex() + 1;
+      reader.open(I);  // reads the first frame into I
+      first = reader.getFirstFrameIndex();
+      long last = reader.getLastFrameIndex();
+      // vpVideoReader ends an image sequence at its first gap: look on for the frames after one, so that
+      // the frames missing in between are reported rather than silently the end.
+      if (pattern)
+        for (long i = last + 1; i <= last + kGapSearch; ++i)
+          if (fs::exists(frameFileName(input, i))) last = i;
+      frames = last - first + 1;
       fps = reader.getFramerate();
     }
-    long k = 0, detections = 0;
+    // The calibration is for one image size (and the tracker needs at least a few tags' worth of pixels).
+    if (I.getWidth() != static_cast<unsigned>(cam.width) ||
+        I.getHeight() != static_cast<unsigned>(cam.height))
+      throw std::invalid_argument(input + ": images of " + std::to_string(I.getWidth()) + " x " +
+                                  std::to_string(I.getHeight()) + " px, but camera '" + name + "' of " +
+                                  camera_file + " is calibrated for " + std::to_string(cam.width) + " x " +
+                                  std::to_string(cam.height));
+    failure = kExitFailure;
+    long k = 0, detections = 0, missing = 0;
     size_t shown = 0;
+    std::vector<std::string> written;  // annotated files, checked at the end
     while (true) {
       const double t = fps > 0 ? k / fps : 0.0;
       std::vector<TagDetection> tags;
@@ -219,32 +248,78 @@ int runTrackCommand(const std::vector<std::string>& args) {
         vpImageConvert::convert(I, A);
         annotate(A, tags, cam);
         if (scene) annotate(A, *scene, objects, cam);
-        if (single) {
-          vpImageIo::write(A, annotate_to);
-        } else {
-          if (k == 0) {
-            writer.setFileName(annotate_to);
-            writer.open(A);
+        if (single || !isFramePattern(annotate_to)) {
+          if (single) {
+            vpImageIo::write(A, annotate_to);
+          } else {
+            if (written.empty()) {
+              writer.setFileName(annotate_to);
+              writer.open(A);
+              written.push_back(annotate_to);
+            }
+            writer.saveFrame(A);
           }
-          writer.saveFrame(A);
+          if (written.empty()) written.push_back(annotate_to);
+        } else {
+          // An image sequence numbered like the input's frames.
+          const std::string name = frameFileName(annotate_to, first + k);
+          vpImageIo::write(A, name);
+          written.push_back(name);
         }
       }
       if (!quiet && !single)
         std::fprintf(stderr, "\rtrack: frame %ld / %ld, %zu %s", k + 1, frames, shown,
                      tracker ? "objects" : "tags");
       ++k;
-      if (single || k >= frames) break;  // (vpVideoReader::end() turns true only after reading past the end)
-      reader.acquire(I);
+      if (single || k >= frames) break;
+      // Frame by index: vpVideoReader::open already read the first one, and acquire() after it reads that
+      // one again (the last was then never read). A frame that cannot be read is reported, not made up.
+      while (k < frames) {
+        bool read = false;
+        try {
+          if (input.find('%') != std::string::npos) {
+            const std::string name = frameFileName(input, first + k);
+            read = fs::exists(name);
+            if (read) vpImageIo::read(I, name);
+          } else {
+            read = reader.getFrame(I, first + k);
+          }
+        } catch (const std::exception&) {
+          read = false;
+        }
+        if (read) break;
+        if (input.find('%') == std::string::npos) {
+          // A video's header only estimates its frame count (OpenCV's MJPG: one more than written): the
+          // first frame that cannot be decoded ends it.
+          if (k + 1 < frames)
+            std::fprintf(stderr, "\ntrack: %s ends after %ld frames (its header announces %ld)\n",
+                         input.c_str(), k, frames);
+          frames = k;
+          break;
+        }
+        std::fprintf(stderr, "\ntrack: %s: frame %ld cannot be read, skipped\n", input.c_str(), first + k);
+        ++missing;
+        ++k;
+      }
+      if (k >= frames) break;
     }
     if (!quiet && !single) std::fprintf(stderr, "\n");
-    if (!annotate_to.empty() && !single) writer.close();
-    std::fprintf(stderr, "track: %ld frames, %ld %s poses%s%s\n", k, detections, tracker ? "object" : "tag",
+    if (!annotate_to.empty() && !single && !isFramePattern(annotate_to)) writer.close();
+    if (file.is_open()) {
+      file.close();
+      if (!file) throw std::runtime_error(vm["out"].as<std::string>() + ": the poses could not be written");
+    }
+    for (const std::string& w : written)
+      checkWritten(w);
+    std::fprintf(stderr, "track: %ld frames%s, %ld %s poses%s%s\n", k - missing,
+                 missing ? (" (" + std::to_string(missing) + " missing)").c_str() : "", detections,
+                 tracker ? "object" : "tag",
                  vm.count("out") ? (", written to " + vm["out"].as<std::string>()).c_str() : "",
                  annotate_to.empty() ? "" : (", annotated: " + annotate_to).c_str());
-    return kExitOk;
+    return missing ? kExitFailure : kExitOk;
   } catch (const std::exception& e) {
     std::cerr << "clearview track: " << e.what() << "\n";
-    return kExitUsage;
+    return failure;
   }
 }
 

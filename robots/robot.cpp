@@ -22,9 +22,14 @@ const char* toString(FaultKind kind) {
 
 std::string Fault::describe() const {
   char text[256];
-  if (joint >= 0)
+  const bool has_limit = kind == FaultKind::position_limit || kind == FaultKind::velocity_limit ||
+                         kind == FaultKind::acceleration_limit;
+  if (joint >= 0 && has_limit)
     std::snprintf(text, sizeof text, "t=%.4f s %s: %s arm joint %d value %.6g limit %.6g", time,
                   toString(kind), toString(role), joint + 1, value, limit);
+  else if (joint >= 0)
+    std::snprintf(text, sizeof text, "t=%.4f s %s: %s arm joint %d value %.6g", time, toString(kind),
+                  toString(role), joint + 1, value);
   else
     std::snprintf(text, sizeof text, "t=%.4f s %s", time, toString(kind));
   std::string out = text;

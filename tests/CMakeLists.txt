@@ -68,6 +68,12 @@ add_test(NAME app.track_command_line
           -DIMAGES=${CLEARVIEW_VISP_IMAGES} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/track-cli
           -P ${CMAKE_CURRENT_SOURCE_DIR}/app/track_command.cmake)
 
+# Bad input refused with exit 2 and outputs that cannot be written failing with exit 1, across the commands.
+add_test(NAME app.bad_input_refused
+  COMMAND ${CMAKE_COMMAND} -DCLEARVIEW=$<TARGET_FILE:clearview> -DDATA=${CLEARVIEW_DATA_DIR}
+          -DIMAGES=${CLEARVIEW_VISP_IMAGES} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/bad-input
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/app/bad_input.cmake)
+
 # `clearview run` on the simulated robot and, over EGM, on `clearview fake-egm` (127.0.0.1).
 add_test(NAME app.run_command_line
   COMMAND ${CMAKE_COMMAND} -DCLEARVIEW=$<TARGET_FILE:clearview> -DOUT=${CMAKE_CURRENT_BINARY_DIR}/run-cli

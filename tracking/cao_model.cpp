@@ -60,6 +60,10 @@ class CaoReader {
 
 }  // namespace
 
+/// Points and faces a model may have: far more than a convex obstacle needs, and a bound on what a
+/// corrupt count makes the reader allocate.
+constexpr long kMaxCaoCount = 100000;
+
 CaoModel loadCaoModel(const std::string& file) {
   CaoReader r(file);
   CaoModel m;
@@ -68,6 +72,8 @@ CaoModel loadCaoModel(const std::string& file) {
   if (header[0] != "V1") r.fail("expected the header V1, got '" + header[0] + "'");
   const long npoints = r.integer(r.next("the number of 3D points")[0], "number of 3D points");
   if (npoints < 4) r.fail("a solid needs at least 4 points, got " + std::to_string(npoints));
+  if (npoints > kMaxCaoCount)
+    r.fail("more than " + std::to_string(kMaxCaoCount) + " points: " + std::to_string(npoints));
   for (long i = 0; i < npoints; ++i) {
     const auto t = r.next("a 3D point");
     if (t.size() != 3) r.fail("a 3D point needs 3 coordinates (x y z), got " + std::to_string(t.size()));
@@ -79,13 +85,15 @@ CaoModel loadCaoModel(const std::string& file) {
     r.fail("faces from 3D lines are not supported (give faces from 3D points)");
   const long nfaces = r.integer(r.next("the number of faces from 3D points")[0], "number of faces");
   if (nfaces < 4) r.fail("a solid needs at least 4 faces, got " + std::to_string(nfaces));
+  if (nfaces > kMaxCaoCount)
+    r.fail("more than " + std::to_string(kMaxCaoCount) + " faces: " + std::to_string(nfaces));
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();
   for (const auto& p : m.points)
     centre += p / static_cast<double>(m.points.size());
   for (long f = 0; f < nfaces; ++f) {
     const auto t = r.next("a face");
     const long n = r.integer(t[0], "face vertex count");
-    if (n < 3 || static_cast<long>(t.size()) != n + 1)
+    if (n < 3 || static_cast<size_t>(n) != t.size() - 1)
       r.fail("a face is 'n i1 ... in' with n >= 3 indices, got '" + std::to_string(t.size() - 1) +
              "' after n = " + std::to_string(n));
     std::vector<int> face;
@@ -113,6 +121,25 @@ CaoModel loadCaoModel(const std::string& file) {
       if (m.normals[f].dot(p - m.points[m.faces[f][0]]) > 1e-6)
         throw CaoModelError(file + ": the model is not convex (a point lies outside face " +
                             std::to_string(f + 1) + ")");
+  // A solid: a volume (divergence theorem over the faces, fan triangles from each face's first vertex) that
+  // is not negligible against its extent (a flat model would "occlude" through its zero thickness).
+  double volume = 0;
+  Eigen::Vector3d lo = m.points[0], hi = m.points[0];
+  for (const auto& p : m.points) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  for (size_t f = 0; f < m.faces.size(); ++f) {
+    const auto& face = m.faces[f];
+    for (size_t k = 1; k + 1 < face.size(); ++k)
+      volume += (m.points[face[0]] - centre)
+                    .dot((m.points[face[k]] - centre).cross(m.points[face[k + 1]] - centre)) /
+                6.0;
+  }
+  const double extent = (hi - lo).norm();
+  if (!(std::abs(volume) > 1e-6 * extent * extent * extent))
+    throw CaoModelError(file + ": the model has no volume (" + std::to_string(std::abs(volume)) +
+                        " for an extent of " + std::to_string(extent) + "): not a solid");
   for (int k = 0; k < 2; ++k) {
     const long extra =
         r.integer(r.next(k == 0 ? "the number of cylinders" : "the number of circles")[0], "count");

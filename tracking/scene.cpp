@@ -1,7 +1,10 @@
 #include "tracking/scene.h"
 
+#include "tracking/apriltag_family.h"
+
 #include <nlohmann/json.hpp>
 
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -126,7 +129,7 @@ Scene loadScene(const std::string& file) {
   json root;
   try {
     root = json::parse(in, nullptr, true, /*ignore_comments=*/true);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse errors, and numbers out of range (1e999)
     throw SceneError(file + ": not valid JSON: " + e.what());
   }
   Scene scene;
@@ -138,6 +141,7 @@ Scene loadScene(const std::string& file) {
       fail(file, "family", &f, "expected 36h11, 25h9, 16h5 or circle21h7 (ViSP 3.5's families)");
     scene.family = f.get<std::string>();
   }
+  const int codes = TagFamily(scene.family).codes();
   if (!root.contains("objects") || !root["objects"].is_array() || root["objects"].empty())
     fail(file, "objects", root.contains("objects") ? &root["objects"] : nullptr,
          "expected a non-empty array of objects");
@@ -179,7 +183,7 @@ Scene loadScene(const std::string& file) {
 
     if (jo.contains("goal_face")) {
       const json& g = jo["goal_face"];
-      if (!g.is_number_integer() || g.get<int>() < 0 || g.get<size_t>() >= o.model.faces.size())
+      if (!g.is_number_unsigned() || g.get<std::uint64_t>() >= o.model.faces.size())
         fail(file, key + ".goal_face", &g,
              "expected a face index of the model, 0.." + std::to_string(o.model.faces.size() - 1));
       o.goal_face = g;
@@ -208,9 +212,11 @@ Scene loadScene(const std::string& file) {
       const std::string tkey = key + ".tags[" + std::to_string(t) + "]";
       checkKeys(file, tkey, jt, {"id", "size", "face", "offset", "pose"});
       SceneTag tag;
-      if (!jt.contains("id") || !jt["id"].is_number_integer() || jt["id"].get<int>() < 0)
-        fail(file, tkey + ".id", jt.contains("id") ? &jt["id"] : nullptr, "expected a tag id >= 0");
-      tag.id = jt["id"];
+      if (!jt.contains("id") || !jt["id"].is_number_unsigned() ||
+          jt["id"].get<std::uint64_t>() >= static_cast<std::uint64_t>(codes))
+        fail(file, tkey + ".id", jt.contains("id") ? &jt["id"] : nullptr,
+             "expected a tag id of family " + scene.family + ", 0.." + std::to_string(codes - 1));
+      tag.id = jt["id"].get<int>();
       if (!ids.insert(tag.id).second) fail(file, tkey + ".id", &jt["id"], "this tag id is used twice");
       if (!jt.contains("size")) fail(file, tkey + ".size", nullptr, "missing (m)");
       tag.size = number(file, tkey + ".size", jt["size"]);
@@ -219,7 +225,7 @@ Scene loadScene(const std::string& file) {
         fail(file, tkey, nullptr, "give either face (centred on that face) or pose, not both");
       if (jt.contains("face")) {
         const json& f = jt["face"];
-        if (!f.is_number_integer() || f.get<int>() < 0 || f.get<size_t>() >= o.model.faces.size())
+        if (!f.is_number_unsigned() || f.get<std::uint64_t>() >= o.model.faces.size())
           fail(file, tkey + ".face", &f,
                "expected a face index of the model, 0.." + std::to_string(o.model.faces.size() - 1));
         const int fi = f;

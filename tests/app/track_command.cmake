@@ -25,6 +25,25 @@ list(LENGTH rows n)
 if(NOT rc EQUAL 0 OR NOT n EQUAL 36 OR NOT err MATCHES "frame 3 / 3")
   message(FATAL_ERROR "sequence: exit ${rc}, ${n} detections (expected 36)\n${err}")
 endif()
+# Every frame exactly once: a blank first frame, then the sheet twice (reading frame 0 twice and never the
+# last gave 12 detections), then a gap before frame 5, which is reported (exit 1) and does not end the
+# sequence.
+file(MAKE_DIRECTORY ${OUT}/gap)
+string(REPEAT "A" 307200 grey)  # 640 x 480 pixels of grey 65
+file(WRITE ${OUT}/gap/frame0001.pgm "P5\n640 480\n255\n${grey}")
+execute_process(COMMAND ${CMAKE_COMMAND} -E copy ${IMG} ${OUT}/gap/frame0002.pgm)
+execute_process(COMMAND ${CMAKE_COMMAND} -E copy ${IMG} ${OUT}/gap/frame0003.pgm)
+execute_process(COMMAND ${CMAKE_COMMAND} -E copy ${IMG} ${OUT}/gap/frame0005.pgm)
+execute_process(COMMAND ${CLEARVIEW} track --input ${OUT}/gap/frame%04d.pgm --quiet
+                        --camera ${DATA}/cameras/visp-images-apriltag.xml --scene 36h11:0.053 --out ${OUT}/gap.csv
+                RESULT_VARIABLE rc ERROR_VARIABLE err)
+file(STRINGS ${OUT}/gap.csv rows REGEX ",1,")
+list(LENGTH rows n)
+file(STRINGS ${OUT}/gap.csv blank REGEX "^0,.*,0,")
+if(NOT rc EQUAL 1 OR NOT n EQUAL 36 OR NOT blank OR NOT err MATCHES "frame 4 cannot be read"
+   OR NOT err MATCHES "4 frames \\(1 missing\\)")
+  message(FATAL_ERROR "sequence with a blank first frame and a gap: exit ${rc}, ${n} detections (expected 36)\n${err}")
+endif()
 execute_process(COMMAND ${CLEARVIEW} track --input ${IMG} --camera ${DATA}/cameras/visp-images-apriltag.xml
                         --scene 36h11 RESULT_VARIABLE rc ERROR_VARIABLE err OUTPUT_QUIET)
 if(NOT rc EQUAL 2 OR NOT err MATCHES "--scene '36h11': expected a scene file")

@@ -148,6 +148,15 @@ TEST_F(SimulatedArm, InvalidCommandBrakesAndIsReported) {
   EXPECT_EQ(sim.faultCount(FaultKind::invalid_command), 1u);
   EXPECT_TRUE(sim.state().q.allFinite());
   EXPECT_LT(sim.state().qd.norm(), 1e-12);  // braked to rest (0.01 rad/s is within one tick's deceleration)
+  // A fault without a limit says none (it printed "limit 0").
+  Fault f;
+  f.kind = FaultKind::invalid_command;
+  f.joint = 5;
+  f.value = NAN;
+  EXPECT_EQ(f.describe().find("limit"), std::string::npos) << f.describe();
+  f.kind = FaultKind::velocity_limit;
+  f.limit = 3.1;
+  EXPECT_NE(f.describe().find("limit 3.1"), std::string::npos) << f.describe();
 }
 
 TEST_F(SimulatedArm, RejectsBadConstruction) {

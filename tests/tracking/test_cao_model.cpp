@@ -70,6 +70,13 @@ TEST(CaoModel, ErrorsNameFileLineAndFault) {
       "concave",
       "V1\n5\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n0.6 0.6 0.6\n0\n0\n4\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n0\n0\n",
       "not convex");
+  // A face's vertex count at the largest long (overflowed in the count check), and a flat "solid" whose
+  // four triangles all lie in one plane: it has no volume, yet was accepted and "occluded" every tick.
+  const std::string square = "V1\n4\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n0\n0\n4\n";
+  expectError("overflow", square + "9223372036854775807 0 1 2\n",
+              "a face is 'n i1 ... in' with n >= 3 indices");
+  expectError("flat", square + "3 0 1 2\n3 0 2 3\n3 0 1 3\n3 1 2 3\n0\n0\n", "the model has no volume");
+  expectError("count", "V1\n1000000000\n", "more than 100000 points");
   EXPECT_THROW(loadCaoModel("/nonexistent/model.cao"), CaoModelError);
 }
 

@@ -1,0 +1,99 @@
+#include "app/output_files.h"
+
+#include "app/settings.h"
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+#include <system_error>
+
+namespace clearview::app {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+/// Where the frame number conversion starts and ends in `name`, or npos; throws what is wrong.
+std::pair<size_t, size_t> frameConversion(const std::string& option, const std::string& name) {
+  std::pair<size_t, size_t> found{std::string::npos, std::string::npos};
+  for (size_t i = 0; i < name.size(); ++i) {
+    if (name[i] != '%') continue;
+    if (i + 1 < name.size() && name[i + 1] == '%') {
+      ++i;
+      continue;
+    }
+    size_t j = i + 1;
+    if (j < name.size() && name[j] == '0') ++j;
+    while (j < name.size() && name[j] >= '0' && name[j] <= '9' && j - i < 4)
+      ++j;
+    if (j >= name.size() || name[j] != 'd')
+      throw SettingsError(option + " '" + name +
+                          "': only a frame number such as %04d may follow a % (write %% for a percent sign)");
+    if (found.first != std::string::npos)
+      throw SettingsError(option + " '" + name + "': at most one frame number (%04d) in a file name");
+    found = {i, j + 1};
+    i = j;
+  }
+  if (name.empty() || fs::path(name).filename().empty())
+    throw SettingsError(option + " '" + name + "': a file name is needed");
+  return found;
+}
+
+}  // namespace
+
+void checkOutputName(const std::string& option, const std::string& name) {
+  frameConversion(option, name);
+  const fs::path dir = fs::path(name).parent_path();
+  std::error_code ec;
+  if (!dir.empty() && !fs::is_directory(dir, ec))
+    throw SettingsError(option + " '" + name + "': the directory " + dir.string() + " does not exist");
+}
+
+bool isFramePattern(const std::string& name) {
+  return frameConversion("output", name).first != std::string::npos;
+}
+
+std::string frameFileName(const std::string& pattern, long index) {
+  const auto [begin, end] = frameConversion("output", pattern);
+  std::string out;
+  auto literal = [&out](const std::string& part) {
+    for (size_t i = 0; i < part.size(); ++i) {
+      out += part[i];
+      if (part[i] == '%' && i + 1 < part.size() && part[i + 1] == '%') ++i;
+    }
+  };
+  if (begin == std::string::npos) {
+    literal(pattern);
+    return out;
+  }
+  literal(pattern.substr(0, begin));
+  char number[32];
+  std::snprintf(number, sizeof number, ("%" + pattern.substr(begin + 1, end - begin - 2) + "ld").c_str(),
+                index);
+  out += number;
+  literal(pattern.substr(end));
+  return out;
+}
+
+void checkWritten(const std::string& path) {
+  std::error_code ec;
+  const auto size = fs::file_size(path, ec);
+  if (ec) throw std::runtime_error(path + ": was not written (" + ec.message() + ")");
+  if (size == 0) throw std::runtime_error(path + ": was written empty");
+}
+
+void checkWritableDirectory(const std::string& dir) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw std::runtime_error(dir + ": cannot create the output directory (" + ec.message() + ")");
+  const fs::path probe = fs::path(dir) / ".clearview-write-test";
+  {
+    std::ofstream f(probe);
+    if (!(f << "x") || (f.close(), f.fail()))
+      throw std::runtime_error(dir + ": files cannot be written in the output directory");
+  }
+  fs::remove(probe, ec);
+}
+
+}  // namespace clearview::app

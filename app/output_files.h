@@ -1,0 +1,29 @@
+#pragma once
+/// \file output_files.h
+/// Output file names checked before a run (printf-style frame patterns are handed to vpVideoWriter, which
+/// formats them with sprintf: a stray conversion reads the stack) and files checked after writing, so that
+/// no command claims an output it did not write.
+
+#include <string>
+
+namespace clearview::app {
+
+/// Throws SettingsError("<option> '<name>': ...") unless `name` holds at most one conversion and that one
+/// is %d with an optional 0 flag and width (%d, %04d), and its directory exists; "%%" is a literal percent
+/// sign.
+void checkOutputName(const std::string& option, const std::string& name);
+
+/// Does `name` hold a frame number conversion (an image sequence rather than one file)?
+bool isFramePattern(const std::string& name);
+
+/// `pattern` with its frame number conversion replaced by `index` (checkOutputName must accept it).
+std::string frameFileName(const std::string& pattern, long index);
+
+/// Throws std::runtime_error("<path>: ...") unless the file exists and is not empty.
+void checkWritten(const std::string& path);
+
+/// Throws std::runtime_error naming the directory unless it exists (it is created) and files can be
+/// created in it.
+void checkWritableDirectory(const std::string& dir);
+
+}  // namespace clearview::app

@@ -1,0 +1,84 @@
+# Bad input is refused before anything runs (exit 2, naming the file, key and value); outputs that cannot be
+# written fail the command (exit 1, naming the path) instead of being claimed. Each case once crashed,
+# hung or exited 0 (issue 12).
+file(REMOVE_RECURSE ${OUT})
+file(MAKE_DIRECTORY ${OUT})
+set(IMG ${IMAGES}/AprilTag/AprilTag.pgm)
+set(SHEET_CAMERA ${DATA}/cameras/visp-images-apriltag.xml)
+
+# expect(<exit code> <regex of stderr> <clearview arguments>...)
+function(expect code regex)
+  execute_process(COMMAND ${CLEARVIEW} ${ARGN} OUTPUT_VARIABLE out ERROR_VARIABLE err RESULT_VARIABLE rc)
+  if(NOT rc STREQUAL "${code}" OR NOT err MATCHES "${regex}")
+    message(FATAL_ERROR "clearview ${ARGN}\n  expected exit ${code} and a message matching '${regex}'\n"
+                        "  got exit ${rc}: ${err}")
+  endif()
+endfunction()
+
+# Camera calibrations with a zero, a non-finite focal length, and image sizes out of range.
+file(READ ${DATA}/cameras/webcam-640x480.xml webcam)
+string(REPLACE "<px>554.3</px>" "<px>0</px>" zero "${webcam}")
+string(REPLACE "<py>554.3</py>" "<py>0</py>" zero "${zero}")
+file(WRITE ${OUT}/px-zero.xml "${zero}")
+string(REPLACE "<px>554.3</px>" "<px>nan</px>" nan "${webcam}")
+file(WRITE ${OUT}/px-nan.xml "${nan}")
+string(REPLACE "<image_width>640</image_width>" "<image_width>65536</image_width>" huge "${webcam}")
+file(WRITE ${OUT}/huge.xml "${huge}")
+string(REPLACE "<image_width>640</image_width><image_height>480</image_height>" "" tiny "${webcam}")
+string(REPLACE "<image_width>640</image_width>" "<image_width>2</image_width>" tiny "${webcam}")
+string(REPLACE "<image_height>480</image_height>" "<image_height>2</image_height>" tiny "${tiny}")
+file(WRITE ${OUT}/tiny.xml "${tiny}")
+set(SIM sim --headless --quiet --no-plots --out ${OUT}/run --set duration=0.2)
+expect(2 "px-zero.xml: camera 'webcam' cannot be read: Camera parameter px = 0" ${SIM}
+       --set camera.calibration=${OUT}/px-zero.xml)
+expect(2 "px-nan.xml: camera 'webcam': px = nan: must be a positive focal length" ${SIM}
+       --set camera.calibration=${OUT}/px-nan.xml)
+expect(2 "huge.xml: camera 'webcam': image_width x image_height = 65536 x 480: each side must be 64..8192" ${SIM}
+       --set camera.calibration=${OUT}/huge.xml --set vision.source=rendered)
+expect(2 "tiny.xml: camera 'webcam': image_width x image_height = 2 x 2" ${SIM}
+       --set camera.calibration=${OUT}/tiny.xml --set vision.source=rendered)
+expect(2 "px-zero.xml: camera 'webcam' cannot be read" track --input ${IMG} --camera ${OUT}/px-zero.xml
+       --scene 36h11:0.053)
+# An image whose size is not the calibration's (a 2x2 image crashed the detector).
+file(WRITE ${OUT}/tiny.pgm "P5\n2 2\n255\n")
+file(APPEND ${OUT}/tiny.pgm "abcd")
+expect(2 "tiny.pgm: images of 2 x 2 px, but camera 'apriltag-sample' of .*visp-images-apriltag.xml is calibrated for 640 x 480"
+       track --input ${OUT}/tiny.pgm --camera ${SHEET_CAMERA} --camera-name apriltag-sample --scene 36h11:0.053)
+
+# Output names are printf formats for ViSP's video writer: one %0Nd at most, nothing else.
+expect(2 "--record 'r%s.png': only a frame number such as %04d may follow a %" ${SIM} --record r%s.png)
+expect(2 "--record 'r%n.png'" ${SIM} --record r%n.png)
+expect(2 "--record-camera 'c%04d%04d.png': at most one frame number" ${SIM} --set vision.source=rendered
+       --record-camera c%04d%04d.png)
+expect(2 "--annotate 'a%x.png': only a frame number" track --input ${IMG} --camera ${SHEET_CAMERA}
+       --scene 36h11:0.053 --annotate a%x.png)
+expect(2 "--record '${OUT}/nodir/x%04d.png': the directory ${OUT}/nodir does not exist" ${SIM}
+       --record ${OUT}/nodir/x%04d.png)
+# Outputs that cannot be written: exit 1 naming the path, nothing claimed.
+expect(1 "/proc/clearview-run: cannot create the output directory" sim --headless --quiet --no-plots
+       --out /proc/clearview-run --set duration=0.2)
+expect(1 "/proc/x.png: was not written" track --input ${IMG} --camera ${SHEET_CAMERA} --scene 36h11:0.053
+       --annotate /proc/x.png)
+expect(1 "/proc/poses.csv: cannot write" track --input ${IMG} --camera ${SHEET_CAMERA} --scene 36h11:0.053
+       --out /proc/poses.csv)
+
+# Scenario keys checked at load with the key's name: joint limits, files that must exist.
+expect(2 "robot.q_camera = '9 0 0 0 0 0 0': joint 1 = 9 rad is outside its limits" ${SIM}
+       "--set" "robot.q_camera=9 0 0 0 0 0 0")
+expect(2 "robot.model = '/nonexistent.urdf': /nonexistent.urdf: no such robot model file" ${SIM}
+       --set robot.model=/nonexistent.urdf)
+expect(2 "operator.replay = '/nonexistent.csv': /nonexistent.csv: no such master recording" ${SIM}
+       --set operator.replay=/nonexistent.csv)
+expect(2 "egm.host = 300.1.1.1: expected an IPv4 address" run --headless --robot egm --egm-host 300.1.1.1)
+
+# A scene with a tag id beyond its family (4294967296 became tag 0), and a number out of range.
+file(READ ${DATA}/scenes/tabletop.json scene)
+string(REPLACE "../objects/" "${DATA}/objects/" scene "${scene}")
+string(REPLACE "{\"id\": 0," "{\"id\": 4294967296," big_id "${scene}")
+file(WRITE ${OUT}/big-id.json "${big_id}")
+expect(2 "big-id.json: objects\\[0\\].tags\\[0\\].id = 4294967296: expected a tag id of family 36h11, 0..586" ${SIM}
+       --set vision.source=rendered --set vision.scene=${OUT}/big-id.json)
+string(REPLACE "\"size\": 0.03," "\"size\": 1e999," huge_number "${scene}")
+file(WRITE ${OUT}/huge-number.json "${huge_number}")
+expect(2 "huge-number.json: not valid JSON" track --input ${IMG} --camera ${SHEET_CAMERA}
+       --scene ${OUT}/huge-number.json)
