@@ -14,6 +14,14 @@ endif()
 # Our own code builds with -Wall -Wextra and no warnings; third-party headers come in as system includes.
 add_compile_options(-Wall -Wextra)
 
+# Address and undefined-behaviour sanitizers over everything we build (README: Development). Any finding
+# aborts the program, so that a test run fails on it.
+option(CLEARVIEW_SANITIZE "build with -fsanitize=address,undefined" OFF)
+if(CLEARVIEW_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(URDFDOM REQUIRED IMPORTED_TARGET urdfdom)

@@ -101,6 +101,7 @@ std::vector<std::pair<std::string, ConfigSetter>> controllerKeys() {
 const char* kScenarioKeys[] = {
     "duration",
     "seed",
+    "log.decimation",
     "control.rate_hz",
     "vision.rate_hz",
     "vision.noise_px",
@@ -410,6 +411,7 @@ Scenario loadScenario(const std::string& file, const std::vector<std::string>& o
   sc.name = fs::path(file).stem().string();
   sc.duration = s.number("duration", 0.01, 3600);
   sc.seed = static_cast<unsigned>(s.integer("seed", 0, 4294967295L));
+  if (s.has("log.decimation")) sc.log_decimation = static_cast<int>(s.integer("log.decimation", 1, 1000000));
   sc.controller.control_rate_hz = s.number("control.rate_hz", 10, 10000);
   sc.vision_rate_hz = s.number("vision.rate_hz", 0.1, 1000);
   sc.vision_noise_px = s.number("vision.noise_px", 0, 100);

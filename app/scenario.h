@@ -64,6 +64,7 @@ struct Scenario {
   std::string file;
   double duration = 30.0;
   unsigned seed = 1;
+  int log_decimation = 1;  ///< log.csv keeps every Nth control tick
   double vision_rate_hz = 20.0;
   double vision_noise_px = 0.0;
   double vision_latency_ms = 0.0;

@@ -64,6 +64,9 @@ int runSimCommand(const std::vector<std::string>& args) {
     const std::vector<std::string> sets =
         vm.count("set") ? vm["set"].as<std::vector<std::string>>() : std::vector<std::string>();
     scenario = loadScenario(vm["scenario"].as<std::string>(), sets);
+    if (scenario.vision_source == "camera")
+      throw std::invalid_argument(
+          "vision.source = camera: a real camera runs in real time, with clearview run");
   } catch (const std::exception& e) {
     std::cerr << "clearview sim: " << e.what() << "\n";
     return kExitUsage;

@@ -134,6 +134,9 @@ class RenderedVision {
     last_tags_ = r.tag_detections;
     while (!bMc_at_capture_.empty() && bMc_at_capture_.front().first < t)
       bMc_at_capture_.pop_front();
+    if (bMc_at_capture_.empty())
+      throw std::logic_error("RenderedVision::result: no camera pose recorded for the frame at " +
+                             std::to_string(t) + " s");
     while (!detectable_at_capture_.empty() && detectable_at_capture_.front().first < t)
       detectable_at_capture_.pop_front();
     if (!detectable_at_capture_.empty()) detectable = detectable_at_capture_.front().second;
@@ -218,7 +221,7 @@ class LiveVision {
       : scene_(*sc.scene),
         camera_(sc.camera),
         thread_(std::make_unique<ObjectTracker>(scene_, camera_, sc.tracker), /*drop_when_busy=*/true),
-        capture_(sc.vision_camera, sc.camera, thread_, epoch) {}
+        capture_(sc.vision_camera, sc.camera, thread_, epoch, sc.vision_rate_hz) {}
 
   std::optional<Observation> poll() {
     auto r = thread_.poll();
@@ -391,6 +394,20 @@ void writeSummary(const SimSummary& s, const std::string& file) {
   if (!out) throw std::runtime_error(file + ": the summary could not be written");
 }
 
+std::string logSizeWarning(const std::string& file, long row_bytes, long rows, int decimation) {
+  const double bytes = static_cast<double>(row_bytes) * static_cast<double>(rows);
+  if (bytes <= kLogWarnBytes) return "";
+  const long keep = static_cast<long>(std::ceil(bytes * decimation / kLogWarnBytes));
+  char text[512];
+  std::snprintf(text, sizeof text,
+                "%s will take about %.1f GB (%ld rows of about %ld bytes); --set log.decimation=%ld keeps it "
+                "under %.0f GB",
+                file.c_str(), bytes / 1e9, rows, row_bytes, keep, kLogWarnBytes / 1e9);
+  return text;
+}
+
+namespace {
+
 /// Closes a recording and checks that it was written: the file, or an image sequence's first and last
 /// frames.
 void closeRecording(std::unique_ptr<vpVideoWriter>& writer, const std::string& file, long frames) {
@@ -404,6 +421,8 @@ void closeRecording(std::unique_ptr<vpVideoWriter>& writer, const std::string& f
   checkWritten(frameFileName(file, 0));
   checkWritten(frameFileName(file, frames - 1));
 }
+
+}  // namespace
 
 SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
   if (opt.files) checkWritableDirectory(opt.out_dir);
@@ -477,6 +496,7 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
          "build_us,"
          "qp_rows,"
          "solver_status,fallback,holding\n";
+  const long log_header_bytes = opt.files ? static_cast<long>(log.tellp()) : 0;
   char line[512];
 
   SimSummary sum;
@@ -504,233 +524,256 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
   bool all_in_view_once = false;  ///< the tool and the goal have both been in view (start-of-run exits end)
 
   long k = 0;
-  for (; k < ticks; ++k) {
-    if (opt.stop && opt.stop->load()) {
-      sum.interrupted = true;
-      break;
-    }
-    const double t = k * dt;
-    const RobotState rs = opt.robot ? opt.robot->state() : robot.state();
-    model.update(rs.q, rs.qd);
+  try {
+    for (; k < ticks; ++k) {
+      if (opt.stop && opt.stop->load()) {
+        sum.interrupted = true;
+        break;
+      }
+      const double t = k * dt;
+      const RobotState rs = opt.robot ? opt.robot->state() : robot.state();
+      model.update(rs.q, rs.qd);
 
-    // Vision: capture at the vision rate, deliver after the latency, propagate in between.
-    if (live_camera) {
-      if (have_observation) propagate(model, sc.camera, current, dt);
-      if (auto fresh = live_camera->poll()) {
-        propagate(model, sc.camera, *fresh, t - fresh->time);
-        recordVisionFrame(model, sc, t, *fresh, /*against_truth=*/false, vision_errors);
-        mergeObservation(*fresh, sc.vision_lost_timeout_s, Expected(), current);
+      // Vision: capture at the vision rate, deliver after the latency, propagate in between.
+      if (live_camera) {
+        if (have_observation) propagate(model, sc.camera, current, dt);
+        if (auto fresh = live_camera->poll()) {
+          propagate(model, sc.camera, *fresh, t - fresh->time);
+          recordVisionFrame(model, sc, t, *fresh, /*against_truth=*/false, vision_errors);
+          mergeObservation(*fresh, sc.vision_lost_timeout_s, Expected(), current);
+          have_observation = true;
+        }
+      } else if (t + 1e-12 >= next_frame) {
+        Frame f;
+        f.time = t;
+        if (rendered) {
+          rendered->capture(t, model, sc);
+          if (!opt.record_camera.empty()) {
+            record(camera_recorder, opt.record_camera, sc.vision_rate_hz, rendered->image());
+            ++camera_frames;
+          }
+        } else {
+          const auto goal = sc.goal.topFaceAt(t);
+          f.observation.goal_count = static_cast<int>(goal.size());
+          for (size_t i = 0; i < goal.size(); ++i)
+            f.observation.goal[i] = project(model, sc.camera, goal[i], sc.vision_noise_px, rng);
+          const auto occ = sc.occluder.verticesAt(t);
+          f.observation.occluder_count = static_cast<int>(occ.size());
+          for (size_t i = 0; i < occ.size(); ++i)
+            f.observation.occluder[i] = project(model, sc.camera, occ[i], sc.vision_noise_px, rng);
+          f.observation.occluder_velocity = sc.occluder.velocityAt(t);  // known motion (eq. 11)
+        }
+        f.observation.time = t;
+        in_flight.push_back(f);
+        next_frame += 1.0 / sc.vision_rate_hz;
+      }
+      if (have_observation && !live_camera) propagate(model, sc.camera, current, dt);
+      while (!in_flight.empty() && in_flight.front().time + latency <= t + 1e-12) {
+        Frame& f = in_flight.front();
+        if (rendered) f.observation = rendered->result(f.time);
+        propagate(model, sc.camera, f.observation, t - f.time);
+        recordVisionFrame(model, sc, t, f.observation, /*against_truth=*/true, vision_errors,
+                          rendered ? &rendered->detectable : nullptr);
+        mergeObservation(f.observation, sc.vision_lost_timeout_s,
+                         rendered ? rendered->expected(model, t) : Expected(), current);
+        in_flight.pop_front();
         have_observation = true;
       }
-    } else if (t + 1e-12 >= next_frame) {
-      Frame f;
-      f.time = t;
-      if (rendered) {
-        rendered->capture(t, model, sc);
-        if (!opt.record_camera.empty()) {
-          record(camera_recorder, opt.record_camera, sc.vision_rate_hz, rendered->image());
-          ++camera_frames;
+
+      // The operator: teleoperation is enabled once the setup phase is over.
+      SlaveView view;
+      view.b_tcp = model.bMtcp(ArmRole::tool).translation();
+      view.bRc = model.bMc().linear();
+      MasterCommand command;
+      const bool teleop = state != FsmStateId::setup && teleop_on;
+      MasterReading reading = teleop ? operator_device.read(t, view) : MasterReading();
+      command.velocity_c = mapping.map(reading, dt);
+      command.enabled = teleop && reading.enabled;
+
+      const ControlOutput out = qp ? qp->tick(t, rs, current, command) : ibvs->tick(t, rs, current, command);
+      if (opt.robot) {
+        opt.robot->send(out.command);
+        const std::vector<Fault> faults = opt.robot->takeFaults();
+        if (!faults.empty()) {
+          sum.robot_fault = faults.front().describe();
+          std::fprintf(stderr, "\nclearview: robot fault: %s\n", sum.robot_fault.c_str());
         }
       } else {
-        const auto goal = sc.goal.topFaceAt(t);
-        f.observation.goal_count = static_cast<int>(goal.size());
-        for (size_t i = 0; i < goal.size(); ++i)
-          f.observation.goal[i] = project(model, sc.camera, goal[i], sc.vision_noise_px, rng);
-        const auto occ = sc.occluder.verticesAt(t);
-        f.observation.occluder_count = static_cast<int>(occ.size());
-        for (size_t i = 0; i < occ.size(); ++i)
-          f.observation.occluder[i] = project(model, sc.camera, occ[i], sc.vision_noise_px, rng);
-        f.observation.occluder_velocity = sc.occluder.velocityAt(t);  // known motion (eq. 11)
+        robot.send(out.command);
       }
-      f.observation.time = t;
-      in_flight.push_back(f);
-      next_frame += 1.0 / sc.vision_rate_hz;
-    }
-    if (have_observation && !live_camera) propagate(model, sc.camera, current, dt);
-    while (!in_flight.empty() && in_flight.front().time + latency <= t + 1e-12) {
-      Frame& f = in_flight.front();
-      if (rendered) f.observation = rendered->result(f.time);
-      propagate(model, sc.camera, f.observation, t - f.time);
-      recordVisionFrame(model, sc, t, f.observation, /*against_truth=*/true, vision_errors,
-                        rendered ? &rendered->detectable : nullptr);
-      mergeObservation(f.observation, sc.vision_lost_timeout_s,
-                       rendered ? rendered->expected(model, t) : Expected(), current);
-      in_flight.pop_front();
-      have_observation = true;
-    }
+      if (qp && opt.on_qp) opt.on_qp(k, qp->lastProblem());
+      if (sum.states.empty() || sum.states.back() != letter(out.state))
+        sum.states.push_back(letter(out.state));
+      state = out.state;
 
-    // The operator: teleoperation is enabled once the setup phase is over.
-    SlaveView view;
-    view.b_tcp = model.bMtcp(ArmRole::tool).translation();
-    view.bRc = model.bMc().linear();
-    MasterCommand command;
-    const bool teleop = state != FsmStateId::setup && teleop_on;
-    MasterReading reading = teleop ? operator_device.read(t, view) : MasterReading();
-    command.velocity_c = mapping.map(reading, dt);
-    command.enabled = teleop && reading.enabled;
-
-    const ControlOutput out = qp ? qp->tick(t, rs, current, command) : ibvs->tick(t, rs, current, command);
-    if (opt.robot) {
-      opt.robot->send(out.command);
-      const std::vector<Fault> faults = opt.robot->takeFaults();
-      if (!faults.empty()) {
-        sum.robot_fault = faults.front().describe();
-        std::fprintf(stderr, "\nclearview: robot fault: %s\n", sum.robot_fault.c_str());
+      // Ground truth.
+      const Eigen::Vector3d cam = model.bMc().translation(), tcp = view.b_tcp,
+                            goal_top = sc.goal.topCentreAt(t);
+      const bool occluded = sc.occluder.blocks(cam, tcp, t) || sc.occluder.blocks(cam, goal_top, t);
+      if (occluded) ++sum.occluded_ticks;
+      bool out_of_view = false;
+      auto inView = [&](const Eigen::Vector3d& bP) {
+        const Eigen::Vector3d c = model.bMc().inverse() * bP;
+        if (c.z() <= 0) return false;
+        const Eigen::Vector2d uv = sc.camera.toPixel({c.x() / c.z(), c.y() / c.z()});
+        return uv.x() >= 0 && uv.y() >= 0 && uv.x() < sc.camera.width && uv.y() < sc.camera.height;
+      };
+      out_of_view = !inView(tcp);
+      for (const auto& g : sc.goal.topFaceAt(t))
+        out_of_view = out_of_view || !inView(g);
+      if (out_of_view) ++sum.fov_exit_ticks;
+      if (!out_of_view) all_in_view_once = true;
+      if (out_of_view && !all_in_view_once) ++sum.fov_exit_ticks_start;
+      const auto corners = sc.occluder.verticesAt(t);
+      truth.update(model, sc.camera, corners.data(), static_cast<int>(corners.size()));
+      double true_margin = INFINITY;
+      for (const Eigen::Vector3d& p : {tcp, goal_top}) {
+        const Eigen::Vector3d c = model.bMc().inverse() * p;
+        if (c.z() <= truth.minDepth() || truth.hullSize() < 3) continue;
+        double sd;
+        truth.contains(sc.camera.toPixel({c.x() / c.z(), c.y() / c.z()}), &sd);
+        true_margin = std::min(true_margin, sd);
       }
-    } else {
-      robot.send(out.command);
-    }
-    if (qp && opt.on_qp) opt.on_qp(k, qp->lastProblem());
-    if (sum.states.empty() || sum.states.back() != letter(out.state)) sum.states.push_back(letter(out.state));
-    state = out.state;
-
-    // Ground truth.
-    const Eigen::Vector3d cam = model.bMc().translation(), tcp = view.b_tcp,
-                          goal_top = sc.goal.topCentreAt(t);
-    const bool occluded = sc.occluder.blocks(cam, tcp, t) || sc.occluder.blocks(cam, goal_top, t);
-    if (occluded) ++sum.occluded_ticks;
-    bool out_of_view = false;
-    auto inView = [&](const Eigen::Vector3d& bP) {
-      const Eigen::Vector3d c = model.bMc().inverse() * bP;
-      if (c.z() <= 0) return false;
-      const Eigen::Vector2d uv = sc.camera.toPixel({c.x() / c.z(), c.y() / c.z()});
-      return uv.x() >= 0 && uv.y() >= 0 && uv.x() < sc.camera.width && uv.y() < sc.camera.height;
-    };
-    out_of_view = !inView(tcp);
-    for (const auto& g : sc.goal.topFaceAt(t))
-      out_of_view = out_of_view || !inView(g);
-    if (out_of_view) ++sum.fov_exit_ticks;
-    if (!out_of_view) all_in_view_once = true;
-    if (out_of_view && !all_in_view_once) ++sum.fov_exit_ticks_start;
-    const auto corners = sc.occluder.verticesAt(t);
-    truth.update(model, sc.camera, corners.data(), static_cast<int>(corners.size()));
-    double true_margin = INFINITY;
-    for (const Eigen::Vector3d& p : {tcp, goal_top}) {
-      const Eigen::Vector3d c = model.bMc().inverse() * p;
-      if (c.z() <= truth.minDepth() || truth.hullSize() < 3) continue;
-      double sd;
-      truth.contains(sc.camera.toPixel({c.x() / c.z(), c.y() / c.z()}), &sd);
-      true_margin = std::min(true_margin, sd);
-    }
-    sum.min_occlusion_margin_px = std::min(sum.min_occlusion_margin_px, true_margin);
-    if (!sum.goal_reached && (tcp - goal_top).norm() <= sc.goal_tolerance) {
-      sum.goal_reached = true;
-      sum.time_to_goal_s = t;
-    }
-    const Eigen::Vector3d tcp_c =
-        model.bMc().linear().transpose() * model.tcpVelocity(ArmRole::tool).head<3>();
-    if (command.enabled) {
-      tracking_sq += (tcp_c - command.velocity_c).squaredNorm();
-      ++tracking_n;
-    }
-    if (out.qp.fallback != QpFallback::none) {
-      ++sum.qp_failures;
-      ++sum.qp_failures_by_cause[qp ? qp->failureCause(out) : std::string(toString(out.qp.status))];
-    }
-    if (out.holding) ++sum.hold_ticks;
-    if (current.goal_lost) ++sum.goal_lost_ticks;
-    if (current.occluder_lost) ++sum.occluder_lost_ticks;
-    solve_times.push_back(out.qp.solve_us);
-
-    std::snprintf(line, sizeof line, "%.4f,%s", t, letter(out.state));
-    log << line;
-    for (int i = 0; i < kDof; ++i)
-      log << ',' << rs.q[i];
-    for (int i = 0; i < kDof; ++i)
-      log << ',' << rs.qd[i];
-    const Eigen::Vector3d ct = model.bMc().inverse() * tcp;
-    const Eigen::Vector2d tool_uv = sc.camera.toPixel({ct.x() / ct.z(), ct.y() / ct.z()});
-    Eigen::Vector2d goal_uv(NAN, NAN), occ_uv(NAN, NAN);
-    double goal_area = NAN, occ_area = NAN;
-    if (qp) {
-      const ServoContext& c = qp->context();
-      if (c.goal_seen) {
-        goal_uv = c.goal_centroid.value;
-        goal_area = c.goal_area.value[0];
+      sum.min_occlusion_margin_px = std::min(sum.min_occlusion_margin_px, true_margin);
+      if (!sum.goal_reached && (tcp - goal_top).norm() <= sc.goal_tolerance) {
+        sum.goal_reached = true;
+        sum.time_to_goal_s = t;
       }
-      if (c.occluder_seen) {
-        occ_uv = c.occluder.centroid().value;
-        occ_area = c.occluder.area().value[0];
+      const Eigen::Vector3d tcp_c =
+          model.bMc().linear().transpose() * model.tcpVelocity(ArmRole::tool).head<3>();
+      if (command.enabled) {
+        tracking_sq += (tcp_c - command.velocity_c).squaredNorm();
+        ++tracking_n;
       }
-    }
-    std::snprintf(
-        line, sizeof line,
-        ",%.3f,%.3f,%.3f,%.3f,%.1f,%.3f,%.3f,%.1f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.3f,%.3f,%.3f,%.3f,%d,%"
-        ".2f,%.2f,%d,%s,%s,%d\n",
-        tool_uv.x(), tool_uv.y(), goal_uv.x(), goal_uv.y(), goal_area, occ_uv.x(), occ_uv.y(), occ_area,
-        command.velocity_c.x(), command.velocity_c.y(), command.velocity_c.z(), tcp_c.x(), tcp_c.y(),
-        tcp_c.z(), std::isfinite(out.fov_margin) ? out.fov_margin : -1.0,
-        std::isfinite(out.occlusion_margin) ? out.occlusion_margin : -1.0,
-        std::isfinite(true_margin) ? true_margin : -1.0,
-        std::isfinite(out.path_clearance) ? out.path_clearance : NAN, occluded ? 1 : 0, out.qp.solve_us,
-        out.build_us, out.qp_rows, toString(out.qp.status), toString(out.qp.fallback), out.holding ? 1 : 0);
-    log << line;
-    sum.inside_events = out.inside_events;
+      if (out.qp.fallback != QpFallback::none) {
+        ++sum.qp_failures;
+        ++sum.qp_failures_by_cause[qp ? qp->failureCause(out) : std::string(toString(out.qp.status))];
+      }
+      if (out.holding) ++sum.hold_ticks;
+      if (current.goal_lost) ++sum.goal_lost_ticks;
+      if (current.occluder_lost) ++sum.occluder_lost_ticks;
+      solve_times.push_back(out.qp.solve_us);
 
-    // The camera view: live at the vision rate (paced to real time), and its last frame for the run
-    // directory.
-    const ServoContext& context = qp ? qp->context() : ibvs->context();
-    const bool last_tick = k + 1 == ticks;
-    view_window.track(context, tool_uv);
-    if (((view_window.isLive() || !opt.record.empty()) && t + 1e-12 >= next_view) || last_tick) {
-      if (rendered) view_window.setBackground(rendered->image());
-      view_window.render(t, context, tool_uv, out);
-      next_view += view_period;
-      if (!opt.record.empty()) {
-        record(recorder, opt.record, sc.vision_rate_hz, view_window.image());
-        ++recorded_frames;
-      }
-      if (view_window.isLive()) {
-        std::this_thread::sleep_until(wall0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                                  std::chrono::duration<double>(t)));
-        bool quit = !view_window.show();
-        for (const std::string& key : view_window.takeKeys()) {
-          if (key == "t" || key == "T") {
-            teleop_on = !teleop_on;
-            std::fprintf(stderr, "\nclearview: teleoperation %s\n", teleop_on ? "on" : "off");
-          } else if (key == "e" || key == "E") {
-            sum.estop = true;
-            quit = true;
-            std::fprintf(stderr, "\nclearview: e-stop\n");
-          } else if (opt.keyboard) {
-            opt.keyboard->key(key);
+      const Eigen::Vector3d ct = model.bMc().inverse() * tcp;
+      const Eigen::Vector2d tool_uv = sc.camera.toPixel({ct.x() / ct.z(), ct.y() / ct.z()});
+      if (k % sc.log_decimation == 0) {
+        std::snprintf(line, sizeof line, "%.4f,%s", t, letter(out.state));
+        log << line;
+        for (int i = 0; i < kDof; ++i)
+          log << ',' << rs.q[i];
+        for (int i = 0; i < kDof; ++i)
+          log << ',' << rs.qd[i];
+        Eigen::Vector2d goal_uv(NAN, NAN), occ_uv(NAN, NAN);
+        double goal_area = NAN, occ_area = NAN;
+        if (qp) {
+          const ServoContext& c = qp->context();
+          if (c.goal_seen) {
+            goal_uv = c.goal_centroid.value;
+            goal_area = c.goal_area.value[0];
+          }
+          if (c.occluder_seen) {
+            occ_uv = c.occluder.centroid().value;
+            occ_area = c.occluder.area().value[0];
           }
         }
-        for (const Eigen::Vector2d& click : view_window.takeClicks()) {
-          if (rendered) pickGoal(rendered->scene(), rendered->lastTags(), click);
-          if (live_camera) pickGoal(live_camera->scene(), live_camera->lastTags(), click);
+        std::snprintf(
+            line, sizeof line,
+            ",%.3f,%.3f,%.3f,%.3f,%.1f,%.3f,%.3f,%.1f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.3f,%.3f,%.3f,%.3f,%d,%"
+            ".2f,%.2f,%d,%s,%s,%d\n",
+            tool_uv.x(), tool_uv.y(), goal_uv.x(), goal_uv.y(), goal_area, occ_uv.x(), occ_uv.y(), occ_area,
+            command.velocity_c.x(), command.velocity_c.y(), command.velocity_c.z(), tcp_c.x(), tcp_c.y(),
+            tcp_c.z(), std::isfinite(out.fov_margin) ? out.fov_margin : -1.0,
+            std::isfinite(out.occlusion_margin) ? out.occlusion_margin : -1.0,
+            std::isfinite(true_margin) ? true_margin : -1.0,
+            std::isfinite(out.path_clearance) ? out.path_clearance : NAN, occluded ? 1 : 0, out.qp.solve_us,
+            out.build_us, out.qp_rows, toString(out.qp.status), toString(out.qp.fallback),
+            out.holding ? 1 : 0);
+        log << line;
+        if (k == 0 && opt.files) {
+          const std::string warning =
+              logSizeWarning(log_file, static_cast<long>(log.tellp()) - log_header_bytes,
+                             ticks / sc.log_decimation, sc.log_decimation);
+          if (!warning.empty()) std::fprintf(stderr, "\nclearview: %s\n", warning.c_str());
         }
-        if (plot) plot->add(t, command.velocity_c, tcp_c);
-        if (quit) {
-          sum.interrupted = true;
+      }
+      sum.inside_events = out.inside_events;
+
+      // The camera view: live at the vision rate (paced to real time), and its last frame for the run
+      // directory.
+      const ServoContext& context = qp ? qp->context() : ibvs->context();
+      const bool last_tick = k + 1 == ticks;
+      view_window.track(context, tool_uv);
+      if (((view_window.isLive() || !opt.record.empty()) && t + 1e-12 >= next_view) || last_tick) {
+        if (rendered) view_window.setBackground(rendered->image());
+        view_window.render(t, context, tool_uv, out);
+        next_view += view_period;
+        if (!opt.record.empty()) {
+          record(recorder, opt.record, sc.vision_rate_hz, view_window.image());
+          ++recorded_frames;
+        }
+        if (view_window.isLive()) {
+          std::this_thread::sleep_until(wall0 +
+                                        std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                            std::chrono::duration<double>(t)));
+          bool quit = !view_window.show();
+          for (const std::string& key : view_window.takeKeys()) {
+            if (key == "t" || key == "T") {
+              teleop_on = !teleop_on;
+              std::fprintf(stderr, "\nclearview: teleoperation %s\n", teleop_on ? "on" : "off");
+            } else if (key == "e" || key == "E") {
+              sum.estop = true;
+              quit = true;
+              std::fprintf(stderr, "\nclearview: e-stop\n");
+            } else if (opt.keyboard) {
+              opt.keyboard->key(key);
+            }
+          }
+          for (const Eigen::Vector2d& click : view_window.takeClicks()) {
+            if (rendered) pickGoal(rendered->scene(), rendered->lastTags(), click);
+            if (live_camera) pickGoal(live_camera->scene(), live_camera->lastTags(), click);
+          }
+          if (plot) plot->add(t, command.velocity_c, tcp_c);
+          if (quit) {
+            sum.interrupted = true;
+            ++k;
+            break;
+          }
+        }
+      }
+
+      if (opt.robot) {  // a real robot runs on its own clock: keep pace with it
+        std::this_thread::sleep_until(wall0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                  std::chrono::duration<double>(t + dt)));
+        if (!sum.robot_fault.empty()) {
           ++k;
           break;
         }
+      } else {
+        robot.step(dt);
+        if (opt.realtime)
+          std::this_thread::sleep_until(wall0 +
+                                        std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                            std::chrono::duration<double>(t + dt)));
+      }
+      if (opt.progress) {
+        const int percent = static_cast<int>(100 * (k + 1) / ticks);
+        if (percent / 10 != last_percent / 10) {
+          std::fprintf(stderr, "\rsim %s: %3d%%  t = %5.1f s  state %s", sc.name.c_str(), percent, t,
+                       letter(out.state));
+          std::fflush(stderr);
+        }
+        last_percent = percent;
       }
     }
-
-    if (opt.robot) {  // a real robot runs on its own clock: keep pace with it
-      std::this_thread::sleep_until(wall0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                                std::chrono::duration<double>(t + dt)));
-      if (!sum.robot_fault.empty()) {
-        ++k;
-        break;
-      }
-    } else {
-      robot.step(dt);
-      if (opt.realtime)
-        std::this_thread::sleep_until(wall0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                                  std::chrono::duration<double>(t + dt)));
-    }
-    if (opt.progress) {
-      const int percent = static_cast<int>(100 * (k + 1) / ticks);
-      if (percent / 10 != last_percent / 10) {
-        std::fprintf(stderr, "\rsim %s: %3d%%  t = %5.1f s  state %s", sc.name.c_str(), percent, t,
-                     letter(out.state));
-        std::fflush(stderr);
-      }
-      last_percent = percent;
-    }
+  } catch (...) {
+    // Whatever stopped the loop (a vision thread's failure handed over, a driver's, a bug): the robot is
+    // brought to rest first, then what was logged is kept, then the failure goes on to the command.
+    if (opt.progress) std::fprintf(stderr, "\n");
+    if (opt.robot) bringToRest(*opt.robot, model, dt);
+    log.flush();
+    if (recorder) recorder->close();
+    if (camera_recorder) camera_recorder->close();
+    throw;
   }
   if (opt.progress) std::fprintf(stderr, "\n");
   if (opt.robot) bringToRest(*opt.robot, model, dt);  // the robot first, then the logs

@@ -83,6 +83,13 @@ struct SimSummary {
   std::string controller_mode, occlusion_mode, solver;
 };
 
+/// Log size policy: a run whose log.csv would pass this size says so at its start.
+inline constexpr double kLogWarnBytes = 2e9;
+
+/// The warning for a log of `rows` rows of about `row_bytes` each, written every `decimation` ticks, with the
+/// decimation that keeps it under kLogWarnBytes; empty when it stays under.
+std::string logSizeWarning(const std::string& file, long row_bytes, long rows, int decimation);
+
 SimSummary runSimulation(const Scenario& scenario, const SimOptions& options);
 
 /// Writes summary.json.

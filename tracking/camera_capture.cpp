@@ -21,16 +21,22 @@ struct CameraCapture::Impl {
 };
 
 CameraCapture::CameraCapture(const std::string& source, const CameraIntrinsics& camera, VisionThread& vision,
-                             std::chrono::steady_clock::time_point epoch)
+                             std::chrono::steady_clock::time_point epoch, double sequence_rate_hz)
     : impl_(std::make_unique<Impl>()) {
+  if (!(sequence_rate_hz > 0))
+    throw std::invalid_argument("camera '" + source + "': the rate must be positive");
   const bool index = !source.empty() && std::all_of(source.begin(), source.end(), ::isdigit);
   if (index)
     impl_->capture.open(std::stoi(source), cv::CAP_V4L2);
+  else if (source.find('%') != std::string::npos)  // an image sequence: read as it is (FFmpeg's image2
+    impl_->capture.open(source, cv::CAP_IMAGES);   // demuxer rescales every frame to the first's size)
   else
     impl_->capture.open(source);
   if (!impl_->capture.isOpened()) throw std::runtime_error("camera '" + source + "': cannot open it");
   impl_->is_file = !index && source.rfind("/dev/", 0) != 0;
-  impl_->file_fps = impl_->is_file ? impl_->capture.get(cv::CAP_PROP_FPS) : 0;
+  impl_->file_fps = !impl_->is_file                         ? 0
+                    : source.find('%') != std::string::npos ? sequence_rate_hz  // images carry no rate
+                                                            : impl_->capture.get(cv::CAP_PROP_FPS);
   if (!index && !impl_->is_file) {  // a device: ask for the calibration's size
     impl_->capture.set(cv::CAP_PROP_FRAME_WIDTH, camera.width);
     impl_->capture.set(cv::CAP_PROP_FRAME_HEIGHT, camera.height);
@@ -42,29 +48,42 @@ CameraCapture::CameraCapture(const std::string& source, const CameraIntrinsics& 
     throw std::runtime_error("camera '" + source + "': frames are " + std::to_string(first.cols) + "x" +
                              std::to_string(first.rows) + ", the calibration is for " +
                              std::to_string(camera.width) + "x" + std::to_string(camera.height));
-  thread_ = std::thread([this, &vision, epoch, first]() mutable {
-    cv::Mat frame = first, grey;
-    vpImage<unsigned char> image;
-    const auto start = std::chrono::steady_clock::now();
-    while (running_.load()) {
-      const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - epoch).count();
-      if (frame.channels() == 3)
-        cv::cvtColor(frame, grey, cv::COLOR_BGR2GRAY);
-      else
-        grey = frame;
-      vpImageConvert::convert(grey, image);
-      vision.submit(t, image);
-      ++frames_;
-      if (impl_->is_file && impl_->file_fps > 0)  // a file plays at its own frame rate, as a camera would
-        std::this_thread::sleep_until(start +
-                                      std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                          std::chrono::duration<double>(frames_.load() / impl_->file_fps)));
-      if (!impl_->capture.read(frame) || frame.empty()) {
+  thread_ = std::thread(
+      [this, &vision, epoch, first, width = camera.width, height = camera.height, source]() mutable {
+        try {
+          capture(vision, epoch, first, width, height, source);
+        } catch (...) {
+          vision.fail("the camera's thread (" + source + ")", std::current_exception());
+        }
         ended_ = true;
-        return;
-      }
-    }
-  });
+      });
+}
+
+void CameraCapture::capture(VisionThread& vision, std::chrono::steady_clock::time_point epoch, cv::Mat first,
+                            int width, int height, const std::string& source) {
+  cv::Mat frame = first, grey;
+  vpImage<unsigned char> image;
+  const auto start = std::chrono::steady_clock::now();
+  while (running_.load()) {
+    if (frame.cols != width || frame.rows != height)  // a video (or a device) changing its size
+      throw std::runtime_error("camera '" + source + "': frame " + std::to_string(frames_.load()) + " is " +
+                               std::to_string(frame.cols) + "x" + std::to_string(frame.rows) +
+                               ", the calibration is for " + std::to_string(width) + "x" +
+                               std::to_string(height));
+    const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - epoch).count();
+    if (frame.channels() == 3)
+      cv::cvtColor(frame, grey, cv::COLOR_BGR2GRAY);
+    else
+      grey = frame;
+    vpImageConvert::convert(grey, image);
+    vision.submit(t, image);
+    ++frames_;
+    if (impl_->is_file && impl_->file_fps > 0)  // a file plays at its own frame rate, as a camera would
+      std::this_thread::sleep_until(start +
+                                    std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                        std::chrono::duration<double>(frames_.load() / impl_->file_fps)));
+    if (!impl_->capture.read(frame) || frame.empty()) return;
+  }
 }
 
 CameraCapture::~CameraCapture() {

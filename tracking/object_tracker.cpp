@@ -70,6 +70,11 @@ ObjectTracker::~ObjectTracker() {
 }
 
 std::vector<ObjectEstimate> ObjectTracker::track(const vpImage<unsigned char>& image) {
+  if (static_cast<int>(image.getWidth()) != camera_.width ||
+      static_cast<int>(image.getHeight()) != camera_.height)
+    throw std::invalid_argument("an image of " + std::to_string(image.getWidth()) + "x" +
+                                std::to_string(image.getHeight()) + " px for a camera calibrated at " +
+                                std::to_string(camera_.width) + "x" + std::to_string(camera_.height));
   tags_ = detector_.detect(image);
   std::vector<ObjectEstimate> out;
   for (size_t i = 0; i < scene_.objects.size(); ++i) {

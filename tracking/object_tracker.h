@@ -56,7 +56,8 @@ class ObjectTracker {
   ObjectTracker(const Scene& scene, const CameraIntrinsics& camera, const Config& config);
   ~ObjectTracker();
 
-  /// One estimate per scene object, in the scene's order.
+  /// One estimate per scene object, in the scene's order. Throws std::invalid_argument for an image that is
+  /// not of the camera's size.
   std::vector<ObjectEstimate> track(const vpImage<unsigned char>& image);
   const std::vector<TagDetection>& lastTags() const { return tags_; }
   const Scene& scene() const { return scene_; }

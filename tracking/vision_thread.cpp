@@ -59,7 +59,12 @@ void VisionThread::run() {
     r.frame = p->frame;
     r.capture_time = p->time;
     const auto t0 = std::chrono::steady_clock::now();
-    r.estimates = tracker_->track(p->image);
+    try {
+      r.estimates = tracker_->track(p->image);
+    } catch (...) {
+      fail("the tracker's thread", std::current_exception());
+      return;
+    }
     r.processing_ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     r.tag_detections = tracker_->lastTags();
@@ -72,8 +77,30 @@ void VisionThread::run() {
   }
 }
 
+void VisionThread::fail(const std::string& thread, std::exception_ptr error) {
+  std::string what = "unknown exception";
+  try {
+    std::rethrow_exception(error);
+  } catch (const std::exception& e) {
+    what = e.what();
+  } catch (...) {
+  }
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (failure_.empty()) failure_ = thread + ": " + what;
+    stop_ = true;
+  }
+  wake_.notify_all();
+  done_.notify_all();
+}
+
+void VisionThread::throwIfFailed() const {
+  if (!failure_.empty()) throw std::runtime_error("vision failed in " + failure_);
+}
+
 std::optional<VisionResult> VisionThread::poll() {
   std::lock_guard<std::mutex> lock(mutex_);
+  throwIfFailed();
   if (results_.empty()) return std::nullopt;
   VisionResult r = std::move(results_.back());
   results_.clear();
@@ -91,7 +118,8 @@ VisionResult VisionThread::waitFor(double capture_time) {
     return std::any_of(results_.begin(), results_.end(),
                        [&](const VisionResult& r) { return r.capture_time == capture_time; });
   };
-  done_.wait(lock, ready);
+  done_.wait(lock, [&] { return ready() || !failure_.empty(); });
+  throwIfFailed();
   while (results_.front().capture_time != capture_time)
     results_.pop_front();
   VisionResult r = std::move(results_.front());

@@ -9,9 +9,11 @@
 
 #include <condition_variable>
 #include <deque>
+#include <exception>
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -44,6 +46,10 @@ class VisionThread {
   /// Blocks until the frame captured at `capture_time` is processed, and returns its result (and drops
   /// older unreturned ones). Throws std::logic_error if no such frame was submitted.
   VisionResult waitFor(double capture_time);
+  /// What a thread of the vision pipeline threw (the tracker's own, or the camera's through this): the
+  /// first failure is kept, the tracker stops, and poll() and waitFor() throw it from then on (as a
+  /// std::runtime_error naming the thread), so that the control loop learns of it and can stop the robot.
+  void fail(const std::string& thread, std::exception_ptr error);
   long dropped() const;
   const Scene& scene() const { return tracker_->scene(); }
 
@@ -60,6 +66,8 @@ class VisionThread {
   std::vector<double> submitted_;  ///< capture times not yet returned
   long frames_ = 0, dropped_ = 0;
   bool stop_ = false;
+  std::string failure_;        ///< "<thread>: <what>" of the first failure, empty while none
+  void throwIfFailed() const;  ///< (with mutex_ held)
   std::thread worker_;
 };
 

@@ -20,6 +20,14 @@ execute_process(COMMAND ${CLEARVIEW} sim --headless --quiet --no-plots --out ${O
 if(NOT rc EQUAL 0 OR NOT out MATCHES "results in ${OUT}" OR NOT EXISTS ${OUT}/summary.json)
   message(FATAL_ERROR "short run: exit ${rc}\n${out}\n${err}")
 endif()
+# log.decimation keeps every Nth tick: 2 s at 250 Hz, every 10th, is 50 rows under the header.
+execute_process(COMMAND ${CLEARVIEW} sim --headless --quiet --no-plots --out ${OUT}-decimated --set duration=2
+                        --set log.decimation=10 OUTPUT_VARIABLE out ERROR_VARIABLE err RESULT_VARIABLE rc)
+file(STRINGS ${OUT}-decimated/log.csv rows)
+list(LENGTH rows n)
+if(NOT rc EQUAL 0 OR NOT n EQUAL 51)
+  message(FATAL_ERROR "decimated log: exit ${rc}, ${n} lines (expected 51)\n${err}")
+endif()
 # The live camera view opens in an X11 window (under Xvfb here: setup.sh installs it) and the run is paced to
 # real time.
 execute_process(COMMAND xvfb-run -a ${CLEARVIEW} sim --quiet --no-plots --out ${OUT}-live --set duration=1

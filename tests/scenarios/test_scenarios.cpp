@@ -5,7 +5,9 @@
 #include "app/settings.h"
 #include "app/sim_runner.h"
 #include "app/sweep.h"
+#include "robots/dual_arm_model.h"
 #include "robots/robot_description.h"
+#include "robots/simulated_dual_arm.h"
 
 #include <gtest/gtest.h>
 
@@ -168,6 +170,80 @@ TEST(Regression, ClearPathCaseOfIssue11HasNoQpFailure) {
            "occluder.move_stop=7"});
   expectSafeSuccess(s);
   EXPECT_TRUE(s.qp_failures_by_cause.empty());
+}
+
+TEST(LogPolicy, ARunWhoseLogWouldPassTwoGigabytesIsAnnounced) {
+  // One hour at 250 Hz (900000 rows of about 480 bytes: 0.43 GB) stays quiet; ten hours' worth, or one
+  // hour at 2.5 kHz, is announced with the decimation that keeps it under 2 GB.
+  EXPECT_EQ(logSizeWarning("log.csv", 480, 900000, 1), "");
+  const std::string w = logSizeWarning("runs/x/log.csv", 480, 9000000, 1);
+  EXPECT_NE(w.find("runs/x/log.csv will take about 4.3 GB"), std::string::npos) << w;
+  EXPECT_NE(w.find("--set log.decimation=3 keeps it under 2 GB"), std::string::npos) << w;
+  // Already decimated by 2: rows are counted after decimation, the advice is the total decimation.
+  const std::string w2 = logSizeWarning("log.csv", 480, 4500000, 2);
+  EXPECT_NE(w2.find("--set log.decimation=3"), std::string::npos) << w2;
+}
+
+/// A robot driven by the loop as a real one is (opt.robot), simulated one tick per command, keeping what
+/// it was sent.
+class RecordingRobot : public Robot {
+ public:
+  RecordingRobot(const DualArmModel& model, const JointVector& q0) : sim_(model, q0) {}
+  RobotState state() const override { return sim_.state(); }
+  void send(const JointCommand& c) override {
+    sent.push_back(c);
+    sim_.send(c);
+    sim_.step(1.0 / 250);
+  }
+  std::vector<Fault> takeFaults() override { return sim_.takeFaults(); }
+  std::vector<JointCommand> sent;
+
+ private:
+  SimulatedDualArm sim_;
+};
+
+TEST(Failures, AVisionThreadsExceptionStopsTheRunWithTheRobotAtRest) {
+  // A camera whose frames change size (an image sequence played as a camera: 640x480 for the first frames,
+  // then 320x240) makes its capture thread throw; that used to end the process with the robot moving.
+  // Now the loop gets it, brings the robot to rest, keeps its log and passes the failure on.
+  const fs::path dir = fs::temp_directory_path() / "clearview-camera-failure";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  for (int i = 0; i < 40; ++i) {
+    const int w = i < 20 ? 640 : 320, h = i < 20 ? 480 : 240;
+    char name[32];
+    std::snprintf(name, sizeof name, "f%02d.pgm", i);
+    std::ofstream(dir / name, std::ios::binary) << "P5\n"
+                                                << w << " " << h << "\n255\n"
+                                                << std::string(static_cast<size_t>(w) * h, '\x60');
+  }
+  const Scenario sc = loadScenario(
+      scenarioFile("reach-clear"),
+      {"vision.source=camera", "vision.camera=" + (dir / "f%02d.pgm").string(), "vision.lost_timeout_s=60"});
+  const DualArmModel model = DualArmModel::load(sc.robot_model);
+  RecordingRobot robot(model, sc.q0);
+  SimOptions opt;
+  opt.out_dir = (dir / "run").string();
+  opt.progress = false;
+  opt.plots = false;
+  opt.live = false;
+  opt.robot = &robot;
+  try {
+    runSimulation(sc, opt);
+    ADD_FAILURE() << "the run ended without the camera's failure";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("the camera's thread"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("is 320x240, the calibration is for 640x480"), std::string::npos)
+        << e.what();
+  }
+  ASSERT_FALSE(robot.sent.empty());
+  double moving = 0;
+  for (const JointCommand& c : robot.sent)
+    moving = std::max(moving, c.velocity.cwiseAbs().maxCoeff());
+  EXPECT_GT(moving, 1e-3) << "the robot should have been moving when the camera failed";
+  EXPECT_LT(robot.sent.back().velocity.cwiseAbs().maxCoeff(), 1e-9) << "the last command is not rest";
+  EXPECT_LT(robot.state().qd.cwiseAbs().maxCoeff(), 1e-3);
+  EXPECT_TRUE(fs::file_size(fs::path(opt.out_dir) / "log.csv") > 0) << "the log was not kept";
 }
 
 // The same outcomes with vision.source=rendered: the synthetic camera's images through the AprilTag

@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <functional>
 #include <random>
 #include <thread>
 
@@ -48,6 +49,47 @@ TEST(VisionThread, EveryFrameInOrderForTheSimulator) {
   EXPECT_EQ(vision.dropped(), 0);
   EXPECT_FALSE(vision.poll().has_value());
   EXPECT_THROW(vision.waitFor(7.0), std::logic_error);
+}
+
+TEST(VisionThread, WhatTheTrackerThrowsReachesTheCaller) {
+  // An image of the wrong size makes the tracker throw in its thread: it used to end the process
+  // (std::terminate); now waitFor and poll rethrow it, naming the thread and the cause.
+  const Scene scene = loadScene(kData + "/scenes/tabletop.json");
+  const vpImage<unsigned char> I = goalImage(scene), wrong(100, 100, 128);
+  for (const bool live : {false, true}) {
+    VisionThread vision(std::make_unique<ObjectTracker>(scene, webcam(), ObjectTracker::Config()), live);
+    vision.submit(0.0, I);
+    if (!live) {
+      EXPECT_TRUE(vision.waitFor(0.0).estimates[0].found);
+    }
+    vision.submit(0.05, wrong);
+    auto expectFailure = [&](const std::function<void()>& call) {
+      try {
+        call();
+        ADD_FAILURE() << "no exception";
+      } catch (const std::runtime_error& e) {
+        EXPECT_NE(std::string(e.what()).find("the tracker's thread: an image of 100x100 px"),
+                  std::string::npos)
+            << e.what();
+      }
+    };
+    if (!live) {
+      expectFailure([&] { vision.waitFor(0.05); });
+    } else {  // poll does not block: it throws once the failure is in
+      const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+      bool thrown = false;
+      while (!thrown && std::chrono::steady_clock::now() < deadline) {
+        try {
+          vision.poll();
+          std::this_thread::sleep_for(std::chrono::milliseconds(1));
+        } catch (const std::runtime_error&) {
+          thrown = true;
+        }
+      }
+      EXPECT_TRUE(thrown);
+    }
+    expectFailure([&] { vision.poll(); });
+  }  // and the thread is joined
 }
 
 TEST(VisionThread, ALiveCameraDropsWhatTheTrackerCannotKeepUpWith) {
