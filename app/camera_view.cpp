@@ -1,5 +1,7 @@
 #include "app/camera_view.h"
 
+#include "app/output_files.h"
+
 #include <visp3/core/vpFont.h>
 #include <visp3/core/vpImageConvert.h>
 #include <visp3/core/vpImageDraw.h>
@@ -154,6 +156,7 @@ double CameraView::screenshot(const std::string& file) const {
   vpImage<vpRGBa> capture;
   vpDisplay::getImage(impl_->image, capture);
   vpImageIo::write(capture, file);
+  checkWritten(file);
   double sum = 0, sq = 0;
   for (unsigned i = 0; i < capture.getSize(); ++i) {
     const vpRGBa& p = capture.bitmap[i];
@@ -167,6 +170,7 @@ double CameraView::screenshot(const std::string& file) const {
 
 void CameraView::save(const std::string& file) const {
   vpImageIo::write(impl_->image, file);
+  checkWritten(file);
 }
 
 void CameraView::setBackground(const vpImage<unsigned char>& image) {

@@ -96,4 +96,9 @@ void checkWritableDirectory(const std::string& dir) {
   fs::remove(probe, ec);
 }
 
+void closeChecked(std::ofstream& out, const std::string& path) {
+  out.close();
+  if (!out) throw std::runtime_error(path + ": could not be written");
+}
+
 }  // namespace clearview::app

@@ -4,6 +4,7 @@
 /// formats them with sprintf: a stray conversion reads the stack) and files checked after writing, so that
 /// no command claims an output it did not write.
 
+#include <iosfwd>
 #include <string>
 
 namespace clearview::app {
@@ -25,5 +26,9 @@ void checkWritten(const std::string& path);
 /// Throws std::runtime_error naming the directory unless it exists (it is created) and files can be
 /// created in it.
 void checkWritableDirectory(const std::string& dir);
+
+/// Closes `out` (the stream that wrote `path`) and throws std::runtime_error naming the path unless every
+/// write and the close succeeded.
+void closeChecked(std::ofstream& out, const std::string& path);
 
 }  // namespace clearview::app

@@ -1,5 +1,7 @@
 #include "app/run_plots.h"
 
+#include "app/output_files.h"
+
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -10,7 +12,8 @@ namespace clearview::app {
 bool renderPlots(const std::string& run_dir, const Scenario& sc) {
   namespace fs = std::filesystem;
   const fs::path dir(run_dir);
-  std::ofstream gp(dir / "plots.gp");
+  const std::string gp_file = (dir / "plots.gp").string();
+  std::ofstream gp(gp_file);
   gp << "# gnuplot script for this run (clearview sim); run: gnuplot plots.gp\n"
         "set datafile separator ','\n"
         "set terminal pngcairo size 900,700 font ',10'\n"
@@ -72,7 +75,7 @@ bool renderPlots(const std::string& run_dir, const Scenario& sc) {
      << sc.controller.occlusion_exit_clearance
      << " with lines dt 4 lc rgb '#2ca02c' title 'S_O exit clearance'\n"
         "unset multiplot\n";
-  gp.close();
+  closeChecked(gp, gp_file);
   const std::string cmd = "cd '" + dir.string() + "' && gnuplot plots.gp > plots.log 2>&1";
   if (std::system(cmd.c_str()) != 0) {
     std::fprintf(stderr, "warning: gnuplot could not render the plots (see %s/plots.log)\n", dir.c_str());

@@ -1,5 +1,6 @@
 #include "app/sweep.h"
 
+#include "app/output_files.h"
 #include "app/settings.h"
 #include "robots/dual_arm_model.h"
 
@@ -185,9 +186,10 @@ std::string writeSweepReport(const std::string& dir, const std::vector<SweepCase
                              const std::vector<SweepVariation>& variations,
                              const std::vector<std::string>& modes, const std::vector<SweepRun>& runs,
                              bool plots) {
-  fs::create_directories(dir);
+  checkWritableDirectory(dir);
   // sweep.csv
-  std::ofstream csv(fs::path(dir) / "sweep.csv");
+  const std::string csv_file = (fs::path(dir) / "sweep.csv").string();
+  std::ofstream csv(csv_file);
   csv << "case,scenario,mode,valid,invalid_reason";
   for (const SweepVariation& v : variations)
     csv << "," << v.label();
@@ -221,7 +223,7 @@ std::string writeSweepReport(const std::string& dir, const std::vector<SweepCase
           << s.joint_limit_violations << "," << formatNumber(s.wall_time_s) << ","
           << quoted(reproduceCommand(c, mode)) << "\n";
     }
-  csv.close();
+  closeChecked(csv, csv_file);
 
   // sweep.json
   nlohmann::json j;
@@ -285,12 +287,16 @@ std::string writeSweepReport(const std::string& dir, const std::vector<SweepCase
                    {"success_rate_where_ibvs_occluded", rate(success_hard, n_hard)}};
   }
   j["modes"] = table;
-  std::ofstream(fs::path(dir) / "sweep.json") << j.dump(2) << "\n";
+  const std::string json_file = (fs::path(dir) / "sweep.json").string();
+  std::ofstream json_out(json_file);
+  json_out << j.dump(2) << "\n";
+  closeChecked(json_out, json_file);
 
   // success.png: success rate against each varied key, in bins of equal width.
   if (plots && !variations.empty()) {
     constexpr int kBins = 6;
-    std::ofstream dat(fs::path(dir) / "success_by_key.dat");
+    const std::string dat_file = (fs::path(dir) / "success_by_key.dat").string();
+    std::ofstream dat(dat_file);
     for (size_t vi = 0; vi < variations.size(); ++vi) {
       const SweepVariation& v = variations[vi];
       dat << "# " << v.label() << "\n";
@@ -312,10 +318,11 @@ std::string writeSweepReport(const std::string& dir, const std::vector<SweepCase
       }
       dat << "\n\n";
     }
-    dat.close();
+    closeChecked(dat, dat_file);
     const int columns = std::min<int>(3, static_cast<int>(variations.size()));
     const int rows = (static_cast<int>(variations.size()) + columns - 1) / columns;
-    std::ofstream gp(fs::path(dir) / "sweep.gp");
+    const std::string gp_file = (fs::path(dir) / "sweep.gp").string();
+    std::ofstream gp(gp_file);
     gp << "# gnuplot script of clearview sweep; run: gnuplot sweep.gp\n"
           "set terminal pngcairo size "
        << 380 * columns << "," << 300 * rows + 40
@@ -335,7 +342,7 @@ std::string writeSweepReport(const std::string& dir, const std::vector<SweepCase
       gp << "\n";
     }
     gp << "unset multiplot\n";
-    gp.close();
+    closeChecked(gp, gp_file);
     const std::string cmd = "cd '" + dir + "' && gnuplot sweep.gp > sweep_plot.log 2>&1";
     if (std::system(cmd.c_str()) != 0)
       std::fprintf(stderr, "warning: gnuplot could not render success.png (see %s/sweep_plot.log)\n",

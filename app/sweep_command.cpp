@@ -3,6 +3,7 @@
 
 #include "app/commands.h"
 #include "app/interrupt.h"
+#include "app/output_files.h"
 #include "app/settings.h"
 #include "app/sweep.h"
 #include "robots/robot_description.h"
@@ -171,6 +172,12 @@ int runSweepCommand(const std::vector<std::string>& args) {
   } catch (const std::exception& e) {
     std::cerr << "clearview sweep: " << e.what() << "\n";
     return kExitUsage;
+  }
+  try {  // before hours of runs, not after
+    checkWritableDirectory(out_dir);
+  } catch (const std::exception& e) {
+    std::cerr << "clearview sweep: " << e.what() << "\n";
+    return kExitFailure;
   }
   const long valid =
       std::count_if(cases.begin(), cases.end(), [](const SweepCase& c) { return c.invalid.empty(); });

@@ -57,6 +57,8 @@ expect(2 "--record '${OUT}/nodir/x%04d.png': the directory ${OUT}/nodir does not
 # Outputs that cannot be written: exit 1 naming the path, nothing claimed.
 expect(1 "/proc/clearview-run: cannot create the output directory" sim --headless --quiet --no-plots
        --out /proc/clearview-run --set duration=0.2)
+expect(1 "/proc/clearview-sweep: cannot create the output directory" sweep --config
+       ${DATA}/sweeps/around-occluder.ini --samples 2 --quiet --out /proc/clearview-sweep)
 expect(1 "/proc/x.png: was not written" track --input ${IMG} --camera ${SHEET_CAMERA} --scene 36h11:0.053
        --annotate /proc/x.png)
 expect(1 "/proc/poses.csv: cannot write" track --input ${IMG} --camera ${SHEET_CAMERA} --scene 36h11:0.053
