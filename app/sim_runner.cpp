@@ -425,7 +425,7 @@ void closeRecording(std::unique_ptr<vpVideoWriter>& writer, const std::string& f
 }  // namespace
 
 SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
-  if (opt.files) checkWritableDirectory(opt.out_dir);
+  checkWritableDirectory(opt.out_dir);  // summary.json always, the rest with opt.files
   const auto wall0 = std::chrono::steady_clock::now();
   const double dt = 1.0 / sc.controller.control_rate_hz;
   const long ticks = static_cast<long>(std::llround(sc.duration / dt));

@@ -96,7 +96,8 @@ struct AprilTagDetector::Impl {
   std::map<int, Eigen::Isometry3d> previous;  ///< last pose per tag id
   std::vector<TagDetection> last;             ///< the last frame's tags (regions of interest)
   int frames_since_full = 0;
-  int full_frames_left = 0;  ///< whole-image searches still due after a tag went missing
+  int full_frames_left = 0;                  ///< whole-image searches still due after a tag went missing
+  std::vector<unsigned char> region_pixels;  ///< a region's copy, kept between calls
 
   /// A pixel rectangle [left, right) x [top, bottom).
   struct Roi {
@@ -241,10 +242,19 @@ std::vector<TagDetection> AprilTagDetector::detect(const vpImage<unsigned char>&
 
 void AprilTagDetector::Impl::detectIn(const vpImage<unsigned char>& image, const Roi& r,
                                       double ambiguity_ratio, std::vector<TagDetection>& out) {
-  // The region in place: apriltag reads rows through the stride, nothing is copied.
-  image_u8_t region{r.width(), r.height(), static_cast<int32_t>(image.getWidth()),
-                    const_cast<unsigned char*>(image.bitmap) + static_cast<size_t>(r.top) * image.getWidth() +
-                        static_cast<size_t>(r.left)};
+  // A region is copied out, contiguous: apriltag copies images as height x stride bytes from their first
+  // pixel (image_u8_copy, with quad_sigma > 0), which for a region viewed in place through the full
+  // image's stride runs past the image's end (AddressSanitizer found it).
+  unsigned char* pixels = const_cast<unsigned char*>(image.bitmap);
+  const int W = static_cast<int>(image.getWidth());
+  if (r.width() != W || r.height() != static_cast<int>(image.getHeight())) {
+    region_pixels.resize(static_cast<size_t>(r.width()) * static_cast<size_t>(r.height()));
+    for (int y = 0; y < r.height(); ++y)
+      std::copy_n(image.bitmap + static_cast<size_t>(r.top + y) * W + r.left, r.width(),
+                  region_pixels.data() + static_cast<size_t>(y) * r.width());
+    pixels = region_pixels.data();
+  }
+  image_u8_t region{r.width(), r.height(), r.width(), pixels};
   zarray_t* found = apriltag_detector_detect(detector, &region);
   for (int i = 0; i < zarray_size(found); ++i) {
     apriltag_detection_t* det = nullptr;
