@@ -27,7 +27,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(URDFDOM REQUIRED IMPORTED_TARGET urdfdom)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
-find_package(VISP 3.5 REQUIRED COMPONENTS visp_core visp_visual_features visp_gui visp_io visp_detection visp_mbt visp_robot visp_vision)
+find_package(VISP 3.5 REQUIRED COMPONENTS visp_core visp_visual_features visp_gui visp_io visp_mbt visp_robot visp_vision)
 find_package(nlohmann_json 3 REQUIRED)
 
 # Where the shipped data files (robot model, calibrations, scenarios) live; the CLEARVIEW_DATA environment

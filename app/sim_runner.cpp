@@ -104,7 +104,6 @@ class RenderedVision {
     if (marker_ >= 0) renderer_->setPose(marker_, bMmarker);
     // What a perfect tracker could find in this image: the truth's own Expected.
     const Eigen::Isometry3d cMb = model.bMc().inverse();
-    std::vector<PlacedSolid> solids;
     const SceneObject* goal = scene_.find(ObjectRole::goal);
     const SceneObject* occluder = scene_.find(ObjectRole::occluder);
     const SceneObject* marker = scene_.find(ObjectRole::tool);

@@ -17,5 +17,5 @@ add_library(clearview_tracking
 )
 target_include_directories(clearview_tracking PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(clearview_tracking PUBLIC clearview_robots clearview_servo Eigen3::Eigen Threads::Threads
-                                            PRIVATE visp_core visp_detection visp_mbt visp_robot visp_vision nlohmann_json::nlohmann_json PkgConfig::APRILTAG
+                                            PRIVATE visp_core visp_mbt visp_robot visp_vision nlohmann_json::nlohmann_json PkgConfig::APRILTAG
                                                     opencv_core opencv_imgproc opencv_videoio)
