@@ -173,17 +173,19 @@ void readBox(const Settings& s, const std::string& prefix, SimBox& box) {
 /// the one with the other's tags, the tracker measures with the scene's.
 void checkSameSolid(const Settings& s, const SimBox& box, const SceneObject* object, const char* role,
                     const std::string& scene_file) {
-  if (!object)
-    throw SettingsError(s.where("vision.scene") + ": " + scene_file + " has no object with role " + role);
+  // (vision.scene may be unset: the default scene is then the one at fault)
+  const std::string where = s.has("vision.scene") ? s.where("vision.scene") : "vision.scene (default)";
+  if (!object) throw SettingsError(where + ": " + scene_file + " has no object with role " + role);
   const CaoModel scaled = box.scaledModel();
   bool same = scaled.points.size() == object->model.points.size() && scaled.faces == object->model.faces;
   for (size_t i = 0; same && i < scaled.points.size(); ++i)
     same = (scaled.points[i] - object->model.points[i]).norm() < 1e-9;
+  const std::string size_key = std::string(role) + ".size";
   if (!same)
-    throw SettingsError(s.where("vision.scene") + ": the " + std::string(role) + " '" + object->name +
-                        "' of " + scene_file + " (" + object->model_file +
-                        " scaled by its scale) is not the scenario's " + role + " (" + role +
-                        ".model scaled by " + role + ".size): make them the same solid");
+    throw SettingsError(where + ": the " + std::string(role) + " '" + object->name + "' of " + scene_file +
+                        " (" + object->model_file + " scaled by its scale) is not the scenario's " + role +
+                        " (" + role + ".model scaled by " + (s.has(size_key) ? s.where(size_key) : size_key) +
+                        "): make them the same solid");
 }
 
 void readVision(const Settings& s, Scenario& sc) {
