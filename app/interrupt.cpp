@@ -16,6 +16,7 @@ void onInterrupt(int) {
 const std::atomic<bool>& stopOnInterrupt() {
   std::signal(SIGINT, onInterrupt);
   std::signal(SIGTERM, onInterrupt);
+  std::signal(SIGHUP, onInterrupt);  // a dropped SSH session: ramp to rest and write, as for Ctrl-C
   return g_stop;
 }
 

@@ -231,8 +231,9 @@ EgmRobot::EgmRobot(const DualArmModel& model, const EgmConfig& config) : impl_(s
     c.amax = model.accelerationLimits().segment<kArmDof>(off);
     c.fd = socket(AF_INET, SOCK_DGRAM, 0);
     if (c.fd < 0) throw std::runtime_error(std::string("EGM: socket: ") + std::strerror(errno));
-    const int yes = 1;
-    setsockopt(c.fd, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
+    // No SO_REUSEADDR (or SO_REUSEPORT): with it another local process could bind the same port and read
+    // the robot's datagrams; without it a port already taken is an error here (UDP has no TIME_WAIT to
+    // wait out).
     sockaddr_in a{};
     a.sin_family = AF_INET;
     a.sin_addr = bind_addr;

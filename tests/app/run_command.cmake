@@ -53,6 +53,21 @@ if(NOT summary MATCHES "\"interrupted\": true" OR NOT EXISTS ${OUT}/interrupted/
   message(FATAL_ERROR "Ctrl-C: exits ${rcs}\n${summary}\n${err}")
 endif()
 
+# SIGHUP (a dropped SSH session) and SIGTERM do what Ctrl-C does (SIGHUP used to kill the run mid-motion).
+foreach(sig HUP TERM)
+  execute_process(COMMAND timeout -s ${sig} 2.5 ${CLEARVIEW} run --robot egm --egm.port_left 28811 --egm.port_right 28812
+                          --egm.watchdog_ms 100 --headless --quiet --set duration=10 --out ${OUT}/sig${sig}
+                  COMMAND ${CLEARVIEW} fake-egm --duration 30 --until-idle 1 --egm.port_left 28811 --egm.port_right 28812
+                  RESULTS_VARIABLE rcs OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(NOT EXISTS ${OUT}/sig${sig}/summary.json)
+    message(FATAL_ERROR "SIG${sig}: no summary; exits ${rcs}\n${err}")
+  endif()
+  file(READ ${OUT}/sig${sig}/summary.json summary)
+  if(NOT summary MATCHES "\"interrupted\": true" OR NOT EXISTS ${OUT}/sig${sig}/log.csv)
+    message(FATAL_ERROR "SIG${sig}: exits ${rcs}\n${summary}\n${err}")
+  endif()
+endforeach()
+
 # The GUI under Xvfb: the camera view over the synthetic image, the live velocity plot, the keyboard master;
 # the window grabbed from the X server must not be blank.
 execute_process(COMMAND xvfb-run -a ${CLEARVIEW} run --robot sim --master keyboard --quiet --set duration=1.5

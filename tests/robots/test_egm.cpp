@@ -15,6 +15,11 @@
 #include <random>
 #include <thread>
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
 namespace clearview {
 namespace {
 
@@ -238,6 +243,44 @@ Outcome runCase(const Case& c, int port) {
     out.checks[s] = robot.checks(static_cast<ArmSide>(s));
   }
   return out;
+}
+
+TEST(EgmDriver, ItsPortsAreItsOwn) {
+  // No SO_REUSEADDR: a port another process holds is a clear error at start, and while the driver runs no
+  // other socket can bind its ports and read the robot's datagrams (issue 13: one did, as uid nobody).
+  const DualArmModel model = DualArmModel::load(kModel);
+  auto udp = [](int port) {
+    const int fd = socket(AF_INET, SOCK_DGRAM, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_ANY);
+    a.sin_port = htons(static_cast<uint16_t>(port));
+    const int yes = 1;  // what an intruder would set
+    setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
+    const bool bound = bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0;
+    return std::make_pair(fd, bound);
+  };
+  EgmConfig ec;
+  ec.port_left = 28911;
+  ec.port_right = 28912;
+  {
+    const auto [fd, bound] = udp(ec.port_right);
+    ASSERT_TRUE(bound);
+    try {
+      EgmRobot driver(model, ec);
+      ADD_FAILURE() << "started on a port another socket holds";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("cannot listen on 0.0.0.0:28912 (right arm)"), std::string::npos)
+          << e.what();
+    }
+    close(fd);
+  }
+  EgmRobot driver(model, ec);
+  for (const int port : {ec.port_left, ec.port_right}) {
+    const auto [fd, bound] = udp(port);
+    EXPECT_FALSE(bound) << "port " << port << " taken while the driver runs";
+    close(fd);
+  }
 }
 
 TEST(EgmDriver, FaultMatrixAgainstAFakeRobotController) {
