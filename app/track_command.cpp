@@ -190,14 +190,14 @@ int runTrackCommand(const std::vector<std::string>& args) {
     vpImage<vpRGBa> A;
     vpVideoReader reader;
     vpVideoWriter writer;
-    const bool single = isImageFile(input) && input.find('%') == std::string::npos;
+    const bool pattern = input.find('%') != std::string::npos;  // an image sequence
+    const bool single = isImageFile(input) && !pattern;
     long frames = 1, first = 0;
     double fps = 0;
     if (single) {
       if (!fs::exists(input)) throw std::runtime_error(input + ": no such image");
       vpImageIo::read(I, input);
     } else {
-      const bool pattern = input.find('%') != std::string::npos;
       if (pattern) checkOutputName("--input", input);  // ViSP formats it with sprintf too
       reader.setFileName(input);
       reader.open(I);  // reads the first frame into I
@@ -277,7 +277,7 @@ int runTrackCommand(const std::vector<std::string>& args) {
       while (k < frames) {
         bool read = false;
         try {
-          if (input.find('%') != std::string::npos) {
+          if (pattern) {
             const std::string name = frameFileName(input, first + k);
             read = fs::exists(name);
             if (read) vpImageIo::read(I, name);
@@ -288,7 +288,7 @@ int runTrackCommand(const std::vector<std::string>& args) {
           read = false;
         }
         if (read) break;
-        if (input.find('%') == std::string::npos) {
+        if (!pattern) {
           // A video's header only estimates its frame count (OpenCV's MJPG: one more than written): the
           // first frame that cannot be decoded ends it.
           if (k + 1 < frames)

@@ -26,17 +26,18 @@ CameraCapture::CameraCapture(const std::string& source, const CameraIntrinsics& 
   if (!(sequence_rate_hz > 0))
     throw std::invalid_argument("camera '" + source + "': the rate must be positive");
   const bool index = !source.empty() && std::all_of(source.begin(), source.end(), ::isdigit);
+  const bool sequence = source.find('%') != std::string::npos;
+  // An image sequence is read as it is: FFmpeg's image2 demuxer, OpenCV's default for it, rescales every
+  // frame to the first one's size and reports 1 frame/s.
   if (index)
     impl_->capture.open(std::stoi(source), cv::CAP_V4L2);
-  else if (source.find('%') != std::string::npos)  // an image sequence: read as it is (FFmpeg's image2
-    impl_->capture.open(source, cv::CAP_IMAGES);   // demuxer rescales every frame to the first's size)
+  else if (sequence)
+    impl_->capture.open(source, cv::CAP_IMAGES);
   else
     impl_->capture.open(source);
   if (!impl_->capture.isOpened()) throw std::runtime_error("camera '" + source + "': cannot open it");
   impl_->is_file = !index && source.rfind("/dev/", 0) != 0;
-  impl_->file_fps = !impl_->is_file                         ? 0
-                    : source.find('%') != std::string::npos ? sequence_rate_hz  // images carry no rate
-                                                            : impl_->capture.get(cv::CAP_PROP_FPS);
+  impl_->file_fps = !impl_->is_file ? 0 : sequence ? sequence_rate_hz : impl_->capture.get(cv::CAP_PROP_FPS);
   if (!index && !impl_->is_file) {  // a device: ask for the calibration's size
     impl_->capture.set(cv::CAP_PROP_FRAME_WIDTH, camera.width);
     impl_->capture.set(cv::CAP_PROP_FRAME_HEIGHT, camera.height);
