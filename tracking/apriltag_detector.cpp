@@ -21,8 +21,9 @@ extern "C" {
 namespace clearview {
 namespace {
 
-/// min_white_black_diff = this times noiseSpan (clamped to 5..60): with sigma = 3 the span is about 10 and
-/// 30 was the smallest minimum as fast as a clean image; 60 keeps tags of 60 grey levels' contrast.
+/// min_white_black_diff = this times noiseSpan (clamped to 5..60). The span of 16 Gaussian samples is about
+/// 3.5 sigma, so about 10 at sigma = 3, where a minimum of 30 was the smallest as fast as a clean image
+/// (measured: 20 took 8.6 ms, 30 2.2 ms); 60 still keeps tags of 60 grey levels' contrast.
 constexpr int kNoiseSpanFactor = 3;
 
 /// The grey-level span of image noise: over 4x4 tiles (apriltag's threshold tiles; every other one), the
