@@ -1,7 +1,8 @@
 #pragma once
 /// \file interrupt.h
-/// The one Ctrl-C flag of the `clearview` commands: SIGINT, SIGTERM and SIGHUP set it, the command's loop polls it,
-/// finishes what it is doing and writes its outputs (logs flushed, recordings closed, reports written).
+/// The one Ctrl-C flag of the `clearview` commands: SIGINT, SIGTERM and SIGHUP set it, the command's loop
+/// polls it, finishes what it is doing and writes its outputs (logs flushed, recordings closed, reports
+/// written).
 
 #include <atomic>
 

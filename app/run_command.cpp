@@ -19,6 +19,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <map>
 #include <thread>
 
 #include <arpa/inet.h>
@@ -51,11 +52,21 @@ bool parse(const std::vector<std::string>& args, po::options_description& option
   return true;
 }
 
-int checkedPort(const po::variables_map& vm, const char* key) {
+int checkedPort(const po::variables_map& vm, const char* key, int lowest = 1) {
   const int p = vm[key].as<int>();
-  if (p < 1 || p > 65535)
-    throw std::invalid_argument(std::string(key) + " = " + std::to_string(p) + ": not a UDP port (1..65535)");
+  if (p < lowest || p > 65535)
+    throw std::invalid_argument(std::string(key) + " = " + std::to_string(p) + ": not a UDP port (" +
+                                std::to_string(lowest) + "..65535)");
   return p;
+}
+
+/// An EGM channel's counters by name, as summary.json's "link" and the closing lines print them.
+std::map<std::string, long> counters(const EgmChannelStats& s) {
+  return {{"received", s.received}, {"replies", s.replies},
+          {"stale", s.stale},       {"malformed", s.malformed},
+          {"foreign", s.foreign},   {"pending", s.pending},
+          {"ahead", s.ahead},       {"implausible", s.implausible},
+          {"sessions", s.restarts}, {"watchdog_trips", s.watchdog_trips}};
 }
 
 }  // namespace
@@ -74,9 +85,14 @@ int runRunCommand(const std::vector<std::string>& args) {
       "egm.bind", po::value<std::string>()->default_value("0.0.0.0"), "the address to listen on")(
       "egm.port_left", po::value<int>()->default_value(6511), "UDP port of the left arm's EGM channel")(
       "egm.port_right", po::value<int>()->default_value(6512), "UDP port of the right arm's EGM channel")(
-      "egm.watchdog_ms", po::value<double>()->default_value(50), "no datagram for this long: fault, stop")(
-      "egm.connect_s", po::value<double>()->default_value(5),
-      "wait this long for both arms' first datagrams")(
+      "egm.robot_port_left", po::value<int>()->default_value(0),
+      "the left arm's UDP source port on the robot (its UDPUC Local Port Number); 0: any, a new session "
+      "from another port is taken only after the old one fell silent")(
+      "egm.robot_port_right", po::value<int>()->default_value(0), "the same for the right arm")(
+      "egm.watchdog_ms", po::value<double>()->default_value(50),
+      "no accepted datagram for this long: fault, stop")("egm.connect_s",
+                                                         po::value<double>()->default_value(5),
+                                                         "wait this long for both arms' first datagrams")(
       "master", po::value<std::string>()->default_value("scripted"),
       "scripted (the scenario's operator), keyboard (in the live window: d/a, s/w, f/r nudge the handle, c "
       "recentres, space toggles the dead-man) or gamepad[:N] (SDL2 game controller N, default 0: left stick "
@@ -119,6 +135,8 @@ int runRunCommand(const std::vector<std::string>& args) {
     }
     egm.port_left = checkedPort(vm, "egm.port_left");
     egm.port_right = checkedPort(vm, "egm.port_right");
+    egm.robot_port_left = checkedPort(vm, "egm.robot_port_left", 0);
+    egm.robot_port_right = checkedPort(vm, "egm.robot_port_right", 0);
     const double watchdog_ms = vm["egm.watchdog_ms"].as<double>();
     if (!(watchdog_ms >= 8 && watchdog_ms <= 1000))
       throw std::invalid_argument("egm.watchdog_ms = " + std::to_string(watchdog_ms) + ": expected 8..1000");
@@ -206,6 +224,10 @@ int runRunCommand(const std::vector<std::string>& args) {
         std::this_thread::sleep_for(std::chrono::milliseconds(4));
       }
       opt.robot = robot.get();
+      opt.complete_summary = [&robot](SimSummary& summary) {
+        for (ArmSide side : {ArmSide::left, ArmSide::right})
+          summary.link[std::string("egm_") + toString(side)] = counters(robot->stats(side));
+      };
     }
     const SimSummary s = runSimulation(scenario, opt);
     std::cout << "robot " << robot_kind << ": " << s.ticks << " ticks, goal "
@@ -220,10 +242,10 @@ int runRunCommand(const std::vector<std::string>& args) {
                 << (s.screenshot_std < 0 ? " (no live window)" : "") << "\n";
     if (robot) {
       for (ArmSide side : {ArmSide::left, ArmSide::right}) {
-        const EgmChannelStats st = robot->stats(side);
-        std::cout << "EGM " << toString(side) << ": " << st.received << " datagrams, " << st.replies
-                  << " replies, " << st.stale << " stale, " << st.malformed << " malformed, " << st.foreign
-                  << " foreign, " << st.restarts << " sessions\n";
+        std::cout << "EGM " << toString(side) << ":";
+        for (const auto& [name, count] : counters(robot->stats(side)))
+          std::cout << " " << name << " " << count;
+        std::cout << "\n";
       }
     }
     return s.robot_fault.empty() ? kExitOk : kExitFailure;
@@ -247,7 +269,14 @@ int runFakeEgmCommand(const std::vector<std::string>& args) {
       "until-idle", po::value<double>(), "stop this many s after the last reference once references came")(
       "loss", po::value<double>()->default_value(0), "probability of losing a datagram, either way")(
       "delay_ms", po::value<double>()->default_value(0), "added to every datagram")(
-      "jitter_ms", po::value<double>()->default_value(0), "uniform 0..jitter on top");
+      "jitter_ms", po::value<double>()->default_value(0), "uniform 0..jitter on top")(
+      "stamp_jitter_ms", po::value<double>()->default_value(0),
+      "the robot's time stamps off by uniform -j..j ms (its samples are on time)")(
+      "attack", po::value<std::string>()->default_value("none"),
+      "from the robot's address, on both arms: jump (one sample with axis 1 at +90 deg), huge-jump (at "
+      "1e30 deg), jumps (every sample), steal (one datagram with sequence number 0 from another port), "
+      "seqno-jump (one with sequence number 0xFFFFFFF0), flood (7.5 kHz of in-session datagrams for "
+      "0.25 s)")("attack-at", po::value<double>()->default_value(3), "s after the start, when it begins");
   po::variables_map vm;
   if (!parse(args, options, vm, "fake-egm")) return kExitUsage;
   if (vm.count("help")) {
@@ -267,7 +296,17 @@ int runFakeEgmCommand(const std::vector<std::string>& args) {
     fc.faults.loss = vm["loss"].as<double>();
     fc.faults.delay_ms = vm["delay_ms"].as<double>();
     fc.faults.jitter_ms = vm["jitter_ms"].as<double>();
-    if (!(fc.faults.loss >= 0 && fc.faults.loss <= 1)) throw std::invalid_argument("loss: expected 0..1");
+    fc.faults.stamp_jitter_ms = vm["stamp_jitter_ms"].as<double>();
+    fc.faults.attack = parseEgmAttack(vm["attack"].as<std::string>());
+    fc.faults.attack_at = vm["attack-at"].as<double>();
+    if (!(fc.faults.loss >= 0 && fc.faults.loss <= 1))
+      throw std::invalid_argument("loss = " + std::to_string(fc.faults.loss) + ": expected 0..1");
+    for (const auto& [key, value] : {std::pair<const char*, double>{"delay_ms", fc.faults.delay_ms},
+                                     {"jitter_ms", fc.faults.jitter_ms},
+                                     {"stamp_jitter_ms", fc.faults.stamp_jitter_ms},
+                                     {"attack-at", fc.faults.attack_at}})
+      if (!(value >= 0 && value <= 1e6))
+        throw std::invalid_argument(std::string(key) + " = " + std::to_string(value) + ": expected 0..1e6");
     fc.setRobot(model, sc.q0);
     const std::atomic<bool>& g_stop = stopOnInterrupt();
     FakeEgmController robot(fc);
@@ -285,14 +324,16 @@ int runFakeEgmCommand(const std::vector<std::string>& args) {
         break;  // clearview stopped answering
       }
     }
-    long bad = 0;
+    long bad = robot.repliesToOtherPort();
     for (ArmSide side : {ArmSide::left, ArmSide::right}) {
       const FakeEgmChecks c = robot.checks(side);
-      bad += c.non_finite + c.beyond_limits + c.jumps;
+      bad += c.non_finite + c.beyond_limits + c.jumps + c.position_jumps;
       std::cout << "fake EGM " << toString(side) << ": " << robot.sent(side) << " states sent, "
                 << c.references << " references, " << c.non_finite << " non-finite, " << c.beyond_limits
-                << " beyond limits, " << c.jumps << " jumps\n";
+                << " beyond limits, " << c.jumps << " jumps, " << c.position_jumps << " position jumps\n";
     }
+    std::cout << "fake EGM attack " << toString(fc.faults.attack) << ": " << robot.repliesToOtherPort()
+              << " replies reached the stand-in's other port\n";
     return bad == 0 ? kExitOk : kExitFailure;
   } catch (const std::exception& e) {
     std::cerr << "clearview fake-egm: " << e.what() << "\n";

@@ -386,6 +386,7 @@ void writeSummary(const SimSummary& s, const std::string& file) {
   j["robot"] = s.robot;
   j["estop"] = s.estop;
   j["robot_fault"] = s.robot_fault.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.robot_fault);
+  if (!s.link.empty()) j["link"] = s.link;
   j["controller"] = {{"mode", s.controller_mode}, {"occlusion", s.occlusion_mode}, {"solver", s.solver}};
   std::ofstream out(file);
   out << j.dump(2) << "\n";
@@ -816,6 +817,7 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
   sum.solve_p99_us = percentile(solve_times, 0.99);
   sum.solve_max_us = solve_times.empty() ? 0 : *std::max_element(solve_times.begin(), solve_times.end());
   sum.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  if (opt.complete_summary) opt.complete_summary(sum);
   writeSummary(sum, (fs::path(opt.out_dir) / "summary.json").string());
   if (opt.files) view_window.save((fs::path(opt.out_dir) / "camera_view.png").string());
   if (opt.plots) renderPlots(opt.out_dir, sc);

@@ -17,6 +17,8 @@
 
 namespace clearview::app {
 
+struct SimSummary;
+
 struct SimOptions {
   std::string out_dir;    ///< created if missing
   bool progress = true;   ///< print progress to stderr
@@ -42,6 +44,9 @@ struct SimOptions {
   std::string screenshot;  ///< with a live window: grab it into this PNG at the end
   /// Called with every tick's QP (qp-fsm and qp-no-occlusion), e.g. to record a benchmark set.
   std::function<void(long tick, const QpProblem& problem)> on_qp;
+  /// Called once the robot is at rest, before summary.json is written, to add what the caller knows
+  /// (e.g. the robot link's counters).
+  std::function<void(SimSummary& summary)> complete_summary;
 };
 
 /// The figures of summary.json.
@@ -77,7 +82,9 @@ struct SimSummary {
   double render_ms_p50 = 0;                             ///< the synthetic camera per frame
   bool interrupted = false;
   std::string robot = "simulated";
-  std::string robot_fault;     ///< the fault that ended the run, if any
+  std::string robot_fault;  ///< the fault that ended the run, if any
+  /// The robot link's counters by channel (EGM: by arm, see EgmChannelStats), summary.json's "link".
+  std::map<std::string, std::map<std::string, long>> link;
   bool estop = false;          ///< the operator pressed the e-stop key
   double screenshot_std = -1;  ///< grey-level standard deviation of the screenshot (-1: none taken)
   std::string controller_mode, occlusion_mode, solver;

@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstring>
 #include <deque>
 #include <random>
@@ -35,6 +36,34 @@ int openSocket() {
 
 }  // namespace
 
+const char* toString(EgmAttack attack) {
+  switch (attack) {
+    case EgmAttack::none:
+      return "none";
+    case EgmAttack::jump:
+      return "jump";
+    case EgmAttack::huge_jump:
+      return "huge-jump";
+    case EgmAttack::jumps:
+      return "jumps";
+    case EgmAttack::steal:
+      return "steal";
+    case EgmAttack::seqno_jump:
+      return "seqno-jump";
+    case EgmAttack::flood:
+      return "flood";
+  }
+  return "?";
+}
+
+EgmAttack parseEgmAttack(const std::string& name) {
+  for (EgmAttack a : {EgmAttack::none, EgmAttack::jump, EgmAttack::huge_jump, EgmAttack::jumps,
+                      EgmAttack::steal, EgmAttack::seqno_jump, EgmAttack::flood})
+    if (name == toString(a)) return a;
+  throw std::invalid_argument("attack = " + name +
+                              ": expected none, jump, huge-jump, jumps, steal, seqno-jump or flood");
+}
+
 struct FakeEgmController::Impl {
   Config config;
   struct Arm {
@@ -45,11 +74,14 @@ struct FakeEgmController::Impl {
     uint32_t seqno = 0, last_sensor_seqno = 0;
     bool have_sensor = false;
     ArmVector last_v_ref = ArmVector::Zero();
+    bool attacked = false;
+    uint32_t flood_seqno = 0;
     long sent = 0;
     FakeEgmChecks checks;
   };
   std::array<Arm, 2> arms;
   int foreign_fd = -1;
+  long replies_to_other_port = 0;
   struct Outgoing {
     Clock::time_point when;
     int fd;
@@ -87,13 +119,18 @@ struct FakeEgmController::Impl {
             std::abs(s.qd_ref[j]) > config.vmax[side][j] * (1 + 1e-9))
           ++k.beyond_limits;
       }
-      // Successive references (allowing for lost ones) must not change speed faster than the limit.
+      // Successive references (the sequence number counts the periods between them) must not change
+      // speed faster than the acceleration limit, nor position faster than the speed limit.
       if (a.have_sensor && s.seqno > a.last_sensor_seqno) {
         const double steps = s.seqno - a.last_sensor_seqno;
-        for (int j = 0; j < kArmDof; ++j)
+        for (int j = 0; j < kArmDof; ++j) {
           if (std::abs(s.qd_ref[j] - a.last_v_ref[j]) >
               config.amax[side][j] * config.period * steps * (1 + 1e-6) + 1e-9)
             ++k.jumps;
+          if (std::abs(s.q_ref[j] - a.q_ref[j]) >
+              config.vmax[side][j] * config.period * steps * (1 + 1e-6) + 1e-9)
+            ++k.position_jumps;
+        }
       }
       if (!a.have_sensor || s.seqno > a.last_sensor_seqno || s.seqno == 0) {
         a.last_sensor_seqno = s.seqno;
@@ -141,6 +178,56 @@ struct FakeEgmController::Impl {
     }
   }
 
+  void send(int fd, const sockaddr_in& to, const EgmRobotMessage& m) {
+    const std::string bytes = encodeEgmRobot(m);
+    sendto(fd, bytes.data(), bytes.size(), 0, reinterpret_cast<const sockaddr*>(&to), sizeof to);
+  }
+
+  /// The attack of this period, if any: extra datagrams go out at once; `m` (the robot's own datagram)
+  /// may be altered.
+  void attack(Arm& a, EgmRobotMessage& m) {
+    const FakeEgmFaults& f = config.faults;
+    if (f.attack == EgmAttack::none || f.attack_at < 0 || t < f.attack_at) return;
+    const bool first = !a.attacked;
+    a.attacked = true;
+    EgmRobotMessage x = m;
+    switch (f.attack) {
+      case EgmAttack::none:
+        break;
+      case EgmAttack::jump:
+      case EgmAttack::huge_jump:
+        if (first) m.q[0] = (f.attack == EgmAttack::jump ? 90.0 : 1e30) * M_PI / 180;
+        break;
+      case EgmAttack::jumps:
+        m.q[0] = M_PI / 2;
+        break;
+      case EgmAttack::steal:
+        x.seqno = 0;
+        if (first) send(foreign_fd, a.driver, x);
+        break;
+      case EgmAttack::seqno_jump:
+        x.seqno = 0xFFFFFFF0u;
+        if (first) send(a.fd, a.driver, x);
+        break;
+      case EgmAttack::flood:
+        if (first) a.flood_seqno = m.seqno + 1;
+        if (t < f.attack_at + f.flood_s) {
+          const long n = std::lround(f.flood_rate_hz * config.period);
+          for (long i = 0; i < n; ++i) {
+            x.seqno = a.flood_seqno++;
+            send(a.fd, a.driver, x);
+          }
+        }
+        break;
+    }
+  }
+
+  void readOtherPort() {
+    char buffer[2048];
+    while (recv(foreign_fd, buffer, sizeof buffer, 0) >= 0)
+      ++replies_to_other_port;
+  }
+
   void step(int side) {
     Arm& a = arms[side];
     readReplies(a, side);
@@ -152,13 +239,15 @@ struct FakeEgmController::Impl {
     if (f.silence_from >= 0 && t >= f.silence_from && t < f.silence_to) return;
     EgmRobotMessage m;
     m.seqno = a.seqno++;
-    m.time_ms = static_cast<uint32_t>(std::lround(t * 1000));
+    const double stamp_jitter = f.stamp_jitter_ms > 0 ? f.stamp_jitter_ms * (2 * unit(rng) - 1) : 0.0;
+    m.time_ms = static_cast<uint32_t>(std::max(0L, std::lround(t * 1000 + stamp_jitter)));
     m.q = a.q;
     m.q_planned = a.have_ref ? a.q_ref : a.q;
     m.has_planned = true;
     m.motors = EgmRobotMessage::Motors::on;
     m.egm = EgmRobotMessage::Egm::running;
     m.rapid = EgmRobotMessage::Rapid::running;
+    attack(a, m);
     std::string bytes = encodeEgmRobot(m);
     ++a.sent;
     if (chance(f.garbage)) {
@@ -180,8 +269,10 @@ struct FakeEgmController::Impl {
 
   void restart() {
     for (Arm& a : arms) {
-      close(a.fd);
-      a.fd = openSocket();  // a restarted controller comes from a new port
+      if (!config.faults.restart_same_port) {
+        close(a.fd);
+        a.fd = openSocket();  // a restarted controller comes from a new port, unless it is pinned
+      }
       a.seqno = 0;
       a.have_ref = false;
       a.have_sensor = false;
@@ -206,6 +297,7 @@ struct FakeEgmController::Impl {
       for (int side = 0; side < 2; ++side)
         step(side);
       flush();
+      readOtherPort();
     }
   }
 };
@@ -265,6 +357,20 @@ double FakeEgmController::time() const {
 FakeEgmChecks FakeEgmController::checks(ArmSide side) const {
   std::lock_guard<std::mutex> lock(impl_->mutex);
   return impl_->arms[static_cast<int>(side)].checks;
+}
+
+long FakeEgmController::repliesToOtherPort() const {
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  return impl_->replies_to_other_port;
+}
+
+int FakeEgmController::localPort(ArmSide side) const {
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  sockaddr_in a{};
+  socklen_t len = sizeof a;
+  if (getsockname(impl_->arms[static_cast<int>(side)].fd, reinterpret_cast<sockaddr*>(&a), &len) != 0)
+    throw std::runtime_error(std::string("fake EGM: getsockname: ") + std::strerror(errno));
+  return ntohs(a.sin_port);
 }
 
 long FakeEgmController::sent(ArmSide side) const {

@@ -17,17 +17,39 @@
 
 namespace clearview {
 
+/// Attacks from the robot's own address (a stand-in that otherwise behaves), on both arms, from
+/// FakeEgmFaults::attack_at on.
+enum class EgmAttack {
+  none,
+  jump,        ///< one sample, in sequence, with axis 1 at +90 deg (a plausible value far from the robot)
+  huge_jump,   ///< the same at 1e30 deg
+  jumps,       ///< every sample with axis 1 at +90 deg (a sustained attack)
+  steal,       ///< one datagram with sequence number 0 from another port of the robot's address
+  seqno_jump,  ///< one datagram with sequence number 0xFFFFFFF0 from the robot's port
+  flood,       ///< in-session datagrams from the robot's port at `flood_rate_hz` for `flood_s`, sequence
+               ///< numbers increasing from the robot's next one, joints copied from the robot's
+};
+const char* toString(EgmAttack attack);
+/// By name: none, jump, huge-jump, jumps, steal, seqno-jump, flood; throws std::invalid_argument listing
+/// them otherwise.
+EgmAttack parseEgmAttack(const std::string& name);
+
 struct FakeEgmFaults {
-  double loss = 0;         ///< probability of dropping a datagram, either way
-  double delay_ms = 0;     ///< added to every robot datagram
-  double jitter_ms = 0;    ///< uniform 0..jitter added on top
-  double reorder = 0;      ///< probability that a datagram is held back and sent after the next
-  double duplicate = 0;    ///< probability that a datagram is sent twice
-  double truncated = 0;    ///< probability that a datagram is cut short
-  double garbage = 0;      ///< probability of an extra datagram of random bytes
-  double foreign = 0;      ///< probability of an extra, wrong datagram from another port
-  double restart_at = -1;  ///< s: the session restarts (sequence number 0, new port); < 0: never
+  double loss = 0;                 ///< probability of dropping a datagram, either way
+  double delay_ms = 0;             ///< added to every robot datagram
+  double jitter_ms = 0;            ///< uniform 0..jitter added on top
+  double reorder = 0;              ///< probability that a datagram is held back and sent after the next
+  double duplicate = 0;            ///< probability that a datagram is sent twice
+  double truncated = 0;            ///< probability that a datagram is cut short
+  double garbage = 0;              ///< probability of an extra datagram of random bytes
+  double foreign = 0;              ///< probability of an extra, wrong datagram from another port
+  double restart_at = -1;          ///< s: the session restarts (sequence number 0, new port); < 0: never
+  bool restart_same_port = false;  ///< the restarted session keeps its ports
   double silence_from = -1, silence_to = -1;  ///< s: the robot sends nothing in this window
+  double stamp_jitter_ms = 0;  ///< the robot's time stamps are off by uniform -j..j ms (its samples are not)
+  EgmAttack attack = EgmAttack::none;
+  double attack_at = -1;  ///< s
+  double flood_s = 0.25, flood_rate_hz = 7500;
 };
 
 /// What the fake controller saw of the driver's references, per arm.
@@ -36,6 +58,7 @@ struct FakeEgmChecks {
   long non_finite = 0;
   long beyond_limits = 0;     ///< position or velocity reference outside the limits
   long jumps = 0;             ///< velocity reference changing faster than the acceleration limit allows
+  long position_jumps = 0;    ///< position reference moving faster than the speed limit allows
   double max_speed_ref = 0;   ///< rad/s, largest |speed reference| received
   double last_speed_ref = 0;  ///< rad/s, largest |speed reference| of the latest reference
 };
@@ -63,6 +86,11 @@ class FakeEgmController {
   double time() const;
   FakeEgmChecks checks(ArmSide side) const;
   long sent(ArmSide side) const;
+  /// The UDP port an arm sends from (a restart may change it).
+  int localPort(ArmSide side) const;
+  /// EgmSensor datagrams that reached the stand-in's other port (the one attacks and wrong datagrams come
+  /// from): the driver must answer only the session's endpoint.
+  long repliesToOtherPort() const;
 
  private:
   struct Impl;

@@ -78,3 +78,9 @@ add_test(NAME app.bad_input_refused
 add_test(NAME app.run_command_line
   COMMAND ${CMAKE_COMMAND} -DCLEARVIEW=$<TARGET_FILE:clearview> -DOUT=${CMAKE_CURRENT_BINARY_DIR}/run-cli
           -P ${CMAKE_CURRENT_SOURCE_DIR}/app/run_command.cmake)
+
+# Issue 13's attacks from the robot's address, end to end: `clearview run --robot egm` against
+# `clearview fake-egm --attack ...`, each row with its expected outcome.
+add_test(NAME app.egm_attacks
+  COMMAND ${CMAKE_COMMAND} -DCLEARVIEW=$<TARGET_FILE:clearview> -DOUT=${CMAKE_CURRENT_BINARY_DIR}/egm-attacks
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/app/egm_attacks.cmake)

@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <random>
 #include <thread>
 
@@ -161,21 +162,31 @@ TEST(EgmCodec, FuzzedDatagramsNeverCrashTheParser) {
 
 // --- the fault matrix --------------------------------------------------------------------------------------
 
+struct Outcome;
+
 struct Case {
   const char* name;
   FakeEgmFaults faults;
   enum Expect { tracks, faults_safely, either } expect;
-  bool nan_command = false;  ///< the controller sends a NaN command at 0.7 s
+  bool nan_command = false;                             ///< the controller sends a NaN command at 0.7 s
+  std::function<void(const Outcome&)> check = nullptr;  ///< what else this case must show
+  bool pin_ports = false;  ///< the driver hears only the stand-in's own ports (EgmConfig::robot_port_*)
 };
+
+const char* toString(Case::Expect e) {
+  return e == Case::tracks ? "tracks" : e == Case::faults_safely ? "faults safely" : "either";
+}
 
 constexpr double kTrackingTolerance = 0.02;  ///< rad: "tracks" means within this of where the commands lead
 
 struct Outcome {
   bool tracked = false, faulted = false;
-  double tracking_error = 0, state_error = 0, final_speed = 0;
+  double tracking_error = 0, state_error = 0, velocity_error = 0, final_speed = 0;
   std::vector<Fault> faults;
   EgmChannelStats stats[2];
   FakeEgmChecks checks[2];
+  long other_port_replies = 0;
+  long sum(long EgmChannelStats::*field) const { return stats[0].*field + stats[1].*field; }
 };
 
 Outcome runCase(const Case& c, int port) {
@@ -195,8 +206,12 @@ Outcome runCase(const Case& c, int port) {
   // 100 ms rather than the default 50: a loaded test machine must not trip it in the cases meant to track;
   // the silent robot (300 ms) still does.
   ec.watchdog = 0.1;
+  FakeEgmController robot(fc);  // its first datagrams may find no one listening, as with a real robot
+  if (c.pin_ports) {
+    ec.robot_port_left = robot.localPort(ArmSide::left);
+    ec.robot_port_right = robot.localPort(ArmSide::right);
+  }
   EgmRobot driver(model, ec);
-  FakeEgmController robot(fc);
 
   // Wait for both sessions, then command a smooth motion for 1.5 s, integrating where it should lead.
   const auto t0 = std::chrono::steady_clock::now();
@@ -219,12 +234,15 @@ Outcome runCase(const Case& c, int port) {
     for (auto& f : driver.takeFaults())
       out.faults.push_back(f);
     if (k >= 250 && out.faults.empty()) {  // the last 0.5 s: the robot where the commands lead
-      JointVector actual;
+      JointVector actual, speed;
       for (ArmSide side : {ArmSide::left, ArmSide::right}) {
         actual.segment<kArmDof>(offsetOf(model.roleOf(side))) = robot.position(side);
+        speed.segment<kArmDof>(offsetOf(model.roleOf(side))) = robot.speed(side);
       }
+      const RobotState measured = driver.state();
       out.tracking_error = std::max(out.tracking_error, (actual - expected).cwiseAbs().maxCoeff());
-      out.state_error = std::max(out.state_error, (driver.state().q - actual).cwiseAbs().maxCoeff());
+      out.state_error = std::max(out.state_error, (measured.q - actual).cwiseAbs().maxCoeff());
+      out.velocity_error = std::max(out.velocity_error, (measured.qd - speed).cwiseAbs().maxCoeff());
     }
   }
   // The operator stops (Ctrl-C, e-stop): the driver ramps every arm to rest within the limits.
@@ -242,6 +260,7 @@ Outcome runCase(const Case& c, int port) {
     out.stats[s] = driver.stats(static_cast<ArmSide>(s));
     out.checks[s] = robot.checks(static_cast<ArmSide>(s));
   }
+  out.other_port_replies = robot.repliesToOtherPort();
   return out;
 }
 
@@ -283,12 +302,64 @@ TEST(EgmDriver, ItsPortsAreItsOwn) {
   }
 }
 
+FakeEgmFaults faults(const std::function<void(FakeEgmFaults&)>& set) {
+  FakeEgmFaults f;
+  set(f);
+  return f;
+}
+
+constexpr double kVelocityTolerance = 0.05;  ///< rad/s: the measured velocity, against the robot's own
+
+/// Runs each case against its own pair of ports from `port` on, prints a row per case (its expected and
+/// actual outcome and the driver's counters) and checks what holds whatever happens.
+void runMatrix(const std::vector<Case>& cases, int port) {
+  std::printf("\n%-30s %-13s %-14s %8s %8s %8s %5s %5s %5s %5s %5s %5s %5s %5s %6s  %s\n", "case", "expected",
+              "outcome", "track", "state", "v err", "stale", "malf", "forgn", "pend", "ahead", "impl", "sess",
+              "other", "v stop", "first fault");
+  for (const Case& c : cases) {
+    const Outcome o = runCase(c, port);
+    port += 2;
+    const char* outcome = o.tracked                           ? "tracks"
+                          : o.faulted && o.final_speed < 0.02 ? "faulted safely"
+                                                              : "FAILED";
+    std::printf("%-30s %-13s %-14s %8.4f %8.4f %8.4f %5ld %5ld %5ld %5ld %5ld %5ld %5ld %5ld %6.3f  %s\n",
+                c.name, toString(c.expect), outcome, o.tracking_error, o.state_error, o.velocity_error,
+                o.sum(&EgmChannelStats::stale), o.sum(&EgmChannelStats::malformed),
+                o.sum(&EgmChannelStats::foreign), o.sum(&EgmChannelStats::pending),
+                o.sum(&EgmChannelStats::ahead), o.sum(&EgmChannelStats::implausible),
+                o.sum(&EgmChannelStats::restarts), o.other_port_replies, o.final_speed,
+                o.faults.empty() ? "-" : o.faults.front().describe().c_str());
+    // Whatever happened, the robot never got a NaN, an out-of-limit value or a jump of position or speed,
+    // nothing went to a port but the session's, and stop() (or the fault) brought its speed reference to
+    // zero: it settles on its position reference (EGM's P gain).
+    EXPECT_LT(o.final_speed, 0.02) << c.name;
+    EXPECT_EQ(o.other_port_replies, 0) << c.name;
+    for (int s = 0; s < 2; ++s) {
+      EXPECT_EQ(o.checks[s].last_speed_ref, 0.0) << c.name;
+      EXPECT_GT(o.checks[s].references, 100) << c.name;
+      EXPECT_EQ(o.checks[s].non_finite, 0) << c.name;
+      EXPECT_EQ(o.checks[s].beyond_limits, 0) << c.name;
+      EXPECT_EQ(o.checks[s].jumps, 0) << c.name;
+      EXPECT_EQ(o.checks[s].position_jumps, 0) << c.name;
+    }
+    switch (c.expect) {
+      case Case::tracks:
+        EXPECT_TRUE(o.tracked) << c.name << ": tracking error " << o.tracking_error << " rad, state error "
+                               << o.state_error << " rad, " << o.faults.size() << " faults";
+        EXPECT_LT(o.velocity_error, kVelocityTolerance) << c.name;
+        break;
+      case Case::faults_safely:
+        EXPECT_TRUE(o.faulted) << c.name;
+        break;
+      case Case::either:
+        EXPECT_TRUE(o.tracked || o.faulted) << c.name;
+        break;
+    }
+    if (c.check) c.check(o);
+  }
+}
+
 TEST(EgmDriver, FaultMatrixAgainstAFakeRobotController) {
-  auto faults = [](auto set) {
-    FakeEgmFaults f;
-    set(f);
-    return f;
-  };
   const std::vector<Case> cases = {
       {"nominal", FakeEgmFaults(), Case::tracks},
       {"loss 10 %", faults([](FakeEgmFaults& f) { f.loss = 0.1; }), Case::tracks},
@@ -299,51 +370,74 @@ TEST(EgmDriver, FaultMatrixAgainstAFakeRobotController) {
        Case::tracks},
       {"reordering 20 %", faults([](FakeEgmFaults& f) { f.reorder = 0.2; }), Case::tracks},
       {"duplicates 20 %", faults([](FakeEgmFaults& f) { f.duplicate = 0.2; }), Case::tracks},
-      {"session restart at 0.7 s", faults([](FakeEgmFaults& f) { f.restart_at = 0.7; }), Case::tracks},
+      {"session restart at 0.7 s", faults([](FakeEgmFaults& f) { f.restart_at = 0.7; }), Case::tracks, false,
+       [](const Outcome& o) { EXPECT_EQ(o.sum(&EgmChannelStats::restarts), 4); }},
+      {"restart, same port, 0.7 s",
+       faults([](FakeEgmFaults& f) { f.restart_at = 0.7, f.restart_same_port = true; }), Case::tracks, false,
+       [](const Outcome& o) { EXPECT_EQ(o.sum(&EgmChannelStats::restarts), 4); }},
       {"truncated 10 %", faults([](FakeEgmFaults& f) { f.truncated = 0.1; }), Case::tracks},
       {"garbage 10 %", faults([](FakeEgmFaults& f) { f.garbage = 0.1; }), Case::tracks},
-      {"other port 10 %", faults([](FakeEgmFaults& f) { f.foreign = 0.1; }), Case::tracks},
+      {"other port 10 %", faults([](FakeEgmFaults& f) { f.foreign = 0.1; }), Case::tracks, false,
+       [](const Outcome& o) { EXPECT_EQ(o.sum(&EgmChannelStats::restarts), 2); }},
       {"robot silent 0.7-1.0 s", faults([](FakeEgmFaults& f) { f.silence_from = 0.7, f.silence_to = 1.0; }),
        Case::faults_safely},
       {"NaN command at 0.7 s", FakeEgmFaults(), Case::faults_safely, true},
+      // The robot's time stamps jitter, its samples do not: the measured velocity must not (issue 13: the
+      // stamps' 1 ms steps made it 8.8 rad/s in the closed loop).
+      {"time stamps jitter +-2 ms", faults([](FakeEgmFaults& f) { f.stamp_jitter_ms = 2; }), Case::tracks},
   };
-  std::printf("\n%-28s %-14s %9s %9s %6s %6s %6s %6s %6s  %s\n", "case", "outcome", "track rad", "state rad",
-              "stale", "malf.", "foreign", "restart", "v stop", "first fault");
-  int port = 26511;
-  for (const Case& c : cases) {
-    const Outcome o = runCase(c, port);
-    port += 2;
-    const char* outcome = o.tracked                           ? "tracks"
-                          : o.faulted && o.final_speed < 0.02 ? "faulted safely"
-                                                              : "FAILED";
-    auto sum = [&](long EgmChannelStats::*field) { return o.stats[0].*field + o.stats[1].*field; };
-    std::printf("%-28s %-14s %9.4f %9.4f %6ld %6ld %6ld %6ld %6.3f  %s\n", c.name, outcome, o.tracking_error,
-                o.state_error, sum(&EgmChannelStats::stale), sum(&EgmChannelStats::malformed),
-                sum(&EgmChannelStats::foreign), sum(&EgmChannelStats::restarts), o.final_speed,
-                o.faults.empty() ? "-" : o.faults.front().describe().c_str());
-    // Whatever happened, the robot never got a NaN, an out-of-limit value or a jump, and stop() (or the
-    // fault) brought its speed reference to zero: it settles on its position reference (EGM's P gain).
-    EXPECT_LT(o.final_speed, 0.02) << c.name;
-    for (int s = 0; s < 2; ++s) {
-      EXPECT_EQ(o.checks[s].last_speed_ref, 0.0) << c.name;
-      EXPECT_GT(o.checks[s].references, 100) << c.name;
-      EXPECT_EQ(o.checks[s].non_finite, 0) << c.name;
-      EXPECT_EQ(o.checks[s].beyond_limits, 0) << c.name;
-      EXPECT_EQ(o.checks[s].jumps, 0) << c.name;
-    }
-    switch (c.expect) {
-      case Case::tracks:
-        EXPECT_TRUE(o.tracked) << c.name << ": tracking error " << o.tracking_error << " rad, state error "
-                               << o.state_error << " rad, " << o.faults.size() << " faults";
-        break;
-      case Case::faults_safely:
-        EXPECT_TRUE(o.faulted) << c.name;
-        break;
-      case Case::either:
-        EXPECT_TRUE(o.tracked || o.faulted) << c.name;
-        break;
-    }
-  }
+  runMatrix(cases, 26511);
+}
+
+// Issue 13's attacks from the robot's own address, at 0.7 s of the motion: one datagram never steers,
+// ends or steals the session; a sustained attack stops the robot safely, with the reason.
+TEST(EgmDriver, AttacksFromTheRobotsAddress) {
+  auto attack = [](EgmAttack a) {
+    return faults([a](FakeEgmFaults& f) { f.attack = a, f.attack_at = 0.7; });
+  };
+  auto oneSession = [](const Outcome& o) { EXPECT_EQ(o.sum(&EgmChannelStats::restarts), 2); };
+  const std::vector<Case> cases = {
+      {"one sample axis 1 at +90 deg", attack(EgmAttack::jump), Case::tracks, false,
+       [&](const Outcome& o) {
+         oneSession(o);
+         EXPECT_EQ(o.sum(&EgmChannelStats::implausible), 2);
+       }},
+      {"one sample axis 1 at 1e30 deg", attack(EgmAttack::huge_jump), Case::tracks, false,
+       [&](const Outcome& o) {
+         oneSession(o);
+         EXPECT_EQ(o.sum(&EgmChannelStats::implausible), 2);
+       }},
+      {"seqno 0 from another port", attack(EgmAttack::steal), Case::tracks, false, oneSession},
+      {"seqno 0xFFFFFFF0", attack(EgmAttack::seqno_jump), Case::tracks, false, oneSession},
+      {"flood 7.5 kHz for 0.25 s", attack(EgmAttack::flood), Case::tracks, false,
+       [&](const Outcome& o) {
+         oneSession(o);
+         EXPECT_GT(o.sum(&EgmChannelStats::ahead), 3000);  // 2 x 1875 sent, a window's worth accepted
+       }},
+      {"axis 1 at +90 deg from 0.7 s", attack(EgmAttack::jumps), Case::faults_safely, false,
+       [](const Outcome& o) {
+         ASSERT_FALSE(o.faults.empty());
+         EXPECT_NE(o.faults.front().detail.find("implausible samples in a row"), std::string::npos)
+             << o.faults.front().detail;
+       }},
+  };
+  runMatrix(cases, 27511);
+}
+
+// With the robot's ports pinned, datagrams from any other port are foreign: never a session candidate.
+TEST(EgmDriver, APinnedRobotPortIsTheOnlyOneHeard) {
+  const std::vector<Case> cases = {
+      {"pinned: steal + other port",
+       faults([](FakeEgmFaults& f) { f.attack = EgmAttack::steal, f.attack_at = 0.7, f.foreign = 0.1; }),
+       Case::tracks, false,
+       [](const Outcome& o) {
+         EXPECT_EQ(o.sum(&EgmChannelStats::restarts), 2);
+         EXPECT_EQ(o.sum(&EgmChannelStats::pending), 0);
+         EXPECT_GT(o.sum(&EgmChannelStats::foreign), 20);
+       },
+       true},
+  };
+  runMatrix(cases, 27611);
 }
 
 }  // namespace

@@ -1,0 +1,75 @@
+# `clearview run --robot egm` against a stand-in robot (`clearview fake-egm`) that follows the references
+# and, 2 s into a 5 s run, attacks from the robot's own address (issue 13). Every row: the stand-in saw no
+# reference out of the limits and no jump of position or speed, nothing reached its other port, and the
+# log and summary are written; the one-datagram attacks and the jittering time stamps keep the session (one
+# per arm, no fault); the sustained attack stops the robot with the reason in summary.json.
+file(REMOVE_RECURSE ${OUT})
+file(MAKE_DIRECTORY ${OUT})
+set(port 29211)
+foreach(row jump huge-jump steal seqno-jump flood stamp-jitter jumps)
+  # The stand-in stops 1 s after the references stop; after a fault clearview still writes its plots and
+  # then its closing lines into the pipe: wait longer there.
+  set(idle 1)
+  if(row STREQUAL "jumps")
+    set(idle 8)
+  endif()
+  if(row STREQUAL "stamp-jitter")
+    set(fake_args --stamp_jitter_ms 2)
+  else()
+    set(fake_args --attack ${row} --attack-at 2)
+  endif()
+  math(EXPR port_right "${port} + 1")
+  execute_process(COMMAND ${CLEARVIEW} run --robot egm --egm-host 127.0.0.1 --egm.port_left ${port}
+                          --egm.port_right ${port_right} --egm.watchdog_ms 100 --headless --quiet
+                          --set duration=5 --out ${OUT}/${row}
+                  COMMAND ${CLEARVIEW} fake-egm --duration 30 --until-idle ${idle} --egm.port_left ${port}
+                          --egm.port_right ${port_right} ${fake_args}
+                  RESULTS_VARIABLE rcs OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  math(EXPR port "${port} + 2")
+  if(NOT EXISTS ${OUT}/${row}/summary.json OR NOT EXISTS ${OUT}/${row}/log.csv)
+    message(FATAL_ERROR "${row}: no summary or log; exits ${rcs}\n${out}\n${err}")
+  endif()
+  file(READ ${OUT}/${row}/summary.json summary)
+  foreach(side left right)
+    if(NOT out MATCHES "fake EGM ${side}: [0-9]+ states sent, [0-9]+ references, 0 non-finite, 0 beyond limits, 0 jumps, 0 position jumps")
+      message(FATAL_ERROR "${row}: the stand-in's checks of the ${side} arm's references:\n${out}\n${err}")
+    endif()
+  endforeach()
+  if(NOT out MATCHES " 0 replies reached the stand-in's other port")
+    message(FATAL_ERROR "${row}: replies went to another port:\n${out}")
+  endif()
+  # The attack was seen, on both arms, by the counter it belongs to.
+  set(seen_jump "\"implausible\": [1-9]")
+  set(seen_huge-jump "\"implausible\": [1-9]")
+  set(seen_jumps "\"implausible\": [1-9][0-9]")
+  set(seen_steal "\"pending\": [1-9]")
+  set(seen_seqno-jump "\"pending\": [1-9]")
+  set(seen_flood "\"ahead\": [1-9][0-9][0-9][0-9]")
+  set(seen_stamp-jitter "\"implausible\": 0,")
+  string(REGEX MATCHALL "${seen_${row}}" seen "${summary}")
+  list(LENGTH seen n_seen)
+  if(NOT n_seen EQUAL 2)
+    message(FATAL_ERROR "${row}: expected '${seen_${row}}' for both arms in summary.json's link counters:\n${summary}")
+  endif()
+  if(row STREQUAL "jumps")
+    set(expected "a safe stop, the reason in the summary")
+    set(ok FALSE)
+    if(rcs STREQUAL "1;0" AND summary MATCHES "\"robot_fault\": \"[^\"]*implausible samples in a row")
+      set(ok TRUE)
+    endif()
+  else()
+    set(expected "the session kept, no fault")
+    string(REGEX MATCHALL "\"sessions\": 1," sessions "${summary}")
+    list(LENGTH sessions n_sessions)
+    set(ok FALSE)
+    if(rcs STREQUAL "0;0" AND summary MATCHES "\"robot_fault\": null" AND summary MATCHES "\"ticks\": 1250,"
+       AND n_sessions EQUAL 2)
+      set(ok TRUE)
+    endif()
+  endif()
+  string(REGEX MATCH "\"robot_fault\": [^\n]*" fault "${summary}")
+  message(STATUS "${row}: expected ${expected}; exits ${rcs}, ${fault}")
+  if(NOT ok)
+    message(FATAL_ERROR "${row}: expected ${expected}; exits ${rcs}\n${summary}\n${out}\n${err}")
+  endif()
+endforeach()
