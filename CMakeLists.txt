@@ -30,9 +30,13 @@ find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
 find_package(VISP 3.5 REQUIRED COMPONENTS visp_core visp_visual_features visp_gui visp_io visp_mbt visp_robot visp_vision)
 find_package(nlohmann_json 3 REQUIRED)
 
-# Where the shipped data files (robot model, calibrations, scenarios) live; the CLEARVIEW_DATA environment
-# variable overrides it at run time.
+# The shipped data files (robot model, calibrations, scenarios). The binary finds them next to itself
+# (robots/robot_description.h, dataDirectory()): build/data links to the source tree's, an install copies
+# them to <prefix>/share/clearview/data; the CLEARVIEW_DATA environment variable overrides both.
 set(CLEARVIEW_DATA_DIR "${PROJECT_SOURCE_DIR}/data")
+file(CREATE_LINK ${CLEARVIEW_DATA_DIR} ${PROJECT_BINARY_DIR}/data SYMBOLIC)
+include(GNUInstallDirs)
+install(DIRECTORY data/ DESTINATION ${CMAKE_INSTALL_DATADIR}/clearview/data)
 
 add_subdirectory(robots)
 add_subdirectory(servo)

@@ -26,3 +26,4 @@ add_executable(clearview main.cpp)
 target_link_libraries(clearview PRIVATE clearview_app)
 # build/clearview, as README's commands expect.
 set_target_properties(clearview PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+install(TARGETS clearview RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -113,6 +113,8 @@ int runRunCommand(const std::vector<std::string>& args) {
         << options;
     return kExitOk;
   }
+  // From the start: a signal while the scenario loads or the robot connects stops the run as well.
+  const std::atomic<bool>& g_stop = stopOnInterrupt();
   Scenario scenario;
   EgmConfig egm;
   std::string robot_kind;
@@ -156,7 +158,6 @@ int runRunCommand(const std::vector<std::string>& args) {
     return kExitUsage;
   }
 
-  const std::atomic<bool>& g_stop = stopOnInterrupt();
   SimOptions opt;
   opt.out_dir =
       vm.count("out") ? vm["out"].as<std::string>() : (fs::path("runs") / ("run-" + scenario.name)).string();

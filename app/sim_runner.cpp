@@ -337,6 +337,14 @@ void bringToRest(Robot& robot, const DualArmModel& model, double dt) {
   }
 }
 
+/// Whether a measured state lies beyond the model's position limits or (by more than 5 %, measurement
+/// noise) its velocity limits.
+bool beyondLimits(const DualArmModel& model, const RobotState& s) {
+  return (s.q.array() < model.lowerLimits().array() - 1e-6).any() ||
+         (s.q.array() > model.upperLimits().array() + 1e-6).any() ||
+         (s.qd.array().abs() > 1.05 * model.velocityLimits().array()).any();
+}
+
 double percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0;
   const size_t k = std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5));
@@ -524,6 +532,7 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
   bool all_in_view_once = false;  ///< the tool and the goal have both been in view (start-of-run exits end)
 
   long k = 0;
+  long external_limit_ticks = 0;
   try {
     for (; k < ticks; ++k) {
       if (opt.stop && opt.stop->load()) {
@@ -533,6 +542,7 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
       const double t = k * dt;
       const RobotState rs = opt.robot ? opt.robot->state() : robot.state();
       model.update(rs.q, rs.qd);
+      if (opt.robot && beyondLimits(model, rs)) ++external_limit_ticks;
 
       // Vision: capture at the vision rate, deliver after the latency, propagate in between.
       if (live_camera) {
@@ -809,9 +819,12 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
   sum.ticks = k;
   sum.sim_time_s = k * dt;
   if (opt.robot) sum.robot = "external";
-  sum.joint_limit_violations = static_cast<long>(robot.faultCount(FaultKind::position_limit) +
-                                                 robot.faultCount(FaultKind::velocity_limit) +
-                                                 robot.faultCount(FaultKind::acceleration_limit));
+  // From the robot that ran: the simulator's clamps, or the ticks an external robot was measured beyond.
+  sum.joint_limit_violations =
+      opt.robot ? external_limit_ticks
+                : static_cast<long>(robot.faultCount(FaultKind::position_limit) +
+                                    robot.faultCount(FaultKind::velocity_limit) +
+                                    robot.faultCount(FaultKind::acceleration_limit));
   sum.master_tracking_rms = tracking_n ? std::sqrt(tracking_sq / tracking_n) : 0.0;
   sum.solve_p50_us = percentile(solve_times, 0.5);
   sum.solve_p99_us = percentile(solve_times, 0.99);

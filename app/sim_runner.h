@@ -62,6 +62,8 @@ struct SimSummary {
   double time_to_goal_s = -1;
   std::vector<std::string> states;  ///< visited states in order ("S", "A", "O", ...)
   double master_tracking_rms = 0;   ///< m/s
+  /// Simulated robot: the times it clamped a command at a limit; an external one: the ticks its measured
+  /// state was beyond a position or velocity limit.
   long joint_limit_violations = 0;
   long qp_failures = 0;  ///< ticks on which the QP's own answer could not be used
   /// Those ticks by cause: "<solver status>:<constraints relaxed>", e.g. "infeasible:fov+occlusion".

@@ -24,4 +24,3 @@ target_include_directories(clearview_robots PUBLIC ${PROJECT_SOURCE_DIR})
 find_package(Threads REQUIRED)
 target_link_libraries(clearview_robots PUBLIC Eigen3::Eigen Threads::Threads PRIVATE PkgConfig::URDFDOM Boost::program_options
                                                                   clearview_egm_proto)
-target_compile_definitions(clearview_robots PRIVATE CLEARVIEW_DATA_DIR="${CLEARVIEW_DATA_DIR}")

@@ -84,3 +84,8 @@ add_test(NAME app.run_command_line
 add_test(NAME app.egm_attacks
   COMMAND ${CMAKE_COMMAND} -DCLEARVIEW=$<TARGET_FILE:clearview> -DOUT=${CMAKE_CURRENT_BINARY_DIR}/egm-attacks
           -P ${CMAKE_CURRENT_SOURCE_DIR}/app/egm_attacks.cmake)
+
+# Installed into a temporary prefix and moved: clearview finds its data relative to itself.
+add_test(NAME app.install_relocatable
+  COMMAND ${CMAKE_COMMAND} -DBUILD=${PROJECT_BINARY_DIR} -DSOURCE=${PROJECT_SOURCE_DIR}
+          -DOUT=${CMAKE_CURRENT_BINARY_DIR}/install -P ${CMAKE_CURRENT_SOURCE_DIR}/app/install.cmake)
