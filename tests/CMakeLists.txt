@@ -1,5 +1,36 @@
-# One GoogleTest program per module, registered with ctest.
+# One GoogleTest program per module, registered with ctest in tiers (labels; README: Tests):
+#   unit      fast checks of one module (the quick tier: ctest -L unit, well under a minute)
+#   e2e       whole runs of the simulator and the command line
+#   realtime  runs at the robot's or camera's pace against the wall clock (EGM loopback, run)
+#   slow      the long cross-checks (reference QP solvers, rendered vision, the shipped family)
 include(GoogleTest)
+
+# Registers `target`'s tests: those matching the gtest filters SLOW or REALTIME get that label, the rest
+# `tier`. TIMEOUT (s) applies to all.
+function(clearview_gtests target tier)
+  cmake_parse_arguments(ARG "" "SLOW;REALTIME;TIMEOUT" "" ${ARGN})
+  set(timeout 1500)
+  if(ARG_TIMEOUT)
+    set(timeout ${ARG_TIMEOUT})
+  endif()
+  set(others "")
+  foreach(label slow realtime)
+    string(TOUPPER ${label} key)
+    if(ARG_${key})
+      gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 TEST_FILTER "${ARG_${key}}"
+                           PROPERTIES LABELS "${label}" TIMEOUT ${timeout})
+      string(APPEND others ":${ARG_${key}}")
+    endif()
+  endforeach()
+  if(others)
+    string(SUBSTRING "${others}" 1 -1 others)
+    set(filter "*-${others}")
+  else()
+    set(filter "*")
+  endif()
+  gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 TEST_FILTER "${filter}"
+                       PROPERTIES LABELS "${tier}" TIMEOUT ${timeout})
+endfunction()
 
 add_executable(robots_tests
   robots/test_abb_axis_order.cpp
@@ -10,7 +41,7 @@ add_executable(robots_tests
 )
 target_link_libraries(robots_tests PRIVATE clearview_robots clearview_egm_proto GTest::gtest_main)
 target_compile_definitions(robots_tests PRIVATE CLEARVIEW_TEST_DATA_DIR="${CLEARVIEW_DATA_DIR}")
-gtest_discover_tests(robots_tests DISCOVERY_TIMEOUT 60)
+clearview_gtests(robots_tests unit REALTIME "EgmDriver.*")
 
 # The command-line tool itself: a user's check of a model file.
 add_test(NAME app.model_prints_reference_pose
@@ -25,19 +56,20 @@ add_executable(servo_tests
 )
 target_link_libraries(servo_tests PRIVATE clearview_servo clearview_robots visp_core visp_visual_features GTest::gtest_main)
 target_compile_definitions(servo_tests PRIVATE CLEARVIEW_TEST_DATA_DIR="${CLEARVIEW_DATA_DIR}")
-gtest_discover_tests(servo_tests DISCOVERY_TIMEOUT 60)
+clearview_gtests(servo_tests unit
+                 SLOW "QpSolvers.AgreeAndSatisfyKktOnRandomProblems:VpQuadProgSolver.*:ActiveSetSolver.DependentRowsAreHandledByTheDualStep")
 
 # The controller's tick, with a global operator new hook (its own program: the hook replaces new everywhere).
 add_executable(controller_allocation_tests servo/test_controller_allocations.cpp)
 target_link_libraries(controller_allocation_tests PRIVATE clearview_servo GTest::gtest_main)
 target_compile_definitions(controller_allocation_tests PRIVATE CLEARVIEW_TEST_DATA_DIR="${CLEARVIEW_DATA_DIR}")
-gtest_discover_tests(controller_allocation_tests DISCOVERY_TIMEOUT 60)
+clearview_gtests(controller_allocation_tests unit)
 
 # End-to-end scenario runs (the paper's experiments and robustness variants).
 add_executable(scenario_tests scenarios/test_scenarios.cpp)
 target_link_libraries(scenario_tests PRIVATE clearview_app GTest::gtest_main)
 target_compile_definitions(scenario_tests PRIVATE CLEARVIEW_TEST_DATA_DIR="${CLEARVIEW_DATA_DIR}")
-gtest_discover_tests(scenario_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+clearview_gtests(scenario_tests e2e SLOW "RenderedVision.*:Family.*" TIMEOUT 300)
 
 # The command line: exit codes and messages of `clearview sim`.
 add_test(NAME app.sim_command_line
@@ -57,11 +89,12 @@ target_link_libraries(tracking_tests PRIVATE clearview_tracking visp_core visp_i
 set(CLEARVIEW_VISP_IMAGES "/usr/share/visp-images-data/ViSP-images" CACHE PATH "visp-images-data folder")
 target_compile_definitions(tracking_tests PRIVATE CLEARVIEW_TEST_DATA_DIR="${CLEARVIEW_DATA_DIR}"
                            CLEARVIEW_VISP_IMAGES="${CLEARVIEW_VISP_IMAGES}")
-gtest_discover_tests(tracking_tests DISCOVERY_TIMEOUT 60)
+clearview_gtests(tracking_tests unit SLOW "ObjectTracker.TheRegionSearchFindsWhatTheWholeImageSearchFinds"
+                 REALTIME "VisionThread.*")
 
 add_executable(teleop_tests teleop/test_masters.cpp)
 target_link_libraries(teleop_tests PRIVATE clearview_teleop PkgConfig::SDL2 GTest::gtest_main)
-gtest_discover_tests(teleop_tests DISCOVERY_TIMEOUT 60)
+clearview_gtests(teleop_tests unit)
 
 add_test(NAME app.track_command_line
   COMMAND ${CMAKE_COMMAND} -DCLEARVIEW=$<TARGET_FILE:clearview> -DDATA=${CLEARVIEW_DATA_DIR}
@@ -89,3 +122,8 @@ add_test(NAME app.egm_attacks
 add_test(NAME app.install_relocatable
   COMMAND ${CMAKE_COMMAND} -DBUILD=${PROJECT_BINARY_DIR} -DSOURCE=${PROJECT_SOURCE_DIR}
           -DOUT=${CMAKE_CURRENT_BINARY_DIR}/install -P ${CMAKE_CURRENT_SOURCE_DIR}/app/install.cmake)
+
+# The command-line tests' tiers.
+set_tests_properties(app.model_prints_reference_pose app.sim_command_line app.sweep_command_line
+                     app.track_command_line app.bad_input_refused app.install_relocatable PROPERTIES LABELS "e2e")
+set_tests_properties(app.run_command_line app.egm_attacks PROPERTIES LABELS "e2e;realtime")

@@ -105,27 +105,32 @@ class Comparison {
     quadprog_->reset();
   }
 
-  void run(const QpProblem& p, bool feasible, const std::string& label) {
+  /// Solves `p` with the active-set solver (checked against the KKT conditions) and, when `reference`,
+  /// with Ipopt and vpQuadProg too (checked against it).
+  void run(const QpProblem& p, bool feasible, const std::string& label, bool reference) {
     ++problems_;
     const auto t0 = std::chrono::steady_clock::now();
     active_->solve(p, sa_);
     const auto t1 = std::chrono::steady_clock::now();
-    ipopt_->solve(p, si_);
+    if (reference) ipopt_->solve(p, si_);
     const auto t2 = std::chrono::steady_clock::now();
-    quadprog_->solve(p, sq_);
+    if (reference) quadprog_->solve(p, sq_);
     const auto t3 = std::chrono::steady_clock::now();
     seconds_[0] += std::chrono::duration<double>(t1 - t0).count();
     seconds_[1] += std::chrono::duration<double>(t2 - t1).count();
     seconds_[2] += std::chrono::duration<double>(t3 - t2).count();
+    if (reference) ++referenced_;
 
     if (!feasible) {
       ++infeasible_;
       EXPECT_EQ(sa_.status, QpStatus::infeasible) << label;
+      if (!reference) return;
       EXPECT_NE(si_.status, QpStatus::optimal) << label;
       EXPECT_NE(sq_.status, QpStatus::optimal) << label;
       return;
     }
     ++feasible_;
+    if (reference) ++referenced_feasible_;
     ASSERT_EQ(sa_.status, QpStatus::optimal) << label << " (feasible by construction)";
     const KktResiduals kkt = kktResiduals(p, sa_);
     worst_kkt_ = std::max(worst_kkt_, kkt.max());
@@ -133,6 +138,7 @@ class Comparison {
                                << " dual " << kkt.dual << " compl " << kkt.complementarity;
     active_rows_ += (sa_.lambda.array() > 0).count() + (sa_.mu_lower.array() > 0).count() +
                     (sa_.mu_upper.array() > 0).count();
+    if (!reference) return;
     // Whatever a solver calls optimal must be feasible.
     for (const QpSolution* s : {&si_, &sq_})
       if (s->status == QpStatus::optimal) {
@@ -149,8 +155,10 @@ class Comparison {
   }
 
   void print() const {
-    std::printf("QPs: %d (%d feasible, %d infeasible); all three optimal on %d of the feasible\n", problems_,
-                feasible_, infeasible_, all_optimal_);
+    std::printf(
+        "QPs: %d (%d feasible, %d infeasible), all checked against KKT; %d also solved by Ipopt and "
+        "vpQuadProg: all three optimal on %d of their %d feasible\n",
+        problems_, feasible_, infeasible_, referenced_, all_optimal_, referenced_feasible_);
     std::printf(
         "mean active constraints at the optimum %.1f; worst relative cost difference %.2e; worst KKT "
         "residual of active-set %.2e\n",
@@ -160,14 +168,15 @@ class Comparison {
   }
 
   int problems() const { return problems_; }
-  int feasible() const { return feasible_; }
+  int referenced() const { return referenced_; }
+  int referencedFeasible() const { return referenced_feasible_; }
   int allOptimal() const { return all_optimal_; }
   int infeasible() const { return infeasible_; }
 
  private:
   std::unique_ptr<QpSolver> active_, ipopt_, quadprog_;
   QpSolution sa_, si_, sq_;
-  int problems_ = 0, feasible_ = 0, infeasible_ = 0, all_optimal_ = 0;
+  int problems_ = 0, feasible_ = 0, infeasible_ = 0, all_optimal_ = 0, referenced_ = 0, referenced_feasible_ = 0;
   long active_rows_ = 0;
   double worst_kkt_ = 0, worst_cost_ = 0, seconds_[3] = {0, 0, 0};
 };
@@ -187,7 +196,8 @@ bool isFeasible(Kind k) {
 // 200 unrelated problems solved cold, then 100 sequences of 10 ticks each in which the data drifts as from
 // one control tick to the next and every solver warm-starts from its own previous answer; one tick in the
 // middle of each sequence is made infeasible, as a controller can meet, and the solvers must recover after
-// it.
+// it. The active-set solver meets the KKT conditions on all 1200; Ipopt and vpQuadProg (which take most of
+// the time) agree with it on a quarter of them.
 TEST(QpSolvers, AgreeAndSatisfyKktOnRandomProblems) {
   std::mt19937 rng(20261213);
   Comparison cmp;
@@ -195,7 +205,7 @@ TEST(QpSolvers, AgreeAndSatisfyKktOnRandomProblems) {
     const Kind kind = randomKind(rng);
     const RandomQp q = randomQp(rng, kind);
     cmp.reset();  // unrelated problems: no warm start across them
-    cmp.run(q.problem, isFeasible(kind), "cold problem " + std::to_string(n));
+    cmp.run(q.problem, isFeasible(kind), "cold problem " + std::to_string(n), n % 4 == 0);
   }
   for (int seq = 0; seq < 100; ++seq) {
     RandomQp q = randomQp(rng, seq % 2 ? Kind::many_active : Kind::feasible);
@@ -207,19 +217,21 @@ TEST(QpSolvers, AgreeAndSatisfyKktOnRandomProblems) {
         QpProblem contradiction = q.problem;  // same structure: E0 x >= 1 and -E0 x >= 1 cannot both hold
         contradiction.E.row(1) = -contradiction.E.row(0);
         contradiction.g[0] = contradiction.g[1] = 1.0;
-        cmp.run(contradiction, false, label + " (infeasible)");
+        cmp.run(contradiction, false, label + " (infeasible)", seq % 4 == 0);
         continue;
       }
       if (tick > 0) driftProblem(q, rng);
       ASSERT_LE(q.problem.maxViolation(q.x0), 1e-12) << "test setup: " << label;
-      cmp.run(q.problem, true, label);
+      cmp.run(q.problem, true, label, seq % 4 == 0);
     }
   }
   cmp.print();
-  EXPECT_GE(cmp.problems(), 1000);
+  EXPECT_GE(cmp.problems(), 1200);
   EXPECT_GT(cmp.infeasible(), 100);
-  // The comparison must actually have happened on most problems.
-  EXPECT_GT(cmp.allOptimal(), cmp.feasible() * 9 / 10);
+  // The slow reference solvers run on a quarter (every 4th cold problem and every 4th warm-started
+  // sequence, whole), and the comparison must actually have happened on most of those.
+  EXPECT_GE(cmp.referenced(), 300);
+  EXPECT_GT(cmp.allOptimal(), cmp.referencedFeasible() * 9 / 10);
 }
 
 // Linearly dependent rows, as the controller's constraints produce them (the same occlusion row from two
