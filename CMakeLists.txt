@@ -38,6 +38,19 @@ file(CREATE_LINK ${CLEARVIEW_DATA_DIR} ${PROJECT_BINARY_DIR}/data SYMBOLIC)
 include(GNUInstallDirs)
 install(DIRECTORY data/ DESTINATION ${CMAKE_INSTALL_DATADIR}/clearview/data)
 
+# The arrows between modules (docs/architecture.md) are enforced by include roots: a library's public include
+# directory is build/include/<library>/, holding one link named after its folder (build/include/clearview_servo/
+# servo -> servo/). A module sees its own headers and those of the libraries it links, as "<module>/x.h"; an
+# #include of any other module fails to compile. The test architecture.include_arrows checks the same
+# arrows in the sources, tests included.
+function(clearview_include_root target name dir)
+  set(root ${PROJECT_BINARY_DIR}/include/${target})
+  file(MAKE_DIRECTORY ${root})
+  file(CREATE_LINK ${dir} ${root}/${name} SYMBOLIC)
+  target_include_directories(${target} PUBLIC ${root})
+endfunction()
+
+add_subdirectory(robots/core)
 add_subdirectory(robots)
 add_subdirectory(servo)
 add_subdirectory(teleop)

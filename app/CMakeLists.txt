@@ -17,9 +17,9 @@ add_library(clearview_app STATIC
     sim_runner.cpp
   track_command.cpp
 )
-target_include_directories(clearview_app PUBLIC ${PROJECT_SOURCE_DIR})
+clearview_include_root(clearview_app app ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(clearview_app
-    PUBLIC clearview_robots clearview_servo clearview_teleop clearview_tracking
+    PUBLIC clearview_core clearview_robots clearview_servo clearview_teleop clearview_tracking
     PRIVATE visp_core visp_gui visp_io nlohmann_json::nlohmann_json Boost::program_options)
 
 add_executable(clearview main.cpp)

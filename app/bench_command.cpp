@@ -1,6 +1,7 @@
 #include "app/commands.h"
 #include "app/scenario.h"
 #include "app/sim_runner.h"
+#include "core/data_directory.h"
 #include "robots/robot_description.h"
 #include "servo/qp_solver.h"
 #include "tracking/apriltag_detector.h"
@@ -243,9 +244,9 @@ void benchNoisyFrames(bool json, nlohmann::json& j) {
           const auto it = world_corners.find(d.id);
           if (it == world_corners.end()) continue;
           for (int k = 0; k < 4; ++k) {
-            const Eigen::Vector3d c = wMc[i].inverse() * it->second[static_cast<size_t>(k)];
-            squared += (d.corners[static_cast<size_t>(k)] - cam.toPixel({c.x() / c.z(), c.y() / c.z()}))
-                           .squaredNorm();
+            const CameraIntrinsics::Projection p =
+                cam.project(wMc[i].inverse() * it->second[static_cast<size_t>(k)], 0.0);
+            squared += (d.corners[static_cast<size_t>(k)] - p.uv).squaredNorm();
             ++corners;
           }
         }

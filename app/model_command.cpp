@@ -1,7 +1,7 @@
 #include "app/commands.h"
+#include "core/number_parsing.h"
 #include "robots/abb_axis_order.h"
 #include "robots/dual_arm_model.h"
-#include "robots/number_parsing.h"
 
 #include <boost/program_options.hpp>
 

@@ -7,6 +7,7 @@
 #include "app/scenario.h"
 #include "app/settings.h"
 #include "app/sim_runner.h"
+#include "core/data_directory.h"
 #include "robots/egm_robot.h"
 #include "robots/fake_egm_controller.h"
 #include "teleop/gamepad_master.h"

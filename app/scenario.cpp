@@ -1,9 +1,11 @@
 #include "app/scenario.h"
+#include "core/data_directory.h"
+#include "core/quiet_stdout.h"
 
 #include "app/settings.h"
+#include "core/observation.h"
 #include "robots/dual_arm_model.h"
 #include "robots/robot_description.h"
-#include "servo/observation.h"
 
 #include <visp3/core/vpXmlParserCamera.h>
 
@@ -332,14 +334,8 @@ CameraIntrinsics loadCameraCalibration(const std::string& file, const std::strin
   vpCameraParameters cam;
   int rc = vpXmlParserCamera::SEQUENCE_ERROR;
   {
-    // The parser prints its own diagnostics on std::cout: silenced, and std::cout given back however the
-    // parse ends (the parser throws on some values, e.g. px = 0; a std::cout left on a dead buffer crashed
-    // the next message).
-    std::ostringstream quiet;
-    struct Restore {
-      std::streambuf* saved;
-      ~Restore() { std::cout.rdbuf(saved); }
-    } restore{std::cout.rdbuf(quiet.rdbuf())};
+    // The parser prints its own diagnostics on std::cout, and throws on some values (e.g. px = 0).
+    QuietStdout quiet;
     try {
       rc = parser.parse(cam, file, name, vpCameraParameters::perspectiveProjWithoutDistortion);
     } catch (const std::exception& e) {

@@ -3,8 +3,8 @@
 /// A simulation scenario (data/scenarios/*.ini, every key documented in docs/scenarios.md) and the
 /// controller parameters it carries (data/controller/default.ini, overridable from the scenario).
 
+#include "core/camera_intrinsics.h"
 #include "robots/joint_layout.h"
-#include "servo/camera_intrinsics.h"
 #include "servo/controller_config.h"
 #include "teleop/master_device.h"
 #include "tracking/cao_model.h"

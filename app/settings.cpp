@@ -1,6 +1,6 @@
 #include "app/settings.h"
 
-#include "robots/number_parsing.h"
+#include "core/number_parsing.h"
 
 #include <boost/program_options.hpp>
 

@@ -42,14 +42,10 @@ struct Frame {
 
 ObservedPoint project(const DualArmModel& model, const CameraIntrinsics& cam, const Eigen::Vector3d& bP,
                       double noise_px, std::mt19937& rng) {
-  const Eigen::Vector3d c = model.bMc().inverse() * bP;
-  ObservedPoint p;
-  if (c.z() <= 0.02) return p;  // behind the camera: not seen
+  ObservedPoint p = observe(cam, model.bMc().inverse() * bP, 0.02);  // nearer than 2 cm: not seen
+  if (!p.valid) return p;
   std::normal_distribution<double> n(0.0, 1.0);
-  p.uv = cam.toPixel({c.x() / c.z(), c.y() / c.z()});
   if (noise_px > 0) p.uv += noise_px * Eigen::Vector2d(n(rng), n(rng));
-  p.depth = c.z();
-  p.valid = true;
   return p;
 }
 
@@ -280,9 +276,8 @@ void recordVisionFrame(const DualArmModel& model, const Scenario& sc, double t, 
   for (int i = 0; i < obs.goal_count && i < static_cast<int>(goal.size()); ++i) {
     if (!obs.goal[i].valid) continue;
     seen = true;
-    const Eigen::Vector3d c = cMb * goal[i];
-    if (against_truth && c.z() > 0)
-      worst = std::max(worst, (obs.goal[i].uv - sc.camera.toPixel({c.x() / c.z(), c.y() / c.z()})).norm());
+    const CameraIntrinsics::Projection truth = sc.camera.project(cMb * goal[i], 0.0);
+    if (against_truth && truth.in_front) worst = std::max(worst, (obs.goal[i].uv - truth.uv).norm());
   }
   if (seen) {
     if (against_truth) errors.goal_px.push_back(worst);
@@ -623,10 +618,8 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
       if (occluded) ++sum.occluded_ticks;
       bool out_of_view = false;
       auto inView = [&](const Eigen::Vector3d& bP) {
-        const Eigen::Vector3d c = model.bMc().inverse() * bP;
-        if (c.z() <= 0) return false;
-        const Eigen::Vector2d uv = sc.camera.toPixel({c.x() / c.z(), c.y() / c.z()});
-        return uv.x() >= 0 && uv.y() >= 0 && uv.x() < sc.camera.width && uv.y() < sc.camera.height;
+        const CameraIntrinsics::Projection p = sc.camera.project(model.bMc().inverse() * bP, 0.0);
+        return p.in_front && sc.camera.contains(p.uv);
       };
       out_of_view = !inView(tcp);
       for (const auto& g : sc.goal.topFaceAt(t))
@@ -638,10 +631,10 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
       truth.update(model, sc.camera, corners.data(), static_cast<int>(corners.size()));
       double true_margin = INFINITY;
       for (const Eigen::Vector3d& p : {tcp, goal_top}) {
-        const Eigen::Vector3d c = model.bMc().inverse() * p;
-        if (c.z() <= truth.minDepth() || truth.hullSize() < 3) continue;
+        const CameraIntrinsics::Projection c = sc.camera.project(model.bMc().inverse() * p, truth.minDepth());
+        if (!c.in_front || truth.hullSize() < 3) continue;
         double sd;
-        truth.contains(sc.camera.toPixel({c.x() / c.z(), c.y() / c.z()}), &sd);
+        truth.contains(c.uv, &sd);
         true_margin = std::min(true_margin, sd);
       }
       sum.min_occlusion_margin_px = std::min(sum.min_occlusion_margin_px, true_margin);
@@ -664,6 +657,7 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
       if (current.occluder_lost) ++sum.occluder_lost_ticks;
       solve_times.push_back(out.qp.solve_us);
 
+      // Logged as is, even behind the camera (the column says where the projection falls).
       const Eigen::Vector3d ct = model.bMc().inverse() * tcp;
       const Eigen::Vector2d tool_uv = sc.camera.toPixel({ct.x() / ct.z(), ct.y() / ct.z()});
       if (k % sc.log_decimation == 0) {
@@ -820,11 +814,10 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
   sum.sim_time_s = k * dt;
   if (opt.robot) sum.robot = "external";
   // From the robot that ran: the simulator's clamps, or the ticks an external robot was measured beyond.
-  sum.joint_limit_violations =
-      opt.robot ? external_limit_ticks
-                : static_cast<long>(robot.faultCount(FaultKind::position_limit) +
-                                    robot.faultCount(FaultKind::velocity_limit) +
-                                    robot.faultCount(FaultKind::acceleration_limit));
+  sum.joint_limit_violations = opt.robot ? external_limit_ticks
+                                         : static_cast<long>(robot.faultCount(FaultKind::position_limit) +
+                                                             robot.faultCount(FaultKind::velocity_limit) +
+                                                             robot.faultCount(FaultKind::acceleration_limit));
   sum.master_tracking_rms = tracking_n ? std::sqrt(tracking_sq / tracking_n) : 0.0;
   sum.solve_p50_us = percentile(solve_times, 0.5);
   sum.solve_p99_us = percentile(solve_times, 0.99);

@@ -6,6 +6,7 @@
 #include "app/output_files.h"
 #include "app/settings.h"
 #include "app/sweep.h"
+#include "core/data_directory.h"
 #include "robots/robot_description.h"
 
 #include <boost/program_options.hpp>

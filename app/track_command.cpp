@@ -78,11 +78,11 @@ void annotate(vpImage<vpRGBa>& I, const Scene& scene, const std::vector<ObjectEs
     const vpColor colour = e.source == ObjectEstimate::Source::model ? vpColor::cyan : vpColor::yellow;
     for (const auto& face : m.faces)
       for (size_t k = 0; k < face.size(); ++k) {
-        const Eigen::Vector3d a = e.cMo * m.points[face[k]],
-                              b = e.cMo * m.points[face[(k + 1) % face.size()]];
-        if (a.z() <= 0 || b.z() <= 0) continue;
-        const Eigen::Vector2d ua = cam.toPixel({a.x() / a.z(), a.y() / a.z()});
-        const Eigen::Vector2d ub = cam.toPixel({b.x() / b.z(), b.y() / b.z()});
+        const CameraIntrinsics::Projection pa = cam.project(e.cMo * m.points[face[k]], 0.0),
+                                           pb = cam.project(e.cMo * m.points[face[(k + 1) % face.size()]],
+                                                            0.0);
+        if (!pa.in_front || !pb.in_front) continue;
+        const Eigen::Vector2d &ua = pa.uv, &ub = pb.uv;
         vpImageDraw::drawLine(I, vpImagePoint(ua.y(), ua.x()), vpImagePoint(ub.y(), ub.x()), colour, 1);
       }
     vpImageDraw::drawFrame(I, toVisp(e.cMo), c, 0.03, vpColor::none, 2);

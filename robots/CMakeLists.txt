@@ -15,12 +15,11 @@ add_library(clearview_robots
   egm_robot.cpp
   fake_egm_controller.cpp
   joint_layout.cpp
-  number_parsing.cpp
   robot.cpp
   robot_description.cpp
   simulated_dual_arm.cpp
 )
-target_include_directories(clearview_robots PUBLIC ${PROJECT_SOURCE_DIR})
+clearview_include_root(clearview_robots robots ${CMAKE_CURRENT_SOURCE_DIR})
 find_package(Threads REQUIRED)
-target_link_libraries(clearview_robots PUBLIC Eigen3::Eigen Threads::Threads PRIVATE PkgConfig::URDFDOM Boost::program_options
+target_link_libraries(clearview_robots PUBLIC clearview_core Eigen3::Eigen Threads::Threads PRIVATE PkgConfig::URDFDOM Boost::program_options
                                                                   clearview_egm_proto)

@@ -57,9 +57,4 @@ RobotDescription loadRobotDescription(const std::string& model_file);
 /// The model file shipped with clearview (the YuMi), under the data directory.
 std::string defaultRobotModelFile();
 
-/// The data directory: $CLEARVIEW_DATA if set, otherwise found next to the executable: `<bin>/data` (a build
-/// tree links it to the source tree's data/), `<bin>/../data` (the test programs in build/tests) or
-/// `<bin>/../share/clearview/data` (an install). Throws std::runtime_error naming the places looked in.
-std::string dataDirectory();
-
 }  // namespace clearview

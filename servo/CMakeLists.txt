@@ -23,7 +23,7 @@ add_library(clearview_servo
   servo_context.cpp
   vpquadprog_solver.cpp
 )
-target_include_directories(clearview_servo PUBLIC ${PROJECT_SOURCE_DIR})
+clearview_include_root(clearview_servo servo ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(clearview_servo
-  PUBLIC clearview_robots Eigen3::Eigen
+  PUBLIC clearview_core clearview_robots Eigen3::Eigen
   PRIVATE PkgConfig::IPOPT visp_core)

@@ -17,22 +17,18 @@ FovConstraint::FovConstraint(std::string name, const CameraIntrinsics* camera, d
 
 double FovConstraint::apply(QpProblem& problem) const {
   double smallest = std::numeric_limits<double>::infinity();
-  const double l1 = 2.0 * lambda_, l2 = lambda_ * lambda_;
   const double limits[2][2] = {{margin_, camera_->width - margin_}, {margin_, camera_->height - margin_}};
   for (size_t k = 0; k < points_.size(); ++k) {
     const PointMotion* p = points_[k];
     for (int axis = 0; axis < 2; ++axis) {
       const double y = p->value[axis], yd = p->rate[axis], d = p->drift[axis];
-      // h = y - y_min:  J qdd + d + l1 yd + l2 h >= 0
-      const double h_lo = y - limits[axis][0];
-      problem.appendRow(p->J.row(axis), -d - l1 * yd - l2 * h_lo);
-      // h = y_max - y: -J qdd - d - l1 yd + l2 h >= 0
-      const double h_hi = limits[axis][1] - y;
-      problem.appendRow(-p->J.row(axis), d + l1 * yd - l2 * h_hi);
+      const double h_lo = y - limits[axis][0], h_hi = limits[axis][1] - y;
+      problem.appendBarrierRow(p->J.row(axis), d, yd, h_lo, lambda_);     // h = y - y_min
+      problem.appendBarrierRow(-p->J.row(axis), -d, -yd, h_hi, lambda_);  // h = y_max - y
       smallest = std::min({smallest, h_lo, h_hi});
     }
     if (const ScalarMotion* z = depths_[k]) {  // Z - min_depth >= 0 (a margin in m: not in `smallest`)
-      problem.appendRow(z->J, -z->drift[0] - l1 * z->rate[0] - l2 * (z->value[0] - min_depth_));
+      problem.appendBarrierRow(z->J, z->drift[0], z->rate[0], z->value[0] - min_depth_, lambda_);
     }
   }
   return smallest;

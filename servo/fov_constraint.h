@@ -2,7 +2,7 @@
 /// \file fov_constraint.h
 /// Field of view: protected image points stay inside the image, with a margin.
 
-#include "servo/camera_intrinsics.h"
+#include "core/camera_intrinsics.h"
 #include "servo/constraint.h"
 #include "servo/feature_motion.h"
 

@@ -85,7 +85,8 @@ class OcclusionAvoidanceState final : public FsmState {
   void assemble(ServoContext& c) const override;
   /// The candidate exit: after the dwell time, when pathClearance() >= occlusion_exit_clearance and the
   /// occluder's area is at most occluder_area_exit_ratio of its area at entry: S_C if S_O interrupted S_C,
-  /// otherwise S_A if a_g < a_g,thr, else S_C. Controller then solves the destination's QP and leaves only if that shows no occlusionRisk().
+  /// otherwise S_A if a_g < a_g,thr, else S_C. Controller then solves the destination's QP and leaves only if
+  /// that shows no occlusionRisk().
   std::optional<FsmStateId> transition(const ServoContext& c, const TickFacts& f) const override;
 };
 

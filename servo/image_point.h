@@ -3,8 +3,8 @@
 /// Image points (in pixels) with their second-order kinematics, for static points, points carried by the tool
 /// arm's TCP (paper eq. 2) and points of objects moving with a known velocity.
 
+#include "core/camera_intrinsics.h"
 #include "robots/dual_arm_model.h"
-#include "servo/camera_intrinsics.h"
 #include "servo/feature_motion.h"
 
 namespace clearview {

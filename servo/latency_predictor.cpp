@@ -30,12 +30,7 @@ Observation LatencyPredictor::moveObservation(const Observation& obs, const Came
     const Eigen::Vector2d xy = camera.toNormalized(p.uv);
     const Eigen::Vector3d c =
         thenMnow * Eigen::Vector3d(xy.x() * p.depth, xy.y() * p.depth, p.depth) + c_shift;
-    if (c.z() <= 1e-3) {
-      p.valid = false;
-      return;
-    }
-    p.uv = camera.toPixel({c.x() / c.z(), c.y() / c.z()});
-    p.depth = c.z();
+    p = observe(camera, c);  // invalid once behind the camera
   };
   const Eigen::Vector3d no_shift = Eigen::Vector3d::Zero();
   // A known occluder velocity moves its vertices over the horizon too.

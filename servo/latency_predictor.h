@@ -5,10 +5,10 @@
 /// its QP for the predicted state at execution time (a Smith-predictor arrangement), so that its joint-limit,
 /// field-of-view and occlusion guarantees hold for the state they will act on.
 
+#include "core/camera_intrinsics.h"
+#include "core/observation.h"
 #include "robots/dual_arm_model.h"
 #include "robots/robot.h"
-#include "servo/camera_intrinsics.h"
-#include "servo/observation.h"
 
 #include <vector>
 

@@ -57,9 +57,7 @@ double OcclusionConstraint::apply(QpProblem& problem) const {
       for (int i = 0; i < n; ++i) {
         const Eigen::Vector2d a = occluder_->hullPoint(i).motion.value,
                               b = occluder_->hullPoint((i + 1) % n).motion.value;
-        const Eigen::Vector2d e = b - a;
-        const double t = std::clamp((pt - a).dot(e) / std::max(e.squaredNorm(), 1e-300), 0.0, 1.0);
-        const double dist = (a + t * e - pt).norm();
+        const double dist = distanceToSegment(pt, a, b);
         if (dist < best) {
           best = dist;
           nearest = i;
@@ -70,15 +68,14 @@ double OcclusionConstraint::apply(QpProblem& problem) const {
       const Eigen::Vector2d e = B.value - A.value;
       const double len = std::max(e.norm(), 1e-12);
       const Eigen::Vector2d outward(e.y() / len, -e.x() / len);  // right of a CCW edge is outside
-      const double s = std::clamp((pt - A.value).dot(e) / (len * len), 0.0, 1.0);
+      const double s = nearestOnSegment(pt, A.value, B.value);
       // h = n^T (p_t - p_s), the edge direction taken as fixed over the tick.
       const double h = outward.dot(pt - A.value);
       const double hd = outward.dot(pp.motion->rate - (A.rate + s * (B.rate - A.rate)));
       const Eigen::Matrix<double, 1, kDof> Jh =
           outward.transpose() * (pp.motion->J - (A.J + s * (B.J - A.J)));
       const double dh = outward.dot(pp.motion->drift - (A.drift + s * (B.drift - A.drift)));
-      const double l = config_.exit_lambda;
-      problem.appendRow(Jh, -dh - 2.0 * l * hd - l * l * h);
+      problem.appendBarrierRow(Jh, dh, hd, h, config_.exit_lambda);
       states_[k] = OcclusionState::inside;
       if (previous != OcclusionState::inside) ++inside_events_;
       margin = std::min(margin, signed_distance);
@@ -104,9 +101,7 @@ double OcclusionConstraint::apply(QpProblem& problem) const {
       problem.appendRow(E, g);
       states_[k] = OcclusionState::guarded;
       // The margin is geometric: the distance to the clipped edge (not |d| at the criterion's minimiser).
-      const Eigen::Vector2d e = b.motion.value - a.motion.value;
-      const double t = std::clamp((pt - a.motion.value).dot(e) / std::max(e.squaredNorm(), 1e-300), lo, hi);
-      margin = std::min(margin, (a.motion.value + t * e - pt).norm());
+      margin = std::min(margin, distanceToSegment(pt, a.motion.value, b.motion.value, lo, hi));
     }
   }
   return margin;

@@ -53,13 +53,12 @@ bool clipByDepth(const Eigen::Vector3d& Pa, const Eigen::Vector3d& Pb, double z,
   const double sigma = (z - Pa.z()) / (Pb.z() - Pa.z());
   const Eigen::Vector3d P = Pa + sigma * (Pb - Pa);
   const Eigen::Vector2d pa = Pa.head<2>() / Pa.z(), pb = Pb.head<2>() / Pb.z(), p = P.head<2>() / P.z();
-  const double len2 = (pb - pa).squaredNorm();
-  const double s = len2 > 0 ? std::clamp((p - pa).dot(pb - pa) / len2, 0.0, 1.0) : 0.0;
+  const double s = nearestOnSegment(p, pa, pb);
   if (a_closer)
     hi = s;
   else
     lo = s;
-  return hi > lo || (hi == lo && len2 == 0);
+  return hi > lo || (hi == lo && (pb - pa).squaredNorm() == 0);
 }
 
 double SegmentCriterion::value(double s) const {
@@ -236,8 +235,7 @@ bool OccluderProjection::contains(const Eigen::Vector2d& p, double* signed_dista
     // Counter-clockwise hull: the interior is on the left, cross(e, p - a) >= 0.
     const double cross = e.x() * (p - a).y() - e.y() * (p - a).x();
     if (cross < -kBoundaryTolerance * e.norm()) inside = false;
-    const double t = std::clamp((p - a).dot(e) / std::max(e.squaredNorm(), 1e-300), 0.0, 1.0);
-    nearest = std::min(nearest, (a + t * e - p).norm());
+    nearest = std::min(nearest, distanceToSegment(p, a, b));
   }
   if (signed_distance) *signed_distance = inside ? -nearest : nearest;
   return inside;

@@ -3,15 +3,30 @@
 /// The image-space geometry of the occlusion constraint (paper Section III-A): the occluder's projected
 /// convex hull, depth clipping of its edges, and criterion (7) on a segment with its derivatives.
 
+#include "core/camera_intrinsics.h"
+#include "core/observation.h"
 #include "robots/dual_arm_model.h"
-#include "servo/camera_intrinsics.h"
 #include "servo/feature_motion.h"
 
+#include <algorithm>
 #include <array>
 
 namespace clearview {
 
-inline constexpr int kMaxOccluderVertices = 16;
+/// The parameter s in [lo, hi] of the point a + s (b - a) nearest to p (lo for a degenerate segment).
+inline double nearestOnSegment(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b,
+                               double lo = 0.0, double hi = 1.0) {
+  const Eigen::Vector2d e = b - a;
+  const double len2 = e.squaredNorm();
+  return len2 > 0 ? std::clamp((p - a).dot(e) / len2, lo, hi) : lo;
+}
+
+/// The distance from p to the part [lo, hi] of the segment a-b.
+inline double distanceToSegment(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b,
+                                double lo = 0.0, double hi = 1.0) {
+  return (a + nearestOnSegment(p, a, b, lo, hi) * (b - a) - p).norm();
+}
+
 /// Vertices plus the points where vertex-to-vertex segments cross the near plane.
 inline constexpr int kMaxProjectedOccluderPoints = kMaxOccluderVertices + 64;
 

@@ -44,6 +44,12 @@ struct QpProblem {
   void resizeRows(int rows);
   /// Appends the row E_i x >= g_i (throws std::length_error when full).
   void appendRow(const QpRow& row, double g_i);
+  /// Appends the second-order barrier of a quantity h(q) that must stay >= 0, whose second derivative is
+  /// J qdd + drift: J qdd + drift + 2 lambda hdot + lambda^2 h >= 0 (h can approach zero no faster than
+  /// a critically damped system of rate lambda; the FoV and occlusion constraints' one row form).
+  void appendBarrierRow(const QpRow& J, double drift, double hdot, double h, double lambda) {
+    appendRow(J, -drift - 2.0 * lambda * hdot - lambda * lambda * h);
+  }
   /// Removes every row and sets infinite bounds (H, c untouched).
   void clearConstraints();
   double cost(const QpVector& x) const { return 0.5 * x.dot(H * x) + c.dot(x); }

@@ -4,13 +4,13 @@
 /// observation, the tasks and constraints bound to them, their references and the QP assembly. The FSM
 /// states read and configure it; Controller owns it.
 
+#include "core/camera_intrinsics.h"
+#include "core/observation.h"
 #include "robots/dual_arm_model.h"
-#include "servo/camera_intrinsics.h"
 #include "servo/controller_config.h"
 #include "servo/fov_constraint.h"
 #include "servo/joint_limit_constraint.h"
 #include "servo/master_tracking_task.h"
-#include "servo/observation.h"
 #include "servo/occlusion_constraint.h"
 #include "servo/qp_assembly.h"
 #include "servo/regulation_task.h"

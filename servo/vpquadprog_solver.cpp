@@ -1,5 +1,7 @@
 #include "servo/vpquadprog_solver.h"
 
+#include "core/quiet_stdout.h"
+
 #include <visp3/core/vpQuadProg.h>
 
 #include <Eigen/Cholesky>
@@ -18,17 +20,6 @@ namespace {
 constexpr int kMaxSolves = 3;        ///< first solve plus re-solves from the returned active set
 constexpr double kActiveTol = 1e-7;  ///< |C x - d| below this (relative) counts as active
 constexpr double kMultiplierTol = 1e-7;
-
-/// Routes std::cout to nowhere while alive: vpQuadProg prints diagnostics on its own.
-class SilenceStdout {
- public:
-  SilenceStdout() : saved_(std::cout.rdbuf(sink_.rdbuf())) {}
-  ~SilenceStdout() { std::cout.rdbuf(saved_); }
-
- private:
-  std::ostringstream sink_;
-  std::streambuf* saved_;
-};
 
 /// Where row k of vpQuadProg's C x <= d comes from.
 struct RowSource {
@@ -249,7 +240,7 @@ void VpQuadProgSolver::solve(const QpProblem& p, QpSolution& out) {
   for (int attempt = 0; attempt < kMaxSolves && !multipliers_ok; ++attempt) {
     bool feasible = false;
     {
-      SilenceStdout quiet;
+      QuietStdout quiet;  // vpQuadProg prints diagnostics on its own
       try {
         feasible = neq == 0 ? im.qp.solveQPi(Q, rv, Cr, dr, x, false, 1e-9)
                             : im.qp.solveQP(Q, rv, A, b, Cr, dr, x, 1e-9);

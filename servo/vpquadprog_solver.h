@@ -3,8 +3,8 @@
 /// ViSP's vpQuadProg (active set on the least-squares form) on the tick's QP, with its known 3.5 defects
 /// handled: rows preconditioned so that no linearly dependent ones reach it (its qrPivot overflows the heap
 /// on them: normalised, zero rows dropped, parallel rows merged, equality pairs passed as equalities), a
-/// multiplier check with re-solve, a fixed row order with the stored active set reset whenever the rows change
-/// meaning, and its diagnostics kept off stdout.
+/// multiplier check with re-solve, a fixed row order with the stored active set reset whenever the rows
+/// change meaning, and its diagnostics kept off stdout.
 
 #include "servo/qp_solver.h"
 

@@ -3,5 +3,5 @@
 pkg_check_modules(SDL2 REQUIRED IMPORTED_TARGET GLOBAL sdl2)
 add_library(clearview_teleop gamepad_master.cpp keyboard_master.cpp master_mapping.cpp scripted_master.cpp
                             spacemouse_master.cpp)
-target_include_directories(clearview_teleop PUBLIC ${PROJECT_SOURCE_DIR})
+clearview_include_root(clearview_teleop teleop ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(clearview_teleop PUBLIC Eigen3::Eigen PRIVATE PkgConfig::SDL2)

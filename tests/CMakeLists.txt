@@ -32,6 +32,10 @@ function(clearview_gtests target tier)
                        PROPERTIES LABELS "${tier}" TIMEOUT ${timeout})
 endfunction()
 
+add_executable(core_tests core/test_core.cpp)
+target_link_libraries(core_tests PRIVATE clearview_core GTest::gtest_main)
+clearview_gtests(core_tests unit)
+
 add_executable(robots_tests
   robots/test_abb_axis_order.cpp
   robots/test_kinematics.cpp
@@ -122,6 +126,15 @@ add_test(NAME app.egm_attacks
 add_test(NAME app.install_relocatable
   COMMAND ${CMAKE_COMMAND} -DBUILD=${PROJECT_BINARY_DIR} -DSOURCE=${PROJECT_SOURCE_DIR}
           -DOUT=${CMAKE_CURRENT_BINARY_DIR}/install -P ${CMAKE_CURRENT_SOURCE_DIR}/app/install.cmake)
+
+# The arrows between modules (docs/architecture.md), and a check that the check can fail.
+add_test(NAME architecture.include_arrows
+  COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/architecture.cmake)
+add_test(NAME architecture.include_check_fails_on_a_crossing
+  COMMAND ${CMAKE_COMMAND} -DSOURCE=${PROJECT_SOURCE_DIR} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/architecture
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/architecture_selftest.cmake)
+set_tests_properties(architecture.include_arrows architecture.include_check_fails_on_a_crossing
+                     PROPERTIES LABELS "unit")
 
 # The command-line tests' tiers.
 set_tests_properties(app.model_prints_reference_pose app.sim_command_line app.sweep_command_line

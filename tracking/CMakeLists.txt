@@ -15,7 +15,7 @@ add_library(clearview_tracking
   scene_renderer.cpp
   vision_thread.cpp
 )
-target_include_directories(clearview_tracking PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(clearview_tracking PUBLIC clearview_robots clearview_servo Eigen3::Eigen Threads::Threads
+clearview_include_root(clearview_tracking tracking ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(clearview_tracking PUBLIC clearview_core Eigen3::Eigen Threads::Threads
                                             PRIVATE visp_core visp_mbt visp_robot visp_vision nlohmann_json::nlohmann_json PkgConfig::APRILTAG
                                                     opencv_core opencv_imgproc opencv_videoio)

@@ -3,7 +3,7 @@
 /// AprilTag detection (Debian's libapriltag, its quad threshold adapted to the image's noise) and per-tag
 /// pose, with the planar pose ambiguity resolved and a reprojection error in pixels for every pose.
 
-#include "servo/camera_intrinsics.h"
+#include "core/camera_intrinsics.h"
 
 #include <Eigen/Geometry>
 

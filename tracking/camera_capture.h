@@ -4,7 +4,7 @@
 /// images of the calibration's size from its own thread to the tracker's (VisionThread): the control loop
 /// never waits on the camera.
 
-#include "servo/camera_intrinsics.h"
+#include "core/camera_intrinsics.h"
 
 #include <atomic>
 #include <chrono>

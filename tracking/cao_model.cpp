@@ -1,6 +1,6 @@
 #include "tracking/cao_model.h"
 
-#include "robots/number_parsing.h"
+#include "core/number_parsing.h"
 
 #include <Eigen/Geometry>
 

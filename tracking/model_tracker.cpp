@@ -1,5 +1,7 @@
 #include "tracking/model_tracker.h"
 
+#include "core/quiet_stdout.h"
+
 #include "tracking/visp_conversions.h"
 
 #include <visp3/core/vpImage.h>
@@ -10,20 +12,7 @@
 #include <stdexcept>
 
 namespace clearview {
-namespace {
-
-/// ViSP's tracker prints its progress on std::cout: keep it off the program's output.
-class QuietCout {
- public:
-  QuietCout() : saved_(std::cout.rdbuf(sink_.rdbuf())) {}
-  ~QuietCout() { std::cout.rdbuf(saved_); }
-
- private:
-  std::ostringstream sink_;
-  std::streambuf* saved_;
-};
-
-}  // namespace
+namespace {}  // namespace
 
 struct ModelTracker::Impl {
   vpMbGenericTracker tracker;
@@ -38,7 +27,7 @@ ModelTracker::ModelTracker(const std::string& cao_model, const CameraIntrinsics&
   const int type = (config.edges ? vpMbGenericTracker::EDGE_TRACKER : 0) |
                    (config.klt ? vpMbGenericTracker::KLT_TRACKER : 0);
   impl_ = std::make_unique<Impl>(type);
-  QuietCout quiet;
+  QuietStdout quiet;  // ViSP's tracker prints its progress on std::cout
   try {
     if (!settings_xml.empty()) impl_->tracker.loadConfigFile(settings_xml, false);
     vpCameraParameters cam;
@@ -54,7 +43,7 @@ ModelTracker::ModelTracker(const std::string& cao_model, const CameraIntrinsics&
 ModelTracker::~ModelTracker() = default;
 
 void ModelTracker::init(const vpImage<unsigned char>& image, const Eigen::Isometry3d& cMo) {
-  QuietCout quiet;
+  QuietStdout quiet;  // ViSP's tracker prints its progress on std::cout
   impl_->tracker.initFromPose(image, toVisp(cMo));
   cMo_ = cMo;
   projection_error_ = 0.0;

@@ -4,7 +4,7 @@
 /// .cao model, initialised from a pose (an AprilTag's, or a given one), with ViSP's projection error as the
 /// measure of how well the model fits the image.
 
-#include "servo/camera_intrinsics.h"
+#include "core/camera_intrinsics.h"
 
 #include <Eigen/Geometry>
 

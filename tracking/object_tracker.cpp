@@ -26,15 +26,6 @@ std::map<int, double> tagSizes(const Scene& scene) {
   return sizes;
 }
 
-ObservedPoint observe(const CameraIntrinsics& camera, const Eigen::Vector3d& c) {
-  ObservedPoint p;
-  if (c.z() <= 1e-3) return p;  // behind the camera: not an image point
-  p.uv = camera.toPixel({c.x() / c.z(), c.y() / c.z()});
-  p.depth = c.z();
-  p.valid = true;
-  return p;
-}
-
 }  // namespace
 
 ObjectTracker::ObjectTracker(const Scene& scene, const CameraIntrinsics& camera, const Config& config)
@@ -207,12 +198,12 @@ bool tagsExpectedVisible(const SceneObject& object, const Eigen::Isometry3d& cMo
     std::array<Eigen::Vector2d, 4> uv;
     const auto corners = t.corners();
     for (int k = 0; k < 4 && inside; ++k) {
-      const Eigen::Vector3d c = cMo * corners[k];
-      if (c.z() <= 0) {
+      const CameraIntrinsics::Projection p = camera.project(cMo * corners[k], 0.0);
+      if (!p.in_front) {
         inside = false;
         break;
       }
-      uv[k] = camera.toPixel({c.x() / c.z(), c.y() / c.z()});
+      uv[k] = p.uv;
       inside = uv[k].x() >= margin_px && uv[k].y() >= margin_px && uv[k].x() < camera.width - margin_px &&
                uv[k].y() < camera.height - margin_px;
     }

@@ -5,8 +5,8 @@
 /// optionally followed by ViSP's model-based tracker (edges, KLT), which falls back to the tags when it
 /// fails or its projection error grows. Also turns the poses into the controller's Observation.
 
-#include "servo/camera_intrinsics.h"
-#include "servo/observation.h"
+#include "core/camera_intrinsics.h"
+#include "core/observation.h"
 #include "tracking/apriltag_detector.h"
 #include "tracking/scene.h"
 

@@ -46,9 +46,9 @@ double reprojectionError(const std::vector<Eigen::Vector3d>& object,
                          const Eigen::Isometry3d& cMo) {
   double sum = 0;
   for (size_t k = 0; k < object.size(); ++k) {
-    const Eigen::Vector3d c = cMo * object[k];
-    if (c.z() <= 1e-6) return 1e6;
-    sum += (camera.toPixel({c.x() / c.z(), c.y() / c.z()}) - pixels[k]).squaredNorm();
+    const CameraIntrinsics::Projection p = camera.project(cMo * object[k], 1e-6);
+    if (!p.in_front) return 1e6;
+    sum += (p.uv - pixels[k]).squaredNorm();
   }
   return object.empty() ? 0.0 : std::sqrt(sum / static_cast<double>(object.size()));
 }

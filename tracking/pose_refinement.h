@@ -3,7 +3,7 @@
 /// Pose from 2D-3D point correspondences, refined from an initial guess by ViSP's virtual visual servoing
 /// (vpPose::VIRTUAL_VS), with the RMS reprojection error in pixels.
 
-#include "servo/camera_intrinsics.h"
+#include "core/camera_intrinsics.h"
 
 #include <Eigen/Geometry>
 

@@ -4,7 +4,7 @@
 /// from libapriltag's apriltag_to_image) as seen from a camera pose, in depth order (ViSP's
 /// vpImageSimulator with a list of planes), at the calibration's resolution, with optional blur and noise.
 
-#include "servo/camera_intrinsics.h"
+#include "core/camera_intrinsics.h"
 #include "tracking/scene.h"
 
 #include <Eigen/Geometry>

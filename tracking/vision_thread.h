@@ -4,7 +4,7 @@
 /// without ever waiting on detection (live), or waits for a given frame's result (the simulator, which must
 /// be deterministic). Also merges each frame's measurements into the observation the 250 Hz loop uses.
 
-#include "servo/observation.h"
+#include "core/observation.h"
 #include "tracking/object_tracker.h"
 
 #include <condition_variable>

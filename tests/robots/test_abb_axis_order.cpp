@@ -32,7 +32,7 @@ TEST(AbbAxisOrder, ChainIndexOfEveryAxis) {
 }  // namespace
 }  // namespace clearview
 
-#include "robots/number_parsing.h"
+#include "core/number_parsing.h"
 
 namespace clearview {
 namespace {

@@ -7,6 +7,8 @@
 #include "robots/egm_robot.h"
 #include "robots/fake_egm_controller.h"
 
+#include "../common/test_data.h"
+
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -24,7 +26,7 @@
 namespace clearview {
 namespace {
 
-const std::string kModel = std::string(CLEARVIEW_TEST_DATA_DIR) + "/robots/yumi.ini";
+const std::string kModel = test::yumiModelFile();
 
 ArmVector ramp(double base) {
   ArmVector v;

@@ -3,14 +3,12 @@
 
 #include "robots/dual_arm_model.h"
 
+#include "../common/test_data.h"
+
 #include <random>
 #include <string>
 
 namespace clearview::test {
-
-inline std::string yumiModelFile() {
-  return std::string(CLEARVIEW_TEST_DATA_DIR) + "/robots/yumi.ini";
-}
 
 /// A uniformly random joint vector strictly inside the limits of an arm (margin 5 % of the range).
 inline ArmVector randomArmConfiguration(const ArmDescription& arm, std::mt19937& rng) {

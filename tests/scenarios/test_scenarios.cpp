@@ -9,6 +9,8 @@
 #include "robots/robot_description.h"
 #include "robots/simulated_dual_arm.h"
 
+#include "../common/test_data.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -27,7 +29,7 @@ namespace {
 namespace fs = std::filesystem;
 
 std::string scenarioFile(const std::string& name) {
-  return std::string(CLEARVIEW_TEST_DATA_DIR) + "/scenarios/" + name + ".ini";
+  return test::dataFile("scenarios/" + name + ".ini");
 }
 
 SimSummary run(const std::string& name, const std::vector<std::string>& sets, bool plots = false,

@@ -2,20 +2,18 @@
 // Shared setup for the servo tests: the YuMi model, a camera, states in which points are in view, and the
 // finite-difference machinery that simulates a constant joint acceleration around a state.
 
+#include "core/camera_intrinsics.h"
+#include "core/observation.h"
 #include "robots/dual_arm_model.h"
 #include "robots/robot.h"
-#include "servo/camera_intrinsics.h"
-#include "servo/observation.h"
+
+#include "../common/test_data.h"
 
 #include <functional>
 #include <random>
 #include <string>
 
 namespace clearview::test {
-
-inline std::string yumiModelFile() {
-  return std::string(CLEARVIEW_TEST_DATA_DIR) + "/robots/yumi.ini";
-}
 
 inline CameraIntrinsics testCamera() {
   CameraIntrinsics c;

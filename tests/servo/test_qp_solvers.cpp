@@ -176,7 +176,8 @@ class Comparison {
  private:
   std::unique_ptr<QpSolver> active_, ipopt_, quadprog_;
   QpSolution sa_, si_, sq_;
-  int problems_ = 0, feasible_ = 0, infeasible_ = 0, all_optimal_ = 0, referenced_ = 0, referenced_feasible_ = 0;
+  int problems_ = 0, feasible_ = 0, infeasible_ = 0, all_optimal_ = 0, referenced_ = 0,
+      referenced_feasible_ = 0;
   long active_rows_ = 0;
   double worst_kkt_ = 0, worst_cost_ = 0, seconds_[3] = {0, 0, 0};
 };

@@ -2,6 +2,8 @@
 
 #include "tracking/cao_model.h"
 
+#include "../common/test_data.h"
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -22,7 +24,7 @@ const char* kTetrahedron =
     "V1\n# points\n4\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n0\n0\n4\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n0\n0\n";
 
 TEST(CaoModel, ShippedUnitBox) {
-  const CaoModel m = loadCaoModel(std::string(CLEARVIEW_TEST_DATA_DIR) + "/objects/box.cao");
+  const CaoModel m = loadCaoModel(test::dataFile("objects/box.cao"));
   ASSERT_EQ(m.points.size(), 8u);
   ASSERT_EQ(m.faces.size(), 6u);
   int up = 0;

@@ -2,8 +2,10 @@
 // Shared by the tracking tests: the data folder, the 640x480 webcam of the scenarios, camera and object
 // poses for the synthetic camera, and the scene's tag sizes.
 
-#include "servo/camera_intrinsics.h"
+#include "core/camera_intrinsics.h"
 #include "tracking/scene.h"
+
+#include "../common/test_data.h"
 
 #include <Eigen/Geometry>
 
@@ -12,7 +14,7 @@
 
 namespace clearview::test {
 
-inline const std::string kData = CLEARVIEW_TEST_DATA_DIR;
+inline const std::string kData = dataDir();
 
 inline CameraIntrinsics webcam() {
   CameraIntrinsics c;

@@ -1,4 +1,4 @@
-#include "robots/number_parsing.h"
+#include "core/number_parsing.h"
 
 #include <cmath>
 #include <cstdlib>

@@ -1,9 +1,10 @@
 #pragma once
 /// \file observation.h
 /// What the controller consumes each tick besides the robot state: image measurements (from tracking or the
-/// simulator) and the master's command. Plain data: servo/ never sees images, trackers or devices.
+/// simulator) and the master's command. Plain data, shared by tracking/ (which produces it)
+/// and servo/ (which consumes it): servo/ never sees images, trackers or devices.
 
-#include "servo/occlusion_geometry.h"
+#include "core/camera_intrinsics.h"
 
 #include <Eigen/Core>
 
@@ -11,7 +12,9 @@
 
 namespace clearview {
 
+/// Size limits of what an observation can carry (checked where scenes and models are loaded).
 inline constexpr int kMaxGoalVertices = 8;
+inline constexpr int kMaxOccluderVertices = 16;
 
 /// One measured image point: pixel position and depth in the camera frame. `valid` false means "not seen":
 /// the rest is then meaningless and never used.
@@ -20,6 +23,18 @@ struct ObservedPoint {
   double depth = 0.0;
   bool valid = false;
 };
+
+/// A camera-frame point as the controller sees it: invalid unless in front of the camera (`min_depth`).
+inline ObservedPoint observe(const CameraIntrinsics& camera, const Eigen::Vector3d& c,
+                             double min_depth = CameraIntrinsics::kMinDepth) {
+  const CameraIntrinsics::Projection p = camera.project(c, min_depth);
+  ObservedPoint o;
+  if (!p.in_front) return o;
+  o.uv = p.uv;
+  o.depth = p.depth;
+  o.valid = true;
+  return o;
+}
 
 /// The latest measurements, stamped with the time of the image they come from. An object the tracker did
 /// not find in that image keeps its last measurement, propagated, for a configurable hold time; after that

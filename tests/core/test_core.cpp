@@ -1,0 +1,59 @@
+// The shared plain types on their own (this program links clearview_core and nothing else of ours).
+
+#include "core/camera_intrinsics.h"
+#include "core/data_directory.h"
+#include "core/observation.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+
+namespace clearview {
+namespace {
+
+TEST(CameraProjection, InFrontBehindAndAtTheMinimumDepth) {
+  CameraIntrinsics cam;  // px = py = 600, u0 = 320, v0 = 240, 640 x 480
+  const CameraIntrinsics::Projection p = cam.project({0.1, -0.05, 2.0});
+  ASSERT_TRUE(p.in_front);
+  EXPECT_NEAR(p.uv.x(), 320 + 600 * 0.05, 1e-12);
+  EXPECT_NEAR(p.uv.y(), 240 - 600 * 0.025, 1e-12);
+  EXPECT_EQ(p.depth, 2.0);
+  EXPECT_TRUE(cam.contains(p.uv));
+  EXPECT_FALSE(cam.project({0.1, 0.1, -1.0}).in_front);
+  EXPECT_FALSE(cam.project({0.0, 0.0, 0.0}).in_front);
+  EXPECT_FALSE(cam.project({0.0, 0.0, 0.01}, 0.02).in_front);  // nearer than asked
+  EXPECT_TRUE(cam.project({0.0, 0.0, 0.03}, 0.02).in_front);
+  EXPECT_FALSE(cam.project({0.0, 0.0, NAN}).in_front);
+  EXPECT_FALSE(cam.contains({640.0, 10.0}));
+  EXPECT_FALSE(cam.contains({-0.5, 10.0}));
+  EXPECT_TRUE(cam.contains({639.9, 479.9}));
+  // The pixel goes back to the normalised coordinates it came from.
+  const Eigen::Vector2d xy = cam.toNormalized(p.uv);
+  EXPECT_NEAR(xy.x(), 0.05, 1e-12);
+  EXPECT_NEAR(xy.y(), -0.025, 1e-12);
+}
+
+TEST(CameraProjection, ObservedPointsAreValidOnlyInFront) {
+  CameraIntrinsics cam;
+  const ObservedPoint a = observe(cam, {0.0, 0.0, 1.0});
+  EXPECT_TRUE(a.valid);
+  EXPECT_EQ(a.uv, Eigen::Vector2d(320, 240));
+  EXPECT_EQ(a.depth, 1.0);
+  EXPECT_FALSE(observe(cam, {0.0, 0.0, -1.0}).valid);
+  EXPECT_FALSE(observe(cam, {0.0, 0.0, 0.01}, 0.02).valid);
+}
+
+TEST(DataDirectory, TheEnvironmentOverridesWhatIsFoundNextToTheProgram) {
+  unsetenv("CLEARVIEW_DATA");
+  const std::string found = dataDirectory();  // build/tests/../data: the build tree's link
+  EXPECT_TRUE(std::filesystem::is_regular_file(std::filesystem::path(found) / "robots" / "yumi.ini"))
+      << found;
+  setenv("CLEARVIEW_DATA", "/somewhere/else", 1);
+  EXPECT_EQ(dataDirectory(), "/somewhere/else");
+  unsetenv("CLEARVIEW_DATA");
+  EXPECT_EQ(dataDirectory(), found);
+}
+
+}  // namespace
+}  // namespace clearview
