@@ -13,7 +13,10 @@ add_library(clearview_app STATIC
   sim_command.cpp
   sweep.cpp
   sweep_command.cpp
+  recording.cpp
   run_command.cpp
+  run_recorder.cpp
+  run_vision.cpp
     sim_runner.cpp
   track_command.cpp
 )

@@ -10,8 +10,8 @@
 #include "core/data_directory.h"
 #include "robots/egm_robot.h"
 #include "robots/fake_egm_controller.h"
-#include "teleop/gamepad_master.h"
-#include "teleop/spacemouse_master.h"
+#include "teleop/keyboard_master.h"
+#include "teleop/master_factory.h"
 
 #include <boost/program_options.hpp>
 
@@ -21,6 +21,7 @@
 #include <filesystem>
 #include <iostream>
 #include <map>
+#include <memory>
 #include <thread>
 
 #include <arpa/inet.h>
@@ -72,7 +73,9 @@ std::map<std::string, long> counters(const EgmChannelStats& s) {
 
 }  // namespace
 
-int runRunCommand(const std::vector<std::string>& args) {
+namespace {
+
+po::options_description runOptions() {
   po::options_description options("clearview run options (also as KEY = VALUE lines of a --config file)");
   options.add_options()("help,h", "show this help")("config", po::value<std::string>(),
                                                     "configuration file (INI)")(
@@ -103,6 +106,94 @@ int runRunCommand(const std::vector<std::string>& args) {
       "cap's translation moves the tool, button 0 held = dead-man)")(
       "screenshot", po::value<std::string>(), "grab the live window into this PNG at the end")(
       "headless", "no live view")("quiet", "no progress display");
+  return options;
+}
+
+/// What `run` was asked for, checked.
+struct RunRequest {
+  Scenario scenario;
+  std::string robot_kind, master;
+  EgmConfig egm;
+  double connect_s = 0;
+};
+
+/// Throws std::invalid_argument (or the scenario's SettingsError) naming the key and value at fault.
+RunRequest readRunRequest(const po::variables_map& vm) {
+  RunRequest r;
+  r.robot_kind = vm["robot"].as<std::string>();
+  if (r.robot_kind != "sim" && r.robot_kind != "egm")
+    throw std::invalid_argument("robot = " + r.robot_kind + ": expected sim or egm");
+  const std::vector<std::string> sets =
+      vm.count("set") ? vm["set"].as<std::vector<std::string>>() : std::vector<std::string>();
+  r.scenario = loadScenario(vm["scenario"].as<std::string>(), sets);
+  EgmConfig& egm = r.egm;
+  egm.robot_host = vm.count("egm-host") ? vm["egm-host"].as<std::string>() : vm["egm.host"].as<std::string>();
+  egm.bind_host = vm["egm.bind"].as<std::string>();
+  for (const auto& [key, host] : {std::pair<const char*, std::string>{"egm.host", egm.robot_host},
+                                  std::pair<const char*, std::string>{"egm.bind", egm.bind_host}}) {
+    in_addr address{};
+    if (inet_pton(AF_INET, host.c_str(), &address) != 1)
+      throw std::invalid_argument(std::string(key) + " = " + host + ": expected an IPv4 address (a.b.c.d)");
+  }
+  egm.port_left = checkedPort(vm, "egm.port_left");
+  egm.port_right = checkedPort(vm, "egm.port_right");
+  egm.robot_port_left = checkedPort(vm, "egm.robot_port_left", 0);
+  egm.robot_port_right = checkedPort(vm, "egm.robot_port_right", 0);
+  const double watchdog_ms = vm["egm.watchdog_ms"].as<double>();
+  if (!(watchdog_ms >= 8 && watchdog_ms <= 1000))
+    throw std::invalid_argument("egm.watchdog_ms = " + std::to_string(watchdog_ms) + ": expected 8..1000");
+  egm.watchdog = watchdog_ms * 1e-3;
+  r.master = vm["master"].as<std::string>();
+  checkMasterDeviceName(r.master);
+  if (r.master == "keyboard" && (vm.count("headless") || !std::getenv("DISPLAY")))
+    throw std::invalid_argument("master = keyboard needs the live window (a display, no --headless)");
+  r.connect_s = vm["egm.connect_s"].as<double>();
+  if (!(r.connect_s > 0 && r.connect_s <= 600))
+    throw std::invalid_argument("egm.connect_s = " + std::to_string(r.connect_s) + ": expected 0..600");
+  return r;
+}
+
+/// Waits for both arms' EGM sessions; false (with the reason printed) when none came in time.
+bool waitForEgm(const EgmRobot& robot, const RunRequest& r, const std::atomic<bool>& stop) {
+  std::cerr << "clearview run: waiting for EGM datagrams from " << r.egm.robot_host << " on ports "
+            << r.egm.port_left << " (left) and " << r.egm.port_right << " (right)\n";
+  const auto t0 = std::chrono::steady_clock::now();
+  while (!robot.connected() && !stop) {
+    if (std::chrono::steady_clock::now() - t0 > std::chrono::duration<double>(r.connect_s)) {
+      std::cerr << "clearview run: no EGM session on both arms within " << r.connect_s
+                << " s (is the robot's RAPID program running EGMRunJoint, and its UDPUC device pointing "
+                   "here?)\n";
+      return false;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(4));
+  }
+  return true;
+}
+
+void printRunResult(const RunRequest& r, const SimOptions& opt, const SimSummary& s, const EgmRobot* robot) {
+  std::cout << "robot " << r.robot_kind << ": " << s.ticks << " ticks, goal "
+            << (s.goal_reached ? "reached" : "not reached") << ", occluded ticks " << s.occluded_ticks
+            << (s.robot_fault.empty() ? "" : ", robot fault: " + s.robot_fault)
+            << (s.estop         ? " (e-stop)"
+                : s.interrupted ? " (interrupted)"
+                                : "")
+            << "\nresults in " << opt.out_dir << "/\n";
+  if (!opt.screenshot.empty())
+    std::cout << "screenshot " << opt.screenshot << ": grey-level std " << s.screenshot_std
+              << (s.screenshot_std < 0 ? " (no live window)" : "") << "\n";
+  if (!robot) return;
+  for (ArmSide side : {ArmSide::left, ArmSide::right}) {
+    std::cout << "EGM " << toString(side) << ":";
+    for (const auto& [name, count] : counters(robot->stats(side)))
+      std::cout << " " << name << " " << count;
+    std::cout << "\n";
+  }
+}
+
+}  // namespace
+
+int runRunCommand(const std::vector<std::string>& args) {
+  po::options_description options = runOptions();
   po::variables_map vm;
   if (!parse(args, options, vm, "run")) return kExitUsage;
   if (vm.count("help")) {
@@ -116,140 +207,40 @@ int runRunCommand(const std::vector<std::string>& args) {
   }
   // From the start: a signal while the scenario loads or the robot connects stops the run as well.
   const std::atomic<bool>& g_stop = stopOnInterrupt();
-  Scenario scenario;
-  EgmConfig egm;
-  std::string robot_kind;
-  double connect_s = 0;
+  RunRequest request;
+  std::unique_ptr<MasterDevice> master;
   try {
-    robot_kind = vm["robot"].as<std::string>();
-    if (robot_kind != "sim" && robot_kind != "egm")
-      throw std::invalid_argument("robot = " + robot_kind + ": expected sim or egm");
-    const std::vector<std::string> sets =
-        vm.count("set") ? vm["set"].as<std::vector<std::string>>() : std::vector<std::string>();
-    scenario = loadScenario(vm["scenario"].as<std::string>(), sets);
-    egm.robot_host =
-        vm.count("egm-host") ? vm["egm-host"].as<std::string>() : vm["egm.host"].as<std::string>();
-    egm.bind_host = vm["egm.bind"].as<std::string>();
-    for (const auto& [key, host] : {std::pair<const char*, std::string>{"egm.host", egm.robot_host},
-                                    std::pair<const char*, std::string>{"egm.bind", egm.bind_host}}) {
-      in_addr address{};
-      if (inet_pton(AF_INET, host.c_str(), &address) != 1)
-        throw std::invalid_argument(std::string(key) + " = " + host + ": expected an IPv4 address (a.b.c.d)");
-    }
-    egm.port_left = checkedPort(vm, "egm.port_left");
-    egm.port_right = checkedPort(vm, "egm.port_right");
-    egm.robot_port_left = checkedPort(vm, "egm.robot_port_left", 0);
-    egm.robot_port_right = checkedPort(vm, "egm.robot_port_right", 0);
-    const double watchdog_ms = vm["egm.watchdog_ms"].as<double>();
-    if (!(watchdog_ms >= 8 && watchdog_ms <= 1000))
-      throw std::invalid_argument("egm.watchdog_ms = " + std::to_string(watchdog_ms) + ": expected 8..1000");
-    egm.watchdog = watchdog_ms * 1e-3;
-    const std::string master = vm["master"].as<std::string>();
-    if (master != "scripted" && master != "keyboard" && master.rfind("gamepad", 0) != 0 &&
-        master != "spacemouse" && master.rfind("spacemouse:", 0) != 0)
-      throw std::invalid_argument("master = " + master +
-                                  ": expected scripted, keyboard, gamepad[:N] or spacemouse[:SOCKET]");
-    if (master == "keyboard" && (vm.count("headless") || !std::getenv("DISPLAY")))
-      throw std::invalid_argument("master = keyboard needs the live window (a display, no --headless)");
-    connect_s = vm["egm.connect_s"].as<double>();
-    if (!(connect_s > 0 && connect_s <= 600))
-      throw std::invalid_argument("egm.connect_s = " + std::to_string(connect_s) + ": expected 0..600");
+    request = readRunRequest(vm);
+    master = createMasterDevice(request.master);  // a device that cannot be opened is bad input too
   } catch (const std::exception& e) {
     std::cerr << "clearview run: " << e.what() << "\n";
     return kExitUsage;
   }
-
+  if (master && request.master != "keyboard") std::cerr << "clearview run: master " << master->name() << "\n";
   SimOptions opt;
-  opt.out_dir =
-      vm.count("out") ? vm["out"].as<std::string>() : (fs::path("runs") / ("run-" + scenario.name)).string();
+  opt.out_dir = vm.count("out") ? vm["out"].as<std::string>()
+                                : (fs::path("runs") / ("run-" + request.scenario.name)).string();
   opt.progress = !vm.count("quiet");
   opt.live = !vm.count("headless");
   opt.realtime = true;
   opt.live_plot = opt.live;
   opt.stop = &g_stop;
-  KeyboardMaster keyboard;
-  std::unique_ptr<GamepadMaster> gamepad;
-  std::unique_ptr<SpaceMouseMaster> spacemouse;
-  const std::string master = vm["master"].as<std::string>();
-  if (master == "keyboard") {
-    opt.master = &keyboard;
-    opt.keyboard = &keyboard;
-  } else if (master.rfind("spacemouse", 0) == 0) {
-    SpaceMouseMaster::Config sc;
-    if (master.size() > 11) sc.socket = master.substr(11);
-    try {
-      spacemouse = std::make_unique<SpaceMouseMaster>(sc);
-    } catch (const std::exception& e) {
-      std::cerr << "clearview run: " << e.what() << "\n";
-      return kExitUsage;
-    }
-    opt.master = spacemouse.get();
-    std::cerr << "clearview run: master " << spacemouse->name() << "\n";
-  } else if (master.rfind("gamepad", 0) == 0) {
-    GamepadMaster::Config gc;
-    try {
-      if (master.size() > 7) {
-        if (master[7] != ':') throw std::invalid_argument("");
-        size_t used = 0;
-        gc.index = std::stoi(master.substr(8), &used);
-        if (used != master.size() - 8) throw std::invalid_argument("");
-      }
-    } catch (const std::exception&) {
-      std::cerr << "clearview run: master = " << master << ": expected gamepad or gamepad:N\n";
-      return kExitUsage;
-    }
-    try {
-      gamepad = std::make_unique<GamepadMaster>(gc);
-    } catch (const std::exception& e) {
-      std::cerr << "clearview run: " << e.what() << "\n";
-      return kExitUsage;
-    }
-    opt.master = gamepad.get();
-    std::cerr << "clearview run: master " << gamepad->name() << "\n";
-  }
+  opt.master = master.get();
+  opt.keyboard = dynamic_cast<KeyboardMaster*>(master.get());
   if (vm.count("screenshot")) opt.screenshot = vm["screenshot"].as<std::string>();
   try {
     std::unique_ptr<EgmRobot> robot;
-    if (robot_kind == "egm") {
-      const DualArmModel model = DualArmModel::load(scenario.robot_model);
-      robot = std::make_unique<EgmRobot>(model, egm);
-      std::cerr << "clearview run: waiting for EGM datagrams from " << egm.robot_host << " on ports "
-                << egm.port_left << " (left) and " << egm.port_right << " (right)\n";
-      const auto t0 = std::chrono::steady_clock::now();
-      while (!robot->connected() && !g_stop) {
-        if (std::chrono::steady_clock::now() - t0 > std::chrono::duration<double>(connect_s)) {
-          std::cerr << "clearview run: no EGM session on both arms within " << connect_s
-                    << " s (is the robot's RAPID program running EGMRunJoint, and its UDPUC device pointing "
-                       "here?)\n";
-          return kExitFailure;
-        }
-        std::this_thread::sleep_for(std::chrono::milliseconds(4));
-      }
+    if (request.robot_kind == "egm") {
+      robot = std::make_unique<EgmRobot>(DualArmModel::load(request.scenario.robot_model), request.egm);
+      if (!waitForEgm(*robot, request, g_stop)) return kExitFailure;
       opt.robot = robot.get();
       opt.complete_summary = [&robot](SimSummary& summary) {
         for (ArmSide side : {ArmSide::left, ArmSide::right})
           summary.link[std::string("egm_") + toString(side)] = counters(robot->stats(side));
       };
     }
-    const SimSummary s = runSimulation(scenario, opt);
-    std::cout << "robot " << robot_kind << ": " << s.ticks << " ticks, goal "
-              << (s.goal_reached ? "reached" : "not reached") << ", occluded ticks " << s.occluded_ticks
-              << (s.robot_fault.empty() ? "" : ", robot fault: " + s.robot_fault)
-              << (s.estop         ? " (e-stop)"
-                  : s.interrupted ? " (interrupted)"
-                                  : "")
-              << "\nresults in " << opt.out_dir << "/\n";
-    if (!opt.screenshot.empty())
-      std::cout << "screenshot " << opt.screenshot << ": grey-level std " << s.screenshot_std
-                << (s.screenshot_std < 0 ? " (no live window)" : "") << "\n";
-    if (robot) {
-      for (ArmSide side : {ArmSide::left, ArmSide::right}) {
-        std::cout << "EGM " << toString(side) << ":";
-        for (const auto& [name, count] : counters(robot->stats(side)))
-          std::cout << " " << name << " " << count;
-        std::cout << "\n";
-      }
-    }
+    const SimSummary s = runSimulation(request.scenario, opt);
+    printRunResult(request, opt, s, robot.get());
     return s.robot_fault.empty() ? kExitOk : kExitFailure;
   } catch (const std::exception& e) {
     std::cerr << "clearview run: " << e.what() << "\n";

@@ -36,7 +36,7 @@ double parseBound(const std::string& spec, const std::string& text) {
 }
 
 /// Nearest-rank percentile of whole numbers (0 for none).
-double percentile(std::vector<double> v, double q) {
+double nearestRankPercentile(std::vector<double> v, double q) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());
   const size_t rank = std::max<size_t>(1, static_cast<size_t>(std::ceil(q * v.size())));  // 1-based
@@ -275,9 +275,9 @@ std::string writeSweepReport(const std::string& dir, const std::vector<SweepCase
                    {"occluded_runs", occluded},
                    {"qp_failure_runs", qp_failing},
                    {"zero_qp_failure_rate", rate(n - qp_failing, n)},
-                   {"median_o_visits", percentile(o_visits, 0.5)},
-                   {"median_o_visits_when_visited", percentile(o_visited, 0.5)},
-                   {"p99_transitions", percentile(trans, 0.99)},
+                   {"median_o_visits", nearestRankPercentile(o_visits, 0.5)},
+                   {"median_o_visits_when_visited", nearestRankPercentile(o_visited, 0.5)},
+                   {"p99_transitions", nearestRankPercentile(trans, 0.99)},
                    {"max_transitions", trans.empty() ? 0.0 : *std::max_element(trans.begin(), trans.end())},
                    {"runs_over_10_transitions", chattering},
                    {"runs_with_fov_exit_at_start", start_exits},

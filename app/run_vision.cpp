@@ -1,0 +1,414 @@
+#include "app/run_vision.h"
+
+#include "app/recording.h"
+#include "app/scenario.h"
+#include "app/sim_runner.h"
+#include "robots/dual_arm_model.h"
+#include "servo/image_point.h"
+#include "tracking/camera_capture.h"
+#include "tracking/vision_thread.h"
+
+#include <visp3/core/vpImage.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <deque>
+#include <map>
+#include <optional>
+#include <random>
+#include <stdexcept>
+
+namespace clearview::app {
+namespace {
+
+/// A camera frame's measurements, stamped with its capture time.
+struct Frame {
+  double time = 0;
+  Observation observation;
+};
+
+ObservedPoint project(const DualArmModel& model, const CameraIntrinsics& cam, const Eigen::Vector3d& bP,
+                      double noise_px, std::mt19937& rng) {
+  ObservedPoint p = observe(cam, model.bMc().inverse() * bP, 0.02);  // nearer than 2 cm: not seen
+  if (!p.valid) return p;
+  std::normal_distribution<double> n(0.0, 1.0);
+  if (noise_px > 0) p.uv += noise_px * Eigen::Vector2d(n(rng), n(rng));
+  return p;
+}
+
+/// Moves the measured points by their image motion over dt (the camera's known motion through the
+/// interaction matrix, and the occluder's known velocity): how the 250 Hz loop uses 20 Hz measurements.
+void propagate(const DualArmModel& model, const CameraIntrinsics& cam, Observation& obs, double dt) {
+  auto advance = [&](ObservedPoint& p, const Eigen::Vector3d& b_velocity) {
+    if (!p.valid) return;
+    const Eigen::Vector2d xy = cam.toNormalized(p.uv);
+    const Eigen::Vector3d cP(xy.x() * p.depth, xy.y() * p.depth, p.depth);
+    const PointMotion m = imagePointMotion(model, cam, cP, PointCarrier::world, b_velocity);
+    const Vector6d& v = model.cameraVelocity();
+    const Eigen::Vector3d Pdot =
+        -v.head<3>() - v.tail<3>().cross(cP) + model.bMc().linear().transpose() * b_velocity;
+    p.uv += m.rate * dt;
+    p.depth += Pdot.z() * dt;
+  };
+  for (int i = 0; i < obs.goal_count; ++i)
+    advance(obs.goal[i], Eigen::Vector3d::Zero());
+  for (int i = 0; i < obs.occluder_count; ++i)
+    advance(obs.occluder[i], obs.occluder_velocity);
+}
+
+/// The synthetic camera and the tracker: renders the world from the camera arm's camera, hands the image
+/// to the tracker's thread, and turns its result into measurements. The tool marker (when the scene has
+/// one) rides on the tool arm's TCP.
+class RenderedVision {
+ public:
+  explicit RenderedVision(const Scenario& sc) : scene_(*sc.scene), camera_(sc.camera) {
+    renderer_ = std::make_unique<SceneRenderer>(sc.camera, scene_.family, sc.renderer);
+    goal_ = renderer_->addObject(sc.goal.scaledModel(), scene_.find(ObjectRole::goal)->tags);
+    occluder_ = renderer_->addObject(sc.occluder.scaledModel(), scene_.find(ObjectRole::occluder)->tags);
+    if (const SceneObject* marker = scene_.find(ObjectRole::tool)) {
+      marker_ = renderer_->addObject(marker->model, marker->tags);
+      tcpMmarker_ = marker->tcpMo;
+      marker_object_ = static_cast<int>(marker - scene_.objects.data());
+    }
+    thread_ = std::make_unique<VisionThread>(std::make_unique<ObjectTracker>(scene_, camera_, sc.tracker),
+                                             /*drop_when_busy=*/false);
+  }
+
+  void capture(double t, const DualArmModel& model, const Scenario& sc) {
+    auto at = [](const Eigen::Vector3d& p) {
+      Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+      T.translation() = p;
+      return T;
+    };
+    const Eigen::Isometry3d bMgoal = at(sc.goal.centreAt(t)), bMocc = at(sc.occluder.centreAt(t));
+    const Eigen::Isometry3d bMmarker = model.bMtcp(ArmRole::tool) * tcpMmarker_;
+    renderer_->setPose(goal_, bMgoal);
+    renderer_->setPose(occluder_, bMocc);
+    if (marker_ >= 0) renderer_->setPose(marker_, bMmarker);
+    // What a perfect tracker could find in this image: the truth's own Expected.
+    const Eigen::Isometry3d cMb = model.bMc().inverse();
+    const SceneObject* goal = scene_.find(ObjectRole::goal);
+    const SceneObject* occluder = scene_.find(ObjectRole::occluder);
+    const SceneObject* marker = scene_.find(ObjectRole::tool);
+    const PlacedSolid goal_at{&goal->model, cMb * bMgoal}, occluder_at{&occluder->model, cMb * bMocc};
+    std::vector<PlacedSolid> in_front_of_goal{occluder_at}, in_front_of_occluder{goal_at};
+    if (marker) {
+      in_front_of_goal.push_back({&marker->model, cMb * bMmarker});
+      in_front_of_occluder.push_back(in_front_of_goal.back());
+    }
+    Expected detectable;
+    detectable.goal = tagsExpectedVisible(*goal, goal_at.cMo, camera_, in_front_of_goal);
+    detectable.occluder = tagsExpectedVisible(*occluder, occluder_at.cMo, camera_, in_front_of_occluder);
+    detectable_at_capture_.emplace_back(t, detectable);
+    const auto t0 = std::chrono::steady_clock::now();
+    renderer_->render(model.bMc(), image_);
+    render_ms.push_back(
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    thread_->submit(t, image_);
+    bMc_at_capture_.emplace_back(t, model.bMc());
+  }
+
+  /// The measurements of the frame captured at t (waits for the tracker: the simulation stays
+  /// deterministic whatever the machine's speed).
+  Observation result(double t) {
+    const VisionResult r = thread_->waitFor(t);
+    processing_ms.push_back(r.processing_ms);
+    last_tags_ = r.tag_detections;
+    while (!bMc_at_capture_.empty() && bMc_at_capture_.front().first < t)
+      bMc_at_capture_.pop_front();
+    if (bMc_at_capture_.empty())
+      throw std::logic_error("RenderedVision::result: no camera pose recorded for the frame at " +
+                             std::to_string(t) + " s");
+    while (!detectable_at_capture_.empty() && detectable_at_capture_.front().first < t)
+      detectable_at_capture_.pop_front();
+    if (!detectable_at_capture_.empty()) detectable = detectable_at_capture_.front().second;
+    const Eigen::Isometry3d bMc = bMc_at_capture_.front().second;
+    for (size_t i = 0; i < r.estimates.size(); ++i)
+      if (r.estimates[i].found) {
+        last_bMo_[i] = {t, bMc * r.estimates[i].cMo};
+        motion_[i].add(t, last_bMo_[i].second.translation());
+      }
+    Observation obs = toObservation(scene_, r.estimates, camera_, t);
+    for (size_t i = 0; i < scene_.objects.size(); ++i)
+      if (scene_.objects[i].role == ObjectRole::occluder) obs.occluder_velocity = motion_[i].velocity();
+    return obs;
+  }
+
+  /// Should the tracker find the goal and the occluder now, where they are predicted from their last
+  /// sighting and estimated velocity?
+  /// Never seen: yes (the scenario puts them in view).
+  /// An object's tags hidden behind another object where that one is believed to be (the tool marker
+  /// where the robot puts it) are not expected either.
+  Expected expected(const DualArmModel& model, double now) {
+    Expected e;
+    const Eigen::Isometry3d cMb = model.bMc().inverse();
+    std::vector<PlacedSolid> believed(scene_.objects.size());
+    for (size_t i = 0; i < scene_.objects.size(); ++i) {
+      const auto it = last_bMo_.find(i);
+      if (static_cast<int>(i) == marker_object_) {
+        believed[i] = {&scene_.objects[i].model, cMb * model.bMtcp(ArmRole::tool) * tcpMmarker_};
+      } else if (it != last_bMo_.end()) {
+        // Moved on at its estimated velocity, for at most the estimator's window: beyond, the velocity
+        // is as old as the sighting (measured: a static goal's last, partly hidden, sightings gave it 2
+        // cm/s, and its belief drifted on until the camera was held for a goal believed in view).
+        Eigen::Isometry3d bMo = it->second.second;
+        bMo.translation() += motion_[i].velocity() * std::min(now - it->second.first, motion_[i].window());
+        believed[i] = {&scene_.objects[i].model, cMb * bMo};
+      }
+    }
+    std::vector<PlacedSolid> hiders;
+    for (size_t i = 0; i < scene_.objects.size(); ++i) {
+      if (!last_bMo_.count(i)) continue;
+      hiders.clear();
+      for (size_t j = 0; j < believed.size(); ++j)
+        if (j != i && believed[j].model) hiders.push_back(believed[j]);
+      const bool visible = tagsExpectedVisible(scene_.objects[i], believed[i].cMo, camera_, hiders);
+      if (scene_.objects[i].role == ObjectRole::goal) e.goal = visible;
+      if (scene_.objects[i].role == ObjectRole::occluder) e.occluder = visible;
+    }
+    return e;
+  }
+
+  const vpImage<unsigned char>& image() const { return image_; }
+  Scene& scene() { return scene_; }
+  const std::vector<TagDetection>& lastTags() const { return last_tags_; }
+
+  std::vector<double> processing_ms, render_ms;
+  /// Could the last result's image show a tag of the goal, of the occluder, wholly and unhidden (from the
+  /// simulated world's truth)?
+  Expected detectable;
+
+ private:
+  Scene scene_;
+  CameraIntrinsics camera_;
+  std::unique_ptr<SceneRenderer> renderer_;
+  std::unique_ptr<VisionThread> thread_;
+  int goal_ = -1, occluder_ = -1, marker_ = -1;
+  int marker_object_ = -1;  ///< the tool marker's index in scene_.objects
+  Eigen::Isometry3d tcpMmarker_ = Eigen::Isometry3d::Identity();
+  vpImage<unsigned char> image_;
+  std::deque<std::pair<double, Eigen::Isometry3d>> bMc_at_capture_;
+  std::deque<std::pair<double, Expected>> detectable_at_capture_;
+  std::map<size_t, std::pair<double, Eigen::Isometry3d>>
+      last_bMo_;  ///< per object: when and where last found
+  std::map<size_t, VelocityEstimator> motion_;
+  std::vector<TagDetection> last_tags_;
+};
+
+/// A live camera (or a video file played as one) and the tracker, each in its own thread: the loop picks up
+/// the newest result without waiting.
+class LiveVision {
+ public:
+  LiveVision(const Scenario& sc, std::chrono::steady_clock::time_point epoch)
+      : scene_(*sc.scene),
+        camera_(sc.camera),
+        thread_(std::make_unique<ObjectTracker>(scene_, camera_, sc.tracker), /*drop_when_busy=*/true),
+        capture_(sc.vision_camera, sc.camera, thread_, epoch, sc.vision_rate_hz) {}
+
+  std::optional<Observation> poll() {
+    auto r = thread_.poll();
+    if (!r) return std::nullopt;
+    processing_ms.push_back(r->processing_ms);
+    last_tags_ = r->tag_detections;
+    return toObservation(scene_, r->estimates, camera_, r->capture_time);
+  }
+  long dropped() const { return thread_.dropped(); }
+  Scene& scene() { return scene_; }
+  const std::vector<TagDetection>& lastTags() const { return last_tags_; }
+
+  std::vector<double> processing_ms;
+
+ private:
+  Scene scene_;
+  CameraIntrinsics camera_;
+  VisionThread thread_;
+  CameraCapture capture_;
+  std::vector<TagDetection> last_tags_;
+};
+
+/// A click in the live window on a tag makes that tag's object the goal (tracking/object_tracker.h).
+void pickGoal(Scene& scene, const std::vector<TagDetection>& tags, const Eigen::Vector2d& click) {
+  const int i = objectAtPixel(scene, tags, click);
+  if (i < 0) {
+    std::fprintf(stderr, "\nclearview: no tag at (%.0f, %.0f)\n", click.x(), click.y());
+    return;
+  }
+  try {
+    setGoal(scene, i);
+    std::fprintf(stderr, "\nclearview: the goal is now '%s'\n",
+                 scene.objects[static_cast<size_t>(i)].name.c_str());
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "\nclearview: %s\n", e.what());
+  }
+}
+
+/// How far each delivered frame's goal vertices are from the simulated world's truth at delivery (px; not
+/// for a real camera, whose world the scenario does not know), and how often the
+/// goal and the occluder were found.
+/// With rendered vision, also how often each could have been found (a tag wholly in view and unhidden).
+struct VisionErrors {
+  std::vector<double> goal_px;
+  long frames = 0, goal_seen = 0, occluder_seen = 0;
+  long goal_detectable = 0, occluder_detectable = 0;
+  long goal_found_when_detectable = 0, occluder_found_when_detectable = 0;
+};
+
+void recordVisionFrame(const DualArmModel& model, const Scenario& sc, double t, const Observation& obs,
+                       bool against_truth, VisionErrors& errors, const Expected* detectable = nullptr) {
+  const auto goal = sc.goal.topFaceAt(t);
+  const Eigen::Isometry3d cMb = model.bMc().inverse();
+  ++errors.frames;
+  double worst = 0;
+  bool seen = false;
+  for (int i = 0; i < obs.goal_count && i < static_cast<int>(goal.size()); ++i) {
+    if (!obs.goal[i].valid) continue;
+    seen = true;
+    const CameraIntrinsics::Projection truth = sc.camera.project(cMb * goal[i], 0.0);
+    if (against_truth && truth.in_front) worst = std::max(worst, (obs.goal[i].uv - truth.uv).norm());
+  }
+  if (seen) {
+    if (against_truth) errors.goal_px.push_back(worst);
+    ++errors.goal_seen;
+  }
+  bool occluder_seen = false;
+  for (int i = 0; i < obs.occluder_count; ++i)
+    occluder_seen = occluder_seen || obs.occluder[i].valid;
+  if (occluder_seen) ++errors.occluder_seen;
+  if (detectable) {
+    errors.goal_detectable += detectable->goal;
+    errors.goal_found_when_detectable += detectable->goal && seen;
+    errors.occluder_detectable += detectable->occluder;
+    errors.occluder_found_when_detectable += detectable->occluder && occluder_seen;
+  }
+}
+
+}  // namespace
+
+struct RunVision::Impl {
+  const Scenario& sc;
+  std::mt19937 rng;
+  std::deque<Frame> in_flight;  ///< captured, not yet delivered (latency)
+  Observation current;          ///< the latest delivered frame, propagated to now
+  bool have_observation = false;
+  double next_frame = 0.0;
+  double latency;
+  std::unique_ptr<RenderedVision> rendered;
+  std::unique_ptr<LiveVision> live;
+  Recording camera_recording;
+  VisionErrors errors;
+
+  Impl(const Scenario& scenario, const std::string& record_camera)
+      : sc(scenario),
+        rng(scenario.seed),
+        latency(scenario.vision_latency_ms * 1e-3),
+        camera_recording(record_camera, scenario.vision_rate_hz) {}
+
+  void capture(double t, const DualArmModel& model) {
+    Frame f;
+    f.time = t;
+    if (rendered) {
+      rendered->capture(t, model, sc);
+      camera_recording.add(rendered->image());
+    } else {
+      const auto goal = sc.goal.topFaceAt(t);
+      f.observation.goal_count = static_cast<int>(goal.size());
+      for (size_t i = 0; i < goal.size(); ++i)
+        f.observation.goal[i] = project(model, sc.camera, goal[i], sc.vision_noise_px, rng);
+      const auto occ = sc.occluder.verticesAt(t);
+      f.observation.occluder_count = static_cast<int>(occ.size());
+      for (size_t i = 0; i < occ.size(); ++i)
+        f.observation.occluder[i] = project(model, sc.camera, occ[i], sc.vision_noise_px, rng);
+      f.observation.occluder_velocity = sc.occluder.velocityAt(t);  // known motion (eq. 11)
+    }
+    f.observation.time = t;
+    in_flight.push_back(f);
+    next_frame += 1.0 / sc.vision_rate_hz;
+  }
+};
+
+RunVision::RunVision(const Scenario& sc, bool realtime, std::chrono::steady_clock::time_point wall0,
+                     const std::string& record_camera)
+    : impl_(std::make_unique<Impl>(sc, record_camera)) {
+  if (sc.vision_source == "rendered") impl_->rendered = std::make_unique<RenderedVision>(sc);
+  if (sc.vision_source == "camera") {
+    if (!realtime)
+      throw std::invalid_argument("vision.source = camera runs in real time only: use clearview run");
+    impl_->live = std::make_unique<LiveVision>(sc, wall0);
+  }
+  if (!record_camera.empty() && !impl_->rendered)
+    throw std::invalid_argument(
+        "--record-camera needs vision.source=rendered (there is no camera image otherwise)");
+}
+
+RunVision::~RunVision() = default;
+
+void RunVision::step(double t, double dt, const DualArmModel& model) {
+  Impl& v = *impl_;
+  const Scenario& sc = v.sc;
+  if (v.live) {
+    if (v.have_observation) propagate(model, sc.camera, v.current, dt);
+    if (auto fresh = v.live->poll()) {
+      propagate(model, sc.camera, *fresh, t - fresh->time);
+      recordVisionFrame(model, sc, t, *fresh, /*against_truth=*/false, v.errors);
+      mergeObservation(*fresh, sc.vision_lost_timeout_s, Expected(), v.current);
+      v.have_observation = true;
+    }
+    return;
+  }
+  if (t + 1e-12 >= v.next_frame) v.capture(t, model);
+  if (v.have_observation) propagate(model, sc.camera, v.current, dt);
+  while (!v.in_flight.empty() && v.in_flight.front().time + v.latency <= t + 1e-12) {
+    Frame& f = v.in_flight.front();
+    if (v.rendered) f.observation = v.rendered->result(f.time);
+    propagate(model, sc.camera, f.observation, t - f.time);
+    recordVisionFrame(model, sc, t, f.observation, /*against_truth=*/true, v.errors,
+                      v.rendered ? &v.rendered->detectable : nullptr);
+    mergeObservation(f.observation, sc.vision_lost_timeout_s,
+                     v.rendered ? v.rendered->expected(model, t) : Expected(), v.current);
+    v.in_flight.pop_front();
+    v.have_observation = true;
+  }
+}
+
+const Observation& RunVision::current() const {
+  return impl_->current;
+}
+
+const vpImage<unsigned char>* RunVision::image() const {
+  return impl_->rendered ? &impl_->rendered->image() : nullptr;
+}
+
+void RunVision::pick(const Eigen::Vector2d& click) {
+  if (impl_->rendered) pickGoal(impl_->rendered->scene(), impl_->rendered->lastTags(), click);
+  if (impl_->live) pickGoal(impl_->live->scene(), impl_->live->lastTags(), click);
+}
+
+void RunVision::closeRecording() {
+  impl_->camera_recording.close();
+}
+
+void RunVision::summarize(SimSummary& sum) const {
+  const Impl& v = *impl_;
+  const VisionErrors& e = v.errors;
+  sum.vision_source = v.sc.vision_source;
+  sum.vision_frames = e.frames;
+  sum.goal_error_px_p50 = percentile(e.goal_px, 0.5);
+  sum.goal_error_px_max = e.goal_px.empty() ? 0.0 : *std::max_element(e.goal_px.begin(), e.goal_px.end());
+  sum.goal_seen_frames = e.goal_seen;
+  sum.occluder_seen_frames = e.occluder_seen;
+  sum.goal_detectable_frames = e.goal_detectable;
+  sum.occluder_detectable_frames = e.occluder_detectable;
+  sum.goal_found_when_detectable = e.goal_found_when_detectable;
+  sum.occluder_found_when_detectable = e.occluder_found_when_detectable;
+  if (v.live) {
+    sum.vision_ms_p50 = percentile(v.live->processing_ms, 0.5);
+    sum.vision_ms_p99 = percentile(v.live->processing_ms, 0.99);
+  }
+  if (v.rendered) {
+    sum.vision_ms_p50 = percentile(v.rendered->processing_ms, 0.5);
+    sum.vision_ms_p99 = percentile(v.rendered->processing_ms, 0.99);
+    sum.render_ms_p50 = percentile(v.rendered->render_ms, 0.5);
+  }
+}
+
+}  // namespace clearview::app

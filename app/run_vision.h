@@ -1,0 +1,54 @@
+#pragma once
+/// \file run_vision.h
+/// What the controller sees of the world in a run, by the scenario's vision.source: `projected` (the
+/// simulated world's truth projected, with pixel noise), `rendered` (the synthetic camera, the tracker in
+/// its thread) or `camera` (a live camera and the tracker, real time only). Frames are captured at the
+/// vision rate, delivered after the vision latency and propagated with the camera's motion in between.
+
+#include "core/observation.h"
+
+#include <Eigen/Core>
+
+#include <chrono>
+#include <memory>
+
+template <class Type>
+class vpImage;
+
+namespace clearview {
+class DualArmModel;
+}
+
+namespace clearview::app {
+
+struct Scenario;
+struct SimSummary;
+
+class RunVision {
+ public:
+  /// `realtime`: the run keeps real-time pace (a live camera needs it); `wall0` its start;
+  /// `record_camera`: a video or image sequence for the synthetic camera's raw images (rendered only).
+  RunVision(const Scenario& scenario, bool realtime, std::chrono::steady_clock::time_point wall0,
+            const std::string& record_camera);
+  ~RunVision();
+
+  /// The tick at time t: captures (at the vision rate), delivers what the latency lets through, propagates
+  /// the rest; `model` holds the robot's state of this tick.
+  void step(double t, double dt, const DualArmModel& model);
+  /// The latest delivered measurements, propagated to the last step.
+  const Observation& current() const;
+  /// The synthetic camera's latest image (rendered vision), else null.
+  const vpImage<unsigned char>* image() const;
+  /// A click in the live window on a tag makes that tag's object the goal.
+  void pick(const Eigen::Vector2d& click);
+  /// Closes the raw camera recording, checking it (throws std::runtime_error naming the file).
+  void closeRecording();
+  /// The vision figures of summary.json.
+  void summarize(SimSummary& summary) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace clearview::app
