@@ -41,15 +41,13 @@ int gamepadIndex(const std::string& spec, const std::string& argument) {
 
 void checkMasterDeviceName(const std::string& spec) {
   std::string argument;
+  if (!spec.empty() && spec.back() == ':') throw bad(spec, "nothing after ':'");
   if (spec == "scripted" || spec == "keyboard") return;
   if (argumentOf(spec, "gamepad", argument)) {
     gamepadIndex(spec, argument);
     return;
   }
-  if (argumentOf(spec, "spacemouse", argument)) {
-    if (spec.back() == ':') throw bad(spec, "expected spacemouse or spacemouse:SOCKET");
-    return;
-  }
+  if (argumentOf(spec, "spacemouse", argument)) return;
   throw bad(spec, std::string("expected ") + kMasterDeviceNames);
 }
 

@@ -2,6 +2,7 @@
 
 #include "teleop/gamepad_master.h"
 #include "teleop/keyboard_master.h"
+#include "teleop/master_factory.h"
 #include "teleop/spacemouse_master.h"
 
 #include <SDL.h>
@@ -225,6 +226,32 @@ TEST(SpaceMouseMaster, TheCapMovesTheHandleAndButtonZeroIsTheDeadMan) {
   std::filesystem::remove(path);
   cfg.socket = path;  // nobody listening now
   EXPECT_THROW(SpaceMouseMaster{cfg}, std::runtime_error);
+}
+
+TEST(MasterFactory, NamesAreCheckedAndDevicesOpened) {
+  for (const char* good : {"scripted", "keyboard", "gamepad", "gamepad:0", "gamepad:12", "spacemouse",
+                           "spacemouse:/tmp/spnav.sock"})
+    EXPECT_NO_THROW(checkMasterDeviceName(good)) << good;
+  for (const char* bad :
+       {"", "joystick", "gamepadX", "gamepad:", "gamepad:-1", "gamepad:1a", "spacemouse:"}) {
+    try {
+      checkMasterDeviceName(bad);
+      ADD_FAILURE() << "accepted '" << bad << "'";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_EQ(std::string(e.what()).rfind(std::string("master = ") + bad + ": ", 0), 0u) << e.what();
+    }
+  }
+  EXPECT_EQ(createMasterDevice("scripted"), nullptr);  // the scenario's own operator
+  const auto keyboard = createMasterDevice("keyboard");
+  ASSERT_NE(dynamic_cast<KeyboardMaster*>(keyboard.get()), nullptr);
+  // A device that is not there: the open fails with the device's own reason.
+  const std::string socket = (std::filesystem::temp_directory_path() / "clearview-no-spnav.sock").string();
+  try {
+    createMasterDevice("spacemouse:" + socket);
+    ADD_FAILURE() << "opened a SpaceMouse without spacenavd";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(socket), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace
