@@ -71,10 +71,6 @@ std::map<std::string, long> counters(const EgmChannelStats& s) {
           {"sessions", s.restarts}, {"watchdog_trips", s.watchdog_trips}};
 }
 
-}  // namespace
-
-namespace {
-
 po::options_description runOptions() {
   po::options_description options("clearview run options (also as KEY = VALUE lines of a --config file)");
   options.add_options()("help,h", "show this help")("config", po::value<std::string>(),

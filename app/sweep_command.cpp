@@ -55,9 +55,7 @@ void printProgress(long done, long total, double elapsed_s) {
   std::fflush(stderr);
 }
 
-}  // namespace
-
-int runSweepCommand(const std::vector<std::string>& args) {
+po::options_description sweepOptions() {
   po::options_description options("clearview sweep options");
   options.add_options()("help,h", "show this help")(
       "config", po::value<std::string>(),
@@ -76,6 +74,61 @@ int runSweepCommand(const std::vector<std::string>& args) {
       "out", po::value<std::string>(), "output folder (default runs/sweep-<first scenario>)")(
       "no-plots", "do not render success.png")("quiet", "no progress bar")(
       "dry-run", "draw and classify the cases, write sweep.csv and sweep.json, run nothing");
+  return options;
+}
+
+/// Runs the work on `jobs` threads, with a progress bar unless `quiet`, until done or `stop`; returns the
+/// first run's failure ("" for none).
+std::string runAll(const std::vector<std::pair<int, Scenario>>& work, std::vector<SweepRun>& runs,
+                   const std::string& out_dir, int jobs, const std::atomic<bool>& stop, bool progress) {
+  std::atomic<size_t> next{0};
+  std::atomic<long> finished{0};
+  std::mutex report_mutex;
+  std::string first_error;
+  const auto start = std::chrono::steady_clock::now();
+  auto worker = [&]() {
+    for (size_t w; !stop.load() && (w = next.fetch_add(1)) < work.size();) {
+      const auto& [run_index, scenario] = work[w];
+      SweepRun& r = runs[run_index];
+      SimOptions opt;
+      opt.out_dir = (fs::path(out_dir) / "cases" / (std::to_string(r.case_index) + "-" + r.mode)).string();
+      opt.progress = false;
+      opt.plots = false;
+      opt.files = false;
+      opt.stop = &stop;
+      try {
+        r.summary = runSimulation(scenario, opt);
+        r.done = !r.summary.interrupted;
+      } catch (const std::exception& e) {
+        std::lock_guard<std::mutex> lock(report_mutex);
+        if (first_error.empty()) first_error = opt.out_dir + ": " + e.what();
+      }
+      ++finished;
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int i = 0; i < jobs; ++i)
+    pool.emplace_back(worker);
+  while (finished.load() < static_cast<long>(work.size()) && !stop.load()) {
+    if (progress)
+      printProgress(finished.load(), static_cast<long>(work.size()),
+                    std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    std::this_thread::sleep_for(std::chrono::milliseconds(250));
+  }
+  for (std::thread& t : pool)
+    t.join();
+  if (progress) {
+    printProgress(finished.load(), static_cast<long>(work.size()),
+                  std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    if (isatty(fileno(stderr))) std::fprintf(stderr, "\n");
+  }
+  return first_error;
+}
+
+}  // namespace
+
+int runSweepCommand(const std::vector<std::string>& args) {
+  po::options_description options = sweepOptions();
   po::variables_map vm;
   std::string config_dir;
   try {
@@ -188,48 +241,7 @@ int runSweepCommand(const std::vector<std::string>& args) {
 
   if (vm.count("dry-run")) work.clear();
   const std::atomic<bool>& stop = stopOnInterrupt();
-  std::atomic<size_t> next{0};
-  std::atomic<long> finished{0};
-  std::mutex report_mutex;
-  std::string first_error;
-  const auto start = std::chrono::steady_clock::now();
-  auto worker = [&]() {
-    for (size_t w; !stop.load() && (w = next.fetch_add(1)) < work.size();) {
-      const auto& [run_index, scenario] = work[w];
-      SweepRun& r = runs[run_index];
-      SimOptions opt;
-      opt.out_dir = (fs::path(out_dir) / "cases" / (std::to_string(r.case_index) + "-" + r.mode)).string();
-      opt.progress = false;
-      opt.plots = false;
-      opt.files = false;
-      opt.stop = &stop;
-      try {
-        r.summary = runSimulation(scenario, opt);
-        r.done = !r.summary.interrupted;
-      } catch (const std::exception& e) {
-        std::lock_guard<std::mutex> lock(report_mutex);
-        if (first_error.empty()) first_error = opt.out_dir + ": " + e.what();
-      }
-      ++finished;
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int i = 0; i < jobs; ++i)
-    pool.emplace_back(worker);
-  const bool progress = !vm.count("quiet");
-  while (finished.load() < static_cast<long>(work.size()) && !stop.load()) {
-    if (progress)
-      printProgress(finished.load(), static_cast<long>(work.size()),
-                    std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-    std::this_thread::sleep_for(std::chrono::milliseconds(250));
-  }
-  for (std::thread& t : pool)
-    t.join();
-  if (progress) {
-    printProgress(finished.load(), static_cast<long>(work.size()),
-                  std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-    if (isatty(fileno(stderr))) std::fprintf(stderr, "\n");
-  }
+  const std::string first_error = runAll(work, runs, out_dir, jobs, stop, !vm.count("quiet"));
   if (!first_error.empty()) std::cerr << "clearview sweep: a run failed: " << first_error << "\n";
   const std::string table = writeSweepReport(out_dir, cases, variations, modes, runs, !vm.count("no-plots"));
   if (!vm.count("dry-run")) std::cout << table << "\n";

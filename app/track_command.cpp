@@ -108,7 +108,9 @@ constexpr long kGapSearch = 1000;
 
 }  // namespace
 
-int runTrackCommand(const std::vector<std::string>& args) {
+namespace {
+
+po::options_description trackOptions() {
   po::options_description options("clearview track options");
   options.add_options()("help,h", "show this help")(
       "input", po::value<std::string>(), "image, printf-style image pattern (image%04d.pgm) or video")(
@@ -122,6 +124,191 @@ int runTrackCommand(const std::vector<std::string>& args) {
       "out", po::value<std::string>(), "per-frame CSV of tag poses (default: standard output)")(
       "annotate", po::value<std::string>(), "annotated output: an image, an image pattern or a video file")(
       "quiet", "no progress display");
+  return options;
+}
+
+/// The frames of --input: one image, an image sequence (printf-style pattern) or a video, read by index.
+class FrameSource {
+ public:
+  /// Opens it and reads its first frame into `I`; throws naming the input.
+  FrameSource(const std::string& input, vpImage<unsigned char>& I)
+      : input_(input),
+        pattern_(input.find('%') != std::string::npos),
+        single_(isImageFile(input) && !pattern_) {
+    if (single_) {
+      if (!fs::exists(input)) throw std::runtime_error(input + ": no such image");
+      vpImageIo::read(I, input);
+      return;
+    }
+    if (pattern_) checkOutputName("--input", input);  // ViSP formats it with sprintf too
+    reader_.setFileName(input);
+    reader_.open(I);  // reads the first frame into I
+    first_ = reader_.getFirstFrameIndex();
+    long last = reader_.getLastFrameIndex();
+    // vpVideoReader ends an image sequence at its first gap: look on for the frames after one, so that
+    // the frames missing in between are reported rather than silently the end.
+    if (pattern_)
+      for (long i = last + 1; i <= last + kGapSearch; ++i)
+        if (fs::exists(frameFileName(input, i))) last = i;
+    frames_ = last - first_ + 1;
+    fps_ = reader_.getFramerate();
+  }
+
+  bool single() const { return single_; }
+  long frames() const { return frames_; }  ///< for a video, its header's estimate until its end is met
+  long first() const { return first_; }    ///< the index of the first frame (an image sequence's number)
+  double fps() const { return fps_; }
+  long missing() const { return missing_; }
+
+  /// Reads the next readable frame after frame k into `I`, moving k on; false at the end. A frame of an
+  /// image sequence that cannot be read is reported and skipped (counted in missing()); a video ends at
+  /// its first frame that cannot be decoded (its header only estimates its frame count).
+  bool next(long& k, vpImage<unsigned char>& I) {
+    ++k;
+    if (single_) return false;
+    // Frame by index: vpVideoReader::open already read the first one, and acquire() after it reads that
+    // one again (the last was then never read).
+    for (; k < frames_; ++k) {
+      bool read = false;
+      try {
+        if (pattern_) {
+          const std::string name = frameFileName(input_, first_ + k);
+          read = fs::exists(name);
+          if (read) vpImageIo::read(I, name);
+        } else {
+          read = reader_.getFrame(I, first_ + k);
+        }
+      } catch (const std::exception&) {
+        read = false;
+      }
+      if (read) return true;
+      if (!pattern_) {
+        if (k + 1 < frames_)
+          std::fprintf(stderr, "\ntrack: %s ends after %ld frames (its header announces %ld)\n",
+                       input_.c_str(), k, frames_);
+        frames_ = k;
+        return false;
+      }
+      std::fprintf(stderr, "\ntrack: %s: frame %ld cannot be read, skipped\n", input_.c_str(), first_ + k);
+      ++missing_;
+    }
+    return false;
+  }
+
+ private:
+  std::string input_;
+  bool pattern_, single_;
+  vpVideoReader reader_;
+  long frames_ = 1, first_ = 0, missing_ = 0;
+  double fps_ = 0;
+};
+
+/// The --annotate output: one image, an image sequence numbered like the input's frames, or a video.
+class AnnotationWriter {
+ public:
+  AnnotationWriter(std::string target, bool single_input)
+      : target_(std::move(target)), single_(single_input) {}
+
+  void add(const vpImage<vpRGBa>& A, long frame_number) {
+    if (target_.empty()) return;
+    auto& image = const_cast<vpImage<vpRGBa>&>(A);  // ViSP's writers take non-const images, unmodified
+    if (single_) {
+      vpImageIo::write(image, target_);
+    } else if (!isFramePattern(target_)) {
+      if (!open_) {
+        writer_.setFileName(target_);
+        writer_.open(image);
+        open_ = true;
+      }
+      writer_.saveFrame(image);
+    } else {
+      const std::string name = frameFileName(target_, frame_number);
+      vpImageIo::write(image, name);
+      written_.push_back(name);
+      return;
+    }
+    if (written_.empty()) written_.push_back(target_);
+  }
+
+  /// Closes it and checks every file written (throws naming the first missing one).
+  void close() {
+    if (open_) writer_.close();
+    open_ = false;
+    for (const std::string& w : written_)
+      checkWritten(w);
+  }
+
+ private:
+  std::string target_;
+  bool single_;
+  vpVideoWriter writer_;
+  bool open_ = false;
+  std::vector<std::string> written_;
+};
+
+/// The poses of one frame: a scene's objects (with the model-based tracker if asked) or a sheet's tags.
+class PoseSource {
+ public:
+  PoseSource(const po::variables_map& vm, const CameraIntrinsics& cam) : cam_(cam) {
+    const std::string scene_arg = vm["scene"].as<std::string>();
+    if (!fs::is_regular_file(scene_arg)) {
+      std::string family;
+      double size = 0;
+      parseSheet(scene_arg, family, size);
+      detector_ = std::make_unique<AprilTagDetector>(family, size, cam);
+      return;
+    }
+    scene_ = std::make_unique<Scene>(loadScene(scene_arg));
+    ObjectTracker::Config tc;
+    const std::string mode = vm["model-tracking"].as<std::string>();
+    if (mode != "off" && mode != "klt" && mode != "edges" && mode != "edges+klt")
+      throw std::invalid_argument("--model-tracking '" + mode + "': expected off, klt, edges or edges+klt");
+    tc.model_tracking = mode != "off";
+    tc.edges = mode == "edges" || mode == "edges+klt";
+    tc.klt = mode == "klt" || mode == "edges+klt";
+    tracker_ = std::make_unique<ObjectTracker>(*scene_, cam, tc);
+  }
+
+  const char* what() const { return tracker_ ? "object" : "tag"; }
+
+  /// Writes frame k's CSV rows; returns the number of poses found, and draws them on `A` when given.
+  size_t process(const vpImage<unsigned char>& I, long k, double t, std::ostream& csv, vpImage<vpRGBa>* A) {
+    std::vector<TagDetection> tags;
+    std::vector<ObjectEstimate> objects;
+    size_t found = 0;
+    if (tracker_) {
+      objects = tracker_->track(I);
+      tags = tracker_->lastTags();
+      for (const ObjectEstimate& e : objects) {
+        csv << poseRow(k, t, e.name, e.found, e.cMo, e.reprojection_error_px);
+        found += e.found ? 1 : 0;
+      }
+    } else {
+      tags = detector_->detect(I);
+      for (const TagDetection& d : tags)
+        csv << poseRow(k, t, std::to_string(d.id), true, d.cMo, d.reprojection_error_px);
+      if (tags.empty()) csv << poseRow(k, t, "-1", false, Eigen::Isometry3d::Identity(), 0);
+      found = tags.size();
+    }
+    if (A) {
+      vpImageConvert::convert(I, *A);
+      annotate(*A, tags, cam_);
+      if (scene_) annotate(*A, *scene_, objects, cam_);
+    }
+    return found;
+  }
+
+ private:
+  CameraIntrinsics cam_;
+  std::unique_ptr<Scene> scene_;
+  std::unique_ptr<ObjectTracker> tracker_;
+  std::unique_ptr<AprilTagDetector> detector_;
+};
+
+}  // namespace
+
+int runTrackCommand(const std::vector<std::string>& args) {
+  po::options_description options = trackOptions();
   po::variables_map vm;
   try {
     po::store(po::command_line_parser(args).options(options).run(), vm);
@@ -152,27 +339,7 @@ int runTrackCommand(const std::vector<std::string>& args) {
     const std::string name =
         vm.count("camera-name") ? vm["camera-name"].as<std::string>() : firstCameraName(camera_file);
     const CameraIntrinsics cam = loadCameraCalibration(camera_file, name);
-    const std::string scene_arg = vm["scene"].as<std::string>();
-    std::unique_ptr<Scene> scene;
-    std::unique_ptr<ObjectTracker> tracker;
-    std::unique_ptr<AprilTagDetector> detector;
-    if (fs::is_regular_file(scene_arg)) {
-      scene = std::make_unique<Scene>(loadScene(scene_arg));
-      ObjectTracker::Config tc;
-      const std::string mode = vm["model-tracking"].as<std::string>();
-      if (mode != "off" && mode != "klt" && mode != "edges" && mode != "edges+klt")
-        throw std::invalid_argument("--model-tracking '" + mode + "': expected off, klt, edges or edges+klt");
-      tc.model_tracking = mode != "off";
-      tc.edges = mode == "edges" || mode == "edges+klt";
-      tc.klt = mode == "klt" || mode == "edges+klt";
-      tracker = std::make_unique<ObjectTracker>(*scene, cam, tc);
-    } else {
-      std::string family;
-      double size = 0;
-      parseSheet(scene_arg, family, size);
-      detector = std::make_unique<AprilTagDetector>(family, size, cam);
-    }
-
+    PoseSource poses(vm, cam);
     std::ofstream file;
     if (vm.count("out")) {
       file.open(vm["out"].as<std::string>());
@@ -188,29 +355,7 @@ int runTrackCommand(const std::vector<std::string>& args) {
 
     vpImage<unsigned char> I;
     vpImage<vpRGBa> A;
-    vpVideoReader reader;
-    vpVideoWriter writer;
-    const bool pattern = input.find('%') != std::string::npos;  // an image sequence
-    const bool single = isImageFile(input) && !pattern;
-    long frames = 1, first = 0;
-    double fps = 0;
-    if (single) {
-      if (!fs::exists(input)) throw std::runtime_error(input + ": no such image");
-      vpImageIo::read(I, input);
-    } else {
-      if (pattern) checkOutputName("--input", input);  // ViSP formats it with sprintf too
-      reader.setFileName(input);
-      reader.open(I);  // reads the first frame into I
-      first = reader.getFirstFrameIndex();
-      long last = reader.getLastFrameIndex();
-      // vpVideoReader ends an image sequence at its first gap: look on for the frames after one, so that
-      // the frames missing in between are reported rather than silently the end.
-      if (pattern)
-        for (long i = last + 1; i <= last + kGapSearch; ++i)
-          if (fs::exists(frameFileName(input, i))) last = i;
-      frames = last - first + 1;
-      fps = reader.getFramerate();
-    }
+    FrameSource source(input, I);
     // The calibration is for one image size (and the tracker needs at least a few tags' worth of pixels).
     if (I.getWidth() != static_cast<unsigned>(cam.width) ||
         I.getHeight() != static_cast<unsigned>(cam.height))
@@ -219,102 +364,27 @@ int runTrackCommand(const std::vector<std::string>& args) {
                                   camera_file + " is calibrated for " + std::to_string(cam.width) + " x " +
                                   std::to_string(cam.height));
     failure = kExitFailure;
-    long k = 0, detections = 0, missing = 0;
-    size_t shown = 0;
-    std::vector<std::string> written;  // annotated files, checked at the end
-    while (true) {
-      const double t = fps > 0 ? k / fps : 0.0;
-      std::vector<TagDetection> tags;
-      std::vector<ObjectEstimate> objects;
-      if (tracker) {
-        objects = tracker->track(I);
-        tags = tracker->lastTags();
-        for (const ObjectEstimate& e : objects) {
-          csv << poseRow(k, t, e.name, e.found, e.cMo, e.reprojection_error_px);
-          detections += e.found ? 1 : 0;
-        }
-        shown = 0;
-        for (const ObjectEstimate& e : objects)
-          shown += e.found ? 1 : 0;
-      } else {
-        tags = detector->detect(I);
-        for (const TagDetection& d : tags)
-          csv << poseRow(k, t, std::to_string(d.id), true, d.cMo, d.reprojection_error_px);
-        if (tags.empty()) csv << poseRow(k, t, "-1", false, Eigen::Isometry3d::Identity(), 0);
-        detections += static_cast<long>(tags.size());
-        shown = tags.size();
-      }
-      if (!annotate_to.empty()) {
-        vpImageConvert::convert(I, A);
-        annotate(A, tags, cam);
-        if (scene) annotate(A, *scene, objects, cam);
-        if (single || !isFramePattern(annotate_to)) {
-          if (single) {
-            vpImageIo::write(A, annotate_to);
-          } else {
-            if (written.empty()) {
-              writer.setFileName(annotate_to);
-              writer.open(A);
-              written.push_back(annotate_to);
-            }
-            writer.saveFrame(A);
-          }
-          if (written.empty()) written.push_back(annotate_to);
-        } else {
-          // An image sequence numbered like the input's frames.
-          const std::string name = frameFileName(annotate_to, first + k);
-          vpImageIo::write(A, name);
-          written.push_back(name);
-        }
-      }
-      if (!quiet && !single)
-        std::fprintf(stderr, "\rtrack: frame %ld / %ld, %zu %s", k + 1, frames, shown,
-                     tracker ? "objects" : "tags");
-      ++k;
-      if (single || k >= frames) break;
-      // Frame by index: vpVideoReader::open already read the first one, and acquire() after it reads that
-      // one again (the last was then never read). A frame that cannot be read is reported, not made up.
-      while (k < frames) {
-        bool read = false;
-        try {
-          if (pattern) {
-            const std::string name = frameFileName(input, first + k);
-            read = fs::exists(name);
-            if (read) vpImageIo::read(I, name);
-          } else {
-            read = reader.getFrame(I, first + k);
-          }
-        } catch (const std::exception&) {
-          read = false;
-        }
-        if (read) break;
-        if (!pattern) {
-          // A video's header only estimates its frame count (OpenCV's MJPG: one more than written): the
-          // first frame that cannot be decoded ends it.
-          if (k + 1 < frames)
-            std::fprintf(stderr, "\ntrack: %s ends after %ld frames (its header announces %ld)\n",
-                         input.c_str(), k, frames);
-          frames = k;
-          break;
-        }
-        std::fprintf(stderr, "\ntrack: %s: frame %ld cannot be read, skipped\n", input.c_str(), first + k);
-        ++missing;
-        ++k;
-      }
-      if (k >= frames) break;
-    }
-    if (!quiet && !single) std::fprintf(stderr, "\n");
-    if (!annotate_to.empty() && !single && !isFramePattern(annotate_to)) writer.close();
+    AnnotationWriter annotations(annotate_to, source.single());
+    long k = 0, detections = 0;
+    do {
+      const double t = source.fps() > 0 ? k / source.fps() : 0.0;
+      const size_t shown = poses.process(I, k, t, csv, annotate_to.empty() ? nullptr : &A);
+      detections += static_cast<long>(shown);
+      annotations.add(A, source.first() + k);
+      if (!quiet && !source.single())
+        std::fprintf(stderr, "\rtrack: frame %ld / %ld, %zu %ss", k + 1, source.frames(), shown,
+                     poses.what());
+    } while (source.next(k, I));
+    if (!quiet && !source.single()) std::fprintf(stderr, "\n");
+    annotations.close();
     if (file.is_open()) {
       file.close();
       if (!file) throw std::runtime_error(vm["out"].as<std::string>() + ": the poses could not be written");
     }
-    for (const std::string& w : written)
-      checkWritten(w);
+    const long missing = source.missing();
     std::fprintf(stderr, "track: %ld frames%s, %ld %s poses%s%s\n", k - missing,
                  missing ? (" (" + std::to_string(missing) + " missing)").c_str() : "", detections,
-                 tracker ? "object" : "tag",
-                 vm.count("out") ? (", written to " + vm["out"].as<std::string>()).c_str() : "",
+                 poses.what(), vm.count("out") ? (", written to " + vm["out"].as<std::string>()).c_str() : "",
                  annotate_to.empty() ? "" : (", annotated: " + annotate_to).c_str());
     return missing ? kExitFailure : kExitOk;
   } catch (const std::exception& e) {
