@@ -1,5 +1,6 @@
 #include "teleop/master_factory.h"
 
+#include "core/number_parsing.h"
 #include "teleop/gamepad_master.h"
 #include "teleop/keyboard_master.h"
 #include "teleop/spacemouse_master.h"
@@ -26,15 +27,10 @@ std::invalid_argument bad(const std::string& spec, const std::string& why) {
 
 int gamepadIndex(const std::string& spec, const std::string& argument) {
   if (argument.empty()) return 0;
-  size_t used = 0;
-  int index = -1;
-  try {
-    index = std::stoi(argument, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != argument.size() || index < 0) throw bad(spec, "expected gamepad or gamepad:N (N = 0, 1, ...)");
-  return index;
+  long index = -1;
+  if (!parseCount(argument, index) || index > 1000)
+    throw bad(spec, "expected gamepad or gamepad:N (N = 0, 1, ...)");
+  return static_cast<int>(index);
 }
 
 }  // namespace

@@ -33,14 +33,8 @@ class CaoReader {
     fail(std::string("unexpected end of file, expecting ") + expecting);
   }
   long integer(const std::string& token, const char* what) {
-    size_t used = 0;
     long v = -1;
-    try {
-      v = std::stol(token, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used != token.size() || v < 0) fail(std::string(what) + ": '" + token + "' is not a count or index");
+    if (!parseCount(token, v)) fail(std::string(what) + ": '" + token + "' is not a count or index");
     return v;
   }
   double number(const std::string& token) {

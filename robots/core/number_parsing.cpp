@@ -1,5 +1,6 @@
 #include "core/number_parsing.h"
 
+#include <cerrno>
 #include <cmath>
 #include <cstdlib>
 
@@ -10,6 +11,16 @@ bool parseFiniteNumber(const std::string& token, double& value) {
   char* end = nullptr;
   const double v = std::strtod(token.c_str(), &end);
   if (end != token.c_str() + token.size() || !std::isfinite(v)) return false;
+  value = v;
+  return true;
+}
+
+bool parseCount(const std::string& token, long& value) {
+  if (token.empty() || token.find_first_not_of("0123456789") != std::string::npos) return false;
+  errno = 0;
+  char* end = nullptr;
+  const long v = std::strtol(token.c_str(), &end, 10);
+  if (errno == ERANGE || end != token.c_str() + token.size()) return false;
   value = v;
   return true;
 }

@@ -10,4 +10,8 @@ namespace clearview {
 /// Parses `token` as a finite double; returns false (value untouched) for anything else.
 bool parseFiniteNumber(const std::string& token, double& value);
 
+/// Parses `token` as a count or index (a whole non-negative decimal integer that fits a long); returns
+/// false (value untouched) for anything else.
+bool parseCount(const std::string& token, long& value);
+
 }  // namespace clearview

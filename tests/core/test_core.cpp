@@ -2,6 +2,7 @@
 
 #include "core/camera_intrinsics.h"
 #include "core/data_directory.h"
+#include "core/number_parsing.h"
 #include "core/observation.h"
 
 #include <gtest/gtest.h>
@@ -53,6 +54,30 @@ TEST(DataDirectory, TheEnvironmentOverridesWhatIsFoundNextToTheProgram) {
   EXPECT_EQ(dataDirectory(), "/somewhere/else");
   unsetenv("CLEARVIEW_DATA");
   EXPECT_EQ(dataDirectory(), found);
+}
+
+TEST(NumberParsing, AcceptsWholeFiniteNumbersOnly) {
+  double v = 7;
+  EXPECT_TRUE(parseFiniteNumber("-1.5e-3", v));
+  EXPECT_DOUBLE_EQ(v, -1.5e-3);
+  for (const char* bad : {"", "1.5x", "x", "nan", "inf", "1 2", " "}) {
+    v = 7;
+    EXPECT_FALSE(parseFiniteNumber(bad, v)) << "'" << bad << "'";
+    EXPECT_EQ(v, 7) << "value touched for '" << bad << "'";
+  }
+}
+
+TEST(NumberParsing, CountsAreWholeNonNegativeIntegers) {
+  long n = 7;
+  EXPECT_TRUE(parseCount("0", n));
+  EXPECT_EQ(n, 0);
+  EXPECT_TRUE(parseCount("123456", n));
+  EXPECT_EQ(n, 123456);
+  for (const char* bad : {"", "-1", "+1", "1.0", "1e3", " 1", "1 ", "0x10", "99999999999999999999999"}) {
+    n = 7;
+    EXPECT_FALSE(parseCount(bad, n)) << "'" << bad << "'";
+    EXPECT_EQ(n, 7) << "value touched for '" << bad << "'";
+  }
 }
 
 }  // namespace

@@ -31,22 +31,3 @@ TEST(AbbAxisOrder, ChainIndexOfEveryAxis) {
 
 }  // namespace
 }  // namespace clearview
-
-#include "core/number_parsing.h"
-
-namespace clearview {
-namespace {
-
-TEST(NumberParsing, AcceptsWholeFiniteNumbersOnly) {
-  double v = 7;
-  EXPECT_TRUE(parseFiniteNumber("-1.5e-3", v));
-  EXPECT_DOUBLE_EQ(v, -1.5e-3);
-  for (const char* bad : {"", "1.5x", "x", "nan", "inf", "1 2", " "}) {
-    v = 7;
-    EXPECT_FALSE(parseFiniteNumber(bad, v)) << "'" << bad << "'";
-    EXPECT_EQ(v, 7) << "value touched for '" << bad << "'";
-  }
-}
-
-}  // namespace
-}  // namespace clearview
