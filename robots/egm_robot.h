@@ -20,7 +20,8 @@
 ///   time since the session began (a slowly adapted estimate of the link's least delay, so neither a
 ///   one-off jump nor a flood of increasing numbers is adopted). Anything else, including sequence number 0,
 ///   is a candidate for a new session: it is adopted only after `confirm` consecutive plausible datagrams
-///   (sequence numbers one or two apart, consistent time stamps, joints moving plausibly) from one port,
+///   at the robot's pace (sequence numbers one or two apart, at most 1.5 periods early, consistent time
+///   stamps, joints moving plausibly) from one port,
 ///   and only if the old session has been silent (no datagram accepted or stale) for `takeover` seconds,
 ///   with joints where the old session's last sample allows. With `robot_port_left/right` set, only that
 ///   port is ever heard. A new session starts from its measured joints, at rest;
