@@ -9,10 +9,11 @@ if(NOT rc EQUAL 0 OR NOT EXISTS ${OUT}/prefix/bin/clearview
    OR NOT EXISTS ${OUT}/prefix/share/clearview/data/scenarios/reach-behind-occluder.ini)
   message(FATAL_ERROR "cmake --install: exit ${rc}\n${out}\n${err}")
 endif()
-# Out of reach of the source tree: the binary holds neither its path nor the build tree's.
-file(STRINGS ${OUT}/prefix/bin/clearview baked REGEX "${SOURCE}|${BUILD}")
+# Out of reach of the source tree: the binary holds no path to the source or build tree's data (a debug
+# or sanitizer build names its source files, which is not a way to find data).
+file(STRINGS ${OUT}/prefix/bin/clearview baked REGEX "${SOURCE}/data|${BUILD}/data")
 if(baked)
-  message(FATAL_ERROR "the installed binary holds paths of the source or build tree: ${baked}")
+  message(FATAL_ERROR "the installed binary holds a path to the source or build tree's data: ${baked}")
 endif()
 file(RENAME ${OUT}/prefix ${OUT}/moved)
 execute_process(COMMAND ${CMAKE_COMMAND} -E env --unset=CLEARVIEW_DATA
