@@ -250,14 +250,12 @@ struct EgmRobot::Impl {
     s.index += d;
     followStamps(s, stamp_error);
     // The lead estimate rises slowly (a robot clock faster than ours, by up to 5 % of a period per
-    // datagram) and decays more slowly still (a slower robot clock, 1e-4 per datagram, 25 ppm): a run of
-    // early datagrams cannot drag it ahead.
+    // datagram) and decays more slowly still (a slower robot clock, 1e-4 of a period per datagram: 100 ppm):
+    // a run of early datagrams cannot drag it ahead.
     const double o = offset(s, s.index, t);
     s.lead += o > s.lead ? std::min(o - s.lead, 0.05) : -std::min(s.lead - o, 1e-4);
     s.last_seqno = m.seqno;
     s.last_tm = m.time_ms;
-    s.last = m;
-    ++s.count;
     // The robot samples its joints on its own fixed period: the step in sequence numbers, not the time
     // stamps (which may jitter), measures the time between two samples.
     const double dt = static_cast<double>(d) * config.period;
