@@ -21,6 +21,7 @@ add_library(clearview_servo
   qp_solver.cpp
   safe_qp_solve.cpp
   servo_context.cpp
+  servo_controller.cpp
   vpquadprog_solver.cpp
 )
 clearview_include_root(clearview_servo servo ${CMAKE_CURRENT_SOURCE_DIR})

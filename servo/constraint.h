@@ -6,8 +6,15 @@
 #include "servo/qp_problem.h"
 
 #include <string>
+#include <string_view>
 
 namespace clearview {
+
+/// Rows [first, first + count) of a constraint's block, counted from the block's first row in the QP.
+struct RowRange {
+  int first = 0;
+  int count = 0;
+};
 
 class Constraint {
  public:
@@ -19,6 +26,12 @@ class Constraint {
   /// Adds this constraint to `problem` and returns its smallest margin in its own units (px, rad, ...):
   /// >= 0 while the protected quantity is inside its admissible set, +inf when it has nothing to protect.
   virtual double apply(QpProblem& problem) const = 0;
+  /// The rows of one named part of the block, as apply() lays them out for the current inputs (e.g.
+  /// FovConstraint's "tool"); empty when there is no such part.
+  virtual RowRange rowsOf(std::string_view part) const {
+    (void)part;
+    return {};
+  }
 
  private:
   std::string name_;

@@ -65,9 +65,9 @@ void Controller::solveAssembled(const JointVector& qd, ControlOutput& out) {
       out.occlusion_margin = r.margin;
     } else if (r.constraint == &c.fov_all || r.constraint == &c.fov_goal) {
       out.fov_margin = r.margin;
-      // The tool's rows come first in fov_all (4 rows).
-      if (r.constraint == &c.fov_all && c.tool_projectable)
-        facts_.tool_fov_active = anyActive(problem, r, out.qp.qdd, c.config.active_tolerance, 0, 4);
+      if (const RowRange tool = r.constraint->rowsOf("tool"); tool.count > 0)
+        facts_.tool_fov_active =
+            anyActive(problem, r, out.qp.qdd, c.config.active_tolerance, tool.first, tool.count);
     }
   }
 }
@@ -159,6 +159,7 @@ ControlOutput Controller::tick(double t, const RobotState& robot, const Observat
   out.inside_events = c.occlusion.insideEvents();
   out.path_clearance = pathClearance(c);
   out.state = current_->id();
+  c.snapshot(out.features);
   out.command.acceleration = out.qp.qdd;
   out.command.velocity = predicted.qd + out.qp.qdd * c.dt;
   out.command.has_acceleration = true;

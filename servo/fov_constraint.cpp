@@ -13,6 +13,22 @@ FovConstraint::FovConstraint(std::string name, const CameraIntrinsics* camera, d
       min_depth_(min_depth) {
   points_.reserve(16);
   depths_.reserve(16);
+  names_.reserve(16);
+}
+
+RowRange FovConstraint::rowsOf(std::string_view part) const {
+  constexpr std::string_view kDepth = ".depth";
+  const bool depth = part.size() > kDepth.size() && part.substr(part.size() - kDepth.size()) == kDepth;
+  const std::string_view point = depth ? part.substr(0, part.size() - kDepth.size()) : part;
+  int row = 0;
+  for (size_t k = 0; k < points_.size(); ++k) {
+    if (point == names_[k]) {
+      if (!depth) return {row, 4};
+      return depths_[k] ? RowRange{row + 4, 1} : RowRange{};
+    }
+    row += depths_[k] ? 5 : 4;
+  }
+  return {};
 }
 
 double FovConstraint::apply(QpProblem& problem) const {

@@ -18,6 +18,8 @@ namespace clearview {
 /// Visibility also needs the point in front of the camera: for points given with their depth, a fifth row
 /// keeps Z >= min_depth by the same barrier (without it the camera can run into the tool or the goal, where
 /// the interaction matrix grows without bound).
+/// Each point has a name: rowsOf(name) are its 4 border rows (u >= min, u <= max, v >= min, v <= max),
+/// rowsOf(name + ".depth") its depth row.
 class FovConstraint final : public Constraint {
  public:
   FovConstraint(std::string name, const CameraIntrinsics* camera, double margin_px, double lambda,
@@ -27,16 +29,19 @@ class FovConstraint final : public Constraint {
   void clearPoints() {
     points_.clear();
     depths_.clear();
+    names_.clear();
   }
   /// A point to keep in view (bound by pointer, refreshed by the caller every tick), with its depth motion
-  /// or nullptr.
-  void addPoint(const PointMotion* point, const ScalarMotion* depth = nullptr) {
+  /// or nullptr, and its name (a string that outlives the constraint, e.g. a literal).
+  void addPoint(const PointMotion* point, const ScalarMotion* depth, const char* name) {
     points_.push_back(point);
     depths_.push_back(depth);
+    names_.push_back(name);
   }
   int maxRows() const override { return 5 * static_cast<int>(points_.size()); }
   /// Appends 4 rows per point; returns the smallest h (px).
   double apply(QpProblem& problem) const override;
+  RowRange rowsOf(std::string_view part) const override;
 
  private:
   const CameraIntrinsics* camera_;
@@ -45,6 +50,7 @@ class FovConstraint final : public Constraint {
   double min_depth_;
   std::vector<const PointMotion*> points_;
   std::vector<const ScalarMotion*> depths_;
+  std::vector<const char*> names_;
 };
 
 }  // namespace clearview

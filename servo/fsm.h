@@ -4,17 +4,12 @@
 /// constraints make up its QP (assemble) and when to leave (transition); Controller runs them.
 
 #include "servo/servo_context.h"
+#include "servo/servo_controller.h"
 
 #include <cmath>
 #include <optional>
 
 namespace clearview {
-
-enum class FsmStateId { setup, approach, conclusion, occlusion };
-
-/// "S", "A", "C", "O" as in the paper's S_S, S_A, S_C, S_O.
-const char* letter(FsmStateId id);
-const char* toString(FsmStateId id);
 
 /// Facts about the last tick that transitions need, besides the context.
 struct TickFacts {

@@ -73,6 +73,9 @@ ControlOutput IbvsController::tick(double, const RobotState& robot, const Observ
   out.command.has_acceleration = true;
   out.qp.qdd = qdd;
   out.qp.status = QpStatus::optimal;
+  c.snapshot(out.features);
+  out.features.tool_reference = reference_;
+  out.features.goal_reference = out.features.occluder_reference = Eigen::Vector2d::Constant(NAN);
   out.qp.solve_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }

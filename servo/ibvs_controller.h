@@ -15,12 +15,12 @@ namespace clearview {
 /// velocity holding the orientation) and damped pseudo-inverses. The tool reference is S_S's quadrant rule.
 /// Its joint velocity command is only made to respect the robot's limits (through the same joint-limit
 /// bounds as the QP), so that the comparison is about occlusions, not about crashing into limits.
-class IbvsController {
+class IbvsController final : public ServoController {
  public:
   IbvsController(const DualArmModel& model, const CameraIntrinsics& camera, const ControllerConfig& config,
                  double gain = 1.5);
   ControlOutput tick(double t, const RobotState& robot, const Observation& observation,
-                     const MasterCommand& master);
+                     const MasterCommand& master) override;
   const ServoContext& context() const { return context_; }
 
  private:

@@ -8,6 +8,9 @@
 
 #include <Eigen/Geometry>
 
+#include <string>
+#include <utility>
+
 namespace clearview {
 
 /// Rows (6): the tool arm's TCP acceleration \f$ J_t \ddot q_t + \dot J_t \dot q_t \f$ equal to
@@ -52,8 +55,8 @@ class MasterTrackingTask final : public Task {
 /// or over the joints first .. first + count - 1 of the QP layout (e.g. the camera arm, to hold it).
 class JointDampingTask final : public Task {
  public:
-  JointDampingTask(const DualArmModel* model, double k, int first = 0, int count = kDof)
-      : Task("joint_damping"), model_(model), k_(k), first_(first), count_(count) {}
+  JointDampingTask(std::string name, const DualArmModel* model, double k, int first = 0, int count = kDof)
+      : Task(std::move(name)), model_(model), k_(k), first_(first), count_(count) {}
   int dimension() const override { return count_; }
   void compute(TaskRows& rows) const override;
 

@@ -27,9 +27,6 @@ inline double distanceToSegment(const Eigen::Vector2d& p, const Eigen::Vector2d&
   return (a + nearestOnSegment(p, a, b, lo, hi) * (b - a) - p).norm();
 }
 
-/// Vertices plus the points where vertex-to-vertex segments cross the near plane.
-inline constexpr int kMaxProjectedOccluderPoints = kMaxOccluderVertices + 64;
-
 /// The coefficients of eqs. (8)-(9): \f$ |p_t - p_s|^2 = \alpha s^2 + \beta s + \gamma \f$ and
 /// \f$ -t_b (p_t - p_s)^T(\dot p_s - \dot p_t) = \alpha' s^2 + \beta' s + \gamma' \f$.
 struct ParabolaCoefficients {

@@ -40,8 +40,8 @@ ServoContext::ServoContext(const DualArmModel& robot, const CameraIntrinsics& in
       roll_task("camera_roll", &roll, cfg.roll_gains, true),
       axial_damping("camera_axial_velocity", &axial, dampingOnly(cfg.damping_gain)),
       tracking(&model, trackingGains(cfg)),
-      joint_damping(&model, cfg.joint_damping_gain),
-      camera_hold(&model, cfg.camera_hold_gain, offsetOf(ArmRole::camera), kArmDof),
+      joint_damping("joint_damping", &model, cfg.joint_damping_gain),
+      camera_hold("camera_hold", &model, cfg.camera_hold_gain, offsetOf(ArmRole::camera), kArmDof),
       limits(&model, 1.0 / cfg.control_rate_hz, cfg.joint_margin),
       fov_all("fov", &camera, cfg.fov_margin, cfg.fov_lambda, cfg.min_depth),
       fov_goal("fov_goal", &camera, cfg.fov_margin, cfg.fov_lambda, cfg.min_depth),
@@ -123,19 +123,39 @@ void ServoContext::updateFeatures(const Observation& obs) {
   roll = cameraRoll(model);
   axial = cameraAxialMotion(model);
 
-  // The tool's rows come first in fov_all (the FSM reads its activity there).
+  // The FSM reads the activity of fov_all's rows named "tool".
+  static constexpr std::array<const char*, kMaxGoalVertices> kGoalVertexNames = {
+      "goal0", "goal1", "goal2", "goal3", "goal4", "goal5", "goal6", "goal7"};
   fov_goal.clearPoints();
   fov_all.clearPoints();
-  if (tool_projectable) fov_all.addPoint(&tool, &tool_depth_motion);
+  if (tool_projectable) fov_all.addPoint(&tool, &tool_depth_motion, "tool");
   for (int i = 0; i < goal_count; ++i) {
-    fov_goal.addPoint(&goal_vertices[i], &goal_vertex_depths[i]);
-    fov_all.addPoint(&goal_vertices[i], &goal_vertex_depths[i]);
+    fov_goal.addPoint(&goal_vertices[i], &goal_vertex_depths[i], kGoalVertexNames[i]);
+    fov_all.addPoint(&goal_vertices[i], &goal_vertex_depths[i], kGoalVertexNames[i]);
   }
 
   protected_points.clear();  // keeps its capacity: no allocation in the loop
   if (tool_projectable) protected_points.push_back({&tool, tool_depth, tool_c, "tool"});
   if (goal_seen) protected_points.push_back({&goal_centroid, goal_depth, goal_c, "goal"});
   occlusion.setProtectedPoints(protected_points);
+}
+
+void ServoContext::snapshot(FeatureSnapshot& s) const {
+  s.goal_seen = goal_seen;
+  s.goal_count = goal_count;
+  for (int i = 0; i < goal_count; ++i)
+    s.goal[i] = goal_vertices[i].value;
+  s.goal_centroid = goal_seen ? goal_centroid.value : Eigen::Vector2d::Constant(NAN);
+  s.goal_area = goal_seen ? goal_area.value[0] : NAN;
+  s.occluder_seen = occluder_seen;
+  s.occluder_hull_size = occluder.hullSize();
+  for (int i = 0; i < occluder.hullSize(); ++i)
+    s.occluder_hull[i] = occluder.hullPoint(i).motion.value;
+  s.occluder_centroid = occluder_seen ? occluder.centroid().value : Eigen::Vector2d::Constant(NAN);
+  s.occluder_area = occluder_seen ? occluder.area().value[0] : NAN;
+  s.tool_reference = tool_task.reference();
+  s.goal_reference = goal_task.reference();
+  s.occluder_reference = occluder_task.reference();
 }
 
 }  // namespace clearview

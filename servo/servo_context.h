@@ -14,6 +14,7 @@
 #include "servo/occlusion_constraint.h"
 #include "servo/qp_assembly.h"
 #include "servo/regulation_task.h"
+#include "servo/servo_controller.h"
 
 #include <array>
 
@@ -27,6 +28,9 @@ struct ServoContext {
   /// Recomputes the features from the model (already updated to the robot state) and the observation, and
   /// re-binds the constraints' point lists.
   void updateFeatures(const Observation& observation);
+
+  /// Copies the features and the references of the regulation tasks out, for the view and the log.
+  void snapshot(FeatureSnapshot& out) const;
 
   /// The image quadrant (0..3: bit 0 right, bit 1 bottom) a pixel lies in.
   int quadrantOf(const Eigen::Vector2d& uv) const;

@@ -15,6 +15,9 @@ namespace clearview {
 /// Size limits of what an observation can carry (checked where scenes and models are loaded).
 inline constexpr int kMaxGoalVertices = 8;
 inline constexpr int kMaxOccluderVertices = 16;
+/// An occluder's projection: its vertices plus the points where vertex-to-vertex segments cross the
+/// camera's near plane (the controller's clipped hull has at most this many points).
+inline constexpr int kMaxProjectedOccluderPoints = kMaxOccluderVertices + 64;
 
 /// One measured image point: pixel position and depth in the camera frame. `valid` false means "not seen":
 /// the rest is then meaningless and never used.

@@ -470,7 +470,7 @@ int runMicroScenario(DualArmModel& model, const CameraIntrinsics& camera, const 
     const Eigen::Vector3d c0 = model.bMc().inverse() * start;
     hold.setReference(camera.toPixel({c0.x() / c0.z(), c0.y() / c0.z()}));
   }
-  JointDampingTask damping(&model, 5.0);
+  JointDampingTask damping("joint_damping", &model, 5.0);
   JointLimitConstraint limits(&model, kDt);
   OccluderProjection measured, truth;
   OcclusionConfig config;

@@ -35,7 +35,7 @@ class Tasks : public ::testing::Test {
     model.update(s.q, s.qd);
     JointLimitConstraint limits(&model, kDt);
     QpAssembly assembly;
-    JointDampingTask damping(&model, 1.0);
+    JointDampingTask damping("joint_damping", &model, 1.0);
     assembly.begin();
     assembly.addTask(damping, 1.0);
     assembly.addConstraint(limits);
@@ -120,7 +120,7 @@ TEST_F(Tasks, MasterTrackingRowsPredictTheSimulatedTcpAcceleration) {
 TEST_F(Tasks, JointDampingRows) {
   const test::RandomState s = test::randomState(model, rng);
   model.update(s.q, s.qd);
-  JointDampingTask task(&model, 3.0);
+  JointDampingTask task("joint_damping", &model, 3.0);
   TaskRows rows;
   task.compute(rows);
   EXPECT_EQ((rows.A * s.qdd - rows.b - (s.qdd + 3.0 * s.qd)).norm(), 0.0);
@@ -129,7 +129,7 @@ TEST_F(Tasks, JointDampingRows) {
 TEST_F(Tasks, AssemblySumsWeightedTasks) {
   const test::RandomState s = test::randomState(model, rng);
   model.update(s.q, s.qd);
-  JointDampingTask damping(&model, 2.0);
+  JointDampingTask damping("joint_damping", &model, 2.0);
   MasterTrackingTask tracking(&model, {});
   tracking.setReference({0.01, 0.02, 0.03});
   QpAssembly assembly(1e-6);
@@ -212,6 +212,35 @@ TEST_F(Tasks, JointLimitBoundsFromANonViableStateBrake) {
 
 // A point pulled towards the left border by a task: with the FoV constraint (margin 30 px) it stops inside
 // the margin; without it, it leaves the image. Camera arm only; the tool arm is held.
+TEST_F(Tasks, FovConstraintNamesTheRowsOfEachPoint) {
+  PointMotion a, b;
+  a.value = Eigen::Vector2d(100.0, 200.0);
+  b.value = Eigen::Vector2d(300.0, 50.0);
+  ScalarMotion depth;
+  depth.value[0] = 0.4;
+  FovConstraint fov("fov", &camera, 30.0, 10.0, 0.05);
+  fov.addPoint(&a, &depth, "tool");
+  fov.addPoint(&b, nullptr, "goal0");
+  QpProblem problem;
+  fov.apply(problem);
+  ASSERT_EQ(problem.rows(), 9);
+  const RowRange tool = fov.rowsOf("tool"), tool_depth = fov.rowsOf("tool.depth"), goal = fov.rowsOf("goal0");
+  EXPECT_EQ(tool.first, 0);
+  EXPECT_EQ(tool.count, 4);
+  EXPECT_EQ(tool_depth.first, 4);
+  EXPECT_EQ(tool_depth.count, 1);
+  EXPECT_EQ(goal.first, 5);
+  EXPECT_EQ(goal.count, 4);
+  EXPECT_EQ(fov.rowsOf("goal0.depth").count, 0);  // given without depth
+  EXPECT_EQ(fov.rowsOf("goal1").count, 0);
+  // The named rows are the ones apply() wrote: their margins are the point's own distances to the borders
+  // (h = g's barrier value at zero rates, g = -lambda^2 h).
+  const double lambda2 = 100.0;
+  EXPECT_NEAR(-problem.g[tool.first], lambda2 * (a.value.x() - 30.0), 1e-9);
+  EXPECT_NEAR(-problem.g[goal.first + 3], lambda2 * (camera.height - 30.0 - b.value.y()), 1e-9);
+  EXPECT_NEAR(-problem.g[tool_depth.first], lambda2 * (0.4 - 0.05), 1e-9);
+}
+
 TEST_F(Tasks, FovConstraintKeepsAPointInsideTheImageInClosedLoop) {
   auto run = [&](bool constrained, double& min_u) {
     JointVector q = JointVector::Zero();
@@ -223,9 +252,9 @@ TEST_F(Tasks, FovConstraintKeepsAPointInsideTheImageInClosedLoop) {
     PointMotion point;
     RegulationTask<2> pull("pull", &point, TaskGains::critical(4.0));
     pull.setReference(Eigen::Vector2d(-200.0, camera.v0));
-    JointDampingTask damping(&model, 5.0);
+    JointDampingTask damping("joint_damping", &model, 5.0);
     FovConstraint fov("fov", &camera, 30.0, 10.0);
-    fov.addPoint(&point);
+    fov.addPoint(&point, nullptr, "point");
     JointLimitConstraint limits(&model, kDt);
     ActiveSetSolver solver;
     SafeQpSolve safe(solver);

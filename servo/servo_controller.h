@@ -1,0 +1,84 @@
+#pragma once
+/// \file servo_controller.h
+/// The one interface of the controllers a run can use (the paper's QP controller with its FSM, the IBVS
+/// baseline), what one tick of any of them produces, and the factory that picks one by the configuration.
+
+#include "core/camera_intrinsics.h"
+#include "core/observation.h"
+#include "robots/robot.h"
+#include "servo/controller_config.h"
+#include "servo/safe_qp_solve.h"
+
+#include <Eigen/Core>
+
+#include <array>
+#include <cmath>
+#include <memory>
+#include <string>
+
+namespace clearview {
+
+class DualArmModel;
+
+enum class FsmStateId { setup, approach, conclusion, occlusion };
+
+/// "S", "A", "C", "O" as in the paper's S_S, S_A, S_C, S_O.
+const char* letter(FsmStateId id);
+const char* toString(FsmStateId id);
+
+/// The image features of one tick as the controller computed them (after latency prediction), and the
+/// references it regulated them to: what the camera view draws and log.csv records. Copied out of the
+/// controller, fixed size: it can be handed to another thread without allocating.
+struct FeatureSnapshot {
+  bool goal_seen = false;  ///< at least 3 goal vertices measured
+  int goal_count = 0;
+  std::array<Eigen::Vector2d, kMaxGoalVertices> goal{};
+  Eigen::Vector2d goal_centroid = Eigen::Vector2d::Constant(NAN);
+  double goal_area = NAN;  ///< px^2
+  bool occluder_seen = false;
+  int occluder_hull_size = 0;  ///< the occluder's projected convex hull
+  std::array<Eigen::Vector2d, kMaxProjectedOccluderPoints> occluder_hull{};
+  Eigen::Vector2d occluder_centroid = Eigen::Vector2d::Constant(NAN);
+  double occluder_area = NAN;  ///< px^2
+  Eigen::Vector2d tool_reference = Eigen::Vector2d::Constant(NAN);
+  Eigen::Vector2d goal_reference = Eigen::Vector2d::Constant(NAN);
+  Eigen::Vector2d occluder_reference = Eigen::Vector2d::Constant(NAN);
+};
+
+/// What one tick produced, for the robot, the operator's view and the log.
+struct ControlOutput {
+  JointCommand command;  ///< velocity q_dot + q_ddot dt, with the acceleration
+  FsmStateId state = FsmStateId::setup;
+  bool state_changed = false;
+  SafeQpResult qp;
+  double build_us = 0.0;
+  int qp_rows = 0;
+  bool occlusion_active = false;
+  bool tool_fov_active = false;
+  bool holding = false;          ///< an object is lost: the camera arm is being held (assembleCameraHold)
+  double fov_margin = INFINITY;  ///< px, smallest over the FoV rows of this tick
+  double occlusion_margin = INFINITY;  ///< px, smallest signed distance to the occluder boundary
+  long inside_events = 0;              ///< entries of a protected point into the occluder polygon so far
+  double path_clearance = INFINITY;    ///< px, pathClearance() of the tool -> goal segment (docs/fsm.md)
+  FeatureSnapshot features;
+};
+
+/// A controller of the run loop: one call per control tick, everything passed in, no clock of its own.
+class ServoController {
+ public:
+  virtual ~ServoController() = default;
+  /// One tick at time t (s) from the robot state, the latest observation and the master's command.
+  virtual ControlOutput tick(double t, const RobotState& robot, const Observation& observation,
+                             const MasterCommand& master) = 0;
+  /// Why the last tick's QP fell back (out from the last tick), e.g. "infeasible:fov+occlusion".
+  /// Allocates: for the log only.
+  virtual std::string failureCause(const ControlOutput& out) const { return toString(out.qp.status); }
+  /// The last tick's QP; null for a controller that solves none.
+  virtual const QpProblem* lastProblem() const { return nullptr; }
+};
+
+/// The controller of config.mode: Controller for qp-fsm and qp-no-occlusion, IbvsController for ibvs.
+std::unique_ptr<ServoController> createController(const DualArmModel& model, const CameraIntrinsics& camera,
+                                                  const ControllerConfig& config);
+
+}  // namespace clearview
