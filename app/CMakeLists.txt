@@ -1,7 +1,7 @@
 # The `clearview` executable: subcommands wiring the modules together. The commands live in a library so
 # that the end-to-end tests can run scenarios in-process.
 add_library(clearview_app STATIC
-    bench_command.cpp
+  bench_command.cpp
   camera_view.cpp
   interrupt.cpp
   velocity_plot.cpp
@@ -15,9 +15,11 @@ add_library(clearview_app STATIC
   sweep_command.cpp
   recording.cpp
   run_command.cpp
+  run_log.cpp
+  run_output.cpp
   run_recorder.cpp
   run_vision.cpp
-    sim_runner.cpp
+  sim_runner.cpp
   track_command.cpp
 )
 clearview_include_root(clearview_app app ${CMAKE_CURRENT_SOURCE_DIR})

@@ -31,6 +31,7 @@ bool finite(const Eigen::Vector2d& p) {
 
 struct CameraView::Impl {
   CameraIntrinsics camera;
+  double fov_margin = 0.0;
   vpImage<vpRGBa> image;
   vpImage<vpRGBa> background;  ///< empty: plain
   std::unique_ptr<vpDisplayX> display;
@@ -40,8 +41,10 @@ struct CameraView::Impl {
   vpFont font{16, vpFont::GENERIC_MONOSPACE};
 };
 
-CameraView::CameraView(const CameraIntrinsics& camera, bool live) : impl_(std::make_unique<Impl>()) {
+CameraView::CameraView(const CameraIntrinsics& camera, double fov_margin_px, bool live)
+    : impl_(std::make_unique<Impl>()) {
   impl_->camera = camera;
+  impl_->fov_margin = fov_margin_px;
   impl_->image.resize(camera.height, camera.width, vpRGBa(kBackground.R, kBackground.G, kBackground.B));
   if (live && std::getenv("DISPLAY")) {
     impl_->display = std::make_unique<vpDisplayX>();
@@ -55,29 +58,29 @@ bool CameraView::isLive() const {
   return impl_->display != nullptr;
 }
 
-void CameraView::render(double t, const ServoContext& c, const Eigen::Vector2d& tool_uv,
-                        const ControlOutput& out) {
+void CameraView::render(double t, const Eigen::Vector2d& tool_uv, const ControlOutput& out) {
   Impl& v = *impl_;
+  const FeatureSnapshot& c = out.features;
   vpImage<vpRGBa>& I = v.image;
   if (v.background.getSize() == I.getSize())
     I = v.background;
   else
     I = vpRGBa(kBackground.R, kBackground.G, kBackground.B);
-  const double m = c.config.fov_margin, w = v.camera.width, h = v.camera.height;
+  const double m = v.fov_margin, w = v.camera.width, h = v.camera.height;
   vpImageDraw::drawRectangle(I, vpRect(m, m, w - 2 * m, h - 2 * m), vpColor(90, 96, 110), false, 1);
 
   // Occluder polygon (measured), goal polygon (measured) and trails.
   if (c.occluder_seen) {
     std::vector<vpImagePoint> poly;
-    for (int i = 0; i < c.occluder.hullSize(); ++i)
-      poly.push_back(ip(c.occluder.hullPoint(i).motion.value));
+    for (int i = 0; i < c.occluder_hull_size; ++i)
+      poly.push_back(ip(c.occluder_hull[i]));
     vpImageDraw::drawPolygon(I, poly, vpColor(170, 170, 170), 2, true);
-    vpImageDraw::drawCross(I, ip(c.occluder.centroid().value), 10, vpColor(170, 170, 170), 1);
+    vpImageDraw::drawCross(I, ip(c.occluder_centroid), 10, vpColor(170, 170, 170), 1);
   }
   if (c.goal_seen) {
     std::vector<vpImagePoint> poly;
     for (int i = 0; i < c.goal_count; ++i)
-      poly.push_back(ip(c.goal_vertices[i].value));
+      poly.push_back(ip(c.goal[i]));
     vpImageDraw::drawPolygon(I, poly, vpColor(255, 140, 0), 2, true);
   }
   auto drawTrail = [&](const std::deque<Eigen::Vector2d>& trail, const vpColor& colour) {
@@ -90,14 +93,15 @@ void CameraView::render(double t, const ServoContext& c, const Eigen::Vector2d& 
 
   // References of the current state.
   if (out.state != FsmStateId::occlusion) {
-    if (out.state != FsmStateId::conclusion)
-      vpImageDraw::drawCross(I, ip(c.tool_task.reference()), 14, vpColor(60, 120, 255), 1);
-    vpImageDraw::drawCross(I, ip(c.goal_task.reference()), 14, vpColor(255, 120, 0), 1);
-  } else {
-    vpImageDraw::drawCross(I, ip(c.occluder_task.reference()), 14, vpColor(200, 200, 200), 1);
+    if (out.state != FsmStateId::conclusion && finite(c.tool_reference))
+      vpImageDraw::drawCross(I, ip(c.tool_reference), 14, vpColor(60, 120, 255), 1);
+    if (finite(c.goal_reference))
+      vpImageDraw::drawCross(I, ip(c.goal_reference), 14, vpColor(255, 120, 0), 1);
+  } else if (finite(c.occluder_reference)) {
+    vpImageDraw::drawCross(I, ip(c.occluder_reference), 14, vpColor(200, 200, 200), 1);
   }
   if (finite(tool_uv)) vpImageDraw::drawCircle(I, ip(tool_uv), 6, vpColor(60, 140, 255), 3);
-  if (c.goal_seen) vpImageDraw::drawCircle(I, ip(c.goal_centroid.value), 5, vpColor(255, 140, 0), 2);
+  if (c.goal_seen) vpImageDraw::drawCircle(I, ip(c.goal_centroid), 5, vpColor(255, 140, 0), 2);
 
   char text[160];
   static const char* names[] = {"S_S setup", "S_A approach", "S_C conclusion", "S_O occlusion"};
@@ -113,9 +117,9 @@ void CameraView::render(double t, const ServoContext& c, const Eigen::Vector2d& 
                   out.occlusion_active ? vpColor(255, 90, 90) : vpColor::white);
 }
 
-void CameraView::track(const ServoContext& c, const Eigen::Vector2d& tool_uv) {
+void CameraView::track(const FeatureSnapshot& c, const Eigen::Vector2d& tool_uv) {
   Impl& v = *impl_;
-  if (c.goal_seen) v.goal_trail.push_back(c.goal_centroid.value);
+  if (c.goal_seen) v.goal_trail.push_back(c.goal_centroid);
   if (finite(tool_uv)) v.tool_trail.push_back(tool_uv);
   for (auto* trail : {&v.tool_trail, &v.goal_trail})
     while (trail->size() > kTrailLength)

@@ -6,7 +6,8 @@
 /// live in an X11 window (vpDisplayX) when asked and a display is available. Behind the overlay: the camera
 /// image when there is one (the synthetic camera, a live camera), else a plain background.
 
-#include "servo/controller.h"
+#include "core/camera_intrinsics.h"
+#include "servo/servo_controller.h"
 
 #include <memory>
 #include <string>
@@ -20,16 +21,16 @@ namespace clearview::app {
 
 class CameraView {
  public:
-  /// `live`: open an X11 window (only if $DISPLAY is set; check isLive()).
-  CameraView(const CameraIntrinsics& camera, bool live);
+  /// `fov_margin_px`: the controller's FoV margin (drawn as a frame); `live`: open an X11 window (only if
+  /// $DISPLAY is set; check isLive()).
+  CameraView(const CameraIntrinsics& camera, double fov_margin_px, bool live);
   ~CameraView();
 
   bool isLive() const;
   /// Extends the trails (call every tick; cheap).
-  void track(const ServoContext& context, const Eigen::Vector2d& tool_uv);
-  /// Redraws the view from the controller's context, the true tool point and the tick's output.
-  void render(double t, const ServoContext& context, const Eigen::Vector2d& tool_uv,
-              const ControlOutput& out);
+  void track(const FeatureSnapshot& features, const Eigen::Vector2d& tool_uv);
+  /// Redraws the view from the tick's output (its features and state) and the true tool point.
+  void render(double t, const Eigen::Vector2d& tool_uv, const ControlOutput& out);
   /// Shows the last render in the window (no-op without one). Returns false when the user asked to quit (q
   /// or Escape); other keys pressed meanwhile are kept for takeKeys().
   bool show();

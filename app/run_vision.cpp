@@ -1,6 +1,5 @@
 #include "app/run_vision.h"
 
-#include "app/recording.h"
 #include "app/scenario.h"
 #include "app/sim_runner.h"
 #include "robots/dual_arm_model.h"
@@ -294,21 +293,18 @@ struct RunVision::Impl {
   double latency;
   std::unique_ptr<RenderedVision> rendered;
   std::unique_ptr<LiveVision> live;
-  Recording camera_recording;
   VisionErrors errors;
+  bool new_image = false;  ///< the last step captured one
 
-  Impl(const Scenario& scenario, const std::string& record_camera)
-      : sc(scenario),
-        rng(scenario.seed),
-        latency(scenario.vision_latency_ms * 1e-3),
-        camera_recording(record_camera, scenario.vision_rate_hz) {}
+  explicit Impl(const Scenario& scenario)
+      : sc(scenario), rng(scenario.seed), latency(scenario.vision_latency_ms * 1e-3) {}
 
   void capture(double t, const DualArmModel& model) {
     Frame f;
     f.time = t;
     if (rendered) {
       rendered->capture(t, model, sc);
-      camera_recording.add(rendered->image());
+      new_image = true;
     } else {
       const auto goal = sc.goal.topFaceAt(t);
       f.observation.goal_count = static_cast<int>(goal.size());
@@ -326,18 +322,14 @@ struct RunVision::Impl {
   }
 };
 
-RunVision::RunVision(const Scenario& sc, bool realtime, std::chrono::steady_clock::time_point wall0,
-                     const std::string& record_camera)
-    : impl_(std::make_unique<Impl>(sc, record_camera)) {
+RunVision::RunVision(const Scenario& sc, bool realtime, std::chrono::steady_clock::time_point wall0)
+    : impl_(std::make_unique<Impl>(sc)) {
   if (sc.vision_source == "rendered") impl_->rendered = std::make_unique<RenderedVision>(sc);
   if (sc.vision_source == "camera") {
     if (!realtime)
       throw std::invalid_argument("vision.source = camera runs in real time only: use clearview run");
     impl_->live = std::make_unique<LiveVision>(sc, wall0);
   }
-  if (!record_camera.empty() && !impl_->rendered)
-    throw std::invalid_argument(
-        "--record-camera needs vision.source=rendered (there is no camera image otherwise)");
 }
 
 RunVision::~RunVision() = default;
@@ -345,6 +337,7 @@ RunVision::~RunVision() = default;
 void RunVision::step(double t, double dt, const DualArmModel& model) {
   Impl& v = *impl_;
   const Scenario& sc = v.sc;
+  v.new_image = false;
   if (v.live) {
     if (v.have_observation) propagate(model, sc.camera, v.current, dt);
     if (auto fresh = v.live->poll()) {
@@ -383,8 +376,8 @@ void RunVision::pick(const Eigen::Vector2d& click) {
   if (impl_->live) pickGoal(impl_->live->scene(), impl_->live->lastTags(), click);
 }
 
-void RunVision::closeRecording() {
-  impl_->camera_recording.close();
+bool RunVision::newImage() const {
+  return impl_->new_image;
 }
 
 void RunVision::summarize(SimSummary& sum) const {

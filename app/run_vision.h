@@ -26,10 +26,8 @@ struct SimSummary;
 
 class RunVision {
  public:
-  /// `realtime`: the run keeps real-time pace (a live camera needs it); `wall0` its start;
-  /// `record_camera`: a video or image sequence for the synthetic camera's raw images (rendered only).
-  RunVision(const Scenario& scenario, bool realtime, std::chrono::steady_clock::time_point wall0,
-            const std::string& record_camera);
+  /// `realtime`: the run keeps real-time pace (a live camera needs it); `wall0` its start.
+  RunVision(const Scenario& scenario, bool realtime, std::chrono::steady_clock::time_point wall0);
   ~RunVision();
 
   /// The tick at time t: captures (at the vision rate), delivers what the latency lets through, propagates
@@ -39,10 +37,10 @@ class RunVision {
   const Observation& current() const;
   /// The synthetic camera's latest image (rendered vision), else null.
   const vpImage<unsigned char>* image() const;
+  /// The last step() captured a new image.
+  bool newImage() const;
   /// A click in the live window on a tag makes that tag's object the goal.
   void pick(const Eigen::Vector2d& click);
-  /// Closes the raw camera recording, checking it (throws std::runtime_error naming the file).
-  void closeRecording();
   /// The vision figures of summary.json.
   void summarize(SimSummary& summary) const;
 

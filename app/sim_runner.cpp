@@ -2,14 +2,12 @@
 
 #include "app/camera_view.h"
 #include "app/output_files.h"
-#include "app/recording.h"
+#include "app/run_output.h"
 #include "app/run_plots.h"
 #include "app/run_recorder.h"
 #include "app/run_vision.h"
-#include "app/velocity_plot.h"
 #include "robots/simulated_dual_arm.h"
-#include "servo/controller.h"
-#include "servo/ibvs_controller.h"
+#include "servo/servo_controller.h"
 #include "teleop/scripted_master.h"
 
 #include <visp3/core/vpImage.h>
@@ -105,6 +103,7 @@ void writeSummary(const SimSummary& s, const std::string& file) {
   j["interrupted"] = s.interrupted;
   j["robot"] = s.robot;
   j["estop"] = s.estop;
+  j["output_dropped_ticks"] = s.output_dropped_ticks;
   j["robot_fault"] = s.robot_fault.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.robot_fault);
   if (!s.link.empty()) j["link"] = s.link;
   j["controller"] = {{"mode", s.controller_mode}, {"occlusion", s.occlusion_mode}, {"solver", s.solver}};
@@ -128,32 +127,6 @@ std::string logSizeWarning(const std::string& file, long row_bytes, long rows, i
 
 namespace {
 
-/// The controller of the scenario's mode behind one call: the QP controller (qp-fsm, qp-no-occlusion) or
-/// the IBVS baseline.
-class AnyController {
- public:
-  AnyController(const DualArmModel& model, const Scenario& sc) {
-    if (sc.controller.mode == ControllerMode::ibvs)
-      ibvs_ = std::make_unique<IbvsController>(model, sc.camera, sc.controller);
-    else
-      qp_ = std::make_unique<Controller>(model, sc.camera, sc.controller);
-  }
-  ControlOutput tick(double t, const RobotState& rs, const Observation& obs, const MasterCommand& command) {
-    return qp_ ? qp_->tick(t, rs, obs, command) : ibvs_->tick(t, rs, obs, command);
-  }
-  const ServoContext& context() const { return qp_ ? qp_->context() : ibvs_->context(); }
-  /// The QP controller's context (what the log shows of the features), null for IBVS.
-  const ServoContext* qpContext() const { return qp_ ? &qp_->context() : nullptr; }
-  std::string failureCause(const ControlOutput& out) const {
-    return qp_ ? qp_->failureCause(out) : std::string(toString(out.qp.status));
-  }
-  const QpProblem* lastProblem() const { return qp_ ? &qp_->lastProblem() : nullptr; }
-
- private:
-  std::unique_ptr<Controller> qp_;
-  std::unique_ptr<IbvsController> ibvs_;
-};
-
 std::unique_ptr<MasterDevice> scenarioOperator(const Scenario& sc) {
   if (!sc.operator_replay.empty()) return std::make_unique<CsvReplayMaster>(sc.operator_replay);
   ScriptedMaster::Config mc;
@@ -162,207 +135,247 @@ std::unique_ptr<MasterDevice> scenarioOperator(const Scenario& sc) {
   return std::make_unique<ScriptedMaster>(mc, sc.mapping);
 }
 
-/// The camera view: drawn at the vision rate when live or recorded (and on the last tick, for the run
-/// directory); live, it paces the run to real time and takes the operator's keys and clicks.
-class RunView {
- public:
-  RunView(const Scenario& sc, const SimOptions& opt, std::chrono::steady_clock::time_point wall0)
-      : opt_(opt),
-        wall0_(wall0),
-        window_(sc.camera, opt.live),
-        period_(1.0 / sc.vision_rate_hz),
-        recording_(opt.record, sc.vision_rate_hz) {
-    if (opt.live && !window_.isLive())
-      std::fprintf(stderr, "clearview sim: no display ($DISPLAY unset): running headless\n");
-    if (window_.isLive())
-      std::fprintf(stderr, "clearview sim: live camera view open (q in the window stops)\n");
-    if (window_.isLive() && opt.live_plot) plot_ = std::make_unique<VelocityPlot>();
-  }
-
-  bool teleopOn() const { return teleop_on_; }
-
-  /// One tick; false when the operator quit (q, e-stop, window closed).
-  bool update(double t, bool last_tick, const ServoContext& context, const ControlOutput& out,
-              const Eigen::Vector2d& tool_uv, RunVision& vision, const MasterCommand& command,
-              const Eigen::Vector3d& tcp_c, SimSummary& sum) {
-    window_.track(context, tool_uv);
-    if (!(((window_.isLive() || recording_.active()) && t + 1e-12 >= next_) || last_tick)) return true;
-    if (const vpImage<unsigned char>* image = vision.image()) window_.setBackground(*image);
-    window_.render(t, context, tool_uv, out);
-    next_ += period_;
-    recording_.add(window_.image());
-    if (!window_.isLive()) return true;
-    std::this_thread::sleep_until(wall0_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                               std::chrono::duration<double>(t)));
-    bool quit = !window_.show();
-    for (const std::string& key : window_.takeKeys()) {
-      if (key == "t" || key == "T") {
-        teleop_on_ = !teleop_on_;
-        std::fprintf(stderr, "\nclearview: teleoperation %s\n", teleop_on_ ? "on" : "off");
-      } else if (key == "e" || key == "E") {
-        sum.estop = true;
-        quit = true;
-        std::fprintf(stderr, "\nclearview: e-stop\n");
-      } else if (opt_.keyboard) {
-        opt_.keyboard->key(key);
-      }
-    }
-    for (const Eigen::Vector2d& click : window_.takeClicks())
-      vision.pick(click);
-    if (plot_) plot_->add(t, command.velocity_c, tcp_c);
-    return !quit;
-  }
-
-  void closeRecording() { recording_.close(); }
-  void abandonRecording() { recording_.abandon(); }
-  CameraView& window() { return window_; }
-
- private:
-  const SimOptions& opt_;
-  std::chrono::steady_clock::time_point wall0_;
-  CameraView window_;
-  double period_, next_ = 0.0;
-  Recording recording_;
-  std::unique_ptr<VelocityPlot> plot_;
-  bool teleop_on_ = true;  ///< the live window's t key stops and restarts teleoperation
-};
-
 void sleepUntil(std::chrono::steady_clock::time_point wall0, double t) {
   std::this_thread::sleep_until(wall0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                             std::chrono::duration<double>(t)));
+}
+
+RunOutputConfig outputConfig(const Scenario& sc, const SimOptions& opt, long ticks) {
+  RunOutputConfig c;
+  if (opt.files) c.log_file = (fs::path(opt.out_dir) / "log.csv").string();
+  c.ticks = ticks;
+  c.log_decimation = sc.log_decimation;
+  c.fov_margin_px = sc.controller.fov_margin;
+  c.vision_rate_hz = sc.vision_rate_hz;
+  c.live = opt.live;
+  c.live_plot = opt.live_plot;
+  c.record = opt.record;
+  c.record_camera = opt.record_camera;
+  c.paced = opt.realtime || opt.robot;
+  return c;
+}
+
+/// One run: the robot (simulated or real), the controller, the operator, the vision and the outputs, a
+/// tick at a time.
+class RunLoop {
+ public:
+  RunLoop(const Scenario& sc, const SimOptions& opt, std::chrono::steady_clock::time_point wall0)
+      : sc_(sc),
+        opt_(opt),
+        wall0_(wall0),
+        dt_(1.0 / sc.controller.control_rate_hz),
+        ticks_(static_cast<long>(std::llround(sc.duration / dt_))),
+        model_(DualArmModel::load(sc.robot_model)),
+        simulated_(model_, sc.q0, simulatedConfig(sc)),
+        controller_(createController(model_, sc.camera, sc.controller)),
+        scripted_(scenarioOperator(sc)),
+        operator_(opt.master ? *opt.master : *scripted_),
+        mapping_(sc.mapping),
+        vision_(sc, opt.realtime || opt.robot, wall0) {
+    if (!opt.record_camera.empty() && !vision_.image())
+      throw std::invalid_argument(
+          "--record-camera needs vision.source=rendered (there is no camera image otherwise)");
+    sum_.scenario = sc.name;
+    sum_.controller_mode = toString(sc.controller.mode);
+    sum_.occlusion_mode = toString(sc.controller.occlusion);
+    sum_.solver = sc.controller.solver;
+    recorder_ = std::make_unique<RunRecorder>(sc, ticks_, sum_);
+    output_ = std::make_unique<RunOutput>(sc.camera, outputConfig(sc, opt, ticks_));
+  }
+
+  long ticks() const { return ticks_; }
+  SimSummary& summary() { return sum_; }
+
+  /// Tick k; false when the run ends after it (the operator quit, a robot fault).
+  bool tick(long k);
+  /// Brings a real robot to rest (before the logs close).
+  void bringRobotToRest() {
+    if (opt_.robot) bringToRest(*opt_.robot, model_, dt_);
+  }
+  /// After the last tick k - 1: closes the outputs and completes the summary.
+  void finish(long k);
+  /// On the way out of a failed run: the robot to rest, then what was logged is kept.
+  void abandon() {
+    bringRobotToRest();
+    output_->abandon();
+  }
+
+ private:
+  static SimulatedDualArmConfig simulatedConfig(const Scenario& sc) {
+    SimulatedDualArmConfig c;
+    c.latency_ticks = sc.robot_latency_ticks;
+    return c;
+  }
+  MasterCommand readOperator(double t);
+  /// The live window's keys and clicks; false when the operator quit.
+  bool handleEvents();
+  void printProgress(long k, double t, FsmStateId state);
+
+  const Scenario& sc_;
+  const SimOptions& opt_;
+  std::chrono::steady_clock::time_point wall0_;
+  double dt_;
+  long ticks_;
+  DualArmModel model_;
+  SimulatedDualArm simulated_;
+  std::unique_ptr<ServoController> controller_;
+  std::unique_ptr<MasterDevice> scripted_;
+  MasterDevice& operator_;
+  MasterMapping mapping_;
+  RunVision vision_;
+  SimSummary sum_;
+  std::unique_ptr<RunRecorder> recorder_;
+  std::unique_ptr<RunOutput> output_;
+  OutputTick row_;
+  FsmStateId state_ = FsmStateId::setup;
+  bool teleop_on_ = true;  ///< the live window's t key stops and restarts teleoperation
+  long external_limit_ticks_ = 0;
+  int last_percent_ = -1;
+};
+
+MasterCommand RunLoop::readOperator(double t) {
+  // Teleoperation is enabled once the setup phase is over.
+  SlaveView slave;
+  slave.b_tcp = model_.bMtcp(ArmRole::tool).translation();
+  slave.bRc = model_.bMc().linear();
+  const bool teleop = state_ != FsmStateId::setup && teleop_on_;
+  const MasterReading reading = teleop ? operator_.read(t, slave) : MasterReading();
+  MasterCommand command;
+  command.velocity_c = mapping_.map(reading, dt_);
+  command.enabled = teleop && reading.enabled;
+  return command;
+}
+
+bool RunLoop::handleEvents() {
+  ViewEvent e;
+  bool go_on = true;
+  while (output_->takeEvent(e)) {
+    const std::string key = e.key;
+    if (e.kind == ViewEvent::Kind::quit) {
+      go_on = false;
+    } else if (e.kind == ViewEvent::Kind::click) {
+      vision_.pick(e.click);
+    } else if (key == "t" || key == "T") {
+      teleop_on_ = !teleop_on_;
+      std::fprintf(stderr, "\nclearview: teleoperation %s\n", teleop_on_ ? "on" : "off");
+    } else if (key == "e" || key == "E") {
+      sum_.estop = true;
+      go_on = false;
+      std::fprintf(stderr, "\nclearview: e-stop\n");
+    } else if (opt_.keyboard) {
+      opt_.keyboard->key(key);
+    }
+  }
+  return go_on;
+}
+
+void RunLoop::printProgress(long k, double t, FsmStateId state) {
+  if (!opt_.progress) return;
+  const int percent = static_cast<int>(100 * (k + 1) / ticks_);
+  if (percent / 10 != last_percent_ / 10) {
+    std::fprintf(stderr, "\rsim %s: %3d%%  t = %5.1f s  state %s", sc_.name.c_str(), percent, t,
+                 letter(state));
+    std::fflush(stderr);
+  }
+  last_percent_ = percent;
+}
+
+bool RunLoop::tick(long k) {
+  const double t = k * dt_;
+  const RobotState rs = opt_.robot ? opt_.robot->state() : simulated_.state();
+  model_.update(rs.q, rs.qd);
+  if (opt_.robot && beyondLimits(model_, rs)) ++external_limit_ticks_;
+  vision_.step(t, dt_, model_);
+  row_.has_image = vision_.newImage() && output_->wantsImages() && output_->pushImage(*vision_.image());
+
+  const MasterCommand command = readOperator(t);
+  const ControlOutput out = controller_->tick(t, rs, vision_.current(), command);
+  if (opt_.robot) {
+    opt_.robot->send(out.command);
+    const std::vector<Fault> faults = opt_.robot->takeFaults();
+    if (!faults.empty()) {
+      sum_.robot_fault = faults.front().describe();
+      std::fprintf(stderr, "\nclearview: robot fault: %s\n", sum_.robot_fault.c_str());
+    }
+  } else {
+    simulated_.send(out.command);
+  }
+  if (opt_.on_qp && controller_->lastProblem()) opt_.on_qp(k, *controller_->lastProblem());
+  state_ = out.state;
+
+  TickRecord record;
+  record.k = k;
+  record.t = t;
+  record.robot = &rs;
+  record.command = &command;
+  record.out = &out;
+  record.observation = &vision_.current();
+  if (out.qp.fallback != QpFallback::none) record.failure_cause = controller_->failureCause(out);
+  recorder_->tick(model_, record, row_);
+  row_.last = k + 1 == ticks_;
+  output_->push(row_);
+  if (!handleEvents()) {
+    sum_.interrupted = true;
+    return false;
+  }
+
+  if (!opt_.robot) simulated_.step(dt_);
+  if (opt_.robot || output_->paced()) sleepUntil(wall0_, t + dt_);  // a real robot runs on its own clock
+  printProgress(k, t, out.state);
+  return sum_.robot_fault.empty();
+}
+
+void RunLoop::finish(long k) {
+  if (opt_.progress) std::fprintf(stderr, "\n");
+  bringRobotToRest();  // the robot first, then the logs
+  output_->finish();
+  CameraView& view = output_->view();
+  if (!opt_.screenshot.empty()) sum_.screenshot_std = view.screenshot(opt_.screenshot);
+  recorder_->finish();
+  vision_.summarize(sum_);
+  sum_.ticks = k;
+  sum_.sim_time_s = k * dt_;
+  sum_.output_dropped_ticks = output_->droppedTicks();
+  if (opt_.robot) sum_.robot = "external";
+  // From the robot that ran: the simulator's clamps, or the ticks an external robot was measured beyond.
+  sum_.joint_limit_violations = opt_.robot
+                                    ? external_limit_ticks_
+                                    : static_cast<long>(simulated_.faultCount(FaultKind::position_limit) +
+                                                        simulated_.faultCount(FaultKind::velocity_limit) +
+                                                        simulated_.faultCount(FaultKind::acceleration_limit));
+  sum_.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0_).count();
+  if (opt_.complete_summary) opt_.complete_summary(sum_);
+  writeSummary(sum_, (fs::path(opt_.out_dir) / "summary.json").string());
+  if (opt_.files) view.save((fs::path(opt_.out_dir) / "camera_view.png").string());
+  if (opt_.plots) renderPlots(opt_.out_dir, sc_);
 }
 
 }  // namespace
 
 SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
   checkWritableDirectory(opt.out_dir);  // summary.json always, the rest with opt.files
-  const auto wall0 = std::chrono::steady_clock::now();
-  const double dt = 1.0 / sc.controller.control_rate_hz;
-  const long ticks = static_cast<long>(std::llround(sc.duration / dt));
-
-  DualArmModel model = DualArmModel::load(sc.robot_model);
-  SimulatedDualArmConfig robot_config;
-  robot_config.latency_ticks = sc.robot_latency_ticks;
-  SimulatedDualArm robot(model, sc.q0, robot_config);
-  AnyController controller(model, sc);
-  const std::unique_ptr<MasterDevice> scripted = scenarioOperator(sc);
-  MasterDevice& operator_device = opt.master ? *opt.master : *scripted;
-  MasterMapping mapping(sc.mapping);
-  RunVision vision(sc, opt.realtime || opt.robot, wall0, opt.record_camera);
-
-  SimSummary sum;
-  sum.scenario = sc.name;
-  sum.controller_mode = toString(sc.controller.mode);
-  sum.occlusion_mode = toString(sc.controller.occlusion);
-  sum.solver = sc.controller.solver;
-  RunRecorder recorder(sc, opt.out_dir, opt.files, ticks, sum);
-  RunView view(sc, opt, wall0);
-  FsmStateId state = FsmStateId::setup;
-  int last_percent = -1;
-  long k = 0, external_limit_ticks = 0;
+  RunLoop run(sc, opt, std::chrono::steady_clock::now());
+  long k = 0;
   try {
-    for (; k < ticks; ++k) {
+    for (; k < run.ticks(); ++k) {
       if (opt.stop && opt.stop->load()) {
-        sum.interrupted = true;
+        run.summary().interrupted = true;
         break;
       }
-      const double t = k * dt;
-      const RobotState rs = opt.robot ? opt.robot->state() : robot.state();
-      model.update(rs.q, rs.qd);
-      if (opt.robot && beyondLimits(model, rs)) ++external_limit_ticks;
-      vision.step(t, dt, model);
-
-      // The operator: teleoperation is enabled once the setup phase is over.
-      SlaveView slave;
-      slave.b_tcp = model.bMtcp(ArmRole::tool).translation();
-      slave.bRc = model.bMc().linear();
-      const bool teleop = state != FsmStateId::setup && view.teleopOn();
-      const MasterReading reading = teleop ? operator_device.read(t, slave) : MasterReading();
-      MasterCommand command;
-      command.velocity_c = mapping.map(reading, dt);
-      command.enabled = teleop && reading.enabled;
-
-      const ControlOutput out = controller.tick(t, rs, vision.current(), command);
-      if (opt.robot) {
-        opt.robot->send(out.command);
-        const std::vector<Fault> faults = opt.robot->takeFaults();
-        if (!faults.empty()) {
-          sum.robot_fault = faults.front().describe();
-          std::fprintf(stderr, "\nclearview: robot fault: %s\n", sum.robot_fault.c_str());
-        }
-      } else {
-        robot.send(out.command);
-      }
-      if (opt.on_qp && controller.lastProblem()) opt.on_qp(k, *controller.lastProblem());
-      state = out.state;
-
-      TickRecord record;
-      record.k = k;
-      record.t = t;
-      record.robot = &rs;
-      record.command = &command;
-      record.out = &out;
-      record.observation = &vision.current();
-      record.qp_context = controller.qpContext();
-      if (out.qp.fallback != QpFallback::none) record.failure_cause = controller.failureCause(out);
-      recorder.tick(model, record);
-      if (!view.update(t, k + 1 == ticks, controller.context(), out, recorder.toolPixel(), vision, command,
-                       recorder.tcpVelocityInCamera(), sum)) {
-        sum.interrupted = true;
+      if (!run.tick(k)) {
         ++k;
         break;
       }
-
-      if (opt.robot) {  // a real robot runs on its own clock: keep pace with it
-        sleepUntil(wall0, t + dt);
-        if (!sum.robot_fault.empty()) {
-          ++k;
-          break;
-        }
-      } else {
-        robot.step(dt);
-        if (opt.realtime) sleepUntil(wall0, t + dt);
-      }
-      if (opt.progress) {
-        const int percent = static_cast<int>(100 * (k + 1) / ticks);
-        if (percent / 10 != last_percent / 10) {
-          std::fprintf(stderr, "\rsim %s: %3d%%  t = %5.1f s  state %s", sc.name.c_str(), percent, t,
-                       letter(out.state));
-          std::fflush(stderr);
-        }
-        last_percent = percent;
-      }
     }
   } catch (...) {
-    // Whatever stopped the loop (a vision thread's failure handed over, a driver's, a bug): the robot is
-    // brought to rest first, then what was logged is kept, then the failure goes on to the command.
+    // Whatever stopped the loop (a vision thread's failure handed over, an output's, a driver's, a bug):
+    // the robot is brought to rest first, then what was logged is kept, then the failure goes on.
     if (opt.progress) std::fprintf(stderr, "\n");
-    if (opt.robot) bringToRest(*opt.robot, model, dt);
-    recorder.flush();
-    view.abandonRecording();
+    run.abandon();
     throw;
   }
-  if (opt.progress) std::fprintf(stderr, "\n");
-  if (opt.robot) bringToRest(*opt.robot, model, dt);  // the robot first, then the logs
-  if (!opt.screenshot.empty()) sum.screenshot_std = view.window().screenshot(opt.screenshot);
-  recorder.finish();
-  view.closeRecording();
-  vision.closeRecording();
-  vision.summarize(sum);
-  sum.ticks = k;
-  sum.sim_time_s = k * dt;
-  if (opt.robot) sum.robot = "external";
-  // From the robot that ran: the simulator's clamps, or the ticks an external robot was measured beyond.
-  sum.joint_limit_violations = opt.robot ? external_limit_ticks
-                                         : static_cast<long>(robot.faultCount(FaultKind::position_limit) +
-                                                             robot.faultCount(FaultKind::velocity_limit) +
-                                                             robot.faultCount(FaultKind::acceleration_limit));
-  sum.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  if (opt.complete_summary) opt.complete_summary(sum);
-  writeSummary(sum, (fs::path(opt.out_dir) / "summary.json").string());
-  if (opt.files) view.window().save((fs::path(opt.out_dir) / "camera_view.png").string());
-  if (opt.plots) renderPlots(opt.out_dir, sc);
-  return sum;
+  run.finish(k);
+  return run.summary();
 }
 
 }  // namespace clearview::app

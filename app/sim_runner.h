@@ -87,8 +87,9 @@ struct SimSummary {
   std::string robot_fault;  ///< the fault that ended the run, if any
   /// The robot link's counters by channel (EGM: by arm, see EgmChannelStats), summary.json's "link".
   std::map<std::string, std::map<std::string, long>> link;
-  bool estop = false;          ///< the operator pressed the e-stop key
-  double screenshot_std = -1;  ///< grey-level standard deviation of the screenshot (-1: none taken)
+  bool estop = false;             ///< the operator pressed the e-stop key
+  double screenshot_std = -1;     ///< grey-level standard deviation of the screenshot (-1: none taken)
+  long output_dropped_ticks = 0;  ///< ticks a paced run could not hand to its outputs (RunOutput)
   std::string controller_mode, occlusion_mode, solver;
 };
 

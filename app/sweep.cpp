@@ -182,12 +182,12 @@ std::string reproduceCommand(const SweepCase& c, const std::string& mode) {
   return cmd + " --set controller.mode=" + mode;
 }
 
-std::string writeSweepReport(const std::string& dir, const std::vector<SweepCase>& cases,
-                             const std::vector<SweepVariation>& variations,
-                             const std::vector<std::string>& modes, const std::vector<SweepRun>& runs,
-                             bool plots) {
-  checkWritableDirectory(dir);
-  // sweep.csv
+namespace {
+
+/// sweep.csv: a row per case and mode, with the drawn values and the run's figures.
+void writeSweepCsv(const std::string& dir, const std::vector<SweepCase>& cases,
+                   const std::vector<SweepVariation>& variations, const std::vector<std::string>& modes,
+                   const std::vector<SweepRun>& runs) {
   const std::string csv_file = (fs::path(dir) / "sweep.csv").string();
   std::ofstream csv(csv_file);
   csv << "case,scenario,mode,valid,invalid_reason";
@@ -224,8 +224,59 @@ std::string writeSweepReport(const std::string& dir, const std::vector<SweepCase
           << quoted(reproduceCommand(c, mode)) << "\n";
     }
   closeChecked(csv, csv_file);
+}
 
-  // sweep.json
+/// sweep.json's figures of one mode; `hard` are the cases where IBVS was occluded.
+nlohmann::json modeFigures(const std::string& mode, const std::vector<SweepRun>& runs,
+                           const std::set<int>& hard) {
+  long n = 0, success = 0, reached = 0, occluded = 0, qp_failing = 0, chattering = 0, start_exits = 0,
+       late_exits = 0, n_hard = 0, success_hard = 0;
+  std::vector<double> o_visits, o_visited, trans;
+  std::map<std::string, long> by_cause;
+  for (const SweepRun& r : runs) {
+    if (!r.done || r.mode != mode) continue;
+    const SimSummary& s = r.summary;
+    ++n;
+    success += sweepSuccess(s);
+    reached += s.goal_reached;
+    occluded += s.occluded_ticks > 0;
+    qp_failing += s.qp_failures > 0;
+    chattering += transitions(s) > 10;
+    start_exits += s.fov_exit_ticks_start > 0;
+    late_exits += s.fov_exit_ticks > s.fov_exit_ticks_start;
+    o_visits.push_back(static_cast<double>(visits(s, "O")));
+    if (visits(s, "O") > 0) o_visited.push_back(static_cast<double>(visits(s, "O")));
+    trans.push_back(static_cast<double>(transitions(s)));
+    for (const auto& [cause, k] : s.qp_failures_by_cause)
+      by_cause[cause] += k;
+    if (hard.count(r.case_index)) {
+      ++n_hard;
+      success_hard += sweepSuccess(s);
+    }
+  }
+  auto rate = [](long k, long total) { return total ? static_cast<double>(k) / total : 0.0; };
+  return {{"runs", n},
+          {"success_rate", rate(success, n)},
+          {"goal_reached_rate", rate(reached, n)},
+          {"occluded_runs", occluded},
+          {"qp_failure_runs", qp_failing},
+          {"zero_qp_failure_rate", rate(n - qp_failing, n)},
+          {"median_o_visits", nearestRankPercentile(o_visits, 0.5)},
+          {"median_o_visits_when_visited", nearestRankPercentile(o_visited, 0.5)},
+          {"p99_transitions", nearestRankPercentile(trans, 0.99)},
+          {"max_transitions", trans.empty() ? 0.0 : *std::max_element(trans.begin(), trans.end())},
+          {"runs_over_10_transitions", chattering},
+          {"runs_with_fov_exit_at_start", start_exits},
+          {"runs_with_later_fov_exit", late_exits},
+          {"qp_failures_by_cause", by_cause},
+          {"cases_where_ibvs_occluded", n_hard},
+          {"success_rate_where_ibvs_occluded", rate(success_hard, n_hard)}};
+}
+
+/// sweep.json; returns its per-mode table.
+nlohmann::json writeSweepJson(const std::string& dir, const std::vector<SweepCase>& cases,
+                              const std::vector<SweepVariation>& variations,
+                              const std::vector<std::string>& modes, const std::vector<SweepRun>& runs) {
   nlohmann::json j;
   long valid = 0;
   std::map<std::string, long> invalid;
@@ -242,112 +293,85 @@ std::string writeSweepReport(const std::string& dir, const std::vector<SweepCase
   for (const SweepRun& r : runs)
     if (r.done && r.mode == "ibvs" && r.summary.occluded_ticks > 0) ibvs_occluded.insert(r.case_index);
   nlohmann::json table;
-  for (const std::string& mode : modes) {
-    long n = 0, success = 0, reached = 0, occluded = 0, qp_failing = 0, chattering = 0, start_exits = 0,
-         late_exits = 0, n_hard = 0, success_hard = 0;
-    std::vector<double> o_visits, o_visited, trans;
-    std::map<std::string, long> by_cause;
-    for (const SweepRun& r : runs) {
-      if (!r.done || r.mode != mode) continue;
-      const SimSummary& s = r.summary;
-      ++n;
-      success += sweepSuccess(s);
-      reached += s.goal_reached;
-      occluded += s.occluded_ticks > 0;
-      qp_failing += s.qp_failures > 0;
-      chattering += transitions(s) > 10;
-      start_exits += s.fov_exit_ticks_start > 0;
-      late_exits += s.fov_exit_ticks > s.fov_exit_ticks_start;
-      o_visits.push_back(static_cast<double>(visits(s, "O")));
-      if (visits(s, "O") > 0) o_visited.push_back(static_cast<double>(visits(s, "O")));
-      trans.push_back(static_cast<double>(transitions(s)));
-      for (const auto& [cause, k] : s.qp_failures_by_cause)
-        by_cause[cause] += k;
-      if (ibvs_occluded.count(r.case_index)) {
-        ++n_hard;
-        success_hard += sweepSuccess(s);
-      }
-    }
-    auto rate = [](long k, long total) { return total ? static_cast<double>(k) / total : 0.0; };
-    table[mode] = {{"runs", n},
-                   {"success_rate", rate(success, n)},
-                   {"goal_reached_rate", rate(reached, n)},
-                   {"occluded_runs", occluded},
-                   {"qp_failure_runs", qp_failing},
-                   {"zero_qp_failure_rate", rate(n - qp_failing, n)},
-                   {"median_o_visits", nearestRankPercentile(o_visits, 0.5)},
-                   {"median_o_visits_when_visited", nearestRankPercentile(o_visited, 0.5)},
-                   {"p99_transitions", nearestRankPercentile(trans, 0.99)},
-                   {"max_transitions", trans.empty() ? 0.0 : *std::max_element(trans.begin(), trans.end())},
-                   {"runs_over_10_transitions", chattering},
-                   {"runs_with_fov_exit_at_start", start_exits},
-                   {"runs_with_later_fov_exit", late_exits},
-                   {"qp_failures_by_cause", by_cause},
-                   {"cases_where_ibvs_occluded", n_hard},
-                   {"success_rate_where_ibvs_occluded", rate(success_hard, n_hard)}};
-  }
+  for (const std::string& mode : modes)
+    table[mode] = modeFigures(mode, runs, ibvs_occluded);
   j["modes"] = table;
   const std::string json_file = (fs::path(dir) / "sweep.json").string();
   std::ofstream json_out(json_file);
   json_out << j.dump(2) << "\n";
   closeChecked(json_out, json_file);
+  return table;
+}
 
-  // success.png: success rate against each varied key, in bins of equal width.
-  if (plots && !variations.empty()) {
-    constexpr int kBins = 6;
-    const std::string dat_file = (fs::path(dir) / "success_by_key.dat").string();
-    std::ofstream dat(dat_file);
-    for (size_t vi = 0; vi < variations.size(); ++vi) {
-      const SweepVariation& v = variations[vi];
-      dat << "# " << v.label() << "\n";
-      for (int b = 0; b < kBins; ++b) {
-        const double lo = v.lo + (v.hi - v.lo) * b / kBins, hi = v.lo + (v.hi - v.lo) * (b + 1) / kBins;
-        dat << formatNumber(0.5 * (lo + hi));
-        for (const std::string& mode : modes) {
-          long n = 0, k = 0;
-          for (const SweepRun& r : runs) {
-            if (!r.done || r.mode != mode) continue;
-            const double x = cases[r.case_index].drawn[vi];
-            if (x < lo || (x >= hi && b + 1 < kBins) || x > hi) continue;
-            ++n;
-            k += sweepSuccess(r.summary);
-          }
-          dat << " " << (n ? formatNumber(100.0 * k / n) : "NaN");
+/// success.png: success rate against each varied key, in bins of equal width (gnuplot).
+void writeSuccessPlot(const std::string& dir, const std::vector<SweepCase>& cases,
+                      const std::vector<SweepVariation>& variations, const std::vector<std::string>& modes,
+                      const std::vector<SweepRun>& runs) {
+  constexpr int kBins = 6;
+  const std::string dat_file = (fs::path(dir) / "success_by_key.dat").string();
+  std::ofstream dat(dat_file);
+  for (size_t vi = 0; vi < variations.size(); ++vi) {
+    const SweepVariation& v = variations[vi];
+    dat << "# " << v.label() << "\n";
+    for (int b = 0; b < kBins; ++b) {
+      const double lo = v.lo + (v.hi - v.lo) * b / kBins, hi = v.lo + (v.hi - v.lo) * (b + 1) / kBins;
+      dat << formatNumber(0.5 * (lo + hi));
+      for (const std::string& mode : modes) {
+        long n = 0, k = 0;
+        for (const SweepRun& r : runs) {
+          if (!r.done || r.mode != mode) continue;
+          const double x = cases[r.case_index].drawn[vi];
+          if (x < lo || (x >= hi && b + 1 < kBins) || x > hi) continue;
+          ++n;
+          k += sweepSuccess(r.summary);
         }
-        dat << "\n";
+        dat << " " << (n ? formatNumber(100.0 * k / n) : "NaN");
       }
-      dat << "\n\n";
+      dat << "\n";
     }
-    closeChecked(dat, dat_file);
-    const int columns = std::min<int>(3, static_cast<int>(variations.size()));
-    const int rows = (static_cast<int>(variations.size()) + columns - 1) / columns;
-    const std::string gp_file = (fs::path(dir) / "sweep.gp").string();
-    std::ofstream gp(gp_file);
-    gp << "# gnuplot script of clearview sweep; run: gnuplot sweep.gp\n"
-          "set terminal pngcairo size "
-       << 380 * columns << "," << 300 * rows + 40
-       << " font ',9'\n"
-          "set output 'success.png'\n"
-          "set multiplot layout "
-       << rows << "," << columns
-       << " title 'Success rate (goal reached, never occluded) against each varied key'\n"
-          "set termoption noenhanced\n"
-          "set yrange [0:105]; set ylabel 'success (%)'; set key bottom left; set grid\n"
-          "set xtics font ',7'; set format x '%g'\n";
-    for (size_t vi = 0; vi < variations.size(); ++vi) {
-      gp << "set xlabel '" << variations[vi].label() << "'\nplot ";
-      for (size_t m = 0; m < modes.size(); ++m)
-        gp << (m ? ", " : "") << "'success_by_key.dat' index " << vi << " using 1:" << m + 2
-           << " with linespoints lw 2 title '" << modes[m] << "'";
-      gp << "\n";
-    }
-    gp << "unset multiplot\n";
-    closeChecked(gp, gp_file);
-    const std::string cmd = "cd '" + dir + "' && gnuplot sweep.gp > sweep_plot.log 2>&1";
-    if (std::system(cmd.c_str()) != 0)
-      std::fprintf(stderr, "warning: gnuplot could not render success.png (see %s/sweep_plot.log)\n",
-                   dir.c_str());
+    dat << "\n\n";
   }
+  closeChecked(dat, dat_file);
+  const int columns = std::min<int>(3, static_cast<int>(variations.size()));
+  const int rows = (static_cast<int>(variations.size()) + columns - 1) / columns;
+  const std::string gp_file = (fs::path(dir) / "sweep.gp").string();
+  std::ofstream gp(gp_file);
+  gp << "# gnuplot script of clearview sweep; run: gnuplot sweep.gp\n"
+        "set terminal pngcairo size "
+     << 380 * columns << "," << 300 * rows + 40
+     << " font ',9'\n"
+        "set output 'success.png'\n"
+        "set multiplot layout "
+     << rows << "," << columns
+     << " title 'Success rate (goal reached, never occluded) against each varied key'\n"
+        "set termoption noenhanced\n"
+        "set yrange [0:105]; set ylabel 'success (%)'; set key bottom left; set grid\n"
+        "set xtics font ',7'; set format x '%g'\n";
+  for (size_t vi = 0; vi < variations.size(); ++vi) {
+    gp << "set xlabel '" << variations[vi].label() << "'\nplot ";
+    for (size_t m = 0; m < modes.size(); ++m)
+      gp << (m ? ", " : "") << "'success_by_key.dat' index " << vi << " using 1:" << m + 2
+         << " with linespoints lw 2 title '" << modes[m] << "'";
+    gp << "\n";
+  }
+  gp << "unset multiplot\n";
+  closeChecked(gp, gp_file);
+  const std::string cmd = "cd '" + dir + "' && gnuplot sweep.gp > sweep_plot.log 2>&1";
+  if (std::system(cmd.c_str()) != 0)
+    std::fprintf(stderr, "warning: gnuplot could not render success.png (see %s/sweep_plot.log)\n",
+                 dir.c_str());
+}
+
+}  // namespace
+
+std::string writeSweepReport(const std::string& dir, const std::vector<SweepCase>& cases,
+                             const std::vector<SweepVariation>& variations,
+                             const std::vector<std::string>& modes, const std::vector<SweepRun>& runs,
+                             bool plots) {
+  checkWritableDirectory(dir);
+  writeSweepCsv(dir, cases, variations, modes, runs);
+  const nlohmann::json table = writeSweepJson(dir, cases, variations, modes, runs);
+  if (plots && !variations.empty()) writeSuccessPlot(dir, cases, variations, modes, runs);
   return table.dump(2);
 }
 

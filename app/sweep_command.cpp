@@ -19,6 +19,7 @@
 #include <fstream>
 #include <iostream>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -125,12 +126,47 @@ std::string runAll(const std::vector<std::pair<int, Scenario>>& work, std::vecto
   return first_error;
 }
 
-}  // namespace
+/// A sweep's cases and runs, every run's scenario loaded.
+struct SweepFamily {
+  std::vector<SweepVariation> variations;
+  std::vector<SweepCase> cases;
+  std::vector<std::pair<int, Scenario>> work;  ///< (index into runs, scenario)
+  std::vector<SweepRun> runs;
+};
 
-int runSweepCommand(const std::vector<std::string>& args) {
+/// Draws the cases, sets the physically impossible ones aside and loads a scenario per valid case and
+/// mode (throws naming the key or file at fault).
+SweepFamily loadFamily(const po::variables_map& vm, const std::vector<std::string>& scenarios, int samples,
+                       unsigned long seed, const std::vector<std::string>& modes, double clearance,
+                       const std::vector<std::string>& sets) {
+  SweepFamily f;
+  if (vm.count("vary"))
+    for (const std::string& v : vm["vary"].as<std::vector<std::string>>())
+      f.variations.push_back(parseVariation(v));
+  for (int i = 0; i < samples; ++i) {
+    SweepCase c = makeSweepCase(i, scenarios, f.variations, seed, sets);
+    const Scenario probe = loadScenario(c.scenario_file, c.overrides);
+    c.invalid = physicallyImpossible(probe, clearance);
+    if (c.invalid.empty())
+      for (const std::string& mode : modes) {
+        std::vector<std::string> o = c.overrides;
+        o.push_back("controller.mode=" + mode);
+        SweepRun r;
+        r.case_index = i;
+        r.mode = mode;
+        f.runs.push_back(r);
+        f.work.emplace_back(static_cast<int>(f.runs.size()) - 1, loadScenario(c.scenario_file, o));
+      }
+    f.cases.push_back(std::move(c));
+  }
+  return f;
+}
+
+/// Parses the command line and the sweep file it names into vm (and the file's folder); a usage error or
+/// --help gives the exit code to return.
+std::optional<int> parseSweepArguments(const std::vector<std::string>& args, po::variables_map& vm,
+                                       std::string& config_dir) {
   po::options_description options = sweepOptions();
-  po::variables_map vm;
-  std::string config_dir;
   try {
     po::store(po::command_line_parser(args).options(options).run(), vm);
     if (vm.count("config")) {
@@ -162,6 +198,15 @@ int runSweepCommand(const std::vector<std::string>& args) {
         << options;
     return kExitOk;
   }
+  return std::nullopt;
+}
+
+}  // namespace
+
+int runSweepCommand(const std::vector<std::string>& args) {
+  po::variables_map vm;
+  std::string config_dir;
+  if (const std::optional<int> exit_code = parseSweepArguments(args, vm, config_dir)) return *exit_code;
 
   std::vector<std::string> scenarios;
   if (vm.count("scenario"))
@@ -199,34 +244,17 @@ int runSweepCommand(const std::vector<std::string>& args) {
 
   // The family, and every run's scenario, loaded here: loading is not thread-safe (the camera XML parser
   // redirects std::cout) and a bad key should stop the sweep before anything runs.
-  std::vector<SweepVariation> variations;
-  std::vector<SweepCase> cases;
-  std::vector<std::pair<int, Scenario>> work;  // (index into runs, scenario)
-  std::vector<SweepRun> runs;
+  SweepFamily family;
   try {
-    if (vm.count("vary"))
-      for (const std::string& v : vm["vary"].as<std::vector<std::string>>())
-        variations.push_back(parseVariation(v));
-    for (int i = 0; i < samples; ++i) {
-      SweepCase c = makeSweepCase(i, scenarios, variations, seed, sets);
-      const Scenario probe = loadScenario(c.scenario_file, c.overrides);
-      c.invalid = physicallyImpossible(probe, clearance);
-      if (c.invalid.empty())
-        for (const std::string& mode : modes) {
-          std::vector<std::string> o = c.overrides;
-          o.push_back("controller.mode=" + mode);
-          SweepRun r;
-          r.case_index = i;
-          r.mode = mode;
-          runs.push_back(r);
-          work.emplace_back(static_cast<int>(runs.size()) - 1, loadScenario(c.scenario_file, o));
-        }
-      cases.push_back(std::move(c));
-    }
+    family = loadFamily(vm, scenarios, samples, seed, modes, clearance, sets);
   } catch (const std::exception& e) {
     std::cerr << "clearview sweep: " << e.what() << "\n";
     return kExitUsage;
   }
+  std::vector<SweepVariation>& variations = family.variations;
+  std::vector<SweepCase>& cases = family.cases;
+  std::vector<std::pair<int, Scenario>>& work = family.work;
+  std::vector<SweepRun>& runs = family.runs;
   try {  // before hours of runs, not after
     checkWritableDirectory(out_dir);
   } catch (const std::exception& e) {

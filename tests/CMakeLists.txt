@@ -69,6 +69,11 @@ target_link_libraries(controller_allocation_tests PRIVATE clearview_servo GTest:
 target_compile_definitions(controller_allocation_tests PRIVATE CLEARVIEW_TEST_DATA_DIR="${CLEARVIEW_DATA_DIR}")
 clearview_gtests(controller_allocation_tests unit)
 
+# The run's outputs and their thread (app/).
+add_executable(app_tests app/test_run_output.cpp)
+target_link_libraries(app_tests PRIVATE clearview_app GTest::gtest_main)
+clearview_gtests(app_tests unit)
+
 # End-to-end scenario runs (the paper's experiments and robustness variants).
 add_executable(scenario_tests scenarios/test_scenarios.cpp)
 target_link_libraries(scenario_tests PRIVATE clearview_app GTest::gtest_main)

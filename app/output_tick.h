@@ -1,0 +1,30 @@
+#pragma once
+/// \file output_tick.h
+/// One control tick as the run's outputs see it (log.csv, the camera view, the recordings): copied by the
+/// control loop into RunOutput's ring, read by its thread. Fixed size, no pointers into the loop's state.
+
+#include "robots/joint_layout.h"
+#include "servo/servo_controller.h"
+
+#include <Eigen/Core>
+
+#include <cmath>
+
+namespace clearview::app {
+
+struct OutputTick {
+  long k = 0;
+  double t = 0;
+  bool last = false;       ///< the run's last tick (drawn for camera_view.png)
+  bool logged = false;     ///< gets a log.csv row (every log.decimation ticks)
+  bool has_image = false;  ///< a camera image was handed over just before this tick
+  JointVector q = JointVector::Zero(), qd = JointVector::Zero();  ///< the robot's state
+  Eigen::Vector3d master_velocity_c = Eigen::Vector3d::Zero();    ///< the operator's command, m/s
+  Eigen::Vector3d tcp_velocity_c = Eigen::Vector3d::Zero();       ///< the TCP's velocity, m/s
+  Eigen::Vector2d tool_uv = Eigen::Vector2d::Zero();  ///< the true TCP in the image (even behind the camera)
+  bool occluded = false;          ///< ground truth: the tool or the goal hidden by the occluder
+  double true_margin = INFINITY;  ///< ground truth: signed distance to the occluder's hull, px
+  ControlOutput out;
+};
+
+}  // namespace clearview::app

@@ -1,0 +1,186 @@
+// The hand-off from the control loop to the outputs' thread: the ring itself, log.csv written from the
+// column table, nothing lost or dropped silently, and a failure on the outputs' thread reaching the loop.
+
+#include "app/run_log.h"
+#include "app/run_output.h"
+#include "app/spsc_ring.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <thread>
+
+namespace clearview::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+CameraIntrinsics camera() {
+  CameraIntrinsics c;
+  c.px = c.py = 600;
+  c.u0 = 320;
+  c.v0 = 240;
+  c.width = 640;
+  c.height = 480;
+  return c;
+}
+
+std::vector<std::string> lines(const std::string& file) {
+  std::ifstream in(file);
+  std::vector<std::string> out;
+  for (std::string line; std::getline(in, line);)
+    out.push_back(line);
+  return out;
+}
+
+std::vector<std::string> fields(const std::string& line) {
+  std::vector<std::string> out;
+  std::stringstream in(line);
+  for (std::string f; std::getline(in, f, ',');)
+    out.push_back(f);
+  return out;
+}
+
+fs::path freshDirectory(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / "clearview-run-output" / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+OutputTick tickAt(long k) {
+  OutputTick t;
+  t.k = k;
+  t.t = k * 0.004;
+  t.logged = true;
+  t.q.setConstant(0.001 * k);
+  return t;
+}
+
+TEST(SpscRing, HandsEveryElementOverInOrderBetweenTwoThreads) {
+  SpscRing<long> ring(7);
+  EXPECT_EQ(ring.capacity(), 7u);
+  constexpr long kCount = 200000;
+  std::thread producer([&] {
+    for (long i = 0; i < kCount;) {
+      if (long* slot = ring.back()) {
+        *slot = i++;
+        ring.push();
+      } else {
+        std::this_thread::yield();
+      }
+    }
+  });
+  long expected = 0, out_of_order = 0;
+  while (expected < kCount) {
+    if (const long* value = ring.front()) {
+      if (*value != expected) ++out_of_order;
+      ++expected;
+      ring.pop();
+    } else {
+      std::this_thread::yield();
+    }
+  }
+  producer.join();
+  EXPECT_EQ(out_of_order, 0);
+  EXPECT_EQ(ring.front(), nullptr);
+}
+
+TEST(SpscRing, IsFullAtItsCapacityAndEmptyAgainAfterPops) {
+  SpscRing<int> ring(3);
+  for (int i = 0; i < 3; ++i) {
+    ASSERT_NE(ring.back(), nullptr);
+    *ring.back() = i;
+    ring.push();
+  }
+  EXPECT_EQ(ring.back(), nullptr);
+  for (int i = 0; i < 3; ++i) {
+    ASSERT_NE(ring.front(), nullptr);
+    EXPECT_EQ(*ring.front(), i);
+    ring.pop();
+  }
+  EXPECT_EQ(ring.front(), nullptr);
+}
+
+TEST(LogColumns, HaveUniqueNamesAndEveryRowHasOneFieldPerColumn) {
+  std::set<std::string> names;
+  for (const LogColumn& c : logColumns())
+    EXPECT_TRUE(names.insert(c.name).second) << c.name;
+  EXPECT_EQ(names.size(), logColumns().size());
+  for (const char* name : {"t", "state", "q_cam1", "qd_tool7", "true_occlusion_margin", "holding"})
+    EXPECT_EQ(names.count(name), 1u) << name;
+
+  const fs::path dir = freshDirectory("columns");
+  {
+    RunLog log((dir / "log.csv").string(), 2, 1);
+    log.write(tickAt(0));
+    log.write(tickAt(1));
+    log.close();
+  }
+  const auto text = lines((dir / "log.csv").string());
+  ASSERT_EQ(text.size(), 3u);
+  EXPECT_EQ(fields(text[0]).size(), logColumns().size());
+  EXPECT_EQ(fields(text[1]).size(), logColumns().size());
+  EXPECT_EQ(fields(text[2])[0], "0.0040");
+  EXPECT_EQ(fields(text[2])[2], "0.001");  // q_cam1
+}
+
+TEST(RunOutput, AnUnpacedRunWaitsForRoomAndLosesNoTick) {
+  const fs::path dir = freshDirectory("unpaced");
+  RunOutputConfig config;
+  config.log_file = (dir / "log.csv").string();
+  config.ticks = 5000;
+  config.capacity = 4;  // far fewer than the ticks: the loop has to wait
+  RunOutput output(camera(), config);
+  for (long k = 0; k < 5000; ++k)
+    output.push(tickAt(k));
+  output.finish();
+  EXPECT_EQ(output.droppedTicks(), 0);
+  const auto text = lines(config.log_file);
+  ASSERT_EQ(text.size(), 5001u);
+  for (long k = 0; k < 5000; ++k)  // every tick once, in order
+    ASSERT_NEAR(std::stod(fields(text[k + 1])[0]), k * 0.004, 1e-4) << "row " << k + 1;
+}
+
+TEST(RunOutput, APacedRunCountsWhatItDropsAndWritesTheRest) {
+  const fs::path dir = freshDirectory("paced");
+  RunOutputConfig config;
+  config.log_file = (dir / "log.csv").string();
+  config.ticks = 20000;
+  config.capacity = 1;
+  config.paced = true;
+  RunOutput output(camera(), config);
+  for (long k = 0; k < 20000; ++k)
+    output.push(tickAt(k));
+  output.finish();
+  const long rows = static_cast<long>(lines(config.log_file).size()) - 1;
+  std::printf("capacity 1, 20000 ticks pushed without pause: %ld written, %ld dropped\n", rows,
+              output.droppedTicks());
+  EXPECT_EQ(rows + output.droppedTicks(), 20000);
+  EXPECT_GT(rows, 0);
+}
+
+TEST(RunOutput, AFailureOnItsThreadReachesTheLoopNamingTheFile) {
+  const fs::path dir = freshDirectory("failure");
+  RunOutputConfig config;
+  config.ticks = 100;
+  const std::string bad = (dir / "missing-folder" / "view%04d.png").string();
+  config.record = bad;  // its first frame cannot be written
+  config.vision_rate_hz = 50;
+  RunOutput output(camera(), config);
+  std::string message;
+  try {
+    for (long k = 0; k < 100; ++k)
+      output.push(tickAt(k));
+    output.finish();
+  } catch (const std::exception& e) {
+    message = e.what();
+  }
+  EXPECT_NE(message.find("missing-folder"), std::string::npos) << message;
+}
+
+}  // namespace
+}  // namespace clearview::app
