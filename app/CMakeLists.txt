@@ -10,6 +10,7 @@ add_library(clearview_app STATIC
   scenario.cpp
   output_files.cpp
   settings.cpp
+  settings_schema.cpp
   sim_command.cpp
   sweep.cpp
   sweep_command.cpp

@@ -3,6 +3,7 @@
 #include "core/quiet_stdout.h"
 
 #include "app/settings.h"
+#include "app/settings_schema.h"
 #include "core/observation.h"
 #include "robots/dual_arm_model.h"
 #include "robots/robot_description.h"
@@ -20,137 +21,188 @@ namespace {
 
 namespace fs = std::filesystem;
 
-/// The controller's keys: name -> how to read it into the config.
-using ConfigSetter = std::function<void(const Settings&, const std::string&, ControllerConfig&)>;
+/// How a controller key's value goes into the config.
+using ConfigSetter =
+    std::function<void(const SettingsSchema&, const Settings&, const std::string&, ControllerConfig&)>;
 
-std::vector<std::pair<std::string, ConfigSetter>> controllerKeys() {
-  auto num = [](double ControllerConfig::*field, double lo, double hi) {
-    return
-        [=](const Settings& s, const std::string& k, ControllerConfig& c) { c.*field = s.number(k, lo, hi); };
-  };
-  auto vec2 = [](Eigen::Vector2d ControllerConfig::*field) {
-    return [=](const Settings& s, const std::string& k, ControllerConfig& c) { c.*field = s.vector2(k); };
-  };
-  auto gains = [](TaskGains ControllerConfig::*field) {
-    return [=](const Settings& s, const std::string& k, ControllerConfig& c) {
-      c.*field = TaskGains::critical(s.number(k, 0.01, 100.0));
+struct ControllerKey {
+  KeySpec spec;  ///< its key without the "controller." prefix
+  ConfigSetter set;
+};
+
+/// The controller's parameters (documented in data/controller/default.ini).
+std::vector<ControllerKey> controllerKeys() {
+  auto number = [](double ControllerConfig::*field) -> ConfigSetter {
+    return [=](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
+      c.*field = sc.number(s, k);
     };
   };
-  auto occ = [](double OcclusionConfig::*field, double lo, double hi) {
-    return [=](const Settings& s, const std::string& k, ControllerConfig& c) {
-      c.occlusion_config.*field = s.number(k, lo, hi);
+  auto vector2 = [](Eigen::Vector2d ControllerConfig::*field) -> ConfigSetter {
+    return [=](const SettingsSchema&, const Settings& s, const std::string& k, ControllerConfig& c) {
+      c.*field = s.vector2(k);
     };
+  };
+  auto gains = [](TaskGains ControllerConfig::*field) -> ConfigSetter {
+    return [=](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
+      c.*field = TaskGains::critical(sc.number(s, k));
+    };
+  };
+  auto occlusion = [](double OcclusionConfig::*field) -> ConfigSetter {
+    return [=](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
+      c.occlusion_config.*field = sc.number(s, k);
+    };
+  };
+  auto range = [](const char* key, double lo, double hi) {
+    KeySpec k;
+    k.key = key;
+    k.lo = lo;
+    k.hi = hi;
+    return k;
+  };
+  auto pair = [](const char* key) {
+    KeySpec k;
+    k.key = key;
+    k.kind = KeyKind::vector2;
+    return k;
   };
   const double big = 1e9;
+  using C = ControllerConfig;
+  using O = OcclusionConfig;
+  KeySpec reference;
+  reference.key = "occluder_reference";
+  reference.kind = KeyKind::choice;
+  reference.choices = {"quadrant", "away-from-path"};
   return {
-      {"tool_reference_offset", vec2(&ControllerConfig::tool_reference_offset)},
-      {"goal_reference_offset", vec2(&ControllerConfig::goal_reference_offset)},
-      {"goal_area_reference", num(&ControllerConfig::goal_area_reference, 1, big)},
-      {"goal_area_threshold", num(&ControllerConfig::goal_area_threshold, 1, big)},
-      {"occluder_area_threshold", num(&ControllerConfig::occluder_area_threshold, 1, big)},
-      {"error_threshold", num(&ControllerConfig::error_threshold, 0.01, 1000)},
-      {"point_frequency", gains(&ControllerConfig::point_gains)},
-      {"area_frequency", gains(&ControllerConfig::area_gains)},
-      {"roll_frequency", gains(&ControllerConfig::roll_gains)},
-      {"occluder_centroid_frequency", gains(&ControllerConfig::occluder_centroid_gains)},
-      {"orientation_frequency", gains(&ControllerConfig::orientation_gains)},
-      {"damping_gain", num(&ControllerConfig::damping_gain, 0, 1000)},
-      {"joint_damping_gain", num(&ControllerConfig::joint_damping_gain, 0, 1000)},
-      {"camera_hold_gain", num(&ControllerConfig::camera_hold_gain, 0, 1000)},
-      {"tracking_gain", num(&ControllerConfig::tracking_gain, 0, 1000)},
-      {"point_acceleration_scale", num(&ControllerConfig::point_acceleration_scale, 1e-6, big)},
-      {"tcp_acceleration_scale", num(&ControllerConfig::tcp_acceleration_scale, 1e-6, big)},
-      {"area_acceleration_scale", num(&ControllerConfig::area_acceleration_scale, 1e-6, big)},
-      {"roll_acceleration_scale", num(&ControllerConfig::roll_acceleration_scale, 1e-6, big)},
-      {"axial_acceleration_scale", num(&ControllerConfig::axial_acceleration_scale, 1e-6, big)},
-      {"weight_tool", num(&ControllerConfig::weight_tool, 0, big)},
-      {"weight_goal", num(&ControllerConfig::weight_goal, 0, big)},
-      {"weight_tool_rate", num(&ControllerConfig::weight_tool_rate, 0, big)},
-      {"weight_goal_rate", num(&ControllerConfig::weight_goal_rate, 0, big)},
-      {"weight_tracking", num(&ControllerConfig::weight_tracking, 0, big)},
-      {"weight_roll", num(&ControllerConfig::weight_roll, 0, big)},
-      {"weight_area", num(&ControllerConfig::weight_area, 0, big)},
-      {"weight_occluder_centroid", num(&ControllerConfig::weight_occluder_centroid, 0, big)},
-      {"weight_occluder_area", num(&ControllerConfig::weight_occluder_area, 0, big)},
-      {"weight_axial", num(&ControllerConfig::weight_axial, 0, big)},
-      {"weight_joint_damping", num(&ControllerConfig::weight_joint_damping, 0, big)},
-      {"weight_camera_hold", num(&ControllerConfig::weight_camera_hold, 0, big)},
-      {"regularisation", num(&ControllerConfig::regularisation, 1e-12, 1)},
-      {"fov_margin", num(&ControllerConfig::fov_margin, 0, 200)},
-      {"fov_lambda", num(&ControllerConfig::fov_lambda, 0.01, 1000)},
-      {"min_depth", num(&ControllerConfig::min_depth, 0, 10)},
-      {"joint_margin", num(&ControllerConfig::joint_margin, 0, 0.5)},
-      {"occlusion_min_dwell", num(&ControllerConfig::occlusion_min_dwell, 0, 60)},
-      {"occlusion_enter_margin", num(&ControllerConfig::occlusion_enter_margin, 0, 10000)},
-      {"occlusion_exit_clearance", num(&ControllerConfig::occlusion_exit_clearance, 0, 10000)},
-      {"occluder_area_exit_ratio", num(&ControllerConfig::occluder_area_exit_ratio, 0.01, 100)},
-      {"setup_return_margin", num(&ControllerConfig::setup_return_margin, 0, 10000)},
-      {"occluder_reference",
-       [](const Settings& s, const std::string& k, ControllerConfig& c) {
-         c.occluder_reference = s.choice(k, {"quadrant", "away-from-path"}) == "quadrant"
-                                    ? OccluderReference::quadrant
-                                    : OccluderReference::away_from_path;
+      {pair("tool_reference_offset"), vector2(&C::tool_reference_offset)},
+      {pair("goal_reference_offset"), vector2(&C::goal_reference_offset)},
+      {range("goal_area_reference", 1, big), number(&C::goal_area_reference)},
+      {range("goal_area_threshold", 1, big), number(&C::goal_area_threshold)},
+      {range("occluder_area_threshold", 1, big), number(&C::occluder_area_threshold)},
+      {range("error_threshold", 0.01, 1000), number(&C::error_threshold)},
+      {range("point_frequency", 0.01, 100), gains(&C::point_gains)},
+      {range("area_frequency", 0.01, 100), gains(&C::area_gains)},
+      {range("roll_frequency", 0.01, 100), gains(&C::roll_gains)},
+      {range("occluder_centroid_frequency", 0.01, 100), gains(&C::occluder_centroid_gains)},
+      {range("orientation_frequency", 0.01, 100), gains(&C::orientation_gains)},
+      {range("damping_gain", 0, 1000), number(&C::damping_gain)},
+      {range("joint_damping_gain", 0, 1000), number(&C::joint_damping_gain)},
+      {range("camera_hold_gain", 0, 1000), number(&C::camera_hold_gain)},
+      {range("tracking_gain", 0, 1000), number(&C::tracking_gain)},
+      {range("point_acceleration_scale", 1e-6, big), number(&C::point_acceleration_scale)},
+      {range("tcp_acceleration_scale", 1e-6, big), number(&C::tcp_acceleration_scale)},
+      {range("area_acceleration_scale", 1e-6, big), number(&C::area_acceleration_scale)},
+      {range("roll_acceleration_scale", 1e-6, big), number(&C::roll_acceleration_scale)},
+      {range("axial_acceleration_scale", 1e-6, big), number(&C::axial_acceleration_scale)},
+      {range("weight_tool", 0, big), number(&C::weight_tool)},
+      {range("weight_goal", 0, big), number(&C::weight_goal)},
+      {range("weight_tool_rate", 0, big), number(&C::weight_tool_rate)},
+      {range("weight_goal_rate", 0, big), number(&C::weight_goal_rate)},
+      {range("weight_tracking", 0, big), number(&C::weight_tracking)},
+      {range("weight_roll", 0, big), number(&C::weight_roll)},
+      {range("weight_area", 0, big), number(&C::weight_area)},
+      {range("weight_occluder_centroid", 0, big), number(&C::weight_occluder_centroid)},
+      {range("weight_occluder_area", 0, big), number(&C::weight_occluder_area)},
+      {range("weight_axial", 0, big), number(&C::weight_axial)},
+      {range("weight_joint_damping", 0, big), number(&C::weight_joint_damping)},
+      {range("weight_camera_hold", 0, big), number(&C::weight_camera_hold)},
+      {range("regularisation", 1e-12, 1), number(&C::regularisation)},
+      {range("fov_margin", 0, 200), number(&C::fov_margin)},
+      {range("fov_lambda", 0.01, 1000), number(&C::fov_lambda)},
+      {range("min_depth", 0, 10), number(&C::min_depth)},
+      {range("joint_margin", 0, 0.5), number(&C::joint_margin)},
+      {range("occlusion_min_dwell", 0, 60), number(&C::occlusion_min_dwell)},
+      {range("occlusion_enter_margin", 0, 10000), number(&C::occlusion_enter_margin)},
+      {range("occlusion_exit_clearance", 0, 10000), number(&C::occlusion_exit_clearance)},
+      {range("occluder_area_exit_ratio", 0.01, 100), number(&C::occluder_area_exit_ratio)},
+      {range("setup_return_margin", 0, 10000), number(&C::setup_return_margin)},
+      {reference,
+       [](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
+         c.occluder_reference =
+             sc.choice(s, k) == "quadrant" ? OccluderReference::quadrant : OccluderReference::away_from_path;
        }},
-      {"active_tolerance", num(&ControllerConfig::active_tolerance, 0, 1)},
-      {"occlusion_braking_time", occ(&OcclusionConfig::t_b, 1e-3, 10)},
-      {"occlusion_rate", occ(&OcclusionConfig::delta, 1e-3, 1000)},
-      {"occlusion_position_bound", occ(&OcclusionConfig::rho_p, 0, 100)},
-      {"occlusion_velocity_bound", occ(&OcclusionConfig::rho_v, 0, 10000)},
-      {"occlusion_exit_rate", occ(&OcclusionConfig::exit_lambda, 0.01, 1000)},
+      {range("active_tolerance", 0, 1), number(&C::active_tolerance)},
+      {range("occlusion_braking_time", 1e-3, 10), occlusion(&O::t_b)},
+      {range("occlusion_rate", 1e-3, 1000), occlusion(&O::delta)},
+      {range("occlusion_position_bound", 0, 100), occlusion(&O::rho_p)},
+      {range("occlusion_velocity_bound", 0, 10000), occlusion(&O::rho_v)},
+      {range("occlusion_exit_rate", 0.01, 1000), occlusion(&O::exit_lambda)},
   };
 }
 
-const char* kScenarioKeys[] = {
-    "duration",
-    "seed",
-    "log.decimation",
-    "control.rate_hz",
-    "vision.rate_hz",
-    "vision.noise_px",
-    "vision.latency_ms",
-    "vision.source",
-    "vision.scene",
-    "vision.lost_timeout_s",
-    "vision.model_tracking",
-    "vision.quad_decimate",
-    "vision.image_noise",
-    "vision.blur_px",
-    "vision.quad_sigma",
-    "vision.roi_tracking",
-    "vision.camera",
-    "controller.mode",
-    "controller.occlusion",
-    "controller.solver",
-    "controller.defaults",
-    "goal.model",
-    "goal.position",
-    "goal.size",
-    "goal.tolerance",
-    "goal.velocity",
-    "goal.move_start",
-    "goal.move_stop",
-    "occluder.model",
-    "occluder.position",
-    "occluder.size",
-    "occluder.velocity",
-    "occluder.move_start",
-    "occluder.move_stop",
-    "operator.waypoints",
-    "operator.speed",
-    "operator.replay",
-    "operator.gain",
-    "operator.deadband",
-    "operator.max_speed",
-    "operator.max_acceleration",
-    "robot.model",
-    "robot.q_camera",
-    "robot.q_tool",
-    "robot.latency_ticks",
-    "camera.calibration",
-    "camera.name",
-};
+/// The scenario's own keys (docs/scenarios.md).
+std::vector<KeySpec> scenarioKeys() {
+  std::vector<KeySpec> keys;
+  auto add = [&keys](const std::string& key, KeyKind kind, bool required) -> KeySpec& {
+    KeySpec k;
+    k.key = key;
+    k.kind = kind;
+    k.required = required;
+    keys.push_back(k);
+    return keys.back();
+  };
+  auto number = [&add](const std::string& key, double lo, double hi, bool required) {
+    KeySpec& k = add(key, KeyKind::number, required);
+    k.lo = lo;
+    k.hi = hi;
+  };
+  auto integer = [&add](const std::string& key, double lo, double hi, bool required) {
+    KeySpec& k = add(key, KeyKind::integer, required);
+    k.lo = lo;
+    k.hi = hi;
+  };
+  auto choice = [&add](const std::string& key, std::vector<std::string> choices, bool required) {
+    add(key, KeyKind::choice, required).choices = std::move(choices);
+  };
+  const bool required = true, optional = false;
+  number("duration", 0.01, 3600, required);
+  integer("seed", 0, 4294967295.0, required);
+  integer("log.decimation", 1, 1000000, optional);
+  number("control.rate_hz", 10, 10000, required);
+  number("vision.rate_hz", 0.1, 1000, required);
+  number("vision.noise_px", 0, 100, required);
+  number("vision.latency_ms", 0, 5000, required);
+  choice("vision.source", {"truth", "rendered", "camera"}, optional);
+  add("vision.scene", KeyKind::path, optional);
+  number("vision.lost_timeout_s", 0, 60, optional);
+  choice("vision.model_tracking", {"off", "klt", "edges", "edges+klt"}, optional);
+  number("vision.quad_decimate", 1, 8, optional);
+  number("vision.image_noise", 0, 100, optional);
+  number("vision.blur_px", 0, 20, optional);
+  number("vision.quad_sigma", 0, 10, optional);
+  choice("vision.roi_tracking", {"on", "off"}, optional);
+  add("vision.camera", KeyKind::text, optional);
+  choice("controller.mode", {"qp-fsm", "qp-no-occlusion", "ibvs"}, required);
+  choice("controller.occlusion", {"robust", "nominal", "off"}, required);
+  choice("controller.solver", {"active-set", "ipopt", "vpquadprog"}, required);
+  add("controller.defaults", KeyKind::path, optional);
+  for (const char* box : {"goal", "occluder"}) {
+    const std::string b = box;
+    add(b + ".model", KeyKind::path, optional);
+    add(b + ".position", KeyKind::vector3, required);
+    add(b + ".size", KeyKind::vector3, required);
+    if (b == "goal") number("goal.tolerance", 1e-4, 1, required);
+    add(b + ".velocity", KeyKind::vector3, optional);
+    number(b + ".move_start", 0, 1e6, optional);
+    number(b + ".move_stop", 0, 1e6, optional);
+  }
+  add("operator.waypoints", KeyKind::points, optional);  // unless operator.replay
+  number("operator.speed", 1e-4, 1.0, required);
+  add("operator.replay", KeyKind::path, optional);
+  number("operator.gain", 1e-3, 1e3, optional);
+  number("operator.deadband", 0, 0.1, optional);
+  number("operator.max_speed", 1e-4, 2, optional);
+  number("operator.max_acceleration", 1e-3, 100, optional);
+  add("robot.model", KeyKind::path, required);
+  add("robot.q_camera", KeyKind::numbers, required).count = kArmDof;
+  add("robot.q_tool", KeyKind::numbers, required).count = kArmDof;
+  integer("robot.latency_ticks", 0, 100, required);
+  add("camera.calibration", KeyKind::path, required);
+  add("camera.name", KeyKind::text, required);
+  return keys;
+}
 
 void readBox(const Settings& s, const std::string& prefix, SimBox& box) {
+  const SettingsSchema& schema = scenarioSchema();
   const std::string model = s.has(prefix + ".model")
                                 ? s.path(prefix + ".model")
                                 : (fs::path(dataDirectory()) / "objects" / "box.cao").string();
@@ -165,8 +217,8 @@ void readBox(const Settings& s, const std::string& prefix, SimBox& box) {
   for (int i = 0; i < 3; ++i)
     if (!(box.size[i] > 0)) throw SettingsError(s.where(prefix + ".size") + ": every size must be positive");
   if (s.has(prefix + ".velocity")) box.velocity = s.vector3(prefix + ".velocity");
-  if (s.has(prefix + ".move_start")) box.move_start = s.number(prefix + ".move_start", 0, 1e6);
-  if (s.has(prefix + ".move_stop")) box.move_stop = s.number(prefix + ".move_stop", 0, 1e6);
+  if (s.has(prefix + ".move_start")) box.move_start = schema.number(s, prefix + ".move_start");
+  if (s.has(prefix + ".move_stop")) box.move_stop = schema.number(s, prefix + ".move_stop");
   if (box.move_stop < box.move_start)
     throw SettingsError(s.where(prefix + ".move_stop") + ": must not be before " + prefix + ".move_start");
 }
@@ -191,25 +243,24 @@ void checkSameSolid(const Settings& s, const SimBox& box, const SceneObject* obj
 }
 
 void readVision(const Settings& s, Scenario& sc) {
-  sc.vision_source =
-      s.has("vision.source") ? s.choice("vision.source", {"truth", "rendered", "camera"}) : "truth";
+  const SettingsSchema& schema = scenarioSchema();
+  sc.vision_source = s.has("vision.source") ? schema.choice(s, "vision.source") : "truth";
   if (s.has("vision.camera")) sc.vision_camera = s.text("vision.camera");
   if (sc.vision_source == "camera" && sc.vision_camera.empty())
     throw SettingsError(s.where("vision.source") +
                         ": camera needs vision.camera (a device index, /dev/videoN or a video file)");
-  if (s.has("vision.lost_timeout_s")) sc.vision_lost_timeout_s = s.number("vision.lost_timeout_s", 0, 60);
-  if (s.has("vision.quad_decimate")) sc.tracker.quad_decimate = s.number("vision.quad_decimate", 1, 8);
-  if (s.has("vision.quad_sigma")) sc.tracker.quad_sigma = s.number("vision.quad_sigma", 0, 10);
-  sc.tracker.roi_tracking =
-      !s.has("vision.roi_tracking") || s.choice("vision.roi_tracking", {"on", "off"}) == "on";
+  if (s.has("vision.lost_timeout_s")) sc.vision_lost_timeout_s = schema.number(s, "vision.lost_timeout_s");
+  if (s.has("vision.quad_decimate")) sc.tracker.quad_decimate = schema.number(s, "vision.quad_decimate");
+  if (s.has("vision.quad_sigma")) sc.tracker.quad_sigma = schema.number(s, "vision.quad_sigma");
+  sc.tracker.roi_tracking = !s.has("vision.roi_tracking") || schema.choice(s, "vision.roi_tracking") == "on";
   if (s.has("vision.model_tracking")) {
-    const std::string m = s.choice("vision.model_tracking", {"off", "klt", "edges", "edges+klt"});
+    const std::string m = schema.choice(s, "vision.model_tracking");
     sc.tracker.model_tracking = m != "off";
     sc.tracker.edges = m == "edges" || m == "edges+klt";
     sc.tracker.klt = m == "klt" || m == "edges+klt";
   }
-  if (s.has("vision.image_noise")) sc.renderer.noise_sigma = s.number("vision.image_noise", 0, 100);
-  if (s.has("vision.blur_px")) sc.renderer.blur_sigma_px = s.number("vision.blur_px", 0, 20);
+  if (s.has("vision.image_noise")) sc.renderer.noise_sigma = schema.number(s, "vision.image_noise");
+  if (s.has("vision.blur_px")) sc.renderer.blur_sigma_px = schema.number(s, "vision.blur_px");
   sc.renderer.seed = sc.seed;
   sc.scene_file = s.has("vision.scene") ? s.path("vision.scene")
                                         : (fs::path(dataDirectory()) / "scenes" / "tabletop.json").string();
@@ -377,6 +428,18 @@ void checkCameraIntrinsics(const std::string& where, double px, double py, doubl
     bad("v0", text(v0), "must lie in the image, 0.." + std::to_string(height));
 }
 
+const SettingsSchema& scenarioSchema() {
+  static const SettingsSchema schema = [] {
+    std::vector<KeySpec> keys = scenarioKeys();
+    for (ControllerKey& c : controllerKeys()) {
+      c.spec.key = "controller." + c.spec.key;
+      keys.push_back(c.spec);
+    }
+    return SettingsSchema(std::move(keys));
+  }();
+  return schema;
+}
+
 Settings scenarioSettings(const std::string& file, const std::vector<std::string>& overrides) {
   Settings s;
   const std::string defaults = (fs::path(dataDirectory()) / "controller" / "default.ini").string();
@@ -397,33 +460,29 @@ Settings scenarioSettings(const std::string& file, const std::vector<std::string
 
 Scenario loadScenario(const std::string& file, const std::vector<std::string>& overrides) {
   const Settings s = scenarioSettings(file, overrides);
-
-  std::set<std::string> known(std::begin(kScenarioKeys), std::end(kScenarioKeys));
-  const auto keys = controllerKeys();
-  for (const auto& [k, setter] : keys)
-    known.insert("controller." + k);
-  s.rejectUnknown(known);
+  const SettingsSchema& schema = scenarioSchema();
+  schema.check(s);  // every key, before any is used
 
   Scenario sc;
   sc.file = file;
   sc.name = fs::path(file).stem().string();
-  sc.duration = s.number("duration", 0.01, 3600);
-  sc.seed = static_cast<unsigned>(s.integer("seed", 0, 4294967295L));
-  if (s.has("log.decimation")) sc.log_decimation = static_cast<int>(s.integer("log.decimation", 1, 1000000));
-  sc.controller.control_rate_hz = s.number("control.rate_hz", 10, 10000);
-  sc.vision_rate_hz = s.number("vision.rate_hz", 0.1, 1000);
-  sc.vision_noise_px = s.number("vision.noise_px", 0, 100);
-  sc.vision_latency_ms = s.number("vision.latency_ms", 0, 5000);
+  sc.duration = schema.number(s, "duration");
+  sc.seed = static_cast<unsigned>(schema.integer(s, "seed"));
+  if (s.has("log.decimation")) sc.log_decimation = static_cast<int>(schema.integer(s, "log.decimation"));
+  sc.controller.control_rate_hz = schema.number(s, "control.rate_hz");
+  sc.vision_rate_hz = schema.number(s, "vision.rate_hz");
+  sc.vision_noise_px = schema.number(s, "vision.noise_px");
+  sc.vision_latency_ms = schema.number(s, "vision.latency_ms");
 
-  const std::string mode = s.choice("controller.mode", {"qp-fsm", "qp-no-occlusion", "ibvs"});
+  const std::string mode = schema.choice(s, "controller.mode");
   sc.controller.mode = mode == "qp-fsm" ? ControllerMode::qp_fsm
                        : mode == "ibvs" ? ControllerMode::ibvs
                                         : ControllerMode::qp_no_occlusion;
-  const std::string occlusion = s.choice("controller.occlusion", {"robust", "nominal", "off"});
+  const std::string occlusion = schema.choice(s, "controller.occlusion");
   sc.controller.occlusion = occlusion == "robust"    ? OcclusionMode::robust
                             : occlusion == "nominal" ? OcclusionMode::nominal
                                                      : OcclusionMode::off;
-  sc.controller.solver = s.choice("controller.solver", {"active-set", "ipopt", "vpquadprog"});
+  sc.controller.solver = schema.choice(s, "controller.solver");
   // Preconditioned rows keep it from most crashes, not all: three or more dependent rows in general position
   // still reach ViSP 3.5's qrPivot heap overflow in closed loop (a case of the shipped sweep family did). A
   // controller that can take the process down is refused; `clearview bench qp` still compares it.
@@ -433,13 +492,13 @@ Scenario loadScenario(const std::string& file, const std::vector<std::string>& o
         ": vpquadprog is refused for a control loop: ViSP 3.5's vpQuadProg can crash the process "
         "on linearly dependent constraint rows (vpMatrix::qrPivot heap overflow); use active-set "
         "or ipopt (clearview bench qp compares all three)");
-  for (const auto& [k, setter] : keys) {
-    const std::string key = "controller." + k;
-    if (s.has(key)) setter(s, key, sc.controller);
+  for (const ControllerKey& c : controllerKeys()) {
+    const std::string key = "controller." + c.spec.key;
+    if (s.has(key)) c.set(schema, s, key, sc.controller);
   }
 
   readBox(s, "goal", sc.goal);
-  sc.goal_tolerance = s.number("goal.tolerance", 1e-4, 1);
+  sc.goal_tolerance = schema.number(s, "goal.tolerance");
   readBox(s, "occluder", sc.occluder);
   if (sc.goal.model->faces[0].size() > static_cast<size_t>(kMaxGoalVertices) ||
       sc.occluder.model->points.size() > static_cast<size_t>(kMaxOccluderVertices))
@@ -453,17 +512,17 @@ Scenario loadScenario(const std::string& file, const std::vector<std::string>& o
     throw SettingsError(s.where("operator.replay") + ": " + sc.operator_replay +
                         ": no such master recording");
   if (sc.operator_replay.empty()) sc.waypoints = s.points("operator.waypoints");
-  sc.operator_speed = s.number("operator.speed", 1e-4, 1.0);
-  if (s.has("operator.gain")) sc.mapping.gain = s.number("operator.gain", 1e-3, 1e3);
-  if (s.has("operator.deadband")) sc.mapping.deadband = s.number("operator.deadband", 0, 0.1);
-  if (s.has("operator.max_speed")) sc.mapping.max_speed = s.number("operator.max_speed", 1e-4, 2);
+  sc.operator_speed = schema.number(s, "operator.speed");
+  if (s.has("operator.gain")) sc.mapping.gain = schema.number(s, "operator.gain");
+  if (s.has("operator.deadband")) sc.mapping.deadband = schema.number(s, "operator.deadband");
+  if (s.has("operator.max_speed")) sc.mapping.max_speed = schema.number(s, "operator.max_speed");
   if (s.has("operator.max_acceleration"))
-    sc.mapping.max_acceleration = s.number("operator.max_acceleration", 1e-3, 100);
+    sc.mapping.max_acceleration = schema.number(s, "operator.max_acceleration");
 
   sc.robot_model = s.path("robot.model");
   if (!fs::is_regular_file(sc.robot_model))
     throw SettingsError(s.where("robot.model") + ": " + sc.robot_model + ": no such robot model file");
-  const auto qc = s.numbers("robot.q_camera", kArmDof), qt = s.numbers("robot.q_tool", kArmDof);
+  const auto qc = schema.numbers(s, "robot.q_camera"), qt = schema.numbers(s, "robot.q_tool");
   for (int i = 0; i < kArmDof; ++i) {
     sc.q0[i] = qc[i];
     sc.q0[kArmDof + i] = qt[i];
@@ -480,7 +539,7 @@ Scenario loadScenario(const std::string& file, const std::vector<std::string>& o
         throw SettingsError(o.str());
       }
   }
-  sc.robot_latency_ticks = static_cast<int>(s.integer("robot.latency_ticks", 0, 100));
+  sc.robot_latency_ticks = static_cast<int>(schema.integer(s, "robot.latency_ticks"));
   // The controller compensates the latency it is told of (on hardware: the measured EGM latency).
   sc.controller.command_latency_ticks = sc.robot_latency_ticks;
   sc.camera_file = s.path("camera.calibration");

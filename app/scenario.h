@@ -93,6 +93,11 @@ struct Scenario {
 };
 
 class Settings;
+class SettingsSchema;
+
+/// Every key a scenario may set (its own and the controller's `controller.*`), declared once
+/// (settings_schema.h): loadScenario() checks the layered settings against it.
+const SettingsSchema& scenarioSchema();
 
 /// The layered settings of a scenario before they are checked: data/controller/default.ini (or the file its
 /// `controller.defaults` names), then `file`, then the overrides.

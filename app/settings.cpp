@@ -48,6 +48,13 @@ void Settings::set(const std::string& assignment) {
   entries_[key] = {value, "--set"};
 }
 
+std::vector<std::string> Settings::keys() const {
+  std::vector<std::string> out;
+  for (const auto& [key, e] : entries_)
+    out.push_back(key);
+  return out;
+}
+
 void Settings::rejectUnknown(const std::set<std::string>& known) const {
   for (const auto& [key, e] : entries_)
     if (!known.count(key))

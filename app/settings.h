@@ -27,6 +27,8 @@ class Settings {
   void set(const std::string& assignment);
 
   bool has(const std::string& key) const { return entries_.count(key) != 0; }
+  /// Every key set, in order.
+  std::vector<std::string> keys() const;
   /// Throws SettingsError for any key not in `known`, naming it and where it came from.
   void rejectUnknown(const std::set<std::string>& known) const;
 

@@ -1,0 +1,131 @@
+// The scenario's settings schema: every key declared once, the documentation held to it, and its checks
+// naming the file, key and value at fault.
+
+#include "../common/test_data.h"
+#include "app/scenario.h"
+#include "app/settings.h"
+#include "app/settings_schema.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <set>
+
+namespace clearview::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+/// The keys in the first column of docs/scenarios.md's "Scenario keys" table (`a`, `b` in one cell).
+std::set<std::string> documentedKeys() {
+  std::ifstream in(std::string(CLEARVIEW_SOURCE_DIR) + "/docs/scenarios.md");
+  EXPECT_TRUE(in.good());
+  std::set<std::string> keys;
+  bool in_table = false;
+  const std::regex key("`([a-z_.*]+)`");
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("## ", 0) == 0) in_table = line == "## Scenario keys";
+    if (!in_table || line.rfind("| `", 0) != 0) continue;
+    const std::string first = line.substr(0, line.find('|', 1));
+    for (auto it = std::sregex_iterator(first.begin(), first.end(), key); it != std::sregex_iterator(); ++it)
+      keys.insert((*it)[1]);
+  }
+  return keys;
+}
+
+std::set<std::string> defaultControllerKeys() {
+  Settings s;
+  s.loadFile(test::dataFile("controller/default.ini"));
+  const std::vector<std::string> keys = s.keys();
+  return {keys.begin(), keys.end()};
+}
+
+TEST(ScenarioSchema, EveryKeyIsDocumentedOnceInScenariosMdOrTheControllerDefaults) {
+  const std::set<std::string> docs = documentedKeys(), defaults = defaultControllerKeys();
+  ASSERT_GT(docs.size(), 30u);
+  ASSERT_GT(defaults.size(), 40u);
+  std::set<std::string> schema;
+  for (const KeySpec& k : scenarioSchema().keys())
+    schema.insert(k.key);
+  for (const std::string& key : schema) {
+    const bool in_docs = docs.count(key) != 0, in_defaults = defaults.count(key) != 0;
+    EXPECT_TRUE(in_docs != in_defaults)
+        << key << ": documented in " << (in_docs ? "both docs/scenarios.md and default.ini" : "neither");
+  }
+  for (const std::string& key : docs) {
+    if (key == "controller.*") continue;
+    EXPECT_TRUE(schema.count(key)) << "docs/scenarios.md: `" << key << "` is no key";
+  }
+  for (const std::string& key : defaults)
+    EXPECT_TRUE(schema.count(key)) << "default.ini: " << key << " is no key";
+}
+
+TEST(ScenarioSchema, TheControllerDefaultsAndTheShippedScenariosPassIt) {
+  Settings defaults;
+  defaults.loadFile(test::dataFile("controller/default.ini"));
+  EXPECT_NO_THROW(scenarioSchema().checkValues(defaults));
+  int scenarios = 0;
+  for (const auto& entry : fs::directory_iterator(test::dataFile("scenarios"))) {
+    if (entry.path().extension() != ".ini") continue;
+    EXPECT_NO_THROW(scenarioSchema().check(scenarioSettings(entry.path().string(), {}))) << entry.path();
+    ++scenarios;
+  }
+  EXPECT_GE(scenarios, 4);
+}
+
+std::string checkError(const std::vector<std::string>& overrides) {
+  try {
+    scenarioSchema().check(scenarioSettings(test::dataFile("scenarios/reach-clear.ini"), overrides));
+  } catch (const SettingsError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(ScenarioSchema, RefusesWhatItDoesNotDeclareOrAllowNamingKeyAndValue) {
+  EXPECT_NE(checkError({"duration=7200"}).find("--set: duration = '7200': must lie in [0.01, 3600]"),
+            std::string::npos)
+      << checkError({"duration=7200"});
+  EXPECT_NE(checkError({"goal.sise=0.1 0.1 0.1"}).find("unknown key 'goal.sise'"), std::string::npos);
+  EXPECT_NE(checkError({"controller.fov_margin=wide"}).find("controller.fov_margin = 'wide'"),
+            std::string::npos);
+  EXPECT_NE(checkError({"vision.source=stereo"}).find("expected one of truth | rendered | camera"),
+            std::string::npos);
+  // A key the run would not read (the truth source ignores the renderer's noise) is checked all the same.
+  EXPECT_NE(checkError({"vision.image_noise=-1"}).find("vision.image_noise"), std::string::npos);
+  EXPECT_NE(checkError({"robot.q_tool=0 0 0"}).find("robot.q_tool"), std::string::npos);
+  EXPECT_EQ(checkError({"duration=12", "controller.fov_margin=25"}), "");
+}
+
+TEST(ScenarioSchema, NamesAMissingRequiredKeyWithWhatItTakes) {
+  Settings s;
+  s.set("duration=5");
+  try {
+    scenarioSchema().check(s);
+    FAIL() << "no error";
+  } catch (const SettingsError& e) {
+    EXPECT_NE(std::string(e.what()).find("missing key 'seed' (whole number in [0, 4.29497e+09])"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(SettingsSchema, RefusesDeclaringAKeyTwiceAndReadingOneItDoesNotDeclare) {
+  KeySpec a;
+  a.key = "a";
+  EXPECT_THROW(SettingsSchema({a, a}), std::logic_error);
+  KeySpec whole;
+  whole.key = "n";
+  whole.kind = KeyKind::integer;  // without a finite range
+  EXPECT_THROW(SettingsSchema({whole}), std::logic_error);
+  const SettingsSchema schema({a});
+  Settings s;
+  s.set("b=1");
+  EXPECT_THROW(schema.number(s, "b"), std::logic_error);
+  EXPECT_THROW(schema.integer(s, "a"), std::logic_error);  // declared as a number
+}
+
+}  // namespace
+}  // namespace clearview::app
