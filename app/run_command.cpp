@@ -10,6 +10,7 @@
 #include "core/data_directory.h"
 #include "robots/egm_robot.h"
 #include "robots/fake_egm_controller.h"
+#include "robots/robot_factory.h"
 #include "teleop/keyboard_master.h"
 #include "teleop/master_factory.h"
 
@@ -62,20 +63,11 @@ int checkedPort(const po::variables_map& vm, const char* key, int lowest = 1) {
   return p;
 }
 
-/// An EGM channel's counters by name, as summary.json's "link" and the closing lines print them.
-std::map<std::string, long> counters(const EgmChannelStats& s) {
-  return {{"received", s.received}, {"replies", s.replies},
-          {"stale", s.stale},       {"malformed", s.malformed},
-          {"foreign", s.foreign},   {"pending", s.pending},
-          {"ahead", s.ahead},       {"implausible", s.implausible},
-          {"sessions", s.restarts}, {"watchdog_trips", s.watchdog_trips}};
-}
-
 po::options_description runOptions() {
   po::options_description options("clearview run options (also as KEY = VALUE lines of a --config file)");
   options.add_options()("help,h", "show this help")("config", po::value<std::string>(),
                                                     "configuration file (INI)")(
-      "robot", po::value<std::string>()->default_value("sim"), "sim (the simulated YuMi) or egm (ABB EGM)")(
+      "robot", po::value<std::string>()->default_value("sim"), kRobotNames)(
       "scenario", po::value<std::string>()->default_value(defaultScenario()),
       "scenario: the world, the operator and the controller's parameters")(
       "set", po::value<std::vector<std::string>>()->composing(), "override a scenario key: --set key=value")(
@@ -117,8 +109,7 @@ struct RunRequest {
 RunRequest readRunRequest(const po::variables_map& vm) {
   RunRequest r;
   r.robot_kind = vm["robot"].as<std::string>();
-  if (r.robot_kind != "sim" && r.robot_kind != "egm")
-    throw std::invalid_argument("robot = " + r.robot_kind + ": expected sim or egm");
+  checkRobotName(r.robot_kind);
   const std::vector<std::string> sets =
       vm.count("set") ? vm["set"].as<std::vector<std::string>>() : std::vector<std::string>();
   r.scenario = loadScenario(vm["scenario"].as<std::string>(), sets);
@@ -150,7 +141,8 @@ RunRequest readRunRequest(const po::variables_map& vm) {
 }
 
 /// Waits for both arms' EGM sessions; false (with the reason printed) when none came in time.
-bool waitForEgm(const EgmRobot& robot, const RunRequest& r, const std::atomic<bool>& stop) {
+bool waitForEgm(const Robot& robot, const RunRequest& r, const std::atomic<bool>& stop) {
+  if (robot.connected()) return true;  // the simulated robot
   std::cerr << "clearview run: waiting for EGM datagrams from " << r.egm.robot_host << " on ports "
             << r.egm.port_left << " (left) and " << r.egm.port_right << " (right)\n";
   const auto t0 = std::chrono::steady_clock::now();
@@ -166,7 +158,7 @@ bool waitForEgm(const EgmRobot& robot, const RunRequest& r, const std::atomic<bo
   return true;
 }
 
-void printRunResult(const RunRequest& r, const SimOptions& opt, const SimSummary& s, const EgmRobot* robot) {
+void printRunResult(const RunRequest& r, const SimOptions& opt, const SimSummary& s) {
   std::cout << "robot " << r.robot_kind << ": " << s.ticks << " ticks, goal "
             << (s.goal_reached ? "reached" : "not reached") << ", occluded ticks " << s.occluded_ticks
             << (s.robot_fault.empty() ? "" : ", robot fault: " + s.robot_fault)
@@ -177,10 +169,9 @@ void printRunResult(const RunRequest& r, const SimOptions& opt, const SimSummary
   if (!opt.screenshot.empty())
     std::cout << "screenshot " << opt.screenshot << ": grey-level std " << s.screenshot_std
               << (s.screenshot_std < 0 ? " (no live window)" : "") << "\n";
-  if (!robot) return;
-  for (ArmSide side : {ArmSide::left, ArmSide::right}) {
-    std::cout << "EGM " << toString(side) << ":";
-    for (const auto& [name, count] : counters(robot->stats(side)))
+  for (const auto& [channel, counters] : s.link) {  // "egm_left" -> "EGM left"
+    std::cout << (channel.rfind("egm_", 0) == 0 ? "EGM " + channel.substr(4) : channel) << ":";
+    for (const auto& [name, count] : counters)
       std::cout << " " << name << " " << count;
     std::cout << "\n";
   }
@@ -225,18 +216,16 @@ int runRunCommand(const std::vector<std::string>& args) {
   opt.keyboard = dynamic_cast<KeyboardMaster*>(master.get());
   if (vm.count("screenshot")) opt.screenshot = vm["screenshot"].as<std::string>();
   try {
-    std::unique_ptr<EgmRobot> robot;
-    if (request.robot_kind == "egm") {
-      robot = std::make_unique<EgmRobot>(DualArmModel::load(request.scenario.robot_model), request.egm);
-      if (!waitForEgm(*robot, request, g_stop)) return kExitFailure;
-      opt.robot = robot.get();
-      opt.complete_summary = [&robot](SimSummary& summary) {
-        for (ArmSide side : {ArmSide::left, ArmSide::right})
-          summary.link[std::string("egm_") + toString(side)] = counters(robot->stats(side));
-      };
-    }
+    RobotSetup setup;
+    setup.q0 = request.scenario.q0;
+    setup.simulated.latency_ticks = request.scenario.robot_latency_ticks;
+    setup.egm = request.egm;
+    const std::unique_ptr<Robot> robot =
+        createRobot(request.robot_kind, DualArmModel::load(request.scenario.robot_model), setup);
+    if (!waitForEgm(*robot, request, g_stop)) return kExitFailure;
+    opt.robot = robot.get();
     const SimSummary s = runSimulation(request.scenario, opt);
-    printRunResult(request, opt, s, robot.get());
+    printRunResult(request, opt, s);
     return s.robot_fault.empty() ? kExitOk : kExitFailure;
   } catch (const std::exception& e) {
     std::cerr << "clearview run: " << e.what() << "\n";

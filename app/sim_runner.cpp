@@ -6,6 +6,7 @@
 #include "app/run_plots.h"
 #include "app/run_recorder.h"
 #include "app/run_vision.h"
+#include "robots/robot_factory.h"
 #include "robots/simulated_dual_arm.h"
 #include "servo/servo_controller.h"
 #include "teleop/scripted_master.h"
@@ -151,7 +152,7 @@ RunOutputConfig outputConfig(const Scenario& sc, const SimOptions& opt, long tic
   c.live_plot = opt.live_plot;
   c.record = opt.record;
   c.record_camera = opt.record_camera;
-  c.paced = opt.realtime || opt.robot;
+  c.paced = opt.realtime || (opt.robot && !dynamic_cast<SimulatedDualArm*>(opt.robot));
   return c;
 }
 
@@ -166,12 +167,14 @@ class RunLoop {
         dt_(1.0 / sc.controller.control_rate_hz),
         ticks_(static_cast<long>(std::llround(sc.duration / dt_))),
         model_(DualArmModel::load(sc.robot_model)),
-        simulated_(model_, sc.q0, simulatedConfig(sc)),
+        owned_robot_(opt.robot ? nullptr : createRobot("sim", model_, simulatedSetup(sc))),
+        robot_(opt.robot ? *opt.robot : *owned_robot_),
+        simulated_(dynamic_cast<SimulatedDualArm*>(&robot_)),
         controller_(createController(model_, sc.camera, sc.controller)),
         scripted_(scenarioOperator(sc)),
         operator_(opt.master ? *opt.master : *scripted_),
         mapping_(sc.mapping),
-        vision_(sc, opt.realtime || opt.robot, wall0) {
+        vision_(sc, opt.realtime || !simulated_, wall0) {
     if (!opt.record_camera.empty() && !vision_.image())
       throw std::invalid_argument(
           "--record-camera needs vision.source=rendered (there is no camera image otherwise)");
@@ -190,7 +193,7 @@ class RunLoop {
   bool tick(long k);
   /// Brings a real robot to rest (before the logs close).
   void bringRobotToRest() {
-    if (opt_.robot) bringToRest(*opt_.robot, model_, dt_);
+    if (!simulated_) bringToRest(robot_, model_, dt_);
   }
   /// After the last tick k - 1: closes the outputs and completes the summary.
   void finish(long k);
@@ -201,10 +204,11 @@ class RunLoop {
   }
 
  private:
-  static SimulatedDualArmConfig simulatedConfig(const Scenario& sc) {
-    SimulatedDualArmConfig c;
-    c.latency_ticks = sc.robot_latency_ticks;
-    return c;
+  static RobotSetup simulatedSetup(const Scenario& sc) {
+    RobotSetup setup;
+    setup.q0 = sc.q0;
+    setup.simulated.latency_ticks = sc.robot_latency_ticks;
+    return setup;
   }
   MasterCommand readOperator(double t);
   /// The live window's keys and clicks; false when the operator quit.
@@ -217,7 +221,9 @@ class RunLoop {
   double dt_;
   long ticks_;
   DualArmModel model_;
-  SimulatedDualArm simulated_;
+  std::unique_ptr<Robot> owned_robot_;  ///< the simulated YuMi, unless the options bring a robot
+  Robot& robot_;
+  SimulatedDualArm* simulated_;  ///< the robot, when it is simulated: the loop steps it
   std::unique_ptr<ServoController> controller_;
   std::unique_ptr<MasterDevice> scripted_;
   MasterDevice& operator_;
@@ -282,23 +288,21 @@ void RunLoop::printProgress(long k, double t, FsmStateId state) {
 
 bool RunLoop::tick(long k) {
   const double t = k * dt_;
-  const RobotState rs = opt_.robot ? opt_.robot->state() : simulated_.state();
+  const RobotState rs = robot_.state();
   model_.update(rs.q, rs.qd);
-  if (opt_.robot && beyondLimits(model_, rs)) ++external_limit_ticks_;
+  if (!simulated_ && beyondLimits(model_, rs)) ++external_limit_ticks_;
   vision_.step(t, dt_, model_);
   row_.has_image = vision_.newImage() && output_->wantsImages() && output_->pushImage(*vision_.image());
 
   const MasterCommand command = readOperator(t);
   const ControlOutput out = controller_->tick(t, rs, vision_.current(), command);
-  if (opt_.robot) {
-    opt_.robot->send(out.command);
-    const std::vector<Fault> faults = opt_.robot->takeFaults();
+  robot_.send(out.command);
+  if (!simulated_) {  // a real robot's fault ends the run (the simulator's clamps are counted at the end)
+    const std::vector<Fault> faults = robot_.takeFaults();
     if (!faults.empty()) {
       sum_.robot_fault = faults.front().describe();
       std::fprintf(stderr, "\nclearview: robot fault: %s\n", sum_.robot_fault.c_str());
     }
-  } else {
-    simulated_.send(out.command);
   }
   if (opt_.on_qp && controller_->lastProblem()) opt_.on_qp(k, *controller_->lastProblem());
   state_ = out.state;
@@ -319,8 +323,8 @@ bool RunLoop::tick(long k) {
     return false;
   }
 
-  if (!opt_.robot) simulated_.step(dt_);
-  if (opt_.robot || output_->paced()) sleepUntil(wall0_, t + dt_);  // a real robot runs on its own clock
+  if (simulated_) simulated_->step(dt_);
+  if (!simulated_ || output_->paced()) sleepUntil(wall0_, t + dt_);  // a real robot runs on its own clock
   printProgress(k, t, out.state);
   return sum_.robot_fault.empty();
 }
@@ -336,15 +340,15 @@ void RunLoop::finish(long k) {
   sum_.ticks = k;
   sum_.sim_time_s = k * dt_;
   sum_.output_dropped_ticks = output_->droppedTicks();
-  if (opt_.robot) sum_.robot = "external";
+  if (!simulated_) sum_.robot = "external";
   // From the robot that ran: the simulator's clamps, or the ticks an external robot was measured beyond.
-  sum_.joint_limit_violations = opt_.robot
-                                    ? external_limit_ticks_
-                                    : static_cast<long>(simulated_.faultCount(FaultKind::position_limit) +
-                                                        simulated_.faultCount(FaultKind::velocity_limit) +
-                                                        simulated_.faultCount(FaultKind::acceleration_limit));
+  sum_.joint_limit_violations = simulated_
+                                    ? static_cast<long>(simulated_->faultCount(FaultKind::position_limit) +
+                                                        simulated_->faultCount(FaultKind::velocity_limit) +
+                                                        simulated_->faultCount(FaultKind::acceleration_limit))
+                                    : external_limit_ticks_;
+  sum_.link = robot_.linkCounters();
   sum_.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0_).count();
-  if (opt_.complete_summary) opt_.complete_summary(sum_);
   writeSummary(sum_, (fs::path(opt_.out_dir) / "summary.json").string());
   if (opt_.files) view.save((fs::path(opt_.out_dir) / "camera_view.png").string());
   if (opt_.plots) renderPlots(opt_.out_dir, sc_);

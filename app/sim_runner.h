@@ -31,9 +31,11 @@ struct SimOptions {
   /// Write the synthetic camera's raw images likewise (vision.source=rendered).
   std::string record_camera;
   const std::atomic<bool>* stop = nullptr;  ///< set (e.g. by Ctrl-C) to end the run early, outputs kept
-  /// A real robot (e.g. EgmRobot) instead of the simulated one: its state is read and commands sent every
-  /// tick, at real-time pace; a robot fault ends the run. At the end, or on Ctrl-C, the robot is brought to
-  /// rest within its acceleration limits before the logs are closed.
+  /// A robot instead of the scenario's simulated one (createRobot()). A SimulatedDualArm is stepped by the
+  /// loop like the scenario's. Any other robot is real (e.g. EgmRobot): its state is read and commands sent
+  /// every tick, at real-time pace; a robot fault ends the run. At the end, or on Ctrl-C, it is brought to
+  /// rest within its acceleration limits before the logs are closed. summary.json's "link" holds its
+  /// linkCounters().
   Robot* robot = nullptr;
   /// The operator's device instead of the scenario's scripted one (e.g. the keyboard).
   MasterDevice* master = nullptr;
@@ -44,9 +46,6 @@ struct SimOptions {
   std::string screenshot;  ///< with a live window: grab it into this PNG at the end
   /// Called with every tick's QP (qp-fsm and qp-no-occlusion), e.g. to record a benchmark set.
   std::function<void(long tick, const QpProblem& problem)> on_qp;
-  /// Called once the robot is at rest, before summary.json is written, to add what the caller knows
-  /// (e.g. the robot link's counters).
-  std::function<void(SimSummary& summary)> complete_summary;
 };
 
 /// The figures of summary.json.

@@ -17,6 +17,7 @@ add_library(clearview_robots
   joint_layout.cpp
   robot.cpp
   robot_description.cpp
+  robot_factory.cpp
   simulated_dual_arm.cpp
 )
 clearview_include_root(clearview_robots robots ${CMAKE_CURRENT_SOURCE_DIR})

@@ -508,6 +508,20 @@ std::vector<Fault> EgmRobot::takeFaults() {
   return out;
 }
 
+std::map<std::string, std::map<std::string, long>> EgmRobot::linkCounters() const {
+  std::map<std::string, std::map<std::string, long>> out;
+  for (ArmSide side : {ArmSide::left, ArmSide::right}) {
+    const EgmChannelStats s = stats(side);
+    out[std::string("egm_") + toString(side)] = {
+        {"received", s.received}, {"replies", s.replies},
+        {"stale", s.stale},       {"malformed", s.malformed},
+        {"foreign", s.foreign},   {"pending", s.pending},
+        {"ahead", s.ahead},       {"implausible", s.implausible},
+        {"sessions", s.restarts}, {"watchdog_trips", s.watchdog_trips}};
+  }
+  return out;
+}
+
 bool EgmRobot::connected() const {
   std::lock_guard<std::mutex> lock(impl_->mutex);
   for (const auto& c : impl_->channels)

@@ -97,7 +97,9 @@ class EgmRobot : public Robot {
   std::vector<Fault> takeFaults() override;
 
   /// Both arms have a running session (datagrams within the watchdog, EGM running).
-  bool connected() const;
+  bool connected() const override;
+  /// "egm_left", "egm_right": each channel's EgmChannelStats by name.
+  std::map<std::string, std::map<std::string, long>> linkCounters() const override;
   /// Faulted or stopped: references ramping to zero, commands ignored.
   bool stopped() const;
   /// Ramps to zero as after a fault (Ctrl-C, e-stop), without reporting one.

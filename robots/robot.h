@@ -4,6 +4,7 @@
 
 #include "robots/joint_layout.h"
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -58,6 +59,10 @@ class Robot {
   virtual void send(const JointCommand& command) = 0;
   /// The faults since the last call.
   virtual std::vector<Fault> takeFaults() = 0;
+  /// The link to the robot is up and its state can be trusted (a simulated robot: always).
+  virtual bool connected() const { return true; }
+  /// The link's counters by channel and name (summary.json's "link"); none for a simulated robot.
+  virtual std::map<std::string, std::map<std::string, long>> linkCounters() const { return {}; }
 };
 
 }  // namespace clearview

@@ -1,5 +1,6 @@
 // The simulated dual arm: exact integration, limit enforcement and reports, latency, determinism.
 
+#include "robots/robot_factory.h"
 #include "robots/simulated_dual_arm.h"
 #include "test_support.h"
 
@@ -188,6 +189,45 @@ TEST_F(SimulatedArm, IsDeterministic) {
   const RobotState a = run(), b = run();
   EXPECT_EQ(a.q, b.q);
   EXPECT_EQ(a.qd, b.qd);
+}
+
+}  // namespace
+}  // namespace clearview
+
+namespace clearview {
+namespace {
+
+TEST(RobotFactory, BuildsTheRobotANameSaysAndRefusesOthersNamingThem) {
+  const DualArmModel model = DualArmModel::load(test::yumiModelFile());
+  RobotSetup setup;
+  setup.q0 = JointVector::Constant(0.1);
+  setup.simulated.latency_ticks = 2;
+  const std::unique_ptr<Robot> sim = createRobot("sim", model, setup);
+  ASSERT_NE(dynamic_cast<SimulatedDualArm*>(sim.get()), nullptr);
+  EXPECT_TRUE(sim->connected());
+  EXPECT_TRUE(sim->linkCounters().empty());
+  EXPECT_NEAR((sim->state().q - setup.q0).norm(), 0.0, 1e-12);
+
+  setup.egm.robot_host = "127.0.0.1";
+  setup.egm.bind_host = "127.0.0.1";
+  setup.egm.port_left = 0;  // any free port: nothing listens for this robot
+  setup.egm.port_right = 0;
+  const std::unique_ptr<Robot> egm = createRobot("egm", model, setup);
+  ASSERT_NE(dynamic_cast<EgmRobot*>(egm.get()), nullptr);
+  EXPECT_FALSE(egm->connected());  // no robot controller has sent anything
+  const auto link = egm->linkCounters();
+  ASSERT_EQ(link.size(), 2u);
+  EXPECT_EQ(link.at("egm_left").at("received"), 0);
+  EXPECT_EQ(link.at("egm_right").count("watchdog_trips"), 1u);
+
+  for (const char* bad : {"", "simulated", "EGM"}) {
+    try {
+      createRobot(bad, model, setup);
+      ADD_FAILURE() << "'" << bad << "' accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_EQ(std::string(e.what()), std::string("robot = ") + bad + ": expected " + kRobotNames);
+    }
+  }
 }
 
 }  // namespace
