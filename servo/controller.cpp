@@ -44,7 +44,7 @@ void Controller::solveAssembled(const JointVector& qd, ControlOutput& out) {
   // Degrade by priority (SafeQpSolve): the occlusion rows are the protected ones, relaxed after the others.
   int protected_first = 0, protected_count = 0;
   for (int i = 0; i < c.assembly.constraintCount(); ++i)
-    if (c.assembly.report(i).constraint == &c.occlusion) {
+    if (c.assembly.report(i).constraint == &c.constraints.occlusion) {
       protected_first = c.assembly.report(i).first_row;
       protected_count = c.assembly.report(i).rows;
     }
@@ -59,11 +59,11 @@ void Controller::solveAssembled(const JointVector& qd, ControlOutput& out) {
   out.fov_margin = INFINITY;
   for (int i = 0; i < c.assembly.constraintCount(); ++i) {
     const ConstraintReport& r = c.assembly.report(i);
-    if (r.constraint == &c.occlusion) {
+    if (r.constraint == &c.constraints.occlusion) {
       facts_.occlusion_active = anyActive(problem, r, out.qp.qdd, c.config.active_tolerance);
       facts_.occlusion_margin = r.margin;
       out.occlusion_margin = r.margin;
-    } else if (r.constraint == &c.fov_all || r.constraint == &c.fov_goal) {
+    } else if (r.constraint == &c.constraints.fov_all || r.constraint == &c.constraints.fov_goal) {
       out.fov_margin = r.margin;
       if (const RowRange tool = r.constraint->rowsOf("tool"); tool.count > 0)
         facts_.tool_fov_active =
@@ -88,7 +88,7 @@ const FsmState& Controller::stateObject(FsmStateId id) const {
 
 void Controller::enter(FsmStateId id, double t) {
   if (id == FsmStateId::occlusion)
-    context_.occlusion_from_conclusion = started_ && current_->id() == FsmStateId::conclusion;
+    context_.memory.occlusion_from_conclusion = started_ && current_->id() == FsmStateId::conclusion;
   current_ = &stateObject(id);
   entered_at_ = t;
   current_->start(context_);
@@ -109,7 +109,7 @@ ControlOutput Controller::tick(double t, const RobotState& robot, const Observat
   } else {
     c.updateFeatures(observation);
   }
-  c.tracking.setReference(master.enabled ? master.velocity_c : Eigen::Vector3d::Zero());
+  c.tasks.tracking.setReference(master.enabled ? master.velocity_c : Eigen::Vector3d::Zero());
 
   out.holding = observation.goal_lost || observation.occluder_lost;
   bool solved = false;
@@ -125,8 +125,8 @@ ControlOutput Controller::tick(double t, const RobotState& robot, const Observat
       if (current_->id() == FsmStateId::occlusion) {
         // Leave S_O only if the destination's own QP, solved now, shows no risk: otherwise S_O would be
         // re-entered on the next tick (the O -> A -> O chatter of a test made on S_O's damped QP).
-        const double roll_reference = c.roll_task.reference()[0];
-        const Eigen::Matrix3d held = c.tracking.heldOrientation();
+        const double roll_reference = c.tasks.roll.reference()[0];
+        const Eigen::Matrix3d held = c.tasks.tracking.heldOrientation();
         const FsmState& destination = stateObject(*next);
         destination.start(c);
         solveCurrent(destination, predicted.qd, out);
@@ -137,8 +137,8 @@ ControlOutput Controller::tick(double t, const RobotState& robot, const Observat
           solved = true;
         } else {
           probe_us = out.qp.solve_us;
-          c.roll_task.setReference(Eigen::Matrix<double, 1, 1>(roll_reference));
-          c.tracking.holdOrientation(held);
+          c.tasks.roll.setReference(Eigen::Matrix<double, 1, 1>(roll_reference));
+          c.tasks.tracking.holdOrientation(held);
         }
       } else {
         enter(*next, t);
@@ -156,7 +156,7 @@ ControlOutput Controller::tick(double t, const RobotState& robot, const Observat
   predictor_.sent(out.qp.qdd);
   out.occlusion_active = facts_.occlusion_active;
   out.tool_fov_active = facts_.tool_fov_active;
-  out.inside_events = c.occlusion.insideEvents();
+  out.inside_events = c.constraints.occlusion.insideEvents();
   out.path_clearance = pathClearance(c);
   out.state = current_->id();
   c.snapshot(out.features);

@@ -7,9 +7,9 @@ namespace clearview {
 namespace {
 
 void addCommonConstraints(ServoContext& c, bool with_tool_fov) {
-  c.assembly.addConstraint(c.limits);
-  c.assembly.addConstraint(with_tool_fov ? c.fov_all : c.fov_goal);
-  if (c.occlusion_enabled && with_tool_fov) c.assembly.addConstraint(c.occlusion);
+  c.assembly.addConstraint(c.constraints.limits);
+  c.assembly.addConstraint(with_tool_fov ? c.constraints.fov_all : c.constraints.fov_goal);
+  if (c.constraints.occlusion_enabled && with_tool_fov) c.assembly.addConstraint(c.constraints.occlusion);
 }
 
 }  // namespace
@@ -20,12 +20,13 @@ bool occlusionRisk(const ServoContext& c, const TickFacts& f) {
 }
 
 double pathClearance(const ServoContext& c) {
-  const OccluderProjection& occ = c.occluder;
-  if (!c.tool_projectable || !c.goal_seen || occ.hullSize() < 3) return INFINITY;
+  const OccluderProjection& occ = c.features.occluder;
+  if (!c.features.tool_projectable || !c.features.goal_seen || occ.hullSize() < 3) return INFINITY;
   constexpr int kSamples = 32;  // a 0.3 m path: about 1 cm apart
   double clearance = INFINITY;
   for (int k = 0; k <= kSamples; ++k) {
-    const Eigen::Vector3d P = c.tool_c + (c.goal_c - c.tool_c) * (static_cast<double>(k) / kSamples);
+    const Eigen::Vector3d P =
+        c.features.tool_c + (c.features.goal_c - c.features.tool_c) * (static_cast<double>(k) / kSamples);
     if (P.z() <= occ.minDepth()) continue;  // in front of the whole occluder
     double sd;
     if (occ.contains(c.camera.toPixel(P.head<2>() / P.z()), &sd)) {
@@ -69,25 +70,25 @@ const char* toString(FsmStateId id) {
 
 void SetupState::start(ServoContext& c) const {
   // The tool takes the quadrant nearest to where it is seen, the goal the opposite one.
-  c.tool_quadrant = c.tool_projectable ? c.quadrantOf(c.tool.value) : 2;
-  c.tool_task.setReference(c.quadrantReference(c.tool_quadrant, c.config.tool_reference_offset));
-  c.goal_task.setReference(c.quadrantReference(c.tool_quadrant, c.config.goal_reference_offset));
-  c.tracking.holdOrientation();
+  c.memory.tool_quadrant = c.features.tool_projectable ? c.quadrantOf(c.features.tool.value) : 2;
+  c.tasks.tool.setReference(c.quadrantReference(c.memory.tool_quadrant, c.config.tool_reference_offset));
+  c.tasks.goal.setReference(c.quadrantReference(c.memory.tool_quadrant, c.config.goal_reference_offset));
+  c.tasks.tracking.holdOrientation();
 }
 
 void SetupState::assemble(ServoContext& c) const {
-  if (c.tool_projectable) c.assembly.addTask(c.tool_task, c.w_tool);
-  if (c.goal_seen) c.assembly.addTask(c.goal_task, c.w_goal);
-  c.tracking.setReference(Eigen::Vector3d::Zero());  // no operator input in S_S: the tool arm holds
-  c.assembly.addTask(c.tracking, c.w_tracking);
-  c.assembly.addTask(c.joint_damping, c.w_joint);
+  if (c.features.tool_projectable) c.assembly.addTask(c.tasks.tool, c.weights.tool);
+  if (c.features.goal_seen) c.assembly.addTask(c.tasks.goal, c.weights.goal);
+  c.tasks.tracking.setReference(Eigen::Vector3d::Zero());  // no operator input in S_S: the tool arm holds
+  c.assembly.addTask(c.tasks.tracking, c.weights.tracking);
+  c.assembly.addTask(c.tasks.joint_damping, c.weights.joint);
   addCommonConstraints(c, false);
 }
 
 std::optional<FsmStateId> SetupState::transition(const ServoContext& c, const TickFacts&) const {
   const double thr = c.config.error_threshold;
-  if (c.tool_projectable && c.goal_seen && c.tool_task.error().norm() <= thr &&
-      c.goal_task.error().norm() <= thr)
+  if (c.features.tool_projectable && c.features.goal_seen && c.tasks.tool.error().norm() <= thr &&
+      c.tasks.goal.error().norm() <= thr)
     return FsmStateId::approach;
   return std::nullopt;
 }
@@ -95,23 +96,23 @@ std::optional<FsmStateId> SetupState::transition(const ServoContext& c, const Ti
 // --- S_A -------------------------------------------------------------------------------------------------
 
 void ApproachState::start(ServoContext& c) const {
-  c.roll_task.setReference(c.roll.value);  // hold the roll the camera has now
-  c.tracking.holdOrientation();
+  c.tasks.roll.setReference(c.features.roll.value);  // hold the roll the camera has now
+  c.tasks.tracking.holdOrientation();
 }
 
 void ApproachState::assemble(ServoContext& c) const {
-  if (c.tool_projectable) c.assembly.addTask(c.tool_task, c.w_tool);
-  if (c.goal_seen) c.assembly.addTask(c.goal_task, c.w_goal);
-  c.assembly.addTask(c.tracking, c.w_tracking);
-  c.assembly.addTask(c.roll_task, c.w_roll);
-  c.assembly.addTask(c.joint_damping, c.w_joint);
+  if (c.features.tool_projectable) c.assembly.addTask(c.tasks.tool, c.weights.tool);
+  if (c.features.goal_seen) c.assembly.addTask(c.tasks.goal, c.weights.goal);
+  c.assembly.addTask(c.tasks.tracking, c.weights.tracking);
+  c.assembly.addTask(c.tasks.roll, c.weights.roll);
+  c.assembly.addTask(c.tasks.joint_damping, c.weights.joint);
   addCommonConstraints(c, true);
 }
 
 std::optional<FsmStateId> ApproachState::transition(const ServoContext& c, const TickFacts& f) const {
   if (occlusionRisk(c, f)) return FsmStateId::occlusion;
-  if (c.goal_seen && c.tool_task.error().norm() <= c.config.error_threshold &&
-      c.goal_area.value[0] >= c.config.goal_area_threshold)
+  if (c.features.goal_seen && c.tasks.tool.error().norm() <= c.config.error_threshold &&
+      c.features.goal_area.value[0] >= c.config.goal_area_threshold)
     return FsmStateId::conclusion;
   return std::nullopt;
 }
@@ -123,13 +124,13 @@ void ConclusionState::start(ServoContext&) const {
 }
 
 void ConclusionState::assemble(ServoContext& c) const {
-  if (c.goal_seen) {
-    c.assembly.addTask(c.goal_task, c.w_goal);
-    c.assembly.addTask(c.goal_area_task, c.w_area);
+  if (c.features.goal_seen) {
+    c.assembly.addTask(c.tasks.goal, c.weights.goal);
+    c.assembly.addTask(c.tasks.goal_area, c.weights.area);
   }
-  c.assembly.addTask(c.tracking, c.w_tracking);
-  c.assembly.addTask(c.roll_task, c.w_roll);
-  c.assembly.addTask(c.joint_damping, c.w_joint);
+  c.assembly.addTask(c.tasks.tracking, c.weights.tracking);
+  c.assembly.addTask(c.tasks.roll, c.weights.roll);
+  c.assembly.addTask(c.tasks.joint_damping, c.weights.joint);
   addCommonConstraints(c, true);
 }
 
@@ -137,10 +138,11 @@ std::optional<FsmStateId> ConclusionState::transition(const ServoContext& c, con
   if (occlusionRisk(c, f)) return FsmStateId::occlusion;
   // The paper's abort: the user leaves the FoV moving away from the goal. Touching the FoV limit on the
   // way to the goal is not an abort: the FoV row and the camera handle it.
-  if (f.tool_fov_active && c.tool_projectable) {
-    const Eigen::Vector2d& p = c.tool.value;
+  if (f.tool_fov_active && c.features.tool_projectable) {
+    const Eigen::Vector2d& p = c.features.tool.value;
     const double border = std::min({p.x(), p.y(), c.camera.width - p.x(), c.camera.height - p.y()});
-    const bool away = !c.goal_seen || (c.tool_c - c.goal_c).dot(c.tracking.reference()) > 0.0;
+    const bool away = !c.features.goal_seen ||
+                      (c.features.tool_c - c.features.goal_c).dot(c.tasks.tracking.reference()) > 0.0;
     if (border - c.config.fov_margin < c.config.setup_return_margin && away) return FsmStateId::setup;
   }
   return std::nullopt;
@@ -151,27 +153,28 @@ std::optional<FsmStateId> ConclusionState::transition(const ServoContext& c, con
 void OcclusionAvoidanceState::start(ServoContext& c) const {
   // The occluder's centroid goes to the free quadrant (neither the tool's nor the goal's) nearest to it,
   // towards that quadrant's image corner: out of the way, and out of the FoV if the camera can.
-  const int tool_q = c.tool_quadrant, goal_q = 3 - c.tool_quadrant;
+  const int tool_q = c.memory.tool_quadrant, goal_q = 3 - c.memory.tool_quadrant;
   int best = -1;
   double best_distance = INFINITY;
   for (int q = 0; q < 4; ++q) {
     if (q == tool_q || q == goal_q) continue;
     const Eigen::Vector2d corner = c.quadrantReference(q, Eigen::Vector2d::Zero());
-    const double d = (c.occluder.centroid().value - corner).norm();
+    const double d = (c.features.occluder.centroid().value - corner).norm();
     if (d < best_distance) {
       best_distance = d;
       best = q;
     }
   }
-  c.occluder_quadrant = best;
-  c.occluder_area_at_entry = c.occluder_seen ? c.occluder.area().value[0] : INFINITY;
+  c.memory.occluder_quadrant = best;
+  c.memory.occluder_area_at_entry = c.features.occluder_seen ? c.features.occluder.area().value[0] : INFINITY;
   Eigen::Vector2d reference = c.quadrantReference(best, Eigen::Vector2d::Zero());
-  if (c.config.occluder_reference == OccluderReference::away_from_path && c.tool_projectable && c.goal_seen &&
-      (c.goal_centroid.value - c.tool.value).norm() > 1.0) {
+  if (c.config.occluder_reference == OccluderReference::away_from_path && c.features.tool_projectable &&
+      c.features.goal_seen && (c.features.goal_centroid.value - c.features.tool.value).norm() > 1.0) {
     // Away from the image segment tool -> goal, on the side where the occluder already is, to the image
     // border: the occluder's projection leaves the path the operator is on (the corner of a "free" quadrant
     // can lie beyond the tool, and the tool and goal drift after it).
-    const Eigen::Vector2d from = c.tool.value, to = c.goal_centroid.value, o = c.occluder.centroid().value;
+    const Eigen::Vector2d from = c.features.tool.value, to = c.features.goal_centroid.value,
+                          o = c.features.occluder.centroid().value;
     const Eigen::Vector2d u = (to - from).normalized();
     Eigen::Vector2d n(-u.y(), u.x());
     const double side = n.dot(o - from);
@@ -187,34 +190,35 @@ void OcclusionAvoidanceState::start(ServoContext& c) const {
     }
     if (std::isfinite(reach) && reach > 0) reference = o + reach * n;
   }
-  c.occluder_task.setReference(reference);
+  c.tasks.occluder.setReference(reference);
 }
 
 void OcclusionAvoidanceState::assemble(ServoContext& c) const {
-  if (c.tool_projectable) c.assembly.addTask(c.tool_damping, c.w_tool_rate);
-  if (c.goal_seen) c.assembly.addTask(c.goal_damping, c.w_goal_rate);
-  c.assembly.addTask(c.tracking, c.w_tracking);
-  if (c.occluder_seen) {
-    c.assembly.addTask(c.occluder_task, c.w_occluder_centroid);
-    c.assembly.addTask(c.occluder_area_task, c.w_occluder_area);
+  if (c.features.tool_projectable) c.assembly.addTask(c.tasks.tool_damping, c.weights.tool_rate);
+  if (c.features.goal_seen) c.assembly.addTask(c.tasks.goal_damping, c.weights.goal_rate);
+  c.assembly.addTask(c.tasks.tracking, c.weights.tracking);
+  if (c.features.occluder_seen) {
+    c.assembly.addTask(c.tasks.occluder, c.weights.occluder_centroid);
+    c.assembly.addTask(c.tasks.occluder_area, c.weights.occluder_area);
   }
-  c.assembly.addTask(c.axial_damping, c.w_axial);
-  c.assembly.addTask(c.joint_damping, c.w_joint);
+  c.assembly.addTask(c.tasks.axial_damping, c.weights.axial);
+  c.assembly.addTask(c.tasks.joint_damping, c.weights.joint);
   addCommonConstraints(c, true);
 }
 
 std::optional<FsmStateId> OcclusionAvoidanceState::transition(const ServoContext& c,
                                                               const TickFacts& f) const {
   if (f.time_in_state < c.config.occlusion_min_dwell) return std::nullopt;
-  if (c.occluder_seen &&
-      c.occluder.area().value[0] > c.config.occluder_area_exit_ratio * c.occluder_area_at_entry)
+  if (c.features.occluder_seen && c.features.occluder.area().value[0] >
+                                      c.config.occluder_area_exit_ratio * c.memory.occluder_area_at_entry)
     return std::nullopt;
   if (pathClearance(c) < c.config.occlusion_exit_clearance) return std::nullopt;
   // S_O interrupted S_C: resume it (its area task restores a_g). Going to S_A instead would regulate the tool
   // back to its quadrant and repeat the approach past the occluder (C O A C O ... on the sweep family).
-  if (c.occlusion_from_conclusion) return FsmStateId::conclusion;
-  return c.goal_seen && c.goal_area.value[0] >= c.config.goal_area_threshold ? FsmStateId::conclusion
-                                                                             : FsmStateId::approach;
+  if (c.memory.occlusion_from_conclusion) return FsmStateId::conclusion;
+  return c.features.goal_seen && c.features.goal_area.value[0] >= c.config.goal_area_threshold
+             ? FsmStateId::conclusion
+             : FsmStateId::approach;
 }
 
 }  // namespace clearview
@@ -222,9 +226,9 @@ std::optional<FsmStateId> OcclusionAvoidanceState::transition(const ServoContext
 namespace clearview {
 
 void assembleCameraHold(ServoContext& c) {
-  c.assembly.addTask(c.camera_hold, c.w_camera_hold);
-  c.assembly.addTask(c.tracking, c.w_tracking);
-  c.assembly.addTask(c.joint_damping, c.w_joint);
+  c.assembly.addTask(c.tasks.camera_hold, c.weights.camera_hold);
+  c.assembly.addTask(c.tasks.tracking, c.weights.tracking);
+  c.assembly.addTask(c.tasks.joint_damping, c.weights.joint);
   addCommonConstraints(c, true);
 }
 

@@ -33,9 +33,9 @@ ControlOutput IbvsController::tick(double, const RobotState& robot, const Observ
   c.updateFeatures(LatencyPredictor::moveObservation(observation, c.camera, bMc_now, c.model.bMc(),
                                                      predictor_.latency() * c.dt));
   if (!started_) {
-    c.tool_quadrant = c.tool_projectable ? c.quadrantOf(c.tool.value) : 2;
-    reference_ = c.quadrantReference(c.tool_quadrant, c.config.tool_reference_offset);
-    c.tracking.holdOrientation();
+    c.memory.tool_quadrant = c.features.tool_projectable ? c.quadrantOf(c.features.tool.value) : 2;
+    reference_ = c.quadrantReference(c.memory.tool_quadrant, c.config.tool_reference_offset);
+    c.tasks.tracking.holdOrientation();
     started_ = true;
   }
   // Secondary task: the TCP twist (linear from the master in the camera frame, angular holding orientation).
@@ -43,15 +43,15 @@ ControlOutput IbvsController::tick(double, const RobotState& robot, const Observ
   J.block<6, kArmDof>(0, offsetOf(ArmRole::tool)) = c.model.tcpJacobian(ArmRole::tool);
   Vector6d x_dot;
   const Eigen::AngleAxisd err(c.model.bMtcp(ArmRole::tool).linear() *
-                              c.tracking.heldOrientation().transpose());
+                              c.tasks.tracking.heldOrientation().transpose());
   x_dot << c.model.bMc().linear() * (master.enabled ? master.velocity_c : Eigen::Vector3d::Zero()),
       // Velocity level: omega = -w theta_u, w the orientation task's natural frequency (kd = 2 w).
       -0.5 * c.config.orientation_gains.kd * err.angle() * err.axis();
 
   JointVector qd;
-  if (c.tool_projectable) {
-    const Eigen::Matrix<double, 2, kDof>& P = c.tool.J;
-    const Eigen::Vector2d p_dot = gain_ * (reference_ - c.tool.value);
+  if (c.features.tool_projectable) {
+    const Eigen::Matrix<double, 2, kDof>& P = c.features.tool.J;
+    const Eigen::Vector2d p_dot = gain_ * (reference_ - c.features.tool.value);
     const Eigen::Matrix<double, kDof, 2> Pp = dampedPinv<2>(P);
     const QpMatrix N = QpMatrix::Identity() - Pp * P;
     const Eigen::Matrix<double, 6, kDof> JN = J * N;
@@ -62,7 +62,7 @@ ControlOutput IbvsController::tick(double, const RobotState& robot, const Observ
 
   // Respect the robot's limits: the acceleration that reaches qd, inside the joint-limit bounds.
   JointVector lb, ub;
-  c.limits.bounds(lb, ub);
+  c.constraints.limits.bounds(lb, ub);
   const JointVector qdd = ((qd - predicted.qd) / c.dt).cwiseMax(lb).cwiseMin(ub);
   predictor_.sent(qdd);
 

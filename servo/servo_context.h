@@ -1,8 +1,9 @@
 #pragma once
 /// \file servo_context.h
-/// Everything one tick of the shared-autonomy controller works on: the model, the features computed from the
-/// observation, the tasks and constraints bound to them, their references and the QP assembly. The FSM
-/// states read and configure it; Controller owns it.
+/// Everything one tick of the shared-autonomy controller works on, in parts: the model, the features
+/// computed from the observation, what the FSM's states remember, the tasks and the constraints bound to
+/// the features, their weights, and the QP assembly. The FSM states read and configure it; Controller (and
+/// the IBVS baseline) own it. The view and the log do not read it: they get a FeatureSnapshot.
 
 #include "core/camera_intrinsics.h"
 #include "core/observation.h"
@@ -17,8 +18,78 @@
 #include "servo/servo_controller.h"
 
 #include <array>
+#include <cmath>
+#include <vector>
 
 namespace clearview {
+
+/// The image features of one tick, from the model (already at the tick's robot state) and the
+/// observation: what the tasks regulate and the constraints protect.
+struct ServoFeatures {
+  void update(const DualArmModel& model, const CameraIntrinsics& camera, const Observation& observation);
+
+  PointMotion tool;  ///< the tool arm's TCP, from kinematics (carried by the tool arm: eq. 2)
+  Eigen::Vector3d tool_c = Eigen::Vector3d::Zero();  ///< the TCP in the camera frame, m
+  ScalarMotion tool_depth_motion;
+  double tool_depth = 0.0;
+  bool tool_projectable = false;  ///< in front of the camera
+  std::array<PointMotion, kMaxGoalVertices> goal_vertices;
+  std::array<ScalarMotion, kMaxGoalVertices> goal_vertex_depths;
+  int goal_count = 0;
+  double goal_depth = 0.0;  ///< mean depth of the goal vertices
+  ScalarMotion goal_area;
+  PointMotion goal_centroid;
+  /// The goal centroid at the goal's mean depth, camera frame, m.
+  Eigen::Vector3d goal_c = Eigen::Vector3d::Zero();
+  bool goal_seen = false;  ///< at least 3 goal vertices measured
+  OccluderProjection occluder;
+  bool occluder_seen = false;
+  ScalarMotion roll, axial;
+};
+
+/// What the FSM's states choose when they are entered and keep until the next entry.
+struct FsmMemory {
+  int tool_quadrant = 2;
+  int occluder_quadrant = 1;
+  double occluder_area_at_entry = INFINITY;  ///< a_o when S_O was entered, px^2
+  bool occlusion_from_conclusion = false;    ///< S_O was entered from S_C (it returns there)
+};
+
+/// The tasks, each bound at construction to the feature (or the model) it regulates.
+struct ServoTasks {
+  ServoTasks(const ServoFeatures& features, const DualArmModel* model, const ControllerConfig& config);
+
+  RegulationTask<2> tool, goal, occluder;            ///< image points to their references
+  RegulationTask<2> tool_damping, goal_damping;      ///< S_O: their image rates to zero
+  RegulationTask<1> goal_area, occluder_area, roll;  ///< area and roll references
+  RegulationTask<1> axial_damping;                   ///< S_O: the camera's axial velocity to zero
+  MasterTrackingTask tracking;                       ///< the TCP follows the master
+  JointDampingTask joint_damping;                    ///< redundancy resolution
+  JointDampingTask camera_hold;                      ///< brakes the camera arm while an object is lost
+};
+
+/// Each task's QP weight: relative weight / characteristic acceleration^2 (data/controller/default.ini).
+struct TaskWeights {
+  explicit TaskWeights(const ControllerConfig& config);
+  double tool, goal, tool_rate, goal_rate, tracking, roll, area, occluder_centroid, occluder_area, axial,
+      joint, camera_hold;
+};
+
+/// The constraints, bound to the model, the camera and the features; bind() hands them this tick's points.
+struct ServoConstraints {
+  ServoConstraints(const ServoFeatures& features, const DualArmModel* model, const CameraIntrinsics* camera,
+                   const ControllerConfig& config);
+  /// Re-binds the FoV points (named "tool", "goal0".. for rowsOf()) and the occlusion's protected points
+  /// to the features of this tick (keeps the storage: no allocation once the lists have grown).
+  void bind(const ServoFeatures& features);
+
+  JointLimitConstraint limits;
+  FovConstraint fov_all;   ///< tool and goal vertices
+  FovConstraint fov_goal;  ///< goal vertices only (S_S)
+  OcclusionConstraint occlusion;
+  bool occlusion_enabled = true;
+  std::vector<ProtectedPoint> protected_points;  ///< this tick's, handed to `occlusion`
+};
 
 struct ServoContext {
   ServoContext(const DualArmModel& robot, const CameraIntrinsics& intrinsics, const ControllerConfig& cfg);
@@ -26,9 +97,8 @@ struct ServoContext {
   ServoContext& operator=(const ServoContext&) = delete;
 
   /// Recomputes the features from the model (already updated to the robot state) and the observation, and
-  /// re-binds the constraints' point lists.
+  /// re-binds the constraints to them.
   void updateFeatures(const Observation& observation);
-
   /// Copies the features and the references of the regulation tasks out, for the view and the log.
   void snapshot(FeatureSnapshot& out) const;
 
@@ -42,50 +112,11 @@ struct ServoContext {
   ControllerConfig config;
   double dt;
 
-  // Features.
-  PointMotion tool;  ///< the tool arm's TCP, from kinematics (carried by the tool arm: eq. 2)
-  Eigen::Vector3d tool_c = Eigen::Vector3d::Zero();  ///< the TCP in the camera frame, m
-  Eigen::Vector3d goal_c =
-      Eigen::Vector3d::Zero();  ///< the goal centroid at the goal's mean depth, camera frame
-  ScalarMotion tool_depth_motion;
-  double tool_depth = 0.0;
-  bool tool_projectable = false;  ///< in front of the camera
-  std::array<PointMotion, kMaxGoalVertices> goal_vertices;
-  std::array<ScalarMotion, kMaxGoalVertices> goal_vertex_depths;
-  int goal_count = 0;
-  double goal_depth = 0.0;  ///< mean depth of the goal vertices
-  ScalarMotion goal_area;
-  PointMotion goal_centroid;
-  bool goal_seen = false;  ///< at least 3 goal vertices measured
-  OccluderProjection occluder;
-  bool occluder_seen = false;
-  ScalarMotion roll, axial;
-
-  // References.
-  int tool_quadrant = 2;
-  int occluder_quadrant = 1;
-  double occluder_area_at_entry = INFINITY;  ///< a_o when S_O was entered, px^2
-  bool occlusion_from_conclusion = false;    ///< S_O was entered from S_C (it returns there)
-
-  // Tasks.
-  RegulationTask<2> tool_task, goal_task, occluder_task, tool_damping, goal_damping;
-  RegulationTask<1> goal_area_task, occluder_area_task, roll_task, axial_damping;
-  MasterTrackingTask tracking;
-  JointDampingTask joint_damping;
-  JointDampingTask camera_hold;  ///< brakes the camera arm while an object is lost
-
-  // Constraints.
-  JointLimitConstraint limits;
-  FovConstraint fov_all;   ///< tool and goal vertices
-  FovConstraint fov_goal;  ///< goal vertices only (S_S)
-  OcclusionConstraint occlusion;
-  std::vector<ProtectedPoint> protected_points;  ///< this tick's, handed to `occlusion`
-  bool occlusion_enabled = true;
-
-  // Weights (relative weight / characteristic acceleration^2).
-  double w_tool, w_goal, w_tool_rate, w_goal_rate, w_tracking, w_roll, w_area, w_occluder_centroid,
-      w_occluder_area, w_axial, w_joint, w_camera_hold;
-
+  ServoFeatures features;
+  FsmMemory memory;
+  ServoTasks tasks;
+  ServoConstraints constraints;
+  TaskWeights weights;
   QpAssembly assembly;
 };
 
