@@ -3,6 +3,7 @@
 add_library(clearview_app STATIC
   bench_command.cpp
   camera_view.cpp
+  command_settings.cpp
   interrupt.cpp
   velocity_plot.cpp
   model_command.cpp

@@ -2,10 +2,12 @@
 // YuMi over EGM; and `clearview fake-egm`, a stand-in robot controller speaking EGM on this machine, so that
 // `clearview run --robot egm` can be exercised without a robot.
 
+#include "app/command_settings.h"
 #include "app/commands.h"
 #include "app/interrupt.h"
 #include "app/scenario.h"
 #include "app/settings.h"
+#include "app/settings_schema.h"
 #include "app/sim_runner.h"
 #include "core/data_directory.h"
 #include "robots/egm_robot.h"
@@ -37,16 +39,11 @@ std::string defaultScenario() {
   return (fs::path(dataDirectory()) / "scenarios" / "reach-behind-occluder.ini").string();
 }
 
-/// Reads the command line, then the --config file (INI, the same keys; the command line wins).
+/// Reads the command line (the --config file is read with the command's settings: commandSettings()).
 bool parse(const std::vector<std::string>& args, po::options_description& options, po::variables_map& vm,
            const char* command) {
   try {
     po::store(po::command_line_parser(args).options(options).run(), vm);
-    if (vm.count("config")) {
-      const std::string file = vm["config"].as<std::string>();
-      if (!fs::is_regular_file(file)) throw std::invalid_argument("--config " + file + ": no such file");
-      po::store(po::parse_config_file<char>(file.c_str(), options), vm);
-    }
     po::notify(vm);
   } catch (const std::exception& e) {
     std::cerr << "clearview " << command << ": " << e.what() << "\n";
@@ -55,88 +52,107 @@ bool parse(const std::vector<std::string>& args, po::options_description& option
   return true;
 }
 
-int checkedPort(const po::variables_map& vm, const char* key, int lowest = 1) {
-  const int p = vm[key].as<int>();
-  if (p < lowest || p > 65535)
-    throw std::invalid_argument(std::string(key) + " = " + std::to_string(p) + ": not a UDP port (" +
-                                std::to_string(lowest) + "..65535)");
-  return p;
+/// clearview run's own keys (the command line's --KEY VALUE and the lines of a --config file), each declared
+/// once with its kind, range, default and help.
+const SettingsSchema& runSchema() {
+  static const SettingsSchema schema = [] {
+    std::vector<KeySpec> keys;
+    auto add = [&keys](const char* key, KeyKind kind, std::string default_value,
+                       std::string doc) -> KeySpec& {
+      KeySpec k;
+      k.key = key;
+      k.kind = kind;
+      k.default_value = std::move(default_value);
+      k.doc = std::move(doc);
+      keys.push_back(k);
+      return keys.back();
+    };
+    auto range = [](KeySpec& k, double lo, double hi) {
+      k.lo = lo;
+      k.hi = hi;
+    };
+    add("robot", KeyKind::choice, "sim", kRobotNames).choices = {"sim", "egm"};
+    add("scenario", KeyKind::path, defaultScenario(),
+        "scenario: the world, the operator and the controller's parameters");
+    add("out", KeyKind::path, "", "run directory (default: runs/run-<scenario>)");
+    add("egm.host", KeyKind::text, "127.0.0.1", "the robot controller's IPv4 address (also --egm-host)");
+    add("egm.bind", KeyKind::text, "0.0.0.0", "the address to listen on");
+    range(add("egm.port_left", KeyKind::integer, "6511", "UDP port of the left arm's EGM channel"), 1, 65535);
+    range(add("egm.port_right", KeyKind::integer, "6512", "UDP port of the right arm's EGM channel"), 1,
+          65535);
+    range(add("egm.robot_port_left", KeyKind::integer, "0",
+              "the left arm's UDP source port on the robot (its UDPUC Local Port Number); 0: any, a new "
+              "session from another port is taken only after the old one fell silent"),
+          0, 65535);
+    range(add("egm.robot_port_right", KeyKind::integer, "0", "the same for the right arm"), 0, 65535);
+    range(add("egm.watchdog_ms", KeyKind::number, "50", "no accepted datagram for this long: fault, stop"), 8,
+          1000);
+    range(add("egm.connect_s", KeyKind::number, "5", "wait this long for both arms' first datagrams"), 1e-3,
+          600);
+    add("master", KeyKind::text, "scripted",
+        "scripted (the scenario's operator), keyboard (in the live window: d/a, s/w, f/r nudge the handle, c "
+        "recentres, space toggles the dead-man) or gamepad[:N] (SDL2 game controller N, default 0: left "
+        "stick in the image plane, right stick along the optical axis, right shoulder button held = "
+        "dead-man) or spacemouse[:SOCKET] (3Dconnexion SpaceMouse through spacenavd, default socket "
+        "/var/run/spnav.sock: the cap's translation moves the tool, button 0 held = dead-man)");
+    add("screenshot", KeyKind::path, "", "grab the live window into this PNG at the end");
+    return SettingsSchema(std::move(keys));
+  }();
+  return schema;
 }
 
 po::options_description runOptions() {
-  po::options_description options("clearview run options (also as KEY = VALUE lines of a --config file)");
+  po::options_description options(
+      "clearview run options (the KEY options also as KEY = VALUE lines of a "
+      "--config file; the command line wins)");
   options.add_options()("help,h", "show this help")("config", po::value<std::string>(),
                                                     "configuration file (INI)")(
-      "robot", po::value<std::string>()->default_value("sim"), kRobotNames)(
-      "scenario", po::value<std::string>()->default_value(defaultScenario()),
-      "scenario: the world, the operator and the controller's parameters")(
       "set", po::value<std::vector<std::string>>()->composing(), "override a scenario key: --set key=value")(
-      "out", po::value<std::string>(), "run directory (default: runs/run-<scenario>)")(
-      "egm.host", po::value<std::string>()->default_value("127.0.0.1"),
-      "the robot controller's IPv4 address")("egm-host", po::value<std::string>(), "the same as --egm.host")(
-      "egm.bind", po::value<std::string>()->default_value("0.0.0.0"), "the address to listen on")(
-      "egm.port_left", po::value<int>()->default_value(6511), "UDP port of the left arm's EGM channel")(
-      "egm.port_right", po::value<int>()->default_value(6512), "UDP port of the right arm's EGM channel")(
-      "egm.robot_port_left", po::value<int>()->default_value(0),
-      "the left arm's UDP source port on the robot (its UDPUC Local Port Number); 0: any, a new session "
-      "from another port is taken only after the old one fell silent")(
-      "egm.robot_port_right", po::value<int>()->default_value(0), "the same for the right arm")(
-      "egm.watchdog_ms", po::value<double>()->default_value(50),
-      "no accepted datagram for this long: fault, stop")("egm.connect_s",
-                                                         po::value<double>()->default_value(5),
-                                                         "wait this long for both arms' first datagrams")(
-      "master", po::value<std::string>()->default_value("scripted"),
-      "scripted (the scenario's operator), keyboard (in the live window: d/a, s/w, f/r nudge the handle, c "
-      "recentres, space toggles the dead-man) or gamepad[:N] (SDL2 game controller N, default 0: left stick "
-      "in the image plane, right stick along the optical axis, right shoulder button held = dead-man) or "
-      "spacemouse[:SOCKET] (3Dconnexion SpaceMouse through spacenavd, default socket /var/run/spnav.sock: "
-      "the "
-      "cap's translation moves the tool, button 0 held = dead-man)")(
-      "screenshot", po::value<std::string>(), "grab the live window into this PNG at the end")(
-      "headless", "no live view")("quiet", "no progress display");
+      "egm-host", po::value<std::string>(), "the same as --egm.host")("headless", "no live view")(
+      "quiet", "no progress display");
+  addSchemaOptions(options, runSchema());
   return options;
 }
 
 /// What `run` was asked for, checked.
 struct RunRequest {
   Scenario scenario;
-  std::string robot_kind, master;
+  std::string robot_kind, master, out, screenshot;
   EgmConfig egm;
   double connect_s = 0;
 };
 
-/// Throws std::invalid_argument (or the scenario's SettingsError) naming the key and value at fault.
+/// Throws SettingsError or std::invalid_argument naming the key and value at fault.
 RunRequest readRunRequest(const po::variables_map& vm) {
+  po::variables_map with_alias = vm;  // --egm-host is --egm.host
+  if (vm.count("egm-host") && !vm.count("egm.host")) with_alias.insert({"egm.host", vm["egm-host"]});
+  const Settings s = commandSettings(runSchema(), with_alias);
+  const SettingsSchema& schema = runSchema();
   RunRequest r;
-  r.robot_kind = vm["robot"].as<std::string>();
-  checkRobotName(r.robot_kind);
+  r.robot_kind = schema.choice(s, "robot");
   const std::vector<std::string> sets =
       vm.count("set") ? vm["set"].as<std::vector<std::string>>() : std::vector<std::string>();
-  r.scenario = loadScenario(vm["scenario"].as<std::string>(), sets);
+  r.scenario = loadScenario(s.path("scenario"), sets);
+  if (s.has("out")) r.out = s.path("out");
+  if (s.has("screenshot")) r.screenshot = s.path("screenshot");
   EgmConfig& egm = r.egm;
-  egm.robot_host = vm.count("egm-host") ? vm["egm-host"].as<std::string>() : vm["egm.host"].as<std::string>();
-  egm.bind_host = vm["egm.bind"].as<std::string>();
-  for (const auto& [key, host] : {std::pair<const char*, std::string>{"egm.host", egm.robot_host},
-                                  std::pair<const char*, std::string>{"egm.bind", egm.bind_host}}) {
+  egm.robot_host = s.text("egm.host");
+  egm.bind_host = s.text("egm.bind");
+  for (const char* key : {"egm.host", "egm.bind"}) {
     in_addr address{};
-    if (inet_pton(AF_INET, host.c_str(), &address) != 1)
-      throw std::invalid_argument(std::string(key) + " = " + host + ": expected an IPv4 address (a.b.c.d)");
+    if (inet_pton(AF_INET, s.text(key).c_str(), &address) != 1)
+      throw SettingsError(s.where(key) + ": expected an IPv4 address (a.b.c.d)");
   }
-  egm.port_left = checkedPort(vm, "egm.port_left");
-  egm.port_right = checkedPort(vm, "egm.port_right");
-  egm.robot_port_left = checkedPort(vm, "egm.robot_port_left", 0);
-  egm.robot_port_right = checkedPort(vm, "egm.robot_port_right", 0);
-  const double watchdog_ms = vm["egm.watchdog_ms"].as<double>();
-  if (!(watchdog_ms >= 8 && watchdog_ms <= 1000))
-    throw std::invalid_argument("egm.watchdog_ms = " + std::to_string(watchdog_ms) + ": expected 8..1000");
-  egm.watchdog = watchdog_ms * 1e-3;
-  r.master = vm["master"].as<std::string>();
+  egm.port_left = static_cast<int>(schema.integer(s, "egm.port_left"));
+  egm.port_right = static_cast<int>(schema.integer(s, "egm.port_right"));
+  egm.robot_port_left = static_cast<int>(schema.integer(s, "egm.robot_port_left"));
+  egm.robot_port_right = static_cast<int>(schema.integer(s, "egm.robot_port_right"));
+  egm.watchdog = schema.number(s, "egm.watchdog_ms") * 1e-3;
+  r.master = s.text("master");
   checkMasterDeviceName(r.master);
   if (r.master == "keyboard" && (vm.count("headless") || !std::getenv("DISPLAY")))
     throw std::invalid_argument("master = keyboard needs the live window (a display, no --headless)");
-  r.connect_s = vm["egm.connect_s"].as<double>();
-  if (!(r.connect_s > 0 && r.connect_s <= 600))
-    throw std::invalid_argument("egm.connect_s = " + std::to_string(r.connect_s) + ": expected 0..600");
+  r.connect_s = schema.number(s, "egm.connect_s");
   return r;
 }
 
@@ -205,8 +221,8 @@ int runRunCommand(const std::vector<std::string>& args) {
   }
   if (master && request.master != "keyboard") std::cerr << "clearview run: master " << master->name() << "\n";
   SimOptions opt;
-  opt.out_dir = vm.count("out") ? vm["out"].as<std::string>()
-                                : (fs::path("runs") / ("run-" + request.scenario.name)).string();
+  opt.out_dir =
+      !request.out.empty() ? request.out : (fs::path("runs") / ("run-" + request.scenario.name)).string();
   opt.progress = !vm.count("quiet");
   opt.live = !vm.count("headless");
   opt.realtime = true;
@@ -214,7 +230,7 @@ int runRunCommand(const std::vector<std::string>& args) {
   opt.stop = &g_stop;
   opt.master = master.get();
   opt.keyboard = dynamic_cast<KeyboardMaster*>(master.get());
-  if (vm.count("screenshot")) opt.screenshot = vm["screenshot"].as<std::string>();
+  opt.screenshot = request.screenshot;
   try {
     RobotSetup setup;
     setup.q0 = request.scenario.q0;
@@ -233,28 +249,52 @@ int runRunCommand(const std::vector<std::string>& args) {
   }
 }
 
+/// clearview fake-egm's keys.
+const SettingsSchema& fakeEgmSchema() {
+  static const SettingsSchema schema = [] {
+    std::vector<KeySpec> keys;
+    auto add = [&keys](const char* key, KeyKind kind, std::string default_value, std::string doc,
+                       double lo = 0, double hi = 1e6) {
+      KeySpec k;
+      k.key = key;
+      k.kind = kind;
+      k.default_value = std::move(default_value);
+      k.doc = std::move(doc);
+      if (kind == KeyKind::number || kind == KeyKind::integer) {
+        k.lo = lo;
+        k.hi = hi;
+      }
+      keys.push_back(k);
+    };
+    add("scenario", KeyKind::path, defaultScenario(),
+        "the robot model and initial joints come from this scenario");
+    add("driver", KeyKind::text, "127.0.0.1", "the EGM server's (clearview's) IPv4 address");
+    add("egm.port_left", KeyKind::integer, "6511", "UDP port of the left arm's channel", 1, 65535);
+    add("egm.port_right", KeyKind::integer, "6512", "UDP port of the right arm's channel", 1, 65535);
+    add("duration", KeyKind::number, "30", "s, then stop", 0.01);
+    add("until-idle", KeyKind::number, "", "stop this many s after the last reference once references came");
+    add("loss", KeyKind::number, "0", "probability of losing a datagram, either way", 0, 1);
+    add("delay_ms", KeyKind::number, "0", "added to every datagram");
+    add("jitter_ms", KeyKind::number, "0", "uniform 0..jitter on top");
+    add("stamp_jitter_ms", KeyKind::number, "0",
+        "the robot's time stamps off by uniform -j..j ms (its samples are on time)");
+    add("attack", KeyKind::text, "none",
+        "from the robot's address, on both arms: jump (one sample with axis 1 at +90 deg), huge-jump (at "
+        "1e30 deg), jumps (every sample), steal (one datagram with sequence number 0 from another port), "
+        "seqno-jump (one with sequence number 0xFFFFFFF0), flood (7.5 kHz of in-session datagrams for "
+        "0.25 s)");
+    add("attack-at", KeyKind::number, "3", "s after the start, when it begins");
+    return SettingsSchema(std::move(keys));
+  }();
+  return schema;
+}
+
 int runFakeEgmCommand(const std::vector<std::string>& args) {
-  po::options_description options("clearview fake-egm options");
+  po::options_description options(
+      "clearview fake-egm options (also as KEY = VALUE lines of a --config file)");
   options.add_options()("help,h", "show this help")("config", po::value<std::string>(),
-                                                    "configuration file (INI)")(
-      "scenario", po::value<std::string>()->default_value(defaultScenario()),
-      "the robot model and initial joints come from this scenario")(
-      "driver", po::value<std::string>()->default_value("127.0.0.1"),
-      "the EGM server's (clearview's) address")("egm.port_left", po::value<int>()->default_value(6511),
-                                                "UDP port of the left arm's channel")(
-      "egm.port_right", po::value<int>()->default_value(6512), "UDP port of the right arm's channel")(
-      "duration", po::value<double>()->default_value(30), "s, then stop")(
-      "until-idle", po::value<double>(), "stop this many s after the last reference once references came")(
-      "loss", po::value<double>()->default_value(0), "probability of losing a datagram, either way")(
-      "delay_ms", po::value<double>()->default_value(0), "added to every datagram")(
-      "jitter_ms", po::value<double>()->default_value(0), "uniform 0..jitter on top")(
-      "stamp_jitter_ms", po::value<double>()->default_value(0),
-      "the robot's time stamps off by uniform -j..j ms (its samples are on time)")(
-      "attack", po::value<std::string>()->default_value("none"),
-      "from the robot's address, on both arms: jump (one sample with axis 1 at +90 deg), huge-jump (at "
-      "1e30 deg), jumps (every sample), steal (one datagram with sequence number 0 from another port), "
-      "seqno-jump (one with sequence number 0xFFFFFFF0), flood (7.5 kHz of in-session datagrams for "
-      "0.25 s)")("attack-at", po::value<double>()->default_value(3), "s after the start, when it begins");
+                                                    "configuration file (INI)");
+  addSchemaOptions(options, fakeEgmSchema());
   po::variables_map vm;
   if (!parse(args, options, vm, "fake-egm")) return kExitUsage;
   if (vm.count("help")) {
@@ -265,31 +305,25 @@ int runFakeEgmCommand(const std::vector<std::string>& args) {
     return kExitOk;
   }
   try {
-    const Scenario sc = loadScenario(vm["scenario"].as<std::string>(), {});
+    const Settings s = commandSettings(fakeEgmSchema(), vm);
+    const SettingsSchema& schema = fakeEgmSchema();
+    const Scenario sc = loadScenario(s.path("scenario"), {});
     const DualArmModel model = DualArmModel::load(sc.robot_model);
     FakeEgmController::Config fc;
-    fc.driver_host = vm["driver"].as<std::string>();
-    fc.port_left = checkedPort(vm, "egm.port_left");
-    fc.port_right = checkedPort(vm, "egm.port_right");
-    fc.faults.loss = vm["loss"].as<double>();
-    fc.faults.delay_ms = vm["delay_ms"].as<double>();
-    fc.faults.jitter_ms = vm["jitter_ms"].as<double>();
-    fc.faults.stamp_jitter_ms = vm["stamp_jitter_ms"].as<double>();
-    fc.faults.attack = parseEgmAttack(vm["attack"].as<std::string>());
-    fc.faults.attack_at = vm["attack-at"].as<double>();
-    if (!(fc.faults.loss >= 0 && fc.faults.loss <= 1))
-      throw std::invalid_argument("loss = " + std::to_string(fc.faults.loss) + ": expected 0..1");
-    for (const auto& [key, value] : {std::pair<const char*, double>{"delay_ms", fc.faults.delay_ms},
-                                     {"jitter_ms", fc.faults.jitter_ms},
-                                     {"stamp_jitter_ms", fc.faults.stamp_jitter_ms},
-                                     {"attack-at", fc.faults.attack_at}})
-      if (!(value >= 0 && value <= 1e6))
-        throw std::invalid_argument(std::string(key) + " = " + std::to_string(value) + ": expected 0..1e6");
+    fc.driver_host = s.text("driver");
+    fc.port_left = static_cast<int>(schema.integer(s, "egm.port_left"));
+    fc.port_right = static_cast<int>(schema.integer(s, "egm.port_right"));
+    fc.faults.loss = schema.number(s, "loss");
+    fc.faults.delay_ms = schema.number(s, "delay_ms");
+    fc.faults.jitter_ms = schema.number(s, "jitter_ms");
+    fc.faults.stamp_jitter_ms = schema.number(s, "stamp_jitter_ms");
+    fc.faults.attack = parseEgmAttack(s.text("attack"));
+    fc.faults.attack_at = schema.number(s, "attack-at");
     fc.setRobot(model, sc.q0);
     const std::atomic<bool>& g_stop = stopOnInterrupt();
     FakeEgmController robot(fc);
-    const double duration = vm["duration"].as<double>();
-    const double idle = vm.count("until-idle") ? vm["until-idle"].as<double>() : -1;
+    const double duration = schema.number(s, "duration");
+    const double idle = s.has("until-idle") ? schema.number(s, "until-idle") : -1;
     long last_count = 0;
     double last_change = 0;
     while (!g_stop && robot.time() < duration) {

@@ -48,6 +48,10 @@ void Settings::set(const std::string& assignment) {
   entries_[key] = {value, "--set"};
 }
 
+void Settings::set(const std::string& key, const std::string& value, const std::string& source) {
+  entries_[key] = {value, source};
+}
+
 std::vector<std::string> Settings::keys() const {
   std::vector<std::string> out;
   for (const auto& [key, e] : entries_)
@@ -172,7 +176,8 @@ std::string Settings::path(const std::string& key) const {
   const Entry& e = entry(key);
   namespace fs = std::filesystem;
   const fs::path p(e.value);
-  if (p.is_absolute() || e.source == "--set") return p.string();
+  const bool from_file = e.source != "--set" && e.source != "command line" && e.source != "default";
+  if (p.is_absolute() || !from_file) return p.string();
   return (fs::path(e.source).parent_path() / p).lexically_normal().string();
 }
 

@@ -25,6 +25,8 @@ class Settings {
   void loadFile(const std::string& file);
   /// Applies "key=value" (from --set); overrides everything loaded so far.
   void set(const std::string& assignment);
+  /// Sets one key from `source` (e.g. "command line"), which messages name; overrides what was there.
+  void set(const std::string& key, const std::string& value, const std::string& source);
 
   bool has(const std::string& key) const { return entries_.count(key) != 0; }
   /// Every key set, in order.
@@ -48,7 +50,8 @@ class Settings {
   std::vector<Eigen::Vector3d> points(const std::string& key) const;
   /// One of `choices`.
   std::string choice(const std::string& key, const std::vector<std::string>& choices) const;
-  /// A path, resolved relative to the folder of the file that set it (as given when set by --set).
+  /// A path, resolved relative to the folder of the file that set it (as given when set by --set, the
+  /// command line or a default).
   std::string path(const std::string& key) const;
 
   /// "file: key = 'value'" for messages.

@@ -103,6 +103,11 @@ void SettingsSchema::checkValues(const Settings& s) const {
     if (s.has(spec.key)) checkValue(s, spec);
 }
 
+void SettingsSchema::applyDefaults(Settings& s) const {
+  for (const KeySpec& spec : keys_)
+    if (!spec.default_value.empty() && !s.has(spec.key)) s.set(spec.key, spec.default_value, "default");
+}
+
 void SettingsSchema::check(const Settings& s) const {
   checkValues(s);
   for (const KeySpec& spec : keys_)

@@ -25,6 +25,8 @@ struct KeySpec {
   std::vector<std::string> choices;      ///< choice: the admissible values
   size_t count = 0;                      ///< numbers: how many
   bool required = false;                 ///< must be set (by the scenario, the controller defaults or --set)
+  std::string default_value;             ///< applyDefaults() sets it when the key is not set (empty: none)
+  std::string doc;  ///< one line for help texts (the scenario keys: docs/scenarios.md instead)
 };
 
 /// "number in [lo, hi]", "one of a | b", ...: the kind of value a key takes, for messages and listings.
@@ -44,6 +46,8 @@ class SettingsSchema {
   void check(const Settings& settings) const;
   /// The same without the required keys (a file that holds only part of the keys, e.g. the defaults).
   void checkValues(const Settings& settings) const;
+  /// Sets every key that has a default and is not set yet (their source: "default").
+  void applyDefaults(Settings& settings) const;
 
   // Reads by the declaration (its range, choices or count); the key must be declared with that kind.
   double number(const Settings& s, const std::string& key) const;

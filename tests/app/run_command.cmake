@@ -30,11 +30,11 @@ endif()
 
 file(WRITE ${OUT}/bad.ini "robot = egm\negm.port_left = 70000\n")
 execute_process(COMMAND ${CLEARVIEW} run --config ${OUT}/bad.ini --headless RESULT_VARIABLE rc ERROR_VARIABLE err)
-if(NOT rc EQUAL 2 OR NOT err MATCHES "egm.port_left = 70000")
+if(NOT rc EQUAL 2 OR NOT err MATCHES "bad.ini: egm.port_left = '70000': must lie in \\[1, 65535\\]")
   message(FATAL_ERROR "bad config value: exit ${rc}: ${err}")
 endif()
 execute_process(COMMAND ${CLEARVIEW} run --robot ur5 --headless RESULT_VARIABLE rc ERROR_VARIABLE err)
-if(NOT rc EQUAL 2 OR NOT err MATCHES "robot = ur5")
+if(NOT rc EQUAL 2 OR NOT err MATCHES "command line: robot = 'ur5': expected one of sim \\| egm")
   message(FATAL_ERROR "bad --robot: exit ${rc}: ${err}")
 endif()
 execute_process(COMMAND ${CLEARVIEW} run --robot egm --egm.port_left 28611 --egm.port_right 28612 --egm.connect_s 0.3

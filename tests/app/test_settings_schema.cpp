@@ -2,6 +2,7 @@
 // naming the file, key and value at fault.
 
 #include "../common/test_data.h"
+#include "app/command_settings.h"
 #include "app/scenario.h"
 #include "app/settings.h"
 #include "app/settings_schema.h"
@@ -125,6 +126,67 @@ TEST(SettingsSchema, RefusesDeclaringAKeyTwiceAndReadingOneItDoesNotDeclare) {
   s.set("b=1");
   EXPECT_THROW(schema.number(s, "b"), std::logic_error);
   EXPECT_THROW(schema.integer(s, "a"), std::logic_error);  // declared as a number
+}
+
+}  // namespace
+}  // namespace clearview::app
+
+namespace clearview::app {
+namespace {
+
+namespace po = boost::program_options;
+
+SettingsSchema portSchema() {
+  KeySpec port;
+  port.key = "egm.port";
+  port.kind = KeyKind::integer;
+  port.lo = 1;
+  port.hi = 65535;
+  port.default_value = "6511";
+  port.doc = "a port";
+  KeySpec host;
+  host.key = "host";
+  host.kind = KeyKind::text;
+  host.default_value = "127.0.0.1";
+  return SettingsSchema({port, host});
+}
+
+po::variables_map parseArgs(const SettingsSchema& schema, const std::vector<std::string>& args) {
+  po::options_description options;
+  options.add_options()("config", po::value<std::string>());
+  addSchemaOptions(options, schema);
+  po::variables_map vm;
+  po::store(po::command_line_parser(args).options(options).run(), vm);
+  po::notify(vm);
+  return vm;
+}
+
+TEST(CommandSettings, DefaultsThenTheConfigFileThenTheCommandLine) {
+  const SettingsSchema schema = portSchema();
+  const fs::path dir = fs::temp_directory_path() / "clearview-command-settings";
+  fs::create_directories(dir);
+  const std::string config = (dir / "run.ini").string();
+  std::ofstream(config) << "host = 10.0.0.2\n[egm]\nport = 7000\n";
+
+  Settings s = commandSettings(schema, parseArgs(schema, {}));
+  EXPECT_EQ(schema.integer(s, "egm.port"), 6511);
+  EXPECT_EQ(s.where("host"), "default: host = '127.0.0.1'");
+  s = commandSettings(schema, parseArgs(schema, {"--config", config}));
+  EXPECT_EQ(schema.integer(s, "egm.port"), 7000);  // [egm] + port
+  EXPECT_EQ(s.text("host"), "10.0.0.2");
+  s = commandSettings(schema, parseArgs(schema, {"--config", config, "--egm.port", "7100"}));
+  EXPECT_EQ(schema.integer(s, "egm.port"), 7100);
+  EXPECT_EQ(s.where("egm.port"), "command line: egm.port = '7100'");
+
+  std::ofstream(config) << "[egm]\nport = 70000\n";
+  try {
+    commandSettings(schema, parseArgs(schema, {"--config", config}));
+    FAIL() << "no error";
+  } catch (const SettingsError& e) {
+    EXPECT_EQ(std::string(e.what()), config + ": egm.port = '70000': must lie in [1, 65535]");
+  }
+  std::ofstream(config) << "hots = 10.0.0.2\n";
+  EXPECT_THROW(commandSettings(schema, parseArgs(schema, {"--config", config})), SettingsError);
 }
 
 }  // namespace

@@ -1,0 +1,22 @@
+#pragma once
+/// \file command_settings.h
+/// A command's own keys (clearview run, clearview fake-egm) as options: each declared once in a
+/// SettingsSchema (kind, range, default, help), offered on the command line as --KEY VALUE and in a
+/// --config file as KEY = VALUE lines, checked in one place with messages that name the file (or "command
+/// line"), the key and the value.
+
+#include "app/settings.h"
+#include "app/settings_schema.h"
+
+#include <boost/program_options.hpp>
+
+namespace clearview::app {
+
+/// Adds --KEY VALUE for every key of `schema`, its help "doc [kind; default]".
+void addSchemaOptions(boost::program_options::options_description& options, const SettingsSchema& schema);
+
+/// The command's settings: the schema's defaults, then the --config file (vm["config"], if given), then the
+/// command line's --KEY values; checked against the schema (throws SettingsError).
+Settings commandSettings(const SettingsSchema& schema, const boost::program_options::variables_map& vm);
+
+}  // namespace clearview::app
