@@ -10,8 +10,6 @@ add_library(clearview_app STATIC
   run_plots.cpp
   scenario.cpp
   output_files.cpp
-  settings.cpp
-  settings_schema.cpp
   sim_command.cpp
   sweep.cpp
   sweep_command.cpp

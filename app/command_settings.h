@@ -5,8 +5,8 @@
 /// --config file as KEY = VALUE lines, checked in one place with messages that name the file (or "command
 /// line"), the key and the value.
 
-#include "app/settings.h"
-#include "app/settings_schema.h"
+#include "core/settings.h"
+#include "core/settings_schema.h"
 
 #include <boost/program_options.hpp>
 

@@ -1,6 +1,6 @@
 #include "app/output_files.h"
 
-#include "app/settings.h"
+#include "core/settings.h"
 
 #include <cstdio>
 #include <filesystem>

@@ -2,8 +2,8 @@
 #include "core/data_directory.h"
 #include "core/quiet_stdout.h"
 
-#include "app/settings.h"
-#include "app/settings_schema.h"
+#include "core/settings.h"
+#include "core/settings_schema.h"
 #include "core/observation.h"
 #include "robots/dual_arm_model.h"
 #include "robots/robot_description.h"
@@ -461,7 +461,7 @@ Settings scenarioSettings(const std::string& file, const std::vector<std::string
 Scenario loadScenario(const std::string& file, const std::vector<std::string>& overrides) {
   const Settings s = scenarioSettings(file, overrides);
   const SettingsSchema& schema = scenarioSchema();
-  schema.check(s);  // every key, before any is used
+  schema.check(s, file + " (or the controller defaults, or --set)");  // every key, before any is used
 
   Scenario sc;
   sc.file = file;

@@ -19,6 +19,11 @@
 #include <string>
 #include <vector>
 
+namespace clearview {
+class Settings;
+class SettingsSchema;
+}  // namespace clearview
+
 namespace clearview::app {
 
 /// A convex object of the world: a .cao model (data/objects/) scaled by `size` and centred at `position` in
@@ -91,9 +96,6 @@ struct Scenario {
   ObjectTracker::Config tracker;
   SceneRenderer::Config renderer;
 };
-
-class Settings;
-class SettingsSchema;
 
 /// Every key a scenario may set (its own and the controller's `controller.*`), declared once
 /// (settings_schema.h): loadScenario() checks the layered settings against it.

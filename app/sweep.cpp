@@ -1,7 +1,7 @@
 #include "app/sweep.h"
 
 #include "app/output_files.h"
-#include "app/settings.h"
+#include "core/settings.h"
 #include "robots/dual_arm_model.h"
 
 #include <nlohmann/json.hpp>

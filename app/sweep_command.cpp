@@ -4,7 +4,7 @@
 #include "app/commands.h"
 #include "app/interrupt.h"
 #include "app/output_files.h"
-#include "app/settings.h"
+#include "core/settings.h"
 #include "app/sweep.h"
 #include "core/data_directory.h"
 #include "robots/robot_description.h"

@@ -1,11 +1,11 @@
 #include "robots/robot_description.h"
 
 #include "core/data_directory.h"
-#include "core/number_parsing.h"
+#include "core/settings.h"
+#include "core/settings_schema.h"
 
 #include <console_bridge/console.h>
 #include <urdf_parser/urdf_parser.h>
-#include <boost/program_options.hpp>
 
 #include <cmath>
 #include <cstdlib>
@@ -18,7 +18,6 @@
 namespace clearview {
 namespace {
 
-namespace po = boost::program_options;
 namespace fs = std::filesystem;
 
 /// Collects urdfdom's console_bridge messages during one parse, so that they can go into our error message
@@ -95,37 +94,41 @@ Eigen::Isometry3d fixedOffset(const urdf::ModelInterface& model, const std::stri
   return T;
 }
 
-ArmVector parseVector(const std::string& file, const std::string& key, const std::string& text) {
-  std::istringstream in(text);
-  std::vector<double> values;
-  std::string token;
-  while (in >> token) {
-    double v = 0;
-    if (!parseFiniteNumber(token, v)) fail(file, key + " = '" + text + "': '" + token + "' is not a number");
-    values.push_back(v);
-  }
-  if (values.size() != static_cast<size_t>(kArmDof))
-    fail(file, key + " = '" + text + "': expected " + std::to_string(kArmDof) + " values, got " +
-                   std::to_string(values.size()));
-  ArmVector v;
-  for (int i = 0; i < kArmDof; ++i)
-    v[i] = values[i];
-  return v;
+/// The keys of a robot model file (data/robots/yumi.ini documents them).
+const SettingsSchema& robotFileSchema() {
+  static const SettingsSchema schema = [] {
+    std::vector<KeySpec> keys;
+    auto add = [&keys](const std::string& key, KeyKind kind, bool required) -> KeySpec& {
+      KeySpec k;
+      k.key = key;
+      k.kind = kind;
+      k.required = required;
+      keys.push_back(k);
+      return keys.back();
+    };
+    add("urdf", KeyKind::path, true);
+    add("base_link", KeyKind::text, true);
+    add("camera_arm", KeyKind::choice, true).choices = {"left", "right"};
+    for (const char* side : {"left", "right"}) {
+      const std::string s = side;
+      add(s + ".tool0_link", KeyKind::text, true);
+      add(s + ".tcp_link", KeyKind::text, true);
+      add(s + ".camera_link", KeyKind::text, false);
+      add(s + ".acceleration_limits", KeyKind::numbers, true).count = kArmDof;
+    }
+    return SettingsSchema(std::move(keys));
+  }();
+  return schema;
 }
 
-ArmDescription loadArm(const urdf::ModelInterface& model, const std::string& file,
-                       const po::variables_map& vm, const std::string& base_link, ArmSide side) {
+ArmDescription loadArm(const urdf::ModelInterface& model, const std::string& file, const Settings& s,
+                       const std::string& base_link, ArmSide side) {
   const std::string section = toString(side);
-  auto get = [&](const std::string& key) {
-    const std::string full = section + "." + key;
-    if (!vm.count(full)) fail(file, "missing key '" + full + "'");
-    return vm[full].as<std::string>();
-  };
   ArmDescription arm;
   arm.side = side;
-  arm.tool0_link = get("tool0_link");
-  arm.tcp_link = get("tcp_link");
-  arm.camera_link = vm.count(section + ".camera_link") ? vm[section + ".camera_link"].as<std::string>() : "";
+  arm.tool0_link = s.text(section + ".tool0_link");
+  arm.tcp_link = s.text(section + ".tcp_link");
+  arm.camera_link = s.has(section + ".camera_link") ? s.text(section + ".camera_link") : "";
 
   const std::string tool0_key = section + ".tool0_link";
   const auto joints = jointsBetween(model, file, tool0_key, base_link, arm.tool0_link);
@@ -175,10 +178,11 @@ ArmDescription loadArm(const urdf::ModelInterface& model, const std::string& fil
     arm.lMc = fixedOffset(model, file, section + ".camera_link", last_link, arm.camera_link);
 
   const std::string acc_key = section + ".acceleration_limits";
-  arm.acceleration = parseVector(file, acc_key, get("acceleration_limits"));
-  for (int i = 0; i < kArmDof; ++i)
-    if (!(arm.acceleration[i] > 0))
-      fail(file, acc_key + " = '" + get("acceleration_limits") + "': every limit must be positive");
+  const std::vector<double> acceleration = robotFileSchema().numbers(s, acc_key);
+  for (int i = 0; i < kArmDof; ++i) {
+    arm.acceleration[i] = acceleration[i];
+    if (!(arm.acceleration[i] > 0)) throw ModelFileError(s.where(acc_key) + ": every limit must be positive");
+  }
   return arm;
 }
 
@@ -188,43 +192,26 @@ RobotDescription loadRobotDescription(const std::string& model_file) {
   std::ifstream in(model_file);
   if (!in) fail(model_file, "cannot open the robot model file");
 
-  po::options_description keys;
-  keys.add_options()("urdf", po::value<std::string>())("base_link", po::value<std::string>())(
-      "camera_arm", po::value<std::string>());
-  for (const char* side : {"left", "right"}) {
-    const std::string s = side;
-    keys.add_options()((s + ".tool0_link").c_str(), po::value<std::string>())((s + ".tcp_link").c_str(),
-                                                                              po::value<std::string>())(
-        (s + ".camera_link").c_str(), po::value<std::string>())((s + ".acceleration_limits").c_str(),
-                                                                po::value<std::string>());
-  }
-  po::variables_map vm;
+  Settings s;
   try {
-    po::store(po::parse_config_file(in, keys, false), vm);
-  } catch (const po::error& e) {
-    fail(model_file, e.what());
+    s.loadFile(model_file);
+    robotFileSchema().check(s, model_file);
+  } catch (const SettingsError& e) {
+    throw ModelFileError(e.what());
   }
-  for (const char* key : {"urdf", "base_link", "camera_arm"})
-    if (!vm.count(key)) fail(model_file, std::string("missing key '") + key + "'");
 
   RobotDescription d;
   d.model_file = model_file;
-  const fs::path urdf_path(vm["urdf"].as<std::string>());
-  d.urdf_file =
-      (urdf_path.is_absolute() ? urdf_path : fs::path(model_file).parent_path() / urdf_path).string();
-  d.base_link = vm["base_link"].as<std::string>();
-  try {
-    d.camera_side = parseArmSide(vm["camera_arm"].as<std::string>());
-  } catch (const std::invalid_argument& e) {
-    fail(model_file, std::string("camera_arm: ") + e.what());
-  }
+  d.urdf_file = s.path("urdf");
+  d.base_link = s.text("base_link");
+  d.camera_side = parseArmSide(s.text("camera_arm"));  // one of left, right: checked
 
   const urdf::ModelInterfaceSharedPtr model = parseUrdf(d.urdf_file);
   d.name = model->getName();
   if (!model->getLink(d.base_link))
     fail(model_file, "base_link = '" + d.base_link + "': no such link in " + d.urdf_file);
   for (ArmSide side : {ArmSide::left, ArmSide::right})
-    d.arms[static_cast<int>(side)] = loadArm(*model, model_file, vm, d.base_link, side);
+    d.arms[static_cast<int>(side)] = loadArm(*model, model_file, s, d.base_link, side);
   if (!d.arm(d.camera_side).lMc)
     fail(model_file, std::string("camera_arm = ") + toString(d.camera_side) + " but [" +
                          toString(d.camera_side) + "] camera_link is empty");

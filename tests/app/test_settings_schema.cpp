@@ -4,8 +4,8 @@
 #include "../common/test_data.h"
 #include "app/command_settings.h"
 #include "app/scenario.h"
-#include "app/settings.h"
-#include "app/settings_schema.h"
+#include "core/settings.h"
+#include "core/settings_schema.h"
 
 #include <gtest/gtest.h>
 
@@ -111,21 +111,6 @@ TEST(ScenarioSchema, NamesAMissingRequiredKeyWithWhatItTakes) {
               std::string::npos)
         << e.what();
   }
-}
-
-TEST(SettingsSchema, RefusesDeclaringAKeyTwiceAndReadingOneItDoesNotDeclare) {
-  KeySpec a;
-  a.key = "a";
-  EXPECT_THROW(SettingsSchema({a, a}), std::logic_error);
-  KeySpec whole;
-  whole.key = "n";
-  whole.kind = KeyKind::integer;  // without a finite range
-  EXPECT_THROW(SettingsSchema({whole}), std::logic_error);
-  const SettingsSchema schema({a});
-  Settings s;
-  s.set("b=1");
-  EXPECT_THROW(schema.number(s, "b"), std::logic_error);
-  EXPECT_THROW(schema.integer(s, "a"), std::logic_error);  // declared as a number
 }
 
 }  // namespace

@@ -4,6 +4,8 @@
 #include "core/data_directory.h"
 #include "core/number_parsing.h"
 #include "core/observation.h"
+#include "core/settings.h"
+#include "core/settings_schema.h"
 
 #include <gtest/gtest.h>
 
@@ -77,6 +79,35 @@ TEST(NumberParsing, CountsAreWholeNonNegativeIntegers) {
     n = 7;
     EXPECT_FALSE(parseCount(bad, n)) << "'" << bad << "'";
     EXPECT_EQ(n, 7) << "value touched for '" << bad << "'";
+  }
+}
+
+TEST(SettingsSchema, RefusesDeclaringAKeyTwiceAndReadingOneItDoesNotDeclare) {
+  KeySpec a;
+  a.key = "a";
+  EXPECT_THROW(SettingsSchema({a, a}), std::logic_error);
+  KeySpec whole;
+  whole.key = "n";
+  whole.kind = KeyKind::integer;  // without a finite range
+  EXPECT_THROW(SettingsSchema({whole}), std::logic_error);
+  const SettingsSchema schema({a});
+  Settings s;
+  s.set("b=1");
+  EXPECT_THROW(schema.number(s, "b"), std::logic_error);
+  EXPECT_THROW(schema.integer(s, "a"), std::logic_error);  // declared as a number
+}
+
+TEST(Settings, LaterSourcesWinAndMessagesNameTheSource) {
+  Settings s;
+  s.set("k", "1", "default");
+  s.set("k=2");
+  EXPECT_EQ(s.where("k"), "--set: k = '2'");
+  s.set("k", "x", "command line");
+  try {
+    s.number("k");
+    FAIL() << "no error";
+  } catch (const SettingsError& e) {
+    EXPECT_EQ(std::string(e.what()), "command line: k = 'x': 'x' is not a number");
   }
 }
 

@@ -163,7 +163,7 @@ TEST_F(ModelFiles, WrongAccelerationCountIsNamed) {
                  "acceleration_limits = 5 5 5\n\n[right]");
   const std::string msg = loadError();
   EXPECT_NE(msg.find("left.acceleration_limits"), std::string::npos) << msg;
-  EXPECT_NE(msg.find("expected 7 values, got 3"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("left.acceleration_limits = '5 5 5': expected 7 numbers, got 3"), std::string::npos) << msg;
 }
 
 TEST_F(ModelFiles, NonNumericOrNonPositiveAccelerationIsNamed) {

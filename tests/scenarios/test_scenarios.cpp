@@ -2,7 +2,7 @@
 // summary (ground truth), for the controller and the baselines, and robustness variants.
 
 #include "app/scenario.h"
-#include "app/settings.h"
+#include "core/settings.h"
 #include "app/sim_runner.h"
 #include "app/sweep.h"
 #include "robots/dual_arm_model.h"

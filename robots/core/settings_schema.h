@@ -7,14 +7,14 @@
 /// read, and the typed reads take the range from the declaration, so that no range is written twice.
 /// docs/scenarios.md and data/controller/default.ini are checked against it by a test.
 
-#include "app/settings.h"
+#include "core/settings.h"
 
 #include <cmath>
 #include <map>
 #include <string>
 #include <vector>
 
-namespace clearview::app {
+namespace clearview {
 
 enum class KeyKind { number, integer, text, choice, path, vector3, numbers, points, vector2 };
 
@@ -42,8 +42,9 @@ class SettingsSchema {
   const KeySpec& spec(const std::string& key) const;
 
   /// Throws SettingsError for an unknown key, a missing required one, or a value of the wrong kind or
-  /// out of its range, naming where it was set, the key and the value.
-  void check(const Settings& settings) const;
+  /// out of its range, naming where it was set, the key and the value. A missing key's message starts with
+  /// `where_missing` when given (e.g. the file that should hold it).
+  void check(const Settings& settings, const std::string& where_missing = "") const;
   /// The same without the required keys (a file that holds only part of the keys, e.g. the defaults).
   void checkValues(const Settings& settings) const;
   /// Sets every key that has a default and is not set yet (their source: "default").
@@ -63,4 +64,4 @@ class SettingsSchema {
   std::map<std::string, size_t> index_;
 };
 
-}  // namespace clearview::app
+}  // namespace clearview

@@ -1,4 +1,4 @@
-#include "app/settings.h"
+#include "core/settings.h"
 
 #include "core/number_parsing.h"
 
@@ -11,7 +11,7 @@
 #include <fstream>
 #include <sstream>
 
-namespace clearview::app {
+namespace clearview {
 
 namespace po = boost::program_options;
 
@@ -181,4 +181,4 @@ std::string Settings::path(const std::string& key) const {
   return (fs::path(e.source).parent_path() / p).lexically_normal().string();
 }
 
-}  // namespace clearview::app
+}  // namespace clearview

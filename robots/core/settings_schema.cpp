@@ -1,10 +1,10 @@
-#include "app/settings_schema.h"
+#include "core/settings_schema.h"
 
 #include <set>
 #include <sstream>
 #include <stdexcept>
 
-namespace clearview::app {
+namespace clearview {
 
 std::string describe(const KeySpec& spec) {
   std::ostringstream o;
@@ -108,12 +108,12 @@ void SettingsSchema::applyDefaults(Settings& s) const {
     if (!spec.default_value.empty() && !s.has(spec.key)) s.set(spec.key, spec.default_value, "default");
 }
 
-void SettingsSchema::check(const Settings& s) const {
+void SettingsSchema::check(const Settings& s, const std::string& where_missing) const {
   checkValues(s);
   for (const KeySpec& spec : keys_)
     if (spec.required && !s.has(spec.key))
-      throw SettingsError("missing key '" + spec.key + "' (" + describe(spec) +
-                          "): set it in the scenario, the controller defaults or with --set");
+      throw SettingsError((where_missing.empty() ? "" : where_missing + ": ") + "missing key '" + spec.key +
+                          "' (" + describe(spec) + ")");
 }
 
 double SettingsSchema::number(const Settings& s, const std::string& key) const {
@@ -134,4 +134,4 @@ std::vector<double> SettingsSchema::numbers(const Settings& s, const std::string
   return s.numbers(key, spec(key, KeyKind::numbers).count);
 }
 
-}  // namespace clearview::app
+}  // namespace clearview

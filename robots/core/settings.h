@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-namespace clearview::app {
+namespace clearview {
 
 /// A setting that cannot be used; what() names where it came from, the key and the value.
 class SettingsError : public std::runtime_error {
@@ -69,4 +69,4 @@ class Settings {
   std::map<std::string, Entry> entries_;
 };
 
-}  // namespace clearview::app
+}  // namespace clearview
