@@ -2,6 +2,7 @@
 #include "app/scenario.h"
 #include "app/sim_runner.h"
 #include "core/data_directory.h"
+#include "core/statistics.h"
 #include "robots/robot_description.h"
 #include "servo/qp_solver.h"
 #include "tracking/apriltag_detector.h"
@@ -34,12 +35,11 @@ struct Figures {
   int optimal = 0;
 };
 
-Figures figures(std::vector<double> v, int optimal) {
-  std::sort(v.begin(), v.end());
+Figures figures(const std::vector<double>& v, int optimal) {
   Figures f;
-  f.p50 = v[v.size() / 2];
-  f.p99 = v[std::min(v.size() - 1, static_cast<size_t>(0.99 * (v.size() - 1) + 0.5))];
-  f.max = v.back();
+  f.p50 = quantile(v, 0.5);
+  f.p99 = quantile(v, 0.99);
+  f.max = quantile(v, 1.0);
   f.optimal = optimal;
   return f;
 }

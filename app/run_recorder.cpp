@@ -1,5 +1,6 @@
 #include "app/run_recorder.h"
 
+#include "core/statistics.h"
 #include "robots/dual_arm_model.h"
 
 #include <algorithm>
@@ -81,8 +82,8 @@ void RunRecorder::tick(const DualArmModel& model, const TickRecord& r, OutputTic
 
 void RunRecorder::finish() {
   sum_.master_tracking_rms = tracking_n_ ? std::sqrt(tracking_sq_ / tracking_n_) : 0.0;
-  sum_.solve_p50_us = percentile(solve_times_, 0.5);
-  sum_.solve_p99_us = percentile(solve_times_, 0.99);
+  sum_.solve_p50_us = quantile(solve_times_, 0.5);
+  sum_.solve_p99_us = quantile(solve_times_, 0.99);
   sum_.solve_max_us = solve_times_.empty() ? 0 : *std::max_element(solve_times_.begin(), solve_times_.end());
 }
 

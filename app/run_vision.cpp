@@ -2,6 +2,7 @@
 
 #include "app/scenario.h"
 #include "app/sim_runner.h"
+#include "core/statistics.h"
 #include "robots/dual_arm_model.h"
 #include "servo/image_point.h"
 #include "tracking/camera_capture.h"
@@ -385,7 +386,7 @@ void RunVision::summarize(SimSummary& sum) const {
   const VisionErrors& e = v.errors;
   sum.vision_source = v.sc.vision_source;
   sum.vision_frames = e.frames;
-  sum.goal_error_px_p50 = percentile(e.goal_px, 0.5);
+  sum.goal_error_px_p50 = quantile(e.goal_px, 0.5);
   sum.goal_error_px_max = e.goal_px.empty() ? 0.0 : *std::max_element(e.goal_px.begin(), e.goal_px.end());
   sum.goal_seen_frames = e.goal_seen;
   sum.occluder_seen_frames = e.occluder_seen;
@@ -394,13 +395,13 @@ void RunVision::summarize(SimSummary& sum) const {
   sum.goal_found_when_detectable = e.goal_found_when_detectable;
   sum.occluder_found_when_detectable = e.occluder_found_when_detectable;
   if (v.live) {
-    sum.vision_ms_p50 = percentile(v.live->processing_ms, 0.5);
-    sum.vision_ms_p99 = percentile(v.live->processing_ms, 0.99);
+    sum.vision_ms_p50 = quantile(v.live->processing_ms, 0.5);
+    sum.vision_ms_p99 = quantile(v.live->processing_ms, 0.99);
   }
   if (v.rendered) {
-    sum.vision_ms_p50 = percentile(v.rendered->processing_ms, 0.5);
-    sum.vision_ms_p99 = percentile(v.rendered->processing_ms, 0.99);
-    sum.render_ms_p50 = percentile(v.rendered->render_ms, 0.5);
+    sum.vision_ms_p50 = quantile(v.rendered->processing_ms, 0.5);
+    sum.vision_ms_p99 = quantile(v.rendered->processing_ms, 0.99);
+    sum.render_ms_p50 = quantile(v.rendered->render_ms, 0.5);
   }
 }
 

@@ -2,9 +2,9 @@
 #include "core/data_directory.h"
 #include "core/quiet_stdout.h"
 
+#include "core/observation.h"
 #include "core/settings.h"
 #include "core/settings_schema.h"
-#include "core/observation.h"
 #include "robots/dual_arm_model.h"
 #include "robots/robot_description.h"
 

@@ -1,9 +1,9 @@
 #include "app/commands.h"
 #include "app/interrupt.h"
 #include "app/output_files.h"
-#include "core/settings.h"
 #include "app/sim_runner.h"
 #include "core/data_directory.h"
+#include "core/settings.h"
 #include "robots/robot_description.h"
 
 #include <boost/program_options.hpp>

@@ -58,13 +58,6 @@ bool beyondLimits(const DualArmModel& model, const RobotState& s) {
 
 }  // namespace
 
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  const size_t k = std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5));
-  std::nth_element(v.begin(), v.begin() + k, v.end());
-  return v[k];
-}
-
 void writeSummary(const SimSummary& s, const std::string& file) {
   nlohmann::json j;
   j["scenario"] = s.scenario;

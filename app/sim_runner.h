@@ -101,9 +101,6 @@ std::string logSizeWarning(const std::string& file, long row_bytes, long rows, i
 
 SimSummary runSimulation(const Scenario& scenario, const SimOptions& options);
 
-/// The q-quantile (0..1) of `values`: the element of rank round(q (n - 1)) in sorted order; 0 for none.
-double percentile(std::vector<double> values, double q);
-
 /// Writes summary.json.
 void writeSummary(const SimSummary& summary, const std::string& file);
 

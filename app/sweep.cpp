@@ -2,6 +2,7 @@
 
 #include "app/output_files.h"
 #include "core/settings.h"
+#include "core/statistics.h"
 #include "robots/dual_arm_model.h"
 
 #include <nlohmann/json.hpp>
@@ -33,14 +34,6 @@ double parseBound(const std::string& spec, const std::string& text) {
   if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(v))
     throw SettingsError("--vary '" + spec + "': '" + text + "' is not a number");
   return v;
-}
-
-/// Nearest-rank percentile of whole numbers (0 for none).
-double nearestRankPercentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const size_t rank = std::max<size_t>(1, static_cast<size_t>(std::ceil(q * v.size())));  // 1-based
-  return v[std::min(rank, v.size()) - 1];
 }
 
 long visits(const SimSummary& s, const char* state) {
@@ -261,9 +254,9 @@ nlohmann::json modeFigures(const std::string& mode, const std::vector<SweepRun>&
           {"occluded_runs", occluded},
           {"qp_failure_runs", qp_failing},
           {"zero_qp_failure_rate", rate(n - qp_failing, n)},
-          {"median_o_visits", nearestRankPercentile(o_visits, 0.5)},
-          {"median_o_visits_when_visited", nearestRankPercentile(o_visited, 0.5)},
-          {"p99_transitions", nearestRankPercentile(trans, 0.99)},
+          {"median_o_visits", quantile(o_visits, 0.5)},
+          {"median_o_visits_when_visited", quantile(o_visited, 0.5)},
+          {"p99_transitions", quantile(trans, 0.99)},
           {"max_transitions", trans.empty() ? 0.0 : *std::max_element(trans.begin(), trans.end())},
           {"runs_over_10_transitions", chattering},
           {"runs_with_fov_exit_at_start", start_exits},

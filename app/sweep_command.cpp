@@ -4,9 +4,9 @@
 #include "app/commands.h"
 #include "app/interrupt.h"
 #include "app/output_files.h"
-#include "core/settings.h"
 #include "app/sweep.h"
 #include "core/data_directory.h"
+#include "core/settings.h"
 #include "robots/robot_description.h"
 
 #include <boost/program_options.hpp>

@@ -6,6 +6,7 @@
 #include "core/observation.h"
 #include "core/settings.h"
 #include "core/settings_schema.h"
+#include "core/statistics.h"
 
 #include <gtest/gtest.h>
 
@@ -109,6 +110,20 @@ TEST(Settings, LaterSourcesWinAndMessagesNameTheSource) {
   } catch (const SettingsError& e) {
     EXPECT_EQ(std::string(e.what()), "command line: k = 'x': 'x' is not a number");
   }
+}
+
+TEST(Quantile, IsTheNearestRankElement) {
+  EXPECT_EQ(quantile({}, 0.5), 0.0);
+  EXPECT_EQ(quantile({7}, 0.99), 7.0);
+  EXPECT_EQ(quantile({4, 1, 3, 2}, 0.5), 2.0);  // rank ceil(2) = 2: the lower middle
+  EXPECT_EQ(quantile({5, 1, 3}, 0.5), 3.0);     // rank ceil(1.5) = 2
+  std::vector<double> hundred;
+  for (int i = 100; i >= 1; --i)
+    hundred.push_back(i);
+  EXPECT_EQ(quantile(hundred, 0.99), 99.0);
+  EXPECT_EQ(quantile(hundred, 1.0), 100.0);
+  EXPECT_EQ(quantile(hundred, 0.01), 1.0);
+  EXPECT_EQ(quantile(hundred, 0.0), 1.0);  // the smallest
 }
 
 }  // namespace
