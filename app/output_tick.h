@@ -17,7 +17,7 @@ struct OutputTick {
   double t = 0;
   bool last = false;       ///< the run's last tick (drawn for camera_view.png)
   bool logged = false;     ///< gets a log.csv row (every log.decimation ticks)
-  bool has_image = false;  ///< a camera image was handed over just before this tick
+  bool has_image = false;  ///< a camera image went along with this tick (set by RunOutput::push)
   JointVector q = JointVector::Zero(), qd = JointVector::Zero();  ///< the robot's state
   Eigen::Vector3d master_velocity_c = Eigen::Vector3d::Zero();    ///< the operator's command, m/s
   Eigen::Vector3d tcp_velocity_c = Eigen::Vector3d::Zero();       ///< the TCP's velocity, m/s

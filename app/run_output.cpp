@@ -10,6 +10,8 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <stdexcept>
+#include <string>
 
 namespace clearview::app {
 namespace {
@@ -26,6 +28,11 @@ void copyInto(vpImage<unsigned char>& to, const vpImage<unsigned char>& from) {
 }
 
 }  // namespace
+
+struct RunOutput::TickImage {
+  long k = -1;
+  vpImage<unsigned char> image;
+};
 
 struct RunOutput::State {
   State(const CameraIntrinsics& camera, const RunOutputConfig& c)
@@ -71,31 +78,28 @@ bool RunOutput::live() const {
 
 bool RunOutput::wantsImages() const {
   return state_->camera_recording.active() || state_->recording.active() || state_->view.isLive() ||
-         !config_.log_file.empty();  // a run with files draws camera_view.png over the last image
+         config_.save_view;
 }
 
-bool RunOutput::pushImage(const vpImage<unsigned char>& image) {
+void RunOutput::push(const OutputTick& tick, const vpImage<unsigned char>* image) {
   for (;;) {
     rethrowFailure();
-    if (vpImage<unsigned char>* slot = images_.back()) {
-      copyInto(*slot, image);
-      images_.push();
-      return true;
-    }
-    if (config_.paced) return false;
-    std::this_thread::sleep_for(kFull);
-  }
-}
-
-void RunOutput::push(const OutputTick& tick) {
-  for (;;) {
-    rethrowFailure();
-    if (OutputTick* slot = ticks_.back()) {
+    OutputTick* slot = ticks_.back();
+    TickImage* image_slot = image ? images_.back() : nullptr;
+    if (slot && (image_slot || !image || config_.paced)) {
+      // The image first: the thread takes it with its tick. A paced run whose image slots are all taken
+      // sends the tick without its image rather than wait.
+      if (image_slot) {
+        image_slot->k = tick.k;
+        copyInto(image_slot->image, *image);
+        images_.push();
+      }
       *slot = tick;
+      slot->has_image = image_slot != nullptr;
       ticks_.push();
       return;
     }
-    if (config_.paced) {
+    if (config_.paced) {  // no room for the tick: neither it nor its image reaches the outputs
       ++dropped_ticks_;
       return;
     }
@@ -132,12 +136,13 @@ void RunOutput::run() {
 void RunOutput::process(const OutputTick& k) {
   State& s = *state_;
   if (k.has_image) {
-    if (const vpImage<unsigned char>* image = images_.front()) {
-      s.camera_recording.add(*image);
-      copyInto(s.latest, *image);
-      s.have_latest = true;
-      images_.pop();
-    }
+    const TickImage* image = images_.front();
+    if (!image || image->k != k.k)  // push() hands each image over just before its tick
+      throw std::logic_error("RunOutput: the camera image of tick " + std::to_string(k.k) + " is missing");
+    s.camera_recording.add(image->image);
+    copyInto(s.latest, image->image);
+    s.have_latest = true;
+    images_.pop();
   }
   s.view.track(k.out.features, k.tool_uv);
   if (((s.view.isLive() || s.recording.active()) && k.t + 1e-12 >= s.next_render) || k.last) {

@@ -35,11 +35,12 @@ struct RunOutputConfig {
   int log_decimation = 1;    ///< a row every this many ticks
   double fov_margin_px = 0;  ///< drawn in the view
   double vision_rate_hz = 30;
-  bool live = false;            ///< open the live window (when $DISPLAY is set)
-  bool live_plot = false;       ///< and the velocity plot with it
-  std::string record;           ///< the view's video or image sequence (Recording), empty: none
-  std::string record_camera;    ///< the raw camera images likewise
-  bool paced = false;           ///< the loop keeps real-time pace: drop ticks rather than wait for room
+  bool live = false;          ///< open the live window (when $DISPLAY is set)
+  bool live_plot = false;     ///< and the velocity plot with it
+  std::string record;         ///< the view's video or image sequence (Recording), empty: none
+  std::string record_camera;  ///< the raw camera images likewise
+  bool save_view = false;  ///< the last view is saved (camera_view.png): it needs the camera image under it
+  bool paced = false;      ///< the loop keeps real-time pace: drop ticks rather than wait for room
   std::size_t capacity = 1024;  ///< ticks the ring holds (4 s at 250 Hz)
 };
 
@@ -66,11 +67,10 @@ class RunOutput {
   bool paced() const { return config_.paced; }
   /// Camera images are of use: drawn under the view, or recorded raw.
   bool wantsImages() const;
-  /// Hands over a camera image that belongs to the next push()ed tick (copied into a preallocated slot);
-  /// false when it was dropped (a full ring in a paced run).
-  bool pushImage(const vpImage<unsigned char>& image);
-  /// Hands over one tick. Rethrows the output thread's failure (e.g. a video that cannot be written).
-  void push(const OutputTick& tick);
+  /// Hands over one tick with the camera image captured at it, if any (copied into a preallocated slot;
+  /// the tick's has_image says whether it went along). Rethrows the output thread's failure (e.g. a video
+  /// that cannot be written).
+  void push(const OutputTick& tick, const vpImage<unsigned char>* image = nullptr);
   /// The window's next event since the last call; false when there is none.
   bool takeEvent(ViewEvent& event);
 
@@ -97,7 +97,8 @@ class RunOutput {
   RunOutputConfig config_;
   std::unique_ptr<State> state_;
   SpscRing<OutputTick> ticks_;
-  SpscRing<vpImage<unsigned char>> images_;
+  struct TickImage;  ///< a camera image and the tick it belongs to
+  SpscRing<TickImage> images_;
   SpscRing<ViewEvent> events_;
   std::atomic<bool> closing_{false}, failed_{false};
   std::exception_ptr failure_;

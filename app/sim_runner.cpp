@@ -145,6 +145,7 @@ RunOutputConfig outputConfig(const Scenario& sc, const SimOptions& opt, long tic
   c.live_plot = opt.live_plot;
   c.record = opt.record;
   c.record_camera = opt.record_camera;
+  c.save_view = opt.files;
   c.paced = opt.realtime || (opt.robot && !dynamic_cast<SimulatedDualArm*>(opt.robot));
   return c;
 }
@@ -285,7 +286,6 @@ bool RunLoop::tick(long k) {
   model_.update(rs.q, rs.qd);
   if (!simulated_ && beyondLimits(model_, rs)) ++external_limit_ticks_;
   vision_.step(t, dt_, model_);
-  row_.has_image = vision_.newImage() && output_->wantsImages() && output_->pushImage(*vision_.image());
 
   const MasterCommand command = readOperator(t);
   const ControlOutput out = controller_->tick(t, rs, vision_.current(), command);
@@ -310,7 +310,7 @@ bool RunLoop::tick(long k) {
   if (out.qp.fallback != QpFallback::none) record.failure_cause = controller_->failureCause(out);
   recorder_->tick(model_, record, row_);
   row_.last = k + 1 == ticks_;
-  output_->push(row_);
+  output_->push(row_, vision_.newImage() && output_->wantsImages() ? vision_.image() : nullptr);
   if (!handleEvents()) {
     sum_.interrupted = true;
     return false;

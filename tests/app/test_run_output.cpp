@@ -5,8 +5,12 @@
 #include "app/run_output.h"
 #include "app/spsc_ring.h"
 
+#include <visp3/core/vpImage.h>
+#include <visp3/io/vpImageIo.h>
+
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -161,6 +165,70 @@ TEST(RunOutput, APacedRunCountsWhatItDropsAndWritesTheRest) {
               output.droppedTicks());
   EXPECT_EQ(rows + output.droppedTicks(), 20000);
   EXPECT_GT(rows, 0);
+}
+
+TEST(RunOutput, APacedRunThatDropsTicksKeepsEachImageWithItsTick) {
+  const fs::path dir = freshDirectory("paced-images");
+  RunOutputConfig config;
+  config.log_file = (dir / "log.csv").string();
+  config.ticks = 3000;
+  config.capacity = 2;
+  config.paced = true;
+  config.record_camera = (dir / "cam%04d.png").string();
+  vpImage<unsigned char> image(64, 64);
+  {
+    RunOutput output(camera(), config);
+    for (long k = 0; k < 3000; ++k) {
+      OutputTick tick = tickAt(k);
+      image = static_cast<unsigned char>(k % 251);
+      output.push(tick, &image);
+      std::this_thread::sleep_for(std::chrono::microseconds(50));  // faster than the thread drains 2 slots
+    }
+    output.finish();
+    std::printf("3000 ticks with an image each, 50 us apart: %ld dropped\n", output.droppedTicks());
+  }
+  // Every tick written has its own image in the recording, in order, and no image without its tick.
+  const auto rows = lines(config.log_file);
+  ASSERT_GT(rows.size(), 1u);
+  long frames = 0, mismatched = 0;
+  for (size_t r = 1; r < rows.size(); ++r) {
+    const long k = std::lround(std::stod(fields(rows[r])[0]) / 0.004);
+    char name[32];
+    std::snprintf(name, sizeof name, "cam%04ld.png", frames);
+    if (!fs::exists(dir / name)) break;
+    vpImage<unsigned char> read;
+    vpImageIo::read(read, (dir / name).string());
+    if (read[10][10] != k % 251) ++mismatched;
+    ++frames;
+  }
+  EXPECT_EQ(frames, static_cast<long>(rows.size()) - 1);
+  EXPECT_EQ(mismatched, 0);
+}
+
+TEST(RunOutput, EachCameraImageIsRecordedWithItsOwnTick) {
+  const fs::path dir = freshDirectory("images");
+  RunOutputConfig config;
+  config.ticks = 40;
+  config.capacity = 4;  // the loop waits for room: the images' ring fills too
+  config.record_camera = (dir / "cam%04d.png").string();
+  RunOutput output(camera(), config);
+  ASSERT_TRUE(output.wantsImages());
+  vpImage<unsigned char> image(480, 640);
+  for (long k = 0; k < 40; ++k) {
+    OutputTick tick = tickAt(k);
+    tick.logged = false;
+    image = static_cast<unsigned char>(k);
+    output.push(tick, k % 2 == 0 ? &image : nullptr);  // an image every other tick, grey level k
+  }
+  output.finish();
+  for (int frame = 0; frame < 20; ++frame) {
+    char name[32];
+    std::snprintf(name, sizeof name, "cam%04d.png", frame);
+    vpImage<unsigned char> read;
+    vpImageIo::read(read, (dir / name).string());
+    EXPECT_EQ(static_cast<int>(read[100][100]), 2 * frame) << name;
+  }
+  EXPECT_FALSE(fs::exists(dir / "cam0020.png"));
 }
 
 TEST(RunOutput, AFailureOnItsThreadReachesTheLoopNamingTheFile) {
