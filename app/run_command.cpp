@@ -55,49 +55,42 @@ bool parse(const std::vector<std::string>& args, po::options_description& option
 /// clearview run's own keys (the command line's --KEY VALUE and the lines of a --config file), each declared
 /// once with its kind, range, default and help.
 const SettingsSchema& runSchema() {
-  static const SettingsSchema schema = [] {
-    std::vector<KeySpec> keys;
-    auto add = [&keys](const char* key, KeyKind kind, std::string default_value,
-                       std::string doc) -> KeySpec& {
-      KeySpec k;
-      k.key = key;
-      k.kind = kind;
-      k.default_value = std::move(default_value);
-      k.doc = std::move(doc);
-      keys.push_back(k);
-      return keys.back();
-    };
-    auto range = [](KeySpec& k, double lo, double hi) {
-      k.lo = lo;
-      k.hi = hi;
-    };
-    add("robot", KeyKind::choice, "sim", kRobotNames).choices = {"sim", "egm"};
-    add("scenario", KeyKind::path, defaultScenario(),
-        "scenario: the world, the operator and the controller's parameters");
-    add("out", KeyKind::path, "", "run directory (default: runs/run-<scenario>)");
-    add("egm.host", KeyKind::text, "127.0.0.1", "the robot controller's IPv4 address (also --egm-host)");
-    add("egm.bind", KeyKind::text, "0.0.0.0", "the address to listen on");
-    range(add("egm.port_left", KeyKind::integer, "6511", "UDP port of the left arm's EGM channel"), 1, 65535);
-    range(add("egm.port_right", KeyKind::integer, "6512", "UDP port of the right arm's EGM channel"), 1,
-          65535);
-    range(add("egm.robot_port_left", KeyKind::integer, "0",
-              "the left arm's UDP source port on the robot (its UDPUC Local Port Number); 0: any, a new "
-              "session from another port is taken only after the old one fell silent"),
-          0, 65535);
-    range(add("egm.robot_port_right", KeyKind::integer, "0", "the same for the right arm"), 0, 65535);
-    range(add("egm.watchdog_ms", KeyKind::number, "50", "no accepted datagram for this long: fault, stop"), 8,
-          1000);
-    range(add("egm.connect_s", KeyKind::number, "5", "wait this long for both arms' first datagrams"), 1e-3,
-          600);
-    add("master", KeyKind::text, "scripted",
-        "scripted (the scenario's operator), keyboard (in the live window: d/a, s/w, f/r nudge the handle, c "
-        "recentres, space toggles the dead-man) or gamepad[:N] (SDL2 game controller N, default 0: left "
-        "stick in the image plane, right stick along the optical axis, right shoulder button held = "
-        "dead-man) or spacemouse[:SOCKET] (3Dconnexion SpaceMouse through spacenavd, default socket "
-        "/var/run/spnav.sock: the cap's translation moves the tool, button 0 held = dead-man)");
-    add("screenshot", KeyKind::path, "", "grab the live window into this PNG at the end");
-    return SettingsSchema(std::move(keys));
-  }();
+  static const SettingsSchema schema({
+      choiceKey("robot", {"sim", "egm"}).defaultsTo("sim").help(kRobotNames),
+      declareKey("scenario", KeyKind::path)
+          .defaultsTo(defaultScenario())
+          .help("scenario: the world, the operator and the controller's parameters"),
+      declareKey("out", KeyKind::path).help("run directory (default: runs/run-<scenario>)"),
+      declareKey("egm.host", KeyKind::text)
+          .defaultsTo("127.0.0.1")
+          .help("the robot controller's IPv4 address (also --egm-host)"),
+      declareKey("egm.bind", KeyKind::text).defaultsTo("0.0.0.0").help("the address to listen on"),
+      integerKey("egm.port_left", 1, 65535).defaultsTo("6511").help("UDP port of the left arm's EGM channel"),
+      integerKey("egm.port_right", 1, 65535)
+          .defaultsTo("6512")
+          .help("UDP port of the right arm's EGM channel"),
+      integerKey("egm.robot_port_left", 0, 65535)
+          .defaultsTo("0")
+          .help("the left arm's UDP source port on the robot (its UDPUC Local Port Number); 0: any, a new "
+                "session from another port is taken only after the old one fell silent"),
+      integerKey("egm.robot_port_right", 0, 65535).defaultsTo("0").help("the same for the right arm"),
+      numberKey("egm.watchdog_ms", 8, 1000)
+          .defaultsTo("50")
+          .help("no accepted datagram for this long: fault, stop"),
+      numberKey("egm.connect_s", 1e-3, 600)
+          .defaultsTo("5")
+          .help("wait this long for both arms' first datagrams"),
+      declareKey("master", KeyKind::text)
+          .defaultsTo("scripted")
+          .help(
+              "scripted (the scenario's operator), keyboard (in the live window: d/a, s/w, f/r nudge the "
+              "handle, c recentres, space toggles the dead-man) or gamepad[:N] (SDL2 game controller N, "
+              "default 0: left stick in the image plane, right stick along the optical axis, right shoulder "
+              "button held = dead-man) or spacemouse[:SOCKET] (3Dconnexion SpaceMouse through spacenavd, "
+              "default socket /var/run/spnav.sock: the cap's translation moves the tool, button 0 held = "
+              "dead-man)"),
+      declareKey("screenshot", KeyKind::path).help("grab the live window into this PNG at the end"),
+  });
   return schema;
 }
 
@@ -251,41 +244,33 @@ int runRunCommand(const std::vector<std::string>& args) {
 
 /// clearview fake-egm's keys.
 const SettingsSchema& fakeEgmSchema() {
-  static const SettingsSchema schema = [] {
-    std::vector<KeySpec> keys;
-    auto add = [&keys](const char* key, KeyKind kind, std::string default_value, std::string doc,
-                       double lo = 0, double hi = 1e6) {
-      KeySpec k;
-      k.key = key;
-      k.kind = kind;
-      k.default_value = std::move(default_value);
-      k.doc = std::move(doc);
-      if (kind == KeyKind::number || kind == KeyKind::integer) {
-        k.lo = lo;
-        k.hi = hi;
-      }
-      keys.push_back(k);
-    };
-    add("scenario", KeyKind::path, defaultScenario(),
-        "the robot model and initial joints come from this scenario");
-    add("driver", KeyKind::text, "127.0.0.1", "the EGM server's (clearview's) IPv4 address");
-    add("egm.port_left", KeyKind::integer, "6511", "UDP port of the left arm's channel", 1, 65535);
-    add("egm.port_right", KeyKind::integer, "6512", "UDP port of the right arm's channel", 1, 65535);
-    add("duration", KeyKind::number, "30", "s, then stop", 0.01);
-    add("until-idle", KeyKind::number, "", "stop this many s after the last reference once references came");
-    add("loss", KeyKind::number, "0", "probability of losing a datagram, either way", 0, 1);
-    add("delay_ms", KeyKind::number, "0", "added to every datagram");
-    add("jitter_ms", KeyKind::number, "0", "uniform 0..jitter on top");
-    add("stamp_jitter_ms", KeyKind::number, "0",
-        "the robot's time stamps off by uniform -j..j ms (its samples are on time)");
-    add("attack", KeyKind::text, "none",
-        "from the robot's address, on both arms: jump (one sample with axis 1 at +90 deg), huge-jump (at "
-        "1e30 deg), jumps (every sample), steal (one datagram with sequence number 0 from another port), "
-        "seqno-jump (one with sequence number 0xFFFFFFF0), flood (7.5 kHz of in-session datagrams for "
-        "0.25 s)");
-    add("attack-at", KeyKind::number, "3", "s after the start, when it begins");
-    return SettingsSchema(std::move(keys));
-  }();
+  const double big = 1e6;
+  static const SettingsSchema schema({
+      declareKey("scenario", KeyKind::path)
+          .defaultsTo(defaultScenario())
+          .help("the robot model and initial joints come from this scenario"),
+      declareKey("driver", KeyKind::text)
+          .defaultsTo("127.0.0.1")
+          .help("the EGM server's (clearview's) IPv4 address"),
+      integerKey("egm.port_left", 1, 65535).defaultsTo("6511").help("UDP port of the left arm's channel"),
+      integerKey("egm.port_right", 1, 65535).defaultsTo("6512").help("UDP port of the right arm's channel"),
+      numberKey("duration", 0.01, big).defaultsTo("30").help("s, then stop"),
+      numberKey("until-idle", 0, big).help("stop this many s after the last reference once references came"),
+      numberKey("loss", 0, 1).defaultsTo("0").help("probability of losing a datagram, either way"),
+      numberKey("delay_ms", 0, big).defaultsTo("0").help("added to every datagram"),
+      numberKey("jitter_ms", 0, big).defaultsTo("0").help("uniform 0..jitter on top"),
+      numberKey("stamp_jitter_ms", 0, big)
+          .defaultsTo("0")
+          .help("the robot's time stamps off by uniform -j..j ms (its samples are on time)"),
+      declareKey("attack", KeyKind::text)
+          .defaultsTo("none")
+          .help(
+              "from the robot's address, on both arms: jump (one sample with axis 1 at +90 deg), huge-jump "
+              "(at 1e30 deg), jumps (every sample), steal (one datagram with sequence number 0 from another "
+              "port), seqno-jump (one with sequence number 0xFFFFFFF0), flood (7.5 kHz of in-session "
+              "datagrams for 0.25 s)"),
+      numberKey("attack-at", 0, big).defaultsTo("3").help("s after the start, when it begins"),
+  });
   return schema;
 }
 

@@ -52,26 +52,12 @@ std::vector<ControllerKey> controllerKeys() {
       c.occlusion_config.*field = sc.number(s, k);
     };
   };
-  auto range = [](const char* key, double lo, double hi) {
-    KeySpec k;
-    k.key = key;
-    k.lo = lo;
-    k.hi = hi;
-    return k;
-  };
-  auto pair = [](const char* key) {
-    KeySpec k;
-    k.key = key;
-    k.kind = KeyKind::vector2;
-    return k;
-  };
+  auto range = numberKey;
+  auto pair = [](const char* key) { return declareKey(key, KeyKind::vector2); };
   const double big = 1e9;
   using C = ControllerConfig;
   using O = OcclusionConfig;
-  KeySpec reference;
-  reference.key = "occluder_reference";
-  reference.kind = KeyKind::choice;
-  reference.choices = {"quadrant", "away-from-path"};
+  const KeySpec reference = choiceKey("occluder_reference", {"quadrant", "away-from-path"});
   return {
       {pair("tool_reference_offset"), vector2(&C::tool_reference_offset)},
       {pair("goal_reference_offset"), vector2(&C::goal_reference_offset)},
@@ -131,73 +117,50 @@ std::vector<ControllerKey> controllerKeys() {
 
 /// The scenario's own keys (docs/scenarios.md).
 std::vector<KeySpec> scenarioKeys() {
-  std::vector<KeySpec> keys;
-  auto add = [&keys](const std::string& key, KeyKind kind, bool required) -> KeySpec& {
-    KeySpec k;
-    k.key = key;
-    k.kind = kind;
-    k.required = required;
-    keys.push_back(k);
-    return keys.back();
+  const KeyKind path = KeyKind::path, text = KeyKind::text, vector3 = KeyKind::vector3;
+  std::vector<KeySpec> keys = {
+      numberKey("duration", 0.01, 3600).mandatory(),
+      integerKey("seed", 0, 4294967295.0).mandatory(),
+      integerKey("log.decimation", 1, 1000000),
+      numberKey("control.rate_hz", 10, 10000).mandatory(),
+      numberKey("vision.rate_hz", 0.1, 1000).mandatory(),
+      numberKey("vision.noise_px", 0, 100).mandatory(),
+      numberKey("vision.latency_ms", 0, 5000).mandatory(),
+      choiceKey("vision.source", {"truth", "rendered", "camera"}),
+      declareKey("vision.scene", path),
+      numberKey("vision.lost_timeout_s", 0, 60),
+      choiceKey("vision.model_tracking", {"off", "klt", "edges", "edges+klt"}),
+      numberKey("vision.quad_decimate", 1, 8),
+      numberKey("vision.image_noise", 0, 100),
+      numberKey("vision.blur_px", 0, 20),
+      numberKey("vision.quad_sigma", 0, 10),
+      choiceKey("vision.roi_tracking", {"on", "off"}),
+      declareKey("vision.camera", text),
+      choiceKey("controller.mode", {"qp-fsm", "qp-no-occlusion", "ibvs"}).mandatory(),
+      choiceKey("controller.occlusion", {"robust", "nominal", "off"}).mandatory(),
+      choiceKey("controller.solver", {"active-set", "ipopt", "vpquadprog"}).mandatory(),
+      declareKey("controller.defaults", path),
+      numberKey("goal.tolerance", 1e-4, 1).mandatory(),
+      declareKey("operator.waypoints", KeyKind::points),  // unless operator.replay
+      numberKey("operator.speed", 1e-4, 1.0).mandatory(),
+      declareKey("operator.replay", path),
+      numberKey("operator.gain", 1e-3, 1e3),
+      numberKey("operator.deadband", 0, 0.1),
+      numberKey("operator.max_speed", 1e-4, 2),
+      numberKey("operator.max_acceleration", 1e-3, 100),
+      declareKey("robot.model", path).mandatory(),
+      numbersKey("robot.q_camera", kArmDof).mandatory(),
+      numbersKey("robot.q_tool", kArmDof).mandatory(),
+      integerKey("robot.latency_ticks", 0, 100).mandatory(),
+      declareKey("camera.calibration", path).mandatory(),
+      declareKey("camera.name", text).mandatory(),
   };
-  auto number = [&add](const std::string& key, double lo, double hi, bool required) {
-    KeySpec& k = add(key, KeyKind::number, required);
-    k.lo = lo;
-    k.hi = hi;
-  };
-  auto integer = [&add](const std::string& key, double lo, double hi, bool required) {
-    KeySpec& k = add(key, KeyKind::integer, required);
-    k.lo = lo;
-    k.hi = hi;
-  };
-  auto choice = [&add](const std::string& key, std::vector<std::string> choices, bool required) {
-    add(key, KeyKind::choice, required).choices = std::move(choices);
-  };
-  const bool required = true, optional = false;
-  number("duration", 0.01, 3600, required);
-  integer("seed", 0, 4294967295.0, required);
-  integer("log.decimation", 1, 1000000, optional);
-  number("control.rate_hz", 10, 10000, required);
-  number("vision.rate_hz", 0.1, 1000, required);
-  number("vision.noise_px", 0, 100, required);
-  number("vision.latency_ms", 0, 5000, required);
-  choice("vision.source", {"truth", "rendered", "camera"}, optional);
-  add("vision.scene", KeyKind::path, optional);
-  number("vision.lost_timeout_s", 0, 60, optional);
-  choice("vision.model_tracking", {"off", "klt", "edges", "edges+klt"}, optional);
-  number("vision.quad_decimate", 1, 8, optional);
-  number("vision.image_noise", 0, 100, optional);
-  number("vision.blur_px", 0, 20, optional);
-  number("vision.quad_sigma", 0, 10, optional);
-  choice("vision.roi_tracking", {"on", "off"}, optional);
-  add("vision.camera", KeyKind::text, optional);
-  choice("controller.mode", {"qp-fsm", "qp-no-occlusion", "ibvs"}, required);
-  choice("controller.occlusion", {"robust", "nominal", "off"}, required);
-  choice("controller.solver", {"active-set", "ipopt", "vpquadprog"}, required);
-  add("controller.defaults", KeyKind::path, optional);
-  for (const char* box : {"goal", "occluder"}) {
-    const std::string b = box;
-    add(b + ".model", KeyKind::path, optional);
-    add(b + ".position", KeyKind::vector3, required);
-    add(b + ".size", KeyKind::vector3, required);
-    if (b == "goal") number("goal.tolerance", 1e-4, 1, required);
-    add(b + ".velocity", KeyKind::vector3, optional);
-    number(b + ".move_start", 0, 1e6, optional);
-    number(b + ".move_stop", 0, 1e6, optional);
-  }
-  add("operator.waypoints", KeyKind::points, optional);  // unless operator.replay
-  number("operator.speed", 1e-4, 1.0, required);
-  add("operator.replay", KeyKind::path, optional);
-  number("operator.gain", 1e-3, 1e3, optional);
-  number("operator.deadband", 0, 0.1, optional);
-  number("operator.max_speed", 1e-4, 2, optional);
-  number("operator.max_acceleration", 1e-3, 100, optional);
-  add("robot.model", KeyKind::path, required);
-  add("robot.q_camera", KeyKind::numbers, required).count = kArmDof;
-  add("robot.q_tool", KeyKind::numbers, required).count = kArmDof;
-  integer("robot.latency_ticks", 0, 100, required);
-  add("camera.calibration", KeyKind::path, required);
-  add("camera.name", KeyKind::text, required);
+  for (const std::string box : {"goal", "occluder"})
+    for (const KeySpec& k :
+         {declareKey(box + ".model", path), declareKey(box + ".position", vector3).mandatory(),
+          declareKey(box + ".size", vector3).mandatory(), declareKey(box + ".velocity", vector3),
+          numberKey(box + ".move_start", 0, 1e6), numberKey(box + ".move_stop", 0, 1e6)})
+      keys.push_back(k);
   return keys;
 }
 

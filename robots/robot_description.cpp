@@ -97,25 +97,15 @@ Eigen::Isometry3d fixedOffset(const urdf::ModelInterface& model, const std::stri
 /// The keys of a robot model file (data/robots/yumi.ini documents them).
 const SettingsSchema& robotFileSchema() {
   static const SettingsSchema schema = [] {
-    std::vector<KeySpec> keys;
-    auto add = [&keys](const std::string& key, KeyKind kind, bool required) -> KeySpec& {
-      KeySpec k;
-      k.key = key;
-      k.kind = kind;
-      k.required = required;
-      keys.push_back(k);
-      return keys.back();
-    };
-    add("urdf", KeyKind::path, true);
-    add("base_link", KeyKind::text, true);
-    add("camera_arm", KeyKind::choice, true).choices = {"left", "right"};
-    for (const char* side : {"left", "right"}) {
-      const std::string s = side;
-      add(s + ".tool0_link", KeyKind::text, true);
-      add(s + ".tcp_link", KeyKind::text, true);
-      add(s + ".camera_link", KeyKind::text, false);
-      add(s + ".acceleration_limits", KeyKind::numbers, true).count = kArmDof;
-    }
+    std::vector<KeySpec> keys = {declareKey("urdf", KeyKind::path).mandatory(),
+                                 declareKey("base_link", KeyKind::text).mandatory(),
+                                 choiceKey("camera_arm", {"left", "right"}).mandatory()};
+    for (const std::string side : {"left", "right"})
+      for (const KeySpec& k : {declareKey(side + ".tool0_link", KeyKind::text).mandatory(),
+                               declareKey(side + ".tcp_link", KeyKind::text).mandatory(),
+                               declareKey(side + ".camera_link", KeyKind::text),
+                               numbersKey(side + ".acceleration_limits", kArmDof).mandatory()})
+        keys.push_back(k);
     return SettingsSchema(std::move(keys));
   }();
   return schema;

@@ -6,6 +6,56 @@
 
 namespace clearview {
 
+KeySpec KeySpec::mandatory() const {
+  KeySpec k = *this;
+  k.required = true;
+  return k;
+}
+
+KeySpec KeySpec::defaultsTo(std::string value) const {
+  KeySpec k = *this;
+  k.default_value = std::move(value);
+  return k;
+}
+
+KeySpec KeySpec::help(std::string text) const {
+  KeySpec k = *this;
+  k.doc = std::move(text);
+  return k;
+}
+
+KeySpec declareKey(std::string key, KeyKind kind) {
+  KeySpec k;
+  k.key = std::move(key);
+  k.kind = kind;
+  return k;
+}
+
+KeySpec numberKey(std::string key, double lo, double hi) {
+  KeySpec k = declareKey(std::move(key), KeyKind::number);
+  k.lo = lo;
+  k.hi = hi;
+  return k;
+}
+
+KeySpec integerKey(std::string key, double lo, double hi) {
+  KeySpec k = numberKey(std::move(key), lo, hi);
+  k.kind = KeyKind::integer;
+  return k;
+}
+
+KeySpec choiceKey(std::string key, std::vector<std::string> choices) {
+  KeySpec k = declareKey(std::move(key), KeyKind::choice);
+  k.choices = std::move(choices);
+  return k;
+}
+
+KeySpec numbersKey(std::string key, size_t count) {
+  KeySpec k = declareKey(std::move(key), KeyKind::numbers);
+  k.count = count;
+  return k;
+}
+
 std::string describe(const KeySpec& spec) {
   std::ostringstream o;
   switch (spec.kind) {

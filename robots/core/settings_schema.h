@@ -19,6 +19,11 @@ namespace clearview {
 enum class KeyKind { number, integer, text, choice, path, vector3, numbers, points, vector2 };
 
 struct KeySpec {
+  // Declarations read as one line each, e.g. numberKey("duration", 0.01, 3600).mandatory().
+  KeySpec mandatory() const;
+  KeySpec defaultsTo(std::string value) const;
+  KeySpec help(std::string text) const;
+
   std::string key;
   KeyKind kind = KeyKind::number;
   double lo = -HUGE_VAL, hi = HUGE_VAL;  ///< number, integer: the admissible range
@@ -28,6 +33,16 @@ struct KeySpec {
   std::string default_value;             ///< applyDefaults() sets it when the key is not set (empty: none)
   std::string doc;  ///< one line for help texts (the scenario keys: docs/scenarios.md instead)
 };
+
+/// A key of kind text, path, vector2, vector3 or points.
+KeySpec declareKey(std::string key, KeyKind kind);
+/// A number or a whole number in [lo, hi].
+KeySpec numberKey(std::string key, double lo, double hi);
+KeySpec integerKey(std::string key, double lo, double hi);
+/// One of `choices`.
+KeySpec choiceKey(std::string key, std::vector<std::string> choices);
+/// `count` numbers separated by spaces.
+KeySpec numbersKey(std::string key, size_t count);
 
 /// "number in [lo, hi]", "one of a | b", ...: the kind of value a key takes, for messages and listings.
 std::string describe(const KeySpec& spec);
