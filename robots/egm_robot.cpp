@@ -271,7 +271,7 @@ struct EgmRobot::Impl {
 
   /// The candidate becomes the session: the references restart from its measured joints, at rest.
   void adopt(Channel& c, Clock::time_point t) {
-    c.stats.pending -= c.candidate.count;  // adopted after all
+    if (c.stats.restarts > 0) c.stats.pending -= c.candidate.count;  // adopted after all
     c.session = c.candidate;
     c.session.stamp_ref = c.session.last_tm;
     c.session.index_ref = c.session.index;
@@ -294,7 +294,7 @@ struct EgmRobot::Impl {
 
   /// A datagram that is not the session's: it starts or continues the candidate run, which may be adopted.
   void consider(Channel& c, const sockaddr_in& from, const EgmRobotMessage& m, Clock::time_point t) {
-    ++c.stats.pending;
+    if (c.stats.restarts > 0) ++c.stats.pending;  // see EgmChannelStats::pending
     Sequence& s = c.candidate;
     const bool same = c.have_candidate && from.sin_port == s.peer.sin_port;
     const int64_t d = same ? static_cast<int32_t>(m.seqno - s.last_seqno) : 0;

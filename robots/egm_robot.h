@@ -78,8 +78,11 @@ struct EgmChannelStats {
   long malformed = 0;  ///< not a usable EgmRobot
   long stale = 0;    ///< sequence number at or up to `reorder_window` below the last (reordered, duplicated)
   long foreign = 0;  ///< from another address (or, when pinned, another port)
-  long pending = 0;  ///< of a sequence that is not the session's and was not adopted as one (yet)
-  long ahead = 0;    ///< of those, from the session's port with a sequence number ahead of the clock
+  /// Of a sequence that is not the session's and was not adopted as one (yet). Before the first session
+  /// there is nothing to replace: the start's candidates are not counted (a loaded machine can break the
+  /// first run of datagrams and start another).
+  long pending = 0;
+  long ahead = 0;        ///< of those, from the session's port with a sequence number ahead of the clock
   long implausible = 0;  ///< feedback rejected: joints out of limits or too fast, time stamps inconsistent
   long restarts = 0;     ///< sessions started (the first one included)
   long watchdog_trips = 0;
