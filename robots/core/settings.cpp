@@ -25,11 +25,16 @@ void Settings::loadFile(const std::string& file) {
   } catch (const po::error& e) {
     throw SettingsError(file + ": " + e.what());
   }
+  std::map<std::string, std::string> in_this_file;
   for (const po::option& o : parsed.options) {
     std::string value = o.value.empty() ? "" : o.value.front();
     // Allow quoting a value ("x y z; x y z").
     if (value.size() >= 2 && value.front() == '"' && value.back() == '"')
       value = value.substr(1, value.size() - 2);
+    // Twice in one file is a slip (an edit that left the old line behind): which one was meant is unknown.
+    if (const auto [it, fresh] = in_this_file.emplace(o.string_key, value); !fresh)
+      throw SettingsError(file + ": " + o.string_key + " is set twice in this file ('" + it->second +
+                          "', then '" + value + "')");
     entries_[o.string_key] = {value, file};
   }
 }

@@ -21,7 +21,8 @@ class SettingsError : public std::runtime_error {
 
 class Settings {
  public:
-  /// Reads an INI file; its keys override those already present. Throws SettingsError if it cannot be read.
+  /// Reads an INI file; its keys override those already present. Throws SettingsError if it cannot be read
+  /// or sets a key twice.
   void loadFile(const std::string& file);
   /// Applies "key=value" (from --set); overrides everything loaded so far.
   void set(const std::string& assignment);

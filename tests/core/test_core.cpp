@@ -12,6 +12,7 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 
 namespace clearview {
 namespace {
@@ -124,6 +125,25 @@ TEST(Quantile, IsTheNearestRankElement) {
   EXPECT_EQ(quantile(hundred, 1.0), 100.0);
   EXPECT_EQ(quantile(hundred, 0.01), 1.0);
   EXPECT_EQ(quantile(hundred, 0.0), 1.0);  // the smallest
+}
+
+TEST(Settings, AFileThatSetsAKeyTwiceIsRefusedNamingBothValues) {
+  const std::filesystem::path file = std::filesystem::temp_directory_path() / "clearview-twice.ini";
+  std::ofstream(file) << "duration = 10\nseed = 1\nduration = 12\n";
+  Settings s;
+  try {
+    s.loadFile(file.string());
+    FAIL() << "no error";
+  } catch (const SettingsError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              file.string() + ": duration is set twice in this file ('10', then '12')");
+  }
+  std::ofstream(file) << "duration = 10\n";  // and once in each of two files is an override
+  Settings layered;
+  layered.loadFile(file.string());
+  std::ofstream(file) << "duration = 12\n";
+  layered.loadFile(file.string());
+  EXPECT_EQ(layered.text("duration"), "12");
 }
 
 }  // namespace
