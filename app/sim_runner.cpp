@@ -134,7 +134,8 @@ void sleepUntil(std::chrono::steady_clock::time_point wall0, double t) {
                                             std::chrono::duration<double>(t)));
 }
 
-RunOutputConfig outputConfig(const Scenario& sc, const SimOptions& opt, long ticks) {
+/// The outputs of a run; `paced`: the loop keeps real-time pace (a real robot, --realtime).
+RunOutputConfig outputConfig(const Scenario& sc, const SimOptions& opt, long ticks, bool paced) {
   RunOutputConfig c;
   if (opt.files) c.log_file = (fs::path(opt.out_dir) / "log.csv").string();
   c.ticks = ticks;
@@ -146,7 +147,7 @@ RunOutputConfig outputConfig(const Scenario& sc, const SimOptions& opt, long tic
   c.record = opt.record;
   c.record_camera = opt.record_camera;
   c.save_view = opt.files;
-  c.paced = opt.realtime || (opt.robot && !dynamic_cast<SimulatedDualArm*>(opt.robot));
+  c.paced = paced;
   return c;
 }
 
@@ -168,7 +169,7 @@ class RunLoop {
         scripted_(scenarioOperator(sc)),
         operator_(opt.master ? *opt.master : *scripted_),
         mapping_(sc.mapping),
-        vision_(sc, opt.realtime || !simulated_, wall0) {
+        vision_(sc, realtime(), wall0) {
     if (!opt.record_camera.empty() && !vision_.image())
       throw std::invalid_argument(
           "--record-camera needs vision.source=rendered (there is no camera image otherwise)");
@@ -177,7 +178,7 @@ class RunLoop {
     sum_.occlusion_mode = toString(sc.controller.occlusion);
     sum_.solver = sc.controller.solver;
     recorder_ = std::make_unique<RunRecorder>(sc, ticks_, sum_);
-    output_ = std::make_unique<RunOutput>(sc.camera, outputConfig(sc, opt, ticks_));
+    output_ = std::make_unique<RunOutput>(sc.camera, outputConfig(sc, opt, ticks_, realtime()));
   }
 
   long ticks() const { return ticks_; }
@@ -198,6 +199,8 @@ class RunLoop {
   }
 
  private:
+  /// The run keeps real-time pace: asked to, or a real robot (which runs on its own clock).
+  bool realtime() const { return opt_.realtime || !simulated_; }
   static RobotSetup simulatedSetup(const Scenario& sc) {
     RobotSetup setup;
     setup.q0 = sc.q0;
