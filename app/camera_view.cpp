@@ -70,13 +70,18 @@ void CameraView::render(double t, const Eigen::Vector2d& tool_uv, const ControlO
   vpImageDraw::drawRectangle(I, vpRect(m, m, w - 2 * m, h - 2 * m), vpColor(90, 96, 110), false, 1);
 
   // Occluder polygon (measured), goal polygon (measured) and trails.
-  if (c.occluder_seen) {
+  // Every occluder's outline (objects grey, tool-arm links blue-grey); the one S_O regulates thicker, with
+  // its centroid.
+  for (int id = 0; id < kMaxOccluderIds; ++id) {
+    const FeatureSnapshot::Outline& o = c.occluders[id];
+    if (o.size < 3) continue;
     std::vector<vpImagePoint> poly;
-    for (int i = 0; i < c.occluder_hull_size; ++i)
-      poly.push_back(ip(c.occluder_hull[i]));
-    vpImageDraw::drawPolygon(I, poly, vpColor(170, 170, 170), 2, true);
-    vpImageDraw::drawCross(I, ip(c.occluder_centroid), 10, vpColor(170, 170, 170), 1);
+    for (int i = 0; i < o.size; ++i)
+      poly.push_back(ip(o.hull[i]));
+    const vpColor colour = id < kMaxOccluders ? vpColor(170, 170, 170) : vpColor(120, 150, 190);
+    vpImageDraw::drawPolygon(I, poly, colour, id == c.occluder ? 2 : 1, true);
   }
+  if (c.occluder_seen) vpImageDraw::drawCross(I, ip(c.occluder_centroid), 10, vpColor(170, 170, 170), 1);
   if (c.goal_seen) {
     std::vector<vpImagePoint> poly;
     for (int i = 0; i < c.goal_count; ++i)

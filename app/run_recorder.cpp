@@ -10,6 +10,9 @@ namespace clearview::app {
 
 RunRecorder::RunRecorder(const Scenario& sc, long ticks, SimSummary& summary) : sc_(sc), sum_(summary) {
   solve_times_.reserve(static_cast<size_t>(std::max(0L, ticks)));
+  // Every object's counter exists from the start (summary.json lists the zeros; no insertion in the loop).
+  for (const SimBox& o : sc.occluders)
+    occluded_by_.push_back(&sum_.occluded_ticks_by_object[o.name]);
 }
 
 void RunRecorder::tick(const DualArmModel& model, const TickRecord& r, OutputTick& row) {
@@ -21,7 +24,12 @@ void RunRecorder::tick(const DualArmModel& model, const TickRecord& r, OutputTic
   // Ground truth.
   const Eigen::Vector3d cam = model.bMc().translation(), tcp = model.bMtcp(ArmRole::tool).translation(),
                         goal_top = sc_.goal.topCentreAt(t);
-  const bool occluded = sc_.occluder.blocks(cam, tcp, t) || sc_.occluder.blocks(cam, goal_top, t);
+  bool occluded = false;
+  for (size_t i = 0; i < sc_.occluders.size(); ++i)
+    if (sc_.occluders[i].blocks(cam, tcp, t) || sc_.occluders[i].blocks(cam, goal_top, t)) {
+      ++*occluded_by_[i];
+      occluded = true;
+    }
   if (occluded) ++sum_.occluded_ticks;
   auto inView = [&](const Eigen::Vector3d& bP) {
     const CameraIntrinsics::Projection p = sc_.camera.project(model.bMc().inverse() * bP, 0.0);
@@ -33,15 +41,17 @@ void RunRecorder::tick(const DualArmModel& model, const TickRecord& r, OutputTic
   if (out_of_view) ++sum_.fov_exit_ticks;
   if (!out_of_view) all_in_view_once_ = true;
   if (out_of_view && !all_in_view_once_) ++sum_.fov_exit_ticks_start;
-  const auto corners = sc_.occluder.verticesAt(t);
-  truth_.update(model, sc_.camera, corners.data(), static_cast<int>(corners.size()));
   double true_margin = INFINITY;
-  for (const Eigen::Vector3d& p : {tcp, goal_top}) {
-    const CameraIntrinsics::Projection c = sc_.camera.project(model.bMc().inverse() * p, truth_.minDepth());
-    if (!c.in_front || truth_.hullSize() < 3) continue;
-    double sd;
-    truth_.contains(c.uv, &sd);
-    true_margin = std::min(true_margin, sd);
+  for (const SimBox& occluder : sc_.occluders) {
+    const auto corners = occluder.verticesAt(t);
+    truth_.update(model, sc_.camera, corners.data(), static_cast<int>(corners.size()));
+    for (const Eigen::Vector3d& p : {tcp, goal_top}) {
+      const CameraIntrinsics::Projection c = sc_.camera.project(model.bMc().inverse() * p, truth_.minDepth());
+      if (!c.in_front || truth_.hullSize() < 3) continue;
+      double sd;
+      truth_.contains(c.uv, &sd);
+      true_margin = std::min(true_margin, sd);
+    }
   }
   sum_.min_occlusion_margin_px = std::min(sum_.min_occlusion_margin_px, true_margin);
   if (!sum_.goal_reached && (tcp - goal_top).norm() <= sc_.goal_tolerance) {
@@ -61,7 +71,7 @@ void RunRecorder::tick(const DualArmModel& model, const TickRecord& r, OutputTic
   }
   if (out.holding) ++sum_.hold_ticks;
   if (r.observation->goal_lost) ++sum_.goal_lost_ticks;
-  if (r.observation->occluder_lost) ++sum_.occluder_lost_ticks;
+  if (r.observation->anyOccluderLost()) ++sum_.occluder_lost_ticks;
   solve_times_.push_back(out.qp.solve_us);
   sum_.inside_events = out.inside_events;
 

@@ -41,7 +41,8 @@ class RunRecorder {
   const Scenario& sc_;
   SimSummary& sum_;
   OccluderProjection truth_;
-  bool all_in_view_once_ = false;  ///< the tool and the goal have both been in view (start-of-run exits end)
+  std::vector<long*> occluded_by_;  ///< summary's occluded_ticks_by_object, in the scenario's order
+  bool all_in_view_once_ = false;   ///< the tool and the goal have both been in view (start-of-run exits end)
   double tracking_sq_ = 0;
   long tracking_n_ = 0;
   std::vector<double> solve_times_;

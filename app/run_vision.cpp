@@ -52,8 +52,9 @@ void propagate(const DualArmModel& model, const CameraIntrinsics& cam, Observati
   };
   for (int i = 0; i < obs.goal_count; ++i)
     advance(obs.goal[i], Eigen::Vector3d::Zero());
-  for (int i = 0; i < obs.occluder_count; ++i)
-    advance(obs.occluder[i], obs.occluder_velocity);
+  for (int k = 0; k < obs.occluder_count; ++k)
+    for (int i = 0; i < obs.occluders[k].count; ++i)
+      advance(obs.occluders[k].vertices[i], obs.occluders[k].velocity);
 }
 
 /// The synthetic camera and the tracker: renders the world from the camera arm's camera, hands the image
@@ -64,7 +65,9 @@ class RenderedVision {
   explicit RenderedVision(const Scenario& sc) : scene_(*sc.scene), camera_(sc.camera) {
     renderer_ = std::make_unique<SceneRenderer>(sc.camera, scene_.family, sc.renderer);
     goal_ = renderer_->addObject(sc.goal.scaledModel(), scene_.find(ObjectRole::goal)->tags);
-    occluder_ = renderer_->addObject(sc.occluder.scaledModel(), scene_.find(ObjectRole::occluder)->tags);
+    const std::vector<const SceneObject*> occluders = scene_.occluders();  // loadScenario matched them
+    for (size_t k = 0; k < sc.occluders.size(); ++k)
+      occluders_.push_back(renderer_->addObject(sc.occluders[k].scaledModel(), occluders[k]->tags));
     if (const SceneObject* marker = scene_.find(ObjectRole::tool)) {
       marker_ = renderer_->addObject(marker->model, marker->tags);
       tcpMmarker_ = marker->tcpMo;
@@ -80,25 +83,33 @@ class RenderedVision {
       T.translation() = p;
       return T;
     };
-    const Eigen::Isometry3d bMgoal = at(sc.goal.centreAt(t)), bMocc = at(sc.occluder.centreAt(t));
+    const Eigen::Isometry3d bMgoal = at(sc.goal.centreAt(t));
     const Eigen::Isometry3d bMmarker = model.bMtcp(ArmRole::tool) * tcpMmarker_;
     renderer_->setPose(goal_, bMgoal);
-    renderer_->setPose(occluder_, bMocc);
+    for (size_t k = 0; k < occluders_.size(); ++k)
+      renderer_->setPose(occluders_[k], at(sc.occluders[k].centreAt(t)));
     if (marker_ >= 0) renderer_->setPose(marker_, bMmarker);
-    // What a perfect tracker could find in this image: the truth's own Expected.
+    // What a perfect tracker could find in this image: the truth's own Expected. solids[0] is the goal,
+    // then the occluders, then the marker.
     const Eigen::Isometry3d cMb = model.bMc().inverse();
     const SceneObject* goal = scene_.find(ObjectRole::goal);
-    const SceneObject* occluder = scene_.find(ObjectRole::occluder);
+    const std::vector<const SceneObject*> occluders = scene_.occluders();
     const SceneObject* marker = scene_.find(ObjectRole::tool);
-    const PlacedSolid goal_at{&goal->model, cMb * bMgoal}, occluder_at{&occluder->model, cMb * bMocc};
-    std::vector<PlacedSolid> in_front_of_goal{occluder_at}, in_front_of_occluder{goal_at};
-    if (marker) {
-      in_front_of_goal.push_back({&marker->model, cMb * bMmarker});
-      in_front_of_occluder.push_back(in_front_of_goal.back());
-    }
+    std::vector<PlacedSolid> solids{{&goal->model, cMb * bMgoal}};
+    for (size_t k = 0; k < occluders.size(); ++k)
+      solids.push_back({&occluders[k]->model, cMb * at(sc.occluders[k].centreAt(t))});
+    if (marker) solids.push_back({&marker->model, cMb * bMmarker});
+    auto othersThan = [&](size_t i) {
+      std::vector<PlacedSolid> others;
+      for (size_t j = 0; j < solids.size(); ++j)
+        if (j != i) others.push_back(solids[j]);
+      return others;
+    };
     Expected detectable;
-    detectable.goal = tagsExpectedVisible(*goal, goal_at.cMo, camera_, in_front_of_goal);
-    detectable.occluder = tagsExpectedVisible(*occluder, occluder_at.cMo, camera_, in_front_of_occluder);
+    detectable.goal = tagsExpectedVisible(*goal, solids[0].cMo, camera_, othersThan(0));
+    for (size_t k = 0; k < occluders.size(); ++k)
+      detectable.occluders[k] =
+          tagsExpectedVisible(*occluders[k], solids[k + 1].cMo, camera_, othersThan(k + 1));
     detectable_at_capture_.emplace_back(t, detectable);
     const auto t0 = std::chrono::steady_clock::now();
     renderer_->render(model.bMc(), image_);
@@ -129,8 +140,9 @@ class RenderedVision {
         motion_[i].add(t, last_bMo_[i].second.translation());
       }
     Observation obs = toObservation(scene_, r.estimates, camera_, t);
+    int k = 0;
     for (size_t i = 0; i < scene_.objects.size(); ++i)
-      if (scene_.objects[i].role == ObjectRole::occluder) obs.occluder_velocity = motion_[i].velocity();
+      if (scene_.objects[i].role == ObjectRole::occluder) obs.occluders[k++].velocity = motion_[i].velocity();
     return obs;
   }
 
@@ -141,6 +153,7 @@ class RenderedVision {
   /// where the robot puts it) are not expected either.
   Expected expected(const DualArmModel& model, double now) {
     Expected e;
+    int occluder = 0;  // the scene's k-th occluder is the observation's k-th
     const Eigen::Isometry3d cMb = model.bMc().inverse();
     std::vector<PlacedSolid> believed(scene_.objects.size());
     for (size_t i = 0; i < scene_.objects.size(); ++i) {
@@ -158,13 +171,15 @@ class RenderedVision {
     }
     std::vector<PlacedSolid> hiders;
     for (size_t i = 0; i < scene_.objects.size(); ++i) {
+      const bool is_occluder = scene_.objects[i].role == ObjectRole::occluder;
+      const int k = is_occluder ? occluder++ : -1;
       if (!last_bMo_.count(i)) continue;
       hiders.clear();
       for (size_t j = 0; j < believed.size(); ++j)
         if (j != i && believed[j].model) hiders.push_back(believed[j]);
       const bool visible = tagsExpectedVisible(scene_.objects[i], believed[i].cMo, camera_, hiders);
       if (scene_.objects[i].role == ObjectRole::goal) e.goal = visible;
-      if (scene_.objects[i].role == ObjectRole::occluder) e.occluder = visible;
+      if (is_occluder) e.occluders[k] = visible;
     }
     return e;
   }
@@ -183,8 +198,9 @@ class RenderedVision {
   CameraIntrinsics camera_;
   std::unique_ptr<SceneRenderer> renderer_;
   std::unique_ptr<VisionThread> thread_;
-  int goal_ = -1, occluder_ = -1, marker_ = -1;
-  int marker_object_ = -1;  ///< the tool marker's index in scene_.objects
+  int goal_ = -1, marker_ = -1;
+  std::vector<int> occluders_;  ///< renderer objects, in the scenario's order
+  int marker_object_ = -1;      ///< the tool marker's index in scene_.objects
   Eigen::Isometry3d tcpMmarker_ = Eigen::Isometry3d::Identity();
   vpImage<unsigned char> image_;
   std::deque<std::pair<double, Eigen::Isometry3d>> bMc_at_capture_;
@@ -270,15 +286,22 @@ void recordVisionFrame(const DualArmModel& model, const Scenario& sc, double t, 
     if (against_truth) errors.goal_px.push_back(worst);
     ++errors.goal_seen;
   }
-  bool occluder_seen = false;
-  for (int i = 0; i < obs.occluder_count; ++i)
-    occluder_seen = occluder_seen || obs.occluder[i].valid;
-  if (occluder_seen) ++errors.occluder_seen;
+  // Occluders: a frame counts as seen when any is; detectable and found per (frame, occluder).
+  bool any_occluder_seen = false;
+  for (int k = 0; k < obs.occluder_count; ++k) {
+    bool occluder_seen = false;
+    for (int i = 0; i < obs.occluders[k].count; ++i)
+      occluder_seen = occluder_seen || obs.occluders[k].vertices[i].valid;
+    any_occluder_seen = any_occluder_seen || occluder_seen;
+    if (detectable) {
+      errors.occluder_detectable += detectable->occluders[k];
+      errors.occluder_found_when_detectable += detectable->occluders[k] && occluder_seen;
+    }
+  }
+  if (any_occluder_seen) ++errors.occluder_seen;
   if (detectable) {
     errors.goal_detectable += detectable->goal;
     errors.goal_found_when_detectable += detectable->goal && seen;
-    errors.occluder_detectable += detectable->occluder;
-    errors.occluder_found_when_detectable += detectable->occluder && occluder_seen;
   }
 }
 
@@ -311,11 +334,16 @@ struct RunVision::Impl {
       f.observation.goal_count = static_cast<int>(goal.size());
       for (size_t i = 0; i < goal.size(); ++i)
         f.observation.goal[i] = project(model, sc.camera, goal[i], sc.vision_noise_px, rng);
-      const auto occ = sc.occluder.verticesAt(t);
-      f.observation.occluder_count = static_cast<int>(occ.size());
-      for (size_t i = 0; i < occ.size(); ++i)
-        f.observation.occluder[i] = project(model, sc.camera, occ[i], sc.vision_noise_px, rng);
-      f.observation.occluder_velocity = sc.occluder.velocityAt(t);  // known motion (eq. 11)
+      f.observation.occluder_count = static_cast<int>(sc.occluders.size());
+      for (size_t k = 0; k < sc.occluders.size(); ++k) {
+        ObservedOccluder& o = f.observation.occluders[k];
+        const auto occ = sc.occluders[k].verticesAt(t);
+        o.count = static_cast<int>(occ.size());
+        for (size_t i = 0; i < occ.size(); ++i)
+          o.vertices[i] = project(model, sc.camera, occ[i], sc.vision_noise_px, rng);
+        o.velocity = sc.occluders[k].velocityAt(t);  // known motion (eq. 11)
+        o.time = t;
+      }
     }
     f.observation.time = t;
     in_flight.push_back(f);

@@ -112,6 +112,7 @@ std::vector<ControllerKey> controllerKeys() {
       {range("occlusion_position_bound", 0, 100), occlusion(&O::rho_p)},
       {range("occlusion_velocity_bound", 0, 10000), occlusion(&O::rho_v)},
       {range("occlusion_exit_rate", 0.01, 1000), occlusion(&O::exit_lambda)},
+      {range("occlusion_prune_margin", 0, 10000), occlusion(&O::prune_margin)},
   };
 }
 
@@ -155,17 +156,41 @@ std::vector<KeySpec> scenarioKeys() {
       declareKey("camera.calibration", path).mandatory(),
       declareKey("camera.name", text).mandatory(),
   };
-  for (const std::string box : {"goal", "occluder"})
+  // [goal] and [occluder] are required; [occluder2] .. [occluder8] are optional, but a section that is
+  // there needs its position and size (readBox checks that).
+  std::vector<std::string> boxes = {"goal"};
+  for (int k = 0; k < kMaxOccluders; ++k)
+    boxes.push_back(occluderSection(k));
+  for (const std::string& box : boxes) {
+    const bool required = box == "goal" || box == "occluder";
+    KeySpec position = declareKey(box + ".position", vector3), size = declareKey(box + ".size", vector3);
+    if (required) {
+      position = std::move(position).mandatory();
+      size = std::move(size).mandatory();
+    }
     for (const KeySpec& k :
-         {declareKey(box + ".model", path), declareKey(box + ".position", vector3).mandatory(),
-          declareKey(box + ".size", vector3).mandatory(), declareKey(box + ".velocity", vector3),
+         {declareKey(box + ".model", path), position, size, declareKey(box + ".velocity", vector3),
           numberKey(box + ".move_start", 0, 1e6), numberKey(box + ".move_stop", 0, 1e6)})
       keys.push_back(k);
+  }
   return keys;
+}
+
+/// Does the layered settings file have any key of the section?
+bool hasSection(const Settings& s, const std::string& section) {
+  for (const std::string& key : s.keys())
+    if (key.rfind(section + ".", 0) == 0) return true;
+  return false;
 }
 
 void readBox(const Settings& s, const std::string& prefix, SimBox& box) {
   const SettingsSchema& schema = scenarioSchema();
+  for (const char* key : {".position", ".size"})
+    if (!s.has(prefix + key))
+      for (const std::string& set : s.keys())
+        if (set.rfind(prefix + ".", 0) == 0)
+          throw SettingsError(s.where(set) + ": [" + prefix + "] has no " + (key + 1) +
+                              " (an object needs its position and size)");
   const std::string model = s.has(prefix + ".model")
                                 ? s.path(prefix + ".model")
                                 : (fs::path(dataDirectory()) / "objects" / "box.cao").string();
@@ -235,7 +260,15 @@ void readVision(const Settings& s, Scenario& sc) {
                         (s.has("vision.scene") ? " (" + s.where("vision.scene") + ")" : ""));
   }
   checkSameSolid(s, sc.goal, sc.scene->find(ObjectRole::goal), "goal", sc.scene_file);
-  checkSameSolid(s, sc.occluder, sc.scene->find(ObjectRole::occluder), "occluder", sc.scene_file);
+  const std::vector<const SceneObject*> occluders = sc.scene->occluders();
+  if (occluders.size() != sc.occluders.size())
+    throw SettingsError((s.has("vision.scene") ? s.where("vision.scene") : "vision.scene (default)") + ": " +
+                        sc.scene_file + " has " + std::to_string(occluders.size()) +
+                        " occluders, the scenario " + std::to_string(sc.occluders.size()) +
+                        ": the renderer and the tracker need one scene object per occluder section");
+  for (size_t k = 0; k < occluders.size(); ++k)
+    checkSameSolid(s, sc.occluders[k], occluders[k], occluderSection(static_cast<int>(k)).c_str(),
+                   sc.scene_file);
 }
 
 }  // namespace
@@ -460,14 +493,29 @@ Scenario loadScenario(const std::string& file, const std::vector<std::string>& o
     if (s.has(key)) c.set(schema, s, key, sc.controller);
   }
 
+  {  // pruning keeps F_r > 0 on the pruned edges only with a margin of at least 2 rho_p (OcclusionConstraint)
+    const OcclusionConfig& oc = sc.controller.occlusion_config;
+    if (oc.prune_margin > 0 && oc.prune_margin < 2 * oc.rho_p)
+      throw SettingsError(
+          s.where("controller.occlusion_prune_margin") + ": must be 0 (no pruning) or at least " +
+          "2 x controller.occlusion_position_bound = " + std::to_string(2 * oc.rho_p) + " px");
+  }
   readBox(s, "goal", sc.goal);
   sc.goal_tolerance = schema.number(s, "goal.tolerance");
-  readBox(s, "occluder", sc.occluder);
-  if (sc.goal.model->faces[0].size() > static_cast<size_t>(kMaxGoalVertices) ||
-      sc.occluder.model->points.size() > static_cast<size_t>(kMaxOccluderVertices))
-    throw SettingsError(sc.goal.model->file + ", " + sc.occluder.model->file + ": at most " +
-                        std::to_string(kMaxGoalVertices) + " vertices per goal face and " +
-                        std::to_string(kMaxOccluderVertices) + " occluder vertices");
+  if (sc.goal.model->faces[0].size() > static_cast<size_t>(kMaxGoalVertices))
+    throw SettingsError(sc.goal.model->file + ": at most " + std::to_string(kMaxGoalVertices) +
+                        " vertices per goal face");
+  sc.occluders.clear();
+  for (int k = 0; k < kMaxOccluders; ++k) {
+    const std::string section = occluderSection(k);
+    if (k > 0 && !hasSection(s, section)) continue;
+    SimBox& box = sc.occluders.emplace_back();
+    box.name = section;
+    readBox(s, section, box);
+    if (box.model->points.size() > static_cast<size_t>(kMaxOccluderVertices))
+      throw SettingsError(box.model->file + " (" + section + ".model): at most " +
+                          std::to_string(kMaxOccluderVertices) + " occluder vertices");
+  }
 
   if (s.has("operator.replay") && !s.text("operator.replay").empty())
     sc.operator_replay = s.path("operator.replay");

@@ -29,6 +29,7 @@ namespace clearview::app {
 /// A convex object of the world: a .cao model (data/objects/) scaled by `size` and centred at `position` in
 /// the robot base frame, optionally moving at constant velocity over a time window.
 struct SimBox {
+  std::string name;                                    ///< the scenario section: goal, occluder, occluder2..
   std::shared_ptr<const CaoModel> model;               ///< unit-size geometry
   Eigen::Vector3d position = Eigen::Vector3d::Zero();  ///< centre at t = 0, m
   Eigen::Vector3d size = Eigen::Vector3d::Constant(0.05);
@@ -74,7 +75,10 @@ struct Scenario {
   double vision_noise_px = 0.0;
   double vision_latency_ms = 0.0;
   ControllerConfig controller;
-  SimBox goal, occluder;
+  SimBox goal;
+  /// The occluding objects ([occluder], then [occluder2] .. [occluder8] that are present), in the order of
+  /// the observation's occluders (and of the scene's objects with role occluder).
+  std::vector<SimBox> occluders;
   double goal_tolerance = 0.02;
   std::vector<Eigen::Vector3d> waypoints;
   double operator_speed = 0.04;
@@ -96,6 +100,11 @@ struct Scenario {
   ObjectTracker::Config tracker;
   SceneRenderer::Config renderer;
 };
+
+/// The scenario section of occluder k (0-based): "occluder", "occluder2", ... "occluder8".
+inline std::string occluderSection(int k) {
+  return k == 0 ? std::string("occluder") : "occluder" + std::to_string(k + 1);
+}
 
 /// Every key a scenario may set (its own and the controller's `controller.*`), declared once
 /// (settings_schema.h): loadScenario() checks the layered settings against it.

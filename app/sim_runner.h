@@ -53,7 +53,9 @@ struct SimSummary {
   std::string scenario;
   long ticks = 0;
   double sim_time_s = 0, wall_time_s = 0;
-  long occluded_ticks = 0;  ///< the tool point or the goal's top centre hidden by the occluder (ground truth)
+  long occluded_ticks = 0;  ///< the tool point or the goal's top centre hidden by an occluder (ground truth)
+  /// The same by object (scenario section name): a tick hidden by two objects counts for both.
+  std::map<std::string, long> occluded_ticks_by_object;
   long fov_exit_ticks = 0;  ///< the tool point or a goal vertex outside the image (or behind the camera)
   long fov_exit_ticks_start = 0;  ///< of those, the ones before both were first in view (the start of a run)
   double min_occlusion_margin_px = INFINITY;
@@ -77,7 +79,7 @@ struct SimSummary {
   /// the tracker found it.
   long goal_detectable_frames = 0, occluder_detectable_frames = 0;
   long goal_found_when_detectable = 0, occluder_found_when_detectable = 0;
-  long goal_lost_ticks = 0, occluder_lost_ticks = 0;
+  long goal_lost_ticks = 0, occluder_lost_ticks = 0;    ///< occluder: any of them
   double goal_error_px_p50 = 0, goal_error_px_max = 0;  ///< worst goal vertex per frame, against the truth
   double vision_ms_p50 = 0, vision_ms_p99 = 0;          ///< the tracker per frame (rendered)
   double render_ms_p50 = 0;                             ///< the synthetic camera per frame

@@ -146,18 +146,31 @@ std::string physicallyImpossible(const Scenario& sc, double clearance) {
   DualArmModel model = DualArmModel::load(sc.robot_model);
   model.update(sc.q0, JointVector::Zero());
   const Eigen::Vector3d tcp = model.bMtcp(ArmRole::tool).translation(), cam = model.bMc().translation();
-  if (sc.occluder.blocks(cam, tcp, 0.0) || sc.occluder.blocks(cam, sc.goal.topCentreAt(0.0), 0.0))
-    return "hidden at the start";
+  // "the occluder" alone, then by section: "occluder2", ...
+  auto label = [&](size_t k) { return k == 0 ? std::string("the occluder") : sc.occluders[k].name; };
+  for (const SimBox& occluder : sc.occluders)
+    if (occluder.blocks(cam, tcp, 0.0) || occluder.blocks(cam, sc.goal.topCentreAt(0.0), 0.0))
+      return "hidden at the start";
   std::vector<Eigen::Vector3d> path{tcp};
   path.insert(path.end(), sc.waypoints.begin(), sc.waypoints.end());
-  for (double t : {0.0, sc.occluder.move_stop})
-    for (size_t i = 0; i + 1 < path.size(); ++i)
-      if (sc.occluder.passesWithin(path[i], path[i + 1], t, clearance))
-        return "operator path through the occluder";
+  for (size_t k = 0; k < sc.occluders.size(); ++k)
+    for (double t : {0.0, sc.occluders[k].move_stop})
+      for (size_t i = 0; i + 1 < path.size(); ++i)
+        if (sc.occluders[k].passesWithin(path[i], path[i + 1], t, clearance))
+          return "operator path through " + label(k);
   const double step = 0.02;  // s: the boxes move a few cm/s, well under the clearance in one step
+  double last_motion = 0.0;
+  for (const SimBox& occluder : sc.occluders)
+    last_motion = std::max(last_motion, occluder.move_stop);
   for (double t = 0.0; t <= sc.duration + 1e-9; t += step) {
-    if (sc.occluder.overlaps(sc.goal, t, clearance)) return "occluder through the goal";
-    if (t > sc.occluder.move_stop) break;
+    for (size_t k = 0; k < sc.occluders.size(); ++k) {
+      if (sc.occluders[k].overlaps(sc.goal, t, clearance))
+        return (k == 0 ? std::string("occluder") : sc.occluders[k].name) + " through the goal";
+      for (size_t j = k + 1; j < sc.occluders.size(); ++j)
+        if (sc.occluders[k].overlaps(sc.occluders[j], t, 0.0))
+          return sc.occluders[k].name + " through " + sc.occluders[j].name;
+    }
+    if (t > last_motion) break;
   }
   return "";
 }

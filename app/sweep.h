@@ -46,9 +46,9 @@ SweepCase makeSweepCase(int index, const std::vector<std::string>& scenarios,
                         const std::vector<std::string>& sets = {});
 
 /// Why the scene is physically impossible (empty when it is not): the operator's path (from the TCP at q0
-/// through the waypoints) comes within `clearance` of the occluder at rest (before or after its motion); the
-/// occluder comes within `clearance` of the goal at any time of the run; or the tool or the goal is hidden
-/// behind the occluder at the start.
+/// through the waypoints) comes within `clearance` of an occluder at rest (before or after its motion); an
+/// occluder comes within `clearance` of the goal, or two occluders interpenetrate, at any time of the run;
+/// or the tool or the goal is hidden behind an occluder at the start.
 std::string physicallyImpossible(const Scenario& scenario, double clearance);
 
 /// A run the sweep counts as a success: the goal reached and neither the tool nor the goal ever hidden.

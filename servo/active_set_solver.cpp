@@ -72,13 +72,13 @@ void ActiveSetSolver::solve(const QpProblem& problem, QpSolution& out) {
   const int m = problem.rows();
   const int total = m + 2 * n;
   const Constraints con{problem, m};
-  out.lambda.setZero(m);
+  prepareMultipliers(out, problem);
   out.mu_lower.setZero();
   out.mu_upper.setZero();
   out.iterations = 0;
 
-  if (!problem.H.allFinite() || !problem.c.allFinite() || !problem.E.allFinite() || problem.g.hasNaN() ||
-      problem.lower.hasNaN() || problem.upper.hasNaN()) {
+  if (!problem.H.allFinite() || !problem.c.allFinite() || !problem.E.topRows(m).allFinite() ||
+      problem.g.head(m).hasNaN() || problem.lower.hasNaN() || problem.upper.hasNaN()) {
     out.status = QpStatus::numerical_error;
     return;
   }
@@ -95,7 +95,9 @@ void ActiveSetSolver::solve(const QpProblem& problem, QpSolution& out) {
   std::array<int, n> active{};  // constraint numbers of the active set, in R's column order
   std::array<double, n> u{};    // their multipliers
   int q = 0;
-  std::array<bool, kMaxConstraints> is_active{};
+  if (static_cast<int>(is_active_.size()) < total) is_active_.resize(total);  // grows with the capacity only
+  std::fill(is_active_.begin(), is_active_.begin() + total, char{0});
+  char* is_active = is_active_.data();
 
   const bool warm = problem.structure_id != 0 && problem.structure_id == warm_structure_ && m == warm_rows_;
   const int warm_count = warm ? warm_count_ : 0;

@@ -10,6 +10,7 @@
 #include "servo/qp_solver.h"
 
 #include <array>
+#include <vector>
 
 namespace clearview {
 
@@ -27,7 +28,7 @@ struct ActiveSetOptions {
 /// Warm start: when structure_id repeats, the rows active at the previous solution are added first (the
 /// method may add any violated constraint next, so this changes the path, never the answer), which usually
 /// reaches the new active set in as many steps as it has members. Bounds are handled as implicit rows.
-/// No heap allocation after construction.
+/// No heap allocation once it has solved a problem of the largest row count it is given.
 class ActiveSetSolver final : public QpSolver {
  public:
   explicit ActiveSetSolver(const ActiveSetOptions& options = ActiveSetOptions()) : options_(options) {}
@@ -37,13 +38,12 @@ class ActiveSetSolver final : public QpSolver {
 
  private:
   // Constraint numbering: [0, m) rows of E, [m, m+n) lower bounds, [m+n, m+2n) upper bounds.
-  static constexpr int kMaxConstraints = kMaxQpRows + 2 * kDof;
-
   ActiveSetOptions options_;
   std::uint64_t warm_structure_ = 0;
   int warm_rows_ = -1;
   int warm_count_ = 0;
   std::array<int, kDof> warm_set_{};
+  std::vector<char> is_active_;  ///< per constraint number, sized to the largest problem seen
 };
 
 }  // namespace clearview

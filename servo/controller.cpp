@@ -22,7 +22,7 @@ Controller::Controller(const DualArmModel& model, const CameraIntrinsics& camera
     : context_(model, camera, config),
       predictor_(config.command_latency_ticks),
       solver_(createQpSolver(config.solver)),
-      safe_(*solver_),
+      safe_(*solver_, context_.assembly.problem().capacity()),
       current_(&setup_) {}
 
 void Controller::solveCurrent(const FsmState& state, const JointVector& qd, ControlOutput& out) {
@@ -62,6 +62,7 @@ void Controller::solveAssembled(const JointVector& qd, ControlOutput& out) {
     if (r.constraint == &c.constraints.occlusion) {
       facts_.occlusion_active = anyActive(problem, r, out.qp.qdd, c.config.active_tolerance);
       facts_.occlusion_margin = r.margin;
+      facts_.occlusion_trigger = occlusionTrigger(problem, r, out.qp.qdd);
       out.occlusion_margin = r.margin;
     } else if (r.constraint == &c.constraints.fov_all || r.constraint == &c.constraints.fov_goal) {
       out.fov_margin = r.margin;
@@ -70,6 +71,27 @@ void Controller::solveAssembled(const JointVector& qd, ControlOutput& out) {
             anyActive(problem, r, out.qp.qdd, c.config.active_tolerance, tool.first, tool.count);
     }
   }
+}
+
+int Controller::occlusionTrigger(const QpProblem& problem, const ConstraintReport& r,
+                                 const JointVector& qdd) const {
+  const OcclusionConstraint& occlusion = context_.constraints.occlusion;
+  int trigger = -1, nearest = -1;
+  double trigger_margin = INFINITY, nearest_margin = INFINITY;
+  for (const OccluderRef& o : context_.constraints.occluders) {
+    const double margin = occlusion.marginOf(o.id);
+    if (margin < nearest_margin) {
+      nearest_margin = margin;
+      nearest = o.id;
+    }
+    const RowRange rows = occlusion.rowsOfOccluder(o.id);
+    if (rows.count > 0 && margin < trigger_margin &&
+        anyActive(problem, r, qdd, context_.config.active_tolerance, rows.first, rows.count)) {
+      trigger_margin = margin;
+      trigger = o.id;
+    }
+  }
+  return trigger >= 0 ? trigger : nearest;
 }
 
 const FsmState& Controller::stateObject(FsmStateId id) const {
@@ -87,8 +109,10 @@ const FsmState& Controller::stateObject(FsmStateId id) const {
 }
 
 void Controller::enter(FsmStateId id, double t) {
-  if (id == FsmStateId::occlusion)
+  if (id == FsmStateId::occlusion) {
     context_.memory.occlusion_from_conclusion = started_ && current_->id() == FsmStateId::conclusion;
+    if (facts_.occlusion_trigger >= 0) context_.selectOccluder(facts_.occlusion_trigger);
+  }
   current_ = &stateObject(id);
   entered_at_ = t;
   current_->start(context_);
@@ -111,7 +135,7 @@ ControlOutput Controller::tick(double t, const RobotState& robot, const Observat
   }
   c.tasks.tracking.setReference(master.enabled ? master.velocity_c : Eigen::Vector3d::Zero());
 
-  out.holding = observation.goal_lost || observation.occluder_lost;
+  out.holding = observation.goal_lost || observation.anyOccluderLost();
   bool solved = false;
   double probe_us = 0.0;  ///< a rejected S_O exit's solve, counted in the tick's solve time
   if (!started_) {

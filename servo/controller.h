@@ -38,6 +38,8 @@ class Controller final : public ServoController {
   void solveCurrent(const FsmState& state, const JointVector& qd, ControlOutput& out);
   void solveHold(const JointVector& qd, ControlOutput& out);
   void solveAssembled(const JointVector& qd, ControlOutput& out);
+  /// TickFacts::occlusion_trigger from the solved problem's occlusion block `r`.
+  int occlusionTrigger(const QpProblem& problem, const ConstraintReport& r, const JointVector& qdd) const;
 
   ServoContext context_;
   LatencyPredictor predictor_;

@@ -7,6 +7,7 @@
 #include "servo/task.h"
 
 #include <string>
+#include <vector>
 
 namespace clearview {
 
@@ -71,6 +72,9 @@ struct ControllerConfig {
   double min_depth = 0.15;     ///< m: protected points stay at least this far in front of the camera
   double joint_margin = 0.02;  ///< rad
   OcclusionConfig occlusion_config;
+  /// The vertex count of each occluding object of the scene, in the observation's order: the QP's row
+  /// storage is sized from it at start-up (ServoConstraints::rowCapacity). The default fits any scene.
+  std::vector<int> occluder_vertices = std::vector<int>(kMaxOccluders, kMaxOccluderVertices);
   // FSM transitions on geometric facts with hysteresis (docs/fsm.md; not in the paper).
   /// t_SA->SO, t_SC->SO: an occlusion row holds with equality while the occlusion margin (image distance of a
   /// protected point to the depth-clipped occluder boundary) is below this, px; or a point is hidden.

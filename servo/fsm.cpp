@@ -1,6 +1,7 @@
 #include "servo/fsm.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 namespace clearview {
@@ -20,8 +21,18 @@ bool occlusionRisk(const ServoContext& c, const TickFacts& f) {
 }
 
 double pathClearance(const ServoContext& c) {
-  const OccluderProjection& occ = c.features.occluder;
-  if (!c.features.tool_projectable || !c.features.goal_seen || occ.hullSize() < 3) return INFINITY;
+  if (!c.features.tool_projectable || !c.features.goal_seen) return INFINITY;
+  double clearance = INFINITY;
+  for (const OccluderRef& o : c.constraints.occluders) {
+    if (o.group == kTcpLinkOccluder) continue;
+    clearance = std::min(clearance, pathClearance(c, *o.projection));
+    if (clearance < 0) break;
+  }
+  return clearance;
+}
+
+double pathClearance(const ServoContext& c, const OccluderProjection& occ) {
+  if (occ.hullSize() < 3) return INFINITY;
   constexpr int kSamples = 32;  // a 0.3 m path: about 1 cm apart
   double clearance = INFINITY;
   for (int k = 0; k <= kSamples; ++k) {
@@ -150,31 +161,74 @@ std::optional<FsmStateId> ConclusionState::transition(const ServoContext& c, con
 
 // --- S_O -------------------------------------------------------------------------------------------------
 
+namespace {
+
+/// The point where the ray from o along the unit direction n leaves the image; o itself when it does not
+/// (o outside the image, or n zero).
+Eigen::Vector2d toBorder(const ServoContext& c, const Eigen::Vector2d& o, const Eigen::Vector2d& n) {
+  double reach = INFINITY;
+  for (int axis = 0; axis < 2; ++axis) {
+    const double extent = axis == 0 ? c.camera.width : c.camera.height;
+    if (n[axis] > 1e-12) reach = std::min(reach, (extent - o[axis]) / n[axis]);
+    if (n[axis] < -1e-12) reach = std::min(reach, -o[axis] / n[axis]);
+  }
+  return std::isfinite(reach) && reach > 0 ? Eigen::Vector2d(o + reach * n) : o;
+}
+
+/// Radius (px) of the smallest disc about the hull's centroid that holds the hull.
+double hullRadius(const OccluderProjection& p) {
+  double r = 0;
+  for (int i = 0; i < p.hullSize(); ++i)
+    r = std::max(r, (p.hullPoint(i).motion.value - p.centroid().value).norm());
+  return r;
+}
+
+/// How much a candidate reference for the selected occluder's centroid would pile it onto the other
+/// occluders' projections (px): the sum over the others seen of the overlap of their enclosing discs with
+/// the selected one's disc moved to the reference.
+double clutterAt(const ServoContext& c, const Eigen::Vector2d& reference) {
+  const int selected = c.memory.occluder;
+  const double r = hullRadius(c.features.occluders[selected]);
+  double overlap = 0;
+  for (const OccluderRef& o : c.constraints.occluders) {
+    if (o.id == selected) continue;
+    const double d = (o.projection->centroid().value - reference).norm();
+    overlap += std::max(0.0, r + hullRadius(*o.projection) - d);
+  }
+  return overlap;
+}
+
+}  // namespace
+
 void OcclusionAvoidanceState::start(ServoContext& c) const {
+  // S_O regulates the occluder that triggered it (Controller::enter selected it).
+  const Eigen::Vector2d o = c.features.selected_centroid.value;
   // The occluder's centroid goes to the free quadrant (neither the tool's nor the goal's) nearest to it,
   // towards that quadrant's image corner: out of the way, and out of the FoV if the camera can.
   const int tool_q = c.memory.tool_quadrant, goal_q = 3 - c.memory.tool_quadrant;
+  std::array<Eigen::Vector2d, 3> candidates;
+  int count = 0;
   int best = -1;
   double best_distance = INFINITY;
   for (int q = 0; q < 4; ++q) {
     if (q == tool_q || q == goal_q) continue;
     const Eigen::Vector2d corner = c.quadrantReference(q, Eigen::Vector2d::Zero());
-    const double d = (c.features.occluder.centroid().value - corner).norm();
+    candidates[count++] = corner;
+    const double d = (o - corner).norm();
     if (d < best_distance) {
       best_distance = d;
       best = q;
     }
   }
   c.memory.occluder_quadrant = best;
-  c.memory.occluder_area_at_entry = c.features.occluder_seen ? c.features.occluder.area().value[0] : INFINITY;
+  c.memory.occluder_area_at_entry = c.features.selected_seen ? c.features.selected_area.value[0] : INFINITY;
   Eigen::Vector2d reference = c.quadrantReference(best, Eigen::Vector2d::Zero());
   if (c.config.occluder_reference == OccluderReference::away_from_path && c.features.tool_projectable &&
       c.features.goal_seen && (c.features.goal_centroid.value - c.features.tool.value).norm() > 1.0) {
     // Away from the image segment tool -> goal, on the side where the occluder already is, to the image
     // border: the occluder's projection leaves the path the operator is on (the corner of a "free" quadrant
     // can lie beyond the tool, and the tool and goal drift after it).
-    const Eigen::Vector2d from = c.features.tool.value, to = c.features.goal_centroid.value,
-                          o = c.features.occluder.centroid().value;
+    const Eigen::Vector2d from = c.features.tool.value, to = c.features.goal_centroid.value;
     const Eigen::Vector2d u = (to - from).normalized();
     Eigen::Vector2d n(-u.y(), u.x());
     const double side = n.dot(o - from);
@@ -182,13 +236,25 @@ void OcclusionAvoidanceState::start(ServoContext& c) const {
       n *= side > 0 ? 1.0 : -1.0;
     else
       n *= n.dot(Eigen::Vector2d(0.5 * c.camera.width, 0.5 * c.camera.height) - o) > 0 ? -1.0 : 1.0;
-    double reach = INFINITY;  // along n from o to the image border
-    for (int axis = 0; axis < 2; ++axis) {
-      const double extent = axis == 0 ? c.camera.width : c.camera.height;
-      if (n[axis] > 1e-12) reach = std::min(reach, (extent - o[axis]) / n[axis]);
-      if (n[axis] < -1e-12) reach = std::min(reach, -o[axis] / n[axis]);
+    if (const Eigen::Vector2d border = toBorder(c, o, n); border != o) {
+      reference = border;
+      candidates[count++] = border;
     }
-    if (std::isfinite(reach) && reach > 0) reference = o + reach * n;
+  }
+  // With other occluders in view the free region is not convex (their projections cut it), and it is not
+  // computed: the candidates above (the free quadrants' corners and, away from the path, the border on the
+  // occluder's side) are scored by the travel plus how far the occluder would come to overlap the others
+  // there, and the lowest wins. Hiding is prevented by the occlusion rows of every occluder whatever the
+  // choice; the score only keeps S_O from piling one occluder onto another in the operator's way.
+  if (c.constraints.occluders.size() > 1) {
+    double best_score = INFINITY;
+    for (int i = 0; i < count; ++i) {
+      const double score = (candidates[i] - o).norm() + 2.0 * clutterAt(c, candidates[i]);
+      if (score < best_score) {
+        best_score = score;
+        reference = candidates[i];
+      }
+    }
   }
   c.tasks.occluder.setReference(reference);
 }
@@ -197,7 +263,7 @@ void OcclusionAvoidanceState::assemble(ServoContext& c) const {
   if (c.features.tool_projectable) c.assembly.addTask(c.tasks.tool_damping, c.weights.tool_rate);
   if (c.features.goal_seen) c.assembly.addTask(c.tasks.goal_damping, c.weights.goal_rate);
   c.assembly.addTask(c.tasks.tracking, c.weights.tracking);
-  if (c.features.occluder_seen) {
+  if (c.features.selected_seen) {
     c.assembly.addTask(c.tasks.occluder, c.weights.occluder_centroid);
     c.assembly.addTask(c.tasks.occluder_area, c.weights.occluder_area);
   }
@@ -209,8 +275,8 @@ void OcclusionAvoidanceState::assemble(ServoContext& c) const {
 std::optional<FsmStateId> OcclusionAvoidanceState::transition(const ServoContext& c,
                                                               const TickFacts& f) const {
   if (f.time_in_state < c.config.occlusion_min_dwell) return std::nullopt;
-  if (c.features.occluder_seen && c.features.occluder.area().value[0] >
-                                      c.config.occluder_area_exit_ratio * c.memory.occluder_area_at_entry)
+  if (c.features.selected_seen &&
+      c.features.selected_area.value[0] > c.config.occluder_area_exit_ratio * c.memory.occluder_area_at_entry)
     return std::nullopt;
   if (pathClearance(c) < c.config.occlusion_exit_clearance) return std::nullopt;
   // S_O interrupted S_C: resume it (its area task restores a_g). Going to S_A instead would regulate the tool

@@ -16,16 +16,22 @@ struct TickFacts {
   bool occlusion_active = false;       ///< an occlusion row held with equality at the last solution
   bool tool_fov_active = false;        ///< a FoV row of the tool point held with equality
   double occlusion_margin = INFINITY;  ///< px, the occlusion constraint's margin (negative: a point hidden)
-  double time_in_state = 0.0;          ///< s
+  /// The occluder at risk: among those with an active row, the one with the smallest margin; else the one
+  /// with the smallest margin (-1 when none guarded anything). S_O regulates it.
+  int occlusion_trigger = -1;
+  double time_in_state = 0.0;  ///< s
 };
 
 /// The entry test of S_O from S_A and S_C: an occlusion row active near the occluder, or a point hidden.
 bool occlusionRisk(const ServoContext& c, const TickFacts& f);
 
-/// Smallest image distance (px) from the occluder's hull to the points of the 3D segment tool -> goal
-/// centroid that lie behind the occluder's nearest vertex; negative when one of them is hidden (ray cast
-/// against the solid); +inf when the segment lies wholly in front of the occluder or there is none.
+/// Smallest image distance (px) from any occluder's hull to the points of the 3D segment tool -> goal
+/// centroid that lie behind that occluder's nearest vertex; negative when one of them is hidden (ray cast
+/// against the solid); +inf when the segment lies wholly in front of every occluder or there is none. The
+/// links that carry the TCP are left out (the path starts inside the gripper's outline).
 double pathClearance(const ServoContext& c);
+/// The same against one occluder.
+double pathClearance(const ServoContext& c, const OccluderProjection& occluder);
 
 class FsmState {
  public:

@@ -116,7 +116,6 @@ class QpNlp : public Ipopt::TNLP {
       solution->mu_upper[j] = zu[j];
     }
     // Ipopt's Lagrangian is f + lambda^T g: for g >= g_l its multipliers are <= 0.
-    solution->lambda.resize(m);
     for (int i = 0; i < m; ++i)
       solution->lambda[i] = -lambda[i];
   }
@@ -172,7 +171,7 @@ void IpoptSolver::solve(const QpProblem& problem, QpSolution& out) {
   im.app->Options()->SetStringValue("warm_start_init_point", warm ? "yes" : "no");
   nlp.problem = &problem;
   nlp.solution = &out;
-  out.lambda.setZero(problem.rows());
+  prepareMultipliers(out, problem);
   const Ipopt::ApplicationReturnStatus rc = im.app->OptimizeTNLP(im.nlp);
   const Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = im.app->Statistics();
   out.iterations = Ipopt::IsValid(stats) ? stats->IterationCount() : 0;

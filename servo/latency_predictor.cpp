@@ -33,12 +33,15 @@ Observation LatencyPredictor::moveObservation(const Observation& obs, const Came
     p = observe(camera, c);  // invalid once behind the camera
   };
   const Eigen::Vector3d no_shift = Eigen::Vector3d::Zero();
-  // A known occluder velocity moves its vertices over the horizon too.
-  const Eigen::Vector3d occ_shift = bMc_then.linear().transpose() * (obs.occluder_velocity * horizon);
   for (int i = 0; i < out.goal_count; ++i)
     move(out.goal[i], no_shift);
-  for (int i = 0; i < out.occluder_count; ++i)
-    move(out.occluder[i], occ_shift);
+  // A known occluder velocity moves its vertices over the horizon too.
+  for (int k = 0; k < out.occluder_count; ++k) {
+    ObservedOccluder& o = out.occluders[k];
+    const Eigen::Vector3d shift = bMc_then.linear().transpose() * (o.velocity * horizon);
+    for (int i = 0; i < o.count; ++i)
+      move(o.vertices[i], shift);
+  }
   return out;
 }
 

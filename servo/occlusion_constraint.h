@@ -18,14 +18,33 @@ struct OcclusionConfig {
   double rho_v = 20.0;  ///< bound on the relative velocity uncertainty |Delta_pdot|, px/s
   /// Rate of the exit barrier used while a point is inside the occluder's polygon, 1/s.
   double exit_lambda = 10.0;
+  /// Edge pruning: an edge gets no row while the lower bound of F_r along it exceeds what one tick can
+  /// consume by this margin (px; see OcclusionConstraint and docs/occlusion-constraint.md). <= 0: no pruning.
+  double prune_margin = 20.0;
 };
 
-/// A point the occluder must not hide: its image motion and its depth (m, camera frame).
+/// Kinds of occluder, as bits: a protected point may ignore some (ProtectedPoint::ignore).
+enum OccluderGroup : unsigned {
+  kObjectOccluder = 1u,   ///< a scene object (measured)
+  kTcpLinkOccluder = 2u,  ///< a tool-arm link that carries the TCP (the gripper): it cannot hide the TCP
+  kArmLinkOccluder = 4u,  ///< another tool-arm link (from kinematics)
+};
+
+/// One occluder the constraint guards against: its projection, a stable id (the FSM's and the log's
+/// index: objects first, then links) and its group.
+struct OccluderRef {
+  const OccluderProjection* projection = nullptr;
+  int id = 0;
+  unsigned group = kObjectOccluder;
+};
+
+/// A point no occluder may hide: its image motion and its depth (m, camera frame).
 struct ProtectedPoint {
   const PointMotion* motion = nullptr;
   double depth = 0.0;
   Eigen::Vector3d cP = Eigen::Vector3d::Zero();  ///< the point in the camera frame, m (for the ray cast)
   const char* name = "";  ///< identifies the point from tick to tick (a string literal: no allocation)
+  unsigned ignore = 0;    ///< OccluderGroup bits this point is not protected against
 };
 
 /// How the constraint treated a protected point at the last apply().
@@ -38,8 +57,8 @@ enum class OcclusionState {
 
 const char* toString(OcclusionState state);
 
-/// For every protected point and every hull edge (p_a, p_b) of the occluder's projection, clipped by the
-/// depth rule to the part closer to the camera than the point, the row
+/// For every occluder, every protected point and every hull edge (p_a, p_b) of the occluder's projection,
+/// clipped by the depth rule to the part closer to the camera than the point, the row
 /// \f$ \dot F + \delta F \ge 0 \f$ at the minimiser \f$ \bar s \f$ of criterion (7) (nominal) or of its
 /// robust lower bound (17) (see SegmentCriterion, docs/occlusion-constraint.md). E_t is non-zero only for
 /// points carried by the tool arm (eq. 14).
@@ -54,30 +73,57 @@ const char* toString(OcclusionState state);
 /// The nominal form has zero margin: Grönwall's lemma only guarantees \f$ F(t) \ge F(0)e^{-\delta t} \f$, so
 /// a point pushed against an edge converges onto it and the discrete-time step can carry it across (the
 /// paper's Section III-B warning, reproduced in the tests even without noise). The robust form does not.
+///
+/// Rows are only written for edges near the point: an edge is pruned while, at every s of its clipped
+/// part, \f$ (|d| - \rho_p) - t_b(|\dot d| + \rho_v) \f$ exceeds `prune_margin` (then F_r > 0 along it,
+/// and it stays > 0 over the next tick as long as the relative image speed and acceleration stay below
+/// prune_margin / dt and prune_margin / (dt (t_b + dt/2)): 5000 px/s and 16000 px/s^2 at 20 px, 250 Hz, t_b
+/// 0.3 s; the row then enters with F_r > 0, which Grönwall's bound keeps). Row counts grow with what is
+/// near the points, not with the number of occluders.
+///
+/// The block is laid out occluder by occluder (in the order of setOccluders()): rowsOfOccluder(id) and
+/// marginOf(id) tell the FSM which occluder is the one at risk.
 class OcclusionConstraint final : public Constraint {
  public:
-  OcclusionConstraint(std::string name, const OccluderProjection* occluder, OcclusionConfig config);
+  /// `max_occluder_ids`: ids run over [0, max_occluder_ids) (storage sized here).
+  OcclusionConstraint(std::string name, OcclusionConfig config, int max_occluder_ids);
 
+  /// The occluders of this tick (copied; no allocation once the list has reached its usual length).
+  void setOccluders(const std::vector<OccluderRef>& occluders);
   /// The points to protect this tick. Copied into storage that keeps its capacity: no allocation once the
   /// list has reached its usual length.
   void setProtectedPoints(const std::vector<ProtectedPoint>& points);
   void setConfig(const OcclusionConfig& config) { config_ = config; }
   const OcclusionConfig& config() const { return config_; }
 
+  /// One row per (point, occluder, hull point), or one exit row: bounded by the hulls' sizes.
   int maxRows() const override;
   /// Appends the rows; returns the smallest signed image distance (px) from a protected point to the
-  /// depth-clipped occluder boundary (negative when inside), +inf when nothing is guarded.
+  /// depth-clipped boundary of any occluder (negative when inside), +inf when nothing is guarded.
   double apply(QpProblem& problem) const override;
 
-  OcclusionState state(int point) const { return states_[point]; }
+  /// How point `point` stood against occluder `id` at the last apply().
+  OcclusionState state(int point, int id = 0) const { return states_[point * max_ids_ + id]; }
+  /// The rows of occluder `id` within the block, and its margin (px, +inf when it guarded nothing).
+  RowRange rowsOfOccluder(int id) const { return rows_[id]; }
+  double marginOf(int id) const { return margins_[id]; }
+  /// Edges left out by pruning at the last apply() (for the benchmark and the tests).
+  int prunedEdges() const { return pruned_; }
   /// Entries of any point into the inside state since construction.
   long insideEvents() const { return inside_events_; }
 
  private:
-  const OccluderProjection* occluder_;
+  /// The rows of one (point, occluder) pair; returns its margin.
+  double applyPair(QpProblem& problem, int point, const OccluderRef& occluder) const;
+
   OcclusionConfig config_;
+  int max_ids_;
+  std::vector<OccluderRef> occluders_;
   std::vector<ProtectedPoint> points_;
-  mutable std::vector<OcclusionState> states_;
+  mutable std::vector<OcclusionState> states_;  ///< point * max_ids_ + id
+  mutable std::vector<RowRange> rows_;
+  mutable std::vector<double> margins_;
+  mutable int pruned_ = 0;
   mutable long inside_events_ = 0;
 };
 

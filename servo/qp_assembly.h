@@ -26,7 +26,9 @@ inline constexpr int kMaxConstraints = 16;
 class QpAssembly {
  public:
   /// `regularisation`: \f$ \epsilon \f$ added to H's diagonal, making H positive definite whatever the tasks.
-  explicit QpAssembly(double regularisation = 1e-6) : regularisation_(regularisation) {}
+  /// `row_capacity`: the most inequality rows a problem will hold (its storage is allocated here once).
+  explicit QpAssembly(double regularisation = 1e-6, int row_capacity = kDefaultQpRows)
+      : regularisation_(regularisation), problem_(row_capacity) {}
 
   /// Starts a new problem: no task, no row, infinite bounds.
   void begin();

@@ -7,16 +7,23 @@
 
 namespace clearview {
 
+QpProblem::QpProblem(int capacity) {
+  if (capacity < 0) throw std::invalid_argument("QP row capacity " + std::to_string(capacity));
+  E = QpRows::Zero(capacity, kDof);
+  g = Eigen::VectorXd::Zero(capacity);
+}
+
 void QpProblem::resizeRows(int rows) {
-  if (rows < 0 || rows > kMaxQpRows)
+  if (rows < 0 || rows > capacity())
     throw std::length_error("QP with " + std::to_string(rows) + " inequality rows (capacity " +
-                            std::to_string(kMaxQpRows) + ")");
+                            std::to_string(capacity()) + ")");
   rows_ = rows;
 }
 
 void QpProblem::appendRow(const QpRow& row, double g_i) {
-  if (rows_ == kMaxQpRows)
-    throw std::length_error("QP inequality rows exceed the capacity of " + std::to_string(kMaxQpRows));
+  if (rows_ == capacity())
+    throw std::length_error("QP inequality rows exceed the capacity of " + std::to_string(capacity()) +
+                            ": a constraint appended more rows than its maxRows()");
   E.row(rows_) = row;
   g[rows_] = g_i;
   ++rows_;
@@ -53,6 +60,13 @@ const char* toString(QpStatus status) {
 
 double KktResiduals::max() const {
   return std::max({stationarity, primal, dual, complementarity});
+}
+
+void prepareMultipliers(QpSolution& s, const QpProblem& p) {
+  if (s.lambda.size() != p.capacity())
+    s.lambda.setZero(p.capacity());
+  else
+    s.lambda.setZero();  // rows of an earlier, longer problem too
 }
 
 KktResiduals kktResiduals(const QpProblem& p, const QpSolution& s) {

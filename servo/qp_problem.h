@@ -11,24 +11,29 @@
 
 namespace clearview {
 
-/// Most general inequality rows a tick's QP can hold (FoV, occlusion, ... ; bounds are separate).
-inline constexpr int kMaxQpRows = 160;
+/// The row capacity of a QpProblem built without one (tests, tools). The controller sizes its problem at
+/// start-up from the scene (Controller: the sum of its constraints' maxRows()).
+inline constexpr int kDefaultQpRows = 160;
 
 using QpMatrix = Eigen::Matrix<double, kDof, kDof>;
 using QpVector = JointVector;
-/// Inequality rows, stored row-major at full capacity (no heap allocation); rows() of them are in use.
-using QpRows = Eigen::Matrix<double, kMaxQpRows, kDof, Eigen::RowMajor>;
-using QpRowValues = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxQpRows, 1>;
+/// Inequality rows, stored row-major at the problem's capacity (allocated once); rows() of them are in use.
+using QpRows = Eigen::Matrix<double, Eigen::Dynamic, kDof, Eigen::RowMajor>;
+using QpRowValues = Eigen::VectorXd;
 using QpRow = Eigen::Matrix<double, 1, kDof>;
 
 /// \f[ \min_x \tfrac12 x^T H x + c^T x \quad \text{s.t.} \quad E x \ge g,\quad l \le x \le u \f]
 /// with x the 14 joint accelerations (camera arm, then tool arm). H must be symmetric positive definite.
 /// Infinite bounds (and E rows with g = -inf) are allowed and never active.
 struct QpProblem {
+  /// Storage for `capacity` inequality rows, allocated here once: filling the problem never allocates, and
+  /// copying it into a problem of the same capacity does not either.
+  explicit QpProblem(int capacity = kDefaultQpRows);
+
   QpMatrix H = QpMatrix::Identity();
   QpVector c = QpVector::Zero();
-  QpRows E = QpRows::Zero();  ///< rows [0, rows()) are in use
-  Eigen::Matrix<double, kMaxQpRows, 1> g = Eigen::Matrix<double, kMaxQpRows, 1>::Zero();
+  QpRows E;  ///< capacity() rows; rows [0, rows()) are in use
+  Eigen::VectorXd g;
   QpVector lower = QpVector::Constant(-INFINITY);
   QpVector upper = QpVector::Constant(INFINITY);
   /// Identifies the meaning of the rows of E: equal ids mean "row i is the same constraint as last tick", so
@@ -40,7 +45,8 @@ struct QpProblem {
 
  public:
   int rows() const { return rows_; }
-  /// Sets the number of inequality rows in use (at most kMaxQpRows; throws std::length_error beyond).
+  int capacity() const { return static_cast<int>(g.size()); }
+  /// Sets the number of inequality rows in use (at most capacity(); throws std::length_error beyond).
   void resizeRows(int rows);
   /// Appends the row E_i x >= g_i (throws std::length_error when full).
   void appendRow(const QpRow& row, double g_i);
@@ -71,7 +77,9 @@ const char* toString(QpStatus status);
 struct QpSolution {
   QpStatus status = QpStatus::numerical_error;
   QpVector x = QpVector::Zero();
-  QpRowValues lambda;                    ///< one per row of E
+  /// One per row of E: rows() of them, or more (those beyond rows() are zero; solvers keep the vector at
+  /// the problem's capacity so that a change in the row count does not reallocate it).
+  QpRowValues lambda;
   QpVector mu_lower = QpVector::Zero();  ///< lower bounds
   QpVector mu_upper = QpVector::Zero();  ///< upper bounds
   int iterations = 0;
@@ -86,6 +94,10 @@ struct KktResiduals {
   double complementarity = 0;  ///< max |multiplier * slack|
   double max() const;
 };
+
+/// Sets solution.lambda to zero over the problem's rows, sized to its capacity (allocates only when that
+/// capacity changes): every solver's first step.
+void prepareMultipliers(QpSolution& solution, const QpProblem& problem);
 
 KktResiduals kktResiduals(const QpProblem& problem, const QpSolution& solution);
 

@@ -37,7 +37,9 @@ struct SafeQpResult {
 /// Any result is checked to be finite and within the bounds.
 class SafeQpSolve {
  public:
-  explicit SafeQpSolve(QpSolver& solver) : solver_(solver) {}
+  /// `row_capacity`: that of the problems it will be given (its relaxed copy is allocated here).
+  explicit SafeQpSolve(QpSolver& solver, int row_capacity = kDefaultQpRows)
+      : solver_(solver), relaxed_(row_capacity) {}
   /// Rows [protected_first, protected_first + protected_count) are the protected ones.
   SafeQpResult solve(const QpProblem& problem, const JointVector& qd, double dt, int protected_first = 0,
                      int protected_count = 0);

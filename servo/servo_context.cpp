@@ -27,11 +27,11 @@ TaskGains dampingOnly(double kd) {
 ServoTasks::ServoTasks(const ServoFeatures& f, const DualArmModel* model, const ControllerConfig& cfg)
     : tool("tool_point", &f.tool, cfg.point_gains),
       goal("goal_centroid", &f.goal_centroid, cfg.point_gains),
-      occluder("occluder_centroid", &f.occluder.centroid(), cfg.occluder_centroid_gains),
+      occluder("occluder_centroid", &f.selected_centroid, cfg.occluder_centroid_gains),
       tool_damping("tool_point_rate", &f.tool, dampingOnly(cfg.damping_gain)),
       goal_damping("goal_centroid_rate", &f.goal_centroid, dampingOnly(cfg.damping_gain)),
       goal_area("goal_area", &f.goal_area, cfg.area_gains),
-      occluder_area("occluder_area", &f.occluder.area(), cfg.area_gains),
+      occluder_area("occluder_area", &f.selected_area, cfg.area_gains),
       roll("camera_roll", &f.roll, cfg.roll_gains, true),
       axial_damping("camera_axial_velocity", &f.axial, dampingOnly(cfg.damping_gain)),
       tracking(model, trackingGains(cfg)),
@@ -60,12 +60,23 @@ ServoConstraints::ServoConstraints(const ServoFeatures& f, const DualArmModel* m
     : limits(model, 1.0 / cfg.control_rate_hz, cfg.joint_margin),
       fov_all("fov", camera, cfg.fov_margin, cfg.fov_lambda, cfg.min_depth),
       fov_goal("fov_goal", camera, cfg.fov_margin, cfg.fov_lambda, cfg.min_depth),
-      occlusion("occlusion", &f.occluder, cfg.occlusion_config),
+      occlusion("occlusion", cfg.occlusion_config, kMaxOccluderIds),
       occlusion_enabled(cfg.mode == ControllerMode::qp_fsm && cfg.occlusion != OcclusionMode::off) {
+  (void)f;
   OcclusionConfig oc = cfg.occlusion_config;
   oc.robust = cfg.occlusion == OcclusionMode::robust;
   occlusion.setConfig(oc);
   protected_points.reserve(4);
+  occluders.reserve(kMaxOccluderIds);
+}
+
+int ServoConstraints::rowCapacity(const ControllerConfig& cfg, int link_occluders) {
+  constexpr int kProtectedPoints = 2;  // the tool and the goal centroid
+  constexpr int kLinkVertices = 8;     // a box per link
+  int hull_points = link_occluders * maxProjectedPoints(kLinkVertices);
+  for (int v : cfg.occluder_vertices)
+    hull_points += maxProjectedPoints(v);
+  return 5 * (1 + kMaxGoalVertices) + kProtectedPoints * hull_points;
 }
 
 void ServoConstraints::bind(const ServoFeatures& f) {
@@ -80,9 +91,15 @@ void ServoConstraints::bind(const ServoFeatures& f) {
     fov_all.addPoint(&f.goal_vertices[i], &f.goal_vertex_depths[i], kGoalVertexNames[i]);
   }
   protected_points.clear();  // keeps its capacity: no allocation in the loop
-  if (f.tool_projectable) protected_points.push_back({&f.tool, f.tool_depth, f.tool_c, "tool"});
-  if (f.goal_seen) protected_points.push_back({&f.goal_centroid, f.goal_depth, f.goal_c, "goal"});
+  // The gripper cannot hide the TCP it carries.
+  if (f.tool_projectable)
+    protected_points.push_back({&f.tool, f.tool_depth, f.tool_c, "tool", kTcpLinkOccluder});
+  if (f.goal_seen) protected_points.push_back({&f.goal_centroid, f.goal_depth, f.goal_c, "goal", 0u});
   occlusion.setProtectedPoints(protected_points);
+  occluders.clear();
+  for (int id = 0; id < f.object_count; ++id)
+    if (f.occluder_seen[id]) occluders.push_back({&f.occluders[id], id, kObjectOccluder});
+  occlusion.setOccluders(occluders);
 }
 
 ServoContext::ServoContext(const DualArmModel& robot, const CameraIntrinsics& intrinsics,
@@ -94,7 +111,7 @@ ServoContext::ServoContext(const DualArmModel& robot, const CameraIntrinsics& in
       tasks(features, &model, cfg),
       constraints(features, &model, &camera, cfg),
       weights(cfg),
-      assembly(cfg.regularisation) {}
+      assembly(cfg.regularisation, ServoConstraints::rowCapacity(cfg, 0)) {}
 
 int ServoContext::quadrantOf(const Eigen::Vector2d& uv) const {
   return (uv.x() >= 0.5 * camera.width ? 1 : 0) | (uv.y() >= 0.5 * camera.height ? 2 : 0);
@@ -106,9 +123,21 @@ Eigen::Vector2d ServoContext::quadrantReference(int q, const Eigen::Vector2d& of
   return {u, v};
 }
 
+void ServoContext::selectOccluder(int id) {
+  memory.occluder = id;
+  features.select(id);
+}
+
 void ServoContext::updateFeatures(const Observation& observation) {
   features.update(model, camera, observation);
+  features.select(memory.occluder);
   constraints.bind(features);
+}
+
+void ServoFeatures::select(int id) {
+  selected_seen = occluder_seen[id];
+  selected_centroid = occluders[id].centroid();
+  selected_area = occluders[id].area();
 }
 
 void ServoFeatures::update(const DualArmModel& model, const CameraIntrinsics& camera,
@@ -143,16 +172,22 @@ void ServoFeatures::update(const DualArmModel& model, const CameraIntrinsics& ca
     goal_c = Eigen::Vector3d(xy.x() * goal_depth, xy.y() * goal_depth, goal_depth);
   }
 
-  std::array<Eigen::Vector2d, kMaxOccluderVertices> uv;
-  std::array<double, kMaxOccluderVertices> depth;
-  int n = 0;
-  for (int i = 0; i < obs.occluder_count; ++i)
-    if (obs.occluder[i].valid) {
-      uv[n] = obs.occluder[i].uv;
-      depth[n++] = obs.occluder[i].depth;
-    }
-  occluder.updateFromImage(model, camera, uv.data(), depth.data(), n, obs.occluder_velocity);
-  occluder_seen = occluder.hullSize() >= 3;
+  object_count = obs.occluder_count;
+  for (int k = 0; k < kMaxOccluderIds; ++k) {
+    occluder_seen[k] = false;
+    if (k >= object_count) continue;
+    const ObservedOccluder& o = obs.occluders[k];
+    std::array<Eigen::Vector2d, kMaxOccluderVertices> uv;
+    std::array<double, kMaxOccluderVertices> depth;
+    int n = 0;
+    for (int i = 0; i < o.count; ++i)
+      if (o.vertices[i].valid) {
+        uv[n] = o.vertices[i].uv;
+        depth[n++] = o.vertices[i].depth;
+      }
+    occluders[k].updateFromImage(model, camera, uv.data(), depth.data(), n, o.velocity);
+    occluder_seen[k] = occluders[k].hullSize() >= 3;
+  }
 
   roll = cameraRoll(model);
   axial = cameraAxialMotion(model);
@@ -166,12 +201,18 @@ void ServoContext::snapshot(FeatureSnapshot& s) const {
     s.goal[i] = f.goal_vertices[i].value;
   s.goal_centroid = f.goal_seen ? f.goal_centroid.value : Eigen::Vector2d::Constant(NAN);
   s.goal_area = f.goal_seen ? f.goal_area.value[0] : NAN;
-  s.occluder_seen = f.occluder_seen;
-  s.occluder_hull_size = f.occluder.hullSize();
-  for (int i = 0; i < f.occluder.hullSize(); ++i)
-    s.occluder_hull[i] = f.occluder.hullPoint(i).motion.value;
-  s.occluder_centroid = f.occluder_seen ? f.occluder.centroid().value : Eigen::Vector2d::Constant(NAN);
-  s.occluder_area = f.occluder_seen ? f.occluder.area().value[0] : NAN;
+  s.occluder_count = f.object_count;
+  for (int id = 0; id < kMaxOccluderIds; ++id) {
+    const OccluderProjection& o = f.occluders[id];
+    const bool shown = f.occluder_seen[id] && (id < f.object_count || id >= kMaxOccluders);
+    s.occluders[id].size = shown ? o.hullSize() : 0;
+    for (int i = 0; i < s.occluders[id].size; ++i)
+      s.occluders[id].hull[i] = o.hullPoint(i).motion.value;
+  }
+  s.occluder = memory.occluder;
+  s.occluder_seen = f.selected_seen;
+  s.occluder_centroid = f.selected_seen ? f.selected_centroid.value : Eigen::Vector2d::Constant(NAN);
+  s.occluder_area = f.selected_seen ? f.selected_area.value[0] : NAN;
   s.tool_reference = tasks.tool.reference();
   s.goal_reference = tasks.goal.reference();
   s.occluder_reference = tasks.occluder.reference();

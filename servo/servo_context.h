@@ -42,13 +42,23 @@ struct ServoFeatures {
   /// The goal centroid at the goal's mean depth, camera frame, m.
   Eigen::Vector3d goal_c = Eigen::Vector3d::Zero();
   bool goal_seen = false;  ///< at least 3 goal vertices measured
-  OccluderProjection occluder;
-  bool occluder_seen = false;
+  /// The occluders by id: objects (the observation's order), then the tool arm's links.
+  std::array<OccluderProjection, kMaxOccluderIds> occluders;
+  std::array<bool, kMaxOccluderIds> occluder_seen{};  ///< a hull of at least 3 points
+  int object_count = 0;                               ///< ids [0, object_count) are objects
+  /// The occluder S_O regulates (FsmMemory::occluder), copied: what its centroid and area tasks see.
+  PointMotion selected_centroid;
+  ScalarMotion selected_area;
+  bool selected_seen = false;
   ScalarMotion roll, axial;
+
+  /// Copies occluder `id`'s centroid and area into selected_*.
+  void select(int id);
 };
 
 /// What the FSM's states choose when they are entered and keep until the next entry.
 struct FsmMemory {
+  int occluder = 0;  ///< the occluder id S_O regulates: the one that triggered it
   int tool_quadrant = 2;
   int occluder_quadrant = 1;
   double occluder_area_at_entry = INFINITY;  ///< a_o when S_O was entered, px^2
@@ -79,9 +89,13 @@ struct TaskWeights {
 struct ServoConstraints {
   ServoConstraints(const ServoFeatures& features, const DualArmModel* model, const CameraIntrinsics* camera,
                    const ControllerConfig& config);
-  /// Re-binds the FoV points (named "tool", "goal0".. for rowsOf()) and the occlusion's protected points
-  /// to the features of this tick (keeps the storage: no allocation once the lists have grown).
+  /// Re-binds the FoV points (named "tool", "goal0".. for rowsOf()), the occluders seen and the occlusion's
+  /// protected points to the features of this tick (keeps the storage: no allocation once the lists have
+  /// grown).
   void bind(const ServoFeatures& features);
+  /// The most inequality rows one tick's QP can hold for this configuration: the FoV rows of the tool and
+  /// the goal, and one occlusion row per (protected point, projected point of each occluder's largest hull).
+  static int rowCapacity(const ControllerConfig& config, int link_occluders);
 
   JointLimitConstraint limits;
   FovConstraint fov_all;   ///< tool and goal vertices
@@ -89,6 +103,7 @@ struct ServoConstraints {
   OcclusionConstraint occlusion;
   bool occlusion_enabled = true;
   std::vector<ProtectedPoint> protected_points;  ///< this tick's, handed to `occlusion`
+  std::vector<OccluderRef> occluders;            ///< this tick's (seen), handed to `occlusion`
 };
 
 struct ServoContext {
@@ -106,6 +121,8 @@ struct ServoContext {
   int quadrantOf(const Eigen::Vector2d& uv) const;
   /// A point `offset` px inwards from the outer corner of quadrant q.
   Eigen::Vector2d quadrantReference(int q, const Eigen::Vector2d& offset) const;
+  /// Makes occluder `id` the one S_O regulates (memory and the selected features).
+  void selectOccluder(int id);
 
   DualArmModel model;
   CameraIntrinsics camera;

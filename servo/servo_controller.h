@@ -22,6 +22,11 @@ class DualArmModel;
 
 enum class FsmStateId { setup, approach, conclusion, occlusion };
 
+/// Links of the tool arm the controller treats as occluders (robot model file, [tool_arm_occluders]).
+inline constexpr int kMaxLinkOccluders = 4;
+/// Occluder ids: the scene's objects 0 .. kMaxOccluders-1, then the tool arm's links.
+inline constexpr int kMaxOccluderIds = kMaxOccluders + kMaxLinkOccluders;
+
 /// "S", "A", "C", "O" as in the paper's S_S, S_A, S_C, S_O.
 const char* letter(FsmStateId id);
 const char* toString(FsmStateId id);
@@ -35,9 +40,17 @@ struct FeatureSnapshot {
   std::array<Eigen::Vector2d, kMaxGoalVertices> goal{};
   Eigen::Vector2d goal_centroid = Eigen::Vector2d::Constant(NAN);
   double goal_area = NAN;  ///< px^2
+  /// Every occluder's projected convex hull (objects in the observation's order, then the tool arm's
+  /// links); an empty hull when it is not seen.
+  struct Outline {
+    int size = 0;
+    std::array<Eigen::Vector2d, kMaxProjectedOccluderPoints> hull{};
+  };
+  std::array<Outline, kMaxOccluderIds> occluders{};
+  int occluder_count = 0;
+  /// The occluder S_O regulates (the last one chosen; the first before any): its id, centroid and area.
+  int occluder = 0;
   bool occluder_seen = false;
-  int occluder_hull_size = 0;  ///< the occluder's projected convex hull
-  std::array<Eigen::Vector2d, kMaxProjectedOccluderPoints> occluder_hull{};
   Eigen::Vector2d occluder_centroid = Eigen::Vector2d::Constant(NAN);
   double occluder_area = NAN;  ///< px^2
   Eigen::Vector2d tool_reference = Eigen::Vector2d::Constant(NAN);

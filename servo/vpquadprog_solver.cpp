@@ -143,7 +143,7 @@ long VpQuadProgSolver::resolves() const {
 
 void VpQuadProgSolver::solve(const QpProblem& p, QpSolution& out) {
   Impl& im = *impl_;
-  out.lambda.setZero(p.rows());
+  prepareMultipliers(out, p);
   out.mu_lower.setZero();
   out.mu_upper.setZero();
   out.iterations = 0;

@@ -264,7 +264,7 @@ void setGoal(Scene& scene, int index) {
 Observation toObservation(const Scene& scene, const std::vector<ObjectEstimate>& estimates,
                           const CameraIntrinsics& camera, double time) {
   Observation obs;
-  obs.time = obs.goal_time = obs.occluder_time = time;
+  obs.time = obs.goal_time = time;
   for (size_t i = 0; i < estimates.size() && i < scene.objects.size(); ++i) {
     const SceneObject& o = scene.objects[i];
     const ObjectEstimate& e = estimates[i];
@@ -276,11 +276,16 @@ Observation toObservation(const Scene& scene, const std::vector<ObjectEstimate>&
           obs.goal[k] = e.found ? observe(camera, e.cMo * o.model.points[face[k]]) : ObservedPoint();
         break;
       }
-      case ObjectRole::occluder:
-        obs.occluder_count = std::min(static_cast<int>(o.model.points.size()), kMaxOccluderVertices);
-        for (int k = 0; k < obs.occluder_count; ++k)
-          obs.occluder[k] = e.found ? observe(camera, e.cMo * o.model.points[k]) : ObservedPoint();
+      case ObjectRole::occluder: {
+        // The scene's k-th occluder is the observation's k-th (Scene refuses more than kMaxOccluders).
+        if (obs.occluder_count == kMaxOccluders) break;
+        ObservedOccluder& occ = obs.occluders[obs.occluder_count++];
+        occ.time = time;
+        occ.count = std::min(static_cast<int>(o.model.points.size()), kMaxOccluderVertices);
+        for (int k = 0; k < occ.count; ++k)
+          occ.vertices[k] = e.found ? observe(camera, e.cMo * o.model.points[k]) : ObservedPoint();
         break;
+      }
       case ObjectRole::tool:
         obs.tool = e.found ? observe(camera, (e.cMo * o.tcpMo.inverse()).translation()) : ObservedPoint();
         break;

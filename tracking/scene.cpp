@@ -2,6 +2,8 @@
 
 #include "tracking/apriltag_family.h"
 
+#include "core/observation.h"
+
 #include <nlohmann/json.hpp>
 
 #include <cstdint>
@@ -123,6 +125,13 @@ const SceneObject* Scene::find(ObjectRole role) const {
   return nullptr;
 }
 
+std::vector<const SceneObject*> Scene::occluders() const {
+  std::vector<const SceneObject*> out;
+  for (const SceneObject& o : objects)
+    if (o.role == ObjectRole::occluder) out.push_back(&o);
+  return out;
+}
+
 Scene loadScene(const std::string& file) {
   std::ifstream in(file);
   if (!in) throw SceneError(file + ": cannot open the scene file");
@@ -159,9 +168,13 @@ Scene loadScene(const std::string& file) {
     if (!names.insert(o.name).second) fail(file, key + ".name", &jo["name"], "two objects have this name");
     if (!jo.contains("role")) fail(file, key + ".role", nullptr, "missing (goal, occluder, tool or other)");
     o.role = parseRole(file, key + ".role", jo["role"]);
-    if (o.role != ObjectRole::other)
+    if (o.role == ObjectRole::occluder) {
+      if (scene.occluders().size() == static_cast<size_t>(kMaxOccluders))
+        fail(file, key + ".role", &jo["role"], "more than " + std::to_string(kMaxOccluders) + " occluders");
+    } else if (o.role != ObjectRole::other) {
       for (const SceneObject& other : scene.objects)
         if (other.role == o.role) fail(file, key + ".role", &jo["role"], "a second object with this role");
+    }
     if (!jo.contains("model") || !jo["model"].is_string())
       fail(file, key + ".model", jo.contains("model") ? &jo["model"] : nullptr, "expected a .cao file path");
     const fs::path model = fs::path(jo["model"].get<std::string>());

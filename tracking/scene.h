@@ -52,7 +52,10 @@ struct Scene {
   std::vector<SceneObject> objects;
 
   /// The object with this role, or nullptr.
+  /// The first object with this role (the only one, but for occluders).
   const SceneObject* find(ObjectRole role) const;
+  /// The occluders in file order: the k-th is the observation's occluders[k].
+  std::vector<const SceneObject*> occluders() const;
 };
 
 /// Reads a scene file. Throws SceneError naming the file, the key (JSON path, e.g. objects[1].tags[0].size)

@@ -169,10 +169,15 @@ void mergeObservation(const Observation& fresh, double lost_timeout, const Expec
   current.time = t;
   mergeObject(fresh.goal, fresh.goal_count, t, lost_timeout, expected.goal, current.goal, current.goal_count,
               current.goal_time, current.goal_lost);
-  const bool occluder_found = anyValid(fresh.occluder, fresh.occluder_count);
-  mergeObject(fresh.occluder, fresh.occluder_count, t, lost_timeout, expected.occluder, current.occluder,
-              current.occluder_count, current.occluder_time, current.occluder_lost);
-  if (occluder_found) current.occluder_velocity = fresh.occluder_velocity;
+  current.occluder_count = std::max(current.occluder_count, fresh.occluder_count);
+  for (int k = 0; k < fresh.occluder_count; ++k) {
+    const ObservedOccluder& in = fresh.occluders[k];
+    ObservedOccluder& o = current.occluders[k];
+    const bool found = anyValid(in.vertices, in.count);
+    mergeObject(in.vertices, in.count, t, lost_timeout, expected.occluders[k], o.vertices, o.count, o.time,
+                o.lost);
+    if (found) o.velocity = in.velocity;
+  }
   current.tool = fresh.tool;  // for the record only: no hold
 }
 

@@ -75,7 +75,14 @@ class VisionThread {
 /// tagsExpectedVisible): an object that has left the image, or shows its tags only cut or edge-on, cannot
 /// be expected to be found, and its absence is no sign of trouble.
 struct Expected {
-  bool goal = true, occluder = true;
+  bool goal = true;
+  std::array<bool, kMaxOccluders> occluders = filled(true);
+
+  static std::array<bool, kMaxOccluders> filled(bool value) {
+    std::array<bool, kMaxOccluders> a;
+    a.fill(value);
+    return a;
+  }
 };
 
 /// Merges one frame's measurements (`fresh`, already moved to the present; `fresh.time` is its capture

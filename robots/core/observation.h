@@ -15,9 +15,17 @@ namespace clearview {
 /// Size limits of what an observation can carry (checked where scenes and models are loaded).
 inline constexpr int kMaxGoalVertices = 8;
 inline constexpr int kMaxOccluderVertices = 16;
+/// Occluding objects of a scene (scenario sections [occluder], [occluder2] .. [occluder8]).
+inline constexpr int kMaxOccluders = 8;
 /// An occluder's projection: its vertices plus the points where vertex-to-vertex segments cross the
 /// camera's near plane (the controller's clipped hull has at most this many points).
 inline constexpr int kMaxProjectedOccluderPoints = kMaxOccluderVertices + 64;
+/// The most projected points of a convex occluder with `vertices` vertices: the vertices in front of the
+/// near plane plus one crossing per (front, behind) pair, at most v + floor(v/2) ceil(v/2).
+inline constexpr int maxProjectedPoints(int vertices) {
+  return vertices + (vertices / 2) * ((vertices + 1) / 2);
+}
+static_assert(maxProjectedPoints(kMaxOccluderVertices) == kMaxProjectedOccluderPoints);
 
 /// One measured image point: pixel position and depth in the camera frame. `valid` false means "not seen":
 /// the rest is then meaningless and never used.
@@ -39,24 +47,39 @@ inline ObservedPoint observe(const CameraIntrinsics& camera, const Eigen::Vector
   return o;
 }
 
+/// One convex occluding object as measured: its vertices, when they were captured, whether it is lost,
+/// and its known motion.
+struct ObservedOccluder {
+  std::array<ObservedPoint, kMaxOccluderVertices> vertices{};  ///< any order
+  int count = 0;
+  double time = 0.0;  ///< capture time of the points
+  bool lost = false;
+  /// The object's linear velocity in the base frame when known (eq. 11's object terms), else zero.
+  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();
+};
+
 /// The latest measurements, stamped with the time of the image they come from. An object the tracker did
 /// not find in that image keeps its last measurement, propagated, for a configurable hold time; after that
 /// its points are invalid and it is reported lost, and the controller holds the camera.
 struct Observation {
   double time = 0.0;
-  double goal_time = 0.0, occluder_time = 0.0;  ///< capture time of the goal's / occluder's points
-  bool goal_lost = false, occluder_lost = false;
+  double goal_time = 0.0;  ///< capture time of the goal's points
+  bool goal_lost = false;
   /// The tool's TCP as the camera measures it (a marker on the gripper), when tracked. The controller
   /// uses kinematics for the tool (eq. 2); this is for the record and for checking the calibration.
   ObservedPoint tool{};
   /// Goal polygon (e.g. the top face of the goal object), in order around it.
   std::array<ObservedPoint, kMaxGoalVertices> goal{};
   int goal_count = 0;
-  /// Vertices of the convex occluder (any order).
-  std::array<ObservedPoint, kMaxOccluderVertices> occluder{};
+  /// The scene's occluding objects, in the scene's order (the same index from tick to tick).
+  std::array<ObservedOccluder, kMaxOccluders> occluders{};
   int occluder_count = 0;
-  /// The occluder's linear velocity in the base frame when known (eq. 11's object terms), else zero.
-  Eigen::Vector3d occluder_velocity = Eigen::Vector3d::Zero();
+
+  bool anyOccluderLost() const {
+    for (int i = 0; i < occluder_count; ++i)
+      if (occluders[i].lost) return true;
+    return false;
+  }
 };
 
 /// The operator's command: the TCP velocity reference in the camera frame (paper Section V: the master's

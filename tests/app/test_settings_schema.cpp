@@ -50,8 +50,11 @@ TEST(ScenarioSchema, EveryKeyIsDocumentedOnceInScenariosMdOrTheControllerDefault
   std::set<std::string> schema;
   for (const KeySpec& k : scenarioSchema().keys())
     schema.insert(k.key);
+  // [occluder2] .. [occluder8] have [occluder]'s keys, documented once for all.
+  const std::regex numbered("^occluder[2-8]\\.");
   for (const std::string& key : schema) {
-    const bool in_docs = docs.count(key) != 0, in_defaults = defaults.count(key) != 0;
+    const std::string documented_as = std::regex_replace(key, numbered, "occluder.");
+    const bool in_docs = docs.count(documented_as) != 0, in_defaults = defaults.count(key) != 0;
     EXPECT_TRUE(in_docs != in_defaults)
         << key << ": documented in " << (in_docs ? "both docs/scenarios.md and default.ini" : "neither");
   }

@@ -2,9 +2,9 @@
 // summary (ground truth), for the controller and the baselines, and robustness variants.
 
 #include "app/scenario.h"
-#include "core/settings.h"
 #include "app/sim_runner.h"
 #include "app/sweep.h"
+#include "core/settings.h"
 #include "robots/dual_arm_model.h"
 #include "robots/robot_description.h"
 #include "robots/simulated_dual_arm.h"
@@ -454,7 +454,7 @@ TEST(Sweep, PhysicallyImpossibleScenesAreNamed) {
 // box.
 TEST(Scenario, ObjectLineOfSightMatchesTheBoxSlabTest) {
   const Scenario sc = loadScenario(scenarioFile("reach-clear"), {});
-  const SimBox& box = sc.occluder;
+  const SimBox& box = sc.occluders.at(0);
   const Eigen::Vector3d lo = box.position - 0.5 * box.size, hi = box.position + 0.5 * box.size;
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> u(-0.05, 0.05);

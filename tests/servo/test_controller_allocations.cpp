@@ -43,10 +43,14 @@ TEST(Controller, TickAllocatesNothingAfterWarmUp) {
   obs.goal_count = 4;
   for (int i = 0; i < 4; ++i)
     obs.goal[i] = observe({0.05 + (i == 1 || i == 2 ? 0.02 : -0.02), -0.02 + (i >= 2 ? 0.02 : -0.02), 0.45});
-  obs.occluder_count = 8;
-  for (int i = 0; i < 8; ++i)
-    obs.occluder[i] =
-        observe({-0.03 + (i & 1 ? 0.02 : -0.02), 0.02 + (i & 2 ? 0.03 : -0.03), 0.35 + (i & 4 ? 0.03 : 0)});
+  // Two occluder boxes: the second further off to the side.
+  obs.occluder_count = 2;
+  for (int k = 0; k < 2; ++k) {
+    obs.occluders[k].count = 8;
+    for (int i = 0; i < 8; ++i)
+      obs.occluders[k].vertices[i] = observe({-0.03 - 0.08 * k + (i & 1 ? 0.02 : -0.02),
+                                              0.02 + (i & 2 ? 0.03 : -0.03), 0.35 + (i & 4 ? 0.03 : 0)});
+  }
   MasterCommand master;
   master.enabled = true;
   master.velocity_c << 0.02, 0.0, 0.0;

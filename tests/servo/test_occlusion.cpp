@@ -148,7 +148,8 @@ TEST_F(Occlusion, PointOnAnEdgeOrInsideGetsAFiniteExitRowAndIsReported) {
   OccluderProjection occ;
   occ.update(model, camera, box.data(), 8);
   ASSERT_GE(occ.hullSize(), 4);
-  OcclusionConstraint c("occ", &occ, OcclusionConfig());
+  OcclusionConstraint c("occ", OcclusionConfig(), 1);
+  c.setOccluders({{&occ, 0, kObjectOccluder}});
   // Behind the box, exactly at the image of a hull vertex (on the boundary), then at its centre.
   for (const Eigen::Vector2d& where : {occ.hullPoint(0).motion.value, occ.centroid().value}) {
     const Eigen::Vector2d xy = camera.toNormalized(where);
@@ -477,7 +478,8 @@ int runMicroScenario(DualArmModel& model, const CameraIntrinsics& camera, const 
   config.robust = robust;
   config.rho_p = 2.5 * noise_px + 0.5;
   config.rho_v = 20.0;
-  OcclusionConstraint occlusion("occlusion", &measured, config);
+  OcclusionConstraint occlusion("occlusion", config, 1);
+  occlusion.setOccluders({{&measured, 0, kObjectOccluder}});
   ActiveSetSolver solver;
   SafeQpSolve safe(solver);
   QpAssembly assembly;

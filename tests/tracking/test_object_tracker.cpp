@@ -69,7 +69,8 @@ TEST(ObjectTracker, ObjectPosesFromSeveralTagsMatchTheRenderedTruth) {
     // The controller's measurements: goal polygon and occluder vertices within a pixel or two.
     const Observation obs = toObservation(w.scene, es, webcam(), 1.5);
     EXPECT_EQ(obs.goal_count, 4);
-    EXPECT_EQ(obs.occluder_count, 8);
+    EXPECT_EQ(obs.occluder_count, 1);
+    EXPECT_EQ(obs.occluders[0].count, 8);
     EXPECT_DOUBLE_EQ(obs.time, 1.5);
     const SceneObject& g = *w.scene.find(ObjectRole::goal);
     for (int k = 0; k < obs.goal_count; ++k) {
@@ -202,8 +203,10 @@ TEST(ObjectTracker, WhatIsHiddenIsMarkedNotSeen) {
   const Observation obs = toObservation(w.scene, es, webcam(), 0.0);
   for (int k = 0; k < obs.goal_count; ++k)
     EXPECT_FALSE(obs.goal[k].valid);
-  for (int k = 0; k < obs.occluder_count; ++k)
-    EXPECT_TRUE(obs.occluder[k].valid);
+  ASSERT_EQ(obs.occluder_count, 1);
+  ASSERT_EQ(obs.occluders[0].count, 8);
+  for (int k = 0; k < obs.occluders[0].count; ++k)
+    EXPECT_TRUE(obs.occluders[0].vertices[k].valid);
 }
 
 TEST(ObjectTracker, TheToolMarkerGivesTheTcp) {

@@ -109,20 +109,25 @@ TEST(VisionThread, ALiveCameraDropsWhatTheTrackerCannotKeepUpWith) {
   EXPECT_DOUBLE_EQ(newest, 0.009);
 }
 
-Observation frame(double t, bool goal, bool occluder) {
+/// A frame with the goal and two occluders, each found or not.
+Observation frame(double t, bool goal, bool occluder, bool occluder2 = true) {
   Observation o;
   o.time = t;
   o.goal_count = 4;
-  o.occluder_count = 8;
+  o.occluder_count = 2;
   for (int i = 0; i < 4; ++i) {
     o.goal[i].valid = goal;
     o.goal[i].uv = {100.0 + i + t, 100.0};
     o.goal[i].depth = 0.4;
   }
-  for (int i = 0; i < 8; ++i) {
-    o.occluder[i].valid = occluder;
-    o.occluder[i].uv = {200.0 + i + t, 100.0};
-    o.occluder[i].depth = 0.3;
+  for (int k = 0; k < 2; ++k) {
+    o.occluders[k].count = 8;
+    o.occluders[k].velocity = Eigen::Vector3d(0.01 * (k + 1), 0, 0);
+    for (int i = 0; i < 8; ++i) {
+      o.occluders[k].vertices[i].valid = k == 0 ? occluder : occluder2;
+      o.occluders[k].vertices[i].uv = {200.0 + 100 * k + i + t, 100.0};
+      o.occluders[k].vertices[i].depth = 0.3;
+    }
   }
   return o;
 }
@@ -137,19 +142,40 @@ TEST(MergeObservation, MissingObjectsAreHeldThenReportedLost) {
   EXPECT_TRUE(current.goal[0].valid);
   EXPECT_DOUBLE_EQ(current.goal[0].uv.x(), 100.0);  // the frame at t = 0
   EXPECT_DOUBLE_EQ(current.goal_time, 0.0);
-  EXPECT_DOUBLE_EQ(current.occluder[0].uv.x(), 200.3);
+  EXPECT_DOUBLE_EQ(current.occluders[0].vertices[0].uv.x(), 200.3);
   EXPECT_FALSE(current.goal_lost);
   // Older than 0.5 s: invalid and reported lost.
   mergeObservation(frame(0.55, false, true), 0.5, Expected(), current);
   EXPECT_FALSE(current.goal[0].valid);
   EXPECT_TRUE(current.goal_lost);
-  EXPECT_FALSE(current.occluder_lost);
+  EXPECT_FALSE(current.occluders[0].lost);
   // Found again.
   mergeObservation(frame(0.6, true, false), 0.5, Expected(), current);
   EXPECT_TRUE(current.goal[0].valid);
   EXPECT_FALSE(current.goal_lost);
   EXPECT_DOUBLE_EQ(current.goal_time, 0.6);
-  EXPECT_TRUE(current.occluder[0].valid);  // held
+  EXPECT_TRUE(current.occluders[0].vertices[0].valid);  // held
+}
+
+TEST(MergeObservation, EachOccluderIsHeldAndLostOnItsOwn) {
+  Observation current;
+  mergeObservation(frame(0.0, true, true, true), 0.5, Expected(), current);
+  ASSERT_EQ(current.occluder_count, 2);
+  // The second occluder is not found for longer than the timeout, the first is found all along.
+  mergeObservation(frame(0.3, true, true, false), 0.5, Expected(), current);
+  EXPECT_TRUE(current.occluders[1].vertices[0].valid);
+  EXPECT_DOUBLE_EQ(current.occluders[1].vertices[0].uv.x(), 300.0);  // held from t = 0
+  mergeObservation(frame(0.6, true, true, false), 0.5, Expected(), current);
+  EXPECT_TRUE(current.occluders[1].lost);
+  EXPECT_FALSE(current.occluders[1].vertices[0].valid);
+  EXPECT_FALSE(current.occluders[0].lost);
+  EXPECT_DOUBLE_EQ(current.occluders[0].vertices[0].uv.x(), 200.6);
+  EXPECT_TRUE(current.anyOccluderLost());
+  EXPECT_DOUBLE_EQ(current.occluders[0].velocity.x(), 0.01);
+  EXPECT_DOUBLE_EQ(current.occluders[1].velocity.x(), 0.02);
+  // The second back: nothing is lost.
+  mergeObservation(frame(0.7, true, true, true), 0.5, Expected(), current);
+  EXPECT_FALSE(current.anyOccluderLost());
 }
 
 TEST(MergeObservation, AnObjectTheTrackerCannotBeExpectedToFindIsKeptNotLost) {
@@ -157,16 +183,16 @@ TEST(MergeObservation, AnObjectTheTrackerCannotBeExpectedToFindIsKeptNotLost) {
   mergeObservation(frame(0.0, true, true), 0.5, Expected(), current);
   // The camera turned away: the occluder's tags are out of view, so its absence is expected.
   Expected away;
-  away.occluder = false;
+  away.occluders[0] = false;
   mergeObservation(frame(1.0, true, false), 0.5, away, current);
-  EXPECT_FALSE(current.occluder_lost) << "out of view is not lost";
-  EXPECT_TRUE(current.occluder[0].valid);
-  EXPECT_DOUBLE_EQ(current.occluder[0].uv.x(), 200.0);
-  EXPECT_DOUBLE_EQ(current.occluder_time, 0.0);
+  EXPECT_FALSE(current.occluders[0].lost) << "out of view is not lost";
+  EXPECT_TRUE(current.occluders[0].vertices[0].valid);
+  EXPECT_DOUBLE_EQ(current.occluders[0].vertices[0].uv.x(), 200.0);
+  EXPECT_DOUBLE_EQ(current.occluders[0].time, 0.0);
   // Back in view and still not found: now it is lost.
   mergeObservation(frame(1.05, true, false), 0.5, Expected(), current);
-  EXPECT_TRUE(current.occluder_lost);
-  EXPECT_FALSE(current.occluder[0].valid);
+  EXPECT_TRUE(current.occluders[0].lost);
+  EXPECT_FALSE(current.occluders[0].vertices[0].valid);
 }
 
 TEST(TagsExpectedVisible, InViewFacingAndLargeEnough) {
