@@ -278,7 +278,16 @@ std::optional<FsmStateId> OcclusionAvoidanceState::transition(const ServoContext
   if (c.features.selected_seen &&
       c.features.selected_area.value[0] > c.config.occluder_area_exit_ratio * c.memory.occluder_area_at_entry)
     return std::nullopt;
-  if (pathClearance(c) < c.config.occlusion_exit_clearance) return std::nullopt;
+  // The path must clear the occluder S_O regulates by the exit clearance, and be hidden by no other. Asking
+  // the full clearance of every occluder would keep S_O for good next to a box that stands by the goal (a
+  // cluttered table); the others' rows keep guarding the tool and the goal in S_A and S_C, and the probe
+  // solve (Controller) refuses an exit that would re-enter S_O at once.
+  for (const OccluderRef& o : c.constraints.occluders) {
+    if (o.group == kTcpLinkOccluder) continue;
+    const double needed = o.id == c.memory.occluder ? c.config.occlusion_exit_clearance : 0.0;
+    if (c.features.tool_projectable && c.features.goal_seen && pathClearance(c, *o.projection) < needed)
+      return std::nullopt;
+  }
   // S_O interrupted S_C: resume it (its area task restores a_g). Going to S_A instead would regulate the tool
   // back to its quadrant and repeat the approach past the occluder (C O A C O ... on the sweep family).
   if (c.memory.occlusion_from_conclusion) return FsmStateId::conclusion;

@@ -84,7 +84,8 @@ class OcclusionAvoidanceState final : public FsmState {
   FsmStateId id() const override { return FsmStateId::occlusion; }
   void start(ServoContext& c) const override;
   void assemble(ServoContext& c) const override;
-  /// The candidate exit: after the dwell time, when pathClearance() >= occlusion_exit_clearance and the
+  /// The candidate exit: after the dwell time, when the path clears the regulated occluder by
+  /// occlusion_exit_clearance and is hidden by no other (pathClearance per occluder >= 0), and the
   /// occluder's area is at most occluder_area_exit_ratio of its area at entry: S_C if S_O interrupted S_C,
   /// otherwise S_A if a_g < a_g,thr, else S_C. Controller then solves the destination's QP and leaves only if
   /// that shows no occlusionRisk().
