@@ -2,6 +2,7 @@
 # that the end-to-end tests can run scenarios in-process.
 add_library(clearview_app STATIC
   bench_command.cpp
+  bench_tick.cpp
   camera_view.cpp
   command_settings.cpp
   interrupt.cpp

@@ -1,3 +1,4 @@
+#include "app/bench_tick.h"
 #include "app/commands.h"
 #include "app/scenario.h"
 #include "app/sim_runner.h"
@@ -345,15 +346,17 @@ int runBenchCommand(const std::vector<std::string>& args) {
     if (what == "qp") return benchQp(json);
     if (what == "sim") return benchSim(json);
     if (what == "track") return benchTrack(json);
+    if (what == "tick") return benchTick(json);
   } catch (const std::exception& e) {
     std::cerr << "clearview bench: " << e.what() << "\n";
     return kExitFailure;
   }
   std::cerr
-      << "usage: clearview bench qp|sim [--json]\n"
+      << "usage: clearview bench qp|sim|track|tick [--json]\n"
          "  qp   the three QP solvers on the QPs of a recorded controller run (median, p99, max, ratios)\n"
          "  sim  the real-time factor of the headless reach-behind-occluder simulation\n"
-         "  track  AprilTag detection + pose on a recorded 640x480 frame (median, p99, max)\n";
+         "  track  AprilTag detection + pose on a recorded 640x480 frame (median, p99, max)\n"
+         "  tick  the controller's QP build and solve with 1, 2, 4 and 8 occluders (cluttered run)\n";
   return kExitUsage;
 }
 

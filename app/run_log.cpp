@@ -54,6 +54,8 @@ std::vector<LogColumn> makeColumns() {
   number("occluder_u", "%.3f", [](T k) { return k.out.features.occluder_centroid.x(); });
   number("occluder_v", "%.3f", [](T k) { return k.out.features.occluder_centroid.y(); });
   number("occluder_area", "%.1f", [](T k) { return k.out.features.occluder_area; });
+  // Which occluder those are (0 [occluder], 1 [occluder2], ...; 8.. the tool arm's links): S_O's.
+  number("occluder_id", "%g", [](T k) { return k.out.features.occluder; });
   // The operator's velocity command and the TCP's velocity, camera frame, m/s.
   for (int i = 0; i < 3; ++i) {
     const std::string axis(1, "xyz"[i]);

@@ -516,6 +516,10 @@ Scenario loadScenario(const std::string& file, const std::vector<std::string>& o
       throw SettingsError(box.model->file + " (" + section + ".model): at most " +
                           std::to_string(kMaxOccluderVertices) + " occluder vertices");
   }
+  // The controller's QP storage is sized from the scene's occluders at start-up.
+  sc.controller.occluder_vertices.clear();
+  for (const SimBox& box : sc.occluders)
+    sc.controller.occluder_vertices.push_back(static_cast<int>(box.model->points.size()));
 
   if (s.has("operator.replay") && !s.text("operator.replay").empty())
     sc.operator_replay = s.path("operator.replay");

@@ -292,6 +292,7 @@ bool RunLoop::tick(long k) {
   vision_.step(t, dt_, model_);
 
   const MasterCommand command = readOperator(t);
+  if (opt_.on_controller_input) opt_.on_controller_input(t, rs, vision_.current(), command);
   const ControlOutput out = controller_->tick(t, rs, vision_.current(), command);
   robot_.send(out.command);
   if (!simulated_) {  // a real robot's fault ends the run (the simulator's clamps are counted at the end)

@@ -46,6 +46,10 @@ struct SimOptions {
   std::string screenshot;  ///< with a live window: grab it into this PNG at the end
   /// Called with every tick's QP (qp-fsm and qp-no-occlusion), e.g. to record a benchmark set.
   std::function<void(long tick, const QpProblem& problem)> on_qp;
+  /// Called with every tick's controller inputs (e.g. to replay them in a benchmark).
+  std::function<void(double t, const RobotState& robot, const Observation& observation,
+                     const MasterCommand& command)>
+      on_controller_input;
 };
 
 /// The figures of summary.json.

@@ -246,7 +246,7 @@ void OcclusionAvoidanceState::start(ServoContext& c) const {
   // occluder's side) are scored by the travel plus how far the occluder would come to overlap the others
   // there, and the lowest wins. Hiding is prevented by the occlusion rows of every occluder whatever the
   // choice; the score only keeps S_O from piling one occluder onto another in the operator's way.
-  if (c.constraints.occluders.size() > 1) {
+  if (c.constraints.occluders.size() > 1 && c.features.selected_seen) {
     double best_score = INFINITY;
     for (int i = 0; i < count; ++i) {
       const double score = (candidates[i] - o).norm() + 2.0 * clutterAt(c, candidates[i]);

@@ -81,30 +81,47 @@ double OcclusionConstraint::applyPair(QpProblem& problem, int k, const OccluderR
   const OcclusionState previous = state;
   state = OcclusionState::clear;
   double margin = std::numeric_limits<double>::infinity();
-  const int n = occluder->hullSize();
   if ((pp.ignore & o.group) != 0) return margin;
-  if (n < 2 || pp.depth <= occluder->minDepth()) return margin;  // in front of the whole occluder
+  if (occluder->hullSize() < 2 || pp.depth <= occluder->minDepth()) return margin;  // in front of it all
   const Eigen::Vector2d& pt = pp.motion->value;
 
+  // The outline to guard: the whole occluder's when the point is behind all of it, else the outline of its
+  // part closer than the point (OccluderCut). `exact`: inside that outline means hidden. Only when the cut
+  // cannot be built (part of the occluder behind the near plane) does the paper's depth rule clip the
+  // whole outline's edges, with a ray cast for "hidden".
+  bool exact = pp.depth >= occluder->maxDepth();
+  bool clip = false;
+  int n = 0;
+  if (!exact && cut_.build(*occluder, pp.depth)) {
+    n = cut_.hullSize();
+    for (int i = 0; i < n; ++i)
+      outline_[i] = &cut_.hullMotion(i);
+    exact = true;
+  } else {
+    n = occluder->hullSize();
+    for (int i = 0; i < n; ++i)
+      outline_[i] = &occluder->hullPoint(i).motion;
+    clip = !exact;
+  }
+  if (n < 2) return margin;
+
   double signed_distance = 0;
-  if (n >= 3 && occluder->contains(pt, &signed_distance)) {
-    // Inside the outline: hidden only if the solid lies between the camera and the point (ray cast). A
-    // point in front of the solid cannot become hidden without passing through it: no rows.
-    if (!occluder->hides(pp.cP)) return margin;
+  if (n >= 3 && polygonContains(outline_.data(), n, pt, &signed_distance)) {
+    // Inside the outline: hidden when it is exact, else only if the solid lies between the camera and the
+    // point (ray cast). A point in front of the solid cannot become hidden without passing through it.
+    if (!exact && !occluder->hides(pp.cP)) return margin;
     // Exit barrier on the nearest edge's line.
     int nearest = 0;
     double best = std::numeric_limits<double>::infinity();
     for (int i = 0; i < n; ++i) {
-      const Eigen::Vector2d a = occluder->hullPoint(i).motion.value,
-                            b = occluder->hullPoint((i + 1) % n).motion.value;
-      const double dist = distanceToSegment(pt, a, b);
+      const double dist = distanceToSegment(pt, outline_[i]->value, outline_[(i + 1) % n]->value);
       if (dist < best) {
         best = dist;
         nearest = i;
       }
     }
-    const PointMotion& A = occluder->hullPoint(nearest).motion;
-    const PointMotion& B = occluder->hullPoint((nearest + 1) % n).motion;
+    const PointMotion& A = *outline_[nearest];
+    const PointMotion& B = *outline_[(nearest + 1) % n];
     const Eigen::Vector2d e = B.value - A.value;
     const double len = std::max(e.norm(), 1e-12);
     const Eigen::Vector2d outward(e.y() / len, -e.x() / len);  // right of a CCW edge is outside
@@ -126,15 +143,15 @@ double OcclusionConstraint::applyPair(QpProblem& problem, int k, const OccluderR
   crit.rho_p = config_.robust ? config_.rho_p : 0.0;
   crit.rho_v = config_.robust ? config_.rho_v : 0.0;
   for (int i = 0; i < n; ++i) {
-    const OccluderProjection::Point& a = occluder->hullPoint(i);
-    const OccluderProjection::Point& b = occluder->hullPoint((i + 1) % n);
-    double lo, hi;
-    if (!clipByDepth(a.cP, b.cP, pp.depth, lo, hi)) continue;
-    // The margin is geometric: the distance to the clipped edge (not |d| at the criterion's minimiser).
-    const double distance = distanceToSegment(pt, a.motion.value, b.motion.value, lo, hi);
+    const int j = (i + 1) % n;
+    double lo = 0.0, hi = 1.0;
+    if (clip && !clipByDepth(occluder->hullPoint(i).cP, occluder->hullPoint(j).cP, pp.depth, lo, hi))
+      continue;
+    crit.a = outline_[i];
+    crit.b = outline_[j];
+    // The margin is geometric: the distance to the guarded edge (not |d| at the criterion's minimiser).
+    const double distance = distanceToSegment(pt, crit.a->value, crit.b->value, lo, hi);
     margin = std::min(margin, distance);
-    crit.a = &a.motion;
-    crit.b = &b.motion;
     if (config_.prune_margin > 0) {
       // |d'| is affine in s: its largest norm over [lo, hi] is at an end.
       const double rate = std::max(crit.dRate(lo).norm(), crit.dRate(hi).norm());

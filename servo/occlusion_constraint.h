@@ -5,6 +5,7 @@
 #include "servo/constraint.h"
 #include "servo/occlusion_geometry.h"
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -124,6 +125,8 @@ class OcclusionConstraint final : public Constraint {
   mutable std::vector<RowRange> rows_;
   mutable std::vector<double> margins_;
   mutable int pruned_ = 0;
+  mutable OccluderCut cut_;  ///< scratch of applyPair
+  mutable std::array<const PointMotion*, kMaxProjectedOccluderPoints + 1> outline_{};
   mutable long inside_events_ = 0;
 };
 

@@ -241,4 +241,54 @@ bool OccluderProjection::contains(const Eigen::Vector2d& p, double* signed_dista
   return inside;
 }
 
+bool polygonContains(const PointMotion* const* v, int n, const Eigen::Vector2d& p, double* signed_distance) {
+  if (n < 3) {
+    if (signed_distance) *signed_distance = std::numeric_limits<double>::infinity();
+    return false;
+  }
+  bool inside = true;
+  double nearest = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector2d& a = v[i]->value;
+    const Eigen::Vector2d& b = v[(i + 1) % n]->value;
+    const Eigen::Vector2d e = b - a;
+    const double cross = e.x() * (p - a).y() - e.y() * (p - a).x();
+    if (cross < -kBoundaryTolerance * e.norm()) inside = false;
+    nearest = std::min(nearest, distanceToSegment(p, a, b));
+  }
+  if (signed_distance) *signed_distance = inside ? -nearest : nearest;
+  return inside;
+}
+
+bool OccluderCut::build(const OccluderProjection& occ, double z) {
+  hull_size_ = 0;
+  const int n = occ.pointCount();
+  if (n > kMaxOccluderVertices) return false;
+  int count = 0;
+  for (int i = 0; i < n; ++i) {
+    const OccluderProjection::Point& a = occ.point(i);
+    if (a.cP.z() >= z) continue;
+    motions_[count] = a.motion;
+    pixels_[count++] = a.motion.value;
+    for (int j = 0; j < n; ++j) {
+      const OccluderProjection::Point& b = occ.point(j);
+      if (b.cP.z() <= z) continue;
+      // Where a -> b reaches depth z, and its parameter on the image segment (perspective keeps lines).
+      const double sigma = (z - a.cP.z()) / (b.cP.z() - a.cP.z());
+      const Eigen::Vector3d P = a.cP + sigma * (b.cP - a.cP);
+      const double s =
+          nearestOnSegment(P.head<2>() / P.z(), a.cP.head<2>() / a.cP.z(), b.cP.head<2>() / b.cP.z());
+      PointMotion& m = motions_[count];
+      m.value = a.motion.value + s * (b.motion.value - a.motion.value);
+      m.rate = a.motion.rate + s * (b.motion.rate - a.motion.rate);
+      m.J = a.motion.J + s * (b.motion.J - a.motion.J);
+      m.drift = a.motion.drift + s * (b.motion.drift - a.motion.drift);
+      pixels_[count++] = m.value;
+    }
+  }
+  if (count == 0) return false;
+  hull_size_ = convexHull(pixels_.data(), count, hull_.data(), scratch_.data());
+  return true;
+}
+
 }  // namespace clearview

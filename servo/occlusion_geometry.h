@@ -99,6 +99,9 @@ class OccluderProjection {
 
   int hullSize() const { return hull_size_; }
   const Point& hullPoint(int i) const { return points_[hull_[i]]; }
+  /// Every projected point (the hull's and the others), in input order.
+  int pointCount() const { return count_; }
+  const Point& point(int i) const { return points_[i]; }
   /// Which projected point hull vertex i is: the index of the input vertex (among those in front of the near
   /// plane, in input order), stable from tick to tick while the hull's starting vertex may change.
   int hullIndex(int i) const { return hull_[i]; }
@@ -128,7 +131,7 @@ class OccluderProjection {
            const Eigen::Vector3d& b_velocity, const Eigen::Vector3d& b_acceleration);
   void finish();
 
-  std::array<Point, kMaxProjectedOccluderPoints> points_;
+  std::array<Point, kMaxProjectedOccluderPoints> points_;  // (the largest member: ~25 kB)
   std::array<Eigen::Vector2d, kMaxProjectedOccluderPoints> pixels_;
   std::array<int, kMaxProjectedOccluderPoints + 1> hull_{};
   std::array<int, kMaxProjectedOccluderPoints> scratch_{};
@@ -137,6 +140,37 @@ class OccluderProjection {
   double min_depth_ = 0, max_depth_ = 0;
   ScalarMotion area_;
   PointMotion centroid_;
+};
+
+/// Is p inside the counter-clockwise convex polygon (or on its boundary, within 1e-6 px)? Also gives the
+/// signed distance to the boundary (negative inside, px; +inf for fewer than 3 vertices).
+bool polygonContains(const PointMotion* const* vertices, int count, const Eigen::Vector2d& p,
+                     double* signed_distance = nullptr);
+
+/// The part of an occluder's solid closer to the camera than a depth z, projected: the convex hull of the
+/// vertices closer than z and of the points where the segments from those to the farther ones reach depth z
+/// (every edge of the solid is such a segment, and every such segment lies inside the convex solid, so the
+/// hull is the exact outline of the cut solid). A point at depth z is hidden exactly when it lies inside
+/// this outline. The paper's depth rule clips only the occluder's own outline: when the camera comes close
+/// and a point lies within the occluder's depth range, the cut's face at depth z bounds the hidden region
+/// where no clipped outline edge is, and a point could be carried into it past every row (measured on the
+/// cluttered-table family). Each crossing point moves as the point of its image segment at fixed parameter
+/// (the depth rule's own approximation). No allocation.
+class OccluderCut {
+ public:
+  /// Builds the cut of `occluder` at depth z; false (and empty) when the occluder has more projected points
+  /// than kMaxOccluderVertices (part of it behind the near plane), or none is closer than z.
+  bool build(const OccluderProjection& occluder, double z);
+  int hullSize() const { return hull_size_; }
+  const PointMotion& hullMotion(int i) const { return motions_[hull_[i]]; }
+
+ private:
+  static constexpr int kMaxPoints = maxProjectedPoints(kMaxOccluderVertices);
+  std::array<PointMotion, kMaxPoints> motions_;
+  std::array<Eigen::Vector2d, kMaxPoints> pixels_;
+  std::array<int, kMaxPoints + 1> hull_{};
+  std::array<int, kMaxPoints> scratch_{};
+  int hull_size_ = 0;
 };
 
 }  // namespace clearview

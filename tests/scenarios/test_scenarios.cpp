@@ -84,8 +84,12 @@ TEST(ReachBehindOccluder, QpFsmReachesTheGoalUnoccludedThroughSO) {
   std::string dir;
   const SimSummary s = run("reach-behind-occluder", {}, true, &dir);
   expectSafeSuccess(s);
-  // The paper's Fig. 4: one visit to S_O, then the approach resumes and concludes.
-  EXPECT_TRUE(sequence(s) == "SAOAC" || sequence(s) == "SAOC") << sequence(s);
+  // The paper's Fig. 4: a visit to S_O, then the approach resumes and concludes. Since the constraint guards
+  // the outline of the box's part in front of the tool (OccluderCut) instead of the depth-clipped outline,
+  // the margin is the true one (the clipped rule reported up to 150 px more on the way back to the tool's
+  // quadrant), and the tool's return past the box makes a second, short visit (0.3 s).
+  EXPECT_TRUE(sequence(s) == "SAOAC" || sequence(s) == "SAOC" || sequence(s) == "SAOAOC") << sequence(s);
+  EXPECT_LE(std::count(s.states.begin(), s.states.end(), "O"), 2) << sequence(s);
   // The run directory holds what the README promises.
   const std::pair<const char*, std::uintmax_t> files[] = {
       {"log.csv", 1000000},      {"summary.json", 300}, {"image_trails.png", 10000},

@@ -442,6 +442,142 @@ TEST_F(Occlusion, HiddenMeansTheSolidLiesOnTheLineOfSight) {
   EXPECT_LT(hidden, n - 300);
 }
 
+// The outline of the occluder's part closer than a point (OccluderCut) is exact: a point is inside the cut
+// outline at its own depth exactly when the solid lies on its line of sight. The paper's depth rule (clip
+// the whole outline's edges) is not: with the point inside the occluder's depth range, part of the hidden
+// region is bounded by the cut face alone, and points there are farther from every clipped edge than the
+// occlusion margin suggests (the cluttered-table failures).
+TEST_F(Occlusion, TheCutOutlineIsExactlyWhereAPointIsHidden) {
+  // A box turned 30 degrees about two axes, seen from close by.
+  const Eigen::Matrix3d R = (Eigen::AngleAxisd(M_PI / 6, Eigen::Vector3d::UnitX()) *
+                             Eigen::AngleAxisd(M_PI / 6, Eigen::Vector3d::UnitY()))
+                                .toRotationMatrix();
+  const Eigen::Vector3d centre(0.01, -0.02, 0.25), half(0.03, 0.05, 0.04);
+  std::array<Eigen::Vector3d, 8> bV;
+  for (int k = 0; k < 8; ++k)
+    bV[k] = model.bMc() *
+            (centre + R * Eigen::Vector3d(k & 1 ? half.x() : -half.x(), k & 2 ? half.y() : -half.y(),
+                                          k & 4 ? half.z() : -half.z()));
+  OccluderProjection occ;
+  occ.update(model, camera, bV.data(), 8);
+  auto solid = [&](const Eigen::Vector3d& P) {
+    const Eigen::Vector3d l = R.transpose() * (P - centre);
+    return (l.cwiseAbs() - half).maxCoeff() <= 0;
+  };
+  auto blocked = [&](const Eigen::Vector3d& P) {  // slab test of the segment camera -> P, box frame
+    const Eigen::Vector3d o = R.transpose() * -centre, d = R.transpose() * P;
+    double lo = 0, hi = 1 - 1e-9;
+    for (int i = 0; i < 3; ++i) {
+      double s0 = (-half[i] - o[i]) / d[i], s1 = (half[i] - o[i]) / d[i];
+      if (s0 > s1) std::swap(s0, s1);
+      lo = std::max(lo, s0);
+      hi = std::min(hi, s1);
+    }
+    return lo <= hi;
+  };
+  OccluderCut cut;
+  std::array<const PointMotion*, kMaxProjectedOccluderPoints + 1> outline{};
+  std::uniform_real_distribution<double> sym(-1, 1);
+  int hidden = 0, checked = 0, clipped_rule_blind = 0;
+  for (int n = 0; n < 4000; ++n) {
+    const Eigen::Vector3d P = centre + Eigen::Vector3d(0.07 * sym(rng), 0.07 * sym(rng), 0.06 * sym(rng));
+    if (solid(P) || P.z() <= occ.minDepth() || P.z() >= occ.maxDepth()) continue;
+    const Eigen::Vector2d p = camera.toPixel(P.head<2>() / P.z());
+    // Rounding at the outline itself: leave a 1e-3 px band.
+    ASSERT_TRUE(cut.build(occ, P.z()));
+    for (int i = 0; i < cut.hullSize(); ++i)
+      outline[i] = &cut.hullMotion(i);
+    double sd;
+    const bool inside = polygonContains(outline.data(), cut.hullSize(), p, &sd);
+    if (std::abs(sd) < 1e-3) continue;
+    const bool truth = blocked(P);
+    ++checked;
+    hidden += truth;
+    ASSERT_EQ(inside, truth) << "point " << P.transpose() << " at " << sd << " px from the cut outline";
+    // The depth rule's margin: distance to the closer parts of the whole outline's edges.
+    double clipped = INFINITY;
+    for (int i = 0; i < occ.hullSize(); ++i) {
+      const auto& a = occ.hullPoint(i);
+      const auto& b = occ.hullPoint((i + 1) % occ.hullSize());
+      double lo, hi;
+      if (clipByDepth(a.cP, b.cP, P.z(), lo, hi))
+        clipped = std::min(clipped, distanceToSegment(p, a.motion.value, b.motion.value, lo, hi));
+    }
+    clipped_rule_blind += truth && !occ.contains(p) ? 0 : (truth && clipped > 20.0);
+  }
+  EXPECT_GT(checked, 1000);
+  EXPECT_GT(hidden, 200);
+  EXPECT_LT(hidden, checked - 200);
+  EXPECT_GT(clipped_rule_blind, 10) << "hidden points more than 20 px from every clipped edge";
+}
+
+// Pruning (OcclusionConfig::prune_margin) drops only edges along which the criterion stays positive, and
+// row counts follow what is near the point, not how many occluders there are.
+TEST_F(Occlusion, FarEdgesArePrunedAndOnlyThose) {
+  int pruned_total = 0;
+  for (int n = 0; n < 40; ++n) {
+    test::RandomState s = test::randomState(model, rng, 0.1);
+    s.q = viewingConfiguration() + 0.05 * JointVector::Random();
+    model.update(s.q, s.qd);
+    // Eight boxes spread across the view, one of them near the protected point's line of sight.
+    std::array<OccluderProjection, 8> occ;
+    std::vector<OccluderRef> refs;
+    for (int k = 0; k < 8; ++k) {
+      const Eigen::Vector3d c(-0.2 + 0.057 * k, (k % 2 ? 0.08 : -0.08) + (k == 3 ? 0.06 : 0.0), 0.5);
+      const auto box = boxInView(c, {0.02, 0.02, 0.02});
+      occ[k].update(model, camera, box.data(), 8, Eigen::Vector3d(0.01 * k, 0, 0));
+      refs.push_back({&occ[k], k, kObjectOccluder});
+    }
+    const Eigen::Vector3d cT(-0.2 + 0.057 * 3 + 0.04, 0.0, 0.8);
+    const PointMotion pm = imagePointMotion(model, camera, cT, PointCarrier::world);
+    OcclusionConfig pruning;
+    pruning.robust = n % 2 == 0;
+    OcclusionConfig all = pruning;
+    all.prune_margin = 0;
+    OcclusionConstraint with("occ", pruning, 8), without("occ", all, 8);
+    for (OcclusionConstraint* c : {&with, &without}) {
+      c->setOccluders(refs);
+      c->setProtectedPoints({{&pm, cT.z(), cT, "point", 0u}});
+    }
+    QpProblem p_with(400), p_without(400);
+    const double m_with = with.apply(p_with), m_without = without.apply(p_without);
+    EXPECT_DOUBLE_EQ(m_with, m_without) << "pruning does not change the margin";
+    EXPECT_EQ(p_with.rows() + with.prunedEdges(), p_without.rows());
+    pruned_total += with.prunedEdges();
+    // Rows laid out occluder by occluder, each block within the whole.
+    int sum = 0;
+    for (int k = 0; k < 8; ++k) {
+      const RowRange r = without.rowsOfOccluder(k);
+      EXPECT_EQ(r.first, sum);
+      sum += r.count;
+      EXPECT_GE(without.marginOf(k), m_without);
+    }
+    EXPECT_EQ(sum, p_without.rows());
+    // The far boxes' edges are all pruned: what is left is (at most) the near box's.
+    EXPECT_LE(p_with.rows(),
+              with.rowsOfOccluder(3).count + with.rowsOfOccluder(2).count + with.rowsOfOccluder(4).count);
+    EXPECT_LT(p_with.rows(), p_without.rows() / 2);
+    // Every pruned edge has F_r > 0 all along it (the documented bound), checked on a fine grid.
+    SegmentCriterion crit{nullptr,
+                          nullptr,
+                          &pm,
+                          pruning.t_b,
+                          pruning.robust ? pruning.rho_p : 0.0,
+                          pruning.robust ? pruning.rho_v : 0.0};
+    for (int k = 0; k < 8; ++k)
+      for (int i = 0; i < occ[k].hullSize(); ++i) {
+        crit.a = &occ[k].hullPoint(i).motion;
+        crit.b = &occ[k].hullPoint((i + 1) % occ[k].hullSize()).motion;
+        const double distance = distanceToSegment(pm.value, crit.a->value, crit.b->value);
+        const double rate = std::max(crit.dRate(0).norm(), crit.dRate(1).norm());
+        if (distance - crit.rho_p - pruning.t_b * (rate + crit.rho_v) <= pruning.prune_margin) continue;
+        for (int g = 0; g <= 100; ++g)
+          ASSERT_GT(crit.value(g / 100.0), 0.0) << "a pruned edge of box " << k;
+      }
+  }
+  EXPECT_GT(pruned_total, 40 * 20);
+}
+
 /// Closed loop, camera arm only (E_t = 0), as in the paper's scenario: a point 0.9 m away moves sideways
 /// (known velocity) so that it passes behind a box 0.45 m away, while the camera keeps the point's image
 /// where it started. Camera rotations move both images alike; only a translation (parallax) can keep the line
