@@ -328,6 +328,20 @@ TEST(RenderedVision, NoisyBlurredImages) {
   EXPECT_LT(s.goal_error_px_p50, 3.0);
 }
 
+TEST(RenderedVision, ClutteredTable) {
+  const SimSummary s = runRendered("cluttered-table", {});
+  expectSafeSuccess(s);
+  EXPECT_TRUE(visited(s, "O"));
+  // Measured: one occluder reported lost for 12 ticks (48 ms) at 19.5 s, believed in view where its tags
+  // were in fact hidden (the tracker found every occluder in every frame where one of its tags was truly
+  // detectable); the camera was held meanwhile, as it should. More than 0.1 s of holding is a regression.
+  EXPECT_LE(s.hold_ticks, 25);
+  // Four occluders found whenever a tag of theirs is wholly in view and unhidden (per frame and occluder).
+  EXPECT_GT(s.occluder_detectable_frames, 4 * 300);
+  EXPECT_GE(s.occluder_found_when_detectable, 0.99 * s.occluder_detectable_frames);
+  EXPECT_GT(runRendered("cluttered-table", {"controller.mode=qp-no-occlusion"}).occluded_ticks, 0);
+}
+
 TEST(RenderedVision, ReachClear) {
   const SimSummary s = runRendered("reach-clear", {});
   expectSafeSuccess(s);
@@ -369,6 +383,97 @@ TEST(Family, FirstCasesOfTheShippedSweepSucceed) {
     unprotected_hidden += run(name, o).occluded_ticks > 0;
   }
   EXPECT_GE(unprotected_hidden, 1);
+}
+
+// The `vary = ...` lines of a shipped sweep configuration (data/sweeps/), in order.
+std::vector<SweepVariation> sweepVariations(const std::string& name) {
+  std::ifstream in(test::dataFile("sweeps/" + name + ".ini"));
+  EXPECT_TRUE(in.good()) << name;
+  std::vector<SweepVariation> variations;
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind("vary = ", 0) == 0) variations.push_back(parseVariation(line.substr(7)));
+  return variations;
+}
+
+// Several occluders: four boxes, one pushed across the table, the path between two of them.
+TEST(ClutteredTable, QpFsmReachesTheGoalUnoccludedPastFourBoxes) {
+  const SimSummary s = run("cluttered-table", {});
+  expectSafeSuccess(s);
+  EXPECT_TRUE(visited(s, "O")) << sequence(s);
+  EXPECT_EQ(s.states.back(), "C") << sequence(s);
+  ASSERT_EQ(s.occluded_ticks_by_object.size(), 4u);
+  for (const auto& [object, ticks] : s.occluded_ticks_by_object)
+    EXPECT_EQ(ticks, 0) << object;
+}
+
+TEST(ClutteredTable, BaselinesGetOccluded) {
+  for (const char* mode : {"controller.mode=ibvs", "controller.mode=qp-no-occlusion"}) {
+    const SimSummary s = run("cluttered-table", {mode});
+    EXPECT_GT(s.occluded_ticks, 0) << mode;
+    EXPECT_GT(s.occluded_ticks_by_object.at("occluder"), 0) << mode;
+  }
+}
+
+// S_O regulates the occluder that triggered it, whichever section it is: with the tall box as the scene's
+// third occluder (id 2) instead of its first, every S_O tick regulates id 2 (log.csv's occluder_id).
+TEST(ClutteredTable, SORegulatesTheOccluderThatTriggeredIt) {
+  std::string dir;
+  const SimSummary s = run("cluttered-table",
+                           {"occluder.position=0.47 0.11 0.035", "occluder.size=0.03 0.03 0.07",
+                            "occluder3.position=0.44 0.19 0.06", "occluder3.size=0.05 0.05 0.12"},
+                           false, &dir);
+  expectSafeSuccess(s);
+  // State and occluder_id of every logged tick.
+  std::ifstream in(fs::path(dir) / "log.csv");
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> header;
+  {
+    std::stringstream ss(line);
+    for (std::string cell; std::getline(ss, cell, ',');)
+      header.push_back(cell);
+  }
+  const auto column = [&](const std::string& name) {
+    return static_cast<size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+  };
+  const size_t state = column("state"), id = column("occluder_id");
+  ASSERT_LT(id, header.size());
+  long in_so = 0, other_id = 0;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    for (std::string cell; std::getline(ss, cell, ',');)
+      cells.push_back(cell);
+    if (cells[state] != "O") continue;
+    ++in_so;
+    other_id += cells[id] != "2";
+  }
+  EXPECT_GT(in_so, 250);
+  EXPECT_EQ(other_id, 0) << "S_O ticks regulating another occluder than id 2";
+  EXPECT_EQ(s.occluded_ticks_by_object.at("occluder3"), 0);
+}
+
+// The family of data/sweeps/cluttered.ini: its first 20 valid cases, drawn as `clearview sweep` draws them.
+// qp-fsm (robust) must succeed in at least 95 % of them; the unprotected controller is hidden in some.
+TEST(Family, ClutteredVariantsSucceed) {
+  const std::vector<std::string> scenarios = {scenarioFile("cluttered-table")};
+  const std::vector<SweepVariation> variations = sweepVariations("cluttered");
+  ASSERT_EQ(variations.size(), 15u);
+  int valid = 0, success = 0, unprotected_hidden = 0;
+  for (int i = 0; valid < 20; ++i) {
+    ASSERT_LT(i, 100) << "too few valid cases";
+    const SweepCase c = makeSweepCase(i, scenarios, variations, 1);
+    if (!physicallyImpossible(loadScenario(c.scenario_file, c.overrides), 0.01).empty()) continue;
+    ++valid;
+    const SimSummary s = run("cluttered-table", c.overrides);
+    success += sweepSuccess(s);
+    if (!sweepSuccess(s)) std::printf("  failed: %s\n", reproduceCommand(c, "qp-fsm").c_str());
+    std::vector<std::string> o = c.overrides;
+    o.push_back("controller.mode=qp-no-occlusion");
+    unprotected_hidden += run("cluttered-table", o).occluded_ticks > 0;
+  }
+  EXPECT_GE(success, 19) << "of 20";
+  EXPECT_GE(unprotected_hidden, 5);
 }
 
 TEST(Sweep, VariationsParseWithTheirOperatorAndComponent) {
