@@ -7,12 +7,49 @@
 #include <cmath>
 
 namespace clearview::app {
+namespace {
+
+/// Does the segment a -> b (its end b excluded, as SimBox::blocks) pass through the link box? Slab test in
+/// the box's frame.
+bool linkBlocks(const DualArmModel& model, const LinkBox& box, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  const Eigen::Isometry3d lMb = model.bMj(ArmRole::tool, box.link).inverse();
+  const Eigen::Vector3d o = lMb * a - box.centre, d = lMb * b - box.centre - o;
+  double lo = 0.0, hi = 1.0 - 1e-9;
+  for (int i = 0; i < 3; ++i) {
+    if (std::abs(d[i]) < 1e-15) {
+      if (std::abs(o[i]) > box.half[i]) return false;
+      continue;
+    }
+    double s0 = (-box.half[i] - o[i]) / d[i], s1 = (box.half[i] - o[i]) / d[i];
+    if (s0 > s1) std::swap(s0, s1);
+    lo = std::max(lo, s0);
+    hi = std::min(hi, s1);
+    if (lo > hi) return false;
+  }
+  return true;
+}
+
+/// Distance (m) from point p (base frame) to the link box, 0 inside.
+double distanceToLink(const DualArmModel& model, const LinkBox& box, const Eigen::Vector3d& p) {
+  const Eigen::Vector3d l = model.bMj(ArmRole::tool, box.link).inverse() * p - box.centre;
+  return (l.cwiseAbs() - box.half).cwiseMax(0.0).norm();
+}
+
+/// A link box this close to the camera centre (m) touches the camera: the arms collide (issue 16's
+/// constraint keeps them apart), and the box hides nothing the controller could see around.
+constexpr double kCameraContact = 0.05;
+
+}  // namespace
 
 RunRecorder::RunRecorder(const Scenario& sc, long ticks, SimSummary& summary) : sc_(sc), sum_(summary) {
   solve_times_.reserve(static_cast<size_t>(std::max(0L, ticks)));
   // Every object's counter exists from the start (summary.json lists the zeros; no insertion in the loop).
   for (const SimBox& o : sc.occluders)
     occluded_by_.push_back(&sum_.occluded_ticks_by_object[o.name]);
+  const DualArmModel model = DualArmModel::load(sc.robot_model);
+  tool_arm_ = model.description().arm(model.sideOf(ArmRole::tool));
+  for (const LinkBox& box : tool_arm_.link_boxes)
+    occluded_by_link_.push_back(&sum_.occluded_ticks_by_object["tool_arm." + box.name]);
 }
 
 void RunRecorder::tick(const DualArmModel& model, const TickRecord& r, OutputTick& row) {
@@ -30,6 +67,23 @@ void RunRecorder::tick(const DualArmModel& model, const TickRecord& r, OutputTic
       ++*occluded_by_[i];
       occluded = true;
     }
+  // The tool arm's own links: not the gripper's boxes against the TCP they carry, and none against the goal
+  // while the TCP is within the grasp zone, where the gripper must cover it (the controller's rule).
+  const bool grasping = (tcp - goal_top).norm() <= sc_.controller.grasp_zone;
+  bool contact = false;
+  for (size_t j = 0; j < tool_arm_.link_boxes.size(); ++j) {
+    const LinkBox& box = tool_arm_.link_boxes[j];
+    if (distanceToLink(model, box, cam) < kCameraContact) {
+      contact = true;
+      continue;
+    }
+    if ((!tool_arm_.carriesTcp(box) && linkBlocks(model, box, cam, tcp)) ||
+        (!grasping && linkBlocks(model, box, cam, goal_top))) {
+      ++*occluded_by_link_[j];
+      occluded = true;
+    }
+  }
+  if (contact) ++sum_.camera_link_contact_ticks;
   if (occluded) ++sum_.occluded_ticks;
   auto inView = [&](const Eigen::Vector3d& bP) {
     const CameraIntrinsics::Projection p = sc_.camera.project(model.bMc().inverse() * bP, 0.0);

@@ -42,6 +42,8 @@ class RunRecorder {
   SimSummary& sum_;
   OccluderProjection truth_;
   std::vector<long*> occluded_by_;  ///< summary's occluded_ticks_by_object, in the scenario's order
+  ArmDescription tool_arm_;          ///< its link boxes occlude too
+  std::vector<long*> occluded_by_link_;
   bool all_in_view_once_ = false;   ///< the tool and the goal have both been in view (start-of-run exits end)
   double tracking_sq_ = 0;
   long tracking_n_ = 0;

@@ -113,6 +113,7 @@ std::vector<ControllerKey> controllerKeys() {
       {range("occlusion_velocity_bound", 0, 10000), occlusion(&O::rho_v)},
       {range("occlusion_exit_rate", 0.01, 1000), occlusion(&O::exit_lambda)},
       {range("occlusion_prune_margin", 0, 10000), occlusion(&O::prune_margin)},
+      {range("grasp_zone", 0, 1), number(&C::grasp_zone)},
   };
 }
 

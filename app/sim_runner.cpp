@@ -66,6 +66,7 @@ void writeSummary(const SimSummary& s, const std::string& file) {
   j["wall_time_s"] = s.wall_time_s;
   j["occluded_ticks"] = s.occluded_ticks;
   j["occluded_ticks_by_object"] = s.occluded_ticks_by_object;
+  j["camera_link_contact_ticks"] = s.camera_link_contact_ticks;
   j["fov_exit_ticks"] = s.fov_exit_ticks;
   j["fov_exit_ticks_start"] = s.fov_exit_ticks_start;
   j["min_occlusion_margin_px"] = std::isfinite(s.min_occlusion_margin_px)

@@ -60,6 +60,9 @@ struct SimSummary {
   long occluded_ticks = 0;  ///< the tool point or the goal's top centre hidden by an occluder (ground truth)
   /// The same by object (scenario section name): a tick hidden by two objects counts for both.
   std::map<std::string, long> occluded_ticks_by_object;
+  /// Ticks the camera centre was within 5 cm of (or inside) a tool-arm link box: the arms collide there, and
+  /// that link is not counted as an occluder on those ticks (collision safety is issue 16's).
+  long camera_link_contact_ticks = 0;
   long fov_exit_ticks = 0;  ///< the tool point or a goal vertex outside the image (or behind the camera)
   long fov_exit_ticks_start = 0;  ///< of those, the ones before both were first in view (the start of a run)
   double min_occlusion_margin_px = INFINITY;

@@ -48,21 +48,21 @@ Eigen::Isometry3d ArmKinematics::tipPose(const ArmFrames& frames, ArmTip tip) co
   return frames.bMj[kArmDof - 1] * lastLinkToTip(tip);
 }
 
-void ArmKinematics::jacobian(const ArmFrames& f, const Eigen::Vector3d& p, ArmJacobian& J) const {
-  for (int i = 0; i < kArmDof; ++i) {
+void ArmKinematics::jacobian(const ArmFrames& f, const Eigen::Vector3d& p, ArmJacobian& J, int link) const {
+  J.setZero();
+  for (int i = 0; i <= link; ++i) {
     const Eigen::Vector3d z = f.axis.col(i);
     J.block<3, 1>(0, i) = z.cross(p - f.origin.col(i));
     J.block<3, 1>(3, i) = z;
   }
 }
 
-Vector6d ArmKinematics::drift(const ArmFrames& f, const ArmVector& qd, const Eigen::Vector3d& p) const {
-  const int last = kArmDof - 1;
-  // Velocity of p, a point of the last link.
-  const Eigen::Vector3d pdot = f.origin_velocity.col(last) + f.omega.col(last).cross(p - f.origin.col(last));
+Vector6d ArmKinematics::drift(const ArmFrames& f, const ArmVector& qd, const Eigen::Vector3d& p, int link) const {
+  // Velocity of p, a point of the link.
+  const Eigen::Vector3d pdot = f.origin_velocity.col(link) + f.omega.col(link).cross(p - f.origin.col(link));
   Eigen::Vector3d linear = Eigen::Vector3d::Zero();
   Eigen::Vector3d angular = Eigen::Vector3d::Zero();
-  for (int i = 0; i < kArmDof; ++i) {
+  for (int i = 0; i <= link; ++i) {
     const Eigen::Vector3d z = f.axis.col(i);
     const Eigen::Vector3d zdot = f.omega.col(i).cross(z);
     linear += qd[i] * (zdot.cross(p - f.origin.col(i)) + z.cross(pdot - f.origin_velocity.col(i)));

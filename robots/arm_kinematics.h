@@ -44,11 +44,12 @@ class ArmKinematics {
   /// Fixed pose of a tip frame in the last joint's frame.
   const Eigen::Isometry3d& lastLinkToTip(ArmTip tip) const;
 
-  /// Geometric Jacobian (base frame, linear rows first) of a point p (in b) rigidly attached to the last
-  /// link.
-  void jacobian(const ArmFrames& frames, const Eigen::Vector3d& p, ArmJacobian& J) const;
+  /// Geometric Jacobian (base frame, linear rows first) of a point p (in b) rigidly attached to link `link`
+  /// (chain index: the link moved by joint link; the last by default). Columns beyond `link` are zero.
+  void jacobian(const ArmFrames& frames, const Eigen::Vector3d& p, ArmJacobian& J, int link = kArmDof - 1) const;
   /// \f$ \dot{J}\dot{q} \f$ of the same point (linear first), using the velocities stored in `frames`.
-  Vector6d drift(const ArmFrames& frames, const ArmVector& qd, const Eigen::Vector3d& p) const;
+  Vector6d drift(const ArmFrames& frames, const ArmVector& qd, const Eigen::Vector3d& p,
+                 int link = kArmDof - 1) const;
 
  private:
   ArmDescription description_;

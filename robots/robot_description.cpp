@@ -1,6 +1,7 @@
 #include "robots/robot_description.h"
 
 #include "core/data_directory.h"
+#include "core/number_parsing.h"
 #include "core/settings.h"
 #include "core/settings_schema.h"
 
@@ -104,11 +105,48 @@ const SettingsSchema& robotFileSchema() {
       for (const KeySpec& k : {declareKey(side + ".tool0_link", KeyKind::text).mandatory(),
                                declareKey(side + ".tcp_link", KeyKind::text).mandatory(),
                                declareKey(side + ".camera_link", KeyKind::text),
+                               declareKey(side + ".occluders", KeyKind::text),
                                numbersKey(side + ".acceleration_limits", kArmDof).mandatory()})
         keys.push_back(k);
     return SettingsSchema(std::move(keys));
   }();
   return schema;
+}
+
+/// The `occluders` key: "NAME LINK cx cy cz hx hy hz; ..." with LINK the chain joint 1..7 whose link
+/// carries the box, centre and half sizes in that link's frame (m).
+std::vector<LinkBox> parseLinkBoxes(const Settings& s, const std::string& key) {
+  std::vector<LinkBox> boxes;
+  if (!s.has(key)) return boxes;
+  const std::string text = s.text(key);
+  std::stringstream all(text);
+  for (std::string item; std::getline(all, item, ';');) {
+    std::stringstream in(item);
+    std::vector<std::string> tokens;
+    for (std::string t; in >> t;)
+      tokens.push_back(t);
+    if (tokens.empty()) continue;
+    const std::string where = s.where(key) + ": '" + item + "'";
+    if (tokens.size() != 8) throw ModelFileError(where + ": expected NAME LINK cx cy cz hx hy hz");
+    LinkBox b;
+    b.name = tokens[0];
+    long link = 0;
+    if (!parseCount(tokens[1], link) || link < 1 || link > kArmDof)
+      throw ModelFileError(where + ": LINK '" + tokens[1] + "' must be a chain joint 1.." + std::to_string(kArmDof));
+    b.link = static_cast<int>(link) - 1;
+    for (int i = 0; i < 6; ++i) {
+      double v = 0;
+      if (!parseFiniteNumber(tokens[2 + i], v)) throw ModelFileError(where + ": '" + tokens[2 + i] + "' is no number");
+      (i < 3 ? b.centre : b.half)[i % 3] = v;
+    }
+    if ((b.half.array() <= 0).any()) throw ModelFileError(where + ": every half size must be positive");
+    for (const LinkBox& other : boxes)
+      if (other.name == b.name) throw ModelFileError(where + ": two boxes are named '" + b.name + "'");
+    boxes.push_back(b);
+  }
+  if (boxes.size() > static_cast<size_t>(kMaxLinkBoxes))
+    throw ModelFileError(s.where(key) + ": at most " + std::to_string(kMaxLinkBoxes) + " boxes");
+  return boxes;
 }
 
 ArmDescription loadArm(const urdf::ModelInterface& model, const std::string& file, const Settings& s,
@@ -119,6 +157,7 @@ ArmDescription loadArm(const urdf::ModelInterface& model, const std::string& fil
   arm.tool0_link = s.text(section + ".tool0_link");
   arm.tcp_link = s.text(section + ".tcp_link");
   arm.camera_link = s.has(section + ".camera_link") ? s.text(section + ".camera_link") : "";
+  arm.link_boxes = parseLinkBoxes(s, section + ".occluders");
 
   const std::string tool0_key = section + ".tool0_link";
   const auto joints = jointsBetween(model, file, tool0_key, base_link, arm.tool0_link);

@@ -13,6 +13,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace clearview {
 
@@ -23,6 +24,18 @@ class ModelFileError : public std::runtime_error {
 };
 
 /// One arm: a chain of kArmDof revolute joints from the base link, and fixed frames on its last link.
+/// The most link shapes an arm's description may give (the controller's link occluders).
+inline constexpr int kMaxLinkBoxes = 4;
+
+/// A box rigidly attached to one link of an arm: the link's shape where it may hide things from the camera
+/// (the tool arm's links are occluders, from kinematics).
+struct LinkBox {
+  std::string name;
+  int link = 0;  ///< chain index 0..6: the frame of the link moved by chain joint link + 1 (ArmFrames::bMj)
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();  ///< in that frame, m
+  Eigen::Vector3d half = Eigen::Vector3d::Zero();    ///< half sizes along that frame's axes, m
+};
+
 struct ArmDescription {
   ArmSide side = ArmSide::left;
   std::array<std::string, kArmDof> joint_names;
@@ -37,6 +50,9 @@ struct ArmDescription {
   Eigen::Isometry3d lMtool0 = Eigen::Isometry3d::Identity();  ///< tool0 in the last joint's frame
   Eigen::Isometry3d lMtcp = Eigen::Isometry3d::Identity();    ///< TCP in the last joint's frame
   std::optional<Eigen::Isometry3d> lMc;  ///< camera optical frame in the last joint's frame
+  std::vector<LinkBox> link_boxes;       ///< optional key `occluders`
+  /// Which boxes carry the TCP (those on the last link): they cannot hide it.
+  bool carriesTcp(const LinkBox& box) const { return box.link == kArmDof - 1; }
 };
 
 /// The whole robot as read from a model file.

@@ -12,6 +12,7 @@ add_library(clearview_servo
   ipopt_solver.cpp
   joint_limit_constraint.cpp
   latency_predictor.cpp
+  link_occluders.cpp
   master_tracking_task.cpp
   occlusion_constraint.cpp
   occlusion_geometry.cpp

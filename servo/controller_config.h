@@ -85,6 +85,9 @@ struct ControllerConfig {
   /// t_SO->SA/SC: the occluder's image area is at most this fraction of its area when S_O was entered.
   double occluder_area_exit_ratio = 1.0;
   OccluderReference occluder_reference = OccluderReference::away_from_path;
+  /// Within this distance (m) of the goal centroid the TCP is in the grasp zone: the gripper must cover the
+  /// goal there, so the goal is not protected against the tool arm's links (the objects still count).
+  double grasp_zone = 0.06;
   /// Least time in S_O before leaving it, s.
   double occlusion_min_dwell = 0.1;
   /// t_SC->SS: the tool's FoV row holds with equality and the tool is within this of the FoV limit, px.

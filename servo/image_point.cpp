@@ -20,32 +20,26 @@ Eigen::Matrix<double, 2, 6> pointInteractionMatrix(double x, double y, double Z)
   return L;
 }
 
-PointMotion imagePointMotion(const DualArmModel& model, const CameraIntrinsics& camera,
-                             const Eigen::Vector3d& P, PointCarrier carrier,
-                             const Eigen::Vector3d& b_velocity, const Eigen::Vector3d& b_acceleration,
-                             ScalarMotion* depth) {
+namespace {
+
+/// The image motion of a camera-frame point P whose own motion in the base frame is the velocity bv and
+/// the acceleration Mt qdd_t + a0 (Mt: 3 x 7, the tool arm's columns; zero for world points).
+PointMotion pointMotion(const DualArmModel& model, const CameraIntrinsics& camera, const Eigen::Vector3d& P,
+                        const Eigen::Matrix<double, 3, kArmDof>& bMt, const Eigen::Vector3d& bv,
+                        const Eigen::Vector3d& a0, ScalarMotion* depth) {
   const Eigen::Matrix3d cRb = model.bMc().linear().transpose();
   const Vector6d& vc = model.cameraVelocity();
   const Eigen::Vector3d v = vc.head<3>(), w = vc.tail<3>();
   const ArmJacobian& Jc = model.cameraJacobian();
   const Vector6d& dc = model.cameraDrift();
 
-  // The point's own motion in the base frame: velocity, and acceleration as M_t qdd_t + a0.
-  Eigen::Vector3d bv = b_velocity, a0 = b_acceleration;
-  Eigen::Matrix<double, 3, kArmDof> Mt = Eigen::Matrix<double, 3, kArmDof>::Zero();
-  if (carrier == PointCarrier::tool) {
-    const ArmJacobian& Jt = model.tcpJacobian(ArmRole::tool);
-    Mt = cRb * Jt.topRows<3>();
-    bv = model.tcpVelocity(ArmRole::tool).head<3>();
-    a0 = model.tcpDrift(ArmRole::tool).head<3>();
-  }
   const Eigen::Vector3d c_own = cRb * bv;
   const Eigen::Vector3d Pdot = -v - w.cross(P) + c_own;
 
   // P'' = M qdd + D.
-  Eigen::Matrix<double, 3, kDof> M = Eigen::Matrix<double, 3, kDof>::Zero();
+  Eigen::Matrix<double, 3, kDof> M;
   M.leftCols<kArmDof>() = -Jc.topRows<3>() + skew(P) * Jc.bottomRows<3>();
-  M.rightCols<kArmDof>() = Mt;
+  M.rightCols<kArmDof>() = cRb * bMt;
   const Eigen::Vector3d D = -dc.head<3>() + P.cross(dc.tail<3>()) - w.cross(Pdot) + cRb * a0 - w.cross(c_own);
 
   const double Z = P.z(), x = P.x() / Z, y = P.y() / Z;
@@ -66,6 +60,24 @@ PointMotion imagePointMotion(const DualArmModel& model, const CameraIntrinsics& 
   m.J = scale.asDiagonal() * (proj * M);
   m.drift = scale.cwiseProduct(proj * D - 2.0 * Pdot.z() / Z * Eigen::Vector2d(xd, yd));
   return m;
+}
+
+}  // namespace
+
+PointMotion imagePointMotion(const DualArmModel& model, const CameraIntrinsics& camera,
+                             const Eigen::Vector3d& P, PointCarrier carrier,
+                             const Eigen::Vector3d& b_velocity, const Eigen::Vector3d& b_acceleration,
+                             ScalarMotion* depth) {
+  if (carrier == PointCarrier::tool)
+    return pointMotion(model, camera, P, model.tcpJacobian(ArmRole::tool).topRows<3>(),
+                       model.tcpVelocity(ArmRole::tool).head<3>(), model.tcpDrift(ArmRole::tool).head<3>(), depth);
+  return pointMotion(model, camera, P, Eigen::Matrix<double, 3, kArmDof>::Zero(), b_velocity, b_acceleration,
+                     depth);
+}
+
+PointMotion imagePointMotionCarried(const DualArmModel& model, const CameraIntrinsics& camera,
+                                    const Eigen::Vector3d& cP, const CarriedPoint& carried, ScalarMotion* depth) {
+  return pointMotion(model, camera, cP, carried.J, carried.velocity, carried.drift, depth);
 }
 
 PointMotion imagePointMotionOfBasePoint(const DualArmModel& model, const CameraIntrinsics& camera,

@@ -37,6 +37,19 @@ PointMotion imagePointMotion(const DualArmModel& model, const CameraIntrinsics& 
                              const Eigen::Vector3d& b_acceleration = Eigen::Vector3d::Zero(),
                              ScalarMotion* depth = nullptr);
 
+/// A point moved by the tool arm (a point of one of its links): the linear rows of its geometric Jacobian
+/// in the base frame (the tool arm's columns), its velocity and its acceleration at zero joint acceleration.
+struct CarriedPoint {
+  Eigen::Matrix<double, 3, kArmDof> J = Eigen::Matrix<double, 3, kArmDof>::Zero();
+  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();
+  Eigen::Vector3d drift = Eigen::Vector3d::Zero();
+};
+
+/// imagePointMotion() for a point of a tool-arm link (cP in the camera frame).
+PointMotion imagePointMotionCarried(const DualArmModel& model, const CameraIntrinsics& camera,
+                                    const Eigen::Vector3d& cP, const CarriedPoint& carried,
+                                    ScalarMotion* depth = nullptr);
+
 /// The same for a point given in the base frame (bP), at the model's current camera pose.
 PointMotion imagePointMotionOfBasePoint(const DualArmModel& model, const CameraIntrinsics& camera,
                                         const Eigen::Vector3d& bP, PointCarrier carrier,

@@ -198,6 +198,41 @@ void OccluderProjection::updateFromImage(const DualArmModel& model, const Camera
   finish();
 }
 
+void OccluderProjection::addWithMotion(const Eigen::Vector3d& cP, const PointMotion& motion) {
+  if (count_ == kMaxProjectedOccluderPoints) return;
+  points_[count_].cP = cP;
+  points_[count_].motion = motion;
+  pixels_[count_] = motion.value;
+  min_depth_ = std::min(min_depth_, cP.z());
+  max_depth_ = std::max(max_depth_, cP.z());
+  ++count_;
+}
+
+void OccluderProjection::updateFromMotions(const CameraIntrinsics& camera, const Eigen::Vector3d* cP,
+                                           const PointMotion* motions, int count, double z_near) {
+  if (count > kMaxOccluderVertices)
+    throw std::length_error("occluder with " + std::to_string(count) + " vertices (at most " +
+                            std::to_string(kMaxOccluderVertices) + ")");
+  begin();
+  int in_front = 0;
+  for (int i = 0; i < count; ++i)
+    if (cP[i].z() >= z_near) {
+      addWithMotion(cP[i], motions[i]);
+      ++in_front;
+    }
+  if (in_front < count)
+    for (int i = 0; i < count; ++i)
+      for (int j = 0; j < count; ++j)
+        if (cP[i].z() >= z_near && cP[j].z() < z_near) {
+          const double sigma = (cP[i].z() - z_near) / (cP[i].z() - cP[j].z());
+          const Eigen::Vector3d P = cP[i] + sigma * (cP[j] - cP[i]);
+          PointMotion m = motions[i];
+          m.value = camera.toPixel(P.head<2>() / P.z());
+          addWithMotion(P, m);
+        }
+  finish();
+}
+
 double OccluderProjection::frontDepth(const Eigen::Vector2d& xy) const {
   // Moeller-Trumbore on every triangle of points; the ray is t d with d = (x, y, 1), so t is the depth.
   const Eigen::Vector3d d(xy.x(), xy.y(), 1.0);

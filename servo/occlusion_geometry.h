@@ -97,6 +97,13 @@ class OccluderProjection {
                        const Eigen::Vector3d& b_velocity = Eigen::Vector3d::Zero(),
                        const Eigen::Vector3d& b_acceleration = Eigen::Vector3d::Zero(), double z_near = 0.05);
 
+  /// The same from camera-frame points with their image motions already known (a tool-arm link's box:
+  /// servo/link_occluders.h). Where part of it is behind z_near, each near-plane crossing is projected and
+  /// given the kinematics of its segment's front end (an approximation for that rare case only: the link
+  /// would be within 5 cm of the camera).
+  void updateFromMotions(const CameraIntrinsics& camera, const Eigen::Vector3d* cP, const PointMotion* motions,
+                         int count, double z_near = 0.05);
+
   int hullSize() const { return hull_size_; }
   const Point& hullPoint(int i) const { return points_[hull_[i]]; }
   /// Every projected point (the hull's and the others), in input order.
@@ -130,6 +137,7 @@ class OccluderProjection {
   void add(const DualArmModel& model, const CameraIntrinsics& camera, const Eigen::Vector3d& cP,
            const Eigen::Vector3d& b_velocity, const Eigen::Vector3d& b_acceleration);
   void finish();
+  void addWithMotion(const Eigen::Vector3d& cP, const PointMotion& motion);
 
   std::array<Point, kMaxProjectedOccluderPoints> points_;  // (the largest member: ~25 kB)
   std::array<Eigen::Vector2d, kMaxProjectedOccluderPoints> pixels_;

@@ -2,6 +2,7 @@
 
 #include "servo/camera_motion_features.h"
 #include "servo/image_point.h"
+#include "servo/link_occluders.h"
 #include "servo/polygon_moments.h"
 
 namespace clearview {
@@ -68,6 +69,9 @@ ServoConstraints::ServoConstraints(const ServoFeatures& f, const DualArmModel* m
   occlusion.setConfig(oc);
   protected_points.reserve(4);
   occluders.reserve(kMaxOccluderIds);
+  const ArmDescription& tool_arm = model->description().arm(model->sideOf(ArmRole::tool));
+  for (size_t j = 0; j < tool_arm.link_boxes.size() && j < link_groups.size(); ++j)
+    link_groups[j] = tool_arm.carriesTcp(tool_arm.link_boxes[j]) ? kTcpLinkOccluder : kArmLinkOccluder;
 }
 
 int ServoConstraints::rowCapacity(const ControllerConfig& cfg, int link_occluders) {
@@ -94,11 +98,18 @@ void ServoConstraints::bind(const ServoFeatures& f) {
   // The gripper cannot hide the TCP it carries.
   if (f.tool_projectable)
     protected_points.push_back({&f.tool, f.tool_depth, f.tool_c, "tool", kTcpLinkOccluder});
-  if (f.goal_seen) protected_points.push_back({&f.goal_centroid, f.goal_depth, f.goal_c, "goal", 0u});
+  // Within the grasp zone the gripper must come over the goal: the links do not count against it there.
+  if (f.goal_seen)
+    protected_points.push_back({&f.goal_centroid, f.goal_depth, f.goal_c, "goal",
+                                f.in_grasp_zone ? unsigned{kTcpLinkOccluder | kArmLinkOccluder} : 0u});
   occlusion.setProtectedPoints(protected_points);
   occluders.clear();
   for (int id = 0; id < f.object_count; ++id)
     if (f.occluder_seen[id]) occluders.push_back({&f.occluders[id], id, kObjectOccluder});
+  for (int j = 0; j < f.link_count; ++j) {
+    const int id = kMaxOccluders + j;
+    if (f.occluder_seen[id]) occluders.push_back({&f.occluders[id], id, link_groups[j]});
+  }
   occlusion.setOccluders(occluders);
 }
 
@@ -111,7 +122,11 @@ ServoContext::ServoContext(const DualArmModel& robot, const CameraIntrinsics& in
       tasks(features, &model, cfg),
       constraints(features, &model, &camera, cfg),
       weights(cfg),
-      assembly(cfg.regularisation, ServoConstraints::rowCapacity(cfg, 0)) {}
+      assembly(cfg.regularisation,
+               ServoConstraints::rowCapacity(
+                   cfg, static_cast<int>(robot.description().arm(robot.sideOf(ArmRole::tool)).link_boxes.size()))) {
+  features.grasp_zone = cfg.grasp_zone;
+}
 
 int ServoContext::quadrantOf(const Eigen::Vector2d& uv) const {
   return (uv.x() >= 0.5 * camera.width ? 1 : 0) | (uv.y() >= 0.5 * camera.height ? 2 : 0);
@@ -138,6 +153,12 @@ void ServoFeatures::select(int id) {
   selected_seen = occluder_seen[id];
   selected_centroid = occluders[id].centroid();
   selected_area = occluders[id].area();
+  if (id >= kMaxOccluders) {
+    // A link of the tool arm: S_O moves it out of the way with the camera, never by taking the tool arm
+    // from the operator (its motion stays in the rate, as an object's known motion would).
+    selected_centroid.J.rightCols<kArmDof>().setZero();
+    selected_area.J.rightCols<kArmDof>().setZero();
+  }
 }
 
 void ServoFeatures::update(const DualArmModel& model, const CameraIntrinsics& camera,
@@ -188,6 +209,14 @@ void ServoFeatures::update(const DualArmModel& model, const CameraIntrinsics& ca
     occluders[k].updateFromImage(model, camera, uv.data(), depth.data(), n, o.velocity);
     occluder_seen[k] = occluders[k].hullSize() >= 3;
   }
+  const std::vector<LinkBox>& boxes = model.description().arm(model.sideOf(ArmRole::tool)).link_boxes;
+  link_count = std::min(static_cast<int>(boxes.size()), kMaxLinkOccluders);
+  for (int j = 0; j < link_count; ++j) {
+    OccluderProjection& p = occluders[kMaxOccluders + j];
+    updateLinkOccluder(model, camera, boxes[j], p);
+    occluder_seen[kMaxOccluders + j] = p.hullSize() >= 3;
+  }
+  in_grasp_zone = goal_seen && tool_projectable && (tool_c - goal_c).norm() <= grasp_zone;
 
   roll = cameraRoll(model);
   axial = cameraAxialMotion(model);
@@ -204,7 +233,8 @@ void ServoContext::snapshot(FeatureSnapshot& s) const {
   s.occluder_count = f.object_count;
   for (int id = 0; id < kMaxOccluderIds; ++id) {
     const OccluderProjection& o = f.occluders[id];
-    const bool shown = f.occluder_seen[id] && (id < f.object_count || id >= kMaxOccluders);
+    const bool shown = f.occluder_seen[id] &&
+                       (id < f.object_count || (id >= kMaxOccluders && id < kMaxOccluders + f.link_count));
     s.occluders[id].size = shown ? o.hullSize() : 0;
     for (int i = 0; i < s.occluders[id].size; ++i)
       s.occluders[id].hull[i] = o.hullPoint(i).motion.value;

@@ -28,6 +28,8 @@ namespace clearview {
 struct ServoFeatures {
   void update(const DualArmModel& model, const CameraIntrinsics& camera, const Observation& observation);
 
+  double grasp_zone = 0.06;  ///< m (ControllerConfig::grasp_zone)
+
   PointMotion tool;  ///< the tool arm's TCP, from kinematics (carried by the tool arm: eq. 2)
   Eigen::Vector3d tool_c = Eigen::Vector3d::Zero();  ///< the TCP in the camera frame, m
   ScalarMotion tool_depth_motion;
@@ -46,6 +48,10 @@ struct ServoFeatures {
   std::array<OccluderProjection, kMaxOccluderIds> occluders;
   std::array<bool, kMaxOccluderIds> occluder_seen{};  ///< a hull of at least 3 points
   int object_count = 0;                               ///< ids [0, object_count) are objects
+  int link_count = 0;  ///< ids [kMaxOccluders, kMaxOccluders + link_count) are the tool arm's link boxes
+  /// The TCP within the grasp zone of the goal centroid (ControllerConfig::grasp_zone): the gripper may
+  /// cover the goal there, and the goal is not protected against the tool arm's links.
+  bool in_grasp_zone = false;
   /// The occluder S_O regulates (FsmMemory::occluder), copied: what its centroid and area tasks see.
   PointMotion selected_centroid;
   ScalarMotion selected_area;
@@ -104,6 +110,8 @@ struct ServoConstraints {
   bool occlusion_enabled = true;
   std::vector<ProtectedPoint> protected_points;  ///< this tick's, handed to `occlusion`
   std::vector<OccluderRef> occluders;            ///< this tick's (seen), handed to `occlusion`
+  /// The OccluderGroup of each tool-arm link box (the gripper's carry the TCP).
+  std::array<unsigned, kMaxLinkOccluders> link_groups{};
 };
 
 struct ServoContext {

@@ -6,6 +6,7 @@
 #include "core/camera_intrinsics.h"
 #include "core/observation.h"
 #include "robots/robot.h"
+#include "robots/robot_description.h"
 #include "servo/controller_config.h"
 #include "servo/safe_qp_solve.h"
 
@@ -22,8 +23,8 @@ class DualArmModel;
 
 enum class FsmStateId { setup, approach, conclusion, occlusion };
 
-/// Links of the tool arm the controller treats as occluders (robot model file, [tool_arm_occluders]).
-inline constexpr int kMaxLinkOccluders = 4;
+/// Links of the tool arm the controller treats as occluders (the robot model file's `occluders`).
+inline constexpr int kMaxLinkOccluders = kMaxLinkBoxes;
 /// Occluder ids: the scene's objects 0 .. kMaxOccluders-1, then the tool arm's links.
 inline constexpr int kMaxOccluderIds = kMaxOccluders + kMaxLinkOccluders;
 

@@ -159,21 +159,45 @@ TEST_F(ModelFiles, CameraArmWithoutCameraLinkIsRejected) {
 }
 
 TEST_F(ModelFiles, WrongAccelerationCountIsNamed) {
-  ini = replaced(ini, "acceleration_limits = 5 5 5 5 8 8 8\n\n[right]",
-                 "acceleration_limits = 5 5 5\n\n[right]");
+  ini = replaced(ini, "acceleration_limits = 5 5 5 5 8 8 8\n# optional: boxes",
+                 "acceleration_limits = 5 5 5\n# optional: boxes");
   const std::string msg = loadError();
   EXPECT_NE(msg.find("left.acceleration_limits"), std::string::npos) << msg;
   EXPECT_NE(msg.find("left.acceleration_limits = '5 5 5': expected 7 numbers, got 3"), std::string::npos) << msg;
 }
 
 TEST_F(ModelFiles, NonNumericOrNonPositiveAccelerationIsNamed) {
-  ini = replaced(ini, "acceleration_limits = 5 5 5 5 8 8 8\n\n[right]",
-                 "acceleration_limits = 5 5 x 5 8 8 8\n\n[right]");
+  ini = replaced(ini, "acceleration_limits = 5 5 5 5 8 8 8\n# optional: boxes",
+                 "acceleration_limits = 5 5 x 5 8 8 8\n# optional: boxes");
   EXPECT_NE(loadError().find("'x' is not a number"), std::string::npos);
   SetUp();
-  ini = replaced(ini, "acceleration_limits = 5 5 5 5 8 8 8\n\n[right]",
-                 "acceleration_limits = 5 5 0 5 8 8 8\n\n[right]");
+  ini = replaced(ini, "acceleration_limits = 5 5 5 5 8 8 8\n# optional: boxes",
+                 "acceleration_limits = 5 5 0 5 8 8 8\n# optional: boxes");
   EXPECT_NE(loadError().find("must be positive"), std::string::npos);
+}
+
+TEST_F(ModelFiles, LinkBoxesAreReadAndTheirFaultsNamed) {
+  const RobotDescription d = loadRobotDescription(test::yumiModelFile());
+  const std::vector<LinkBox>& boxes = d.arm(ArmSide::left).link_boxes;
+  ASSERT_EQ(boxes.size(), 4u);
+  EXPECT_EQ(boxes[0].name, "forearm");
+  EXPECT_EQ(boxes[0].link, 3);  // chain joint 4
+  EXPECT_TRUE(d.arm(ArmSide::left).carriesTcp(boxes[2]));
+  EXPECT_FALSE(d.arm(ArmSide::left).carriesTcp(boxes[1]));
+  const std::string line = "occluders = \"forearm 4 0.02 0.085 0 0.035 0.08 0.035;";
+  const std::pair<const char*, const char*> faults[] = {
+      {"occluders = \"forearm 9 0.02 0.085 0 0.035 0.08 0.035;", "LINK '9' must be a chain joint 1..7"},
+      {"occluders = \"forearm 4 0.02 0.085 0 0.035 0.08;", "expected NAME LINK cx cy cz hx hy hz"},
+      {"occluders = \"forearm 4 0.02 0.085 0 0.035 0 0.035;", "every half size must be positive"},
+      {"occluders = \"forearm 4 0.02 0.085 0 0.035 y 0.035;", "'y' is no number"},
+      {"occluders = \"wrist 4 0.02 0.085 0 0.035 0.08 0.035;", "two boxes are named 'wrist'"}};
+  for (const auto& [bad, why] : faults) {
+    SetUp();
+    ini = replaced(ini, line, bad);
+    const std::string msg = loadError();
+    EXPECT_NE(msg.find("left.occluders"), std::string::npos) << msg;
+    EXPECT_NE(msg.find(why), std::string::npos) << msg;
+  }
 }
 
 TEST_F(ModelFiles, ChainWithWrongJointCountIsRejected) {

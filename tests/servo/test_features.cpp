@@ -3,6 +3,7 @@
 
 #include "servo/camera_motion_features.h"
 #include "servo/image_point.h"
+#include "servo/link_occluders.h"
 #include "servo/polygon_moments.h"
 #include "servo_test_support.h"
 
@@ -119,6 +120,36 @@ TEST_F(Features, ToolPointCompensatesToolMotionLikeEquation2) {
     test::differentiate<Eigen::Vector2d>(
         model, s, kH, [&](double) { return pixelOf(model.bMtcp(ArmRole::tool).translation()); }, rate, acc);
     expectMotion(m, rate, acc, s.qdd, "tool point");
+  }
+}
+
+// Points of intermediate tool-arm links (the robot file's link boxes: forearm, wrist, gripper), whose
+// Jacobians have zero columns beyond their link: image rate and acceleration against finite differences of
+// the corners recomputed from the kinematics along the trajectory.
+TEST_F(Features, ToolLinkPointsMatchFiniteDifferences) {
+  const std::vector<LinkBox>& boxes = model.description().arm(model.sideOf(ArmRole::tool)).link_boxes;
+  ASSERT_GE(boxes.size(), 3u);
+  int tested = 0;
+  while (tested < kStates) {
+    const test::RandomState s = test::randomState(model, rng);
+    model.update(s.q, s.qd);
+    const LinkBox& box = boxes[static_cast<size_t>(tested) % boxes.size()];
+    const int corner = tested % 8;
+    const Eigen::Vector3d bP = linkBoxCorners(model, ArmRole::tool, box)[corner];
+    const Eigen::Vector3d cP = model.bMc().inverse() * bP;
+    if (cP.z() < 0.2) continue;
+    ++tested;
+    const CarriedPoint carried = toolLinkPoint(model, box.link, bP);
+    // The link's own joints move it, the later ones do not.
+    EXPECT_GT(carried.J.col(box.link).norm(), 0.0) << box.name;
+    for (int j = box.link + 1; j < kArmDof; ++j)
+      EXPECT_EQ(carried.J.col(j).norm(), 0.0) << box.name << " joint " << j;
+    const PointMotion m = imagePointMotionCarried(model, camera, cP, carried);
+    Eigen::Vector2d rate, acc;
+    test::differentiate<Eigen::Vector2d>(
+        model, s, kH, [&](double) { return pixelOf(linkBoxCorners(model, ArmRole::tool, box)[corner]); }, rate,
+        acc);
+    expectMotion(m, rate, acc, s.qdd, box.name.c_str());
   }
 }
 
