@@ -2,6 +2,7 @@
 
 #include "app/scenario.h"
 #include "app/sim_runner.h"
+#include "core/data_directory.h"
 #include "core/statistics.h"
 #include "robots/dual_arm_model.h"
 #include "servo/image_point.h"
@@ -13,6 +14,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <deque>
+#include <filesystem>
 #include <map>
 #include <optional>
 #include <random>
@@ -20,6 +22,8 @@
 
 namespace clearview::app {
 namespace {
+
+namespace fs = std::filesystem;
 
 /// A camera frame's measurements, stamped with its capture time.
 struct Frame {
@@ -68,6 +72,19 @@ class RenderedVision {
     const std::vector<const SceneObject*> occluders = scene_.occluders();  // loadScenario matched them
     for (size_t k = 0; k < sc.occluders.size(); ++k)
       occluders_.push_back(renderer_->addObject(sc.occluders[k].scaledModel(), occluders[k]->tags));
+    // The tool arm's link boxes, drawn with the scene (untagged plastic): the tracker faces the robot
+    // hiding the objects, as a real camera would.
+    const DualArmModel model = DualArmModel::load(sc.robot_model);
+    const CaoModel unit = loadCaoModel((fs::path(dataDirectory()) / "objects" / "box.cao").string());
+    for (const LinkBox& box : model.description().arm(model.sideOf(ArmRole::tool)).link_boxes) {
+      CaoModel m = unit;
+      for (Eigen::Vector3d& p : m.points)
+        p = (2.0 * box.half).cwiseProduct(p);
+      link_boxes_.push_back(box);
+      link_models_.push_back(std::move(m));
+    }
+    for (const CaoModel& m : link_models_)
+      links_.push_back(renderer_->addObject(m, {}));
     if (const SceneObject* marker = scene_.find(ObjectRole::tool)) {
       marker_ = renderer_->addObject(marker->model, marker->tags);
       tcpMmarker_ = marker->tcpMo;
@@ -89,6 +106,7 @@ class RenderedVision {
     for (size_t k = 0; k < occluders_.size(); ++k)
       renderer_->setPose(occluders_[k], at(sc.occluders[k].centreAt(t)));
     if (marker_ >= 0) renderer_->setPose(marker_, bMmarker);
+    for (size_t j = 0; j < links_.size(); ++j) renderer_->setPose(links_[j], linkPose(model, j));
     // What a perfect tracker could find in this image: the truth's own Expected. solids[0] is the goal,
     // then the occluders, then the marker.
     const Eigen::Isometry3d cMb = model.bMc().inverse();
@@ -99,6 +117,7 @@ class RenderedVision {
     for (size_t k = 0; k < occluders.size(); ++k)
       solids.push_back({&occluders[k]->model, cMb * at(sc.occluders[k].centreAt(t))});
     if (marker) solids.push_back({&marker->model, cMb * bMmarker});
+    for (size_t j = 0; j < links_.size(); ++j) solids.push_back({&link_models_[j], cMb * linkPose(model, j)});
     auto othersThan = [&](size_t i) {
       std::vector<PlacedSolid> others;
       for (size_t j = 0; j < solids.size(); ++j)
@@ -169,6 +188,8 @@ class RenderedVision {
         believed[i] = {&scene_.objects[i].model, cMb * bMo};
       }
     }
+    // The tool arm's links are where the robot puts them.
+    for (size_t j = 0; j < links_.size(); ++j) believed.push_back({&link_models_[j], cMb * linkPose(model, j)});
     std::vector<PlacedSolid> hiders;
     for (size_t i = 0; i < scene_.objects.size(); ++i) {
       const bool is_occluder = scene_.objects[i].role == ObjectRole::occluder;
@@ -198,7 +219,17 @@ class RenderedVision {
   CameraIntrinsics camera_;
   std::unique_ptr<SceneRenderer> renderer_;
   std::unique_ptr<VisionThread> thread_;
+  /// The pose of tool-arm link box j (its centre, the link's axes) in the base frame.
+  Eigen::Isometry3d linkPose(const DualArmModel& model, size_t j) const {
+    Eigen::Isometry3d T = model.bMj(ArmRole::tool, link_boxes_[j].link);
+    T.translate(link_boxes_[j].centre);
+    return T;
+  }
+
   int goal_ = -1, marker_ = -1;
+  std::vector<LinkBox> link_boxes_;
+  std::vector<CaoModel> link_models_;  ///< the boxes at their size, centred
+  std::vector<int> links_;             ///< their renderer objects
   std::vector<int> occluders_;  ///< renderer objects, in the scenario's order
   int marker_object_ = -1;      ///< the tool marker's index in scene_.objects
   Eigen::Isometry3d tcpMmarker_ = Eigen::Isometry3d::Identity();

@@ -14,6 +14,7 @@ extern "C" {
 }
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdlib>
 #include <list>
@@ -72,8 +73,10 @@ struct SceneRenderer::Impl {
   vpMatrix zbuffer;
   struct Object {
     std::vector<std::list<vpImageSimulator>::iterator> faces;
+    std::vector<std::array<Eigen::Vector3d, 4>> corners;  ///< of each face, object frame
     Eigen::Isometry3d wMo = Eigen::Isometry3d::Identity();
   };
+  std::vector<const vpImageSimulator*> skipped;  ///< this frame's faces not drawn (render)
   std::vector<Object> objects;
   std::mt19937 rng;
   std::vector<float> blur_row, blur_kernel;  ///< blur scratch, kept between frames
@@ -209,6 +212,7 @@ int SceneRenderer::addObject(const CaoModel& model, const std::vector<SceneTag>&
     face->init(tex, X);
     face->setInterpolationType(vpImageSimulator::BILINEAR_INTERPOLATION);
     object.faces.push_back(face);
+    object.corners.push_back({corner[0], corner[1], corner[2], corner[3]});
   }
   impl_->objects.push_back(std::move(object));
   return static_cast<int>(impl_->objects.size()) - 1;
@@ -223,17 +227,32 @@ void SceneRenderer::render(const Eigen::Isometry3d& wMc, vpImage<unsigned char>&
   image.resize(static_cast<unsigned>(im.intrinsics.height), static_cast<unsigned>(im.intrinsics.width), 0);
   const Eigen::Isometry3d cMw = wMc.inverse();
   if (im.config.table) im.planes.front().setCameraPosition(toVisp(cMw));
+  // A face reaching to within kNearZ of the camera plane is not drawn: ViSP 3.5's vpImageSimulator prints
+  // "Empty triangle" and may crash on a face that crosses it (a tool-arm link box around the camera when
+  // the arms touch). Such a face would fill the view; the picture is wrong there, and the run says so in
+  // summary.json's camera_link_contact_ticks.
+  constexpr double kNearZ = 0.02;
+  im.skipped.clear();
   for (Impl::Object& o : im.objects) {
-    const vpHomogeneousMatrix cMo = toVisp(cMw * o.wMo);
-    for (auto& f : o.faces)
-      f->setCameraPosition(cMo);
+    const Eigen::Isometry3d cMo_e = cMw * o.wMo;
+    const vpHomogeneousMatrix cMo = toVisp(cMo_e);
+    for (size_t i = 0; i < o.faces.size(); ++i) {
+      bool near = false;
+      for (const Eigen::Vector3d& X : o.corners[i])
+        near = near || (cMo_e * X).z() < kNearZ;
+      if (near)
+        im.skipped.push_back(&*o.faces[i]);
+      else
+        o.faces[i]->setCameraPosition(cMo);
+    }
   }
   // One plane at a time into a shared z-buffer (-1: empty). ViSP 3.5's list overload of getImage reads
   // uninitialised pointers when a plane faces away from the camera, and paints empty pixels white.
   im.zbuffer.resize(image.getHeight(), image.getWidth(), false);
   im.zbuffer = -1.0;
   for (vpImageSimulator& plane : im.planes)
-    plane.getImage(image, im.cam, im.zbuffer);
+    if (std::find(im.skipped.begin(), im.skipped.end(), &plane) == im.skipped.end())
+      plane.getImage(image, im.cam, im.zbuffer);
   if (im.config.blur_sigma_px > 0) blur(image, im.config.blur_sigma_px, im.blur_row, im.blur_kernel);
   if (im.config.noise_sigma > 0) {
     std::normal_distribution<double> n(0.0, im.config.noise_sigma);
