@@ -53,12 +53,32 @@ void propagate(const DualArmModel& model, const CameraIntrinsics& cam, Observati
         -v.head<3>() - v.tail<3>().cross(cP) + model.bMc().linear().transpose() * b_velocity;
     p.uv += m.rate * dt;
     p.depth += Pdot.z() * dt;
+    // A held point the camera has come up to (or passed) is no longer a measurement.
+    if (!(p.depth > 0.02) || !p.uv.allFinite()) p.valid = false;
   };
   for (int i = 0; i < obs.goal_count; ++i)
     advance(obs.goal[i], Eigen::Vector3d::Zero());
   for (int k = 0; k < obs.occluder_count; ++k)
     for (int i = 0; i < obs.occluders[k].count; ++i)
       advance(obs.occluders[k].vertices[i], obs.occluders[k].velocity);
+}
+
+/// Truth vision: an object is expected to be measured while a vertex of it projects into the image from in
+/// front of the camera; one wholly out of view keeps its last points (propagated) and is not lost.
+Expected truthExpected(const DualArmModel& model, const Scenario& sc, double t) {
+  const Eigen::Isometry3d cMb = model.bMc().inverse();
+  auto inView = [&](const std::vector<Eigen::Vector3d>& vertices) {
+    for (const Eigen::Vector3d& v : vertices) {
+      const CameraIntrinsics::Projection p = sc.camera.project(cMb * v, 0.02);
+      if (p.in_front && sc.camera.contains(p.uv)) return true;
+    }
+    return false;
+  };
+  Expected e;
+  e.goal = inView(sc.goal.topFaceAt(t));
+  for (size_t k = 0; k < sc.occluders.size(); ++k)
+    e.occluders[k] = inView(sc.occluders[k].verticesAt(t));
+  return e;
 }
 
 /// The synthetic camera and the tracker: renders the world from the camera arm's camera, hands the image
@@ -417,7 +437,7 @@ void RunVision::step(double t, double dt, const DualArmModel& model) {
     recordVisionFrame(model, sc, t, f.observation, /*against_truth=*/true, v.errors,
                       v.rendered ? &v.rendered->detectable : nullptr);
     mergeObservation(f.observation, sc.vision_lost_timeout_s,
-                     v.rendered ? v.rendered->expected(model, t) : Expected(), v.current);
+                     v.rendered ? v.rendered->expected(model, t) : truthExpected(model, sc, t), v.current);
     v.in_flight.pop_front();
     v.have_observation = true;
   }

@@ -114,6 +114,10 @@ std::vector<ControllerKey> controllerKeys() {
       {range("occlusion_exit_rate", 0.01, 1000), occlusion(&O::exit_lambda)},
       {range("occlusion_prune_margin", 0, 10000), occlusion(&O::prune_margin)},
       {range("grasp_zone", 0, 1), number(&C::grasp_zone)},
+      {choiceKey("link_occluders", {"on", "off"}),
+       [](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
+         c.link_occluders = sc.choice(s, k) == "on";
+       }},
   };
 }
 

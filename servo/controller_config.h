@@ -88,6 +88,9 @@ struct ControllerConfig {
   /// Within this distance (m) of the goal centroid the TCP is in the grasp zone: the gripper must cover the
   /// goal there, so the goal is not protected against the tool arm's links (the objects still count).
   double grasp_zone = 0.06;
+  /// Whether the tool arm's link boxes (robot model file) count as occluders; off: the paper's controller,
+  /// blind to its own arm (an ablation; the ground truth still counts them).
+  bool link_occluders = true;
   /// Least time in S_O before leaving it, s.
   double occlusion_min_dwell = 0.1;
   /// t_SC->SS: the tool's FoV row holds with equality and the tool is within this of the FoV limit, px.

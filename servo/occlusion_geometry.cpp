@@ -190,7 +190,7 @@ void OccluderProjection::updateFromImage(const DualArmModel& model, const Camera
                                          const Eigen::Vector3d& b_acceleration, double z_near) {
   begin();
   for (int i = 0; i < count; ++i) {
-    if (!(depth[i] >= z_near)) continue;
+    if (!(depth[i] >= z_near) || !uv[i].allFinite()) continue;
     const Eigen::Vector2d xy = camera.toNormalized(uv[i]);
     add(model, camera, Eigen::Vector3d(xy.x() * depth[i], xy.y() * depth[i], depth[i]), b_velocity,
         b_acceleration);

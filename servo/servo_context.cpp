@@ -126,6 +126,7 @@ ServoContext::ServoContext(const DualArmModel& robot, const CameraIntrinsics& in
                ServoConstraints::rowCapacity(
                    cfg, static_cast<int>(robot.description().arm(robot.sideOf(ArmRole::tool)).link_boxes.size()))) {
   features.grasp_zone = cfg.grasp_zone;
+  features.link_occluders = cfg.link_occluders;
 }
 
 int ServoContext::quadrantOf(const Eigen::Vector2d& uv) const {
@@ -176,7 +177,7 @@ void ServoFeatures::update(const DualArmModel& model, const CameraIntrinsics& ca
   goal_depth = 0.0;
   for (int i = 0; i < obs.goal_count; ++i) {
     const ObservedPoint& p = obs.goal[i];
-    if (!p.valid || p.depth <= 0.05) continue;
+    if (!p.valid || !(p.depth > 0.05) || !p.uv.allFinite()) continue;
     const Eigen::Vector2d xy = camera.toNormalized(p.uv);
     goal_vertices[goal_count] = imagePointMotion(
         model, camera, Eigen::Vector3d(xy.x() * p.depth, xy.y() * p.depth, p.depth), PointCarrier::world,
@@ -210,7 +211,7 @@ void ServoFeatures::update(const DualArmModel& model, const CameraIntrinsics& ca
     occluder_seen[k] = occluders[k].hullSize() >= 3;
   }
   const std::vector<LinkBox>& boxes = model.description().arm(model.sideOf(ArmRole::tool)).link_boxes;
-  link_count = std::min(static_cast<int>(boxes.size()), kMaxLinkOccluders);
+  link_count = link_occluders ? std::min(static_cast<int>(boxes.size()), kMaxLinkOccluders) : 0;
   for (int j = 0; j < link_count; ++j) {
     OccluderProjection& p = occluders[kMaxOccluders + j];
     updateLinkOccluder(model, camera, boxes[j], p);

@@ -342,6 +342,16 @@ TEST(RenderedVision, ClutteredTable) {
   EXPECT_GT(runRendered("cluttered-table", {"controller.mode=qp-no-occlusion"}).occluded_ticks, 0);
 }
 
+TEST(RenderedVision, ToolArmCrossing) {
+  // The arm's boxes are drawn: the tracker sees the gripper come over the goal.
+  const SimSummary s = runRendered("tool-arm-crossing", {});
+  expectSafeSuccess(s);
+  EXPECT_EQ(s.hold_ticks, 0);
+  EXPECT_GT(runRendered("tool-arm-crossing", {"controller.mode=ibvs"})
+                .occluded_ticks_by_object.at("tool_arm.gripper"),
+            100);
+}
+
 TEST(RenderedVision, ReachClear) {
   const SimSummary s = runRendered("reach-clear", {});
   expectSafeSuccess(s);
@@ -401,7 +411,7 @@ TEST(ClutteredTable, QpFsmReachesTheGoalUnoccludedPastFourBoxes) {
   expectSafeSuccess(s);
   EXPECT_TRUE(visited(s, "O")) << sequence(s);
   EXPECT_EQ(s.states.back(), "C") << sequence(s);
-  ASSERT_EQ(s.occluded_ticks_by_object.size(), 4u);
+  ASSERT_EQ(s.occluded_ticks_by_object.size(), 4u + 4u);  // four boxes, four link boxes
   for (const auto& [object, ticks] : s.occluded_ticks_by_object)
     EXPECT_EQ(ticks, 0) << object;
 }
@@ -451,6 +461,21 @@ TEST(ClutteredTable, SORegulatesTheOccluderThatTriggeredIt) {
   EXPECT_GT(in_so, 250);
   EXPECT_EQ(other_id, 0) << "S_O ticks regulating another occluder than id 2";
   EXPECT_EQ(s.occluded_ticks_by_object.at("occluder3"), 0);
+}
+
+// The tool arm as the occluder: the gripper comes in on the camera's side of the goal. The IBVS baseline,
+// which moves the camera without regard to the arm, has the gripper hide the goal; qp-fsm, which guards the
+// goal against the arm's link boxes, does not. (The QP controller without the occlusion constraint happens
+// to keep its camera clear of the arm here too: its image references put the tool and the goal in opposite
+// quadrants, with the arm trailing away from the goal; Occlusion.TheToolArmsOwnForearmDoesNotHideAPoint is
+// the closed-loop check of the link rows.)
+TEST(ToolArmCrossing, QpFsmKeepsTheGripperOffTheGoal) {
+  const SimSummary s = run("tool-arm-crossing", {});
+  expectSafeSuccess(s);
+  for (const char* link : {"tool_arm.forearm", "tool_arm.wrist", "tool_arm.gripper", "tool_arm.fingers"})
+    EXPECT_EQ(s.occluded_ticks_by_object.at(link), 0) << link;
+  const SimSummary ibvs = run("tool-arm-crossing", {"controller.mode=ibvs"});
+  EXPECT_GT(ibvs.occluded_ticks_by_object.at("tool_arm.gripper"), 100);
 }
 
 // The family of data/sweeps/cluttered.ini: its first 20 valid cases, drawn as `clearview sweep` draws them.

@@ -6,6 +6,7 @@
 #include "servo/convex_hull.h"
 #include "servo/image_point.h"
 #include "servo/joint_limit_constraint.h"
+#include "servo/link_occluders.h"
 #include "servo/master_tracking_task.h"
 #include "servo/occlusion_constraint.h"
 #include "servo/qp_assembly.h"
@@ -655,6 +656,118 @@ int runMicroScenario(DualArmModel& model, const CameraIntrinsics& camera, const 
     sim.step(kDt);
   }
   return hidden;
+}
+
+/// Drives the tool arm's joint velocities to a reference (the operator, in joint space): A = [0 I], b =
+/// k (qd_ref - qd_t).
+class ToolJointVelocityTask final : public Task {
+ public:
+  ToolJointVelocityTask(const DualArmModel* model, const ArmVector* reference, double gain)
+      : Task("tool_joint_velocity"), model_(model), reference_(reference), gain_(gain) {}
+  int dimension() const override { return kArmDof; }
+  void compute(TaskRows& rows) const override {
+    rows.resize(kArmDof);
+    rows.A.setZero();
+    rows.A.rightCols<kArmDof>().setIdentity();
+    rows.b = gain_ * (*reference_ - model_->qd().tail<kArmDof>());
+  }
+
+ private:
+  const DualArmModel* model_;
+  const ArmVector* reference_;
+  double gain_;
+};
+
+/// Closed loop with the tool arm as the occluder: the operator swings the tool arm (its shoulder joint) so
+/// that its forearm sweeps across the line of sight to a static point 20 cm behind it, while the camera
+/// keeps the point's image where it was. The occlusion rows of the forearm's box carry the tool arm's
+/// columns (the segment moves with it); the QP may hold the tool arm back or move the camera. Returns the
+/// ticks the point was hidden (ground truth: the segment camera -> point through a link box), and the
+/// tool arm's shoulder travel (rad) in `travel`.
+int runLinkMicroScenario(DualArmModel& model, const CameraIntrinsics& camera, const JointVector& q0,
+                         bool constrained, double& travel) {
+  model.update(q0, JointVector::Zero());
+  const std::vector<LinkBox>& boxes = model.description().arm(model.sideOf(ArmRole::tool)).link_boxes;
+  const LinkBox& forearm = boxes.at(0);
+  ArmVector reference = ArmVector::Zero();
+  reference[0] = 0.25;  // rad/s, the shoulder
+  // Where the forearm's image goes: its centroid's image velocity with the tool arm at the reference speed.
+  JointVector qd = JointVector::Zero();
+  qd.tail<kArmDof>() = reference;
+  model.update(q0, qd);
+  OccluderProjection link;
+  updateLinkOccluder(model, camera, forearm, link);
+  EXPECT_GE(link.hullSize(), 3) << "the forearm is not in view: the scenario shows nothing";
+  const Eigen::Vector2d c = link.centroid().value, v = link.centroid().rate;
+  double radius = 0;
+  for (int i = 0; i < link.hullSize(); ++i)
+    radius = std::max(radius, (link.hullPoint(i).motion.value - c).norm());
+  const Eigen::Vector2d p = c + (radius + 40.0) * v.normalized();
+  const double Z = link.maxDepth() + 0.2;
+  const Eigen::Vector2d xy = camera.toNormalized(p);
+  const Eigen::Vector3d target = model.bMc() * Eigen::Vector3d(xy.x() * Z, xy.y() * Z, Z);
+  model.update(q0, JointVector::Zero());
+
+  SimulatedDualArm sim(model, q0);
+  PointMotion point;
+  RegulationTask<2> hold("hold", &point, TaskGains::critical(4.0));
+  hold.setReference(p);
+  ToolJointVelocityTask tool_arm(&model, &reference, 10.0);
+  JointDampingTask damping("joint_damping", &model, 5.0);
+  JointLimitConstraint limits(&model, kDt);
+  OcclusionConfig config;
+  OcclusionConstraint occlusion("occlusion", config, 1);
+  occlusion.setOccluders({{&link, 0, kArmLinkOccluder}});
+  ActiveSetSolver solver;
+  SafeQpSolve safe(solver);
+  QpAssembly assembly;
+  int hidden = 0;
+  for (int k = 0; k < 750; ++k) {
+    const RobotState st = sim.state();
+    model.update(st.q, st.qd);
+    // Ground truth: the segment camera -> target through any link box (slab test in the box's frame).
+    for (const LinkBox& box : boxes) {
+      const Eigen::Isometry3d lMb = model.bMj(ArmRole::tool, box.link).inverse();
+      const Eigen::Vector3d o = lMb * model.bMc().translation() - box.centre, d = lMb * target - box.centre - o;
+      double lo = 0, hi = 1 - 1e-9;
+      for (int i = 0; i < 3; ++i) {
+        double s0 = (-box.half[i] - o[i]) / d[i], s1 = (box.half[i] - o[i]) / d[i];
+        if (s0 > s1) std::swap(s0, s1);
+        lo = std::max(lo, s0);
+        hi = std::min(hi, s1);
+      }
+      if (lo <= hi) {
+        ++hidden;
+        break;
+      }
+    }
+    updateLinkOccluder(model, camera, forearm, link);
+    const Eigen::Vector3d cT = model.bMc().inverse() * target;
+    point = imagePointMotion(model, camera, cT, PointCarrier::world);
+    occlusion.setProtectedPoints({{&point, cT.z(), cT, "point", 0u}});
+    assembly.begin();
+    assembly.addTask(hold, 1.0);
+    assembly.addTask(tool_arm, 1.0);
+    assembly.addTask(damping, 1e-3);
+    assembly.addConstraint(limits);
+    if (constrained) assembly.addConstraint(occlusion);
+    const SafeQpResult r = safe.solve(assembly.finish(), st.qd, kDt);
+    sim.send(test::accelerationCommand(r.qdd));
+    sim.step(kDt);
+  }
+  travel = sim.state().q[kArmDof] - q0[kArmDof];
+  return hidden;
+}
+
+TEST_F(Occlusion, TheToolArmsOwnForearmDoesNotHideAPoint) {
+  const JointVector q0 = viewingConfiguration();
+  double free_travel = 0, constrained_travel = 0;
+  const int free = runLinkMicroScenario(model, camera, q0, false, free_travel);
+  const int constrained = runLinkMicroScenario(model, camera, q0, true, constrained_travel);
+  std::printf("hidden ticks by the forearm: unconstrained %d, constrained %d; shoulder travel %.3f / %.3f rad\n",
+              free, constrained, free_travel, constrained_travel);
+  EXPECT_GT(free, 50) << "the forearm never crossed the line of sight: the test shows nothing";
+  EXPECT_EQ(constrained, 0);
 }
 
 TEST_F(Occlusion, ClosedLoopMicroScenario) {
