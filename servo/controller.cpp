@@ -60,9 +60,12 @@ void Controller::solveAssembled(const JointVector& qd, ControlOutput& out) {
   for (int i = 0; i < c.assembly.constraintCount(); ++i) {
     const ConstraintReport& r = c.assembly.report(i);
     if (r.constraint == &c.constraints.occlusion) {
-      facts_.occlusion_active = anyActive(problem, r, out.qp.qdd, c.config.active_tolerance);
-      facts_.occlusion_margin = r.margin;
-      facts_.occlusion_trigger = occlusionTrigger(problem, r, out.qp.qdd);
+      // S_O is entered for the scene's objects only: the tool arm's links follow the operator's tool, S_O's
+      // recipe (send the occluder's image away) has nothing to act on there, and their rows keep guarding
+      // the tool and the goal in every state. (With links as triggers the sweep family's p99 transitions
+      // went from 4 to 8.)
+      facts_.occlusion_trigger =
+          occlusionTrigger(problem, r, out.qp.qdd, facts_.occlusion_active, facts_.occlusion_margin);
       out.occlusion_margin = r.margin;
     } else if (r.constraint == &c.constraints.fov_all || r.constraint == &c.constraints.fov_goal) {
       out.fov_margin = r.margin;
@@ -73,24 +76,30 @@ void Controller::solveAssembled(const JointVector& qd, ControlOutput& out) {
   }
 }
 
-int Controller::occlusionTrigger(const QpProblem& problem, const ConstraintReport& r,
-                                 const JointVector& qdd) const {
+int Controller::occlusionTrigger(const QpProblem& problem, const ConstraintReport& r, const JointVector& qdd,
+                                 bool& active, double& margin) const {
   const OcclusionConstraint& occlusion = context_.constraints.occlusion;
   int trigger = -1, nearest = -1;
   double trigger_margin = INFINITY, nearest_margin = INFINITY;
+  active = false;
   for (const OccluderRef& o : context_.constraints.occluders) {
-    const double margin = occlusion.marginOf(o.id);
-    if (margin < nearest_margin) {
-      nearest_margin = margin;
+    if (o.group != kObjectOccluder) continue;
+    const double m = occlusion.marginOf(o.id);
+    if (m < nearest_margin) {
+      nearest_margin = m;
       nearest = o.id;
     }
     const RowRange rows = occlusion.rowsOfOccluder(o.id);
-    if (rows.count > 0 && margin < trigger_margin &&
+    if (rows.count > 0 &&
         anyActive(problem, r, qdd, context_.config.active_tolerance, rows.first, rows.count)) {
-      trigger_margin = margin;
-      trigger = o.id;
+      active = true;
+      if (m < trigger_margin) {
+        trigger_margin = m;
+        trigger = o.id;
+      }
     }
   }
+  margin = nearest_margin;
   return trigger >= 0 ? trigger : nearest;
 }
 

@@ -38,8 +38,10 @@ class Controller final : public ServoController {
   void solveCurrent(const FsmState& state, const JointVector& qd, ControlOutput& out);
   void solveHold(const JointVector& qd, ControlOutput& out);
   void solveAssembled(const JointVector& qd, ControlOutput& out);
-  /// TickFacts::occlusion_trigger from the solved problem's occlusion block `r`.
-  int occlusionTrigger(const QpProblem& problem, const ConstraintReport& r, const JointVector& qdd) const;
+  /// TickFacts::occlusion_trigger from the solved problem's occlusion block `r`, over the scene's objects
+  /// (not the tool arm's links); also whether one of their rows is active and their smallest margin.
+  int occlusionTrigger(const QpProblem& problem, const ConstraintReport& r, const JointVector& qdd,
+                       bool& active, double& margin) const;
 
   ServoContext context_;
   LatencyPredictor predictor_;

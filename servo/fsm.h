@@ -13,9 +13,10 @@ namespace clearview {
 
 /// Facts about the last tick that transitions need, besides the context.
 struct TickFacts {
-  bool occlusion_active = false;       ///< an occlusion row held with equality at the last solution
-  bool tool_fov_active = false;        ///< a FoV row of the tool point held with equality
-  double occlusion_margin = INFINITY;  ///< px, the occlusion constraint's margin (negative: a point hidden)
+  bool occlusion_active = false;  ///< an occlusion row of an object held with equality at the last solution
+  bool tool_fov_active = false;   ///< a FoV row of the tool point held with equality
+  /// px, the occlusion margin of the objects (negative: a point hidden); the links' rows do not enter S_O.
+  double occlusion_margin = INFINITY;
   /// The occluder at risk: among those with an active row, the one with the smallest margin; else the one
   /// with the smallest margin (-1 when none guarded anything). S_O regulates it.
   int occlusion_trigger = -1;
