@@ -112,7 +112,8 @@ int benchTick(bool json) {
   }
   std::printf(
       "%zu controller ticks recorded from cluttered-table with eight boxes (qp-fsm, robust), replayed by\n"
-      "controllers that see the first 1, 2, 4 and 8 of them, tick by tick side by side:\n\n",
+      "controllers that see the first 1, 2, 4 and 8 of them (each also the tool arm's link boxes), tick by\n"
+      "tick side by side:\n\n",
       ticks.size());
   std::printf("%-10s %9s %9s %12s %12s %12s %12s %14s %14s\n", "occluders", "rows p50", "rows max",
               "build p50", "build p99", "solve p50", "solve p99", "build+solve", "build+solve");
