@@ -3,16 +3,6 @@
 #include <Eigen/Geometry>
 
 namespace clearview {
-namespace {
-
-Eigen::Matrix3d skew(const Eigen::Vector3d& a) {
-  Eigen::Matrix3d S;
-  S << 0, -a.z(), a.y(), a.z(), 0, -a.x(), -a.y(), a.x(), 0;
-  return S;
-}
-
-}  // namespace
-
 Eigen::Matrix<double, 2, 6> pointInteractionMatrix(double x, double y, double Z) {
   Eigen::Matrix<double, 2, 6> L;
   L << -1.0 / Z, 0.0, x / Z, x * y, -(1.0 + x * x), y,  //
@@ -70,13 +60,15 @@ PointMotion imagePointMotion(const DualArmModel& model, const CameraIntrinsics& 
                              ScalarMotion* depth) {
   if (carrier == PointCarrier::tool)
     return pointMotion(model, camera, P, model.tcpJacobian(ArmRole::tool).topRows<3>(),
-                       model.tcpVelocity(ArmRole::tool).head<3>(), model.tcpDrift(ArmRole::tool).head<3>(), depth);
+                       model.tcpVelocity(ArmRole::tool).head<3>(), model.tcpDrift(ArmRole::tool).head<3>(),
+                       depth);
   return pointMotion(model, camera, P, Eigen::Matrix<double, 3, kArmDof>::Zero(), b_velocity, b_acceleration,
                      depth);
 }
 
 PointMotion imagePointMotionCarried(const DualArmModel& model, const CameraIntrinsics& camera,
-                                    const Eigen::Vector3d& cP, const CarriedPoint& carried, ScalarMotion* depth) {
+                                    const Eigen::Vector3d& cP, const CarriedPoint& carried,
+                                    ScalarMotion* depth) {
   return pointMotion(model, camera, cP, carried.J, carried.velocity, carried.drift, depth);
 }
 

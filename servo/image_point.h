@@ -9,6 +9,13 @@
 
 namespace clearview {
 
+/// The cross-product matrix: skew(a) b = a x b.
+inline Eigen::Matrix3d skew(const Eigen::Vector3d& a) {
+  Eigen::Matrix3d S;
+  S << 0, -a.z(), a.y(), a.z(), 0, -a.x(), -a.y(), a.x(), 0;
+  return S;
+}
+
 /// Interaction matrix of a normalized image point (x, y) at depth Z, \f$ \dot{[x\ y]} = L v_c^c \f$:
 /// \f[ L = \begin{bmatrix} -1/Z & 0 & x/Z & xy & -(1+x^2) & y \\ 0 & -1/Z & y/Z & 1+y^2 & -xy & -x
 /// \end{bmatrix} \f]

@@ -1,16 +1,6 @@
 #include "servo/link_occluders.h"
 
 namespace clearview {
-namespace {
-
-Eigen::Matrix3d skew(const Eigen::Vector3d& a) {
-  Eigen::Matrix3d S;
-  S << 0, -a.z(), a.y(), a.z(), 0, -a.x(), -a.y(), a.x(), 0;
-  return S;
-}
-
-}  // namespace
-
 std::array<Eigen::Vector3d, 8> linkBoxCorners(const DualArmModel& model, ArmRole role, const LinkBox& box) {
   const Eigen::Isometry3d& bMl = model.bMj(role, box.link);
   std::array<Eigen::Vector3d, 8> corners;

@@ -165,23 +165,32 @@ void OccluderProjection::update(const DualArmModel& model, const CameraIntrinsic
   for (int i = 0; i < count; ++i)
     cV[i] = cMb * b_vertices[i];
   begin();
+  // The crossings are treated as material points at fixed parameter on their segment: an approximation of
+  // their motion, for this rare case only.
+  forEachVisiblePoint(cV.data(), count, z_near, [&](const Eigen::Vector3d& P, int) {
+    add(model, camera, P, b_velocity, b_acceleration);
+  });
+  finish();
+}
+
+template <class Visit>
+void OccluderProjection::forEachVisiblePoint(const Eigen::Vector3d* cV, int count, double z_near,
+                                             Visit visit) {
   int in_front = 0;
   for (int i = 0; i < count; ++i)
     if (cV[i].z() >= z_near) {
-      add(model, camera, cV[i], b_velocity, b_acceleration);
+      visit(cV[i], i);
       ++in_front;
     }
   // Where part of the (convex) occluder is behind the near plane, the crossings of every front-to-back
-  // vertex pair with the plane bound its visible part. They are treated as material points at fixed
-  // parameter on their segment: an approximation of their motion, for this rare case only.
+  // vertex pair with the plane bound its visible part.
   if (in_front < count)
     for (int i = 0; i < count; ++i)
       for (int j = 0; j < count; ++j)
         if (cV[i].z() >= z_near && cV[j].z() < z_near) {
           const double sigma = (cV[i].z() - z_near) / (cV[i].z() - cV[j].z());
-          add(model, camera, cV[i] + sigma * (cV[j] - cV[i]), b_velocity, b_acceleration);
+          visit(cV[i] + sigma * (cV[j] - cV[i]), i);
         }
-  finish();
 }
 
 void OccluderProjection::updateFromImage(const DualArmModel& model, const CameraIntrinsics& camera,
@@ -214,22 +223,12 @@ void OccluderProjection::updateFromMotions(const CameraIntrinsics& camera, const
     throw std::length_error("occluder with " + std::to_string(count) + " vertices (at most " +
                             std::to_string(kMaxOccluderVertices) + ")");
   begin();
-  int in_front = 0;
-  for (int i = 0; i < count; ++i)
-    if (cP[i].z() >= z_near) {
-      addWithMotion(cP[i], motions[i]);
-      ++in_front;
-    }
-  if (in_front < count)
-    for (int i = 0; i < count; ++i)
-      for (int j = 0; j < count; ++j)
-        if (cP[i].z() >= z_near && cP[j].z() < z_near) {
-          const double sigma = (cP[i].z() - z_near) / (cP[i].z() - cP[j].z());
-          const Eigen::Vector3d P = cP[i] + sigma * (cP[j] - cP[i]);
-          PointMotion m = motions[i];
-          m.value = camera.toPixel(P.head<2>() / P.z());
-          addWithMotion(P, m);
-        }
+  // A crossing takes the kinematics of its segment's front end (the vertex itself keeps its own).
+  forEachVisiblePoint(cP, count, z_near, [&](const Eigen::Vector3d& P, int front) {
+    PointMotion m = motions[front];
+    m.value = camera.toPixel(P.head<2>() / P.z());
+    addWithMotion(P, m);
+  });
   finish();
 }
 
@@ -257,17 +256,23 @@ double OccluderProjection::frontDepth(const Eigen::Vector2d& xy) const {
   return best;
 }
 
-bool OccluderProjection::contains(const Eigen::Vector2d& p, double* signed_distance) const {
-  if (hull_size_ < 3) {
+namespace {
+
+/// Is p inside the counter-clockwise convex polygon of n vertices vertex(0..n-1), or on its boundary within
+/// kBoundaryTolerance? Also the signed distance to the boundary (negative inside; +inf below 3 vertices).
+template <class Vertex>
+bool convexContains(int n, Vertex vertex, const Eigen::Vector2d& p, double* signed_distance) {
+  if (n < 3) {
     if (signed_distance) *signed_distance = std::numeric_limits<double>::infinity();
     return false;
   }
   bool inside = true;
   double nearest = std::numeric_limits<double>::infinity();
-  for (int i = 0; i < hull_size_; ++i) {
-    const Eigen::Vector2d a = pixels_[hull_[i]], b = pixels_[hull_[(i + 1) % hull_size_]];
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector2d& a = vertex(i);
+    const Eigen::Vector2d& b = vertex((i + 1) % n);
     const Eigen::Vector2d e = b - a;
-    // Counter-clockwise hull: the interior is on the left, cross(e, p - a) >= 0.
+    // The interior is on the left: cross(e, p - a) >= 0.
     const double cross = e.x() * (p - a).y() - e.y() * (p - a).x();
     if (cross < -kBoundaryTolerance * e.norm()) inside = false;
     nearest = std::min(nearest, distanceToSegment(p, a, b));
@@ -276,23 +281,16 @@ bool OccluderProjection::contains(const Eigen::Vector2d& p, double* signed_dista
   return inside;
 }
 
+}  // namespace
+
+bool OccluderProjection::contains(const Eigen::Vector2d& p, double* signed_distance) const {
+  return convexContains(
+      hull_size_, [this](int i) -> const Eigen::Vector2d& { return pixels_[hull_[i]]; }, p, signed_distance);
+}
+
 bool polygonContains(const PointMotion* const* v, int n, const Eigen::Vector2d& p, double* signed_distance) {
-  if (n < 3) {
-    if (signed_distance) *signed_distance = std::numeric_limits<double>::infinity();
-    return false;
-  }
-  bool inside = true;
-  double nearest = std::numeric_limits<double>::infinity();
-  for (int i = 0; i < n; ++i) {
-    const Eigen::Vector2d& a = v[i]->value;
-    const Eigen::Vector2d& b = v[(i + 1) % n]->value;
-    const Eigen::Vector2d e = b - a;
-    const double cross = e.x() * (p - a).y() - e.y() * (p - a).x();
-    if (cross < -kBoundaryTolerance * e.norm()) inside = false;
-    nearest = std::min(nearest, distanceToSegment(p, a, b));
-  }
-  if (signed_distance) *signed_distance = inside ? -nearest : nearest;
-  return inside;
+  return convexContains(
+      n, [v](int i) -> const Eigen::Vector2d& { return v[i]->value; }, p, signed_distance);
 }
 
 bool OccluderCut::build(const OccluderProjection& occ, double z) {

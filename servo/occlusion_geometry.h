@@ -101,8 +101,8 @@ class OccluderProjection {
   /// servo/link_occluders.h). Where part of it is behind z_near, each near-plane crossing is projected and
   /// given the kinematics of its segment's front end (an approximation for that rare case only: the link
   /// would be within 5 cm of the camera).
-  void updateFromMotions(const CameraIntrinsics& camera, const Eigen::Vector3d* cP, const PointMotion* motions,
-                         int count, double z_near = 0.05);
+  void updateFromMotions(const CameraIntrinsics& camera, const Eigen::Vector3d* cP,
+                         const PointMotion* motions, int count, double z_near = 0.05);
 
   int hullSize() const { return hull_size_; }
   const Point& hullPoint(int i) const { return points_[hull_[i]]; }
@@ -138,6 +138,10 @@ class OccluderProjection {
            const Eigen::Vector3d& b_velocity, const Eigen::Vector3d& b_acceleration);
   void finish();
   void addWithMotion(const Eigen::Vector3d& cP, const PointMotion& motion);
+  /// Calls visit(P, i) for every vertex i in front of z_near and for every crossing of the near plane by a
+  /// segment from such a vertex i to one behind it (P camera frame).
+  template <class Visit>
+  static void forEachVisiblePoint(const Eigen::Vector3d* cV, int count, double z_near, Visit visit);
 
   std::array<Point, kMaxProjectedOccluderPoints> points_;  // (the largest member: ~25 kB)
   std::array<Eigen::Vector2d, kMaxProjectedOccluderPoints> pixels_;

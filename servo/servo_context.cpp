@@ -124,7 +124,8 @@ ServoContext::ServoContext(const DualArmModel& robot, const CameraIntrinsics& in
       weights(cfg),
       assembly(cfg.regularisation,
                ServoConstraints::rowCapacity(
-                   cfg, static_cast<int>(robot.description().arm(robot.sideOf(ArmRole::tool)).link_boxes.size()))) {
+                   cfg, static_cast<int>(
+                            robot.description().arm(robot.sideOf(ArmRole::tool)).link_boxes.size()))) {
   features.grasp_zone = cfg.grasp_zone;
   features.link_occluders = cfg.link_occluders;
 }

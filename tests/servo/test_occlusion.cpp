@@ -25,6 +25,18 @@ namespace {
 
 constexpr double kDt = 1.0 / 250.0;
 
+/// Does the segment o + s d, s in [0, 1) (its end excluded), meet the box |x| <= half (slab test, box frame)?
+bool segmentMeetsBox(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const Eigen::Vector3d& half) {
+  double lo = 0, hi = 1 - 1e-9;
+  for (int i = 0; i < 3; ++i) {
+    double s0 = (-half[i] - o[i]) / d[i], s1 = (half[i] - o[i]) / d[i];
+    if (s0 > s1) std::swap(s0, s1);
+    lo = std::max(lo, s0);
+    hi = std::min(hi, s1);
+  }
+  return lo <= hi;
+}
+
 PointMotion still(double u, double v) {
   PointMotion m;
   m.value << u, v;
@@ -465,16 +477,8 @@ TEST_F(Occlusion, TheCutOutlineIsExactlyWhereAPointIsHidden) {
     const Eigen::Vector3d l = R.transpose() * (P - centre);
     return (l.cwiseAbs() - half).maxCoeff() <= 0;
   };
-  auto blocked = [&](const Eigen::Vector3d& P) {  // slab test of the segment camera -> P, box frame
-    const Eigen::Vector3d o = R.transpose() * -centre, d = R.transpose() * P;
-    double lo = 0, hi = 1 - 1e-9;
-    for (int i = 0; i < 3; ++i) {
-      double s0 = (-half[i] - o[i]) / d[i], s1 = (half[i] - o[i]) / d[i];
-      if (s0 > s1) std::swap(s0, s1);
-      lo = std::max(lo, s0);
-      hi = std::min(hi, s1);
-    }
-    return lo <= hi;
+  auto blocked = [&](const Eigen::Vector3d& P) {  // the segment camera -> P, in the box's frame
+    return segmentMeetsBox(R.transpose() * -centre, R.transpose() * P, half);
   };
   OccluderCut cut;
   std::array<const PointMotion*, kMaxProjectedOccluderPoints + 1> outline{};
@@ -728,15 +732,9 @@ int runLinkMicroScenario(DualArmModel& model, const CameraIntrinsics& camera, co
     // Ground truth: the segment camera -> target through any link box (slab test in the box's frame).
     for (const LinkBox& box : boxes) {
       const Eigen::Isometry3d lMb = model.bMj(ArmRole::tool, box.link).inverse();
-      const Eigen::Vector3d o = lMb * model.bMc().translation() - box.centre, d = lMb * target - box.centre - o;
-      double lo = 0, hi = 1 - 1e-9;
-      for (int i = 0; i < 3; ++i) {
-        double s0 = (-box.half[i] - o[i]) / d[i], s1 = (box.half[i] - o[i]) / d[i];
-        if (s0 > s1) std::swap(s0, s1);
-        lo = std::max(lo, s0);
-        hi = std::min(hi, s1);
-      }
-      if (lo <= hi) {
+      const Eigen::Vector3d o = lMb * model.bMc().translation() - box.centre,
+                            d = lMb * target - box.centre - o;
+      if (segmentMeetsBox(o, d, box.half)) {
         ++hidden;
         break;
       }
@@ -764,8 +762,9 @@ TEST_F(Occlusion, TheToolArmsOwnForearmDoesNotHideAPoint) {
   double free_travel = 0, constrained_travel = 0;
   const int free = runLinkMicroScenario(model, camera, q0, false, free_travel);
   const int constrained = runLinkMicroScenario(model, camera, q0, true, constrained_travel);
-  std::printf("hidden ticks by the forearm: unconstrained %d, constrained %d; shoulder travel %.3f / %.3f rad\n",
-              free, constrained, free_travel, constrained_travel);
+  std::printf(
+      "hidden ticks by the forearm: unconstrained %d, constrained %d; shoulder travel %.3f / %.3f rad\n",
+      free, constrained, free_travel, constrained_travel);
   EXPECT_GT(free, 50) << "the forearm never crossed the line of sight: the test shows nothing";
   EXPECT_EQ(constrained, 0);
 }
