@@ -566,6 +566,13 @@ Scenario loadScenario(const std::string& file, const std::vector<std::string>& o
   sc.camera_name = s.text("camera.name");
   sc.camera = loadCameraCalibration(sc.camera_file, sc.camera_name);
   readVision(s, sc);
+  if (sc.scene && sc.vision_source == "camera") {
+    // A live camera measures the scene's occluders, whatever the scenario's sections say: size for those.
+    sc.controller.occluder_vertices.clear();
+    for (const SceneObject* o : sc.scene->occluders())
+      sc.controller.occluder_vertices.push_back(
+          std::min(static_cast<int>(o->model.points.size()), kMaxOccluderVertices));
+  }
   return sc;
 }
 

@@ -56,14 +56,13 @@ TaskWeights::TaskWeights(const ControllerConfig& cfg)
       joint(cfg.weight_joint_damping),
       camera_hold(cfg.weight_camera_hold) {}
 
-ServoConstraints::ServoConstraints(const ServoFeatures& f, const DualArmModel* model,
+ServoConstraints::ServoConstraints(const ServoFeatures&, const DualArmModel* model,
                                    const CameraIntrinsics* camera, const ControllerConfig& cfg)
     : limits(model, 1.0 / cfg.control_rate_hz, cfg.joint_margin),
       fov_all("fov", camera, cfg.fov_margin, cfg.fov_lambda, cfg.min_depth),
       fov_goal("fov_goal", camera, cfg.fov_margin, cfg.fov_lambda, cfg.min_depth),
       occlusion("occlusion", cfg.occlusion_config, kMaxOccluderIds),
       occlusion_enabled(cfg.mode == ControllerMode::qp_fsm && cfg.occlusion != OcclusionMode::off) {
-  (void)f;
   OcclusionConfig oc = cfg.occlusion_config;
   oc.robust = cfg.occlusion == OcclusionMode::robust;
   occlusion.setConfig(oc);
@@ -155,12 +154,6 @@ void ServoFeatures::select(int id) {
   selected_seen = occluder_seen[id];
   selected_centroid = occluders[id].centroid();
   selected_area = occluders[id].area();
-  if (id >= kMaxOccluders) {
-    // A link of the tool arm: S_O moves it out of the way with the camera, never by taking the tool arm
-    // from the operator (its motion stays in the rate, as an object's known motion would).
-    selected_centroid.J.rightCols<kArmDof>().setZero();
-    selected_area.J.rightCols<kArmDof>().setZero();
-  }
 }
 
 void ServoFeatures::update(const DualArmModel& model, const CameraIntrinsics& camera,

@@ -59,7 +59,7 @@ struct ServoFeatures {
   bool selected_seen = false;
   ScalarMotion roll, axial;
 
-  /// Copies occluder `id`'s centroid and area into selected_*.
+  /// Copies occluder `id`'s centroid and area into selected_* (an object: the links do not enter S_O).
   void select(int id);
 };
 
