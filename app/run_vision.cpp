@@ -128,7 +128,7 @@ class RenderedVision {
     if (marker_ >= 0) renderer_->setPose(marker_, bMmarker);
     for (size_t j = 0; j < links_.size(); ++j) renderer_->setPose(links_[j], linkPose(model, j));
     // What a perfect tracker could find in this image: the truth's own Expected. solids[0] is the goal,
-    // then the occluders, then the marker.
+    // then the occluders, then the marker and the arm's boxes.
     const Eigen::Isometry3d cMb = model.bMc().inverse();
     const SceneObject* goal = scene_.find(ObjectRole::goal);
     const std::vector<const SceneObject*> occluders = scene_.occluders();
