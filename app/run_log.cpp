@@ -78,6 +78,15 @@ std::vector<LogColumn> makeColumns() {
   text("solver_status", [](T k) { return toString(k.out.qp.status); });
   text("fallback", [](T k) { return toString(k.out.qp.fallback); });
   number("holding", "%.0f", [](T k) { return k.out.holding ? 1.0 : 0.0; });  // the camera held
+  // 3D safety (docs/collision.md): the collision rows, the smallest distances the controller measured (m,
+  // -1 beyond its influence distance), the tool held off a surface (sliding: the operator is told), and the
+  // ground truth's smallest distance of any link to an object or the table and its penetration flag.
+  number("collision_rows", "%.0f", [](T k) { return static_cast<double>(k.out.collision_rows); });
+  number("min_arm_distance", "%.4f", [](T k) { return finiteOr(k.out.min_arm_distance, -1.0); });
+  number("min_object_distance", "%.4f", [](T k) { return finiteOr(k.out.min_object_distance, -1.0); });
+  number("sliding", "%.0f", [](T k) { return k.out.sliding ? 1.0 : 0.0; });
+  number("true_min_distance", "%.4f", [](T k) { return finiteOr(k.true_min_distance, -1.0); });
+  number("collision", "%.0f", [](T k) { return k.collision ? 1.0 : 0.0; });
   return c;
 }
 

@@ -2,6 +2,7 @@
 
 #include "core/statistics.h"
 #include "robots/dual_arm_model.h"
+#include "servo/collision_geometry.h"
 
 #include <algorithm>
 #include <cmath>
@@ -52,6 +53,60 @@ RunRecorder::RunRecorder(const Scenario& sc, long ticks, SimSummary& summary) : 
     occluded_by_link_.push_back(&sum_.occluded_ticks_by_object["tool_arm." + box.name]);
 }
 
+bool RunRecorder::collisionTruth(const DualArmModel& model, double t, double& min_distance) {
+  const CollisionConfig& cc = sc_.controller.collision_config;
+  capsules_.clear();
+  placeCapsules(model, ArmRole::camera, capsules_);
+  placeCapsules(model, ArmRole::tool, capsules_);
+  box_vertices_.resize(1 + sc_.occluders.size());
+  box_vertices_[0] = sc_.goal.verticesAt(t);
+  for (size_t i = 0; i < sc_.occluders.size(); ++i)
+    box_vertices_[i + 1] = sc_.occluders[i].verticesAt(t);
+  auto boxName = [&](size_t i) { return i == 0 ? sc_.goal.name : sc_.occluders[i - 1].name; };
+  auto capsuleName = [&](const PlacedCapsule& c) {
+    const ArmDescription& arm = model.description().arm(model.sideOf(c.role));
+    return std::string(c.role == ArmRole::camera ? "camera_arm." : "tool_arm.") + arm.capsules[c.index].name;
+  };
+  bool any = false;
+  auto penetrated = [&](const std::string& pair) {
+    ++sum_.collision_ticks_by_pair[pair];
+    any = true;
+  };
+  min_distance = INFINITY;
+  for (const PlacedCapsule& c : capsules_) {
+    if (std::isfinite(cc.table_height)) {
+      const double d = std::min(c.a.z(), c.b.z()) - c.radius - cc.table_height;
+      min_distance = std::min(min_distance, d);
+      if (d < 0) penetrated(capsuleName(c) + "-table");
+    }
+    const Eigen::Vector3d axis[2] = {c.a, c.b};
+    for (size_t i = 0; i < box_vertices_.size(); ++i) {
+      if (i == 0 && c.role == ArmRole::tool && c.link == kArmDof - 1) continue;  // grasping the goal
+      const std::vector<Eigen::Vector3d>& v = box_vertices_[i];
+      const double d = convexDistance(axis, 2, v.data(), static_cast<int>(v.size())).distance - c.radius;
+      min_distance = std::min(min_distance, d);
+      if (d < 0) penetrated(capsuleName(c) + "-" + boxName(i));
+    }
+  }
+  for (const PlacedCapsule& a : capsules_)
+    for (const PlacedCapsule& b : capsules_)
+      if (a.role == ArmRole::camera && b.role == ArmRole::tool && a.link >= cc.arm_pairs_from_link &&
+          b.link >= cc.arm_pairs_from_link) {
+        const double d = segmentSegment(a.a, a.b, b.a, b.b).distance - a.radius - b.radius;
+        sum_.min_arm_distance_m = std::min(sum_.min_arm_distance_m, d);
+        if (d < 0) penetrated(capsuleName(a) + "-" + capsuleName(b));
+      }
+  // The objects themselves: a moving one through another (scenario loading refuses such paths).
+  std::vector<const SimBox*> boxes = {&sc_.goal};
+  for (const SimBox& o : sc_.occluders)
+    boxes.push_back(&o);
+  for (size_t i = 0; i < boxes.size(); ++i)
+    for (size_t j = i + 1; j < boxes.size(); ++j)
+      if (boxes[i]->overlaps(*boxes[j], t, 0.0)) penetrated(boxes[i]->name + "-" + boxes[j]->name);
+  sum_.min_object_distance_m = std::min(sum_.min_object_distance_m, min_distance);
+  return any;
+}
+
 void RunRecorder::tick(const DualArmModel& model, const TickRecord& r, OutputTick& row) {
   const double t = r.t;
   const ControlOutput& out = *r.out;
@@ -84,6 +139,11 @@ void RunRecorder::tick(const DualArmModel& model, const TickRecord& r, OutputTic
     }
   }
   if (contact) ++sum_.camera_link_contact_ticks;
+  double min_distance = INFINITY;
+  row.collision = collisionTruth(model, t, min_distance);
+  row.true_min_distance = min_distance;
+  if (row.collision) ++sum_.collision_ticks;
+  if (out.sliding) ++sum_.sliding_ticks;
   if (occluded) ++sum_.occluded_ticks;
   auto inView = [&](const Eigen::Vector3d& bP) {
     const CameraIntrinsics::Projection p = sc_.camera.project(model.bMc().inverse() * bP, 0.0);

@@ -8,6 +8,7 @@
 #include "app/scenario.h"
 #include "app/sim_runner.h"
 #include "robots/robot.h"
+#include "servo/collision_constraint.h"
 #include "servo/occlusion_geometry.h"
 #include "servo/servo_controller.h"
 
@@ -48,6 +49,10 @@ class RunRecorder {
   double tracking_sq_ = 0;
   long tracking_n_ = 0;
   std::vector<double> solve_times_;
+  std::vector<PlacedCapsule> capsules_;  ///< this tick's, reused
+  std::vector<std::vector<Eigen::Vector3d>> box_vertices_;  ///< goal, then occluders, this tick's
+  /// The 3D truth of one tick: distances into the summary, penetrations counted by pair; true if any.
+  bool collisionTruth(const DualArmModel& model, double t, double& min_distance);
 };
 
 }  // namespace clearview::app

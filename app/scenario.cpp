@@ -52,6 +52,11 @@ std::vector<ControllerKey> controllerKeys() {
       c.occlusion_config.*field = sc.number(s, k);
     };
   };
+  auto collision = [](double CollisionConfig::*field) -> ConfigSetter {
+    return [=](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
+      c.collision_config.*field = sc.number(s, k);
+    };
+  };
   auto range = numberKey;
   auto pair = [](const char* key) { return declareKey(key, KeyKind::vector2); };
   const double big = 1e9;
@@ -117,6 +122,25 @@ std::vector<ControllerKey> controllerKeys() {
       {choiceKey("link_occluders", {"on", "off"}),
        [](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
          c.link_occluders = sc.choice(s, k) == "on";
+       }},
+      {choiceKey("collision", {"on", "off"}),
+       [](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
+         c.collision_config.enabled = sc.choice(s, k) == "on";
+       }},
+      {range("collision_influence", 0.001, 1), collision(&CollisionConfig::influence)},
+      {range("collision_security", 0, 0.5), collision(&CollisionConfig::security)},
+      {range("collision_damping", 1e-4, 10), collision(&CollisionConfig::damping)},
+      {range("collision_damping_offset", 0, 10), collision(&CollisionConfig::damping_offset)},
+      {range("table_height", -10, 10), collision(&CollisionConfig::table_height)},
+      {range("collision_image_release", 0, 1), collision(&CollisionConfig::image_release)},
+      {range("collision_release_distance", 0.001, 1), collision(&CollisionConfig::release_distance)},
+      {choiceKey("collision_slide_around", {"on", "off"}),
+       [](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
+         c.collision_config.slide_around = sc.choice(s, k) == "on";
+       }},
+      {integerKey("collision_arm_pairs_from_link", 1, kArmDof),
+       [](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
+         c.collision_config.arm_pairs_from_link = static_cast<int>(sc.integer(s, k)) - 1;
        }},
   };
 }
@@ -505,6 +529,7 @@ Scenario loadScenario(const std::string& file, const std::vector<std::string>& o
           s.where("controller.occlusion_prune_margin") + ": must be 0 (no pruning) or at least " +
           "2 x controller.occlusion_position_bound = " + std::to_string(2 * oc.rho_p) + " px");
   }
+  sc.goal.name = "goal";
   readBox(s, "goal", sc.goal);
   sc.goal_tolerance = schema.number(s, "goal.tolerance");
   if (sc.goal.model->faces[0].size() > static_cast<size_t>(kMaxGoalVertices))
@@ -573,7 +598,36 @@ Scenario loadScenario(const std::string& file, const std::vector<std::string>& o
       sc.controller.occluder_vertices.push_back(
           std::min(static_cast<int>(o->model.points.size()), kMaxOccluderVertices));
   }
+  checkWorld(sc, file);
   return sc;
+}
+
+void checkWorld(const Scenario& sc, const std::string& file) {
+  std::vector<const SimBox*> boxes = {&sc.goal};
+  for (const SimBox& o : sc.occluders)
+    boxes.push_back(&o);
+  double last_motion = 0.0;
+  for (const SimBox* b : boxes)
+    if (b->velocity.norm() > 0) last_motion = std::max(last_motion, std::min(b->move_stop, sc.duration));
+  // Boxes move a few cm/s: a 10 ms step moves them well under a millimetre, far less than any box's size.
+  const double step = 0.01;
+  for (double t = 0.0;; t = std::min(t + step, last_motion)) {
+    for (size_t i = 0; i < boxes.size(); ++i)
+      for (size_t j = i + 1; j < boxes.size(); ++j)
+        if (boxes[i]->overlaps(*boxes[j], t, 0.0)) {
+          std::ostringstream o;
+          o << file << ": [" << boxes[i]->name << "] and [" << boxes[j]->name << "] ";
+          if (t == 0.0) {
+            o << "interpenetrate at the start";
+          } else {
+            o << "pass through each other at t = " << t << " s ([" << (boxes[i]->velocity.norm() > 0 ? boxes[i] : boxes[j])->name
+              << "] moves)";
+          }
+          o << ": objects are solid (docs/collision.md)";
+          throw WorldError(o.str());
+        }
+    if (t >= last_motion) break;
+  }
 }
 
 }  // namespace clearview::app

@@ -4,6 +4,7 @@
 /// controller parameters it carries (data/controller/default.ini, overridable from the scenario).
 
 #include "core/camera_intrinsics.h"
+#include "core/settings.h"
 #include "robots/joint_layout.h"
 #include "servo/controller_config.h"
 #include "teleop/master_device.h"
@@ -20,7 +21,6 @@
 #include <vector>
 
 namespace clearview {
-class Settings;
 class SettingsSchema;
 }  // namespace clearview
 
@@ -105,6 +105,17 @@ struct Scenario {
 inline std::string occluderSection(int k) {
   return k == 0 ? std::string("occluder") : "occluder" + std::to_string(k + 1);
 }
+
+/// A scenario whose world is impossible: solid objects that start inside each other or whose motion takes
+/// one through another. The message names the file, both sections and the time.
+class WorldError : public SettingsError {
+ public:
+  using SettingsError::SettingsError;
+};
+
+/// Throws WorldError unless the scenario's boxes stay apart from t = 0 to the end of their motion (sampled
+/// every 10 ms). loadScenario() calls it.
+void checkWorld(const Scenario& scenario, const std::string& file);
 
 /// Every key a scenario may set (its own and the controller's `controller.*`), declared once
 /// (settings_schema.h): loadScenario() checks the layered settings against it.

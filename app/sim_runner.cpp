@@ -67,6 +67,12 @@ void writeSummary(const SimSummary& s, const std::string& file) {
   j["occluded_ticks"] = s.occluded_ticks;
   j["occluded_ticks_by_object"] = s.occluded_ticks_by_object;
   j["camera_link_contact_ticks"] = s.camera_link_contact_ticks;
+  auto finiteOrNull = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  j["min_arm_distance_m"] = finiteOrNull(s.min_arm_distance_m);
+  j["min_object_distance_m"] = finiteOrNull(s.min_object_distance_m);
+  j["collision_ticks"] = s.collision_ticks;
+  j["collision_ticks_by_pair"] = s.collision_ticks_by_pair;
+  j["sliding_ticks"] = s.sliding_ticks;
   j["fov_exit_ticks"] = s.fov_exit_ticks;
   j["fov_exit_ticks_start"] = s.fov_exit_ticks_start;
   j["min_occlusion_margin_px"] = std::isfinite(s.min_occlusion_margin_px)

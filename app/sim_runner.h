@@ -63,6 +63,16 @@ struct SimSummary {
   /// Ticks the camera centre was within 5 cm of (or inside) a tool-arm link box: the arms collide there, and
   /// that link is not counted as an occluder on those ticks (collision safety is issue 16's).
   long camera_link_contact_ticks = 0;
+  /// 3D safety, ground truth (docs/collision.md): the smallest distance between the two arms' capsules
+  /// (those the controller keeps apart, CollisionConfig::arm_pairs_from_link), and of any capsule to an
+  /// object or the table (m; the tool arm's last link against the goal excluded: it grasps there); the ticks
+  /// with any penetration (capsule into capsule, object or table, or object into object), by pair; and the
+  /// ticks the controller held the tool off a surface (ControlOutput::sliding).
+  double min_arm_distance_m = INFINITY;
+  double min_object_distance_m = INFINITY;
+  long collision_ticks = 0;
+  std::map<std::string, long> collision_ticks_by_pair;
+  long sliding_ticks = 0;
   long fov_exit_ticks = 0;  ///< the tool point or a goal vertex outside the image (or behind the camera)
   long fov_exit_ticks_start = 0;  ///< of those, the ones before both were first in view (the start of a run)
   double min_occlusion_margin_px = INFINITY;

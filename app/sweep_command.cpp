@@ -145,8 +145,16 @@ SweepFamily loadFamily(const po::variables_map& vm, const std::vector<std::strin
       f.variations.push_back(parseVariation(v));
   for (int i = 0; i < samples; ++i) {
     SweepCase c = makeSweepCase(i, scenarios, f.variations, seed, sets);
-    const Scenario probe = loadScenario(c.scenario_file, c.overrides);
-    c.invalid = physicallyImpossible(probe, clearance);
+    try {
+      const Scenario probe = loadScenario(c.scenario_file, c.overrides);
+      c.invalid = physicallyImpossible(probe, clearance);
+    } catch (const WorldError& e) {
+      // Objects through each other: an impossible case, not a failure of the sweep's file. The reason
+      // names the sections (the file is the same for every case).
+      const std::string what = e.what();
+      const size_t at = what.find(": [");
+      c.invalid = at == std::string::npos ? what : what.substr(at + 2);
+    }
     if (c.invalid.empty())
       for (const std::string& mode : modes) {
         std::vector<std::string> o = c.overrides;

@@ -106,6 +106,7 @@ const SettingsSchema& robotFileSchema() {
                                declareKey(side + ".tcp_link", KeyKind::text).mandatory(),
                                declareKey(side + ".camera_link", KeyKind::text),
                                declareKey(side + ".occluders", KeyKind::text),
+                               declareKey(side + ".collision", KeyKind::text),
                                numbersKey(side + ".acceleration_limits", kArmDof).mandatory()})
         keys.push_back(k);
     return SettingsSchema(std::move(keys));
@@ -113,40 +114,86 @@ const SettingsSchema& robotFileSchema() {
   return schema;
 }
 
-/// The `occluders` key: "NAME LINK cx cy cz hx hy hz; ..." with LINK the chain joint 1..7 whose link
-/// carries the box, centre and half sizes in that link's frame (m).
-std::vector<LinkBox> parseLinkBoxes(const Settings& s, const std::string& key) {
-  std::vector<LinkBox> boxes;
-  if (!s.has(key)) return boxes;
-  const std::string text = s.text(key);
-  std::stringstream all(text);
-  for (std::string item; std::getline(all, item, ';');) {
-    std::stringstream in(item);
+/// One item of a shape list ("NAME LINK n1 n2 ...; ..."): its name, chain link and numbers.
+struct ShapeItem {
+  std::string name;
+  int link = 0;
+  std::vector<double> numbers;
+  std::string where;  ///< file, key and the item's text, for messages
+};
+
+/// Splits a shape-list key into its items, each checked to be NAME LINK and `count` finite numbers (`format`
+/// names them for the message), with LINK a chain joint 1..7 and no name twice.
+std::vector<ShapeItem> parseShapeItems(const Settings& s, const std::string& key, int count,
+                                       const std::string& format) {
+  std::vector<ShapeItem> items;
+  if (!s.has(key)) return items;
+  std::stringstream all(s.text(key));
+  for (std::string text; std::getline(all, text, ';');) {
+    std::stringstream in(text);
     std::vector<std::string> tokens;
     for (std::string t; in >> t;)
       tokens.push_back(t);
     if (tokens.empty()) continue;
-    const std::string where = s.where(key) + ": '" + item + "'";
-    if (tokens.size() != 8) throw ModelFileError(where + ": expected NAME LINK cx cy cz hx hy hz");
-    LinkBox b;
-    b.name = tokens[0];
+    ShapeItem item;
+    item.where = s.where(key) + ": '" + text + "'";
+    if (tokens.size() != static_cast<size_t>(count) + 2) throw ModelFileError(item.where + ": expected " + format);
+    item.name = tokens[0];
     long link = 0;
     if (!parseCount(tokens[1], link) || link < 1 || link > kArmDof)
-      throw ModelFileError(where + ": LINK '" + tokens[1] + "' must be a chain joint 1.." + std::to_string(kArmDof));
-    b.link = static_cast<int>(link) - 1;
-    for (int i = 0; i < 6; ++i) {
+      throw ModelFileError(item.where + ": LINK '" + tokens[1] + "' must be a chain joint 1.." +
+                           std::to_string(kArmDof));
+    item.link = static_cast<int>(link) - 1;
+    for (int i = 0; i < count; ++i) {
       double v = 0;
-      if (!parseFiniteNumber(tokens[2 + i], v)) throw ModelFileError(where + ": '" + tokens[2 + i] + "' is no number");
-      (i < 3 ? b.centre : b.half)[i % 3] = v;
+      if (!parseFiniteNumber(tokens[2 + i], v))
+        throw ModelFileError(item.where + ": '" + tokens[2 + i] + "' is no number");
+      item.numbers.push_back(v);
     }
-    if ((b.half.array() <= 0).any()) throw ModelFileError(where + ": every half size must be positive");
-    for (const LinkBox& other : boxes)
-      if (other.name == b.name) throw ModelFileError(where + ": two boxes are named '" + b.name + "'");
+    for (const ShapeItem& other : items)
+      if (other.name == item.name) throw ModelFileError(item.where + ": two shapes are named '" + item.name + "'");
+    items.push_back(std::move(item));
+  }
+  return items;
+}
+
+/// The `occluders` key: "NAME LINK cx cy cz hx hy hz; ..." with LINK the chain joint 1..7 whose link
+/// carries the box, centre and half sizes in that link's frame (m).
+std::vector<LinkBox> parseLinkBoxes(const Settings& s, const std::string& key) {
+  std::vector<LinkBox> boxes;
+  for (const ShapeItem& item : parseShapeItems(s, key, 6, "NAME LINK cx cy cz hx hy hz")) {
+    LinkBox b;
+    b.name = item.name;
+    b.link = item.link;
+    b.centre = Eigen::Vector3d(item.numbers[0], item.numbers[1], item.numbers[2]);
+    b.half = Eigen::Vector3d(item.numbers[3], item.numbers[4], item.numbers[5]);
+    if ((b.half.array() <= 0).any()) throw ModelFileError(item.where + ": every half size must be positive");
     boxes.push_back(b);
   }
   if (boxes.size() > static_cast<size_t>(kMaxLinkBoxes))
     throw ModelFileError(s.where(key) + ": at most " + std::to_string(kMaxLinkBoxes) + " boxes");
   return boxes;
+}
+
+/// The `collision` key: "NAME LINK ax ay az bx by bz r; ..." (capsules: segment a-b in the link's frame, m,
+/// and radius, m).
+std::vector<CollisionCapsule> parseCapsules(const Settings& s, const std::string& key) {
+  std::vector<CollisionCapsule> capsules;
+  for (const ShapeItem& item : parseShapeItems(s, key, 7, "NAME LINK ax ay az bx by bz r")) {
+    CollisionCapsule c;
+    c.name = item.name;
+    c.link = item.link;
+    c.a = Eigen::Vector3d(item.numbers[0], item.numbers[1], item.numbers[2]);
+    c.b = Eigen::Vector3d(item.numbers[3], item.numbers[4], item.numbers[5]);
+    c.radius = item.numbers[6];
+    if (!(c.radius > 0) || c.radius > 0.5)
+      throw ModelFileError(item.where + ": the radius must be in (0, 0.5] m");
+    if ((c.a - c.b).norm() > 1.0) throw ModelFileError(item.where + ": the segment is longer than 1 m");
+    capsules.push_back(c);
+  }
+  if (capsules.size() > static_cast<size_t>(kMaxArmCapsules))
+    throw ModelFileError(s.where(key) + ": at most " + std::to_string(kMaxArmCapsules) + " capsules");
+  return capsules;
 }
 
 ArmDescription loadArm(const urdf::ModelInterface& model, const std::string& file, const Settings& s,
@@ -158,6 +205,7 @@ ArmDescription loadArm(const urdf::ModelInterface& model, const std::string& fil
   arm.tcp_link = s.text(section + ".tcp_link");
   arm.camera_link = s.has(section + ".camera_link") ? s.text(section + ".camera_link") : "";
   arm.link_boxes = parseLinkBoxes(s, section + ".occluders");
+  arm.capsules = parseCapsules(s, section + ".collision");
 
   const std::string tool0_key = section + ".tool0_link";
   const auto joints = jointsBetween(model, file, tool0_key, base_link, arm.tool0_link);

@@ -36,6 +36,18 @@ struct LinkBox {
   Eigen::Vector3d half = Eigen::Vector3d::Zero();    ///< half sizes along that frame's axes, m
 };
 
+/// The most collision capsules an arm's description may give.
+inline constexpr int kMaxArmCapsules = 12;
+
+/// A capsule rigidly attached to one link (the 3D safety constraint's geometry, docs/collision.md): the
+/// points within `radius` of the segment a-b.
+struct CollisionCapsule {
+  std::string name;
+  int link = 0;  ///< chain index 0..6, as LinkBox::link
+  Eigen::Vector3d a = Eigen::Vector3d::Zero(), b = Eigen::Vector3d::Zero();  ///< in that link's frame, m
+  double radius = 0.0;                                                        ///< m
+};
+
 struct ArmDescription {
   ArmSide side = ArmSide::left;
   std::array<std::string, kArmDof> joint_names;
@@ -51,6 +63,7 @@ struct ArmDescription {
   Eigen::Isometry3d lMtcp = Eigen::Isometry3d::Identity();    ///< TCP in the last joint's frame
   std::optional<Eigen::Isometry3d> lMc;  ///< camera optical frame in the last joint's frame
   std::vector<LinkBox> link_boxes;       ///< optional key `occluders`
+  std::vector<CollisionCapsule> capsules;  ///< optional key `collision`
   /// Which boxes carry the TCP (those on the last link): they cannot hide it.
   bool carriesTcp(const LinkBox& box) const { return box.link == kArmDof - 1; }
 };

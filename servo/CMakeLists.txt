@@ -2,6 +2,8 @@
 add_library(clearview_servo
   active_set_solver.cpp
   camera_motion_features.cpp
+  collision_constraint.cpp
+  collision_geometry.cpp
   controller.cpp
   controller_config.cpp
   convex_hull.cpp

@@ -42,13 +42,19 @@ void Controller::solveAssembled(const JointVector& qd, ControlOutput& out) {
   const QpProblem& problem = c.assembly.finish();
   out.build_us = c.assembly.buildMicroseconds();
   // Degrade by priority (SafeQpSolve): the occlusion rows are the protected ones, relaxed after the others.
-  int protected_first = 0, protected_count = 0;
-  for (int i = 0; i < c.assembly.constraintCount(); ++i)
-    if (c.assembly.report(i).constraint == &c.constraints.occlusion) {
-      protected_first = c.assembly.report(i).first_row;
-      protected_count = c.assembly.report(i).rows;
+  // The collision rows are the safety ones, relaxed last.
+  int protected_first = 0, protected_count = 0, safety_first = 0, safety_count = 0;
+  for (int i = 0; i < c.assembly.constraintCount(); ++i) {
+    const ConstraintReport& r = c.assembly.report(i);
+    if (r.constraint == &c.constraints.occlusion) {
+      protected_first = r.first_row;
+      protected_count = r.rows;
+    } else if (r.constraint == &c.constraints.collision) {
+      safety_first = r.first_row;
+      safety_count = r.rows;
     }
-  out.qp = safe_.solve(problem, qd, c.dt, protected_first, protected_count);
+  }
+  out.qp = safe_.solve(problem, qd, c.dt, protected_first, protected_count, safety_first, safety_count);
   out.qp_rows = problem.rows();
 
   // Which constraints hold with equality: the FSM's t_SA->SO, t_SC->SO and t_SC->SS.
@@ -67,6 +73,12 @@ void Controller::solveAssembled(const JointVector& qd, ControlOutput& out) {
       facts_.occlusion_trigger =
           occlusionTrigger(problem, r, out.qp.qdd, facts_.occlusion_active, facts_.occlusion_margin);
       out.occlusion_margin = r.margin;
+    } else if (r.constraint == &c.constraints.collision) {
+      out.collision_rows = r.rows;
+      out.min_arm_distance = c.constraints.collision.minArmDistance();
+      out.min_object_distance = c.constraints.collision.minObjectDistance();
+      if (const RowRange tool = r.constraint->rowsOf("tool_contact"); tool.count > 0)
+        out.sliding = anyActive(problem, r, out.qp.qdd, c.config.active_tolerance, tool.first, tool.count);
     } else if (r.constraint == &c.constraints.fov_all || r.constraint == &c.constraints.fov_goal) {
       out.fov_margin = r.margin;
       if (const RowRange tool = r.constraint->rowsOf("tool"); tool.count > 0)
@@ -142,7 +154,12 @@ ControlOutput Controller::tick(double t, const RobotState& robot, const Observat
   } else {
     c.updateFeatures(observation);
   }
-  c.tasks.tracking.setReference(master.enabled ? master.velocity_c : Eigen::Vector3d::Zero());
+  Eigen::Vector3d reference_c = master.enabled ? master.velocity_c : Eigen::Vector3d::Zero();
+  if (c.config.collision_config.enabled && c.config.collision_config.slide_around) {
+    const Eigen::Matrix3d bRc = c.model.bMc().linear();
+    reference_c += bRc.transpose() * c.constraints.collision.slideAround(bRc * reference_c);
+  }
+  c.tasks.tracking.setReference(reference_c);
 
   out.holding = observation.goal_lost || observation.anyOccluderLost();
   bool solved = false;

@@ -3,6 +3,7 @@
 /// Every parameter of the shared-autonomy controller, with the paper's Section V values where it gives them.
 /// data/controller/default.ini documents the same keys; loadControllerConfig() (app/) reads it.
 
+#include "servo/collision_constraint.h"
 #include "servo/occlusion_constraint.h"
 #include "servo/task.h"
 
@@ -72,6 +73,8 @@ struct ControllerConfig {
   double min_depth = 0.15;     ///< m: protected points stay at least this far in front of the camera
   double joint_margin = 0.02;  ///< rad
   OcclusionConfig occlusion_config;
+  /// 3D safety: the arms apart, off the table and the objects (docs/collision.md). In every QP mode.
+  CollisionConfig collision_config;
   /// The vertex count of each occluding object of the scene, in the observation's order: the QP's row
   /// storage is sized from it at start-up (ServoConstraints::rowCapacity). The default fits any scene.
   std::vector<int> occluder_vertices = std::vector<int>(kMaxOccluders, kMaxOccluderVertices);

@@ -11,6 +11,7 @@ void addCommonConstraints(ServoContext& c, bool with_tool_fov) {
   c.assembly.addConstraint(c.constraints.limits);
   c.assembly.addConstraint(with_tool_fov ? c.constraints.fov_all : c.constraints.fov_goal);
   if (c.constraints.occlusion_enabled && with_tool_fov) c.assembly.addConstraint(c.constraints.occlusion);
+  if (c.config.collision_config.enabled) c.assembly.addConstraint(c.constraints.collision);
 }
 
 }  // namespace
@@ -88,8 +89,8 @@ void SetupState::start(ServoContext& c) const {
 }
 
 void SetupState::assemble(ServoContext& c) const {
-  if (c.features.tool_projectable) c.assembly.addTask(c.tasks.tool, c.weights.tool);
-  if (c.features.goal_seen) c.assembly.addTask(c.tasks.goal, c.weights.goal);
+  if (c.features.tool_projectable) c.assembly.addTask(c.tasks.tool, c.weights.tool * c.imageRelease());
+  if (c.features.goal_seen) c.assembly.addTask(c.tasks.goal, c.weights.goal * c.imageRelease());
   c.tasks.tracking.setReference(Eigen::Vector3d::Zero());  // no operator input in S_S: the tool arm holds
   c.assembly.addTask(c.tasks.tracking, c.weights.tracking);
   c.assembly.addTask(c.tasks.joint_damping, c.weights.joint);
@@ -112,8 +113,8 @@ void ApproachState::start(ServoContext& c) const {
 }
 
 void ApproachState::assemble(ServoContext& c) const {
-  if (c.features.tool_projectable) c.assembly.addTask(c.tasks.tool, c.weights.tool);
-  if (c.features.goal_seen) c.assembly.addTask(c.tasks.goal, c.weights.goal);
+  if (c.features.tool_projectable) c.assembly.addTask(c.tasks.tool, c.weights.tool * c.imageRelease());
+  if (c.features.goal_seen) c.assembly.addTask(c.tasks.goal, c.weights.goal * c.imageRelease());
   c.assembly.addTask(c.tasks.tracking, c.weights.tracking);
   c.assembly.addTask(c.tasks.roll, c.weights.roll);
   c.assembly.addTask(c.tasks.joint_damping, c.weights.joint);
@@ -136,8 +137,8 @@ void ConclusionState::start(ServoContext&) const {
 
 void ConclusionState::assemble(ServoContext& c) const {
   if (c.features.goal_seen) {
-    c.assembly.addTask(c.tasks.goal, c.weights.goal);
-    c.assembly.addTask(c.tasks.goal_area, c.weights.area);
+    c.assembly.addTask(c.tasks.goal, c.weights.goal * c.imageRelease());
+    c.assembly.addTask(c.tasks.goal_area, c.weights.area * c.imageRelease());
   }
   c.assembly.addTask(c.tasks.tracking, c.weights.tracking);
   c.assembly.addTask(c.tasks.roll, c.weights.roll);
@@ -260,8 +261,8 @@ void OcclusionAvoidanceState::start(ServoContext& c) const {
 }
 
 void OcclusionAvoidanceState::assemble(ServoContext& c) const {
-  if (c.features.tool_projectable) c.assembly.addTask(c.tasks.tool_damping, c.weights.tool_rate);
-  if (c.features.goal_seen) c.assembly.addTask(c.tasks.goal_damping, c.weights.goal_rate);
+  if (c.features.tool_projectable) c.assembly.addTask(c.tasks.tool_damping, c.weights.tool_rate * c.imageRelease());
+  if (c.features.goal_seen) c.assembly.addTask(c.tasks.goal_damping, c.weights.goal_rate * c.imageRelease());
   c.assembly.addTask(c.tasks.tracking, c.weights.tracking);
   if (c.features.selected_seen) {
     c.assembly.addTask(c.tasks.occluder, c.weights.occluder_centroid);

@@ -21,6 +21,8 @@ const char* toString(QpFallback f) {
       return "none";
     case QpFallback::relaxed_lower:
       return "relaxed_lower";
+    case QpFallback::relaxed_protected:
+      return "relaxed_protected";
     case QpFallback::relaxed:
       return "relaxed";
     case QpFallback::brake:
@@ -30,7 +32,8 @@ const char* toString(QpFallback f) {
 }
 
 SafeQpResult SafeQpSolve::solve(const QpProblem& problem, const JointVector& qd, double dt,
-                                int protected_first, int protected_count) {
+                                int protected_first, int protected_count, int safety_first,
+                                int safety_count) {
   SafeQpResult r;
   const auto t0 = std::chrono::steady_clock::now();
   solver_.solve(problem, solution_);
@@ -42,13 +45,16 @@ SafeQpResult SafeQpSolve::solve(const QpProblem& problem, const JointVector& qd,
     const JointVector brake = (-qd / dt).cwiseMin(problem.upper).cwiseMax(problem.lower);
     relaxed_ = problem;
     relaxed_.structure_id = 0;  // different data: no warm start from or into it
-    // Relaxes to the braking value every violated row (the protected ones too, or not); false if none was.
-    auto relax = [&](bool protected_too) {
+    // Relaxes to the braking value every violated row up to priority `level` (0 the others, 1 the
+    // protected ones too, 2 every row); false if none was.
+    auto relax = [&](int level) {
       bool any = false;
       for (int i = 0; i < problem.rows(); ++i) {
-        const bool is_protected = i >= protected_first && i < protected_first + protected_count;
+        const int priority = i >= safety_first && i < safety_first + safety_count           ? 2
+                             : i >= protected_first && i < protected_first + protected_count ? 1
+                                                                                           : 0;
         const double at_brake = problem.E.row(i).dot(brake);
-        if ((protected_too || !is_protected) && at_brake < relaxed_.g[i]) {
+        if (priority <= level && at_brake < relaxed_.g[i]) {
           relaxed_.g[i] = at_brake;
           ++r.relaxed_rows;
           any = true;
@@ -63,9 +69,11 @@ SafeQpResult SafeQpSolve::solve(const QpProblem& problem, const JointVector& qd,
       r.fallback = fallback;
       return true;
     };
-    bool ok = protected_count > 0 && relax(false) && solveRelaxed(QpFallback::relaxed_lower);
+    const bool tiers = protected_count > 0 || safety_count > 0;
+    bool ok = tiers && relax(0) && solveRelaxed(QpFallback::relaxed_lower);
+    if (!ok && safety_count > 0) ok = relax(1) && solveRelaxed(QpFallback::relaxed_protected);
     if (!ok) {
-      relax(true);
+      relax(2);
       ok = solveRelaxed(QpFallback::relaxed);
     }
     if (!ok) {

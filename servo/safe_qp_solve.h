@@ -9,7 +9,8 @@ namespace clearview {
 /// How the tick's acceleration was obtained.
 enum class QpFallback {
   none,           ///< the QP's optimum
-  relaxed_lower,  ///< only rows outside the protected range were relaxed (see SafeQpSolve)
+  relaxed_lower,  ///< only rows outside the protected and safety ranges were relaxed (see SafeQpSolve)
+  relaxed_protected,  ///< the protected rows too, not the safety rows
   relaxed,  ///< the QP was infeasible or failed: the violated rows were relaxed to what braking satisfies
   brake,    ///< the relaxed QP failed too: the braking acceleration itself
 };
@@ -25,24 +26,26 @@ struct SafeQpResult {
 };
 
 /// Solves the tick's QP and, when that fails, degrades by priority: the bounds (joint limits) are never
-/// relaxed, the protected rows (the occlusion constraint) only when relaxing the others is not enough, the
-/// other rows (the field of view) first:
+/// relaxed, the safety rows (the collision constraint) last, the protected rows (the occlusion constraint)
+/// only when relaxing the others is not enough, the other rows (the field of view) first:
 /// 1. relax the lower rows: the braking acceleration \f$ \ddot q_b = \mathrm{clamp}(-\dot q / dt, l, u) \f$
 ///    satisfies the bounds (the joint-limit bounds contain it by construction); every row outside the
-///    protected range that it violates gets \f$ g_i \leftarrow E_i \ddot q_b \f$ (no worse than braking) and
-///    the QP is solved again with the protected rows as they are;
-/// 2. relax every row \f$ \ddot q_b \f$ violates, which makes the QP feasible, and solve again: the tasks are
+///    protected and safety ranges that it violates gets \f$ g_i \leftarrow E_i \ddot q_b \f$ (no worse than
+///    braking) and the QP is solved again with the protected and safety rows as they are;
+/// 2. relax the protected rows as well, keeping the safety rows;
+/// 3. relax every row \f$ \ddot q_b \f$ violates, which makes the QP feasible, and solve again: the tasks are
 ///    still served as well as the relaxed constraints allow;
-/// 3. brake: if that fails as well, \f$ \ddot q_b \f$ itself.
+/// 4. brake: if that fails as well, \f$ \ddot q_b \f$ itself.
 /// Any result is checked to be finite and within the bounds.
 class SafeQpSolve {
  public:
   /// `row_capacity`: that of the problems it will be given (its relaxed copy is allocated here).
   explicit SafeQpSolve(QpSolver& solver, int row_capacity = kDefaultQpRows)
       : solver_(solver), relaxed_(row_capacity) {}
-  /// Rows [protected_first, protected_first + protected_count) are the protected ones.
+  /// Rows [protected_first, protected_first + protected_count) are the protected ones, [safety_first,
+  /// safety_first + safety_count) the safety ones.
   SafeQpResult solve(const QpProblem& problem, const JointVector& qd, double dt, int protected_first = 0,
-                     int protected_count = 0);
+                     int protected_count = 0, int safety_first = 0, int safety_count = 0);
   /// After a solve that fell back: was row i relaxed?
   bool relaxed(const QpProblem& problem, int i) const { return relaxed_.g[i] != problem.g[i]; }
 

@@ -1,5 +1,7 @@
 #include "servo/servo_context.h"
 
+#include <algorithm>
+
 #include "servo/camera_motion_features.h"
 #include "servo/image_point.h"
 #include "servo/link_occluders.h"
@@ -62,7 +64,8 @@ ServoConstraints::ServoConstraints(const ServoFeatures&, const DualArmModel* mod
       fov_all("fov", camera, cfg.fov_margin, cfg.fov_lambda, cfg.min_depth),
       fov_goal("fov_goal", camera, cfg.fov_margin, cfg.fov_lambda, cfg.min_depth),
       occlusion("occlusion", cfg.occlusion_config, kMaxOccluderIds),
-      occlusion_enabled(cfg.mode == ControllerMode::qp_fsm && cfg.occlusion != OcclusionMode::off) {
+      occlusion_enabled(cfg.mode == ControllerMode::qp_fsm && cfg.occlusion != OcclusionMode::off),
+      collision("collision", model, cfg.collision_config, 1.0 / cfg.control_rate_hz) {
   OcclusionConfig oc = cfg.occlusion_config;
   oc.robust = cfg.occlusion == OcclusionMode::robust;
   occlusion.setConfig(oc);
@@ -73,13 +76,13 @@ ServoConstraints::ServoConstraints(const ServoFeatures&, const DualArmModel* mod
     link_groups[j] = tool_arm.carriesTcp(tool_arm.link_boxes[j]) ? kTcpLinkOccluder : kArmLinkOccluder;
 }
 
-int ServoConstraints::rowCapacity(const ControllerConfig& cfg, int link_occluders) {
+int ServoConstraints::rowCapacity(const ControllerConfig& cfg, int link_occluders, int collision_pairs) {
   constexpr int kProtectedPoints = 2;  // the tool and the goal centroid
   constexpr int kLinkVertices = 8;     // a box per link
   int hull_points = link_occluders * maxProjectedPoints(kLinkVertices);
   for (int v : cfg.occluder_vertices)
     hull_points += maxProjectedPoints(v);
-  return 5 * (1 + kMaxGoalVertices) + kProtectedPoints * hull_points;
+  return 5 * (1 + kMaxGoalVertices) + kProtectedPoints * hull_points + collision_pairs;
 }
 
 void ServoConstraints::bind(const ServoFeatures& f) {
@@ -110,6 +113,8 @@ void ServoConstraints::bind(const ServoFeatures& f) {
     if (f.occluder_seen[id]) occluders.push_back({&f.occluders[id], id, link_groups[j]});
   }
   occlusion.setOccluders(occluders);
+  collision.setObjects(f.collision_objects.data(), f.collision_object_count);
+  collision.update();
 }
 
 ServoContext::ServoContext(const DualArmModel& robot, const CameraIntrinsics& intrinsics,
@@ -123,9 +128,11 @@ ServoContext::ServoContext(const DualArmModel& robot, const CameraIntrinsics& in
       weights(cfg),
       assembly(cfg.regularisation,
                ServoConstraints::rowCapacity(
-                   cfg, static_cast<int>(
-                            robot.description().arm(robot.sideOf(ArmRole::tool)).link_boxes.size()))) {
+                   cfg,
+                   static_cast<int>(robot.description().arm(robot.sideOf(ArmRole::tool)).link_boxes.size()),
+                   constraints.collision.maxRows())) {
   features.grasp_zone = cfg.grasp_zone;
+  features.table_height = cfg.collision_config.table_height;
   features.link_occluders = cfg.link_occluders;
 }
 
@@ -137,6 +144,14 @@ Eigen::Vector2d ServoContext::quadrantReference(int q, const Eigen::Vector2d& of
   const double u = (q & 1) ? camera.width - offset.x() : offset.x();
   const double v = (q & 2) ? camera.height - offset.y() : offset.y();
   return {u, v};
+}
+
+double ServoContext::imageRelease() const {
+  const CollisionConfig& cc = config.collision_config;
+  const double d = constraints.collision.minArmDistance();
+  if (!cc.enabled || !(d < cc.release_distance)) return 1.0;
+  const double s = std::clamp((d - cc.security) / (cc.release_distance - cc.security), 0.0, 1.0);
+  return cc.image_release + (1.0 - cc.image_release) * s;
 }
 
 void ServoContext::selectOccluder(int id) {
@@ -212,6 +227,42 @@ void ServoFeatures::update(const DualArmModel& model, const CameraIntrinsics& ca
     occluder_seen[kMaxOccluders + j] = p.hullSize() >= 3;
   }
   in_grasp_zone = goal_seen && tool_projectable && (tool_c - goal_c).norm() <= grasp_zone;
+
+  // The objects in 3D, base frame (the same measurements, the same latency compensation).
+  const Eigen::Isometry3d& bMc = model.bMc();
+  collision_object_count = 0;
+  auto toBase = [&](const ObservedPoint& p) {
+    const Eigen::Vector2d xy = camera.toNormalized(p.uv);
+    return bMc * Eigen::Vector3d(xy.x() * p.depth, xy.y() * p.depth, p.depth);
+  };
+  for (int k = 0; k < object_count; ++k) {
+    const ObservedOccluder& o = obs.occluders[k];
+    CollisionObject& c = collision_objects[collision_object_count++];
+    c.goal = false;
+    c.count = 0;
+    c.velocity = o.velocity;
+    for (int i = 0; i < o.count; ++i)
+      if (o.vertices[i].valid && o.vertices[i].depth > 0.0 && o.vertices[i].uv.allFinite())
+        c.points[c.count++] = toBase(o.vertices[i]);
+    c.seal();
+  }
+  {
+    CollisionObject& c = collision_objects[collision_object_count++];
+    c.goal = true;
+    c.count = 0;
+    c.velocity.setZero();
+    if (goal_seen) {
+      for (int i = 0; i < obs.goal_count && c.count < kMaxOccluderVertices; ++i) {
+        const ObservedPoint& p = obs.goal[i];
+        if (p.valid && p.depth > 0.05 && p.uv.allFinite()) c.points[c.count++] = toBase(p);
+      }
+      const int top = c.count;
+      if (std::isfinite(table_height))
+        for (int i = 0; i < top && c.count < kMaxOccluderVertices; ++i)
+          c.points[c.count++] = Eigen::Vector3d(c.points[i].x(), c.points[i].y(), table_height);
+    }
+    c.seal();
+  }
 
   roll = cameraRoll(model);
   axial = cameraAxialMotion(model);

@@ -8,6 +8,7 @@
 #include "core/camera_intrinsics.h"
 #include "core/observation.h"
 #include "robots/dual_arm_model.h"
+#include "servo/collision_constraint.h"
 #include "servo/controller_config.h"
 #include "servo/fov_constraint.h"
 #include "servo/joint_limit_constraint.h"
@@ -58,6 +59,11 @@ struct ServoFeatures {
   ScalarMotion selected_area;
   bool selected_seen = false;
   ScalarMotion roll, axial;
+  /// The objects in 3D for the collision constraint: the occluders (their measured vertices), then the goal
+  /// (its measured polygon and that polygon dropped onto the table: objects stand on the table).
+  std::array<CollisionObject, kMaxOccluders + 1> collision_objects;
+  int collision_object_count = 0;
+  double table_height = 0.0;  ///< CollisionConfig::table_height
 
   /// Copies occluder `id`'s centroid and area into selected_* (an object: the links do not enter S_O).
   void select(int id);
@@ -102,13 +108,15 @@ struct ServoConstraints {
   void bind(const ServoFeatures& features);
   /// The most inequality rows one tick's QP can hold for this configuration: the FoV rows of the tool and
   /// the goal, and one occlusion row per (protected point, projected point of each occluder's largest hull).
-  static int rowCapacity(const ControllerConfig& config, int link_occluders);
+  /// Plus one row per collision pair (`collision_pairs`).
+  static int rowCapacity(const ControllerConfig& config, int link_occluders, int collision_pairs);
 
   JointLimitConstraint limits;
   FovConstraint fov_all;   ///< tool and goal vertices
   FovConstraint fov_goal;  ///< goal vertices only (S_S)
   OcclusionConstraint occlusion;
   bool occlusion_enabled = true;
+  CollisionConstraint collision;
   std::vector<ProtectedPoint> protected_points;  ///< this tick's, handed to `occlusion`
   std::vector<OccluderRef> occluders;            ///< this tick's (seen), handed to `occlusion`
   /// The OccluderGroup of each tool-arm link box (the gripper's carry the TCP).
@@ -132,6 +140,13 @@ struct ServoContext {
   Eigen::Vector2d quadrantReference(int q, const Eigen::Vector2d& offset) const;
   /// Makes occluder `id` the one S_O regulates (memory and the selected features).
   void selectOccluder(int id);
+  /// The factor on the tool's image tasks (S_S, S_A: its point; S_O: its rate) while the camera arm is
+  /// held off the tool arm: 1 with the arms at least d_i apart at the last tick, falling linearly to
+  /// CollisionConfig::image_release at d_s. The paper's S_A pins the tool's projection and moves the
+  /// camera; with the camera stopped by the tool arm the pinned projection would stop the tool as well
+  /// (measured: reach-behind-occluder stalled from 16 s on). Released, the operator moves the tool in the
+  /// image, the FoV and occlusion rows still guarding it. docs/collision.md.
+  double imageRelease() const;
 
   DualArmModel model;
   CameraIntrinsics camera;

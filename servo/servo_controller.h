@@ -74,6 +74,13 @@ struct ControlOutput {
   double occlusion_margin = INFINITY;  ///< px, smallest signed distance to the occluder boundary
   long inside_events = 0;              ///< entries of a protected point into the occluder polygon so far
   double path_clearance = INFINITY;    ///< px, pathClearance() of the tool -> goal segment (docs/fsm.md)
+  /// The collision constraint (docs/collision.md): rows this tick, the smallest distances it measured (m,
+  /// +inf beyond its influence distance) and whether a row of the tool arm against an object or the table
+  /// holds with equality (the tool is held off a surface and slides along it: the operator is told).
+  int collision_rows = 0;
+  double min_arm_distance = INFINITY;
+  double min_object_distance = INFINITY;
+  bool sliding = false;
   FeatureSnapshot features;
 };
 

@@ -16,12 +16,25 @@ MasterReading ScriptedMaster::read(double t, const SlaveView& slave) {
   MasterReading r;
   r.enabled = true;
   if (t < config_.start_time) return r;
+  auto advance = [&] {
+    ++next_;
+    best_distance_ = INFINITY;
+    progress_time_ = t;
+  };
   while (next_ < config_.waypoints.size() &&
          (config_.waypoints[next_] - slave.b_tcp).norm() < config_.reach_tolerance)
-    ++next_;
+    advance();
   if (next_ == config_.waypoints.size()) return r;  // done: handle centred
+  double dist = (config_.waypoints[next_] - slave.b_tcp).norm();
+  if (dist < best_distance_ - config_.give_up_progress || !std::isfinite(best_distance_)) {
+    best_distance_ = dist;
+    progress_time_ = t;
+  } else if (next_ + 1 < config_.waypoints.size() && t - progress_time_ > config_.give_up_time) {
+    advance();
+    dist = (config_.waypoints[next_] - slave.b_tcp).norm();
+    best_distance_ = dist;
+  }
   const Eigen::Vector3d to = config_.waypoints[next_] - slave.b_tcp;
-  const double dist = to.norm();
   const double speed = config_.speed * std::min(1.0, dist / config_.slow_radius);
   const Eigen::Vector3d v_c = slave.bRc.transpose() * (to / dist * speed);
   // The handle displacement that the mapping turns into v_c (its deadband added back).

@@ -5,6 +5,7 @@
 
 #include "teleop/master_device.h"
 
+#include <cmath>
 #include <vector>
 
 namespace clearview {
@@ -21,6 +22,11 @@ class ScriptedMaster final : public MasterDevice {
     double slow_radius = 0.02;
     double reach_tolerance = 0.004;
     double start_time = 0.0;  ///< s: the operator starts when teleoperation is enabled and this has passed
+    /// An intermediate waypoint the TCP has come no `give_up_progress` (m) closer to for `give_up_time`
+    /// (s) is given up, as a person gives up a point the robot holds the tool away from (a surface, the
+    /// other arm): the operator steers on to the next one. The last waypoint is never given up.
+    double give_up_time = 3.0;
+    double give_up_progress = 0.005;
   };
   ScriptedMaster(const Config& config, const MasterMapping::Config& mapping);
 
@@ -33,6 +39,8 @@ class ScriptedMaster final : public MasterDevice {
   Config config_;
   MasterMapping::Config mapping_;
   size_t next_ = 0;
+  double best_distance_ = INFINITY;  ///< to waypoint next_ so far, m
+  double progress_time_ = -INFINITY;  ///< when it last improved by give_up_progress, s
 };
 
 /// Replays master handle positions from a CSV file with a header line and rows "t,x,y,z[,enabled]" (s, m):

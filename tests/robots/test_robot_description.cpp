@@ -190,7 +190,7 @@ TEST_F(ModelFiles, LinkBoxesAreReadAndTheirFaultsNamed) {
       {"occluders = \"forearm 4 0.02 0.085 0 0.035 0.08;", "expected NAME LINK cx cy cz hx hy hz"},
       {"occluders = \"forearm 4 0.02 0.085 0 0.035 0 0.035;", "every half size must be positive"},
       {"occluders = \"forearm 4 0.02 0.085 0 0.035 y 0.035;", "'y' is no number"},
-      {"occluders = \"wrist 4 0.02 0.085 0 0.035 0.08 0.035;", "two boxes are named 'wrist'"}};
+      {"occluders = \"wrist 4 0.02 0.085 0 0.035 0.08 0.035;", "two shapes are named 'wrist'"}};
   for (const auto& [bad, why] : faults) {
     SetUp();
     ini = replaced(ini, line, bad);

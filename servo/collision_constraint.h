@@ -1,0 +1,136 @@
+#pragma once
+/// \file collision_constraint.h
+/// 3D safety (docs/collision.md): the arms' capsules (robot model file, key `collision`) kept apart from
+/// each other, from the table plane and from the measured objects, by velocity dampers at the acceleration
+/// level (Faverjon and Tournassoud 1987, in the form of jrl-umi3218/Tasks' DistanceConstr):
+/// \f[ \dot d + \ddot d\,\Delta t \ \ge\ -\xi\,\frac{d - d_s}{d_i - d_s} \f]
+/// for every pair closer than the influence distance \f$ d_i \f$, with \f$ d \f$ the distance between the
+/// shapes, \f$ d_s \f$ the security distance and \f$ \xi \f$ the damping (raised automatically for a pair
+/// that enters \f$ d_i \f$ faster than the damper allows).
+
+#include "core/observation.h"
+#include "robots/dual_arm_model.h"
+#include "servo/constraint.h"
+
+#include <array>
+#include <string>
+#include <vector>
+
+namespace clearview {
+
+struct CollisionConfig {
+  bool enabled = true;
+  double influence = 0.08;      ///< d_i, m: pairs farther apart get no row
+  double security = 0.015;      ///< d_s, m: the distance a pair never comes below
+  double damping = 0.1;         ///< xi, m/s: the approach speed the damper allows at d_i
+  double damping_offset = 0.01; ///< m/s added to the automatic damping of a pair that enters too fast
+  double table_height = 0.0;    ///< z of the table plane in the base frame, m (NaN: no table)
+  /// The two arms' capsules on chain links from this index on (0-based) are kept apart; those nearer the
+  /// body are next to each other by construction (the shoulders).
+  int arm_pairs_from_link = 2;
+  /// The operator's push into an object is turned around it (slideAround()); off: the tool only slides
+  /// along the surface as far as the command's own tangential part takes it.
+  bool slide_around = true;
+  /// The factor on the tool's image tasks with the arms at d_s (ServoContext::toolImageRelease()).
+  double image_release = 0.0;
+  double release_distance = 0.2;  ///< m: the arms' distance below which the release begins
+};
+
+/// A measured object as the constraint sees it: the convex hull of its points (base frame) and its velocity.
+struct CollisionObject {
+  std::array<Eigen::Vector3d, kMaxOccluderVertices> points;
+  int count = 0;
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();  ///< mean of the points
+  double radius = 0.0;                               ///< bounding sphere about centre
+  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();
+  bool goal = false;  ///< the goal: the tool arm's last link may touch it (grasping)
+  /// Sets centre and radius from the points.
+  void seal();
+};
+
+/// A capsule of one arm, placed in the base frame.
+struct PlacedCapsule {
+  ArmRole role = ArmRole::camera;
+  int link = 0;
+  int index = 0;  ///< in the arm's description
+  Eigen::Vector3d a = Eigen::Vector3d::Zero(), b = Eigen::Vector3d::Zero();
+  double radius = 0.0;
+};
+
+/// The capsules of an arm at the model's state, in the base frame (appended to `out`).
+void placeCapsules(const DualArmModel& model, ArmRole role, std::vector<PlacedCapsule>& out);
+
+/// What kind of pair a row or a distance belongs to.
+enum class CollisionPairKind { arms, table, object };
+
+/// One pair's state at the last apply(): distance between the shapes (m, 0 when they overlap), which row.
+struct CollisionPairState {
+  CollisionPairKind kind = CollisionPairKind::arms;
+  int first = 0;   ///< capsule index in capsules()
+  int second = 0;  ///< capsule index (arms), object index (object), unused (table)
+  double distance = INFINITY;
+  int row = -1;  ///< in the constraint's block, -1 without a row
+  /// With a row: the witness points (on the first shape's surface, on the second's) and the normal from
+  /// the second to the first, base frame.
+  Eigen::Vector3d pa = Eigen::Vector3d::Zero(), pb = Eigen::Vector3d::Zero(), normal = Eigen::Vector3d::UnitZ();
+};
+
+class CollisionConstraint final : public Constraint {
+ public:
+  CollisionConstraint(std::string name, const DualArmModel* model, const CollisionConfig& config, double dt);
+
+  /// This tick's objects (kept by pointer: the caller's storage must live through apply()).
+  void setObjects(const CollisionObject* objects, int count);
+  /// Places the capsules at the model's current state: call after the model was updated, before apply().
+  void update();
+
+  int maxRows() const override { return static_cast<int>(pairs_.size()); }
+  /// Appends one row per pair within the influence distance: the tool arm's rows against objects and the
+  /// table first (rowsOf("tool_contact")), then the others. Returns the smallest d - d_s (m).
+  double apply(QpProblem& problem) const override;
+  RowRange rowsOf(std::string_view part) const override;
+
+  /// Shared autonomy at a surface: the velocity (base frame, m/s) to add to the operator's TCP velocity `v`
+  /// so that the part of it that pushes into an object the tool arm touches (a row at the last apply())
+  /// takes the tool around the object instead, towards the nearest edge of the object's outline seen along
+  /// `v`. Zero when nothing blocks `v`; blended in from nothing at d_i to the whole blocked speed at d_s.
+  /// The table has no way around and the camera arm gives way by itself: neither adds anything.
+  Eigen::Vector3d slideAround(const Eigen::Vector3d& v) const;
+  /// A pair's name for messages and summaries, e.g. "camera_arm.wrist-tool_arm.fingers", "tool_arm.fingers-
+  /// occluder2", "camera_arm.camera-table" (object k < its count - 1: occluder k; the last: goal). Allocates.
+  std::string describe(const CollisionPairState& pair) const;
+
+  const CollisionConfig& config() const { return config_; }
+  const std::vector<PlacedCapsule>& capsules() const { return capsules_; }
+  const std::vector<CollisionPairState>& pairs() const { return pairs_; }
+  /// At the last apply(): the smallest distance between the arms, and between any capsule and an object or
+  /// the table (m; +inf when nothing was within reach of the check).
+  double minArmDistance() const { return min_arm_; }
+  double minObjectDistance() const { return min_object_; }
+
+ private:
+  struct PointOnBody {
+    Eigen::Vector3d p;
+    const PlacedCapsule* capsule = nullptr;  ///< null for a world point
+    Eigen::Vector3d velocity = Eigen::Vector3d::Zero();
+  };
+  void appendPair(QpProblem& problem, CollisionPairState& pair, const Eigen::Vector3d& pa,
+                  const PlacedCapsule& a, const Eigen::Vector3d& pb, const PlacedCapsule* b,
+                  const Eigen::Vector3d& b_velocity, const Eigen::Vector3d& normal, double d) const;
+  /// Evaluates one pair: its distance, and its row when within the influence distance.
+  void evaluate(QpProblem& problem, CollisionPairState& pair) const;
+
+  const DualArmModel* model_;
+  CollisionConfig config_;
+  double dt_;
+  std::vector<PlacedCapsule> capsules_;
+  mutable std::vector<CollisionPairState> pairs_;  ///< tool contacts first
+  int tool_contact_pairs_ = 0;
+  mutable std::vector<double> xi_;  ///< per pair: its damping (automatic while within d_i), 0 outside
+  const CollisionObject* objects_ = nullptr;
+  int object_count_ = 0;
+  mutable int tool_contact_rows_ = 0;
+  mutable double min_arm_ = INFINITY, min_object_ = INFINITY;
+};
+
+}  // namespace clearview
