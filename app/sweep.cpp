@@ -142,7 +142,7 @@ SweepCase makeSweepCase(int index, const std::vector<std::string>& scenarios,
   return c;
 }
 
-std::string physicallyImpossible(const Scenario& sc, double clearance) {
+std::string physicallyImpossible(const Scenario& sc, double clearance, OperatorPath path_rule) {
   DualArmModel model = DualArmModel::load(sc.robot_model);
   model.update(sc.q0, JointVector::Zero());
   const Eigen::Vector3d tcp = model.bMtcp(ArmRole::tool).translation(), cam = model.bMc().translation();
@@ -153,11 +153,15 @@ std::string physicallyImpossible(const Scenario& sc, double clearance) {
       return "hidden at the start";
   std::vector<Eigen::Vector3d> path{tcp};
   path.insert(path.end(), sc.waypoints.begin(), sc.waypoints.end());
+  bool crosses = false;
   for (size_t k = 0; k < sc.occluders.size(); ++k)
     for (double t : {0.0, sc.occluders[k].move_stop})
       for (size_t i = 0; i + 1 < path.size(); ++i)
-        if (sc.occluders[k].passesWithin(path[i], path[i + 1], t, clearance))
-          return "operator path through " + label(k);
+        if (sc.occluders[k].passesWithin(path[i], path[i + 1], t, clearance)) {
+          if (path_rule == OperatorPath::clear) return "operator path through " + label(k);
+          crosses = true;
+        }
+  if (path_rule == OperatorPath::crossing && !crosses) return "operator path clear of every object";
   const double step = 0.02;  // s: the boxes move a few cm/s, well under the clearance in one step
   double last_motion = 0.0;
   for (const SimBox& occluder : sc.occluders)
@@ -176,7 +180,7 @@ std::string physicallyImpossible(const Scenario& sc, double clearance) {
 }
 
 bool sweepSuccess(const SimSummary& s) {
-  return s.goal_reached && s.occluded_ticks == 0;
+  return s.goal_reached && s.occluded_ticks == 0 && s.collision_ticks == 0;
 }
 
 std::string reproduceCommand(const SweepCase& c, const std::string& mode) {
@@ -201,7 +205,8 @@ void writeSweepCsv(const std::string& dir, const std::vector<SweepCase>& cases,
     csv << "," << v.label();
   csv << ",done,success,goal_reached,time_to_goal_s,occluded_ticks,fov_exit_ticks,fov_exit_ticks_start,"
          "qp_failures,qp_failures_by_cause,transitions,o_visits,states,inside_events,min_occlusion_margin_px,"
-         "joint_limit_violations,wall_time_s,command\n";
+         "joint_limit_violations,collision_ticks,sliding_ticks,min_arm_distance_m,min_object_distance_m,"
+         "wall_time_s,command\n";
   std::map<std::pair<int, std::string>, const SweepRun*> by_case;
   for (const SweepRun& r : runs)
     by_case[{r.case_index, r.mode}] = &r;
@@ -213,7 +218,7 @@ void writeSweepCsv(const std::string& dir, const std::vector<SweepCase>& cases,
         csv << "," << formatNumber(d);
       const auto it = by_case.find({c.index, mode});
       if (it == by_case.end() || !it->second->done) {
-        csv << ",0,,,,,,,,,,,,,,,," << quoted(reproduceCommand(c, mode)) << "\n";
+        csv << ",0,,,,,,,,,,,,,,,,,,,," << quoted(reproduceCommand(c, mode)) << "\n";
         continue;
       }
       const SimSummary& s = it->second->summary;
@@ -226,7 +231,10 @@ void writeSweepCsv(const std::string& dir, const std::vector<SweepCase>& cases,
           << quoted(causes(s)) << "," << transitions(s) << "," << visits(s, "O") << "," << states << ","
           << s.inside_events << ","
           << (std::isfinite(s.min_occlusion_margin_px) ? formatNumber(s.min_occlusion_margin_px) : "") << ","
-          << s.joint_limit_violations << "," << formatNumber(s.wall_time_s) << ","
+          << s.joint_limit_violations << "," << s.collision_ticks << "," << s.sliding_ticks << ","
+          << (std::isfinite(s.min_arm_distance_m) ? formatNumber(s.min_arm_distance_m) : "") << ","
+          << (std::isfinite(s.min_object_distance_m) ? formatNumber(s.min_object_distance_m) : "") << ","
+          << formatNumber(s.wall_time_s) << ","
           << quoted(reproduceCommand(c, mode)) << "\n";
     }
   closeChecked(csv, csv_file);
@@ -236,7 +244,7 @@ void writeSweepCsv(const std::string& dir, const std::vector<SweepCase>& cases,
 nlohmann::json modeFigures(const std::string& mode, const std::vector<SweepRun>& runs,
                            const std::set<int>& hard) {
   long n = 0, success = 0, reached = 0, occluded = 0, qp_failing = 0, chattering = 0, start_exits = 0,
-       late_exits = 0, n_hard = 0, success_hard = 0;
+       late_exits = 0, n_hard = 0, success_hard = 0, colliding = 0, sliding = 0;
   std::vector<double> o_visits, o_visited, trans;
   std::map<std::string, long> by_cause;
   for (const SweepRun& r : runs) {
@@ -246,6 +254,8 @@ nlohmann::json modeFigures(const std::string& mode, const std::vector<SweepRun>&
     success += sweepSuccess(s);
     reached += s.goal_reached;
     occluded += s.occluded_ticks > 0;
+    colliding += s.collision_ticks > 0;
+    sliding += s.sliding_ticks > 0;
     qp_failing += s.qp_failures > 0;
     chattering += transitions(s) > 10;
     start_exits += s.fov_exit_ticks_start > 0;
@@ -265,6 +275,8 @@ nlohmann::json modeFigures(const std::string& mode, const std::vector<SweepRun>&
           {"success_rate", rate(success, n)},
           {"goal_reached_rate", rate(reached, n)},
           {"occluded_runs", occluded},
+          {"collision_runs", colliding},
+          {"sliding_runs", sliding},
           {"qp_failure_runs", qp_failing},
           {"zero_qp_failure_rate", rate(n - qp_failing, n)},
           {"median_o_visits", quantile(o_visits, 0.5)},

@@ -49,9 +49,14 @@ SweepCase makeSweepCase(int index, const std::vector<std::string>& scenarios,
 /// through the waypoints) comes within `clearance` of an occluder at rest (before or after its motion); an
 /// occluder comes within `clearance` of the goal, or two occluders interpenetrate, at any time of the run;
 /// or the tool or the goal is hidden behind an occluder at the start.
-std::string physicallyImpossible(const Scenario& scenario, double clearance);
+/// With OperatorPath::crossing the operator path must instead come within `clearance` of an occluder (the
+/// family of docs/collision.md: the robot holds the tool off it), with OperatorPath::any it may or not.
+enum class OperatorPath { clear, crossing, any };
+std::string physicallyImpossible(const Scenario& scenario, double clearance,
+                                 OperatorPath path = OperatorPath::clear);
 
-/// A run the sweep counts as a success: the goal reached and neither the tool nor the goal ever hidden.
+/// A run the sweep counts as a success: the goal reached, neither the tool nor the goal ever hidden, and
+/// nothing ever penetrated (SimSummary::collision_ticks).
 bool sweepSuccess(const SimSummary& s);
 
 /// One case run with one controller mode.

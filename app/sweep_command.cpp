@@ -70,6 +70,9 @@ po::options_description sweepOptions() {
       "modes", po::value<std::string>(),
       "controller modes, comma-separated (default qp-fsm,ibvs,qp-no-occlusion)")(
       "jobs,j", po::value<int>(), "parallel runs (default: the number of cores)")(
+      "operator-path", po::value<std::string>(),
+      "clear (default): a case whose operator path comes within the clearance of an occluder is invalid; "
+      "crossing: one whose path does not is; any: neither")(
       "clearance", po::value<double>(),
       "m: a case whose operator path or goal comes this close to the occluder is invalid (default 0.01)")(
       "out", po::value<std::string>(), "output folder (default runs/sweep-<first scenario>)")(
@@ -140,6 +143,12 @@ SweepFamily loadFamily(const po::variables_map& vm, const std::vector<std::strin
                        unsigned long seed, const std::vector<std::string>& modes, double clearance,
                        const std::vector<std::string>& sets) {
   SweepFamily f;
+  const std::string path_text = vm.count("operator-path") ? vm["operator-path"].as<std::string>() : "clear";
+  if (path_text != "clear" && path_text != "crossing" && path_text != "any")
+    throw SettingsError("operator-path = '" + path_text + "': expected clear, crossing or any");
+  const OperatorPath path_rule = path_text == "crossing" ? OperatorPath::crossing
+                                 : path_text == "any"    ? OperatorPath::any
+                                                         : OperatorPath::clear;
   if (vm.count("vary"))
     for (const std::string& v : vm["vary"].as<std::vector<std::string>>())
       f.variations.push_back(parseVariation(v));
@@ -147,7 +156,7 @@ SweepFamily loadFamily(const po::variables_map& vm, const std::vector<std::strin
     SweepCase c = makeSweepCase(i, scenarios, f.variations, seed, sets);
     try {
       const Scenario probe = loadScenario(c.scenario_file, c.overrides);
-      c.invalid = physicallyImpossible(probe, clearance);
+      c.invalid = physicallyImpossible(probe, clearance, path_rule);
     } catch (const WorldError& e) {
       // Objects through each other: an impossible case, not a failure of the sweep's file. The reason
       // names the sections (the file is the same for every case).

@@ -95,7 +95,10 @@ void ActiveSetSolver::solve(const QpProblem& problem, QpSolution& out) {
   std::array<int, n> active{};  // constraint numbers of the active set, in R's column order
   std::array<double, n> u{};    // their multipliers
   int q = 0;
-  if (static_cast<int>(is_active_.size()) < total) is_active_.resize(total);  // grows with the capacity only
+  // Sized to the problem's capacity, not its rows in use: a tick with more rows than any before (a collision
+  // pair coming within reach) allocates nothing.
+  if (static_cast<int>(is_active_.size()) < problem.capacity() + 2 * n)
+    is_active_.resize(problem.capacity() + 2 * n);
   std::fill(is_active_.begin(), is_active_.begin() + total, char{0});
   char* is_active = is_active_.data();
 

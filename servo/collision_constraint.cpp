@@ -194,17 +194,22 @@ void CollisionConstraint::appendPair(QpProblem& problem, CollisionPairState& pai
 
   const size_t k = static_cast<size_t>(&pair - pairs_.data());
   const double span = config_.influence - config_.security;
-  const double room = std::max(d - config_.security, 1e-3);
   if (xi_[k] <= 0.0) {
-    // Entering: automatic damping when it approaches faster than the damper allows here.
+    // Entering: automatic damping when it approaches faster than the damper allows here (the bound then
+    // starts at the pair's own rate less the offset's share). A pair already within d_s keeps xi: its bound
+    // asks it apart at xi (d_s - d) / (d_i - d_s).
     xi_[k] = config_.damping;
-    if (-rate > config_.damping * room / span) xi_[k] = -rate * span / room + config_.damping_offset;
+    const double room = d - config_.security;
+    if (room > 0.0 && -rate > config_.damping * room / span)
+      xi_[k] = -rate * span / room + config_.damping_offset;
   }
   const double bound = -xi_[k] * (d - config_.security) / span;
   pair.row = problem.rows();
   pair.pa = pa;
   pair.pb = pb;
   pair.normal = n;
+  pair.rate = rate;
+  pair.drift = drift;
   problem.appendRow(row, (bound - rate) / dt_ - drift);
 }
 

@@ -73,6 +73,9 @@ struct CollisionPairState {
   /// With a row: the witness points (on the first shape's surface, on the second's) and the normal from
   /// the second to the first, base frame.
   Eigen::Vector3d pa = Eigen::Vector3d::Zero(), pb = Eigen::Vector3d::Zero(), normal = Eigen::Vector3d::UnitZ();
+  /// With a row: \f$ \dot d \f$ and the drift of \f$ \ddot d \f$ (its value at zero joint acceleration)
+  /// with the witness points held on their bodies, m/s and m/s^2.
+  double rate = 0.0, drift = 0.0;
 };
 
 class CollisionConstraint final : public Constraint {

@@ -133,6 +133,7 @@ ServoContext::ServoContext(const DualArmModel& robot, const CameraIntrinsics& in
                    constraints.collision.maxRows())) {
   features.grasp_zone = cfg.grasp_zone;
   features.table_height = cfg.collision_config.table_height;
+  features.dt = dt;
   features.link_occluders = cfg.link_occluders;
 }
 
@@ -238,6 +239,17 @@ void ServoFeatures::update(const DualArmModel& model, const CameraIntrinsics& ca
   for (int k = 0; k < object_count; ++k) {
     const ObservedOccluder& o = obs.occluders[k];
     CollisionObject& c = collision_objects[collision_object_count++];
+    int valid = 0;
+    for (int i = 0; i < o.count; ++i)
+      valid += o.vertices[i].valid && o.vertices[i].depth > 0.0 && o.vertices[i].uv.allFinite();
+    if (valid < 3) {
+      // Not measured now (out of view, hidden, lost): the object stays where it was last seen, moving at
+      // its last known velocity, so that an arm does not run into what the camera no longer sees.
+      for (int i = 0; i < c.count; ++i)
+        c.points[i] += c.velocity * dt;
+      c.seal();
+      continue;
+    }
     c.goal = false;
     c.count = 0;
     c.velocity = o.velocity;
@@ -249,14 +261,14 @@ void ServoFeatures::update(const DualArmModel& model, const CameraIntrinsics& ca
   {
     CollisionObject& c = collision_objects[collision_object_count++];
     c.goal = true;
-    c.count = 0;
     c.velocity.setZero();
-    if (goal_seen) {
+    if (goal_seen) {  // else as last seen (the goal stands still)
+      c.count = 0;
       for (int i = 0; i < obs.goal_count && c.count < kMaxOccluderVertices; ++i) {
         const ObservedPoint& p = obs.goal[i];
         if (p.valid && p.depth > 0.05 && p.uv.allFinite()) c.points[c.count++] = toBase(p);
       }
-      const int top = c.count;
+      const int top = c.count;  // the measured polygon, then dropped onto the table
       if (std::isfinite(table_height))
         for (int i = 0; i < top && c.count < kMaxOccluderVertices; ++i)
           c.points[c.count++] = Eigen::Vector3d(c.points[i].x(), c.points[i].y(), table_height);

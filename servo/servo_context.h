@@ -64,6 +64,7 @@ struct ServoFeatures {
   std::array<CollisionObject, kMaxOccluders + 1> collision_objects;
   int collision_object_count = 0;
   double table_height = 0.0;  ///< CollisionConfig::table_height
+  double dt = 0.004;          ///< the control period, s (an unseen object's last velocity moves it)
 
   /// Copies occluder `id`'s centroid and area into selected_* (an object: the links do not enter S_O).
   void select(int id);

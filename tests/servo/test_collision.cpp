@@ -1,0 +1,283 @@
+// The 3D safety constraint (docs/collision.md): closest points against brute force, the rows' Jacobians
+// and drifts against finite differences, the priority of its rows, and a closed loop that keeps the arms
+// apart (and fails to without it).
+
+#include "servo/active_set_solver.h"
+#include "servo/collision_constraint.h"
+#include "servo/collision_geometry.h"
+#include "servo/joint_limit_constraint.h"
+#include "servo/safe_qp_solve.h"
+#include "servo_test_support.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+#include <vector>
+
+namespace clearview {
+namespace {
+
+Eigen::Vector3d randomPoint(std::mt19937& rng, double scale) {
+  std::uniform_real_distribution<double> sym(-1, 1);
+  return scale * Eigen::Vector3d(sym(rng), sym(rng), sym(rng));
+}
+
+TEST(CollisionGeometry, SegmentSegmentMatchesDenseSampling) {
+  std::mt19937 rng(3);
+  for (int trial = 0; trial < 300; ++trial) {
+    const Eigen::Vector3d p0 = randomPoint(rng, 0.2), p1 = randomPoint(rng, 0.2), q0 = randomPoint(rng, 0.2),
+                          q1 = trial % 10 == 0 ? q0 : randomPoint(rng, 0.2);  // some degenerate
+    const ClosestPoints c = segmentSegment(p0, p1, q0, q1);
+    // The points lie on their segments and give the distance.
+    EXPECT_NEAR((c.a - c.b).norm(), c.distance, 1e-12);
+    EXPECT_NEAR((c.a - p0).norm() + (c.a - p1).norm(), (p1 - p0).norm(), 1e-9);
+    EXPECT_NEAR((c.b - q0).norm() + (c.b - q1).norm(), (q1 - q0).norm(), 1e-9);
+    double best = INFINITY;
+    for (int i = 0; i <= 400; ++i) {
+      const Eigen::Vector3d a = p0 + (p1 - p0) * (i / 400.0);
+      best = std::min(best, (a - (q0 + closestOnSegment(q0, q1, a) * (q1 - q0))).norm());
+    }
+    EXPECT_LE(c.distance, best + 1e-12) << trial;
+    EXPECT_GE(c.distance, best - 2e-3 * 0.4) << trial;  // sampling at 1/400 of a <= 0.7 m segment
+  }
+}
+
+/// The exact distance of point x to an oriented box (centre, rotation, half sizes).
+double pointBoxDistance(const Eigen::Vector3d& x, const Eigen::Vector3d& c, const Eigen::Matrix3d& R,
+                        const Eigen::Vector3d& half) {
+  const Eigen::Vector3d l = R.transpose() * (x - c);
+  return (l.cwiseAbs() - half).cwiseMax(0.0).norm();
+}
+
+TEST(CollisionGeometry, GjkSegmentToBoxMatchesExactDistanceAlongTheSegment) {
+  std::mt19937 rng(5);
+  int overlaps = 0, apart = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    const Eigen::Vector3d c = randomPoint(rng, 0.05);
+    const Eigen::Matrix3d R = Eigen::Quaterniond::UnitRandom().toRotationMatrix();
+    const Eigen::Vector3d half = Eigen::Vector3d(0.01, 0.01, 0.01) + randomPoint(rng, 0.04).cwiseAbs();
+    std::vector<Eigen::Vector3d> box;
+    for (int k = 0; k < 8; ++k)
+      box.push_back(c + R * Eigen::Vector3d((k & 1 ? 1 : -1) * half.x(), (k & 2 ? 1 : -1) * half.y(),
+                                            (k & 4 ? 1 : -1) * half.z()));
+    const Eigen::Vector3d s[2] = {randomPoint(rng, 0.15), randomPoint(rng, 0.15)};
+    bool overlap = false;
+    const ClosestPoints g = convexDistance(s, 2, box.data(), 8, &overlap);
+    // Brute force: the distance is convex along the segment; sample it finely, then refine.
+    double lo = 0, hi = 1;
+    for (int it = 0; it < 200; ++it) {
+      const double m1 = lo + (hi - lo) / 3, m2 = hi - (hi - lo) / 3;
+      const double f1 = pointBoxDistance(s[0] + m1 * (s[1] - s[0]), c, R, half),
+                   f2 = pointBoxDistance(s[0] + m2 * (s[1] - s[0]), c, R, half);
+      (f1 < f2 ? hi : lo) = f1 < f2 ? m2 : m1;
+    }
+    double exact = pointBoxDistance(s[0] + lo * (s[1] - s[0]), c, R, half);
+    for (int i = 0; i <= 200; ++i)  // ternary search finds a minimum of a convex function; zero runs too
+      exact = std::min(exact, pointBoxDistance(s[0] + (i / 200.0) * (s[1] - s[0]), c, R, half));
+    EXPECT_NEAR(g.distance, exact, 1e-7) << trial;
+    EXPECT_EQ(overlap, exact == 0.0) << trial;
+    if (!overlap) {
+      // The witness on the box is on the box, the one on the segment on the segment.
+      EXPECT_NEAR(pointBoxDistance(g.b, c, R, half), 0.0, 1e-7);
+      EXPECT_NEAR(pointBoxDistance(g.a, c, R, half), g.distance, 1e-7);
+      ++apart;
+    } else {
+      ++overlaps;
+    }
+  }
+  EXPECT_GT(overlaps, 10);
+  EXPECT_GT(apart, 100);
+}
+
+class CollisionRows : public ::testing::Test {
+ protected:
+  DualArmModel model = DualArmModel::load(test::yumiModelFile());
+  std::mt19937 rng{17};
+
+  /// A box around a point of the tool arm's capsule `index`, 2-5 cm off it.
+  CollisionObject boxNear(const PlacedCapsule& c) {
+    std::uniform_real_distribution<double> unit(0, 1);
+    const Eigen::Vector3d mid = 0.5 * (c.a + c.b);
+    const Eigen::Vector3d dir = randomPoint(rng, 1.0).normalized();
+    const Eigen::Vector3d centre = mid + dir * (c.radius + 0.02 + 0.03 * unit(rng) + 0.02);
+    CollisionObject o;
+    for (int k = 0; k < 8; ++k)
+      o.points[o.count++] = centre + 0.02 * Eigen::Vector3d(k & 1 ? 1 : -1, k & 2 ? 1 : -1, k & 4 ? 1 : -1);
+    o.seal();
+    return o;
+  }
+};
+
+/// Every row's E qd is the distance's rate, and E qdd + drift the second derivative of the distance along
+/// the normal with the witness points held on their links (the row's model: docs/collision.md).
+TEST_F(CollisionRows, JacobiansAndDriftsMatchFiniteDifferences) {
+  CollisionConfig config;
+  config.influence = 0.2;  // rows for most pairs
+  config.table_height = -0.05;
+  int checked = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    const test::RandomState s = test::randomState(model, rng, 0.2);
+    model.update(s.q, s.qd);
+    CollisionConstraint constraint("collision", &model, config, 0.004);
+    constraint.update();
+    std::vector<CollisionObject> objects;
+    const auto& caps = constraint.capsules();
+    objects.push_back(boxNear(caps[std::uniform_int_distribution<size_t>(0, caps.size() - 1)(rng)]));
+    constraint.setObjects(objects.data(), 1);
+    QpProblem problem(constraint.maxRows());
+    constraint.apply(problem);
+    for (const CollisionPairState& pair : constraint.pairs()) {
+      if (pair.row < 0 || pair.distance < 1e-3) continue;
+      const PlacedCapsule& a = caps[pair.first];
+      const PlacedCapsule* b = pair.kind == CollisionPairKind::arms ? &caps[pair.second] : nullptr;
+      const Eigen::Vector3d la = model.bMj(a.role, a.link).inverse() * pair.pa;
+      const Eigen::Vector3d lb = b ? Eigen::Vector3d(model.bMj(b->role, b->link).inverse() * pair.pb) : pair.pb;
+      const Eigen::Vector3d n = pair.normal;
+      double rate = 0, accel = 0;
+      test::differentiate<double>(
+          model, s, 1e-3,
+          [&](double) {
+            const Eigen::Vector3d pa = model.bMj(a.role, a.link) * la;
+            const Eigen::Vector3d pb = b ? Eigen::Vector3d(model.bMj(b->role, b->link) * lb) : lb;
+            return n.dot(pa - pb);
+          },
+          rate, accel);
+      const double e_qd = problem.E.row(pair.row).dot(s.qd), e_qdd = problem.E.row(pair.row).dot(s.qdd);
+      EXPECT_NEAR(pair.rate, rate, 1e-6 * (1 + std::abs(rate))) << constraint.describe(pair);
+      EXPECT_NEAR(e_qd, rate, 1e-6 * (1 + std::abs(rate))) << constraint.describe(pair);
+      EXPECT_NEAR(e_qdd + pair.drift, accel, 1e-4 * (1 + std::abs(accel))) << constraint.describe(pair);
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 200);
+}
+
+/// The row is the damper: with E qdd = g the next tick's rate is the damper's bound.
+TEST_F(CollisionRows, ARowAtEqualityGivesTheDampersRate) {
+  CollisionConfig config;
+  const double dt = 0.004;
+  int checked = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    const test::RandomState s = test::randomState(model, rng, 0.05);
+    model.update(s.q, s.qd);
+    CollisionConstraint constraint("collision", &model, config, dt);
+    std::vector<CollisionObject> objects{boxNear(constraint.capsules().back())};
+    constraint.update();
+    objects[0] = boxNear(constraint.capsules().back());
+    constraint.setObjects(objects.data(), 1);
+    QpProblem problem(constraint.maxRows());
+    constraint.apply(problem);
+    for (const CollisionPairState& pair : constraint.pairs()) {
+      if (pair.row < 0 || pair.distance <= config.security + 1e-3) continue;
+      const double next_rate = pair.rate + dt * (problem.g[pair.row] + pair.drift);
+      const double span = config.influence - config.security;
+      const double bound = -config.damping * (pair.distance - config.security) / span;
+      if (pair.rate >= bound) {
+        EXPECT_NEAR(next_rate, bound, 1e-9) << constraint.describe(pair);
+      } else {  // entering too fast: automatic damping, the bound starts just below the pair's own rate
+        EXPECT_NEAR(next_rate, pair.rate - config.damping_offset * (pair.distance - config.security) / span, 1e-9)
+            << constraint.describe(pair);
+      }
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 20);
+}
+
+/// Closed loop: the tool arm is driven at its TCP into the camera arm's wrist, which is held still; with
+/// the constraint the capsules never come closer than d_s, without it they run into each other.
+TEST_F(CollisionRows, TheArmsStayApartWhenTheToolIsDrivenIntoTheCameraArm) {
+  auto run = [&](bool with_constraint) {
+    const double dt = 0.004;
+    JointVector q, qd = JointVector::Zero();
+    q << 0.263, -0.230, 0.010, -0.035, -0.530, 1.420, 0.969, -1.148, -0.736, 1.295, -0.182, 1.150, 1.272, 1.045;
+    model.update(q, qd);
+    CollisionConfig config;
+    CollisionConstraint collision("collision", &model, config, dt);
+    JointLimitConstraint limits(&model, dt, 0.02);
+    ActiveSetSolver solver;
+    SafeQpSolve safe(solver, collision.maxRows());
+    collision.update();
+    // The target: the camera arm's wrist capsule (chain link 5).
+    Eigen::Vector3d target = Eigen::Vector3d::Zero();
+    for (const PlacedCapsule& c : collision.capsules())
+      if (c.role == ArmRole::camera && c.link == 4) target = 0.5 * (c.a + c.b);
+    double closest = INFINITY;
+    for (int k = 0; k < 2500; ++k) {
+      model.update(q, qd);
+      collision.update();
+      QpProblem p(collision.maxRows());
+      p.clearConstraints();
+      // Tool: TCP acceleration towards the target (PD, saturated to 0.1 m/s); camera arm: held (weight 100).
+      const ArmJacobian& J = model.tcpJacobian(ArmRole::tool);
+      const Vector6d v = model.tcpVelocity(ArmRole::tool);
+      Eigen::Vector3d to = target - model.bMtcp(ArmRole::tool).translation();
+      const Eigen::Vector3d v_ref = to.norm() > 1e-9 ? Eigen::Vector3d(to.normalized() * std::min(0.1, 2.0 * to.norm())) : Eigen::Vector3d::Zero();
+      const Eigen::Vector3d a_ref = 10.0 * (v_ref - v.head<3>()) - model.tcpDrift(ArmRole::tool).head<3>();
+      Eigen::Matrix<double, 3, kDof> A = Eigen::Matrix<double, 3, kDof>::Zero();
+      A.rightCols<kArmDof>() = J.topRows<3>();
+      p.H = A.transpose() * A;
+      p.c = -A.transpose() * a_ref;
+      for (int i = 0; i < kArmDof; ++i) {
+        p.H(i, i) += 100.0;
+        p.c[i] += 100.0 * 5.0 * qd[i];
+      }
+      p.H += 1e-4 * QpMatrix::Identity();
+      for (int i = kArmDof; i < kDof; ++i) p.c[i] += 1e-4 * 2.0 * qd[i];
+      limits.apply(p);
+      if (with_constraint) collision.apply(p);
+      const SafeQpResult r = safe.solve(p, qd, dt, 0, 0, 0, p.rows());
+      qd += r.qdd * dt;
+      q += qd * dt;
+      collision.apply(p);  // the distances at this state
+      closest = std::min(closest, collision.minArmDistance());
+    }
+    return closest;
+  };
+  const double with = run(true), without = run(false);
+  EXPECT_GE(with, CollisionConfig().security - 1e-3);
+  EXPECT_LT(without, 0.005);
+}
+
+TEST(SafeQpSolvePriority, SafetyRowsAreRelaxedOnlyAfterTheProtectedAndTheOthers) {
+  // x in R^14, braking (qd = 0) is x = 0; bounds [-1.5, 5]. Each row: coefficients on x0..x3 and g.
+  auto problem = [](const std::vector<std::pair<Eigen::Vector4d, double>>& rows) {
+    QpProblem p(4);
+    p.H = QpMatrix::Identity();
+    p.c.setZero();
+    p.lower.setConstant(-1.5);
+    p.upper.setConstant(5);
+    for (const auto& [e, g] : rows) {
+      QpRow r = QpRow::Zero();
+      r.head<4>() = e.transpose();
+      p.appendRow(r, g);
+    }
+    return p;
+  };
+  ActiveSetSolver solver;
+  SafeQpSolve safe(solver, 4);
+  // 0 other x0 >= 1, 1 protected x0 + x2 <= -1, 2 safety x1 >= 1, 3 other x1 + x3 <= -1: infeasible in
+  // the bounds; relaxing the two other rows to what braking gives is enough.
+  const QpProblem a = problem({{{1, 0, 0, 0}, 1.0}, {{-1, 0, -1, 0}, 1.0}, {{0, 1, 0, 0}, 1.0}, {{0, -1, 0, -1}, 1.0}});
+  SafeQpResult res = safe.solve(a, JointVector::Zero(), 0.004, 1, 1, 2, 1);
+  EXPECT_EQ(res.fallback, QpFallback::relaxed_lower);
+  EXPECT_TRUE(safe.relaxed(a, 0));
+  EXPECT_FALSE(safe.relaxed(a, 1));
+  EXPECT_FALSE(safe.relaxed(a, 2));
+  EXPECT_GE(res.qdd[1], 1.0 - 1e-9);
+  EXPECT_LE(res.qdd[0] + res.qdd[2], -1.0 + 1e-9);
+  // 0 other x0 >= 1, 1 protected x0 <= -1, 2 safety x1 >= 1: the protected row must give too, the safety
+  // row does not.
+  const QpProblem b = problem({{{1, 0, 0, 0}, 1.0}, {{-1, 0, 0, 0}, 1.0}, {{0, 1, 0, 0}, 1.0}});
+  res = safe.solve(b, JointVector::Zero(), 0.004, 1, 1, 2, 1);
+  EXPECT_EQ(res.fallback, QpFallback::relaxed_protected);
+  EXPECT_TRUE(safe.relaxed(b, 1));
+  EXPECT_FALSE(safe.relaxed(b, 2));
+  EXPECT_GE(res.qdd[1], 1.0 - 1e-9);
+  // Without tiers (no protected, no safety rows) the same problem relaxes everything at once.
+  res = safe.solve(b, JointVector::Zero(), 0.004);
+  EXPECT_EQ(res.fallback, QpFallback::relaxed);
+}
+
+}  // namespace
+}  // namespace clearview
