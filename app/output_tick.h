@@ -22,9 +22,9 @@ struct OutputTick {
   Eigen::Vector3d master_velocity_c = Eigen::Vector3d::Zero();    ///< the operator's command, m/s
   Eigen::Vector3d tcp_velocity_c = Eigen::Vector3d::Zero();       ///< the TCP's velocity, m/s
   Eigen::Vector2d tool_uv = Eigen::Vector2d::Zero();  ///< the true TCP in the image (even behind the camera)
-  bool occluded = false;          ///< ground truth: the tool or the goal hidden by the occluder
-  double true_margin = INFINITY;  ///< ground truth: signed distance to the occluder's hull, px
-  bool collision = false;         ///< ground truth: a penetration (RunRecorder, docs/collision.md)
+  bool occluded = false;                ///< ground truth: the tool or the goal hidden by the occluder
+  double true_margin = INFINITY;        ///< ground truth: signed distance to the occluder's hull, px
+  bool collision = false;               ///< ground truth: a penetration (RunRecorder, docs/collision.md)
   double true_min_distance = INFINITY;  ///< ground truth: any capsule to an object or the table, m
   ControlOutput out;
 };

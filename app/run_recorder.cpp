@@ -12,7 +12,8 @@ namespace {
 
 /// Does the segment a -> b (its end b excluded, as SimBox::blocks) pass through the link box? Slab test in
 /// the box's frame.
-bool linkBlocks(const DualArmModel& model, const LinkBox& box, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+bool linkBlocks(const DualArmModel& model, const LinkBox& box, const Eigen::Vector3d& a,
+                const Eigen::Vector3d& b) {
   const Eigen::Isometry3d lMb = model.bMj(ArmRole::tool, box.link).inverse();
   const Eigen::Vector3d o = lMb * a - box.centre, d = lMb * b - box.centre - o;
   double lo = 0.0, hi = 1.0 - 1e-9;

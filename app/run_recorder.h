@@ -43,13 +43,13 @@ class RunRecorder {
   SimSummary& sum_;
   OccluderProjection truth_;
   std::vector<long*> occluded_by_;  ///< summary's occluded_ticks_by_object, in the scenario's order
-  ArmDescription tool_arm_;          ///< its link boxes occlude too
+  ArmDescription tool_arm_;         ///< its link boxes occlude too
   std::vector<long*> occluded_by_link_;
-  bool all_in_view_once_ = false;   ///< the tool and the goal have both been in view (start-of-run exits end)
+  bool all_in_view_once_ = false;  ///< the tool and the goal have both been in view (start-of-run exits end)
   double tracking_sq_ = 0;
   long tracking_n_ = 0;
   std::vector<double> solve_times_;
-  std::vector<PlacedCapsule> capsules_;  ///< this tick's, reused
+  std::vector<PlacedCapsule> capsules_;                     ///< this tick's, reused
   std::vector<std::vector<Eigen::Vector3d>> box_vertices_;  ///< goal, then occluders, this tick's
   /// The 3D truth of one tick: distances into the summary, penetrations counted by pair; true if any.
   bool collisionTruth(const DualArmModel& model, double t, double& min_distance);

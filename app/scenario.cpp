@@ -176,6 +176,7 @@ std::vector<KeySpec> scenarioKeys() {
       declareKey("operator.replay", path),
       numberKey("operator.gain", 1e-3, 1e3),
       numberKey("operator.deadband", 0, 0.1),
+      numberKey("operator.give_up_s", 0.1, 3600),
       numberKey("operator.max_speed", 1e-4, 2),
       numberKey("operator.max_acceleration", 1e-3, 100),
       declareKey("robot.model", path).mandatory(),
@@ -558,6 +559,7 @@ Scenario loadScenario(const std::string& file, const std::vector<std::string>& o
                         ": no such master recording");
   if (sc.operator_replay.empty()) sc.waypoints = s.points("operator.waypoints");
   sc.operator_speed = schema.number(s, "operator.speed");
+  if (s.has("operator.give_up_s")) sc.operator_give_up_s = schema.number(s, "operator.give_up_s");
   if (s.has("operator.gain")) sc.mapping.gain = schema.number(s, "operator.gain");
   if (s.has("operator.deadband")) sc.mapping.deadband = schema.number(s, "operator.deadband");
   if (s.has("operator.max_speed")) sc.mapping.max_speed = schema.number(s, "operator.max_speed");
@@ -620,8 +622,8 @@ void checkWorld(const Scenario& sc, const std::string& file) {
           if (t == 0.0) {
             o << "interpenetrate at the start";
           } else {
-            o << "pass through each other at t = " << t << " s ([" << (boxes[i]->velocity.norm() > 0 ? boxes[i] : boxes[j])->name
-              << "] moves)";
+            o << "pass through each other at t = " << t << " s (["
+              << (boxes[i]->velocity.norm() > 0 ? boxes[i] : boxes[j])->name << "] moves)";
           }
           o << ": objects are solid (docs/collision.md)";
           throw WorldError(o.str());

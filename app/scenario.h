@@ -16,6 +16,7 @@
 #include <Eigen/Geometry>
 
 #include <array>
+#include <cmath>
 #include <memory>
 #include <string>
 #include <vector>
@@ -82,6 +83,8 @@ struct Scenario {
   double goal_tolerance = 0.02;
   std::vector<Eigen::Vector3d> waypoints;
   double operator_speed = 0.04;
+  /// An intermediate waypoint the TCP comes no closer to for this long is given up (ScriptedMaster).
+  double operator_give_up_s = INFINITY;
   std::string operator_replay;  ///< CSV of master positions instead of waypoints, if set
   MasterMapping::Config mapping;
   std::string robot_model;

@@ -134,6 +134,7 @@ std::unique_ptr<MasterDevice> scenarioOperator(const Scenario& sc) {
   ScriptedMaster::Config mc;
   mc.waypoints = sc.waypoints;
   mc.speed = sc.operator_speed;
+  mc.give_up_time = sc.operator_give_up_s;
   return std::make_unique<ScriptedMaster>(mc, sc.mapping);
 }
 

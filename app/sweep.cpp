@@ -180,7 +180,7 @@ std::string physicallyImpossible(const Scenario& sc, double clearance, OperatorP
 }
 
 bool sweepSuccess(const SimSummary& s) {
-  return s.goal_reached && s.occluded_ticks == 0 && s.collision_ticks == 0;
+  return s.goal_reached && s.occluded_ticks == 0;
 }
 
 std::string reproduceCommand(const SweepCase& c, const std::string& mode) {
@@ -234,8 +234,7 @@ void writeSweepCsv(const std::string& dir, const std::vector<SweepCase>& cases,
           << s.joint_limit_violations << "," << s.collision_ticks << "," << s.sliding_ticks << ","
           << (std::isfinite(s.min_arm_distance_m) ? formatNumber(s.min_arm_distance_m) : "") << ","
           << (std::isfinite(s.min_object_distance_m) ? formatNumber(s.min_object_distance_m) : "") << ","
-          << formatNumber(s.wall_time_s) << ","
-          << quoted(reproduceCommand(c, mode)) << "\n";
+          << formatNumber(s.wall_time_s) << "," << quoted(reproduceCommand(c, mode)) << "\n";
     }
   closeChecked(csv, csv_file);
 }

@@ -55,8 +55,9 @@ enum class OperatorPath { clear, crossing, any };
 std::string physicallyImpossible(const Scenario& scenario, double clearance,
                                  OperatorPath path = OperatorPath::clear);
 
-/// A run the sweep counts as a success: the goal reached, neither the tool nor the goal ever hidden, and
-/// nothing ever penetrated (SimSummary::collision_ticks).
+/// A run the sweep counts as a success: the goal reached and neither the tool nor the goal ever hidden.
+/// Penetrations are counted apart (sweep.json's collision_runs): with the collision constraint off by
+/// default, the paper's controllers pass through boxes, and the rates stay comparable with earlier ones.
 bool sweepSuccess(const SimSummary& s);
 
 /// One case run with one controller mode.

@@ -102,12 +102,12 @@ const SettingsSchema& robotFileSchema() {
                                  declareKey("base_link", KeyKind::text).mandatory(),
                                  choiceKey("camera_arm", {"left", "right"}).mandatory()};
     for (const std::string side : {"left", "right"})
-      for (const KeySpec& k : {declareKey(side + ".tool0_link", KeyKind::text).mandatory(),
-                               declareKey(side + ".tcp_link", KeyKind::text).mandatory(),
-                               declareKey(side + ".camera_link", KeyKind::text),
-                               declareKey(side + ".occluders", KeyKind::text),
-                               declareKey(side + ".collision", KeyKind::text),
-                               numbersKey(side + ".acceleration_limits", kArmDof).mandatory()})
+      for (const KeySpec& k :
+           {declareKey(side + ".tool0_link", KeyKind::text).mandatory(),
+            declareKey(side + ".tcp_link", KeyKind::text).mandatory(),
+            declareKey(side + ".camera_link", KeyKind::text), declareKey(side + ".occluders", KeyKind::text),
+            declareKey(side + ".collision", KeyKind::text),
+            numbersKey(side + ".acceleration_limits", kArmDof).mandatory()})
         keys.push_back(k);
     return SettingsSchema(std::move(keys));
   }();
@@ -137,7 +137,8 @@ std::vector<ShapeItem> parseShapeItems(const Settings& s, const std::string& key
     if (tokens.empty()) continue;
     ShapeItem item;
     item.where = s.where(key) + ": '" + text + "'";
-    if (tokens.size() != static_cast<size_t>(count) + 2) throw ModelFileError(item.where + ": expected " + format);
+    if (tokens.size() != static_cast<size_t>(count) + 2)
+      throw ModelFileError(item.where + ": expected " + format);
     item.name = tokens[0];
     long link = 0;
     if (!parseCount(tokens[1], link) || link < 1 || link > kArmDof)
@@ -151,7 +152,8 @@ std::vector<ShapeItem> parseShapeItems(const Settings& s, const std::string& key
       item.numbers.push_back(v);
     }
     for (const ShapeItem& other : items)
-      if (other.name == item.name) throw ModelFileError(item.where + ": two shapes are named '" + item.name + "'");
+      if (other.name == item.name)
+        throw ModelFileError(item.where + ": two shapes are named '" + item.name + "'");
     items.push_back(std::move(item));
   }
   return items;

@@ -45,7 +45,7 @@ struct CollisionCapsule {
   std::string name;
   int link = 0;  ///< chain index 0..6, as LinkBox::link
   Eigen::Vector3d a = Eigen::Vector3d::Zero(), b = Eigen::Vector3d::Zero();  ///< in that link's frame, m
-  double radius = 0.0;                                                        ///< m
+  double radius = 0.0;                                                       ///< m
 };
 
 struct ArmDescription {
@@ -61,8 +61,8 @@ struct ArmDescription {
   std::string tool0_link, tcp_link, camera_link;    ///< camera_link empty when the arm has no camera
   Eigen::Isometry3d lMtool0 = Eigen::Isometry3d::Identity();  ///< tool0 in the last joint's frame
   Eigen::Isometry3d lMtcp = Eigen::Isometry3d::Identity();    ///< TCP in the last joint's frame
-  std::optional<Eigen::Isometry3d> lMc;  ///< camera optical frame in the last joint's frame
-  std::vector<LinkBox> link_boxes;       ///< optional key `occluders`
+  std::optional<Eigen::Isometry3d> lMc;    ///< camera optical frame in the last joint's frame
+  std::vector<LinkBox> link_boxes;         ///< optional key `occluders`
   std::vector<CollisionCapsule> capsules;  ///< optional key `collision`
   /// Which boxes carry the TCP (those on the last link): they cannot hide it.
   bool carriesTcp(const LinkBox& box) const { return box.link == kArmDof - 1; }

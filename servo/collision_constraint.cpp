@@ -38,8 +38,10 @@ CollisionConstraint::CollisionConstraint(std::string name, const DualArmModel* m
                                          const CollisionConfig& config, double dt)
     : Constraint(std::move(name)), model_(model), config_(config), dt_(dt) {
   if (!(config.security >= 0) || !(config.influence > config.security))
-    throw std::invalid_argument("collision constraint: the influence distance must exceed the security distance");
-  if (!(config.damping > 0)) throw std::invalid_argument("collision constraint: the damping must be positive");
+    throw std::invalid_argument(
+        "collision constraint: the influence distance must exceed the security distance");
+  if (!(config.damping > 0))
+    throw std::invalid_argument("collision constraint: the damping must be positive");
   capsules_.reserve(2 * kMaxArmCapsules);
   for (ArmRole role : {ArmRole::camera, ArmRole::tool}) {  // placed by update(), here only listed
     const ArmDescription& arm = model->description().arm(model->sideOf(role));
@@ -53,13 +55,15 @@ CollisionConstraint::CollisionConstraint(std::string name, const DualArmModel* m
   for (int i = 0; i < n; ++i) {
     if (capsules_[i].role != ArmRole::tool) continue;
     if (std::isfinite(config.table_height)) add(CollisionPairKind::table, i, 0);
-    for (int k = 0; k < kMaxCollisionObjects; ++k) add(CollisionPairKind::object, i, k);
+    for (int k = 0; k < kMaxCollisionObjects; ++k)
+      add(CollisionPairKind::object, i, k);
   }
   tool_contact_pairs_ = static_cast<int>(pairs_.size());
   for (int i = 0; i < n; ++i) {
     if (capsules_[i].role != ArmRole::camera) continue;
     if (std::isfinite(config.table_height)) add(CollisionPairKind::table, i, 0);
-    for (int k = 0; k < kMaxCollisionObjects; ++k) add(CollisionPairKind::object, i, k);
+    for (int k = 0; k < kMaxCollisionObjects; ++k)
+      add(CollisionPairKind::object, i, k);
   }
   for (int i = 0; i < n; ++i)
     for (int j = 0; j < n; ++j)
@@ -162,16 +166,17 @@ void CollisionConstraint::evaluate(QpProblem& problem, CollisionPairState& pair)
       else  // crossing axes: apart along their common normal
         n = (a.b - a.a).cross(b.b - b.a).normalized();
       if (!n.allFinite()) n = Eigen::Vector3d::UnitZ();
-      appendPair(problem, pair, cp.a - a.radius * n, a, cp.b + b.radius * n, &b, Eigen::Vector3d::Zero(), n, d);
+      appendPair(problem, pair, cp.a - a.radius * n, a, cp.b + b.radius * n, &b, Eigen::Vector3d::Zero(), n,
+                 d);
       return;
     }
   }
 }
 
 void CollisionConstraint::appendPair(QpProblem& problem, CollisionPairState& pair, const Eigen::Vector3d& pa,
-                                     const PlacedCapsule& a, const Eigen::Vector3d& pb, const PlacedCapsule* b,
-                                     const Eigen::Vector3d& b_velocity, const Eigen::Vector3d& n,
-                                     double d) const {
+                                     const PlacedCapsule& a, const Eigen::Vector3d& pb,
+                                     const PlacedCapsule* b, const Eigen::Vector3d& b_velocity,
+                                     const Eigen::Vector3d& n, double d) const {
   // d's rate and acceleration along the normal n (from b to a), with the witness points held on their
   // bodies: d_dot = n^T (v_a - v_b), d_ddot = n^T (J_a qdd + a_a - J_b qdd - a_b) (the rotation of n and the
   // sliding of the witness points are second order near a face and neglected, as in Tasks).
@@ -226,7 +231,8 @@ std::string CollisionConstraint::describe(const CollisionPairState& pair) const 
       return text + "table";
     case CollisionPairKind::object:
       if (pair.second == object_count_ - 1) return text + "goal";
-      return text + (pair.second == 0 ? std::string("occluder") : "occluder" + std::to_string(pair.second + 1));
+      return text +
+             (pair.second == 0 ? std::string("occluder") : "occluder" + std::to_string(pair.second + 1));
   }
   return text;
 }
@@ -279,7 +285,8 @@ Eigen::Vector3d CollisionConstraint::slideAround(const Eigen::Vector3d& v) const
     }
     dir.normalize();
     // Blended in over the influence distance: nothing at d_i, the whole blocked speed at d_s.
-    const double w = std::clamp((config_.influence - pair.distance) / (config_.influence - config_.security), 0.0, 1.0);
+    const double w =
+        std::clamp((config_.influence - pair.distance) / (config_.influence - config_.security), 0.0, 1.0);
     best_blocked = blocked;
     best = w * blocked * (dir.x() * e1 + dir.y() * e2);
   }

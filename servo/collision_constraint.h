@@ -19,12 +19,14 @@
 namespace clearview {
 
 struct CollisionConfig {
-  bool enabled = true;
-  double influence = 0.08;      ///< d_i, m: pairs farther apart get no row
-  double security = 0.015;      ///< d_s, m: the distance a pair never comes below
-  double damping = 0.1;         ///< xi, m/s: the approach speed the damper allows at d_i
-  double damping_offset = 0.01; ///< m/s added to the automatic damping of a pair that enters too fast
-  double table_height = 0.0;    ///< z of the table plane in the base frame, m (NaN: no table)
+  /// Off by default (data/controller/default.ini, key `collision`): on, the shipped scenarios' runs change
+  /// (docs/collision.md says how and what is left before it becomes the default).
+  bool enabled = false;
+  double influence = 0.08;       ///< d_i, m: pairs farther apart get no row
+  double security = 0.015;       ///< d_s, m: the distance a pair never comes below
+  double damping = 0.1;          ///< xi, m/s: the approach speed the damper allows at d_i
+  double damping_offset = 0.01;  ///< m/s added to the automatic damping of a pair that enters too fast
+  double table_height = 0.0;     ///< z of the table plane in the base frame, m (NaN: no table)
   /// The two arms' capsules on chain links from this index on (0-based) are kept apart; those nearer the
   /// body are next to each other by construction (the shoulders).
   int arm_pairs_from_link = 2;
@@ -72,7 +74,8 @@ struct CollisionPairState {
   int row = -1;  ///< in the constraint's block, -1 without a row
   /// With a row: the witness points (on the first shape's surface, on the second's) and the normal from
   /// the second to the first, base frame.
-  Eigen::Vector3d pa = Eigen::Vector3d::Zero(), pb = Eigen::Vector3d::Zero(), normal = Eigen::Vector3d::UnitZ();
+  Eigen::Vector3d pa = Eigen::Vector3d::Zero(), pb = Eigen::Vector3d::Zero(),
+                  normal = Eigen::Vector3d::UnitZ();
   /// With a row: \f$ \dot d \f$ and the drift of \f$ \ddot d \f$ (its value at zero joint acceleration)
   /// with the witness points held on their bodies, m/s and m/s^2.
   double rate = 0.0, drift = 0.0;

@@ -261,7 +261,8 @@ void OcclusionAvoidanceState::start(ServoContext& c) const {
 }
 
 void OcclusionAvoidanceState::assemble(ServoContext& c) const {
-  if (c.features.tool_projectable) c.assembly.addTask(c.tasks.tool_damping, c.weights.tool_rate * c.imageRelease());
+  if (c.features.tool_projectable)
+    c.assembly.addTask(c.tasks.tool_damping, c.weights.tool_rate * c.imageRelease());
   if (c.features.goal_seen) c.assembly.addTask(c.tasks.goal_damping, c.weights.goal_rate * c.imageRelease());
   c.assembly.addTask(c.tasks.tracking, c.weights.tracking);
   if (c.features.selected_seen) {

@@ -50,9 +50,9 @@ SafeQpResult SafeQpSolve::solve(const QpProblem& problem, const JointVector& qd,
     auto relax = [&](int level) {
       bool any = false;
       for (int i = 0; i < problem.rows(); ++i) {
-        const int priority = i >= safety_first && i < safety_first + safety_count           ? 2
+        const int priority = i >= safety_first && i < safety_first + safety_count            ? 2
                              : i >= protected_first && i < protected_first + protected_count ? 1
-                                                                                           : 0;
+                                                                                             : 0;
         const double at_brake = problem.E.row(i).dot(brake);
         if (priority <= level && at_brake < relaxed_.g[i]) {
           relaxed_.g[i] = at_brake;

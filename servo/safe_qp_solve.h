@@ -8,8 +8,8 @@ namespace clearview {
 
 /// How the tick's acceleration was obtained.
 enum class QpFallback {
-  none,           ///< the QP's optimum
-  relaxed_lower,  ///< only rows outside the protected and safety ranges were relaxed (see SafeQpSolve)
+  none,               ///< the QP's optimum
+  relaxed_lower,      ///< only rows outside the protected and safety ranges were relaxed (see SafeQpSolve)
   relaxed_protected,  ///< the protected rows too, not the safety rows
   relaxed,  ///< the QP was infeasible or failed: the violated rows were relaxed to what braking satisfies
   brake,    ///< the relaxed QP failed too: the braking acceleration itself

@@ -126,11 +126,11 @@ ServoContext::ServoContext(const DualArmModel& robot, const CameraIntrinsics& in
       tasks(features, &model, cfg),
       constraints(features, &model, &camera, cfg),
       weights(cfg),
-      assembly(cfg.regularisation,
-               ServoConstraints::rowCapacity(
-                   cfg,
-                   static_cast<int>(robot.description().arm(robot.sideOf(ArmRole::tool)).link_boxes.size()),
-                   constraints.collision.maxRows())) {
+      assembly(
+          cfg.regularisation,
+          ServoConstraints::rowCapacity(
+              cfg, static_cast<int>(robot.description().arm(robot.sideOf(ArmRole::tool)).link_boxes.size()),
+              constraints.collision.maxRows())) {
   features.grasp_zone = cfg.grasp_zone;
   features.table_height = cfg.collision_config.table_height;
   features.dt = dt;

@@ -25,7 +25,7 @@ class ScriptedMaster final : public MasterDevice {
     /// An intermediate waypoint the TCP has come no `give_up_progress` (m) closer to for `give_up_time`
     /// (s) is given up, as a person gives up a point the robot holds the tool away from (a surface, the
     /// other arm): the operator steers on to the next one. The last waypoint is never given up.
-    double give_up_time = 3.0;
+    double give_up_time = INFINITY;  ///< s (scenario key operator.give_up_s; never by default)
     double give_up_progress = 0.005;
   };
   ScriptedMaster(const Config& config, const MasterMapping::Config& mapping);
@@ -39,7 +39,7 @@ class ScriptedMaster final : public MasterDevice {
   Config config_;
   MasterMapping::Config mapping_;
   size_t next_ = 0;
-  double best_distance_ = INFINITY;  ///< to waypoint next_ so far, m
+  double best_distance_ = INFINITY;   ///< to waypoint next_ so far, m
   double progress_time_ = -INFINITY;  ///< when it last improved by give_up_progress, s
 };
 

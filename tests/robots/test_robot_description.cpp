@@ -163,7 +163,8 @@ TEST_F(ModelFiles, WrongAccelerationCountIsNamed) {
                  "acceleration_limits = 5 5 5\n# optional: boxes");
   const std::string msg = loadError();
   EXPECT_NE(msg.find("left.acceleration_limits"), std::string::npos) << msg;
-  EXPECT_NE(msg.find("left.acceleration_limits = '5 5 5': expected 7 numbers, got 3"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("left.acceleration_limits = '5 5 5': expected 7 numbers, got 3"), std::string::npos)
+      << msg;
 }
 
 TEST_F(ModelFiles, NonNumericOrNonPositiveAccelerationIsNamed) {

@@ -572,13 +572,33 @@ TEST(Sweep, PhysicallyImpossibleScenesAreNamed) {
       physicallyImpossible(
           loadScenario(scenarioFile("reach-behind-occluder"), {"occluder.position=0.40 0.23 0.06"}), 0.01),
       "operator path through the occluder");
-  // The moving box driven through the goal, at rest well away from the operator's path before and after.
+  // The moving box driven through the goal, at rest well away from the operator's path before and after:
+  // solid objects, so the scenario itself is refused (WorldError), naming both and the time.
+  try {
+    loadScenario(scenarioFile("moving-occluder"),
+                 {"occluder.position=0.50 0.10 0.06", "occluder.velocity=-0.2 0 0", "occluder.move_start=1",
+                  "occluder.move_stop=2"});
+    ADD_FAILURE() << "a box driven through the goal was accepted";
+  } catch (const WorldError& e) {
+    EXPECT_NE(std::string(e.what()).find("[goal] and [occluder] pass through each other at t = 1.28 s"),
+              std::string::npos)
+        << e.what();
+  }
+  try {
+    loadScenario(scenarioFile("reach-behind-occluder"), {"occluder.position=0.40 0.12 0.06"});
+    ADD_FAILURE() << "a box inside the goal was accepted";
+  } catch (const WorldError& e) {
+    EXPECT_NE(std::string(e.what()).find("[goal] and [occluder] interpenetrate at the start"),
+              std::string::npos)
+        << e.what();
+  }
+  // The path through a box: set aside by the clear rule, required by the crossing rule.
+  const Scenario through = loadScenario(scenarioFile("reach-through-box"), {});
+  EXPECT_EQ(physicallyImpossible(through, 0.005, OperatorPath::crossing), "");
+  EXPECT_EQ(physicallyImpossible(through, 0.005, OperatorPath::clear), "operator path through the occluder");
   EXPECT_EQ(
-      physicallyImpossible(loadScenario(scenarioFile("moving-occluder"),
-                                        {"occluder.position=0.50 0.10 0.06", "occluder.velocity=-0.2 0 0",
-                                         "occluder.move_start=1", "occluder.move_stop=2"}),
-                           0.01),
-      "occluder through the goal");
+      physicallyImpossible(loadScenario(scenarioFile("reach-clear"), {}), 0.005, OperatorPath::crossing),
+      "operator path clear of every object");
   // Between the camera and the goal from the start.
   EXPECT_EQ(
       physicallyImpossible(loadScenario(scenarioFile("reach-clear"),
@@ -661,6 +681,55 @@ TEST(Scenario, BadValuesNameFileKeyAndValue) {
         << e.what();
   }
   EXPECT_THROW(loadScenario("/nonexistent/scenario.ini", {}), std::exception);
+}
+
+}  // namespace
+}  // namespace clearview::app
+
+namespace clearview::app {
+namespace {
+
+// --- 3D safety (issue 16, docs/collision.md) ---------------------------------------------------------------
+
+/// Issue 16's repro as a shipped scenario: the box on the operator's path. With the constraint the tool is
+/// held off it and taken around it to the goal; without, it is driven into the box.
+TEST(ReachThroughBox, TheToolIsHeldOffTheBoxAndStillReachesTheGoal) {
+  const SimSummary on = run("reach-through-box", {});
+  EXPECT_TRUE(on.goal_reached);
+  EXPECT_EQ(on.occluded_ticks, 0);
+  EXPECT_EQ(on.collision_ticks, 0) << on.collision_ticks_by_pair.size();
+  EXPECT_GT(on.sliding_ticks, 100);  // the operator was held off the box (and told)
+  EXPECT_GE(on.min_object_distance_m, CollisionConfig().security - 2e-3);
+  const SimSummary off = run("reach-through-box", {"controller.collision=off"});
+  EXPECT_GT(off.collision_ticks, 1000);
+  ASSERT_TRUE(off.collision_ticks_by_pair.count("tool_arm.fingers-occluder"));
+  EXPECT_GT(off.collision_ticks_by_pair.at("tool_arm.fingers-occluder"), 1000);
+  EXPECT_EQ(off.sliding_ticks, 0);
+}
+
+TEST(ArmsClose, TheArmsStayApartAndTheGoalIsReached) {
+  const SimSummary s = run("arms-close", {});
+  EXPECT_TRUE(s.goal_reached);
+  EXPECT_EQ(s.occluded_ticks, 0);
+  EXPECT_EQ(s.collision_ticks, 0);
+  EXPECT_GE(s.min_arm_distance_m, CollisionConfig().security - 2e-3);
+}
+
+/// With the constraint on, every shipped scenario keeps its occlusion outcome (reached, never hidden),
+/// nothing penetrates and the arms stay d_s apart. (cluttered-table is not among them: its path between two
+/// boxes is narrower than the gripper with its security distance; docs/collision.md.)
+TEST(Collision, EveryShippedScenarioWithTheConstraintOnIsUntouchedAndUnhidden) {
+  for (const char* name : {"reach-behind-occluder", "moving-occluder", "noisy-features", "reach-clear",
+                           "tool-arm-crossing", "reach-through-box", "arms-close"}) {
+    const SimSummary s = run(name, {"controller.collision=on", "operator.give_up_s=3"});
+    EXPECT_TRUE(s.goal_reached) << name;
+    EXPECT_EQ(s.occluded_ticks, 0) << name;
+    EXPECT_EQ(s.collision_ticks, 0) << name;
+    EXPECT_EQ(s.qp_failures, 0) << name;
+    // (camera_link_contact_ticks, the camera centre within 5 cm of a link box, can stay above zero: the
+    // capsules are kept d_s apart, and the housing's radius plus d_s is under 5 cm.)
+    EXPECT_GE(s.min_arm_distance_m, CollisionConfig().security - 2e-3) << name;
+  }
 }
 
 }  // namespace

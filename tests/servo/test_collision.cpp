@@ -131,7 +131,8 @@ TEST_F(CollisionRows, JacobiansAndDriftsMatchFiniteDifferences) {
       const PlacedCapsule& a = caps[pair.first];
       const PlacedCapsule* b = pair.kind == CollisionPairKind::arms ? &caps[pair.second] : nullptr;
       const Eigen::Vector3d la = model.bMj(a.role, a.link).inverse() * pair.pa;
-      const Eigen::Vector3d lb = b ? Eigen::Vector3d(model.bMj(b->role, b->link).inverse() * pair.pb) : pair.pb;
+      const Eigen::Vector3d lb =
+          b ? Eigen::Vector3d(model.bMj(b->role, b->link).inverse() * pair.pb) : pair.pb;
       const Eigen::Vector3d n = pair.normal;
       double rate = 0, accel = 0;
       test::differentiate<double>(
@@ -175,7 +176,8 @@ TEST_F(CollisionRows, ARowAtEqualityGivesTheDampersRate) {
       if (pair.rate >= bound) {
         EXPECT_NEAR(next_rate, bound, 1e-9) << constraint.describe(pair);
       } else {  // entering too fast: automatic damping, the bound starts just below the pair's own rate
-        EXPECT_NEAR(next_rate, pair.rate - config.damping_offset * (pair.distance - config.security) / span, 1e-9)
+        EXPECT_NEAR(next_rate, pair.rate - config.damping_offset * (pair.distance - config.security) / span,
+                    1e-9)
             << constraint.describe(pair);
       }
       ++checked;
@@ -190,7 +192,8 @@ TEST_F(CollisionRows, TheArmsStayApartWhenTheToolIsDrivenIntoTheCameraArm) {
   auto run = [&](bool with_constraint) {
     const double dt = 0.004;
     JointVector q, qd = JointVector::Zero();
-    q << 0.263, -0.230, 0.010, -0.035, -0.530, 1.420, 0.969, -1.148, -0.736, 1.295, -0.182, 1.150, 1.272, 1.045;
+    q << 0.263, -0.230, 0.010, -0.035, -0.530, 1.420, 0.969, -1.148, -0.736, 1.295, -0.182, 1.150, 1.272,
+        1.045;
     model.update(q, qd);
     CollisionConfig config;
     CollisionConstraint collision("collision", &model, config, dt);
@@ -212,7 +215,9 @@ TEST_F(CollisionRows, TheArmsStayApartWhenTheToolIsDrivenIntoTheCameraArm) {
       const ArmJacobian& J = model.tcpJacobian(ArmRole::tool);
       const Vector6d v = model.tcpVelocity(ArmRole::tool);
       Eigen::Vector3d to = target - model.bMtcp(ArmRole::tool).translation();
-      const Eigen::Vector3d v_ref = to.norm() > 1e-9 ? Eigen::Vector3d(to.normalized() * std::min(0.1, 2.0 * to.norm())) : Eigen::Vector3d::Zero();
+      const Eigen::Vector3d v_ref = to.norm() > 1e-9
+                                        ? Eigen::Vector3d(to.normalized() * std::min(0.1, 2.0 * to.norm()))
+                                        : Eigen::Vector3d::Zero();
       const Eigen::Vector3d a_ref = 10.0 * (v_ref - v.head<3>()) - model.tcpDrift(ArmRole::tool).head<3>();
       Eigen::Matrix<double, 3, kDof> A = Eigen::Matrix<double, 3, kDof>::Zero();
       A.rightCols<kArmDof>() = J.topRows<3>();
@@ -223,7 +228,8 @@ TEST_F(CollisionRows, TheArmsStayApartWhenTheToolIsDrivenIntoTheCameraArm) {
         p.c[i] += 100.0 * 5.0 * qd[i];
       }
       p.H += 1e-4 * QpMatrix::Identity();
-      for (int i = kArmDof; i < kDof; ++i) p.c[i] += 1e-4 * 2.0 * qd[i];
+      for (int i = kArmDof; i < kDof; ++i)
+        p.c[i] += 1e-4 * 2.0 * qd[i];
       limits.apply(p);
       if (with_constraint) collision.apply(p);
       const SafeQpResult r = safe.solve(p, qd, dt, 0, 0, 0, p.rows());
@@ -258,7 +264,8 @@ TEST(SafeQpSolvePriority, SafetyRowsAreRelaxedOnlyAfterTheProtectedAndTheOthers)
   SafeQpSolve safe(solver, 4);
   // 0 other x0 >= 1, 1 protected x0 + x2 <= -1, 2 safety x1 >= 1, 3 other x1 + x3 <= -1: infeasible in
   // the bounds; relaxing the two other rows to what braking gives is enough.
-  const QpProblem a = problem({{{1, 0, 0, 0}, 1.0}, {{-1, 0, -1, 0}, 1.0}, {{0, 1, 0, 0}, 1.0}, {{0, -1, 0, -1}, 1.0}});
+  const QpProblem a =
+      problem({{{1, 0, 0, 0}, 1.0}, {{-1, 0, -1, 0}, 1.0}, {{0, 1, 0, 0}, 1.0}, {{0, -1, 0, -1}, 1.0}});
   SafeQpResult res = safe.solve(a, JointVector::Zero(), 0.004, 1, 1, 2, 1);
   EXPECT_EQ(res.fallback, QpFallback::relaxed_lower);
   EXPECT_TRUE(safe.relaxed(a, 0));
