@@ -99,10 +99,7 @@ double CollisionConstraint::apply(QpProblem& problem) const {
     evaluate(problem, pair);
     if (pair.row >= 0) pair.row -= first_row;
     if (static_cast<int>(k) < tool_contact_pairs_ && pair.row >= 0) tool_contact_rows_ = pair.row + 1;
-    if (!std::isfinite(pair.distance)) {
-      xi_[k] = 0.0;
-      continue;
-    }
+    if (!std::isfinite(pair.distance)) continue;  // no check this tick (evaluate() reset its damping)
     if (pair.kind == CollisionPairKind::arms)
       min_arm_ = std::min(min_arm_, pair.distance);
     else

@@ -115,11 +115,6 @@ class CollisionConstraint final : public Constraint {
   double minObjectDistance() const { return min_object_; }
 
  private:
-  struct PointOnBody {
-    Eigen::Vector3d p;
-    const PlacedCapsule* capsule = nullptr;  ///< null for a world point
-    Eigen::Vector3d velocity = Eigen::Vector3d::Zero();
-  };
   void appendPair(QpProblem& problem, CollisionPairState& pair, const Eigen::Vector3d& pa,
                   const PlacedCapsule& a, const Eigen::Vector3d& pb, const PlacedCapsule* b,
                   const Eigen::Vector3d& b_velocity, const Eigen::Vector3d& normal, double d) const;
