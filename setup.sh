@@ -15,6 +15,7 @@ packages=(
   nlohmann-json3-dev
   libprotobuf-dev protobuf-compiler
   libsdl2-dev
+  libusb-1.0-0-dev
   libgtest-dev
     gnuplot-nox
     xvfb xauth

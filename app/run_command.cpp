@@ -88,7 +88,17 @@ const SettingsSchema& runSchema() {
               "default 0: left stick in the image plane, right stick along the optical axis, right shoulder "
               "button held = dead-man) or spacemouse[:SOCKET] (3Dconnexion SpaceMouse through spacenavd, "
               "default socket /var/run/spnav.sock: the cap's translation moves the tool, button 0 held = "
-              "dead-man)"),
+              "dead-man) or falcon[:N] (Novint Falcon N on USB, default 0: the grip's displacement from the "
+              "centre moves the tool, the grip's centre button held = dead-man; needs falcon.firmware unless "
+              "its firmware already runs)"),
+      declareKey("falcon.firmware", KeyKind::path)
+          .help("your copy of Novint's Falcon firmware (Novint SDK or nVent; not shipped with clearview), "
+                "loaded when the Falcon's firmware is not running"),
+      numberKey("falcon.max_force", 0, 8).defaultsTo("4").help("N, the largest force the Falcon applies"),
+      numberKey("falcon.spring", 0, 500).defaultsTo("60").help("N/m, the spring to the workspace centre"),
+      numberKey("falcon.cue_gain", 0, 200)
+          .defaultsTo("40")
+          .help("N per m/s of the master's velocity reference the TCP does not follow (the haptic cue)"),
       declareKey("screenshot", KeyKind::path).help("grab the live window into this PNG at the end"),
   });
   return schema;
@@ -102,7 +112,9 @@ po::options_description runOptions() {
                                                     "configuration file (INI)")(
       "set", po::value<std::vector<std::string>>()->composing(), "override a scenario key: --set key=value")(
       "egm-host", po::value<std::string>(), "the same as --egm.host")("headless", "no live view")(
-      "quiet", "no progress display");
+      "quiet", "no progress display")("falcon-emulator",
+                                      "for tests: --master falcon talks to an in-process emulated Falcon (a "
+                                      "scripted hand moves its grip) instead of the USB device");
   addSchemaOptions(options, runSchema());
   return options;
 }
@@ -111,6 +123,7 @@ po::options_description runOptions() {
 struct RunRequest {
   Scenario scenario;
   std::string robot_kind, master, out, screenshot;
+  MasterOptions master_options;
   EgmConfig egm;
   double connect_s = 0;
 };
@@ -143,6 +156,12 @@ RunRequest readRunRequest(const po::variables_map& vm) {
   egm.watchdog = schema.number(s, "egm.watchdog_ms") * 1e-3;
   r.master = s.text("master");
   checkMasterDeviceName(r.master);
+  MasterOptions& m = r.master_options;
+  if (s.has("falcon.firmware")) m.falcon_firmware = s.path("falcon.firmware");
+  m.falcon_emulator = vm.count("falcon-emulator") > 0;
+  m.falcon_max_force = schema.number(s, "falcon.max_force");
+  m.falcon_spring = schema.number(s, "falcon.spring");
+  m.falcon_cue_gain = schema.number(s, "falcon.cue_gain");
   if (r.master == "keyboard" && (vm.count("headless") || !std::getenv("DISPLAY")))
     throw std::invalid_argument("master = keyboard needs the live window (a display, no --headless)");
   r.connect_s = schema.number(s, "egm.connect_s");
@@ -194,7 +213,8 @@ int runRunCommand(const std::vector<std::string>& args) {
   if (!parse(args, options, vm, "run")) return kExitUsage;
   if (vm.count("help")) {
     std::cout
-        << "usage: clearview run [--robot sim|egm] [--config FILE] [--scenario FILE] [--egm.host IP] ...\n"
+        << "usage: clearview run [--robot sim|egm] [--config FILE] [--scenario FILE] [--egm.host IP]\n"
+           "       [--master scripted|keyboard|gamepad[:N]|spacemouse[:SOCKET]|falcon[:N]] ...\n"
            "Runs the controller in real time on the simulated YuMi or on a YuMi over ABB EGM (one UDP port\n"
            "per arm; the robot controller sends first). Ctrl-C brings the robot to rest, then closes the\n"
            "logs. Writes the same run directory as clearview sim.\n\n"
@@ -207,7 +227,8 @@ int runRunCommand(const std::vector<std::string>& args) {
   std::unique_ptr<MasterDevice> master;
   try {
     request = readRunRequest(vm);
-    master = createMasterDevice(request.master);  // a device that cannot be opened is bad input too
+    master = createMasterDevice(request.master,
+                                request.master_options);  // a device that cannot be opened is bad input too
   } catch (const std::exception& e) {
     std::cerr << "clearview run: " << e.what() << "\n";
     return kExitUsage;

@@ -108,6 +108,14 @@ void writeSummary(const SimSummary& s, const std::string& file) {
   j["output_dropped_ticks"] = s.output_dropped_ticks;
   j["robot_fault"] = s.robot_fault.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.robot_fault);
   if (!s.link.empty()) j["link"] = s.link;
+  j["master"] = s.master;
+  j["master_fault"] = s.master_fault.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.master_fault);
+  if (!s.master_counters.empty()) {
+    nlohmann::json counters = nlohmann::json::object();
+    for (const auto& [name, value] : s.master_counters)
+      counters[name] = value;
+    j["master_counters"] = counters;
+  }
   j["controller"] = {{"mode", s.controller_mode}, {"occlusion", s.occlusion_mode}, {"solver", s.solver}};
   std::ofstream out(file);
   out << j.dump(2) << "\n";
@@ -217,6 +225,8 @@ class RunLoop {
     return setup;
   }
   MasterCommand readOperator(double t);
+  /// The haptic cue for the master (its velocity reference against the TCP's) and its faults.
+  void tellOperator(const MasterCommand& command, const ControlOutput& out);
   /// The live window's keys and clicks; false when the operator quit.
   bool handleEvents();
   void printProgress(long k, double t, FsmStateId state);
@@ -256,6 +266,23 @@ MasterCommand RunLoop::readOperator(double t) {
   command.velocity_c = mapping_.map(reading, dt_);
   command.enabled = teleop && reading.enabled;
   return command;
+}
+
+void RunLoop::tellOperator(const MasterCommand& command, const ControlOutput& out) {
+  HapticCue cue;
+  if (command.enabled) {
+    const Eigen::Vector3d tcp_c =
+        model_.bMc().linear().transpose() * model_.tcpVelocity(ArmRole::tool).head<3>();
+    cue.velocity_error = mapping_.config().cRm.transpose() * (command.velocity_c - tcp_c);
+    cue.held = out.sliding || out.holding;
+  }
+  operator_.feedback(cue);
+  if (sum_.master_fault.empty()) {
+    sum_.master_fault = operator_.fault();
+    if (!sum_.master_fault.empty())
+      std::fprintf(stderr, "\nclearview: master fault: %s (teleoperation stopped)\n",
+                   sum_.master_fault.c_str());
+  }
 }
 
 bool RunLoop::handleEvents() {
@@ -303,6 +330,7 @@ bool RunLoop::tick(long k) {
   if (opt_.on_controller_input) opt_.on_controller_input(t, rs, vision_.current(), command);
   const ControlOutput out = controller_->tick(t, rs, vision_.current(), command);
   robot_.send(out.command);
+  tellOperator(command, out);
   if (!simulated_) {  // a real robot's fault ends the run (the simulator's clamps are counted at the end)
     const std::vector<Fault> faults = robot_.takeFaults();
     if (!faults.empty()) {
@@ -354,6 +382,8 @@ void RunLoop::finish(long k) {
                                                         simulated_->faultCount(FaultKind::acceleration_limit))
                                     : external_limit_ticks_;
   sum_.link = robot_.linkCounters();
+  if (opt_.master) sum_.master = operator_.name();
+  sum_.master_counters = operator_.counters();
   sum_.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0_).count();
   writeSummary(sum_, (fs::path(opt_.out_dir) / "summary.json").string());
   if (opt_.files) view.save((fs::path(opt_.out_dir) / "camera_view.png").string());

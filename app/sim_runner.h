@@ -103,6 +103,11 @@ struct SimSummary {
   bool interrupted = false;
   std::string robot = "simulated";
   std::string robot_fault;  ///< the fault that ended the run, if any
+  /// The master device: its name ("scripted" for the scenario's operator), the fault that stopped it (the
+  /// run goes on with the dead-man released) and its own figures (MasterDevice::counters).
+  std::string master = "scripted";
+  std::string master_fault;
+  std::vector<std::pair<std::string, double>> master_counters;
   /// The robot link's counters by channel (EGM: by arm, see EgmChannelStats), summary.json's "link".
   std::map<std::string, std::map<std::string, long>> link;
   bool estop = false;             ///< the operator pressed the e-stop key

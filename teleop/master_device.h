@@ -8,6 +8,8 @@
 #include <Eigen/Geometry>
 
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace clearview {
 
@@ -22,12 +24,26 @@ struct SlaveView {
   Eigen::Matrix3d bRc = Eigen::Matrix3d::Identity();  ///< camera orientation in the base frame
 };
 
+/// What the controller did with the last command, for a device that can push back (the Falcon): the
+/// master's velocity reference minus the TCP's velocity, in the frame of MasterReading::position (m/s), and
+/// whether the controller is holding the tool back on purpose (a collision slide, the camera held).
+struct HapticCue {
+  Eigen::Vector3d velocity_error = Eigen::Vector3d::Zero();
+  bool held = false;
+};
+
 class MasterDevice {
  public:
   virtual ~MasterDevice() = default;
   virtual std::string name() const = 0;
   /// The reading at time t (s).
   virtual MasterReading read(double t, const SlaveView& slave) = 0;
+  /// The controller's answer to the last reading (once per control tick); devices without force ignore it.
+  virtual void feedback(const HapticCue&) {}
+  /// A fault that stopped the device (it then reads as released), "" while it works. Cheap when "".
+  virtual std::string fault() const { return {}; }
+  /// Named figures for the run's summary (packets, forces); none by default.
+  virtual std::vector<std::pair<std::string, double>> counters() const { return {}; }
 };
 
 /// Master handle position -> TCP velocity reference in the camera frame: \f$ v_c = k\,R_{cm}\,x_m \f$ with a

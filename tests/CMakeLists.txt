@@ -104,7 +104,7 @@ target_compile_definitions(tracking_tests PRIVATE CLEARVIEW_TEST_DATA_DIR="${CLE
 clearview_gtests(tracking_tests unit SLOW "ObjectTracker.TheRegionSearchFindsWhatTheWholeImageSearchFinds"
                  REALTIME "VisionThread.*")
 
-add_executable(teleop_tests teleop/test_masters.cpp)
+add_executable(teleop_tests teleop/test_masters.cpp teleop/test_falcon.cpp)
 target_link_libraries(teleop_tests PRIVATE clearview_teleop PkgConfig::SDL2 GTest::gtest_main)
 clearview_gtests(teleop_tests unit)
 

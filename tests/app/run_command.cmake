@@ -107,3 +107,36 @@ execute_process(COMMAND ${CLEARVIEW} run --robot sim --headless --master spacemo
 if(NOT rc EQUAL 2 OR NOT err MATCHES "cannot connect to spacenavd at .*no-daemon.sock")
   message(FATAL_ERROR "missing spacenavd: exit ${rc}: ${err}")
 endif()
+
+# The Novint Falcon against the in-process emulator (there is no device here): the firmware loaded (a dummy
+# blob, nothing of Novint's), homed, the emulated hand's moves drive the tool through the dead-man, the
+# force within falcon.max_force, no fault.
+execute_process(COMMAND ${CLEARVIEW} run --robot sim --headless --quiet --master falcon --falcon-emulator
+                        --falcon.max_force 3 --set duration=8 --out ${OUT}/falcon
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT rc EQUAL 0 OR NOT EXISTS ${OUT}/falcon/summary.json)
+  message(FATAL_ERROR "run --master falcon --falcon-emulator: exit ${rc}\n${out}\n${err}")
+endif()
+file(READ ${OUT}/falcon/summary.json summary)
+string(JSON master GET "${summary}" master)
+string(JSON fault TYPE "${summary}" master_fault)
+string(JSON homed GET "${summary}" master_counters homed)
+string(JSON packets GET "${summary}" master_counters packets)
+string(JSON force GET "${summary}" master_counters max_force_n)
+string(JSON rms GET "${summary}" master_tracking_rms)
+# Commands of about 5 cm/s: a TCP that follows them tracks within 2 cm/s rms (0 would mean never enabled).
+if(NOT master STREQUAL "falcon (emulated Falcon)" OR NOT fault STREQUAL "NULL" OR NOT homed EQUAL 1
+   OR packets LESS 1000 OR force GREATER 3.001 OR NOT rms GREATER 0 OR rms GREATER 0.02
+   OR NOT err MATCHES "falcon: loading the firmware")
+  message(FATAL_ERROR "falcon emulator run: ${master}, fault ${fault}, homed ${homed}, ${packets} packets, "
+                      "max force ${force} N, tracking rms ${rms} m/s\n${summary}\n${err}")
+endif()
+execute_process(COMMAND ${CLEARVIEW} run --robot sim --headless --master falcon RESULT_VARIABLE rc ERROR_VARIABLE err)
+if(NOT rc EQUAL 2 OR NOT err MATCHES "(falcon: cannot start libusb|falcon 0: no Novint Falcon \\(USB 0403:cb48\\) found)")
+  message(FATAL_ERROR "no Falcon: exit ${rc}: ${err}")
+endif()
+execute_process(COMMAND ${CLEARVIEW} run --robot sim --headless --master falcon --falcon-emulator
+                        --falcon.firmware ${OUT}/no-such-firmware.bin RESULT_VARIABLE rc ERROR_VARIABLE err)
+if(NOT rc EQUAL 2 OR NOT err MATCHES "falcon.firmware = .*no-such-firmware.bin: cannot read the file")
+  message(FATAL_ERROR "missing firmware file: exit ${rc}: ${err}")
+endif()
