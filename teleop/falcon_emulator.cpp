@@ -41,6 +41,7 @@ void FalconEmulator::control(uint8_t request, uint16_t value) {
     case kModemControl:
       if (value == kDtrHigh && !dtr_ && baud_ == kBaudFirmwareCheck) {  // the DTR pulse resets the DSP
         mode_ = Mode::boot;
+        ++loads_;
         firmware_bytes_ = 0;
         homed_ = false;
         homing_packets_ = 0;
@@ -87,7 +88,8 @@ void FalconEmulator::write(const uint8_t* data, size_t size) {
         }
         break;
       case Mode::loading: {
-        const bool corrupt = firmware_bytes_ == config_.faults.corrupt_echo_at;
+        const bool corrupt =
+            firmware_bytes_ == config_.faults.corrupt_echo_at && loads_ <= config_.faults.corrupt_loads;
         out_.push_back(corrupt ? static_cast<uint8_t>(byte ^ 0x5a) : byte);
         ++firmware_bytes_;
         break;

@@ -27,9 +27,10 @@ class FalconEmulator : public falcon::FtdiTransport {
     size_t split = 0;           ///< > 0: the device's bytes come at most this many per USB packet
     double garbage_rate = 0.0;  ///< probability per answer of stray bytes before it
     bool wrong_handshake = false;
-    bool leading_zero = true;   ///< the handshake reply led by 0x00 (as some hosts see it)
-    long corrupt_echo_at = -1;  ///< this firmware byte is echoed wrong
-    long silent_after = -1;     ///< no answer after this many I/O packets (a hung device)
+    bool leading_zero = true;     ///< the handshake reply led by 0x00 (as some hosts see it)
+    long corrupt_echo_at = -1;    ///< this firmware byte is echoed wrong...
+    int corrupt_loads = 1 << 30;  ///< ...in this many loads (from the first)
+    long silent_after = -1;       ///< no answer after this many I/O packets (a hung device)
   };
   struct Config {
     Faults faults;
@@ -81,6 +82,7 @@ class FalconEmulator : public falcon::FtdiTransport {
   std::deque<uint8_t> out_;
   falcon::PacketParser<falcon::HostPacket> host_parser_;
   long firmware_bytes_ = 0, io_packets_ = 0, homing_packets_ = 0;
+  int loads_ = 0;  ///< DTR pulses into the boot loader
   bool homed_ = false;
   uint8_t leds_ = 0;
   Eigen::Vector3d hand_{0, 0, 0.11}, grip_{0, 0, 0.11}, force_ = Eigen::Vector3d::Zero();

@@ -23,6 +23,13 @@ Eigen::Vector3d toReadingAxes(const Eigen::Vector3d& v) {
 /// force limit keeps commands far below this cap.
 constexpr double kTorqueScale = -10000.0;
 constexpr double kMaxMotorCommand = 4096.0;
+constexpr int kLoadAttempts = 3;
+
+void printLoadProgress(size_t sent, size_t total) {
+  std::fprintf(stderr, "\rfalcon: firmware %3zu%%", 100 * sent / total);
+  if (sent == total) std::fprintf(stderr, "\n");
+}
+
 /// A late packet or two (a busy host) keeps the last buttons: the force does not drop and come back.
 constexpr int kHoldButtonsCycles = 20;
 
@@ -58,11 +65,23 @@ FalconMaster::FalconMaster(std::unique_ptr<FtdiTransport> transport, const std::
       throw std::invalid_argument(
           "falcon: the Falcon's firmware is not running and no firmware was given: set falcon.firmware "
           "(--falcon.firmware FILE) to your copy of Novint's firmware (README: Novint Falcon)");
-    std::fprintf(stderr, "falcon: loading the firmware (%zu bytes)\n", firmware.size());
-    loadFirmware(*transport_, firmware);
-    if (!firmwareRunning(*transport_, 1000))
-      throw FalconError(
-          "falcon: the firmware was loaded and echoed, but the device does not answer I/O packets");
+    // Loads often need a second try on real devices (libnifalcon's users report it): kLoadAttempts, each
+    // from the DTR pulse on.
+    for (int attempt = 1;; ++attempt) {
+      std::fprintf(stderr, "falcon: loading the firmware (%zu bytes, attempt %d of %d)\n", firmware.size(),
+                   attempt, kLoadAttempts);
+      try {
+        loadFirmware(*transport_, firmware, 20, printLoadProgress);
+        if (!firmwareRunning(*transport_, 1000))
+          throw FalconError(
+              "falcon: the firmware was loaded and echoed, but the device does not answer I/O packets");
+        break;
+      } catch (const FalconError& e) {
+        std::fprintf(stderr, "\n");
+        if (attempt == kLoadAttempts) throw;
+        std::fprintf(stderr, "%s; trying again\n", e.what());
+      }
+    }
     status_.firmware_loaded = true;
   }
   thread_ = std::thread(&FalconMaster::run, this);

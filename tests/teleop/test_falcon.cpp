@@ -250,6 +250,12 @@ TEST(FalconMaster, StartUpFaultsNameTheStep) {
     EXPECT_NE(std::string(e.what()).find("firmware byte 137 echoed as ff, sent a5"), std::string::npos)
         << e.what();
   }
+  echo.faults.corrupt_loads = 2;  // a device that takes the third try, as real ones sometimes need
+  {
+    Rig rig(echo);
+    EXPECT_TRUE(rig.master->status().firmware_loaded);
+    EXPECT_EQ(rig.emulator->firmwareBytes(), static_cast<long>(kDummyFirmware.size()));
+  }
   FalconEmulator::Config no_zero;  // the reply without the leading 0x00 is as good
   no_zero.faults.leading_zero = false;
   Rig rig(no_zero);
