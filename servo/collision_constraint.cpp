@@ -71,6 +71,19 @@ CollisionConstraint::CollisionConstraint(std::string name, const DualArmModel* m
           capsules_[i].link >= config.arm_pairs_from_link && capsules_[j].link >= config.arm_pairs_from_link)
         add(CollisionPairKind::arms, i, j);
   xi_.assign(pairs_.size(), 0.0);
+  span_.assign(pairs_.size(), 0.0);
+}
+
+double CollisionConstraint::armReach(size_t k, double d, double previous) const {
+  if (span_[k] > 0.0) return config_.security + span_[k];
+  double span = config_.influence - config_.security;
+  if (config_.arm_braking > 0.0 && std::isfinite(previous) && previous > d) {
+    const double v = (previous - d) / dt_;
+    span = std::clamp(v * v / config_.arm_braking, span,
+                      std::max(span, config_.arm_reach_max - config_.security));
+  }
+  if (d < config_.security + span) span_[k] = span;  // entering
+  return config_.security + span;
 }
 
 void CollisionConstraint::setObjects(const CollisionObject* objects, int count) {
@@ -110,12 +123,16 @@ double CollisionConstraint::apply(QpProblem& problem) const {
 }
 
 void CollisionConstraint::evaluate(QpProblem& problem, CollisionPairState& pair) const {
+  const double previous = pair.distance;
   pair.distance = INFINITY;
   pair.row = -1;
   const PlacedCapsule& a = capsules_[pair.first];
   const double reach = config_.influence;
   const size_t k = static_cast<size_t>(&pair - pairs_.data());
-  auto leave = [&] { xi_[k] = 0.0; };
+  auto leave = [&] {
+    xi_[k] = 0.0;
+    span_[k] = 0.0;
+  };
   switch (pair.kind) {
     case CollisionPairKind::table: {
       // The lower end of the axis (the middle when level within a micrometre: the witness does not jump).
@@ -156,7 +173,7 @@ void CollisionConstraint::evaluate(QpProblem& problem, CollisionPairState& pair)
       const ClosestPoints cp = segmentSegment(a.a, a.b, b.a, b.b);
       const double d = cp.distance - a.radius - b.radius;
       pair.distance = std::max(d, 0.0);
-      if (d >= reach) return leave();
+      if (d >= armReach(k, d, previous)) return leave();
       Eigen::Vector3d n;
       if (cp.distance > 1e-9)
         n = (cp.a - cp.b) / cp.distance;
@@ -195,7 +212,7 @@ void CollisionConstraint::appendPair(QpProblem& problem, CollisionPairState& pai
   rate -= n.dot(b_velocity);
 
   const size_t k = static_cast<size_t>(&pair - pairs_.data());
-  const double span = config_.influence - config_.security;
+  const double span = span_[k] > 0.0 ? span_[k] : config_.influence - config_.security;
   if (xi_[k] <= 0.0) {
     // Entering: automatic damping when it approaches faster than the damper allows here (the bound then
     // starts at the pair's own rate less the offset's share). A pair already within d_s keeps xi: its bound

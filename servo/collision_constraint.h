@@ -36,6 +36,12 @@ struct CollisionConfig {
   /// The factor on the tool's image tasks with the arms at d_s (ServoContext::toolImageRelease()).
   double image_release = 0.0;
   double release_distance = 0.2;  ///< m: the arms' distance below which the release begins
+  /// The arms close in faster than the damper can stop them within d_i when the camera arm swings (S_O ->
+  /// S_A moves it at up to 0.5 m/s): an arm pair approaching at v gets its row from
+  /// $ d_s + \max(d_i - d_s,\ v^2 / a_b) $ on, so that stopping needs no more than this deceleration
+  /// a_b (m/s^2), up to arm_reach_max (m). v is the distance's change since the last tick.
+  double arm_braking = 1.0;
+  double arm_reach_max = 0.3;
 };
 
 /// A measured object as the constraint sees it: the convex hull of its points (base frame) and its velocity.
@@ -128,6 +134,11 @@ class CollisionConstraint final : public Constraint {
   mutable std::vector<CollisionPairState> pairs_;  ///< tool contacts first
   int tool_contact_pairs_ = 0;
   mutable std::vector<double> xi_;  ///< per pair: its damping (automatic while within d_i), 0 outside
+  /// Per pair: d_i - d_s, or more for an arm pair that entered fast (from its entry on), 0 outside.
+  mutable std::vector<double> span_;
+  /// The reach (m) of arm pair k at distance d, `previous` the distance at the last tick (entering sets its
+  /// span).
+  double armReach(size_t k, double d, double previous) const;
   const CollisionObject* objects_ = nullptr;
   int object_count_ = 0;
   mutable int tool_contact_rows_ = 0;

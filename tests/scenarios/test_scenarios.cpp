@@ -707,6 +707,29 @@ TEST(ReachThroughBox, TheToolIsHeldOffTheBoxAndStillReachesTheGoal) {
   EXPECT_EQ(off.sliding_ticks, 0);
 }
 
+/// Case 16 of data/sweeps/through-objects.ini: after S_O the camera arm swings back at joint speeds up to
+/// 5 rad/s and closes on the tool arm at about 0.3 m/s. With the fixed influence distance its rows came too
+/// late: the QP went infeasible (collision with the FoV) and the arms ran 2.8 cm into each other. With the
+/// speed-dependent reach (collision_arm_braking) they get their rows early and stay apart.
+TEST(ReachThroughBox, AFastCameraSwingIntoTheToolArmIsStoppedInTime) {
+  const std::vector<std::string> swing = {"operator.give_up_s=3",
+                                          "occluder.position=0.408971 0.17748 0.06",
+                                          "occluder.size=0.0557849 0.0557849 0.133884",
+                                          "operator.speed=0.0287344",
+                                          "vision.latency_ms=35.6574",
+                                          "vision.noise_px=0.904683",
+                                          "seed=480531"};
+  const SimSummary braked = run("reach-through-box", swing);
+  EXPECT_EQ(braked.collision_ticks, 0);
+  EXPECT_EQ(braked.qp_failures, 0);
+  EXPECT_GE(braked.min_arm_distance_m, CollisionConfig().security - 2e-3);
+  std::vector<std::string> fixed = swing;
+  fixed.push_back("controller.collision_arm_braking=0");
+  const SimSummary late = run("reach-through-box", fixed);
+  EXPECT_GT(late.collision_ticks, 100);
+  EXPECT_GT(late.qp_failures, 100);
+}
+
 TEST(ArmsClose, TheArmsStayApartAndTheGoalIsReached) {
   const SimSummary s = run("arms-close", {});
   EXPECT_TRUE(s.goal_reached);
