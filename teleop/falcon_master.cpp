@@ -141,8 +141,10 @@ void FalconMaster::run() {
       } else {
         force.setZero();
       }
+      // Red while the operator is held back: a cue acts, or the controller says it holds the tool.
       const bool cueing = !config_.haptics.cue(cue_error).isZero() && engaged;
-      host.flags = kHomingMode | (!homed ? kLedBlue : cueing ? kLedRed : kLedGreen);
+      const bool held = cueing || (cue_fresh && cue.held && engaged);
+      host.flags = kHomingMode | (!homed ? kLedBlue : held ? kLedRed : kLedGreen);
       encode(host, packet);
       transport_->write(packet, sizeof packet);
 

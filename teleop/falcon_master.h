@@ -15,7 +15,9 @@
 /// - a spring to the centre, \f$ F_s = -k_s (p - p_0) \f$: a position-to-velocity mapping needs a return;
 /// - a cue when the controller holds the tool back, \f$ F_c = -k_c\,(\|e\| - e_0)^+\,e/\|e\| \f$ with e the
 ///   master's velocity reference minus the TCP's (HapticCue), so the operator feels the wall or the hold;
-/// - the sum limited to max_force and its change to max_force_rate (the red LED on while a cue acts).
+/// - the sum limited to max_force and its change to max_force_rate.
+/// LEDs: blue until homed, then green, red while a cue acts or the controller says it holds the tool back
+/// (HapticCue::held: a collision slide, the camera held).
 /// A fault (a failed transfer, the cable pulled, watchdog_cycles cycles without a valid packet) stops the
 /// thread after a zero-torque packet; the device then reads as released and fault() says why.
 

@@ -357,6 +357,17 @@ TEST(FalconMaster, TheCueAndTheSpringReachTheGripWithinTheLimits) {
   EXPECT_LE(rig.emulator->maxForce(), 2.5 + 1e-3);
   // The rate limit as the device felt it (per packet: 100 N/s x 1 ms, with the grip's motion's share).
   EXPECT_LE(rig.emulator->maxForceStep(), 0.1 * 1.2);
+  // Held without a velocity error worth a cue: still red; neither: green.
+  HapticCue held;
+  held.held = true;
+  ASSERT_TRUE(waitFor([&] {
+    rig.master->feedback(held);
+    return rig.emulator->leds() == kLedRed && std::abs(rig.emulator->force().x()) < 0.5;
+  }));
+  ASSERT_TRUE(waitFor([&] {
+    rig.master->feedback(HapticCue());
+    return rig.emulator->leds() == kLedGreen;
+  }));
   // No feedback for longer than cue_timeout_s: the cue stops, the spring remains.
   ASSERT_TRUE(waitFor([&] { return std::abs(rig.emulator->force().x()) < 0.5; }));
   // Dead-man released: zero force.
