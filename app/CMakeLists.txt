@@ -4,6 +4,7 @@ add_library(clearview_app STATIC
   bench_command.cpp
   bench_tick.cpp
   camera_view.cpp
+  image_draw.cpp
   command_settings.cpp
   interrupt.cpp
   velocity_plot.cpp

@@ -1,10 +1,10 @@
 #include "app/camera_view.h"
 
+#include "app/image_draw.h"
 #include "app/output_files.h"
 
 #include <visp3/core/vpFont.h>
 #include <visp3/core/vpImageConvert.h>
-#include <visp3/core/vpImageDraw.h>
 #include <visp3/gui/vpDisplayX.h>
 #include <visp3/io/vpImageIo.h>
 
@@ -18,10 +18,6 @@ namespace {
 
 constexpr size_t kTrailLength = 2000;  ///< points kept per trail (8 s at 250 Hz)
 const vpColor kBackground(40, 44, 52);
-
-vpImagePoint ip(const Eigen::Vector2d& uv) {
-  return vpImagePoint(uv.y(), uv.x());
-}
 
 bool finite(const Eigen::Vector2d& p) {
   return std::isfinite(p.x()) && std::isfinite(p.y());
@@ -67,7 +63,8 @@ void CameraView::render(double t, const Eigen::Vector2d& tool_uv, const ControlO
   else
     I = vpRGBa(kBackground.R, kBackground.G, kBackground.B);
   const double m = v.fov_margin, w = v.camera.width, h = v.camera.height;
-  vpImageDraw::drawRectangle(I, vpRect(m, m, w - 2 * m, h - 2 * m), vpColor(90, 96, 110), false, 1);
+  const Eigen::Vector2d frame[4] = {{m, m}, {w - m, m}, {w - m, h - m}, {m, h - m}};
+  drawPolygon(I, frame, 4, vpColor(90, 96, 110), 1);
 
   // Occluder polygon (measured), goal polygon (measured) and trails.
   // Every occluder's outline (objects grey, tool-arm links blue-grey); the one S_O regulates thicker, with
@@ -75,23 +72,14 @@ void CameraView::render(double t, const Eigen::Vector2d& tool_uv, const ControlO
   for (int id = 0; id < kMaxOccluderIds; ++id) {
     const FeatureSnapshot::Outline& o = c.occluders[id];
     if (o.size < 3) continue;
-    std::vector<vpImagePoint> poly;
-    for (int i = 0; i < o.size; ++i)
-      poly.push_back(ip(o.hull[i]));
     const vpColor colour = id < kMaxOccluders ? vpColor(170, 170, 170) : vpColor(120, 150, 190);
-    vpImageDraw::drawPolygon(I, poly, colour, id == c.occluder ? 2 : 1, true);
+    drawPolygon(I, o.hull.data(), o.size, colour, id == c.occluder ? 2 : 1);
   }
-  if (c.occluder_seen) vpImageDraw::drawCross(I, ip(c.occluder_centroid), 10, vpColor(170, 170, 170), 1);
-  if (c.goal_seen) {
-    std::vector<vpImagePoint> poly;
-    for (int i = 0; i < c.goal_count; ++i)
-      poly.push_back(ip(c.goal[i]));
-    vpImageDraw::drawPolygon(I, poly, vpColor(255, 140, 0), 2, true);
-  }
+  if (c.occluder_seen) drawCross(I, c.occluder_centroid, 10, vpColor(170, 170, 170), 1);
+  if (c.goal_seen) drawPolygon(I, c.goal.data(), c.goal_count, vpColor(255, 140, 0), 2);
   auto drawTrail = [&](const std::deque<Eigen::Vector2d>& trail, const vpColor& colour) {
     for (size_t i = 1; i < trail.size(); ++i)
-      if (finite(trail[i - 1]) && finite(trail[i]))
-        vpImageDraw::drawLine(I, ip(trail[i - 1]), ip(trail[i]), colour, 1);
+      drawLine(I, trail[i - 1], trail[i], colour, 1);
   };
   drawTrail(v.goal_trail, vpColor(255, 190, 110));
   drawTrail(v.tool_trail, vpColor(110, 170, 255));
@@ -99,14 +87,13 @@ void CameraView::render(double t, const Eigen::Vector2d& tool_uv, const ControlO
   // References of the current state.
   if (out.state != FsmStateId::occlusion) {
     if (out.state != FsmStateId::conclusion && finite(c.tool_reference))
-      vpImageDraw::drawCross(I, ip(c.tool_reference), 14, vpColor(60, 120, 255), 1);
-    if (finite(c.goal_reference))
-      vpImageDraw::drawCross(I, ip(c.goal_reference), 14, vpColor(255, 120, 0), 1);
+      drawCross(I, c.tool_reference, 14, vpColor(60, 120, 255), 1);
+    if (finite(c.goal_reference)) drawCross(I, c.goal_reference, 14, vpColor(255, 120, 0), 1);
   } else if (finite(c.occluder_reference)) {
-    vpImageDraw::drawCross(I, ip(c.occluder_reference), 14, vpColor(200, 200, 200), 1);
+    drawCross(I, c.occluder_reference, 14, vpColor(200, 200, 200), 1);
   }
-  if (finite(tool_uv)) vpImageDraw::drawCircle(I, ip(tool_uv), 6, vpColor(60, 140, 255), 3);
-  if (c.goal_seen) vpImageDraw::drawCircle(I, ip(c.goal_centroid), 5, vpColor(255, 140, 0), 2);
+  if (finite(tool_uv)) drawCircle(I, tool_uv, 6, vpColor(60, 140, 255), 3);
+  if (c.goal_seen) drawCircle(I, c.goal_centroid, 5, vpColor(255, 140, 0), 2);
 
   char text[160];
   static const char* names[] = {"S_S setup", "S_A approach", "S_C conclusion", "S_O occlusion"};

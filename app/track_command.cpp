@@ -1,12 +1,11 @@
 #include "app/commands.h"
+#include "app/image_draw.h"
 #include "app/output_files.h"
 #include "app/scenario.h"
 #include "tracking/apriltag_detector.h"
 #include "tracking/object_tracker.h"
-#include "tracking/visp_conversions.h"
 
 #include <visp3/core/vpImageConvert.h>
-#include <visp3/core/vpImageDraw.h>
 #include <visp3/io/vpImageIo.h>
 #include <visp3/io/vpVideoReader.h>
 #include <visp3/io/vpVideoWriter.h>
@@ -55,22 +54,15 @@ bool isImageFile(const std::string& f) {
 }
 
 void annotate(vpImage<vpRGBa>& I, const std::vector<TagDetection>& tags, const CameraIntrinsics& cam) {
-  vpCameraParameters c;
-  c.initPersProjWithoutDistortion(cam.px, cam.py, cam.u0, cam.v0);
   for (const TagDetection& d : tags) {
-    std::vector<vpImagePoint> poly;
-    for (const auto& p : d.corners)
-      poly.emplace_back(p.y(), p.x());
-    vpImageDraw::drawPolygon(I, poly, vpColor::green, 2, true);
-    vpImageDraw::drawFrame(I, toVisp(d.cMo), c, 0.025, vpColor::none, 2);
+    drawPolygon(I, d.corners.data(), static_cast<int>(d.corners.size()), vpColor::green, 2);
+    drawFrame(I, d.cMo, cam, 0.025, 2);
   }
 }
 
 /// Object estimates: each found object's frame and the outline of its model.
 void annotate(vpImage<vpRGBa>& I, const Scene& scene, const std::vector<ObjectEstimate>& estimates,
               const CameraIntrinsics& cam) {
-  vpCameraParameters c;
-  c.initPersProjWithoutDistortion(cam.px, cam.py, cam.u0, cam.v0);
   for (size_t i = 0; i < estimates.size(); ++i) {
     const ObjectEstimate& e = estimates[i];
     if (!e.found) continue;
@@ -82,10 +74,9 @@ void annotate(vpImage<vpRGBa>& I, const Scene& scene, const std::vector<ObjectEs
                                            pb = cam.project(e.cMo * m.points[face[(k + 1) % face.size()]],
                                                             0.0);
         if (!pa.in_front || !pb.in_front) continue;
-        const Eigen::Vector2d &ua = pa.uv, &ub = pb.uv;
-        vpImageDraw::drawLine(I, vpImagePoint(ua.y(), ua.x()), vpImagePoint(ub.y(), ub.x()), colour, 1);
+        drawLine(I, pa.uv, pb.uv, colour, 1);
       }
-    vpImageDraw::drawFrame(I, toVisp(e.cMo), c, 0.03, vpColor::none, 2);
+    drawFrame(I, e.cMo, cam, 0.03, 2);
   }
 }
 
