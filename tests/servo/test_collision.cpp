@@ -245,6 +245,89 @@ TEST_F(CollisionRows, TheArmsStayApartWhenTheToolIsDrivenIntoTheCameraArm) {
   EXPECT_LT(without, 0.005);
 }
 
+/// slideAround takes the shortest way out of the shadows of the boxes the tool arm touches: moved across
+/// the push in its direction, the capsules with a row (swept along the push) clear every box by their radius
+/// plus d_s sooner than moved the other way. For one box on either side of the tool, and for two boxes
+/// whose gap is narrower than the tool with d_s on each side (one obstacle). Across the push, no faster than
+/// it; nothing for a box beside the way.
+TEST_F(CollisionRows, APushIsTurnedTheShortestWayAroundTheBoxes) {
+  JointVector q, qd = JointVector::Zero();
+  q << 0.263, -0.230, 0.010, -0.035, -0.530, 1.420, 0.969, -1.148, -0.736, 1.295, -0.182, 1.150, 1.272, 1.045;
+  model.update(q, qd);
+  CollisionConfig config;
+  CollisionConstraint constraint("collision", &model, config, 0.004);
+  constraint.update();
+  // The boxes stand 3 cm ahead (push +y) of the tool arm's front-most point.
+  double y_front = -INFINITY, x_mid = 0, z_mid = 0;
+  for (const PlacedCapsule& c : constraint.capsules()) {
+    if (c.role != ArmRole::tool) continue;
+    for (const Eigen::Vector3d& e : {c.a, c.b})
+      if (e.y() + c.radius > y_front) {
+        y_front = e.y() + c.radius;
+        x_mid = e.x();
+        z_mid = e.z();
+      }
+  }
+  auto box = [&](double x_centre, double half_x) {
+    CollisionObject o;
+    const Eigen::Vector3d centre(x_centre, y_front + 0.03 + 0.02, z_mid);
+    const Eigen::Vector3d half(half_x, 0.02, 0.15);  // tall: the ways around are to the sides
+    for (int k = 0; k < 8; ++k)
+      o.points[o.count++] =
+          centre + Eigen::Vector3d(k & 1 ? half.x() : -half.x(), k & 2 ? half.y() : -half.y(),
+                                   k & 4 ? half.z() : -half.z());
+    o.seal();
+    return o;
+  };
+  const Eigen::Vector3d push(0, 0.05, 0);
+  std::vector<int> touching;  // capsule indices with a row at the last slide()
+  auto slide = [&](const std::vector<CollisionObject>& objects) {
+    constraint.setObjects(objects.data(), static_cast<int>(objects.size()));
+    QpProblem problem(constraint.maxRows());
+    constraint.apply(problem);
+    touching.clear();
+    for (const CollisionPairState& p : constraint.pairs())
+      if (p.row >= 0 && p.kind == CollisionPairKind::object) touching.push_back(p.first);
+    return constraint.slideAround(push);
+  };
+  auto clearingShift = [&](const std::vector<CollisionObject>& objects,
+                           const Eigen::Vector3d& dir) -> double {
+    const Eigen::Vector3d sweep = 0.3 * push.normalized();
+    for (double s = 0.0; s <= 0.4; s += 0.001) {
+      bool clear = true;
+      for (int i : touching) {
+        const PlacedCapsule& c = constraint.capsules()[i];
+        const Eigen::Vector3d a = c.a + s * dir, b = c.b + s * dir;
+        const Eigen::Vector3d swept[4] = {a, b, a + sweep, b + sweep};
+        for (const CollisionObject& o : objects) {
+          bool overlap = false;
+          const ClosestPoints cp = convexDistance(swept, 4, o.points.data(), o.count, &overlap);
+          clear = clear && !overlap && cp.distance >= c.radius + config.security - 1e-3;
+        }
+      }
+      if (clear) return s;
+    }
+    return INFINITY;
+  };
+  const double gap = 0.02, half = 0.03, offset = gap / 2 + half;
+  const std::vector<std::vector<CollisionObject>> scenes = {
+      {box(x_mid + 0.01, half)},
+      {box(x_mid - 0.01, half)},
+      {box(x_mid + 0.005 + offset, half), box(x_mid + 0.005 - offset, half)},
+      {box(x_mid - 0.005 + offset, half), box(x_mid - 0.005 - offset, half)}};
+  for (size_t k = 0; k < scenes.size(); ++k) {
+    const Eigen::Vector3d s = slide(scenes[k]);
+    ASSERT_GT(s.norm(), 1e-3) << k;
+    EXPECT_NEAR(s.y(), 0.0, 1e-9) << k;
+    EXPECT_LE(s.norm(), push.norm() + 1e-12) << k;
+    const double along = clearingShift(scenes[k], s.normalized()),
+                 against = clearingShift(scenes[k], -s.normalized());
+    EXPECT_TRUE(std::isfinite(along)) << k;
+    EXPECT_LE(along, against + 1e-3) << k << ": " << along << " m this way, " << against << " m the other";
+  }
+  EXPECT_EQ(slide({box(x_mid + 0.5, half)}).norm(), 0.0);
+}
+
 TEST(SafeQpSolvePriority, SafetyRowsAreRelaxedOnlyAfterTheProtectedAndTheOthers) {
   // x in R^14, braking (qd = 0) is x = 0; bounds [-1.5, 5]. Each row: coefficients on x0..x3 and g.
   auto problem = [](const std::vector<std::pair<Eigen::Vector4d, double>>& rows) {
