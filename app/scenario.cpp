@@ -134,6 +134,7 @@ std::vector<ControllerKey> controllerKeys() {
       {range("table_height", -10, 10), collision(&CollisionConfig::table_height)},
       {range("collision_image_release", 0, 1), collision(&CollisionConfig::image_release)},
       {range("collision_release_distance", 0.001, 1), collision(&CollisionConfig::release_distance)},
+      {range("collision_release_recovery", 0, 60), collision(&CollisionConfig::release_recovery)},
       {range("collision_arm_braking", 0, 100), collision(&CollisionConfig::arm_braking)},
       {range("collision_arm_reach_max", 0.001, 2), collision(&CollisionConfig::arm_reach_max)},
       {choiceKey("collision_slide_around", {"on", "off"}),

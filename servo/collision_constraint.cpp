@@ -251,56 +251,24 @@ std::string CollisionConstraint::describe(const CollisionPairState& pair) const 
   return text;
 }
 
-namespace {
-
-/// An object's shadow as the tool arm sees it along the push: the 2D hull (CCW) of the difference set
-/// {object point - capsule axis point} in the plane across the push, and the clearance the capsule needs
-/// from it (its radius plus d_s). The capsule is clear of the object along the push while the origin lies
-/// outside the hull inflated by that clearance.
-struct Shadow {
-  std::array<Eigen::Vector2d, 2 * kMaxOccluderVertices> p;
-  int n = 0;
-  double clearance = 0.0;
-};
-constexpr int kMaxShadows = 16;
-
-/// Signed distance from x to a CCW convex polygon (negative inside).
-double signedDistance(const Shadow& s, const Eigen::Vector2d& x) {
-  bool inside = true;
-  double nearest = INFINITY;
-  for (int i = 0; i < s.n; ++i) {
-    const Eigen::Vector2d a = s.p[i], ab = s.p[(i + 1) % s.n] - a;
-    const Eigen::Vector2d ax = x - a;
-    if (ab.x() * ax.y() - ab.y() * ax.x() < 0.0) inside = false;  // x right of a CCW edge
-    const double t = ab.squaredNorm() > 0 ? std::clamp(ax.dot(ab) / ab.squaredNorm(), 0.0, 1.0) : 0.0;
-    nearest = std::min(nearest, (ax - t * ab).norm());
-  }
-  return inside ? -nearest : nearest;
-}
-
-}  // namespace
-
 Eigen::Vector3d CollisionConstraint::slideAround(const Eigen::Vector3d& v) const {
   const double speed = v.norm();
   if (!(speed > 1e-6)) return Eigen::Vector3d::Zero();
   const Eigen::Vector3d u = v / speed;
   // A basis of the plane across the commanded motion.
   const Eigen::Vector3d e1 = u.unitOrthogonal(), e2 = u.cross(e1);
-  // The shadows of every object a tool-arm capsule has a row against, so that a way around one object
-  // does not lead into the next (two boxes closer than the gripper's width make one obstacle).
-  std::array<Shadow, kMaxShadows> shadows;
-  int count = 0;
-  double blocked = 0.0, closest = INFINITY;
-  for (int k = 0; k < tool_contact_pairs_ && count < kMaxShadows; ++k) {
+  Eigen::Vector3d best = Eigen::Vector3d::Zero();
+  double best_blocked = 0.0;
+  for (int k = 0; k < tool_contact_pairs_; ++k) {
     const CollisionPairState& pair = pairs_[k];
     if (pair.row < 0 || pair.kind != CollisionPairKind::object || pair.second >= object_count_) continue;
-    const double into = -v.dot(pair.normal);  // the commanded speed into the object
-    if (into > 0.0) {
-      blocked = std::max(blocked, into);
-      closest = std::min(closest, pair.distance);
-    }
+    const double blocked = -v.dot(pair.normal);  // the commanded speed into the object
+    if (blocked <= best_blocked) continue;
     const CollisionObject& o = objects_[pair.second];
     const PlacedCapsule& c = capsules_[pair.first];
+    // The object and the capsule seen along the motion: they overlap there while the origin lies in the
+    // difference set D = {object point - capsule point}; the shortest way out of the object's shadow is
+    // to D's nearest boundary point (from inside), and straight away from D (from beside it).
     std::array<Eigen::Vector2d, 2 * kMaxOccluderVertices> flat;
     std::array<int, 2 * kMaxOccluderVertices + 1> hull;
     std::array<int, 2 * kMaxOccluderVertices> scratch;
@@ -310,48 +278,33 @@ Eigen::Vector3d CollisionConstraint::slideAround(const Eigen::Vector3d& v) const
         flat[m++] = Eigen::Vector2d((o.points[i] - end).dot(e1), (o.points[i] - end).dot(e2));
     const int h = convexHull(flat.data(), m, hull.data(), scratch.data());
     if (h < 3) continue;
-    Shadow& s = shadows[count++];
-    s.n = h;
-    for (int i = 0; i < h; ++i)
-      s.p[i] = flat[hull[i]];
-    s.clearance = c.radius + config_.security;
-  }
-  if (!(blocked > 0.0)) return Eigen::Vector3d::Zero();
-  auto clear = [&](const Eigen::Vector2d& x) {
-    for (int j = 0; j < count; ++j)
-      if (signedDistance(shadows[j], x) < shadows[j].clearance - 1e-9) return false;
-    return true;
-  };
-  if (clear(Eigen::Vector2d::Zero())) return Eigen::Vector3d::Zero();  // the push passes them all
-  // The nearest point out of every inflated shadow: on an inflated edge (the origin's foot on the edge moved
-  // out by the clearance) or an inflated corner (the corner's circle towards the origin).
-  Eigen::Vector2d best = Eigen::Vector2d::Zero();
-  double best_norm = INFINITY;
-  auto consider = [&](const Eigen::Vector2d& x) {
-    if (x.norm() < best_norm && clear(x)) {
-      best_norm = x.norm();
-      best = x;
+    bool inside = true;
+    double nearest = INFINITY;
+    Eigen::Vector2d q = Eigen::Vector2d::Zero();
+    for (int i = 0; i < h; ++i) {
+      const Eigen::Vector2d a = flat[hull[i]], ab = flat[hull[(i + 1) % h]] - a;
+      if (ab.x() * (-a.y()) - ab.y() * (-a.x()) < 0.0) inside = false;  // the origin right of a CCW edge
+      const double s = ab.squaredNorm() > 0 ? std::clamp(-a.dot(ab) / ab.squaredNorm(), 0.0, 1.0) : 0.0;
+      const Eigen::Vector2d point = a + s * ab;
+      if (point.norm() < nearest) {
+        nearest = point.norm();
+        q = point;
+      }
     }
-  };
-  for (int i = 0; i < count; ++i) {
-    const Shadow& s = shadows[i];
-    for (int e = 0; e < s.n; ++e) {
-      const Eigen::Vector2d a = s.p[e], ab = s.p[(e + 1) % s.n] - a;
-      if (ab.squaredNorm() <= 0) continue;
-      const Eigen::Vector2d out = Eigen::Vector2d(ab.y(), -ab.x()).normalized();  // outward for CCW
-      const Eigen::Vector2d a_out = a + s.clearance * out;
-      const double t = std::clamp(-a_out.dot(ab) / ab.squaredNorm(), 0.0, 1.0);
-      consider(a_out + t * ab);
-      consider(a.norm() > 1e-12 ? Eigen::Vector2d(a - s.clearance * a / a.norm())
-                                : Eigen::Vector2d(a + s.clearance * out));
+    Eigen::Vector2d dir = inside ? q : Eigen::Vector2d(-q);
+    if (dir.norm() < 1e-6) {  // on the outline: along the normal's part across the motion
+      const Eigen::Vector3d across = pair.normal - pair.normal.dot(u) * u;
+      dir = Eigen::Vector2d(across.dot(e1), across.dot(e2));
+      if (dir.norm() < 1e-9) continue;
     }
+    dir.normalize();
+    // Blended in over the influence distance: nothing at d_i, the whole blocked speed at d_s.
+    const double w =
+        std::clamp((config_.influence - pair.distance) / (config_.influence - config_.security), 0.0, 1.0);
+    best_blocked = blocked;
+    best = w * blocked * (dir.x() * e1 + dir.y() * e2);
   }
-  if (!std::isfinite(best_norm) || best_norm < 1e-9) return Eigen::Vector3d::Zero();
-  const Eigen::Vector2d dir = best / best_norm;
-  // Blended in over the influence distance: nothing at d_i, the whole blocked speed at d_s.
-  const double w =
-      std::clamp((config_.influence - closest) / (config_.influence - config_.security), 0.0, 1.0);
-  return w * blocked * (dir.x() * e1 + dir.y() * e2);
+  return best;
 }
 
 }  // namespace clearview

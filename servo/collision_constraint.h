@@ -36,6 +36,7 @@ struct CollisionConfig {
   /// The factor on the tool's image tasks with the arms at d_s (ServoContext::toolImageRelease()).
   double image_release = 0.0;
   double release_distance = 0.2;  ///< m: the arms' distance below which the release begins
+  double release_recovery = 2.0;  ///< s for the release factor to come back from 0 to 1 (0: at once)
   /// The arms close in faster than the damper can stop them within d_i when the camera arm swings (S_O ->
   /// S_A moves it at up to 0.5 m/s): an arm pair approaching at v gets its row from
   /// $ d_s + \max(d_i - d_s,\ v^2 / a_b) $ on, so that stopping needs no more than this deceleration
@@ -104,12 +105,9 @@ class CollisionConstraint final : public Constraint {
 
   /// Shared autonomy at a surface: the velocity (base frame, m/s) to add to the operator's TCP velocity `v`
   /// so that the part of it that pushes into an object the tool arm touches (a row at the last apply())
-  /// takes the tool around the objects instead: towards the nearest point, across `v`, where every tool
-  /// capsule with a row clears the outline of every object it has a row against (seen along `v`) by its
-  /// radius plus d_s. Boxes closer together than that make one obstacle, and the way around one does not
-  /// lead into the next. Zero when nothing blocks `v`; blended in from nothing at d_i to the whole blocked
-  /// speed at d_s. The table has no way around and the camera arm gives way by itself: neither adds
-  /// anything.
+  /// takes the tool around the object instead, towards the nearest edge of the object's outline seen along
+  /// `v`. Zero when nothing blocks `v`; blended in from nothing at d_i to the whole blocked speed at d_s.
+  /// The table has no way around and the camera arm gives way by itself: neither adds anything.
   Eigen::Vector3d slideAround(const Eigen::Vector3d& v) const;
   /// A pair's name for messages and summaries, e.g. "camera_arm.wrist-tool_arm.fingers", "tool_arm.fingers-
   /// occluder2", "camera_arm.camera-table" (object k < its count - 1: occluder k; the last: goal). Allocates.

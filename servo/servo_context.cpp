@@ -147,13 +147,16 @@ Eigen::Vector2d ServoContext::quadrantReference(int q, const Eigen::Vector2d& of
   return {u, v};
 }
 
-double ServoContext::imageRelease() const {
-  const CollisionConfig& cc = config.collision_config;
-  const double d = constraints.collision.minArmDistance();
+namespace {
+
+/// The release factor for the arms at distance d (1 beyond the release distance).
+double releaseAt(const CollisionConfig& cc, double d) {
   if (!cc.enabled || !(d < cc.release_distance)) return 1.0;
   const double s = std::clamp((d - cc.security) / (cc.release_distance - cc.security), 0.0, 1.0);
   return cc.image_release + (1.0 - cc.image_release) * s;
 }
+
+}  // namespace
 
 void ServoContext::selectOccluder(int id) {
   memory.occluder = id;
@@ -161,6 +164,10 @@ void ServoContext::selectOccluder(int id) {
 }
 
 void ServoContext::updateFeatures(const Observation& observation) {
+  const CollisionConfig& cc = config.collision_config;
+  const double target = releaseAt(cc, constraints.collision.minArmDistance());
+  const double rise = cc.release_recovery > 0.0 ? dt / cc.release_recovery : 1.0;
+  memory.image_release = std::min(target, memory.image_release + rise);
   features.update(model, camera, observation);
   features.select(memory.occluder);
   constraints.bind(features);

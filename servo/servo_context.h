@@ -77,6 +77,7 @@ struct FsmMemory {
   int occluder_quadrant = 1;
   double occluder_area_at_entry = INFINITY;  ///< a_o when S_O was entered, px^2
   bool occlusion_from_conclusion = false;    ///< S_O was entered from S_C (it returns there)
+  double image_release = 1.0;                ///< this tick's imageRelease() (ServoContext::updateFeatures)
 };
 
 /// The tasks, each bound at construction to the feature (or the model) it regulates.
@@ -146,8 +147,11 @@ struct ServoContext {
   /// CollisionConfig::image_release at d_s. The paper's S_A pins the tool's projection and moves the
   /// camera; with the camera stopped by the tool arm the pinned projection would stop the tool as well
   /// (measured: reach-behind-occluder stalled from 16 s on). Released, the operator moves the tool in the
-  /// image, the FoV and occlusion rows still guarding it. docs/collision.md.
-  double imageRelease() const;
+  /// image, the FoV and occlusion rows still guarding it. docs/collision.md. The factor falls at once but
+  /// comes back at most 1 / CollisionConfig::release_recovery per second: the image error gathered while
+  /// released is then corrected gently (measured: at once, it swung both arms at 4 rad/s into each other).
+  /// Set once per tick by updateFeatures() from the arms' distance at the last tick.
+  double imageRelease() const { return memory.image_release; }
 
   DualArmModel model;
   CameraIntrinsics camera;

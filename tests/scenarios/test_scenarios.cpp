@@ -730,6 +730,28 @@ TEST(ReachThroughBox, AFastCameraSwingIntoTheToolArmIsStoppedInTime) {
   EXPECT_GT(late.qp_failures, 100);
 }
 
+/// Case 26 of data/sweeps/through-objects.ini with seed 4. With the image tasks coming back at once as the
+/// arms part, the arms ran 1.5 cm into each other (66 ticks). With the release's recovery
+/// (collision_release_recovery) they do not touch. The QP still goes infeasible there (132 ticks) and the
+/// arms come within d_s, down to 1 cm: docs/collision.md lists it among what is left.
+TEST(ReachThroughBox, TheImageTasksComeBackGentlyAsTheArmsPart) {
+  const std::vector<std::string> parting = {"operator.give_up_s=3",
+                                            "occluder.position=0.396065 0.1999 0.06",
+                                            "occluder.size=0.0413023 0.0413023 0.0991256",
+                                            "operator.speed=0.0395568",
+                                            "vision.latency_ms=55.2336",
+                                            "vision.noise_px=1.89141",
+                                            "seed=600570"};
+  const SimSummary gentle = run("reach-through-box", parting);
+  EXPECT_TRUE(gentle.goal_reached);
+  EXPECT_EQ(gentle.collision_ticks, 0);
+  EXPECT_GT(gentle.min_arm_distance_m, 0.005);
+  std::vector<std::string> at_once = parting;
+  at_once.push_back("controller.collision_release_recovery=0");
+  const SimSummary snap = run("reach-through-box", at_once);
+  EXPECT_GT(snap.collision_ticks, 20);
+}
+
 TEST(ArmsClose, TheArmsStayApartAndTheGoalIsReached) {
   const SimSummary s = run("arms-close", {});
   EXPECT_TRUE(s.goal_reached);
