@@ -100,6 +100,10 @@ void CameraView::render(double t, const Eigen::Vector2d& tool_uv, const ControlO
   std::snprintf(text, sizeof text, "t %5.2f s  %s", t, names[static_cast<int>(out.state)]);
   v.font.drawText(I, text, vpImagePoint(8, 8), vpColor::white);
   if (out.holding) v.font.drawText(I, "object lost: camera held", vpImagePoint(30, 8), vpColor(255, 90, 90));
+  // 3D safety (docs/collision.md): the operator is told when the tool is held off a surface.
+  if (out.sliding)
+    v.font.drawText(I, "tool held off an object: sliding around it", vpImagePoint(52, 8),
+                    vpColor(255, 200, 60));
   if (std::isfinite(out.occlusion_margin))
     std::snprintf(text, sizeof text, "occlusion margin %.0f px%s", out.occlusion_margin,
                   out.occlusion_active ? "  (constraint active)" : "");

@@ -1,6 +1,9 @@
-// Clipped drawing (app/image_draw.h): no line reaches ViSP's drawLine with an end outside the image.
+// Clipped drawing (app/image_draw.h): no line reaches ViSP's drawLine with an end outside the image; and what
+// the camera view writes for the operator.
 
+#include "app/camera_view.h"
 #include "app/image_draw.h"
+#include "servo/servo_controller.h"
 
 #include <gtest/gtest.h>
 
@@ -64,6 +67,32 @@ TEST(ClipSegment, TheLineThatCorruptedTheHeapIsLeftOut) {
   EXPECT_GT(red, 600);  // the horizontal line across, clipped to the margin
   EXPECT_LT(red, 700);
   EXPECT_EQ(I[0][10].R, 0);  // nothing of the first line
+}
+
+// The camera view tells the operator when the tool is held off a surface (log.csv's `sliding`): a line of
+// text under the state's, there only while sliding.
+TEST(CameraView, SaysWhenTheToolIsHeldOffASurface) {
+  CameraIntrinsics camera;
+  camera.width = 640;
+  camera.height = 480;
+  camera.px = camera.py = 600;
+  camera.u0 = 320;
+  camera.v0 = 240;
+  CameraView view(camera, 20, false);
+  ControlOutput out;
+  auto lit = [&] {  // bright pixels in the band of the third text line (rows 52-70)
+    int n = 0;
+    for (unsigned i = 52; i < 70; ++i)
+      for (unsigned j = 8; j < 400; ++j)
+        n += view.image()[i][j].R > 200 && view.image()[i][j].G > 150;
+    return n;
+  };
+  view.render(1.0, Eigen::Vector2d(300, 200), out);
+  const int quiet = lit();
+  out.sliding = true;
+  view.render(1.0, Eigen::Vector2d(300, 200), out);
+  EXPECT_EQ(quiet, 0);
+  EXPECT_GT(lit(), 200);
 }
 
 }  // namespace
