@@ -12,7 +12,10 @@ namespace clearview {
 using namespace falcon;
 
 FalconEmulator::FalconEmulator(const Config& config)
-    : config_(config), mode_(config.firmware_running ? Mode::running : Mode::boot), random_(config.seed) {}
+    : config_(config),
+      homing_held_(config.homing_held),
+      mode_(config.firmware_running ? Mode::running : Mode::boot),
+      random_(config.seed) {}
 
 void FalconEmulator::check() const {
   if (unplugged_)
@@ -111,7 +114,8 @@ void FalconEmulator::answer(const HostPacket& p) {
   }
   if (script_) script_(std::chrono::duration<double>(now - t0_).count(), hand_, buttons_);
   leds_ = p.flags & (kLedGreen | kLedBlue | kLedRed);
-  if ((p.flags & kHomingMode) && !homed_ && ++homing_packets_ >= config_.home_after) homed_ = true;
+  if ((p.flags & kHomingMode) && !homed_ && !homing_held_ && ++homing_packets_ >= config_.home_after)
+    homed_ = true;
 
   // The motors' torques (libnifalcon's scale: command = -10000 tau) push the grip against the hand:
   // F = J^-T tau at the grip, and the grip sits where the hand's spring balances it.

@@ -36,6 +36,7 @@ class FalconEmulator : public falcon::FtdiTransport {
     Faults faults;
     bool firmware_running = false;  ///< powered with its firmware already loaded (started before)
     long home_after = 300;          ///< I/O packets with the homing bit before it reports homed
+    bool homing_held = false;       ///< the operator has not made the homing motion yet (allowHoming())
     double hand_stiffness = 300.0;  ///< N/m, the hand on the grip
     unsigned seed = 1;
   };
@@ -47,6 +48,8 @@ class FalconEmulator : public falcon::FtdiTransport {
 
   void setHand(const Eigen::Vector3d& hand, uint8_t buttons);
   void setScript(HandScript script);
+  /// The operator makes the homing motion: homing can complete (Config::homing_held).
+  void allowHoming() { homing_held_ = false; }
   /// From now on every transfer fails as a removed device does.
   void unplug() { unplugged_ = true; }
 
@@ -73,6 +76,7 @@ class FalconEmulator : public falcon::FtdiTransport {
 
   Config config_;
   std::atomic<bool> unplugged_{false};
+  std::atomic<bool> homing_held_{false};
   mutable std::mutex mutex_;
   std::condition_variable data_ready_;
   Mode mode_;

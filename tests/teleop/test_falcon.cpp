@@ -184,6 +184,7 @@ struct Rig {
 TEST(FalconMaster, StartsUpLoadsTheFirmwareHomesAndReadsTheGripInTheCameraAxes) {
   FalconEmulator::Config ec;
   ec.home_after = 200;
+  ec.homing_held = true;  // not homed until the test says so, however slow the machine
   Rig rig(ec);
   EXPECT_EQ(rig.emulator->firmwareBytes(), static_cast<long>(kDummyFirmware.size()));
   EXPECT_TRUE(rig.master->status().firmware_loaded);
@@ -194,6 +195,7 @@ TEST(FalconMaster, StartsUpLoadsTheFirmwareHomesAndReadsTheGripInTheCameraAxes) 
   EXPECT_FALSE(rig.master->read(0, view).enabled);
   EXPECT_EQ(rig.emulator->leds(), kLedBlue);
   EXPECT_EQ(rig.emulator->force().norm(), 0.0);
+  rig.emulator->allowHoming();
   ASSERT_TRUE(waitFor([&] { return rig.master->status().homed; }));
   ASSERT_TRUE(waitFor([&] { return rig.master->read(0, view).enabled; }));
   // Grip 1 cm right, 1 cm up, 1 cm in from the centre (0, 0, 0.11) -> image right, image up, away.
@@ -297,7 +299,7 @@ TEST(FalconMaster, UnpluggingOrASilentDeviceStopsItSafely) {
   mc.watchdog_cycles = 50;
   Rig rig(ec, mc);
   rig.emulator->setHand(Eigen::Vector3d(0.02, 0, 0.11), kButtonCentre);  // the spring pulls: force on
-  ASSERT_TRUE(waitFor([&] { return rig.emulator->force().norm() > 0.5; }));
+  ASSERT_TRUE(waitFor([&] { return rig.emulator->maxForce() > 0.5; }));  // (it may have fallen silent since)
   ASSERT_TRUE(waitFor([&] { return !rig.master->fault().empty(); }));
   EXPECT_NE(rig.master->fault().find("no valid packet"), std::string::npos) << rig.master->fault();
   EXPECT_FALSE(rig.master->read(0, SlaveView()).enabled);
