@@ -33,13 +33,14 @@ struct CollisionConfig {
   /// The operator's push into an object is turned around it (slideAround()); off: the tool only slides
   /// along the surface as far as the command's own tangential part takes it.
   bool slide_around = true;
-  /// The factor on the tool's image tasks with the arms at d_s (ServoContext::toolImageRelease()).
+  /// The factor on the tool's image tasks with the arms at d_s (ServoContext::imageRelease()).
   double image_release = 0.0;
   double release_distance = 0.2;  ///< m: the arms' distance below which the release begins
   double release_recovery = 2.0;  ///< s for the release factor to come back from 0 to 1 (0: at once)
-  /// The arms close in faster than the damper can stop them within d_i when the camera arm swings (S_O ->
-  /// S_A moves it at up to 0.5 m/s): an arm pair approaching at v gets its row from
-  /// $ d_s + \max(d_i - d_s,\ v^2 / a_b) $ on, so that stopping needs no more than this deceleration
+  /// The arms close in faster than the damper can stop them within d_i when the camera arm swings (after
+  /// S_O it swings back at up to 5 rad/s, closing on the tool arm at about 0.3 m/s): an arm pair
+  /// approaching at v gets its row from
+  /// \f$ d_s + \max(d_i - d_s,\ v^2 / a_b) \f$ on, so that stopping needs no more than this deceleration
   /// a_b (m/s^2), up to arm_reach_max (m). v is the distance's change since the last tick.
   double arm_braking = 1.0;
   double arm_reach_max = 0.3;
