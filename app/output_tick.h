@@ -21,7 +21,9 @@ struct OutputTick {
   JointVector q = JointVector::Zero(), qd = JointVector::Zero();  ///< the robot's state
   Eigen::Vector3d master_velocity_c = Eigen::Vector3d::Zero();    ///< the operator's command, m/s
   Eigen::Vector3d tcp_velocity_c = Eigen::Vector3d::Zero();       ///< the TCP's velocity, m/s
-  Eigen::Vector2d tool_uv = Eigen::Vector2d::Zero();  ///< the true TCP in the image (even behind the camera)
+  Eigen::Vector2d tool_uv = Eigen::Vector2d::Zero();   ///< the true TCP in the image (even behind the camera)
+  Eigen::Vector3d tcp_b = Eigen::Vector3d::Zero();     ///< the TCP's position, base frame, m
+  Eigen::Vector3d camera_b = Eigen::Vector3d::Zero();  ///< the camera's position, base frame, m
   bool occluded = false;                ///< ground truth: the tool or the goal hidden by the occluder
   double true_margin = INFINITY;        ///< ground truth: signed distance to the occluder's hull, px
   bool collision = false;               ///< ground truth: a penetration (RunRecorder, docs/collision.md)

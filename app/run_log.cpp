@@ -65,6 +65,11 @@ std::vector<LogColumn> makeColumns() {
     const std::string axis(1, "xyz"[i]);
     number("tcp_v" + axis, "%.5f", [i](T k) { return k.tcp_velocity_c[i]; });
   }
+  // Where the TCP and the camera are, base frame, m.
+  for (int i = 0; i < 3; ++i)
+    number(std::string("tcp_") + "xyz"[i], "%.4f", [i](T k) { return k.tcp_b[i]; });
+  for (int i = 0; i < 3; ++i)
+    number(std::string("camera_") + "xyz"[i], "%.4f", [i](T k) { return k.camera_b[i]; });
   // Margins, px: -1 when nothing is protected (the path's clearance: NaN).
   number("fov_margin", "%.3f", [](T k) { return finiteOr(k.out.fov_margin, -1.0); });
   number("occlusion_margin", "%.3f", [](T k) { return finiteOr(k.out.occlusion_margin, -1.0); });

@@ -199,6 +199,8 @@ void RunRecorder::tick(const DualArmModel& model, const TickRecord& r, OutputTic
   // As is, even behind the camera (log.csv's tool_u, tool_v say where the projection falls).
   const Eigen::Vector3d ct = model.bMc().inverse() * tcp;
   row.tool_uv = sc_.camera.toPixel({ct.x() / ct.z(), ct.y() / ct.z()});
+  row.tcp_b = tcp;
+  row.camera_b = cam;
   row.occluded = occluded;
   row.true_margin = true_margin;
   row.out = out;
