@@ -251,24 +251,57 @@ std::string CollisionConstraint::describe(const CollisionPairState& pair) const 
   return text;
 }
 
+namespace {
+
+/// An object's shadow as a tool-arm capsule sees it along the push: the 2D hull (CCW) of the difference set
+/// D = {object point - capsule axis point} in the plane across the push, and the clearance the capsule needs
+/// from it (its radius plus d_s). The capsule overlaps the object along the push while the origin lies in D,
+/// and comes within the clearance while it lies in D inflated by it.
+struct Shadow {
+  std::array<Eigen::Vector2d, 2 * kMaxOccluderVertices> p;
+  int n = 0;
+  double clearance = 0.0;
+  int object = -1;
+};
+constexpr int kMaxShadows = 16;
+
+/// Signed distance from x to a CCW convex polygon (negative inside), and the nearest boundary point.
+double signedDistance(const Shadow& s, const Eigen::Vector2d& x, Eigen::Vector2d* nearest_point = nullptr) {
+  bool inside = true;
+  double nearest = INFINITY;
+  for (int i = 0; i < s.n; ++i) {
+    const Eigen::Vector2d a = s.p[i], ab = s.p[(i + 1) % s.n] - a;
+    const Eigen::Vector2d ax = x - a;
+    if (ab.x() * ax.y() - ab.y() * ax.x() < 0.0) inside = false;  // x right of a CCW edge
+    const double t = ab.squaredNorm() > 0 ? std::clamp(ax.dot(ab) / ab.squaredNorm(), 0.0, 1.0) : 0.0;
+    const double d = (ax - t * ab).norm();
+    if (d < nearest) {
+      nearest = d;
+      if (nearest_point) *nearest_point = a + t * ab;
+    }
+  }
+  return inside ? -nearest : nearest;
+}
+
+}  // namespace
+
 Eigen::Vector3d CollisionConstraint::slideAround(const Eigen::Vector3d& v) const {
   const double speed = v.norm();
   if (!(speed > 1e-6)) return Eigen::Vector3d::Zero();
   const Eigen::Vector3d u = v / speed;
   // A basis of the plane across the commanded motion.
   const Eigen::Vector3d e1 = u.unitOrthogonal(), e2 = u.cross(e1);
-  Eigen::Vector3d best = Eigen::Vector3d::Zero();
-  double best_blocked = 0.0;
-  for (int k = 0; k < tool_contact_pairs_; ++k) {
+  // The shadow of every object a tool-arm capsule has a row against; the pair the push goes into fastest
+  // is the one to get around.
+  std::array<Shadow, kMaxShadows> shadows;
+  int count = 0, blocking = -1;
+  double blocked = 0.0, blocking_distance = INFINITY;
+  Eigen::Vector3d blocking_normal = Eigen::Vector3d::Zero();
+  for (int k = 0; k < tool_contact_pairs_ && count < kMaxShadows; ++k) {
     const CollisionPairState& pair = pairs_[k];
     if (pair.row < 0 || pair.kind != CollisionPairKind::object || pair.second >= object_count_) continue;
-    const double blocked = -v.dot(pair.normal);  // the commanded speed into the object
-    if (blocked <= best_blocked) continue;
     const CollisionObject& o = objects_[pair.second];
     const PlacedCapsule& c = capsules_[pair.first];
-    // The object and the capsule seen along the motion: they overlap there while the origin lies in the
-    // difference set D = {object point - capsule point}; the shortest way out of the object's shadow is
-    // to D's nearest boundary point (from inside), and straight away from D (from beside it).
     std::array<Eigen::Vector2d, 2 * kMaxOccluderVertices> flat;
     std::array<int, 2 * kMaxOccluderVertices + 1> hull;
     std::array<int, 2 * kMaxOccluderVertices> scratch;
@@ -278,33 +311,82 @@ Eigen::Vector3d CollisionConstraint::slideAround(const Eigen::Vector3d& v) const
         flat[m++] = Eigen::Vector2d((o.points[i] - end).dot(e1), (o.points[i] - end).dot(e2));
     const int h = convexHull(flat.data(), m, hull.data(), scratch.data());
     if (h < 3) continue;
-    bool inside = true;
-    double nearest = INFINITY;
-    Eigen::Vector2d q = Eigen::Vector2d::Zero();
-    for (int i = 0; i < h; ++i) {
-      const Eigen::Vector2d a = flat[hull[i]], ab = flat[hull[(i + 1) % h]] - a;
-      if (ab.x() * (-a.y()) - ab.y() * (-a.x()) < 0.0) inside = false;  // the origin right of a CCW edge
-      const double s = ab.squaredNorm() > 0 ? std::clamp(-a.dot(ab) / ab.squaredNorm(), 0.0, 1.0) : 0.0;
-      const Eigen::Vector2d point = a + s * ab;
-      if (point.norm() < nearest) {
-        nearest = point.norm();
-        q = point;
+    Shadow& s = shadows[count];
+    s.n = h;
+    for (int i = 0; i < h; ++i)
+      s.p[i] = flat[hull[i]];
+    s.clearance = c.radius + config_.security;
+    s.object = pair.second;
+    const double into = -v.dot(pair.normal);  // the commanded speed into the object
+    if (into > blocked) {
+      blocked = into;
+      blocking = count;
+      blocking_distance = pair.distance;
+      blocking_normal = pair.normal;
+    }
+    ++count;
+  }
+  if (blocking < 0) return Eigen::Vector3d::Zero();
+
+  // The way round the blocking object alone: from inside its shadow to the nearest boundary point, from
+  // beside it straight away (the damper rows then hold the clearance along the surface).
+  Eigen::Vector2d q = Eigen::Vector2d::Zero();
+  const double sd = signedDistance(shadows[blocking], Eigen::Vector2d::Zero(), &q);
+  Eigen::Vector2d dir = sd < 0 ? q : Eigen::Vector2d(-q);
+  if (dir.norm() < 1e-6) {  // on the outline: along the normal's part across the motion
+    const Eigen::Vector3d across = blocking_normal - blocking_normal.dot(u) * u;
+    dir = Eigen::Vector2d(across.dot(e1), across.dot(e2));
+    if (dir.norm() < 1e-9) return Eigen::Vector3d::Zero();
+  }
+  dir.normalize();
+
+  // That way can lead straight into another object (two boxes closer than the gripper's width plus 2 d_s:
+  // the tool wedged in the gap). Then the objects are one obstacle: the way is the shortest one out of
+  // every shadow, each inflated by its capsule's clearance. Only then: taken always, the inflated shadows
+  // of the upper links (the wrist's is 5 cm wider than the box) offer two ways of about the same length
+  // either side of a box, and the arm stalled between them (reach-behind-occluder).
+  auto clearOf = [&](const Eigen::Vector2d& x, bool others_only) {
+    for (int j = 0; j < count; ++j) {
+      if (others_only && shadows[j].object == shadows[blocking].object) continue;
+      if (signedDistance(shadows[j], x) < shadows[j].clearance - 1e-9) return false;
+    }
+    return true;
+  };
+  const double reach = std::abs(sd) + shadows[blocking].clearance;  // out of the blocking shadow, inflated
+  constexpr int kSamples = 8;
+  bool into_another = false;
+  for (int i = 1; i <= kSamples && !into_another; ++i)
+    into_another = !clearOf(dir * (reach * i / kSamples), true);
+  if (into_another && !clearOf(Eigen::Vector2d::Zero(), false)) {
+    Eigen::Vector2d best = Eigen::Vector2d::Zero();
+    double best_norm = INFINITY;
+    auto consider = [&](const Eigen::Vector2d& x) {
+      if (x.norm() < best_norm && clearOf(x, false)) {
+        best_norm = x.norm();
+        best = x;
+      }
+    };
+    // Candidates: on an inflated edge (the origin's foot on the edge moved out by the clearance) and on an
+    // inflated corner (the corner's circle towards the origin).
+    for (int i = 0; i < count; ++i) {
+      const Shadow& s = shadows[i];
+      for (int e = 0; e < s.n; ++e) {
+        const Eigen::Vector2d a = s.p[e], ab = s.p[(e + 1) % s.n] - a;
+        if (ab.squaredNorm() <= 0) continue;
+        const Eigen::Vector2d out = Eigen::Vector2d(ab.y(), -ab.x()).normalized();  // outward for CCW
+        const Eigen::Vector2d a_out = a + s.clearance * out;
+        const double t = std::clamp(-a_out.dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+        consider(a_out + t * ab);
+        consider(a.norm() > 1e-12 ? Eigen::Vector2d(a - s.clearance * a / a.norm())
+                                  : Eigen::Vector2d(a + s.clearance * out));
       }
     }
-    Eigen::Vector2d dir = inside ? q : Eigen::Vector2d(-q);
-    if (dir.norm() < 1e-6) {  // on the outline: along the normal's part across the motion
-      const Eigen::Vector3d across = pair.normal - pair.normal.dot(u) * u;
-      dir = Eigen::Vector2d(across.dot(e1), across.dot(e2));
-      if (dir.norm() < 1e-9) continue;
-    }
-    dir.normalize();
-    // Blended in over the influence distance: nothing at d_i, the whole blocked speed at d_s.
-    const double w =
-        std::clamp((config_.influence - pair.distance) / (config_.influence - config_.security), 0.0, 1.0);
-    best_blocked = blocked;
-    best = w * blocked * (dir.x() * e1 + dir.y() * e2);
+    if (std::isfinite(best_norm) && best_norm > 1e-9) dir = best / best_norm;
   }
-  return best;
+  // Blended in over the influence distance: nothing at d_i, the whole blocked speed at d_s.
+  const double w =
+      std::clamp((config_.influence - blocking_distance) / (config_.influence - config_.security), 0.0, 1.0);
+  return w * blocked * (dir.x() * e1 + dir.y() * e2);
 }
 
 }  // namespace clearview

@@ -246,11 +246,12 @@ TEST_F(CollisionRows, TheArmsStayApartWhenTheToolIsDrivenIntoTheCameraArm) {
 }
 
 /// slideAround takes the shortest way out of the shadow of the box the tool arm is pushed into: moved across
-/// the push in its direction, the capsules with a row (swept along the push) clear the box by their radius
-/// plus d_s sooner than moved the other way, for a box on either side of the tool. Across the push, no
-/// faster than it; nothing for a box beside the way. (Two boxes closer than the gripper are two obstacles
-/// to it: docs/collision.md says what a rule for them did.)
-TEST_F(CollisionRows, APushIsTurnedTheShortestWayAroundTheBox) {
+/// the push in its direction, the capsules with a row (swept along the push) clear the boxes by their radius
+/// plus d_s sooner than moved the other way. For a box on either side of the tool, and for two boxes whose
+/// gap is narrower than the tool with d_s on each side: the way round the nearer box alone leads into the
+/// other, and the two are one obstacle (the single-box rule fails these two scenes: the tool wedged in the
+/// gap of cluttered-table). Across the push, no faster than it; nothing for a box beside the way.
+TEST_F(CollisionRows, APushIsTurnedTheShortestWayAroundTheBoxes) {
   JointVector q, qd = JointVector::Zero();
   q << 0.263, -0.230, 0.010, -0.035, -0.530, 1.420, 0.969, -1.148, -0.736, 1.295, -0.182, 1.150, 1.272, 1.045;
   model.update(q, qd);
@@ -309,9 +310,12 @@ TEST_F(CollisionRows, APushIsTurnedTheShortestWayAroundTheBox) {
     }
     return INFINITY;
   };
-  const double half = 0.03;
-  const std::vector<std::vector<CollisionObject>> scenes = {{box(x_mid + 0.01, half)},
-                                                            {box(x_mid - 0.01, half)}};
+  const double gap = 0.02, half = 0.03, offset = gap / 2 + half;
+  const std::vector<std::vector<CollisionObject>> scenes = {
+      {box(x_mid + 0.01, half)},
+      {box(x_mid - 0.01, half)},
+      {box(x_mid + 0.005 + offset, half), box(x_mid + 0.005 - offset, half)},
+      {box(x_mid - 0.005 + offset, half), box(x_mid - 0.005 - offset, half)}};
   for (size_t k = 0; k < scenes.size(); ++k) {
     const Eigen::Vector3d s = slide(scenes[k]);
     ASSERT_GT(s.norm(), 1e-3) << k;
