@@ -70,6 +70,7 @@ std::vector<ControllerKey> controllerKeys() {
       {range("goal_area_threshold", 1, big), number(&C::goal_area_threshold)},
       {range("occluder_area_threshold", 1, big), number(&C::occluder_area_threshold)},
       {range("error_threshold", 0.01, 1000), number(&C::error_threshold)},
+      {range("reference_rate", 0, 100000), number(&C::reference_rate)},
       {range("point_frequency", 0.01, 100), gains(&C::point_gains)},
       {range("area_frequency", 0.01, 100), gains(&C::area_gains)},
       {range("roll_frequency", 0.01, 100), gains(&C::roll_gains)},

@@ -177,6 +177,8 @@ ControlOutput Controller::tick(double t, const RobotState& robot, const Observat
         // re-entered on the next tick (the O -> A -> O chatter of a test made on S_O's damped QP).
         const double roll_reference = c.tasks.roll.reference()[0];
         const Eigen::Matrix3d held = c.tasks.tracking.heldOrientation();
+        const auto tool_reference = c.tasks.tool.reference(), tool_rate = c.tasks.tool.referenceRate();
+        const auto goal_reference = c.tasks.goal.reference(), goal_rate = c.tasks.goal.referenceRate();
         const FsmState& destination = stateObject(*next);
         destination.start(c);
         solveCurrent(destination, predicted.qd, out);
@@ -189,6 +191,8 @@ ControlOutput Controller::tick(double t, const RobotState& robot, const Observat
           probe_us = out.qp.solve_us;
           c.tasks.roll.setReference(Eigen::Matrix<double, 1, 1>(roll_reference));
           c.tasks.tracking.holdOrientation(held);
+          c.tasks.tool.setReference(tool_reference, tool_rate);
+          c.tasks.goal.setReference(goal_reference, goal_rate);
         }
       } else {
         enter(*next, t);

@@ -37,6 +37,10 @@ struct ControllerConfig {
   double goal_area_threshold = 14025.0;                 ///< a_g,thr, px^2
   double occluder_area_threshold = 62500.0;             ///< a_o,thr, px^2
   double error_threshold = 5.0;                         ///< e_thr, px
+  /// S_A and S_C start their tool and goal references where the projections are and move them to S_S's
+  /// references at this image speed, px/s, times the image release (not in the paper; docs/fsm.md). 0: the
+  /// references jump there at once.
+  double reference_rate = 30.0;
 
   // Gains of the second-order tasks (kp = w^2, kd = 2w).
   TaskGains point_gains = TaskGains::critical(3.0);  ///< tool point and goal centroid

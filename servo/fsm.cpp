@@ -14,6 +14,34 @@ void addCommonConstraints(ServoContext& c, bool with_tool_fov) {
   if (c.config.collision_config.enabled) c.assembly.addConstraint(c.constraints.collision);
 }
 
+/// S_A and S_C start the tool's and the goal's references where the projections are now: after S_O (or a
+/// release of the image tasks, docs/collision.md) they can lie 200 px from S_S's references, and the image
+/// tasks, weighted 20 times the master tracking, would snap them back in a jerk of both arms (the tool
+/// arm against the operator at 0.1 m/s, measured on the through-objects family).
+void restartReferences(ServoContext& c, bool tool) {
+  if (!(c.config.reference_rate > 0.0)) return;
+  if (tool && c.features.tool_projectable) c.tasks.tool.setReference(c.features.tool.value);
+  if (c.features.goal_seen) c.tasks.goal.setReference(c.features.goal_centroid.value);
+}
+
+/// Moves a point task's reference towards `target` by reference_rate * dt, with that rate as the
+/// reference's feed-forward while it moves.
+void shapeReference(const ServoContext& c, RegulationTask<2>& task, const Eigen::Vector2d& target) {
+  if (!(c.config.reference_rate > 0.0)) {
+    task.setReference(target);
+    return;
+  }
+  const double rate = c.config.reference_rate * c.imageRelease();
+  const Eigen::Vector2d gap = target - task.reference();
+  const double step = rate * c.dt;
+  if (gap.norm() <= step) {
+    task.setReference(target);
+    return;
+  }
+  const Eigen::Vector2d direction = gap / gap.norm();
+  task.setReference(task.reference() + step * direction, rate * direction);
+}
+
 }  // namespace
 
 bool occlusionRisk(const ServoContext& c, const TickFacts& f) {
@@ -83,8 +111,10 @@ const char* toString(FsmStateId id) {
 void SetupState::start(ServoContext& c) const {
   // The tool takes the quadrant nearest to where it is seen, the goal the opposite one.
   c.memory.tool_quadrant = c.features.tool_projectable ? c.quadrantOf(c.features.tool.value) : 2;
-  c.tasks.tool.setReference(c.quadrantReference(c.memory.tool_quadrant, c.config.tool_reference_offset));
-  c.tasks.goal.setReference(c.quadrantReference(c.memory.tool_quadrant, c.config.goal_reference_offset));
+  c.memory.tool_target = c.quadrantReference(c.memory.tool_quadrant, c.config.tool_reference_offset);
+  c.memory.goal_target = c.quadrantReference(c.memory.tool_quadrant, c.config.goal_reference_offset);
+  c.tasks.tool.setReference(c.memory.tool_target);
+  c.tasks.goal.setReference(c.memory.goal_target);
   c.tasks.tracking.holdOrientation();
 }
 
@@ -110,9 +140,12 @@ std::optional<FsmStateId> SetupState::transition(const ServoContext& c, const Ti
 void ApproachState::start(ServoContext& c) const {
   c.tasks.roll.setReference(c.features.roll.value);  // hold the roll the camera has now
   c.tasks.tracking.holdOrientation();
+  restartReferences(c, true);
 }
 
 void ApproachState::assemble(ServoContext& c) const {
+  shapeReference(c, c.tasks.tool, c.memory.tool_target);
+  shapeReference(c, c.tasks.goal, c.memory.goal_target);
   if (c.features.tool_projectable) c.assembly.addTask(c.tasks.tool, c.weights.tool * c.imageRelease());
   if (c.features.goal_seen) c.assembly.addTask(c.tasks.goal, c.weights.goal * c.imageRelease());
   c.assembly.addTask(c.tasks.tracking, c.weights.tracking);
@@ -123,6 +156,8 @@ void ApproachState::assemble(ServoContext& c) const {
 
 std::optional<FsmStateId> ApproachState::transition(const ServoContext& c, const TickFacts& f) const {
   if (occlusionRisk(c, f)) return FsmStateId::occlusion;
+  // The error to the task's own reference, which may still be on its way to S_S's: S_C releases the tool,
+  // and waiting for the tool to reach its quadrant after S_O cost 10 s on reach-behind-occluder.
   if (c.features.goal_seen && c.tasks.tool.error().norm() <= c.config.error_threshold &&
       c.features.goal_area.value[0] >= c.config.goal_area_threshold)
     return FsmStateId::conclusion;
@@ -131,11 +166,13 @@ std::optional<FsmStateId> ApproachState::transition(const ServoContext& c, const
 
 // --- S_C -------------------------------------------------------------------------------------------------
 
-void ConclusionState::start(ServoContext&) const {
-  // S_C is entered from S_A or S_O and keeps S_A's roll and goal references; the tool is released.
+void ConclusionState::start(ServoContext& c) const {
+  // S_C is entered from S_A or S_O and keeps S_A's roll and goal target; the tool is released.
+  restartReferences(c, false);
 }
 
 void ConclusionState::assemble(ServoContext& c) const {
+  shapeReference(c, c.tasks.goal, c.memory.goal_target);
   if (c.features.goal_seen) {
     c.assembly.addTask(c.tasks.goal, c.weights.goal * c.imageRelease());
     c.assembly.addTask(c.tasks.goal_area, c.weights.area * c.imageRelease());

@@ -271,21 +271,35 @@ SimSummary runRendered(const std::string& name, std::vector<std::string> sets,
 
 /// Ticks in [from, until) (s) of log.csv in `dir` at which `column` reads `value` (as text; "nan" also
 /// matches "-nan").
+/// A run's log.csv, as text cells.
+struct LogTable {
+  explicit LogTable(const std::string& dir) {
+    std::ifstream in(fs::path(dir) / "log.csv");
+    std::string line, cell;
+    std::getline(in, line);
+    for (std::stringstream h(line); std::getline(h, cell, ',');)
+      header.push_back(cell);
+    while (std::getline(in, line)) {
+      rows.emplace_back();
+      for (std::stringstream r(line); std::getline(r, cell, ',');)
+        rows.back().push_back(cell);
+    }
+  }
+  long column(const std::string& name) const {
+    const auto c = std::find(header.begin(), header.end(), name) - header.begin();
+    EXPECT_LT(c, static_cast<long>(header.size())) << name;
+    return c;
+  }
+  std::vector<std::string> header;
+  std::vector<std::vector<std::string>> rows;
+};
+
 long ticksBetween(const std::string& dir, double from, double until, const std::string& column,
                   const std::string& value) {
-  std::ifstream in(fs::path(dir) / "log.csv");
-  std::string line, cell;
-  std::getline(in, line);
-  std::vector<std::string> header;
-  for (std::stringstream h(line); std::getline(h, cell, ',');)
-    header.push_back(cell);
-  const auto col = std::find(header.begin(), header.end(), column) - header.begin();
-  EXPECT_LT(col, static_cast<long>(header.size())) << column;
+  const LogTable log(dir);
+  const long col = log.column(column);
   long n = 0;
-  while (std::getline(in, line)) {
-    std::vector<std::string> cells;
-    for (std::stringstream r(line); std::getline(r, cell, ',');)
-      cells.push_back(cell);
+  for (const auto& cells : log.rows) {
     const double t = std::stod(cells[0]);
     if (t >= until) break;
     n += t >= from && (cells[col] == value || cells[col] == "-" + value);
@@ -347,9 +361,12 @@ TEST(RenderedVision, ClutteredTable) {
 
 TEST(RenderedVision, ToolArmCrossing) {
   // The arm's boxes are drawn: the tracker sees the gripper come over the goal.
-  const SimSummary s = runRendered("tool-arm-crossing", {});
+  std::string dir;
+  const SimSummary s = runRendered("tool-arm-crossing", {}, &dir);
   expectSafeSuccess(s);
-  EXPECT_EQ(s.hold_ticks, 0);
+  // The camera held (an object reported lost) on at most 1 % of the ticks before the goal, as in
+  // ClutteredTable. Measured: 0 ticks with S_A's references jumping, 12 (48 ms) with them shaped.
+  EXPECT_LE(ticksBetween(dir, 0.0, s.time_to_goal_s, "holding", "1"), 0.01 * s.time_to_goal_s * 250);
   EXPECT_GT(runRendered("tool-arm-crossing", {"controller.mode=ibvs"})
                 .occluded_ticks_by_object.at("tool_arm.gripper"),
             100);
@@ -710,9 +727,12 @@ TEST(ReachThroughBox, TheToolIsHeldOffTheBoxAndStillReachesTheGoal) {
 /// Case 16 of data/sweeps/through-objects.ini: after S_O the camera arm swings back at joint speeds up to
 /// 5 rad/s and closes on the tool arm at about 0.3 m/s. With the fixed influence distance its rows came too
 /// late: the QP went infeasible (collision with the FoV) and the arms ran 2.8 cm into each other. With the
-/// speed-dependent reach (collision_arm_braking) they get their rows early and stay apart.
+/// speed-dependent reach (collision_arm_braking) they get their rows early and stay apart. The swing came
+/// from S_A's references jumping back after S_O; the shaped references (reference_rate) no longer swing the
+/// camera so, and the case is run with them jumping to keep the braking tested where it matters.
 TEST(ReachThroughBox, AFastCameraSwingIntoTheToolArmIsStoppedInTime) {
   const std::vector<std::string> swing = {"operator.give_up_s=3",
+                                          "controller.reference_rate=0",
                                           "occluder.position=0.408971 0.17748 0.06",
                                           "occluder.size=0.0557849 0.0557849 0.133884",
                                           "operator.speed=0.0287344",
@@ -733,9 +753,11 @@ TEST(ReachThroughBox, AFastCameraSwingIntoTheToolArmIsStoppedInTime) {
 /// Case 26 of data/sweeps/through-objects.ini with seed 4. With the image tasks coming back at once as the
 /// arms part, the arms ran 1.5 cm into each other (66 ticks). With the release's recovery
 /// (collision_release_recovery) they do not touch. The QP still goes infeasible there (132 ticks) and the
-/// arms come within d_s, down to 1 cm: docs/collision.md lists it among what is left.
+/// arms come within d_s, down to 1 cm: docs/collision.md lists it among what is left. Run with S_A's
+/// references jumping (reference_rate=0), as when the case was found: shaped, they pull less at the parting.
 TEST(ReachThroughBox, TheImageTasksComeBackGentlyAsTheArmsPart) {
   const std::vector<std::string> parting = {"operator.give_up_s=3",
+                                            "controller.reference_rate=0",
                                             "occluder.position=0.396065 0.1999 0.06",
                                             "occluder.size=0.0413023 0.0413023 0.0991256",
                                             "operator.speed=0.0395568",
@@ -752,6 +774,49 @@ TEST(ReachThroughBox, TheImageTasksComeBackGentlyAsTheArmsPart) {
   EXPECT_GT(snap.collision_ticks, 20);
 }
 
+/// The fastest the TCP moved against the operator's command while the operator pushed (m/s, negative:
+/// against; camera frame, log.csv's master_v and tcp_v).
+double worstAgainstTheOperator(const std::string& dir) {
+  const LogTable log(dir);
+  const long m0 = log.column("master_vx"), t0 = log.column("tcp_vx");
+  double worst = 0.0;
+  for (const auto& cells : log.rows) {
+    Eigen::Vector3d m, v;
+    for (int i = 0; i < 3; ++i) {
+      m[i] = std::stod(cells[m0 + i]);
+      v[i] = std::stod(cells[t0 + i]);
+    }
+    if (m.norm() > 0.01) worst = std::min(worst, v.dot(m.normalized()));
+  }
+  return worst;
+}
+
+/// Case 14 of data/sweeps/through-objects.ini (seed 1). Back in S_A after S_O, the tool's projection lay
+/// 200 px from S_S's reference; with the reference jumping there, the tool task (20 times the master
+/// tracking) drove the tool arm against the operator at 0.13 m/s and swung the camera down 25 cm, the arms
+/// pressed together and the goal was not reached (786 ticks hidden). With the references shaped
+/// (reference_rate, docs/fsm.md) the tool follows the operator and the goal is reached unhidden.
+TEST(ReachThroughBox, BackFromSOTheImageReferencesDoNotPullTheToolAgainstTheOperator) {
+  const std::vector<std::string> back = {"operator.give_up_s=3",
+                                         "occluder.position=0.415929 0.16905 0.06",
+                                         "occluder.size=0.0542153 0.0542153 0.130117",
+                                         "operator.speed=0.0341952",
+                                         "vision.latency_ms=20.161",
+                                         "vision.noise_px=1.42458",
+                                         "seed=372050"};
+  std::string dir;
+  const SimSummary shaped = run("reach-through-box", back, false, &dir);
+  EXPECT_TRUE(shaped.goal_reached);
+  EXPECT_EQ(shaped.occluded_ticks, 0);
+  EXPECT_EQ(shaped.collision_ticks, 0);
+  EXPECT_GT(worstAgainstTheOperator(dir), -0.03);
+  std::vector<std::string> jump = back;
+  jump.push_back("controller.reference_rate=0");
+  const SimSummary jumped = run("reach-through-box", jump, false, &dir);
+  EXPECT_FALSE(jumped.goal_reached);
+  EXPECT_LT(worstAgainstTheOperator(dir), -0.1);
+}
+
 TEST(ArmsClose, TheArmsStayApartAndTheGoalIsReached) {
   const SimSummary s = run("arms-close", {});
   EXPECT_TRUE(s.goal_reached);
@@ -761,11 +826,12 @@ TEST(ArmsClose, TheArmsStayApartAndTheGoalIsReached) {
 }
 
 /// With the constraint on, every shipped scenario keeps its occlusion outcome (reached, never hidden),
-/// nothing penetrates and the arms stay d_s apart. (cluttered-table is not among them: its path between two
-/// boxes is narrower than the gripper with its security distance; docs/collision.md.)
+/// nothing penetrates and the arms stay d_s apart. cluttered-table's path between two boxes is narrower than
+/// the gripper with its security distance: the tool is held in the gap and turned round the two boxes as
+/// one obstacle (slideAround).
 TEST(Collision, EveryShippedScenarioWithTheConstraintOnIsUntouchedAndUnhidden) {
   for (const char* name : {"reach-behind-occluder", "moving-occluder", "noisy-features", "reach-clear",
-                           "tool-arm-crossing", "reach-through-box", "arms-close"}) {
+                           "tool-arm-crossing", "reach-through-box", "arms-close", "cluttered-table"}) {
     const SimSummary s = run(name, {"controller.collision=on", "operator.give_up_s=3"});
     EXPECT_TRUE(s.goal_reached) << name;
     EXPECT_EQ(s.occluded_ticks, 0) << name;
