@@ -19,8 +19,9 @@
 namespace clearview {
 
 struct CollisionConfig {
-  /// Off by default (data/controller/default.ini, key `collision`): on, the shipped scenarios' runs change
-  /// (docs/collision.md says how and what is left before it becomes the default).
+  /// Off by default (data/controller/default.ini, key `collision`): on, it holds the tool off the boxes the
+  /// paper's experiments pass behind, and their unprotected baselines are no longer occluded
+  /// (docs/collision.md, "Off by default").
   bool enabled = false;
   double influence = 0.08;       ///< d_i, m: pairs farther apart get no row
   double security = 0.015;       ///< d_s, m: the distance a pair never comes below
