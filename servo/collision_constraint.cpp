@@ -343,8 +343,8 @@ Eigen::Vector3d CollisionConstraint::slideAround(const Eigen::Vector3d& v) const
   // That way can lead straight into another object (two boxes closer than the gripper's width plus 2 d_s:
   // the tool wedged in the gap). Then the objects are one obstacle: the way is the shortest one out of
   // every shadow, each inflated by its capsule's clearance. Only then: taken always, the inflated shadows
-  // of the upper links (the wrist's is 5 cm wider than the box) offer two ways of about the same length
-  // either side of a box, and the arm stalled between them (reach-behind-occluder).
+  // of the upper links (the wrist's reaches 5 cm beyond the box on each side) offer two ways of about the
+  // same length either side of a box, and the arm stalled between them (reach-behind-occluder).
   auto clearOf = [&](const Eigen::Vector2d& x, bool others_only) {
     for (int j = 0; j < count; ++j) {
       if (others_only && shadows[j].object == shadows[blocking].object) continue;

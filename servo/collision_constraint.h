@@ -107,12 +107,12 @@ class CollisionConstraint final : public Constraint {
 
   /// Shared autonomy at a surface: the velocity (base frame, m/s) to add to the operator's TCP velocity `v`
   /// so that the part of it that pushes into an object the tool arm touches (a row at the last apply())
-  /// takes the tool around the objects instead: towards the nearest point, across `v`, where every tool
-  /// capsule with a row clears the outline of every object it has a row against (seen along `v`) by its
-  /// radius plus d_s. Boxes closer together than that make one obstacle, and the way around one does not
-  /// lead into the next. Zero when nothing blocks `v`; blended in from nothing at d_i to the whole blocked
-  /// speed at d_s. The table has no way around and the camera arm gives way by itself: neither adds
-  /// anything.
+  /// takes the tool around the object instead, towards the nearest edge of the outline (seen along `v`) of
+  /// the object pushed into fastest. When that way leads into another object (a gap narrower than the tool
+  /// plus 2 d_s), the objects are one obstacle: towards the nearest point across `v` where every tool capsule
+  /// with a row clears every object it has a row against by its radius plus d_s. Zero when nothing blocks
+  /// `v`; blended in from nothing at d_i to the whole blocked speed at d_s. The table has no way around and
+  /// the camera arm gives way by itself: neither adds anything.
   Eigen::Vector3d slideAround(const Eigen::Vector3d& v) const;
   /// A pair's name for messages and summaries, e.g. "camera_arm.wrist-tool_arm.fingers", "tool_arm.fingers-
   /// occluder2", "camera_arm.camera-table" (object k < its count - 1: occluder k; the last: goal). Allocates.

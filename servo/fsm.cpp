@@ -17,15 +17,16 @@ void addCommonConstraints(ServoContext& c, bool with_tool_fov) {
 /// S_A and S_C start the tool's and the goal's references where the projections are now: after S_O (or a
 /// release of the image tasks, docs/collision.md) they can lie 200 px from S_S's references, and the image
 /// tasks, weighted 20 times the master tracking, would snap them back in a jerk of both arms (the tool
-/// arm against the operator at 0.1 m/s, measured on the through-objects family).
+/// arm against the operator at 0.13 m/s: through-objects family, seed 1, case 14).
 void restartReferences(ServoContext& c, bool tool) {
   if (!(c.config.reference_rate > 0.0)) return;
   if (tool && c.features.tool_projectable) c.tasks.tool.setReference(c.features.tool.value);
   if (c.features.goal_seen) c.tasks.goal.setReference(c.features.goal_centroid.value);
 }
 
-/// Moves a point task's reference towards `target` by reference_rate * dt, with that rate as the
-/// reference's feed-forward while it moves.
+/// Moves a point task's reference towards `target` by reference_rate * dt, times the image release (near
+/// the other arm the camera cannot follow, and the reference waits), with that rate as the reference's
+/// feed-forward while it moves.
 void shapeReference(const ServoContext& c, RegulationTask<2>& task, const Eigen::Vector2d& target) {
   if (!(c.config.reference_rate > 0.0)) {
     task.setReference(target);

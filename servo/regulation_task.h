@@ -29,7 +29,6 @@ class RegulationTask final : public Task {
   }
   const Vector& reference() const { return ref_; }
   const Vector& referenceRate() const { return ref_rate_; }
-  const Vector& referenceAcceleration() const { return ref_acc_; }
   void setGains(TaskGains gains) { gains_ = gains; }
   const TaskGains& gains() const { return gains_; }
 

@@ -79,7 +79,7 @@ struct FsmMemory {
   bool occlusion_from_conclusion = false;    ///< S_O was entered from S_C (it returns there)
   double image_release = 1.0;                ///< this tick's imageRelease() (ServoContext::updateFeatures)
   /// Where S_S put the tool's and the goal's image references (their quadrants). S_A and S_C move the
-  /// tasks' references towards these at ControllerConfig::reference_rate (shapeReferences).
+  /// tasks' references towards these at ControllerConfig::reference_rate (servo/fsm.cpp, shapeReference).
   Eigen::Vector2d tool_target = Eigen::Vector2d::Zero(), goal_target = Eigen::Vector2d::Zero();
 };
 
