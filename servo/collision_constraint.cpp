@@ -291,15 +291,26 @@ Eigen::Vector3d CollisionConstraint::slideAround(const Eigen::Vector3d& v) const
   const Eigen::Vector3d u = v / speed;
   // A basis of the plane across the commanded motion.
   const Eigen::Vector3d e1 = u.unitOrthogonal(), e2 = u.cross(e1);
-  // The shadow of every object a tool-arm capsule has a row against; the pair the push goes into fastest
-  // is the one to get around.
-  std::array<Shadow, kMaxShadows> shadows;
-  int count = 0, blocking = -1;
-  double blocked = 0.0, blocking_distance = INFINITY;
-  Eigen::Vector3d blocking_normal = Eigen::Vector3d::Zero();
-  for (int k = 0; k < tool_contact_pairs_ && count < kMaxShadows; ++k) {
+  // The tool's contacts with objects (rows at the last apply()); the one the push goes into fastest is the
+  // one to get around.
+  std::array<int, kMaxShadows> contacts;
+  int contact_count = 0, blocking_pair = -1;
+  double blocked = 0.0;
+  for (int k = 0; k < tool_contact_pairs_ && contact_count < kMaxShadows; ++k) {
     const CollisionPairState& pair = pairs_[k];
     if (pair.row < 0 || pair.kind != CollisionPairKind::object || pair.second >= object_count_) continue;
+    contacts[contact_count++] = k;
+    const double into = -v.dot(pair.normal);  // the commanded speed into the object
+    if (into > blocked) {
+      blocked = into;
+      blocking_pair = k;
+    }
+  }
+  if (blocking_pair < 0) return Eigen::Vector3d::Zero();
+  const CollisionPairState& blocking = pairs_[blocking_pair];
+
+  // Shadows are made only as far as they are needed (each is a hull; the slide runs every tick).
+  auto makeShadow = [&](const CollisionPairState& pair, Shadow& s) {
     const CollisionObject& o = objects_[pair.second];
     const PlacedCapsule& c = capsules_[pair.first];
     std::array<Eigen::Vector2d, 2 * kMaxOccluderVertices> flat;
@@ -309,32 +320,25 @@ Eigen::Vector3d CollisionConstraint::slideAround(const Eigen::Vector3d& v) const
     for (int i = 0; i < o.count; ++i)
       for (const Eigen::Vector3d& end : {c.a, c.b})
         flat[m++] = Eigen::Vector2d((o.points[i] - end).dot(e1), (o.points[i] - end).dot(e2));
-    const int h = convexHull(flat.data(), m, hull.data(), scratch.data());
-    if (h < 3) continue;
-    Shadow& s = shadows[count];
-    s.n = h;
-    for (int i = 0; i < h; ++i)
+    s.n = convexHull(flat.data(), m, hull.data(), scratch.data());
+    for (int i = 0; i < s.n; ++i)
       s.p[i] = flat[hull[i]];
     s.clearance = c.radius + config_.security;
     s.object = pair.second;
-    const double into = -v.dot(pair.normal);  // the commanded speed into the object
-    if (into > blocked) {
-      blocked = into;
-      blocking = count;
-      blocking_distance = pair.distance;
-      blocking_normal = pair.normal;
-    }
-    ++count;
-  }
-  if (blocking < 0) return Eigen::Vector3d::Zero();
+    return s.n >= 3;
+  };
+  std::array<Shadow, kMaxShadows> shadows;
+  int count = 0;
+  if (!makeShadow(blocking, shadows[count])) return Eigen::Vector3d::Zero();
+  const Shadow& own = shadows[count++];
 
   // The way round the blocking object alone: from inside its shadow to the nearest boundary point, from
   // beside it straight away (the damper rows then hold the clearance along the surface).
   Eigen::Vector2d q = Eigen::Vector2d::Zero();
-  const double sd = signedDistance(shadows[blocking], Eigen::Vector2d::Zero(), &q);
+  const double sd = signedDistance(own, Eigen::Vector2d::Zero(), &q);
   Eigen::Vector2d dir = sd < 0 ? q : Eigen::Vector2d(-q);
   if (dir.norm() < 1e-6) {  // on the outline: along the normal's part across the motion
-    const Eigen::Vector3d across = blocking_normal - blocking_normal.dot(u) * u;
+    const Eigen::Vector3d across = blocking.normal - blocking.normal.dot(u) * u;
     dir = Eigen::Vector2d(across.dot(e1), across.dot(e2));
     if (dir.norm() < 1e-9) return Eigen::Vector3d::Zero();
   }
@@ -345,29 +349,31 @@ Eigen::Vector3d CollisionConstraint::slideAround(const Eigen::Vector3d& v) const
   // every shadow, each inflated by its capsule's clearance. Only then: taken always, the inflated shadows
   // of the upper links (the wrist's reaches 5 cm beyond the box on each side) offer two ways of about the
   // same length either side of a box, and the arm stalled between them (reach-behind-occluder).
-  auto clearOf = [&](const Eigen::Vector2d& x, bool others_only) {
-    for (int j = 0; j < count; ++j) {
-      if (others_only && shadows[j].object == shadows[blocking].object) continue;
+  for (int i = 0; i < contact_count; ++i)
+    if (pairs_[contacts[i]].second != blocking.second && makeShadow(pairs_[contacts[i]], shadows[count]))
+      ++count;
+  auto clearOf = [&](const Eigen::Vector2d& x, int from) {
+    for (int j = from; j < count; ++j)
       if (signedDistance(shadows[j], x) < shadows[j].clearance - 1e-9) return false;
-    }
     return true;
   };
-  const double reach = std::abs(sd) + shadows[blocking].clearance;  // out of the blocking shadow, inflated
+  const int others = count;
+  const double reach = std::abs(sd) + own.clearance;  // out of the blocking shadow, inflated
   constexpr int kSamples = 8;
   bool into_another = false;
-  for (int i = 1; i <= kSamples && !into_another; ++i)
-    into_another = !clearOf(dir * (reach * i / kSamples), true);
-  if (into_another && !clearOf(Eigen::Vector2d::Zero(), false)) {
-    Eigen::Vector2d best = Eigen::Vector2d::Zero();
-    double best_norm = INFINITY;
-    auto consider = [&](const Eigen::Vector2d& x) {
-      if (x.norm() < best_norm && clearOf(x, false)) {
-        best_norm = x.norm();
-        best = x;
-      }
-    };
+  for (int i = 1; i <= kSamples && !into_another && others > 1; ++i)
+    into_another = !clearOf(dir * (reach * i / kSamples), 1);
+  if (into_another) {
+    // The blocking object's other capsules too.
+    for (int i = 0; i < contact_count; ++i) {
+      const CollisionPairState& pair = pairs_[contacts[i]];
+      if (pair.second == blocking.second && &pair != &blocking && makeShadow(pair, shadows[count])) ++count;
+    }
     // Candidates: on an inflated edge (the origin's foot on the edge moved out by the clearance) and on an
-    // inflated corner (the corner's circle towards the origin).
+    // inflated corner (the corner's circle towards the origin); the shortest one clear of every shadow.
+    std::array<Eigen::Vector2d, 4 * kMaxOccluderVertices * kMaxShadows> candidates;
+    int n = 0;
+    if (clearOf(Eigen::Vector2d::Zero(), 0)) count = 0;  // the push itself passes them all: no candidates
     for (int i = 0; i < count; ++i) {
       const Shadow& s = shadows[i];
       for (int e = 0; e < s.n; ++e) {
@@ -376,16 +382,23 @@ Eigen::Vector3d CollisionConstraint::slideAround(const Eigen::Vector3d& v) const
         const Eigen::Vector2d out = Eigen::Vector2d(ab.y(), -ab.x()).normalized();  // outward for CCW
         const Eigen::Vector2d a_out = a + s.clearance * out;
         const double t = std::clamp(-a_out.dot(ab) / ab.squaredNorm(), 0.0, 1.0);
-        consider(a_out + t * ab);
-        consider(a.norm() > 1e-12 ? Eigen::Vector2d(a - s.clearance * a / a.norm())
-                                  : Eigen::Vector2d(a + s.clearance * out));
+        candidates[n++] = a_out + t * ab;
+        candidates[n++] = a.norm() > 1e-12 ? Eigen::Vector2d(a - s.clearance * a / a.norm())
+                                           : Eigen::Vector2d(a + s.clearance * out);
       }
     }
-    if (std::isfinite(best_norm) && best_norm > 1e-9) dir = best / best_norm;
+    std::sort(
+        candidates.begin(), candidates.begin() + n,
+        [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.squaredNorm() < b.squaredNorm(); });
+    for (int i = 0; i < n; ++i)
+      if (candidates[i].norm() > 1e-9 && clearOf(candidates[i], 0)) {
+        dir = candidates[i].normalized();
+        break;
+      }
   }
   // Blended in over the influence distance: nothing at d_i, the whole blocked speed at d_s.
   const double w =
-      std::clamp((config_.influence - blocking_distance) / (config_.influence - config_.security), 0.0, 1.0);
+      std::clamp((config_.influence - blocking.distance) / (config_.influence - config_.security), 0.0, 1.0);
   return w * blocked * (dir.x() * e1 + dir.y() * e2);
 }
 

@@ -1,5 +1,6 @@
 #include "servo/controller.h"
 
+#include <chrono>
 #include <limits>
 
 namespace clearview {
@@ -155,9 +156,12 @@ ControlOutput Controller::tick(double t, const RobotState& robot, const Observat
     c.updateFeatures(observation);
   }
   Eigen::Vector3d reference_c = master.enabled ? master.velocity_c : Eigen::Vector3d::Zero();
+  double slide_us = 0.0;  // counted in the tick's build time
   if (c.config.collision_config.enabled && c.config.collision_config.slide_around) {
+    const auto start = std::chrono::steady_clock::now();
     const Eigen::Matrix3d bRc = c.model.bMc().linear();
     reference_c += bRc.transpose() * c.constraints.collision.slideAround(bRc * reference_c);
+    slide_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count();
   }
   c.tasks.tracking.setReference(reference_c);
 
@@ -207,6 +211,7 @@ ControlOutput Controller::tick(double t, const RobotState& robot, const Observat
       solveCurrent(*current_, predicted.qd, out);
     out.qp.solve_us += probe_us;
   }
+  out.build_us += slide_us;
   predictor_.sent(out.qp.qdd);
   out.occlusion_active = facts_.occlusion_active;
   out.tool_fov_active = facts_.tool_fov_active;

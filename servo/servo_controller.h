@@ -65,7 +65,7 @@ struct ControlOutput {
   FsmStateId state = FsmStateId::setup;
   bool state_changed = false;
   SafeQpResult qp;
-  double build_us = 0.0;
+  double build_us = 0.0;  ///< the QP's assembly and the slide of the command around objects, us
   int qp_rows = 0;
   bool occlusion_active = false;
   bool tool_fov_active = false;
