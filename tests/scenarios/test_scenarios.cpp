@@ -269,8 +269,6 @@ SimSummary runRendered(const std::string& name, std::vector<std::string> sets,
   return s;
 }
 
-/// Ticks in [from, until) (s) of log.csv in `dir` at which `column` reads `value` (as text; "nan" also
-/// matches "-nan").
 /// A run's log.csv, as text cells.
 struct LogTable {
   explicit LogTable(const std::string& dir) {
@@ -294,6 +292,8 @@ struct LogTable {
   std::vector<std::vector<std::string>> rows;
 };
 
+/// Ticks in [from, until) (s) of log.csv in `dir` at which `column` reads `value` (as text; "nan" also
+/// matches "-nan").
 long ticksBetween(const std::string& dir, double from, double until, const std::string& column,
                   const std::string& value) {
   const LogTable log(dir);
@@ -728,8 +728,8 @@ TEST(ReachThroughBox, TheToolIsHeldOffTheBoxAndStillReachesTheGoal) {
 /// 5 rad/s and closes on the tool arm at about 0.3 m/s. With the fixed influence distance its rows came too
 /// late: the QP went infeasible (collision with the FoV) and the arms ran 2.8 cm into each other. With the
 /// speed-dependent reach (collision_arm_braking) they get their rows early and stay apart. The swing came
-/// from S_A's references jumping back after S_O; the shaped references (reference_rate) no longer swing the
-/// camera so, and the case is run with them jumping to keep the braking tested where it matters.
+/// from S_A's references jumping back after S_O. Shaped (reference_rate), they no longer swing the camera
+/// so; the case runs with them jumping, to keep the braking tested against the swing it was built for.
 TEST(ReachThroughBox, AFastCameraSwingIntoTheToolArmIsStoppedInTime) {
   const std::vector<std::string> swing = {"operator.give_up_s=3",
                                           "controller.reference_rate=0",
