@@ -60,10 +60,10 @@ bool RunRecorder::collisionTruth(const DualArmModel& model, double t, double& mi
   placeCapsules(model, ArmRole::camera, capsules_);
   placeCapsules(model, ArmRole::tool, capsules_);
   box_vertices_.resize(1 + sc_.occluders.size());
-  box_vertices_[0] = sc_.goal.verticesAt(t);
-  for (size_t i = 0; i < sc_.occluders.size(); ++i)
-    box_vertices_[i + 1] = sc_.occluders[i].verticesAt(t);
-  auto boxName = [&](size_t i) { return i == 0 ? sc_.goal.name : sc_.occluders[i - 1].name; };
+  auto box = [&](size_t i) -> const SimBox& { return i == 0 ? sc_.goal : sc_.occluders[i - 1]; };
+  for (size_t i = 0; i < box_vertices_.size(); ++i)
+    box(i).verticesAt(t, box_vertices_[i]);
+  auto boxName = [&](size_t i) { return box(i).name; };
   auto capsuleName = [&](const PlacedCapsule& c) {
     const ArmDescription& arm = model.description().arm(model.sideOf(c.role));
     return std::string(c.role == ArmRole::camera ? "camera_arm." : "tool_arm.") + arm.capsules[c.index].name;
@@ -98,12 +98,10 @@ bool RunRecorder::collisionTruth(const DualArmModel& model, double t, double& mi
         if (d < 0) penetrated(capsuleName(a) + "-" + capsuleName(b));
       }
   // The objects themselves: a moving one through another (scenario loading refuses such paths).
-  std::vector<const SimBox*> boxes = {&sc_.goal};
-  for (const SimBox& o : sc_.occluders)
-    boxes.push_back(&o);
-  for (size_t i = 0; i < boxes.size(); ++i)
-    for (size_t j = i + 1; j < boxes.size(); ++j)
-      if (boxes[i]->overlaps(*boxes[j], t, 0.0)) penetrated(boxes[i]->name + "-" + boxes[j]->name);
+  for (size_t i = 0; i < box_vertices_.size(); ++i)
+    for (size_t j = i + 1; j < box_vertices_.size(); ++j)
+      if (SimBox::overlap(box(i), box_vertices_[i], box(j), box_vertices_[j], 0.0))
+        penetrated(boxName(i) + "-" + boxName(j));
   sum_.min_object_distance_m = std::min(sum_.min_object_distance_m, min_distance);
   return any;
 }
@@ -151,14 +149,15 @@ void RunRecorder::tick(const DualArmModel& model, const TickRecord& r, OutputTic
     return p.in_front && sc_.camera.contains(p.uv);
   };
   bool out_of_view = !inView(tcp);
-  for (const auto& g : sc_.goal.topFaceAt(t))
+  sc_.goal.topFaceAt(t, goal_face_);
+  for (const auto& g : goal_face_)
     out_of_view = out_of_view || !inView(g);
   if (out_of_view) ++sum_.fov_exit_ticks;
   if (!out_of_view) all_in_view_once_ = true;
   if (out_of_view && !all_in_view_once_) ++sum_.fov_exit_ticks_start;
   double true_margin = INFINITY;
-  for (const SimBox& occluder : sc_.occluders) {
-    const auto corners = occluder.verticesAt(t);
+  for (size_t i = 1; i < box_vertices_.size(); ++i) {  // the occluders' vertices at t (collisionTruth)
+    const std::vector<Eigen::Vector3d>& corners = box_vertices_[i];
     truth_.update(model, sc_.camera, corners.data(), static_cast<int>(corners.size()));
     for (const Eigen::Vector3d& p : {tcp, goal_top}) {
       const CameraIntrinsics::Projection c = sc_.camera.project(model.bMc().inverse() * p, truth_.minDepth());

@@ -51,6 +51,7 @@ class RunRecorder {
   std::vector<double> solve_times_;
   std::vector<PlacedCapsule> capsules_;                     ///< this tick's, reused
   std::vector<std::vector<Eigen::Vector3d>> box_vertices_;  ///< goal, then occluders, this tick's
+  std::vector<Eigen::Vector3d> goal_face_;                  ///< the goal's top face, this tick's
   /// The 3D truth of one tick: distances into the summary, penetrations counted by pair; true if any.
   bool collisionTruth(const DualArmModel& model, double t, double& min_distance);
 };

@@ -327,9 +327,14 @@ Eigen::Vector3d SimBox::velocityAt(double t) const {
 
 std::vector<Eigen::Vector3d> SimBox::verticesAt(double t) const {
   std::vector<Eigen::Vector3d> out;
+  verticesAt(t, out);
+  return out;
+}
+
+void SimBox::verticesAt(double t, std::vector<Eigen::Vector3d>& out) const {
+  out.clear();
   for (const auto& v : model->points)
     out.push_back(toBase(v, t));
-  return out;
 }
 
 int SimBox::topFace() const {
@@ -341,16 +346,21 @@ int SimBox::topFace() const {
 
 std::vector<Eigen::Vector3d> SimBox::topFaceAt(double t) const {
   std::vector<Eigen::Vector3d> out;
+  topFaceAt(t, out);
+  return out;
+}
+
+void SimBox::topFaceAt(double t, std::vector<Eigen::Vector3d>& out) const {
+  out.clear();
   for (int i : model->faces[topFace()])
     out.push_back(toBase(model->points[i], t));
-  return out;
 }
 
 Eigen::Vector3d SimBox::topCentreAt(double t) const {
   Eigen::Vector3d c = Eigen::Vector3d::Zero();
-  const auto face = topFaceAt(t);
-  for (const auto& p : face)
-    c += p / static_cast<double>(face.size());
+  const std::vector<int>& face = model->faces[topFace()];
+  for (int i : face)
+    c += toBase(model->points[i], t) / static_cast<double>(face.size());
   return c;
 }
 
@@ -392,7 +402,11 @@ bool SimBox::passesWithin(const Eigen::Vector3d& a, const Eigen::Vector3d& b, do
 
 bool SimBox::overlaps(const SimBox& other, double t, double clearance) const {
   // Separating axes of two convex solids, enough for the boxes of the scenarios: every face normal of either.
-  const auto mine = verticesAt(t), theirs = other.verticesAt(t);
+  return overlap(*this, verticesAt(t), other, other.verticesAt(t), clearance);
+}
+
+bool SimBox::overlap(const SimBox& a, const std::vector<Eigen::Vector3d>& a_vertices, const SimBox& b,
+                     const std::vector<Eigen::Vector3d>& b_vertices, double clearance) {
   auto separated = [&](const SimBox& owner, const std::vector<Eigen::Vector3d>& own,
                        const std::vector<Eigen::Vector3d>& others) {
     for (size_t f = 0; f < owner.model->faces.size(); ++f) {
@@ -406,7 +420,7 @@ bool SimBox::overlaps(const SimBox& other, double t, double clearance) const {
     }
     return false;
   };
-  return !separated(*this, mine, theirs) && !separated(other, theirs, mine);
+  return !separated(a, a_vertices, b_vertices) && !separated(b, b_vertices, a_vertices);
 }
 
 CameraIntrinsics loadCameraCalibration(const std::string& file, const std::string& name) {

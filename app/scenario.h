@@ -41,10 +41,12 @@ struct SimBox {
   /// The model scaled by `size` (object frame at the centre, metres).
   CaoModel scaledModel() const;
   Eigen::Vector3d velocityAt(double t) const;
-  /// Every vertex, in the base frame.
+  /// Every vertex, in the base frame (into `out`, which keeps its storage: no allocation once it is sized).
   std::vector<Eigen::Vector3d> verticesAt(double t) const;
+  void verticesAt(double t, std::vector<Eigen::Vector3d>& out) const;
   /// The top face (the face whose outward normal points most upwards), its vertices in order around it.
   std::vector<Eigen::Vector3d> topFaceAt(double t) const;
+  void topFaceAt(double t, std::vector<Eigen::Vector3d>& out) const;
   Eigen::Vector3d topCentreAt(double t) const;
   /// Does the segment a -> b pass through the solid (clipped against every face plane)? The segment's end b
   /// (a protected point itself) touching the solid does not count.
@@ -56,6 +58,9 @@ struct SimBox {
   /// axis-aligned boxes, as SimBox's are, when clearance is 0; face normals only, a conservative
   /// separating-axis test otherwise)?
   bool overlaps(const SimBox& other, double t, double clearance) const;
+  /// overlaps() on vertices the caller already placed (a's and b's verticesAt the same time).
+  static bool overlap(const SimBox& a, const std::vector<Eigen::Vector3d>& a_vertices, const SimBox& b,
+                      const std::vector<Eigen::Vector3d>& b_vertices, double clearance);
 
  private:
   Eigen::Vector3d toBase(const Eigen::Vector3d& v, double t) const {

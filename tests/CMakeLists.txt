@@ -77,6 +77,12 @@ target_compile_definitions(app_tests PRIVATE CLEARVIEW_TEST_DATA_DIR="${CLEARVIE
                            CLEARVIEW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 clearview_gtests(app_tests unit)
 
+# RunRecorder's tick, with a global operator new hook (its own program, as the controller's).
+add_executable(recorder_allocation_tests app/test_recorder_allocations.cpp)
+target_link_libraries(recorder_allocation_tests PRIVATE clearview_app GTest::gtest_main)
+target_compile_definitions(recorder_allocation_tests PRIVATE CLEARVIEW_TEST_DATA_DIR="${CLEARVIEW_DATA_DIR}")
+clearview_gtests(recorder_allocation_tests unit)
+
 # End-to-end scenario runs (the paper's experiments and robustness variants).
 add_executable(scenario_tests scenarios/test_scenarios.cpp)
 target_link_libraries(scenario_tests PRIVATE clearview_app GTest::gtest_main)

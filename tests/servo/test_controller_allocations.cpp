@@ -29,10 +29,15 @@ void operator delete(void* p, std::size_t) noexcept {
 namespace clearview {
 namespace {
 
-TEST(Controller, TickAllocatesNothingAfterWarmUp) {
+/// With the 3D collision constraint off (the default) and on (its rows, the image release, the slide of the
+/// command around the boxes).
+class ControllerAllocations : public ::testing::TestWithParam<bool> {};
+
+TEST_P(ControllerAllocations, TickAllocatesNothingAfterWarmUp) {
   DualArmModel model = DualArmModel::load(test::yumiModelFile());
   ControllerConfig config;
   config.command_latency_ticks = 3;
+  config.collision_config.enabled = GetParam();
   Controller controller(model, test::testCamera(), config);
   const JointVector q = test::scenarioJoints();
   model.update(q, JointVector::Zero());
@@ -60,13 +65,21 @@ TEST(Controller, TickAllocatesNothingAfterWarmUp) {
     controller.tick(k * 0.004, state, obs, master);
   const long before = g_allocations.load();
   ASSERT_GT(before, 0) << "the operator new hook counts nothing: the test would prove nothing";
+  long collision_rows = 0;
   for (int k = 50; k < 300; ++k) {
     const ControlOutput out = controller.tick(k * 0.004, state, obs, master);
+    collision_rows += out.collision_rows;
     state.qd = out.command.velocity;
     state.q += state.qd * 0.004;
   }
   EXPECT_EQ(g_allocations.load() - before, 0) << "heap allocations in 250 ticks";
+  if (GetParam()) {
+    EXPECT_GT(collision_rows, 0) << "the constraint made no rows: its code paths ran empty";
+  }
 }
+
+INSTANTIATE_TEST_SUITE_P(Collision, ControllerAllocations, ::testing::Values(false, true),
+                         [](const ::testing::TestParamInfo<bool>& p) { return p.param ? "on" : "off"; });
 
 }  // namespace
 }  // namespace clearview

@@ -1,0 +1,78 @@
+// ARCHITECTURE.md: the 250 Hz tick allocates nothing after the first tick. RunRecorder (the ground truth and
+// the summary, every tick of a run) counted with a global operator new hook in this test program, on a
+// scene with five boxes, the collision truth on and the arms moving.
+
+#include "app/output_tick.h"
+#include "app/run_recorder.h"
+#include "app/scenario.h"
+#include "robots/dual_arm_model.h"
+
+#include "../common/test_data.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <new>
+
+namespace {
+std::atomic<long> g_allocations{0};
+}  // namespace
+
+void* operator new(std::size_t size) {
+  ++g_allocations;
+  if (void* p = std::malloc(size ? size : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+  std::free(p);
+}
+
+namespace clearview::app {
+namespace {
+
+TEST(RunRecorder, TickAllocatesNothingAfterWarmUp) {
+  const Scenario sc =
+      loadScenario(test::dataFile("scenarios/cluttered-table.ini"), {"controller.collision=on"});
+  DualArmModel model = DualArmModel::load(sc.robot_model);
+  const long ticks = 300;
+  SimSummary summary;
+  RunRecorder recorder(sc, ticks, summary);
+  RobotState robot;
+  MasterCommand command;
+  command.enabled = true;
+  command.velocity_c << 0.02, 0.0, 0.0;
+  ControlOutput out;
+  Observation observation;
+  OutputTick row;
+  auto tick = [&](long k) {
+    const double t = k * 0.004;
+    robot.q = sc.q0;
+    robot.q.array() += 0.2 * std::sin(2.0 * t);  // both arms sweep
+    robot.qd.setConstant(0.4 * std::cos(2.0 * t));
+    model.update(robot.q, robot.qd);
+    TickRecord record;
+    record.k = k;
+    record.t = t;
+    record.robot = &robot;
+    record.command = &command;
+    record.out = &out;
+    record.observation = &observation;
+    recorder.tick(model, record, row);
+  };
+  for (long k = 0; k < 50; ++k)
+    tick(k);
+  const long before = g_allocations.load();
+  ASSERT_GT(before, 0) << "the operator new hook counts nothing: the test would prove nothing";
+  for (long k = 50; k < ticks; ++k)
+    tick(k);
+  EXPECT_EQ(g_allocations.load() - before, 0) << "heap allocations in 250 ticks";
+  EXPECT_LT(summary.min_object_distance_m, 0.2) << "the collision truth measured nothing near";
+}
+
+}  // namespace
+}  // namespace clearview::app
