@@ -65,7 +65,7 @@ clearview_gtests(servo_tests unit
                  SLOW "QpSolvers.AgreeAndSatisfyKktOnRandomProblems:VpQuadProgSolver.*:ActiveSetSolver.DependentRowsAreHandledByTheDualStep")
 
 # The controller's tick, with a global operator new hook (its own program: the hook replaces new everywhere).
-add_executable(controller_allocation_tests servo/test_controller_allocations.cpp)
+add_executable(controller_allocation_tests servo/test_controller_allocations.cpp common/counting_new.cpp)
 target_link_libraries(controller_allocation_tests PRIVATE clearview_servo GTest::gtest_main)
 target_compile_definitions(controller_allocation_tests PRIVATE CLEARVIEW_TEST_DATA_DIR="${CLEARVIEW_DATA_DIR}")
 clearview_gtests(controller_allocation_tests unit)
@@ -78,7 +78,7 @@ target_compile_definitions(app_tests PRIVATE CLEARVIEW_TEST_DATA_DIR="${CLEARVIE
 clearview_gtests(app_tests unit)
 
 # RunRecorder's tick, with a global operator new hook (its own program, as the controller's).
-add_executable(recorder_allocation_tests app/test_recorder_allocations.cpp)
+add_executable(recorder_allocation_tests app/test_recorder_allocations.cpp common/counting_new.cpp)
 target_link_libraries(recorder_allocation_tests PRIVATE clearview_app GTest::gtest_main)
 target_compile_definitions(recorder_allocation_tests PRIVATE CLEARVIEW_TEST_DATA_DIR="${CLEARVIEW_DATA_DIR}")
 clearview_gtests(recorder_allocation_tests unit)

@@ -7,30 +7,12 @@
 #include "app/scenario.h"
 #include "robots/dual_arm_model.h"
 
+#include "../common/counting_new.h"
 #include "../common/test_data.h"
 
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cmath>
-#include <cstdlib>
-#include <new>
-
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-void* operator new(std::size_t size) {
-  ++g_allocations;
-  if (void* p = std::malloc(size ? size : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
 
 namespace clearview::app {
 namespace {
@@ -66,11 +48,11 @@ TEST(RunRecorder, TickAllocatesNothingAfterWarmUp) {
   };
   for (long k = 0; k < 50; ++k)
     tick(k);
-  const long before = g_allocations.load();
+  const long before = test::heapAllocations();
   ASSERT_GT(before, 0) << "the operator new hook counts nothing: the test would prove nothing";
   for (long k = 50; k < ticks; ++k)
     tick(k);
-  EXPECT_EQ(g_allocations.load() - before, 0) << "heap allocations in 250 ticks";
+  EXPECT_EQ(test::heapAllocations() - before, 0) << "heap allocations in 250 ticks";
   EXPECT_LT(summary.min_object_distance_m, 0.2) << "the collision truth measured nothing near";
 }
 

@@ -1,30 +1,11 @@
 // ARCHITECTURE.md: the 250 Hz tick allocates nothing after the first tick. Counted with a global operator new
 // hook in this test program while the full controller (FSM, features, QP, solver) runs.
 
+#include "../common/counting_new.h"
 #include "servo/controller.h"
 #include "servo_test_support.h"
 
 #include <gtest/gtest.h>
-
-#include <atomic>
-#include <cstdlib>
-#include <new>
-
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-void* operator new(std::size_t size) {
-  ++g_allocations;
-  if (void* p = std::malloc(size ? size : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
 
 namespace clearview {
 namespace {
@@ -63,7 +44,7 @@ TEST_P(ControllerAllocations, TickAllocatesNothingAfterWarmUp) {
   state.q = q;
   for (int k = 0; k < 50; ++k)
     controller.tick(k * 0.004, state, obs, master);
-  const long before = g_allocations.load();
+  const long before = test::heapAllocations();
   ASSERT_GT(before, 0) << "the operator new hook counts nothing: the test would prove nothing";
   long collision_rows = 0;
   for (int k = 50; k < 300; ++k) {
@@ -72,7 +53,7 @@ TEST_P(ControllerAllocations, TickAllocatesNothingAfterWarmUp) {
     state.qd = out.command.velocity;
     state.q += state.qd * 0.004;
   }
-  EXPECT_EQ(g_allocations.load() - before, 0) << "heap allocations in 250 ticks";
+  EXPECT_EQ(test::heapAllocations() - before, 0) << "heap allocations in 250 ticks";
   if (GetParam()) {
     EXPECT_GT(collision_rows, 0) << "the constraint made no rows: its code paths ran empty";
   }
