@@ -12,6 +12,7 @@
 #include <visp3/core/vpImage.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <deque>
 #include <filesystem>
@@ -56,11 +57,53 @@ void propagate(const DualArmModel& model, const CameraIntrinsics& cam, Observati
     // A held point the camera has come up to (or passed) is no longer a measurement.
     if (!(p.depth > 0.02) || !p.uv.allFinite()) p.valid = false;
   };
+  // The whole solid moves as the camera does (a point behind the camera too: the solid is not an image).
+  const Vector6d& v = model.cameraVelocity();
+  const Eigen::Matrix3d cRb = model.bMc().linear().transpose();
+  auto advanceSolid = [&](ObservedSolid& s, const Eigen::Vector3d& b_velocity) {
+    for (int i = 0; i < s.count; ++i) {
+      Eigen::Vector3d& cP = s.points_c[i];
+      cP += (-v.head<3>() - v.tail<3>().cross(cP) + cRb * b_velocity) * dt;
+    }
+  };
   for (int i = 0; i < obs.goal_count; ++i)
     advance(obs.goal[i], Eigen::Vector3d::Zero());
-  for (int k = 0; k < obs.occluder_count; ++k)
+  advanceSolid(obs.goal_solid, Eigen::Vector3d::Zero());
+  for (int k = 0; k < obs.occluder_count; ++k) {
     for (int i = 0; i < obs.occluders[k].count; ++i)
       advance(obs.occluders[k].vertices[i], obs.occluders[k].velocity);
+    advanceSolid(obs.occluders[k].solid, obs.occluders[k].velocity);
+  }
+}
+
+/// Truth vision's pose estimate of a box: its true vertices (camera frame) moved by the mean error of its
+/// noisy measured points (what a translation fit to them gives; the scenarios' boxes do not rotate), with
+/// three standard errors of that mean as the bound. A box whose points are all invalid (behind the camera)
+/// is placed exactly: its last measurement's error is not known here, and the bound covers the noise.
+void truthSolid(const DualArmModel& model, const CameraIntrinsics& cam,
+                const std::vector<Eigen::Vector3d>& bP, const ObservedPoint* measured, int measured_count,
+                const std::vector<Eigen::Vector3d>& bP_measured, double noise_px, ObservedSolid& solid) {
+  const Eigen::Isometry3d cMb = model.bMc().inverse();
+  Eigen::Vector3d error = Eigen::Vector3d::Zero();
+  double depth = 0.0;
+  int n = 0;
+  for (int i = 0; i < measured_count; ++i) {
+    const ObservedPoint& p = measured[i];
+    if (!p.valid) continue;
+    const Eigen::Vector2d xy = cam.toNormalized(p.uv);
+    error += Eigen::Vector3d(xy.x() * p.depth, xy.y() * p.depth, p.depth) - cMb * bP_measured[i];
+    depth += p.depth;
+    ++n;
+  }
+  if (n > 0) {
+    error /= n;
+    depth /= n;
+  }
+  solid.count = std::min(static_cast<int>(bP.size()), kMaxOccluderVertices);
+  for (int i = 0; i < solid.count; ++i)
+    solid.points_c[i] = cMb * bP[i] + error;
+  solid.uncertainty =
+      n > 0 ? 3.0 * noise_px * depth / std::min(cam.px, cam.py) / std::sqrt(static_cast<double>(n)) : 0.0;
 }
 
 /// Truth vision: an object is expected to be measured while a vertex of it projects into the image from in
@@ -126,7 +169,8 @@ class RenderedVision {
     for (size_t k = 0; k < occluders_.size(); ++k)
       renderer_->setPose(occluders_[k], at(sc.occluders[k].centreAt(t)));
     if (marker_ >= 0) renderer_->setPose(marker_, bMmarker);
-    for (size_t j = 0; j < links_.size(); ++j) renderer_->setPose(links_[j], linkPose(model, j));
+    for (size_t j = 0; j < links_.size(); ++j)
+      renderer_->setPose(links_[j], linkPose(model, j));
     // What a perfect tracker could find in this image: the truth's own Expected. solids[0] is the goal,
     // then the occluders, then the marker and the arm's boxes.
     const Eigen::Isometry3d cMb = model.bMc().inverse();
@@ -137,7 +181,8 @@ class RenderedVision {
     for (size_t k = 0; k < occluders.size(); ++k)
       solids.push_back({&occluders[k]->model, cMb * at(sc.occluders[k].centreAt(t))});
     if (marker) solids.push_back({&marker->model, cMb * bMmarker});
-    for (size_t j = 0; j < links_.size(); ++j) solids.push_back({&link_models_[j], cMb * linkPose(model, j)});
+    for (size_t j = 0; j < links_.size(); ++j)
+      solids.push_back({&link_models_[j], cMb * linkPose(model, j)});
     auto othersThan = [&](size_t i) {
       std::vector<PlacedSolid> others;
       for (size_t j = 0; j < solids.size(); ++j)
@@ -209,7 +254,8 @@ class RenderedVision {
       }
     }
     // The tool arm's links are where the robot puts them.
-    for (size_t j = 0; j < links_.size(); ++j) believed.push_back({&link_models_[j], cMb * linkPose(model, j)});
+    for (size_t j = 0; j < links_.size(); ++j)
+      believed.push_back({&link_models_[j], cMb * linkPose(model, j)});
     std::vector<PlacedSolid> hiders;
     for (size_t i = 0; i < scene_.objects.size(); ++i) {
       const bool is_occluder = scene_.objects[i].role == ObjectRole::occluder;
@@ -250,8 +296,8 @@ class RenderedVision {
   std::vector<LinkBox> link_boxes_;
   std::vector<CaoModel> link_models_;  ///< the boxes at their size, centred
   std::vector<int> links_;             ///< their renderer objects
-  std::vector<int> occluders_;  ///< renderer objects, in the scenario's order
-  int marker_object_ = -1;      ///< the tool marker's index in scene_.objects
+  std::vector<int> occluders_;         ///< renderer objects, in the scenario's order
+  int marker_object_ = -1;             ///< the tool marker's index in scene_.objects
   Eigen::Isometry3d tcpMmarker_ = Eigen::Isometry3d::Identity();
   vpImage<unsigned char> image_;
   std::deque<std::pair<double, Eigen::Isometry3d>> bMc_at_capture_;
@@ -385,6 +431,8 @@ struct RunVision::Impl {
       f.observation.goal_count = static_cast<int>(goal.size());
       for (size_t i = 0; i < goal.size(); ++i)
         f.observation.goal[i] = project(model, sc.camera, goal[i], sc.vision_noise_px, rng);
+      truthSolid(model, sc.camera, sc.goal.verticesAt(t), f.observation.goal.data(), f.observation.goal_count,
+                 goal, sc.vision_noise_px, f.observation.goal_solid);
       f.observation.occluder_count = static_cast<int>(sc.occluders.size());
       for (size_t k = 0; k < sc.occluders.size(); ++k) {
         ObservedOccluder& o = f.observation.occluders[k];
@@ -392,6 +440,7 @@ struct RunVision::Impl {
         o.count = static_cast<int>(occ.size());
         for (size_t i = 0; i < occ.size(); ++i)
           o.vertices[i] = project(model, sc.camera, occ[i], sc.vision_noise_px, rng);
+        truthSolid(model, sc.camera, occ, o.vertices.data(), o.count, occ, sc.vision_noise_px, o.solid);
         o.velocity = sc.occluders[k].velocityAt(t);  // known motion (eq. 11)
         o.time = t;
       }

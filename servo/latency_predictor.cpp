@@ -35,12 +35,16 @@ Observation LatencyPredictor::moveObservation(const Observation& obs, const Came
   const Eigen::Vector3d no_shift = Eigen::Vector3d::Zero();
   for (int i = 0; i < out.goal_count; ++i)
     move(out.goal[i], no_shift);
+  for (int i = 0; i < out.goal_solid.count; ++i)
+    out.goal_solid.points_c[i] = thenMnow * out.goal_solid.points_c[i];
   // A known occluder velocity moves its vertices over the horizon too.
   for (int k = 0; k < out.occluder_count; ++k) {
     ObservedOccluder& o = out.occluders[k];
     const Eigen::Vector3d shift = bMc_then.linear().transpose() * (o.velocity * horizon);
     for (int i = 0; i < o.count; ++i)
       move(o.vertices[i], shift);
+    for (int i = 0; i < o.solid.count; ++i)  // the whole solid, in front of the camera or not
+      o.solid.points_c[i] = thenMnow * o.solid.points_c[i] + shift;
   }
   return out;
 }

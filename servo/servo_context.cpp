@@ -236,50 +236,54 @@ void ServoFeatures::update(const DualArmModel& model, const CameraIntrinsics& ca
   }
   in_grasp_zone = goal_seen && tool_projectable && (tool_c - goal_c).norm() <= grasp_zone;
 
-  // The objects in 3D, base frame (the same measurements, the same latency compensation).
+  // The objects in 3D, base frame: each object's whole solid where its pose puts it (the same measurement,
+  // the same latency compensation), kept while no pose comes (docs/collision.md).
   const Eigen::Isometry3d& bMc = model.bMc();
   collision_object_count = 0;
-  auto toBase = [&](const ObservedPoint& p) {
-    const Eigen::Vector2d xy = camera.toNormalized(p.uv);
-    return bMc * Eigen::Vector3d(xy.x() * p.depth, xy.y() * p.depth, p.depth);
+  auto place = [&](const ObservedSolid& solid, CollisionObject& c) {
+    c.count = 0;
+    for (int i = 0; i < solid.count; ++i)
+      if (solid.points_c[i].allFinite()) c.points[c.count++] = bMc * solid.points_c[i];
+    c.inflation = std::isfinite(solid.uncertainty) ? std::max(solid.uncertainty, 0.0) : 0.0;
   };
   for (int k = 0; k < object_count; ++k) {
     const ObservedOccluder& o = obs.occluders[k];
     CollisionObject& c = collision_objects[collision_object_count++];
-    int valid = 0;
-    for (int i = 0; i < o.count; ++i)
-      valid += o.vertices[i].valid && o.vertices[i].depth > 0.0 && o.vertices[i].uv.allFinite();
-    if (valid < 3) {
-      // Not measured now (out of view, hidden, lost): the object stays where it was last seen, moving at
-      // its last known velocity, so that an arm does not run into what the camera no longer sees.
+    c.goal = false;
+    if (o.solid.count > 0) {
+      place(o.solid, c);
+      c.velocity = o.velocity;
+    } else {
+      // No pose now (never found, or lost): the object stays where it was last placed, moving at its last
+      // known velocity, so that an arm does not run into what the camera no longer sees. (Never placed: no
+      // shape; docs/collision.md says what the robot may do near space it has not seen.)
       for (int i = 0; i < c.count; ++i)
         c.points[i] += c.velocity * dt;
-      c.seal();
-      continue;
     }
-    c.goal = false;
-    c.count = 0;
-    c.velocity = o.velocity;
-    for (int i = 0; i < o.count; ++i)
-      if (o.vertices[i].valid && o.vertices[i].depth > 0.0 && o.vertices[i].uv.allFinite())
-        c.points[c.count++] = toBase(o.vertices[i]);
     c.seal();
   }
   {
     CollisionObject& c = collision_objects[collision_object_count++];
     c.goal = true;
     c.velocity.setZero();
-    if (goal_seen) {  // else as last seen (the goal stands still)
+    if (obs.goal_solid.count > 0) {
+      place(obs.goal_solid, c);
+    } else if (goal_seen) {
+      // A goal measured without a pose (hand-built observations): its polygon dropped onto the table.
       c.count = 0;
+      c.inflation = 0.0;
       for (int i = 0; i < obs.goal_count && c.count < kMaxOccluderVertices; ++i) {
         const ObservedPoint& p = obs.goal[i];
-        if (p.valid && p.depth > 0.05 && p.uv.allFinite()) c.points[c.count++] = toBase(p);
+        if (p.valid && p.depth > 0.05 && p.uv.allFinite()) {
+          const Eigen::Vector2d xy = camera.toNormalized(p.uv);
+          c.points[c.count++] = bMc * Eigen::Vector3d(xy.x() * p.depth, xy.y() * p.depth, p.depth);
+        }
       }
-      const int top = c.count;  // the measured polygon, then dropped onto the table
+      const int top = c.count;
       if (std::isfinite(table_height))
         for (int i = 0; i < top && c.count < kMaxOccluderVertices; ++i)
           c.points[c.count++] = Eigen::Vector3d(c.points[i].x(), c.points[i].y(), table_height);
-    }
+    }  // else as last placed (the goal stands still)
     c.seal();
   }
 

@@ -261,6 +261,21 @@ void setGoal(Scene& scene, int index) {
   o.role = ObjectRole::goal;
 }
 
+namespace {
+
+/// Every model point of a found object where its pose puts it (camera frame), and a bound on their position
+/// error: the tags' reprojection error (at least a pixel) seen at the object's depth, times 3.
+void placeSolid(const SceneObject& o, const ObjectEstimate& e, const CameraIntrinsics& camera,
+                ObservedSolid& solid) {
+  solid.count = std::min(static_cast<int>(o.model.points.size()), kMaxOccluderVertices);
+  for (int k = 0; k < solid.count; ++k)
+    solid.points_c[k] = e.cMo * o.model.points[static_cast<size_t>(k)];
+  const double depth = std::max(e.cMo.translation().z(), 0.0);
+  solid.uncertainty = 3.0 * std::max(e.reprojection_error_px, 1.0) * depth / std::min(camera.px, camera.py);
+}
+
+}  // namespace
+
 Observation toObservation(const Scene& scene, const std::vector<ObjectEstimate>& estimates,
                           const CameraIntrinsics& camera, double time) {
   Observation obs;
@@ -274,6 +289,7 @@ Observation toObservation(const Scene& scene, const std::vector<ObjectEstimate>&
         obs.goal_count = std::min(static_cast<int>(face.size()), kMaxGoalVertices);
         for (int k = 0; k < obs.goal_count; ++k)
           obs.goal[k] = e.found ? observe(camera, e.cMo * o.model.points[face[k]]) : ObservedPoint();
+        if (e.found) placeSolid(o, e, camera, obs.goal_solid);
         break;
       }
       case ObjectRole::occluder: {
@@ -284,6 +300,7 @@ Observation toObservation(const Scene& scene, const std::vector<ObjectEstimate>&
         occ.count = std::min(static_cast<int>(o.model.points.size()), kMaxOccluderVertices);
         for (int k = 0; k < occ.count; ++k)
           occ.vertices[k] = e.found ? observe(camera, e.cMo * o.model.points[k]) : ObservedPoint();
+        if (e.found) placeSolid(o, e, camera, occ.solid);
         break;
       }
       case ObjectRole::tool:

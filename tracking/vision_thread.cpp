@@ -167,8 +167,13 @@ void mergeObservation(const Observation& fresh, double lost_timeout, const Expec
                       Observation& current) {
   const double t = fresh.time;
   current.time = t;
+  const bool goal_found = anyValid(fresh.goal, fresh.goal_count);
   mergeObject(fresh.goal, fresh.goal_count, t, lost_timeout, expected.goal, current.goal, current.goal_count,
               current.goal_time, current.goal_lost);
+  if (goal_found)
+    current.goal_solid = fresh.goal_solid;
+  else if (current.goal_lost)
+    current.goal_solid.count = 0;
   current.occluder_count = std::max(current.occluder_count, fresh.occluder_count);
   for (int k = 0; k < fresh.occluder_count; ++k) {
     const ObservedOccluder& in = fresh.occluders[k];
@@ -176,7 +181,12 @@ void mergeObservation(const Observation& fresh, double lost_timeout, const Expec
     const bool found = anyValid(in.vertices, in.count);
     mergeObject(in.vertices, in.count, t, lost_timeout, expected.occluders[k], o.vertices, o.count, o.time,
                 o.lost);
-    if (found) o.velocity = in.velocity;
+    if (found) {
+      o.velocity = in.velocity;
+      o.solid = in.solid;
+    } else if (o.lost) {
+      o.solid.count = 0;  // no pose: the safety layer keeps its own memory of the object
+    }
   }
   current.tool = fresh.tool;  // for the record only: no hold
 }

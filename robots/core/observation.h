@@ -47,12 +47,25 @@ inline ObservedPoint observe(const CameraIntrinsics& camera, const Eigen::Vector
   return o;
 }
 
+/// An object's whole geometry where its pose estimate puts it: every vertex of its model (the scene file's
+/// or the scenario's box), camera frame, m, whatever part of it the image shows or the camera has passed.
+/// The 3D safety layer guards this (docs/collision.md), never the hull of the points in view: a box does not
+/// shrink because its top went out of the image or behind the camera.
+struct ObservedSolid {
+  std::array<Eigen::Vector3d, kMaxOccluderVertices> points_c{};
+  int count = 0;  ///< 0: no pose (never found, or lost)
+  /// A bound on the position error of every point (m): the pose's uncertainty, which the safety layer adds
+  /// to the object's size.
+  double uncertainty = 0.0;
+};
+
 /// One convex occluding object as measured: its vertices, when they were captured, whether it is lost,
 /// and its known motion.
 struct ObservedOccluder {
   std::array<ObservedPoint, kMaxOccluderVertices> vertices{};  ///< any order
   int count = 0;
-  double time = 0.0;  ///< capture time of the points
+  ObservedSolid solid;  ///< the whole object (its vertices as above, each valid or not, and any others)
+  double time = 0.0;    ///< capture time of the points
   bool lost = false;
   /// The object's linear velocity in the base frame when known (eq. 11's object terms), else zero.
   Eigen::Vector3d velocity = Eigen::Vector3d::Zero();
@@ -71,6 +84,7 @@ struct Observation {
   /// Goal polygon (e.g. the top face of the goal object), in order around it.
   std::array<ObservedPoint, kMaxGoalVertices> goal{};
   int goal_count = 0;
+  ObservedSolid goal_solid;  ///< the whole goal object (not only its polygon)
   /// The scene's occluding objects, in the scene's order (the same index from tick to tick).
   std::array<ObservedOccluder, kMaxOccluders> occluders{};
   int occluder_count = 0;
