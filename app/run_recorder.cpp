@@ -50,24 +50,23 @@ RunRecorder::RunRecorder(const Scenario& sc, long ticks, SimSummary& summary) : 
     occluded_by_.push_back(&sum_.occluded_ticks_by_object[o.name]);
   const DualArmModel model = DualArmModel::load(sc.robot_model);
   tool_arm_ = model.description().arm(model.sideOf(ArmRole::tool));
+  self_pairs_ = selfPairs(model, sc.controller.collision_config);
+  capsules_.reserve(2 * kMaxArmCapsules + kMaxBodyCapsules);
   for (const LinkBox& box : tool_arm_.link_boxes)
     occluded_by_link_.push_back(&sum_.occluded_ticks_by_object["tool_arm." + box.name]);
 }
 
 bool RunRecorder::collisionTruth(const DualArmModel& model, double t, double& min_distance) {
+  // The same body and the same pairs as the collision constraint (placeRobotCapsules, selfPairs), against
+  // the true boxes: whatever the constraint guards or leaves out, a penetration here is counted.
   const CollisionConfig& cc = sc_.controller.collision_config;
   capsules_.clear();
-  placeCapsules(model, ArmRole::camera, capsules_);
-  placeCapsules(model, ArmRole::tool, capsules_);
+  placeRobotCapsules(model, capsules_);
   box_vertices_.resize(1 + sc_.occluders.size());
   auto box = [&](size_t i) -> const SimBox& { return i == 0 ? sc_.goal : sc_.occluders[i - 1]; };
   for (size_t i = 0; i < box_vertices_.size(); ++i)
     box(i).verticesAt(t, box_vertices_[i]);
   auto boxName = [&](size_t i) { return box(i).name; };
-  auto capsuleName = [&](const PlacedCapsule& c) {
-    const ArmDescription& arm = model.description().arm(model.sideOf(c.role));
-    return std::string(c.role == ArmRole::camera ? "camera_arm." : "tool_arm.") + arm.capsules[c.index].name;
-  };
   bool any = false;
   auto penetrated = [&](const std::string& pair) {
     ++sum_.collision_ticks_by_pair[pair];
@@ -75,10 +74,11 @@ bool RunRecorder::collisionTruth(const DualArmModel& model, double t, double& mi
   };
   min_distance = INFINITY;
   for (const PlacedCapsule& c : capsules_) {
+    if (c.onBody()) continue;  // the body stands on the table; scenario loading keeps boxes out of it
     if (std::isfinite(cc.table_height)) {
       const double d = std::min(c.a.z(), c.b.z()) - c.radius - cc.table_height;
       min_distance = std::min(min_distance, d);
-      if (d < 0) penetrated(capsuleName(c) + "-table");
+      if (d < 0) penetrated(capsuleName(model, c) + "-table");
     }
     const Eigen::Vector3d axis[2] = {c.a, c.b};
     for (size_t i = 0; i < box_vertices_.size(); ++i) {
@@ -86,17 +86,19 @@ bool RunRecorder::collisionTruth(const DualArmModel& model, double t, double& mi
       const std::vector<Eigen::Vector3d>& v = box_vertices_[i];
       const double d = convexDistance(axis, 2, v.data(), static_cast<int>(v.size())).distance - c.radius;
       min_distance = std::min(min_distance, d);
-      if (d < 0) penetrated(capsuleName(c) + "-" + boxName(i));
+      if (d < 0) penetrated(capsuleName(model, c) + "-" + boxName(i));
     }
   }
-  for (const PlacedCapsule& a : capsules_)
-    for (const PlacedCapsule& b : capsules_)
-      if (a.role == ArmRole::camera && b.role == ArmRole::tool && a.link >= cc.arm_pairs_from_link &&
-          b.link >= cc.arm_pairs_from_link) {
-        const double d = segmentSegment(a.a, a.b, b.a, b.b).distance - a.radius - b.radius;
-        sum_.min_arm_distance_m = std::min(sum_.min_arm_distance_m, d);
-        if (d < 0) penetrated(capsuleName(a) + "-" + capsuleName(b));
-      }
+  for (const SelfPair& p : self_pairs_) {
+    const PlacedCapsule &a = capsules_[static_cast<size_t>(p.first)],
+                        &b = capsules_[static_cast<size_t>(p.second)];
+    const double d = segmentSegment(a.a, a.b, b.a, b.b).distance - a.radius - b.radius;
+    if (!a.onBody() && !b.onBody() && a.role != b.role)
+      sum_.min_arm_distance_m = std::min(sum_.min_arm_distance_m, d);
+    else
+      sum_.min_self_distance_m = std::min(sum_.min_self_distance_m, d);
+    if (d < 0) penetrated(capsuleName(model, a) + "-" + capsuleName(model, b));
+  }
   // The objects themselves: a moving one through another (scenario loading refuses such paths).
   for (size_t i = 0; i < box_vertices_.size(); ++i)
     for (size_t j = i + 1; j < box_vertices_.size(); ++j)

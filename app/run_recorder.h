@@ -49,7 +49,8 @@ class RunRecorder {
   double tracking_sq_ = 0;
   long tracking_n_ = 0;
   std::vector<double> solve_times_;
-  std::vector<PlacedCapsule> capsules_;                     ///< this tick's, reused
+  std::vector<PlacedCapsule> capsules_;  ///< this tick's, reused
+  std::vector<SelfPair> self_pairs_;     ///< the robot's own pairs: the collision constraint's list
   std::vector<std::vector<Eigen::Vector3d>> box_vertices_;  ///< goal, then occluders, this tick's
   std::vector<Eigen::Vector3d> goal_face_;                  ///< the goal's top face, this tick's
   /// The 3D truth of one tick: distances into the summary, penetrations counted by pair; true if any.

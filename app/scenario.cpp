@@ -146,8 +146,26 @@ std::vector<ControllerKey> controllerKeys() {
        [](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
          c.collision_config.arm_pairs_from_link = static_cast<int>(sc.integer(s, k)) - 1;
        }},
+      {integerKey("collision_body_pairs_from_link", 1, kArmDof),
+       [](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
+         c.collision_config.body_pairs_from_link = static_cast<int>(sc.integer(s, k)) - 1;
+       }},
+      {range("collision_camera_clearance", 0, 0.5), collision(&CollisionConfig::camera_clearance)},
   };
 }
+
+}  // namespace
+
+std::string unsafeReason(const ControllerConfig& controller) {
+  if (controller.mode == ControllerMode::ibvs)
+    return "controller.mode = ibvs: the IBVS baseline has no constraints at all (no joint limits, no field "
+           "of view, no occlusion, no collision)";
+  if (!controller.collision_config.enabled)
+    return "controller.collision = off: nothing keeps the arms apart, off the table and off the objects";
+  return {};
+}
+
+namespace {
 
 /// The scenario's own keys (docs/scenarios.md).
 std::vector<KeySpec> scenarioKeys() {

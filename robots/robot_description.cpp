@@ -98,9 +98,9 @@ Eigen::Isometry3d fixedOffset(const urdf::ModelInterface& model, const std::stri
 /// The keys of a robot model file (data/robots/yumi.ini documents them).
 const SettingsSchema& robotFileSchema() {
   static const SettingsSchema schema = [] {
-    std::vector<KeySpec> keys = {declareKey("urdf", KeyKind::path).mandatory(),
-                                 declareKey("base_link", KeyKind::text).mandatory(),
-                                 choiceKey("camera_arm", {"left", "right"}).mandatory()};
+    std::vector<KeySpec> keys = {
+        declareKey("urdf", KeyKind::path).mandatory(), declareKey("base_link", KeyKind::text).mandatory(),
+        choiceKey("camera_arm", {"left", "right"}).mandatory(), declareKey("body_collision", KeyKind::text)};
     for (const std::string side : {"left", "right"})
       for (const KeySpec& k :
            {declareKey(side + ".tool0_link", KeyKind::text).mandatory(),
@@ -125,7 +125,7 @@ struct ShapeItem {
 /// Splits a shape-list key into its items, each checked to be NAME LINK and `count` finite numbers (`format`
 /// names them for the message), with LINK a chain joint 1..7 and no name twice.
 std::vector<ShapeItem> parseShapeItems(const Settings& s, const std::string& key, int count,
-                                       const std::string& format) {
+                                       const std::string& format, bool with_link = true) {
   std::vector<ShapeItem> items;
   if (!s.has(key)) return items;
   std::stringstream all(s.text(key));
@@ -137,18 +137,22 @@ std::vector<ShapeItem> parseShapeItems(const Settings& s, const std::string& key
     if (tokens.empty()) continue;
     ShapeItem item;
     item.where = s.where(key) + ": '" + text + "'";
-    if (tokens.size() != static_cast<size_t>(count) + 2)
+    const size_t first = with_link ? 2 : 1;  // of the numbers
+    if (tokens.size() != static_cast<size_t>(count) + first)
       throw ModelFileError(item.where + ": expected " + format);
     item.name = tokens[0];
-    long link = 0;
-    if (!parseCount(tokens[1], link) || link < 1 || link > kArmDof)
-      throw ModelFileError(item.where + ": LINK '" + tokens[1] + "' must be a chain joint 1.." +
-                           std::to_string(kArmDof));
-    item.link = static_cast<int>(link) - 1;
+    item.link = kBodyLink;
+    if (with_link) {
+      long link = 0;
+      if (!parseCount(tokens[1], link) || link < 1 || link > kArmDof)
+        throw ModelFileError(item.where + ": LINK '" + tokens[1] + "' must be a chain joint 1.." +
+                             std::to_string(kArmDof));
+      item.link = static_cast<int>(link) - 1;
+    }
     for (int i = 0; i < count; ++i) {
       double v = 0;
-      if (!parseFiniteNumber(tokens[2 + i], v))
-        throw ModelFileError(item.where + ": '" + tokens[2 + i] + "' is no number");
+      if (!parseFiniteNumber(tokens[first + i], v))
+        throw ModelFileError(item.where + ": '" + tokens[first + i] + "' is no number");
       item.numbers.push_back(v);
     }
     for (const ShapeItem& other : items)
@@ -179,9 +183,10 @@ std::vector<LinkBox> parseLinkBoxes(const Settings& s, const std::string& key) {
 
 /// The `collision` key: "NAME LINK ax ay az bx by bz r; ..." (capsules: segment a-b in the link's frame, m,
 /// and radius, m).
-std::vector<CollisionCapsule> parseCapsules(const Settings& s, const std::string& key) {
+std::vector<CollisionCapsule> parseCapsules(const Settings& s, const std::string& key, bool body = false) {
   std::vector<CollisionCapsule> capsules;
-  for (const ShapeItem& item : parseShapeItems(s, key, 7, "NAME LINK ax ay az bx by bz r")) {
+  for (const ShapeItem& item : parseShapeItems(
+           s, key, 7, body ? "NAME ax ay az bx by bz r" : "NAME LINK ax ay az bx by bz r", !body)) {
     CollisionCapsule c;
     c.name = item.name;
     c.link = item.link;
@@ -193,8 +198,9 @@ std::vector<CollisionCapsule> parseCapsules(const Settings& s, const std::string
     if ((c.a - c.b).norm() > 1.0) throw ModelFileError(item.where + ": the segment is longer than 1 m");
     capsules.push_back(c);
   }
-  if (capsules.size() > static_cast<size_t>(kMaxArmCapsules))
-    throw ModelFileError(s.where(key) + ": at most " + std::to_string(kMaxArmCapsules) + " capsules");
+  const int most = body ? kMaxBodyCapsules : kMaxArmCapsules;
+  if (capsules.size() > static_cast<size_t>(most))
+    throw ModelFileError(s.where(key) + ": at most " + std::to_string(most) + " capsules");
   return capsules;
 }
 
@@ -291,6 +297,7 @@ RobotDescription loadRobotDescription(const std::string& model_file) {
     fail(model_file, "base_link = '" + d.base_link + "': no such link in " + d.urdf_file);
   for (ArmSide side : {ArmSide::left, ArmSide::right})
     d.arms[static_cast<int>(side)] = loadArm(*model, model_file, s, d.base_link, side);
+  d.body_capsules = parseCapsules(s, "body_collision", /*body=*/true);
   if (!d.arm(d.camera_side).lMc)
     fail(model_file, std::string("camera_arm = ") + toString(d.camera_side) + " but [" +
                          toString(d.camera_side) + "] camera_link is empty");

@@ -36,14 +36,17 @@ struct LinkBox {
   Eigen::Vector3d half = Eigen::Vector3d::Zero();    ///< half sizes along that frame's axes, m
 };
 
-/// The most collision capsules an arm's description may give.
+/// The most collision capsules an arm's description may give, and the body's.
 inline constexpr int kMaxArmCapsules = 12;
+inline constexpr int kMaxBodyCapsules = 4;
+/// CollisionCapsule::link of a capsule fixed to the robot's body (the base frame), not to an arm's link.
+inline constexpr int kBodyLink = -1;
 
 /// A capsule rigidly attached to one link (the 3D safety constraint's geometry, docs/collision.md): the
 /// points within `radius` of the segment a-b.
 struct CollisionCapsule {
   std::string name;
-  int link = 0;  ///< chain index 0..6, as LinkBox::link
+  int link = 0;  ///< chain index 0..6, as LinkBox::link; kBodyLink for the body's (base frame)
   Eigen::Vector3d a = Eigen::Vector3d::Zero(), b = Eigen::Vector3d::Zero();  ///< in that link's frame, m
   double radius = 0.0;                                                       ///< m
 };
@@ -76,6 +79,8 @@ struct RobotDescription {
   std::string base_link;
   ArmSide camera_side = ArmSide::right;  ///< the other arm is teleoperated
   std::array<ArmDescription, 2> arms;    ///< indexed by ArmSide
+  /// The body's collision shapes (the torso), base frame: optional key `body_collision`.
+  std::vector<CollisionCapsule> body_capsules;
 
   const ArmDescription& arm(ArmSide side) const { return arms[static_cast<int>(side)]; }
 };

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <stdexcept>
 
 namespace clearview {
@@ -34,56 +35,103 @@ void placeCapsules(const DualArmModel& model, ArmRole role, std::vector<PlacedCa
   }
 }
 
+void placeRobotCapsules(const DualArmModel& model, std::vector<PlacedCapsule>& out) {
+  placeCapsules(model, ArmRole::camera, out);
+  placeCapsules(model, ArmRole::tool, out);
+  const std::vector<CollisionCapsule>& body = model.description().body_capsules;
+  for (size_t i = 0; i < body.size(); ++i)
+    out.push_back({ArmRole::camera, kBodyLink, static_cast<int>(i), body[i].a, body[i].b, body[i].radius});
+}
+
+std::string capsuleName(const DualArmModel& model, const PlacedCapsule& c) {
+  if (c.onBody()) return "body." + model.description().body_capsules[static_cast<size_t>(c.index)].name;
+  const ArmDescription& arm = model.description().arm(model.sideOf(c.role));
+  return std::string(c.role == ArmRole::camera ? "camera_arm." : "tool_arm.") +
+         arm.capsules[static_cast<size_t>(c.index)].name;
+}
+
+std::vector<SelfPair> selfPairs(const DualArmModel& model, const CollisionConfig& config) {
+  std::vector<PlacedCapsule> c;
+  placeRobotCapsules(model, c);
+  auto isCamera = [&](const PlacedCapsule& x) {
+    return !x.onBody() && x.role == ArmRole::camera &&
+           model.description()
+                   .arm(model.sideOf(ArmRole::camera))
+                   .capsules[static_cast<size_t>(x.index)]
+                   .name == "camera";
+  };
+  std::vector<SelfPair> pairs;
+  const int n = static_cast<int>(c.size());
+  for (int i = 0; i < n; ++i)
+    for (int j = i + 1; j < n; ++j) {
+      const PlacedCapsule &a = c[i], &b = c[j];
+      bool guarded = false;
+      if (a.onBody() && b.onBody())
+        guarded = false;
+      else if (a.onBody() || b.onBody())
+        guarded = (a.onBody() ? b : a).link >= config.body_pairs_from_link;
+      else if (a.role == b.role)
+        guarded = std::abs(a.link - b.link) >= 2;
+      else
+        guarded = a.link >= config.arm_pairs_from_link && b.link >= config.arm_pairs_from_link;
+      if (!guarded) continue;
+      const bool camera_and_tool_arm =
+          !a.onBody() && !b.onBody() && a.role != b.role && (isCamera(a) || isCamera(b));
+      pairs.push_back(
+          {i, j, camera_and_tool_arm ? std::max(config.camera_clearance, config.security) : config.security});
+    }
+  return pairs;
+}
+
 CollisionConstraint::CollisionConstraint(std::string name, const DualArmModel* model,
                                          const CollisionConfig& config, double dt)
     : Constraint(std::move(name)), model_(model), config_(config), dt_(dt) {
   if (!(config.security >= 0) || !(config.influence > config.security))
     throw std::invalid_argument(
         "collision constraint: the influence distance must exceed the security distance");
+  if (!(config.camera_clearance >= 0) || !(config.influence > config.camera_clearance))
+    throw std::invalid_argument(
+        "collision constraint: the influence distance must exceed the camera's clearance");
   if (!(config.damping > 0))
     throw std::invalid_argument("collision constraint: the damping must be positive");
-  capsules_.reserve(2 * kMaxArmCapsules);
-  for (ArmRole role : {ArmRole::camera, ArmRole::tool}) {  // placed by update(), here only listed
-    const ArmDescription& arm = model->description().arm(model->sideOf(role));
-    for (size_t i = 0; i < arm.capsules.size(); ++i)
-      capsules_.push_back({role, arm.capsules[i].link, static_cast<int>(i), Eigen::Vector3d::Zero(),
-                           Eigen::Vector3d::Zero(), arm.capsules[i].radius});
-  }
+  capsules_.reserve(2 * kMaxArmCapsules + kMaxBodyCapsules);
+  placeRobotCapsules(*model, capsules_);  // placed again by update(); here for the list
   const int n = static_cast<int>(capsules_.size());
-  auto add = [&](CollisionPairKind kind, int first, int second) { pairs_.push_back({kind, first, second}); };
-  // The tool arm against the world first: rowsOf("tool_contact").
-  for (int i = 0; i < n; ++i) {
-    if (capsules_[i].role != ArmRole::tool) continue;
-    if (std::isfinite(config.table_height)) add(CollisionPairKind::table, i, 0);
-    for (int k = 0; k < kMaxCollisionObjects; ++k)
-      add(CollisionPairKind::object, i, k);
+  auto add = [&](CollisionPairKind kind, int first, int second, double security) {
+    CollisionPairState p;
+    p.kind = kind;
+    p.first = first;
+    p.second = second;
+    p.security = security;
+    pairs_.push_back(p);
+  };
+  // The tool arm against the world first: rowsOf("tool_contact"). The body stands on the table and no
+  // object can be inside it (scenario loading): it has no pairs with either.
+  for (ArmRole role : {ArmRole::tool, ArmRole::camera}) {
+    for (int i = 0; i < n; ++i) {
+      if (capsules_[i].onBody() || capsules_[i].role != role) continue;
+      if (std::isfinite(config.table_height)) add(CollisionPairKind::table, i, 0, config.security);
+      for (int k = 0; k < kMaxCollisionObjects; ++k)
+        add(CollisionPairKind::object, i, k, config.security);
+    }
+    if (role == ArmRole::tool) tool_contact_pairs_ = static_cast<int>(pairs_.size());
   }
-  tool_contact_pairs_ = static_cast<int>(pairs_.size());
-  for (int i = 0; i < n; ++i) {
-    if (capsules_[i].role != ArmRole::camera) continue;
-    if (std::isfinite(config.table_height)) add(CollisionPairKind::table, i, 0);
-    for (int k = 0; k < kMaxCollisionObjects; ++k)
-      add(CollisionPairKind::object, i, k);
-  }
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j)
-      if (capsules_[i].role == ArmRole::camera && capsules_[j].role == ArmRole::tool &&
-          capsules_[i].link >= config.arm_pairs_from_link && capsules_[j].link >= config.arm_pairs_from_link)
-        add(CollisionPairKind::arms, i, j);
+  for (const SelfPair& p : selfPairs(*model, config))
+    add(CollisionPairKind::arms, p.first, p.second, p.security);
   xi_.assign(pairs_.size(), 0.0);
   span_.assign(pairs_.size(), 0.0);
 }
 
 double CollisionConstraint::armReach(size_t k, double d, double previous) const {
-  if (span_[k] > 0.0) return config_.security + span_[k];
-  double span = config_.influence - config_.security;
+  const double security = pairs_[k].security;
+  if (span_[k] > 0.0) return security + span_[k];
+  double span = config_.influence - security;
   if (config_.arm_braking > 0.0 && std::isfinite(previous) && previous > d) {
     const double v = (previous - d) / dt_;
-    span = std::clamp(v * v / config_.arm_braking, span,
-                      std::max(span, config_.arm_reach_max - config_.security));
+    span = std::clamp(v * v / config_.arm_braking, span, std::max(span, config_.arm_reach_max - security));
   }
-  if (d < config_.security + span) span_[k] = span;  // entering
-  return config_.security + span;
+  if (d < security + span) span_[k] = span;  // entering
+  return security + span;
 }
 
 void CollisionConstraint::setObjects(const CollisionObject* objects, int count) {
@@ -93,8 +141,7 @@ void CollisionConstraint::setObjects(const CollisionObject* objects, int count) 
 
 void CollisionConstraint::update() {
   capsules_.clear();  // keeps its capacity
-  placeCapsules(*model_, ArmRole::camera, capsules_);
-  placeCapsules(*model_, ArmRole::tool, capsules_);
+  placeRobotCapsules(*model_, capsules_);
 }
 
 RowRange CollisionConstraint::rowsOf(std::string_view part) const {
@@ -103,7 +150,7 @@ RowRange CollisionConstraint::rowsOf(std::string_view part) const {
 }
 
 double CollisionConstraint::apply(QpProblem& problem) const {
-  min_arm_ = min_object_ = INFINITY;
+  min_arm_ = min_object_ = min_self_ = INFINITY;
   tool_contact_rows_ = 0;
   const int first_row = problem.rows();
   double smallest = INFINITY;
@@ -113,11 +160,15 @@ double CollisionConstraint::apply(QpProblem& problem) const {
     if (pair.row >= 0) pair.row -= first_row;
     if (static_cast<int>(k) < tool_contact_pairs_ && pair.row >= 0) tool_contact_rows_ = pair.row + 1;
     if (!std::isfinite(pair.distance)) continue;  // no check this tick (evaluate() reset its damping)
-    if (pair.kind == CollisionPairKind::arms)
-      min_arm_ = std::min(min_arm_, pair.distance);
-    else
+    if (pair.kind == CollisionPairKind::arms) {
+      const PlacedCapsule &a = capsules_[pair.first], &b = capsules_[pair.second];
+      if (!a.onBody() && !b.onBody() && a.role != b.role)  // the two arms (the image release's distance)
+        min_arm_ = std::min(min_arm_, pair.distance);
+      else
+        min_self_ = std::min(min_self_, pair.distance);
+    } else
       min_object_ = std::min(min_object_, pair.distance);
-    smallest = std::min(smallest, pair.distance - config_.security);
+    smallest = std::min(smallest, pair.distance - pair.security);
   }
   return smallest;
 }
@@ -153,7 +204,7 @@ void CollisionConstraint::evaluate(QpProblem& problem, CollisionPairState& pair)
       if (o.goal && a.role == ArmRole::tool && a.link == kArmDof - 1) return leave();  // grasping
       // Bounding-sphere cull before GJK.
       const Eigen::Vector3d c = a.a + closestOnSegment(a.a, a.b, o.centre) * (a.b - a.a);
-      if ((c - o.centre).norm() - o.radius - a.radius >= reach) return leave();
+      if ((c - o.centre).norm() - o.radius - o.inflation - a.radius >= reach) return leave();
       const Eigen::Vector3d axis[2] = {a.a, a.b};
       bool overlap = false;
       const ClosestPoints cp = convexDistance(axis, 2, o.points.data(), o.count, &overlap);
@@ -162,10 +213,10 @@ void CollisionConstraint::evaluate(QpProblem& problem, CollisionPairState& pair)
         n = (cp.a - cp.b) / cp.distance;
       else  // the axis inside the hull: push out from its centre (the constraint is violated already)
         n = (cp.a - o.centre).normalized();
-      const double d = cp.distance - a.radius;
+      const double d = cp.distance - a.radius - o.inflation;
       pair.distance = std::max(d, 0.0);
       if (d >= reach) return leave();
-      appendPair(problem, pair, cp.a - a.radius * n, a, cp.b, nullptr, o.velocity, n, d);
+      appendPair(problem, pair, cp.a - a.radius * n, a, cp.b + o.inflation * n, nullptr, o.velocity, n, d);
       return;
     }
     case CollisionPairKind::arms: {
@@ -197,6 +248,7 @@ void CollisionConstraint::appendPair(QpProblem& problem, CollisionPairState& pai
   QpRow row = QpRow::Zero();
   double rate = 0.0, drift = 0.0;
   auto add = [&](const PlacedCapsule& body, const Eigen::Vector3d& p, double sign) {
+    if (body.onBody()) return;  // the torso does not move
     const ArmKinematics& arm = model_->arm(body.role);
     const ArmFrames& frames = model_->frames(body.role);
     const ArmVector qd = model_->qd().segment<kArmDof>(offsetOf(body.role));
@@ -212,17 +264,17 @@ void CollisionConstraint::appendPair(QpProblem& problem, CollisionPairState& pai
   rate -= n.dot(b_velocity);
 
   const size_t k = static_cast<size_t>(&pair - pairs_.data());
-  const double span = span_[k] > 0.0 ? span_[k] : config_.influence - config_.security;
+  const double span = span_[k] > 0.0 ? span_[k] : config_.influence - pair.security;
   if (xi_[k] <= 0.0) {
     // Entering: automatic damping when it approaches faster than the damper allows here (the bound then
     // starts at the pair's own rate less the offset's share). A pair already within d_s keeps xi: its bound
     // asks it apart at xi (d_s - d) / (d_i - d_s).
     xi_[k] = config_.damping;
-    const double room = d - config_.security;
+    const double room = d - pair.security;
     if (room > 0.0 && -rate > config_.damping * room / span)
       xi_[k] = -rate * span / room + config_.damping_offset;
   }
-  const double bound = -xi_[k] * (d - config_.security) / span;
+  const double bound = -xi_[k] * (d - pair.security) / span;
   pair.row = problem.rows();
   pair.pa = pa;
   pair.pb = pb;
@@ -233,10 +285,7 @@ void CollisionConstraint::appendPair(QpProblem& problem, CollisionPairState& pai
 }
 
 std::string CollisionConstraint::describe(const CollisionPairState& pair) const {
-  auto name = [&](const PlacedCapsule& c) {
-    const ArmDescription& arm = model_->description().arm(model_->sideOf(c.role));
-    return std::string(c.role == ArmRole::camera ? "camera_arm." : "tool_arm.") + arm.capsules[c.index].name;
-  };
+  auto name = [&](const PlacedCapsule& c) { return capsuleName(*model_, c); };
   std::string text = name(capsules_[pair.first]) + "-";
   switch (pair.kind) {
     case CollisionPairKind::arms:
@@ -264,6 +313,9 @@ struct Shadow {
   int object = -1;
 };
 constexpr int kMaxShadows = 16;
+/// The tool arm's capsules from this chain link on (the forearm's) move with the way round; those nearer
+/// the shoulder barely do.
+constexpr int kSlideCheckedFromLink = 3;
 
 /// Signed distance from x to a CCW convex polygon (negative inside), and the nearest boundary point.
 double signedDistance(const Shadow& s, const Eigen::Vector2d& x, Eigen::Vector2d* nearest_point = nullptr) {
@@ -285,7 +337,8 @@ double signedDistance(const Shadow& s, const Eigen::Vector2d& x, Eigen::Vector2d
 
 }  // namespace
 
-Eigen::Vector3d CollisionConstraint::slideAround(const Eigen::Vector3d& v) const {
+Eigen::Vector3d CollisionConstraint::slideAround(const Eigen::Vector3d& v, bool* no_way) const {
+  if (no_way) *no_way = false;
   const double speed = v.norm();
   if (!(speed > 1e-6)) return Eigen::Vector3d::Zero();
   const Eigen::Vector3d u = v / speed;
@@ -323,7 +376,7 @@ Eigen::Vector3d CollisionConstraint::slideAround(const Eigen::Vector3d& v) const
     s.n = convexHull(flat.data(), m, hull.data(), scratch.data());
     for (int i = 0; i < s.n; ++i)
       s.p[i] = flat[hull[i]];
-    s.clearance = c.radius + config_.security;
+    s.clearance = c.radius + config_.security + o.inflation;
     s.object = pair.second;
     return s.n >= 3;
   };
@@ -352,6 +405,28 @@ Eigen::Vector3d CollisionConstraint::slideAround(const Eigen::Vector3d& v) const
   for (int i = 0; i < contact_count; ++i)
     if (pairs_[contacts[i]].second != blocking.second && makeShadow(pairs_[contacts[i]], shadows[count]))
       ++count;
+  // The way must not lead into the table or the camera arm either: the tool arm's capsules beyond the
+  // elbow, moved by the way's displacement, keep d_s from the table and their pair's clearance from the
+  // camera arm (or stay no nearer than now where they already are nearer).
+  auto bodyClear = [&](const Eigen::Vector2d& x) {
+    const Eigen::Vector3d X = x.x() * e1 + x.y() * e2;
+    for (const PlacedCapsule& c : capsules_) {
+      if (c.onBody() || c.role != ArmRole::tool || c.link < kSlideCheckedFromLink) continue;
+      if (std::isfinite(config_.table_height)) {
+        const double now = std::min(c.a.z(), c.b.z()) - c.radius - config_.table_height;
+        if (now + X.z() < std::min(config_.security, now) - 1e-9) return false;
+      }
+      for (const PlacedCapsule& o : capsules_) {
+        if (o.onBody() || o.role != ArmRole::camera) continue;
+        const double r = c.radius + o.radius;
+        const double now = segmentSegment(c.a, c.b, o.a, o.b).distance - r;
+        if (now > config_.influence + X.norm()) continue;  // far: the way cannot reach it
+        const double then = segmentSegment(c.a + X, c.b + X, o.a, o.b).distance - r;
+        if (then < std::min(config_.camera_clearance, now) - 1e-9) return false;
+      }
+    }
+    return true;
+  };
   auto clearOf = [&](const Eigen::Vector2d& x, int from) {
     for (int j = from; j < count; ++j)
       if (signedDistance(shadows[j], x) < shadows[j].clearance - 1e-9) return false;
@@ -361,8 +436,10 @@ Eigen::Vector3d CollisionConstraint::slideAround(const Eigen::Vector3d& v) const
   const double reach = std::abs(sd) + own.clearance;  // out of the blocking shadow, inflated
   constexpr int kSamples = 8;
   bool into_another = false;
-  for (int i = 1; i <= kSamples && !into_another && others > 1; ++i)
-    into_another = !clearOf(dir * (reach * i / kSamples), 1);
+  for (int i = 1; i <= kSamples && !into_another; ++i) {
+    const Eigen::Vector2d x = dir * (reach * i / kSamples);
+    into_another = (others > 1 && !clearOf(x, 1)) || !bodyClear(x);
+  }
   if (into_another) {
     // The blocking object's other capsules too.
     for (int i = 0; i < contact_count; ++i) {
@@ -374,6 +451,7 @@ Eigen::Vector3d CollisionConstraint::slideAround(const Eigen::Vector3d& v) const
     std::array<Eigen::Vector2d, 4 * kMaxOccluderVertices * kMaxShadows> candidates;
     int n = 0;
     if (clearOf(Eigen::Vector2d::Zero(), 0)) count = 0;  // the push itself passes them all: no candidates
+    bool found = count == 0;
     for (int i = 0; i < count; ++i) {
       const Shadow& s = shadows[i];
       for (int e = 0; e < s.n; ++e) {
@@ -391,10 +469,17 @@ Eigen::Vector3d CollisionConstraint::slideAround(const Eigen::Vector3d& v) const
         candidates.begin(), candidates.begin() + n,
         [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.squaredNorm() < b.squaredNorm(); });
     for (int i = 0; i < n; ++i)
-      if (candidates[i].norm() > 1e-9 && clearOf(candidates[i], 0)) {
+      if (candidates[i].norm() > 1e-9 && clearOf(candidates[i], 0) && bodyClear(candidates[i])) {
         dir = candidates[i].normalized();
+        found = true;
         break;
       }
+    if (!found) {
+      // No way round clear of the table, the other objects and the camera arm: the rows stop the tool at
+      // d_s, and the operator is told (ControlOutput::no_way_round).
+      if (no_way) *no_way = true;
+      return Eigen::Vector3d::Zero();
+    }
   }
   // Blended in over the influence distance: nothing at d_i, the whole blocked speed at d_s.
   const double w =

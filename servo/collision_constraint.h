@@ -19,10 +19,9 @@
 namespace clearview {
 
 struct CollisionConfig {
-  /// Off by default (data/controller/default.ini, key `collision`): on, it holds the tool off the boxes the
-  /// paper's experiments pass behind, and their unprotected baselines are no longer occluded
-  /// (docs/collision.md, "Off by default").
-  bool enabled = false;
+  /// On by default (data/controller/default.ini, key `collision`); off is an ablation (refused on a real
+  /// robot without --unsafe).
+  bool enabled = true;
   double influence = 0.08;       ///< d_i, m: pairs farther apart get no row
   double security = 0.015;       ///< d_s, m: the distance a pair never comes below
   double damping = 0.1;          ///< xi, m/s: the approach speed the damper allows at d_i
@@ -30,7 +29,7 @@ struct CollisionConfig {
   double table_height = 0.0;     ///< z of the table plane in the base frame, m (NaN: no table)
   /// The two arms' capsules on chain links from this index on (0-based) are kept apart; those nearer the
   /// body are next to each other by construction (the shoulders).
-  int arm_pairs_from_link = 2;
+  int arm_pairs_from_link = 0;
   /// The operator's push into an object is turned around it (slideAround()); off: the tool only slides
   /// along the surface as far as the command's own tangential part takes it.
   bool slide_around = true;
@@ -45,12 +44,21 @@ struct CollisionConfig {
   /// a_b (m/s^2), up to arm_reach_max (m). v is the distance's change since the last tick.
   double arm_braking = 1.0;
   double arm_reach_max = 0.3;
+  /// The camera's housing (the camera arm's capsule named "camera") is kept this far (m) from the tool arm
+  /// instead of `security`: a link nearer than 5 cm to the lens blinds the camera and is, for the
+  /// ground truth, in contact with it (camera_link_contact_ticks).
+  double camera_clearance = 0.05;
+  /// The body's capsules (the torso) are kept off the arms' capsules on chain links from this index on
+  /// (0-based): the shoulders are mounted on the body.
+  int body_pairs_from_link = 2;  // chain index: joint 3's link
 };
 
-/// A measured object as the constraint sees it: the convex hull of its points (base frame) and its velocity.
+/// A measured object as the constraint sees it: the convex hull of its points (base frame), grown by its
+/// pose's uncertainty, and its velocity.
 struct CollisionObject {
   std::array<Eigen::Vector3d, kMaxOccluderVertices> points;
   int count = 0;
+  double inflation = 0.0;                            ///< m added all round (ObservedSolid::uncertainty)
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();  ///< mean of the points
   double radius = 0.0;                               ///< bounding sphere about centre
   Eigen::Vector3d velocity = Eigen::Vector3d::Zero();
@@ -59,19 +67,38 @@ struct CollisionObject {
   void seal();
 };
 
-/// A capsule of one arm, placed in the base frame.
+/// A capsule of one arm or of the robot's body, placed in the base frame.
 struct PlacedCapsule {
-  ArmRole role = ArmRole::camera;
-  int link = 0;
-  int index = 0;  ///< in the arm's description
+  ArmRole role = ArmRole::camera;  ///< meaningless for the body's
+  int link = 0;                    ///< chain index, kBodyLink for the body's
+  int index = 0;                   ///< in the arm's (the body's) description
   Eigen::Vector3d a = Eigen::Vector3d::Zero(), b = Eigen::Vector3d::Zero();
   double radius = 0.0;
+  bool onBody() const { return link == kBodyLink; }
 };
 
 /// The capsules of an arm at the model's state, in the base frame (appended to `out`).
 void placeCapsules(const DualArmModel& model, ArmRole role, std::vector<PlacedCapsule>& out);
+/// The whole robot's capsules in the constraint's order: the camera arm's, the tool arm's, the body's.
+void placeRobotCapsules(const DualArmModel& model, std::vector<PlacedCapsule>& out);
+/// A capsule's name for messages: "camera_arm.wrist", "tool_arm.fingers", "body.torso".
+std::string capsuleName(const DualArmModel& model, const PlacedCapsule& c);
 
-/// What kind of pair a row or a distance belongs to.
+/// A pair of the robot's own capsules (indexes into placeRobotCapsules' list) that can touch, and the
+/// distance it keeps.
+struct SelfPair {
+  int first = 0, second = 0;
+  double security = 0.0;
+};
+/// Every pair of the robot's own capsules the constraint guards and the ground truth checks (the same list
+/// for both): the two arms' capsules against each other (from link `arm_pairs_from_link` on), the capsules
+/// of one arm on links at least two joints apart (neighbours share a joint and overlap there by
+/// construction), the body's against the arms' from link `body_pairs_from_link` on (the shoulders are
+/// mounted on it). `CollisionPairs.TheLeftOutPairsCannotTouch` sweeps the joint ranges for the rest.
+std::vector<SelfPair> selfPairs(const DualArmModel& model, const CollisionConfig& config);
+
+/// What kind of pair a row or a distance belongs to: two capsules of the robot (either may be the body's),
+/// a capsule and the table, a capsule and an object.
 enum class CollisionPairKind { arms, table, object };
 
 /// One pair's state at the last apply(): distance between the shapes (m, 0 when they overlap), which row.
@@ -80,7 +107,8 @@ struct CollisionPairState {
   int first = 0;   ///< capsule index in capsules()
   int second = 0;  ///< capsule index (arms), object index (object), unused (table)
   double distance = INFINITY;
-  int row = -1;  ///< in the constraint's block, -1 without a row
+  int row = -1;           ///< in the constraint's block, -1 without a row
+  double security = 0.0;  ///< d_s of this pair (CollisionConfig::security, or camera_clearance)
   /// With a row: the witness points (on the first shape's surface, on the second's) and the normal from
   /// the second to the first, base frame.
   Eigen::Vector3d pa = Eigen::Vector3d::Zero(), pb = Eigen::Vector3d::Zero(),
@@ -112,8 +140,10 @@ class CollisionConstraint final : public Constraint {
   /// plus 2 d_s), the objects are one obstacle: towards the nearest point across `v` where every tool capsule
   /// with a row clears every object it has a row against by its radius plus d_s. Zero when nothing blocks
   /// `v`; blended in from nothing at d_i to the whole blocked speed at d_s. The table has no way around and
-  /// the camera arm gives way by itself: neither adds anything.
-  Eigen::Vector3d slideAround(const Eigen::Vector3d& v) const;
+  /// the camera arm gives way by itself: neither adds a way of its own, but no way leads into either (the
+  /// tool arm's capsules from the forearm on, moved along the way, keep their distances). With no such way:
+  /// zero, and `no_way` set (the rows then stop the tool at d_s).
+  Eigen::Vector3d slideAround(const Eigen::Vector3d& v, bool* no_way = nullptr) const;
   /// A pair's name for messages and summaries, e.g. "camera_arm.wrist-tool_arm.fingers", "tool_arm.fingers-
   /// occluder2", "camera_arm.camera-table" (object k < its count - 1: occluder k; the last: goal). Allocates.
   std::string describe(const CollisionPairState& pair) const;
@@ -125,6 +155,8 @@ class CollisionConstraint final : public Constraint {
   /// the table (m; +inf when nothing was within reach of the check).
   double minArmDistance() const { return min_arm_; }
   double minObjectDistance() const { return min_object_; }
+  /// At the last apply(): the smallest distance within one arm, or between an arm and the body (m).
+  double minSelfDistance() const { return min_self_; }
 
  private:
   void appendPair(QpProblem& problem, CollisionPairState& pair, const Eigen::Vector3d& pa,
@@ -148,7 +180,7 @@ class CollisionConstraint final : public Constraint {
   const CollisionObject* objects_ = nullptr;
   int object_count_ = 0;
   mutable int tool_contact_rows_ = 0;
-  mutable double min_arm_ = INFINITY, min_object_ = INFINITY;
+  mutable double min_arm_ = INFINITY, min_object_ = INFINITY, min_self_ = INFINITY;
 };
 
 }  // namespace clearview

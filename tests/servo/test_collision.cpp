@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 #include <vector>
 
@@ -129,7 +130,9 @@ TEST_F(CollisionRows, JacobiansAndDriftsMatchFiniteDifferences) {
     for (const CollisionPairState& pair : constraint.pairs()) {
       if (pair.row < 0 || pair.distance < 1e-3) continue;
       const PlacedCapsule& a = caps[pair.first];
-      const PlacedCapsule* b = pair.kind == CollisionPairKind::arms ? &caps[pair.second] : nullptr;
+      // The second shape moves with its link, or not at all (the table, an object, the body).
+      const PlacedCapsule* b =
+          pair.kind == CollisionPairKind::arms && !caps[pair.second].onBody() ? &caps[pair.second] : nullptr;
       const Eigen::Vector3d la = model.bMj(a.role, a.link).inverse() * pair.pa;
       const Eigen::Vector3d lb =
           b ? Eigen::Vector3d(model.bMj(b->role, b->link).inverse() * pair.pb) : pair.pb;
@@ -162,21 +165,25 @@ TEST_F(CollisionRows, ARowAtEqualityGivesTheDampersRate) {
     const test::RandomState s = test::randomState(model, rng, 0.05);
     model.update(s.q, s.qd);
     CollisionConstraint constraint("collision", &model, config, dt);
-    std::vector<CollisionObject> objects{boxNear(constraint.capsules().back())};
     constraint.update();
-    objects[0] = boxNear(constraint.capsules().back());
+    // Near the tool arm's last capsule (the list ends with the body's).
+    const auto& caps = constraint.capsules();
+    const auto last_tool = std::find_if(caps.rbegin(), caps.rend(), [](const PlacedCapsule& c) {
+      return !c.onBody() && c.role == ArmRole::tool;
+    });
+    std::vector<CollisionObject> objects{boxNear(*last_tool)};
     constraint.setObjects(objects.data(), 1);
     QpProblem problem(constraint.maxRows());
     constraint.apply(problem);
     for (const CollisionPairState& pair : constraint.pairs()) {
-      if (pair.row < 0 || pair.distance <= config.security + 1e-3) continue;
+      if (pair.row < 0 || pair.distance <= pair.security + 1e-3) continue;
       const double next_rate = pair.rate + dt * (problem.g[pair.row] + pair.drift);
-      const double span = config.influence - config.security;
-      const double bound = -config.damping * (pair.distance - config.security) / span;
+      const double span = config.influence - pair.security;
+      const double bound = -config.damping * (pair.distance - pair.security) / span;
       if (pair.rate >= bound) {
         EXPECT_NEAR(next_rate, bound, 1e-9) << constraint.describe(pair);
       } else {  // entering too fast: automatic damping, the bound starts just below the pair's own rate
-        EXPECT_NEAR(next_rate, pair.rate - config.damping_offset * (pair.distance - config.security) / span,
+        EXPECT_NEAR(next_rate, pair.rate - config.damping_offset * (pair.distance - pair.security) / span,
                     1e-9)
             << constraint.describe(pair);
       }

@@ -1,0 +1,173 @@
+// The 3D safety layer's body and world (docs/collision.md, issue 27): which of the robot's own capsule pairs
+// it guards (and why the rest can be left out), and the objects it remembers whole.
+
+#include "servo/collision_constraint.h"
+#include "servo/collision_geometry.h"
+#include "servo/controller_config.h"
+#include "servo/servo_context.h"
+#include "servo_test_support.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <map>
+#include <random>
+#include <set>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace clearview {
+namespace {
+
+/// Joints drawn uniformly over the whole range of both arms (no margin: the pairs are proven for every
+/// joint position the robot can reach).
+JointVector anyJoints(const DualArmModel& model, std::mt19937& rng) {
+  std::uniform_real_distribution<double> unit(0, 1);
+  JointVector q;
+  for (int i = 0; i < kDof; ++i)
+    q[i] = model.lowerLimits()[i] + unit(rng) * (model.upperLimits()[i] - model.lowerLimits()[i]);
+  return q;
+}
+
+/// Every pair of the robot's own capsules that selfPairs() leaves out either cannot come within the
+/// security distance anywhere in the joint ranges (sampled densely), or overlaps at every sample: the two
+/// capsules share a joint (neighbouring links) or a mount (a shoulder on the body), and are one rigid
+/// assembly there. A pair that sometimes touches and sometimes not must be guarded, and is.
+TEST(CollisionPairs, TheLeftOutPairsCannotTouch) {
+  DualArmModel model = DualArmModel::load(test::yumiModelFile());
+  const CollisionConfig config;  // the defaults data/controller/default.ini gives
+  std::set<std::pair<int, int>> guarded;
+  for (const SelfPair& p : selfPairs(model, config))
+    guarded.insert({p.first, p.second});
+  std::vector<PlacedCapsule> c;
+  placeRobotCapsules(model, c);
+  const int n = static_cast<int>(c.size());
+  ASSERT_GT(model.description().body_capsules.size(), 0u) << "the robot file gives the torso no shape";
+  std::map<std::pair<int, int>, std::pair<double, double>> range;  // left-out pair -> (min, max) distance
+  std::mt19937 rng(2027);
+  constexpr int kSamples = 40000;
+  for (int s = 0; s < kSamples; ++s) {
+    model.update(anyJoints(model, rng), JointVector::Zero());
+    c.clear();
+    placeRobotCapsules(model, c);
+    for (int i = 0; i < n; ++i)
+      for (int j = i + 1; j < n; ++j) {
+        if (guarded.count({i, j}) || (c[i].onBody() && c[j].onBody())) continue;
+        const double d = segmentSegment(c[i].a, c[i].b, c[j].a, c[j].b).distance - c[i].radius - c[j].radius;
+        auto [it, fresh] = range.insert({{i, j}, {d, d}});
+        if (!fresh) {
+          it->second.first = std::min(it->second.first, d);
+          it->second.second = std::max(it->second.second, d);
+        }
+      }
+  }
+  // Sampling may miss the closest pose by a few millimetres: a left-out pair must stay this far apart.
+  constexpr double kSamplingMargin = 0.005;
+  int joined = 0, rigid = 0, apart = 0;
+  for (const auto& [pair, r] : range) {
+    const std::string name = capsuleName(model, c[pair.first]) + "-" + capsuleName(model, c[pair.second]);
+    const bool fixed_together = r.second - r.first < 1e-9;  // one rigid body (the same link)
+    const bool always_overlapping = r.second < 0.0;         // joined at a joint or a mount
+    const bool never_touching = r.first > kSamplingMargin;
+    EXPECT_TRUE(fixed_together || always_overlapping || never_touching)
+        << name << " is left out but its distance ranges over [" << r.first << ", " << r.second << "] m";
+    rigid += fixed_together;
+    joined += always_overlapping && !fixed_together;
+    apart += never_touching && !fixed_together && !always_overlapping;
+  }
+  // The rule leaves out neighbours (always joined), capsules on one link, the shoulders' mounts and the
+  // upper arms against the body (they cannot reach it); it must guard plenty.
+  EXPECT_GT(joined + rigid, 10);
+  EXPECT_GT(joined, 2);
+  EXPECT_GE(apart, 2);
+  EXPECT_GT(guarded.size(), 100u);
+  // Within one arm: the gripper against the forearm, and the camera against the camera arm's own forearm.
+  auto has = [&](const std::string& a, const std::string& b) {
+    for (const auto& [i, j] : guarded) {
+      const std::string x = capsuleName(model, c[i]), y = capsuleName(model, c[j]);
+      if ((x == a && y == b) || (x == b && y == a)) return true;
+    }
+    return false;
+  };
+  EXPECT_TRUE(has("tool_arm.fingers", "tool_arm.forearm"));
+  EXPECT_TRUE(has("camera_arm.camera", "camera_arm.forearm"));
+  EXPECT_TRUE(has("tool_arm.forearm", "body.torso"));
+  EXPECT_TRUE(has("camera_arm.upper_arm", "tool_arm.upper_arm"));
+}
+
+/// The scenarios' start: no guarded pair within its security distance (a run does not start in contact).
+TEST(CollisionPairs, TheStartingPoseIsClearOfEveryGuardedPair) {
+  DualArmModel model = DualArmModel::load(test::yumiModelFile());
+  model.update(test::scenarioJoints(), JointVector::Zero());
+  const CollisionConfig config;
+  std::vector<PlacedCapsule> c;
+  placeRobotCapsules(model, c);
+  for (const SelfPair& p : selfPairs(model, config)) {
+    const double d = segmentSegment(c[p.first].a, c[p.first].b, c[p.second].a, c[p.second].b).distance -
+                     c[p.first].radius - c[p.second].radius;
+    EXPECT_GT(d, p.security) << capsuleName(model, c[p.first]) << "-" << capsuleName(model, c[p.second]);
+  }
+}
+
+/// The whole box, remembered: with the top of a tall box behind the camera (its image points invalid) the
+/// constraint's object is still the whole box, and once the box is lost it stays where it was placed.
+/// With the hull of the points in view (the rule before issue 27) the top half is forgotten, and an arm
+/// near the top is 4 cm "away" from a box it is inside.
+TEST(CollisionWorld, TheConstraintKeepsTheWholeBoxWhenPartOfItLeavesTheView) {
+  DualArmModel model = DualArmModel::load(test::yumiModelFile());
+  model.update(test::scenarioJoints(), JointVector::Zero());
+  const CameraIntrinsics camera = test::testCamera();
+  ControllerConfig config;
+  config.collision_config.enabled = true;
+  ServoContext context(model, camera, config);
+  // A tall box in front of the camera whose upper half lies behind the camera's image plane.
+  const Eigen::Isometry3d bMc = context.model.bMc();
+  const Eigen::Vector3d centre_c(0.0, 0.0, 0.01), half(0.03, 0.03, 0.12);
+  std::vector<Eigen::Vector3d> box_b;
+  for (int k = 0; k < 8; ++k) {
+    const Eigen::Vector3d corner_c =
+        centre_c + Eigen::Vector3d(k & 1 ? half.x() : -half.x(), k & 2 ? half.y() : -half.y(),
+                                   k & 4 ? half.z() : -half.z());
+    box_b.push_back(bMc * corner_c);
+  }
+  Observation obs;
+  obs.occluder_count = 1;
+  ObservedOccluder& o = obs.occluders[0];
+  o.count = 8;
+  int valid = 0;
+  for (int k = 0; k < 8; ++k) {
+    const Eigen::Vector3d p_c = bMc.inverse() * box_b[k];
+    o.vertices[k] = observe(camera, p_c);  // the four with z < 0 are behind the camera: invalid
+    valid += o.vertices[k].valid;
+    o.solid.points_c[k] = p_c;
+  }
+  ASSERT_EQ(valid, 4);
+  o.solid.count = 8;
+  o.solid.uncertainty = 0.002;
+  context.updateFeatures(obs);
+  const CollisionObject& object = context.features.collision_objects[0];
+  ASSERT_EQ(object.count, 8);
+  for (int k = 0; k < 8; ++k)
+    EXPECT_NEAR((object.points[k] - box_b[k]).norm(), 0.0, 1e-12) << k;
+  EXPECT_DOUBLE_EQ(object.inflation, 0.002);
+  // A capsule just above the box's far end (the part behind the camera) is 1 cm from it, not 13 cm.
+  const Eigen::Vector3d top_b = bMc * Eigen::Vector3d(0.0, 0.0, centre_c.z() - half.z());
+  const Eigen::Vector3d axis[2] = {top_b + bMc.linear() * Eigen::Vector3d(0.04, 0, 0),
+                                   top_b + bMc.linear() * Eigen::Vector3d(0.04, 0, -0.05)};
+  EXPECT_NEAR(convexDistance(axis, 2, object.points.data(), object.count).distance, 0.01, 1e-9);
+
+  // Lost (no pose, no valid point): kept where it was placed.
+  Observation lost = obs;
+  lost.occluders[0].solid.count = 0;
+  for (ObservedPoint& p : lost.occluders[0].vertices)
+    p.valid = false;
+  lost.occluders[0].lost = true;
+  context.updateFeatures(lost);
+  ASSERT_EQ(context.features.collision_objects[0].count, 8);
+  for (int k = 0; k < 8; ++k)
+    EXPECT_NEAR((context.features.collision_objects[0].points[k] - box_b[k]).norm(), 0.0, 1e-12) << k;
+}
+
+}  // namespace
+}  // namespace clearview
