@@ -35,6 +35,7 @@ struct CameraView::Impl {
   std::vector<std::string> keys;
   std::vector<Eigen::Vector2d> clicks;
   vpFont font{16, vpFont::GENERIC_MONOSPACE};
+  std::string warning;
 };
 
 CameraView::CameraView(const CameraIntrinsics& camera, double fov_margin_px, bool live)
@@ -49,6 +50,10 @@ CameraView::CameraView(const CameraIntrinsics& camera, double fov_margin_px, boo
 }
 
 CameraView::~CameraView() = default;
+
+void CameraView::setWarning(const std::string& text) {
+  impl_->warning = text;
+}
 
 bool CameraView::isLive() const {
   return impl_->display != nullptr;
@@ -101,9 +106,12 @@ void CameraView::render(double t, const Eigen::Vector2d& tool_uv, const ControlO
   v.font.drawText(I, text, vpImagePoint(8, 8), vpColor::white);
   if (out.holding) v.font.drawText(I, "object lost: camera held", vpImagePoint(30, 8), vpColor(255, 90, 90));
   // 3D safety (docs/collision.md): the operator is told when the tool is held off a surface.
-  if (out.sliding)
+  if (out.no_way_round)
+    v.font.drawText(I, "tool held at an object: no way round", vpImagePoint(52, 8), vpColor(255, 90, 90));
+  else if (out.sliding)
     v.font.drawText(I, "tool held off an object: sliding around it", vpImagePoint(52, 8),
                     vpColor(255, 200, 60));
+  if (!v.warning.empty()) v.font.drawText(I, v.warning, vpImagePoint(74, 8), vpColor(255, 60, 60));
   if (std::isfinite(out.occlusion_margin))
     std::snprintf(text, sizeof text, "occlusion margin %.0f px%s", out.occlusion_margin,
                   out.occlusion_active ? "  (constraint active)" : "");

@@ -45,6 +45,8 @@ class CameraView {
   void save(const std::string& file) const;
   /// The camera image to draw over from the next render() on (grey, the calibration's size).
   void setBackground(const vpImage<unsigned char>& image);
+  /// A warning drawn in red on every frame from the next render() on (empty: none), e.g. a safety layer off.
+  void setWarning(const std::string& text);
   /// The last render (e.g. for a video recording).
   const vpImage<vpRGBa>& image() const;
 

@@ -112,9 +112,13 @@ po::options_description runOptions() {
                                                     "configuration file (INI)")(
       "set", po::value<std::vector<std::string>>()->composing(), "override a scenario key: --set key=value")(
       "egm-host", po::value<std::string>(), "the same as --egm.host")("headless", "no live view")(
-      "quiet", "no progress display")("falcon-emulator",
-                                      "for tests: --master falcon talks to an in-process emulated Falcon (a "
-                                      "scripted hand moves its grip) instead of the USB device");
+      "quiet", "no progress display")(
+      "unsafe",
+      "allow, on the robot, a controller with a safety layer off (controller.collision=off or "
+      "controller.mode=ibvs); the view and summary.json then say so")(
+      "falcon-emulator",
+      "for tests: --master falcon talks to an in-process emulated Falcon (a "
+      "scripted hand moves its grip) instead of the USB device");
   addSchemaOptions(options, runSchema());
   return options;
 }
@@ -139,6 +143,11 @@ RunRequest readRunRequest(const po::variables_map& vm) {
   const std::vector<std::string> sets =
       vm.count("set") ? vm["set"].as<std::vector<std::string>>() : std::vector<std::string>();
   r.scenario = loadScenario(s.path("scenario"), sets);
+  // A real robot runs with every safety layer on; an ablation is refused unless asked for by name.
+  const std::string unsafe = unsafeReason(r.scenario.controller);
+  if (!unsafe.empty() && r.robot_kind == "egm" && !vm.count("unsafe"))
+    throw std::invalid_argument(r.scenario.file + ": " + unsafe +
+                                "; refused on the robot (--robot egm) unless --unsafe is given");
   if (s.has("out")) r.out = s.path("out");
   if (s.has("screenshot")) r.screenshot = s.path("screenshot");
   EgmConfig& egm = r.egm;
@@ -187,13 +196,19 @@ bool waitForEgm(const Robot& robot, const RunRequest& r, const std::atomic<bool>
 }
 
 void printRunResult(const RunRequest& r, const SimOptions& opt, const SimSummary& s) {
-  std::cout << "robot " << r.robot_kind << ": " << s.ticks << " ticks, goal "
-            << (s.goal_reached ? "reached" : "not reached") << ", occluded ticks " << s.occluded_ticks
-            << (s.robot_fault.empty() ? "" : ", robot fault: " + s.robot_fault)
-            << (s.estop         ? " (e-stop)"
-                : s.interrupted ? " (interrupted)"
-                                : "")
-            << "\nresults in " << opt.out_dir << "/\n";
+  std::cout
+      << "robot " << r.robot_kind << ": " << s.ticks << " ticks, goal "
+      << (s.goal_reached ? "reached" : "not reached")
+      << (s.unsafe ? ", UNSAFE (--unsafe)" : "")
+      // The simulated world's ground truth describes no real cell: printed for the simulated robot only.
+      << (r.robot_kind == "sim" ? ", occluded ticks " + std::to_string(s.occluded_ticks) +
+                                      ", collision ticks " + std::to_string(s.collision_ticks)
+                                : std::string())
+      << (s.robot_fault.empty() ? "" : ", robot fault: " + s.robot_fault)
+      << (s.estop         ? " (e-stop)"
+          : s.interrupted ? " (interrupted)"
+                          : "")
+      << "\nresults in " << opt.out_dir << "/\n";
   if (!opt.screenshot.empty())
     std::cout << "screenshot " << opt.screenshot << ": grey-level std " << s.screenshot_std
               << (s.screenshot_std < 0 ? " (no live window)" : "") << "\n";

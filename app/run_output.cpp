@@ -42,6 +42,7 @@ struct RunOutput::State {
         camera_recording(c.record_camera, c.vision_rate_hz),
         period(1.0 / c.vision_rate_hz) {
     if (view.isLive() && c.live_plot) plot = std::make_unique<VelocityPlot>();
+    view.setWarning(c.warning);
   }
 
   RunLog log;

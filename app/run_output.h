@@ -42,6 +42,8 @@ struct RunOutputConfig {
   bool save_view = false;  ///< the last view is saved (camera_view.png): it needs the camera image under it
   bool paced = false;      ///< the loop keeps real-time pace: drop ticks rather than wait for room
   std::size_t capacity = 1024;  ///< ticks the ring holds (4 s at 250 Hz)
+  /// A standing warning in the view's every frame (a safety layer off: unsafeReason()), empty: none.
+  std::string warning;
 };
 
 /// What the live window reports back to the loop.

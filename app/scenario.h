@@ -71,6 +71,14 @@ struct SimBox {
             double& s1) const;
 };
 
+/// Why a controller configuration is not safe on a robot, or empty when it is: the collision constraint
+/// off (`controller.collision=off`), or the IBVS baseline (`controller.mode=ibvs`: no constraints at all).
+/// Simulation runs such ablations and says so; `clearview run --robot egm` refuses them without --unsafe.
+std::string unsafeReason(const ControllerConfig& controller);
+inline bool unsafeSafetyLayers(const ControllerConfig& controller) {
+  return !unsafeReason(controller).empty();
+}
+
 struct Scenario {
   std::string name;  ///< file stem
   std::string file;

@@ -93,14 +93,21 @@ int runSimCommand(const std::vector<std::string>& args) {
               << ", " << toString(scenario.controller.occlusion) << " occlusion constraint, "
               << scenario.controller.solver << ")\n";
     const SimSummary s = runSimulation(scenario, opt);
-    std::cout << "states ";
+    std::cout << (s.success() ? "success" : "FAILED") << (s.unsafe ? " (UNSAFE: a safety layer off)" : "")
+              << ": states ";
     for (const auto& st : s.states)
       std::cout << st;
     std::cout << "  goal " << (s.goal_reached ? "reached" : "not reached");
     if (s.goal_reached) std::cout << " at " << s.time_to_goal_s << " s";
-    std::cout << "  occluded ticks " << s.occluded_ticks << "  fov exits " << s.fov_exit_ticks
-              << "  limit violations " << s.joint_limit_violations << "  qp failures " << s.qp_failures
-              << "\n";
+    std::cout << "  occluded ticks " << s.occluded_ticks << "  collision ticks " << s.collision_ticks
+              << "  fov exits " << s.fov_exit_ticks << "  limit violations " << s.joint_limit_violations
+              << "  qp failures " << s.qp_failures << "\n";
+    if (s.collision_ticks > 0) {
+      std::cout << "collisions:";
+      for (const auto& [pair, ticks] : s.collision_ticks_by_pair)
+        if (ticks > 0) std::cout << " " << pair << " " << ticks << " ticks";
+      std::cout << "\n";
+    }
     if (s.vision_source == "rendered")
       std::cout << "vision: " << s.vision_frames << " frames, goal found in " << s.goal_seen_frames << " ("
                 << s.goal_found_when_detectable << " of the " << s.goal_detectable_frames

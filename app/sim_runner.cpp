@@ -70,6 +70,7 @@ void writeSummary(const SimSummary& s, const std::string& file) {
   auto finiteOrNull = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
   j["min_arm_distance_m"] = finiteOrNull(s.min_arm_distance_m);
   j["min_object_distance_m"] = finiteOrNull(s.min_object_distance_m);
+  j["min_self_distance_m"] = finiteOrNull(s.min_self_distance_m);
   j["collision_ticks"] = s.collision_ticks;
   j["collision_ticks_by_pair"] = s.collision_ticks_by_pair;
   j["sliding_ticks"] = s.sliding_ticks;
@@ -78,6 +79,8 @@ void writeSummary(const SimSummary& s, const std::string& file) {
   j["min_occlusion_margin_px"] = std::isfinite(s.min_occlusion_margin_px)
                                      ? nlohmann::json(s.min_occlusion_margin_px)
                                      : nlohmann::json(nullptr);
+  j["success"] = s.success();  // SimSummary::success(): reached, never hidden, untouched, within limits
+  j["unsafe"] = s.unsafe;
   j["goal_reached"] = s.goal_reached;
   j["time_to_goal_s"] = s.goal_reached ? nlohmann::json(s.time_to_goal_s) : nlohmann::json(nullptr);
   j["states"] = s.states;
@@ -165,6 +168,8 @@ RunOutputConfig outputConfig(const Scenario& sc, const SimOptions& opt, long tic
   c.record_camera = opt.record_camera;
   c.save_view = opt.files;
   c.paced = paced;
+  if (const std::string why = unsafeReason(sc.controller); !why.empty())
+    c.warning = "UNSAFE: " + why.substr(0, why.find(':'));
   return c;
 }
 
@@ -192,6 +197,7 @@ class RunLoop {
           "--record-camera needs vision.source=rendered (there is no camera image otherwise)");
     sum_.scenario = sc.name;
     sum_.controller_mode = toString(sc.controller.mode);
+    sum_.unsafe = unsafeSafetyLayers(sc.controller);
     sum_.occlusion_mode = toString(sc.controller.occlusion);
     sum_.solver = sc.controller.solver;
     recorder_ = std::make_unique<RunRecorder>(sc, ticks_, sum_);

@@ -70,6 +70,9 @@ struct SimSummary {
   /// ticks the controller held the tool off a surface (ControlOutput::sliding).
   double min_arm_distance_m = INFINITY;
   double min_object_distance_m = INFINITY;
+  /// The smallest distance between capsules of one arm, or of an arm and the body (the same pairs as the
+  /// constraint's, selfPairs), m.
+  double min_self_distance_m = INFINITY;
   long collision_ticks = 0;
   std::map<std::string, long> collision_ticks_by_pair;
   long sliding_ticks = 0;
@@ -114,6 +117,16 @@ struct SimSummary {
   double screenshot_std = -1;     ///< grey-level standard deviation of the screenshot (-1: none taken)
   long output_dropped_ticks = 0;  ///< ticks a paced run could not hand to its outputs (RunOutput)
   std::string controller_mode, occlusion_mode, solver;
+  /// The run was started with a safety layer off on request (`--unsafe`, or in simulation the ablations
+  /// controller.collision=off and controller.mode=ibvs): named in summary.json and in the view.
+  bool unsafe = false;
+
+  /// What a run must do to count as a success, everywhere a run is judged (summary.json, the console
+  /// line, sweep.json's success_rate, the tests): the goal reached, neither the tool nor the goal ever
+  /// hidden, nothing of the robot touching anything (collision_ticks 0) and no joint-limit violation.
+  bool success() const {
+    return goal_reached && occluded_ticks == 0 && collision_ticks == 0 && joint_limit_violations == 0;
+  }
 };
 
 /// Log size policy: a run whose log.csv would pass this size says so at its start.

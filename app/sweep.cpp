@@ -4,6 +4,8 @@
 #include "core/settings.h"
 #include "core/statistics.h"
 #include "robots/dual_arm_model.h"
+#include "servo/collision_constraint.h"
+#include "servo/collision_geometry.h"
 
 #include <nlohmann/json.hpp>
 
@@ -112,6 +114,29 @@ SweepCase makeSweepCase(int index, const std::vector<std::string>& scenarios,
   std::map<std::string, std::vector<double>> values;
   bool seed_varied = false;
   for (const SweepVariation& v : variations) {
+    // BOX.height: the box's size.z, its bottom kept where it is (a box standing on the table stays on it).
+    const std::string height = ".height";
+    if (v.key.size() > height.size() &&
+        v.key.compare(v.key.size() - height.size(), height.size(), height) == 0) {
+      const std::string box = v.key.substr(0, v.key.size() - height.size());
+      for (const char* part : {".size", ".position"}) {
+        if (!base.has(box + part))
+          throw SettingsError("--vary '" + v.spec + "': " + c.scenario_file + " has no key '" + box + part +
+                              "'");
+        if (!values.count(box + part)) values[box + part] = base.numberList(box + part);
+      }
+      std::vector<double>&size = values[box + ".size"], &position = values[box + ".position"];
+      if (size.size() != 3 || position.size() != 3 || v.component >= 0)
+        throw SettingsError("--vary '" + v.spec + "': " + box + ".size and .position must be three numbers");
+      const double r = std::uniform_real_distribution<double>(v.lo, v.hi)(rng);
+      c.drawn.push_back(r);
+      const double bottom = position[2] - 0.5 * size[2];
+      size[2] = v.op == SweepVariation::Op::set   ? r
+                : v.op == SweepVariation::Op::add ? size[2] + r
+                                                  : size[2] * r;
+      position[2] = bottom + 0.5 * size[2];
+      continue;
+    }
     if (!base.has(v.key))
       throw SettingsError("--vary '" + v.spec + "': " + c.scenario_file + " has no key '" + v.key + "'");
     if (!values.count(v.key)) values[v.key] = base.numberList(v.key);
@@ -142,6 +167,55 @@ SweepCase makeSweepCase(int index, const std::vector<std::string>& scenarios,
   return c;
 }
 
+namespace {
+
+/// The first tool-arm capsule (from the forearm on) and box that touch (within the collision constraint's
+/// security distance) while the arm carries the TCP along `path`, e.g. "wrist through occluder2"; empty
+/// when the arm passes. Damped least squares on the TCP's position, 2 mm steps, within the joint limits.
+std::string armPathThrough(const Scenario& sc, DualArmModel& model,
+                           const std::vector<Eigen::Vector3d>& path) {
+  const CollisionConfig& cc = sc.controller.collision_config;
+  const int offset = offsetOf(ArmRole::tool);
+  JointVector q = sc.q0;
+  model.update(q, JointVector::Zero());
+  std::vector<PlacedCapsule> capsules;
+  std::vector<std::vector<Eigen::Vector3d>> boxes;
+  for (const SimBox& b : sc.occluders)
+    boxes.push_back(b.verticesAt(0.0));
+  constexpr double kStep = 0.002, kDamping = 0.02;
+  for (size_t i = 0; i + 1 < path.size(); ++i) {
+    const double length = (path[i + 1] - path[i]).norm();
+    const int steps = std::max(1, static_cast<int>(std::ceil(length / kStep)));
+    for (int s = 1; s <= steps; ++s) {
+      const Eigen::Vector3d target = path[i] + (path[i + 1] - path[i]) * (static_cast<double>(s) / steps);
+      for (int it = 0; it < 3; ++it) {  // a few Newton steps per 2 mm
+        const Eigen::Vector3d e = target - model.bMtcp(ArmRole::tool).translation();
+        const Eigen::Matrix<double, 3, kArmDof> J = model.tcpJacobian(ArmRole::tool).topRows<3>();
+        const Eigen::Matrix3d JJt = J * J.transpose() + kDamping * kDamping * Eigen::Matrix3d::Identity();
+        q.segment<kArmDof>(offset) += J.transpose() * JJt.ldlt().solve(e);
+        q = q.cwiseMax(model.lowerLimits()).cwiseMin(model.upperLimits());
+        model.update(q, JointVector::Zero());
+      }
+      capsules.clear();
+      placeCapsules(model, ArmRole::tool, capsules);
+      for (const PlacedCapsule& c : capsules) {
+        if (c.link < 3) continue;  // the upper arm barely moves with the TCP
+        const Eigen::Vector3d axis[2] = {c.a, c.b};
+        for (size_t k = 0; k < boxes.size(); ++k) {
+          const double d =
+              convexDistance(axis, 2, boxes[k].data(), static_cast<int>(boxes[k].size())).distance;
+          if (d - c.radius < cc.security)
+            return capsuleName(model, c).substr(std::string("tool_arm.").size()) + " through " +
+                   sc.occluders[k].name;
+        }
+      }
+    }
+  }
+  return "";
+}
+
+}  // namespace
+
 std::string physicallyImpossible(const Scenario& sc, double clearance, OperatorPath path_rule) {
   DualArmModel model = DualArmModel::load(sc.robot_model);
   model.update(sc.q0, JointVector::Zero());
@@ -162,6 +236,14 @@ std::string physicallyImpossible(const Scenario& sc, double clearance, OperatorP
           crosses = true;
         }
   if (path_rule == OperatorPath::crossing && !crosses) return "operator path clear of every object";
+  // Not only the TCP: the arm that carries it along the path. The tool arm follows the path from q0 by
+  // damped least squares on the TCP's position (the master tracking task's, with the orientation free), and
+  // its capsules from the forearm on must clear every box at rest by the security distance. A path the
+  // whole arm cannot follow without touching a box is a scene no controller can pass untouched.
+  if (path_rule == OperatorPath::clear) {
+    const std::string through = armPathThrough(sc, model, path);
+    if (!through.empty()) return "operator path: the tool arm's " + through;
+  }
   const double step = 0.02;  // s: the boxes move a few cm/s, well under the clearance in one step
   double last_motion = 0.0;
   for (const SimBox& occluder : sc.occluders)
@@ -180,7 +262,7 @@ std::string physicallyImpossible(const Scenario& sc, double clearance, OperatorP
 }
 
 bool sweepSuccess(const SimSummary& s) {
-  return s.goal_reached && s.occluded_ticks == 0;
+  return s.success();
 }
 
 std::string reproduceCommand(const SweepCase& c, const std::string& mode) {
@@ -360,7 +442,7 @@ void writeSuccessPlot(const std::string& dir, const std::vector<SweepCase>& case
         "set output 'success.png'\n"
         "set multiplot layout "
      << rows << "," << columns
-     << " title 'Success rate (goal reached, never occluded) against each varied key'\n"
+     << " title 'Success rate (goal reached, never hidden, untouched) against each varied key'\n"
         "set termoption noenhanced\n"
         "set yrange [0:105]; set ylabel 'success (%)'; set key bottom left; set grid\n"
         "set xtics font ',7'; set format x '%g'\n";

@@ -13,6 +13,7 @@ namespace clearview::app {
 /// One varied key. "KEY=LO:HI" draws the value uniformly from [LO, HI]; "KEY+=LO:HI" adds such an offset to
 /// the scenario's value; "KEY*=LO:HI" multiplies it by such a factor (every component of a vector key by the
 /// same factor: a scale). KEY may name one component of a three-number key: occluder.position.x (.y, .z).
+/// BOX.height (e.g. occluder2.height) varies a box's size.z with its bottom kept where it is (on the table).
 struct SweepVariation {
   enum class Op { set, add, scale };
   std::string spec;    ///< as given
@@ -55,9 +56,8 @@ enum class OperatorPath { clear, crossing, any };
 std::string physicallyImpossible(const Scenario& scenario, double clearance,
                                  OperatorPath path = OperatorPath::clear);
 
-/// A run the sweep counts as a success: the goal reached and neither the tool nor the goal ever hidden.
-/// Penetrations are counted apart (sweep.json's collision_runs): with the collision constraint off by
-/// default, the paper's controllers pass through boxes, and the rates stay comparable with earlier ones.
+/// A run the sweep counts as a success: SimSummary::success() (the goal reached, never hidden, untouched,
+/// within the joint limits).
 bool sweepSuccess(const SimSummary& s);
 
 /// One case run with one controller mode.

@@ -81,6 +81,9 @@ struct ControlOutput {
   double min_arm_distance = INFINITY;
   double min_object_distance = INFINITY;
   bool sliding = false;
+  /// The operator pushes the tool into an object with no way round it clear of the table, the other
+  /// objects and the camera arm (CollisionConstraint::slideAround): the tool stops at d_s.
+  bool no_way_round = false;
   FeatureSnapshot features;
 };
 

@@ -73,10 +73,15 @@ std::string sequence(const SimSummary& s) {
   return out;
 }
 
+/// SimSummary::success() (reached, never hidden, untouched, within the limits), each part checked apart for
+/// the message, and no QP fallback.
 void expectSafeSuccess(const SimSummary& s) {
   EXPECT_TRUE(s.goal_reached);
   EXPECT_EQ(s.occluded_ticks, 0);
   EXPECT_EQ(s.joint_limit_violations, 0);
+  EXPECT_EQ(s.collision_ticks, 0);
+  EXPECT_EQ(s.camera_link_contact_ticks, 0);
+  EXPECT_TRUE(s.success());
   EXPECT_EQ(s.qp_failures, 0);
 }
 
