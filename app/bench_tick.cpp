@@ -32,15 +32,13 @@ struct RecordedTick {
 };
 
 /// cluttered-table with four more boxes around the table (eight in all), every tick's inputs of its first
-/// 24 s (setup, approach, two S_O visits, conclusion); `collision`: with the 3D collision constraint on
-/// (the run it makes differs: the arms are kept apart).
-std::vector<RecordedTick> recordClutteredRun(Scenario& sc, bool collision) {
+/// 24 s (setup, approach, S_O visits, conclusion), run with the defaults (the 3D collision constraint on).
+std::vector<RecordedTick> recordClutteredRun(Scenario& sc) {
   sc = loadScenario((fs::path(dataDirectory()) / "scenarios" / "cluttered-table.ini").string(),
                     {"duration=24", "occluder5.position=0.30 0.12 0.03", "occluder5.size=0.03 0.03 0.06",
                      "occluder6.position=0.52 0.24 0.03", "occluder6.size=0.04 0.04 0.06",
                      "occluder7.position=0.34 0.30 0.04", "occluder7.size=0.04 0.04 0.08",
-                     "occluder8.position=0.47 0.00 0.03", "occluder8.size=0.03 0.03 0.06",
-                     collision ? "controller.collision=on" : "controller.collision=off"});
+                     "occluder8.position=0.47 0.00 0.03", "occluder8.size=0.03 0.03 0.06"});
   std::vector<RecordedTick> ticks;
   ticks.reserve(static_cast<size_t>(sc.duration * sc.controller.control_rate_hz) + 1);
   SimOptions opt;
@@ -124,19 +122,19 @@ void printTable(const std::vector<Variant>& variants, const std::vector<Series>&
 }  // namespace
 
 int benchTick(bool json) {
-  // 1. The occluder count: the run without the collision constraint, replayed with 1, 2, 4 and 8 boxes.
+  // One run with the defaults (the collision constraint on), replayed tick by tick by every variant: the
+  // same inputs for all. A run made without the constraint would drive its rows into conflict at once
+  // (the arms close, the tool at a box), which no run with it reaches.
   Scenario sc;
-  const std::vector<RecordedTick> ticks = recordClutteredRun(sc, false);
+  const std::vector<RecordedTick> ticks = recordClutteredRun(sc);
   const DualArmModel model = DualArmModel::load(sc.robot_model);
-  const std::vector<Variant> by_count = {{1, false}, {2, false}, {4, false}, {8, false}};
+  // 1. The occluder count, the defaults otherwise: 1, 2, 4 and 8 boxes.
+  const std::vector<Variant> by_count = {{1, true}, {2, true}, {4, true}, {8, true}};
   const std::vector<Series> series = replay(ticks, sc, model, by_count);
-  // 2. The collision constraint (docs/collision.md): the run it makes, replayed with 8 boxes without and
-  // with it. Its own run, because the states of a run without it (the arms close, the tool at a box) put
-  // its rows in conflict at once, which no run with it reaches.
-  Scenario sc_c;
-  const std::vector<RecordedTick> ticks_c = recordClutteredRun(sc_c, true);
+  // 2. The collision constraint's cost (docs/collision.md): 8 boxes without it (the ablation) and with it.
+  const std::vector<RecordedTick>& ticks_c = ticks;
   const std::vector<Variant> by_collision = {{8, false}, {8, true}};
-  const std::vector<Series> series_c = replay(ticks_c, sc_c, model, by_collision);
+  const std::vector<Series> series_c = replay(ticks_c, sc, model, by_collision);
 
   const Series& one = series.front();
   const Series& eight = series.back();
@@ -160,25 +158,27 @@ int benchTick(bool json) {
     return kExitOk;
   }
   std::printf(
-      "%zu controller ticks recorded from cluttered-table with eight boxes (qp-fsm, robust), replayed by\n"
-      "controllers that see the first 1, 2, 4 and 8 of them (each also the tool arm's link boxes), tick by\n"
-      "tick side by side:\n\n",
+      "%zu controller ticks recorded from cluttered-table with eight boxes (the defaults: qp-fsm, robust,\n"
+      "collision constraint on), replayed by controllers that see the first 1, 2, 4 and 8 of them (each "
+      "also\n"
+      "the tool arm's link boxes; +c: the collision constraint on), tick by tick side by side:\n\n",
       ticks.size());
   printTable(by_count, series);
   std::printf("\n8 occluders against 1: build+solve %.2fx at the median, %.2fx at p99\n", p50_ratio,
               p99_ratio);
   std::printf(
-      "\n%zu ticks of the same scene run with the 3D collision constraint on, replayed with 8 boxes without\n"
-      "and with it (+c), side by side:\n\n",
+      "\nthe same %zu ticks replayed with 8 boxes without the collision constraint (the ablation) and with "
+      "it\n"
+      "(+c, the default), side by side:\n\n",
       ticks_c.size());
   printTable(by_collision, series_c);
   std::printf(
       "\nthe collision constraint adds %.2f us of build time at the median, %.2f us at p99 (%.0f rows at "
       "most)\n",
       added_p50, added_p99, quantile(on.collision_rows, 1.0));
-  const double p99_8 = quantile(eight.total_us, 0.99), p99_c = quantile(on.total_us, 0.99);
-  std::printf("target: build+solve p99 <= 100 us: 8 occluders %.1f us (%s), with collision %.1f us (%s)\n",
-              p99_8, p99_8 <= 100 ? "met" : "MISSED", p99_c, p99_c <= 100 ? "met" : "MISSED");
+  const double p99_8 = quantile(eight.total_us, 0.99);
+  std::printf("target: build+solve p99 <= 100 us with the defaults: 8 occluders %.1f us (%s)\n", p99_8,
+              p99_8 <= 100 ? "met" : "MISSED");
   return kExitOk;
 }
 

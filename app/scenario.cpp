@@ -151,6 +151,7 @@ std::vector<ControllerKey> controllerKeys() {
          c.collision_config.body_pairs_from_link = static_cast<int>(sc.integer(s, k)) - 1;
        }},
       {range("collision_camera_clearance", 0, 0.5), collision(&CollisionConfig::camera_clearance)},
+      {range("collision_self_security", 0, 0.5), collision(&CollisionConfig::self_security)},
   };
 }
 

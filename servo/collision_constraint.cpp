@@ -13,6 +13,9 @@ namespace {
 
 /// Objects a tick can carry: the occluders and the goal.
 constexpr int kMaxCollisionObjects = kMaxOccluders + 1;
+/// minArmDistance() counts the two arms' links from this chain index on (the elbows'): nearer the body
+/// they move little and stand close to each other by construction.
+constexpr int kReleaseFromLink = 2;
 
 }  // namespace
 
@@ -75,10 +78,12 @@ std::vector<SelfPair> selfPairs(const DualArmModel& model, const CollisionConfig
       else
         guarded = a.link >= config.arm_pairs_from_link && b.link >= config.arm_pairs_from_link;
       if (!guarded) continue;
-      const bool camera_and_tool_arm =
-          !a.onBody() && !b.onBody() && a.role != b.role && (isCamera(a) || isCamera(b));
-      pairs.push_back(
-          {i, j, camera_and_tool_arm ? std::max(config.camera_clearance, config.security) : config.security});
+      const bool two_arms = !a.onBody() && !b.onBody() && a.role != b.role;
+      const double security = !two_arms ? config.self_security
+                              : isCamera(a) || isCamera(b)
+                                  ? std::max(config.camera_clearance, config.security)
+                                  : config.security;
+      pairs.push_back({i, j, security});
     }
   return pairs;
 }
@@ -89,9 +94,11 @@ CollisionConstraint::CollisionConstraint(std::string name, const DualArmModel* m
   if (!(config.security >= 0) || !(config.influence > config.security))
     throw std::invalid_argument(
         "collision constraint: the influence distance must exceed the security distance");
-  if (!(config.camera_clearance >= 0) || !(config.influence > config.camera_clearance))
+  if (!(config.camera_clearance >= 0) || !(config.influence > config.camera_clearance) ||
+      !(config.self_security >= 0) || !(config.influence > config.self_security))
     throw std::invalid_argument(
-        "collision constraint: the influence distance must exceed the camera's clearance");
+        "collision constraint: the influence distance must exceed the camera's clearance and the self "
+        "security");
   if (!(config.damping > 0))
     throw std::invalid_argument("collision constraint: the damping must be positive");
   capsules_.reserve(2 * kMaxArmCapsules + kMaxBodyCapsules);
@@ -162,9 +169,13 @@ double CollisionConstraint::apply(QpProblem& problem) const {
     if (!std::isfinite(pair.distance)) continue;  // no check this tick (evaluate() reset its damping)
     if (pair.kind == CollisionPairKind::arms) {
       const PlacedCapsule &a = capsules_[pair.first], &b = capsules_[pair.second];
-      if (!a.onBody() && !b.onBody() && a.role != b.role)  // the two arms (the image release's distance)
-        min_arm_ = std::min(min_arm_, pair.distance);
-      else
+      if (!a.onBody() && !b.onBody() && a.role != b.role) {
+        // The two arms. The image release (ServoContext::imageRelease) reads this: only the links that
+        // move with the camera and the tool count (the shoulders stand 4.5 cm apart for ever, and with
+        // them in, the image tasks were released all the time and S_A stalled).
+        if (a.link >= kReleaseFromLink && b.link >= kReleaseFromLink)
+          min_arm_ = std::min(min_arm_, pair.distance);
+      } else
         min_self_ = std::min(min_self_, pair.distance);
     } else
       min_object_ = std::min(min_object_, pair.distance);
@@ -406,8 +417,10 @@ Eigen::Vector3d CollisionConstraint::slideAround(const Eigen::Vector3d& v, bool*
     if (pairs_[contacts[i]].second != blocking.second && makeShadow(pairs_[contacts[i]], shadows[count]))
       ++count;
   // The way must not lead into the table or the camera arm either: the tool arm's capsules beyond the
-  // elbow, moved by the way's displacement, keep d_s from the table and their pair's clearance from the
-  // camera arm (or stay no nearer than now where they already are nearer).
+  // elbow, moved by the way's displacement, keep d_s from the table and from the camera arm (or stay no
+  // nearer than now where they already are nearer). Not the camera's 5 cm clearance: the camera arm gives
+  // way (its rows and the image release), and with that bound the slide found no way round the box in
+  // reach-behind-occluder while the camera hovered 4.7 cm from the wrist.
   auto bodyClear = [&](const Eigen::Vector2d& x) {
     const Eigen::Vector3d X = x.x() * e1 + x.y() * e2;
     for (const PlacedCapsule& c : capsules_) {
@@ -422,7 +435,7 @@ Eigen::Vector3d CollisionConstraint::slideAround(const Eigen::Vector3d& v, bool*
         const double now = segmentSegment(c.a, c.b, o.a, o.b).distance - r;
         if (now > config_.influence + X.norm()) continue;  // far: the way cannot reach it
         const double then = segmentSegment(c.a + X, c.b + X, o.a, o.b).distance - r;
-        if (then < std::min(config_.camera_clearance, now) - 1e-9) return false;
+        if (then < std::min(config_.security, now) - 1e-9) return false;
       }
     }
     return true;

@@ -48,6 +48,10 @@ struct CollisionConfig {
   /// instead of `security`: a link nearer than 5 cm to the lens blinds the camera and is, for the
   /// ground truth, in contact with it (camera_link_contact_ticks).
   double camera_clearance = 0.05;
+  /// Pairs within one arm, and an arm against the body, keep this distance (m) instead of `security`: both
+  /// sides are placed by the joint encoders alone (no measurement, no other arm's latency), and the capsules
+  /// already round the casing up.
+  double self_security = 0.005;
   /// The body's capsules (the torso) are kept off the arms' capsules on chain links from this index on
   /// (0-based): the shoulders are mounted on the body.
   int body_pairs_from_link = 2;  // chain index: joint 3's link
@@ -151,8 +155,8 @@ class CollisionConstraint final : public Constraint {
   const CollisionConfig& config() const { return config_; }
   const std::vector<PlacedCapsule>& capsules() const { return capsules_; }
   const std::vector<CollisionPairState>& pairs() const { return pairs_; }
-  /// At the last apply(): the smallest distance between the arms, and between any capsule and an object or
-  /// the table (m; +inf when nothing was within reach of the check).
+  /// At the last apply(): the smallest distance between the arms (their links from the elbows on), and
+  /// between any capsule and an object or the table (m; +inf when nothing was within reach of the check).
   double minArmDistance() const { return min_arm_; }
   double minObjectDistance() const { return min_object_; }
   /// At the last apply(): the smallest distance within one arm, or between an arm and the body (m).

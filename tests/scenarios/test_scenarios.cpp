@@ -14,6 +14,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -85,16 +86,31 @@ void expectSafeSuccess(const SimSummary& s) {
   EXPECT_EQ(s.qp_failures, 0);
 }
 
-TEST(ReachBehindOccluder, QpFsmReachesTheGoalUnoccludedThroughSO) {
+/// The paper's experiments as published: its controller had no 3D safety and its operator passes the box
+/// closer than the fingers and d_s allow (the shipped scenes moved that waypoint, issue 27). These sets
+/// restore both, so that the occlusion constraint's own behaviour (S_O visits, hidden baselines, the nominal
+/// constraint's slip) can still be shown; collisions are then expected and not judged.
+std::vector<std::string> paper(std::vector<std::string> sets,
+                               const char* waypoints = "0.40 0.23 0.05; 0.40 0.10 0.045") {
+  sets.insert(sets.begin(), {"controller.collision=off", std::string("operator.waypoints=") + waypoints});
+  return sets;
+}
+constexpr const char* kClutteredPaperPath = "0.40 0.23 0.05; 0.385 0.16 0.05; 0.40 0.10 0.045";
+
+/// The paper's controller's success (no 3D safety): reached, never hidden, within the limits, no QP fallback.
+void expectPaperSuccess(const SimSummary& s) {
+  EXPECT_TRUE(s.goal_reached);
+  EXPECT_EQ(s.occluded_ticks, 0);
+  EXPECT_EQ(s.joint_limit_violations, 0);
+  EXPECT_EQ(s.qp_failures, 0);
+}
+
+/// The shipped default run (the README's main job): a safe success.
+TEST(ReachBehindOccluder, TheDefaultRunIsASafeSuccess) {
   std::string dir;
   const SimSummary s = run("reach-behind-occluder", {}, true, &dir);
   expectSafeSuccess(s);
-  // The paper's Fig. 4: a visit to S_O, then the approach resumes and concludes. Since the constraint guards
-  // the outline of the box's part in front of the tool (OccluderCut) instead of the depth-clipped outline,
-  // the margin is the true one (the clipped rule reported up to 150 px more on the way back to the tool's
-  // quadrant), and the tool's return past the box makes a second, short visit (0.3 s).
-  EXPECT_TRUE(sequence(s) == "SAOAC" || sequence(s) == "SAOC" || sequence(s) == "SAOAOC") << sequence(s);
-  EXPECT_LE(std::count(s.states.begin(), s.states.end(), "O"), 2) << sequence(s);
+  EXPECT_GE(s.min_arm_distance_m, 0.01);
   // The run directory holds what the README promises.
   const std::pair<const char*, std::uintmax_t> files[] = {
       {"log.csv", 1000000},      {"summary.json", 300}, {"image_trails.png", 10000},
@@ -105,19 +121,36 @@ TEST(ReachBehindOccluder, QpFsmReachesTheGoalUnoccludedThroughSO) {
   }
 }
 
+TEST(ReachBehindOccluder, QpFsmReachesTheGoalUnoccludedThroughSO) {
+  std::string dir;
+  const SimSummary s = run("reach-behind-occluder", paper({}), true, &dir);
+  expectPaperSuccess(s);
+  // The paper's Fig. 4: a visit to S_O, then the approach resumes and concludes. Since the constraint guards
+  // the outline of the box's part in front of the tool (OccluderCut) instead of the depth-clipped outline,
+  // the margin is the true one (the clipped rule reported up to 150 px more on the way back to the tool's
+  // quadrant), and the tool's return past the box makes a second, short visit (0.3 s).
+  EXPECT_TRUE(sequence(s) == "SAOAC" || sequence(s) == "SAOC" || sequence(s) == "SAOAOC") << sequence(s);
+  EXPECT_LE(std::count(s.states.begin(), s.states.end(), "O"), 2) << sequence(s);
+}
+
 TEST(ReachBehindOccluder, BaselinesGetOccluded) {
-  EXPECT_GT(run("reach-behind-occluder", {"controller.mode=ibvs"}).occluded_ticks, 0);
-  EXPECT_GT(run("reach-behind-occluder", {"controller.mode=qp-no-occlusion"}).occluded_ticks, 0);
+  EXPECT_GT(run("reach-behind-occluder", paper({"controller.mode=ibvs"})).occluded_ticks, 0);
+  EXPECT_GT(run("reach-behind-occluder", paper({"controller.mode=qp-no-occlusion"})).occluded_ticks, 0);
 }
 
 TEST(MovingOccluder, RobustConstraintKeepsTheToolVisible) {
-  const SimSummary s = run("moving-occluder", {});
-  expectSafeSuccess(s);
+  const SimSummary s = run("moving-occluder", paper({}, "0.40 0.25 0.10; 0.40 0.10 0.045"));
+  expectPaperSuccess(s);
   // The paper's Fig. 6: the box pushed in during the approach or the conclusion makes one S_O visit.
   EXPECT_EQ(std::count(s.states.begin(), s.states.end(), "O"), 1) << sequence(s);
   EXPECT_EQ(s.states.back(), "C") << sequence(s);
   // The box's motion really would hide the tool from the unprotected controller.
-  EXPECT_GT(run("moving-occluder", {"controller.mode=qp-no-occlusion"}).occluded_ticks, 0);
+  EXPECT_GT(
+      run("moving-occluder", paper({"controller.mode=qp-no-occlusion"}, "0.40 0.25 0.10; 0.40 0.10 0.045"))
+          .occluded_ticks,
+      0);
+  // With the defaults (the collision constraint on) the same scene is a safe success.
+  expectSafeSuccess(run("moving-occluder", {}));
 }
 
 // The constraint alone at the occluder's boundary: with S_O entered only once a point is hidden
@@ -126,12 +159,14 @@ TEST(MovingOccluder, RobustConstraintKeepsTheToolVisible) {
 // Section III-B warning); the robust one (eq. 17) keeps it out, even without noise.
 TEST(ReachBehindOccluder, AtTheBoundaryTheNominalConstraintSlipsAndTheRobustOneHolds) {
   for (const char* noise : {"vision.noise_px=0", "vision.noise_px=1"}) {
-    const SimSummary nominal = run("reach-behind-occluder", {"controller.occlusion_enter_margin=0",
-                                                             "controller.occlusion=nominal", noise});
+    const SimSummary nominal =
+        run("reach-behind-occluder",
+            paper({"controller.occlusion_enter_margin=0", "controller.occlusion=nominal", noise}));
     EXPECT_GT(nominal.occluded_ticks, 0) << noise;
     EXPECT_GT(nominal.inside_events, 0) << noise;
-    const SimSummary robust = run("reach-behind-occluder", {"controller.occlusion_enter_margin=0", noise});
-    expectSafeSuccess(robust);
+    const SimSummary robust =
+        run("reach-behind-occluder", paper({"controller.occlusion_enter_margin=0", noise}));
+    expectPaperSuccess(robust);
     EXPECT_EQ(robust.inside_events, 0) << noise;
   }
 }
@@ -156,13 +191,11 @@ TEST(ReachClear, NoOcclusionRiskNoOcclusionState) {
 // physically impossible (the operator's path runs through the box: `clearview sweep` would not run it), so
 // the tool is hidden while it is inside the box; what must hold is a calm FSM and the goal reached.
 TEST(Regression, ChatteringCaseOfIssue11IsCalm) {
-  const std::vector<std::string> sets = {"occluder.position=0.44330 0.22520 0.05904",
-                                         "occluder.size=0.04920 0.04920 0.11808",
-                                         "operator.speed=0.03828",
-                                         "vision.noise_px=0.87",
-                                         "vision.latency_ms=85.4",
-                                         "vision.rate_hz=26",
-                                         "seed=352857"};
+  // Issue 11's controller and path (the paper's: no 3D safety).
+  const std::vector<std::string> sets =
+      paper({"occluder.position=0.44330 0.22520 0.05904", "occluder.size=0.04920 0.04920 0.11808",
+             "operator.speed=0.03828", "vision.noise_px=0.87", "vision.latency_ms=85.4", "vision.rate_hz=26",
+             "seed=352857"});
   EXPECT_EQ(physicallyImpossible(loadScenario(scenarioFile("reach-behind-occluder"), sets), 0.0),
             "operator path through the occluder");
   const SimSummary s = run("reach-behind-occluder", sets);
@@ -175,11 +208,12 @@ TEST(Regression, ChatteringCaseOfIssue11IsCalm) {
 TEST(Regression, ClearPathCaseOfIssue11HasNoQpFailure) {
   const SimSummary s =
       run("moving-occluder",
-          {"occluder.position=0.48830 0.05840 0.07884", "occluder.size=0.06570 0.06570 0.15768",
-           "operator.speed=0.04464", "vision.noise_px=2.87", "vision.latency_ms=7.3", "vision.rate_hz=24",
-           "seed=37764", "occluder.velocity=-0.01174 0.03522 0", "occluder.move_start=4",
-           "occluder.move_stop=7"});
-  expectSafeSuccess(s);
+          paper({"occluder.position=0.48830 0.05840 0.07884", "occluder.size=0.06570 0.06570 0.15768",
+                 "operator.speed=0.04464", "vision.noise_px=2.87", "vision.latency_ms=7.3",
+                 "vision.rate_hz=24", "seed=37764", "occluder.velocity=-0.01174 0.03522 0",
+                 "occluder.move_start=4", "occluder.move_stop=7"},
+                "0.40 0.25 0.10; 0.40 0.10 0.045"));
+  expectPaperSuccess(s);
   EXPECT_TRUE(s.qp_failures_by_cause.empty());
 }
 
@@ -432,8 +466,9 @@ std::vector<SweepVariation> sweepVariations(const std::string& name) {
 
 // Several occluders: four boxes, one pushed across the table, the path between two of them.
 TEST(ClutteredTable, QpFsmReachesTheGoalUnoccludedPastFourBoxes) {
-  const SimSummary s = run("cluttered-table", {});
-  expectSafeSuccess(s);
+  expectSafeSuccess(run("cluttered-table", {}));  // the defaults
+  const SimSummary s = run("cluttered-table", paper({}, kClutteredPaperPath));
+  expectPaperSuccess(s);
   EXPECT_TRUE(visited(s, "O")) << sequence(s);
   EXPECT_EQ(s.states.back(), "C") << sequence(s);
   ASSERT_EQ(s.occluded_ticks_by_object.size(), 4u + 4u);  // four boxes, four link boxes
@@ -443,7 +478,7 @@ TEST(ClutteredTable, QpFsmReachesTheGoalUnoccludedPastFourBoxes) {
 
 TEST(ClutteredTable, BaselinesGetOccluded) {
   for (const char* mode : {"controller.mode=ibvs", "controller.mode=qp-no-occlusion"}) {
-    const SimSummary s = run("cluttered-table", {mode});
+    const SimSummary s = run("cluttered-table", paper({mode}, kClutteredPaperPath));
     EXPECT_GT(s.occluded_ticks, 0) << mode;
     EXPECT_GT(s.occluded_ticks_by_object.at("occluder"), 0) << mode;
   }
@@ -454,10 +489,11 @@ TEST(ClutteredTable, BaselinesGetOccluded) {
 TEST(ClutteredTable, SORegulatesTheOccluderThatTriggeredIt) {
   std::string dir;
   const SimSummary s = run("cluttered-table",
-                           {"occluder.position=0.47 0.11 0.035", "occluder.size=0.03 0.03 0.07",
-                            "occluder3.position=0.44 0.19 0.06", "occluder3.size=0.05 0.05 0.12"},
+                           paper({"occluder.position=0.47 0.11 0.035", "occluder.size=0.03 0.03 0.07",
+                                  "occluder3.position=0.44 0.19 0.06", "occluder3.size=0.05 0.05 0.12"},
+                                 kClutteredPaperPath),
                            false, &dir);
-  expectSafeSuccess(s);
+  expectPaperSuccess(s);
   // State and occluder_id of every logged tick.
   std::ifstream in(fs::path(dir) / "log.csv");
   std::string line;
@@ -828,6 +864,35 @@ TEST(ArmsClose, TheArmsStayApartAndTheGoalIsReached) {
   EXPECT_EQ(s.occluded_ticks, 0);
   EXPECT_EQ(s.collision_ticks, 0);
   EXPECT_GE(s.min_arm_distance_m, CollisionConfig().security - 2e-3);
+}
+
+/// Issue 27's tall box between the camera and the operator's path (the issue's reproduction, with the
+/// scenario's original waypoints): the camera passes the box's top, which leaves the image and goes behind
+/// the camera. The constraint keeps the whole box (its pose's solid), so nothing touches it, and wherever
+/// the true distance is under 5 cm the constraint's own distance (log.csv) is within 5 mm of it. With the
+/// hull of the points in view the wrist went 1.8 cm into the box while the constraint read 3.85 cm.
+TEST(Collision, ATallBoxBetweenTheCameraAndThePathIsRememberedWhole) {
+  std::string dir;
+  const SimSummary s =
+      run("reach-behind-occluder",
+          {"occluder.position=0.44697 0.19656 0.11974", "occluder.size=0.03995 0.03429 0.23948",
+           "operator.speed=0.0547", "vision.noise_px=1.66", "vision.latency_ms=56", "seed=416850",
+           "operator.give_up_s=3", "operator.waypoints=0.40 0.23 0.05; 0.40 0.10 0.045"},
+          false, &dir);
+  EXPECT_EQ(s.collision_ticks, 0);
+  const LogTable log(dir);
+  const long truth = log.column("true_min_distance"), own = log.column("min_object_distance");
+  long near = 0;
+  double worst = 0.0;
+  for (const auto& cells : log.rows) {
+    const double t = std::stod(cells[truth]), c = std::stod(cells[own]);
+    if (!(t < 0.05)) continue;
+    ++near;
+    ASSERT_GE(c, 0.0) << "t = " << cells[0] << ": no constraint distance where the true one is " << t;
+    worst = std::max(worst, std::abs(c - t));
+  }
+  EXPECT_GT(near, 1000);  // the run does pass close to the box
+  EXPECT_LT(worst, 0.005);
 }
 
 /// With the constraint on, every shipped scenario keeps its occlusion outcome (reached, never hidden),
