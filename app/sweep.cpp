@@ -169,12 +169,11 @@ SweepCase makeSweepCase(int index, const std::vector<std::string>& scenarios,
 
 namespace {
 
-/// The first tool-arm capsule (from the forearm on) and box that touch (within the collision constraint's
-/// security distance) while the arm carries the TCP along `path`, e.g. "wrist through occluder2"; empty
+/// The first tool-arm capsule (forearm to wrist roll) and box that touch while the arm carries the TCP
+/// along `path`, e.g. "wrist through occluder2"; empty
 /// when the arm passes. Damped least squares on the TCP's position, 2 mm steps, within the joint limits.
 std::string armPathThrough(const Scenario& sc, DualArmModel& model,
                            const std::vector<Eigen::Vector3d>& path) {
-  const CollisionConfig& cc = sc.controller.collision_config;
   const int offset = offsetOf(ArmRole::tool);
   JointVector q = sc.q0;
   model.update(q, JointVector::Zero());
@@ -199,12 +198,14 @@ std::string armPathThrough(const Scenario& sc, DualArmModel& model,
       capsules.clear();
       placeCapsules(model, ArmRole::tool, capsules);
       for (const PlacedCapsule& c : capsules) {
-        if (c.link < 3) continue;  // the upper arm barely moves with the TCP
+        // The arm's body, from the forearm to the wrist roll: the upper arm barely moves with the TCP, and
+        // the gripper and fingers are the TCP's own neighbourhood, which the path's clearance covers.
+        if (c.link < 3 || c.link >= kArmDof - 1) continue;
         const Eigen::Vector3d axis[2] = {c.a, c.b};
         for (size_t k = 0; k < boxes.size(); ++k) {
           const double d =
               convexDistance(axis, 2, boxes[k].data(), static_cast<int>(boxes[k].size())).distance;
-          if (d - c.radius < cc.security)
+          if (d - c.radius < 0.0)  // touching: the constraint's d_s is then the controller's to keep
             return capsuleName(model, c).substr(std::string("tool_arm.").size()) + " through " +
                    sc.occluders[k].name;
         }
