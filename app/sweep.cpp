@@ -4,8 +4,6 @@
 #include "core/settings.h"
 #include "core/statistics.h"
 #include "robots/dual_arm_model.h"
-#include "servo/collision_constraint.h"
-#include "servo/collision_geometry.h"
 
 #include <nlohmann/json.hpp>
 
@@ -167,56 +165,6 @@ SweepCase makeSweepCase(int index, const std::vector<std::string>& scenarios,
   return c;
 }
 
-namespace {
-
-/// The first tool-arm capsule (forearm to wrist roll) and box that touch while the arm carries the TCP
-/// along `path`, e.g. "wrist through occluder2"; empty
-/// when the arm passes. Damped least squares on the TCP's position, 2 mm steps, within the joint limits.
-std::string armPathThrough(const Scenario& sc, DualArmModel& model,
-                           const std::vector<Eigen::Vector3d>& path) {
-  const int offset = offsetOf(ArmRole::tool);
-  JointVector q = sc.q0;
-  model.update(q, JointVector::Zero());
-  std::vector<PlacedCapsule> capsules;
-  std::vector<std::vector<Eigen::Vector3d>> boxes;
-  for (const SimBox& b : sc.occluders)
-    boxes.push_back(b.verticesAt(0.0));
-  constexpr double kStep = 0.002, kDamping = 0.02;
-  for (size_t i = 0; i + 1 < path.size(); ++i) {
-    const double length = (path[i + 1] - path[i]).norm();
-    const int steps = std::max(1, static_cast<int>(std::ceil(length / kStep)));
-    for (int s = 1; s <= steps; ++s) {
-      const Eigen::Vector3d target = path[i] + (path[i + 1] - path[i]) * (static_cast<double>(s) / steps);
-      for (int it = 0; it < 3; ++it) {  // a few Newton steps per 2 mm
-        const Eigen::Vector3d e = target - model.bMtcp(ArmRole::tool).translation();
-        const Eigen::Matrix<double, 3, kArmDof> J = model.tcpJacobian(ArmRole::tool).topRows<3>();
-        const Eigen::Matrix3d JJt = J * J.transpose() + kDamping * kDamping * Eigen::Matrix3d::Identity();
-        q.segment<kArmDof>(offset) += J.transpose() * JJt.ldlt().solve(e);
-        q = q.cwiseMax(model.lowerLimits()).cwiseMin(model.upperLimits());
-        model.update(q, JointVector::Zero());
-      }
-      capsules.clear();
-      placeCapsules(model, ArmRole::tool, capsules);
-      for (const PlacedCapsule& c : capsules) {
-        // The arm's body, from the forearm to the wrist roll: the upper arm barely moves with the TCP, and
-        // the gripper and fingers are the TCP's own neighbourhood, which the path's clearance covers.
-        if (c.link < 3 || c.link >= kArmDof - 1) continue;
-        const Eigen::Vector3d axis[2] = {c.a, c.b};
-        for (size_t k = 0; k < boxes.size(); ++k) {
-          const double d =
-              convexDistance(axis, 2, boxes[k].data(), static_cast<int>(boxes[k].size())).distance;
-          if (d - c.radius < 0.0)  // touching: the constraint's d_s is then the controller's to keep
-            return capsuleName(model, c).substr(std::string("tool_arm.").size()) + " through " +
-                   sc.occluders[k].name;
-        }
-      }
-    }
-  }
-  return "";
-}
-
-}  // namespace
-
 std::string physicallyImpossible(const Scenario& sc, double clearance, OperatorPath path_rule) {
   DualArmModel model = DualArmModel::load(sc.robot_model);
   model.update(sc.q0, JointVector::Zero());
@@ -237,14 +185,6 @@ std::string physicallyImpossible(const Scenario& sc, double clearance, OperatorP
           crosses = true;
         }
   if (path_rule == OperatorPath::crossing && !crosses) return "operator path clear of every object";
-  // Not only the TCP: the arm that carries it along the path. The tool arm follows the path from q0 by
-  // damped least squares on the TCP's position (the master tracking task's, with the orientation free), and
-  // its capsules from the forearm on must clear every box at rest by the security distance. A path the
-  // whole arm cannot follow without touching a box is a scene no controller can pass untouched.
-  if (path_rule == OperatorPath::clear) {
-    const std::string through = armPathThrough(sc, model, path);
-    if (!through.empty()) return "operator path: the tool arm's " + through;
-  }
   const double step = 0.02;  // s: the boxes move a few cm/s, well under the clearance in one step
   double last_motion = 0.0;
   for (const SimBox& occluder : sc.occluders)

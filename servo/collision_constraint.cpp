@@ -327,6 +327,9 @@ constexpr int kMaxShadows = 16;
 /// The tool arm's capsules from this chain link on (the forearm's) move with the way round; those nearer
 /// the shoulder barely do.
 constexpr int kSlideCheckedFromLink = 3;
+/// A way round longer than this (m, across the push) is no way: the slide assists locally and does not
+/// send the tool across the table around a wall (the longest way the shipped scenes take is 0.19 m).
+constexpr double kSlideReachMax = 0.3;
 
 /// Signed distance from x to a CCW convex polygon (negative inside), and the nearest boundary point.
 double signedDistance(const Shadow& s, const Eigen::Vector2d& x, Eigen::Vector2d* nearest_point = nullptr) {
@@ -453,6 +456,13 @@ Eigen::Vector3d CollisionConstraint::slideAround(const Eigen::Vector3d& v, bool*
     const Eigen::Vector2d x = dir * (reach * i / kSamples);
     into_another = (others > 1 && !clearOf(x, 1)) || !bodyClear(x);
   }
+  auto noWay = [&] {
+    // No way round clear of the table, the other objects and the camera arm within reach: the rows stop
+    // the tool at d_s, and the operator is told (ControlOutput::no_way_round).
+    if (no_way) *no_way = true;
+    return Eigen::Vector3d::Zero();
+  };
+  if (!into_another && reach > kSlideReachMax) return noWay();
   if (into_another) {
     // The blocking object's other capsules too.
     for (int i = 0; i < contact_count; ++i) {
@@ -481,18 +491,13 @@ Eigen::Vector3d CollisionConstraint::slideAround(const Eigen::Vector3d& v, bool*
     std::sort(
         candidates.begin(), candidates.begin() + n,
         [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.squaredNorm() < b.squaredNorm(); });
-    for (int i = 0; i < n; ++i)
+    for (int i = 0; i < n && candidates[i].norm() <= kSlideReachMax; ++i)  // sorted: shortest first
       if (candidates[i].norm() > 1e-9 && clearOf(candidates[i], 0) && bodyClear(candidates[i])) {
         dir = candidates[i].normalized();
         found = true;
         break;
       }
-    if (!found) {
-      // No way round clear of the table, the other objects and the camera arm: the rows stop the tool at
-      // d_s, and the operator is told (ControlOutput::no_way_round).
-      if (no_way) *no_way = true;
-      return Eigen::Vector3d::Zero();
-    }
+    if (!found) return noWay();
   }
   // Blended in over the influence distance: nothing at d_i, the whole blocked speed at d_s.
   const double w =

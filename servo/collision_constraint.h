@@ -46,8 +46,8 @@ struct CollisionConfig {
   double arm_reach_max = 0.3;
   /// The camera's housing (the camera arm's capsule named "camera") is kept this far (m) from the tool arm
   /// instead of `security`: a link nearer than 5 cm to the lens blinds the camera and is, for the
-  /// ground truth, in contact with it (camera_link_contact_ticks).
-  double camera_clearance = 0.05;
+  /// ground truth, in contact with it (camera_link_contact_ticks); the lens sits 1.5 cm inside the housing.
+  double camera_clearance = 0.04;
   /// Pairs within one arm, and an arm against the body, keep this distance (m) instead of `security`: both
   /// sides are placed by the joint encoders alone (no measurement, no other arm's latency), and the capsules
   /// already round the casing up.
@@ -112,7 +112,7 @@ struct CollisionPairState {
   int second = 0;  ///< capsule index (arms), object index (object), unused (table)
   double distance = INFINITY;
   int row = -1;           ///< in the constraint's block, -1 without a row
-  double security = 0.0;  ///< d_s of this pair (CollisionConfig::security, or camera_clearance)
+  double security = 0.0;  ///< d_s of this pair: CollisionConfig::security, camera_clearance or self_security
   /// With a row: the witness points (on the first shape's surface, on the second's) and the normal from
   /// the second to the first, base frame.
   Eigen::Vector3d pa = Eigen::Vector3d::Zero(), pb = Eigen::Vector3d::Zero(),

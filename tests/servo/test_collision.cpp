@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <random>
 #include <vector>
 
@@ -193,63 +194,125 @@ TEST_F(CollisionRows, ARowAtEqualityGivesTheDampersRate) {
   EXPECT_GT(checked, 20);
 }
 
-/// Closed loop: the tool arm is driven at its TCP into the camera arm's wrist, which is held still; with
-/// the constraint the capsules never come closer than d_s, without it they run into each other.
-TEST_F(CollisionRows, TheArmsStayApartWhenTheToolIsDrivenIntoTheCameraArm) {
-  auto run = [&](bool with_constraint) {
-    const double dt = 0.004;
-    JointVector q, qd = JointVector::Zero();
-    q << 0.263, -0.230, 0.010, -0.035, -0.530, 1.420, 0.969, -1.148, -0.736, 1.295, -0.182, 1.150, 1.272,
-        1.045;
+/// Closed loop: the `driven` arm's TCP is driven at up to `speed` (m/s) into the other arm's wrist capsule
+/// (chain link 5), which is held still, for 10 s; returns the arms' closest approach (m).
+double closestApproach(DualArmModel& model, ArmRole driven, double speed, const CollisionConfig& config,
+                       bool with_constraint) {
+  const double dt = 0.004;
+  const ArmRole held = driven == ArmRole::tool ? ArmRole::camera : ArmRole::tool;
+  JointVector q, qd = JointVector::Zero();
+  q << 0.263, -0.230, 0.010, -0.035, -0.530, 1.420, 0.969, -1.148, -0.736, 1.295, -0.182, 1.150, 1.272, 1.045;
+  model.update(q, qd);
+  CollisionConstraint collision("collision", &model, config, dt);
+  JointLimitConstraint limits(&model, dt, 0.02);
+  ActiveSetSolver solver;
+  SafeQpSolve safe(solver, collision.maxRows());
+  collision.update();
+  Eigen::Vector3d target = Eigen::Vector3d::Zero();
+  for (const PlacedCapsule& c : collision.capsules())
+    if (!c.onBody() && c.role == held && c.link == 4) target = 0.5 * (c.a + c.b);
+  const int d0 = offsetOf(driven), h0 = offsetOf(held);
+  double closest = INFINITY;
+  for (int k = 0; k < 2500; ++k) {
     model.update(q, qd);
-    CollisionConfig config;
-    CollisionConstraint collision("collision", &model, config, dt);
-    JointLimitConstraint limits(&model, dt, 0.02);
-    ActiveSetSolver solver;
-    SafeQpSolve safe(solver, collision.maxRows());
     collision.update();
-    // The target: the camera arm's wrist capsule (chain link 5).
-    Eigen::Vector3d target = Eigen::Vector3d::Zero();
-    for (const PlacedCapsule& c : collision.capsules())
-      if (c.role == ArmRole::camera && c.link == 4) target = 0.5 * (c.a + c.b);
-    double closest = INFINITY;
-    for (int k = 0; k < 2500; ++k) {
-      model.update(q, qd);
-      collision.update();
-      QpProblem p(collision.maxRows());
-      p.clearConstraints();
-      // Tool: TCP acceleration towards the target (PD, saturated to 0.1 m/s); camera arm: held (weight 100).
-      const ArmJacobian& J = model.tcpJacobian(ArmRole::tool);
-      const Vector6d v = model.tcpVelocity(ArmRole::tool);
-      Eigen::Vector3d to = target - model.bMtcp(ArmRole::tool).translation();
-      const Eigen::Vector3d v_ref = to.norm() > 1e-9
-                                        ? Eigen::Vector3d(to.normalized() * std::min(0.1, 2.0 * to.norm()))
-                                        : Eigen::Vector3d::Zero();
-      const Eigen::Vector3d a_ref = 10.0 * (v_ref - v.head<3>()) - model.tcpDrift(ArmRole::tool).head<3>();
-      Eigen::Matrix<double, 3, kDof> A = Eigen::Matrix<double, 3, kDof>::Zero();
-      A.rightCols<kArmDof>() = J.topRows<3>();
-      p.H = A.transpose() * A;
-      p.c = -A.transpose() * a_ref;
-      for (int i = 0; i < kArmDof; ++i) {
-        p.H(i, i) += 100.0;
-        p.c[i] += 100.0 * 5.0 * qd[i];
-      }
-      p.H += 1e-4 * QpMatrix::Identity();
-      for (int i = kArmDof; i < kDof; ++i)
-        p.c[i] += 1e-4 * 2.0 * qd[i];
-      limits.apply(p);
-      if (with_constraint) collision.apply(p);
-      const SafeQpResult r = safe.solve(p, qd, dt, 0, 0, 0, p.rows());
-      qd += r.qdd * dt;
-      q += qd * dt;
-      collision.apply(p);  // the distances at this state
-      closest = std::min(closest, collision.minArmDistance());
+    QpProblem p(collision.maxRows());
+    p.clearConstraints();
+    // Driven: TCP acceleration towards the target (PD, saturated to `speed`); held: braked (weight 100).
+    const ArmJacobian& J = model.tcpJacobian(driven);
+    const Vector6d v = model.tcpVelocity(driven);
+    const Eigen::Vector3d to = target - model.bMtcp(driven).translation();
+    const Eigen::Vector3d v_ref = to.norm() > 1e-9
+                                      ? Eigen::Vector3d(to.normalized() * std::min(speed, 2.0 * to.norm()))
+                                      : Eigen::Vector3d::Zero();
+    const Eigen::Vector3d a_ref = 10.0 * (v_ref - v.head<3>()) - model.tcpDrift(driven).head<3>();
+    Eigen::Matrix<double, 3, kDof> A = Eigen::Matrix<double, 3, kDof>::Zero();
+    A.middleCols<kArmDof>(d0) = J.topRows<3>();
+    p.H = A.transpose() * A;
+    p.c = -A.transpose() * a_ref;
+    for (int i = h0; i < h0 + kArmDof; ++i) {
+      p.H(i, i) += 100.0;
+      p.c[i] += 100.0 * 5.0 * qd[i];
     }
-    return closest;
+    p.H += 1e-4 * QpMatrix::Identity();
+    for (int i = d0; i < d0 + kArmDof; ++i)
+      p.c[i] += 1e-4 * 2.0 * qd[i];
+    limits.apply(p);
+    if (with_constraint) collision.apply(p);
+    const SafeQpResult r = safe.solve(p, qd, dt, 0, 0, 0, p.rows());
+    qd += r.qdd * dt;
+    q += qd * dt;
+    collision.apply(p);  // the distances at this state
+    closest = std::min(closest, collision.minArmDistance());
+  }
+  return closest;
+}
+
+/// The tool arm driven into the camera arm's wrist: with the constraint the capsules never come closer than
+/// d_s, without it they run into each other.
+TEST_F(CollisionRows, TheArmsStayApartWhenTheToolIsDrivenIntoTheCameraArm) {
+  const CollisionConfig config;
+  EXPECT_GE(closestApproach(model, ArmRole::tool, 0.1, config, true), config.security - 1e-3);
+  EXPECT_LT(closestApproach(model, ArmRole::tool, 0.1, config, false), 0.005);
+}
+
+/// An arm pair closing fast gets its row from d_s + v^2 / a_b on (collision_arm_braking), so that stopping
+/// it needs no more than a_b: two ticks of the camera arm closing on the tool arm at 0.6 m/s from 0.29 m
+/// (beyond d_i): with the braking reach the closest pair has a row on the second tick, with the rows from
+/// d_i alone it has none. (Before issue 27 this was a scenario's case, reach-through-box with seed 480531:
+/// the arms ran 2.8 cm into each other; the whole body holds the arms apart there by other pairs now.)
+TEST_F(CollisionRows, AFastSwingGetsItsRowsInTime) {
+  const double dt = 0.004, speed = 0.6;
+  const JointVector q0 = test::scenarioJoints();
+  auto rowOfClosest = [&](const CollisionConfig& config, double* distance) {
+    model.update(q0, JointVector::Zero());
+    CollisionConstraint constraint("collision", &model, config, dt);
+    constraint.update();
+    QpProblem first(constraint.maxRows());
+    constraint.apply(first);
+    // The closest pair of the two arms' links from the elbows on, and its distance's gradient in the
+    // camera arm's joints (central differences).
+    int closest = -1;
+    for (size_t k = 0; k < constraint.pairs().size(); ++k) {
+      const CollisionPairState& p = constraint.pairs()[k];
+      const PlacedCapsule &a = constraint.capsules()[p.first], &b = constraint.capsules()[p.second];
+      if (p.kind != CollisionPairKind::arms || a.onBody() || b.onBody() || a.role == b.role || a.link < 2 ||
+          b.link < 2)
+        continue;
+      if (closest < 0 || p.distance < constraint.pairs()[closest].distance) closest = static_cast<int>(k);
+    }
+    const CollisionPairState pair = constraint.pairs()[closest];
+    auto distanceAt = [&](const JointVector& q) {
+      model.update(q, JointVector::Zero());
+      std::vector<PlacedCapsule> c;
+      placeRobotCapsules(model, c);
+      return segmentSegment(c[pair.first].a, c[pair.first].b, c[pair.second].a, c[pair.second].b).distance -
+             c[pair.first].radius - c[pair.second].radius;
+    };
+    Eigen::Matrix<double, kArmDof, 1> g;
+    for (int i = 0; i < kArmDof; ++i) {
+      JointVector a = q0, b = q0;
+      a[offsetOf(ArmRole::camera) + i] += 1e-6;
+      b[offsetOf(ArmRole::camera) + i] -= 1e-6;
+      g[i] = (distanceAt(a) - distanceAt(b)) / 2e-6;
+    }
+    // One tick later, closer by speed * dt.
+    JointVector q1 = q0;
+    q1.segment<kArmDof>(offsetOf(ArmRole::camera)) -= g * (speed * dt / g.squaredNorm());
+    model.update(q1, JointVector::Zero());
+    constraint.update();
+    QpProblem second(constraint.maxRows());
+    constraint.apply(second);
+    *distance = constraint.pairs()[closest].distance;
+    return constraint.pairs()[closest].row;
   };
-  const double with = run(true), without = run(false);
-  EXPECT_GE(with, CollisionConfig().security - 1e-3);
-  EXPECT_LT(without, 0.005);
+  CollisionConfig config;
+  double d = 0.0;
+  EXPECT_GE(rowOfClosest(config, &d), 0) << d;
+  EXPECT_GT(d, config.influence);  // beyond d_i: only the braking reach gives it a row
+  EXPECT_LT(d, config.arm_reach_max);
+  config.arm_braking = 0.0;
+  EXPECT_LT(rowOfClosest(config, &d), 0) << d;
 }
 
 /// slideAround takes the shortest way out of the shadow of the box the tool arm is pushed into: moved across
@@ -334,6 +397,74 @@ TEST_F(CollisionRows, APushIsTurnedTheShortestWayAroundTheBoxes) {
     EXPECT_LE(along, against + 1e-3) << k << ": " << along << " m this way, " << against << " m the other";
   }
   EXPECT_EQ(slide({box(x_mid + 0.5, half)}).norm(), 0.0);
+}
+
+/// Issue 27: with the tool a few centimetres above the table and a box standing on the table in its way,
+/// the nearest way round the box was often under it, into the table (33 of 60 such scenes). The way is
+/// never downwards now; against a wall on the table, wider and taller than any way round, there is no way:
+/// the slide adds nothing and says so. (With the table left out of the rule, 3 of the 45 boxes are passed
+/// under, into the table.)
+TEST_F(CollisionRows, ThePushIsNeverTurnedIntoTheTable) {
+  JointVector q, qd = JointVector::Zero();
+  q << 0.263, -0.230, 0.010, -0.035, -0.530, 1.420, 0.969, -1.148, -0.736, 1.295, -0.182, 1.150, 1.272, 1.045;
+  model.update(q, qd);
+  std::uniform_real_distribution<double> unit(0, 1);
+  int turned = 0, walls = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    // The tool arm's lowest point 3-5 cm above the table.
+    std::vector<PlacedCapsule> caps;
+    placeCapsules(model, ArmRole::tool, caps);
+    double lowest = INFINITY;
+    for (const PlacedCapsule& c : caps)
+      lowest = std::min(lowest, std::min(c.a.z(), c.b.z()) - c.radius);
+    CollisionConfig config;
+    config.table_height = lowest - 0.03 - 0.02 * unit(rng);
+    CollisionConstraint constraint("collision", &model, config, 0.004);
+    constraint.update();
+    // A horizontal push in any direction, and a box on the table 2 cm ahead of the gripper's and the
+    // fingers' front-most point (the arm's links above stand higher than the box).
+    const double angle = 2 * M_PI * unit(rng);
+    const Eigen::Vector3d u(std::cos(angle), std::sin(angle), 0.0), w = Eigen::Vector3d::UnitZ().cross(u);
+    double front = -INFINITY;
+    Eigen::Vector3d front_point = Eigen::Vector3d::Zero();
+    for (const PlacedCapsule& c : constraint.capsules()) {
+      if (c.onBody() || c.role != ArmRole::tool || c.link != kArmDof - 1) continue;
+      for (const Eigen::Vector3d& e : {c.a, c.b})
+        if (e.dot(u) + c.radius > front) {
+          front = e.dot(u) + c.radius;
+          front_point = e;
+        }
+    }
+    const bool wall = trial % 4 == 3;
+    // Wide and not much taller than the tool is above the table: the nearest edge of the box, as the
+    // fingers see it along the push, is often its bottom one.
+    const double half_width = wall ? 1.0 : 0.10 + 0.10 * unit(rng),
+                 height = wall ? 1.5 : 0.15 + 0.06 * unit(rng);
+    const Eigen::Vector3d base =
+        front_point + u * (front - front_point.dot(u) + 0.02 + 0.02) + w * (0.02 * (2 * unit(rng) - 1));
+    CollisionObject o;
+    for (int k = 0; k < 8; ++k)
+      o.points[o.count++] = Eigen::Vector3d(base.x(), base.y(), config.table_height) +
+                            (k & 1 ? 0.02 : -0.02) * u + (k & 2 ? half_width : -half_width) * w +
+                            Eigen::Vector3d(0, 0, k & 4 ? height : 0.0);
+    o.seal();
+    constraint.setObjects(&o, 1);
+    QpProblem problem(constraint.maxRows());
+    constraint.apply(problem);
+    bool no_way = false;
+    const Eigen::Vector3d s = constraint.slideAround(0.05 * u, &no_way);
+    if (wall) {
+      EXPECT_TRUE(no_way) << trial;
+      EXPECT_EQ(s.norm(), 0.0) << trial;
+      ++walls;
+      continue;
+    }
+    EXPECT_GE(s.z(), -1e-9) << trial << ": the way round leads down into the table";
+    if (s.norm() > 1e-6) ++turned;
+    EXPECT_FALSE(no_way && s.norm() > 0.0) << trial;
+  }
+  EXPECT_GT(turned, 30);  // the pushes do reach the boxes and are turned
+  EXPECT_EQ(walls, 15);
 }
 
 TEST(SafeQpSolvePriority, SafetyRowsAreRelaxedOnlyAfterTheProtectedAndTheOthers) {

@@ -171,3 +171,48 @@ TEST(CollisionWorld, TheConstraintKeepsTheWholeBoxWhenPartOfItLeavesTheView) {
 
 }  // namespace
 }  // namespace clearview
+
+namespace clearview {
+namespace {
+
+/// The image release (ServoContext::imageRelease) falls at once as the arms close and comes back no faster
+/// than 1 / collision_release_recovery per second as they part: coming back at once, the image error
+/// gathered meanwhile was corrected in a jerk that swung both arms into each other (before issue 27,
+/// reach-through-box with seed 600570; that case no longer brings the arms together with the whole body).
+TEST(CollisionRelease, TheImageTasksComeBackGentlyAsTheArmsPart) {
+  DualArmModel model = DualArmModel::load(test::yumiModelFile());
+  const JointVector near_q = test::scenarioJoints();
+  JointVector far_q = near_q;
+  far_q[0] -= 0.8;  // the camera arm's first joint swings it away from the tool arm
+  auto releaseAfter = [&](double recovery, int ticks_apart) {
+    ControllerConfig config;
+    config.collision_config.release_distance = 0.35;  // the starting pose (0.29 m) is within it
+    config.collision_config.release_recovery = recovery;
+    model.update(near_q, JointVector::Zero());
+    ServoContext context(model, test::testCamera(), config);
+    auto tickAt = [&](const JointVector& q) {
+      context.model.update(q, JointVector::Zero());
+      context.constraints.collision.update();
+      QpProblem problem(context.constraints.collision.maxRows());
+      context.constraints.collision.apply(problem);
+      context.updateFeatures(Observation());
+      return context.imageRelease();
+    };
+    tickAt(near_q);
+    const double near_release = tickAt(near_q);
+    double r = near_release;
+    for (int k = 0; k < ticks_apart; ++k)
+      r = tickAt(far_q);
+    return std::make_pair(near_release, r);
+  };
+  const auto [near_gentle, parted_gentle] = releaseAfter(2.0, 2);
+  EXPECT_LT(near_gentle, 0.9);  // released near the other arm
+  // Apart for two ticks of 4 ms: 2 x 0.004 / 2 s of recovery, not 1.
+  EXPECT_NEAR(parted_gentle, near_gentle + 2 * 0.004 / 2.0, 1e-9);
+  const auto [near_snap, parted_snap] = releaseAfter(0.0, 2);
+  EXPECT_DOUBLE_EQ(parted_snap, 1.0);  // recovery 0: back at once
+  EXPECT_DOUBLE_EQ(near_snap, near_gentle);
+}
+
+}  // namespace
+}  // namespace clearview
