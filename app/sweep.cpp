@@ -4,6 +4,8 @@
 #include "core/settings.h"
 #include "core/statistics.h"
 #include "robots/dual_arm_model.h"
+#include "servo/collision_constraint.h"
+#include "servo/collision_geometry.h"
 
 #include <nlohmann/json.hpp>
 
@@ -174,6 +176,17 @@ std::string physicallyImpossible(const Scenario& sc, double clearance, OperatorP
   for (const SimBox& occluder : sc.occluders)
     if (occluder.blocks(cam, tcp, 0.0) || occluder.blocks(cam, sc.goal.topCentreAt(0.0), 0.0))
       return "hidden at the start";
+  // The robot's body in a box at the start (a box drawn where an arm stands): no run can start untouched.
+  std::vector<PlacedCapsule> capsules;
+  placeRobotCapsules(model, capsules);
+  for (const SimBox& occluder : sc.occluders) {
+    const std::vector<Eigen::Vector3d> v = occluder.verticesAt(0.0);
+    for (const PlacedCapsule& c : capsules) {
+      const Eigen::Vector3d axis[2] = {c.a, c.b};
+      if (convexDistance(axis, 2, v.data(), static_cast<int>(v.size())).distance < c.radius)
+        return capsuleName(model, c) + " inside " + occluder.name + " at the start";
+    }
+  }
   std::vector<Eigen::Vector3d> path{tcp};
   path.insert(path.end(), sc.waypoints.begin(), sc.waypoints.end());
   bool crosses = false;

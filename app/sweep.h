@@ -49,7 +49,8 @@ SweepCase makeSweepCase(int index, const std::vector<std::string>& scenarios,
 /// Why the scene is physically impossible (empty when it is not): the operator's path (from the TCP at q0
 /// through the waypoints) comes within `clearance` of an occluder at rest (before or after its motion); an
 /// occluder comes within `clearance` of the goal, or two occluders interpenetrate, at any time of the run;
-/// or the tool or the goal is hidden behind an occluder at the start.
+/// or the tool or the goal is hidden behind an occluder at the start, or a capsule of the robot is inside an
+/// occluder at the start.
 /// With OperatorPath::crossing the operator path must instead come within `clearance` of an occluder (the
 /// family of docs/collision.md: the robot holds the tool off it), with OperatorPath::any it may or not.
 enum class OperatorPath { clear, crossing, any };

@@ -157,7 +157,7 @@ RowRange CollisionConstraint::rowsOf(std::string_view part) const {
 }
 
 double CollisionConstraint::apply(QpProblem& problem) const {
-  min_arm_ = min_object_ = min_self_ = INFINITY;
+  min_arm_ = min_object_ = INFINITY;
   tool_contact_rows_ = 0;
   const int first_row = problem.rows();
   double smallest = INFINITY;
@@ -175,8 +175,7 @@ double CollisionConstraint::apply(QpProblem& problem) const {
         // them in, the image tasks were released all the time and S_A stalled).
         if (a.link >= kReleaseFromLink && b.link >= kReleaseFromLink)
           min_arm_ = std::min(min_arm_, pair.distance);
-      } else
-        min_self_ = std::min(min_self_, pair.distance);
+      }
     } else
       min_object_ = std::min(min_object_, pair.distance);
     smallest = std::min(smallest, pair.distance - pair.security);

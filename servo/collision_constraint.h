@@ -159,8 +159,6 @@ class CollisionConstraint final : public Constraint {
   /// between any capsule and an object or the table (m; +inf when nothing was within reach of the check).
   double minArmDistance() const { return min_arm_; }
   double minObjectDistance() const { return min_object_; }
-  /// At the last apply(): the smallest distance within one arm, or between an arm and the body (m).
-  double minSelfDistance() const { return min_self_; }
 
  private:
   void appendPair(QpProblem& problem, CollisionPairState& pair, const Eigen::Vector3d& pa,
@@ -184,7 +182,7 @@ class CollisionConstraint final : public Constraint {
   const CollisionObject* objects_ = nullptr;
   int object_count_ = 0;
   mutable int tool_contact_rows_ = 0;
-  mutable double min_arm_ = INFINITY, min_object_ = INFINITY, min_self_ = INFINITY;
+  mutable double min_arm_ = INFINITY, min_object_ = INFINITY;
 };
 
 }  // namespace clearview

@@ -87,3 +87,13 @@ string(REPLACE "\"size\": 0.03," "\"size\": 1e999," huge_number "${scene}")
 file(WRITE ${OUT}/huge-number.json "${huge_number}")
 expect(2 "huge-number.json: not valid JSON" track --input ${IMG} --camera ${SHEET_CAMERA}
        --scene ${OUT}/huge-number.json)
+
+# A real robot runs with every safety layer on (issue 27): the ablations are refused on it, naming the key
+# and --unsafe; with --unsafe the run goes on to wait for the robot (here none answers on these ports).
+expect(2 "controller.collision = off: .*refused on the robot \\(--robot egm\\) unless --unsafe is given"
+       run --robot egm --headless --quiet --set controller.collision=off)
+expect(2 "controller.mode = ibvs: the IBVS baseline has no constraints.*unless --unsafe is given"
+       run --robot egm --headless --quiet --set controller.mode=ibvs)
+expect(1 "no EGM session on both arms within 0.2 s" run --robot egm --headless --quiet --unsafe
+       --set controller.collision=off --egm.connect_s 0.2 --egm.port_left 16611 --egm.port_right 16612
+       --out ${OUT}/unsafe-run)
