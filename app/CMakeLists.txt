@@ -18,6 +18,7 @@ add_library(clearview_app STATIC
   recording.cpp
   run_command.cpp
   run_log.cpp
+  run_metrics.cpp
   run_output.cpp
   run_recorder.cpp
   run_vision.cpp

@@ -28,6 +28,7 @@ struct OutputTick {
   double true_margin = INFINITY;        ///< ground truth: signed distance to the occluder's hull, px
   bool collision = false;               ///< ground truth: a penetration (RunRecorder, docs/collision.md)
   double true_min_distance = INFINITY;  ///< ground truth: any capsule to an object or the table, m
+  bool stalled = false;                 ///< the operator left waiting this tick (StallMeter)
   ControlOutput out;
 };
 

@@ -92,6 +92,10 @@ std::vector<LogColumn> makeColumns() {
   number("sliding", "%.0f", [](T k) { return k.out.sliding ? 1.0 : 0.0; });
   number("true_min_distance", "%.4f", [](T k) { return finiteOr(k.true_min_distance, -1.0); });
   number("collision", "%.0f", [](T k) { return k.collision ? 1.0 : 0.0; });
+  // Liveness (docs/fsm.md): the operator commands at least 1 cm/s and the tool moves at under a quarter.
+  number("stalled", "%.0f", [](T k) { return k.stalled ? 1.0 : 0.0; });
+  number("operator_release", "%.3f", [](T k) { return k.out.operator_release; });
+  number("occlusion_yield", "%.0f", [](T k) { return k.out.occlusion_yield ? 1.0 : 0.0; });
   return c;
 }
 

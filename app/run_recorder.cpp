@@ -41,9 +41,17 @@ double distanceToLink(const DualArmModel& model, const LinkBox& box, const Eigen
 /// constraint keeps them apart), and the box hides nothing the controller could see around.
 constexpr double kCameraContact = 0.05;
 
+/// Hz: the velocity ripple is the part above this (the operator's own motion lies below it).
+constexpr double kRippleCutoffHz = 2.0;
+
 }  // namespace
 
-RunRecorder::RunRecorder(const Scenario& sc, long ticks, SimSummary& summary) : sc_(sc), sum_(summary) {
+RunRecorder::RunRecorder(const Scenario& sc, long ticks, SimSummary& summary)
+    : sc_(sc),
+      sum_(summary),
+      dt_(1.0 / sc.controller.control_rate_hz),
+      tool_ripple_(kRippleCutoffHz, sc.controller.control_rate_hz),
+      master_ripple_(kRippleCutoffHz, sc.controller.control_rate_hz) {
   solve_times_.reserve(static_cast<size_t>(std::max(0L, ticks)));
   // Every object's counter exists from the start (summary.json lists the zeros; no insertion in the loop).
   for (const SimBox& o : sc.occluders)
@@ -52,6 +60,19 @@ RunRecorder::RunRecorder(const Scenario& sc, long ticks, SimSummary& summary) : 
   tool_arm_ = model.description().arm(model.sideOf(ArmRole::tool));
   self_pairs_ = selfPairs(model, sc.controller.collision_config);
   capsules_.reserve(2 * kMaxArmCapsules + kMaxBodyCapsules);
+  {
+    // The name of every (capsule, surface) pair, made once: the loop counts into held_ticks_ by index.
+    std::vector<PlacedCapsule> placed;
+    placeRobotCapsules(model, placed);
+    const size_t surfaces = sc.occluders.size() + 2;  // goal, occluders, table
+    for (const PlacedCapsule& c : placed)
+      for (size_t i = 0; i < surfaces; ++i)
+        held_names_.push_back(capsuleName(model, c) + "-" +
+                              (i == 0                     ? sc.goal.name
+                               : i <= sc.occluders.size() ? sc.occluders[i - 1].name
+                                                          : std::string("table")));
+    held_ticks_.assign(held_names_.size(), 0);
+  }
   for (const LinkBox& box : tool_arm_.link_boxes)
     occluded_by_link_.push_back(&sum_.occluded_ticks_by_object["tool_arm." + box.name]);
 }
@@ -73,11 +94,22 @@ bool RunRecorder::collisionTruth(const DualArmModel& model, double t, double& mi
     any = true;
   };
   min_distance = INFINITY;
-  for (const PlacedCapsule& c : capsules_) {
+  const size_t surfaces = box_vertices_.size() + 1;
+  double nearest_tool = INFINITY;
+  nearest_pair_ = -1;
+  auto nearTool = [&](size_t capsule, size_t surface, double d) {
+    if (capsules_[capsule].role != ArmRole::tool || capsules_[capsule].onBody() || !(d < nearest_tool))
+      return;
+    nearest_tool = d;
+    nearest_pair_ = static_cast<int>(capsule * surfaces + surface);
+  };
+  for (size_t ci = 0; ci < capsules_.size(); ++ci) {
+    const PlacedCapsule& c = capsules_[ci];
     if (c.onBody()) continue;  // the body stands on the table; scenario loading keeps boxes out of it
     if (std::isfinite(cc.table_height)) {
       const double d = std::min(c.a.z(), c.b.z()) - c.radius - cc.table_height;
       min_distance = std::min(min_distance, d);
+      nearTool(ci, surfaces - 1, d);
       if (d < 0) penetrated(capsuleName(model, c) + "-table");
     }
     const Eigen::Vector3d axis[2] = {c.a, c.b};
@@ -86,6 +118,7 @@ bool RunRecorder::collisionTruth(const DualArmModel& model, double t, double& mi
       const std::vector<Eigen::Vector3d>& v = box_vertices_[i];
       const double d = convexDistance(axis, 2, v.data(), static_cast<int>(v.size())).distance - c.radius;
       min_distance = std::min(min_distance, d);
+      nearTool(ci, i, d);
       if (d < 0) penetrated(capsuleName(model, c) + "-" + boxName(i));
     }
   }
@@ -144,7 +177,12 @@ void RunRecorder::tick(const DualArmModel& model, const TickRecord& r, OutputTic
   row.collision = collisionTruth(model, t, min_distance);
   row.true_min_distance = min_distance;
   if (row.collision) ++sum_.collision_ticks;
-  if (out.sliding) ++sum_.sliding_ticks;
+  if (out.sliding) {
+    ++sum_.sliding_ticks;
+    if (nearest_pair_ >= 0 && static_cast<size_t>(nearest_pair_) < held_ticks_.size())
+      ++held_ticks_[static_cast<size_t>(nearest_pair_)];
+  }
+  if (out.occlusion_yield) ++sum_.occlusion_yields;
   if (occluded) ++sum_.occluded_ticks;
   auto inView = [&](const Eigen::Vector3d& bP) {
     const CameraIntrinsics::Projection p = sc_.camera.project(model.bMc().inverse() * bP, 0.0);
@@ -181,6 +219,14 @@ void RunRecorder::tick(const DualArmModel& model, const TickRecord& r, OutputTic
     tracking_sq_ += (tcp_c - r.command->velocity_c).squaredNorm();
     ++tracking_n_;
   }
+  // Liveness (issue 28): the operator waiting, the stays in each state, the velocity's ripple. Stalls are
+  // counted until the goal is reached (the job is done then); held off a surface excuses a tick.
+  if (!sum_.goal_reached)
+    stalls_.add(t, dt_, r.command->enabled, r.command->velocity_c, tcp_c, out.sliding || out.no_way_round);
+  row.stalled = !sum_.goal_reached && stalls_.stalled();
+  dwell_.add(static_cast<int>(out.state), dt_);
+  tool_ripple_.add(tcp_c);
+  master_ripple_.add(r.command->enabled ? r.command->velocity_c : Eigen::Vector3d::Zero());
   if (out.qp.fallback != QpFallback::none) {
     ++sum_.qp_failures;
     ++sum_.qp_failures_by_cause[r.failure_cause];
@@ -209,6 +255,17 @@ void RunRecorder::tick(const DualArmModel& model, const TickRecord& r, OutputTic
 }
 
 void RunRecorder::finish() {
+  for (size_t i = 0; i < held_ticks_.size(); ++i)
+    if (held_ticks_[i] > 0) sum_.sliding_ticks_by_pair[held_names_[i]] = held_ticks_[i];
+  sum_.longest_stall_s = stalls_.longest();
+  sum_.longest_stall_start_s = stalls_.longestStart();
+  sum_.stall_time_s = stalls_.total();
+  for (FsmStateId id :
+       {FsmStateId::setup, FsmStateId::approach, FsmStateId::conclusion, FsmStateId::occlusion})
+    sum_.time_in_state_s[letter(id)] = dwell_.longest(static_cast<int>(id));
+  if (dwell_.last() >= 0) sum_.final_state = letter(static_cast<FsmStateId>(dwell_.last()));
+  sum_.tool_velocity_ripple = tool_ripple_.rms();
+  sum_.master_velocity_ripple = master_ripple_.rms();
   sum_.master_tracking_rms = tracking_n_ ? std::sqrt(tracking_sq_ / tracking_n_) : 0.0;
   sum_.solve_p50_us = quantile(solve_times_, 0.5);
   sum_.solve_p99_us = quantile(solve_times_, 0.99);

@@ -5,6 +5,7 @@
 /// the tick's OutputTick, for log.csv and the view (RunOutput writes them on its own thread).
 
 #include "app/output_tick.h"
+#include "app/run_metrics.h"
 #include "app/scenario.h"
 #include "app/sim_runner.h"
 #include "robots/robot.h"
@@ -49,10 +50,19 @@ class RunRecorder {
   double tracking_sq_ = 0;
   long tracking_n_ = 0;
   std::vector<double> solve_times_;
+  double dt_;
+  StallMeter stalls_;  ///< until the goal is reached
+  DwellMeter dwell_;
+  HighPassRms tool_ripple_, master_ripple_;
   std::vector<PlacedCapsule> capsules_;  ///< this tick's, reused
   std::vector<SelfPair> self_pairs_;     ///< the robot's own pairs: the collision constraint's list
   std::vector<std::vector<Eigen::Vector3d>> box_vertices_;  ///< goal, then occluders, this tick's
   std::vector<Eigen::Vector3d> goal_face_;                  ///< the goal's top face, this tick's
+  /// What holds the tool off a surface: the tool arm's capsule nearest to a box or the table at this tick
+  /// (truth), counted on the sliding ticks by (capsule, surface) into a table sized at construction.
+  std::vector<std::string> held_names_;  ///< per (capsule, surface): "tool_arm.wrist-occluder"
+  std::vector<long> held_ticks_;
+  int nearest_pair_ = -1;  ///< this tick's, into held_*
   /// The 3D truth of one tick: distances into the summary, penetrations counted by pair; true if any.
   bool collisionTruth(const DualArmModel& model, double t, double& min_distance);
 };

@@ -74,6 +74,7 @@ void writeSummary(const SimSummary& s, const std::string& file) {
   j["collision_ticks"] = s.collision_ticks;
   j["collision_ticks_by_pair"] = s.collision_ticks_by_pair;
   j["sliding_ticks"] = s.sliding_ticks;
+  j["sliding_ticks_by_pair"] = s.sliding_ticks_by_pair;
   j["fov_exit_ticks"] = s.fov_exit_ticks;
   j["fov_exit_ticks_start"] = s.fov_exit_ticks_start;
   j["min_occlusion_margin_px"] = std::isfinite(s.min_occlusion_margin_px)
@@ -84,6 +85,15 @@ void writeSummary(const SimSummary& s, const std::string& file) {
   j["goal_reached"] = s.goal_reached;
   j["time_to_goal_s"] = s.goal_reached ? nlohmann::json(s.time_to_goal_s) : nlohmann::json(nullptr);
   j["states"] = s.states;
+  j["final_state"] = s.final_state;
+  j["occlusion_yields"] = s.occlusion_yields;
+  j["longest_stall_s"] = s.longest_stall_s;
+  j["longest_stall_start_s"] =
+      s.longest_stall_start_s >= 0 ? nlohmann::json(s.longest_stall_start_s) : nlohmann::json(nullptr);
+  j["stall_time_s"] = s.stall_time_s;
+  j["time_in_state_s"] = s.time_in_state_s;
+  j["tool_velocity_ripple"] = s.tool_velocity_ripple;
+  j["master_velocity_ripple"] = s.master_velocity_ripple;
   j["master_tracking_rms"] = s.master_tracking_rms;
   j["joint_limit_violations"] = s.joint_limit_violations;
   j["qp_failures"] = s.qp_failures;

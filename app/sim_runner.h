@@ -76,11 +76,24 @@ struct SimSummary {
   long collision_ticks = 0;
   std::map<std::string, long> collision_ticks_by_pair;
   long sliding_ticks = 0;
+  /// The sliding ticks by what held the tool: the tool arm's capsule nearest to a surface then (truth).
+  std::map<std::string, long> sliding_ticks_by_pair;
   long fov_exit_ticks = 0;  ///< the tool point or a goal vertex outside the image (or behind the camera)
   long fov_exit_ticks_start = 0;  ///< of those, the ones before both were first in view (the start of a run)
   double min_occlusion_margin_px = INFINITY;
   bool goal_reached = false;
   double time_to_goal_s = -1;
+  /// Liveness (issue 28, docs/fsm.md): the longest time the operator commanded at least 1 cm/s while the TCP
+  /// moved at under a quarter of that along the command (until the goal is reached; ticks the tool is held
+  /// off a surface excused), when it began (-1: never), and all stalled time.
+  double longest_stall_s = 0, longest_stall_start_s = -1, stall_time_s = 0;
+  /// The longest unbroken stay in each state (by letter), s; and the state the run ended in.
+  std::map<std::string, double> time_in_state_s;
+  std::string final_state;
+  long occlusion_yields =
+      0;  ///< S_O gave way (no progress, or its time bound: ControlOutput::occlusion_yield)
+  /// RMS (m/s) of the TCP velocity's part above 2 Hz (camera frame), and the same of the master's command.
+  double tool_velocity_ripple = 0, master_velocity_ripple = 0;
   std::vector<std::string> states;  ///< visited states in order ("S", "A", "O", ...)
   double master_tracking_rms = 0;   ///< m/s
   /// Simulated robot: the times it clamped a command at a limit; an external one: the ticks its measured

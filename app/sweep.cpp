@@ -6,6 +6,7 @@
 #include "robots/dual_arm_model.h"
 #include "servo/collision_constraint.h"
 #include "servo/collision_geometry.h"
+#include "teleop/scripted_master.h"
 
 #include <nlohmann/json.hpp>
 
@@ -167,6 +168,73 @@ SweepCase makeSweepCase(int index, const std::vector<std::string>& scenarios,
   return c;
 }
 
+namespace {
+
+/// The hand (the tool arm's capsules carried by its last link: gripper and fingers) moved rigidly, at its
+/// start orientation (master tracking holds it), so that the TCP is at p: its smallest clearance from any
+/// box at time t, less the collision constraint's d_s (negative: the constraint holds the hand off there).
+double handClearance(const Scenario& sc, const std::vector<PlacedCapsule>& capsules,
+                     const Eigen::Vector3d& tcp, const Eigen::Vector3d& p, double t, std::string* nearest) {
+  double worst = INFINITY;
+  for (const SimBox& box : sc.occluders) {
+    const std::vector<Eigen::Vector3d> v = box.verticesAt(t);
+    for (const PlacedCapsule& c : capsules) {
+      if (c.role != ArmRole::tool || c.onBody() || c.link != kArmDof - 1) continue;
+      const Eigen::Vector3d axis[2] = {c.a + (p - tcp), c.b + (p - tcp)};
+      const double d = convexDistance(axis, 2, v.data(), static_cast<int>(v.size())).distance - c.radius -
+                       sc.controller.collision_config.security;
+      if (d < worst) {
+        worst = d;
+        if (nearest) *nearest = box.name;
+      }
+    }
+  }
+  return worst;
+}
+
+/// Where the operator's hand cannot go (the collision constraint on, as by default): the goal, when no TCP
+/// position above its top centre within the goal's tolerance keeps the hand d_s clear of every box (a box
+/// standing closer to the goal than the gripper's radius and d_s: no run can reach it untouched); and an
+/// intermediate waypoint the operator never gives up (operator.give_up_s unset), when the hand cannot come
+/// within the operator's reach tolerance of it. Checked with the boxes where they start and where they stop.
+/// The links above the hand depend on the arm's posture and are judged by the runs themselves.
+/// m: the hand's orientation is the start's here, not the one the run holds there (it turns a little on the
+/// way); only a hand this far inside d_s is judged out of reach.
+constexpr double kHandSlack = 0.005;
+
+std::string handCannotReach(const Scenario& sc, const std::vector<PlacedCapsule>& capsules,
+                            const Eigen::Vector3d& tcp) {
+  if (!sc.controller.collision_config.enabled || sc.waypoints.empty()) return "";
+  double last_motion = 0.0;
+  for (const SimBox& box : sc.occluders)
+    last_motion = std::max(last_motion, box.move_stop);
+  std::string nearest;
+  for (double t : {0.0, last_motion}) {
+    const Eigen::Vector3d top = sc.goal.topCentreAt(t);
+    constexpr int kSteps = 10;
+    double best = -INFINITY;
+    std::string at_best;
+    for (int k = 0; k <= kSteps; ++k) {
+      const Eigen::Vector3d p = top + Eigen::Vector3d(0, 0, sc.goal_tolerance * k / kSteps);
+      std::string who;
+      const double d = handClearance(sc, capsules, tcp, p, t, &who);
+      if (d > best) {
+        best = d;
+        at_best = who;
+      }
+    }
+    if (best < -kHandSlack) return "the hand cannot reach the goal clear of " + at_best;
+    if (std::isfinite(sc.operator_give_up_s)) continue;
+    const double kReachTolerance = ScriptedMaster::Config().reach_tolerance;
+    for (size_t i = 0; i + 1 < sc.waypoints.size(); ++i)
+      if (handClearance(sc, capsules, tcp, sc.waypoints[i], t, &nearest) < -kReachTolerance - kHandSlack)
+        return "the hand cannot reach waypoint " + std::to_string(i + 1) + " clear of " + nearest;
+  }
+  return "";
+}
+
+}  // namespace
+
 std::string physicallyImpossible(const Scenario& sc, double clearance, OperatorPath path_rule) {
   DualArmModel model = DualArmModel::load(sc.robot_model);
   model.update(sc.q0, JointVector::Zero());
@@ -198,6 +266,7 @@ std::string physicallyImpossible(const Scenario& sc, double clearance, OperatorP
           crosses = true;
         }
   if (path_rule == OperatorPath::crossing && !crosses) return "operator path clear of every object";
+  if (const std::string hand = handCannotReach(sc, capsules, tcp); !hand.empty()) return hand;
   const double step = 0.02;  // s: the boxes move a few cm/s, well under the clearance in one step
   double last_motion = 0.0;
   for (const SimBox& occluder : sc.occluders)
@@ -230,6 +299,24 @@ std::string reproduceCommand(const SweepCase& c, const std::string& mode) {
 
 namespace {
 
+/// The run's time to the goal over the same case's qp-no-occlusion time (issue 28), NaN when either did not
+/// reach the goal or the sweep did not run that mode.
+double timeToGoalRatio(const SweepRun& r,
+                       const std::map<std::pair<int, std::string>, const SweepRun*>& by_case) {
+  const auto it = by_case.find({r.case_index, "qp-no-occlusion"});
+  if (it == by_case.end() || !it->second->done || !r.done) return NAN;
+  const SimSummary &s = r.summary, &base = it->second->summary;
+  if (!s.goal_reached || !base.goal_reached || !(base.time_to_goal_s > 0)) return NAN;
+  return s.time_to_goal_s / base.time_to_goal_s;
+}
+
+std::map<std::pair<int, std::string>, const SweepRun*> runsByCase(const std::vector<SweepRun>& runs) {
+  std::map<std::pair<int, std::string>, const SweepRun*> by_case;
+  for (const SweepRun& r : runs)
+    by_case[{r.case_index, r.mode}] = &r;
+  return by_case;
+}
+
 /// sweep.csv: a row per case and mode, with the drawn values and the run's figures.
 void writeSweepCsv(const std::string& dir, const std::vector<SweepCase>& cases,
                    const std::vector<SweepVariation>& variations, const std::vector<std::string>& modes,
@@ -242,10 +329,9 @@ void writeSweepCsv(const std::string& dir, const std::vector<SweepCase>& cases,
   csv << ",done,success,goal_reached,time_to_goal_s,occluded_ticks,fov_exit_ticks,fov_exit_ticks_start,"
          "qp_failures,qp_failures_by_cause,transitions,o_visits,states,inside_events,min_occlusion_margin_px,"
          "joint_limit_violations,collision_ticks,sliding_ticks,min_arm_distance_m,min_object_distance_m,"
-         "wall_time_s,command\n";
-  std::map<std::pair<int, std::string>, const SweepRun*> by_case;
-  for (const SweepRun& r : runs)
-    by_case[{r.case_index, r.mode}] = &r;
+         "longest_stall_s,final_state,time_in_o_s,time_to_goal_ratio,tool_velocity_ripple,wall_time_s,"
+         "command\n";
+  const auto by_case = runsByCase(runs);
   for (const SweepCase& c : cases)
     for (const std::string& mode : modes) {
       csv << c.index << "," << fs::path(c.scenario_file).stem().string() << "," << mode << ","
@@ -254,10 +340,11 @@ void writeSweepCsv(const std::string& dir, const std::vector<SweepCase>& cases,
         csv << "," << formatNumber(d);
       const auto it = by_case.find({c.index, mode});
       if (it == by_case.end() || !it->second->done) {
-        csv << ",0,,,,,,,,,,,,,,,,,,,," << quoted(reproduceCommand(c, mode)) << "\n";
+        csv << ",0,,,,,,,,,,,,,,,,,,,,,,,,," << quoted(reproduceCommand(c, mode)) << "\n";
         continue;
       }
       const SimSummary& s = it->second->summary;
+      const double ratio = timeToGoalRatio(*it->second, by_case);
       std::string states;
       for (const std::string& st : s.states)
         states += st;
@@ -270,7 +357,10 @@ void writeSweepCsv(const std::string& dir, const std::vector<SweepCase>& cases,
           << s.joint_limit_violations << "," << s.collision_ticks << "," << s.sliding_ticks << ","
           << (std::isfinite(s.min_arm_distance_m) ? formatNumber(s.min_arm_distance_m) : "") << ","
           << (std::isfinite(s.min_object_distance_m) ? formatNumber(s.min_object_distance_m) : "") << ","
-          << formatNumber(s.wall_time_s) << "," << quoted(reproduceCommand(c, mode)) << "\n";
+          << formatNumber(s.longest_stall_s) << "," << s.final_state << ","
+          << formatNumber(s.time_in_state_s.count("O") ? s.time_in_state_s.at("O") : 0.0) << ","
+          << (std::isfinite(ratio) ? formatNumber(ratio) : "") << "," << formatNumber(s.tool_velocity_ripple)
+          << "," << formatNumber(s.wall_time_s) << "," << quoted(reproduceCommand(c, mode)) << "\n";
     }
   closeChecked(csv, csv_file);
 }
@@ -279,8 +369,9 @@ void writeSweepCsv(const std::string& dir, const std::vector<SweepCase>& cases,
 nlohmann::json modeFigures(const std::string& mode, const std::vector<SweepRun>& runs,
                            const std::set<int>& hard) {
   long n = 0, success = 0, reached = 0, occluded = 0, qp_failing = 0, chattering = 0, start_exits = 0,
-       late_exits = 0, n_hard = 0, success_hard = 0, colliding = 0, sliding = 0;
-  std::vector<double> o_visits, o_visited, trans;
+       late_exits = 0, n_hard = 0, success_hard = 0, colliding = 0, sliding = 0, ending_in_o = 0;
+  std::vector<double> o_visits, o_visited, trans, stalls, ratios;
+  const auto by_case = runsByCase(runs);
   std::map<std::string, long> by_cause;
   for (const SweepRun& r : runs) {
     if (!r.done || r.mode != mode) continue;
@@ -298,6 +389,9 @@ nlohmann::json modeFigures(const std::string& mode, const std::vector<SweepRun>&
     o_visits.push_back(static_cast<double>(visits(s, "O")));
     if (visits(s, "O") > 0) o_visited.push_back(static_cast<double>(visits(s, "O")));
     trans.push_back(static_cast<double>(transitions(s)));
+    stalls.push_back(s.longest_stall_s);
+    ending_in_o += s.final_state == "O";
+    if (const double ratio = timeToGoalRatio(r, by_case); std::isfinite(ratio)) ratios.push_back(ratio);
     for (const auto& [cause, k] : s.qp_failures_by_cause)
       by_cause[cause] += k;
     if (hard.count(r.case_index)) {
@@ -319,6 +413,13 @@ nlohmann::json modeFigures(const std::string& mode, const std::vector<SweepRun>&
           {"p99_transitions", quantile(trans, 0.99)},
           {"max_transitions", trans.empty() ? 0.0 : *std::max_element(trans.begin(), trans.end())},
           {"runs_over_10_transitions", chattering},
+          {"runs_ending_in_o", ending_in_o},
+          {"longest_stall_s",
+           {{"p50", quantile(stalls, 0.5)},
+            {"p99", quantile(stalls, 0.99)},
+            {"max", stalls.empty() ? 0.0 : *std::max_element(stalls.begin(), stalls.end())}}},
+          {"time_to_goal_ratio",
+           {{"cases", ratios.size()}, {"p50", quantile(ratios, 0.5)}, {"p90", quantile(ratios, 0.9)}}},
           {"runs_with_fov_exit_at_start", start_exits},
           {"runs_with_later_fov_exit", late_exits},
           {"qp_failures_by_cause", by_cause},

@@ -1,5 +1,7 @@
 #include "servo/controller.h"
 
+#include "core/stall.h"
+
 #include <chrono>
 #include <limits>
 
@@ -130,8 +132,25 @@ const FsmState& Controller::stateObject(FsmStateId id) const {
   return setup_;
 }
 
+void Controller::updateOperatorRelease(const Eigen::Vector3d& reference_c, bool excused) {
+  ServoContext& c = context_;
+  FsmMemory& m = c.memory;
+  const Eigen::Vector3d tcp_c =
+      c.model.bMc().linear().transpose() * c.model.tcpVelocity(ArmRole::tool).head<3>();
+  // The stall of the summary's longest_stall_s (app/run_metrics.h), seen from inside: the command at least
+  // 1 cm/s, the TCP along it at under a quarter; a tool held off a surface is not released (the surface,
+  // not the image tasks, holds it there).
+  const bool stalled = !excused && operatorStalled(reference_c, tcp_c);
+  m.stall_s = stalled ? m.stall_s + c.dt : 0.0;
+  if (m.stall_s >= c.config.stall_window)
+    m.operator_release = std::max(0.0, m.operator_release - c.dt / c.config.stall_release_time);
+  else if (!stalled)
+    m.operator_release = std::min(1.0, m.operator_release + c.dt / c.config.stall_release_recovery);
+}
+
 void Controller::enter(FsmStateId id, double t) {
   if (id == FsmStateId::occlusion) {
+    context_.memory.occlusion_improved_at = t;
     context_.memory.occlusion_from_conclusion = started_ && current_->id() == FsmStateId::conclusion;
     if (facts_.occlusion_trigger >= 0) context_.selectOccluder(facts_.occlusion_trigger);
   }
@@ -165,6 +184,9 @@ ControlOutput Controller::tick(double t, const RobotState& robot, const Observat
     slide_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count();
   }
   c.tasks.tracking.setReference(reference_c);
+  // With the dead-man released nothing is commanded: no stall, and the release recovers.
+  updateOperatorRelease(master.enabled ? reference_c : Eigen::Vector3d::Zero(),
+                        was_sliding_ || out.no_way_round);
 
   out.holding = observation.goal_lost || observation.anyOccluderLost();
   bool solved = false;
@@ -176,7 +198,16 @@ ControlOutput Controller::tick(double t, const RobotState& robot, const Observat
     entered_at_ += c.dt;  // the time spent holding does not count as time in the state
   } else {
     facts_.time_in_state = t - entered_at_;
-    if (const auto next = current_->transition(c, facts_)) {
+    facts_.t = t;
+    if (current_->id() == FsmStateId::occlusion) OcclusionAvoidanceState::trackProgress(c, t);
+    if (current_->id() == FsmStateId::occlusion && occlusion_.yields(c, facts_)) {
+      // Liveness: S_O gives way without the probe (that is the point); the occlusion rows keep guarding and
+      // S_O waits out the cool-down unless a point is hidden.
+      c.memory.occlusion_blocked_until = t + c.config.occlusion_yield_cooldown;
+      enter(occlusion_.yieldTo(c), t);
+      out.state_changed = true;
+      out.occlusion_yield = true;
+    } else if (const auto next = current_->transition(c, facts_)) {
       if (current_->id() == FsmStateId::occlusion) {
         // Leave S_O only if the destination's own QP, solved now, shows no risk: otherwise S_O would be
         // re-entered on the next tick (the O -> A -> O chatter of a test made on S_O's damped QP).
@@ -213,6 +244,8 @@ ControlOutput Controller::tick(double t, const RobotState& robot, const Observat
     out.qp.solve_us += probe_us;
   }
   out.build_us += slide_us;
+  out.operator_release = c.memory.operator_release;
+  was_sliding_ = out.sliding;
   predictor_.sent(out.qp.qdd);
   out.occlusion_active = facts_.occlusion_active;
   out.tool_fov_active = facts_.tool_fov_active;

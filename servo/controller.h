@@ -40,6 +40,9 @@ class Controller final : public ServoController {
   void solveAssembled(const JointVector& qd, ControlOutput& out);
   /// TickFacts::occlusion_trigger from the solved problem's occlusion block `r`, over the scene's objects
   /// (not the tool arm's links); also whether one of their rows is active and their smallest margin.
+  /// FsmMemory::operator_release from this tick's master reference (camera frame, m/s) and the TCP's
+  /// velocity at the predicted state.
+  void updateOperatorRelease(const Eigen::Vector3d& reference_c, bool excused);
   int occlusionTrigger(const QpProblem& problem, const ConstraintReport& r, const JointVector& qdd,
                        bool& active, double& margin) const;
 
@@ -55,6 +58,7 @@ class Controller final : public ServoController {
   double entered_at_ = 0.0;
   bool started_ = false;
   TickFacts facts_;
+  bool was_sliding_ = false;  ///< the last tick's ControlOutput::sliding
 };
 
 }  // namespace clearview

@@ -100,6 +100,25 @@ struct ControllerConfig {
   bool link_occluders = true;
   /// Least time in S_O before leaving it, s.
   double occlusion_min_dwell = 0.1;
+  // Liveness (docs/fsm.md, not in the paper): no state holds the operator's tool back for long.
+  /// S_O yields to S_A/S_C (the occlusion constraint still guarding) after this long in it, s; or when the
+  /// regulated occluder's path clearance and margin have not improved by occlusion_progress_px for
+  /// occlusion_progress_window s. After a yield S_O is not re-entered for occlusion_yield_cooldown s
+  /// unless a point is hidden.
+  double occlusion_max_s = 4.0;
+  double occlusion_progress_window = 1.5;
+  double occlusion_progress_px = 5.0;
+  double occlusion_yield_cooldown = 3.0;
+  /// S_S hands over to S_A (the operator is listened to) after this long, s, even with the image errors
+  /// above e_thr.
+  double setup_max_s = 3.0;
+  /// The operator is stalled when commanding at least 1 cm/s while the TCP moves along the command at
+  /// under a quarter of it (the tool not held off a surface). After stall_window s of that, the image tasks
+  /// that pin the tool and the goal (S_A, S_C, S_O) fade out within stall_release_time s, so that master
+  /// tracking wins over them; they come back within stall_release_recovery s once the tool follows.
+  double stall_window = 0.3;
+  double stall_release_time = 0.5;
+  double stall_release_recovery = 2.0;
   /// t_SC->SS: the tool's FoV row holds with equality and the tool is within this of the FoV limit, px.
   double setup_return_margin = 5.0;
   /// A row counts as active (holds with equality) when its slack is below this (relative), for the FSM.

@@ -50,6 +50,26 @@ bool occlusionRisk(const ServoContext& c, const TickFacts& f) {
          (f.occlusion_active && f.occlusion_margin < c.config.occlusion_enter_margin);
 }
 
+namespace {
+
+/// The entry test of S_O from S_A and S_C: occlusionRisk(), except within the cool-down after S_O yielded,
+/// where only a hidden point re-enters it (the occlusion rows keep guarding meanwhile).
+bool entersOcclusion(const ServoContext& c, const TickFacts& f) {
+  if (f.t < c.memory.occlusion_blocked_until) return f.occlusion_margin < 0.0;
+  return occlusionRisk(c, f);
+}
+
+/// While the operator's release is below 1 the tool and the goal may leave their references: the
+/// references follow their projections (and walk back to S_S's at reference_rate once released no more),
+/// so that the error gathered while released is not snapped back.
+void followWhileReleased(ServoContext& c, bool tool) {
+  if (c.memory.operator_release >= 1.0) return;
+  if (tool && c.features.tool_projectable) c.tasks.tool.setReference(c.features.tool.value);
+  if (c.features.goal_seen) c.tasks.goal.setReference(c.features.goal_centroid.value);
+}
+
+}  // namespace
+
 double pathClearance(const ServoContext& c) {
   if (!c.features.tool_projectable || !c.features.goal_seen) return INFINITY;
   double clearance = INFINITY;
@@ -128,10 +148,13 @@ void SetupState::assemble(ServoContext& c) const {
   addCommonConstraints(c, false);
 }
 
-std::optional<FsmStateId> SetupState::transition(const ServoContext& c, const TickFacts&) const {
+std::optional<FsmStateId> SetupState::transition(const ServoContext& c, const TickFacts& f) const {
   const double thr = c.config.error_threshold;
-  if (c.features.tool_projectable && c.features.goal_seen && c.tasks.tool.error().norm() <= thr &&
-      c.tasks.goal.error().norm() <= thr)
+  if (!c.features.tool_projectable || !c.features.goal_seen) return std::nullopt;
+  // The paper's test, or the bound: the operator is not kept waiting for the last pixels (S_A starts its
+  // references where the projections are and walks them on).
+  if ((c.tasks.tool.error().norm() <= thr && c.tasks.goal.error().norm() <= thr) ||
+      f.time_in_state >= c.config.setup_max_s)
     return FsmStateId::approach;
   return std::nullopt;
 }
@@ -145,6 +168,7 @@ void ApproachState::start(ServoContext& c) const {
 }
 
 void ApproachState::assemble(ServoContext& c) const {
+  followWhileReleased(c, true);
   shapeReference(c, c.tasks.tool, c.memory.tool_target);
   shapeReference(c, c.tasks.goal, c.memory.goal_target);
   if (c.features.tool_projectable) c.assembly.addTask(c.tasks.tool, c.weights.tool * c.imageRelease());
@@ -156,7 +180,7 @@ void ApproachState::assemble(ServoContext& c) const {
 }
 
 std::optional<FsmStateId> ApproachState::transition(const ServoContext& c, const TickFacts& f) const {
-  if (occlusionRisk(c, f)) return FsmStateId::occlusion;
+  if (entersOcclusion(c, f)) return FsmStateId::occlusion;
   // The error to the task's own reference, which may still be on its way to S_S's: S_C releases the tool,
   // and waiting for the tool to reach its quadrant after S_O cost 10 s on reach-behind-occluder.
   if (c.features.goal_seen && c.tasks.tool.error().norm() <= c.config.error_threshold &&
@@ -173,6 +197,7 @@ void ConclusionState::start(ServoContext& c) const {
 }
 
 void ConclusionState::assemble(ServoContext& c) const {
+  followWhileReleased(c, false);
   shapeReference(c, c.tasks.goal, c.memory.goal_target);
   if (c.features.goal_seen) {
     c.assembly.addTask(c.tasks.goal, c.weights.goal * c.imageRelease());
@@ -185,7 +210,7 @@ void ConclusionState::assemble(ServoContext& c) const {
 }
 
 std::optional<FsmStateId> ConclusionState::transition(const ServoContext& c, const TickFacts& f) const {
-  if (occlusionRisk(c, f)) return FsmStateId::occlusion;
+  if (entersOcclusion(c, f)) return FsmStateId::occlusion;
   // The paper's abort: the user leaves the FoV moving away from the goal. Touching the FoV limit on the
   // way to the goal is not an abort: the FoV row and the camera handle it.
   if (f.tool_fov_active && c.features.tool_projectable) {
@@ -260,6 +285,8 @@ void OcclusionAvoidanceState::start(ServoContext& c) const {
     }
   }
   c.memory.occluder_quadrant = best;
+  c.memory.occlusion_best_clearance = -INFINITY;
+  c.memory.occlusion_best_margin = -INFINITY;
   c.memory.occluder_area_at_entry = c.features.selected_seen ? c.features.selected_area.value[0] : INFINITY;
   Eigen::Vector2d reference = c.quadrantReference(best, Eigen::Vector2d::Zero());
   if (c.config.occluder_reference == OccluderReference::away_from_path && c.features.tool_projectable &&
@@ -328,12 +355,42 @@ std::optional<FsmStateId> OcclusionAvoidanceState::transition(const ServoContext
     if (c.features.tool_projectable && c.features.goal_seen && pathClearance(c, *o.projection) < needed)
       return std::nullopt;
   }
+  return yieldTo(c);
+}
+
+FsmStateId OcclusionAvoidanceState::yieldTo(const ServoContext& c) const {
   // S_O interrupted S_C: resume it (its area task restores a_g). Going to S_A instead would regulate the tool
   // back to its quadrant and repeat the approach past the occluder (C O A C O ... on the sweep family).
   if (c.memory.occlusion_from_conclusion) return FsmStateId::conclusion;
   return c.features.goal_seen && c.features.goal_area.value[0] >= c.config.goal_area_threshold
              ? FsmStateId::conclusion
              : FsmStateId::approach;
+}
+
+bool OcclusionAvoidanceState::yields(const ServoContext& c, const TickFacts& f) const {
+  if (f.time_in_state < c.config.occlusion_min_dwell) return false;
+  return f.time_in_state >= c.config.occlusion_max_s ||
+         f.t - c.memory.occlusion_improved_at >= c.config.occlusion_progress_window;
+}
+
+void OcclusionAvoidanceState::trackProgress(ServoContext& c, double t) {
+  const int id = c.memory.occluder;
+  double clearance = INFINITY;
+  if (c.features.tool_projectable && c.features.goal_seen && c.features.occluder_seen[id])
+    clearance = std::min(pathClearance(c, c.features.occluders[id]), 1e4);  // +inf: wholly clear
+  const double margin = std::min(c.constraints.occlusion.marginOf(id), 1e4);
+  FsmMemory& m = c.memory;
+  const double step = c.config.occlusion_progress_px;
+  bool improved = false;
+  if (std::isfinite(clearance) && clearance >= m.occlusion_best_clearance + step) {
+    m.occlusion_best_clearance = clearance;
+    improved = true;
+  }
+  if (std::isfinite(margin) && margin >= m.occlusion_best_margin + step) {
+    m.occlusion_best_margin = margin;
+    improved = true;
+  }
+  if (improved) m.occlusion_improved_at = t;
 }
 
 }  // namespace clearview

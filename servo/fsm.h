@@ -21,6 +21,7 @@ struct TickFacts {
   /// with the smallest margin (-1 when none guarded anything). S_O regulates it.
   int occlusion_trigger = -1;
   double time_in_state = 0.0;  ///< s
+  double t = 0.0;              ///< this tick's time, s
 };
 
 /// The entry test of S_O from S_A and S_C: an occlusion row active near the occluder, or a point hidden.
@@ -53,7 +54,7 @@ class SetupState final : public FsmState {
   FsmStateId id() const override { return FsmStateId::setup; }
   void start(ServoContext& c) const override;
   void assemble(ServoContext& c) const override;
-  /// -> S_A when ||e_t|| <= e_thr and ||e_g,com|| <= e_thr.
+  /// -> S_A when ||e_t|| <= e_thr and ||e_g,com|| <= e_thr, or after setup_max_s with both seen.
   std::optional<FsmStateId> transition(const ServoContext& c, const TickFacts& f) const override;
 };
 
@@ -63,7 +64,8 @@ class ApproachState final : public FsmState {
   FsmStateId id() const override { return FsmStateId::approach; }
   void start(ServoContext& c) const override;
   void assemble(ServoContext& c) const override;
-  /// -> S_O on occlusionRisk(); -> S_C when ||e_t|| <= e_thr and a_g >= a_g,thr.
+  /// -> S_O on occlusionRisk() (not within occlusion_blocked_until of a yield unless a point is hidden);
+  /// -> S_C when ||e_t|| <= e_thr and a_g >= a_g,thr.
   std::optional<FsmStateId> transition(const ServoContext& c, const TickFacts& f) const override;
 };
 
@@ -91,6 +93,13 @@ class OcclusionAvoidanceState final : public FsmState {
   /// otherwise S_A if a_g < a_g,thr, else S_C. Controller then solves the destination's QP and leaves only if
   /// that shows no occlusionRisk().
   std::optional<FsmStateId> transition(const ServoContext& c, const TickFacts& f) const override;
+  /// Liveness: S_O gives way, whatever the exit test says, after occlusion_max_s in it or when its
+  /// regulated occluder's path clearance and margin have not improved by occlusion_progress_px for
+  /// occlusion_progress_window (FsmMemory::occlusion_improved_at). The destination is yieldTo()'s.
+  bool yields(const ServoContext& c, const TickFacts& f) const;
+  FsmStateId yieldTo(const ServoContext& c) const;
+  /// Records this tick's progress of the regulated occluder (called before the transition test).
+  static void trackProgress(ServoContext& c, double t);
 };
 
 /// While the tracker reports an object lost (not in the paper): the camera arm brakes to rest, the tool

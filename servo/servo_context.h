@@ -77,7 +77,17 @@ struct FsmMemory {
   int occluder_quadrant = 1;
   double occluder_area_at_entry = INFINITY;  ///< a_o when S_O was entered, px^2
   bool occlusion_from_conclusion = false;    ///< S_O was entered from S_C (it returns there)
-  double image_release = 1.0;                ///< this tick's imageRelease() (ServoContext::updateFeatures)
+  double image_release = 1.0;                ///< the arms' part of imageRelease() (updateFeatures)
+  /// The operator's part of imageRelease(): 1, falling to 0 while the operator is stalled
+  /// (Controller::updateOperatorRelease, ControllerConfig::stall_window).
+  double operator_release = 1.0;
+  double stall_s = 0.0;  ///< how long the operator has been stalled, s
+  /// S_O's progress (OcclusionAvoidanceState::yields): the best path clearance and margin of the regulated
+  /// occluder since entry (px) and when either last improved by occlusion_progress_px (s).
+  double occlusion_best_clearance = -INFINITY, occlusion_best_margin = -INFINITY;
+  double occlusion_improved_at = 0.0;
+  /// After S_O yielded: it is not re-entered before this time (s) unless a point is hidden.
+  double occlusion_blocked_until = -INFINITY;
   /// Where S_S put the tool's and the goal's image references (their quadrants). S_A and S_C move the
   /// tasks' references towards these at ControllerConfig::reference_rate (servo/fsm.cpp, shapeReference).
   Eigen::Vector2d tool_target = Eigen::Vector2d::Zero(), goal_target = Eigen::Vector2d::Zero();
@@ -154,7 +164,11 @@ struct ServoContext {
   /// comes back at most 1 / CollisionConfig::release_recovery per second: the image error gathered while
   /// released is then corrected gently (measured: at once, it swung both arms at 4 rad/s into each other).
   /// Set once per tick by updateFeatures() from the arms' distance at the last tick.
-  double imageRelease() const { return memory.image_release; }
+  /// Times the operator's release (FsmMemory::operator_release): with the operator's tool stalled against a
+  /// row (tool-arm-crossing: the tool at the FoV's depth limit, S_A pinning its projection at weight 20
+  /// against master tracking's 1, the operator at 1-4 mm/s of 4 cm/s for 12 s) the pinned image tasks
+  /// give way to the operator; the constraints still guard everything.
+  double imageRelease() const { return memory.image_release * memory.operator_release; }
 
   DualArmModel model;
   CameraIntrinsics camera;

@@ -84,6 +84,10 @@ struct ControlOutput {
   /// The operator pushes the tool into an object with no way round it clear of the table, the other
   /// objects and the camera arm (CollisionConstraint::slideAround): the tool stops at d_s.
   bool no_way_round = false;
+  /// Liveness (docs/fsm.md): S_O gave way this tick (no progress, or its time bound), and the operator's
+  /// release of the image tasks (1: none; ServoContext::imageRelease).
+  bool occlusion_yield = false;
+  double operator_release = 1.0;
   FeatureSnapshot features;
 };
 

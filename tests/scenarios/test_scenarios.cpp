@@ -686,6 +686,25 @@ TEST(Sweep, PhysicallyImpossibleScenesAreNamed) {
                                                                      "occluder.size=0.0591 0.0549 0.1792"}),
                 0.0),
             "tool_arm.fingers inside occluder at the start");
+  // With the collision constraint on, the hand cannot come within the goal's tolerance of a goal with a box
+  // 1.2 cm from it (the gripper's radius and d_s are 4.3 cm), nor within reach of the paper's first waypoint
+  // (1.5 cm from the shipped box) unless the operator gives that waypoint up.
+  EXPECT_EQ(physicallyImpossible(
+                loadScenario(scenarioFile("reach-behind-occluder"),
+                             {"occluder.position=0.452 0.10 0.06", "occluder.size=0.04 0.04 0.12"}),
+                0.01),
+            "the hand cannot reach the goal clear of occluder");
+  const std::string paper_path = "operator.waypoints=0.40 0.23 0.05; 0.40 0.10 0.045";
+  EXPECT_EQ(physicallyImpossible(loadScenario(scenarioFile("reach-behind-occluder"), {paper_path}), 0.01),
+            "the hand cannot reach waypoint 1 clear of occluder");
+  EXPECT_EQ(
+      physicallyImpossible(
+          loadScenario(scenarioFile("reach-behind-occluder"), {paper_path, "operator.give_up_s=3"}), 0.01),
+      "");
+  EXPECT_EQ(physicallyImpossible(
+                loadScenario(scenarioFile("reach-behind-occluder"), {paper_path, "controller.collision=off"}),
+                0.01),
+            "");
   // The path through a box: set aside by the clear rule, required by the crossing rule.
   const Scenario through = loadScenario(scenarioFile("reach-through-box"), {});
   EXPECT_EQ(physicallyImpossible(through, 0.005, OperatorPath::crossing), "");
@@ -919,6 +938,42 @@ TEST(Collision, EveryShippedScenarioWithTheDefaultsIsUntouched) {
         EXPECT_EQ(s.occluded_ticks, 0) << name;
       }
     }
+}
+
+}  // namespace
+}  // namespace clearview::app
+
+namespace clearview::app {
+namespace {
+
+/// Issue 28: tool-arm-crossing's operator commanded 4 cm/s for 12 s while the tool moved at 1-4 mm/s (the
+/// tool at the FoV's depth limit, S_A pinning its projection at 20 times master tracking's weight). With
+/// the operator's release the pinned image tasks give way after stall_window; without it (a stall window
+/// longer than the run) the old stall comes back, which shows the figure can fail.
+TEST(Liveness, TheToolArmCrossingOperatorIsNotLeftWaiting) {
+  const SimSummary s = run("tool-arm-crossing", {});
+  expectSafeSuccess(s);
+  EXPECT_LE(s.longest_stall_s, 1.0);
+  const SimSummary unreleased = run("tool-arm-crossing", {"controller.stall_window=60"});
+  EXPECT_GT(unreleased.longest_stall_s, 5.0);
+}
+
+/// S_O gives way when it cannot make progress: with an exit clearance no path can reach, the old S_O held
+/// the operator's tool for the rest of the run. Yielding, it hands back within its bound, the occlusion
+/// constraint keeps everything in view, and the goal is reached.
+TEST(Liveness, SOYieldsWhenItsExitCannotBeReached) {
+  const SimSummary s = run("reach-through-box", {"controller.occlusion_exit_clearance=5000"});
+  expectSafeSuccess(s);
+  EXPECT_GE(s.occlusion_yields, 1);
+  EXPECT_LE(s.time_in_state_s.at("O"), 4.0 + 0.01);  // occlusion_max_s
+  EXPECT_NE(s.final_state, "O");
+}
+
+/// S_S listens to the operator after setup_max_s even when its image errors never reach e_thr.
+TEST(Liveness, SSHandsOverAfterItsBound) {
+  const SimSummary s = run("reach-clear", {"controller.error_threshold=0.01"});
+  EXPECT_NEAR(s.time_in_state_s.at("S"), 3.0, 0.01);  // setup_max_s
+  expectSafeSuccess(s);
 }
 
 }  // namespace
