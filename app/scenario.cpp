@@ -103,6 +103,10 @@ std::vector<ControllerKey> controllerKeys() {
       {range("min_depth", 0, 10), number(&C::min_depth)},
       {range("joint_margin", 0, 0.5), number(&C::joint_margin)},
       {range("occlusion_min_dwell", 0, 60), number(&C::occlusion_min_dwell)},
+      {choiceKey("occlusion_yield", {"on", "off"}),
+       [](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
+         c.occlusion_yield = sc.choice(s, k) == "on";
+       }},
       {range("occlusion_max_s", 0.01, 3600), number(&C::occlusion_max_s)},
       {range("occlusion_progress_window", 0.01, 3600), number(&C::occlusion_progress_window)},
       {range("occlusion_progress_px", 0, 10000), number(&C::occlusion_progress_px)},

@@ -105,6 +105,8 @@ struct ControllerConfig {
   /// regulated occluder's path clearance and margin have not improved by occlusion_progress_px for
   /// occlusion_progress_window s. After a yield S_O is not re-entered for occlusion_yield_cooldown s
   /// unless a point is hidden.
+  /// Off by default: measured on the cluttered family it cost success (docs/fsm.md).
+  bool occlusion_yield = false;
   double occlusion_max_s = 4.0;
   double occlusion_progress_window = 1.5;
   double occlusion_progress_px = 5.0;

@@ -368,7 +368,7 @@ FsmStateId OcclusionAvoidanceState::yieldTo(const ServoContext& c) const {
 }
 
 bool OcclusionAvoidanceState::yields(const ServoContext& c, const TickFacts& f) const {
-  if (f.time_in_state < c.config.occlusion_min_dwell) return false;
+  if (!c.config.occlusion_yield || f.time_in_state < c.config.occlusion_min_dwell) return false;
   return f.time_in_state >= c.config.occlusion_max_s ||
          f.t - c.memory.occlusion_improved_at >= c.config.occlusion_progress_window;
 }

@@ -93,9 +93,10 @@ class OcclusionAvoidanceState final : public FsmState {
   /// otherwise S_A if a_g < a_g,thr, else S_C. Controller then solves the destination's QP and leaves only if
   /// that shows no occlusionRisk().
   std::optional<FsmStateId> transition(const ServoContext& c, const TickFacts& f) const override;
-  /// Liveness: S_O gives way, whatever the exit test says, after occlusion_max_s in it or when its
-  /// regulated occluder's path clearance and margin have not improved by occlusion_progress_px for
-  /// occlusion_progress_window (FsmMemory::occlusion_improved_at). The destination is yieldTo()'s.
+  /// Liveness (ControllerConfig::occlusion_yield, off by default): S_O gives way, whatever the exit test
+  /// says, after occlusion_max_s in it or when its regulated occluder's path clearance and margin have not
+  /// improved by occlusion_progress_px for occlusion_progress_window (FsmMemory::occlusion_improved_at). The
+  /// destination is yieldTo()'s.
   bool yields(const ServoContext& c, const TickFacts& f) const;
   FsmStateId yieldTo(const ServoContext& c) const;
   /// Records this tick's progress of the regulated occluder (called before the transition test).

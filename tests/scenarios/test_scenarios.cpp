@@ -958,11 +958,13 @@ TEST(Liveness, TheToolArmCrossingOperatorIsNotLeftWaiting) {
   EXPECT_GT(unreleased.longest_stall_s, 5.0);
 }
 
-/// S_O gives way when it cannot make progress: with an exit clearance no path can reach, the old S_O held
-/// the operator's tool for the rest of the run. Yielding, it hands back within its bound, the occlusion
-/// constraint keeps everything in view, and the goal is reached.
+/// S_O gives way when it cannot make progress (controller.occlusion_yield=on; off by default, docs/fsm.md):
+/// with an exit clearance no path can reach, S_O held the operator's tool for the rest of the run. Yielding,
+/// it hands back within its bound, the occlusion constraint keeps everything in view, and the goal is
+/// reached.
 TEST(Liveness, SOYieldsWhenItsExitCannotBeReached) {
-  const SimSummary s = run("reach-through-box", {"controller.occlusion_exit_clearance=5000"});
+  const SimSummary s =
+      run("reach-through-box", {"controller.occlusion_yield=on", "controller.occlusion_exit_clearance=5000"});
   expectSafeSuccess(s);
   EXPECT_GE(s.occlusion_yields, 1);
   EXPECT_LE(s.time_in_state_s.at("O"), 4.0 + 0.01);  // occlusion_max_s
