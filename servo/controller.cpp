@@ -199,7 +199,8 @@ ControlOutput Controller::tick(double t, const RobotState& robot, const Observat
   } else {
     facts_.time_in_state = t - entered_at_;
     facts_.t = t;
-    if (current_->id() == FsmStateId::occlusion) OcclusionAvoidanceState::trackProgress(c, t);
+    if (current_->id() == FsmStateId::occlusion && c.config.occlusion_yield)
+      OcclusionAvoidanceState::trackProgress(c, t);
     if (current_->id() == FsmStateId::occlusion && occlusion_.yields(c, facts_)) {
       // Liveness: S_O gives way without the probe (that is the point); the occlusion rows keep guarding and
       // S_O waits out the cool-down unless a point is hidden.
