@@ -114,7 +114,63 @@ SweepCase makeSweepCase(int index, const std::vector<std::string>& scenarios,
   // Later variations of the same key build on earlier ones (e.g. .x then .y of one position).
   std::map<std::string, std::vector<double>> values;
   bool seed_varied = false;
+  std::vector<std::string> extra_boxes;  ///< overrides of the boxes extra_boxes adds, after the others
   for (const SweepVariation& v : variations) {
+    if (v.key == "extra_boxes") {
+      const int lo = static_cast<int>(std::ceil(v.lo)), hi = static_cast<int>(std::floor(v.hi));
+      if (lo < 0 || hi < lo || hi > kMaxOccluders)
+        throw SettingsError("--vary '" + v.spec + "': the count must be whole numbers in [0, " +
+                            std::to_string(kMaxOccluders) + "]");
+      const int n = std::uniform_int_distribution<int>(lo, hi)(rng);
+      c.drawn.push_back(n);
+      // The first free sections: occluder2, occluder3, ... (the scene's own boxes keep theirs).
+      int k = 2, made = 0;
+      auto u = [&](double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); };
+      using R = ExtraBoxRanges;
+      // Footprints (x, y, half sides) already on the table: the goal and the scene's boxes, then the new
+      // ones. A new box is redrawn (up to kTries times) while it would stand within kGap of one of them:
+      // boxes are solid, and a case is not thrown away for a draw the table would not allow.
+      std::vector<Eigen::Vector4d> footprints;
+      auto addFootprint = [&](const std::string& b) {
+        if (!base.has(b + ".position") || !base.has(b + ".size")) return;
+        const std::vector<double> p = base.numberList(b + ".position"), sz = base.numberList(b + ".size");
+        if (p.size() == 3 && sz.size() == 3) footprints.emplace_back(p[0], p[1], 0.5 * sz[0], 0.5 * sz[1]);
+      };
+      addFootprint("goal");
+      addFootprint("occluder");
+      constexpr int kTries = 50;
+      constexpr double kGap = 0.01;  // m
+      for (; made < n; ++k) {
+        const std::string box = "occluder" + std::to_string(k);
+        if (k > kMaxOccluders)
+          throw SettingsError("--vary '" + v.spec + "': " + c.scenario_file +
+                              " leaves too few box sections free");
+        if (base.has(box + ".position")) {
+          addFootprint(box);
+          continue;
+        }
+        double x = 0, y = 0, sx = 0, sy = 0, h = 0;
+        for (int attempt = 0; attempt < kTries; ++attempt) {
+          x = u(R::x_lo, R::x_hi);
+          y = u(R::y_lo, R::y_hi);
+          sx = u(R::side_lo, R::side_hi);
+          sy = u(R::side_lo, R::side_hi);
+          h = u(R::height_lo, R::height_hi);
+          bool clear = true;
+          for (const Eigen::Vector4d& f : footprints)
+            clear = clear && (std::abs(x - f[0]) >= 0.5 * sx + f[2] + kGap ||
+                              std::abs(y - f[1]) >= 0.5 * sy + f[3] + kGap);
+          if (clear) break;
+        }
+        footprints.emplace_back(x, y, 0.5 * sx, 0.5 * sy);
+        extra_boxes.push_back(box + ".position=" + formatNumber(x) + " " + formatNumber(y) + " " +
+                              formatNumber(0.5 * h));
+        extra_boxes.push_back(box + ".size=" + formatNumber(sx) + " " + formatNumber(sy) + " " +
+                              formatNumber(h));
+        ++made;
+      }
+      continue;
+    }
     // BOX.height: the box's size.z, its bottom kept where it is (a box standing on the table stays on it).
     const std::string height = ".height";
     if (v.key.size() > height.size() &&
@@ -163,6 +219,7 @@ SweepCase makeSweepCase(int index, const std::vector<std::string>& scenarios,
       text += (text.empty() ? "" : " ") + formatNumber(key == "seed" ? std::round(x) : x);
     c.overrides.push_back(key + "=" + text);
   }
+  c.overrides.insert(c.overrides.end(), extra_boxes.begin(), extra_boxes.end());
   if (!seed_varied)
     c.overrides.push_back("seed=" + std::to_string(std::uniform_int_distribution<unsigned>(1, 999999)(rng)));
   return c;

@@ -14,6 +14,8 @@ namespace clearview::app {
 /// the scenario's value; "KEY*=LO:HI" multiplies it by such a factor (every component of a vector key by the
 /// same factor: a scale). KEY may name one component of a three-number key: occluder.position.x (.y, .z).
 /// BOX.height (e.g. occluder2.height) varies a box's size.z with its bottom kept where it is (on the table).
+/// extra_boxes=LO:HI adds between LO and HI (whole numbers, uniformly) static boxes to the scene, after its
+/// own, each drawn anywhere on the table's working area (ExtraBoxRanges); its column is the count.
 struct SweepVariation {
   enum class Op { set, add, scale };
   std::string spec;    ///< as given
@@ -24,6 +26,13 @@ struct SweepVariation {
 
   /// The column name: the key with its component and operator, e.g. "occluder.position.x+".
   std::string label() const;
+};
+
+/// Where extra_boxes puts its boxes (m): the table's working area in front of the robot, a footprint a side,
+/// a height; each box stands on the table.
+struct ExtraBoxRanges {
+  static constexpr double x_lo = 0.25, x_hi = 0.60, y_lo = -0.05, y_hi = 0.35;
+  static constexpr double side_lo = 0.03, side_hi = 0.07, height_lo = 0.04, height_hi = 0.20;
 };
 
 /// Parses a --vary argument; throws SettingsError naming the argument and what is wrong.
