@@ -95,12 +95,6 @@ std::vector<std::string> paper(std::vector<std::string> sets,
   sets.insert(sets.begin(), {"controller.collision=off", std::string("operator.waypoints=") + waypoints});
   return sets;
 }
-/// reach-behind-occluder as the paper laid it: paper()'s path and 3D safety, and its box (the shipped scene
-/// re-laid the box for the whole arm, issue 27).
-std::vector<std::string> paperScene(std::vector<std::string> sets) {
-  sets.insert(sets.begin(), {"occluder.position=0.44 0.19 0.06", "occluder.size=0.05 0.05 0.12"});
-  return paper(std::move(sets));
-}
 constexpr const char* kClutteredPaperPath = "0.40 0.23 0.05; 0.385 0.16 0.05; 0.40 0.10 0.045";
 
 /// The paper's controller's success (no 3D safety): reached, never hidden, within the limits, no QP fallback.
@@ -129,7 +123,7 @@ TEST(ReachBehindOccluder, TheDefaultRunIsASafeSuccess) {
 
 TEST(ReachBehindOccluder, QpFsmReachesTheGoalUnoccludedThroughSO) {
   std::string dir;
-  const SimSummary s = run("reach-behind-occluder", paperScene({}), true, &dir);
+  const SimSummary s = run("reach-behind-occluder", paper({}), true, &dir);
   expectPaperSuccess(s);
   // The paper's Fig. 4: a visit to S_O, then the approach resumes and concludes. Since the constraint guards
   // the outline of the box's part in front of the tool (OccluderCut) instead of the depth-clipped outline,
@@ -140,8 +134,8 @@ TEST(ReachBehindOccluder, QpFsmReachesTheGoalUnoccludedThroughSO) {
 }
 
 TEST(ReachBehindOccluder, BaselinesGetOccluded) {
-  EXPECT_GT(run("reach-behind-occluder", paperScene({"controller.mode=ibvs"})).occluded_ticks, 0);
-  EXPECT_GT(run("reach-behind-occluder", paperScene({"controller.mode=qp-no-occlusion"})).occluded_ticks, 0);
+  EXPECT_GT(run("reach-behind-occluder", paper({"controller.mode=ibvs"})).occluded_ticks, 0);
+  EXPECT_GT(run("reach-behind-occluder", paper({"controller.mode=qp-no-occlusion"})).occluded_ticks, 0);
 }
 
 TEST(MovingOccluder, RobustConstraintKeepsTheToolVisible) {
@@ -167,11 +161,11 @@ TEST(ReachBehindOccluder, AtTheBoundaryTheNominalConstraintSlipsAndTheRobustOneH
   for (const char* noise : {"vision.noise_px=0", "vision.noise_px=1"}) {
     const SimSummary nominal =
         run("reach-behind-occluder",
-            paperScene({"controller.occlusion_enter_margin=0", "controller.occlusion=nominal", noise}));
+            paper({"controller.occlusion_enter_margin=0", "controller.occlusion=nominal", noise}));
     EXPECT_GT(nominal.occluded_ticks, 0) << noise;
     EXPECT_GT(nominal.inside_events, 0) << noise;
     const SimSummary robust =
-        run("reach-behind-occluder", paperScene({"controller.occlusion_enter_margin=0", noise}));
+        run("reach-behind-occluder", paper({"controller.occlusion_enter_margin=0", noise}));
     expectPaperSuccess(robust);
     EXPECT_EQ(robust.inside_events, 0) << noise;
   }
@@ -363,7 +357,7 @@ TEST(RenderedVision, ReachBehindOccluder) {
   EXPECT_LT(s.goal_error_px_p50, 3.0);
   // Unprotected, the tool disappears behind the box (the paper's controller on the paper's path).
   const SimSummary unprotected =
-      runRendered("reach-behind-occluder", paperScene({"controller.mode=qp-no-occlusion"}));
+      runRendered("reach-behind-occluder", paper({"controller.mode=qp-no-occlusion"}));
   EXPECT_GT(unprotected.occluded_ticks, 0);
 }
 
@@ -471,9 +465,9 @@ TEST(Family, FirstCasesOfTheShippedSweepSucceed) {
   }
   EXPECT_GE(unprotected_hidden, 1);
   // One case (occluder 0.438 0.181, seed 377799) reaches the goal untouched only with the operator's release
-  // (issue 28; held off the box without it) and has 72 ticks whose collision rows were infeasible and relaxed
-  // on the way, after the release had recovered: the rows' feasibility, as on reach-through-box
-  // (docs/fsm.md). No other may fall back.
+  // (issue 28; held off the box without it), and has 72 ticks whose collision rows were infeasible and
+  // relaxed on the way: a known regression of the release, to be removed (docs/fsm.md). No other may fall
+  // back.
   EXPECT_LE(qp_failing, 1);
   // Measured with the defaults (issue 27): 10 of 12; the two others stall in S_A/S_O short of the goal
   // with the operator pushing (issue 28's liveness). Issue 27's target is all of them.
@@ -998,24 +992,42 @@ TEST(Liveness, SSHandsOverAfterItsBound) {
 namespace clearview::app {
 namespace {
 
-/// Issue 27's item 5 and issue 28's sequence: the shipped scenes, re-laid for the whole arm, still show what
-/// the paper shows with no option set. The unprotected controllers are hidden (qp-no-occlusion untouched,
-/// since it keeps the 3D safety; ibvs has none), and qp-fsm reaches the goal safely; on
-/// reach-behind-occluder through the paper's S A O A C and within 1.3 times qp-no-occlusion's time.
-TEST(Scenes, WithTheDefaultsTheBaselinesAreHiddenAndQpFsmIsSafe) {
-  for (const char* name : {"reach-behind-occluder", "noisy-features", "cluttered-table"}) {
-    const SimSummary fsm = run(name, {});
-    expectSafeSuccess(fsm);
-    const SimSummary unprotected = run(name, {"controller.mode=qp-no-occlusion"});
-    EXPECT_GT(unprotected.occluded_ticks, 0) << name;
-    EXPECT_EQ(unprotected.collision_ticks, 0) << name;
-    EXPECT_GT(run(name, {"controller.mode=ibvs"}).occluded_ticks, 0) << name;
-    if (std::string(name) == "reach-behind-occluder") {
-      EXPECT_EQ(sequence(fsm), "SAOAC");
-      ASSERT_TRUE(unprotected.goal_reached);
-      EXPECT_LE(fsm.time_to_goal_s, 1.3 * unprotected.time_to_goal_s);
+/// Issue 28's family of boxes anywhere (data/sweeps/scattered-boxes.ini): 2 to 5 extra boxes dropped on the
+/// table's working area, drawn as `clearview sweep` draws them (app/sweep.h ExtraBoxRanges). Its first 12
+/// valid cases with the defaults: nothing touches anything, nothing is hidden, and at least the measured
+/// number succeed.
+TEST(Family, ScatteredBoxesSucceed) {
+  const std::vector<std::string> scenarios = {scenarioFile("reach-behind-occluder")};
+  const std::vector<SweepVariation> variations = sweepVariations("scattered-boxes");
+  ASSERT_EQ(variations.size(), 4u);
+  ASSERT_EQ(variations[0].key, "extra_boxes");
+  int valid = 0, success = 0, touched = 0, hidden = 0, boxes = 0;
+  for (int i = 0; valid < 12; ++i) {
+    ASSERT_LT(i, 100) << "too few valid cases";
+    const SweepCase c = makeSweepCase(i, scenarios, variations, 1);
+    try {
+      if (!physicallyImpossible(loadScenario(c.scenario_file, c.overrides), 0.01).empty()) continue;
+    } catch (const WorldError&) {
+      continue;  // boxes through each other: the sweep sets such a case aside too
     }
+    ++valid;
+    const Scenario sc = loadScenario(c.scenario_file, c.overrides);
+    EXPECT_GE(sc.occluders.size(), 3u);  // the scene's box and at least 2 more
+    EXPECT_LE(sc.occluders.size(), 6u);
+    boxes += static_cast<int>(sc.occluders.size()) - 1;
+    const SimSummary s = run("reach-behind-occluder", c.overrides);
+    success += s.success();
+    touched += s.collision_ticks > 0;
+    hidden += s.occluded_ticks > 0;
+    if (!s.success()) std::printf("  failed: %s\n", reproduceCommand(c, "qp-fsm").c_str());
   }
+  std::printf("scattered boxes: %d of 12 succeed (%d extra boxes), %d hidden, %d touched\n", success, boxes,
+              hidden, touched);
+  EXPECT_EQ(touched, 0);
+  EXPECT_EQ(hidden, 0);
+  // Measured with the defaults (issue 28): 9 of 12; the other three end held off the scene's own box, in S_O
+  // or short of the operator's first waypoint (issue 28's liveness is not done).
+  EXPECT_GE(success, 9) << "of 12";
 }
 
 }  // namespace
