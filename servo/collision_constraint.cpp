@@ -291,7 +291,27 @@ void CollisionConstraint::appendPair(QpProblem& problem, CollisionPairState& pai
   pair.normal = n;
   pair.rate = rate;
   pair.drift = drift;
-  problem.appendRow(row, (bound - rate) / dt_ - drift);
+  // A row never asks more than the joints can give. The joint-limit constraint comes first in every recipe,
+  // so the problem already holds the acceleration bounds, and the most E qdd can reach within them is
+  // sum_i max(E_i l_i, E_i u_i). A damper asking more (a pair a fast joint drives in faster than it can stop
+  // in one tick: the camera arm's wrist and gripper, always within d_i of each other, while S_O swings the
+  // wrist at 3 rad/s) made the QP infeasible and SafeQpSolve relax the row to the braking acceleration;
+  // asking for what the joints can give, less a margin, is the strongest braking there is and keeps the
+  // row feasible with the bounds (the other rows and the tasks are still served).
+  double g = (bound - rate) / dt_ - drift;
+  double reachable = 0.0;
+  for (int i = 0; i < kDof; ++i) {
+    if (row[i] == 0.0) continue;
+    const double lo = problem.lower[i], hi = problem.upper[i];
+    if (!std::isfinite(lo) || !std::isfinite(hi)) {
+      reachable = INFINITY;
+      break;
+    }
+    reachable += std::max(row[i] * lo, row[i] * hi);
+  }
+  constexpr double kReachableMargin = 0.1;  // of what the bounds allow: the solver's tolerance and rounding
+  if (std::isfinite(reachable)) g = std::min(g, reachable - kReachableMargin * std::abs(reachable));
+  problem.appendRow(row, g);
 }
 
 std::string CollisionConstraint::describe(const CollisionPairState& pair) const {

@@ -464,11 +464,10 @@ TEST(Family, FirstCasesOfTheShippedSweepSucceed) {
             .occluded_ticks > 0;
   }
   EXPECT_GE(unprotected_hidden, 1);
-  // One case (occluder 0.438 0.181, seed 377799) reaches the goal untouched only with the operator's release
-  // (issue 28; held off the box without it), and has 72 ticks whose collision rows were infeasible and
-  // relaxed on the way: a known regression of the release, to be removed (docs/fsm.md). No other may fall
-  // back.
-  EXPECT_LE(qp_failing, 1);
+  // One case (occluder 0.438 0.181, seed 377799) reaches the goal only with the operator's release (issue 28)
+  // and had 72 ticks of QP fallback on the way: collision rows asking more than the joints' acceleration
+  // bounds give (CollisionRows.ARowNeverAsksMoreThanTheJointBoundsGive). None may fall back.
+  EXPECT_EQ(qp_failing, 0);
   // Measured with the defaults (issue 27): 10 of 12; the two others stall in S_A/S_O short of the goal
   // with the operator pushing (issue 28's liveness). Issue 27's target is all of them.
   EXPECT_GE(success, 10) << "of 12";

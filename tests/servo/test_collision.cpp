@@ -194,6 +194,44 @@ TEST_F(CollisionRows, ARowAtEqualityGivesTheDampersRate) {
   EXPECT_GT(checked, 20);
 }
 
+/// A row never asks more than the joints can give: with acceleration bounds in the problem (the joint-limit
+/// constraint comes first in every recipe), each row's g stays below the most E qdd can reach within them,
+/// and a row whose damper asks less is the damper's, unchanged. Before, a pair driven fast by a joint that
+/// cannot stop in a tick (the camera arm's wrist and gripper in S_O) asked more, and the QP was infeasible.
+TEST_F(CollisionRows, ARowNeverAsksMoreThanTheJointBoundsGive) {
+  CollisionConfig config;
+  const double dt = 0.004;
+  int clamped = 0, kept = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    const test::RandomState s = test::randomState(model, rng, 3.0);  // fast joints
+    model.update(s.q, s.qd);
+    CollisionConstraint constraint("collision", &model, config, dt);
+    constraint.update();
+    QpProblem free(constraint.maxRows()), bounded(constraint.maxRows());
+    const double a = std::uniform_real_distribution<double>(0.5, 10.0)(rng);  // rad/s^2
+    bounded.lower.setConstant(-a);
+    bounded.upper.setConstant(a);
+    constraint.apply(free);
+    CollisionConstraint again("collision", &model, config, dt);  // fresh damping state, same pairs
+    again.update();
+    again.apply(bounded);
+    ASSERT_EQ(free.rows(), bounded.rows());
+    for (int i = 0; i < bounded.rows(); ++i) {
+      const double reachable = bounded.E.row(i).cwiseAbs().sum() * a;
+      EXPECT_LT(bounded.g[i], reachable + 1e-12) << i;
+      if (free.g[i] < 0.9 * reachable) {
+        EXPECT_EQ(bounded.g[i], free.g[i]) << i;
+        ++kept;
+      } else {
+        EXPECT_LT(bounded.g[i], free.g[i]);
+        ++clamped;
+      }
+    }
+  }
+  EXPECT_GT(clamped, 10);
+  EXPECT_GT(kept, 100);
+}
+
 /// Closed loop: the `driven` arm's TCP is driven at up to `speed` (m/s) into the other arm's wrist capsule
 /// (chain link 5), which is held still, for 10 s; returns the arms' closest approach (m).
 double closestApproach(DualArmModel& model, ArmRole driven, double speed, const CollisionConfig& config,
