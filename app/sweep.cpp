@@ -249,15 +249,16 @@ double handClearance(const Scenario& sc, const std::vector<PlacedCapsule>& capsu
   return worst;
 }
 
+/// m: the hand's orientation is the start's here, not the one the run holds there (it turns a little on the
+/// way); only a hand this far inside d_s is judged out of reach.
+constexpr double kHandSlack = 0.005;
+
 /// Where the operator's hand cannot go (the collision constraint on, as by default): the goal, when no TCP
 /// position above its top centre within the goal's tolerance keeps the hand d_s clear of every box (a box
 /// standing closer to the goal than the gripper's radius and d_s: no run can reach it untouched); and an
 /// intermediate waypoint the operator never gives up (operator.give_up_s unset), when the hand cannot come
 /// within the operator's reach tolerance of it. Checked with the boxes where they start and where they stop.
 /// The links above the hand depend on the arm's posture and are judged by the runs themselves.
-/// m: the hand's orientation is the start's here, not the one the run holds there (it turns a little on the
-/// way); only a hand this far inside d_s is judged out of reach.
-constexpr double kHandSlack = 0.005;
 
 std::string handCannotReach(const Scenario& sc, const std::vector<PlacedCapsule>& capsules,
                             const Eigen::Vector3d& tcp) {
@@ -282,9 +283,9 @@ std::string handCannotReach(const Scenario& sc, const std::vector<PlacedCapsule>
     }
     if (best < -kHandSlack) return "the hand cannot reach the goal clear of " + at_best;
     if (std::isfinite(sc.operator_give_up_s)) continue;
-    const double kReachTolerance = ScriptedMaster::Config().reach_tolerance;
+    const double reach_tolerance = ScriptedMaster::Config().reach_tolerance;
     for (size_t i = 0; i + 1 < sc.waypoints.size(); ++i)
-      if (handClearance(sc, capsules, tcp, sc.waypoints[i], t, &nearest) < -kReachTolerance - kHandSlack)
+      if (handClearance(sc, capsules, tcp, sc.waypoints[i], t, &nearest) < -reach_tolerance - kHandSlack)
         return "the hand cannot reach waypoint " + std::to_string(i + 1) + " clear of " + nearest;
   }
   return "";

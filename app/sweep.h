@@ -59,7 +59,9 @@ SweepCase makeSweepCase(int index, const std::vector<std::string>& scenarios,
 /// through the waypoints) comes within `clearance` of an occluder at rest (before or after its motion); an
 /// occluder comes within `clearance` of the goal, or two occluders interpenetrate, at any time of the run;
 /// or the tool or the goal is hidden behind an occluder at the start, or a capsule of the robot is inside an
-/// occluder at the start.
+/// occluder at the start; or, with the collision constraint on, the hand (gripper and fingers at their start
+/// orientation) cannot reach the goal, or an intermediate waypoint the operator never gives up, clear of
+/// the boxes by d_s (docs/sweep.md).
 /// With OperatorPath::crossing the operator path must instead come within `clearance` of an occluder (the
 /// family of docs/collision.md: the robot holds the tool off it), with OperatorPath::any it may or not.
 enum class OperatorPath { clear, crossing, any };
