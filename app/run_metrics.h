@@ -10,14 +10,11 @@
 
 namespace clearview::app {
 
-/// A stall: the operator commands at least kMinCommand and the TCP moves along the command at under
-/// kSlowFraction of it. The longest unbroken stall is the figure; ticks on which the controller holds the
-/// tool off a surface (sliding, or no way round: the view announces those) neither count nor end a stall.
+/// A stall: operatorStalled() (core/stall.h) with the command enabled. The longest unbroken stall is the
+/// figure; ticks on which the controller holds the tool off a surface (sliding, or no way round: the view
+/// announces those) neither count nor end a stall.
 class StallMeter {
  public:
-  static constexpr double kMinCommand = 0.01;    ///< m/s
-  static constexpr double kSlowFraction = 0.25;  ///< of the commanded speed, along the command
-
   /// One tick of `dt` seconds: the commanded and the measured TCP velocity (one frame, m/s).
   void add(double t, double dt, bool enabled, const Eigen::Vector3d& command, const Eigen::Vector3d& tcp,
            bool excused);

@@ -38,11 +38,11 @@ class Controller final : public ServoController {
   void solveCurrent(const FsmState& state, const JointVector& qd, ControlOutput& out);
   void solveHold(const JointVector& qd, ControlOutput& out);
   void solveAssembled(const JointVector& qd, ControlOutput& out);
+  /// FsmMemory::operator_release from this tick's master reference (camera frame, m/s) and the TCP's
+  /// velocity at the predicted state; `excused`: the tool is held off a surface (not released for that).
+  void updateOperatorRelease(const Eigen::Vector3d& reference_c, bool excused);
   /// TickFacts::occlusion_trigger from the solved problem's occlusion block `r`, over the scene's objects
   /// (not the tool arm's links); also whether one of their rows is active and their smallest margin.
-  /// FsmMemory::operator_release from this tick's master reference (camera frame, m/s) and the TCP's
-  /// velocity at the predicted state.
-  void updateOperatorRelease(const Eigen::Vector3d& reference_c, bool excused);
   int occlusionTrigger(const QpProblem& problem, const ConstraintReport& r, const JointVector& qdd,
                        bool& active, double& margin) const;
 

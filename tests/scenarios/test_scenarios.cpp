@@ -419,6 +419,28 @@ TEST(RenderedVision, ReachClear) {
   EXPECT_TRUE(visited(s, "C"));
 }
 
+/// The first `n` cases of a family that `clearview sweep` would run (drawn as it draws them, seed 1, its
+/// clearance of 0.01 m): the physically impossible ones and those whose boxes pass through each other (the
+/// scenario refuses them) are skipped. Fails the test when 100 draws do not give n.
+std::vector<SweepCase> firstValidCases(const std::vector<std::string>& scenarios,
+                                       const std::vector<SweepVariation>& variations, int n) {
+  std::vector<SweepCase> cases;
+  for (int i = 0; static_cast<int>(cases.size()) < n; ++i) {
+    if (i >= 100) {
+      ADD_FAILURE() << "too few valid cases: " << cases.size() << " of " << n;
+      break;
+    }
+    SweepCase c = makeSweepCase(i, scenarios, variations, 1);
+    try {
+      if (!physicallyImpossible(loadScenario(c.scenario_file, c.overrides), 0.01).empty()) continue;
+    } catch (const WorldError&) {
+      continue;
+    }
+    cases.push_back(std::move(c));
+  }
+  return cases;
+}
+
 // The outcome must not hinge on one hand-tuned geometry: the first cases of the shipped family, drawn as
 // `clearview sweep --config data/sweeps/around-occluder.ini` draws them (same variations, order and seed).
 // Every valid one must succeed without chatter or QP fallback; among them are cases that hide the tool or
@@ -438,12 +460,8 @@ TEST(Family, FirstCasesOfTheShippedSweepSucceed) {
   std::vector<SweepVariation> variations;
   for (const auto& v : specs)
     variations.push_back(parseVariation(v));
-  int valid = 0, success = 0, unprotected_hidden = 0, qp_failing = 0;
-  for (int i = 0; valid < 12; ++i) {
-    ASSERT_LT(i, 100) << "too few valid cases";
-    const SweepCase c = makeSweepCase(i, scenarios, variations, 1);
-    if (!physicallyImpossible(loadScenario(c.scenario_file, c.overrides), 0.01).empty()) continue;
-    ++valid;
+  int success = 0, unprotected_hidden = 0, qp_failing = 0;
+  for (const SweepCase& c : firstValidCases(scenarios, variations, 12)) {
     const std::string name = fs::path(c.scenario_file).stem().string();
     const SimSummary s = run(name, c.overrides);
     // Every case untouched, never hidden, no QP fallback; the goal reached in all but the stalls below.
@@ -564,12 +582,8 @@ TEST(Family, ClutteredVariantsSucceed) {
   const std::vector<std::string> scenarios = {scenarioFile("cluttered-table")};
   const std::vector<SweepVariation> variations = sweepVariations("cluttered");
   ASSERT_EQ(variations.size(), 15u);
-  int valid = 0, success = 0, touched = 0, hidden = 0, unprotected_hidden = 0;
-  for (int i = 0; valid < 20; ++i) {
-    ASSERT_LT(i, 100) << "too few valid cases";
-    const SweepCase c = makeSweepCase(i, scenarios, variations, 1);
-    if (!physicallyImpossible(loadScenario(c.scenario_file, c.overrides), 0.01).empty()) continue;
-    ++valid;
+  int success = 0, touched = 0, hidden = 0, unprotected_hidden = 0;
+  for (const SweepCase& c : firstValidCases(scenarios, variations, 20)) {
     const SimSummary s = run("cluttered-table", c.overrides);
     success += sweepSuccess(s);
     touched += s.collision_ticks > 0;
@@ -580,11 +594,12 @@ TEST(Family, ClutteredVariantsSucceed) {
     unprotected_hidden += run("cluttered-table", paper(o, kClutteredPaperPath)).occluded_ticks > 0;
   }
   EXPECT_EQ(touched, 0);
-  // Measured with the defaults (issue 27): 13 of 20; the others stall short of the goal, the tool held off
-  // the boxes of the narrow gap (issue 28's liveness), and one (printed above) also has the goal hidden
-  // for 22 s. Issue 27's target is 98 %.
+  // Measured with the defaults: 13 of 20 at issue 27, one with the goal hidden for 22 s; 14 of 20 and none
+  // hidden with issue 28's release and the collision rows' cut. The others stall short of the goal, the tool
+  // held off the boxes of the narrow gap. Issue 27's target is 98 %.
   std::printf("cluttered variants: %d of 20 succeed, %d hidden, %d touched\n", success, hidden, touched);
-  EXPECT_GE(success, 13) << "of 20";
+  EXPECT_GE(success, 14) << "of 20";
+  EXPECT_EQ(hidden, 0);
   EXPECT_GE(unprotected_hidden, 5);
 }
 
@@ -985,12 +1000,6 @@ TEST(Liveness, SSHandsOverAfterItsBound) {
   expectSafeSuccess(s);
 }
 
-}  // namespace
-}  // namespace clearview::app
-
-namespace clearview::app {
-namespace {
-
 /// Issue 28's family of boxes anywhere (data/sweeps/scattered-boxes.ini): 2 to 5 extra boxes dropped on the
 /// table's working area, drawn as `clearview sweep` draws them (app/sweep.h ExtraBoxRanges). Its first 12
 /// valid cases with the defaults: nothing touches anything, nothing is hidden, and at least the measured
@@ -1000,16 +1009,8 @@ TEST(Family, ScatteredBoxesSucceed) {
   const std::vector<SweepVariation> variations = sweepVariations("scattered-boxes");
   ASSERT_EQ(variations.size(), 4u);
   ASSERT_EQ(variations[0].key, "extra_boxes");
-  int valid = 0, success = 0, touched = 0, hidden = 0, boxes = 0;
-  for (int i = 0; valid < 12; ++i) {
-    ASSERT_LT(i, 100) << "too few valid cases";
-    const SweepCase c = makeSweepCase(i, scenarios, variations, 1);
-    try {
-      if (!physicallyImpossible(loadScenario(c.scenario_file, c.overrides), 0.01).empty()) continue;
-    } catch (const WorldError&) {
-      continue;  // boxes through each other: the sweep sets such a case aside too
-    }
-    ++valid;
+  int success = 0, touched = 0, hidden = 0, boxes = 0;
+  for (const SweepCase& c : firstValidCases(scenarios, variations, 12)) {
     const Scenario sc = loadScenario(c.scenario_file, c.overrides);
     EXPECT_GE(sc.occluders.size(), 3u);  // the scene's box and at least 2 more
     EXPECT_LE(sc.occluders.size(), 6u);
