@@ -370,8 +370,13 @@ double signedDistance(const Shadow& s, const Eigen::Vector2d& x, Eigen::Vector2d
 
 }  // namespace
 
-Eigen::Vector3d CollisionConstraint::slideAround(const Eigen::Vector3d& v, bool* no_way) const {
+Eigen::Vector3d CollisionConstraint::slideAround(const Eigen::Vector3d& v, bool* no_way,
+                                                 SlideMemory* memory) const {
   if (no_way) *no_way = false;
+  SlideMemory forgotten;
+  SlideMemory& kept = memory ? *memory : forgotten;
+  const int kept_object = kept.object;
+  kept.object = -1;  // set again below when a way is taken
   const double speed = v.norm();
   if (!(speed > 1e-6)) return Eigen::Vector3d::Zero();
   const Eigen::Vector3d u = v / speed;
@@ -518,6 +523,29 @@ Eigen::Vector3d CollisionConstraint::slideAround(const Eigen::Vector3d& v, bool*
       }
     if (!found) return noWay();
   }
+  // The way taken last tick, while it still leads clear not much farther than this one. Both lengths are
+  // measured alike: marched out along the way until the tool's capsules clear every shadow built here (the
+  // shortest way's own length is its foot's distance, which a slanted edge makes shorter than the march).
+  if (kept_object == blocking.second && config_.slide_keep > 0) {
+    const Eigen::Vector2d last(kept.way.dot(e1), kept.way.dot(e2));
+    if (last.norm() > 0.5) {  // the push turned by under 60 degrees since
+      constexpr double kStep = 0.002;
+      auto marchOut = [&](const Eigen::Vector2d& d, double longest) -> double {
+        for (double t = kStep; t <= longest + 1e-12; t += kStep)
+          if (clearOf(t * d, 0)) return t;
+        return INFINITY;
+      };
+      const Eigen::Vector2d d = last.normalized();
+      const double shortest = std::min(marchOut(dir, kSlideReachMax), kSlideReachMax);
+      const double along = marchOut(d, std::min(kSlideReachMax, config_.slide_keep * shortest));
+      bool clear = std::isfinite(along);
+      for (int i = 1; i <= kSamples && clear; ++i)
+        clear = bodyClear(d * (along * i / kSamples));
+      if (clear) dir = d;
+    }
+  }
+  kept.object = blocking.second;
+  kept.way = dir.x() * e1 + dir.y() * e2;
   // Blended in over the influence distance: nothing at d_i, the whole blocked speed at d_s.
   const double w =
       std::clamp((config_.influence - blocking.distance) / (config_.influence - config_.security), 0.0, 1.0);

@@ -33,6 +33,9 @@ struct CollisionConfig {
   /// The operator's push into an object is turned around it (slideAround()); off: the tool only slides
   /// along the surface as far as the command's own tangential part takes it.
   bool slide_around = true;
+  /// The way round the slide took last tick stays taken while it leads clear within this factor of the
+  /// shortest way's length (slideAround()'s memory); 0: the shortest way is chosen afresh every tick.
+  double slide_keep = 1.3;
   /// The factor on the tool's image tasks with the arms at d_s (ServoContext::imageRelease()).
   double image_release = 0.0;
   double release_distance = 0.2;  ///< m: the arms' distance below which the release begins
@@ -122,6 +125,13 @@ struct CollisionPairState {
   double rate = 0.0, drift = 0.0;
 };
 
+/// The way round the last slideAround() took (see there): the object it went around (-1: none) and the
+/// direction, in the base frame.
+struct SlideMemory {
+  int object = -1;
+  Eigen::Vector3d way = Eigen::Vector3d::Zero();
+};
+
 class CollisionConstraint final : public Constraint {
  public:
   CollisionConstraint(std::string name, const DualArmModel* model, const CollisionConfig& config, double dt);
@@ -147,7 +157,14 @@ class CollisionConstraint final : public Constraint {
   /// the camera arm gives way by itself: neither adds a way of its own, but no way leads into either (the
   /// tool arm's capsules from the forearm on, moved along the way, keep their distances). With no such way:
   /// zero, and `no_way` set (the rows then stop the tool at d_s).
-  Eigen::Vector3d slideAround(const Eigen::Vector3d& v, bool* no_way = nullptr) const;
+  ///
+  /// With `memory` (kept by the caller from tick to tick), the way taken stays taken while it still leads
+  /// clear within CollisionConfig::slide_keep times the shortest way's length (both marched out along the
+  /// way): two ways about as long were chosen afresh each tick, now one, now the other (the blocking
+  /// capsule changing between the gripper and the fingers), and the tool stood still, held off the box for
+  /// the whole run.
+  Eigen::Vector3d slideAround(const Eigen::Vector3d& v, bool* no_way = nullptr,
+                              SlideMemory* memory = nullptr) const;
   /// A pair's name for messages and summaries, e.g. "camera_arm.wrist-tool_arm.fingers", "tool_arm.fingers-
   /// occluder2", "camera_arm.camera-table" (object k < its count - 1: occluder k; the last: goal). Allocates.
   std::string describe(const CollisionPairState& pair) const;

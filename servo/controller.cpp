@@ -179,8 +179,8 @@ ControlOutput Controller::tick(double t, const RobotState& robot, const Observat
   if (c.config.collision_config.enabled && c.config.collision_config.slide_around) {
     const auto start = std::chrono::steady_clock::now();
     const Eigen::Matrix3d bRc = c.model.bMc().linear();
-    reference_c +=
-        bRc.transpose() * c.constraints.collision.slideAround(bRc * reference_c, &out.no_way_round);
+    reference_c += bRc.transpose() *
+                   c.constraints.collision.slideAround(bRc * reference_c, &out.no_way_round, &slide_memory_);
     slide_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count();
   }
   c.tasks.tracking.setReference(reference_c);

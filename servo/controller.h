@@ -58,6 +58,7 @@ class Controller final : public ServoController {
   double entered_at_ = 0.0;
   bool started_ = false;
   TickFacts facts_;
+  SlideMemory slide_memory_;  ///< the way round the slide took last tick
   bool was_sliding_ = false;  ///< the last tick's ControlOutput::sliding
 };
 

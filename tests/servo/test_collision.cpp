@@ -390,14 +390,14 @@ TEST_F(CollisionRows, APushIsTurnedTheShortestWayAroundTheBoxes) {
   };
   const Eigen::Vector3d push(0, 0.05, 0);
   std::vector<int> touching;  // capsule indices with a row at the last slide()
-  auto slide = [&](const std::vector<CollisionObject>& objects) {
+  auto slide = [&](const std::vector<CollisionObject>& objects, SlideMemory* memory = nullptr) {
     constraint.setObjects(objects.data(), static_cast<int>(objects.size()));
     QpProblem problem(constraint.maxRows());
     constraint.apply(problem);
     touching.clear();
     for (const CollisionPairState& p : constraint.pairs())
       if (p.row >= 0 && p.kind == CollisionPairKind::object) touching.push_back(p.first);
-    return constraint.slideAround(push);
+    return constraint.slideAround(push, nullptr, memory);
   };
   auto clearingShift = [&](const std::vector<CollisionObject>& objects,
                            const Eigen::Vector3d& dir) -> double {
@@ -435,6 +435,19 @@ TEST_F(CollisionRows, APushIsTurnedTheShortestWayAroundTheBoxes) {
     EXPECT_LE(along, against + 1e-3) << k << ": " << along << " m this way, " << against << " m the other";
   }
   EXPECT_EQ(slide({box(x_mid + 0.5, half)}).norm(), 0.0);
+
+  // Remembered: the first way is the shortest one, and it is remembered with the object it goes around.
+  SlideMemory memory;
+  for (size_t k = 0; k < scenes.size(); ++k) {
+    memory = SlideMemory();
+    const Eigen::Vector3d fresh = slide(scenes[k]), first = slide(scenes[k], &memory);
+    EXPECT_NEAR((first - fresh).norm(), 0.0, 1e-12) << k;
+    EXPECT_GE(memory.object, 0) << k;
+    EXPECT_NEAR(memory.way.normalized().dot(first.normalized()), 1.0, 1e-9) << k;
+  }
+  // Nothing pushed into: forgotten.
+  slide({box(x_mid + 0.5, half)}, &memory);
+  EXPECT_EQ(memory.object, -1);
 }
 
 /// Issue 27: with the tool a few centimetres above the table and a box standing on the table in its way,
