@@ -2,9 +2,12 @@
 
 #include "core/settings.h"
 
+#include <algorithm>
+#include <cctype>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <stdexcept>
 #include <system_error>
 
@@ -48,6 +51,26 @@ void checkOutputName(const std::string& option, const std::string& name) {
   std::error_code ec;
   if (!dir.empty() && !fs::is_directory(dir, ec))
     throw SettingsError(option + " '" + name + "': the directory " + dir.string() + " does not exist");
+}
+
+void checkImageOutputName(const std::string& option, const std::string& name, bool one_image) {
+  checkOutputName(option, name);
+  const bool sequence = isFramePattern(name);
+  // What vpVideoWriter and vpImageIo write: images in these formats, videos (through OpenCV) in those.
+  static const std::set<std::string> kImages = {".png", ".jpg", ".jpeg", ".pgm", ".ppm"},
+                                     kVideos = {".avi", ".mp4", ".mpeg", ".mpg", ".mov", ".mkv"};
+  std::string extension = fs::path(name).extension().string();
+  std::transform(extension.begin(), extension.end(), extension.begin(),
+                 [](unsigned char ch) { return static_cast<char>(std::tolower(ch)); });
+  const std::string got = extension.empty() ? "no extension" : "'" + extension + "'";
+  if (sequence && !kImages.count(extension))
+    throw SettingsError(option + " '" + name + "': an image sequence is written as .png, .jpg, .pgm or .ppm" +
+                        " (e.g. view%04d.png), not " + got);
+  if (!sequence && !kVideos.count(extension) && !(one_image && kImages.count(extension)))
+    throw SettingsError(option + " '" + name +
+                        "': " + (one_image ? "an image (.png, .jpg, .pgm, .ppm) or " : "") +
+                        "a video (.avi, .mp4, .mpeg, .mpg, .mov, .mkv) is written, not " + got +
+                        " (or an image sequence such as view%04d.png)");
 }
 
 bool isFramePattern(const std::string& name) {

@@ -14,6 +14,10 @@ namespace clearview::app {
 /// sign.
 void checkOutputName(const std::string& option, const std::string& name);
 
+/// checkOutputName, and the name is one a video or image writer knows: an image sequence of .png, .jpg,
+/// .pgm or .ppm; a video of .avi, .mp4, .mpeg, .mpg, .mov or .mkv; with `one_image`, a single image too.
+void checkImageOutputName(const std::string& option, const std::string& name, bool one_image);
+
 /// Does `name` hold a frame number conversion (an image sequence rather than one file)?
 bool isFramePattern(const std::string& name);
 

@@ -6,6 +6,7 @@
 #include <visp3/io/vpVideoWriter.h>
 
 #include <filesystem>
+#include <stdexcept>
 
 namespace clearview::app {
 
@@ -21,12 +22,18 @@ void Recording::append(const vpImage<Pixel>& frame) {
   // vpVideoWriter takes non-const images but does not modify them.
   auto& image = const_cast<vpImage<Pixel>&>(frame);
   if (!writer_) {
-    writer_ = std::make_unique<vpVideoWriter>();
-    writer_->setFileName(file_);
-    writer_->setFramerate(rate_hz_);
+    // Kept only once open: vpVideoWriter::close() throws on a writer that never opened.
+    auto writer = std::make_unique<vpVideoWriter>();
+    writer->setFileName(file_);
+    writer->setFramerate(rate_hz_);
     if (std::filesystem::path(file_).extension() == ".avi")
-      writer_->setCodec(cv::VideoWriter::fourcc('M', 'J', 'P', 'G'));
-    writer_->open(image);
+      writer->setCodec(cv::VideoWriter::fourcc('M', 'J', 'P', 'G'));
+    try {
+      writer->open(image);
+    } catch (const std::exception& e) {
+      throw std::runtime_error(file_ + ": cannot write the recording: " + e.what());
+    }
+    writer_ = std::move(writer);
   }
   writer_->saveFrame(image);
   ++frames_;
@@ -54,7 +61,11 @@ void Recording::close() {
 
 void Recording::abandon() {
   if (!writer_) return;
-  writer_->close();
+  try {
+    writer_->close();
+  } catch (const std::exception&) {
+    // On the way out of a failed run: what went wrong was reported already.
+  }
   writer_.reset();
 }
 

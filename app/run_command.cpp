@@ -142,6 +142,7 @@ RunRequest readRunRequest(const po::variables_map& vm) {
   r.robot_kind = schema.choice(s, "robot");
   const std::vector<std::string> sets =
       vm.count("set") ? vm["set"].as<std::vector<std::string>>() : std::vector<std::string>();
+  rejectRepeatedSets(sets);
   r.scenario = loadScenario(s.path("scenario"), sets);
   // A real robot runs with every safety layer on; an ablation is refused unless asked for by name.
   const std::string unsafe = unsafeReason(r.scenario.controller);

@@ -145,6 +145,8 @@ void RunOutput::process(const OutputTick& k) {
     s.have_latest = true;
     images_.pop();
   }
+  // The log first: a view or a recording that fails on this tick ends the run, with its row kept.
+  if (k.logged) s.log.write(k);
   s.view.track(k.out.features, k.tool_uv);
   if (((s.view.isLive() || s.recording.active()) && k.t + 1e-12 >= s.next_render) || k.last) {
     if (s.have_latest) s.view.setBackground(s.latest);
@@ -177,7 +179,6 @@ void RunOutput::process(const OutputTick& k) {
       if (s.plot) s.plot->add(k.t, k.master_velocity_c, k.tcp_velocity_c);
     }
   }
-  if (k.logged) s.log.write(k);
 }
 
 void RunOutput::stop() {

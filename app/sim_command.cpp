@@ -64,6 +64,7 @@ int runSimCommand(const std::vector<std::string>& args) {
   try {
     const std::vector<std::string> sets =
         vm.count("set") ? vm["set"].as<std::vector<std::string>>() : std::vector<std::string>();
+    rejectRepeatedSets(sets);
     scenario = loadScenario(vm["scenario"].as<std::string>(), sets);
     if (scenario.vision_source == "camera")
       throw std::invalid_argument(
@@ -82,8 +83,8 @@ int runSimCommand(const std::vector<std::string>& args) {
   if (vm.count("record")) opt.record = vm["record"].as<std::string>();
   if (vm.count("record-camera")) opt.record_camera = vm["record-camera"].as<std::string>();
   try {
-    if (!opt.record.empty()) checkOutputName("--record", opt.record);
-    if (!opt.record_camera.empty()) checkOutputName("--record-camera", opt.record_camera);
+    if (!opt.record.empty()) checkImageOutputName("--record", opt.record, false);
+    if (!opt.record_camera.empty()) checkImageOutputName("--record-camera", opt.record_camera, false);
   } catch (const std::exception& e) {
     std::cerr << "clearview sim: " << e.what() << "\n";
     return kExitUsage;

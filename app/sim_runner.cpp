@@ -120,6 +120,7 @@ void writeSummary(const SimSummary& s, const std::string& file) {
   j["estop"] = s.estop;
   j["output_dropped_ticks"] = s.output_dropped_ticks;
   j["robot_fault"] = s.robot_fault.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.robot_fault);
+  j["failure"] = s.failure.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.failure);
   if (!s.link.empty()) j["link"] = s.link;
   j["master"] = s.master;
   j["master_fault"] = s.master_fault.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.master_fault);
@@ -225,13 +226,23 @@ class RunLoop {
   }
   /// After the last tick k - 1: closes the outputs and completes the summary.
   void finish(long k);
-  /// On the way out of a failed run: the robot to rest, then what was logged is kept.
-  void abandon() {
+  /// On the way out of a run failed at tick k: the robot to rest, then what was logged is kept and the
+  /// summary written with the cause. Never throws (what cannot be written is said on stderr).
+  void abandon(long k, const std::string& cause) {
     bringRobotToRest();
     output_->abandon();
+    sum_.failure = cause;
+    try {
+      completeSummary(k);
+      writeSummary(sum_, (fs::path(opt_.out_dir) / "summary.json").string());
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "clearview: after the failure, %s\n", e.what());
+    }
   }
 
  private:
+  /// The summary's figures after tick k - 1 (the recorder's, the vision's, the robot's).
+  void completeSummary(long k);
   /// The run keeps real-time pace: asked to, or a real robot (which runs on its own clock).
   bool realtime() const { return opt_.realtime || !simulated_; }
   static RobotSetup simulatedSetup(const Scenario& sc) {
@@ -385,6 +396,13 @@ void RunLoop::finish(long k) {
   output_->finish();
   CameraView& view = output_->view();
   if (!opt_.screenshot.empty()) sum_.screenshot_std = view.screenshot(opt_.screenshot);
+  completeSummary(k);
+  writeSummary(sum_, (fs::path(opt_.out_dir) / "summary.json").string());
+  if (opt_.files) view.save((fs::path(opt_.out_dir) / "camera_view.png").string());
+  if (opt_.plots) renderPlots(opt_.out_dir, sc_);
+}
+
+void RunLoop::completeSummary(long k) {
   recorder_->finish();
   vision_.summarize(sum_);
   sum_.ticks = k;
@@ -401,9 +419,6 @@ void RunLoop::finish(long k) {
   if (opt_.master) sum_.master = operator_.name();
   sum_.master_counters = operator_.counters();
   sum_.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0_).count();
-  writeSummary(sum_, (fs::path(opt_.out_dir) / "summary.json").string());
-  if (opt_.files) view.save((fs::path(opt_.out_dir) / "camera_view.png").string());
-  if (opt_.plots) renderPlots(opt_.out_dir, sc_);
 }
 
 }  // namespace
@@ -423,14 +438,18 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
         break;
       }
     }
-  } catch (...) {
+    run.finish(k);  // an output's failure may surface only here, as its thread is joined
+  } catch (const std::exception& e) {
     // Whatever stopped the loop (a vision thread's failure handed over, an output's, a driver's, a bug):
     // the robot is brought to rest first, then what was logged is kept, then the failure goes on.
     if (opt.progress) std::fprintf(stderr, "\n");
-    run.abandon();
+    run.abandon(k, e.what());
+    throw;
+  } catch (...) {
+    if (opt.progress) std::fprintf(stderr, "\n");
+    run.abandon(k, "an unknown exception");
     throw;
   }
-  run.finish(k);
   return run.summary();
 }
 

@@ -119,6 +119,9 @@ struct SimSummary {
   bool interrupted = false;
   std::string robot = "simulated";
   std::string robot_fault;  ///< the fault that ended the run, if any
+  /// The run-time failure that ended the run (an output that could not be written, the vision thread's
+  /// failure), empty if none; the run's command then exits 1.
+  std::string failure;
   /// The master device: its name ("scripted" for the scenario's operator), the fault that stopped it (the
   /// run goes on with the dead-man released) and its own figures (MasterDevice::counters).
   std::string master = "scripted";

@@ -6,6 +6,7 @@
 #include "app/output_files.h"
 #include "app/sweep.h"
 #include "core/data_directory.h"
+#include "core/number_parsing.h"
 #include "core/settings.h"
 #include "robots/robot_description.h"
 
@@ -63,7 +64,7 @@ po::options_description sweepOptions() {
       "sweep file (INI): any option below as key = value; scenario paths are relative to the file")(
       "scenario", po::value<std::vector<std::string>>()->composing(), "scenario file (repeatable)")(
       "samples", po::value<int>(), "number of cases (scenarios taken in turn; default 200)")(
-      "seed", po::value<unsigned long>(), "seed of the family (default 1)")(
+      "seed", po::value<std::string>(), "seed of the family, 0 or more (default 1)")(
       "vary", po::value<std::vector<std::string>>()->composing(),
       "KEY=LO:HI (a value), KEY+=LO:HI (an offset), KEY*=LO:HI (a factor); KEY.x/.y/.z names a component")(
       "set", po::value<std::vector<std::string>>()->composing(), "key=value applied to every case")(
@@ -236,7 +237,13 @@ int runSweepCommand(const std::vector<std::string>& args) {
   if (scenarios.empty())
     scenarios.push_back((fs::path(dataDirectory()) / "scenarios" / "reach-behind-occluder.ini").string());
   const int samples = vm.count("samples") ? vm["samples"].as<int>() : 200;
-  const unsigned long seed = vm.count("seed") ? vm["seed"].as<unsigned long>() : 1;
+  long seed_value = 1;
+  if (vm.count("seed") && !parseCount(vm["seed"].as<std::string>(), seed_value)) {
+    std::cerr << "clearview sweep: --seed '" << vm["seed"].as<std::string>()
+              << "': expected a whole number, 0 or more\n";
+    return kExitUsage;
+  }
+  const unsigned long seed = static_cast<unsigned long>(seed_value);
   const std::vector<std::string> modes =
       splitList(vm.count("modes") ? vm["modes"].as<std::string>() : "qp-fsm,ibvs,qp-no-occlusion");
   const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
@@ -244,16 +251,33 @@ int runSweepCommand(const std::vector<std::string>& args) {
   const double clearance = vm.count("clearance") ? vm["clearance"].as<double>() : 0.01;
   const std::vector<std::string> sets =
       vm.count("set") ? vm["set"].as<std::vector<std::string>>() : std::vector<std::string>();
-  if (samples < 1 || jobs < 1 || modes.empty() || !(clearance >= 0)) {
-    std::cerr
-        << "clearview sweep: --samples and --jobs must be at least 1, --modes not empty, --clearance >= 0\n";
+  // Every case is drawn and loaded before anything runs (about 3 ms and 15 kB each): the bounds keep that
+  // to a minute and a few hundred MB, and the threads to what a machine runs.
+  constexpr int kMaxSamples = 20000, kMaxJobs = 256;
+  if (samples < 1 || samples > kMaxSamples || jobs < 1 || jobs > kMaxJobs || modes.empty() ||
+      !(clearance >= 0)) {
+    std::cerr << "clearview sweep: --samples must be 1.." << kMaxSamples << " (got " << samples
+              << "), --jobs 1.." << kMaxJobs << " (got " << jobs
+              << "), --modes not empty, --clearance >= 0 (got " << clearance << ")\n";
     return kExitUsage;
   }
-  for (const std::string& m : modes)
+  for (size_t i = 0; i < modes.size(); ++i) {
+    const std::string& m = modes[i];
     if (m != "qp-fsm" && m != "ibvs" && m != "qp-no-occlusion") {
       std::cerr << "clearview sweep: --modes: unknown mode '" << m << "' (qp-fsm, ibvs, qp-no-occlusion)\n";
       return kExitUsage;
     }
+    if (std::find(modes.begin(), modes.begin() + i, m) != modes.begin() + i) {
+      std::cerr << "clearview sweep: --modes: '" << m << "' is named twice (every case would run twice)\n";
+      return kExitUsage;
+    }
+  }
+  try {
+    rejectRepeatedSets(sets);
+  } catch (const std::exception& e) {
+    std::cerr << "clearview sweep: " << e.what() << "\n";
+    return kExitUsage;
+  }
   const std::string out_dir =
       vm.count("out")
           ? vm["out"].as<std::string>()

@@ -317,7 +317,7 @@ int runTrackCommand(const std::vector<std::string>& args) {
     }
     for (const char* required : {"input", "camera", "scene"})
       if (!vm.count(required)) throw std::invalid_argument(std::string("--") + required + " is required");
-    if (vm.count("annotate")) checkOutputName("--annotate", vm["annotate"].as<std::string>());
+    if (vm.count("annotate")) checkImageOutputName("--annotate", vm["annotate"].as<std::string>(), true);
     if (vm.count("out")) checkOutputName("--out", vm["out"].as<std::string>());
   } catch (const std::exception& e) {
     std::cerr << "clearview track: " << e.what() << "\n";

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <set>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -70,8 +71,12 @@ std::vector<urdf::JointConstSharedPtr> jointsBetween(const urdf::ModelInterface&
   urdf::LinkConstSharedPtr link = model.getLink(to_link);
   if (!link) fail(file, key + " = '" + to_link + "': no such link in the URDF");
   std::vector<urdf::JointConstSharedPtr> joints;
+  std::set<std::string> visited;  // urdfdom accepts joints that form a loop: the walk up would never end
   while (link->name != from_link) {
     if (!link->parent_joint) fail(file, key + " = '" + to_link + "' is not below link '" + from_link + "'");
+    if (!visited.insert(link->name).second)
+      fail(file, key + " = '" + to_link + "': the URDF's joints above it form a loop (link '" + link->name +
+                     "' is its own ancestor through joint '" + link->parent_joint->name + "')");
     joints.insert(joints.begin(), link->parent_joint);
     link = model.getLink(link->parent_joint->parent_link_name);
   }

@@ -17,11 +17,47 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-/// Error messages name the file, the key as a JSON path and the value.
+/// A value as a message quotes it: nested arrays and objects beyond kQuoteDepth as [...] and {...}, and
+/// the text cut at kQuoteLength characters. json::dump() recurses once per level (a file nested 60 000
+/// deep overflowed the stack) and quotes a value of any size whole.
+constexpr int kQuoteDepth = 3;
+constexpr size_t kQuoteLength = 80;
+void quoteInto(const json& v, int depth, std::string& out) {
+  if (out.size() > kQuoteLength) return;
+  if (v.is_array() || v.is_object()) {
+    const bool array = v.is_array();
+    if (depth >= kQuoteDepth && !v.empty()) {
+      out += array ? "[...]" : "{...}";
+      return;
+    }
+    out += array ? '[' : '{';
+    bool first = true;
+    for (auto it = v.begin(); it != v.end() && out.size() <= kQuoteLength; ++it) {
+      if (!first) out += ',';
+      first = false;
+      if (!array) out += json(it.key()).dump() + ':';
+      quoteInto(*it, depth + 1, out);
+    }
+    out += array ? ']' : '}';
+    return;
+  }
+  if (v.is_string() && v.get_ref<const std::string&>().size() > kQuoteLength)
+    out += json(v.get_ref<const std::string&>().substr(0, kQuoteLength)).dump();
+  else
+    out += v.dump();
+}
+std::string quote(const json& v) {
+  std::string out;
+  quoteInto(v, 0, out);
+  if (out.size() > kQuoteLength) out = out.substr(0, kQuoteLength) + "...";
+  return out;
+}
+
+/// Error messages name the file, the key as a JSON path and the value (quote()).
 [[noreturn]] void fail(const std::string& file, const std::string& key, const json* value,
                        const std::string& why) {
   std::string msg = file + ": " + key;
-  if (value) msg += " = " + value->dump();
+  if (value) msg += " = " + quote(*value);
   throw SceneError(msg + ": " + why);
 }
 

@@ -1,5 +1,6 @@
 #include "core/number_parsing.h"
 
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -7,7 +8,10 @@
 namespace clearview {
 
 bool parseFiniteNumber(const std::string& token, double& value) {
-  if (token.empty()) return false;
+  // Decimal only: strtod also reads hexadecimal ("0x1e" was a duration of 30 s) and skips leading spaces.
+  if (token.empty() || std::isspace(static_cast<unsigned char>(token.front())) ||
+      token.find_first_of("xXpP") != std::string::npos)
+    return false;
   char* end = nullptr;
   const double v = std::strtod(token.c_str(), &end);
   if (end != token.c_str() + token.size() || !std::isfinite(v)) return false;

@@ -7,7 +7,8 @@
 
 namespace clearview {
 
-/// Parses `token` as a finite double; returns false (value untouched) for anything else.
+/// Parses `token` as a finite decimal number; returns false (value untouched) for anything else (hexadecimal
+/// included).
 bool parseFiniteNumber(const std::string& token, double& value);
 
 /// Parses `token` as a count or index (a whole non-negative decimal integer that fits a long); returns

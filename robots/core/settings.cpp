@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <utility>
 
 namespace clearview {
 
@@ -39,7 +40,9 @@ void Settings::loadFile(const std::string& file) {
   }
 }
 
-void Settings::set(const std::string& assignment) {
+namespace {
+/// "key=value" split and trimmed; throws for anything else.
+std::pair<std::string, std::string> splitAssignment(const std::string& assignment) {
   const size_t eq = assignment.find('=');
   if (eq == std::string::npos || eq == 0)
     throw SettingsError("--set '" + assignment + "': expected key=value");
@@ -50,6 +53,22 @@ void Settings::set(const std::string& assignment) {
   };
   trim(key);
   trim(value);
+  return {key, value};
+}
+}  // namespace
+
+void rejectRepeatedSets(const std::vector<std::string>& assignments) {
+  std::map<std::string, std::string> seen;
+  for (const std::string& a : assignments) {
+    const auto [key, value] = splitAssignment(a);
+    if (const auto [it, fresh] = seen.emplace(key, value); !fresh)
+      throw SettingsError("--set " + key + " is given twice ('" + it->second + "', then '" + value +
+                          "'): which one is meant is unknown");
+  }
+}
+
+void Settings::set(const std::string& assignment) {
+  const auto [key, value] = splitAssignment(assignment);
   entries_[key] = {value, "--set"};
 }
 

@@ -19,6 +19,10 @@ class SettingsError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// Throws SettingsError when two of the command line's `--set key=value` name one key (the last won
+/// silently, where a file that sets a key twice is refused).
+void rejectRepeatedSets(const std::vector<std::string>& assignments);
+
 class Settings {
  public:
   /// Reads an INI file; its keys override those already present. Throws SettingsError if it cannot be read

@@ -6,9 +6,10 @@ file(MAKE_DIRECTORY ${OUT})
 set(IMG ${IMAGES}/AprilTag/AprilTag.pgm)
 set(SHEET_CAMERA ${DATA}/cameras/visp-images-apriltag.xml)
 
-# expect(<exit code> <regex of stderr> <clearview arguments>...)
+# expect(<exit code> <regex of stderr> <clearview arguments>...); a command that hangs fails after 120 s.
 function(expect code regex)
-  execute_process(COMMAND ${CLEARVIEW} ${ARGN} OUTPUT_VARIABLE out ERROR_VARIABLE err RESULT_VARIABLE rc)
+  execute_process(COMMAND ${CLEARVIEW} ${ARGN} OUTPUT_VARIABLE out ERROR_VARIABLE err RESULT_VARIABLE rc
+                  TIMEOUT 120)
   if(NOT rc STREQUAL "${code}" OR NOT err MATCHES "${regex}")
     message(FATAL_ERROR "clearview ${ARGN}\n  expected exit ${code} and a message matching '${regex}'\n"
                         "  got exit ${rc}: ${err}")
@@ -97,3 +98,43 @@ expect(2 "controller.mode = ibvs: the IBVS baseline has no constraints.*unless -
 expect(1 "no EGM session on both arms within 0.2 s" run --robot egm --headless --quiet --unsafe
        --set controller.collision=off --egm.connect_s 0.2 --egm.port_left 16611 --egm.port_right 16612
        --out ${OUT}/unsafe-run)
+
+# Issue 29. Joints that form a loop (the walk up the chain hung for ever, its memory growing).
+file(READ ${DATA}/robots/yumi.urdf urdf)
+string(REPLACE "<parent link=\"yumi_link_1_r\"/>\n    <child link=\"yumi_link_2_r\"/>"
+               "<parent link=\"yumi_link_3_r\"/>\n    <child link=\"yumi_link_2_r\"/>" loop "${urdf}")
+if(loop STREQUAL urdf)
+  message(FATAL_ERROR "the URDF's joint yumi_joint_2_r was not found to be put on a loop")
+endif()
+file(WRITE ${OUT}/loop.urdf "${loop}")
+file(READ ${DATA}/robots/yumi.ini robot)
+string(REPLACE "urdf = yumi.urdf" "urdf = loop.urdf" robot "${robot}")
+file(WRITE ${OUT}/loop.ini "${robot}")
+expect(2 "loop.ini: right.tool0_link = 'yumi_tool0_r': the URDF's joints above it form a loop \\(link 'yumi_link_[23]_r' is its own ancestor" model --robot ${OUT}/loop.ini)
+# A scene nested 60 000 levels deep: its value was quoted whole, recursively (a stack overflow).
+string(REPEAT "[" 60000 open)
+string(REPEAT "]" 60000 close)
+file(WRITE ${OUT}/deep.json "${open}${close}")
+expect(2 "deep.json: \\(top level\\) = \\[\\[\\[\\[\\.\\.\\.\\]\\]\\]\\]: expected an object" track --input ${IMG}
+       --camera ${SHEET_CAMERA} --scene ${OUT}/deep.json)
+# A recording no writer knows: refused before the run (it aborted, the output thread's exception
+# escaping while the recording was abandoned).
+expect(2 "--record 'v.xyz': a video \\(.avi, .mp4" ${SIM} --record v.xyz)
+expect(2 "--annotate 'a.xyz': an image \\(.png, .jpg, .pgm, .ppm\\) or a video" track --input ${IMG}
+       --camera ${SHEET_CAMERA} --scene 36h11:0.053 --annotate a.xyz)
+expect(2 "--record-camera 'c%04d.xyz': an image sequence is written as .png" ${SIM} --set vision.source=rendered
+       --record-camera c%04d.xyz)
+# One that cannot be written: the run ends at once, the robot brought to rest, log.csv and summary.json
+# whole with the cause, exit 1.
+file(REMOVE_RECURSE ${OUT}/unwritable)
+expect(1 "/proc/clearview-v.avi: cannot write the recording" sim --headless --quiet --no-plots
+       --out ${OUT}/unwritable --set duration=1 --record /proc/clearview-v.avi)
+file(READ ${OUT}/unwritable/summary.json summary)
+if(NOT summary MATCHES "\"failure\": \"[^\"]*/proc/clearview-v.avi: cannot write the recording")
+  message(FATAL_ERROR "summary.json does not name the failure:\n${summary}")
+endif()
+file(STRINGS ${OUT}/unwritable/log.csv rows)
+list(LENGTH rows row_count)
+if(row_count LESS 2)
+  message(FATAL_ERROR "log.csv kept no row of the failed run")
+endif()
