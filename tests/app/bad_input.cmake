@@ -138,3 +138,16 @@ list(LENGTH rows row_count)
 if(row_count LESS 2)
   message(FATAL_ERROR "log.csv kept no row of the failed run")
 endif()
+# One key set twice on the command line (the last won, where a file setting a key twice is refused).
+expect(2 "--set vision.noise_px is given twice \\('1', then '2'\\)" ${SIM} --set vision.noise_px=1
+       --set vision.noise_px=2)
+expect(2 "--set seed is given twice" sweep --config ${DATA}/sweeps/around-occluder.ini --samples 2 --dry-run
+       --set seed=1 --set seed=2 --out ${OUT}/sweep-twice)
+# Numbers are decimal: strtod read 0x1e as 30.
+expect(2 "vision.noise_px = .0x1e." ${SIM} --set vision.noise_px=0x1e)
+# A sweep's size is checked before any case is drawn (100 000 000 ran without bound), its seed is a
+# whole number (-1 was taken), and a mode named twice would run every case twice.
+expect(2 "--samples must be 1..20000 \\(got 100000000\\)" sweep --samples 100000000 --dry-run --out ${OUT}/sweep-big)
+expect(2 "--seed '-1': expected a whole number" sweep --samples 2 --seed -1 --dry-run --out ${OUT}/sweep-seed)
+expect(2 "--modes: 'qp-fsm' is named twice" sweep --samples 2 --modes qp-fsm,qp-fsm --dry-run
+       --out ${OUT}/sweep-modes)
