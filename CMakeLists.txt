@@ -14,12 +14,25 @@ endif()
 # Our own code builds with -Wall -Wextra and no warnings; third-party headers come in as system includes.
 add_compile_options(-Wall -Wextra)
 
-# Address and undefined-behaviour sanitizers over everything we build (README: Development). Any finding
-# aborts the program, so that a test run fails on it.
-option(CLEARVIEW_SANITIZE "build with -fsanitize=address,undefined" OFF)
-if(CLEARVIEW_SANITIZE)
+# Sanitizers over everything we build (docs/sanitizers.md): CLEARVIEW_SANITIZE=ON (or address) for
+# AddressSanitizer, LeakSanitizer and UndefinedBehaviorSanitizer, =thread for ThreadSanitizer. Any finding
+# aborts the program, so that a test run fails on it; tests/CMakeLists.txt gives the tests the options
+# (a distinct exit code, the suppressions of third-party findings in tests/sanitizers/).
+set(CLEARVIEW_SANITIZE OFF CACHE STRING "sanitizers: OFF, ON or address (address + undefined), thread")
+set_property(CACHE CLEARVIEW_SANITIZE PROPERTY STRINGS OFF ON address thread)
+if(CLEARVIEW_SANITIZE STREQUAL "thread")
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
+elseif(CLEARVIEW_SANITIZE STREQUAL "address" OR CLEARVIEW_SANITIZE)
+  set(CLEARVIEW_SANITIZE address)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
+endif()
+if(CLEARVIEW_SANITIZE)
+  # Every program gets the run-time options (an object library's objects are linked in whole: nothing
+  # refers to the options' functions, a static library would drop them).
+  add_library(clearview_sanitizer_options OBJECT tests/sanitizers/default_options.cpp)
+  link_libraries(clearview_sanitizer_options)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
