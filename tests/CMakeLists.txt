@@ -72,8 +72,8 @@ target_compile_definitions(controller_allocation_tests PRIVATE CLEARVIEW_TEST_DA
 clearview_gtests(controller_allocation_tests unit)
 
 # The run's outputs and their thread (app/).
-add_executable(app_tests app/test_image_draw.cpp app/test_run_metrics.cpp app/test_run_output.cpp
-                         app/test_settings_schema.cpp)
+add_executable(app_tests app/test_fuzz_inputs.cpp app/test_image_draw.cpp app/test_run_metrics.cpp
+                         app/test_run_output.cpp app/test_settings_schema.cpp)
 target_link_libraries(app_tests PRIVATE clearview_app visp_core visp_io Boost::program_options GTest::gtest_main)
 target_compile_definitions(app_tests PRIVATE CLEARVIEW_TEST_DATA_DIR="${CLEARVIEW_DATA_DIR}"
                            CLEARVIEW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
