@@ -2,6 +2,12 @@
 
 namespace clearview::app {
 
+boost::program_options::parsed_options parseCommandLine(
+    const std::vector<std::string>& args, const boost::program_options::options_description& options) {
+  static const boost::program_options::positional_options_description none;
+  return boost::program_options::command_line_parser(args).options(options).positional(none).run();
+}
+
 namespace po = boost::program_options;
 
 void addSchemaOptions(po::options_description& options, const SettingsSchema& schema) {

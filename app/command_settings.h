@@ -10,7 +10,16 @@
 
 #include <boost/program_options.hpp>
 
+#include <string>
+#include <vector>
+
 namespace clearview::app {
+
+/// Parses a command's arguments: every token is an option or its value. A stray word is refused
+/// (boost::program_options::error): without a positional description Boost dropped it, and
+/// `clearview sim foo` ran as if it were not there.
+boost::program_options::parsed_options parseCommandLine(
+    const std::vector<std::string>& args, const boost::program_options::options_description& options);
 
 /// Adds --KEY VALUE for every key of `schema`, its help "doc [kind; default]".
 void addSchemaOptions(boost::program_options::options_description& options, const SettingsSchema& schema);

@@ -1,3 +1,4 @@
+#include "app/command_settings.h"
 #include "app/commands.h"
 #include "core/number_parsing.h"
 #include "robots/abb_axis_order.h"
@@ -74,7 +75,7 @@ int runModelCommand(const std::vector<std::string>& args) {
       "q", po::value<std::string>(), "joint vector \"q1 ... q7\" in chain order, rad (default: zeros)");
   po::variables_map vm;
   try {
-    po::store(po::command_line_parser(args).options(options).run(), vm);
+    po::store(parseCommandLine(args, options), vm);
     po::notify(vm);
   } catch (const po::error& e) {
     std::cerr << "clearview model: " << e.what() << "\n" << options;

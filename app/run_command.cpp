@@ -43,7 +43,7 @@ std::string defaultScenario() {
 bool parse(const std::vector<std::string>& args, po::options_description& options, po::variables_map& vm,
            const char* command) {
   try {
-    po::store(po::command_line_parser(args).options(options).run(), vm);
+    po::store(parseCommandLine(args, options), vm);
     po::notify(vm);
   } catch (const std::exception& e) {
     std::cerr << "clearview " << command << ": " << e.what() << "\n";
@@ -256,6 +256,7 @@ int runRunCommand(const std::vector<std::string>& args) {
   opt.progress = !vm.count("quiet");
   opt.live = !vm.count("headless");
   opt.realtime = true;
+  opt.rest_at_end = true;
   opt.live_plot = opt.live;
   opt.stop = &g_stop;
   opt.master = master.get();
@@ -272,7 +273,8 @@ int runRunCommand(const std::vector<std::string>& args) {
     opt.robot = robot.get();
     const SimSummary s = runSimulation(request.scenario, opt);
     printRunResult(request, opt, s);
-    return s.robot_fault.empty() ? kExitOk : kExitFailure;
+    // The exit-code rule (README): 1 for a run interrupted or failed at run time.
+    return s.robot_fault.empty() && !s.interrupted && s.failure.empty() ? kExitOk : kExitFailure;
   } catch (const std::exception& e) {
     std::cerr << "clearview run: " << e.what() << "\n";
     return kExitFailure;

@@ -41,7 +41,8 @@ bool renderPlots(const std::string& run_dir, const Scenario& sc) {
         "set output 'velocities.png'\n"
         "set multiplot layout 3,1 title 'Master (dashed) and slave (solid) TCP velocity in the camera "
         "frame'\n"
-        "set key inside top right\n"
+        "set key below horizontal\n"  // a legend inside lay over the curves
+
         "set xlabel ''\n"
         "set ylabel 'v_x (m/s)'\n"
         "plot 'log.csv' using 't':'master_vx' with lines dt 2 lc rgb '#d62728' title 'master', '' using "
@@ -61,12 +62,14 @@ bool renderPlots(const std::string& run_dir, const Scenario& sc) {
         "set multiplot layout 2,1 title 'FSM state and occlusion margin'\n"
         "set xlabel ''; set ylabel 'state'\n"
         "set ytics ('S_S' 0, 'S_A' 1, 'S_C' 2, 'S_O' 3); set yrange [-0.5:3.5]\n"
-        "set key inside top right\n"
+        "set key below horizontal\n"  // a legend inside lay over the curves
+
         "plot 'log.csv' using 't':(column('stalled') > 0 ? 3.4 : NaN) with points pt 5 ps 0.3 lc rgb "
         "'#d62728' title 'operator stalled', '' using 't':(state(strcol('state'))) with steps lw 2 lc rgb "
         "'#9467bd' notitle\n"
         "set ytics auto; set yrange [-60:260]; set xlabel 't (s)'; set ylabel 'margin (px, clipped to 260)'\n"
-        "set key inside top right\n"
+        "set key below horizontal\n"  // a legend inside lay over the curves
+
         "plot 'log.csv' using 't':(nan(column('true_occlusion_margin'))) with lines lc rgb '#8c564b' title "
         "'true "
         "(signed, negative = hidden)', '' using 't':(nan(column('occlusion_margin'))) with lines dt 2 lc rgb "

@@ -1,5 +1,6 @@
 #include "app/scenario.h"
 #include "core/data_directory.h"
+#include "core/number_parsing.h"
 #include "core/quiet_stdout.h"
 
 #include "core/observation.h"
@@ -7,13 +8,17 @@
 #include "core/settings_schema.h"
 #include "robots/dual_arm_model.h"
 #include "robots/robot_description.h"
+#include "teleop/scripted_master.h"
 
 #include <visp3/core/vpXmlParserCamera.h>
 
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <iostream>
+#include <iterator>
 #include <sstream>
 
 namespace clearview::app {
@@ -249,6 +254,13 @@ bool hasSection(const Settings& s, const std::string& section) {
   return false;
 }
 
+/// A bound or a measured value for a message: %g.
+std::string formatBound(double v) {
+  std::ostringstream o;
+  o << v;
+  return o.str();
+}
+
 void readBox(const Settings& s, const std::string& prefix, SimBox& box) {
   const SettingsSchema& schema = scenarioSchema();
   for (const char* key : {".position", ".size"})
@@ -455,8 +467,47 @@ bool SimBox::overlap(const SimBox& a, const std::vector<Eigen::Vector3d>& a_vert
   return !separated(a, a_vertices, b_vertices) && !separated(b, b_vertices, a_vertices);
 }
 
+namespace {
+
+/// ViSP's XML parser reads numbers with atof and atoi: "abc" and 1e-300 came out as px = 0, -640 as width
+/// 0, 640.5 as 640. The text of every <px>, <py>, <u0>, <v0> (numbers) and <image_width>, <image_height>
+/// (whole numbers) of the file is checked first, as written.
+void checkCameraXmlText(const std::string& file, const std::string& name) {
+  std::error_code ec;
+  const auto bytes = fs::file_size(file, ec);
+  constexpr std::uintmax_t kMaxBytes = 1 << 20;  // calibration files are a few kB
+  if (ec || bytes > kMaxBytes)
+    throw SettingsError(file + ": not a camera calibration file (" +
+                        (ec ? ec.message() : std::to_string(bytes) + " bytes, at most 1 MiB") + ")");
+  std::ifstream in(file);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  for (const char* tag : {"px", "py", "u0", "v0", "image_width", "image_height"}) {
+    const std::string open = std::string("<") + tag + ">", close = std::string("</") + tag + ">";
+    const bool whole = tag[0] == 'i';
+    for (size_t at = text.find(open); at != std::string::npos; at = text.find(open, at + 1)) {
+      const size_t begin = at + open.size(), end = text.find(close, begin);
+      if (end == std::string::npos) break;  // ViSP's parser reports the broken file
+      std::string value = text.substr(begin, end - begin);
+      value.erase(0, value.find_first_not_of(" \t\r\n"));
+      value.erase(value.find_last_not_of(" \t\r\n") + 1);
+      double number = 0;
+      long count = 0;
+      const bool ok = whole ? parseCount(value, count) && count > 0 : parseFiniteNumber(value, number);
+      if (!ok)
+        throw SettingsError(file + ": camera '" + name + "': " + tag + " = '" + shortened(value) +
+                            "': expected " + (whole ? "a whole number of pixels" : "a finite number"));
+      if ((tag == std::string("px") || tag == std::string("py")) && !(number >= 1.0))
+        throw SettingsError(file + ": camera '" + name + "': " + tag + " = '" + value +
+                            "': must be a focal length in pixels, in [1, 100000]");
+    }
+  }
+}
+
+}  // namespace
+
 CameraIntrinsics loadCameraCalibration(const std::string& file, const std::string& name) {
   if (!fs::exists(file)) throw SettingsError(file + ": camera calibration file not found");
+  checkCameraXmlText(file, name);
   vpXmlParserCamera parser;
   vpCameraParameters cam;
   int rc = vpXmlParserCamera::SEQUENCE_ERROR;
@@ -493,8 +544,13 @@ void checkCameraIntrinsics(const std::string& where, double px, double py, doubl
     o << v;
     return o.str();
   };
-  if (!(std::isfinite(px) && px > 0)) bad("px", text(px), "must be a positive focal length in pixels");
-  if (!(std::isfinite(py) && py > 0)) bad("py", text(py), "must be a positive focal length in pixels");
+  // 1e5 px is a 0.3 degree field of view across 640 px: no camera that sees a table (px = 1e308 was taken
+  // and failed every QP).
+  constexpr double kMaxFocal = 1e5;
+  if (!(std::isfinite(px) && px >= 1 && px <= kMaxFocal))
+    bad("px", text(px), "must be a focal length in pixels, in [1, 100000]");
+  if (!(std::isfinite(py) && py >= 1 && py <= kMaxFocal))
+    bad("py", text(py), "must be a focal length in pixels, in [1, 100000]");
   if (width < kMinImageSide || width > kMaxImageSide || height < kMinImageSide || height > kMaxImageSide)
     bad("image_width x image_height", std::to_string(width) + " x " + std::to_string(height),
         "each side must be " + std::to_string(kMinImageSide) + ".." + std::to_string(kMaxImageSide) + " px");
@@ -524,8 +580,18 @@ Settings scenarioSettings(const std::string& file, const std::vector<std::string
   for (const std::string& o : overrides)
     s.set(o);
   if (s.has("controller.defaults")) {  // a scenario may name another controller parameter file
+    const std::string defaults_file = s.path("controller.defaults");
+    std::error_code ec;
+    if (!fs::is_regular_file(defaults_file, ec))
+      throw SettingsError(s.where("controller.defaults") + ": " + defaults_file +
+                          " is not a file (a controller parameter file such as data/controller/default.ini)");
+    Settings own;
+    own.loadFile(defaults_file);
+    if (own.keys().empty())
+      throw SettingsError(s.where("controller.defaults") + ": " + defaults_file +
+                          " sets no key (the built-in defaults would run without a word)");
     Settings again;
-    again.loadFile(s.path("controller.defaults"));
+    again.loadFile(defaults_file);
     again.loadFile(file);
     for (const std::string& o : overrides)
       again.set(o);
@@ -607,6 +673,13 @@ Scenario loadScenario(const std::string& file, const std::vector<std::string>& o
   if (!sc.operator_replay.empty() && !fs::is_regular_file(sc.operator_replay))
     throw SettingsError(s.where("operator.replay") + ": " + sc.operator_replay +
                         ": no such master recording");
+  if (!sc.operator_replay.empty()) {  // read once here: a malformed recording is bad input, not a failed run
+    try {
+      CsvReplayMaster check(sc.operator_replay);
+    } catch (const std::exception& e) {
+      throw SettingsError(s.where("operator.replay") + ": " + e.what());
+    }
+  }
   if (sc.operator_replay.empty()) sc.waypoints = s.points("operator.waypoints");
   sc.operator_speed = schema.number(s, "operator.speed");
   if (s.has("operator.give_up_s")) sc.operator_give_up_s = schema.number(s, "operator.give_up_s");
@@ -641,7 +714,11 @@ Scenario loadScenario(const std::string& file, const std::vector<std::string>& o
   sc.controller.command_latency_ticks = sc.robot_latency_ticks;
   sc.camera_file = s.path("camera.calibration");
   sc.camera_name = s.text("camera.name");
-  sc.camera = loadCameraCalibration(sc.camera_file, sc.camera_name);
+  try {
+    sc.camera = loadCameraCalibration(sc.camera_file, sc.camera_name);
+  } catch (const SettingsError& e) {  // the calibration's own message, and the keys that led to it
+    throw SettingsError(s.where("camera.calibration") + ", " + s.where("camera.name") + ": " + e.what());
+  }
   readVision(s, sc);
   if (sc.scene && sc.vision_source == "camera") {
     // A live camera measures the scene's occluders, whatever the scenario's sections say: size for those.
@@ -650,8 +727,75 @@ Scenario loadScenario(const std::string& file, const std::vector<std::string>& o
       sc.controller.occluder_vertices.push_back(
           std::min(static_cast<int>(o->model.points.size()), kMaxOccluderVertices));
   }
+  checkPlausible(s, sc);
   checkWorld(sc, file);
   return sc;
+}
+
+void checkPlausible(const Settings& s, const Scenario& sc) {
+  const double table = sc.controller.collision_config.table_height;
+  auto fail = [&](const std::string& key, const std::string& why) {
+    throw SettingsError(s.where(key) + ": " + why + " (docs/scenarios.md, \"Plausible worlds\")");
+  };
+  auto within = [](const Eigen::Vector3d& v, double bound) { return (v.array().abs() <= bound).all(); };
+  std::vector<const SimBox*> boxes = {&sc.goal};
+  for (const SimBox& o : sc.occluders)
+    boxes.push_back(&o);
+  for (const SimBox* b : boxes) {
+    if (!within(b->position, kWorkspaceBound))
+      fail(b->name + ".position",
+           "every coordinate must lie within " + formatBound(kWorkspaceBound) + " m of the robot's base");
+    if (!within(b->size, kWorkspaceBound))
+      fail(b->name + ".size", "every side must be at most " + formatBound(kWorkspaceBound) + " m");
+    if (b->velocity.norm() > kMaxObjectSpeed)
+      fail(b->name + ".velocity", "objects move at most " + formatBound(kMaxObjectSpeed) + " m/s");
+    if (!std::isfinite(table)) continue;
+    if (b->position.z() + 0.5 * b->size.z() <= table)
+      fail(b->name + ".position", "the object lies wholly under the table (its top at z = " +
+                                      formatBound(b->position.z() + 0.5 * b->size.z()) + " m, the table at " +
+                                      formatBound(table) + " m)");
+    const double end = std::min(b->move_stop, sc.duration);
+    const double bottom_then = b->centreAt(end).z() - 0.5 * b->size.z(),
+                 bottom_now = b->position.z() - 0.5 * b->size.z();
+    if (b->velocity.z() < 0 && bottom_then < std::min(bottom_now, table) - kTableSlack)
+      fail(b->name + ".velocity",
+           "the object moves down into the table (its bottom at z = " + formatBound(bottom_then) +
+               " m at t = " + formatBound(end) + " s, the table at " + formatBound(table) + " m)");
+  }
+  if (!sc.waypoints.empty()) {
+    // The farthest the tool arm's TCP can be from its first joint: every link's length laid end to end.
+    const RobotDescription robot = loadRobotDescription(sc.robot_model);
+    const ArmDescription& arm =
+        robot.arm(robot.camera_side == ArmSide::left ? ArmSide::right : ArmSide::left);
+    const Eigen::Vector3d shoulder = arm.joint_origins[0].translation();
+    double reach = arm.lMtcp.translation().norm();
+    for (int i = 1; i < kArmDof; ++i)
+      reach += arm.joint_origins[i].translation().norm();
+    for (size_t i = 0; i < sc.waypoints.size(); ++i) {
+      const Eigen::Vector3d& w = sc.waypoints[i];
+      const std::string which = "waypoint " + std::to_string(i + 1);
+      if (!within(w, kWorkspaceBound))
+        fail("operator.waypoints", which + ": every coordinate must lie within " +
+                                       formatBound(kWorkspaceBound) + " m of the robot's base");
+      if (std::isfinite(table) && w.z() < table)
+        fail("operator.waypoints", which + " lies under the table (z = " + formatBound(w.z()) +
+                                       " m, the table at " + formatBound(table) + " m)");
+      if ((w - shoulder).norm() > reach)
+        fail("operator.waypoints", which + " is out of the tool arm's reach: " +
+                                       formatBound((w - shoulder).norm()) + " m from its first joint, its " +
+                                       "links laid end to end reach " + formatBound(reach) + " m");
+    }
+  }
+  // The image references lie inside the field of view's limits (measured from the image's corners).
+  const double margin = sc.controller.fov_margin;
+  for (const char* key : {"controller.tool_reference_offset", "controller.goal_reference_offset"}) {
+    const Eigen::Vector2d o = s.vector2(key);
+    if (!(o.x() >= margin && o.x() <= sc.camera.width - margin && o.y() >= margin &&
+          o.y() <= sc.camera.height - margin))
+      fail(key, "the reference must lie inside the field of view's limits: " + formatBound(margin) + ".." +
+                    formatBound(sc.camera.width - margin) + " x " + formatBound(margin) + ".." +
+                    formatBound(sc.camera.height - margin) + " px from the image's corner");
+  }
 }
 
 void checkWorld(const Scenario& sc, const std::string& file) {

@@ -133,6 +133,16 @@ class WorldError : public SettingsError {
 /// every 10 ms). loadScenario() calls it.
 void checkWorld(const Scenario& scenario, const std::string& file);
 
+/// Plausible worlds (docs/scenarios.md): every object's position within kWorkspaceBound of the base, its
+/// sides at most that, its speed at most kMaxObjectSpeed, not wholly under the table nor moving down into it
+/// (kTableSlack); every waypoint within the bound, on or above the table and within the tool arm's reach
+/// (its links laid end to end from its first joint); the image references inside the FoV limits. Throws
+/// SettingsError naming the key and value.
+constexpr double kWorkspaceBound = 2.0;  ///< m
+constexpr double kMaxObjectSpeed = 1.0;  ///< m/s
+constexpr double kTableSlack = 0.005;    ///< m
+void checkPlausible(const Settings& s, const Scenario& scenario);
+
 /// Every key a scenario may set (its own and the controller's `controller.*`), declared once
 /// (settings_schema.h): loadScenario() checks the layered settings against it.
 const SettingsSchema& scenarioSchema();

@@ -1,3 +1,4 @@
+#include "app/command_settings.h"
 #include "app/commands.h"
 #include "app/interrupt.h"
 #include "app/output_files.h"
@@ -45,7 +46,7 @@ int runSimCommand(const std::vector<std::string>& args) {
       "clearview track on them")("quiet", "no progress display");
   po::variables_map vm;
   try {
-    po::store(po::command_line_parser(args).options(options).run(), vm);
+    po::store(parseCommandLine(args, options), vm);
     po::notify(vm);
   } catch (const po::error& e) {
     std::cerr << "clearview sim: " << e.what() << "\n" << options;
@@ -85,6 +86,10 @@ int runSimCommand(const std::vector<std::string>& args) {
   try {
     if (!opt.record.empty()) checkImageOutputName("--record", opt.record, false);
     if (!opt.record_camera.empty()) checkImageOutputName("--record-camera", opt.record_camera, false);
+    if (!opt.record_camera.empty() && scenario.vision_source != "rendered")
+      throw SettingsError("--record-camera '" + opt.record_camera +
+                          "' needs vision.source = rendered (it is " + scenario.vision_source +
+                          ": there is no camera image to record)");
   } catch (const std::exception& e) {
     std::cerr << "clearview sim: " << e.what() << "\n";
     return kExitUsage;

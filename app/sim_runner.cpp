@@ -23,27 +23,34 @@
 #include <memory>
 #include <thread>
 
+#include <unistd.h>
+
 namespace clearview::app {
 namespace {
 
 namespace fs = std::filesystem;
 
-/// Ramps a real robot's velocity command to zero within the acceleration limits, then holds zero until its
-/// measured velocity is (nearly) zero or 2 s have passed.
-void bringToRest(Robot& robot, const DualArmModel& model, double dt) {
+/// Ramps the robot's velocity command to zero within the acceleration limits, then holds zero until its
+/// measured velocity is (nearly) zero or 2 s have passed: a real robot on the wall clock, a simulated one
+/// (`simulated`, the same robot) stepped tick by tick.
+void bringToRest(Robot& robot, const DualArmModel& model, double dt, SimulatedDualArm* simulated = nullptr) {
   JointCommand cmd;
   cmd.velocity = robot.state().qd;
   const auto start = std::chrono::steady_clock::now();
+  const long max_ticks = static_cast<long>(std::ceil(2.0 / dt));
   for (long k = 0;; ++k) {
     for (int j = 0; j < kDof; ++j) {
       const double dv = model.accelerationLimits()[j] * dt;
       cmd.velocity[j] -= std::clamp(cmd.velocity[j], -dv, dv);
     }
     robot.send(cmd);
-    std::this_thread::sleep_until(start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                              std::chrono::duration<double>((k + 1) * dt)));
+    if (simulated)
+      simulated->step(dt);
+    else
+      std::this_thread::sleep_until(start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                std::chrono::duration<double>((k + 1) * dt)));
     if ((cmd.velocity.cwiseAbs().maxCoeff() == 0 && robot.state().qd.cwiseAbs().maxCoeff() < 1e-3) ||
-        std::chrono::steady_clock::now() - start > std::chrono::seconds(2))
+        (simulated ? k + 1 >= max_ticks : std::chrono::steady_clock::now() - start > std::chrono::seconds(2)))
       break;
   }
 }
@@ -120,6 +127,7 @@ void writeSummary(const SimSummary& s, const std::string& file) {
   j["estop"] = s.estop;
   j["output_dropped_ticks"] = s.output_dropped_ticks;
   j["robot_fault"] = s.robot_fault.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.robot_fault);
+  j["final_joint_speed"] = s.final_joint_speed;
   j["failure"] = s.failure.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.failure);
   if (!s.link.empty()) j["link"] = s.link;
   j["master"] = s.master;
@@ -220,9 +228,13 @@ class RunLoop {
 
   /// Tick k; false when the run ends after it (the operator quit, a robot fault).
   bool tick(long k);
-  /// Brings a real robot to rest (before the logs close).
+  /// Brings a real robot to rest (before the logs close), and a simulated one when asked to
+  /// (SimOptions::rest_at_end).
   void bringRobotToRest() {
-    if (!simulated_) bringToRest(robot_, model_, dt_);
+    if (!simulated_)
+      bringToRest(robot_, model_, dt_);
+    else if (opt_.rest_at_end)
+      bringToRest(robot_, model_, dt_, simulated_);
   }
   /// After the last tick k - 1: closes the outputs and completes the summary.
   void finish(long k);
@@ -280,6 +292,7 @@ class RunLoop {
   bool teleop_on_ = true;  ///< the live window's t key stops and restarts teleoperation
   long external_limit_ticks_ = 0;
   int last_percent_ = -1;
+  const bool tty_ = isatty(fileno(stderr)) != 0;  ///< stderr is a terminal: progress redraws in place
 };
 
 MasterCommand RunLoop::readOperator(double t) {
@@ -339,8 +352,9 @@ void RunLoop::printProgress(long k, double t, FsmStateId state) {
   if (!opt_.progress) return;
   const int percent = static_cast<int>(100 * (k + 1) / ticks_);
   if (percent / 10 != last_percent_ / 10) {
-    std::fprintf(stderr, "\rsim %s: %3d%%  t = %5.1f s  state %s", sc_.name.c_str(), percent, t,
-                 letter(state));
+    // On a terminal the line redraws in place; into a file or a pipe, one line every tenth.
+    std::fprintf(stderr, "%ssim %s: %3d%%  t = %5.1f s  state %s%s", tty_ ? "\r" : "", sc_.name.c_str(),
+                 percent, t, letter(state), tty_ ? "" : "\n");
     std::fflush(stderr);
   }
   last_percent_ = percent;
@@ -391,7 +405,7 @@ bool RunLoop::tick(long k) {
 }
 
 void RunLoop::finish(long k) {
-  if (opt_.progress) std::fprintf(stderr, "\n");
+  if (opt_.progress && tty_) std::fprintf(stderr, "\n");
   bringRobotToRest();  // the robot first, then the logs
   output_->finish();
   CameraView& view = output_->view();
@@ -403,6 +417,7 @@ void RunLoop::finish(long k) {
 }
 
 void RunLoop::completeSummary(long k) {
+  sum_.final_joint_speed = robot_.state().qd.cwiseAbs().maxCoeff();
   recorder_->finish();
   vision_.summarize(sum_);
   sum_.ticks = k;
@@ -442,11 +457,11 @@ SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
   } catch (const std::exception& e) {
     // Whatever stopped the loop (a vision thread's failure handed over, an output's, a driver's, a bug):
     // the robot is brought to rest first, then what was logged is kept, then the failure goes on.
-    if (opt.progress) std::fprintf(stderr, "\n");
+    if (opt.progress && isatty(fileno(stderr))) std::fprintf(stderr, "\n");
     run.abandon(k, e.what());
     throw;
   } catch (...) {
-    if (opt.progress) std::fprintf(stderr, "\n");
+    if (opt.progress && isatty(fileno(stderr))) std::fprintf(stderr, "\n");
     run.abandon(k, "an unknown exception");
     throw;
   }

@@ -26,6 +26,9 @@ struct SimOptions {
   bool files = true;      ///< write log.csv and camera_view.png (a sweep keeps only summary.json)
   bool live = false;      ///< show the camera view in a window (when $DISPLAY is set), at real-time pace
   bool realtime = false;  ///< keep real-time pace even without a window
+  /// Ramp a simulated robot to rest at the end, as a real one always is (clearview run: the simulated robot
+  /// is the stand-in on which people rehearse).
+  bool rest_at_end = false;
   /// Write the camera view (with overlays) as a video or image sequence at the vision rate.
   std::string record;
   /// Write the synthetic camera's raw images likewise (vision.source=rendered).
@@ -122,6 +125,9 @@ struct SimSummary {
   /// The run-time failure that ended the run (an output that could not be written, the vision thread's
   /// failure), empty if none; the run's command then exits 1.
   std::string failure;
+  /// The fastest joint (rad/s) as the run's outputs close: 0 after a ramp to rest (real robots, clearview
+  /// run), the last tick's speed in a simulation that just stops.
+  double final_joint_speed = 0.0;
   /// The master device: its name ("scripted" for the scenario's operator), the fault that stopped it (the
   /// run goes on with the dead-man released) and its own figures (MasterDevice::counters).
   std::string master = "scripted";

@@ -1,6 +1,7 @@
 // clearview sweep: runs a randomised family of scenes with several controllers, in parallel, and writes the
 // report (docs/sweep.md).
 
+#include "app/command_settings.h"
 #include "app/commands.h"
 #include "app/interrupt.h"
 #include "app/output_files.h"
@@ -164,6 +165,24 @@ SweepFamily loadFamily(const po::variables_map& vm, const std::vector<std::strin
       const std::string what = e.what();
       const size_t at = what.find(": [");
       c.invalid = at == std::string::npos ? what : what.substr(at + 2);
+    } catch (const SettingsError& e) {
+      // A drawn value is applied as an override: say which --vary drew it, not "--set".
+      const std::string what = e.what(), prefix = "--set: ";
+      const size_t eq = what.find(" = ");
+      if (what.rfind(prefix, 0) != 0 || eq == std::string::npos) throw;
+      const std::string key = what.substr(prefix.size(), eq - prefix.size());
+      for (const std::string& set : sets)
+        if (set.rfind(key + "=", 0) == 0) throw;  // the user's own --set
+      for (const SweepVariation& v : f.variations) {
+        const std::string box = v.key.substr(0, v.key.find('.')) + ".";
+        const bool drew = key == v.key || (v.key == "extra_boxes" && key.rfind("occluder", 0) == 0) ||
+                          (v.key.size() > 7 && v.key.compare(v.key.size() - 7, 7, ".height") == 0 &&
+                           key.rfind(box, 0) == 0);
+        if (drew)
+          throw SettingsError("--vary '" + v.spec + "' drew, in case " + std::to_string(i) + ", " +
+                              what.substr(prefix.size()));
+      }
+      throw;
     }
     if (c.invalid.empty())
       for (const std::string& mode : modes) {
@@ -186,7 +205,7 @@ std::optional<int> parseSweepArguments(const std::vector<std::string>& args, po:
                                        std::string& config_dir) {
   po::options_description options = sweepOptions();
   try {
-    po::store(po::command_line_parser(args).options(options).run(), vm);
+    po::store(parseCommandLine(args, options), vm);
     if (vm.count("config")) {
       const std::string file = vm["config"].as<std::string>();
       std::ifstream in(file);

@@ -1,3 +1,4 @@
+#include "app/command_settings.h"
 #include "app/commands.h"
 #include "app/image_draw.h"
 #include "app/output_files.h"
@@ -13,11 +14,14 @@
 
 #include <Eigen/Geometry>
 
+#include <cctype>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <regex>
+
+#include <unistd.h>
 
 namespace clearview::app {
 namespace {
@@ -118,6 +122,81 @@ po::options_description trackOptions() {
   return options;
 }
 
+/// The largest image side read (px): CameraIntrinsics' own bound. A 20000 x 20000 PNG was decoded whole
+/// (2.47 GB, 6.6 s) before its size was refused.
+constexpr unsigned long kMaxImageSideRead = 8192;
+
+/// The size an image file's header announces, read before anything is decoded (PNG's IHDR, the PNM header,
+/// JPEG's start-of-frame); false when the header is not one of those or is cut short.
+bool imageHeaderSize(const std::string& file, unsigned long& width, unsigned long& height) {
+  std::ifstream in(file, std::ios::binary);
+  unsigned char h[32] = {};
+  in.read(reinterpret_cast<char*>(h), sizeof h);
+  const std::streamsize n = in.gcount();
+  auto be = [&](int at, int bytes) {
+    unsigned long v = 0;
+    for (int i = 0; i < bytes; ++i)
+      v = (v << 8) | h[at + i];
+    return v;
+  };
+  if (n >= 24 && h[0] == 0x89 && h[1] == 'P' && h[2] == 'N' && h[3] == 'G') {  // signature, IHDR first
+    width = be(16, 4);
+    height = be(20, 4);
+    return true;
+  }
+  if (n >= 2 && h[0] == 'P' && h[1] >= '1' && h[1] <= '6') {  // "P5 <w> <h> ..." with # comments
+    in.clear();
+    in.seekg(2);
+    unsigned long values[2] = {0, 0};
+    for (unsigned long& v : values) {
+      for (int c = in.peek(); c != EOF && (std::isspace(c) || c == '#'); c = in.peek()) {
+        if (c == '#')
+          in.ignore(1 << 16, '\n');
+        else
+          in.get();
+      }
+      if (!(in >> v)) return false;
+    }
+    width = values[0];
+    height = values[1];
+    return true;
+  }
+  if (n >= 2 && h[0] == 0xFF && h[1] == 0xD8) {  // JPEG: walk the markers to a start of frame
+    in.clear();
+    in.seekg(2);
+    for (int markers = 0; markers < 1000; ++markers) {
+      unsigned char m[9];
+      if (!in.read(reinterpret_cast<char*>(m), 4) || m[0] != 0xFF) return false;
+      const int type = m[1], length = (m[2] << 8) | m[3];
+      const bool sof = type >= 0xC0 && type <= 0xCF && type != 0xC4 && type != 0xC8 && type != 0xCC;
+      if (sof) {
+        if (!in.read(reinterpret_cast<char*>(m), 5)) return false;
+        height = (static_cast<unsigned long>(m[1]) << 8) | m[2];
+        width = (static_cast<unsigned long>(m[3]) << 8) | m[4];
+        return true;
+      }
+      if (length < 2) return false;
+      in.seekg(length - 2, std::ios::cur);
+    }
+  }
+  return false;
+}
+
+/// Reads one image file, its size checked from its header first; every failure names the file.
+void readImage(vpImage<unsigned char>& I, const std::string& file) {
+  unsigned long width = 0, height = 0;
+  if (imageHeaderSize(file, width, height) &&
+      (width == 0 || height == 0 || width > kMaxImageSideRead || height > kMaxImageSideRead))
+    throw std::invalid_argument(file + ": an image of " + std::to_string(width) + " x " +
+                                std::to_string(height) + " px (each side must be 1.." +
+                                std::to_string(kMaxImageSideRead) + "): not read");
+  try {
+    vpImageIo::read(I, file);
+  } catch (const std::exception& e) {
+    throw std::runtime_error(file + ": cannot read the image: " + e.what());
+  }
+}
+
 /// The frames of --input: one image, an image sequence (printf-style pattern) or a video, read by index.
 class FrameSource {
  public:
@@ -126,14 +205,34 @@ class FrameSource {
       : input_(input),
         pattern_(input.find('%') != std::string::npos),
         single_(isImageFile(input) && !pattern_) {
+    std::error_code ec;
+    if (fs::is_directory(input, ec))
+      throw std::invalid_argument(input + ": is a directory; --input is an image, an image sequence " +
+                                  "(frame%04d.png) or a video");
     if (single_) {
-      if (!fs::exists(input)) throw std::runtime_error(input + ": no such image");
-      vpImageIo::read(I, input);
+      if (!fs::exists(input)) throw std::invalid_argument(input + ": no such image");
+      readImage(I, input);
       return;
     }
-    if (pattern_) checkOutputName("--input", input);  // ViSP formats it with sprintf too
+    if (pattern_) {
+      checkOutputName("--input", input);  // ViSP formats it with sprintf too
+      long found = -1;
+      for (long i = 0; i <= kGapSearch && found < 0; ++i)
+        if (fs::exists(frameFileName(input, i))) found = i;
+      if (found < 0)
+        throw std::invalid_argument(input + ": no frame of this image sequence exists (looked for " +
+                                    frameFileName(input, 0) + " to " + frameFileName(input, kGapSearch) +
+                                    ")");
+      readImage(I, frameFileName(input, found));  // its size checked before the reader decodes it
+    } else if (!fs::exists(input)) {
+      throw std::invalid_argument(input + ": no such video");
+    }
     reader_.setFileName(input);
-    reader_.open(I);  // reads the first frame into I
+    try {
+      reader_.open(I);  // reads the first frame into I
+    } catch (const std::exception& e) {
+      throw std::invalid_argument(input + ": cannot read it as a video or an image sequence: " + e.what());
+    }
     first_ = reader_.getFirstFrameIndex();
     long last = reader_.getLastFrameIndex();
     // vpVideoReader ends an image sequence at its first gap: look on for the frames after one, so that
@@ -165,7 +264,7 @@ class FrameSource {
         if (pattern_) {
           const std::string name = frameFileName(input_, first_ + k);
           read = fs::exists(name);
-          if (read) vpImageIo::read(I, name);
+          if (read) readImage(I, name);
         } else {
           read = reader_.getFrame(I, first_ + k);
         }
@@ -174,9 +273,11 @@ class FrameSource {
       }
       if (read) return true;
       if (!pattern_) {
-        if (k + 1 < frames_)
+        if (k + 1 < frames_) {  // a video cut short: the frames its header announces are missing
           std::fprintf(stderr, "\ntrack: %s ends after %ld frames (its header announces %ld)\n",
                        input_.c_str(), k, frames_);
+          missing_ += frames_ - k;
+        }
         frames_ = k;
         return false;
       }
@@ -251,9 +352,7 @@ class PoseSource {
     }
     scene_ = std::make_unique<Scene>(loadScene(scene_arg));
     ObjectTracker::Config tc;
-    const std::string mode = vm["model-tracking"].as<std::string>();
-    if (mode != "off" && mode != "klt" && mode != "edges" && mode != "edges+klt")
-      throw std::invalid_argument("--model-tracking '" + mode + "': expected off, klt, edges or edges+klt");
+    const std::string mode = vm["model-tracking"].as<std::string>();  // checked with the options
     tc.model_tracking = mode != "off";
     tc.edges = mode == "edges" || mode == "edges+klt";
     tc.klt = mode == "klt" || mode == "edges+klt";
@@ -302,7 +401,7 @@ int runTrackCommand(const std::vector<std::string>& args) {
   po::options_description options = trackOptions();
   po::variables_map vm;
   try {
-    po::store(po::command_line_parser(args).options(options).run(), vm);
+    po::store(parseCommandLine(args, options), vm);
     po::notify(vm);
     if (vm.count("help")) {
       std::cout
@@ -318,6 +417,13 @@ int runTrackCommand(const std::vector<std::string>& args) {
     for (const char* required : {"input", "camera", "scene"})
       if (!vm.count(required)) throw std::invalid_argument(std::string("--") + required + " is required");
     if (vm.count("annotate")) checkImageOutputName("--annotate", vm["annotate"].as<std::string>(), true);
+    const std::string mode = vm["model-tracking"].as<std::string>();
+    if (mode != "off" && mode != "klt" && mode != "edges" && mode != "edges+klt")
+      throw std::invalid_argument("--model-tracking '" + mode + "': expected off, klt, edges or edges+klt");
+    if (mode != "off" && !fs::is_regular_file(vm["scene"].as<std::string>()))
+      throw std::invalid_argument("--model-tracking " + mode +
+                                  ": the model-based tracker needs a scene file, " + "not the tag sheet '" +
+                                  vm["scene"].as<std::string>() + "'");
     if (vm.count("out")) checkOutputName("--out", vm["out"].as<std::string>());
   } catch (const std::exception& e) {
     std::cerr << "clearview track: " << e.what() << "\n";
@@ -357,16 +463,19 @@ int runTrackCommand(const std::vector<std::string>& args) {
     failure = kExitFailure;
     AnnotationWriter annotations(annotate_to, source.single());
     long k = 0, detections = 0;
+    const bool tty = isatty(fileno(stderr)) != 0;
     do {
       const double t = source.fps() > 0 ? k / source.fps() : 0.0;
       const size_t shown = poses.process(I, k, t, csv, annotate_to.empty() ? nullptr : &A);
       detections += static_cast<long>(shown);
       annotations.add(A, source.first() + k);
-      if (!quiet && !source.single())
-        std::fprintf(stderr, "\rtrack: frame %ld / %ld, %zu %ss", k + 1, source.frames(), shown,
-                     poses.what());
+      // On a terminal the line redraws in place; into a file or a pipe, one line every tenth.
+      if (!quiet && !source.single() &&
+          (tty || (10 * (k + 1)) / source.frames() != (10 * k) / source.frames() || k == 0))
+        std::fprintf(stderr, "%strack: frame %ld / %ld, %zu %ss%s", tty ? "\r" : "", k + 1, source.frames(),
+                     shown, poses.what(), tty ? "" : "\n");
     } while (source.next(k, I));
-    if (!quiet && !source.single()) std::fprintf(stderr, "\n");
+    if (!quiet && !source.single() && tty) std::fprintf(stderr, "\n");
     annotations.close();
     if (file.is_open()) {
       file.close();

@@ -11,8 +11,8 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
-#include <set>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 #include <vector>
@@ -168,6 +168,13 @@ std::vector<ShapeItem> parseShapeItems(const Settings& s, const std::string& key
   return items;
 }
 
+/// A link's shapes lie within this distance of its frame (m): no link of an arm the size of a person's is
+/// longer (a 10 m box was taken).
+constexpr double kMaxShapeSize = 1.0;  // (the messages say "1 m")
+/// Joint acceleration limits above this (rad/s^2) are no arm's (1e308 was taken): ABB's fastest axes reach
+/// a few hundred.
+constexpr double kMaxAcceleration = 1000.0;
+
 /// The `occluders` key: "NAME LINK cx cy cz hx hy hz; ..." with LINK the chain joint 1..7 whose link
 /// carries the box, centre and half sizes in that link's frame (m).
 std::vector<LinkBox> parseLinkBoxes(const Settings& s, const std::string& key) {
@@ -178,7 +185,11 @@ std::vector<LinkBox> parseLinkBoxes(const Settings& s, const std::string& key) {
     b.link = item.link;
     b.centre = Eigen::Vector3d(item.numbers[0], item.numbers[1], item.numbers[2]);
     b.half = Eigen::Vector3d(item.numbers[3], item.numbers[4], item.numbers[5]);
-    if ((b.half.array() <= 0).any()) throw ModelFileError(item.where + ": every half size must be positive");
+    if ((b.half.array() <= 0).any() || (b.half.array() > kMaxShapeSize).any() ||
+        (b.centre.array().abs() > kMaxShapeSize).any())
+      throw ModelFileError(
+          item.where +
+          ": every half size must be in (0, 1] m, and the centre within 1 m of the link's frame");
     boxes.push_back(b);
   }
   if (boxes.size() > static_cast<size_t>(kMaxLinkBoxes))
@@ -200,7 +211,10 @@ std::vector<CollisionCapsule> parseCapsules(const Settings& s, const std::string
     c.radius = item.numbers[6];
     if (!(c.radius > 0) || c.radius > 0.5)
       throw ModelFileError(item.where + ": the radius must be in (0, 0.5] m");
-    if ((c.a - c.b).norm() > 1.0) throw ModelFileError(item.where + ": the segment is longer than 1 m");
+    if ((c.a - c.b).norm() > kMaxShapeSize)
+      throw ModelFileError(item.where + ": the segment is longer than 1 m");
+    if (c.a.norm() > 2 * kMaxShapeSize || c.b.norm() > 2 * kMaxShapeSize)
+      throw ModelFileError(item.where + ": the segment's ends must lie within 2 m of the frame");
     capsules.push_back(c);
   }
   const int most = body ? kMaxBodyCapsules : kMaxArmCapsules;
@@ -271,7 +285,9 @@ ArmDescription loadArm(const urdf::ModelInterface& model, const std::string& fil
   const std::vector<double> acceleration = robotFileSchema().numbers(s, acc_key);
   for (int i = 0; i < kArmDof; ++i) {
     arm.acceleration[i] = acceleration[i];
-    if (!(arm.acceleration[i] > 0)) throw ModelFileError(s.where(acc_key) + ": every limit must be positive");
+    if (!(arm.acceleration[i] > 0 && arm.acceleration[i] <= kMaxAcceleration))
+      throw ModelFileError(s.where(acc_key) + ": every limit must be in (0, " +
+                           std::to_string(static_cast<int>(kMaxAcceleration)) + "] rad/s^2");
   }
   return arm;
 }
@@ -296,6 +312,8 @@ RobotDescription loadRobotDescription(const std::string& model_file) {
   d.base_link = s.text("base_link");
   d.camera_side = parseArmSide(s.text("camera_arm"));  // one of left, right: checked
 
+  if (!std::filesystem::is_regular_file(d.urdf_file))
+    fail(model_file, "urdf = '" + shortened(s.text("urdf")) + "': " + d.urdf_file + ": no such URDF file");
   const urdf::ModelInterfaceSharedPtr model = parseUrdf(d.urdf_file);
   d.name = model->getName();
   if (!model->getLink(d.base_link))

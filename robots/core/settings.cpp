@@ -17,8 +17,12 @@ namespace clearview {
 namespace po = boost::program_options;
 
 void Settings::loadFile(const std::string& file) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(file, ec))
+    throw SettingsError(file + ": is a directory, not a settings file");
   std::ifstream in(file);
   if (!in) throw SettingsError(file + ": cannot open the settings file");
+  files_.push_back(file);
   po::options_description none;
   po::parsed_options parsed(&none);
   try {
@@ -32,12 +36,21 @@ void Settings::loadFile(const std::string& file) {
     // Allow quoting a value ("x y z; x y z").
     if (value.size() >= 2 && value.front() == '"' && value.back() == '"')
       value = value.substr(1, value.size() - 2);
+    if (value.find('\0') != std::string::npos || o.string_key.find('\0') != std::string::npos)
+      throw SettingsError(file + ": " + shortened(o.string_key) +
+                          ": the line holds a NUL byte (not a text file?)");
     // Twice in one file is a slip (an edit that left the old line behind): which one was meant is unknown.
     if (const auto [it, fresh] = in_this_file.emplace(o.string_key, value); !fresh)
-      throw SettingsError(file + ": " + o.string_key + " is set twice in this file ('" + it->second +
-                          "', then '" + value + "')");
+      throw SettingsError(file + ": " + o.string_key + " is set twice in this file ('" +
+                          shortened(it->second) + "', then '" + shortened(value) + "')");
     entries_[o.string_key] = {value, file};
   }
+}
+
+std::string shortened(const std::string& value) {
+  constexpr size_t kQuoted = 80;
+  if (value.size() <= kQuoted) return value;
+  return value.substr(0, kQuoted) + "... (" + std::to_string(value.size()) + " characters)";
 }
 
 namespace {
@@ -86,18 +99,25 @@ std::vector<std::string> Settings::keys() const {
 void Settings::rejectUnknown(const std::set<std::string>& known) const {
   for (const auto& [key, e] : entries_)
     if (!known.count(key))
-      throw SettingsError(e.source + ": unknown key '" + key + "' (value '" + e.value + "')");
+      throw SettingsError(e.source + ": unknown key '" + shortened(key) + "' (value '" + shortened(e.value) +
+                          "')");
 }
 
 const Settings::Entry& Settings::entry(const std::string& key) const {
   const auto it = entries_.find(key);
-  if (it == entries_.end()) throw SettingsError("missing key '" + key + "'");
+  if (it == entries_.end()) {
+    std::string where;
+    for (const std::string& f : files_)
+      where += (where.empty() ? "" : ", ") + f;
+    throw SettingsError("missing key '" + key + "'" +
+                        (where.empty() ? std::string() : " (set in none of " + where + ")"));
+  }
   return it->second;
 }
 
 std::string Settings::where(const std::string& key) const {
   const Entry& e = entry(key);
-  return e.source + ": " + key + " = '" + e.value + "'";
+  return e.source + ": " + key + " = '" + shortened(e.value) + "'";
 }
 
 void Settings::fail(const std::string& key, const std::string& why) const {

@@ -19,6 +19,10 @@ class SettingsError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// A value as messages quote it: its first 80 characters and its length when longer (a 50 MB value was
+/// echoed whole).
+std::string shortened(const std::string& value);
+
 /// Throws SettingsError when two of the command line's `--set key=value` name one key (the last won
 /// silently, where a file that sets a key twice is refused).
 void rejectRepeatedSets(const std::vector<std::string>& assignments);
@@ -72,6 +76,7 @@ class Settings {
   std::vector<double> parseNumbers(const std::string& key, const std::string& text) const;
 
   std::map<std::string, Entry> entries_;
+  std::vector<std::string> files_;  ///< loaded, in order (a missing key's message names them)
 };
 
 }  // namespace clearview

@@ -30,15 +30,15 @@ string(REPLACE "<image_width>640</image_width>" "<image_width>2</image_width>" t
 string(REPLACE "<image_height>480</image_height>" "<image_height>2</image_height>" tiny "${tiny}")
 file(WRITE ${OUT}/tiny.xml "${tiny}")
 set(SIM sim --headless --quiet --no-plots --out ${OUT}/run --set duration=0.2)
-expect(2 "px-zero.xml: camera 'webcam' cannot be read: Camera parameter px = 0" ${SIM}
+expect(2 "px-zero.xml: camera 'webcam': px = '0': must be a focal length in pixels, in \\[1, 100000\\]" ${SIM}
        --set camera.calibration=${OUT}/px-zero.xml)
-expect(2 "px-nan.xml: camera 'webcam': px = nan: must be a positive focal length" ${SIM}
+expect(2 "px-nan.xml: camera 'webcam': px = 'nan': expected a finite number" ${SIM}
        --set camera.calibration=${OUT}/px-nan.xml)
 expect(2 "huge.xml: camera 'webcam': image_width x image_height = 65536 x 480: each side must be 64..8192" ${SIM}
        --set camera.calibration=${OUT}/huge.xml --set vision.source=rendered)
 expect(2 "tiny.xml: camera 'webcam': image_width x image_height = 2 x 2" ${SIM}
        --set camera.calibration=${OUT}/tiny.xml --set vision.source=rendered)
-expect(2 "px-zero.xml: camera 'webcam' cannot be read" track --input ${IMG} --camera ${OUT}/px-zero.xml
+expect(2 "px-zero.xml: camera 'webcam': px = '0'" track --input ${IMG} --camera ${OUT}/px-zero.xml
        --scene 36h11:0.053)
 # An image whose size is not the calibration's (a 2x2 image crashed the detector).
 file(WRITE ${OUT}/tiny.pgm "P5\n2 2\n255\n")
@@ -151,3 +151,101 @@ expect(2 "--samples must be 1..20000 \\(got 100000000\\)" sweep --samples 100000
 expect(2 "--seed '-1': expected a whole number" sweep --samples 2 --seed -1 --dry-run --out ${OUT}/sweep-seed)
 expect(2 "--modes: 'qp-fsm' is named twice" sweep --samples 2 --modes qp-fsm,qp-fsm --dry-run
        --out ${OUT}/sweep-modes)
+
+# A world no robot lives in (docs/scenarios.md, "Plausible worlds"): each ran, as if the value were not there.
+expect(2 "occluder.position = '1e308 0.19 0.06': every coordinate must lie within 2 m" ${SIM}
+       "--set" "occluder.position=1e308 0.19 0.06")
+expect(2 "operator.waypoints = '5 5 5': waypoint 1: every coordinate must lie within 2 m" ${SIM}
+       "--set" "operator.waypoints=5 5 5")
+expect(2 "waypoint 1 lies under the table \\(z = -0.05 m" ${SIM} "--set" "operator.waypoints=0.40 0.10 -0.05")
+expect(2 "waypoint 1 is out of the tool arm's reach: 1.[0-9]+ m from its first joint" ${SIM}
+       "--set" "operator.waypoints=1.5 0.5 0.5")
+expect(2 "occluder.position = '0.44 0.19 -0.2': the object lies wholly under the table" ${SIM}
+       "--set" "occluder.position=0.44 0.19 -0.2")
+expect(2 "goal.velocity = '0 0 -1': the object moves down into the table" ${SIM} "--set" "goal.velocity=0 0 -1"
+       --set goal.move_start=0 --set goal.move_stop=0.2)
+expect(2 "controller.tool_reference_offset = '8000 6000': the reference must lie inside the field of view's limits"
+       ${SIM} "--set" "controller.tool_reference_offset=8000 6000")
+# A camera with a focal length of 1e308 px (every QP failed), or one written as text or as a fraction of a
+# pixel, a width of -640 and of 640.5 px (read as 0 and 640 by ViSP's parser).
+foreach(case "px>554.3<;px>1e308<;px = 1e\\+308: must be a focal length in pixels, in \\[1, 100000\\]"
+             "px>554.3<;px>abc<;px = 'abc': expected a finite number"
+             "px>554.3<;px>1e-300<;px = '1e-300': must be a focal length in pixels"
+             "image_width>640<;image_width>-640<;image_width = '-640': expected a whole number of pixels"
+             "image_width>640<;image_width>640.5<;image_width = '640.5': expected a whole number of pixels")
+  list(GET case 0 from)
+  list(GET case 1 to)
+  list(GET case 2 message)
+  string(REPLACE "${from}" "${to}" xml "${webcam}")
+  string(MAKE_C_IDENTIFIER "${to}" name)
+  file(WRITE ${OUT}/cam-${name}.xml "${xml}")
+  expect(2 "cam-${name}.xml: camera 'webcam': ${message}" ${SIM} --set camera.calibration=${OUT}/cam-${name}.xml)
+endforeach()
+# A robot model with a 10 m link box and acceleration limits of 1e308 rad/s^2.
+file(READ ${DATA}/robots/yumi.ini robot)
+string(REPLACE "urdf = yumi.urdf" "urdf = ${DATA}/robots/yumi.urdf" robot "${robot}")
+string(REGEX REPLACE "acceleration_limits = 5 5 5 5 8 8 8" "acceleration_limits = 5 5 5 5 8 8 1e308" fast "${robot}")
+file(WRITE ${OUT}/fast.ini "${fast}")
+expect(2 "fast.ini: .*acceleration_limits = '5 5 5 5 8 8 1e308': every limit must be in \\(0, 1000\\] rad/s\\^2"
+       model --robot ${OUT}/fast.ini)
+string(REGEX REPLACE "occluders = \"([a-z_]+) ([0-9]) ([-0-9.]+) ([-0-9.]+) ([-0-9.]+) [-0-9.]+"
+                     "occluders = \"\\1 \\2 \\3 \\4 \\5 10" long "${robot}")
+file(WRITE ${OUT}/long.ini "${long}")
+expect(2 "long.ini: .*every half size must be in \\(0, 1\\] m" model --robot ${OUT}/long.ini)
+# controller.defaults naming a directory, /dev/null or an empty file: the built-in defaults ran silently.
+file(WRITE ${OUT}/empty.ini "")
+expect(2 "controller.defaults = '${OUT}': ${OUT} is not a file" ${SIM} --set controller.defaults=${OUT})
+expect(2 "controller.defaults = '/dev/null': /dev/null is not a file" ${SIM} --set controller.defaults=/dev/null)
+expect(2 "controller.defaults = '${OUT}/empty.ini': ${OUT}/empty.ini sets no key" ${SIM}
+       --set controller.defaults=${OUT}/empty.ini)
+# A directory as the scenario (said "missing key 'duration'"); a value with a NUL byte (cut at it); a 50 MB
+# value (echoed whole).
+expect(2 "${OUT}: is a directory, not a settings file" sim --headless --quiet --scenario ${OUT})
+file(READ ${DATA}/scenarios/reach-clear.ini clear)
+string(REPLACE "../" "${DATA}/" clear "${clear}")
+file(WRITE ${OUT}/nul.ini "${clear}\n")
+execute_process(COMMAND sh -c "printf '[log]\\ndecimation = 1\\0002\\n' >> '${OUT}/nul.ini'")
+expect(2 "nul.ini: log.decimation: the line holds a NUL byte" sim --headless --quiet --no-plots --scenario ${OUT}/nul.ini
+       --out ${OUT}/nul-run)
+string(REPEAT "x" 1000000 long_value)
+file(WRITE ${OUT}/long-value.ini "${clear}\n[vision]\nsource = ${long_value}\n")
+expect(2 "vision.source = 'x+\\.\\.\\. \\(1000000 characters\\)'" sim --headless --quiet --no-plots
+       --scenario ${OUT}/long-value.ini --out ${OUT}/long-run)
+# A malformed master recording is bad input (it exited 1, as a failed run); --record-camera without a
+# camera image likewise.
+file(WRITE ${OUT}/replay.csv "t,x,y,z\n0,0,0,0\nzero,1,2,3\n")
+expect(2 "operator.replay = '${OUT}/replay.csv': .*replay.csv:3: expected t,x,y,z" ${SIM}
+       --set operator.replay=${OUT}/replay.csv)
+expect(2 "--record-camera '${OUT}/c.avi' needs vision.source = rendered" ${SIM} --record-camera ${OUT}/c.avi)
+# track: the model-based tracker with a tag sheet (ignored), a directory as --input (a raw substr error), a
+# pattern that matches no file, a truncated PNG (without the file's name), a 20000 x 20000 PNG (decoded
+# whole before its size was refused: here only its header exists).
+set(TRACK track --camera ${SHEET_CAMERA} --scene 36h11:0.053)
+expect(2 "--model-tracking edges: the model-based tracker needs a scene file, not the tag sheet '36h11:0.053'"
+       ${TRACK} --input ${IMG} --model-tracking edges)
+expect(2 "--model-tracking 'foo': expected off, klt, edges or edges\\+klt" ${TRACK} --input ${IMG} --model-tracking foo)
+expect(2 "${OUT}: is a directory; --input is an image" ${TRACK} --input ${OUT})
+expect(2 "${OUT}/none%04d.png: no frame of this image sequence exists \\(looked for ${OUT}/none0000.png" ${TRACK}
+       --input ${OUT}/none%04d.png)
+execute_process(COMMAND sh -c "head -c 1000 '${IMAGES}/AprilTag/AprilTag.pgm' > '${OUT}/cut.pgm'")
+expect(2 "${OUT}/cut.pgm: cannot read the image" ${TRACK} --input ${OUT}/cut.pgm)
+# A video cut short: the frames its header announces and that are not there are missing (exit 1, as a
+# missing frame of an image sequence; it exited 0 with a note).
+execute_process(COMMAND ${CLEARVIEW} sim --headless --quiet --no-plots --out ${OUT}/avi-run --set duration=2
+                        --set vision.source=rendered --record-camera ${OUT}/whole.avi RESULT_VARIABLE rc)
+file(SIZE ${OUT}/whole.avi avi_bytes)
+math(EXPR half "${avi_bytes} / 2")
+execute_process(COMMAND head -c ${half} ${OUT}/whole.avi OUTPUT_FILE ${OUT}/cut.avi)
+expect(1 "cut.avi ends after [0-9]+ frames \\(its header announces 40\\)" track --camera
+       ${DATA}/cameras/webcam-640x480.xml --scene 36h11:0.053 --input ${OUT}/cut.avi --quiet)
+# The PNG signature and an IHDR of 20000 x 20000 (0x4E20), nothing after it.
+execute_process(COMMAND printf "\\211PNG\\r\\n\\032\\n\\000\\000\\000\\rIHDR\\000\\000N \\000\\000N \\010\\000\\000\\000\\000"
+                OUTPUT_FILE ${OUT}/huge.png)
+expect(2 "${OUT}/huge.png: an image of 20000 x 20000 px \\(each side must be 1..8192\\): not read" ${TRACK}
+       --input ${OUT}/huge.png)
+# A drawn value out of range is blamed on the --vary that drew it (it was "--set").
+expect(2 "--vary 'vision.noise_px=-5:-4' drew, in case 0, vision.noise_px = '-4" sweep --samples 1 --dry-run
+       --vary vision.noise_px=-5:-4 --out ${OUT}/sweep-vary)
+# A stray word on the command line (it was dropped, and the command ran as if it were not there).
+expect(2 "too many positional options" ${SIM} foo)
+expect(2 "too many positional options" sweep --samples 1 --dry-run --out ${OUT}/sweep-stray bar)

@@ -44,18 +44,29 @@ if(NOT rc EQUAL 1 OR NOT err MATCHES "no EGM session")
 endif()
 
 # Ctrl-C after 2 s of a 10 s run on the fake robot: stopped, at rest, outputs written.
-execute_process(COMMAND timeout -s INT 2.5 ${CLEARVIEW} run --robot egm --egm.port_left 28711 --egm.port_right 28712 --egm.watchdog_ms 100
+execute_process(COMMAND timeout --preserve-status -s INT 2.5 ${CLEARVIEW} run --robot egm --egm.port_left 28711 --egm.port_right 28712 --egm.watchdog_ms 100
                         --headless --quiet --set duration=10 --out ${OUT}/interrupted
                 COMMAND ${CLEARVIEW} fake-egm --duration 30 --until-idle 1 --egm.port_left 28711 --egm.port_right 28712
                 RESULTS_VARIABLE rcs OUTPUT_VARIABLE out ERROR_VARIABLE err)
 file(READ ${OUT}/interrupted/summary.json summary)
-if(NOT summary MATCHES "\"interrupted\": true" OR NOT EXISTS ${OUT}/interrupted/log.csv)
+# Interrupted is exit 1 (README's exit-code rule; it was 0).
+if(NOT summary MATCHES "\"interrupted\": true" OR NOT EXISTS ${OUT}/interrupted/log.csv OR NOT rcs MATCHES "^1;")
   message(FATAL_ERROR "Ctrl-C: exits ${rcs}\n${summary}\n${err}")
+endif()
+# On the simulated robot too, and the robot is ramped to rest before the outputs close, as a real one is
+# (the camera arm was left moving at 0.15 rad/s).
+execute_process(COMMAND timeout --preserve-status -s INT 2.5 ${CLEARVIEW} run --robot sim --headless --quiet --set duration=10
+                        --out ${OUT}/sim-interrupted RESULT_VARIABLE rc ERROR_VARIABLE err)
+file(READ ${OUT}/sim-interrupted/summary.json summary)
+string(REGEX MATCH "\"final_joint_speed\": ([-0-9.e]+)" m "${summary}")
+set(speed "${CMAKE_MATCH_1}")  # (the if's MATCHES below sets CMAKE_MATCH_1 anew)
+if(NOT rc EQUAL 1 OR NOT summary MATCHES "\"interrupted\": true" OR NOT speed LESS 0.001)
+  message(FATAL_ERROR "run --robot sim, Ctrl-C: exit ${rc}, final joint speed ${speed}\n${err}")
 endif()
 
 # SIGHUP (a dropped SSH session) and SIGTERM do what Ctrl-C does (SIGHUP used to kill the run mid-motion).
 foreach(sig HUP TERM)
-  execute_process(COMMAND timeout -s ${sig} 2.5 ${CLEARVIEW} run --robot egm --egm.port_left 28811 --egm.port_right 28812
+  execute_process(COMMAND timeout --preserve-status -s ${sig} 2.5 ${CLEARVIEW} run --robot egm --egm.port_left 28811 --egm.port_right 28812
                           --egm.watchdog_ms 100 --headless --quiet --set duration=10 --out ${OUT}/sig${sig}
                   COMMAND ${CLEARVIEW} fake-egm --duration 30 --until-idle 1 --egm.port_left 28811 --egm.port_right 28812
                   RESULTS_VARIABLE rcs OUTPUT_VARIABLE out ERROR_VARIABLE err)
@@ -63,7 +74,7 @@ foreach(sig HUP TERM)
     message(FATAL_ERROR "SIG${sig}: no summary; exits ${rcs}\n${err}")
   endif()
   file(READ ${OUT}/sig${sig}/summary.json summary)
-  if(NOT summary MATCHES "\"interrupted\": true" OR NOT EXISTS ${OUT}/sig${sig}/log.csv)
+  if(NOT summary MATCHES "\"interrupted\": true" OR NOT EXISTS ${OUT}/sig${sig}/log.csv OR NOT rcs MATCHES "^1;")
     message(FATAL_ERROR "SIG${sig}: exits ${rcs}\n${summary}\n${err}")
   endif()
 endforeach()

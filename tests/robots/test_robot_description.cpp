@@ -122,7 +122,7 @@ TEST_F(ModelFiles, MissingUrdfIsNamed) {
   ini = replaced(ini, "urdf = yumi.urdf", "urdf = other.urdf");
   const std::string msg = loadError();
   EXPECT_NE(msg.find("other.urdf"), std::string::npos) << msg;
-  EXPECT_NE(msg.find("cannot open"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("no such URDF file"), std::string::npos) << msg;
 }
 
 TEST_F(ModelFiles, MalformedUrdfNamesTheFile) {
@@ -174,7 +174,11 @@ TEST_F(ModelFiles, NonNumericOrNonPositiveAccelerationIsNamed) {
   SetUp();
   ini = replaced(ini, "acceleration_limits = 5 5 5 5 8 8 8\n# optional: boxes",
                  "acceleration_limits = 5 5 0 5 8 8 8\n# optional: boxes");
-  EXPECT_NE(loadError().find("must be positive"), std::string::npos);
+  EXPECT_NE(loadError().find("every limit must be in (0, 1000] rad/s^2"), std::string::npos);
+  SetUp();  // no arm's (1e308 was taken)
+  ini = replaced(ini, "acceleration_limits = 5 5 5 5 8 8 8\n# optional: boxes",
+                 "acceleration_limits = 5 5 1e308 5 8 8 8\n# optional: boxes");
+  EXPECT_NE(loadError().find("every limit must be in (0, 1000] rad/s^2"), std::string::npos);
 }
 
 TEST_F(ModelFiles, LinkBoxesAreReadAndTheirFaultsNamed) {
@@ -189,7 +193,8 @@ TEST_F(ModelFiles, LinkBoxesAreReadAndTheirFaultsNamed) {
   const std::pair<const char*, const char*> faults[] = {
       {"occluders = \"forearm 9 0.02 0.085 0 0.035 0.08 0.035;", "LINK '9' must be a chain joint 1..7"},
       {"occluders = \"forearm 4 0.02 0.085 0 0.035 0.08;", "expected NAME LINK cx cy cz hx hy hz"},
-      {"occluders = \"forearm 4 0.02 0.085 0 0.035 0 0.035;", "every half size must be positive"},
+      {"occluders = \"forearm 4 0.02 0.085 0 0.035 0 0.035;", "every half size must be in (0, 1] m"},
+      {"occluders = \"forearm 4 0.02 0.085 0 0.035 10 0.035;", "every half size must be in (0, 1] m"},
       {"occluders = \"forearm 4 0.02 0.085 0 0.035 y 0.035;", "'y' is no number"},
       {"occluders = \"wrist 4 0.02 0.085 0 0.035 0.08 0.035;", "two shapes are named 'wrist'"}};
   for (const auto& [bad, why] : faults) {
