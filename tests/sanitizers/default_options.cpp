@@ -10,8 +10,12 @@
 //   (vision.camera set to a missing file) and libgphoto2 keeps its port list for the process's life.
 // - vpImageIo::read on a truncated PNG: ViSP's PNG reader does not free what it allocated when the
 //   decoder fails (311 040 bytes measured in issue 29, all under vpImageIo::read).
-// ThreadSanitizer: no suppression; our threads (the output ring, the vision thread, the Falcon's I/O
-// thread, the EGM driver) pass without one.
+// ThreadSanitizer:
+// - libgdal: a lock-order inversion between two of GDAL's own mutexes (CPLCreateOrAcquireMutexEx, then
+//   CPLAcquireMutex), taken inside OpenCV's image writing under vpVideoWriter::saveFrame on the output
+//   thread (Recording::add); GDAL is not instrumented and no lock of ours is held there.
+// Nothing else: our threads (the output ring, the vision thread, the Falcon's I/O thread, the EGM driver)
+// pass without a suppression.
 
 extern "C" {
 
@@ -35,6 +39,10 @@ const char* __lsan_default_suppressions() {
 
 const char* __tsan_default_options() {
   return "exitcode=99:halt_on_error=1:second_deadlock_stack=1";
+}
+
+const char* __tsan_default_suppressions() {
+  return "deadlock:libgdal.so\n";
 }
 
 }  // extern "C"
