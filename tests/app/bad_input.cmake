@@ -249,3 +249,13 @@ expect(2 "--vary 'vision.noise_px=-5:-4' drew, in case 0, vision.noise_px = '-4"
 # A stray word on the command line (it was dropped, and the command ran as if it were not there).
 expect(2 "too many positional options" ${SIM} foo)
 expect(2 "too many positional options" sweep --samples 1 --dry-run --out ${OUT}/sweep-stray bar)
+# Progress into a file or a pipe: one line every tenth, no carriage returns (docs/sweep.md's promise; sim
+# and track wrote their terminal redraws there).
+execute_process(COMMAND ${CLEARVIEW} sim --headless --no-plots --out ${OUT}/progress --set duration=1
+                RESULT_VARIABLE rc ERROR_VARIABLE err)
+string(FIND "${err}" "\r" cr)
+string(REGEX MATCHALL "sim reach-behind-occluder: +[0-9]+%" lines "${err}")
+list(LENGTH lines line_count)
+if(NOT rc EQUAL 0 OR NOT cr EQUAL -1 OR line_count LESS 10)
+  message(FATAL_ERROR "sim's progress off a terminal: exit ${rc}, ${line_count} lines, carriage return at ${cr}:\n${err}")
+endif()
