@@ -302,6 +302,9 @@ int runSweepCommand(const std::vector<std::string>& args) {
           ? vm["out"].as<std::string>()
           : (fs::path("runs") / ("sweep-" + fs::path(scenarios.front()).stem().string())).string();
 
+  // Ctrl-C from here on ends the sweep with the report of what was done (exit 1), also while the family
+  // is still being drawn (a large one takes a while; the signal killed the process then).
+  const std::atomic<bool>& stop = stopOnInterrupt();
   // The family, and every run's scenario, loaded here: loading is not thread-safe (the camera XML parser
   // redirects std::cout) and a bad key should stop the sweep before anything runs.
   SweepFamily family;
@@ -328,7 +331,6 @@ int runSweepCommand(const std::vector<std::string>& args) {
             << " runs on " << jobs << " jobs; results in " << out_dir << "/\n";
 
   if (vm.count("dry-run")) work.clear();
-  const std::atomic<bool>& stop = stopOnInterrupt();
   const std::string first_error = runAll(work, runs, out_dir, jobs, stop, !vm.count("quiet"));
   if (!first_error.empty()) std::cerr << "clearview sweep: a run failed: " << first_error << "\n";
   const std::string table = writeSweepReport(out_dir, cases, variations, modes, runs, !vm.count("no-plots"));

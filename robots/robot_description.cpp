@@ -315,6 +315,16 @@ RobotDescription loadRobotDescription(const std::string& model_file) {
   if (!std::filesystem::is_regular_file(d.urdf_file))
     fail(model_file, "urdf = '" + shortened(s.text("urdf")) + "': " + d.urdf_file + ": no such URDF file");
   const urdf::ModelInterfaceSharedPtr model = parseUrdf(d.urdf_file);
+  // urdfdom links hold their children by shared_ptr: joints that form a loop (refused below) leave a
+  // cycle that would never be freed (LeakSanitizer). The model is read here only, so the links let go of
+  // their children when it is done with, whichever way this function ends.
+  struct ReleaseChildren {
+    urdf::ModelInterface& model;
+    ~ReleaseChildren() {
+      for (auto& [name, link] : model.links_)
+        if (link) link->child_links.clear();
+    }
+  } release_children{*model};
   d.name = model->getName();
   if (!model->getLink(d.base_link))
     fail(model_file, "base_link = '" + d.base_link + "': no such link in " + d.urdf_file);

@@ -20,7 +20,9 @@
 extern "C" {
 
 const char* __asan_default_options() {
-  return "exitcode=99:detect_leaks=1:strict_string_checks=1";
+  // Whole stacks for every allocation (slower): with the fast unwinder a leak's stack stopped inside
+  // libusb and an unloaded plugin, short of libgphoto2, and its suppression did not match.
+  return "exitcode=99:detect_leaks=1:strict_string_checks=1:fast_unwind_on_malloc=0";
 }
 
 const char* __ubsan_default_options() {
