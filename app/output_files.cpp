@@ -53,15 +53,28 @@ void checkOutputName(const std::string& option, const std::string& name) {
     throw SettingsError(option + " '" + name + "': the directory " + dir.string() + " does not exist");
 }
 
-void checkImageOutputName(const std::string& option, const std::string& name, bool one_image) {
-  checkOutputName(option, name);
-  const bool sequence = isFramePattern(name);
-  // What vpVideoWriter and vpImageIo write: images in these formats, videos (through OpenCV) in those.
-  static const std::set<std::string> kImages = {".png", ".jpg", ".jpeg", ".pgm", ".ppm"},
-                                     kVideos = {".avi", ".mp4", ".mpeg", ".mpg", ".mov", ".mkv"};
+namespace {
+/// What vpVideoWriter and vpImageIo read and write: images in these formats, videos (through OpenCV) in
+/// those.
+const std::set<std::string> kImages = {".png", ".jpg", ".jpeg", ".pgm", ".ppm"},
+                            kVideos = {".avi", ".mp4", ".mpeg", ".mpg", ".mov", ".mkv"};
+
+std::string lowerExtension(const std::string& name) {
   std::string extension = fs::path(name).extension().string();
   std::transform(extension.begin(), extension.end(), extension.begin(),
                  [](unsigned char ch) { return static_cast<char>(std::tolower(ch)); });
+  return extension;
+}
+}  // namespace
+
+bool isImageFileName(const std::string& name) {
+  return kImages.count(lowerExtension(name)) != 0;
+}
+
+void checkImageOutputName(const std::string& option, const std::string& name, bool one_image) {
+  checkOutputName(option, name);
+  const bool sequence = isFramePattern(name);
+  const std::string extension = lowerExtension(name);
   const std::string got = extension.empty() ? "no extension" : "'" + extension + "'";
   if (sequence && !kImages.count(extension))
     throw SettingsError(option + " '" + name + "': an image sequence is written as .png, .jpg, .pgm or .ppm" +

@@ -18,6 +18,9 @@ void checkOutputName(const std::string& option, const std::string& name);
 /// .pgm or .ppm; a video of .avi, .mp4, .mpeg, .mpg, .mov or .mkv; with `one_image`, a single image too.
 void checkImageOutputName(const std::string& option, const std::string& name, bool one_image);
 
+/// Does `name` end in an image format's extension (.png, .jpg, .jpeg, .pgm, .ppm, in any case)?
+bool isImageFileName(const std::string& name);
+
 /// Does `name` hold a frame number conversion (an image sequence rather than one file)?
 bool isFramePattern(const std::string& name);
 

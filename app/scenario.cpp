@@ -539,11 +539,7 @@ void checkCameraIntrinsics(const std::string& where, double px, double py, doubl
   auto bad = [&](const std::string& key, const std::string& value, const std::string& why) {
     throw SettingsError(where + ": " + key + " = " + value + ": " + why);
   };
-  auto text = [](double v) {
-    std::ostringstream o;
-    o << v;
-    return o.str();
-  };
+  auto text = formatBound;
   // 1e5 px is a 0.3 degree field of view across 640 px: no camera that sees a table (px = 1e308 was taken
   // and failed every QP).
   constexpr double kMaxFocal = 1e5;

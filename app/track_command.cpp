@@ -52,11 +52,6 @@ std::string firstCameraName(const std::string& file) {
   return m[1];
 }
 
-bool isImageFile(const std::string& f) {
-  const std::string ext = fs::path(f).extension().string();
-  return ext == ".pgm" || ext == ".ppm" || ext == ".png" || ext == ".jpg" || ext == ".jpeg";
-}
-
 void annotate(vpImage<vpRGBa>& I, const std::vector<TagDetection>& tags, const CameraIntrinsics& cam) {
   for (const TagDetection& d : tags) {
     drawPolygon(I, d.corners.data(), static_cast<int>(d.corners.size()), vpColor::green, 2);
@@ -204,7 +199,7 @@ class FrameSource {
   FrameSource(const std::string& input, vpImage<unsigned char>& I)
       : input_(input),
         pattern_(input.find('%') != std::string::npos),
-        single_(isImageFile(input) && !pattern_) {
+        single_(isImageFileName(input) && !pattern_) {
     std::error_code ec;
     if (fs::is_directory(input, ec))
       throw std::invalid_argument(input + ": is a directory; --input is an image, an image sequence " +
