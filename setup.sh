@@ -20,6 +20,7 @@ packages=(
     gnuplot-nox
     xvfb xauth
   visp-images-data
+  slurm-wlm munge
 )
 
 missing=()

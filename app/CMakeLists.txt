@@ -14,6 +14,7 @@ add_library(clearview_app STATIC
   output_files.cpp
   sim_command.cpp
   sweep.cpp
+  sweep_cluster.cpp
   sweep_command.cpp
   recording.cpp
   run_command.cpp
@@ -26,6 +27,8 @@ add_library(clearview_app STATIC
   track_command.cpp
 )
 clearview_include_root(clearview_app app ${CMAKE_CURRENT_SOURCE_DIR})
+# The version a sweep's fingerprint names (sweep_cluster.cpp only: a version change rebuilds one file).
+set_source_files_properties(sweep_cluster.cpp PROPERTIES COMPILE_DEFINITIONS CLEARVIEW_VERSION="${PROJECT_VERSION}")
 target_link_libraries(clearview_app
     PUBLIC clearview_core clearview_robots clearview_servo clearview_teleop clearview_tracking
     PRIVATE visp_core visp_gui visp_io nlohmann_json::nlohmann_json Boost::program_options)

@@ -145,6 +145,116 @@ void writeSummary(const SimSummary& s, const std::string& file) {
   if (!out) throw std::runtime_error(file + ": the summary could not be written");
 }
 
+SimSummary readSummary(const std::string& file) {
+  std::ifstream in(file);
+  if (!in) throw std::runtime_error(file + ": cannot open the run's summary");
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& e) {
+    throw std::runtime_error(file + ": not a summary (" + std::string(e.what()) + ")");
+  }
+  std::string at;  // the key being read, for the message
+  try {
+    // A null number is one writeSummary had no value for: the field's "none" (infinite, or -1 for times).
+    auto number = [&](const nlohmann::json& o, const char* key, double none) {
+      at = key;
+      const nlohmann::json& v = o.at(key);
+      return v.is_null() ? none : v.get<double>();
+    };
+    auto text = [&](const nlohmann::json& o, const char* key) {
+      at = key;
+      const nlohmann::json& v = o.at(key);
+      return v.is_null() ? std::string() : v.get<std::string>();
+    };
+    auto get = [&](const char* key, auto& field) {
+      at = key;
+      j.at(key).get_to(field);
+    };
+    SimSummary s;
+    get("scenario", s.scenario);
+    get("ticks", s.ticks);
+    get("sim_time_s", s.sim_time_s);
+    get("wall_time_s", s.wall_time_s);
+    get("occluded_ticks", s.occluded_ticks);
+    get("occluded_ticks_by_object", s.occluded_ticks_by_object);
+    get("camera_link_contact_ticks", s.camera_link_contact_ticks);
+    s.min_arm_distance_m = number(j, "min_arm_distance_m", INFINITY);
+    s.min_object_distance_m = number(j, "min_object_distance_m", INFINITY);
+    s.min_self_distance_m = number(j, "min_self_distance_m", INFINITY);
+    get("collision_ticks", s.collision_ticks);
+    get("collision_ticks_by_pair", s.collision_ticks_by_pair);
+    get("sliding_ticks", s.sliding_ticks);
+    get("sliding_ticks_by_pair", s.sliding_ticks_by_pair);
+    get("fov_exit_ticks", s.fov_exit_ticks);
+    get("fov_exit_ticks_start", s.fov_exit_ticks_start);
+    s.min_occlusion_margin_px = number(j, "min_occlusion_margin_px", INFINITY);
+    get("unsafe", s.unsafe);
+    get("goal_reached", s.goal_reached);
+    s.time_to_goal_s = number(j, "time_to_goal_s", -1);
+    get("states", s.states);
+    get("final_state", s.final_state);
+    get("occlusion_yields", s.occlusion_yields);
+    get("longest_stall_s", s.longest_stall_s);
+    s.longest_stall_start_s = number(j, "longest_stall_start_s", -1);
+    get("stall_time_s", s.stall_time_s);
+    get("time_in_state_s", s.time_in_state_s);
+    get("tool_velocity_ripple", s.tool_velocity_ripple);
+    get("master_velocity_ripple", s.master_velocity_ripple);
+    get("master_tracking_rms", s.master_tracking_rms);
+    get("joint_limit_violations", s.joint_limit_violations);
+    get("qp_failures", s.qp_failures);
+    get("qp_failures_by_cause", s.qp_failures_by_cause);
+    get("inside_events", s.inside_events);
+    at = "solve_us";
+    const nlohmann::json& solve = j.at("solve_us");
+    s.solve_p50_us = solve.at("p50").get<double>();
+    s.solve_p99_us = solve.at("p99").get<double>();
+    s.solve_max_us = solve.at("max").get<double>();
+    get("hold_ticks", s.hold_ticks);
+    at = "vision";
+    const nlohmann::json& v = j.at("vision");
+    s.vision_source = text(v, "source");
+    v.at("frames").get_to(s.vision_frames);
+    v.at("goal_seen_frames").get_to(s.goal_seen_frames);
+    v.at("occluder_seen_frames").get_to(s.occluder_seen_frames);
+    v.at("goal_detectable_frames").get_to(s.goal_detectable_frames);
+    v.at("goal_found_when_detectable").get_to(s.goal_found_when_detectable);
+    v.at("occluder_detectable_frames").get_to(s.occluder_detectable_frames);
+    v.at("occluder_found_when_detectable").get_to(s.occluder_found_when_detectable);
+    v.at("goal_lost_ticks").get_to(s.goal_lost_ticks);
+    v.at("occluder_lost_ticks").get_to(s.occluder_lost_ticks);
+    s.goal_error_px_p50 = v.at("goal_error_px").at("p50").get<double>();
+    s.goal_error_px_max = v.at("goal_error_px").at("max").get<double>();
+    s.vision_ms_p50 = v.at("tracker_ms").at("p50").get<double>();
+    s.vision_ms_p99 = v.at("tracker_ms").at("p99").get<double>();
+    s.render_ms_p50 = v.at("render_ms_p50").get<double>();
+    get("interrupted", s.interrupted);
+    get("robot", s.robot);
+    get("estop", s.estop);
+    get("output_dropped_ticks", s.output_dropped_ticks);
+    s.robot_fault = text(j, "robot_fault");
+    get("final_joint_speed", s.final_joint_speed);
+    s.failure = text(j, "failure");
+    if (j.contains("link")) get("link", s.link);
+    get("master", s.master);
+    s.master_fault = text(j, "master_fault");
+    if (j.contains("master_counters")) {
+      at = "master_counters";
+      for (const auto& [name, value] : j.at("master_counters").items())
+        s.master_counters.emplace_back(name, value.get<double>());
+    }
+    at = "controller";
+    const nlohmann::json& c = j.at("controller");
+    s.controller_mode = text(c, "mode");
+    s.occlusion_mode = text(c, "occlusion");
+    s.solver = text(c, "solver");
+    return s;
+  } catch (const nlohmann::json::exception& e) {
+    throw std::runtime_error(file + ": key '" + at + "': " + e.what());
+  }
+}
+
 std::string logSizeWarning(const std::string& file, long row_bytes, long rows, int decimation) {
   const double bytes = static_cast<double>(row_bytes) * static_cast<double>(rows);
   if (bytes <= kLogWarnBytes) return "";

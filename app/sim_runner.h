@@ -163,4 +163,8 @@ SimSummary runSimulation(const Scenario& scenario, const SimOptions& options);
 /// Writes summary.json.
 void writeSummary(const SimSummary& summary, const std::string& file);
 
+/// Reads a summary.json back (what writeSummary wrote; a sweep's merge joins shards from them). Throws
+/// std::runtime_error naming the file and the key that is missing or of the wrong type.
+SimSummary readSummary(const std::string& file);
+
 }  // namespace clearview::app

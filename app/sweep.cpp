@@ -520,6 +520,9 @@ void writeSuccessPlot(const std::string& dir, const std::vector<SweepCase>& case
                       const std::vector<SweepVariation>& variations, const std::vector<std::string>& modes,
                       const std::vector<SweepRun>& runs) {
   constexpr int kBins = 6;
+  std::map<int, const SweepCase*> by_index;  // a shard holds every Nth case only
+  for (const SweepCase& c : cases)
+    by_index[c.index] = &c;
   const std::string dat_file = (fs::path(dir) / "success_by_key.dat").string();
   std::ofstream dat(dat_file);
   for (size_t vi = 0; vi < variations.size(); ++vi) {
@@ -532,7 +535,7 @@ void writeSuccessPlot(const std::string& dir, const std::vector<SweepCase>& case
         long n = 0, k = 0;
         for (const SweepRun& r : runs) {
           if (!r.done || r.mode != mode) continue;
-          const double x = cases[r.case_index].drawn[vi];
+          const double x = by_index.at(r.case_index)->drawn[vi];
           if (x < lo || (x >= hi && b + 1 < kBins) || x > hi) continue;
           ++n;
           k += sweepSuccess(r.summary);

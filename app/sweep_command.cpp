@@ -6,6 +6,7 @@
 #include "app/interrupt.h"
 #include "app/output_files.h"
 #include "app/sweep.h"
+#include "app/sweep_cluster.h"
 #include "core/data_directory.h"
 #include "core/number_parsing.h"
 #include "core/settings.h"
@@ -17,11 +18,13 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -79,7 +82,15 @@ po::options_description sweepOptions() {
       "m: a case whose operator path or goal comes this close to the occluder is invalid (default 0.01)")(
       "out", po::value<std::string>(), "output folder (default runs/sweep-<first scenario>)")(
       "no-plots", "do not render success.png")("quiet", "no progress bar")(
-      "dry-run", "draw and classify the cases, write sweep.csv and sweep.json, run nothing");
+      "dry-run", "draw and classify the cases, write sweep.csv and sweep.json, run nothing")(
+      "shard", po::value<std::string>(),
+      "K/N: run only the cases whose index is K modulo N (slurm/N: K from SLURM_ARRAY_TASK_ID); join the "
+      "shards with clearview sweep merge")(
+      "slurm", po::value<int>(),
+      "N: write a Slurm array job of N shards and its merge job into --out (sweep.sbatch, merge.sbatch), "
+      "run nothing")("slurm-options", po::value<std::string>(),
+                     "with --slurm: extra sbatch options, e.g. \"--partition=short --time=30\"")(
+      "submit", "with --slurm: submit both jobs with sbatch");
   return options;
 }
 
@@ -143,7 +154,7 @@ struct SweepFamily {
 /// mode (throws naming the key or file at fault).
 SweepFamily loadFamily(const po::variables_map& vm, const std::vector<std::string>& scenarios, int samples,
                        unsigned long seed, const std::vector<std::string>& modes, double clearance,
-                       const std::vector<std::string>& sets) {
+                       const std::vector<std::string>& sets, const SweepShard& shard) {
   SweepFamily f;
   const std::string path_text = vm.count("operator-path") ? vm["operator-path"].as<std::string>() : "clear";
   if (path_text != "clear" && path_text != "crossing" && path_text != "any")
@@ -154,7 +165,8 @@ SweepFamily loadFamily(const po::variables_map& vm, const std::vector<std::strin
   if (vm.count("vary"))
     for (const std::string& v : vm["vary"].as<std::vector<std::string>>())
       f.variations.push_back(parseVariation(v));
-  for (int i = 0; i < samples; ++i) {
+  // A case is drawn from (seed, index) alone: a shard draws only its own.
+  for (int i = shard.k; i < samples; i += shard.n) {
     SweepCase c = makeSweepCase(i, scenarios, f.variations, seed, sets);
     try {
       const Scenario probe = loadScenario(c.scenario_file, c.overrides);
@@ -199,6 +211,54 @@ SweepFamily loadFamily(const po::variables_map& vm, const std::vector<std::strin
   return f;
 }
 
+/// The family's fingerprint (sweep_cluster.h): the options that shape its cases and runs, the digests of
+/// the files they read (the sweep file, the controller defaults, each scenario and what it names) and the
+/// binary's. Paths enter by their file names only: shards run from other folders are still one family.
+SweepFingerprint familyFingerprint(const po::variables_map& vm, const std::vector<std::string>& scenarios,
+                                   int samples, unsigned long seed, const std::vector<std::string>& modes,
+                                   double clearance, const std::vector<std::string>& sets) {
+  SweepFingerprint fp;
+  auto file = [&](const std::string& name, const std::string& path) {
+    fp.emplace_back(name, fs::path(path).filename().string() + ": " + fileDigest(path));
+  };
+  fp.emplace_back("binary", binaryDigest());
+  if (vm.count("config")) file("sweep file", vm["config"].as<std::string>());
+  fp.emplace_back("samples", std::to_string(samples));
+  fp.emplace_back("seed", std::to_string(seed));
+  std::string mode_list;
+  for (const std::string& m : modes)
+    mode_list += (mode_list.empty() ? "" : ",") + m;
+  fp.emplace_back("modes", mode_list);
+  fp.emplace_back("operator-path",
+                  vm.count("operator-path") ? vm["operator-path"].as<std::string>() : "clear");
+  char number[32];
+  std::snprintf(number, sizeof number, "%.17g", clearance);
+  fp.emplace_back("clearance", number);
+  fp.emplace_back("dry-run", vm.count("dry-run") ? "yes" : "no");
+  if (vm.count("vary")) {
+    const auto& vary = vm["vary"].as<std::vector<std::string>>();
+    for (size_t i = 0; i < vary.size(); ++i)
+      fp.emplace_back("vary " + std::to_string(i + 1), vary[i]);
+  }
+  for (size_t i = 0; i < sets.size(); ++i)
+    fp.emplace_back("set " + std::to_string(i + 1), sets[i]);
+  file("controller defaults", (fs::path(dataDirectory()) / "controller" / "default.ini").string());
+  for (size_t i = 0; i < scenarios.size(); ++i) {
+    const std::string name = "scenario " + std::to_string(i + 1);
+    file(name, scenarios[i]);
+    const Settings settings = scenarioSettings(scenarios[i], sets);
+    if (settings.has("controller.defaults"))
+      file(name + " controller.defaults", settings.path("controller.defaults"));
+    const Scenario sc = loadScenario(scenarios[i], sets);
+    file(name + " robot.model", sc.robot_model);
+    file(name + " robot URDF", loadRobotDescription(sc.robot_model).urdf_file);
+    file(name + " camera.calibration", sc.camera_file);
+    if (sc.vision_source != "truth") file(name + " vision.scene", sc.scene_file);
+    if (!sc.operator_replay.empty()) file(name + " operator.replay", sc.operator_replay);
+  }
+  return fp;
+}
+
 /// Parses the command line and the sweep file it names into vm (and the file's folder); a usage error or
 /// --help gives the exit code to return.
 std::optional<int> parseSweepArguments(const std::vector<std::string>& args, po::variables_map& vm,
@@ -230,6 +290,8 @@ std::optional<int> parseSweepArguments(const std::vector<std::string>& args, po:
     std::cout
         << "usage: clearview sweep [--config FILE] [--scenario FILE]... [--samples N] [--seed S]\n"
            "                       [--vary KEY=LO:HI]... [--modes M,M] [--jobs J] [--out DIR]\n"
+           "                       [--shard K/N | --slurm N [--slurm-options \"...\"] [--submit]]\n"
+           "       clearview sweep merge [--no-plots] OUT DIR...\n"
            "Runs a randomised family of scenes around the scenarios with each controller mode and writes\n"
            "sweep.csv, sweep.json and success.png (docs/sweep.md). Ctrl-C writes what is done.\n\n"
         << options;
@@ -238,9 +300,86 @@ std::optional<int> parseSweepArguments(const std::vector<std::string>& args, po:
   return std::nullopt;
 }
 
+/// Cases one process draws and loads before it runs them (about 3 ms and 15 kB each): a minute and a few
+/// hundred MB; a larger family is run in shards.
+constexpr int kMaxCasesPerProcess = 20000;
+
+/// The options of this command line for the shards of a Slurm job: all but those the job sets itself.
+std::vector<std::string> shardArguments(const std::vector<std::string>& args) {
+  const po::options_description options = sweepOptions();
+  std::vector<std::string> kept;
+  for (const po::option& o : parseCommandLine(args, options).options) {
+    static const std::set<std::string> kJobOwn = {"out",           "jobs",   "shard",    "slurm",
+                                                  "slurm-options", "submit", "no-plots", "quiet"};
+    if (kJobOwn.count(o.string_key)) continue;
+    kept.insert(kept.end(), o.original_tokens.begin(), o.original_tokens.end());
+  }
+  return kept;
+}
+
+/// --slurm N: the array job and its merge written into out_dir (and submitted with --submit).
+int writeSlurmJob(const std::vector<std::string>& args, const po::variables_map& vm,
+                  const std::string& out_dir, int samples) {
+  SlurmJob job;
+  job.tasks = vm["slurm"].as<int>();
+  if (job.tasks < 1 || job.tasks > std::min(samples, kMaxSlurmTasks)) {
+    std::cerr << "clearview sweep: --slurm " << job.tasks << ": expected 1.."
+              << std::min(samples, kMaxSlurmTasks) << " tasks (no more than the " << samples
+              << " cases, nor than Slurm's default MaxArraySize)\n";
+    return kExitUsage;
+  }
+  if ((samples + job.tasks - 1) / job.tasks > kMaxCasesPerProcess) {
+    std::cerr << "clearview sweep: --slurm " << job.tasks << " gives each task up to "
+              << (samples + job.tasks - 1) / job.tasks << " of the " << samples << " cases, more than "
+              << kMaxCasesPerProcess << ": use more tasks\n";
+    return kExitUsage;
+  }
+  if (vm.count("shard") || vm.count("dry-run")) {
+    std::cerr << "clearview sweep: --slurm writes the shards' job itself: not with --shard or --dry-run\n";
+    return kExitUsage;
+  }
+  std::error_code ec;
+  job.out_dir = fs::absolute(out_dir, ec).lexically_normal().string();
+  job.working_dir = fs::current_path(ec).string();
+  job.binary = fs::read_symlink("/proc/self/exe", ec).string();
+  job.sweep_arguments = shardArguments(args);
+  job.plots = !vm.count("no-plots");
+  if (vm.count("slurm-options")) {
+    std::stringstream in(vm["slurm-options"].as<std::string>());
+    for (std::string o; in >> o;) {
+      if (o.rfind("-", 0) != 0) {
+        std::cerr << "clearview sweep: --slurm-options: '" << o
+                  << "' is not an sbatch option (write --name=value, one word each)\n";
+        return kExitUsage;
+      }
+      job.sbatch_options.push_back(o);
+    }
+  }
+  try {
+    const auto [array_script, merge_script] = writeSlurmScripts(job);
+    std::cerr << "clearview sweep: wrote " << array_script << " (" << job.tasks << " shards) and "
+              << merge_script << "\n";
+    if (!vm.count("submit")) {
+      std::cerr << "submit them with: cd " << shellQuote(job.out_dir)
+                << " && sbatch --dependency=afterok:$(sbatch --parsable sweep.sbatch) merge.sbatch\n";
+      return kExitOk;
+    }
+    const auto [array_id, merge_id] = submitSlurmJobs(array_script, merge_script);
+    std::cout << array_id << " " << merge_id << "\n";
+    std::cerr << "clearview sweep: submitted array job " << array_id << " (" << job.tasks
+              << " tasks, logs in " << job.out_dir << "/logs/) and merge job " << merge_id
+              << "; the merged report will be in " << job.out_dir << "/\n";
+    return kExitOk;
+  } catch (const std::exception& e) {
+    std::cerr << "clearview sweep: " << e.what() << "\n";
+    return kExitFailure;
+  }
+}
+
 }  // namespace
 
 int runSweepCommand(const std::vector<std::string>& args) {
+  if (!args.empty() && args.front() == "merge") return runSweepMerge({args.begin() + 1, args.end()});
   po::variables_map vm;
   std::string config_dir;
   if (const std::optional<int> exit_code = parseSweepArguments(args, vm, config_dir)) return *exit_code;
@@ -270,14 +409,33 @@ int runSweepCommand(const std::vector<std::string>& args) {
   const double clearance = vm.count("clearance") ? vm["clearance"].as<double>() : 0.01;
   const std::vector<std::string> sets =
       vm.count("set") ? vm["set"].as<std::vector<std::string>>() : std::vector<std::string>();
-  // Every case is drawn and loaded before anything runs (about 3 ms and 15 kB each): the bounds keep that
-  // to a minute and a few hundred MB, and the threads to what a machine runs.
-  constexpr int kMaxSamples = 20000, kMaxJobs = 256;
+  SweepShard shard;
+  try {
+    if (vm.count("shard"))
+      shard = parseShard(vm["shard"].as<std::string>(), std::getenv("SLURM_ARRAY_TASK_ID"));
+  } catch (const std::exception& e) {
+    std::cerr << "clearview sweep: " << e.what() << "\n";
+    return kExitUsage;
+  }
+  // The bounds keep a process's drawing to kMaxCasesPerProcess, and the threads to what a machine runs.
+  constexpr int kMaxSamples = 1000000, kMaxJobs = 256;
+  const bool job_only = vm.count("slurm") > 0;  // writes the shards' job: this process draws nothing
   if (samples < 1 || samples > kMaxSamples || jobs < 1 || jobs > kMaxJobs || modes.empty() ||
       !(clearance >= 0)) {
     std::cerr << "clearview sweep: --samples must be 1.." << kMaxSamples << " (got " << samples
               << "), --jobs 1.." << kMaxJobs << " (got " << jobs
               << "), --modes not empty, --clearance >= 0 (got " << clearance << ")\n";
+    return kExitUsage;
+  }
+  if (!job_only && (samples - shard.k + shard.n - 1) / shard.n > kMaxCasesPerProcess) {
+    std::cerr << "clearview sweep: --samples " << samples << " gives "
+              << (samples - shard.k + shard.n - 1) / shard.n << " cases to this process, more than "
+              << kMaxCasesPerProcess << ": split the family with --shard K/N (or --slurm N)\n";
+    return kExitUsage;
+  }
+  if (shard.k >= samples) {
+    std::cerr << "clearview sweep: --shard " << shard.label() << " has no case of the " << samples
+              << " (use N no larger than --samples)\n";
     return kExitUsage;
   }
   for (size_t i = 0; i < modes.size(); ++i) {
@@ -308,34 +466,50 @@ int runSweepCommand(const std::vector<std::string>& args) {
   // The family, and every run's scenario, loaded here: loading is not thread-safe (the camera XML parser
   // redirects std::cout) and a bad key should stop the sweep before anything runs.
   SweepFamily family;
+  SweepFingerprint fingerprint;
   try {
-    family = loadFamily(vm, scenarios, samples, seed, modes, clearance, sets);
+    fingerprint = familyFingerprint(vm, scenarios, samples, seed, modes, clearance, sets);
+    // --slurm checks the family on its first case before writing the job; the tasks draw the rest.
+    family = loadFamily(vm, scenarios, samples, seed, modes, clearance, sets,
+                        job_only ? SweepShard{0, samples} : shard);
   } catch (const std::exception& e) {
     std::cerr << "clearview sweep: " << e.what() << "\n";
     return kExitUsage;
   }
+  if (job_only) return writeSlurmJob(args, vm, out_dir, samples);
   std::vector<SweepVariation>& variations = family.variations;
   std::vector<SweepCase>& cases = family.cases;
   std::vector<std::pair<int, Scenario>>& work = family.work;
   std::vector<SweepRun>& runs = family.runs;
-  try {  // before hours of runs, not after
+  try {  // before hours of runs, not after; a shard says it has begun (a killed one is then told apart)
     checkWritableDirectory(out_dir);
+    writeShardManifest(out_dir, shard, fingerprint, samples, modes, variations, cases, runs, false, false);
   } catch (const std::exception& e) {
     std::cerr << "clearview sweep: " << e.what() << "\n";
     return kExitFailure;
   }
   const long valid =
       std::count_if(cases.begin(), cases.end(), [](const SweepCase& c) { return c.invalid.empty(); });
-  std::cerr << "clearview sweep: " << samples << " cases (" << valid << " valid, " << samples - valid
-            << " physically impossible, not run) x " << modes.size() << " modes = " << work.size()
-            << " runs on " << jobs << " jobs; results in " << out_dir << "/\n";
+  const long drawn = static_cast<long>(cases.size());
+  std::cerr << "clearview sweep: " << (shard.n > 1 ? "shard " + shard.label() + ", " : "") << drawn
+            << " cases (" << valid << " valid, " << drawn - valid << " physically impossible, not run) x "
+            << modes.size() << " modes = " << work.size() << " runs on " << jobs << " jobs; results in "
+            << out_dir << "/\n";
 
   if (vm.count("dry-run")) work.clear();
   const std::string first_error = runAll(work, runs, out_dir, jobs, stop, !vm.count("quiet"));
   if (!first_error.empty()) std::cerr << "clearview sweep: a run failed: " << first_error << "\n";
-  const std::string table = writeSweepReport(out_dir, cases, variations, modes, runs, !vm.count("no-plots"));
-  if (!vm.count("dry-run")) std::cout << table << "\n";
   const bool interrupted = stop.load();
+  std::string table;
+  try {
+    table = writeSweepReport(out_dir, cases, variations, modes, runs, !vm.count("no-plots"));
+    writeShardManifest(out_dir, shard, fingerprint, samples, modes, variations, cases, runs, !interrupted,
+                       interrupted);
+  } catch (const std::exception& e) {
+    std::cerr << "clearview sweep: " << e.what() << "\n";
+    return kExitFailure;
+  }
+  if (!vm.count("dry-run")) std::cout << table << "\n";
   std::cerr << "clearview sweep: " << (interrupted ? "interrupted; what was done is in " : "results in ")
             << out_dir << "/ (sweep.csv, sweep.json" << (vm.count("no-plots") ? "" : ", success.png")
             << ")\n";

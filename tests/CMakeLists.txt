@@ -73,7 +73,7 @@ clearview_gtests(controller_allocation_tests unit)
 
 # The run's outputs and their thread (app/).
 add_executable(app_tests app/test_fuzz_inputs.cpp app/test_image_draw.cpp app/test_run_metrics.cpp
-                         app/test_run_output.cpp app/test_settings_schema.cpp)
+                         app/test_run_output.cpp app/test_settings_schema.cpp app/test_sweep_cluster.cpp)
 target_link_libraries(app_tests PRIVATE clearview_app visp_core visp_io Boost::program_options GTest::gtest_main)
 target_compile_definitions(app_tests PRIVATE CLEARVIEW_TEST_DATA_DIR="${CLEARVIEW_DATA_DIR}"
                            CLEARVIEW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -100,6 +100,19 @@ add_test(NAME app.sim_command_line
 add_test(NAME app.sweep_command_line
   COMMAND ${CMAKE_COMMAND} -DCLEARVIEW=$<TARGET_FILE:clearview> -DDATA=${CLEARVIEW_DATA_DIR}
           -DOUT=${CMAKE_CURRENT_BINARY_DIR}/sweep-cli -P ${CMAKE_CURRENT_SOURCE_DIR}/app/sweep_command.cmake)
+
+# Sweeps in shards and their merge (issue 34): identical to the single run's report; every refusal.
+add_test(NAME app.sweep_shards
+  COMMAND ${CMAKE_COMMAND} -DCLEARVIEW=$<TARGET_FILE:clearview> -DDATA=${CLEARVIEW_DATA_DIR}
+          -DOUT=${CMAKE_CURRENT_BINARY_DIR}/sweep-shards -P ${CMAKE_CURRENT_SOURCE_DIR}/app/sweep_shards.cmake)
+set_tests_properties(app.sweep_shards PROPERTIES LABELS "e2e" TIMEOUT 300)
+
+# A real single-node Slurm started by the test: --slurm 4 --submit, the merge job's report checked. Exit 77
+# (skipped, not passed) only where the daemons cannot start.
+add_test(NAME app.slurm_sweep
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/app/slurm_sweep.sh $<TARGET_FILE:clearview> ${CLEARVIEW_DATA_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/slurm-sweep)
+set_tests_properties(app.slurm_sweep PROPERTIES LABELS "slurm" SKIP_RETURN_CODE 77 TIMEOUT 300)
 
 add_executable(tracking_tests tracking/test_apriltag.cpp tracking/test_cao_model.cpp tracking/test_model_tracker.cpp
                               tracking/test_scene.cpp tracking/test_object_tracker.cpp

@@ -147,7 +147,12 @@ expect(2 "--set seed is given twice" sweep --config ${DATA}/sweeps/around-occlud
 expect(2 "vision.noise_px = .0x1e." ${SIM} --set vision.noise_px=0x1e)
 # A sweep's size is checked before any case is drawn (100 000 000 ran without bound), its seed is a
 # whole number (-1 was taken), and a mode named twice would run every case twice.
-expect(2 "--samples must be 1..20000 \\(got 100000000\\)" sweep --samples 100000000 --dry-run --out ${OUT}/sweep-big)
+expect(2 "--samples must be 1..1000000 \\(got 100000000\\)" sweep --samples 100000000 --dry-run --out ${OUT}/sweep-big)
+# One process draws at most 20 000 cases (a minute and a few hundred MB); more go into shards.
+expect(2 "--samples 100000 gives 50000 cases to this process, more than 20000: split the family" sweep --samples 100000 --shard 1/2 --dry-run
+       --out ${OUT}/sweep-big)
+expect(2 "--slurm 2 gives each task up to 50000 of the 100000 cases, more than 20000" sweep --samples 100000
+       --slurm 2 --out ${OUT}/sweep-big)
 expect(2 "--seed '-1': expected a whole number" sweep --samples 2 --seed -1 --dry-run --out ${OUT}/sweep-seed)
 expect(2 "--modes: 'qp-fsm' is named twice" sweep --samples 2 --modes qp-fsm,qp-fsm --dry-run
        --out ${OUT}/sweep-modes)
