@@ -160,6 +160,10 @@ std::vector<ControllerKey> controllerKeys() {
          c.collision_config.slide_around = sc.choice(s, k) == "on";
        }},
       {range("collision_slide_keep", 0, 10), collision(&CollisionConfig::slide_keep)},
+      {choiceKey("collision_slide_camera", {"on", "off"}),
+       [](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
+         c.collision_config.slide_camera = sc.choice(s, k) == "on";
+       }},
       {integerKey("collision_arm_pairs_from_link", 1, kArmDof),
        [](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
          c.collision_config.arm_pairs_from_link = static_cast<int>(sc.integer(s, k)) - 1;

@@ -443,11 +443,13 @@ Eigen::Vector3d CollisionConstraint::slideAround(const Eigen::Vector3d& v, bool*
   for (int i = 0; i < contact_count; ++i)
     if (pairs_[contacts[i]].second != blocking.second && makeShadow(pairs_[contacts[i]], shadows[count]))
       ++count;
-  // The way must not lead into the table or the camera arm either: the tool arm's capsules beyond the
-  // elbow, moved by the way's displacement, keep d_s from the table and from the camera arm (or stay no
-  // nearer than now where they already are nearer). Not the camera's 5 cm clearance: the camera arm gives
-  // way (its rows and the image release), and with that bound the slide found no way round the box in
-  // reach-behind-occluder while the camera hovered 4.7 cm from the wrist.
+  // The way must not lead into the table either: the tool arm's capsules beyond the elbow, moved by the
+  // way's displacement, keep d_s from it (or stay no nearer than now where they already are nearer). The
+  // camera arm is no obstacle of the way: it moves, and it gives way (the arms' dampers hold d_s between
+  // them, the image release frees the camera's tasks). Judged where the camera arm stood that tick
+  // (CollisionConfig::slide_camera, now an ablation), a way was taken and dropped as the camera moved, two
+  // ways in turn, and the tool stood held off the box for 23 s (cluttered case 16); on the cluttered
+  // family success went from 86.6 to 95.5 % without it, with no collision (docs/collision.md).
   auto bodyClear = [&](const Eigen::Vector2d& x) {
     const Eigen::Vector3d X = x.x() * e1 + x.y() * e2;
     for (const PlacedCapsule& c : capsules_) {
@@ -456,6 +458,7 @@ Eigen::Vector3d CollisionConstraint::slideAround(const Eigen::Vector3d& v, bool*
         const double now = std::min(c.a.z(), c.b.z()) - c.radius - config_.table_height;
         if (now + X.z() < std::min(config_.security, now) - 1e-9) return false;
       }
+      if (!config_.slide_camera) continue;
       for (const PlacedCapsule& o : capsules_) {
         if (o.onBody() || o.role != ArmRole::camera) continue;
         const double r = c.radius + o.radius;
@@ -481,7 +484,7 @@ Eigen::Vector3d CollisionConstraint::slideAround(const Eigen::Vector3d& v, bool*
     into_another = (others > 1 && !clearOf(x, 1)) || !bodyClear(x);
   }
   auto noWay = [&] {
-    // No way round clear of the table, the other objects and the camera arm within reach: the rows stop
+    // No way round clear of the table and the other objects within reach: the rows stop
     // the tool at d_s, and the operator is told (ControlOutput::no_way_round).
     if (no_way) *no_way = true;
     return Eigen::Vector3d::Zero();

@@ -36,6 +36,10 @@ struct CollisionConfig {
   /// The way round the slide took last tick stays taken while it leads clear within this factor of the
   /// shortest way's length (slideAround()'s memory); 0: the shortest way is chosen afresh every tick.
   double slide_keep = 1.3;
+  /// The way round is also kept clear of the camera arm where it stands that tick (off by default: the
+  /// camera arm moves and gives way, and judged where it stood the way was taken and dropped in turn as it
+  /// moved; on is the ablation of docs/collision.md).
+  bool slide_camera = false;
   /// The factor on the tool's image tasks with the arms at d_s (ServoContext::imageRelease()).
   double image_release = 0.0;
   double release_distance = 0.2;  ///< m: the arms' distance below which the release begins
@@ -153,10 +157,11 @@ class CollisionConstraint final : public Constraint {
   /// the object pushed into fastest. When that way leads into another object (a gap narrower than the tool
   /// plus 2 d_s), the objects are one obstacle: towards the nearest point across `v` where every tool capsule
   /// with a row clears every object it has a row against by its radius plus d_s. Zero when nothing blocks
-  /// `v`; blended in from nothing at d_i to the whole blocked speed at d_s. The table has no way around and
-  /// the camera arm gives way by itself: neither adds a way of its own, but no way leads into either (the
-  /// tool arm's capsules from the forearm on, moved along the way, keep their distances). With no such way:
-  /// zero, and `no_way` set (the rows then stop the tool at d_s).
+  /// `v`; blended in from nothing at d_i to the whole blocked speed at d_s. The table has no way around: it
+  /// adds no way of its own, but no way leads into it (the tool arm's capsules from the forearm on, moved
+  /// along the way, keep d_s from it). The camera arm is no obstacle of the way: it moves and gives way by
+  /// itself (the arms' dampers, the image release). With no such way: zero, and `no_way` set (the rows then
+  /// stop the tool at d_s).
   ///
   /// With `memory` (kept by the caller from tick to tick), the way taken stays taken while it still leads
   /// clear within CollisionConfig::slide_keep times the shortest way's length (both marched out along the

@@ -911,6 +911,7 @@ TEST(ReachThroughBox, BackFromSOTheImageReferencesDoNotPullTheToolAgainstTheOper
   // The slide's way chosen afresh each tick, as then: with the way kept, the tool gets round the box before
   // the jump's pull and the ablation alone no longer shows it.
   jump.push_back("controller.collision_slide_keep=0");
+  jump.push_back("controller.collision_slide_camera=on");  // and the way judged against the camera arm
   const SimSummary jumped = run("reach-through-box", jump, false, &dir);
   EXPECT_FALSE(jumped.goal_reached);
   EXPECT_LT(worstAgainstTheOperator(dir), -0.1);
@@ -1024,10 +1025,42 @@ TEST(Slide, TheWayRoundIsKeptWhileTheToolGoesRound) {
   expectSafeSuccess(kept);
   std::vector<std::string> afresh = scene;
   afresh.push_back("controller.collision_slide_keep=0");
+  // The way judged against the camera arm too, as then: without that check this case gets round the box
+  // even chosen afresh.
+  afresh.push_back("controller.collision_slide_camera=on");
   const SimSummary flipping = run("cluttered-table", afresh);
   EXPECT_FALSE(flipping.goal_reached);
   EXPECT_GT(flipping.sliding_ticks, 5000);  // of 7500: held off the box
   EXPECT_EQ(flipping.collision_ticks, 0);
+}
+
+/// Case 16 of the cluttered family (seed 1): the tool pushed into the tall box's corner, with a way round
+/// either side. Kept clear of the camera arm where it stood (collision_slide_camera=on), the short way was
+/// dropped each time the camera arm, hovering 3 cm from the tool arm's wrist, came near it and taken again
+/// when it moved off: the two ways in turn, the tool held off the box from 6 s to the end. The camera arm
+/// moves and gives way; with the way judged against the table and the objects only, the goal is reached.
+TEST(Slide, TheCameraArmDoesNotTurnTheWayRoundToAndFro) {
+  const std::vector<std::string> scene = {"occluder.position=0.438971 0.184263 0.06",
+                                          "occluder.size=0.0557849 0.0557849 0.133884",
+                                          "occluder2.position=0.311049 0.188094 0.04",
+                                          "occluder2.size=0.0415086 0.062263 0.0830173",
+                                          "occluder3.position=0.469221 0.0904514 0.035",
+                                          "occluder3.size=0.0245697 0.0245697 0.0573294",
+                                          "occluder4.position=0.28 0.031334 0.05",
+                                          "occluder4.size=0.0548969 0.0548969 0.109794",
+                                          "occluder4.velocity=0.0269004 0 0",
+                                          "operator.speed=0.0484312",
+                                          "vision.latency_ms=40.057",
+                                          "vision.noise_px=0.871645",
+                                          "seed=183185"};
+  const SimSummary free_way = run("cluttered-table", scene);
+  expectSafeSuccess(free_way);
+  std::vector<std::string> judged = scene;
+  judged.push_back("controller.collision_slide_camera=on");
+  const SimSummary to_and_fro = run("cluttered-table", judged);
+  EXPECT_FALSE(to_and_fro.goal_reached);
+  EXPECT_GT(to_and_fro.sliding_ticks, 5000);  // of 7500: held off the box
+  EXPECT_EQ(to_and_fro.collision_ticks, 0);
 }
 
 /// S_S listens to the operator after setup_max_s even when its image errors never reach e_thr.
