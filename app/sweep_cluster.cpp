@@ -18,7 +18,6 @@
 #include <iostream>
 #include <map>
 #include <set>
-#include <sstream>
 #include <stdexcept>
 
 #include <sys/wait.h>
