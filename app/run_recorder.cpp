@@ -95,12 +95,13 @@ bool RunRecorder::collisionTruth(const DualArmModel& model, double t, double& mi
   };
   min_distance = INFINITY;
   const size_t surfaces = box_vertices_.size() + 1;
-  double nearest_tool = INFINITY;
+  nearest_tool_distance_ = INFINITY;
   nearest_pair_ = -1;
   auto nearTool = [&](size_t capsule, size_t surface, double d) {
-    if (capsules_[capsule].role != ArmRole::tool || capsules_[capsule].onBody() || !(d < nearest_tool))
+    if (capsules_[capsule].role != ArmRole::tool || capsules_[capsule].onBody() ||
+        !(d < nearest_tool_distance_))
       return;
-    nearest_tool = d;
+    nearest_tool_distance_ = d;
     nearest_pair_ = static_cast<int>(capsule * surfaces + surface);
   };
   for (size_t ci = 0; ci < capsules_.size(); ++ci) {
@@ -220,9 +221,15 @@ void RunRecorder::tick(const DualArmModel& model, const TickRecord& r, OutputTic
     ++tracking_n_;
   }
   // Liveness (issue 28): the operator waiting, the stays in each state, the velocity's ripple. Stalls are
-  // counted until the goal is reached (the job is done then); held off a surface excuses a tick.
-  if (!sum_.goal_reached)
-    stalls_.add(t, dt_, r.command->enabled, r.command->velocity_c, tcp_c, out.sliding || out.no_way_round);
+  // counted until the goal is reached (the job is done then); held off a surface excuses a tick: a tool
+  // contact row active (ControlOutput::sliding), no way round, or the tool arm at d_s from a box or the
+  // table (truth, within 1 mm). The row's activity flickers at rest at d_s (cluttered case 91: the fingers
+  // 15.0 +- 0.3 mm from the box for 18 s, the row active on 61 % of the ticks, 0.26 s gaps), and those
+  // gaps were counted as the operator kept waiting.
+  constexpr double kHeldTolerance = 0.001;
+  const bool held = out.sliding || out.no_way_round ||
+                    nearest_tool_distance_ <= sc_.controller.collision_config.security + kHeldTolerance;
+  if (!sum_.goal_reached) stalls_.add(t, dt_, r.command->enabled, r.command->velocity_c, tcp_c, held);
   row.stalled = !sum_.goal_reached && stalls_.stalled();
   dwell_.add(static_cast<int>(out.state), dt_);
   tool_ripple_.add(tcp_c);

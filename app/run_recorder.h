@@ -62,7 +62,8 @@ class RunRecorder {
   /// (truth), counted on the sliding ticks by (capsule, surface) into a table sized at construction.
   std::vector<std::string> held_names_;  ///< per (capsule, surface): "tool_arm.wrist-occluder"
   std::vector<long> held_ticks_;
-  int nearest_pair_ = -1;  ///< this tick's, into held_*
+  int nearest_pair_ = -1;                    ///< this tick's, into held_*
+  double nearest_tool_distance_ = INFINITY;  ///< this tick's: that capsule's distance to the surface (m)
   /// The 3D truth of one tick: distances into the summary, penetrations counted by pair; true if any.
   bool collisionTruth(const DualArmModel& model, double t, double& min_distance);
 };
