@@ -1063,6 +1063,25 @@ TEST(Slide, TheCameraArmDoesNotTurnTheWayRoundToAndFro) {
   EXPECT_EQ(to_and_fro.collision_ticks, 0);
 }
 
+/// Case 91 of the cluttered family (seed 1): the tool ends wedged between the boxes and the camera's
+/// clearance, the fingers at d_s from the box for 18 s. The contact row's activity flickers at rest there
+/// (active on 61 % of the ticks); counting the gaps, longest_stall_s said the operator waited 7.45 s while
+/// the tool was held off a surface. The tool at d_s is held off it (docs/fsm.md).
+TEST(Liveness, TheToolHeldAtDsIsNoStall) {
+  const SimSummary s =
+      run("cluttered-table",
+          {"occluder.position=0.428124 0.17525 0.06", "occluder.size=0.048963 0.048963 0.117511",
+           "occluder2.position=0.327326 0.204239 0.04", "occluder2.size=0.0396319 0.0594479 0.0792638",
+           "occluder3.position=0.48073 0.0980702 0.035", "occluder3.size=0.0328835 0.0328835 0.0767282",
+           "occluder4.position=0.28 0.0317123 0.05", "occluder4.size=0.0461252 0.0461252 0.0922504",
+           "occluder4.velocity=0.0253596 0 0", "operator.speed=0.056381", "vision.latency_ms=46.4829",
+           "vision.noise_px=0.827718", "seed=74863"});
+  EXPECT_FALSE(s.goal_reached);  // the case as it is today: wedged (docs/collision.md)
+  EXPECT_GT(s.sliding_ticks, 2500);
+  EXPECT_LT(s.longest_stall_s, 1.5);
+  EXPECT_EQ(s.collision_ticks, 0);
+}
+
 /// S_S listens to the operator after setup_max_s even when its image errors never reach e_thr.
 TEST(Liveness, SSHandsOverAfterItsBound) {
   const SimSummary s = run("reach-clear", {"controller.error_threshold=0.01"});
