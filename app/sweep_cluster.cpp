@@ -274,11 +274,12 @@ int runSweepMerge(const std::vector<std::string>& args) {
   const std::string out_dir = paths.front();
   std::vector<LoadedShard> shards;
   try {
+    std::set<std::string> seen;  // by canonical path: a folder named twice, however it is spelt
     for (size_t i = 1; i < paths.size(); ++i) {
-      for (const LoadedShard& s : shards) {
-        std::error_code ec;
-        if (fs::equivalent(s.dir, paths[i], ec)) throw MergeRefused(paths[i] + " is named twice");
-      }
+      std::error_code ec;
+      const fs::path canonical = fs::weakly_canonical(paths[i], ec);
+      if (!seen.insert(ec ? paths[i] : canonical.string()).second)
+        throw MergeRefused(paths[i] + " is named twice");
       shards.push_back(loadShard(paths[i]));
     }
     const LoadedShard& first = shards.front();

@@ -79,8 +79,8 @@ merge(2 ${OUT}/bad ${OUT}/of3-0 ${OUT}/seed2-1 ${OUT}/of3-2)
 if(NOT merge_err MATCHES "of3-0 and .*seed2-1 are shards of different families \\(seed: '1' against '2'\\)")
   message(FATAL_ERROR "another family: ${merge_err}")
 endif()
-merge(2 ${OUT}/bad ${OUT}/of3-0 ${OUT}/of3-1 ${OUT}/of3-1 ${OUT}/of3-2)
-if(NOT merge_err MATCHES "of3-1 is named twice")
+merge(2 ${OUT}/bad ${OUT}/of3-0 ${OUT}/of3-1 ${OUT}/of3-2/../of3-1/ ${OUT}/of3-2)
+if(NOT merge_err MATCHES "of3-2/../of3-1/ is named twice")
   message(FATAL_ERROR "a folder twice: ${merge_err}")
 endif()
 file(COPY ${OUT}/of3-1/ DESTINATION ${OUT}/copy-of-1)
@@ -111,15 +111,17 @@ if(NOT merge_err MATCHES "summary.json: key 'ticks'")
 endif()
 
 # Cut short: Ctrl-C (the shard says it was interrupted, exit 1) and SIGKILL (a killed job writes nothing
-# more: its manifest still says it has begun).
-set(long --scenario ${DATA}/scenarios/reach-behind-occluder.ini --samples 60 --modes qp-fsm --jobs 2 --quiet)
-execute_process(COMMAND timeout --preserve-status -s INT 3 ${CLEARVIEW} sweep ${long} --shard 1/2 --out ${OUT}/int-1
+# more: its manifest still says it has begun). Each shard has about 35 s of runs on 2 cores (100 cases of
+# 60 s), drawn in well under a second: the signal at 5 s finds it running on a slow or a fast machine.
+set(long --scenario ${DATA}/scenarios/reach-behind-occluder.ini --samples 200 --set duration=60 --modes qp-fsm
+         --jobs 2 --quiet)
+execute_process(COMMAND timeout --preserve-status -s INT 5 ${CLEARVIEW} sweep ${long} --shard 1/2 --out ${OUT}/int-1
                 RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE e)
 merge(2 ${OUT}/bad ${OUT}/of3-0 ${OUT}/int-1)
 if(NOT rc EQUAL 1 OR NOT merge_err MATCHES "int-1: shard 1/2 was cut short \\(interrupted\\): run it again with --shard 1/2")
   message(FATAL_ERROR "Ctrl-C: exit ${rc} ${e}, merge: ${merge_err}")
 endif()
-execute_process(COMMAND timeout -s KILL 3 ${CLEARVIEW} sweep ${long} --shard 0/2 --out ${OUT}/killed-0
+execute_process(COMMAND timeout -s KILL 5 ${CLEARVIEW} sweep ${long} --shard 0/2 --out ${OUT}/killed-0
                 RESULT_VARIABLE rc OUTPUT_QUIET ERROR_QUIET)
 merge(2 ${OUT}/bad ${OUT}/killed-0 ${OUT}/int-1)
 if(NOT merge_err MATCHES "killed-0: shard 0/2 was cut short \\(killed, or still running\\)")
