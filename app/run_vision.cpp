@@ -16,6 +16,7 @@
 #include <cstdio>
 #include <deque>
 #include <filesystem>
+#include <future>
 #include <map>
 #include <optional>
 #include <random>
@@ -130,6 +131,9 @@ Expected truthExpected(const DualArmModel& model, const Scenario& sc, double t) 
 class RenderedVision {
  public:
   explicit RenderedVision(const Scenario& sc) : scene_(*sc.scene), camera_(sc.camera) {
+    // The tracker is built (the detector's decoding tables, about 0.1 s) while the faces' textures are.
+    std::future<std::unique_ptr<ObjectTracker>> tracker = std::async(
+        std::launch::async, [&] { return std::make_unique<ObjectTracker>(scene_, camera_, sc.tracker); });
     renderer_ = std::make_unique<SceneRenderer>(sc.camera, scene_.family, sc.renderer);
     goal_ = renderer_->addObject(sc.goal.scaledModel(), scene_.find(ObjectRole::goal)->tags);
     const std::vector<const SceneObject*> occluders = scene_.occluders();  // loadScenario matched them
@@ -153,8 +157,7 @@ class RenderedVision {
       tcpMmarker_ = marker->tcpMo;
       marker_object_ = static_cast<int>(marker - scene_.objects.data());
     }
-    thread_ = std::make_unique<VisionThread>(std::make_unique<ObjectTracker>(scene_, camera_, sc.tracker),
-                                             /*drop_when_busy=*/false);
+    thread_ = std::make_unique<VisionThread>(tracker.get(), /*drop_when_busy=*/false);
   }
 
   /// Renders what the world's camera sees (`world`: the simulated camera's true mount); the frame's camera

@@ -212,6 +212,7 @@ std::vector<KeySpec> scenarioKeys() {
       numberKey("vision.quad_decimate", 1, 8),
       numberKey("vision.image_noise", 0, 100),
       numberKey("vision.blur_px", 0, 20),
+      choiceKey("vision.renderer", {"scanline", "visp"}),
       numberKey("vision.quad_sigma", 0, 10),
       choiceKey("vision.roi_tracking", {"on", "off"}),
       declareKey("vision.camera", text),
@@ -344,6 +345,9 @@ void readVision(const Settings& s, Scenario& sc) {
   }
   if (s.has("vision.image_noise")) sc.renderer.noise_sigma = schema.number(s, "vision.image_noise");
   if (s.has("vision.blur_px")) sc.renderer.blur_sigma_px = schema.number(s, "vision.blur_px");
+  if (s.has("vision.renderer"))
+    sc.renderer.engine = schema.choice(s, "vision.renderer") == "visp" ? SceneRenderer::Engine::visp
+                                                                       : SceneRenderer::Engine::scanline;
   sc.renderer.seed = sc.seed;
   sc.scene_file = s.has("vision.scene") ? s.path("vision.scene")
                                         : (fs::path(dataDirectory()) / "scenes" / "tabletop.json").string();

@@ -126,7 +126,7 @@ add_test(NAME app.mcap_view
 set_tests_properties(app.mcap_view PROPERTIES LABELS "e2e" TIMEOUT 300)
 
 add_executable(tracking_tests tracking/test_apriltag.cpp tracking/test_cao_model.cpp tracking/test_model_tracker.cpp
-                              tracking/test_scene.cpp tracking/test_object_tracker.cpp
+                              tracking/test_scene.cpp tracking/test_scene_renderer.cpp tracking/test_object_tracker.cpp
                               tracking/test_vision_thread.cpp tracking/test_pose_refinement.cpp
                               tracking/test_camera_calibration.cpp tracking/test_hand_eye.cpp)
 target_link_libraries(tracking_tests PRIVATE clearview_tracking visp_core visp_io visp_vision visp_robot

@@ -1,8 +1,10 @@
 #pragma once
 /// \file scene_renderer.h
 /// The simulator's synthetic camera: renders the table, the objects' faces and their AprilTags (bitmaps
-/// from libapriltag's apriltag_to_image) as seen from a camera pose, in depth order (ViSP's
-/// vpImageSimulator with a list of planes), at the calibration's resolution, with optional blur and noise.
+/// from libapriltag's apriltag_to_image) as seen from a camera pose, in depth order, at the calibration's
+/// resolution, with optional blur and noise. Two engines draw the same textured planes the same way: a
+/// scan-line rasterizer written here (the default) and ViSP's vpImageSimulator (the reference it is tested
+/// against pixel by pixel, about 10 times slower).
 
 #include "core/camera_intrinsics.h"
 #include "tracking/scene.h"
@@ -19,7 +21,25 @@ namespace clearview {
 
 class SceneRenderer {
  public:
+  /// Which code draws the planes.
+  enum class Engine {
+    /// Per image row, the span of pixels whose ray meets the face is solved for (each of the face's four
+    /// edges and the camera plane is one linear condition along the row), and only that span is sampled:
+    /// the cost is the pixels covered, not every face's bounding box tested pixel by pixel. A face reaching
+    /// behind the camera is drawn where it is in front (the reference skips it whole).
+    scanline,
+    /// ViSP's vpImageSimulator per plane, into a shared z-buffer (the engine before issue 31).
+    visp,
+  };
   struct Config {
+    Engine engine = Engine::scanline;
+    /// Engine::scanline draws each face only within the region vpImageSimulator visits: the rows from
+    /// floor(top) to before floor(bottom), the columns likewise, of the projected corners' bounding box,
+    /// clamped to the image less its last row and column. It leaves out the last row and column a face
+    /// covers (and the image's last row and column). For the pixel-wise test against the reference only.
+    bool visp_region = false;
+    /// Engine::scanline: threads drawing each frame (1 or 2; the picture is the same).
+    int threads = 2;
     double texel = 0.0005;     ///< texture resolution on the objects' faces, m
     double blur_sigma_px = 0;  ///< Gaussian blur of the rendered image, px (0: none)
     double noise_sigma = 0;    ///< Gaussian noise on every grey level (0..255)

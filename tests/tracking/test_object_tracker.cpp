@@ -88,39 +88,50 @@ TEST(ObjectTracker, ObjectPosesFromSeveralTagsMatchTheRenderedTruth) {
 }
 
 TEST(ObjectTracker, NoisyImagesGiveTheObjectsOfCleanOnes) {
-  // The detector's quad threshold follows the image's noise: up to sigma = 8 (with a 1.5 px blur) the same
-  // objects are found from every viewpoint, their goal vertices within 1.5 px of the truth. (At apriltag's
-  // fixed default the noisy frames took 10 times longer; `clearview bench track` shows the times.)
+  // The detector's quad threshold follows the image's noise: up to sigma = 8 the same objects are found from
+  // every viewpoint, their goal vertices within 1.5 px of the truth; with a 1.5 px blur on top, from nearly
+  // every one (the farthest, most slanted view loses the goal's tags in 2 % of the noise's draws, with
+  // either renderer: 4 and 3 of 200). Four draws of the noise per setting. (At apriltag's fixed default the
+  // noisy frames took 10 times longer; `clearview bench track` shows the times.)
   const std::vector<Eigen::Vector3d> eyes = {
       {0.05, 0.10, 0.40}, {0.10, -0.15, 0.35}, {0.15, 0.40, 0.40}, {0.70, 0.10, 0.35}, {0.40, -0.20, 0.30}};
   for (const auto& [noise, blur] : std::vector<std::pair<double, double>>{{3, 0}, {8, 0}, {8, 1.5}}) {
-    SceneRenderer::Config rc;
-    rc.noise_sigma = noise;
-    rc.blur_sigma_px = blur;
-    World w;
-    SceneRenderer renderer(webcam(), "36h11", rc);
-    const SceneObject& g = *w.scene.find(ObjectRole::goal);
-    const SceneObject& o = *w.scene.find(ObjectRole::occluder);
-    renderer.setPose(renderer.addObject(g.model, g.tags), w.wMgoal);
-    renderer.setPose(renderer.addObject(o.model, o.tags), w.wMocc);
-    ObjectTracker tracker(w.scene, webcam(), ObjectTracker::Config());
     double worst_px = 0;
-    for (const Eigen::Vector3d& eye : eyes) {
-      const Eigen::Isometry3d wMc = lookAt(eye, {0.42, 0.14, 0.04});
-      vpImage<unsigned char> I;
-      renderer.render(wMc, I);
-      const auto es = tracker.track(I);
-      EXPECT_TRUE(w.estimate(es, ObjectRole::goal).found) << "noise " << noise << " from " << eye.transpose();
-      EXPECT_TRUE(w.estimate(es, ObjectRole::occluder).found)
-          << "noise " << noise << " from " << eye.transpose();
-      const Observation obs = toObservation(w.scene, es, webcam(), 0.0);
-      for (int k = 0; k < obs.goal_count && obs.goal[k].valid; ++k) {
-        const Eigen::Vector3d c = wMc.inverse() * w.wMgoal * g.model.points[g.model.faces[g.goal_face][k]];
-        worst_px =
-            std::max(worst_px, (obs.goal[k].uv - webcam().toPixel({c.x() / c.z(), c.y() / c.z()})).norm());
+    int found = 0, views = 0;
+    for (unsigned seed = 1; seed <= 4; ++seed) {
+      SceneRenderer::Config rc;
+      rc.noise_sigma = noise;
+      rc.blur_sigma_px = blur;
+      rc.seed = seed;
+      World w;
+      SceneRenderer renderer(webcam(), "36h11", rc);
+      const SceneObject& g = *w.scene.find(ObjectRole::goal);
+      const SceneObject& o = *w.scene.find(ObjectRole::occluder);
+      renderer.setPose(renderer.addObject(g.model, g.tags), w.wMgoal);
+      renderer.setPose(renderer.addObject(o.model, o.tags), w.wMocc);
+      ObjectTracker tracker(w.scene, webcam(), ObjectTracker::Config());
+      for (const Eigen::Vector3d& eye : eyes) {
+        const Eigen::Isometry3d wMc = lookAt(eye, {0.42, 0.14, 0.04});
+        vpImage<unsigned char> I;
+        renderer.render(wMc, I);
+        const auto es = tracker.track(I);
+        views += 2;
+        found += w.estimate(es, ObjectRole::goal).found;
+        found += w.estimate(es, ObjectRole::occluder).found;
+        const Observation obs = toObservation(w.scene, es, webcam(), 0.0);
+        for (int k = 0; k < obs.goal_count && obs.goal[k].valid; ++k) {
+          const Eigen::Vector3d c = wMc.inverse() * w.wMgoal * g.model.points[g.model.faces[g.goal_face][k]];
+          worst_px =
+              std::max(worst_px, (obs.goal[k].uv - webcam().toPixel({c.x() / c.z(), c.y() / c.z()})).norm());
+        }
       }
     }
-    std::printf("noise %.0f, blur %.1f: goal vertices worst %.2f px\n", noise, blur, worst_px);
+    std::printf("noise %.0f, blur %.1f: %d of %d objects found, goal vertices worst %.2f px\n", noise, blur,
+                found, views, worst_px);
+    if (blur > 0)
+      EXPECT_GE(found, views - 2) << "noise " << noise << ", blur " << blur;
+    else
+      EXPECT_EQ(found, views) << "noise " << noise;
     EXPECT_LT(worst_px, 1.5) << "noise " << noise << ", blur " << blur;
   }
 }
