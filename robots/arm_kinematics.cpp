@@ -11,6 +11,7 @@ void ArmKinematics::compute(const ArmVector& q, const ArmVector& qd, ArmFrames& 
   Eigen::Vector3d omega_prev = Eigen::Vector3d::Zero();
   Eigen::Vector3d p_prev = Eigen::Vector3d::Zero();
   Eigen::Vector3d pdot_prev = Eigen::Vector3d::Zero();
+  Eigen::Vector3d alpha_prev = Eigen::Vector3d::Zero(), a_prev = Eigen::Vector3d::Zero();
   for (int i = 0; i < kArmDof; ++i) {
     const Eigen::Isometry3d bMorigin = bMprev * description_.joint_origins[i];
     const Eigen::Vector3d p = bMorigin.translation();
@@ -22,6 +23,12 @@ void ArmKinematics::compute(const ArmVector& q, const ArmVector& qd, ArmFrames& 
     f.origin.col(i) = p;
     f.origin_velocity.col(i) = pdot;
     f.omega.col(i) = omega_prev + z * qd[i];
+    // The origin is fixed on the previous link; the axis turns with it.
+    const Eigen::Vector3d d = p - p_prev;
+    f.origin_bias.col(i) = a_prev + alpha_prev.cross(d) + omega_prev.cross(omega_prev.cross(d));
+    f.angular_bias.col(i) = alpha_prev + omega_prev.cross(z) * qd[i];
+    alpha_prev = f.angular_bias.col(i);
+    a_prev = f.origin_bias.col(i);
     bMprev = f.bMj[i];
     omega_prev = f.omega.col(i);
     p_prev = p;
@@ -57,19 +64,10 @@ void ArmKinematics::jacobian(const ArmFrames& f, const Eigen::Vector3d& p, ArmJa
   }
 }
 
-Vector6d ArmKinematics::drift(const ArmFrames& f, const ArmVector& qd, const Eigen::Vector3d& p, int link) const {
-  // Velocity of p, a point of the link.
-  const Eigen::Vector3d pdot = f.origin_velocity.col(link) + f.omega.col(link).cross(p - f.origin.col(link));
-  Eigen::Vector3d linear = Eigen::Vector3d::Zero();
-  Eigen::Vector3d angular = Eigen::Vector3d::Zero();
-  for (int i = 0; i <= link; ++i) {
-    const Eigen::Vector3d z = f.axis.col(i);
-    const Eigen::Vector3d zdot = f.omega.col(i).cross(z);
-    linear += qd[i] * (zdot.cross(p - f.origin.col(i)) + z.cross(pdot - f.origin_velocity.col(i)));
-    angular += qd[i] * zdot;
-  }
+Vector6d ArmKinematics::drift(const ArmFrames& f, const Eigen::Vector3d& p, int link) const {
+  const Eigen::Vector3d r = p - f.origin.col(link), w = f.omega.col(link), alpha = f.angular_bias.col(link);
   Vector6d d;
-  d << linear, angular;
+  d << f.origin_bias.col(link) + alpha.cross(r) + w.cross(w.cross(r)), alpha;
   return d;
 }
 

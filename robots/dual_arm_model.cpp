@@ -32,7 +32,7 @@ void DualArmModel::update(const JointVector& q, const JointVector& qd) {
     bMe_[r] = kin.tipPose(frames_[r], ArmTip::tool0);
     bMtcp_[r] = kin.tipPose(frames_[r], ArmTip::tcp);
     kin.jacobian(frames_[r], bMtcp_[r].translation(), tcp_jacobian_[r]);
-    tcp_drift_[r] = kin.drift(frames_[r], qda, bMtcp_[r].translation());
+    tcp_drift_[r] = kin.drift(frames_[r], bMtcp_[r].translation());
     tcp_velocity_[r] = tcp_jacobian_[r] * qda;
   }
 
@@ -43,7 +43,7 @@ void DualArmModel::update(const JointVector& q, const JointVector& qd) {
   bMc_ = cam.tipPose(cf, ArmTip::camera);
   ArmJacobian bJc;
   cam.jacobian(cf, bMc_.translation(), bJc);
-  const Vector6d b_drift = cam.drift(cf, qdc, bMc_.translation());
+  const Vector6d b_drift = cam.drift(cf, bMc_.translation());
   const Vector6d b_twist = bJc * qdc;
   const Eigen::Matrix3d cRb = bMc_.linear().transpose();
   camera_jacobian_.topRows<3>() = cRb * bJc.topRows<3>();

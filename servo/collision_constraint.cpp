@@ -25,8 +25,12 @@ void CollisionObject::seal() {
     centre += points[i];
   if (count > 0) centre /= count;
   radius = 0.0;
-  for (int i = 0; i < count; ++i)
+  box_min = box_max = count > 0 ? points[0] : Eigen::Vector3d::Zero();
+  for (int i = 0; i < count; ++i) {
     radius = std::max(radius, (points[i] - centre).norm());
+    box_min = box_min.cwiseMin(points[i]);
+    box_max = box_max.cwiseMax(points[i]);
+  }
 }
 
 void placeCapsules(const DualArmModel& model, ArmRole role, std::vector<PlacedCapsule>& out) {
@@ -212,9 +216,13 @@ void CollisionConstraint::evaluate(QpProblem& problem, CollisionPairState& pair)
       const CollisionObject& o = objects_[pair.second];
       if (o.count < 1) return leave();
       if (o.goal && a.role == ArmRole::tool && a.link == kArmDof - 1) return leave();  // grasping
-      // Bounding-sphere cull before GJK.
+      // Bounding-sphere and bounding-box culls before GJK (the gap between the axis's box and the object's
+      // is no longer than the distance between them: a long box's sphere reaches far beyond its ends).
       const Eigen::Vector3d c = a.a + closestOnSegment(a.a, a.b, o.centre) * (a.b - a.a);
-      if ((c - o.centre).norm() - o.radius - o.inflation - a.radius >= reach) return leave();
+      const double margin = reach + o.inflation + a.radius;
+      if ((c - o.centre).norm() - o.radius >= margin) return leave();
+      const Eigen::Vector3d gap = (o.box_min - a.a.cwiseMax(a.b)).cwiseMax(a.a.cwiseMin(a.b) - o.box_max);
+      if (gap.cwiseMax(0.0).norm() >= margin) return leave();
       const Eigen::Vector3d axis[2] = {a.a, a.b};
       bool overlap = false;
       const ClosestPoints cp = convexDistance(axis, 2, o.points.data(), o.count, &overlap);
@@ -267,7 +275,7 @@ void CollisionConstraint::appendPair(QpProblem& problem, CollisionPairState& pai
     const Eigen::Matrix<double, 1, kArmDof> nJ = n.transpose() * J.topRows<3>();
     row.segment<kArmDof>(offsetOf(body.role)) += sign * nJ;
     rate += sign * nJ.dot(qd);
-    drift += sign * n.dot(arm.drift(frames, qd, p, body.link).head<3>());
+    drift += sign * n.dot(arm.drift(frames, p, body.link).head<3>());
   };
   add(a, pa, 1.0);
   if (b) add(*b, pb, -1.0);
@@ -533,9 +541,18 @@ Eigen::Vector3d CollisionConstraint::slideAround(const Eigen::Vector3d& v, bool*
     const Eigen::Vector2d last(kept.way.dot(e1), kept.way.dot(e2));
     if (last.norm() > 0.5) {  // the push turned by under 60 degrees since
       constexpr double kStep = 0.002;
+      // The first step out of every inflated shadow. A step inside one by p cannot be followed by a clear
+      // one nearer than p (a signed distance changes no faster than the point moves): the steps within p
+      // are skipped, with the same answer as stepping through all (the march took a tenth of the tick).
       auto marchOut = [&](const Eigen::Vector2d& d, double longest) -> double {
-        for (double t = kStep; t <= longest + 1e-12; t += kStep)
-          if (clearOf(t * d, 0)) return t;
+        for (int i = 1; i * kStep <= longest + 1e-12;) {
+          const double t = i * kStep;
+          double inside = 0.0;  // the deepest penetration of an inflated shadow
+          for (int j = 0; j < count; ++j)
+            inside = std::max(inside, shadows[j].clearance - 1e-9 - signedDistance(shadows[j], t * d));
+          if (inside <= 0.0) return t;
+          i += std::max(1, static_cast<int>(std::ceil(inside / kStep)) - 1);
+        }
         return INFINITY;
       };
       const Eigen::Vector2d d = last.normalized();

@@ -72,9 +72,10 @@ struct CollisionObject {
   double inflation = 0.0;                            ///< m added all round (ObservedSolid::uncertainty)
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();  ///< mean of the points
   double radius = 0.0;                               ///< bounding sphere about centre
+  Eigen::Vector3d box_min = Eigen::Vector3d::Zero(), box_max = Eigen::Vector3d::Zero();  ///< axis-aligned box
   Eigen::Vector3d velocity = Eigen::Vector3d::Zero();
   bool goal = false;  ///< the goal: the tool arm's last link may touch it (grasping)
-  /// Sets centre and radius from the points.
+  /// Sets centre, radius and the box from the points.
   void seal();
 };
 

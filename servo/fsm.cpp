@@ -75,22 +75,24 @@ double pathClearance(const ServoContext& c) {
   double clearance = INFINITY;
   for (const OccluderRef& o : c.constraints.occluders) {
     if (o.group == kTcpLinkOccluder) continue;
-    clearance = std::min(clearance, pathClearance(c, *o.projection));
+    clearance = std::min(clearance, pathClearance(c, *o.projection, clearance));
     if (clearance < 0) break;
   }
   return clearance;
 }
 
-double pathClearance(const ServoContext& c, const OccluderProjection& occ) {
+double pathClearance(const ServoContext& c, const OccluderProjection& occ, double bound) {
   if (occ.hullSize() < 3) return INFINITY;
   constexpr int kSamples = 32;  // a 0.3 m path: about 1 cm apart
-  double clearance = INFINITY;
+  double clearance = bound;
   for (int k = 0; k <= kSamples; ++k) {
     const Eigen::Vector3d P =
         c.features.tool_c + (c.features.goal_c - c.features.tool_c) * (static_cast<double>(k) / kSamples);
     if (P.z() <= occ.minDepth()) continue;  // in front of the whole occluder
+    const Eigen::Vector2d uv = c.camera.toPixel(P.head<2>() / P.z());
+    if (occ.boxDistance(uv) > clearance) continue;  // farther from the hull than that; not inside it
     double sd;
-    if (occ.contains(c.camera.toPixel(P.head<2>() / P.z()), &sd)) {
+    if (occ.contains(uv, &sd)) {
       if (occ.hides(P)) return sd;  // hidden: negative
       continue;                     // inside the outline but in front of the solid
     }
@@ -352,7 +354,8 @@ std::optional<FsmStateId> OcclusionAvoidanceState::transition(const ServoContext
   for (const OccluderRef& o : c.constraints.occluders) {
     if (o.group == kTcpLinkOccluder) continue;
     const double needed = o.id == c.memory.occluder ? c.config.occlusion_exit_clearance : 0.0;
-    if (c.features.tool_projectable && c.features.goal_seen && pathClearance(c, *o.projection) < needed)
+    if (c.features.tool_projectable && c.features.goal_seen &&
+        pathClearance(c, *o.projection, needed) < needed)
       return std::nullopt;
   }
   return yieldTo(c);

@@ -32,8 +32,9 @@ bool occlusionRisk(const ServoContext& c, const TickFacts& f);
 /// against the solid); +inf when the segment lies wholly in front of every occluder or there is none. The
 /// links that carry the TCP are left out (the path starts inside the gripper's outline).
 double pathClearance(const ServoContext& c);
-/// The same against one occluder.
-double pathClearance(const ServoContext& c, const OccluderProjection& occluder);
+/// The same against one occluder. The result is exact where it is below `bound`; otherwise it is some value
+/// at or above it (samples farther from the hull's box than what was found are skipped).
+double pathClearance(const ServoContext& c, const OccluderProjection& occluder, double bound = INFINITY);
 
 class FsmState {
  public:

@@ -13,9 +13,12 @@ Eigen::Matrix<double, 2, 6> pointInteractionMatrix(double x, double y, double Z)
 namespace {
 
 /// The image motion of a camera-frame point P whose own motion in the base frame is the velocity bv and
-/// the acceleration Mt qdd_t + a0 (Mt: 3 x 7, the tool arm's columns; zero for world points).
+/// the acceleration Mt qdd_t + a0 (Mt: 3 x 7, the tool arm's columns; `carried` false: zero, world points).
+/// With S = diag(px, py) and the projection's Jacobian proj, J = S proj M is formed as Q (-Jc_v) +
+/// (Q [P]x) Jc_w and Q cRb Mt, Q = S proj (2 x 3): M (3 x 14) is never built, and the tool arm's columns
+/// not at all for a world point (the occlusion rows ask for some 70 points per tick).
 PointMotion pointMotion(const DualArmModel& model, const CameraIntrinsics& camera, const Eigen::Vector3d& P,
-                        const Eigen::Matrix<double, 3, kArmDof>& bMt, const Eigen::Vector3d& bv,
+                        const Eigen::Matrix<double, 3, kArmDof>* bMt, const Eigen::Vector3d& bv,
                         const Eigen::Vector3d& a0, ScalarMotion* depth) {
   const Eigen::Matrix3d cRb = model.bMc().linear().transpose();
   const Vector6d& vc = model.cameraVelocity();
@@ -25,30 +28,35 @@ PointMotion pointMotion(const DualArmModel& model, const CameraIntrinsics& camer
 
   const Eigen::Vector3d c_own = cRb * bv;
   const Eigen::Vector3d Pdot = -v - w.cross(P) + c_own;
-
-  // P'' = M qdd + D.
-  Eigen::Matrix<double, 3, kDof> M;
-  M.leftCols<kArmDof>() = -Jc.topRows<3>() + skew(P) * Jc.bottomRows<3>();
-  M.rightCols<kArmDof>() = cRb * bMt;
+  // P'' = M qdd + D, M = [-Jc_v + [P]x Jc_w, cRb Mt].
   const Eigen::Vector3d D = -dc.head<3>() + P.cross(dc.tail<3>()) - w.cross(Pdot) + cRb * a0 - w.cross(c_own);
 
   const double Z = P.z(), x = P.x() / Z, y = P.y() / Z;
   const double xd = (Pdot.x() - x * Pdot.z()) / Z, yd = (Pdot.y() - y * Pdot.z()) / Z;
-  Eigen::Matrix<double, 2, 3> proj;
-  proj << 1.0 / Z, 0.0, -x / Z, 0.0, 1.0 / Z, -y / Z;
-  const Eigen::Vector2d scale(camera.px, camera.py);
+  Eigen::Matrix<double, 2, 3> Q;
+  Q << camera.px / Z, 0.0, -camera.px * x / Z, 0.0, camera.py / Z, -camera.py * y / Z;
+  const Eigen::Matrix<double, 2, 3> QS = Q * skew(P);
 
   if (depth) {
     depth->value[0] = Z;
     depth->rate[0] = Pdot.z();
-    depth->J = M.row(2);
+    depth->J.leftCols<kArmDof>() = -Jc.row(2) + skew(P).row(2) * Jc.bottomRows<3>();
+    if (bMt)
+      depth->J.rightCols<kArmDof>() = cRb.row(2) * *bMt;
+    else
+      depth->J.rightCols<kArmDof>().setZero();
     depth->drift[0] = D.z();
   }
   PointMotion m;
   m.value = camera.toPixel({x, y});
-  m.rate = scale.cwiseProduct(Eigen::Vector2d(xd, yd));
-  m.J = scale.asDiagonal() * (proj * M);
-  m.drift = scale.cwiseProduct(proj * D - 2.0 * Pdot.z() / Z * Eigen::Vector2d(xd, yd));
+  m.rate = Eigen::Vector2d(camera.px * xd, camera.py * yd);
+  m.J.leftCols<kArmDof>().noalias() = QS * Jc.bottomRows<3>();
+  m.J.leftCols<kArmDof>().noalias() -= Q * Jc.topRows<3>();
+  if (bMt)
+    m.J.rightCols<kArmDof>().noalias() = (Q * cRb) * *bMt;
+  else
+    m.J.rightCols<kArmDof>().setZero();
+  m.drift = Q * D - 2.0 * Pdot.z() / Z * m.rate;
   return m;
 }
 
@@ -58,18 +66,18 @@ PointMotion imagePointMotion(const DualArmModel& model, const CameraIntrinsics& 
                              const Eigen::Vector3d& P, PointCarrier carrier,
                              const Eigen::Vector3d& b_velocity, const Eigen::Vector3d& b_acceleration,
                              ScalarMotion* depth) {
-  if (carrier == PointCarrier::tool)
-    return pointMotion(model, camera, P, model.tcpJacobian(ArmRole::tool).topRows<3>(),
-                       model.tcpVelocity(ArmRole::tool).head<3>(), model.tcpDrift(ArmRole::tool).head<3>(),
-                       depth);
-  return pointMotion(model, camera, P, Eigen::Matrix<double, 3, kArmDof>::Zero(), b_velocity, b_acceleration,
-                     depth);
+  if (carrier == PointCarrier::tool) {
+    const Eigen::Matrix<double, 3, kArmDof> Jt = model.tcpJacobian(ArmRole::tool).topRows<3>();
+    return pointMotion(model, camera, P, &Jt, model.tcpVelocity(ArmRole::tool).head<3>(),
+                       model.tcpDrift(ArmRole::tool).head<3>(), depth);
+  }
+  return pointMotion(model, camera, P, nullptr, b_velocity, b_acceleration, depth);
 }
 
 PointMotion imagePointMotionCarried(const DualArmModel& model, const CameraIntrinsics& camera,
                                     const Eigen::Vector3d& cP, const CarriedPoint& carried,
                                     ScalarMotion* depth) {
-  return pointMotion(model, camera, cP, carried.J, carried.velocity, carried.drift, depth);
+  return pointMotion(model, camera, cP, &carried.J, carried.velocity, carried.drift, depth);
 }
 
 PointMotion imagePointMotionOfBasePoint(const DualArmModel& model, const CameraIntrinsics& camera,

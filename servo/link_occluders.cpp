@@ -17,7 +17,7 @@ CarriedPoint toolLinkPoint(const DualArmModel& model, int link, const Eigen::Vec
   const Eigen::Vector3d o = f.origin.col(link);
   ArmJacobian Jo;
   arm.jacobian(f, o, Jo, link);
-  const Vector6d drift_o = arm.drift(f, model.qd().tail<kArmDof>(), o, link);
+  const Vector6d drift_o = arm.drift(f, o, link);
   const Eigen::Vector3d r = bP - o, w = f.omega.col(link);
   CarriedPoint c;
   c.J = Jo.topRows<3>() - skew(r) * Jo.bottomRows<3>();

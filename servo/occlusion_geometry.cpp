@@ -147,10 +147,21 @@ void OccluderProjection::add(const DualArmModel& model, const CameraIntrinsics& 
 
 void OccluderProjection::finish() {
   hull_size_ = convexHull(pixels_.data(), count_, hull_.data(), scratch_.data());
+  box_min_ = Eigen::Vector2d::Constant(INFINITY);
+  box_max_ = Eigen::Vector2d::Constant(-INFINITY);
+  for (int i = 0; i < hull_size_; ++i) {
+    box_min_ = box_min_.cwiseMin(pixels_[hull_[i]]);
+    box_max_ = box_max_.cwiseMax(pixels_[hull_[i]]);
+  }
+  moments_ready_ = false;
+}
+
+void OccluderProjection::computeMoments() const {
   for (int i = 0; i < hull_size_; ++i)
     hull_motions_[i] = points_[hull_[i]].motion;
   area_ = hull_size_ >= 3 ? polygonArea(hull_motions_.data(), hull_size_) : ScalarMotion();
   centroid_ = hull_size_ >= 1 ? polygonCentroid(hull_motions_.data(), hull_size_) : PointMotion();
+  moments_ready_ = true;
 }
 
 void OccluderProjection::update(const DualArmModel& model, const CameraIntrinsics& camera,

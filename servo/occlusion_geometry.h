@@ -128,9 +128,22 @@ class OccluderProjection {
   bool hides(const Eigen::Vector3d& cP, double slack = 1e-4) const {
     return cP.z() > min_depth_ && frontDepth(cP.head<2>() / cP.z()) < cP.z() - slack;
   }
-  /// Area and centroid of the hull (image moments) with their kinematics.
-  const ScalarMotion& area() const { return area_; }
-  const PointMotion& centroid() const { return centroid_; }
+  /// The distance (px) from p to the hull's bounding box, 0 inside it: a lower bound of its distance to the
+  /// hull (pathClearance() skips the samples farther than the clearance it has).
+  double boxDistance(const Eigen::Vector2d& p) const {
+    return (p - p.cwiseMax(box_min_).cwiseMin(box_max_)).norm();
+  }
+  /// Area and centroid of the hull (image moments) with their kinematics, computed on the first request
+  /// after an update: only the occluder S_O regulates needs them whole (12 occluders' moments took 4 % of
+  /// the tick).
+  const ScalarMotion& area() const {
+    if (!moments_ready_) computeMoments();
+    return area_;
+  }
+  const PointMotion& centroid() const {
+    if (!moments_ready_) computeMoments();
+    return centroid_;
+  }
 
  private:
   void begin();
@@ -138,6 +151,7 @@ class OccluderProjection {
            const Eigen::Vector3d& b_velocity, const Eigen::Vector3d& b_acceleration);
   void finish();
   void addWithMotion(const Eigen::Vector3d& cP, const PointMotion& motion);
+  void computeMoments() const;
   /// Calls visit(P, i) for every vertex i in front of z_near and for every crossing of the near plane by a
   /// segment from such a vertex i to one behind it (P camera frame).
   template <class Visit>
@@ -147,11 +161,14 @@ class OccluderProjection {
   std::array<Eigen::Vector2d, kMaxProjectedOccluderPoints> pixels_;
   std::array<int, kMaxProjectedOccluderPoints + 1> hull_{};
   std::array<int, kMaxProjectedOccluderPoints> scratch_{};
-  std::array<PointMotion, kMaxProjectedOccluderPoints> hull_motions_;
   int count_ = 0, hull_size_ = 0;
   double min_depth_ = 0, max_depth_ = 0;
-  ScalarMotion area_;
-  PointMotion centroid_;
+  Eigen::Vector2d box_min_ = Eigen::Vector2d::Zero(), box_max_ = Eigen::Vector2d::Zero();
+  // The moments' cache (area(), centroid()): filled on demand, emptied by every update.
+  mutable std::array<PointMotion, kMaxProjectedOccluderPoints> hull_motions_;
+  mutable ScalarMotion area_;
+  mutable PointMotion centroid_;
+  mutable bool moments_ready_ = false;
 };
 
 /// Is p inside the counter-clockwise convex polygon (or on its boundary, within 1e-6 px)? Also gives the

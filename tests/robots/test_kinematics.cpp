@@ -111,12 +111,24 @@ TEST_F(YumiKinematics, DriftTermsMatchFiniteDifferences) {
       kin.compute(q + kStep * qd, qd, fp);
       kin.compute(q - kStep * qd, qd, fm);
       for (ArmTip tip : {ArmTip::tool0, ArmTip::tcp}) {
-        const Vector6d drift = kin.drift(f, qd, kin.tipPose(f, tip).translation());
+        const Vector6d drift = kin.drift(f, kin.tipPose(f, tip).translation());
         ArmJacobian Jp, Jm;
         kin.jacobian(fp, kin.tipPose(fp, tip).translation(), Jp);
         kin.jacobian(fm, kin.tipPose(fm, tip).translation(), Jm);
         const Vector6d drift_fd = (Jp - Jm) * qd / (2 * kStep);
         ASSERT_LT(relativeError(drift, drift_fd), kRelTol) << toString(side) << " q " << q.transpose();
+      }
+      // A point fixed on every link (the collision rows' witness points), moved with its link.
+      for (int link = 0; link < kArmDof; ++link) {
+        const Eigen::Vector3d offset(0.03, -0.02, 0.05);
+        const Eigen::Vector3d p = f.bMj[link] * offset, pp = fp.bMj[link] * offset,
+                              pm = fm.bMj[link] * offset;
+        ArmJacobian Jp, Jm;
+        kin.jacobian(fp, pp, Jp, link);
+        kin.jacobian(fm, pm, Jm, link);
+        const Vector6d drift_fd = (Jp - Jm) * qd / (2 * kStep);
+        ASSERT_LT(relativeError(kin.drift(f, p, link), drift_fd), kRelTol)
+            << toString(side) << " link " << link << " q " << q.transpose();
       }
     }
   }
