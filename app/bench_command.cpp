@@ -155,28 +155,121 @@ int benchQp(bool json) {
   return kExitOk;
 }
 
-int benchSim(bool json) {
-  Scenario sc = loadScenario(scenarioPath("reach-behind-occluder"), {});
+/// One configuration of `bench sim`: a scenario with settings, run `runs` times headless.
+struct SimCase {
+  std::string key, label, scenario;
+  std::vector<std::string> sets;
+  int runs = 3;
+  double target = 0;  ///< real-time factor at the median, 0: none
+};
+
+struct SimFigures {
   std::vector<double> rtf;
-  for (int i = 0; i < 3; ++i) {
+  double render_ms_p50 = 0, vision_ms_p50 = 0;
+  bool success = true;
+  long collision_ticks = 0;
+};
+
+SimFigures runSimCase(const SimCase& c) {
+  Scenario sc = loadScenario(scenarioPath(c.scenario), c.sets);
+  SimFigures f;
+  for (int i = 0; i < c.runs; ++i) {
     SimOptions opt;
     opt.out_dir = (fs::temp_directory_path() / "clearview-bench-sim").string();
     opt.progress = false;
     opt.plots = false;
     const SimSummary s = runSimulation(sc, opt);
-    rtf.push_back(s.sim_time_s / s.wall_time_s);
+    f.rtf.push_back(s.sim_time_s / s.wall_time_s);
+    f.render_ms_p50 = std::max(f.render_ms_p50, s.render_ms_p50);
+    f.vision_ms_p50 = std::max(f.vision_ms_p50, s.vision_ms_p50);
+    f.success = f.success && s.success();
+    f.collision_ticks += s.collision_ticks;
   }
-  std::sort(rtf.begin(), rtf.end());
+  std::sort(f.rtf.begin(), f.rtf.end());
+  return f;
+}
+
+double median(const std::vector<double>& sorted) {
+  return sorted[sorted.size() / 2];
+}
+
+/// The simulation's real-time factor, headless (log.csv written, no plots), on the truth vision and on
+/// the synthetic camera; the rendered runs side by side with ViSP's vpImageSimulator (the renderer before
+/// issue 31), so the ratio is measured in one run on one machine.
+int benchSim(bool json) {
+  const std::vector<SimCase> cases = {
+      {"truth_default", "reach-behind-occluder, truth vision", "reach-behind-occluder", {}, 3, 50},
+      {"truth_cluttered",
+       "cluttered-table (8 boxes, collision on), truth vision",
+       "cluttered-table",
+       {},
+       3,
+       100},
+      {"rendered_visp",
+       "reach-behind-occluder, rendered by vpImageSimulator",
+       "reach-behind-occluder",
+       {"vision.source=rendered", "vision.renderer=visp"},
+       1,
+       0},
+      {"rendered",
+       "reach-behind-occluder, rendered (scan-line)",
+       "reach-behind-occluder",
+       {"vision.source=rendered"},
+       3,
+       10},
+      {"rendered_noise_visp",
+       "the same, image noise 3, vpImageSimulator",
+       "reach-behind-occluder",
+       {"vision.source=rendered", "vision.image_noise=3", "vision.renderer=visp"},
+       1,
+       0},
+      {"rendered_noise",
+       "the same, image noise 3, scan-line",
+       "reach-behind-occluder",
+       {"vision.source=rendered", "vision.image_noise=3"},
+       3,
+       6},
+  };
+  nlohmann::json j;
+  std::map<std::string, SimFigures> done;
+  if (!json)
+    std::printf(
+        "headless simulations (log.csv written, no plots), real-time factor over the runs:\n\n"
+        "%-56s %4s %7s %7s %7s %10s %10s  %s\n",
+        "case", "runs", "min", "median", "max", "render p50", "track p50", "target");
+  for (const SimCase& c : cases) {
+    const SimFigures f = runSimCase(c);
+    done[c.key] = f;
+    const double m = median(f.rtf);
+    j[c.key] = {{"real_time_factor", {{"min", f.rtf.front()}, {"median", m}, {"max", f.rtf.back()}}},
+                {"render_ms_p50", f.render_ms_p50},
+                {"vision_ms_p50", f.vision_ms_p50},
+                {"success", f.success},
+                {"collision_ticks", f.collision_ticks}};
+    if (c.target > 0) j[c.key]["target"] = c.target;
+    if (!json) {
+      char target[48] = "";
+      if (c.target > 0)
+        std::snprintf(target, sizeof target, ">= %.0fx: %s", c.target, m >= c.target ? "met" : "MISSED");
+      std::printf("%-56s %4d %7.1f %7.1f %7.1f %7.2f ms %7.2f ms  %s%s\n", c.label.c_str(), c.runs,
+                  f.rtf.front(), m, f.rtf.back(), f.render_ms_p50, f.vision_ms_p50, target,
+                  f.success && f.collision_ticks == 0 ? "" : "  (not a success)");
+    }
+  }
+  auto ratio = [&](const std::string& now, const std::string& before) {
+    return median(done[now].rtf) / median(done[before].rtf);
+  };
+  j["rendered_speedup"] = ratio("rendered", "rendered_visp");
+  j["rendered_noise_speedup"] = ratio("rendered_noise", "rendered_noise_visp");
   if (json) {
-    std::cout << nlohmann::json(
-                     {{"real_time_factor", {{"min", rtf[0]}, {"median", rtf[1]}, {"max", rtf[2]}}}})
-                     .dump(2)
-              << "\n";
+    std::cout << j.dump(2) << "\n";
   } else {
     std::printf(
-        "headless reach-behind-occluder (%.0f s simulated, log.csv written, no plots), 3 runs:\n"
-        "real-time factor min %.0f, median %.0f, max %.0f (target >= 50: %s)\n",
-        sc.duration, rtf[0], rtf[1], rtf[2], rtf[1] >= 50 ? "met" : "MISSED");
+        "\nscan-line against vpImageSimulator, the whole run: %.2fx faster clean, %.2fx with image noise 3 "
+        "(render per frame %.2fx and %.2fx)\n",
+        ratio("rendered", "rendered_visp"), ratio("rendered_noise", "rendered_noise_visp"),
+        done["rendered_visp"].render_ms_p50 / done["rendered"].render_ms_p50,
+        done["rendered_noise_visp"].render_ms_p50 / done["rendered_noise"].render_ms_p50);
   }
   return kExitOk;
 }
@@ -354,7 +447,8 @@ int runBenchCommand(const std::vector<std::string>& args) {
   std::cerr
       << "usage: clearview bench qp|sim|track|tick [--json]\n"
          "  qp   the three QP solvers on the QPs of a recorded controller run (median, p99, max, ratios)\n"
-         "  sim  the real-time factor of the headless reach-behind-occluder simulation\n"
+         "  sim  the headless simulation's real-time factor: truth vision, rendered (scan-line and ViSP side "
+         "by side)\n"
          "  track  AprilTag detection + pose on a recorded 640x480 frame (median, p99, max)\n"
          "  tick  the controller's QP build and solve with 1, 2, 4 and 8 occluders (cluttered run)\n";
   return kExitUsage;

@@ -106,16 +106,18 @@ nlohmann::json toJson(const Series& s) {
 }
 
 void printTable(const std::vector<Variant>& variants, const std::vector<Series>& series) {
-  std::printf("%-10s %9s %9s %12s %12s %12s %12s %14s %14s\n", "occluders", "rows p50", "rows max",
-              "build p50", "build p99", "solve p50", "solve p99", "build+solve", "build+solve");
-  std::printf("%-10s %9s %9s %12s %12s %12s %12s %14s %14s\n", "", "", "", "(us)", "(us)", "(us)", "(us)",
-              "p50 (us)", "p99 (us)");
+  std::printf("%-10s %9s %9s %12s %12s %12s %12s %14s %14s %14s\n", "occluders", "rows p50", "rows max",
+              "build p50", "build p99", "solve p50", "solve p99", "build+solve", "build+solve",
+              "build+solve");
+  std::printf("%-10s %9s %9s %12s %12s %12s %12s %14s %14s %14s\n", "", "", "", "(us)", "(us)", "(us)",
+              "(us)", "p50 (us)", "p99 (us)", "max (us)");
   for (size_t i = 0; i < variants.size(); ++i) {
     const Series& s = series[i];
-    std::printf("%-10s %9.0f %9.0f %12.2f %12.2f %12.2f %12.2f %14.2f %14.2f\n", variants[i].label().c_str(),
-                quantile(s.rows, 0.5), quantile(s.rows, 1.0), quantile(s.build_us, 0.5),
-                quantile(s.build_us, 0.99), quantile(s.solve_us, 0.5), quantile(s.solve_us, 0.99),
-                quantile(s.total_us, 0.5), quantile(s.total_us, 0.99));
+    std::printf("%-10s %9.0f %9.0f %12.2f %12.2f %12.2f %12.2f %14.2f %14.2f %14.2f\n",
+                variants[i].label().c_str(), quantile(s.rows, 0.5), quantile(s.rows, 1.0),
+                quantile(s.build_us, 0.5), quantile(s.build_us, 0.99), quantile(s.solve_us, 0.5),
+                quantile(s.solve_us, 0.99), quantile(s.total_us, 0.5), quantile(s.total_us, 0.99),
+                quantile(s.total_us, 1.0));
   }
 }
 
@@ -176,9 +178,11 @@ int benchTick(bool json) {
       "\nthe collision constraint adds %.2f us of build time at the median, %.2f us at p99 (%.0f rows at "
       "most)\n",
       added_p50, added_p99, quantile(on.collision_rows, 1.0));
-  const double p99_8 = quantile(eight.total_us, 0.99);
-  std::printf("target: build+solve p99 <= 100 us with the defaults: 8 occluders %.1f us (%s)\n", p99_8,
-              p99_8 <= 100 ? "met" : "MISSED");
+  const double p99_8 = quantile(eight.total_us, 0.99), max_8 = quantile(eight.total_us, 1.0);
+  std::printf(
+      "targets with the defaults, 8 occluders: build+solve p99 <= 50 us: %.1f us (%s); max <= 200 us: "
+      "%.1f us (%s)\n",
+      p99_8, p99_8 <= 50 ? "met" : "MISSED", max_8, max_8 <= 200 ? "met" : "MISSED");
   return kExitOk;
 }
 
