@@ -85,8 +85,16 @@ bool RunRecorder::collisionTruth(const DualArmModel& model, double t, double& mi
   placeRobotCapsules(model, capsules_);
   box_vertices_.resize(1 + sc_.occluders.size());
   auto box = [&](size_t i) -> const SimBox& { return i == 0 ? sc_.goal : sc_.occluders[i - 1]; };
-  for (size_t i = 0; i < box_vertices_.size(); ++i)
+  box_min_.resize(box_vertices_.size());
+  box_max_.resize(box_vertices_.size());
+  for (size_t i = 0; i < box_vertices_.size(); ++i) {
     box(i).verticesAt(t, box_vertices_[i]);
+    box_min_[i] = box_max_[i] = box_vertices_[i].front();
+    for (const Eigen::Vector3d& p : box_vertices_[i]) {
+      box_min_[i] = box_min_[i].cwiseMin(p);
+      box_max_[i] = box_max_[i].cwiseMax(p);
+    }
+  }
   auto boxName = [&](size_t i) { return box(i).name; };
   bool any = false;
   auto penetrated = [&](const std::string& pair) {
@@ -114,9 +122,17 @@ bool RunRecorder::collisionTruth(const DualArmModel& model, double t, double& mi
       if (d < 0) penetrated(capsuleName(model, c) + "-table");
     }
     const Eigen::Vector3d axis[2] = {c.a, c.b};
+    const Eigen::Vector3d axis_min = c.a.cwiseMin(c.b), axis_max = c.a.cwiseMax(c.b);
     for (size_t i = 0; i < box_vertices_.size(); ++i) {
       if (i == 0 && c.role == ArmRole::tool && c.link == kArmDof - 1) continue;  // grasping the goal
       const std::vector<Eigen::Vector3d>& v = box_vertices_[i];
+      // The gap between the axis's bounding box and the box's is no longer than their distance: a pair
+      // that cannot be nearer than every figure kept here, nor touch, needs no exact distance (the
+      // referee's distances were a tenth of a cluttered run's time).
+      const double bound =
+          (box_min_[i] - axis_max).cwiseMax(axis_min - box_max_[i]).cwiseMax(0.0).norm() - c.radius;
+      const bool tool = c.role == ArmRole::tool;
+      if (bound > 0 && bound >= min_distance && (!tool || bound >= nearest_tool_distance_)) continue;
       const double d = convexDistance(axis, 2, v.data(), static_cast<int>(v.size())).distance - c.radius;
       min_distance = std::min(min_distance, d);
       nearTool(ci, i, d);
@@ -136,7 +152,9 @@ bool RunRecorder::collisionTruth(const DualArmModel& model, double t, double& mi
   // The objects themselves: a moving one through another (scenario loading refuses such paths).
   for (size_t i = 0; i < box_vertices_.size(); ++i)
     for (size_t j = i + 1; j < box_vertices_.size(); ++j)
-      if (SimBox::overlap(box(i), box_vertices_[i], box(j), box_vertices_[j], 0.0))
+      if ((box_min_[i].array() <= box_max_[j].array()).all() &&
+          (box_min_[j].array() <= box_max_[i].array()).all() &&  // their bounding boxes meet
+          SimBox::overlap(box(i), box_vertices_[i], box(j), box_vertices_[j], 0.0))
         penetrated(boxName(i) + "-" + boxName(j));
   sum_.min_object_distance_m = std::min(sum_.min_object_distance_m, min_distance);
   return any;
@@ -199,7 +217,7 @@ void RunRecorder::tick(const DualArmModel& model, const TickRecord& r, OutputTic
   double true_margin = INFINITY;
   for (size_t i = 1; i < box_vertices_.size(); ++i) {  // the occluders' vertices at t (collisionTruth)
     const std::vector<Eigen::Vector3d>& corners = box_vertices_[i];
-    truth_.update(model, sc_.camera, corners.data(), static_cast<int>(corners.size()));
+    truth_.updatePositions(model, sc_.camera, corners.data(), static_cast<int>(corners.size()));
     for (const Eigen::Vector3d& p : {tcp, goal_top}) {
       const CameraIntrinsics::Projection c = sc_.camera.project(model.bMc().inverse() * p, truth_.minDepth());
       if (!c.in_front || truth_.hullSize() < 3) continue;

@@ -57,6 +57,7 @@ class RunRecorder {
   std::vector<PlacedCapsule> capsules_;  ///< this tick's, reused
   std::vector<SelfPair> self_pairs_;     ///< the robot's own pairs: the collision constraint's list
   std::vector<std::vector<Eigen::Vector3d>> box_vertices_;  ///< goal, then occluders, this tick's
+  std::vector<Eigen::Vector3d> box_min_, box_max_;          ///< their axis-aligned boxes
   std::vector<Eigen::Vector3d> goal_face_;                  ///< the goal's top face, this tick's
   /// What holds the tool off a surface: the tool arm's capsule nearest to a box or the table at this tick
   /// (truth), counted on the sliding ticks by (capsule, surface) into a table sized at construction.

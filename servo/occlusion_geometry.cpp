@@ -184,6 +184,29 @@ void OccluderProjection::update(const DualArmModel& model, const CameraIntrinsic
   finish();
 }
 
+void OccluderProjection::updatePositions(const DualArmModel& model, const CameraIntrinsics& camera,
+                                         const Eigen::Vector3d* b_vertices, int count, double z_near) {
+  if (count > kMaxOccluderVertices)
+    throw std::length_error("occluder with " + std::to_string(count) + " vertices (at most " +
+                            std::to_string(kMaxOccluderVertices) + ")");
+  const Eigen::Isometry3d cMb = model.bMc().inverse();
+  std::array<Eigen::Vector3d, kMaxOccluderVertices> cV;
+  for (int i = 0; i < count; ++i)
+    cV[i] = cMb * b_vertices[i];
+  begin();
+  forEachVisiblePoint(cV.data(), count, z_near, [&](const Eigen::Vector3d& P, int) {
+    if (count_ == kMaxProjectedOccluderPoints) return;
+    Point& p = points_[count_];
+    p.cP = P;
+    p.motion = PointMotion();
+    p.motion.value = camera.toPixel(P.head<2>() / P.z());
+    pixels_[count_++] = p.motion.value;
+    min_depth_ = std::min(min_depth_, P.z());
+    max_depth_ = std::max(max_depth_, P.z());
+  });
+  finish();
+}
+
 template <class Visit>
 void OccluderProjection::forEachVisiblePoint(const Eigen::Vector3d* cV, int count, double z_near,
                                              Visit visit) {

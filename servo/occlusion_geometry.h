@@ -90,6 +90,11 @@ class OccluderProjection {
               int count, const Eigen::Vector3d& b_velocity = Eigen::Vector3d::Zero(),
               const Eigen::Vector3d& b_acceleration = Eigen::Vector3d::Zero(), double z_near = 0.05);
 
+  /// The same with the points' pixels only, their motions left zero: for a referee that asks where the
+  /// hull is and what it hides (the run's ground truth), not how it moves.
+  void updatePositions(const DualArmModel& model, const CameraIntrinsics& camera,
+                       const Eigen::Vector3d* b_vertices, int count, double z_near = 0.05);
+
   /// The same from measured image points (px) with their depths (m): what tracking delivers. Points with
   /// depth below z_near are left out.
   void updateFromImage(const DualArmModel& model, const CameraIntrinsics& camera, const Eigen::Vector2d* uv,
