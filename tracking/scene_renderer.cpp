@@ -553,17 +553,29 @@ void SceneRenderer::Impl::renderScanline(const Eigen::Isometry3d& cMw, vpImage<u
       // value the loop reads is a local: the writes through `out` (unsigned char) could alias anything
       // else, and the compiler would load it again for every pixel.
       const double nx = n.x(), Ux = U.x(), Vx = V.x();
-      for (int j = j_begin; j < j_end; ++j) {
-        const double x = (j - u0) * inv_px;
-        const double z = distance / (nx * x + nD);
-        if (!(z > 0)) continue;
-        const double a = (z * (Ux * x + rU) - pU) * inv_nu2;
-        const double b = (z * (Vx * x + rV) - pV) * inv_nv2;
-        if (!(a > 0 && b > 0 && a < 1 && b < 1)) continue;
-        const float zf = static_cast<float>(z), zb = zrow[j];
-        if (zf < zb || zb < 0) {
-          out[j] = sampleBilinear(texels, tw, th, b * (th - 1), a * (tw - 1));
-          zrow[j] = zf;
+      const double sa = tw - 1.0, sb = th - 1.0;
+      // In blocks: first the arithmetic of every pixel (branch-free, which the compiler vectorises), then
+      // the tests and the texture reads.
+      constexpr int kBlock = 64;
+      alignas(64) double zs[kBlock], as[kBlock], bs[kBlock];
+      for (int j0 = j_begin; j0 < j_end; j0 += kBlock) {
+        const int m = std::min(kBlock, j_end - j0);
+        for (int k = 0; k < m; ++k) {
+          const double x = (j0 + k - u0) * inv_px;
+          const double z = distance / (nx * x + nD);
+          zs[k] = z;
+          as[k] = (z * (Ux * x + rU) - pU) * inv_nu2;
+          bs[k] = (z * (Vx * x + rV) - pV) * inv_nv2;
+        }
+        for (int k = 0; k < m; ++k) {
+          const double z = zs[k], a = as[k], b = bs[k];
+          if (!(z > 0) || !(a > 0 && b > 0 && a < 1 && b < 1)) continue;
+          const int j = j0 + k;
+          const float zf = static_cast<float>(z), zb = zrow[j];
+          if (zf < zb || zb < 0) {
+            out[j] = sampleBilinear(texels, tw, th, b * sb, a * sa);
+            zrow[j] = zf;
+          }
         }
       }
     }
