@@ -128,7 +128,7 @@ bool RunRecorder::collisionTruth(const DualArmModel& model, double t, double& mi
       const std::vector<Eigen::Vector3d>& v = box_vertices_[i];
       // The gap between the axis's bounding box and the box's is no longer than their distance: a pair
       // that cannot be nearer than every figure kept here, nor touch, needs no exact distance (the
-      // referee's distances were a tenth of a cluttered run's time).
+      // referee's distances were 8 % of a cluttered run's time).
       const double bound =
           (box_min_[i] - axis_max).cwiseMax(axis_min - box_max_[i]).cwiseMax(0.0).norm() - c.radius;
       const bool tool = c.role == ArmRole::tool;

@@ -13,10 +13,10 @@ Eigen::Matrix<double, 2, 6> pointInteractionMatrix(double x, double y, double Z)
 namespace {
 
 /// The image motion of a camera-frame point P whose own motion in the base frame is the velocity bv and
-/// the acceleration Mt qdd_t + a0 (Mt: 3 x 7, the tool arm's columns; `carried` false: zero, world points).
-/// With S = diag(px, py) and the projection's Jacobian proj, J = S proj M is formed as Q (-Jc_v) +
-/// (Q [P]x) Jc_w and Q cRb Mt, Q = S proj (2 x 3): M (3 x 14) is never built, and the tool arm's columns
-/// not at all for a world point (the occlusion rows ask for some 70 points per tick).
+/// the acceleration Mt qdd_t + a0 (bMt: 3 x 7, the tool arm's columns; null for a world point, whose are
+/// zero). With S = diag(px, py) and the projection's Jacobian proj, J = S proj M is formed as Q (-Jc_v) + (Q
+/// [P]x) Jc_w and Q cRb Mt, Q = S proj (2 x 3): M (3 x 14) is never built, and the tool arm's columns not at
+/// all for a world point (the occlusion rows ask for some 70 points per tick).
 PointMotion pointMotion(const DualArmModel& model, const CameraIntrinsics& camera, const Eigen::Vector3d& P,
                         const Eigen::Matrix<double, 3, kArmDof>* bMt, const Eigen::Vector3d& bv,
                         const Eigen::Vector3d& a0, ScalarMotion* depth) {

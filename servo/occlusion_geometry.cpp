@@ -168,13 +168,8 @@ void OccluderProjection::update(const DualArmModel& model, const CameraIntrinsic
                                 const Eigen::Vector3d* b_vertices, int count,
                                 const Eigen::Vector3d& b_velocity, const Eigen::Vector3d& b_acceleration,
                                 double z_near) {
-  if (count > kMaxOccluderVertices)
-    throw std::length_error("occluder with " + std::to_string(count) + " vertices (at most " +
-                            std::to_string(kMaxOccluderVertices) + ")");
-  const Eigen::Isometry3d cMb = model.bMc().inverse();
   std::array<Eigen::Vector3d, kMaxOccluderVertices> cV;
-  for (int i = 0; i < count; ++i)
-    cV[i] = cMb * b_vertices[i];
+  toCamera(model, b_vertices, count, cV);
   begin();
   // The crossings are treated as material points at fixed parameter on their segment: an approximation of
   // their motion, for this rare case only.
@@ -184,15 +179,20 @@ void OccluderProjection::update(const DualArmModel& model, const CameraIntrinsic
   finish();
 }
 
-void OccluderProjection::updatePositions(const DualArmModel& model, const CameraIntrinsics& camera,
-                                         const Eigen::Vector3d* b_vertices, int count, double z_near) {
+void OccluderProjection::toCamera(const DualArmModel& model, const Eigen::Vector3d* b_vertices, int count,
+                                  std::array<Eigen::Vector3d, kMaxOccluderVertices>& cV) {
   if (count > kMaxOccluderVertices)
     throw std::length_error("occluder with " + std::to_string(count) + " vertices (at most " +
                             std::to_string(kMaxOccluderVertices) + ")");
   const Eigen::Isometry3d cMb = model.bMc().inverse();
-  std::array<Eigen::Vector3d, kMaxOccluderVertices> cV;
   for (int i = 0; i < count; ++i)
     cV[i] = cMb * b_vertices[i];
+}
+
+void OccluderProjection::updatePositions(const DualArmModel& model, const CameraIntrinsics& camera,
+                                         const Eigen::Vector3d* b_vertices, int count, double z_near) {
+  std::array<Eigen::Vector3d, kMaxOccluderVertices> cV;
+  toCamera(model, b_vertices, count, cV);
   begin();
   forEachVisiblePoint(cV.data(), count, z_near, [&](const Eigen::Vector3d& P, int) {
     if (count_ == kMaxProjectedOccluderPoints) return;

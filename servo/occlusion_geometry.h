@@ -139,8 +139,8 @@ class OccluderProjection {
     return (p - p.cwiseMax(box_min_).cwiseMin(box_max_)).norm();
   }
   /// Area and centroid of the hull (image moments) with their kinematics, computed on the first request
-  /// after an update: only the occluder S_O regulates needs them whole (12 occluders' moments took 4 % of
-  /// the tick).
+  /// after an update: only the occluder S_O regulates needs them whole (every occluder's, every tick, took
+  /// some 3 % of `bench tick`).
   const ScalarMotion& area() const {
     if (!moments_ready_) computeMoments();
     return area_;
@@ -157,6 +157,9 @@ class OccluderProjection {
   void finish();
   void addWithMotion(const Eigen::Vector3d& cP, const PointMotion& motion);
   void computeMoments() const;
+  /// The vertices in the camera frame (refusing more than kMaxOccluderVertices).
+  static void toCamera(const DualArmModel& model, const Eigen::Vector3d* b_vertices, int count,
+                       std::array<Eigen::Vector3d, kMaxOccluderVertices>& cV);
   /// Calls visit(P, i) for every vertex i in front of z_near and for every crossing of the near plane by a
   /// segment from such a vertex i to one behind it (P camera frame).
   template <class Visit>

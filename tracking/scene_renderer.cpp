@@ -211,8 +211,7 @@ struct SceneRenderer::Impl {
   std::list<vpImageSimulator> simulators;
   vpMatrix zbuffer;          ///< Engine::visp's
   std::vector<float> depth;  ///< Engine::scanline's z-buffer, row-major, -1: empty
-  struct Object {
-    std::vector<size_t> faces;  ///< indexes in planes
+  struct Object {            // its faces are the planes whose `object` it is
     Eigen::Isometry3d wMo = Eigen::Isometry3d::Identity();
   };
   std::vector<const vpImageSimulator*> skipped;  ///< this frame's faces not drawn (Engine::visp)
@@ -393,7 +392,6 @@ int SceneRenderer::addObject(const CaoModel& model, const std::vector<SceneTag>&
       for (int c = 0; c < w; ++c)
         tex[r][c] = Impl::texel(p0 + c / (w - 1.0) * U + r / (h - 1.0) * V, U / (w - 1.0), V / (h - 1.0),
                                 light, face_tags);
-    object.faces.push_back(impl_->planes.size());
     impl_->addPlane(std::move(tex), {p0, p0 + U, p0 + U + V, p0 + V}, index);
   }
   impl_->objects.push_back(std::move(object));
@@ -548,10 +546,8 @@ void SceneRenderer::Impl::renderScanline(const Eigen::Isometry3d& cMw, vpImage<u
       const int j_end = std::min(col_end, static_cast<int>(std::ceil(u0 + intrinsics.px * hi)) + 2);
       unsigned char* out = image.bitmap + static_cast<size_t>(i) * w;
       float* zrow = depth.data() + static_cast<size_t>(i) * w;
-      // Per pixel one division: z = distance / (n . r), a = (z (r . U) - P0 . U) / |U|^2 (the same
-      // quantities as the reference's, grouped otherwise: its rounding, not its values, differs). Every
-      // value the loop reads is a local: the writes through `out` (unsigned char) could alias anything
-      // else, and the compiler would load it again for every pixel.
+      // Per pixel one division: z = distance / (n . r), a = (z (r . U) - P0 . U) / |U|^2 (the reference's
+      // quantities grouped otherwise, which could round otherwise: the test finds the same pictures).
       const double nx = n.x(), Ux = U.x(), Vx = V.x();
       const double sa = tw - 1.0, sb = th - 1.0;
       // In blocks: first the arithmetic of every pixel (branch-free, which the compiler vectorises), then
