@@ -142,11 +142,18 @@ bool RunRecorder::collisionTruth(const DualArmModel& model, double t, double& mi
   for (const SelfPair& p : self_pairs_) {
     const PlacedCapsule &a = capsules_[static_cast<size_t>(p.first)],
                         &b = capsules_[static_cast<size_t>(p.second)];
+    const bool arms = !a.onBody() && !b.onBody() && a.role != b.role;
+    double& smallest = arms ? sum_.min_arm_distance_m : sum_.min_self_distance_m;
+    // As for the boxes: a pair whose axes' bounding boxes are farther apart than the run's smallest
+    // distance, and apart, can change nothing.
+    const double bound = (a.a.cwiseMin(a.b) - b.a.cwiseMax(b.b))
+                             .cwiseMax(b.a.cwiseMin(b.b) - a.a.cwiseMax(a.b))
+                             .cwiseMax(0.0)
+                             .norm() -
+                         a.radius - b.radius;
+    if (bound > 0 && bound >= smallest) continue;
     const double d = segmentSegment(a.a, a.b, b.a, b.b).distance - a.radius - b.radius;
-    if (!a.onBody() && !b.onBody() && a.role != b.role)
-      sum_.min_arm_distance_m = std::min(sum_.min_arm_distance_m, d);
-    else
-      sum_.min_self_distance_m = std::min(sum_.min_self_distance_m, d);
+    smallest = std::min(smallest, d);
     if (d < 0) penetrated(capsuleName(model, a) + "-" + capsuleName(model, b));
   }
   // The objects themselves: a moving one through another (scenario loading refuses such paths).

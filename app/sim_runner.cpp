@@ -303,6 +303,10 @@ RunOutputConfig outputConfig(const Scenario& sc, const SimOptions& opt, long tic
   c.record_camera = opt.record_camera;
   c.save_view = opt.files;
   c.paced = paced;
+  // A loop at real-time pace needs the ring's slack to ride out the outputs' hiccups (a slow disk write);
+  // one as fast as it can only waits for room when the ring is full, whatever its size. 1024 ticks of 20 kB
+  // cost a headless cluttered run a tenth of its time in page faults.
+  if (!paced && !opt.live) c.capacity = 128;
   c.mcap.file = opt.mcap;
   if (opt.files) c.scene_picture = (fs::path(opt.out_dir) / "scene.png").string();
   c.mcap.scenario = &sc;

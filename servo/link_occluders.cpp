@@ -11,31 +11,59 @@ std::array<Eigen::Vector3d, 8> linkBoxCorners(const DualArmModel& model, ArmRole
   return corners;
 }
 
-CarriedPoint toolLinkPoint(const DualArmModel& model, int link, const Eigen::Vector3d& bP) {
+namespace {
+
+/// A tool-arm link's origin: its Jacobian (linear rows), velocity and drift, and the link's angular
+/// velocity and acceleration at zero joint acceleration. Computed once per link: every point of it moves
+/// by the rigid-body transfer from there (toolLinkPoint).
+struct LinkOrigin {
+  Eigen::Vector3d o, velocity, w, drift, alpha;
+  Eigen::Matrix<double, 3, kArmDof> Jv, Jw;
+};
+
+LinkOrigin linkOrigin(const DualArmModel& model, int link) {
   const ArmFrames& f = model.frames(ArmRole::tool);
   const ArmKinematics& arm = model.arm(ArmRole::tool);
-  const Eigen::Vector3d o = f.origin.col(link);
+  LinkOrigin l;
+  l.o = f.origin.col(link);
   ArmJacobian Jo;
-  arm.jacobian(f, o, Jo, link);
-  const Vector6d drift_o = arm.drift(f, o, link);
-  const Eigen::Vector3d r = bP - o, w = f.omega.col(link);
+  arm.jacobian(f, l.o, Jo, link);
+  const Vector6d drift_o = arm.drift(f, l.o, link);
+  l.Jv = Jo.topRows<3>();
+  l.Jw = Jo.bottomRows<3>();
+  l.velocity = f.origin_velocity.col(link);
+  l.w = f.omega.col(link);
+  l.drift = drift_o.head<3>();
+  l.alpha = drift_o.tail<3>();
+  return l;
+}
+
+CarriedPoint carried(const LinkOrigin& l, const Eigen::Vector3d& bP) {
+  const Eigen::Vector3d r = bP - l.o;
   CarriedPoint c;
-  c.J = Jo.topRows<3>() - skew(r) * Jo.bottomRows<3>();
-  c.velocity = f.origin_velocity.col(link) + w.cross(r);
-  c.drift = drift_o.head<3>() + drift_o.tail<3>().cross(r) + w.cross(w.cross(r));
+  c.J = l.Jv - skew(r) * l.Jw;
+  c.velocity = l.velocity + l.w.cross(r);
+  c.drift = l.drift + l.alpha.cross(r) + l.w.cross(l.w.cross(r));
   return c;
+}
+
+}  // namespace
+
+CarriedPoint toolLinkPoint(const DualArmModel& model, int link, const Eigen::Vector3d& bP) {
+  return carried(linkOrigin(model, link), bP);
 }
 
 void updateLinkOccluder(const DualArmModel& model, const CameraIntrinsics& camera, const LinkBox& box,
                         OccluderProjection& out) {
   const std::array<Eigen::Vector3d, 8> corners = linkBoxCorners(model, ArmRole::tool, box);
   const Eigen::Isometry3d cMb = model.bMc().inverse();
+  const LinkOrigin origin = linkOrigin(model, box.link);
   std::array<Eigen::Vector3d, 8> cP;
   std::array<PointMotion, 8> motions;
   for (int k = 0; k < 8; ++k) {
     cP[k] = cMb * corners[k];
     if (cP[k].z() > 1e-6)  // (those behind the near plane are not projected: updateFromMotions)
-      motions[k] = imagePointMotionCarried(model, camera, cP[k], toolLinkPoint(model, box.link, corners[k]));
+      motions[k] = imagePointMotionCarried(model, camera, cP[k], carried(origin, corners[k]));
   }
   out.updateFromMotions(camera, cP.data(), motions.data(), 8);
 }

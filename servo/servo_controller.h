@@ -12,6 +12,7 @@
 
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <memory>
@@ -43,9 +44,19 @@ struct FeatureSnapshot {
   double goal_area = NAN;  ///< px^2
   /// Every occluder's projected convex hull (objects in the observation's order, then the tool arm's
   /// links); an empty hull when it is not seen.
+  /// Only the first `size` points are meaningful, and only those are copied: a snapshot goes into every
+  /// tick's output (the ring of 1024 ticks was 20 MB, zeroed at the start and copied whole every tick, for
+  /// outlines mostly empty).
   struct Outline {
     int size = 0;
-    std::array<Eigen::Vector2d, kMaxProjectedOccluderPoints> hull{};
+    std::array<Eigen::Vector2d, kMaxProjectedOccluderPoints> hull;  // not zeroed: see above
+    Outline() {}  // user-provided, not "= default": value-initialisation would zero the hull first
+    Outline(const Outline& o) : size(o.size) { std::copy_n(o.hull.begin(), o.size, hull.begin()); }
+    Outline& operator=(const Outline& o) {
+      size = o.size;
+      std::copy_n(o.hull.begin(), o.size, hull.begin());
+      return *this;
+    }
   };
   std::array<Outline, kMaxOccluderIds> occluders{};
   int occluder_count = 0;
