@@ -34,7 +34,13 @@ struct CameraView::Impl {
   std::deque<Eigen::Vector2d> tool_trail, goal_trail;
   std::vector<std::string> keys;
   std::vector<Eigen::Vector2d> clicks;
-  vpFont font{16, vpFont::GENERIC_MONOSPACE};
+  /// Made on the first frame drawn: vpFont rasterises its glyphs when built (11 ms), which every run paid
+  /// at its start, before its first tick, even headless (the last frame is drawn only at the end).
+  std::unique_ptr<vpFont> font;
+  vpFont& typeface() {
+    if (!font) font = std::make_unique<vpFont>(16, vpFont::GENERIC_MONOSPACE);
+    return *font;
+  }
   std::string warning;
 };
 
@@ -103,22 +109,24 @@ void CameraView::render(double t, const Eigen::Vector2d& tool_uv, const ControlO
   char text[160];
   static const char* names[] = {"S_S setup", "S_A approach", "S_C conclusion", "S_O occlusion"};
   std::snprintf(text, sizeof text, "t %5.2f s  %s", t, names[static_cast<int>(out.state)]);
-  v.font.drawText(I, text, vpImagePoint(8, 8), vpColor::white);
-  if (out.holding) v.font.drawText(I, "object lost: camera held", vpImagePoint(30, 8), vpColor(255, 90, 90));
+  v.typeface().drawText(I, text, vpImagePoint(8, 8), vpColor::white);
+  if (out.holding)
+    v.typeface().drawText(I, "object lost: camera held", vpImagePoint(30, 8), vpColor(255, 90, 90));
   // 3D safety (docs/collision.md): the operator is told when the tool is held off a surface.
   if (out.no_way_round)
-    v.font.drawText(I, "tool held at an object: no way round", vpImagePoint(52, 8), vpColor(255, 90, 90));
+    v.typeface().drawText(I, "tool held at an object: no way round", vpImagePoint(52, 8),
+                          vpColor(255, 90, 90));
   else if (out.sliding)
-    v.font.drawText(I, "tool held off an object: sliding around it", vpImagePoint(52, 8),
-                    vpColor(255, 200, 60));
-  if (!v.warning.empty()) v.font.drawText(I, v.warning, vpImagePoint(74, 8), vpColor(255, 60, 60));
+    v.typeface().drawText(I, "tool held off an object: sliding around it", vpImagePoint(52, 8),
+                          vpColor(255, 200, 60));
+  if (!v.warning.empty()) v.typeface().drawText(I, v.warning, vpImagePoint(74, 8), vpColor(255, 60, 60));
   if (std::isfinite(out.occlusion_margin))
     std::snprintf(text, sizeof text, "occlusion margin %.0f px%s", out.occlusion_margin,
                   out.occlusion_active ? "  (constraint active)" : "");
   else
     std::snprintf(text, sizeof text, "occlusion margin -");
-  v.font.drawText(I, text, vpImagePoint(h - 24, 8),
-                  out.occlusion_active ? vpColor(255, 90, 90) : vpColor::white);
+  v.typeface().drawText(I, text, vpImagePoint(h - 24, 8),
+                        out.occlusion_active ? vpColor(255, 90, 90) : vpColor::white);
 }
 
 void CameraView::track(const FeatureSnapshot& c, const Eigen::Vector2d& tool_uv) {
