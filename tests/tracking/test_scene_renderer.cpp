@@ -177,6 +177,31 @@ TEST(SceneRenderer, AFaceReachingBehindTheCameraIsDrawnWhereItIsInFront) {
   EXPECT_EQ(table_pixels, 12 * 16);  // the reference shows the table through it
 }
 
+TEST(SceneRenderer, OneOrTwoThreadsDrawTheSamePicture) {
+  // The rows are split between the threads and the noise drawn from one stream per image half, whatever
+  // the number of threads: the same seed gives the same image, blurred and noisy too.
+  const World world(7);
+  vpImage<unsigned char> image[2];
+  for (int threads : {1, 2}) {
+    SceneRenderer::Config c;
+    c.threads = threads;
+    c.noise_sigma = 3.0;
+    c.blur_sigma_px = 0.7;
+    SceneRenderer r(webcam(), world.scene.family, c);
+    for (size_t i = 0; i < world.objects.size(); ++i)
+      r.setPose(r.addObject(world.objects[i].first, world.objects[i].second), world.poses[i]);
+    r.render(lookAt({0.2, -0.1, 0.4}, {0.42, 0.12, 0.03}), image[threads - 1]);
+  }
+  ASSERT_EQ(image[0].getSize(), image[1].getSize());
+  long differing = 0, textured = 0;
+  for (unsigned i = 0; i < image[0].getSize(); ++i) {
+    differing += image[0].bitmap[i] != image[1].bitmap[i];
+    textured += image[0].bitmap[i] != 0;
+  }
+  EXPECT_EQ(differing, 0);
+  EXPECT_GT(textured, static_cast<long>(image[0].getSize() / 2));  // the table and the boxes were drawn
+}
+
 TEST(SceneRenderer, TheImageNoiseIsGaussianWithTheGivenSigma) {
   // A far view of the bare table (grey 120, its grid lines 112), with and without noise: the differences'
   // mean, standard deviation and tails against N(0, 3) rounded, for both engines' noise.
