@@ -124,6 +124,10 @@ std::vector<ControllerKey> controllerKeys() {
       {range("stall_window", 0, 60), number(&C::stall_window)},
       {range("stall_release_time", 1e-3, 60), number(&C::stall_release_time)},
       {range("stall_release_recovery", 1e-3, 60), number(&C::stall_release_recovery)},
+      {choiceKey("stall_release_sliding", {"on", "off"}),
+       [](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
+         c.stall_release_sliding = sc.choice(s, k) == "on";
+       }},
       {range("occlusion_enter_margin", 0, 10000), number(&C::occlusion_enter_margin)},
       {range("occlusion_exit_clearance", 0, 10000), number(&C::occlusion_exit_clearance)},
       {range("occluder_area_exit_ratio", 0.01, 100), number(&C::occluder_area_exit_ratio)},

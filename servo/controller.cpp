@@ -140,7 +140,8 @@ void Controller::updateOperatorRelease(const Eigen::Vector3d& reference_c, bool 
       c.model.bMc().linear().transpose() * c.model.tcpVelocity(ArmRole::tool).head<3>();
   // The stall of the summary's longest_stall_s (app/run_metrics.h), seen from inside: the command at least
   // 1 cm/s, the TCP along it at under a quarter; a tool held off a surface is not released (the surface,
-  // not the image tasks, holds it there).
+  // not the image tasks, holds it there) unless stall_release_sliding asks for the slide's way round to be
+  // judged too.
   const bool stalled = !excused && operatorStalled(reference_c, tcp_c);
   m.stall_s = stalled ? m.stall_s + c.dt : 0.0;
   if (m.stall_s >= c.config.stall_window)
@@ -188,7 +189,7 @@ ControlOutput Controller::tick(double t, const RobotState& robot, const Observat
   c.tasks.tracking.setReference(reference_c);
   // With the dead-man released nothing is commanded: no stall, and the release recovers.
   updateOperatorRelease(master.enabled ? reference_c : Eigen::Vector3d::Zero(),
-                        was_sliding_ || out.no_way_round);
+                        (was_sliding_ && !c.config.stall_release_sliding) || out.no_way_round);
 
   out.holding = observation.goal_lost || observation.anyOccluderLost();
   bool solved = false;

@@ -124,6 +124,11 @@ struct ControllerConfig {
   double stall_window = 0.3;
   double stall_release_time = 0.5;
   double stall_release_recovery = 2.0;
+  /// Whether the stall is also judged while the tool arm is held off a surface with a way round it (the
+  /// slide's direction is then the command judged). Off: such ticks neither count nor end a stall. On, the
+  /// cluttered family reaches its goals more often with S_O's yield on, but the released tool is pushed to
+  /// the image's edge beside a box, where FoV and collision rows leave no feasible QP (docs/fsm.md).
+  bool stall_release_sliding = false;
   /// t_SC->SS: the tool's FoV row holds with equality and the tool is within this of the FoV limit, px.
   double setup_return_margin = 5.0;
   /// A row counts as active (holds with equality) when its slack is below this (relative), for the FSM.

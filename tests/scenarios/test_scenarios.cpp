@@ -1003,6 +1003,43 @@ TEST(Liveness, SOYieldsWhenItsExitCannotBeReached) {
   EXPECT_NE(s.final_state, "O");
 }
 
+/// Why S_O's yield is off by default (docs/fsm.md): a case of the cluttered family
+/// (data/sweeps/cluttered.ini, seed 1, case 24). S_O cannot reach its exit (a box stands beside the goal);
+/// yielding, it hands back to S_A, whose image tasks then pin the tool while it slides round a box: held off
+/// a surface, the stall is excused and the operator's release never comes, so the goal is never reached.
+/// Judging the stall while sliding (stall_release_sliding=on) releases the tool, which goes round and reaches
+/// the goal untouched.
+TEST(Liveness, AYieldedApproachHoldsTheSlidingToolUnlessTheStallIsJudged) {
+  const std::vector<std::string> scene = {"occluder.position=0.429674 0.200058 0.06",
+                                          "occluder.size=0.0571712 0.0571712 0.137211",
+                                          "occluder2.position=0.328437 0.197829 0.04",
+                                          "occluder2.size=0.0418617 0.0627925 0.0837234",
+                                          "occluder3.position=0.461945 0.129837 0.035",
+                                          "occluder3.size=0.0376404 0.0376404 0.0878277",
+                                          "occluder4.position=0.28 0.0333544 0.05",
+                                          "occluder4.size=0.0596155 0.0596155 0.119231",
+                                          "occluder4.velocity=0.0284793 0 0",
+                                          "operator.speed=0.0533151",
+                                          "vision.latency_ms=36.2932",
+                                          "vision.noise_px=0.325978",
+                                          "seed=541621",
+                                          "controller.occlusion_yield=on"};
+  const SimSummary held = run("cluttered-table", scene);
+  EXPECT_GE(held.occlusion_yields, 1);
+  EXPECT_FALSE(held.goal_reached);
+  EXPECT_GT(held.sliding_ticks, 5000);  // of 7500: held off the boxes for most of the run
+  std::vector<std::string> judged = scene;
+  judged.push_back("controller.stall_release_sliding=on");
+  const SimSummary s = run("cluttered-table", judged);
+  EXPECT_TRUE(s.goal_reached);
+  EXPECT_EQ(s.occluded_ticks, 0);
+  EXPECT_EQ(s.collision_ticks, 0);
+  EXPECT_GE(s.occlusion_yields, 1);
+  EXPECT_NE(s.final_state, "O");
+  // The cost that keeps it off: the released tool comes within the camera's 4 cm clearance (238 ticks).
+  EXPECT_GT(s.camera_link_contact_ticks, 0);
+}
+
 /// A case of the cluttered family (data/sweeps/cluttered.ini, seed 1, case 3): the tool pushed into the
 /// tall box at its corner, where the ways round either side are about as long. Chosen afresh each tick
 /// (collision_slide_keep=0), the way flipped between them with the blocking capsule (gripper, fingers) and
