@@ -124,6 +124,7 @@ std::vector<ControllerKey> controllerKeys() {
       {range("stall_window", 0, 60), number(&C::stall_window)},
       {range("stall_release_time", 1e-3, 60), number(&C::stall_release_time)},
       {range("stall_release_recovery", 1e-3, 60), number(&C::stall_release_recovery)},
+      {range("release_camera_hold", 0, 1e6), number(&C::release_camera_hold)},
       {choiceKey("stall_release_sliding", {"on", "off"}),
        [](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
          c.stall_release_sliding = sc.choice(s, k) == "on";

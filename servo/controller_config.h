@@ -72,6 +72,10 @@ struct ControllerConfig {
   double weight_occluder_centroid = 0.8, weight_occluder_area = 1.0, weight_axial = 0.1;  ///< S_O
   double weight_joint_damping = 1e-3;
   double weight_camera_hold = 100.0;  ///< camera-arm braking while an object is lost ((rad/s^2)^-2)
+  /// Camera-arm braking while the operator's release holds the image tasks back (S_A, S_C, S_O), as a factor
+  /// on weight_camera_hold times the release's depth (1 - FsmMemory::operator_release): released, the camera
+  /// holds still unless a constraint moves it, instead of being left to the roll task and the rows.
+  double release_camera_hold = 0.0;
   double regularisation = 1e-6;
 
   // Constraints.
@@ -108,7 +112,8 @@ struct ControllerConfig {
   /// regulated occluder's path clearance and margin have not improved by occlusion_progress_px for
   /// occlusion_progress_window s. After a yield S_O is not re-entered for occlusion_yield_cooldown s
   /// unless a point is hidden.
-  /// Off by default: measured on the cluttered family it cost success (docs/fsm.md).
+  /// Off by default: alone it cost success; with stall_release_sliding and release_camera_hold no run of
+  /// the shipped families ends in S_O, but the rendered camera's runs then fall back (docs/fsm.md).
   bool occlusion_yield = false;
   double occlusion_max_s = 4.0;
   double occlusion_progress_window = 1.5;
@@ -125,9 +130,8 @@ struct ControllerConfig {
   double stall_release_time = 0.5;
   double stall_release_recovery = 2.0;
   /// Whether the stall is also judged while the tool arm is held off a surface with a way round it (the
-  /// slide's direction is then the command judged). Off: such ticks neither count nor end a stall. On, the
-  /// cluttered family reaches its goals more often with S_O's yield on, but the released tool is pushed to
-  /// the image's edge beside a box, where FoV and collision rows leave no feasible QP (docs/fsm.md).
+  /// slide's direction is then the command judged). Off, such ticks neither count nor end a stall, and after
+  /// S_O yields S_A's image tasks pinned a tool sliding round a box for the rest of the run (docs/fsm.md).
   bool stall_release_sliding = false;
   /// t_SC->SS: the tool's FoV row holds with equality and the tool is within this of the FoV limit, px.
   double setup_return_margin = 5.0;

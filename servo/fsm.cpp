@@ -7,6 +7,16 @@
 namespace clearview {
 namespace {
 
+/// While the operator's release holds the image tasks back (FsmMemory::operator_release below 1) the camera
+/// arm brakes, in proportion to the release (ControllerConfig::release_camera_hold). Not for the release
+/// near the other arm (FsmMemory::image_release): braked there, the camera stayed at its clearance from the
+/// tool arm instead of moving off (tall-boxes: 109 of 113 runs within 5 cm of it, against 7).
+void addReleaseHold(ServoContext& c) {
+  const double depth = 1.0 - c.memory.operator_release;
+  if (c.config.release_camera_hold > 0 && depth > 0)
+    c.assembly.addTask(c.tasks.camera_hold, c.weights.camera_hold * c.config.release_camera_hold * depth);
+}
+
 void addCommonConstraints(ServoContext& c, bool with_tool_fov) {
   c.assembly.addConstraint(c.constraints.limits);
   c.assembly.addConstraint(with_tool_fov ? c.constraints.fov_all : c.constraints.fov_goal);
@@ -178,6 +188,7 @@ void ApproachState::assemble(ServoContext& c) const {
   c.assembly.addTask(c.tasks.tracking, c.weights.tracking);
   c.assembly.addTask(c.tasks.roll, c.weights.roll);
   c.assembly.addTask(c.tasks.joint_damping, c.weights.joint);
+  addReleaseHold(c);
   addCommonConstraints(c, true);
 }
 
@@ -208,6 +219,7 @@ void ConclusionState::assemble(ServoContext& c) const {
   c.assembly.addTask(c.tasks.tracking, c.weights.tracking);
   c.assembly.addTask(c.tasks.roll, c.weights.roll);
   c.assembly.addTask(c.tasks.joint_damping, c.weights.joint);
+  addReleaseHold(c);
   addCommonConstraints(c, true);
 }
 
@@ -338,6 +350,7 @@ void OcclusionAvoidanceState::assemble(ServoContext& c) const {
   }
   c.assembly.addTask(c.tasks.axial_damping, c.weights.axial);
   c.assembly.addTask(c.tasks.joint_damping, c.weights.joint);
+  addReleaseHold(c);
   addCommonConstraints(c, true);
 }
 

@@ -1024,7 +1024,9 @@ TEST(Liveness, AYieldedApproachHoldsTheSlidingToolUnlessTheStallIsJudged) {
                                           "vision.noise_px=0.325978",
                                           "seed=541621",
                                           "controller.occlusion_yield=on"};
-  const SimSummary held = run("cluttered-table", scene);
+  std::vector<std::string> excused = scene;
+  excused.push_back("controller.stall_release_sliding=off");
+  const SimSummary held = run("cluttered-table", excused);
   EXPECT_GE(held.occlusion_yields, 1);
   EXPECT_FALSE(held.goal_reached);
   EXPECT_GT(held.sliding_ticks, 5000);  // of 7500: held off the boxes for most of the run
@@ -1038,6 +1040,36 @@ TEST(Liveness, AYieldedApproachHoldsTheSlidingToolUnlessTheStallIsJudged) {
   EXPECT_NE(s.final_state, "O");
   // The cost that keeps it off: the released tool comes within the camera's 4 cm clearance (238 ticks).
   EXPECT_GT(s.camera_link_contact_ticks, 0);
+}
+
+/// Why release_camera_hold (docs/fsm.md): a case of the cluttered family (seed 1, case 109) with S_O's
+/// yield and the stall judged while sliding. Released, the camera arm was left to the roll task and the
+/// rows: it swung at up to 4 rad/s, the FoV and arm-arm rows became infeasible together, and the camera
+/// arm's gripper went 9 mm into the tool arm's wrist. Braked while released, it reaches the goal untouched.
+TEST(Liveness, TheReleasedCameraArmIsBrakedNotLeftFree) {
+  const std::vector<std::string> scene = {"occluder.position=0.437333 0.200945 0.06",
+                                          "occluder.size=0.0577715 0.0577715 0.138651",
+                                          "occluder2.position=0.339186 0.191533 0.04",
+                                          "occluder2.size=0.0427591 0.0641386 0.0855181",
+                                          "occluder3.position=0.483765 0.129695 0.035",
+                                          "occluder3.size=0.0338655 0.0338655 0.0790195",
+                                          "occluder4.position=0.28 0.02596 0.05",
+                                          "occluder4.size=0.0466106 0.0466106 0.0932213",
+                                          "occluder4.velocity=0.0210876 0 0",
+                                          "operator.speed=0.045653",
+                                          "vision.latency_ms=36.2516",
+                                          "vision.noise_px=1.91893",
+                                          "seed=969816",
+                                          "controller.occlusion_yield=on",
+                                          "controller.stall_release_sliding=on"};
+  const SimSummary free = run("cluttered-table", scene);
+  EXPECT_GT(free.collision_ticks, 0);
+  EXPECT_GT(free.qp_failures, 0);
+  std::vector<std::string> braked = scene;
+  braked.push_back("controller.release_camera_hold=0.01");
+  const SimSummary s = run("cluttered-table", braked);
+  expectSafeSuccess(s);
+  EXPECT_NE(s.final_state, "O");
 }
 
 /// A case of the cluttered family (data/sweeps/cluttered.ini, seed 1, case 3): the tool pushed into the
