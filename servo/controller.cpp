@@ -150,7 +150,20 @@ void Controller::updateOperatorRelease(const Eigen::Vector3d& reference_c, bool 
     m.operator_release = std::min(1.0, m.operator_release + c.dt / c.config.stall_release_recovery);
 }
 
+bool Controller::slidingStallJudged() const {
+  switch (context_.config.stall_release_sliding) {
+    case ControllerConfig::SlidingStall::excused:
+      return false;
+    case ControllerConfig::SlidingStall::judged:
+      return true;
+    case ControllerConfig::SlidingStall::after_yield:
+      return context_.memory.yielded;
+  }
+  return false;
+}
+
 void Controller::enter(FsmStateId id, double t) {
+  context_.memory.yielded = false;  // (set again below by a yield)
   if (id == FsmStateId::occlusion) {
     context_.memory.occlusion_improved_at = t;
     context_.memory.occlusion_from_conclusion = started_ && current_->id() == FsmStateId::conclusion;
@@ -189,7 +202,7 @@ ControlOutput Controller::tick(double t, const RobotState& robot, const Observat
   c.tasks.tracking.setReference(reference_c);
   // With the dead-man released nothing is commanded: no stall, and the release recovers.
   updateOperatorRelease(master.enabled ? reference_c : Eigen::Vector3d::Zero(),
-                        (was_sliding_ && !c.config.stall_release_sliding) || out.no_way_round);
+                        (was_sliding_ && !slidingStallJudged()) || out.no_way_round);
 
   out.holding = observation.goal_lost || observation.anyOccluderLost();
   bool solved = false;
@@ -209,6 +222,7 @@ ControlOutput Controller::tick(double t, const RobotState& robot, const Observat
       // S_O waits out the cool-down unless a point is hidden.
       c.memory.occlusion_blocked_until = t + c.config.occlusion_yield_cooldown;
       enter(occlusion_.yieldTo(c), t);
+      c.memory.yielded = true;
       out.state_changed = true;
       out.occlusion_yield = true;
     } else if (const auto next = current_->transition(c, facts_)) {

@@ -61,6 +61,8 @@ class Controller final : public ServoController {
   bool started_ = false;
   TickFacts facts_;
   SlideMemory slide_memory_;  ///< the way round the slide took last tick
+  /// Whether this tick judges a stall while the tool slides (ControllerConfig::stall_release_sliding).
+  bool slidingStallJudged() const;
   bool was_sliding_ = false;  ///< the last tick's ControlOutput::sliding
 };
 

@@ -88,6 +88,8 @@ struct FsmMemory {
   double occlusion_improved_at = 0.0;
   /// After S_O yielded: it is not re-entered before this time (s) unless a point is hidden.
   double occlusion_blocked_until = -INFINITY;
+  /// S_O yielded and the state it handed back to has not been left since (stall_release_sliding after-yield).
+  bool yielded = false;
   /// Where S_S put the tool's and the goal's image references (their quadrants). S_A and S_C move the
   /// tasks' references towards these at ControllerConfig::reference_rate (servo/fsm.cpp, shapeReference).
   Eigen::Vector2d tool_target = Eigen::Vector2d::Zero(), goal_target = Eigen::Vector2d::Zero();

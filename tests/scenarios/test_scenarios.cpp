@@ -1007,8 +1007,8 @@ TEST(Liveness, SOYieldsWhenItsExitCannotBeReached) {
 /// (data/sweeps/cluttered.ini, seed 1, case 24). S_O cannot reach its exit (a box stands beside the goal);
 /// yielding, it hands back to S_A, whose image tasks then pin the tool while it slides round a box: held off
 /// a surface, the stall is excused and the operator's release never comes, so the goal is never reached.
-/// Judging the stall while sliding (stall_release_sliding=on) releases the tool, which goes round and reaches
-/// the goal untouched.
+/// Judging the stall while sliding in the state S_O yielded to (stall_release_sliding=after-yield) releases
+/// the tool, which goes round and reaches the goal untouched.
 TEST(Liveness, AYieldedApproachHoldsTheSlidingToolUnlessTheStallIsJudged) {
   const std::vector<std::string> scene = {"occluder.position=0.429674 0.200058 0.06",
                                           "occluder.size=0.0571712 0.0571712 0.137211",
@@ -1030,16 +1030,22 @@ TEST(Liveness, AYieldedApproachHoldsTheSlidingToolUnlessTheStallIsJudged) {
   EXPECT_GE(held.occlusion_yields, 1);
   EXPECT_FALSE(held.goal_reached);
   EXPECT_GT(held.sliding_ticks, 5000);  // of 7500: held off the boxes for most of the run
-  std::vector<std::string> judged = scene;
-  judged.push_back("controller.stall_release_sliding=on");
-  const SimSummary s = run("cluttered-table", judged);
-  EXPECT_TRUE(s.goal_reached);
-  EXPECT_EQ(s.occluded_ticks, 0);
-  EXPECT_EQ(s.collision_ticks, 0);
+  // Judged in the state S_O yielded to: released, the tool goes round and the goal is reached untouched.
+  std::vector<std::string> after_yield = scene;
+  after_yield.push_back("controller.stall_release_sliding=after-yield");
+  const SimSummary s = run("cluttered-table", after_yield);
+  expectSafeSuccess(s);
   EXPECT_GE(s.occlusion_yields, 1);
   EXPECT_NE(s.final_state, "O");
-  // The cost that keeps it off: the released tool comes within the camera's 4 cm clearance (238 ticks).
-  EXPECT_GT(s.camera_link_contact_ticks, 0);
+  // Judged in every state: the goal is reached too, but the tool passes within the camera housing's
+  // clearance (238 ticks), one reason why that is not the default (docs/fsm.md).
+  std::vector<std::string> judged = scene;
+  judged.push_back("controller.stall_release_sliding=on");
+  judged.push_back("controller.release_camera_hold=0");
+  const SimSummary always = run("cluttered-table", judged);
+  EXPECT_TRUE(always.goal_reached);
+  EXPECT_EQ(always.collision_ticks, 0);
+  EXPECT_GT(always.camera_link_contact_ticks, 0);
 }
 
 /// Why release_camera_hold (docs/fsm.md): a case of the cluttered family (seed 1, case 109) with S_O's
@@ -1062,7 +1068,9 @@ TEST(Liveness, TheReleasedCameraArmIsBrakedNotLeftFree) {
                                           "seed=969816",
                                           "controller.occlusion_yield=on",
                                           "controller.stall_release_sliding=on"};
-  const SimSummary free = run("cluttered-table", scene);
+  std::vector<std::string> unbraked = scene;
+  unbraked.push_back("controller.release_camera_hold=0");
+  const SimSummary free = run("cluttered-table", unbraked);
   EXPECT_GT(free.collision_ticks, 0);
   EXPECT_GT(free.qp_failures, 0);
   std::vector<std::string> braked = scene;
