@@ -42,6 +42,8 @@ class Controller final : public ServoController {
   /// FsmMemory::operator_release from this tick's master reference (camera frame, m/s) and the TCP's
   /// velocity at the predicted state; `excused`: the tool is held off a surface (not released for that).
   void updateOperatorRelease(const Eigen::Vector3d& reference_c, bool excused);
+  /// Whether this tick judges a stall while the tool slides (ControllerConfig::stall_release_sliding).
+  bool slidingStallJudged() const;
   /// TickFacts::occlusion_trigger from the solved problem's occlusion block `r`, over the scene's objects
   /// (not the tool arm's links); also whether one of their rows is active and their smallest margin.
   int occlusionTrigger(const QpProblem& problem, const ConstraintReport& r, const JointVector& qdd,
@@ -61,8 +63,6 @@ class Controller final : public ServoController {
   bool started_ = false;
   TickFacts facts_;
   SlideMemory slide_memory_;  ///< the way round the slide took last tick
-  /// Whether this tick judges a stall while the tool slides (ControllerConfig::stall_release_sliding).
-  bool slidingStallJudged() const;
   bool was_sliding_ = false;  ///< the last tick's ControlOutput::sliding
 };
 
