@@ -11,6 +11,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -188,7 +190,40 @@ struct Outcome {
   EgmChannelStats stats[2];
   FakeEgmChecks checks[2];
   long other_port_replies = 0;
+  double starved_s = 0;  ///< the longest a thread of the test waited beyond its 2 ms sleep (StarvationProbe)
   long sum(long EgmChannelStats::*field) const { return stats[0].*field + stats[1].*field; }
+};
+
+/// s: a thread of the test this late means the machine starved the process (the driver's and the stand-in's
+/// threads among them) for five command ticks: a case meant to track may then have met the watchdog by no
+/// fault of the driver's (CI shares its 2 cores), and is run again.
+constexpr double kStarved = 0.02;
+
+/// Watches for the machine starving the process: a thread that sleeps 2 ms at a time and records the longest
+/// it waited beyond that, from construction to stop().
+class StarvationProbe {
+ public:
+  StarvationProbe()
+      : thread_([this] {
+          auto last = std::chrono::steady_clock::now();
+          while (!stop_) {
+            std::this_thread::sleep_for(std::chrono::milliseconds(2));
+            const auto now = std::chrono::steady_clock::now();
+            worst_ = std::max(worst_.load(), std::chrono::duration<double>(now - last).count() - 0.002);
+            last = now;
+          }
+        }) {}
+  ~StarvationProbe() { stop(); }
+  double stop() {
+    stop_ = true;
+    if (thread_.joinable()) thread_.join();
+    return worst_;
+  }
+
+ private:
+  std::atomic<bool> stop_{false};
+  std::atomic<double> worst_{0.0};
+  std::thread thread_;
 };
 
 Outcome runCase(const Case& c, int port) {
@@ -208,6 +243,7 @@ Outcome runCase(const Case& c, int port) {
   // 100 ms rather than the default 50: a loaded test machine must not trip it in the cases meant to track;
   // the silent robot (300 ms) still does.
   ec.watchdog = 0.1;
+  StarvationProbe probe;
   FakeEgmController robot(fc);  // its first datagrams may find no one listening, as with a real robot
   if (c.pin_ports) {
     ec.robot_port_left = robot.localPort(ArmSide::left);
@@ -263,6 +299,7 @@ Outcome runCase(const Case& c, int port) {
     out.checks[s] = robot.checks(static_cast<ArmSide>(s));
   }
   out.other_port_replies = robot.repliesToOtherPort();
+  out.starved_s = probe.stop();
   return out;
 }
 
@@ -319,8 +356,17 @@ void runMatrix(const std::vector<Case>& cases, int port) {
               "outcome", "track", "state", "v err", "stale", "malf", "forgn", "pend", "ahead", "impl", "sess",
               "other", "v stop", "first fault");
   for (const Case& c : cases) {
-    const Outcome o = runCase(c, port);
+    Outcome o = runCase(c, port);
     port += 2;
+    // A case meant to track that did not while the machine starved the test is run again, twice at most: a
+    // fault of the driver's shows again, a busy scheduler's does not.
+    for (int again = 0; again < 2 && c.expect == Case::tracks && !o.tracked && o.starved_s > kStarved;
+         ++again) {
+      std::printf("%-30s run again: the test's threads waited %.0f ms (a starved machine)\n", c.name,
+                  o.starved_s * 1e3);
+      o = runCase(c, port);
+      port += 2;
+    }
     const char* outcome = o.tracked                           ? "tracks"
                           : o.faulted && o.final_speed < 0.02 ? "faulted safely"
                                                               : "FAILED";
