@@ -113,7 +113,7 @@ struct ControllerConfig {
   /// occlusion_progress_window s. After a yield S_O is not re-entered for occlusion_yield_cooldown s
   /// unless a point is hidden.
   /// Off by default: alone it cost success; with stall_release_sliding and release_camera_hold no run of
-  /// the shipped families ends in S_O, but the rendered camera's runs then fall back (docs/fsm.md).
+  /// the shipped families ends in S_O, each variant at a cost elsewhere (docs/fsm.md).
   bool occlusion_yield = false;
   double occlusion_max_s = 4.0;
   double occlusion_progress_window = 1.5;
