@@ -15,6 +15,7 @@ target_compile_options(clearview_mcap_proto PRIVATE -w)  # generated code: not o
 add_library(clearview_app STATIC
   bench_command.cpp
   bench_tick.cpp
+  bench_track.cpp
   calibrate_command.cpp
   camera_view.cpp
   image_draw.cpp
@@ -49,7 +50,7 @@ clearview_include_root(clearview_app app ${CMAKE_CURRENT_SOURCE_DIR})
 set_source_files_properties(sweep_cluster.cpp PROPERTIES COMPILE_DEFINITIONS CLEARVIEW_VERSION="${PROJECT_VERSION}")
 target_link_libraries(clearview_app
     PUBLIC clearview_core clearview_robots clearview_servo clearview_teleop clearview_tracking
-    PRIVATE visp_core visp_gui visp_io nlohmann_json::nlohmann_json Boost::program_options
+    PRIVATE visp_core visp_detection visp_gui visp_io nlohmann_json::nlohmann_json Boost::program_options PkgConfig::APRILTAG
             clearview_mcap_proto PkgConfig::ZSTD opencv_core opencv_imgcodecs opencv_imgproc)
 
 add_executable(clearview main.cpp)

@@ -223,6 +223,8 @@ std::vector<KeySpec> scenarioKeys() {
       choiceKey("vision.renderer", {"scanline", "visp"}),
       numberKey("vision.quad_sigma", 0, 10),
       choiceKey("vision.roi_tracking", {"on", "off"}),
+      choiceKey("vision.refine_edges", {"on", "off"}),
+      integerKey("vision.detector_threads", 1, 8),
       declareKey("vision.camera", text),
       choiceKey("controller.mode", {"qp-fsm", "qp-no-occlusion", "ibvs"}).mandatory(),
       choiceKey("controller.occlusion", {"robust", "nominal", "off"}).mandatory(),
@@ -345,6 +347,9 @@ void readVision(const Settings& s, Scenario& sc) {
   if (s.has("vision.quad_decimate")) sc.tracker.quad_decimate = schema.number(s, "vision.quad_decimate");
   if (s.has("vision.quad_sigma")) sc.tracker.quad_sigma = schema.number(s, "vision.quad_sigma");
   sc.tracker.roi_tracking = !s.has("vision.roi_tracking") || schema.choice(s, "vision.roi_tracking") == "on";
+  sc.tracker.refine_edges = s.has("vision.refine_edges") && schema.choice(s, "vision.refine_edges") == "on";
+  if (s.has("vision.detector_threads"))
+    sc.tracker.detector_threads = static_cast<int>(schema.integer(s, "vision.detector_threads"));
   if (s.has("vision.model_tracking")) {
     const std::string m = schema.choice(s, "vision.model_tracking");
     sc.tracker.model_tracking = m != "off";

@@ -1,6 +1,6 @@
 # clearview_tracking: the scene (AprilTag-marked .cao objects), tag detection and pose, model-based
 # refinement, the object tracker that produces the controller's Observation, and the synthetic camera.
-pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET apriltag)
+pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET GLOBAL apriltag)  # GLOBAL: bench track calls it too
 find_package(Threads REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc videoio calib3d features2d)
 add_library(clearview_tracking

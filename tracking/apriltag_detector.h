@@ -55,6 +55,12 @@ class AprilTagDetector {
   /// every call searches the whole image.
   bool roi_tracking = false;
   int full_every = 10;
+  /// Each tag's sides re-fitted on the full-resolution image with bilinear samples (the .cpp says how):
+  /// with quad decimation 2, as accurate as decimation 1 on rendered frames at less than half its time.
+  void setRefineEdges(bool on);
+  /// libapriltag's worker threads (1 by default: in the simulator the renderer and the controller share
+  /// the machine's cores with it); throws std::invalid_argument outside 1..64.
+  void setThreads(int threads);
 
  private:
   struct Impl;

@@ -35,6 +35,8 @@ ObjectTracker::ObjectTracker(const Scene& scene, const CameraIntrinsics& camera,
       detector_(scene.family, 0.05, camera, tagSizes(scene), config.quad_decimate) {
   model_trackers_.resize(scene_.objects.size());
   detector_.setQuadSigma(config.quad_sigma);
+  detector_.setRefineEdges(config.refine_edges);
+  detector_.setThreads(config.detector_threads);
   detector_.roi_tracking = config.roi_tracking;
   model_tracking_.assign(scene_.objects.size(), false);
   frames_without_tags_.assign(scene_.objects.size(), 0);

@@ -39,6 +39,8 @@ class ObjectTracker {
   struct Config {
     double quad_decimate = 1.0;  ///< AprilTag quad decimation (speed against accuracy)
     double quad_sigma = 0.0;     ///< AprilTag blur before the quad search, px (noisy images)
+    bool refine_edges = false;   ///< AprilTagDetector::setRefineEdges
+    int detector_threads = 1;    ///< AprilTagDetector::setThreads
     /// The images are a video: search for tags around the last frame's (AprilTagDetector::roi_tracking).
     bool roi_tracking = false;
     /// An object whose tags fit their pose worse than this (px RMS) is not found (a wrong or mixed-up tag).

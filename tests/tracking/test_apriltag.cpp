@@ -1,6 +1,9 @@
-// AprilTag poses on real recorded data (Debian's visp-images-data) against the data set's ground truth.
+// AprilTag poses on real recorded data (Debian's visp-images-data) against the data set's ground truth;
+// the edge refinement against the synthetic camera's exact corners; the detector's threads.
 
 #include "tracking/apriltag_detector.h"
+#include "tracking/scene_renderer.h"
+#include "tracking_test_support.h"
 
 #include <visp3/core/vpImage.h>
 #include <visp3/io/vpImageIo.h>
@@ -8,8 +11,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <filesystem>
 #include <map>
+#include <vector>
 
 namespace clearview {
 namespace {
@@ -47,6 +52,104 @@ TEST(AprilTag, PosesOnTheRecordedSheetMatchGroundTruth) {
   }
   std::printf("%d tags against ground truth: worst position error %.2f mm, worst rotation error %.4f rad\n",
               matched, 1e3 * worst_t, worst_r);
+}
+
+/// The table-top scene's goal and occluder (3 cm tags) seen by the synthetic camera from 12 viewpoints
+/// 30-45 cm away, and every tag's true corners in each frame.
+struct RenderedTags {
+  std::vector<vpImage<unsigned char>> frames;
+  std::vector<std::map<int, std::array<Eigen::Vector2d, 4>>> truth;  // per frame, by tag id
+  std::map<int, double> sizes;
+
+  explicit RenderedTags(double noise_sigma) {
+    const Scene scene = loadScene(test::kData + "/scenes/tabletop.json");
+    sizes = test::tagSizes(scene);
+    SceneRenderer::Config rc;
+    rc.noise_sigma = noise_sigma;
+    SceneRenderer renderer(test::webcam(), scene.family, rc);
+    std::map<int, std::array<Eigen::Vector3d, 4>> world;
+    for (const auto& [role, wMo] : {std::pair{ObjectRole::goal, test::at({0.40, 0.10, 0.02})},
+                                    std::pair{ObjectRole::occluder, test::at({0.44, 0.19, 0.06}, 0.4)}}) {
+      const SceneObject& o = *scene.find(role);
+      renderer.setPose(renderer.addObject(o.model, o.tags), wMo);
+      for (const SceneTag& t : o.tags) {
+        auto c = t.corners();
+        for (auto& p : c)
+          p = wMo * p;
+        world[t.id] = c;
+      }
+    }
+    for (int i = 0; i < 12; ++i) {
+      const double a = 0.5 * i;
+      const Eigen::Isometry3d wMc = test::lookAt(
+          {0.40 + 0.3 * std::cos(a), 0.10 + 0.3 * std::sin(a), 0.28 + 0.01 * i}, {0.42, 0.14, 0.04});
+      frames.emplace_back();
+      renderer.render(wMc, frames.back());
+      auto& seen = truth.emplace_back();
+      for (const auto& [id, c] : world)
+        for (size_t k = 0; k < 4; ++k)
+          seen[id][k] = test::webcam().project(wMc.inverse() * c[k], 0.0).uv;
+    }
+  }
+
+  /// The median over the corners of the tags `detector` finds in every frame of their distance to the
+  /// truth (px), and how many tags it found.
+  std::pair<double, int> medianError(AprilTagDetector& detector) const {
+    std::vector<double> errors;
+    int tags = 0;
+    for (size_t i = 0; i < frames.size(); ++i)
+      for (const TagDetection& d : detector.detect(frames[i])) {
+        ++tags;
+        for (size_t k = 0; k < 4; ++k)
+          errors.push_back((d.corners[k] - truth[i].at(d.id)[k]).norm());
+      }
+    if (errors.empty()) return {INFINITY, 0};
+    std::nth_element(errors.begin(), errors.begin() + static_cast<long>(errors.size() / 2), errors.end());
+    return {errors[errors.size() / 2], tags};
+  }
+};
+
+TEST(AprilTag, RefinedEdgesBringTheDecimatedSearchsCornersToTheRenderedTruth) {
+  for (double noise : {0.0, 3.0}) {
+    const RenderedTags rendered(noise);
+    AprilTagDetector full("36h11", 0.03, test::webcam(), rendered.sizes);
+    AprilTagDetector decimated("36h11", 0.03, test::webcam(), rendered.sizes, 2.0);
+    AprilTagDetector refined("36h11", 0.03, test::webcam(), rendered.sizes, 2.0);
+    refined.setRefineEdges(true);
+    const auto [e_full, n_full] = rendered.medianError(full);
+    const auto [e_dec, n_dec] = rendered.medianError(decimated);
+    const auto [e_ref, n_ref] = rendered.medianError(refined);
+    std::printf(
+        "image noise %.0f: median corner error %.3f px at decimation 1 (%d tags), %.3f px at 2 (%d), %.3f px "
+        "at 2 refined (%d)\n",
+        noise, e_full, n_full, e_dec, n_dec, e_ref, n_ref);
+    ASSERT_GT(n_dec, 30) << "noise " << noise;
+    EXPECT_EQ(n_ref, n_dec) << "the refinement drops no tag (one it cannot re-fit keeps its corners)";
+    EXPECT_LT(e_ref, 0.75 * e_dec) << "noise " << noise;
+    EXPECT_LE(e_ref, e_full + 0.02) << "noise " << noise << ": as close as decimation 1's";
+  }
+}
+
+TEST(AprilTag, TwoThreadsFindWhatOneFinds) {
+  const std::string image_file = kImages + "/AprilTag/AprilTag.pgm";
+  ASSERT_TRUE(std::filesystem::exists(image_file)) << image_file << " missing";
+  vpImage<unsigned char> I;
+  vpImageIo::read(I, image_file);
+  CameraIntrinsics cam;
+  cam.px = cam.py = 615.17;
+  cam.u0 = 312.19;
+  cam.v0 = 243.44;
+  AprilTagDetector one("36h11", 0.053, cam), two("36h11", 0.053, cam);
+  two.setThreads(2);
+  EXPECT_THROW(two.setThreads(0), std::invalid_argument);
+  const std::vector<TagDetection> a = one.detect(I), b = two.detect(I);
+  ASSERT_EQ(a.size(), 12u);
+  ASSERT_EQ(b.size(), a.size());
+  for (size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].id, b[i].id);
+    for (size_t k = 0; k < 4; ++k)
+      EXPECT_LT((a[i].corners[k] - b[i].corners[k]).norm(), 1e-9) << "tag " << a[i].id;
+  }
 }
 
 TEST(AprilTag, RejectsFamiliesViSP35CannotDetect) {
