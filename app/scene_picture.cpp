@@ -105,11 +105,7 @@ const cv::Scalar kBackground = bgr(246, 246, 248), kTableColour = bgr(214, 212, 
 
 struct ScenePicture::Impl {
   Impl(const Scenario& s, bool truth, const CameraIntrinsics& cam)
-      : sc(s),
-        world_truth(truth),
-        camera(cam),
-        view(scenePictureView()),
-        model(loadRobotModel(s)) {
+      : sc(s), world_truth(truth), camera(cam), view(scenePictureView()), model(loadRobotModel(s)) {
     goal_model = sc.goal.scaledModel();
     for (const SimBox& b : sc.occluders)
       box_models.push_back(b.scaledModel());
