@@ -224,6 +224,7 @@ std::vector<KeySpec> scenarioKeys() {
       numberKey("vision.quad_sigma", 0, 10),
       choiceKey("vision.roi_tracking", {"on", "off"}),
       choiceKey("vision.refine_edges", {"on", "off"}),
+      integerKey("vision.full_search_every", 1, 1000),
       integerKey("vision.detector_threads", 1, 8),
       declareKey("vision.camera", text),
       choiceKey("controller.mode", {"qp-fsm", "qp-no-occlusion", "ibvs"}).mandatory(),
@@ -347,6 +348,8 @@ void readVision(const Settings& s, Scenario& sc) {
   if (s.has("vision.quad_decimate")) sc.tracker.quad_decimate = schema.number(s, "vision.quad_decimate");
   if (s.has("vision.quad_sigma")) sc.tracker.quad_sigma = schema.number(s, "vision.quad_sigma");
   sc.tracker.roi_tracking = !s.has("vision.roi_tracking") || schema.choice(s, "vision.roi_tracking") == "on";
+  if (s.has("vision.full_search_every"))
+    sc.tracker.full_search_every = static_cast<int>(schema.integer(s, "vision.full_search_every"));
   sc.tracker.refine_edges = s.has("vision.refine_edges") && schema.choice(s, "vision.refine_edges") == "on";
   if (s.has("vision.detector_threads"))
     sc.tracker.detector_threads = static_cast<int>(schema.integer(s, "vision.detector_threads"));

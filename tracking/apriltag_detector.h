@@ -54,7 +54,7 @@ class AprilTagDetector {
   /// regions cover most of the image. New tags elsewhere are then found within `full_every` frames. Off:
   /// every call searches the whole image.
   bool roi_tracking = false;
-  int full_every = 10;
+  int full_every = 3;  ///< a tag entering the view is found within 3 frames
   /// Each tag's sides re-fitted on the full-resolution image with bilinear samples (the .cpp says how):
   /// with quad decimation 2, as accurate as decimation 1 on rendered frames at less than half its time.
   void setRefineEdges(bool on);

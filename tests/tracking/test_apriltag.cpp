@@ -130,6 +130,51 @@ TEST(AprilTag, RefinedEdgesBringTheDecimatedSearchsCornersToTheRenderedTruth) {
   }
 }
 
+TEST(AprilTag, AVideoFindsATagEnteringTheViewWithinThreeFrames) {
+  // The camera watches the goal, whose tags the video search follows in their regions; the occluder, with
+  // its tags, then stands in view. Whatever frame of the search's cycle it comes at, its tags are found
+  // within 3 frames.
+  const Scene scene = loadScene(test::kData + "/scenes/tabletop.json");
+  SceneRenderer renderer(test::webcam(), scene.family, SceneRenderer::Config());
+  const SceneObject& g = *scene.find(ObjectRole::goal);
+  const SceneObject& o = *scene.find(ObjectRole::occluder);
+  renderer.setPose(renderer.addObject(g.model, g.tags), test::at({0.40, 0.10, 0.02}));
+  const int occluder = renderer.addObject(o.model, o.tags);
+  const Eigen::Isometry3d wMc = test::lookAt({0.42, -0.18, 0.32}, {0.42, 0.12, 0.04});
+  vpImage<unsigned char> before, after;
+  renderer.setPose(occluder, test::at({3.0, 3.0, 0.06}));  // far out of view
+  renderer.render(wMc, before);
+  renderer.setPose(occluder, test::at({0.44, 0.19, 0.06}, 0.3));
+  renderer.render(wMc, after);
+  const std::map<int, double> sizes = test::tagSizes(scene);
+  AprilTagDetector whole("36h11", 0.03, test::webcam(), sizes);
+  std::vector<int> goal_ids, new_ids;
+  for (const TagDetection& d : whole.detect(before))
+    goal_ids.push_back(d.id);
+  for (const TagDetection& d : whole.detect(after))
+    if (std::find(goal_ids.begin(), goal_ids.end(), d.id) == goal_ids.end()) new_ids.push_back(d.id);
+  ASSERT_GE(goal_ids.size(), 2u) << "the video must follow tags before the new ones come";
+  ASSERT_GE(new_ids.size(), 1u) << "the occluder's tags must be in view";
+  int worst = 0;
+  for (int phase = 0; phase < 12; ++phase) {
+    AprilTagDetector video("36h11", 0.03, test::webcam(), sizes);
+    video.roi_tracking = true;
+    for (int k = 0; k < 12 + phase; ++k)
+      ASSERT_EQ(video.detect(before).size(), goal_ids.size()) << "frame " << k;
+    int frames = 0;
+    for (bool all = false; !all && frames < 20;) {
+      const std::vector<TagDetection> found = video.detect(after);
+      ++frames;
+      all = std::all_of(new_ids.begin(), new_ids.end(), [&](int id) {
+        return std::any_of(found.begin(), found.end(), [&](const TagDetection& d) { return d.id == id; });
+      });
+    }
+    worst = std::max(worst, frames);
+  }
+  std::printf("%zu new tags found after at most %d frames\n", new_ids.size(), worst);
+  EXPECT_LE(worst, 3);
+}
+
 TEST(AprilTag, TwoThreadsFindWhatOneFinds) {
   const std::string image_file = kImages + "/AprilTag/AprilTag.pgm";
   ASSERT_TRUE(std::filesystem::exists(image_file)) << image_file << " missing";

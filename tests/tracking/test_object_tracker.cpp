@@ -140,7 +140,7 @@ TEST(ObjectTracker, TheRegionSearchFindsWhatTheWholeImageSearchFinds) {
   // A video in which the camera circles the objects and swings away and back, so that they leave the
   // image and come back, while the occluder slides: the tracker that searches around the last frame's tags
   // must find every object the whole-image tracker finds in the same frame, except for an object coming
-  // back into view, which its periodic whole-image pass must find within full_every (10) frames.
+  // back into view, which its periodic whole-image pass must find within full_every (3) frames.
   for (const double noise : {0.0, 3.0}) {
     SceneRenderer::Config rc;
     rc.noise_sigma = noise;
@@ -195,7 +195,7 @@ TEST(ObjectTracker, TheRegionSearchFindsWhatTheWholeImageSearchFinds) {
       EXPECT_GT(found_whole[i], frames / 3) << name << ": the video must show each object often";
       EXPECT_GE(returns[i], 2) << name << ": ... and it must leave the image and come back";
       EXPECT_EQ(missed[i], 0) << name << ", noise " << noise;
-      EXPECT_LE(worst_return[i], 10) << name << ", noise " << noise;
+      EXPECT_LE(worst_return[i], 3) << name << ", noise " << noise;
     }
   }
 }
