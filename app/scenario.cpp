@@ -238,6 +238,7 @@ std::vector<KeySpec> scenarioKeys() {
       numberKey("operator.gain", 1e-3, 1e3),
       numberKey("operator.deadband", 0, 0.1),
       numberKey("operator.give_up_s", 0.1, 3600),
+      numberKey("operator.held_reach", 0, 0.1),
       numberKey("operator.max_speed", 1e-4, 2),
       numberKey("operator.max_acceleration", 1e-3, 100),
       declareKey("robot.model", path).mandatory(),
@@ -789,6 +790,7 @@ Scenario loadScenario(const std::string& file, const std::vector<std::string>& o
   if (sc.operator_replay.empty()) sc.waypoints = s.points("operator.waypoints");
   sc.operator_speed = schema.number(s, "operator.speed");
   if (s.has("operator.give_up_s")) sc.operator_give_up_s = schema.number(s, "operator.give_up_s");
+  if (s.has("operator.held_reach")) sc.operator_held_reach = schema.number(s, "operator.held_reach");
   if (s.has("operator.gain")) sc.mapping.gain = schema.number(s, "operator.gain");
   if (s.has("operator.deadband")) sc.mapping.deadband = schema.number(s, "operator.deadband");
   if (s.has("operator.max_speed")) sc.mapping.max_speed = schema.number(s, "operator.max_speed");

@@ -20,10 +20,20 @@ MasterReading ScriptedMaster::read(double t, const SlaveView& slave) {
     ++next_;
     best_distance_ = INFINITY;
     progress_time_ = t;
+    held_near_since_ = INFINITY;
   };
   while (next_ < config_.waypoints.size() &&
          (config_.waypoints[next_] - slave.b_tcp).norm() < config_.reach_tolerance)
     advance();
+  // Held near the waypoint: timed from the first tick held there, until the TCP leaves its neighbourhood
+  // (the hold itself may lapse for a tick as the slide's way is taken and dropped).
+  if (next_ + 1 < config_.waypoints.size() &&
+      (config_.waypoints[next_] - slave.b_tcp).norm() < config_.held_reach) {
+    if (held_) held_near_since_ = std::min(held_near_since_, t);
+    if (held_ && t - held_near_since_ >= config_.held_time) advance();
+  } else {
+    held_near_since_ = INFINITY;
+  }
   if (next_ == config_.waypoints.size()) return r;  // done: handle centred
   double dist = (config_.waypoints[next_] - slave.b_tcp).norm();
   if (dist < best_distance_ - config_.give_up_progress || !std::isfinite(best_distance_)) {

@@ -27,11 +27,18 @@ class ScriptedMaster final : public MasterDevice {
     /// other arm): the operator steers on to the next one. The last waypoint is never given up.
     double give_up_time = INFINITY;  ///< s (scenario key operator.give_up_s; never by default)
     double give_up_progress = 0.005;
+    /// An intermediate waypoint counts as reached when the TCP has been within `held_reach` (m) of it for
+    /// `held_time` (s) while the controller holds the tool back (HapticCue::held: a slide along a surface,
+    /// the camera held), as a person moves on from a point the view says the robot will not come closer
+    /// to. 0: only reach_tolerance counts. The last waypoint (the goal) needs reach_tolerance.
+    double held_reach = 0.01;
+    double held_time = 0.5;
   };
   ScriptedMaster(const Config& config, const MasterMapping::Config& mapping);
 
   std::string name() const override { return "scripted"; }
   MasterReading read(double t, const SlaveView& slave) override;
+  void feedback(const HapticCue& cue) override { held_ = cue.held; }
   /// Index of the waypoint being approached (== waypoint count when done).
   size_t currentWaypoint() const { return next_; }
 
@@ -39,8 +46,10 @@ class ScriptedMaster final : public MasterDevice {
   Config config_;
   MasterMapping::Config mapping_;
   size_t next_ = 0;
-  double best_distance_ = INFINITY;   ///< to waypoint next_ so far, m
-  double progress_time_ = -INFINITY;  ///< when it last improved by give_up_progress, s
+  double best_distance_ = INFINITY;    ///< to waypoint next_ so far, m
+  double progress_time_ = -INFINITY;   ///< when it last improved by give_up_progress, s
+  bool held_ = false;                  ///< the controller's last answer held the tool back
+  double held_near_since_ = INFINITY;  ///< since when held within held_reach of waypoint next_, s
 };
 
 /// Replays master handle positions from a CSV file with a header line and rows "t,x,y,z[,enabled]" (s, m):

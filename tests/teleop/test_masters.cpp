@@ -19,6 +19,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <tuple>
 
 namespace clearview {
 namespace {
@@ -76,6 +77,41 @@ TEST(ScriptedMaster, SteersThroughTheWaypointsInTheCameraFrame) {
   EXPECT_LT((view.b_tcp - c.waypoints.back()).norm(), c.reach_tolerance);
   EXPECT_LT(t, 6.0);                                     // 0.2 m at 5 cm/s with the slow-downs
   EXPECT_EQ(master.read(t, view).position.norm(), 0.0);  // done: handle centred
+}
+
+TEST(ScriptedMaster, MovesOnFromAWaypointTheToolIsHeldNear) {
+  // The TCP stands still 8 mm from the first waypoint (twice the reach tolerance): held back by the
+  // controller for held_time, the operator moves on; not held, or held 12 mm away, it keeps steering there.
+  // The goal (the last waypoint) is never taken as reached that way.
+  for (const auto& [held, offset, moves_on] :
+       {std::tuple{true, 0.008, true}, std::tuple{false, 0.008, false}, std::tuple{true, 0.012, false}}) {
+    ScriptedMaster::Config c;
+    c.waypoints = {Eigen::Vector3d(0.1, 0, 0), Eigen::Vector3d(0.1, 0.1, 0)};
+    ASSERT_EQ(c.held_reach, 0.01);
+    ScriptedMaster master(c, MasterMapping::Config());
+    SlaveView view;
+    view.b_tcp = c.waypoints[0] - Eigen::Vector3d(offset, 0, 0);
+    HapticCue cue;
+    cue.held = held;
+    double t = 0;
+    for (; t < 0.45; t += 0.004) {
+      master.read(t, view);
+      master.feedback(cue);
+    }
+    EXPECT_EQ(master.currentWaypoint(), 0u) << "before held_time";
+    for (; t < 2.0; t += 0.004) {
+      master.read(t, view);
+      master.feedback(cue);
+    }
+    EXPECT_EQ(master.currentWaypoint(), moves_on ? 1u : 0u) << "held " << held << ", " << offset << " m";
+    // Held near the goal itself: it keeps steering to it.
+    view.b_tcp = c.waypoints[1] - Eigen::Vector3d(0.005, 0, 0);
+    for (; t < 4.0; t += 0.004) {
+      master.read(t, view);
+      master.feedback(cue);
+    }
+    EXPECT_LE(master.currentWaypoint(), 1u);
+  }
 }
 
 TEST(CsvReplayMaster, InterpolatesAndValidates) {
