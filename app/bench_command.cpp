@@ -7,12 +7,6 @@
 #include "core/statistics.h"
 #include "robots/robot_description.h"
 #include "servo/qp_solver.h"
-#include "tracking/apriltag_detector.h"
-#include "tracking/scene.h"
-#include "tracking/scene_renderer.h"
-
-#include <visp3/core/vpImage.h>
-#include <visp3/io/vpImageIo.h>
 
 #include <nlohmann/json.hpp>
 

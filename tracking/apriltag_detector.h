@@ -56,7 +56,8 @@ class AprilTagDetector {
   bool roi_tracking = false;
   int full_every = 3;  ///< a tag entering the view is found within 3 frames
   /// Each tag's sides re-fitted on the full-resolution image with bilinear samples (the .cpp says how):
-  /// with quad decimation 2, as accurate as decimation 1 on rendered frames at less than half its time.
+  /// with quad decimation 2, corners as accurate as decimation 1's on rendered frames at less than half its
+  /// time (decimation 2 still finds fewer small tags: `clearview bench track`).
   void setRefineEdges(bool on);
   /// libapriltag's worker threads (1 by default: in the simulator the renderer and the controller share
   /// the machine's cores with it); throws std::invalid_argument outside 1..64.
