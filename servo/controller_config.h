@@ -1,7 +1,8 @@
 #pragma once
 /// \file controller_config.h
 /// Every parameter of the shared-autonomy controller, with the paper's Section V values where it gives them.
-/// data/controller/default.ini documents the same keys; loadControllerConfig() (app/) reads it.
+/// data/controller/default.ini documents the same keys; loadScenario() reads them (app/scenario.cpp, its
+/// controllerKeys() table).
 
 #include "servo/collision_constraint.h"
 #include "servo/occlusion_constraint.h"

@@ -24,6 +24,16 @@ void addCommonConstraints(ServoContext& c, bool with_tool_fov) {
   if (c.config.collision_config.enabled) c.assembly.addConstraint(c.constraints.collision);
 }
 
+/// What S_A and S_C add after their image tasks: the master tracking, the roll held, the joints damped, the
+/// camera arm braked while released, and the constraints with the tool's FoV rows.
+void addOperatorAndPosture(ServoContext& c) {
+  c.assembly.addTask(c.tasks.tracking, c.weights.tracking);
+  c.assembly.addTask(c.tasks.roll, c.weights.roll);
+  c.assembly.addTask(c.tasks.joint_damping, c.weights.joint);
+  addReleaseHold(c);
+  addCommonConstraints(c, true);
+}
+
 /// S_A and S_C start the tool's and the goal's references where the projections are now: after S_O (or a
 /// release of the image tasks, docs/collision.md) they can lie 200 px from S_S's references, and the image
 /// tasks, weighted 20 times the master tracking, would snap them back in a jerk of both arms (the tool
@@ -185,11 +195,7 @@ void ApproachState::assemble(ServoContext& c) const {
   shapeReference(c, c.tasks.goal, c.memory.goal_target);
   if (c.features.tool_projectable) c.assembly.addTask(c.tasks.tool, c.weights.tool * c.imageRelease());
   if (c.features.goal_seen) c.assembly.addTask(c.tasks.goal, c.weights.goal * c.imageRelease());
-  c.assembly.addTask(c.tasks.tracking, c.weights.tracking);
-  c.assembly.addTask(c.tasks.roll, c.weights.roll);
-  c.assembly.addTask(c.tasks.joint_damping, c.weights.joint);
-  addReleaseHold(c);
-  addCommonConstraints(c, true);
+  addOperatorAndPosture(c);
 }
 
 std::optional<FsmStateId> ApproachState::transition(const ServoContext& c, const TickFacts& f) const {
@@ -216,11 +222,7 @@ void ConclusionState::assemble(ServoContext& c) const {
     c.assembly.addTask(c.tasks.goal, c.weights.goal * c.imageRelease());
     c.assembly.addTask(c.tasks.goal_area, c.weights.area * c.imageRelease());
   }
-  c.assembly.addTask(c.tasks.tracking, c.weights.tracking);
-  c.assembly.addTask(c.tasks.roll, c.weights.roll);
-  c.assembly.addTask(c.tasks.joint_damping, c.weights.joint);
-  addReleaseHold(c);
-  addCommonConstraints(c, true);
+  addOperatorAndPosture(c);
 }
 
 std::optional<FsmStateId> ConclusionState::transition(const ServoContext& c, const TickFacts& f) const {
