@@ -10,6 +10,12 @@
 
 namespace clearview {
 
+/// When the tick's QP is infeasible, SafeQpSolve relaxes the violated rows tier by tier: the ordinary ones
+/// (joint limits, FoV) first, then the ones protecting the view (occlusion), the safety ones (collision)
+/// last. At most one constraint of a tick takes each of the last two tiers (SafeQpSolve takes one range of
+/// rows for each).
+enum class RelaxTier { ordinary, protects_view, safety };
+
 /// Rows [first, first + count) of a constraint's block, counted from the block's first row in the QP.
 struct RowRange {
   int first = 0;
@@ -23,6 +29,7 @@ class Constraint {
   const std::string& name() const { return name_; }
   /// The most rows apply() can append.
   virtual int maxRows() const = 0;
+  virtual RelaxTier relaxTier() const { return RelaxTier::ordinary; }
   /// Adds this constraint to `problem` and returns its smallest margin in its own units (px, rad, ...):
   /// >= 0 while the protected quantity is inside its admissible set, +inf when it has nothing to protect.
   virtual double apply(QpProblem& problem) const = 0;

@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <limits>
+#include <stdexcept>
 
 namespace clearview {
 namespace {
@@ -45,18 +46,19 @@ void Controller::solveAssembled(const JointVector& qd, ControlOutput& out) {
   ServoContext& c = context_;
   const QpProblem& problem = c.assembly.finish();
   out.build_us = c.assembly.buildMicroseconds();
-  // Degrade by priority (SafeQpSolve): the occlusion rows are the protected ones, relaxed after the others.
-  // The collision rows are the safety ones, relaxed last.
+  // Degrade by tier (SafeQpSolve, RelaxTier): the rows protecting the view are relaxed after the others,
+  // the safety ones last.
   int protected_first = 0, protected_count = 0, safety_first = 0, safety_count = 0;
+  bool protected_seen = false, safety_seen = false;
   for (int i = 0; i < c.assembly.constraintCount(); ++i) {
     const ConstraintReport& r = c.assembly.report(i);
-    if (r.constraint == &c.constraints.occlusion) {
-      protected_first = r.first_row;
-      protected_count = r.rows;
-    } else if (r.constraint == &c.constraints.collision) {
-      safety_first = r.first_row;
-      safety_count = r.rows;
-    }
+    const RelaxTier tier = r.constraint->relaxTier();
+    if (tier == RelaxTier::ordinary) continue;
+    bool& seen = tier == RelaxTier::protects_view ? protected_seen : safety_seen;
+    if (seen) throw std::logic_error("two constraints of one relax tier in a tick: " + r.constraint->name());
+    seen = true;
+    (tier == RelaxTier::protects_view ? protected_first : safety_first) = r.first_row;
+    (tier == RelaxTier::protects_view ? protected_count : safety_count) = r.rows;
   }
   out.qp = safe_.solve(problem, qd, c.dt, protected_first, protected_count, safety_first, safety_count);
   out.qp_rows = problem.rows();

@@ -99,6 +99,7 @@ class OcclusionConstraint final : public Constraint {
 
   /// One row per (point, occluder, hull point), or one exit row: bounded by the hulls' sizes.
   int maxRows() const override;
+  RelaxTier relaxTier() const override { return RelaxTier::protects_view; }
   /// Appends the rows; returns the smallest signed image distance (px) from a protected point to the
   /// depth-clipped boundary of any occluder (negative when inside), +inf when nothing is guarded.
   double apply(QpProblem& problem) const override;
