@@ -48,19 +48,20 @@ void Controller::solveAssembled(const JointVector& qd, ControlOutput& out) {
   out.build_us = c.assembly.buildMicroseconds();
   // Degrade by tier (SafeQpSolve, RelaxTier): the rows protecting the view are relaxed after the others,
   // the safety ones last.
-  int protected_first = 0, protected_count = 0, safety_first = 0, safety_count = 0;
-  bool protected_seen = false, safety_seen = false;
+  RowRange protects_view, safety;
+  const Constraint* taken[2] = {nullptr, nullptr};  // the constraint of each tier this tick
   for (int i = 0; i < c.assembly.constraintCount(); ++i) {
     const ConstraintReport& r = c.assembly.report(i);
     const RelaxTier tier = r.constraint->relaxTier();
     if (tier == RelaxTier::ordinary) continue;
-    bool& seen = tier == RelaxTier::protects_view ? protected_seen : safety_seen;
-    if (seen) throw std::logic_error("two constraints of one relax tier in a tick: " + r.constraint->name());
-    seen = true;
-    (tier == RelaxTier::protects_view ? protected_first : safety_first) = r.first_row;
-    (tier == RelaxTier::protects_view ? protected_count : safety_count) = r.rows;
+    const int k = tier == RelaxTier::protects_view ? 0 : 1;
+    if (taken[k])
+      throw std::logic_error("two constraints of one relax tier in a tick: " + r.constraint->name());
+    taken[k] = r.constraint;
+    (k == 0 ? protects_view : safety) = {r.first_row, r.rows};
   }
-  out.qp = safe_.solve(problem, qd, c.dt, protected_first, protected_count, safety_first, safety_count);
+  out.qp =
+      safe_.solve(problem, qd, c.dt, protects_view.first, protects_view.count, safety.first, safety.count);
   out.qp_rows = problem.rows();
 
   // Which constraints hold with equality: the FSM's t_SA->SO, t_SC->SO and t_SC->SS.

@@ -104,7 +104,7 @@ inline bool sample(const vpImage<unsigned char>& I, double x, double y, double& 
 /// corners, AprilTag.RefinedEdgesBringTheDecimatedSearchsCornersToTheRenderedTruth: a median error of 0.065
 /// px from a decimation-2 quad, against 0.099 px for libapriltag's refinement of it and 0.103 px at its
 /// decimation 1). False (corners untouched) when a side finds no edge or a corner would move by more than 2
-/// px (6 % of the rendered tags, seen at grazing angles).
+/// px (`bench track`: 0.4-1.4 % of the rendered tags, seen at grazing angles; none on the recorded sheet).
 bool refineTagEdges(const vpImage<unsigned char>& image, bool reversed_border,
                     std::array<Eigen::Vector2d, 4>& corners, double range = 2.0) {
   const Eigen::Vector2d centre = 0.25 * (corners[0] + corners[1] + corners[2] + corners[3]);

@@ -1048,10 +1048,6 @@ TEST(Liveness, AYieldedApproachHoldsTheSlidingToolUnlessTheStallIsJudged) {
   EXPECT_GT(always.camera_link_contact_ticks, 0);
 }
 
-/// Why release_camera_hold (docs/fsm.md): a case of the cluttered family (seed 1, case 109) with S_O's
-/// yield and the stall judged while sliding. Released, the camera arm was left to the roll task and the
-/// rows: it swung at up to 4 rad/s, the FoV and arm-arm rows became infeasible together, and the camera
-/// arm's gripper went 9 mm into the tool arm's wrist. Braked while released, it reaches the goal untouched.
 /// data/sweeps/around-occluder.ini, seed 1, case 100: the tool reaches 6 mm from waypoint 1, its fingers held
 /// at d_s from the box; the scripted operator that asked for its 4 mm reach tolerance steered there to the
 /// end of the run (the family's main failure), the one that moves on from a waypoint the tool is held within
@@ -1075,18 +1071,29 @@ TEST(Liveness, TheOperatorMovesOnFromAWaypointTheToolIsHeldNear) {
   EXPECT_LT(s.time_to_goal_s, 12.0);
 }
 
+/// Why release_camera_hold (docs/fsm.md): a case of the cluttered family (seed 1, case 109) with S_O's
+/// yield and the stall judged while sliding. Released, the camera arm was left to the roll task and the
+/// rows: it swung at up to 4 rad/s, the FoV and arm-arm rows became infeasible together, and the camera
+/// arm's gripper went 9 mm into the tool arm's wrist. Braked while released, it reaches the goal untouched.
+/// Run with the operator it was found with (operator.held_reach=0, who never moves on from a waypoint the
+/// tool is held near): the default operator's path avoids the swing.
 TEST(Liveness, TheReleasedCameraArmIsBrakedNotLeftFree) {
-  const std::vector<std::string> scene = {
-      "occluder.position=0.437333 0.200945 0.06", "occluder.size=0.0577715 0.0577715 0.138651",
-      "occluder2.position=0.339186 0.191533 0.04", "occluder2.size=0.0427591 0.0641386 0.0855181",
-      "occluder3.position=0.483765 0.129695 0.035", "occluder3.size=0.0338655 0.0338655 0.0790195",
-      "occluder4.position=0.28 0.02596 0.05", "occluder4.size=0.0466106 0.0466106 0.0932213",
-      "occluder4.velocity=0.0210876 0 0", "operator.speed=0.045653", "vision.latency_ms=36.2516",
-      "vision.noise_px=1.91893", "seed=969816", "controller.occlusion_yield=on",
-      "controller.stall_release_sliding=on",
-      // the operator it was found with, who never moves on from a
-      // waypoint the tool is held off (the default's path avoids it)
-      "operator.held_reach=0"};
+  const std::vector<std::string> scene = {"occluder.position=0.437333 0.200945 0.06",
+                                          "occluder.size=0.0577715 0.0577715 0.138651",
+                                          "occluder2.position=0.339186 0.191533 0.04",
+                                          "occluder2.size=0.0427591 0.0641386 0.0855181",
+                                          "occluder3.position=0.483765 0.129695 0.035",
+                                          "occluder3.size=0.0338655 0.0338655 0.0790195",
+                                          "occluder4.position=0.28 0.02596 0.05",
+                                          "occluder4.size=0.0466106 0.0466106 0.0932213",
+                                          "occluder4.velocity=0.0210876 0 0",
+                                          "operator.speed=0.045653",
+                                          "vision.latency_ms=36.2516",
+                                          "vision.noise_px=1.91893",
+                                          "seed=969816",
+                                          "controller.occlusion_yield=on",
+                                          "controller.stall_release_sliding=on",
+                                          "operator.held_reach=0"};
   std::vector<std::string> unbraked = scene;
   unbraked.push_back("controller.release_camera_hold=0");
   const SimSummary free = run("cluttered-table", unbraked);

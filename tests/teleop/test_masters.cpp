@@ -104,13 +104,13 @@ TEST(ScriptedMaster, MovesOnFromAWaypointTheToolIsHeldNear) {
       master.feedback(cue);
     }
     EXPECT_EQ(master.currentWaypoint(), moves_on ? 1u : 0u) << "held " << held << ", " << offset << " m";
-    // Held near the goal itself: it keeps steering to it.
+    // Held 5 mm from the goal itself (beyond its 4 mm reach tolerance): the goal is not taken as reached.
     view.b_tcp = c.waypoints[1] - Eigen::Vector3d(0.005, 0, 0);
     for (; t < 4.0; t += 0.004) {
       master.read(t, view);
       master.feedback(cue);
     }
-    EXPECT_LE(master.currentWaypoint(), 1u);
+    EXPECT_EQ(master.currentWaypoint(), moves_on ? 1u : 0u) << "held " << held << ", " << offset << " m";
   }
 }
 
