@@ -12,6 +12,32 @@ Eigen::Matrix<double, 2, 6> pointInteractionMatrix(double x, double y, double Z)
 
 namespace {
 
+/// A camera-frame point P whose own motion in the base frame is the velocity bv and the acceleration
+/// Mt qdd_t + a0: \f$ \dot P \f$ and the drift D of \f$ \ddot P = M \ddot q + D \f$,
+/// M = [-Jc_v + [P]x Jc_w, cRb Mt].
+void cameraFrameTerms(const DualArmModel& model, const Eigen::Vector3d& P, const Eigen::Vector3d& bv,
+                      const Eigen::Vector3d& a0, Eigen::Vector3d& Pdot, Eigen::Vector3d& D) {
+  const Eigen::Matrix3d cRb = model.bMc().linear().transpose();
+  const Vector6d& vc = model.cameraVelocity();
+  const Eigen::Vector3d v = vc.head<3>(), w = vc.tail<3>();
+  const Vector6d& dc = model.cameraDrift();
+  const Eigen::Vector3d c_own = cRb * bv;
+  Pdot = -v - w.cross(P) + c_own;
+  D = -dc.head<3>() + P.cross(dc.tail<3>()) - w.cross(Pdot) + cRb * a0 - w.cross(c_own);
+}
+
+SpaceMotion spaceMotion(const DualArmModel& model, const Eigen::Vector3d& P,
+                        const Eigen::Matrix<double, 3, kArmDof>* bMt, const Eigen::Vector3d& bv,
+                        const Eigen::Vector3d& a0) {
+  SpaceMotion m;
+  cameraFrameTerms(model, P, bv, a0, m.velocity, m.drift);
+  const ArmJacobian& Jc = model.cameraJacobian();
+  m.J.leftCols<kArmDof>().noalias() = skew(P) * Jc.bottomRows<3>();
+  m.J.leftCols<kArmDof>() -= Jc.topRows<3>();
+  if (bMt) m.J.rightCols<kArmDof>().noalias() = model.bMc().linear().transpose() * *bMt;
+  return m;
+}
+
 /// The image motion of a camera-frame point P whose own motion in the base frame is the velocity bv and
 /// the acceleration Mt qdd_t + a0 (bMt: 3 x 7, the tool arm's columns; null for a world point, whose are
 /// zero). With S = diag(px, py) and the projection's Jacobian proj, J = S proj M is formed as Q (-Jc_v) + (Q
@@ -21,15 +47,9 @@ PointMotion pointMotion(const DualArmModel& model, const CameraIntrinsics& camer
                         const Eigen::Matrix<double, 3, kArmDof>* bMt, const Eigen::Vector3d& bv,
                         const Eigen::Vector3d& a0, ScalarMotion* depth) {
   const Eigen::Matrix3d cRb = model.bMc().linear().transpose();
-  const Vector6d& vc = model.cameraVelocity();
-  const Eigen::Vector3d v = vc.head<3>(), w = vc.tail<3>();
   const ArmJacobian& Jc = model.cameraJacobian();
-  const Vector6d& dc = model.cameraDrift();
-
-  const Eigen::Vector3d c_own = cRb * bv;
-  const Eigen::Vector3d Pdot = -v - w.cross(P) + c_own;
-  // P'' = M qdd + D, M = [-Jc_v + [P]x Jc_w, cRb Mt].
-  const Eigen::Vector3d D = -dc.head<3>() + P.cross(dc.tail<3>()) - w.cross(Pdot) + cRb * a0 - w.cross(c_own);
+  Eigen::Vector3d Pdot, D;
+  cameraFrameTerms(model, P, bv, a0, Pdot, D);
 
   const double Z = P.z(), x = P.x() / Z, y = P.y() / Z;
   const double xd = (Pdot.x() - x * Pdot.z()) / Z, yd = (Pdot.y() - y * Pdot.z()) / Z;
@@ -78,6 +98,16 @@ PointMotion imagePointMotionCarried(const DualArmModel& model, const CameraIntri
                                     const Eigen::Vector3d& cP, const CarriedPoint& carried,
                                     ScalarMotion* depth) {
   return pointMotion(model, camera, cP, &carried.J, carried.velocity, carried.drift, depth);
+}
+
+SpaceMotion cameraFrameMotion(const DualArmModel& model, const Eigen::Vector3d& cP,
+                              const Eigen::Vector3d& b_velocity, const Eigen::Vector3d& b_acceleration) {
+  return spaceMotion(model, cP, nullptr, b_velocity, b_acceleration);
+}
+
+SpaceMotion cameraFrameMotion(const DualArmModel& model, const Eigen::Vector3d& cP,
+                              const CarriedPoint& carried) {
+  return spaceMotion(model, cP, &carried.J, carried.velocity, carried.drift);
 }
 
 PointMotion imagePointMotionOfBasePoint(const DualArmModel& model, const CameraIntrinsics& camera,

@@ -57,6 +57,22 @@ PointMotion imagePointMotionCarried(const DualArmModel& model, const CameraIntri
                                     const Eigen::Vector3d& cP, const CarriedPoint& carried,
                                     ScalarMotion* depth = nullptr);
 
+/// A point's motion in the camera frame: its velocity, and its acceleration \f$ \ddot P = J \ddot q + drift
+/// \f$ (the 3D quantities imagePointMotion() projects; for points behind or on the camera's plane, which have
+/// no image: the near-plane crossings of OccluderProjection).
+struct SpaceMotion {
+  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();
+  Eigen::Matrix<double, 3, kDof> J = Eigen::Matrix<double, 3, kDof>::Zero();
+  Eigen::Vector3d drift = Eigen::Vector3d::Zero();
+};
+
+/// The camera-frame motion of a world point (static, or moving with the given base-frame velocity and
+/// acceleration) or of a tool-arm point (`carried`), cP in the camera frame (any depth).
+SpaceMotion cameraFrameMotion(const DualArmModel& model, const Eigen::Vector3d& cP,
+                              const Eigen::Vector3d& b_velocity, const Eigen::Vector3d& b_acceleration);
+SpaceMotion cameraFrameMotion(const DualArmModel& model, const Eigen::Vector3d& cP,
+                              const CarriedPoint& carried);
+
 /// The same for a point given in the base frame (bP), at the model's current camera pose.
 PointMotion imagePointMotionOfBasePoint(const DualArmModel& model, const CameraIntrinsics& camera,
                                         const Eigen::Vector3d& bP, PointCarrier carrier,

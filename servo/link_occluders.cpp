@@ -54,18 +54,30 @@ CarriedPoint toolLinkPoint(const DualArmModel& model, int link, const Eigen::Vec
 }
 
 void updateLinkOccluder(const DualArmModel& model, const CameraIntrinsics& camera, const LinkBox& box,
-                        OccluderProjection& out) {
+                        OccluderProjection& out, double z_near) {
   const std::array<Eigen::Vector3d, 8> corners = linkBoxCorners(model, ArmRole::tool, box);
   const Eigen::Isometry3d cMb = model.bMc().inverse();
   const LinkOrigin origin = linkOrigin(model, box.link);
   std::array<Eigen::Vector3d, 8> cP;
   std::array<PointMotion, 8> motions;
+  bool behind = false;
   for (int k = 0; k < 8; ++k) {
     cP[k] = cMb * corners[k];
-    if (cP[k].z() > 1e-6)  // (those behind the near plane are not projected: updateFromMotions)
+    if (cP[k].z() >= z_near)
       motions[k] = imagePointMotionCarried(model, camera, cP[k], carried(origin, corners[k]));
+    else
+      behind = true;
   }
-  out.updateFromMotions(camera, cP.data(), motions.data(), 8);
+  if (!behind) {
+    out.updateFromMotions(camera, cP.data(), motions.data(), nullptr, 8, z_near);
+    return;
+  }
+  // The link within z_near of the camera (it happens: the camera arm beside the tool arm's wrist): its
+  // near-plane crossings move with both ends of their segments.
+  std::array<SpaceMotion, 8> space;
+  for (int k = 0; k < 8; ++k)
+    space[k] = cameraFrameMotion(model, cP[k], carried(origin, corners[k]));
+  out.updateFromMotions(camera, cP.data(), motions.data(), space.data(), 8, z_near);
 }
 
 }  // namespace clearview

@@ -20,8 +20,9 @@ std::array<Eigen::Vector3d, 8> linkBoxCorners(const DualArmModel& model, ArmRole
 /// \f$ a_p = a_o + \alpha \times r + \omega \times (\omega \times r) \f$, r = p - o).
 CarriedPoint toolLinkPoint(const DualArmModel& model, int link, const Eigen::Vector3d& bP);
 
-/// Projects link box `box` of the tool arm (at the model's state) into `out`.
+/// Projects link box `box` of the tool arm (at the model's state) into `out` (z_near: as
+/// OccluderProjection's).
 void updateLinkOccluder(const DualArmModel& model, const CameraIntrinsics& camera, const LinkBox& box,
-                        OccluderProjection& out);
+                        OccluderProjection& out, double z_near = 0.05);
 
 }  // namespace clearview

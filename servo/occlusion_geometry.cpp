@@ -171,10 +171,14 @@ void OccluderProjection::update(const DualArmModel& model, const CameraIntrinsic
   std::array<Eigen::Vector3d, kMaxOccluderVertices> cV;
   toCamera(model, b_vertices, count, cV);
   begin();
-  // The crossings are treated as material points at fixed parameter on their segment: an approximation of
-  // their motion, for this rare case only.
-  forEachVisiblePoint(cV.data(), count, z_near, [&](const Eigen::Vector3d& P, int) {
-    add(model, camera, P, b_velocity, b_acceleration);
+  forEachVisiblePoint(cV.data(), count, z_near, [&](const Eigen::Vector3d& P, int front, int back) {
+    if (back < 0) {
+      add(model, camera, P, b_velocity, b_acceleration);
+    } else {
+      const SpaceMotion a = cameraFrameMotion(model, cV[front], b_velocity, b_acceleration),
+                        b = cameraFrameMotion(model, cV[back], b_velocity, b_acceleration);
+      addWithMotion(P, nearPlaneCrossingMotion(camera, cV[front], a, cV[back], b, z_near));
+    }
   });
   finish();
 }
@@ -194,7 +198,7 @@ void OccluderProjection::updatePositions(const DualArmModel& model, const Camera
   std::array<Eigen::Vector3d, kMaxOccluderVertices> cV;
   toCamera(model, b_vertices, count, cV);
   begin();
-  forEachVisiblePoint(cV.data(), count, z_near, [&](const Eigen::Vector3d& P, int) {
+  forEachVisiblePoint(cV.data(), count, z_near, [&](const Eigen::Vector3d& P, int, int) {
     if (count_ == kMaxProjectedOccluderPoints) return;
     Point& p = points_[count_];
     p.cP = P;
@@ -213,7 +217,7 @@ void OccluderProjection::forEachVisiblePoint(const Eigen::Vector3d* cV, int coun
   int in_front = 0;
   for (int i = 0; i < count; ++i)
     if (cV[i].z() >= z_near) {
-      visit(cV[i], i);
+      visit(cV[i], i, -1);
       ++in_front;
     }
   // Where part of the (convex) occluder is behind the near plane, the crossings of every front-to-back
@@ -223,7 +227,7 @@ void OccluderProjection::forEachVisiblePoint(const Eigen::Vector3d* cV, int coun
       for (int j = 0; j < count; ++j)
         if (cV[i].z() >= z_near && cV[j].z() < z_near) {
           const double sigma = (cV[i].z() - z_near) / (cV[i].z() - cV[j].z());
-          visit(cV[i] + sigma * (cV[j] - cV[i]), i);
+          visit(cV[i] + sigma * (cV[j] - cV[i]), i, j);
         }
 }
 
@@ -252,18 +256,54 @@ void OccluderProjection::addWithMotion(const Eigen::Vector3d& cP, const PointMot
 }
 
 void OccluderProjection::updateFromMotions(const CameraIntrinsics& camera, const Eigen::Vector3d* cP,
-                                           const PointMotion* motions, int count, double z_near) {
+                                           const PointMotion* motions, const SpaceMotion* space, int count,
+                                           double z_near) {
   if (count > kMaxOccluderVertices)
     throw std::length_error("occluder with " + std::to_string(count) + " vertices (at most " +
                             std::to_string(kMaxOccluderVertices) + ")");
   begin();
-  // A crossing takes the kinematics of its segment's front end (the vertex itself keeps its own).
-  forEachVisiblePoint(cP, count, z_near, [&](const Eigen::Vector3d& P, int front) {
-    PointMotion m = motions[front];
-    m.value = camera.toPixel(P.head<2>() / P.z());
-    addWithMotion(P, m);
+  forEachVisiblePoint(cP, count, z_near, [&](const Eigen::Vector3d& P, int front, int back) {
+    if (back < 0) {
+      addWithMotion(P, motions[front]);
+      return;
+    }
+    if (!space)
+      throw std::logic_error(
+          "OccluderProjection::updateFromMotions: a vertex behind the near plane and no "
+          "space motions for its crossings");
+    addWithMotion(P, nearPlaneCrossingMotion(camera, cP[front], space[front], cP[back], space[back], z_near));
   });
   finish();
+}
+
+PointMotion nearPlaneCrossingMotion(const CameraIntrinsics& camera, const Eigen::Vector3d& a,
+                                    const SpaceMotion& ma, const Eigen::Vector3d& b, const SpaceMotion& mb,
+                                    double z_near) {
+  // C = a + sigma (b - a) with C_z = z_near at all times: sigma w = a_z - z_near, w = a_z - b_z > 0.
+  // Differentiating twice: sigma' = (a_z' - sigma w') / w and
+  // sigma'' = ((1 - sigma) a_z'' + sigma b_z'' - 2 sigma' w') / w, so with M, D the blend of the ends'
+  // (1 - sigma) a'' + sigma b'' = M qdd + D:
+  // C'' = M qdd + D + Delta sigma'' + 2 sigma' Delta' (whose z part vanishes). The image point is
+  // C_xy / z_near: linear in C.
+  const Eigen::Vector3d delta = b - a, delta_rate = mb.velocity - ma.velocity;
+  const double w = a.z() - b.z(), w_rate = -delta_rate.z();
+  const double sigma = (a.z() - z_near) / w;
+  const double sigma_rate = (ma.velocity.z() - sigma * w_rate) / w;
+  const Eigen::Vector3d C = a + sigma * delta;
+  const Eigen::Vector3d C_rate = ma.velocity + sigma * delta_rate + sigma_rate * delta;
+  Eigen::Matrix<double, 3, kDof> J = ma.J + sigma * (mb.J - ma.J);
+  Eigen::Vector3d drift = ma.drift + sigma * (mb.drift - ma.drift);
+  const Eigen::Matrix<double, 1, kDof> sigma_J = J.row(2) / w;
+  const double sigma_drift = (drift.z() - 2.0 * sigma_rate * w_rate) / w;
+  J += delta * sigma_J;
+  drift += delta * sigma_drift + 2.0 * sigma_rate * delta_rate;
+  PointMotion m;
+  m.value = camera.toPixel(C.head<2>() / z_near);
+  const Eigen::Vector2d scale(camera.px / z_near, camera.py / z_near);
+  m.rate = scale.cwiseProduct(C_rate.head<2>());
+  m.J = scale.asDiagonal() * J.topRows<2>();
+  m.drift = scale.cwiseProduct(drift.head<2>());
+  return m;
 }
 
 double OccluderProjection::frontDepth(const Eigen::Vector2d& xy) const {

@@ -13,6 +13,8 @@
 
 namespace clearview {
 
+struct SpaceMotion;  // servo/image_point.h
+
 /// The parameter s in [lo, hi] of the point a + s (b - a) nearest to p (lo for a degenerate segment).
 inline double nearestOnSegment(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b,
                                double lo = 0.0, double hi = 1.0) {
@@ -85,7 +87,9 @@ class OccluderProjection {
   };
 
   /// Recomputes from the occluder's vertices in the base frame and its known linear velocity and
-  /// acceleration (zero when unknown). Vertices closer than z_near (m) are not projected.
+  /// acceleration (zero when unknown). Vertices closer than z_near (m) are not projected; where a segment
+  /// from a vertex in front to one behind crosses z_near, the crossing moves as nearPlaneCrossingMotion()
+  /// says.
   void update(const DualArmModel& model, const CameraIntrinsics& camera, const Eigen::Vector3d* b_vertices,
               int count, const Eigen::Vector3d& b_velocity = Eigen::Vector3d::Zero(),
               const Eigen::Vector3d& b_acceleration = Eigen::Vector3d::Zero(), double z_near = 0.05);
@@ -103,11 +107,12 @@ class OccluderProjection {
                        const Eigen::Vector3d& b_acceleration = Eigen::Vector3d::Zero(), double z_near = 0.05);
 
   /// The same from camera-frame points with their image motions already known (a tool-arm link's box:
-  /// servo/link_occluders.h). Where part of it is behind z_near, each near-plane crossing is projected and
-  /// given the kinematics of its segment's front end (an approximation for that rare case only: the link
-  /// would be within 5 cm of the camera).
+  /// servo/link_occluders.h). Where part of it is behind z_near, each near-plane crossing moves as
+  /// nearPlaneCrossingMotion() says, from the ends' motions in space (`space`, one per vertex; may be null
+  /// only when every vertex is in front of z_near, else std::logic_error).
   void updateFromMotions(const CameraIntrinsics& camera, const Eigen::Vector3d* cP,
-                         const PointMotion* motions, int count, double z_near = 0.05);
+                         const PointMotion* motions, const SpaceMotion* space, int count,
+                         double z_near = 0.05);
 
   int hullSize() const { return hull_size_; }
   const Point& hullPoint(int i) const { return points_[hull_[i]]; }
@@ -160,8 +165,8 @@ class OccluderProjection {
   /// The vertices in the camera frame (refusing more than kMaxOccluderVertices).
   static void toCamera(const DualArmModel& model, const Eigen::Vector3d* b_vertices, int count,
                        std::array<Eigen::Vector3d, kMaxOccluderVertices>& cV);
-  /// Calls visit(P, i) for every vertex i in front of z_near and for every crossing of the near plane by a
-  /// segment from such a vertex i to one behind it (P camera frame).
+  /// Calls visit(P, i, -1) for every vertex i in front of z_near and visit(P, i, j) for every crossing of
+  /// the near plane by the segment from such a vertex i to a vertex j behind it (P camera frame).
   template <class Visit>
   static void forEachVisiblePoint(const Eigen::Vector3d* cV, int count, double z_near, Visit visit);
 
@@ -178,6 +183,14 @@ class OccluderProjection {
   mutable PointMotion centroid_;
   mutable bool moments_ready_ = false;
 };
+
+/// The image point where the segment from a (in front of z_near) to b (behind it) crosses the plane at depth
+/// z_near (camera frame), with its exact kinematics: the crossing slides along the segment as the ends move
+/// (its depth stays z_near), so it moves neither as a or b does nor as the segment's material point there.
+/// `ma`, `mb`: the ends' motions in the camera frame (cameraFrameMotion()).
+PointMotion nearPlaneCrossingMotion(const CameraIntrinsics& camera, const Eigen::Vector3d& a,
+                                    const SpaceMotion& ma, const Eigen::Vector3d& b, const SpaceMotion& mb,
+                                    double z_near);
 
 /// Is p inside the counter-clockwise convex polygon (or on its boundary, within 1e-6 px)? Also gives the
 /// signed distance to the boundary (negative inside, px; +inf for fewer than 3 vertices).

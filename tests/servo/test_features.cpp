@@ -4,6 +4,7 @@
 #include "servo/camera_motion_features.h"
 #include "servo/image_point.h"
 #include "servo/link_occluders.h"
+#include "servo/occlusion_geometry.h"
 #include "servo/polygon_moments.h"
 #include "servo_test_support.h"
 
@@ -13,7 +14,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
+#include <vector>
 
 namespace clearview {
 namespace {
@@ -147,10 +150,119 @@ TEST_F(Features, ToolLinkPointsMatchFiniteDifferences) {
     const PointMotion m = imagePointMotionCarried(model, camera, cP, carried);
     Eigen::Vector2d rate, acc;
     test::differentiate<Eigen::Vector2d>(
-        model, s, kH, [&](double) { return pixelOf(linkBoxCorners(model, ArmRole::tool, box)[corner]); }, rate,
-        acc);
+        model, s, kH, [&](double) { return pixelOf(linkBoxCorners(model, ArmRole::tool, box)[corner]); },
+        rate, acc);
     expectMotion(m, rate, acc, s.qdd, box.name.c_str());
   }
+}
+
+/// The pixels OccluderProjection should give a box (base-frame corners) whose part lies behind the plane at
+/// depth z_near: the corners in front, then the crossing of every segment from one in front to one behind,
+/// in that order (written out here from the geometry, independently of the projection's code).
+Eigen::VectorXd nearPlanePixels(const DualArmModel& model, const CameraIntrinsics& camera,
+                                const std::array<Eigen::Vector3d, 8>& bV, double z_near) {
+  const Eigen::Isometry3d cMb = model.bMc().inverse();
+  std::array<Eigen::Vector3d, 8> c;
+  for (int k = 0; k < 8; ++k)
+    c[k] = cMb * bV[k];
+  std::vector<Eigen::Vector2d> pixels;
+  for (int i = 0; i < 8; ++i)
+    if (c[i].z() >= z_near) pixels.push_back(camera.toPixel(c[i].head<2>() / c[i].z()));
+  for (int i = 0; i < 8; ++i)
+    for (int j = 0; j < 8; ++j)
+      if (c[i].z() >= z_near && c[j].z() < z_near) {
+        const Eigen::Vector3d C = c[i] + (c[i].z() - z_near) / (c[i].z() - c[j].z()) * (c[j] - c[i]);
+        pixels.push_back(camera.toPixel(C.head<2>() / C.z()));
+      }
+  Eigen::VectorXd flat(2 * static_cast<int>(pixels.size()));
+  for (size_t k = 0; k < pixels.size(); ++k)
+    flat.segment<2>(2 * static_cast<int>(k)) = pixels[k];
+  return flat;
+}
+
+/// A plane between the 4th and 5th nearest of the corners (camera frame), at least 5 cm from the camera
+/// and 5 mm from either (so that which corners lie in front does not change over the stencil); NaN when the
+/// corners leave no such gap.
+double planeBetweenCorners(const DualArmModel& model, const std::array<Eigen::Vector3d, 8>& bV) {
+  std::array<double, 8> depth;
+  for (int k = 0; k < 8; ++k)
+    depth[k] = (model.bMc().inverse() * bV[k]).z();
+  std::sort(depth.begin(), depth.end());
+  const double z = 0.5 * (depth[3] + depth[4]);
+  return depth[4] - depth[3] > 0.01 && z > 0.05 ? z : std::numeric_limits<double>::quiet_NaN();
+}
+
+// Where part of an occluder lies behind the near plane (the camera arm beside the tool arm's wrist: within
+// 5 cm of the camera, in reach-through-box), the crossings of its edges with the plane bound what is seen.
+// They slide along their segments as the ends move: their rate and acceleration against finite
+// differences of the crossings recomputed along the trajectory, for the tool arm's link boxes and for a
+// moving object. (A crossing given its front end's motion, as before, misses by a factor of the depth
+// ratio: the robust rows then let the wrist hide the TCP.)
+TEST_F(Features, NearPlaneCrossingsOfLinkBoxesAndObjectsMatchFiniteDifferences) {
+  // A crossing's parameter varies as 1/(depth gap of its segment's ends), down to 1 cm here: the stencil
+  // needs a quarter of the usual step to resolve it (at kH its own error reaches 5e-6).
+  constexpr double kCrossingH = kH / 4;
+  const std::vector<LinkBox>& boxes = model.description().arm(model.sideOf(ArmRole::tool)).link_boxes;
+  int links = 0, objects = 0, crossings = 0;
+  for (int attempt = 0; attempt < 5000 && (links < kStates / 2 || objects < kStates / 2); ++attempt) {
+    const test::RandomState s = test::randomState(model, rng);
+    model.update(s.q, s.qd);
+    OccluderProjection projection;
+    Eigen::VectorXd pixels, rate, acc;
+    const bool link = links < kStates / 2;
+    if (link) {
+      const LinkBox& box = boxes[static_cast<size_t>(attempt) % boxes.size()];
+      const double z_near = planeBetweenCorners(model, linkBoxCorners(model, ArmRole::tool, box));
+      if (!std::isfinite(z_near)) continue;
+      updateLinkOccluder(model, camera, box, projection, z_near);
+      pixels = nearPlanePixels(model, camera, linkBoxCorners(model, ArmRole::tool, box), z_near);
+      test::differentiate<Eigen::VectorXd>(
+          model, s, kCrossingH,
+          [&](double) {
+            return nearPlanePixels(model, camera, linkBoxCorners(model, ArmRole::tool, box), z_near);
+          },
+          rate, acc);
+    } else {
+      // A 6 x 8 x 10 cm box turned at random, moving at 0.2 m/s and accelerating at 1 m/s^2.
+      const Eigen::Vector3d centre = pointInView();
+      const Eigen::Matrix3d R = Eigen::Quaterniond::UnitRandom().toRotationMatrix();
+      std::array<Eigen::Vector3d, 8> bV;
+      for (int k = 0; k < 8; ++k)
+        bV[k] =
+            centre + R * Eigen::Vector3d(k & 1 ? 0.03 : -0.03, k & 2 ? 0.04 : -0.04, k & 4 ? 0.05 : -0.05);
+      std::normal_distribution<double> normal;
+      const Eigen::Vector3d v = 0.2 * Eigen::Vector3d(normal(rng), normal(rng), normal(rng)).normalized(),
+                            a = Eigen::Vector3d(normal(rng), normal(rng), normal(rng)).normalized();
+      const double z_near = planeBetweenCorners(model, bV);
+      if (!std::isfinite(z_near)) continue;
+      projection.update(model, camera, bV.data(), 8, v, a, z_near);
+      pixels = nearPlanePixels(model, camera, bV, z_near);
+      test::differentiate<Eigen::VectorXd>(
+          model, s, kCrossingH,
+          [&](double t) {
+            std::array<Eigen::Vector3d, 8> moved;
+            for (int k = 0; k < 8; ++k)
+              moved[k] = bV[k] + v * t + 0.5 * a * t * t;
+            return nearPlanePixels(model, camera, moved, z_near);
+          },
+          rate, acc);
+    }
+    ASSERT_EQ(2 * projection.pointCount(), pixels.size()) << "the projection's points are not the geometry's";
+    // (Points tens of image widths off the view move at 1e5 px/s, where the stencil's own error exceeds
+    // the tolerance; what they mean for the rows is decided by the points near the view.)
+    if (pixels.cwiseAbs().maxCoeff() > 5000.0) continue;
+    ++(link ? links : objects);
+    for (int i = 0; i < projection.pointCount(); ++i) {
+      const PointMotion& m = projection.point(i).motion;
+      EXPECT_LT((m.value - pixels.segment<2>(2 * i)).norm(), 1e-9 * std::max(1.0, m.value.norm()));
+      expectMotion(m, rate.segment<2>(2 * i), acc.segment<2>(2 * i), s.qdd,
+                   i < 4 ? "corner in front" : "near-plane crossing");
+    }
+    crossings += projection.pointCount() - 4;
+  }
+  EXPECT_EQ(links, kStates / 2);
+  EXPECT_EQ(objects, kStates / 2);
+  std::printf("near-plane crossings checked: %d (%d link boxes, %d objects)\n", crossings, links, objects);
 }
 
 TEST_F(Features, PolygonAreaAndCentroidMatchFiniteDifferencesAndVpMomentObject) {
