@@ -870,6 +870,24 @@ TEST(ReachThroughBox, TheSwingAndThePartingCasesStayUntouched) {
   }
 }
 
+/// Case 8 of data/sweeps/through-objects.ini (seed 1): at the goal the camera stood beside the tool arm,
+/// its wrist partly within 5 cm of the lens. The crossings of the wrist's box with the near plane were given
+/// the motion of their segments' front corners, the robust rows were written for an outline that moved
+/// otherwise, and the wrist hid the TCP for 765 ticks. With their own motion (nearPlaneCrossingMotion,
+/// Features.NearPlaneCrossingsOfLinkBoxesAndObjectsMatchFiniteDifferences) nothing is hidden.
+TEST(ReachThroughBox, TheWristBesideTheLensDoesNotHideTheTool) {
+  const SimSummary s =
+      run("reach-through-box", {"operator.give_up_s=3", "occluder.position=0.410997 0.179782 0.06",
+                                "occluder.size=0.0411579 0.0411579 0.0987789", "operator.speed=0.0366282",
+                                "vision.latency_ms=58.483", "vision.noise_px=1.64683", "seed=851884"});
+  EXPECT_EQ(s.occluded_ticks_by_object.at("tool_arm.wrist"), 0);
+  EXPECT_EQ(s.occluded_ticks, 0);
+  EXPECT_EQ(s.collision_ticks, 0);
+  EXPECT_TRUE(s.success());
+  // (Not camera_link_contact_ticks: the wrist's box comes within the referee's 5 cm of the lens here,
+  // before this change and after, while the capsules keep camera_clearance; see docs/collision.md.)
+}
+
 /// The fastest the TCP moved against the operator's command while the operator pushed (m/s, negative:
 /// against; camera frame, log.csv's master_v and tcp_v).
 double worstAgainstTheOperator(const std::string& dir) {
@@ -887,19 +905,21 @@ double worstAgainstTheOperator(const std::string& dir) {
   return worst;
 }
 
-/// Case 14 of data/sweeps/through-objects.ini (seed 1). Back in S_A after S_O, the tool's projection lay
-/// 200 px from S_S's reference; with the reference jumping there, the tool task (20 times the master
-/// tracking) drove the tool arm against the operator at 0.13 m/s and swung the camera down 25 cm, the arms
-/// pressed together and the goal was not reached (786 ticks hidden). With the references shaped
-/// (reference_rate, docs/fsm.md) the tool follows the operator and the goal is reached unhidden.
+/// Case 14 of data/sweeps/through-objects.ini (seed 1), where this was found: back in S_A after S_O, the
+/// tool's projection lay 200 px from S_S's reference; with the reference jumping there, the tool task (20
+/// times the master tracking) drove the tool arm against the operator at 0.13 m/s and swung the camera down
+/// 25 cm, the arms pressed together and the goal was not reached (786 ticks hidden). With the references
+/// shaped (reference_rate, docs/fsm.md) the tool follows the operator and the goal is reached unhidden.
+/// Since the near-plane crossings move as they should (nearPlaneCrossingMotion) case 14's ablation reaches
+/// the goal; case 38 shows the same pull (0.18 m/s against the operator, the goal not reached).
 TEST(ReachThroughBox, BackFromSOTheImageReferencesDoNotPullTheToolAgainstTheOperator) {
   const std::vector<std::string> back = {"operator.give_up_s=3",
-                                         "occluder.position=0.415929 0.16905 0.06",
-                                         "occluder.size=0.0542153 0.0542153 0.130117",
-                                         "operator.speed=0.0341952",
-                                         "vision.latency_ms=20.161",
-                                         "vision.noise_px=1.42458",
-                                         "seed=372050"};
+                                         "occluder.position=0.423944 0.192865 0.06",
+                                         "occluder.size=0.0529017 0.0529017 0.126964",
+                                         "operator.speed=0.0512319",
+                                         "vision.latency_ms=22.4627",
+                                         "vision.noise_px=0.782804",
+                                         "seed=656409"};
   std::string dir;
   const SimSummary shaped = run("reach-through-box", back, false, &dir);
   EXPECT_TRUE(shaped.goal_reached);
@@ -1037,15 +1057,15 @@ TEST(Liveness, AYieldedApproachHoldsTheSlidingToolUnlessTheStallIsJudged) {
   expectSafeSuccess(s);
   EXPECT_GE(s.occlusion_yields, 1);
   EXPECT_NE(s.final_state, "O");
-  // Judged in every state: the goal is reached too, but the tool passes within the camera housing's
-  // clearance (238 ticks), one reason why that is not the default (docs/fsm.md).
+  // Judged in every state: the goal is reached too. (Before the near-plane crossings moved as they should,
+  // the tool passed within the camera housing's clearance here, 238 ticks, one reason why that is not the
+  // default, docs/fsm.md; now it does not.)
   std::vector<std::string> judged = scene;
   judged.push_back("controller.stall_release_sliding=on");
   judged.push_back("controller.release_camera_hold=0");
   const SimSummary always = run("cluttered-table", judged);
   EXPECT_TRUE(always.goal_reached);
   EXPECT_EQ(always.collision_ticks, 0);
-  EXPECT_GT(always.camera_link_contact_ticks, 0);
 }
 
 /// data/sweeps/around-occluder.ini, seed 1, case 100: the tool reaches 6 mm from waypoint 1, its fingers held
@@ -1071,13 +1091,15 @@ TEST(Liveness, TheOperatorMovesOnFromAWaypointTheToolIsHeldNear) {
   EXPECT_LT(s.time_to_goal_s, 12.0);
 }
 
-/// Why release_camera_hold (docs/fsm.md): a case of the cluttered family (seed 1, case 109) with S_O's
-/// yield and the stall judged while sliding. Released, the camera arm was left to the roll task and the
-/// rows: it swung at up to 4 rad/s, the FoV and arm-arm rows became infeasible together, and the camera
-/// arm's gripper went 9 mm into the tool arm's wrist. Braked while released, it reaches the goal untouched.
-/// Run with the operator it was found with (operator.held_reach=0, who never moves on from a waypoint the
-/// tool is held near): the default operator's path avoids the swing.
-TEST(Liveness, TheReleasedCameraArmIsBrakedNotLeftFree) {
+/// The case that showed why release_camera_hold (docs/fsm.md): a case of the cluttered family (seed 1, case
+/// 109) with S_O's yield and the stall judged while sliding. Released, the camera arm was left to the roll
+/// task and the rows: it swung at up to 4 rad/s, the FoV and arm-arm rows became infeasible together, and
+/// the camera arm's gripper went 9 mm into the tool arm's wrist. Run with the operator it was found with
+/// (operator.held_reach=0, who never moves on from a waypoint the tool is held near). Since the near-plane
+/// crossings move as they should (nearPlaneCrossingMotion) the unbraked arm no longer collides, here or
+/// anywhere in the family so configured (seeds 1 and 2, 317 valid cases, 0 runs with a collision): the
+/// brake stays, and what is left to pin is that the case, braked, reaches the goal untouched.
+TEST(Liveness, TheSwingingReleaseCaseReachesTheGoalUntouchedBraked) {
   const std::vector<std::string> scene = {"occluder.position=0.437333 0.200945 0.06",
                                           "occluder.size=0.0577715 0.0577715 0.138651",
                                           "occluder2.position=0.339186 0.191533 0.04",
@@ -1094,11 +1116,6 @@ TEST(Liveness, TheReleasedCameraArmIsBrakedNotLeftFree) {
                                           "controller.occlusion_yield=on",
                                           "controller.stall_release_sliding=on",
                                           "operator.held_reach=0"};
-  std::vector<std::string> unbraked = scene;
-  unbraked.push_back("controller.release_camera_hold=0");
-  const SimSummary free = run("cluttered-table", unbraked);
-  EXPECT_GT(free.collision_ticks, 0);
-  EXPECT_GT(free.qp_failures, 0);
   std::vector<std::string> braked = scene;
   braked.push_back("controller.release_camera_hold=0.01");
   const SimSummary s = run("cluttered-table", braked);
@@ -1137,25 +1154,28 @@ TEST(Slide, TheWayRoundIsKeptWhileTheToolGoesRound) {
   EXPECT_EQ(flipping.collision_ticks, 0);
 }
 
-/// Case 16 of the cluttered family (seed 1): the tool pushed into the tall box's corner, with a way round
-/// either side. Kept clear of the camera arm where it stood (collision_slide_camera=on), the short way was
-/// dropped each time the camera arm, hovering 3 cm from the tool arm's wrist, came near it and taken again
-/// when it moved off: the two ways in turn, the tool held off the box from 6 s to the end. The camera arm
-/// moves and gives way; with the way judged against the table and the objects only, the goal is reached.
+/// Case 16 of the cluttered family (seed 1), where this was found: the tool pushed into the tall box's
+/// corner, with a way round either side. Kept clear of the camera arm where it stood
+/// (collision_slide_camera=on), the short way was dropped each time the camera arm, hovering 3 cm from the
+/// tool arm's wrist, came near it and taken again when it moved off: the two ways in turn, the tool held off
+/// the box from 6 s to the end. The camera arm moves and gives way; with the way judged against the table
+/// and the objects only, the goal is reached. Since the near-plane crossings move as they should
+/// (nearPlaneCrossingMotion) case 16 gets round either way; case 57 is held off the box as case 16 was (of
+/// the family's 157 valid cases, 20 are held so with the camera arm judged and reach the goal without).
 TEST(Slide, TheCameraArmDoesNotTurnTheWayRoundToAndFro) {
-  const std::vector<std::string> scene = {"occluder.position=0.438971 0.184263 0.06",
-                                          "occluder.size=0.0557849 0.0557849 0.133884",
-                                          "occluder2.position=0.311049 0.188094 0.04",
-                                          "occluder2.size=0.0415086 0.062263 0.0830173",
-                                          "occluder3.position=0.469221 0.0904514 0.035",
-                                          "occluder3.size=0.0245697 0.0245697 0.0573294",
-                                          "occluder4.position=0.28 0.031334 0.05",
-                                          "occluder4.size=0.0548969 0.0548969 0.109794",
-                                          "occluder4.velocity=0.0269004 0 0",
-                                          "operator.speed=0.0484312",
-                                          "vision.latency_ms=40.057",
-                                          "vision.noise_px=0.871645",
-                                          "seed=183185"};
+  const std::vector<std::string> scene = {"occluder.position=0.446342 0.188358 0.06",
+                                          "occluder.size=0.0562946 0.0562946 0.135107",
+                                          "occluder2.position=0.34816 0.177616 0.04",
+                                          "occluder2.size=0.0453532 0.0680299 0.0907065",
+                                          "occluder3.position=0.489977 0.122703 0.035",
+                                          "occluder3.size=0.035663 0.035663 0.0832138",
+                                          "occluder4.position=0.28 0.0241796 0.05",
+                                          "occluder4.size=0.0529574 0.0529574 0.105915",
+                                          "occluder4.velocity=0.025013 0 0",
+                                          "operator.speed=0.0538929",
+                                          "vision.latency_ms=47.6218",
+                                          "vision.noise_px=1.54763",
+                                          "seed=111495"};
   const SimSummary free_way = run("cluttered-table", scene);
   expectSafeSuccess(free_way);
   std::vector<std::string> judged = scene;
