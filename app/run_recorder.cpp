@@ -37,8 +37,10 @@ double distanceToLink(const DualArmModel& model, const LinkBox& box, const Eigen
   return (l.cwiseAbs() - box.half).cwiseMax(0.0).norm();
 }
 
-/// A link box this close to the camera centre (m) touches the camera: the arms collide (issue 16's
-/// constraint keeps them apart), and the box hides nothing the controller could see around.
+/// A link box this close to the camera centre (m) blinds the camera (camera_link_contact_ticks; the
+/// collision constraint keeps the capsules camera_clearance apart, and the boxes' corners stand out of the
+/// capsules). What the link hides is judged then too: once it was not, and no run of the five families
+/// was hidden in those ticks (docs/scenarios.md).
 constexpr double kCameraContact = 0.05;
 
 /// Hz: the velocity ripple is the part above this (the operator's own motion lies below it).
@@ -188,10 +190,7 @@ void RunRecorder::tick(const DualArmModel& model, const TickRecord& r, OutputTic
   bool contact = false;
   for (size_t j = 0; j < tool_arm_.link_boxes.size(); ++j) {
     const LinkBox& box = tool_arm_.link_boxes[j];
-    if (distanceToLink(model, box, cam) < kCameraContact) {
-      contact = true;
-      continue;
-    }
+    if (distanceToLink(model, box, cam) < kCameraContact) contact = true;
     if ((!tool_arm_.carriesTcp(box) && linkBlocks(model, box, cam, tcp)) ||
         (!grasping && linkBlocks(model, box, cam, goal_top))) {
       ++*occluded_by_link_[j];

@@ -386,7 +386,8 @@ void writeSweepCsv(const std::string& dir, const std::vector<SweepCase>& cases,
     csv << "," << v.label();
   csv << ",done,success,goal_reached,time_to_goal_s,occluded_ticks,fov_exit_ticks,fov_exit_ticks_start,"
          "qp_failures,qp_failures_by_cause,transitions,o_visits,states,inside_events,min_occlusion_margin_px,"
-         "joint_limit_violations,collision_ticks,sliding_ticks,min_arm_distance_m,min_object_distance_m,"
+         "joint_limit_violations,collision_ticks,camera_link_contact_ticks,sliding_ticks,min_arm_distance_m,"
+         "min_object_distance_m,"
          "longest_stall_s,final_state,time_in_o_s,time_to_goal_ratio,tool_velocity_ripple,wall_time_s,"
          "command\n";
   const auto by_case = runsByCase(runs);
@@ -398,7 +399,7 @@ void writeSweepCsv(const std::string& dir, const std::vector<SweepCase>& cases,
         csv << "," << formatNumber(d);
       const auto it = by_case.find({c.index, mode});
       if (it == by_case.end() || !it->second->done) {
-        csv << ",0,,,,,,,,,,,,,,,,,,,,,,,,," << quoted(reproduceCommand(c, mode)) << "\n";
+        csv << ",0,,,,,,,,,,,,,,,,,,,,,,,,,," << quoted(reproduceCommand(c, mode)) << "\n";
         continue;
       }
       const SimSummary& s = it->second->summary;
@@ -412,7 +413,8 @@ void writeSweepCsv(const std::string& dir, const std::vector<SweepCase>& cases,
           << quoted(causes(s)) << "," << transitions(s) << "," << visits(s, "O") << "," << states << ","
           << s.inside_events << ","
           << (std::isfinite(s.min_occlusion_margin_px) ? formatNumber(s.min_occlusion_margin_px) : "") << ","
-          << s.joint_limit_violations << "," << s.collision_ticks << "," << s.sliding_ticks << ","
+          << s.joint_limit_violations << "," << s.collision_ticks << "," << s.camera_link_contact_ticks << ","
+          << s.sliding_ticks << ","
           << (std::isfinite(s.min_arm_distance_m) ? formatNumber(s.min_arm_distance_m) : "") << ","
           << (std::isfinite(s.min_object_distance_m) ? formatNumber(s.min_object_distance_m) : "") << ","
           << formatNumber(s.longest_stall_s) << "," << s.final_state << ","
@@ -427,7 +429,8 @@ void writeSweepCsv(const std::string& dir, const std::vector<SweepCase>& cases,
 nlohmann::json modeFigures(const std::string& mode, const std::vector<SweepRun>& runs,
                            const std::set<int>& hard) {
   long n = 0, success = 0, reached = 0, occluded = 0, qp_failing = 0, chattering = 0, start_exits = 0,
-       late_exits = 0, n_hard = 0, success_hard = 0, colliding = 0, sliding = 0, ending_in_o = 0;
+       late_exits = 0, n_hard = 0, success_hard = 0, colliding = 0, camera_contact = 0, sliding = 0,
+       ending_in_o = 0;
   std::vector<double> o_visits, o_visited, trans, stalls, ratios;
   const auto by_case = runsByCase(runs);
   std::map<std::string, long> by_cause;
@@ -439,6 +442,7 @@ nlohmann::json modeFigures(const std::string& mode, const std::vector<SweepRun>&
     reached += s.goal_reached;
     occluded += s.occluded_ticks > 0;
     colliding += s.collision_ticks > 0;
+    camera_contact += s.camera_link_contact_ticks > 0;
     sliding += s.sliding_ticks > 0;
     qp_failing += s.qp_failures > 0;
     chattering += transitions(s) > 10;
@@ -463,6 +467,7 @@ nlohmann::json modeFigures(const std::string& mode, const std::vector<SweepRun>&
           {"goal_reached_rate", rate(reached, n)},
           {"occluded_runs", occluded},
           {"collision_runs", colliding},
+          {"camera_contact_runs", camera_contact},
           {"sliding_runs", sliding},
           {"qp_failure_runs", qp_failing},
           {"zero_qp_failure_rate", rate(n - qp_failing, n)},
