@@ -149,6 +149,7 @@ std::vector<ControllerKey> controllerKeys() {
       {range("occlusion_exit_rate", 0.01, 1000), occlusion(&O::exit_lambda)},
       {range("occlusion_prune_margin", 0, 10000), occlusion(&O::prune_margin)},
       {range("grasp_zone", 0, 1), number(&C::grasp_zone)},
+      {range("grasp_zone_margin", 0, 1), number(&C::grasp_zone_margin)},
       {choiceKey("link_occluders", {"on", "off"}),
        [](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
          c.link_occluders = sc.choice(s, k) == "on";
@@ -753,6 +754,11 @@ Scenario loadScenario(const std::string& file, const std::vector<std::string>& o
           s.where("controller.occlusion_prune_margin") + ": must be 0 (no pruning) or at least " +
           "2 x controller.occlusion_position_bound = " + std::to_string(2 * oc.rho_p) + " px");
   }
+  if (sc.controller.grasp_zone_margin > sc.controller.grasp_zone)
+    throw SettingsError(s.where("controller.grasp_zone_margin") + ": " +
+                        formatBound(sc.controller.grasp_zone_margin) +
+                        " m is more than controller.grasp_zone (" + formatBound(sc.controller.grasp_zone) +
+                        " m): the gripper could never come over the goal");
   sc.goal.name = "goal";
   readBox(s, "goal", sc.goal);
   sc.goal_tolerance = schema.number(s, "goal.tolerance");

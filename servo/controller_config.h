@@ -103,6 +103,11 @@ struct ControllerConfig {
   /// Within this distance (m) of the goal centroid the TCP is in the grasp zone: the gripper must cover the
   /// goal there, so the goal is not protected against the tool arm's links (the objects still count).
   double grasp_zone = 0.06;
+  /// The controller lets the links over the goal only this far (m) inside grasp_zone by its own estimate
+  /// of the TCP and the goal, so that an estimate a few millimetres off, or a TCP standing on the zone's
+  /// edge, does not let the gripper cover the goal where it is still outside the zone (the ground truth
+  /// judges at grasp_zone).
+  double grasp_zone_margin = 0.005;
   /// Whether the tool arm's link boxes (robot model file) count as occluders; off: the paper's controller,
   /// blind to its own arm (an ablation; the ground truth still counts them).
   bool link_occluders = true;

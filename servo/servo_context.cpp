@@ -131,7 +131,7 @@ ServoContext::ServoContext(const DualArmModel& robot, const CameraIntrinsics& in
           ServoConstraints::rowCapacity(
               cfg, static_cast<int>(robot.description().arm(robot.sideOf(ArmRole::tool)).link_boxes.size()),
               constraints.collision.maxRows())) {
-  features.grasp_zone = cfg.grasp_zone;
+  features.grasp_zone = cfg.grasp_zone - cfg.grasp_zone_margin;
   features.table_height = cfg.collision_config.table_height;
   features.dt = dt;
   features.link_occluders = cfg.link_occluders;

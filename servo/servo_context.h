@@ -29,7 +29,7 @@ namespace clearview {
 struct ServoFeatures {
   void update(const DualArmModel& model, const CameraIntrinsics& camera, const Observation& observation);
 
-  double grasp_zone = 0.06;    ///< m (ControllerConfig::grasp_zone)
+  double grasp_zone = 0.055;   ///< m (ControllerConfig::grasp_zone less grasp_zone_margin)
   bool link_occluders = true;  ///< ControllerConfig::link_occluders
 
   PointMotion tool;  ///< the tool arm's TCP, from kinematics (carried by the tool arm: eq. 2)

@@ -808,6 +808,17 @@ TEST(Scenario, BadValuesNameFileKeyAndValue) {
         << e.what();
   }
   try {
+    loadScenario(scenarioFile("reach-clear"),
+                 {"controller.grasp_zone=0.04", "controller.grasp_zone_margin=0.05"});
+    FAIL();
+  } catch (const std::exception& e) {
+    EXPECT_NE(
+        std::string(e.what()).find(
+            "controller.grasp_zone_margin = '0.05': 0.05 m is more than controller.grasp_zone (0.04 m)"),
+        std::string::npos)
+        << e.what();
+  }
+  try {
     loadScenario(scenarioFile("reach-clear"), {"occluder.colour=red"});
     FAIL();
   } catch (const std::exception& e) {
@@ -886,6 +897,30 @@ TEST(ReachThroughBox, TheWristBesideTheLensDoesNotHideTheTool) {
   EXPECT_TRUE(s.success());
   // (Not camera_link_contact_ticks: the wrist's box comes within the referee's 5 cm of the lens here,
   // before this change and after, while the capsules keep camera_clearance; see docs/collision.md.)
+}
+
+/// Case 20 of data/sweeps/through-objects.ini (seed 1) with the camera kept 6 cm from the tool arm
+/// (collision_camera_clearance=0.06, where it was found): after the goal, the TCP stood on the grasp
+/// zone's edge (6.00 cm from the goal). By the controller's estimate it was inside, the links were let over
+/// the goal, and by the truth it was outside: the wrist hid the goal for 282 ticks. The controller lets
+/// the links over the goal only grasp_zone_margin (5 mm) inside the zone: nothing hidden, the run the
+/// same up to there (the goal reached at the same time).
+TEST(ReachThroughBox, TheLinksComeOverTheGoalOnlyWellInsideTheGraspZone) {
+  const std::vector<std::string> scene = {"controller.collision_camera_clearance=0.06",
+                                          "operator.give_up_s=3",
+                                          "occluder.position=0.427857 0.175966 0.06",
+                                          "occluder.size=0.0493555 0.0493555 0.118453",
+                                          "operator.speed=0.0555495",
+                                          "vision.latency_ms=23.4303",
+                                          "vision.noise_px=0.576247",
+                                          "seed=469708"};
+  const SimSummary s = run("reach-through-box", scene);
+  expectSafeSuccess(s);
+  std::vector<std::string> edge = scene;
+  edge.push_back("controller.grasp_zone_margin=0");
+  const SimSummary on_the_edge = run("reach-through-box", edge);
+  EXPECT_GT(on_the_edge.occluded_ticks_by_object.at("tool_arm.wrist"), 100);
+  EXPECT_NEAR(on_the_edge.time_to_goal_s, s.time_to_goal_s, 1e-9);
 }
 
 /// The fastest the TCP moved against the operator's command while the operator pushed (m/s, negative:
