@@ -51,8 +51,8 @@ struct ServoFeatures {
   std::array<bool, kMaxOccluderIds> occluder_seen{};  ///< a hull of at least 3 points
   int object_count = 0;                               ///< ids [0, object_count) are objects
   int link_count = 0;  ///< ids [kMaxOccluders, kMaxOccluders + link_count) are the tool arm's link boxes
-  /// The TCP within the grasp zone of the goal centroid (ControllerConfig::grasp_zone): the gripper may
-  /// cover the goal there, and the goal is not protected against the tool arm's links.
+  /// The TCP within `grasp_zone` of the goal centroid (ControllerConfig::grasp_zone less its margin): the
+  /// gripper may cover the goal there, and the goal is not protected against the tool arm's links.
   bool in_grasp_zone = false;
   /// The occluder S_O regulates (FsmMemory::occluder), copied: what its centroid and area tasks see.
   PointMotion selected_centroid;
