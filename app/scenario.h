@@ -103,8 +103,8 @@ struct Scenario {
   double operator_speed = 0.04;
   /// An intermediate waypoint the TCP comes no closer to for this long is given up (ScriptedMaster).
   double operator_give_up_s = INFINITY;
-  double operator_held_reach = 0.01;  ///< m, ScriptedMaster::Config::held_reach
-  std::string operator_replay;       ///< CSV of master positions instead of waypoints, if set
+  std::optional<double> operator_held_reach;  ///< m, ScriptedMaster::Config::held_reach when set
+  std::string operator_replay;                ///< CSV of master positions instead of waypoints, if set
   MasterMapping::Config mapping;
   std::string robot_model;
   JointVector q0 = JointVector::Zero();  ///< camera arm, then tool arm

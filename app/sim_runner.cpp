@@ -279,7 +279,7 @@ std::unique_ptr<MasterDevice> scenarioOperator(const Scenario& sc) {
   mc.waypoints = sc.waypoints;
   mc.speed = sc.operator_speed;
   mc.give_up_time = sc.operator_give_up_s;
-  mc.held_reach = sc.operator_held_reach;
+  if (sc.operator_held_reach) mc.held_reach = *sc.operator_held_reach;
   return std::make_unique<ScriptedMaster>(mc, sc.mapping);
 }
 

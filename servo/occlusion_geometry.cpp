@@ -170,15 +170,21 @@ void OccluderProjection::update(const DualArmModel& model, const CameraIntrinsic
                                 double z_near) {
   std::array<Eigen::Vector3d, kMaxOccluderVertices> cV;
   toCamera(model, b_vertices, count, cV);
+  // The vertices' motions in space, once each, when some lie behind z_near (their crossings need them).
+  std::array<SpaceMotion, kMaxOccluderVertices> space;
+  for (int i = 0; i < count; ++i)
+    if (cV[i].z() < z_near) {
+      for (int k = 0; k < count; ++k)
+        space[k] = cameraFrameMotion(model, cV[k], b_velocity, b_acceleration);
+      break;
+    }
   begin();
   forEachVisiblePoint(cV.data(), count, z_near, [&](const Eigen::Vector3d& P, int front, int back) {
-    if (back < 0) {
+    if (back < 0)
       add(model, camera, P, b_velocity, b_acceleration);
-    } else {
-      const SpaceMotion a = cameraFrameMotion(model, cV[front], b_velocity, b_acceleration),
-                        b = cameraFrameMotion(model, cV[back], b_velocity, b_acceleration);
-      addWithMotion(P, nearPlaneCrossingMotion(camera, cV[front], a, cV[back], b, z_near));
-    }
+    else
+      addWithMotion(P,
+                    nearPlaneCrossingMotion(camera, cV[front], space[front], cV[back], space[back], z_near));
   });
   finish();
 }
