@@ -125,11 +125,12 @@ std::vector<ControllerKey> controllerKeys() {
       {range("stall_release_time", 1e-3, 60), number(&C::stall_release_time)},
       {range("stall_release_recovery", 1e-3, 60), number(&C::stall_release_recovery)},
       {range("release_camera_hold", 0, 1e6), number(&C::release_camera_hold)},
-      {choiceKey("stall_release_sliding", {"off", "on", "after-yield"}),
+      {choiceKey("stall_release_sliding", {"off", "on", "after-yield", "tangent"}),
        [](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
          const std::string v = sc.choice(s, k);
          c.stall_release_sliding = v == "on"            ? C::SlidingStall::judged
                                    : v == "after-yield" ? C::SlidingStall::after_yield
+                                   : v == "tangent"     ? C::SlidingStall::tangent
                                                         : C::SlidingStall::excused;
        }},
       {range("occlusion_enter_margin", 0, 10000), number(&C::occlusion_enter_margin)},

@@ -84,8 +84,17 @@ void Controller::solveAssembled(const JointVector& qd, ControlOutput& out) {
       out.collision_rows = r.rows;
       out.min_arm_distance = c.constraints.collision.minArmDistance();
       out.min_object_distance = c.constraints.collision.minObjectDistance();
-      if (const RowRange tool = r.constraint->rowsOf("tool_contact"); tool.count > 0)
+      held_count_ = 0;
+      if (const RowRange tool = r.constraint->rowsOf("tool_contact"); tool.count > 0) {
         out.sliding = anyActive(problem, r, out.qp.qdd, c.config.active_tolerance, tool.first, tool.count);
+        if (out.sliding)
+          for (const CollisionPairState& pair : c.constraints.collision.pairs()) {
+            if (pair.row < tool.first || pair.row >= tool.first + tool.count) continue;
+            if (held_count_ < static_cast<int>(held_normals_.size()) &&
+                anyActive(problem, r, out.qp.qdd, c.config.active_tolerance, pair.row, 1))
+              held_normals_[held_count_++] = pair.normal;
+          }
+      }
     } else if (r.constraint == &c.constraints.fov_all || r.constraint == &c.constraints.fov_goal) {
       out.fov_margin = r.margin;
       if (const RowRange tool = r.constraint->rowsOf("tool"); tool.count > 0)
@@ -153,12 +162,32 @@ void Controller::updateOperatorRelease(const Eigen::Vector3d& reference_c, bool 
     m.operator_release = std::min(1.0, m.operator_release + c.dt / c.config.stall_release_recovery);
 }
 
+Eigen::Vector3d Controller::alongHeldSurfaces(const Eigen::Vector3d& v_c, const Eigen::Matrix3d& bRc) const {
+  // Gram-Schmidt over the normals v pushes into: what is left of v moves along every one of them.
+  std::array<Eigen::Vector3d, 3> basis;
+  int n = 0;
+  Eigen::Vector3d v = bRc * v_c;
+  for (int i = 0; i < held_count_ && n < 3; ++i) {
+    if (v.dot(held_normals_[i]) >= 0.0) continue;  // moving off it: not held by it
+    Eigen::Vector3d u = held_normals_[i];
+    for (int j = 0; j < n; ++j)
+      u -= u.dot(basis[j]) * basis[j];
+    if (u.norm() < 1e-6) continue;
+    basis[n++] = u.normalized();
+  }
+  for (int j = 0; j < n; ++j)
+    v -= v.dot(basis[j]) * basis[j];
+  return bRc.transpose() * v;
+}
+
 bool Controller::slidingStallJudged() const {
   switch (context_.config.stall_release_sliding) {
     case ControllerConfig::SlidingStall::excused:
       return false;
     case ControllerConfig::SlidingStall::judged:
       return true;
+    case ControllerConfig::SlidingStall::tangent:
+      return false;  // judged along the surfaces, see tick()
     case ControllerConfig::SlidingStall::after_yield:
       return context_.memory.yielded;
   }
@@ -204,8 +233,17 @@ ControlOutput Controller::tick(double t, const RobotState& robot, const Observat
   }
   c.tasks.tracking.setReference(reference_c);
   // With the dead-man released nothing is commanded: no stall, and the release recovers.
-  updateOperatorRelease(master.enabled ? reference_c : Eigen::Vector3d::Zero(),
-                        (was_sliding_ && !slidingStallJudged()) || out.no_way_round);
+  if (was_sliding_ && c.config.stall_release_sliding == ControllerConfig::SlidingStall::tangent &&
+      !out.no_way_round) {
+    // The tool held off a surface is free to move along it: the stall is judged on the command's part
+    // that does not push into the surfaces holding it (an image task that pins the tool there shows).
+    const Eigen::Matrix3d bRc = c.model.bMc().linear();
+    updateOperatorRelease(master.enabled ? alongHeldSurfaces(reference_c, bRc) : Eigen::Vector3d::Zero(),
+                          false);
+  } else {
+    updateOperatorRelease(master.enabled ? reference_c : Eigen::Vector3d::Zero(),
+                          (was_sliding_ && !slidingStallJudged()) || out.no_way_round);
+  }
 
   out.holding = observation.goal_lost || observation.anyOccluderLost();
   bool solved = false;

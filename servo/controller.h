@@ -44,6 +44,9 @@ class Controller final : public ServoController {
   void updateOperatorRelease(const Eigen::Vector3d& reference_c, bool excused);
   /// Whether this tick judges a stall while the tool slides (ControllerConfig::stall_release_sliding).
   bool slidingStallJudged() const;
+  /// The camera-frame command `v_c` without its parts that push into the surfaces holding the tool
+  /// (held_normals_); `bRc` the camera's orientation in the base frame.
+  Eigen::Vector3d alongHeldSurfaces(const Eigen::Vector3d& v_c, const Eigen::Matrix3d& bRc) const;
   /// TickFacts::occlusion_trigger from the solved problem's occlusion block `r`, over the scene's objects
   /// (not the tool arm's links); also whether one of their rows is active and their smallest margin.
   int occlusionTrigger(const QpProblem& problem, const ConstraintReport& r, const JointVector& qdd,
@@ -64,6 +67,10 @@ class Controller final : public ServoController {
   TickFacts facts_;
   SlideMemory slide_memory_;  ///< the way round the slide took last tick
   bool was_sliding_ = false;  ///< the last tick's ControlOutput::sliding
+  /// The last tick's tool contacts that held with equality (objects and the table): their normals, base
+  /// frame, pointing out of the surface (SlidingStall::tangent judges the command's part along them).
+  std::array<Eigen::Vector3d, 8> held_normals_;
+  int held_count_ = 0;
 };
 
 }  // namespace clearview

@@ -137,10 +137,12 @@ struct ControllerConfig {
   double stall_release_recovery = 2.0;
   /// When the stall is also judged while the tool arm is held off a surface with a way round it (the slide's
   /// direction is then the command judged): never (such ticks neither count nor end a stall; after S_O
-  /// yields, S_A's image tasks then pinned a tool sliding round a box for the rest of the run), always, or
-  /// only in the state S_O yielded to, until it is left (docs/fsm.md).
-  enum class SlidingStall { excused, judged, after_yield };
-  SlidingStall stall_release_sliding = SlidingStall::excused;
+  /// yields, S_A's image tasks then pinned a tool sliding round a box for the rest of the run), always,
+  /// only in the state S_O yielded to, until it is left, or on the command's part that moves along every
+  /// surface holding the tool (tangent: the surfaces do not stop that part, so a tool that does not follow
+  /// it is pinned by something else, an image task; docs/fsm.md).
+  enum class SlidingStall { excused, judged, after_yield, tangent };
+  SlidingStall stall_release_sliding = SlidingStall::tangent;
   /// t_SC->SS: the tool's FoV row holds with equality and the tool is within this of the FoV limit, px.
   double setup_return_margin = 5.0;
   /// A row counts as active (holds with equality) when its slack is below this (relative), for the FSM.

@@ -906,7 +906,12 @@ TEST(ReachThroughBox, TheWristBesideTheLensDoesNotHideTheTool) {
 /// the links over the goal only grasp_zone_margin (5 mm) inside the zone: nothing hidden, the run the
 /// same up to there (the goal reached at the same time).
 TEST(ReachThroughBox, TheLinksComeOverTheGoalOnlyWellInsideTheGraspZone) {
+  // The stall excused while the tool slides, as when the case was found: judged along the surfaces (the
+  // default), the release comes at 7.4 s, the released camera arm swings at its joints' speed limits into
+  // the 6 cm clearance's rows (80 ticks of QP fallback) and the wrist hides the goal for 120 ticks: a
+  // released camera arm that keeps its pace is open work (issue 28).
   const std::vector<std::string> scene = {"controller.collision_camera_clearance=0.06",
+                                          "controller.stall_release_sliding=off",
                                           "operator.give_up_s=3",
                                           "occluder.position=0.427857 0.175966 0.06",
                                           "occluder.size=0.0493555 0.0493555 0.118453",
@@ -967,6 +972,9 @@ TEST(ReachThroughBox, BackFromSOTheImageReferencesDoNotPullTheToolAgainstTheOper
   // the jump's pull and the ablation alone no longer shows it.
   jump.push_back("controller.collision_slide_keep=0");
   jump.push_back("controller.collision_slide_camera=on");  // and the way judged against the camera arm
+  // and the stall excused while the tool slides: judged along the surfaces the tool slides on (the
+  // default), the operator's release lets the tool go and the ablation no longer shows the pull.
+  jump.push_back("controller.stall_release_sliding=off");
   const SimSummary jumped = run("reach-through-box", jump, false, &dir);
   EXPECT_FALSE(jumped.goal_reached);
   EXPECT_LT(worstAgainstTheOperator(dir), -0.1);
@@ -1126,6 +1134,35 @@ TEST(Liveness, TheOperatorMovesOnFromAWaypointTheToolIsHeldNear) {
   EXPECT_LT(s.time_to_goal_s, 12.0);
 }
 
+/// data/sweeps/cluttered.ini, seed 1, case 2: the tool, held off two boxes at once, is free to move along
+/// both (the operator's -y), but S_A's image task holds its image point where the camera arm, its joint 2
+/// near its limit, can no longer follow it. Excused as "held off a surface", the stall never released the
+/// image tasks and the tool stood still from 13 s to the end. Judged on the command's part along the
+/// surfaces that hold the tool (stall_release_sliding=tangent, the default), the release comes, the tool
+/// slides on and the goal is reached untouched and unhidden.
+TEST(Liveness, AToolHeldOffTwoBoxesIsReleasedWhereTheyLetItMove) {
+  const std::vector<std::string> scene = {"occluder.position=0.430165 0.171896 0.06",
+                                          "occluder.size=0.0529215 0.0529215 0.127012",
+                                          "occluder2.position=0.329927 0.172785 0.04",
+                                          "occluder2.size=0.0453544 0.0680316 0.0907088",
+                                          "occluder3.position=0.452886 0.0914693 0.035",
+                                          "occluder3.size=0.030648 0.030648 0.071512",
+                                          "occluder4.position=0.28 0.029647 0.05",
+                                          "occluder4.size=0.0563287 0.0563287 0.112657",
+                                          "occluder4.velocity=0.0231845 0 0",
+                                          "operator.speed=0.0594261",
+                                          "vision.latency_ms=71.3529",
+                                          "vision.noise_px=0.97207",
+                                          "seed=74746"};
+  std::vector<std::string> excused = scene;
+  excused.push_back("controller.stall_release_sliding=off");
+  const SimSummary held = run("cluttered-table", excused);
+  EXPECT_FALSE(held.goal_reached);
+  EXPECT_GT(held.sliding_ticks, 4000);  // of 7500
+  const SimSummary s = run("cluttered-table", scene);
+  expectSafeSuccess(s);
+}
+
 /// The case that showed why release_camera_hold (docs/fsm.md): a case of the cluttered family (seed 1, case
 /// 109) with S_O's yield and the stall judged while sliding. Released, the camera arm was left to the roll
 /// task and the rows: it swung at up to 4 rad/s, the FoV and arm-arm rows became infeasible together, and
@@ -1215,29 +1252,43 @@ TEST(Slide, TheCameraArmDoesNotTurnTheWayRoundToAndFro) {
   expectSafeSuccess(free_way);
   std::vector<std::string> judged = scene;
   judged.push_back("controller.collision_slide_camera=on");
+  // The stall excused while the tool slides, as then: judged along the surfaces (the default), the release
+  // lets the tool go round even with the camera arm judged.
+  judged.push_back("controller.stall_release_sliding=off");
   const SimSummary to_and_fro = run("cluttered-table", judged);
   EXPECT_FALSE(to_and_fro.goal_reached);
   EXPECT_GT(to_and_fro.sliding_ticks, 5000);  // of 7500: held off the box
   EXPECT_EQ(to_and_fro.collision_ticks, 0);
 }
 
-/// Case 91 of the cluttered family (seed 1): the tool ends wedged between the boxes and the camera's
-/// clearance, the fingers at d_s from the box for 18 s. The contact row's activity flickers at rest there
-/// (active on 61 % of the ticks); counting the gaps, longest_stall_s said the operator waited 7.45 s while
-/// the tool was held off a surface. The tool at d_s is held off it (docs/fsm.md).
+/// Case 91 of the cluttered family (seed 1): with the stall excused while the tool slides (as when it was
+/// found) the tool ends wedged between the boxes and the camera's clearance, the fingers at d_s from the box
+/// for 18 s. The contact row's activity flickers at rest there (active on 61 % of the ticks); counting the
+/// gaps, longest_stall_s said the operator waited 7.45 s while the tool was held off a surface. The tool at
+/// d_s is held off it (docs/fsm.md). With the stall judged along the surfaces (the default) the image tasks
+/// that pinned it there are released and the goal is reached untouched.
 TEST(Liveness, TheToolHeldAtDsIsNoStall) {
-  const SimSummary s =
-      run("cluttered-table",
-          {"occluder.position=0.428124 0.17525 0.06", "occluder.size=0.048963 0.048963 0.117511",
-           "occluder2.position=0.327326 0.204239 0.04", "occluder2.size=0.0396319 0.0594479 0.0792638",
-           "occluder3.position=0.48073 0.0980702 0.035", "occluder3.size=0.0328835 0.0328835 0.0767282",
-           "occluder4.position=0.28 0.0317123 0.05", "occluder4.size=0.0461252 0.0461252 0.0922504",
-           "occluder4.velocity=0.0253596 0 0", "operator.speed=0.056381", "vision.latency_ms=46.4829",
-           "vision.noise_px=0.827718", "seed=74863"});
-  EXPECT_FALSE(s.goal_reached);  // the case as it is today: wedged (docs/collision.md)
+  const std::vector<std::string> scene = {"occluder.position=0.428124 0.17525 0.06",
+                                          "occluder.size=0.048963 0.048963 0.117511",
+                                          "occluder2.position=0.327326 0.204239 0.04",
+                                          "occluder2.size=0.0396319 0.0594479 0.0792638",
+                                          "occluder3.position=0.48073 0.0980702 0.035",
+                                          "occluder3.size=0.0328835 0.0328835 0.0767282",
+                                          "occluder4.position=0.28 0.0317123 0.05",
+                                          "occluder4.size=0.0461252 0.0461252 0.0922504",
+                                          "occluder4.velocity=0.0253596 0 0",
+                                          "operator.speed=0.056381",
+                                          "vision.latency_ms=46.4829",
+                                          "vision.noise_px=0.827718",
+                                          "seed=74863"};
+  std::vector<std::string> excused = scene;
+  excused.push_back("controller.stall_release_sliding=off");
+  const SimSummary s = run("cluttered-table", excused);
+  EXPECT_FALSE(s.goal_reached);  // wedged (docs/collision.md)
   EXPECT_GT(s.sliding_ticks, 2500);
   EXPECT_LT(s.longest_stall_s, 1.5);
   EXPECT_EQ(s.collision_ticks, 0);
+  expectSafeSuccess(run("cluttered-table", scene));
 }
 
 /// S_S listens to the operator after setup_max_s even when its image errors never reach e_thr.
