@@ -30,8 +30,10 @@ class ScriptedMaster final : public MasterDevice {
     /// An intermediate waypoint counts as reached when the TCP has been within `held_reach` (m) of it for
     /// `held_time` (s) while the controller holds the tool back (HapticCue::held: a slide along a surface,
     /// the camera held), as a person moves on from a point the view says the robot will not come closer
-    /// to. 0: only reach_tolerance counts. The last waypoint (the goal) needs reach_tolerance.
-    double held_reach = 0.01;
+    /// to. 0: only reach_tolerance counts. The last waypoint (the goal) needs reach_tolerance. 1.5 cm: at
+    /// 1 cm the tool held at d_s beside a box 10-11 mm from waypoint 1 kept the operator steering there to
+    /// the end of the run (around-occluder cases 58 and 338).
+    double held_reach = 0.015;
     double held_time = 0.5;
   };
   ScriptedMaster(const Config& config, const MasterMapping::Config& mapping);

@@ -1291,6 +1291,27 @@ TEST(Liveness, TheToolHeldAtDsIsNoStall) {
   expectSafeSuccess(run("cluttered-table", scene));
 }
 
+/// data/sweeps/around-occluder.ini, seed 1, case 58: the fingers held at d_s beside the box keep the TCP
+/// 11 mm from waypoint 1; the operator that moved on from a waypoint held within 1 cm kept steering there,
+/// and S_O regulated the box to the end of the run. Within 1.5 cm (the default) it moves on and the goal is
+/// reached untouched and unhidden.
+TEST(Liveness, TheOperatorMovesOnFromAWaypointHeldJustOverACentimetreAway) {
+  const std::vector<std::string> scene = {"occluder.position=0.465111 0.208764 0.06",
+                                          "occluder.size=0.0618938 0.0618938 0.148545",
+                                          "occluder.velocity=0.00410765 0.000794266 0",
+                                          "operator.speed=0.0411582",
+                                          "vision.latency_ms=26.0702",
+                                          "vision.noise_px=0.497965",
+                                          "vision.rate_hz=12.6833",
+                                          "seed=137969"};
+  std::vector<std::string> one_cm = scene;
+  one_cm.push_back("operator.held_reach=0.01");
+  const SimSummary stuck = run("reach-behind-occluder", one_cm);
+  EXPECT_FALSE(stuck.goal_reached);
+  EXPECT_GT(stuck.sliding_ticks, 5000);
+  expectSafeSuccess(run("reach-behind-occluder", scene));
+}
+
 /// S_S listens to the operator after setup_max_s even when its image errors never reach e_thr.
 TEST(Liveness, SSHandsOverAfterItsBound) {
   const SimSummary s = run("reach-clear", {"controller.error_threshold=0.01"});

@@ -81,13 +81,13 @@ TEST(ScriptedMaster, SteersThroughTheWaypointsInTheCameraFrame) {
 
 TEST(ScriptedMaster, MovesOnFromAWaypointTheToolIsHeldNear) {
   // The TCP stands still 8 mm from the first waypoint (twice the reach tolerance): held back by the
-  // controller for held_time, the operator moves on; not held, or held 12 mm away, it keeps steering there.
+  // controller for held_time, the operator moves on; not held, or held 18 mm away, it keeps steering there.
   // The goal (the last waypoint) is never taken as reached that way.
   for (const auto& [held, offset, moves_on] :
-       {std::tuple{true, 0.008, true}, std::tuple{false, 0.008, false}, std::tuple{true, 0.012, false}}) {
+       {std::tuple{true, 0.008, true}, std::tuple{false, 0.008, false}, std::tuple{true, 0.018, false}}) {
     ScriptedMaster::Config c;
     c.waypoints = {Eigen::Vector3d(0.1, 0, 0), Eigen::Vector3d(0.1, 0.1, 0)};
-    ASSERT_EQ(c.held_reach, 0.01);
+    ASSERT_EQ(c.held_reach, 0.015);
     ScriptedMaster master(c, MasterMapping::Config());
     SlaveView view;
     view.b_tcp = c.waypoints[0] - Eigen::Vector3d(offset, 0, 0);
