@@ -906,12 +906,14 @@ TEST(ReachThroughBox, TheWristBesideTheLensDoesNotHideTheTool) {
 /// the links over the goal only grasp_zone_margin (5 mm) inside the zone: nothing hidden, the run the
 /// same up to there (the goal reached at the same time).
 TEST(ReachThroughBox, TheLinksComeOverTheGoalOnlyWellInsideTheGraspZone) {
-  // The stall excused while the tool slides, as when the case was found: judged along the surfaces (the
-  // default), the release comes at 7.4 s, the released camera arm swings at its joints' speed limits into
-  // the 6 cm clearance's rows (80 ticks of QP fallback) and the wrist hides the goal for 120 ticks: a
-  // released camera arm that keeps its pace is open work (issue 28).
+  // The stall excused while the tool slides and the operator moving on from waypoints held within 1 cm, as
+  // when the case was found. With the stall judged along the surfaces (the default) the release comes at
+  // 7.4 s, the released camera arm swings at its joints' speed limits into the 6 cm clearance's rows (80
+  // ticks of QP fallback) and the wrist hides the goal for 120 ticks: a released camera arm that keeps its
+  // pace is open work (issue 28). With the operator's 1.5 cm the wrist no longer comes over the goal.
   const std::vector<std::string> scene = {"controller.collision_camera_clearance=0.06",
                                           "controller.stall_release_sliding=off",
+                                          "operator.held_reach=0.01",
                                           "operator.give_up_s=3",
                                           "occluder.position=0.427857 0.175966 0.06",
                                           "occluder.size=0.0493555 0.0493555 0.118453",
