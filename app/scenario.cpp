@@ -124,6 +124,7 @@ std::vector<ControllerKey> controllerKeys() {
       {range("stall_window", 0, 60), number(&C::stall_window)},
       {range("stall_release_time", 1e-3, 60), number(&C::stall_release_time)},
       {range("stall_release_recovery", 1e-3, 60), number(&C::stall_release_recovery)},
+      {range("orientation_release_floor", 0, 1), number(&C::orientation_release_floor)},
       {range("release_camera_hold", 0, 1e6), number(&C::release_camera_hold)},
       {choiceKey("stall_release_sliding", {"off", "on", "after-yield", "tangent"}),
        [](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {

@@ -232,6 +232,28 @@ ControlOutput Controller::tick(double t, const RobotState& robot, const Observat
     slide_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count();
   }
   c.tasks.tracking.setReference(reference_c);
+  if (c.config.orientation_release_floor < 1.0) {
+    // Held and going nowhere: over the last kTrailTicks the TCP moved less than a quarter of the commanded
+    // speed's way in any direction (a tool sliding round a box moves, along its way rather than along the
+    // command, and keeps its orientation; one pinned at an edge jitters in place at up to 5 cm/s).
+    const Eigen::Vector3d tcp = c.model.bMtcp(ArmRole::tool).translation();
+    const Eigen::Vector3d before = tcp_trail_[trail_next_];
+    tcp_trail_[trail_next_] = tcp;
+    trail_next_ = (trail_next_ + 1) % kTrailTicks;
+    trail_count_ = std::min(trail_count_ + 1, kTrailTicks);
+    const double commanded = master.velocity_c.norm(), span = kTrailTicks * c.dt;
+    const bool held_stall = master.enabled && was_sliding_ && trail_count_ == kTrailTicks &&
+                            commanded >= kStallMinCommand &&
+                            (tcp - before).norm() < kStallSlowFraction * commanded * span;
+    held_stall_s_ = held_stall ? held_stall_s_ + c.dt : 0.0;
+    if (held_stall_s_ >= c.config.stall_window)
+      orientation_release_ = std::max(c.config.orientation_release_floor,
+                                      orientation_release_ - c.dt / c.config.stall_release_time);
+    else if (!held_stall)
+      orientation_release_ = std::min(1.0, orientation_release_ + c.dt / c.config.stall_release_recovery);
+    if (orientation_release_ < 1.0) c.tasks.tracking.holdOrientation();  // the hand may turn: not back
+    c.tasks.tracking.setOrientationWeight(orientation_release_);
+  }
   // With the dead-man released nothing is commanded: no stall, and the release recovers.
   if (was_sliding_ && c.config.stall_release_sliding == ControllerConfig::SlidingStall::tangent &&
       !out.no_way_round) {

@@ -65,8 +65,14 @@ class Controller final : public ServoController {
   double entered_at_ = 0.0;
   bool started_ = false;
   TickFacts facts_;
-  SlideMemory slide_memory_;  ///< the way round the slide took last tick
-  bool was_sliding_ = false;  ///< the last tick's ControlOutput::sliding
+  SlideMemory slide_memory_;   ///< the way round the slide took last tick
+  bool was_sliding_ = false;   ///< the last tick's ControlOutput::sliding
+  double held_stall_s_ = 0.0;  ///< how long the held tool has gone nowhere, s (orientation_release_floor)
+  /// The TCP's positions of the last kTrailTicks ticks (base frame), a ring.
+  static constexpr int kTrailTicks = 125;
+  std::array<Eigen::Vector3d, kTrailTicks> tcp_trail_;
+  int trail_next_ = 0, trail_count_ = 0;
+  double orientation_release_ = 1.0;  ///< the tracking's orientation weight share (orientation_release_floor)
   /// The last tick's tool contacts that held with equality (objects and the table): their normals, base
   /// frame, pointing out of the surface (SlidingStall::tangent judges the command's part along them).
   std::array<Eigen::Vector3d, 8> held_normals_;

@@ -135,6 +135,13 @@ struct ControllerConfig {
   double stall_window = 0.3;
   double stall_release_time = 0.5;
   double stall_release_recovery = 2.0;
+  /// The tool held off a surface and not following the operator's own command (the stall's test on it,
+  /// the slide left out) for stall_window s: the master tracking's orientation hold fades within
+  /// stall_release_time s to this share of its weight, its reference following the TCP, so that the hand may
+  /// turn off an edge it rests on; it comes back within stall_release_recovery s once the tool follows.
+  /// 1: never released. At 0.1 the weakly damped hand turned into the camera arm (cluttered case 19: the
+  /// arms 7 mm into each other, 5193 ticks of QP fallback); at 0.5 no run of the families touched anything.
+  double orientation_release_floor = 0.5;
   /// When the stall is also judged while the tool arm is held off a surface with a way round it (the slide's
   /// direction is then the command judged): never (such ticks neither count nor end a stall; after S_O
   /// yields, S_A's image tasks then pinned a tool sliding round a box for the rest of the run), always,

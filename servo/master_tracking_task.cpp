@@ -25,6 +25,8 @@ void MasterTrackingTask::compute(TaskRows& rows) const {
   rows.A.setZero();
   rows.A.block<6, kArmDof>(0, offsetOf(ArmRole::tool)) = model_->tcpJacobian(ArmRole::tool);
   rows.b = desired - drift;
+  rows.A.bottomRows<3>() *= orientation_scale_;
+  rows.b.tail<3>() *= orientation_scale_;
 }
 
 void JointDampingTask::compute(TaskRows& rows) const {

@@ -6,6 +6,9 @@
 #include "robots/dual_arm_model.h"
 #include "servo/task.h"
 
+#include <algorithm>
+#include <cmath>
+
 #include <Eigen/Geometry>
 
 #include <string>
@@ -40,6 +43,8 @@ class MasterTrackingTask final : public Task {
   const Eigen::Matrix3d& heldOrientation() const { return bRref_; }
   /// Holds a given orientation (base frame), e.g. one captured before.
   void holdOrientation(const Eigen::Matrix3d& bR) { bRref_ = bR; }
+  /// The orientation rows' share of the task's weight, in [0, 1] (their rows are scaled by its root).
+  void setOrientationWeight(double w) { orientation_scale_ = std::sqrt(std::clamp(w, 0.0, 1.0)); }
 
   int dimension() const override { return 6; }
   void compute(TaskRows& rows) const override;
@@ -49,6 +54,7 @@ class MasterTrackingTask final : public Task {
   Gains gains_;
   Eigen::Vector3d c_velocity_ = Eigen::Vector3d::Zero(), c_acceleration_ = Eigen::Vector3d::Zero();
   Eigen::Matrix3d bRref_ = Eigen::Matrix3d::Identity();
+  double orientation_scale_ = 1.0;
 };
 
 /// Joint-velocity damping, \f$ \ddot q^* = -k \dot q \f$, over all 14 joints (resolves redundancy in S_S)

@@ -1075,20 +1075,16 @@ TEST(Liveness, SOYieldsWhenItsExitCannotBeReached) {
 /// Judging the stall while sliding in the state S_O yielded to (stall_release_sliding=after-yield) releases
 /// the tool, which goes round and reaches the goal untouched.
 TEST(Liveness, AYieldedApproachHoldsTheSlidingToolUnlessTheStallIsJudged) {
-  const std::vector<std::string> scene = {"occluder.position=0.429674 0.200058 0.06",
-                                          "occluder.size=0.0571712 0.0571712 0.137211",
-                                          "occluder2.position=0.328437 0.197829 0.04",
-                                          "occluder2.size=0.0418617 0.0627925 0.0837234",
-                                          "occluder3.position=0.461945 0.129837 0.035",
-                                          "occluder3.size=0.0376404 0.0376404 0.0878277",
-                                          "occluder4.position=0.28 0.0333544 0.05",
-                                          "occluder4.size=0.0596155 0.0596155 0.119231",
-                                          "occluder4.velocity=0.0284793 0 0",
-                                          "operator.speed=0.0533151",
-                                          "vision.latency_ms=36.2932",
-                                          "vision.noise_px=0.325978",
-                                          "seed=541621",
-                                          "controller.occlusion_yield=on"};
+  const std::vector<std::string> scene = {
+      "occluder.position=0.429674 0.200058 0.06", "occluder.size=0.0571712 0.0571712 0.137211",
+      "occluder2.position=0.328437 0.197829 0.04", "occluder2.size=0.0418617 0.0627925 0.0837234",
+      "occluder3.position=0.461945 0.129837 0.035", "occluder3.size=0.0376404 0.0376404 0.0878277",
+      "occluder4.position=0.28 0.0333544 0.05", "occluder4.size=0.0596155 0.0596155 0.119231",
+      "occluder4.velocity=0.0284793 0 0", "operator.speed=0.0533151", "vision.latency_ms=36.2932",
+      "vision.noise_px=0.325978", "seed=541621", "controller.occlusion_yield=on",
+      // The hand's orientation held as when the case was found:
+      // released, after the yield 47 ticks of QP fallback.
+      "controller.orientation_release_floor=1"};
   std::vector<std::string> excused = scene;
   excused.push_back("controller.stall_release_sliding=off");
   const SimSummary held = run("cluttered-table", excused);
@@ -1158,6 +1154,7 @@ TEST(Liveness, AToolHeldOffTwoBoxesIsReleasedWhereTheyLetItMove) {
                                           "seed=74746"};
   std::vector<std::string> excused = scene;
   excused.push_back("controller.stall_release_sliding=off");
+  excused.push_back("controller.orientation_release_floor=1");  // (that alone frees it too)
   const SimSummary held = run("cluttered-table", excused);
   EXPECT_FALSE(held.goal_reached);
   EXPECT_GT(held.sliding_ticks, 4000);  // of 7500
@@ -1222,6 +1219,8 @@ TEST(Slide, TheWayRoundIsKeptWhileTheToolGoesRound) {
   // The way judged against the camera arm too, as then: without that check this case gets round the box
   // even chosen afresh.
   afresh.push_back("controller.collision_slide_camera=on");
+  // and the hand's orientation held, as then: released, the hand turns and the tool gets round.
+  afresh.push_back("controller.orientation_release_floor=1");
   const SimSummary flipping = run("cluttered-table", afresh);
   EXPECT_FALSE(flipping.goal_reached);
   EXPECT_GT(flipping.sliding_ticks, 5000);  // of 7500: held off the box
@@ -1308,10 +1307,35 @@ TEST(Liveness, TheOperatorMovesOnFromAWaypointHeldJustOverACentimetreAway) {
                                           "seed=137969"};
   std::vector<std::string> one_cm = scene;
   one_cm.push_back("operator.held_reach=0.01");
+  one_cm.push_back("controller.orientation_release_floor=1");  // (the hand turning frees it too)
   const SimSummary stuck = run("reach-behind-occluder", one_cm);
   EXPECT_FALSE(stuck.goal_reached);
   EXPECT_GT(stuck.sliding_ticks, 5000);
   expectSafeSuccess(run("reach-behind-occluder", scene));
+}
+
+/// data/sweeps/around-occluder.ini, seed 2, case 296: the gripper comes to rest on the box's edge with the
+/// TCP 2.1 cm above the goal's top, 1.4 mm beyond its tolerance; the orientation the master tracking holds
+/// keeps the hand there to the end of the run (S_C, goal not reached). Held and going nowhere, the hold
+/// fades to half its weight and follows the hand (orientation_release_floor): the hand turns off the edge
+/// and the goal is reached untouched and unhidden.
+TEST(Liveness, AHandRestingOnAnEdgeNearTheGoalMayTurnOffIt) {
+  const std::vector<std::string> scene = {"occluder.position=0.454674 0.165927 0.06",
+                                          "occluder.size=0.0588837 0.0588837 0.141321",
+                                          "occluder.velocity=0.00293155 -0.00275619 0",
+                                          "operator.speed=0.054042",
+                                          "vision.latency_ms=37.4201",
+                                          "vision.noise_px=0.665435",
+                                          "vision.rate_hz=20.2237",
+                                          "seed=729802"};
+  std::vector<std::string> held = scene;
+  held.push_back("controller.orientation_release_floor=1");
+  const SimSummary stuck = run("reach-behind-occluder", held);
+  EXPECT_FALSE(stuck.goal_reached);
+  EXPECT_GT(stuck.sliding_ticks, 4000);
+  const SimSummary s = run("reach-behind-occluder", scene);
+  expectSafeSuccess(s);
+  EXPECT_LT(s.time_to_goal_s, 15.0);
 }
 
 /// S_S listens to the operator after setup_max_s even when its image errors never reach e_thr.
