@@ -117,6 +117,30 @@ TEST_F(Tasks, MasterTrackingRowsPredictTheSimulatedTcpAcceleration) {
   }
 }
 
+// The orientation weight share (Controller's release of the hand, orientation_release_floor) scales the
+// orientation rows' cost by w and leaves the position rows as they are.
+TEST_F(Tasks, MasterTrackingOrientationWeightScalesOnlyTheOrientationRows) {
+  MasterTrackingTask task(&model, {});
+  const test::RandomState s = test::randomState(model, rng);
+  model.update(s.q + 0.02 * JointVector::Ones(), s.qd);
+  task.holdOrientation();  // an orientation off the current one: the orientation rows have an error
+  model.update(s.q, s.qd);
+  task.setReference({0.02, -0.01, 0.03});
+  TaskRows full, half;
+  task.compute(full);
+  task.setOrientationWeight(0.25);
+  task.compute(half);
+  const Eigen::Matrix<double, 6, 1> r_full = full.A * s.qdd - full.b, r_half = half.A * s.qdd - half.b;
+  EXPECT_EQ((r_half.head<3>() - r_full.head<3>()).norm(), 0.0);
+  EXPECT_GT(r_full.tail<3>().norm(), 1e-3);
+  EXPECT_NEAR(r_half.tail<3>().squaredNorm(), 0.25 * r_full.tail<3>().squaredNorm(),
+              1e-12 * r_full.tail<3>().squaredNorm());
+  task.setOrientationWeight(7.0);  // clamped to 1
+  TaskRows again;
+  task.compute(again);
+  EXPECT_EQ((again.A - full.A).norm() + (again.b - full.b).norm(), 0.0);
+}
+
 TEST_F(Tasks, JointDampingRows) {
   const test::RandomState s = test::randomState(model, rng);
   model.update(s.q, s.qd);
