@@ -68,7 +68,7 @@ class Controller final : public ServoController {
   SlideMemory slide_memory_;   ///< the way round the slide took last tick
   bool was_sliding_ = false;   ///< the last tick's ControlOutput::sliding
   double held_stall_s_ = 0.0;  ///< how long the held tool has gone nowhere, s (orientation_release_floor)
-  /// The TCP's positions of the last kTrailTicks ticks (base frame), a ring.
+  /// The TCP's positions of the last kTrailTicks ticks (base frame), a ring: 0.5 s at 250 Hz.
   static constexpr int kTrailTicks = 125;
   std::array<Eigen::Vector3d, kTrailTicks> tcp_trail_;
   int trail_next_ = 0, trail_count_ = 0;

@@ -135,10 +135,11 @@ struct ControllerConfig {
   double stall_window = 0.3;
   double stall_release_time = 0.5;
   double stall_release_recovery = 2.0;
-  /// The tool held off a surface and not following the operator's own command (the stall's test on it,
-  /// the slide left out) for stall_window s: the master tracking's orientation hold fades within
-  /// stall_release_time s to this share of its weight, its reference following the TCP, so that the hand may
-  /// turn off an edge it rests on; it comes back within stall_release_recovery s once the tool follows.
+  /// The tool held off a surface (a tool-contact row active) and going nowhere (its displacement over the
+  /// last 0.5 s under a quarter of the commanded speed's way) for stall_window s: the master tracking's
+  /// orientation hold fades within stall_release_time s to this share of its weight, its reference
+  /// following the TCP, so that the hand may turn off an edge it rests on; it comes back within
+  /// stall_release_recovery s once the tool moves.
   /// 1: never released. At 0.1 the weakly damped hand turned into the camera arm (cluttered case 19: the
   /// arms 7 mm into each other, 5193 ticks of QP fallback); at 0.5 no run of the families touched anything.
   double orientation_release_floor = 0.5;
