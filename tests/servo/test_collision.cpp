@@ -91,6 +91,49 @@ TEST(CollisionGeometry, GjkSegmentToBoxMatchesExactDistanceAlongTheSegment) {
   EXPECT_GT(apart, 100);
 }
 
+// Between two random boxes (every GJK simplex size, tetrahedra included), the distance is certified by
+// its own witnesses: each lies on its box, they are the distance apart, and the plane through each
+// across their direction leaves its whole box behind it (a separating slab as wide as the distance: no two
+// points of the boxes are nearer). Overlapping pairs are reported as overlapping, at distance 0.
+TEST(CollisionGeometry, GjkBoxToBoxDistanceIsCertifiedByASeparatingSlab) {
+  std::mt19937 rng(11);
+  auto randomBox = [&](Eigen::Vector3d& c, Eigen::Matrix3d& R, Eigen::Vector3d& half) {
+    c = randomPoint(rng, 0.08);
+    R = Eigen::Quaterniond::UnitRandom().toRotationMatrix();
+    half = Eigen::Vector3d(0.005, 0.005, 0.005) + randomPoint(rng, 0.04).cwiseAbs();
+    std::vector<Eigen::Vector3d> v;
+    for (int k = 0; k < 8; ++k)
+      v.push_back(c + R * Eigen::Vector3d((k & 1 ? 1 : -1) * half.x(), (k & 2 ? 1 : -1) * half.y(),
+                                          (k & 4 ? 1 : -1) * half.z()));
+    return v;
+  };
+  int apart = 0, overlaps = 0;
+  for (int trial = 0; trial < 500; ++trial) {
+    Eigen::Vector3d ca, ha, cb, hb;
+    Eigen::Matrix3d Ra, Rb;
+    const std::vector<Eigen::Vector3d> A = randomBox(ca, Ra, ha), B = randomBox(cb, Rb, hb);
+    bool overlap = false;
+    const ClosestPoints g = convexDistance(A.data(), 8, B.data(), 8, &overlap);
+    if (overlap) {
+      EXPECT_EQ(g.distance, 0.0) << trial;
+      ++overlaps;
+      continue;
+    }
+    ++apart;
+    EXPECT_NEAR(pointBoxDistance(g.a, ca, Ra, ha), 0.0, 1e-9) << trial;
+    EXPECT_NEAR(pointBoxDistance(g.b, cb, Rb, hb), 0.0, 1e-9) << trial;
+    EXPECT_NEAR((g.a - g.b).norm(), g.distance, 1e-12) << trial;
+    ASSERT_GT(g.distance, 0.0) << trial;
+    const Eigen::Vector3d n = (g.a - g.b) / g.distance;  // from B to A
+    for (const Eigen::Vector3d& p : A)
+      EXPECT_GE(n.dot(p - g.a), -1e-9) << trial;
+    for (const Eigen::Vector3d& p : B)
+      EXPECT_LE(n.dot(p - g.b), 1e-9) << trial;
+  }
+  EXPECT_GT(apart, 100);
+  EXPECT_GT(overlaps, 20);
+}
+
 class CollisionRows : public ::testing::Test {
  protected:
   DualArmModel model = DualArmModel::load(test::yumiModelFile());
