@@ -88,39 +88,15 @@ void closestOfSimplex(SupportPoint* s, int& n, Eigen::Vector3d& v, double* weigh
     if (k == 1) {
       w[idx[0]] = 1.0;
     } else {
-      // Minimise |w0 + D mu|^2: D^T D mu = -D^T w0, weights (1 - sum mu, mu). The Gram matrix is at most
-      // 3 x 3 and solved in closed form (a pivoting LU of a dynamic 3 x 3 was a tenth of the truth
-      // simulation's main thread); a face whose Gram determinant is below kDegenerate times the product of
-      // its diagonal (Hadamard's bound: the edges nearly dependent) is degenerate and skipped, its lower
-      // faces covering it.
-      constexpr double kDegenerate = 1e-12;
-      const Eigen::Vector3d& w0 = s[idx[0]].w;
-      double mu[3] = {0, 0, 0};
-      if (k == 2) {
-        const Eigen::Vector3d d = s[idx[1]].w - w0;
-        const double g = d.squaredNorm();
-        if (!(g > 0.0)) continue;
-        mu[0] = -d.dot(w0) / g;
-      } else if (k == 3) {
-        const Eigen::Vector3d d1 = s[idx[1]].w - w0, d2 = s[idx[2]].w - w0;
-        const double g11 = d1.squaredNorm(), g12 = d1.dot(d2), g22 = d2.squaredNorm();
-        const double det = g11 * g22 - g12 * g12;
-        if (!(det > kDegenerate * g11 * g22)) continue;
-        const double r1 = -d1.dot(w0), r2 = -d2.dot(w0);
-        mu[0] = (g22 * r1 - g12 * r2) / det;
-        mu[1] = (g11 * r2 - g12 * r1) / det;
-      } else {
-        Eigen::Matrix3d D;
-        for (int j = 1; j < 4; ++j)
-          D.col(j - 1) = s[idx[j]].w - w0;
-        const Eigen::Matrix3d G = D.transpose() * D;
-        const double det = G.determinant();
-        if (!(det > kDegenerate * G(0, 0) * G(1, 1) * G(2, 2))) continue;
-        const Eigen::Vector3d m = G.inverse() * (-D.transpose() * w0);
-        mu[0] = m[0];
-        mu[1] = m[1];
-        mu[2] = m[2];
-      }
+      // Minimise |w0 + D mu|^2: D^T D mu = -D^T w0, weights (1 - sum mu, mu).
+      Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, 3> D(3, k - 1);
+      for (int j = 1; j < k; ++j)
+        D.col(j - 1) = s[idx[j]].w - s[idx[0]].w;
+      const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 3, 3> G = D.transpose() * D;
+      const Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 3, 1> rhs = -D.transpose() * s[idx[0]].w;
+      const Eigen::FullPivLU<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 3, 3>> lu(G);
+      if (lu.rank() < k - 1) continue;  // degenerate face: its lower faces cover it
+      const Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 3, 1> mu = lu.solve(rhs);
       double sum = 0.0;
       bool ok = true;
       for (int j = 1; j < k; ++j) {
