@@ -10,6 +10,18 @@ namespace clearview {
 namespace {
 
 /// Does any row of the report hold with equality at qdd?
+/// One tick of a release that fades while a stall lasts and recovers once it ends: after stall_window s
+/// of stall (`stall_s` counts it) `release` falls towards `floor` within stall_release_time s, and it
+/// climbs back to 1 within stall_release_recovery s of ticks without one.
+void stepRelease(bool stalled, double dt, const ControllerConfig& config, double floor, double& stall_s,
+                 double& release) {
+  stall_s = stalled ? stall_s + dt : 0.0;
+  if (stall_s >= config.stall_window)
+    release = std::max(floor, release - dt / config.stall_release_time);
+  else if (!stalled)
+    release = std::min(1.0, release + dt / config.stall_release_recovery);
+}
+
 bool anyActive(const QpProblem& p, const ConstraintReport& r, const JointVector& qdd, double tol,
                int first = 0, int count = -1) {
   const int begin = r.first_row + first;
@@ -154,12 +166,28 @@ void Controller::updateOperatorRelease(const Eigen::Vector3d& reference_c, bool 
   // 1 cm/s, the TCP along it at under a quarter; a tool held off a surface is not released (the surface,
   // not the image tasks, holds it there) unless stall_release_sliding asks for the slide's way round to be
   // judged too.
-  const bool stalled = !excused && operatorStalled(reference_c, tcp_c);
-  m.stall_s = stalled ? m.stall_s + c.dt : 0.0;
-  if (m.stall_s >= c.config.stall_window)
-    m.operator_release = std::max(0.0, m.operator_release - c.dt / c.config.stall_release_time);
-  else if (!stalled)
-    m.operator_release = std::min(1.0, m.operator_release + c.dt / c.config.stall_release_recovery);
+  stepRelease(!excused && operatorStalled(reference_c, tcp_c), c.dt, c.config, 0.0, m.stall_s,
+              m.operator_release);
+}
+
+void Controller::updateOrientationRelease(const MasterCommand& master) {
+  ServoContext& c = context_;
+  // Held and going nowhere: over the last kTrailTicks the TCP moved less than a quarter of the commanded
+  // speed's way in any direction (a tool sliding round a box moves, along its way rather than along the
+  // command, and keeps its orientation; one pinned at an edge jitters in place at up to 5 cm/s).
+  const Eigen::Vector3d tcp = c.model.bMtcp(ArmRole::tool).translation();
+  const Eigen::Vector3d before = tcp_trail_[trail_next_];
+  tcp_trail_[trail_next_] = tcp;
+  trail_next_ = (trail_next_ + 1) % kTrailTicks;
+  trail_count_ = std::min(trail_count_ + 1, kTrailTicks);
+  const double commanded = master.velocity_c.norm(), span = kTrailTicks * c.dt;
+  const bool held_stall = master.enabled && was_sliding_ && trail_count_ == kTrailTicks &&
+                          commanded >= kStallMinCommand &&
+                          (tcp - before).norm() < kStallSlowFraction * commanded * span;
+  stepRelease(held_stall, c.dt, c.config, c.config.orientation_release_floor, held_stall_s_,
+              orientation_release_);
+  if (orientation_release_ < 1.0) c.tasks.tracking.holdOrientation();  // the hand may turn: not back
+  c.tasks.tracking.setOrientationWeight(orientation_release_);
 }
 
 Eigen::Vector3d Controller::alongHeldSurfaces(const Eigen::Vector3d& v_c, const Eigen::Matrix3d& bRc) const {
@@ -232,28 +260,7 @@ ControlOutput Controller::tick(double t, const RobotState& robot, const Observat
     slide_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count();
   }
   c.tasks.tracking.setReference(reference_c);
-  if (c.config.orientation_release_floor < 1.0) {
-    // Held and going nowhere: over the last kTrailTicks the TCP moved less than a quarter of the commanded
-    // speed's way in any direction (a tool sliding round a box moves, along its way rather than along the
-    // command, and keeps its orientation; one pinned at an edge jitters in place at up to 5 cm/s).
-    const Eigen::Vector3d tcp = c.model.bMtcp(ArmRole::tool).translation();
-    const Eigen::Vector3d before = tcp_trail_[trail_next_];
-    tcp_trail_[trail_next_] = tcp;
-    trail_next_ = (trail_next_ + 1) % kTrailTicks;
-    trail_count_ = std::min(trail_count_ + 1, kTrailTicks);
-    const double commanded = master.velocity_c.norm(), span = kTrailTicks * c.dt;
-    const bool held_stall = master.enabled && was_sliding_ && trail_count_ == kTrailTicks &&
-                            commanded >= kStallMinCommand &&
-                            (tcp - before).norm() < kStallSlowFraction * commanded * span;
-    held_stall_s_ = held_stall ? held_stall_s_ + c.dt : 0.0;
-    if (held_stall_s_ >= c.config.stall_window)
-      orientation_release_ = std::max(c.config.orientation_release_floor,
-                                      orientation_release_ - c.dt / c.config.stall_release_time);
-    else if (!held_stall)
-      orientation_release_ = std::min(1.0, orientation_release_ + c.dt / c.config.stall_release_recovery);
-    if (orientation_release_ < 1.0) c.tasks.tracking.holdOrientation();  // the hand may turn: not back
-    c.tasks.tracking.setOrientationWeight(orientation_release_);
-  }
+  if (c.config.orientation_release_floor < 1.0) updateOrientationRelease(master);
   // With the dead-man released nothing is commanded: no stall, and the release recovers.
   if (was_sliding_ && c.config.stall_release_sliding == ControllerConfig::SlidingStall::tangent &&
       !out.no_way_round) {

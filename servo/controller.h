@@ -42,6 +42,9 @@ class Controller final : public ServoController {
   /// FsmMemory::operator_release from this tick's master reference (camera frame, m/s) and the TCP's
   /// velocity at the predicted state; `excused`: the tool is held off a surface (not released for that).
   void updateOperatorRelease(const Eigen::Vector3d& reference_c, bool excused);
+  /// The master tracking's orientation weight and reference while the held tool goes nowhere
+  /// (ControllerConfig::orientation_release_floor).
+  void updateOrientationRelease(const MasterCommand& master);
   /// Whether this tick judges a stall while the tool slides (ControllerConfig::stall_release_sliding).
   bool slidingStallJudged() const;
   /// The camera-frame command `v_c` without its parts that push into the surfaces holding the tool
