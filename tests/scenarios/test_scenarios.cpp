@@ -19,6 +19,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <initializer_list>
 #include <random>
 #include <sstream>
 #include <string>
@@ -84,6 +85,18 @@ void expectSafeSuccess(const SimSummary& s) {
   EXPECT_EQ(s.camera_link_contact_ticks, 0);
   EXPECT_TRUE(s.success());
   EXPECT_EQ(s.qp_failures, 0);
+}
+
+/// A liveness test's ablation: `scenario` with `scene` and the ablated `keys` holds the tool off a surface
+/// for more than `sliding` of its ticks and misses the goal, touching nothing. Returns its summary.
+SimSummary expectHeldOffWith(const char* scenario, std::vector<std::string> scene,
+                             std::initializer_list<const char*> keys, long sliding) {
+  scene.insert(scene.end(), keys.begin(), keys.end());
+  const SimSummary s = run(scenario, scene);
+  EXPECT_FALSE(s.goal_reached);
+  EXPECT_GT(s.sliding_ticks, sliding);
+  EXPECT_EQ(s.collision_ticks, 0);
+  return s;
 }
 
 /// The paper's experiments as published: its controller had no 3D safety and its operator passes the box
@@ -1121,12 +1134,7 @@ TEST(Liveness, TheOperatorMovesOnFromAWaypointTheToolIsHeldNear) {
                                           "vision.noise_px=1.26459",
                                           "vision.rate_hz=21.6794",
                                           "seed=831441"};
-  std::vector<std::string> insisting = scene;
-  insisting.push_back("operator.held_reach=0");
-  const SimSummary stuck = run("reach-behind-occluder", insisting);
-  EXPECT_FALSE(stuck.goal_reached);
-  EXPECT_GT(stuck.sliding_ticks, 5000);
-  EXPECT_EQ(stuck.collision_ticks, 0);
+  expectHeldOffWith("reach-behind-occluder", scene, {"operator.held_reach=0"}, 5000);
   const SimSummary s = run("reach-behind-occluder", scene);
   expectSafeSuccess(s);
   EXPECT_LT(s.time_to_goal_s, 12.0);
@@ -1152,14 +1160,10 @@ TEST(Liveness, AToolHeldOffTwoBoxesIsReleasedWhereTheyLetItMove) {
                                           "vision.latency_ms=71.3529",
                                           "vision.noise_px=0.97207",
                                           "seed=74746"};
-  std::vector<std::string> excused = scene;
-  excused.push_back("controller.stall_release_sliding=off");
-  excused.push_back("controller.orientation_release_floor=1");  // (that alone frees it too)
-  const SimSummary held = run("cluttered-table", excused);
-  EXPECT_FALSE(held.goal_reached);
-  EXPECT_GT(held.sliding_ticks, 4000);  // of 7500
-  const SimSummary s = run("cluttered-table", scene);
-  expectSafeSuccess(s);
+  // Excused, and the hand's orientation held (released, that alone frees it too).
+  expectHeldOffWith("cluttered-table", scene,
+                    {"controller.stall_release_sliding=off", "controller.orientation_release_floor=1"}, 4000);
+  expectSafeSuccess(run("cluttered-table", scene));
 }
 
 /// The case that showed why release_camera_hold (docs/fsm.md): a case of the cluttered family (seed 1, case
@@ -1214,17 +1218,13 @@ TEST(Slide, TheWayRoundIsKeptWhileTheToolGoesRound) {
                                           "seed=555847"};
   const SimSummary kept = run("cluttered-table", scene);
   expectSafeSuccess(kept);
-  std::vector<std::string> afresh = scene;
-  afresh.push_back("controller.collision_slide_keep=0");
-  // The way judged against the camera arm too, as then: without that check this case gets round the box
-  // even chosen afresh.
-  afresh.push_back("controller.collision_slide_camera=on");
-  // and the hand's orientation held, as then: released, the hand turns and the tool gets round.
-  afresh.push_back("controller.orientation_release_floor=1");
-  const SimSummary flipping = run("cluttered-table", afresh);
-  EXPECT_FALSE(flipping.goal_reached);
-  EXPECT_GT(flipping.sliding_ticks, 5000);  // of 7500: held off the box
-  EXPECT_EQ(flipping.collision_ticks, 0);
+  // The way chosen afresh, judged against the camera arm too, as then (without that check this case gets
+  // round the box even chosen afresh), and the hand's orientation held (released, the hand turns and the
+  // tool gets round): held off the box for most of the run.
+  expectHeldOffWith("cluttered-table", scene,
+                    {"controller.collision_slide_keep=0", "controller.collision_slide_camera=on",
+                     "controller.orientation_release_floor=1"},
+                    5000);
 }
 
 /// Case 16 of the cluttered family (seed 1), where this was found: the tool pushed into the tall box's
@@ -1251,15 +1251,10 @@ TEST(Slide, TheCameraArmDoesNotTurnTheWayRoundToAndFro) {
                                           "seed=111495"};
   const SimSummary free_way = run("cluttered-table", scene);
   expectSafeSuccess(free_way);
-  std::vector<std::string> judged = scene;
-  judged.push_back("controller.collision_slide_camera=on");
-  // The stall excused while the tool slides, as then: judged along the surfaces (the default), the release
-  // lets the tool go round even with the camera arm judged.
-  judged.push_back("controller.stall_release_sliding=off");
-  const SimSummary to_and_fro = run("cluttered-table", judged);
-  EXPECT_FALSE(to_and_fro.goal_reached);
-  EXPECT_GT(to_and_fro.sliding_ticks, 5000);  // of 7500: held off the box
-  EXPECT_EQ(to_and_fro.collision_ticks, 0);
+  // The way judged against the camera arm, and the stall excused while the tool slides, as then (judged
+  // along the surfaces, the default, the release lets the tool go round even with the camera arm judged).
+  expectHeldOffWith("cluttered-table", scene,
+                    {"controller.collision_slide_camera=on", "controller.stall_release_sliding=off"}, 5000);
 }
 
 /// Case 91 of the cluttered family (seed 1): with the stall excused while the tool slides (as when it was
@@ -1305,12 +1300,9 @@ TEST(Liveness, TheOperatorMovesOnFromAWaypointHeldJustOverACentimetreAway) {
                                           "vision.noise_px=0.497965",
                                           "vision.rate_hz=12.6833",
                                           "seed=137969"};
-  std::vector<std::string> one_cm = scene;
-  one_cm.push_back("operator.held_reach=0.01");
-  one_cm.push_back("controller.orientation_release_floor=1");  // (the hand turning frees it too)
-  const SimSummary stuck = run("reach-behind-occluder", one_cm);
-  EXPECT_FALSE(stuck.goal_reached);
-  EXPECT_GT(stuck.sliding_ticks, 5000);
+  // Within 1 cm, and the hand's orientation held (the hand turning frees it too).
+  expectHeldOffWith("reach-behind-occluder", scene,
+                    {"operator.held_reach=0.01", "controller.orientation_release_floor=1"}, 5000);
   expectSafeSuccess(run("reach-behind-occluder", scene));
 }
 
@@ -1328,11 +1320,7 @@ TEST(Liveness, AHandRestingOnAnEdgeNearTheGoalMayTurnOffIt) {
                                           "vision.noise_px=0.665435",
                                           "vision.rate_hz=20.2237",
                                           "seed=729802"};
-  std::vector<std::string> held = scene;
-  held.push_back("controller.orientation_release_floor=1");
-  const SimSummary stuck = run("reach-behind-occluder", held);
-  EXPECT_FALSE(stuck.goal_reached);
-  EXPECT_GT(stuck.sliding_ticks, 4000);
+  expectHeldOffWith("reach-behind-occluder", scene, {"controller.orientation_release_floor=1"}, 4000);
   const SimSummary s = run("reach-behind-occluder", scene);
   expectSafeSuccess(s);
   EXPECT_LT(s.time_to_goal_s, 15.0);
