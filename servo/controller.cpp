@@ -9,7 +9,6 @@
 namespace clearview {
 namespace {
 
-/// Does any row of the report hold with equality at qdd?
 /// One tick of a release that fades while a stall lasts and recovers once it ends: after stall_window s
 /// of stall (`stall_s` counts it) `release` falls towards `floor` within stall_release_time s, and it
 /// climbs back to 1 within stall_release_recovery s of ticks without one.
@@ -22,6 +21,7 @@ void stepRelease(bool stalled, double dt, const ControllerConfig& config, double
     release = std::min(1.0, release + dt / config.stall_release_recovery);
 }
 
+/// Does any row of the report hold with equality at qdd?
 bool anyActive(const QpProblem& p, const ConstraintReport& r, const JointVector& qdd, double tol,
                int first = 0, int count = -1) {
   const int begin = r.first_row + first;
@@ -176,13 +176,13 @@ void Controller::updateOrientationRelease(const MasterCommand& master) {
   // speed's way in any direction (a tool sliding round a box moves, along its way rather than along the
   // command, and keeps its orientation; one pinned at an edge jitters in place at up to 5 cm/s).
   const Eigen::Vector3d tcp = c.model.bMtcp(ArmRole::tool).translation();
-  const Eigen::Vector3d before = tcp_trail_[trail_next_];
+  const bool full = trail_count_ == kTrailTicks;  // the slot about to be overwritten is kTrailTicks old
+  const Eigen::Vector3d before = full ? tcp_trail_[trail_next_] : tcp;
   tcp_trail_[trail_next_] = tcp;
   trail_next_ = (trail_next_ + 1) % kTrailTicks;
   trail_count_ = std::min(trail_count_ + 1, kTrailTicks);
   const double commanded = master.velocity_c.norm(), span = kTrailTicks * c.dt;
-  const bool held_stall = master.enabled && was_sliding_ && trail_count_ == kTrailTicks &&
-                          commanded >= kStallMinCommand &&
+  const bool held_stall = master.enabled && was_sliding_ && full && commanded >= kStallMinCommand &&
                           (tcp - before).norm() < kStallSlowFraction * commanded * span;
   stepRelease(held_stall, c.dt, c.config, c.config.orientation_release_floor, held_stall_s_,
               orientation_release_);
