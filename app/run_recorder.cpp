@@ -107,13 +107,25 @@ bool RunRecorder::collisionTruth(const DualArmModel& model, double t, double& mi
   const size_t surfaces = box_vertices_.size() + 1;
   nearest_tool_distance_ = INFINITY;
   nearest_pair_ = -1;
+  // Ties go to the pair met first in capsule order, the table before the boxes (the order this loop had
+  // before it was sorted), so that held_ticks_ names the same pair whatever the sort does.
+  auto order = [&](size_t capsule, size_t surface) {
+    return capsule * surfaces + (surface + 1 == surfaces ? 0 : surface + 1);
+  };
+  size_t nearest_order = 0;
   auto nearTool = [&](size_t capsule, size_t surface, double d) {
-    if (capsules_[capsule].role != ArmRole::tool || capsules_[capsule].onBody() ||
-        !(d < nearest_tool_distance_))
-      return;
+    if (capsules_[capsule].role != ArmRole::tool || capsules_[capsule].onBody()) return;
+    const size_t o = order(capsule, surface);
+    if (!(d < nearest_tool_distance_) && !(d == nearest_tool_distance_ && o < nearest_order)) return;
     nearest_tool_distance_ = d;
+    nearest_order = o;
     nearest_pair_ = static_cast<int>(capsule * surfaces + surface);
   };
+  // The table first, then the capsule-box pairs by their bounding boxes' gap, the smallest first: the gap
+  // is no longer than the distance, so a pair whose gap cannot beat the figures kept so far (the smallest
+  // distance, the tool's nearest), nor touch, needs no exact distance, and taken in this order few do (a
+  // cluttered run asked GJK for 25 pairs a tick in capsule order; the referee was a sixth of its time).
+  box_pairs_.clear();
   for (size_t ci = 0; ci < capsules_.size(); ++ci) {
     const PlacedCapsule& c = capsules_[ci];
     if (c.onBody()) continue;  // the body stands on the table; scenario loading keeps boxes out of it
@@ -123,23 +135,26 @@ bool RunRecorder::collisionTruth(const DualArmModel& model, double t, double& mi
       nearTool(ci, surfaces - 1, d);
       if (d < 0) penetrated(capsuleName(model, c) + "-table");
     }
-    const Eigen::Vector3d axis[2] = {c.a, c.b};
     const Eigen::Vector3d axis_min = c.a.cwiseMin(c.b), axis_max = c.a.cwiseMax(c.b);
     for (size_t i = 0; i < box_vertices_.size(); ++i) {
       if (i == 0 && c.role == ArmRole::tool && c.link == kArmDof - 1) continue;  // grasping the goal
-      const std::vector<Eigen::Vector3d>& v = box_vertices_[i];
-      // The gap between the axis's bounding box and the box's is no longer than their distance: a pair
-      // that cannot be nearer than every figure kept here, nor touch, needs no exact distance (the
-      // referee's distances were 8 % of a cluttered run's time).
-      const double bound =
+      const double gap =
           (box_min_[i] - axis_max).cwiseMax(axis_min - box_max_[i]).cwiseMax(0.0).norm() - c.radius;
-      const bool tool = c.role == ArmRole::tool;
-      if (bound > 0 && bound >= min_distance && (!tool || bound >= nearest_tool_distance_)) continue;
-      const double d = convexDistance(axis, 2, v.data(), static_cast<int>(v.size())).distance - c.radius;
-      min_distance = std::min(min_distance, d);
-      nearTool(ci, i, d);
-      if (d < 0) penetrated(capsuleName(model, c) + "-" + boxName(i));
+      box_pairs_.push_back({gap, ci, i});
     }
+  }
+  std::sort(box_pairs_.begin(), box_pairs_.end(),
+            [](const BoxPair& a, const BoxPair& b) { return a.gap < b.gap; });
+  for (const BoxPair& p : box_pairs_) {
+    const PlacedCapsule& c = capsules_[p.capsule];
+    const bool tool = c.role == ArmRole::tool;
+    if (p.gap > 0 && p.gap >= min_distance && (!tool || p.gap >= nearest_tool_distance_)) continue;
+    const Eigen::Vector3d axis[2] = {c.a, c.b};
+    const std::vector<Eigen::Vector3d>& v = box_vertices_[p.box];
+    const double d = convexDistance(axis, 2, v.data(), static_cast<int>(v.size())).distance - c.radius;
+    min_distance = std::min(min_distance, d);
+    nearTool(p.capsule, p.box, d);
+    if (d < 0) penetrated(capsuleName(model, c) + "-" + boxName(p.box));
   }
   for (const SelfPair& p : self_pairs_) {
     const PlacedCapsule &a = capsules_[static_cast<size_t>(p.first)],

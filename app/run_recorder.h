@@ -59,6 +59,13 @@ class RunRecorder {
   std::vector<std::vector<Eigen::Vector3d>> box_vertices_;  ///< goal, then occluders, this tick's
   std::vector<Eigen::Vector3d> box_min_, box_max_;          ///< their axis-aligned boxes
   std::vector<Eigen::Vector3d> goal_face_;                  ///< the goal's top face, this tick's
+  /// A capsule and a box with the gap between their bounding boxes less the radius (m): collisionTruth()'s
+  /// order of work.
+  struct BoxPair {
+    double gap;
+    size_t capsule, box;
+  };
+  std::vector<BoxPair> box_pairs_;  ///< this tick's, reused
   /// What holds the tool off a surface: the tool arm's capsule nearest to a box or the table at this tick
   /// (truth), counted on the sliding ticks by (capsule, surface) into a table sized at construction.
   std::vector<std::string> held_names_;  ///< per (capsule, surface): "tool_arm.wrist-occluder"
