@@ -49,7 +49,7 @@ CameraView::CameraView(const CameraIntrinsics& camera, double fov_margin_px, boo
   impl_->camera = camera;
   impl_->fov_margin = fov_margin_px;
   impl_->image.resize(camera.height, camera.width, vpRGBa(kBackground.R, kBackground.G, kBackground.B));
-  if (live && std::getenv("DISPLAY")) {
+  if (opensWindow(live)) {
     impl_->display = std::make_unique<vpDisplayX>();
     impl_->display->init(impl_->image, 40, 40, "clearview: camera view (q quits)");
   }
@@ -59,6 +59,10 @@ CameraView::~CameraView() = default;
 
 void CameraView::setWarning(const std::string& text) {
   impl_->warning = text;
+}
+
+bool CameraView::opensWindow(bool live) {
+  return live && std::getenv("DISPLAY");
 }
 
 bool CameraView::isLive() const {

@@ -27,6 +27,8 @@ class CameraView {
   ~CameraView();
 
   bool isLive() const;
+  /// Would a view built with `live` open a window (is $DISPLAY set)?
+  static bool opensWindow(bool live);
   /// Extends the trails (call every tick; cheap).
   void track(const FeatureSnapshot& features, const Eigen::Vector2d& tool_uv);
   /// Redraws the view from the tick's output (its features and state) and the true tool point.
