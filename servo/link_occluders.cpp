@@ -57,18 +57,24 @@ void updateLinkOccluder(const DualArmModel& model, const CameraIntrinsics& camer
                         OccluderProjection& out, double z_near) {
   const std::array<Eigen::Vector3d, 8> corners = linkBoxCorners(model, ArmRole::tool, box);
   const Eigen::Isometry3d cMb = model.bMc().inverse();
-  const LinkOrigin origin = linkOrigin(model, box.link);
   std::array<Eigen::Vector3d, 8> cP;
   std::array<PointMotion, 8> motions;
-  bool behind = false;
+  int front = 0;
   for (int k = 0; k < 8; ++k) {
     cP[k] = cMb * corners[k];
+    if (cP[k].z() >= z_near) ++front;
+  }
+  // All behind the near plane: nothing of the link is seen and no crossing moves (the camera arm's view
+  // has the tool arm's forearm behind it on some 4 in 10 of a cluttered run's calls with a corner behind).
+  if (front == 0) {
+    out.updateFromMotions(camera, cP.data(), motions.data(), nullptr, 8, z_near);
+    return;
+  }
+  const LinkOrigin origin = linkOrigin(model, box.link);
+  for (int k = 0; k < 8; ++k)
     if (cP[k].z() >= z_near)
       motions[k] = imagePointMotionCarried(model, camera, cP[k], carried(origin, corners[k]));
-    else
-      behind = true;
-  }
-  if (!behind) {
+  if (front == 8) {
     out.updateFromMotions(camera, cP.data(), motions.data(), nullptr, 8, z_near);
     return;
   }
