@@ -30,6 +30,11 @@ struct OutputTick {
   bool collision = false;               ///< ground truth: a penetration (RunRecorder, docs/collision.md)
   double true_min_distance = INFINITY;  ///< ground truth: any capsule to an object or the table, m
   bool stalled = false;                 ///< the operator left waiting this tick (StallMeter)
+  // The loop's side of the tick that the referee (RunRecorder) reads besides q, qd, out and the command.
+  bool command_enabled = false;  ///< the operator's dead-man held
+  bool goal_lost = false;        ///< the observation had lost the goal (the controller holds)
+  bool occluder_lost = false;    ///< ... or an object
+  char failure_cause[160] = {};  ///< why the QP fell back, when it did (Controller::failureCause)
   /// The objects' whole solids as the controller measured them (camera frame), for the MCAP's scene and a
   /// real robot's scene.png; filled only for those (measured_count 0 otherwise).
   std::array<ObservedSolid, kMaxOccluders> measured{};

@@ -103,11 +103,16 @@ void RunOutput::push(const OutputTick& tick, const vpImage<unsigned char>* image
       }
       *slot = tick;
       slot->has_image = image_slot != nullptr;
+      if (config_.paced && config_.observe) config_.observe(*slot);  // the slot is the loop's until push
       ticks_.push();
       return;
     }
     if (config_.paced) {  // no room for the tick: neither it nor its image reaches the outputs
       ++dropped_ticks_;
+      if (config_.observe) {  // but the observer sees it
+        dropped_ = tick;
+        config_.observe(dropped_);
+      }
       return;
     }
     std::this_thread::sleep_for(kFull);
@@ -125,7 +130,7 @@ bool RunOutput::takeEvent(ViewEvent& event) {
 void RunOutput::run() {
   try {
     for (;;) {
-      if (const OutputTick* tick = ticks_.front()) {
+      if (OutputTick* tick = ticks_.front()) {
         process(*tick);
         ticks_.pop();
         continue;
@@ -140,8 +145,9 @@ void RunOutput::run() {
   }
 }
 
-void RunOutput::process(const OutputTick& k) {
+void RunOutput::process(OutputTick& k) {
   State& s = *state_;
+  if (!config_.paced && config_.observe) config_.observe(k);
   if (k.has_image) {
     const TickImage* image = images_.front();
     if (!image || image->k != k.k)  // push() hands each image over just before its tick

@@ -19,6 +19,7 @@
 
 #include <atomic>
 #include <exception>
+#include <functional>
 #include <memory>
 #include <string>
 #include <thread>
@@ -43,8 +44,12 @@ struct RunOutputConfig {
   bool save_view = false;  ///< the last view is saved (camera_view.png): it needs the camera image under it
   bool paced = false;      ///< the loop keeps real-time pace: drop ticks rather than wait for room
   std::size_t capacity = 1024;  ///< ticks the ring holds (4 s at 250 Hz)
-  RunMcapConfig mcap;           ///< the run as an MCAP file (mcap.file empty: none)
-  std::string scene_picture;    ///< scene.png (ScenePicture, of mcap.scenario), empty: none
+  /// Sees every tick before it is logged or drawn and may fill fields of it (the run's referee): on the
+  /// outputs' thread when the loop waits for room, so that its work is off the loop; on the loop's thread,
+  /// inside push(), when the run keeps pace and may drop ticks from the outputs. Empty: none.
+  std::function<void(OutputTick&)> observe;
+  RunMcapConfig mcap;         ///< the run as an MCAP file (mcap.file empty: none)
+  std::string scene_picture;  ///< scene.png (ScenePicture, of mcap.scenario), empty: none
   /// A standing warning in the view's every frame (a safety layer off: unsafeReason()), empty: none.
   std::string warning;
 };
@@ -73,8 +78,8 @@ class RunOutput {
   /// Camera images are of use: drawn under the view, or recorded raw.
   bool wantsImages() const;
   /// Hands over one tick with the camera image captured at it, if any (copied into a preallocated slot;
-  /// the tick's has_image says whether it went along). Rethrows the output thread's failure (e.g. a video
-  /// that cannot be written).
+  /// the tick's has_image says whether it went along). A paced run's observer sees the copy here.
+  /// Rethrows the output thread's failure (e.g. a video that cannot be written, an observer's throw).
   void push(const OutputTick& tick, const vpImage<unsigned char>* image = nullptr);
   /// The window's next event since the last call; false when there is none.
   bool takeEvent(ViewEvent& event);
@@ -94,7 +99,7 @@ class RunOutput {
  private:
   struct State;  ///< what the thread owns: the log, the view, the recordings
   void run();
-  void process(const OutputTick& tick);
+  void process(OutputTick& tick);
   void stop();
   /// Throws the thread's failure, if it had one.
   void rethrowFailure();
@@ -108,6 +113,7 @@ class RunOutput {
   std::atomic<bool> closing_{false}, failed_{false};
   std::exception_ptr failure_;
   long dropped_ticks_ = 0;
+  OutputTick dropped_;  ///< a paced run's tick the ring had no room for, observed
   bool stopped_ = false;
   bool closed_ = false;  ///< finish() succeeded or abandon() ran
   std::thread thread_;

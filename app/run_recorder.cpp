@@ -48,9 +48,10 @@ constexpr double kRippleCutoffHz = 2.0;
 
 }  // namespace
 
-RunRecorder::RunRecorder(const Scenario& sc, long ticks, SimSummary& summary)
+RunRecorder::RunRecorder(const Scenario& sc, const DualArmModel& world, long ticks, SimSummary& summary)
     : sc_(sc),
       sum_(summary),
+      model_(world),
       dt_(1.0 / sc.controller.control_rate_hz),
       tool_ripple_(kRippleCutoffHz, sc.controller.control_rate_hz),
       master_ripple_(kRippleCutoffHz, sc.controller.control_rate_hz) {
@@ -58,7 +59,7 @@ RunRecorder::RunRecorder(const Scenario& sc, long ticks, SimSummary& summary)
   // Every object's counter exists from the start (summary.json lists the zeros; no insertion in the loop).
   for (const SimBox& o : sc.occluders)
     occluded_by_.push_back(&sum_.occluded_ticks_by_object[o.name]);
-  const DualArmModel model = loadRobotModel(sc);
+  const DualArmModel& model = world;
   tool_arm_ = model.description().arm(model.sideOf(ArmRole::tool));
   self_pairs_ = selfPairs(model, sc.controller.collision_config);
   capsules_.reserve(2 * kMaxArmCapsules + kMaxBodyCapsules);
@@ -184,9 +185,11 @@ bool RunRecorder::collisionTruth(const DualArmModel& model, double t, double& mi
   return any;
 }
 
-void RunRecorder::tick(const DualArmModel& model, const TickRecord& r, OutputTick& row) {
-  const double t = r.t;
-  const ControlOutput& out = *r.out;
+void RunRecorder::tick(OutputTick& row) {
+  model_.update(row.q, row.qd);
+  const DualArmModel& model = model_;
+  const double t = row.t;
+  const ControlOutput& out = row.out;
   if (sum_.states.empty() || sum_.states.back() != letter(out.state))
     sum_.states.push_back(letter(out.state));
 
@@ -255,8 +258,8 @@ void RunRecorder::tick(const DualArmModel& model, const TickRecord& r, OutputTic
 
   // The controller's figures.
   const Eigen::Vector3d tcp_c = model.bMc().linear().transpose() * model.tcpVelocity(ArmRole::tool).head<3>();
-  if (r.command->enabled) {
-    tracking_sq_ += (tcp_c - r.command->velocity_c).squaredNorm();
+  if (row.command_enabled) {
+    tracking_sq_ += (tcp_c - row.master_velocity_c).squaredNorm();
     ++tracking_n_;
   }
   // Liveness (issue 28): the operator waiting, the stays in each state, the velocity's ripple. Stalls are
@@ -268,26 +271,21 @@ void RunRecorder::tick(const DualArmModel& model, const TickRecord& r, OutputTic
   constexpr double kHeldTolerance = 0.001;
   const bool held = out.sliding || out.no_way_round ||
                     nearest_tool_distance_ <= sc_.controller.collision_config.security + kHeldTolerance;
-  if (!sum_.goal_reached) stalls_.add(t, dt_, r.command->enabled, r.command->velocity_c, tcp_c, held);
+  if (!sum_.goal_reached) stalls_.add(t, dt_, row.command_enabled, row.master_velocity_c, tcp_c, held);
   row.stalled = !sum_.goal_reached && stalls_.stalled();
   dwell_.add(static_cast<int>(out.state), dt_);
   tool_ripple_.add(tcp_c);
-  master_ripple_.add(r.command->enabled ? r.command->velocity_c : Eigen::Vector3d::Zero());
+  master_ripple_.add(row.command_enabled ? row.master_velocity_c : Eigen::Vector3d::Zero());
   if (out.qp.fallback != QpFallback::none) {
     ++sum_.qp_failures;
-    ++sum_.qp_failures_by_cause[r.failure_cause];
+    ++sum_.qp_failures_by_cause[row.failure_cause];
   }
   if (out.holding) ++sum_.hold_ticks;
-  if (r.observation->goal_lost) ++sum_.goal_lost_ticks;
-  if (r.observation->anyOccluderLost()) ++sum_.occluder_lost_ticks;
+  if (row.goal_lost) ++sum_.goal_lost_ticks;
+  if (row.occluder_lost) ++sum_.occluder_lost_ticks;
   solve_times_.push_back(out.qp.solve_us);
   sum_.inside_events = out.inside_events;
 
-  row.k = r.k;
-  row.t = t;
-  row.q = r.robot->q;
-  row.qd = r.robot->qd;
-  row.master_velocity_c = r.command->velocity_c;
   row.tcp_velocity_c = tcp_c;
   // As is, even behind the camera (log.csv's tool_u, tool_v say where the projection falls).
   const Eigen::Vector3d ct = model.bMc().inverse() * tcp;
@@ -296,8 +294,6 @@ void RunRecorder::tick(const DualArmModel& model, const TickRecord& r, OutputTic
   row.camera_b = cam;
   row.occluded = occluded;
   row.true_margin = true_margin;
-  row.out = out;
-  row.logged = r.k % sc_.log_decimation == 0;
 }
 
 void RunRecorder::finish() {

@@ -8,6 +8,7 @@
 #include "app/run_metrics.h"
 #include "app/scenario.h"
 #include "app/sim_runner.h"
+#include "robots/dual_arm_model.h"
 #include "robots/robot.h"
 #include "servo/collision_constraint.h"
 #include "servo/occlusion_geometry.h"
@@ -18,30 +19,23 @@
 
 namespace clearview::app {
 
-/// What the loop hands the recorder about one tick.
-struct TickRecord {
-  long k = 0;
-  double t = 0;
-  const RobotState* robot = nullptr;
-  const MasterCommand* command = nullptr;
-  const ControlOutput* out = nullptr;
-  const Observation* observation = nullptr;  ///< what the controller saw
-  std::string failure_cause;                 ///< why the QP fell back, when it did
-};
-
 class RunRecorder {
  public:
-  RunRecorder(const Scenario& scenario, long ticks, SimSummary& summary);
+  /// `world`: the robot as the simulated world has it (loadWorldModel: its camera where the world puts it).
+  RunRecorder(const Scenario& scenario, const DualArmModel& world, long ticks, SimSummary& summary);
 
-  /// Ground truth and summary figures of one tick (the model at the tick's robot state); fills `row` with
-  /// the tick (the robot state, the command, the controller's output and the truth).
-  void tick(const DualArmModel& model, const TickRecord& r, OutputTick& row);
+  /// Ground truth and summary figures of one tick, from the loop's side of `row` (k, t, q, qd, the
+  /// command, the controller's output and the observation's flags); fills in the rest (the TCP's figures,
+  /// the truth, stalled). Runs on the outputs' thread (RunOutputConfig::observe) and writes only its own
+  /// fields of the summary; finish() only after that thread has stopped.
+  void tick(OutputTick& row);
   /// Completes the summary's per-tick figures (tracking, solve times).
   void finish();
 
  private:
   const Scenario& sc_;
   SimSummary& sum_;
+  DualArmModel model_;  ///< the world's robot at the tick's state
   OccluderProjection truth_;
   std::vector<long*> occluded_by_;  ///< summary's occluded_ticks_by_object, in the scenario's order
   ArmDescription tool_arm_;         ///< its link boxes occlude too

@@ -348,8 +348,10 @@ class RunLoop {
     sum_.unsafe = unsafeSafetyLayers(sc.controller);
     sum_.occlusion_mode = toString(sc.controller.occlusion);
     sum_.solver = sc.controller.solver;
-    recorder_ = std::make_unique<RunRecorder>(sc, ticks_, sum_);
-    output_ = std::make_unique<RunOutput>(sc.camera, outputConfig(sc, opt, ticks_, realtime(), simulated_));
+    recorder_ = std::make_unique<RunRecorder>(sc, world_model_, ticks_, sum_);
+    RunOutputConfig output = outputConfig(sc, opt, ticks_, realtime(), simulated_);
+    output.observe = [this](OutputTick& row) { recorder_->tick(row); };
+    output_ = std::make_unique<RunOutput>(sc.camera, output);
   }
 
   long ticks() const { return ticks_; }
@@ -516,15 +518,21 @@ bool RunLoop::tick(long k) {
   if (opt_.on_qp && controller_->lastProblem()) opt_.on_qp(k, *controller_->lastProblem());
   state_ = out.state;
 
-  TickRecord record;
-  record.k = k;
-  record.t = t;
-  record.robot = &rs;
-  record.command = &command;
-  record.out = &out;
-  record.observation = &vision_.current();
-  if (out.qp.fallback != QpFallback::none) record.failure_cause = controller_->failureCause(out);
-  recorder_->tick(world_model_, record, row_);              // the ground truth: the world's camera
+  // The loop's side of the tick; the referee (RunRecorder, the outputs' observer) adds the truth.
+  row_.k = k;
+  row_.t = t;
+  row_.q = rs.q;
+  row_.qd = rs.qd;
+  row_.master_velocity_c = command.velocity_c;
+  row_.command_enabled = command.enabled;
+  row_.goal_lost = vision_.current().goal_lost;
+  row_.occluder_lost = vision_.current().anyOccluderLost();
+  row_.failure_cause[0] = '\0';
+  if (out.qp.fallback != QpFallback::none)
+    std::snprintf(row_.failure_cause, sizeof row_.failure_cause, "%s",
+                  controller_->failureCause(out).c_str());
+  row_.out = out;
+  row_.logged = k % sc_.log_decimation == 0;
   if (!opt_.mcap.empty() || (opt_.files && !simulated_)) {  // drawn: the MCAP's scene, a real robot's picture
     const Observation& seen = vision_.current();
     row_.measured_count = seen.occluder_count;

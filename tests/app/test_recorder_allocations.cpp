@@ -20,31 +20,20 @@ namespace {
 TEST(RunRecorder, TickAllocatesNothingAfterWarmUp) {
   const Scenario sc =
       loadScenario(test::dataFile("scenarios/cluttered-table.ini"), {"controller.collision=on"});
-  DualArmModel model = DualArmModel::load(sc.robot_model);
+  const DualArmModel model = DualArmModel::load(sc.robot_model);
   const long ticks = 300;
   SimSummary summary;
-  RunRecorder recorder(sc, ticks, summary);
-  RobotState robot;
-  MasterCommand command;
-  command.enabled = true;
-  command.velocity_c << 0.02, 0.0, 0.0;
-  ControlOutput out;
-  Observation observation;
+  RunRecorder recorder(sc, model, ticks, summary);
   OutputTick row;
   auto tick = [&](long k) {
-    const double t = k * 0.004;
-    robot.q = sc.q0;
-    robot.q.array() += 0.2 * std::sin(2.0 * t);  // both arms sweep
-    robot.qd.setConstant(0.4 * std::cos(2.0 * t));
-    model.update(robot.q, robot.qd);
-    TickRecord record;
-    record.k = k;
-    record.t = t;
-    record.robot = &robot;
-    record.command = &command;
-    record.out = &out;
-    record.observation = &observation;
-    recorder.tick(model, record, row);
+    row.k = k;
+    row.t = k * 0.004;
+    row.q = sc.q0;
+    row.q.array() += 0.2 * std::sin(2.0 * row.t);  // both arms sweep
+    row.qd.setConstant(0.4 * std::cos(2.0 * row.t));
+    row.command_enabled = true;
+    row.master_velocity_c << 0.02, 0.0, 0.0;
+    recorder.tick(row);
   };
   for (long k = 0; k < 50; ++k)
     tick(k);

@@ -10,7 +10,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -165,6 +167,74 @@ TEST(RunOutput, APacedRunCountsWhatItDropsAndWritesTheRest) {
               output.droppedTicks());
   EXPECT_EQ(rows + output.droppedTicks(), 20000);
   EXPECT_GT(rows, 0);
+}
+
+/// The column's index in log.csv's header.
+size_t column(const std::string& header, const std::string& name) {
+  const std::vector<std::string> names = fields(header);
+  const auto it = std::find(names.begin(), names.end(), name);
+  if (it == names.end()) throw std::runtime_error("log.csv has no column " + name);
+  return static_cast<size_t>(it - names.begin());
+}
+
+// The referee (RunRecorder) observes every tick and fills its truth before the row is written: an unpaced
+// run does that on the outputs' thread, off the loop.
+TEST(RunOutput, AnUnpacedRunsObserverFillsEveryTickOnTheOutputsThreadBeforeItsRow) {
+  const fs::path dir = freshDirectory("observer-unpaced");
+  RunOutputConfig config;
+  config.log_file = (dir / "log.csv").string();
+  config.ticks = 3000;
+  config.capacity = 4;
+  long seen = 0, on_loop = 0;
+  const std::thread::id loop = std::this_thread::get_id();
+  config.observe = [&](OutputTick& tick) {
+    ++seen;
+    if (std::this_thread::get_id() == loop) ++on_loop;
+    tick.true_margin = 0.5 * static_cast<double>(tick.k);
+  };
+  RunOutput output(camera(), config);
+  for (long k = 0; k < 3000; ++k)
+    output.push(tickAt(k));
+  output.finish();
+  EXPECT_EQ(seen, 3000);
+  EXPECT_EQ(on_loop, 0) << "the observer ran on the loop's thread";
+  const auto text = lines(config.log_file);
+  ASSERT_EQ(text.size(), 3001u);
+  const size_t margin = column(text[0], "true_occlusion_margin");
+  for (long k = 0; k < 3000; ++k)
+    ASSERT_NEAR(std::stod(fields(text[k + 1])[margin]), 0.5 * k, 1e-9) << "row " << k + 1;
+}
+
+// A paced run drops ticks from the outputs when they fall behind; the referee must still count each one
+// (a collision in a dropped tick is a collision), so there it runs in push(), on the loop's thread.
+TEST(RunOutput, APacedRunsObserverSeesTheTicksItDropsAndFillsTheRowsItWrites) {
+  const fs::path dir = freshDirectory("observer-paced");
+  RunOutputConfig config;
+  config.log_file = (dir / "log.csv").string();
+  config.ticks = 20000;
+  config.capacity = 1;
+  config.paced = true;
+  long seen = 0, off_loop = 0;
+  const std::thread::id loop = std::this_thread::get_id();
+  config.observe = [&](OutputTick& tick) {
+    ++seen;
+    if (std::this_thread::get_id() != loop) ++off_loop;
+    tick.true_margin = 0.5 * static_cast<double>(tick.k);
+  };
+  RunOutput output(camera(), config);
+  for (long k = 0; k < 20000; ++k)
+    output.push(tickAt(k));
+  output.finish();
+  std::printf("capacity 1, 20000 ticks: %ld dropped, %ld observed\n", output.droppedTicks(), seen);
+  EXPECT_EQ(seen, 20000);
+  EXPECT_EQ(off_loop, 0);
+  EXPECT_GT(output.droppedTicks(), 0) << "nothing dropped: the test proves nothing about dropped ticks";
+  const auto text = lines(config.log_file);
+  const size_t margin = column(text[0], "true_occlusion_margin"), time = column(text[0], "t");
+  for (size_t i = 1; i < text.size(); ++i) {
+    const std::vector<std::string> f = fields(text[i]);
+    ASSERT_NEAR(std::stod(f[margin]), 0.5 * std::round(std::stod(f[time]) / 0.004), 1e-9) << "row " << i;
+  }
 }
 
 TEST(RunOutput, APacedRunThatDropsTicksKeepsEachImageWithItsTick) {
