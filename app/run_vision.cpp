@@ -49,11 +49,8 @@ void propagate(const DualArmModel& model, const CameraIntrinsics& cam, Observati
     if (!p.valid) return;
     const Eigen::Vector2d xy = cam.toNormalized(p.uv);
     const Eigen::Vector3d cP(xy.x() * p.depth, xy.y() * p.depth, p.depth);
-    const PointMotion m = imagePointMotion(model, cam, cP, PointCarrier::world, b_velocity);
-    const Vector6d& v = model.cameraVelocity();
-    const Eigen::Vector3d Pdot =
-        -v.head<3>() - v.tail<3>().cross(cP) + model.bMc().linear().transpose() * b_velocity;
-    p.uv += m.rate * dt;
+    const Eigen::Vector3d Pdot = cameraFrameVelocity(model, cP, b_velocity);
+    p.uv += imageRate(cam, cP, Pdot) * dt;
     p.depth += Pdot.z() * dt;
     // A held point the camera has come up to (or passed) is no longer a measurement.
     if (!(p.depth > 0.02) || !p.uv.allFinite()) p.valid = false;

@@ -10,6 +10,22 @@ Eigen::Matrix<double, 2, 6> pointInteractionMatrix(double x, double y, double Z)
   return L;
 }
 
+Eigen::Vector3d cameraFrameVelocity(const DualArmModel& model, const Eigen::Vector3d& P,
+                                    const Eigen::Vector3d& b_velocity) {
+  const Eigen::Matrix3d cRb = model.bMc().linear().transpose();
+  const Vector6d& vc = model.cameraVelocity();
+  const Eigen::Vector3d v = vc.head<3>(), w = vc.tail<3>();
+  const Eigen::Vector3d c_own = cRb * b_velocity;
+  return -v - w.cross(P) + c_own;
+}
+
+Eigen::Vector2d imageRate(const CameraIntrinsics& camera, const Eigen::Vector3d& P,
+                          const Eigen::Vector3d& Pdot) {
+  const double Z = P.z(), x = P.x() / Z, y = P.y() / Z;
+  const double xd = (Pdot.x() - x * Pdot.z()) / Z, yd = (Pdot.y() - y * Pdot.z()) / Z;
+  return {camera.px * xd, camera.py * yd};
+}
+
 namespace {
 
 /// A camera-frame point P whose own motion in the base frame is the velocity bv and the acceleration
@@ -18,11 +34,10 @@ namespace {
 void cameraFrameTerms(const DualArmModel& model, const Eigen::Vector3d& P, const Eigen::Vector3d& bv,
                       const Eigen::Vector3d& a0, Eigen::Vector3d& Pdot, Eigen::Vector3d& D) {
   const Eigen::Matrix3d cRb = model.bMc().linear().transpose();
-  const Vector6d& vc = model.cameraVelocity();
-  const Eigen::Vector3d v = vc.head<3>(), w = vc.tail<3>();
+  const Eigen::Vector3d w = model.cameraVelocity().tail<3>();
   const Vector6d& dc = model.cameraDrift();
   const Eigen::Vector3d c_own = cRb * bv;
-  Pdot = -v - w.cross(P) + c_own;
+  Pdot = cameraFrameVelocity(model, P, bv);
   D = -dc.head<3>() + P.cross(dc.tail<3>()) - w.cross(Pdot) + cRb * a0 - w.cross(c_own);
 }
 
@@ -52,7 +67,6 @@ PointMotion pointMotion(const DualArmModel& model, const CameraIntrinsics& camer
   cameraFrameTerms(model, P, bv, a0, Pdot, D);
 
   const double Z = P.z(), x = P.x() / Z, y = P.y() / Z;
-  const double xd = (Pdot.x() - x * Pdot.z()) / Z, yd = (Pdot.y() - y * Pdot.z()) / Z;
   Eigen::Matrix<double, 2, 3> Q;
   Q << camera.px / Z, 0.0, -camera.px * x / Z, 0.0, camera.py / Z, -camera.py * y / Z;
   const Eigen::Matrix<double, 2, 3> QS = Q * skew(P);
@@ -69,7 +83,7 @@ PointMotion pointMotion(const DualArmModel& model, const CameraIntrinsics& camer
   }
   PointMotion m;
   m.value = camera.toPixel({x, y});
-  m.rate = Eigen::Vector2d(camera.px * xd, camera.py * yd);
+  m.rate = imageRate(camera, P, Pdot);
   m.J.leftCols<kArmDof>().noalias() = QS * Jc.bottomRows<3>();
   m.J.leftCols<kArmDof>().noalias() -= Q * Jc.topRows<3>();
   if (bMt)

@@ -44,6 +44,15 @@ PointMotion imagePointMotion(const DualArmModel& model, const CameraIntrinsics& 
                              const Eigen::Vector3d& b_acceleration = Eigen::Vector3d::Zero(),
                              ScalarMotion* depth = nullptr);
 
+/// The camera-frame velocity \f$ \dot P = -v - \omega \times P + {}^cR_b \dot p_b \f$ of a point P (camera
+/// frame) moving at `b_velocity` in the base frame, and the rate (px/s) of its image point given that
+/// velocity: the first-order part of imagePointMotion(), for what needs no Jacobian (a measurement carried
+/// from one camera frame to the next tick).
+Eigen::Vector3d cameraFrameVelocity(const DualArmModel& model, const Eigen::Vector3d& P,
+                                    const Eigen::Vector3d& b_velocity);
+Eigen::Vector2d imageRate(const CameraIntrinsics& camera, const Eigen::Vector3d& P,
+                          const Eigen::Vector3d& Pdot);
+
 /// A point moved by the tool arm (a point of one of its links): the linear rows of its geometric Jacobian
 /// in the base frame (the tool arm's columns), its velocity and its acceleration at zero joint acceleration.
 struct CarriedPoint {

@@ -103,6 +103,25 @@ TEST_F(Features, MovingObjectPointMatchesFiniteDifferences) {
   }
 }
 
+// The first-order part alone (what carries a measurement between camera frames): the camera-frame velocity
+// against finite differences, and the image rate the very number imagePointMotion() gives.
+TEST_F(Features, CameraFrameVelocityAndImageRateAreImagePointMotionsFirstOrder) {
+  for (int n = 0; n < kStates; ++n) {
+    const test::RandomState s = test::randomState(model, rng);
+    model.update(s.q, s.qd);
+    const Eigen::Vector3d bP = pointInView(), v(0.1, -0.05, 0.08);
+    const Eigen::Vector3d cP = model.bMc().inverse() * bP;
+    const Eigen::Vector3d Pdot = cameraFrameVelocity(model, cP, v);
+    Eigen::Vector3d rate, acc;
+    test::differentiate<Eigen::Vector3d>(
+        model, s, kH, [&](double t) { return Eigen::Vector3d(model.bMc().inverse() * (bP + v * t)); }, rate,
+        acc);
+    EXPECT_LT(test::relativeError(Pdot, rate), kRateTol) << Pdot.transpose() << " vs " << rate.transpose();
+    const PointMotion m = imagePointMotion(model, camera, cP, PointCarrier::world, v);
+    EXPECT_EQ(imageRate(camera, cP, Pdot), m.rate);
+  }
+}
+
 TEST_F(Features, ToolPointCompensatesToolMotionLikeEquation2) {
   int tested = 0;
   while (tested < kStates) {
