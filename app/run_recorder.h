@@ -1,8 +1,9 @@
 #pragma once
 /// \file run_recorder.h
 /// The record of a run: the simulated world's ground truth each tick (occlusion, field of view, margins,
-/// goal reached) and the figures of summary.json that accumulate over the ticks. What it finds goes into
-/// the tick's OutputTick, for log.csv and the view (RunOutput writes them on its own thread).
+/// goal reached) and the figures of summary.json that accumulate over the ticks. It observes each tick on
+/// the outputs' thread (RunOutputConfig::observe) and what it finds goes into the tick's OutputTick, for
+/// log.csv and the view.
 
 #include "app/output_tick.h"
 #include "app/run_metrics.h"
