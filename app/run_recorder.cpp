@@ -80,14 +80,31 @@ RunRecorder::RunRecorder(const Scenario& sc, const DualArmModel& world, long tic
     occluded_by_link_.push_back(&sum_.occluded_ticks_by_object["tool_arm." + box.name]);
 }
 
-bool RunRecorder::collisionTruth(const DualArmModel& model, double t, double& min_distance) {
+bool RunRecorder::collisionTruth(double t, double& min_distance) {
   // The same body and the same pairs as the collision constraint (placeRobotCapsules, selfPairs), against
   // the true boxes: whatever the constraint guards or leaves out, a penetration here is counted.
-  const CollisionConfig& cc = sc_.controller.collision_config;
   capsules_.clear();
-  placeRobotCapsules(model, capsules_);
+  placeRobotCapsules(model_, capsules_);
+  placeBoxes(t);
+  penetrations_ = 0;
+  min_distance = surfaceTruth();
+  selfTruth();
+  objectTruth();
+  sum_.min_object_distance_m = std::min(sum_.min_object_distance_m, min_distance);
+  return penetrations_ > 0;
+}
+
+const SimBox& RunRecorder::box(size_t i) const {
+  return i == 0 ? sc_.goal : sc_.occluders[i - 1];
+}
+
+void RunRecorder::penetrated(const std::string& pair) {
+  ++sum_.collision_ticks_by_pair[pair];
+  ++penetrations_;
+}
+
+void RunRecorder::placeBoxes(double t) {
   box_vertices_.resize(1 + sc_.occluders.size());
-  auto box = [&](size_t i) -> const SimBox& { return i == 0 ? sc_.goal : sc_.occluders[i - 1]; };
   box_min_.resize(box_vertices_.size());
   box_max_.resize(box_vertices_.size());
   for (size_t i = 0; i < box_vertices_.size(); ++i) {
@@ -98,13 +115,12 @@ bool RunRecorder::collisionTruth(const DualArmModel& model, double t, double& mi
       box_max_[i] = box_max_[i].cwiseMax(p);
     }
   }
-  auto boxName = [&](size_t i) { return box(i).name; };
-  bool any = false;
-  auto penetrated = [&](const std::string& pair) {
-    ++sum_.collision_ticks_by_pair[pair];
-    any = true;
-  };
-  min_distance = INFINITY;
+}
+
+double RunRecorder::surfaceTruth() {
+  const DualArmModel& model = model_;
+  const CollisionConfig& cc = sc_.controller.collision_config;
+  double min_distance = INFINITY;
   const size_t surfaces = box_vertices_.size() + 1;
   nearest_tool_distance_ = INFINITY;
   nearest_pair_ = -1;
@@ -155,8 +171,13 @@ bool RunRecorder::collisionTruth(const DualArmModel& model, double t, double& mi
     const double d = convexDistance(axis, 2, v.data(), static_cast<int>(v.size())).distance - c.radius;
     min_distance = std::min(min_distance, d);
     nearTool(p.capsule, p.box, d);
-    if (d < 0) penetrated(capsuleName(model, c) + "-" + boxName(p.box));
+    if (d < 0) penetrated(capsuleName(model, c) + "-" + box(p.box).name);
   }
+  return min_distance;
+}
+
+void RunRecorder::selfTruth() {
+  const DualArmModel& model = model_;
   for (const SelfPair& p : self_pairs_) {
     const PlacedCapsule &a = capsules_[static_cast<size_t>(p.first)],
                         &b = capsules_[static_cast<size_t>(p.second)];
@@ -174,28 +195,61 @@ bool RunRecorder::collisionTruth(const DualArmModel& model, double t, double& mi
     smallest = std::min(smallest, d);
     if (d < 0) penetrated(capsuleName(model, a) + "-" + capsuleName(model, b));
   }
+}
+
+void RunRecorder::objectTruth() {
   // The objects themselves: a moving one through another (scenario loading refuses such paths).
   for (size_t i = 0; i < box_vertices_.size(); ++i)
     for (size_t j = i + 1; j < box_vertices_.size(); ++j)
       if ((box_min_[i].array() <= box_max_[j].array()).all() &&
           (box_min_[j].array() <= box_max_[i].array()).all() &&  // their bounding boxes meet
           SimBox::overlap(box(i), box_vertices_[i], box(j), box_vertices_[j], 0.0))
-        penetrated(boxName(i) + "-" + boxName(j));
-  sum_.min_object_distance_m = std::min(sum_.min_object_distance_m, min_distance);
-  return any;
+        penetrated(box(i).name + "-" + box(j).name);
 }
 
 void RunRecorder::tick(OutputTick& row) {
   model_.update(row.q, row.qd);
-  const DualArmModel& model = model_;
   const double t = row.t;
   const ControlOutput& out = row.out;
   if (sum_.states.empty() || sum_.states.back() != letter(out.state))
     sum_.states.push_back(letter(out.state));
 
   // Ground truth.
-  const Eigen::Vector3d cam = model.bMc().translation(), tcp = model.bMtcp(ArmRole::tool).translation(),
+  const Eigen::Vector3d cam = model_.bMc().translation(), tcp = model_.bMtcp(ArmRole::tool).translation(),
                         goal_top = sc_.goal.topCentreAt(t);
+  row.occluded = hiddenTruth(cam, tcp, goal_top, t);
+  double min_distance = INFINITY;
+  row.collision = collisionTruth(t, min_distance);
+  row.true_min_distance = min_distance;
+  if (row.collision) ++sum_.collision_ticks;
+  if (out.sliding) {
+    ++sum_.sliding_ticks;
+    if (nearest_pair_ >= 0 && static_cast<size_t>(nearest_pair_) < held_ticks_.size())
+      ++held_ticks_[static_cast<size_t>(nearest_pair_)];
+  }
+  if (out.occlusion_yield) ++sum_.occlusion_yields;
+  if (row.occluded) ++sum_.occluded_ticks;
+  viewTruth(tcp, t);
+  row.true_margin = occlusionMarginTruth(tcp, goal_top);
+  sum_.min_occlusion_margin_px = std::min(sum_.min_occlusion_margin_px, row.true_margin);
+  if (!sum_.goal_reached && (tcp - goal_top).norm() <= sc_.goal_tolerance) {
+    sum_.goal_reached = true;
+    sum_.time_to_goal_s = t;
+  }
+
+  const Eigen::Vector3d tcp_c =
+      model_.bMc().linear().transpose() * model_.tcpVelocity(ArmRole::tool).head<3>();
+  controllerFigures(row, tcp_c);
+  row.tcp_velocity_c = tcp_c;
+  // As is, even behind the camera (log.csv's tool_u, tool_v say where the projection falls).
+  const Eigen::Vector3d ct = model_.bMc().inverse() * tcp;
+  row.tool_uv = sc_.camera.toPixel({ct.x() / ct.z(), ct.y() / ct.z()});
+  row.tcp_b = tcp;
+  row.camera_b = cam;
+}
+
+bool RunRecorder::hiddenTruth(const Eigen::Vector3d& cam, const Eigen::Vector3d& tcp,
+                              const Eigen::Vector3d& goal_top, double t) {
   bool occluded = false;
   for (size_t i = 0; i < sc_.occluders.size(); ++i)
     if (sc_.occluders[i].blocks(cam, tcp, t) || sc_.occluders[i].blocks(cam, goal_top, t)) {
@@ -208,27 +262,20 @@ void RunRecorder::tick(OutputTick& row) {
   bool contact = false;
   for (size_t j = 0; j < tool_arm_.link_boxes.size(); ++j) {
     const LinkBox& box = tool_arm_.link_boxes[j];
-    if (distanceToLink(model, box, cam) < kCameraContact) contact = true;
-    if ((!tool_arm_.carriesTcp(box) && linkBlocks(model, box, cam, tcp)) ||
-        (!grasping && linkBlocks(model, box, cam, goal_top))) {
+    if (distanceToLink(model_, box, cam) < kCameraContact) contact = true;
+    if ((!tool_arm_.carriesTcp(box) && linkBlocks(model_, box, cam, tcp)) ||
+        (!grasping && linkBlocks(model_, box, cam, goal_top))) {
       ++*occluded_by_link_[j];
       occluded = true;
     }
   }
   if (contact) ++sum_.camera_link_contact_ticks;
-  double min_distance = INFINITY;
-  row.collision = collisionTruth(model, t, min_distance);
-  row.true_min_distance = min_distance;
-  if (row.collision) ++sum_.collision_ticks;
-  if (out.sliding) {
-    ++sum_.sliding_ticks;
-    if (nearest_pair_ >= 0 && static_cast<size_t>(nearest_pair_) < held_ticks_.size())
-      ++held_ticks_[static_cast<size_t>(nearest_pair_)];
-  }
-  if (out.occlusion_yield) ++sum_.occlusion_yields;
-  if (occluded) ++sum_.occluded_ticks;
+  return occluded;
+}
+
+void RunRecorder::viewTruth(const Eigen::Vector3d& tcp, double t) {
   auto inView = [&](const Eigen::Vector3d& bP) {
-    const CameraIntrinsics::Projection p = sc_.camera.project(model.bMc().inverse() * bP, 0.0);
+    const CameraIntrinsics::Projection p = sc_.camera.project(model_.bMc().inverse() * bP, 0.0);
     return p.in_front && sc_.camera.contains(p.uv);
   };
   bool out_of_view = !inView(tcp);
@@ -238,26 +285,28 @@ void RunRecorder::tick(OutputTick& row) {
   if (out_of_view) ++sum_.fov_exit_ticks;
   if (!out_of_view) all_in_view_once_ = true;
   if (out_of_view && !all_in_view_once_) ++sum_.fov_exit_ticks_start;
+}
+
+double RunRecorder::occlusionMarginTruth(const Eigen::Vector3d& tcp, const Eigen::Vector3d& goal_top) {
   double true_margin = INFINITY;
   for (size_t i = 1; i < box_vertices_.size(); ++i) {  // the occluders' vertices at t (collisionTruth)
     const std::vector<Eigen::Vector3d>& corners = box_vertices_[i];
-    truth_.updatePositions(model, sc_.camera, corners.data(), static_cast<int>(corners.size()));
+    truth_.updatePositions(model_, sc_.camera, corners.data(), static_cast<int>(corners.size()));
     for (const Eigen::Vector3d& p : {tcp, goal_top}) {
-      const CameraIntrinsics::Projection c = sc_.camera.project(model.bMc().inverse() * p, truth_.minDepth());
+      const CameraIntrinsics::Projection c =
+          sc_.camera.project(model_.bMc().inverse() * p, truth_.minDepth());
       if (!c.in_front || truth_.hullSize() < 3) continue;
       double sd;
       truth_.contains(c.uv, &sd);
       true_margin = std::min(true_margin, sd);
     }
   }
-  sum_.min_occlusion_margin_px = std::min(sum_.min_occlusion_margin_px, true_margin);
-  if (!sum_.goal_reached && (tcp - goal_top).norm() <= sc_.goal_tolerance) {
-    sum_.goal_reached = true;
-    sum_.time_to_goal_s = t;
-  }
+  return true_margin;
+}
 
-  // The controller's figures.
-  const Eigen::Vector3d tcp_c = model.bMc().linear().transpose() * model.tcpVelocity(ArmRole::tool).head<3>();
+void RunRecorder::controllerFigures(OutputTick& row, const Eigen::Vector3d& tcp_c) {
+  const double t = row.t;
+  const ControlOutput& out = row.out;
   if (row.command_enabled) {
     tracking_sq_ += (tcp_c - row.master_velocity_c).squaredNorm();
     ++tracking_n_;
@@ -285,15 +334,6 @@ void RunRecorder::tick(OutputTick& row) {
   if (row.occluder_lost) ++sum_.occluder_lost_ticks;
   solve_times_.push_back(out.qp.solve_us);
   sum_.inside_events = out.inside_events;
-
-  row.tcp_velocity_c = tcp_c;
-  // As is, even behind the camera (log.csv's tool_u, tool_v say where the projection falls).
-  const Eigen::Vector3d ct = model.bMc().inverse() * tcp;
-  row.tool_uv = sc_.camera.toPixel({ct.x() / ct.z(), ct.y() / ct.z()});
-  row.tcp_b = tcp;
-  row.camera_b = cam;
-  row.occluded = occluded;
-  row.true_margin = true_margin;
 }
 
 void RunRecorder::finish() {

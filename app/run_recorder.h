@@ -67,8 +67,30 @@ class RunRecorder {
   std::vector<long> held_ticks_;
   int nearest_pair_ = -1;                    ///< this tick's, into held_*
   double nearest_tool_distance_ = INFINITY;  ///< this tick's: that capsule's distance to the surface (m)
+  int penetrations_ = 0;                     ///< this tick's
   /// The 3D truth of one tick: distances into the summary, penetrations counted by pair; true if any.
-  bool collisionTruth(const DualArmModel& model, double t, double& min_distance);
+  bool collisionTruth(double t, double& min_distance);
+  const SimBox& box(size_t i) const;  ///< 0 the goal, then the occluders
+  void penetrated(const std::string& pair);
+  /// The boxes' vertices at t and their axis-aligned bounds.
+  void placeBoxes(double t);
+  /// The capsules against the table and the boxes: the smallest distance (m), the tool arm's nearest.
+  double surfaceTruth();
+  /// The robot's own pairs (the arms', within an arm, the torso's): the run's smallest distances.
+  void selfTruth();
+  /// The objects against each other (a moving one through another).
+  void objectTruth();
+  /// Is the TCP or the goal hidden from the camera (by an object or a tool-arm link)? Counts the hiding
+  /// objects and the camera's contact with a link.
+  bool hiddenTruth(const Eigen::Vector3d& cam, const Eigen::Vector3d& tcp, const Eigen::Vector3d& goal_top,
+                   double t);
+  /// Counts the ticks the TCP or the goal's top face is out of the image.
+  void viewTruth(const Eigen::Vector3d& tcp, double t);
+  /// The smallest signed distance (px) of the TCP and the goal to an object's projected hull (this tick's
+  /// vertices from collisionTruth).
+  double occlusionMarginTruth(const Eigen::Vector3d& tcp, const Eigen::Vector3d& goal_top);
+  /// The controller's and the operator's figures of the tick (tracking, stalls, dwell, ripple, failures).
+  void controllerFigures(OutputTick& row, const Eigen::Vector3d& tcp_c);
 };
 
 }  // namespace clearview::app
