@@ -181,6 +181,16 @@ void ServoFeatures::select(int id) {
 
 void ServoFeatures::update(const DualArmModel& model, const CameraIntrinsics& camera,
                            const Observation& obs) {
+  updatePoints(model, camera, obs);
+  updateOccluders(model, camera, obs);
+  in_grasp_zone = goal_seen && tool_projectable && (tool_c - goal_c).norm() <= grasp_zone;
+  updateSolids(model, camera, obs);
+  roll = cameraRoll(model);
+  axial = cameraAxialMotion(model);
+}
+
+void ServoFeatures::updatePoints(const DualArmModel& model, const CameraIntrinsics& camera,
+                                 const Observation& obs) {
   const Eigen::Isometry3d cMb = model.bMc().inverse();
   const Eigen::Vector3d cT = cMb * model.bMtcp(ArmRole::tool).translation();
   tool_depth = cT.z();
@@ -210,7 +220,10 @@ void ServoFeatures::update(const DualArmModel& model, const CameraIntrinsics& ca
     const Eigen::Vector2d xy = camera.toNormalized(goal_centroid.value);
     goal_c = Eigen::Vector3d(xy.x() * goal_depth, xy.y() * goal_depth, goal_depth);
   }
+}
 
+void ServoFeatures::updateOccluders(const DualArmModel& model, const CameraIntrinsics& camera,
+                                    const Observation& obs) {
   object_count = obs.occluder_count;
   for (int k = 0; k < kMaxOccluderIds; ++k) {
     occluder_seen[k] = false;
@@ -234,8 +247,10 @@ void ServoFeatures::update(const DualArmModel& model, const CameraIntrinsics& ca
     updateLinkOccluder(model, camera, boxes[j], p);
     occluder_seen[kMaxOccluders + j] = p.hullSize() >= 3;
   }
-  in_grasp_zone = goal_seen && tool_projectable && (tool_c - goal_c).norm() <= grasp_zone;
+}
 
+void ServoFeatures::updateSolids(const DualArmModel& model, const CameraIntrinsics& camera,
+                                 const Observation& obs) {
   // The objects in 3D, base frame: each object's whole solid where its pose puts it (the same measurement,
   // the same latency compensation), kept while no pose comes (docs/collision.md).
   const Eigen::Isometry3d& bMc = model.bMc();
@@ -286,9 +301,6 @@ void ServoFeatures::update(const DualArmModel& model, const CameraIntrinsics& ca
     }  // else as last placed (the goal stands still)
     c.seal();
   }
-
-  roll = cameraRoll(model);
-  axial = cameraAxialMotion(model);
 }
 
 void ServoContext::snapshot(FeatureSnapshot& s) const {

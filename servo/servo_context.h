@@ -28,6 +28,14 @@ namespace clearview {
 /// observation: what the tasks regulate and the constraints protect.
 struct ServoFeatures {
   void update(const DualArmModel& model, const CameraIntrinsics& camera, const Observation& observation);
+  /// The parts of update(): the tool's and the goal's image points; the objects' and the tool arm's links'
+  /// projections; the objects' solids in the base frame (the collision constraint's world).
+  void updatePoints(const DualArmModel& model, const CameraIntrinsics& camera,
+                    const Observation& observation);
+  void updateOccluders(const DualArmModel& model, const CameraIntrinsics& camera,
+                       const Observation& observation);
+  void updateSolids(const DualArmModel& model, const CameraIntrinsics& camera,
+                    const Observation& observation);
 
   double grasp_zone = 0.055;   ///< m (ControllerConfig::grasp_zone less grasp_zone_margin)
   bool link_occluders = true;  ///< ControllerConfig::link_occluders
