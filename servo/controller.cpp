@@ -250,6 +250,33 @@ ControlOutput Controller::tick(double t, const RobotState& robot, const Observat
   } else {
     c.updateFeatures(observation);
   }
+  const double slide_us = shapeReference(master, out);
+
+  out.holding = observation.goal_lost || observation.anyOccluderLost();
+  bool solved = false;
+  double probe_us = 0.0;  ///< a rejected S_O exit's solve, counted in the tick's solve time
+  if (!started_) {
+    enter(FsmStateId::setup, t);
+    started_ = true;
+  } else if (out.holding) {
+    entered_at_ += c.dt;  // the time spent holding does not count as time in the state
+  } else {
+    solved = step(t, predicted.qd, out, probe_us);
+  }
+  if (!solved) {
+    if (out.holding)
+      solveHold(predicted.qd, out);
+    else
+      solveCurrent(*current_, predicted.qd, out);
+    out.qp.solve_us += probe_us;
+  }
+  out.build_us += slide_us;
+  finishOutput(predicted.qd, out);
+  return out;
+}
+
+double Controller::shapeReference(const MasterCommand& master, ControlOutput& out) {
+  ServoContext& c = context_;
   Eigen::Vector3d reference_c = master.enabled ? master.velocity_c : Eigen::Vector3d::Zero();
   double slide_us = 0.0;  // counted in the tick's build time
   if (c.config.collision_config.enabled && c.config.collision_config.slide_around) {
@@ -273,65 +300,59 @@ ControlOutput Controller::tick(double t, const RobotState& robot, const Observat
     updateOperatorRelease(master.enabled ? reference_c : Eigen::Vector3d::Zero(),
                           (was_sliding_ && !slidingStallJudged()) || out.no_way_round);
   }
+  return slide_us;
+}
 
-  out.holding = observation.goal_lost || observation.anyOccluderLost();
-  bool solved = false;
-  double probe_us = 0.0;  ///< a rejected S_O exit's solve, counted in the tick's solve time
-  if (!started_) {
-    enter(FsmStateId::setup, t);
-    started_ = true;
-  } else if (out.holding) {
-    entered_at_ += c.dt;  // the time spent holding does not count as time in the state
-  } else {
-    facts_.time_in_state = t - entered_at_;
-    facts_.t = t;
-    if (current_->id() == FsmStateId::occlusion && c.config.occlusion_yield)
-      OcclusionAvoidanceState::trackProgress(c, t);
-    if (current_->id() == FsmStateId::occlusion && occlusion_.yields(c, facts_)) {
-      // Liveness: S_O gives way without the probe (that is the point); the occlusion rows keep guarding and
-      // S_O waits out the cool-down unless a point is hidden.
-      c.memory.occlusion_blocked_until = t + c.config.occlusion_yield_cooldown;
-      enter(occlusion_.yieldTo(c), t);
-      c.memory.yielded = true;
-      out.state_changed = true;
-      out.occlusion_yield = true;
-    } else if (const auto next = current_->transition(c, facts_)) {
-      if (current_->id() == FsmStateId::occlusion) {
-        // Leave S_O only if the destination's own QP, solved now, shows no risk: otherwise S_O would be
-        // re-entered on the next tick (the O -> A -> O chatter of a test made on S_O's damped QP).
-        const double roll_reference = c.tasks.roll.reference()[0];
-        const Eigen::Matrix3d held = c.tasks.tracking.heldOrientation();
-        const auto tool_reference = c.tasks.tool.reference(), tool_rate = c.tasks.tool.referenceRate();
-        const auto goal_reference = c.tasks.goal.reference(), goal_rate = c.tasks.goal.referenceRate();
-        const FsmState& destination = stateObject(*next);
-        destination.start(c);
-        solveCurrent(destination, predicted.qd, out);
-        if (out.qp.fallback == QpFallback::none && !occlusionRisk(c, facts_)) {
-          current_ = &destination;
-          entered_at_ = t;
-          out.state_changed = true;
-          solved = true;
-        } else {
-          probe_us = out.qp.solve_us;
-          c.tasks.roll.setReference(Eigen::Matrix<double, 1, 1>(roll_reference));
-          c.tasks.tracking.holdOrientation(held);
-          c.tasks.tool.setReference(tool_reference, tool_rate);
-          c.tasks.goal.setReference(goal_reference, goal_rate);
-        }
-      } else {
-        enter(*next, t);
-        out.state_changed = true;
-      }
-    }
+bool Controller::step(double t, const JointVector& qd, ControlOutput& out, double& probe_us) {
+  ServoContext& c = context_;
+  facts_.time_in_state = t - entered_at_;
+  facts_.t = t;
+  if (current_->id() == FsmStateId::occlusion && c.config.occlusion_yield)
+    OcclusionAvoidanceState::trackProgress(c, t);
+  if (current_->id() == FsmStateId::occlusion && occlusion_.yields(c, facts_)) {
+    // Liveness: S_O gives way without the probe (that is the point); the occlusion rows keep guarding and
+    // S_O waits out the cool-down unless a point is hidden.
+    c.memory.occlusion_blocked_until = t + c.config.occlusion_yield_cooldown;
+    enter(occlusion_.yieldTo(c), t);
+    c.memory.yielded = true;
+    out.state_changed = true;
+    out.occlusion_yield = true;
+  } else if (const auto next = current_->transition(c, facts_)) {
+    if (current_->id() == FsmStateId::occlusion) return probeExit(*next, t, qd, out, probe_us);
+    enter(*next, t);
+    out.state_changed = true;
   }
-  if (!solved) {
-    if (out.holding)
-      solveHold(predicted.qd, out);
-    else
-      solveCurrent(*current_, predicted.qd, out);
-    out.qp.solve_us += probe_us;
+  return false;
+}
+
+bool Controller::probeExit(FsmStateId next, double t, const JointVector& qd, ControlOutput& out,
+                           double& probe_us) {
+  // Leave S_O only if the destination's own QP, solved now, shows no risk: otherwise S_O would be
+  // re-entered on the next tick (the O -> A -> O chatter of a test made on S_O's damped QP).
+  ServoContext& c = context_;
+  const double roll_reference = c.tasks.roll.reference()[0];
+  const Eigen::Matrix3d held = c.tasks.tracking.heldOrientation();
+  const auto tool_reference = c.tasks.tool.reference(), tool_rate = c.tasks.tool.referenceRate();
+  const auto goal_reference = c.tasks.goal.reference(), goal_rate = c.tasks.goal.referenceRate();
+  const FsmState& destination = stateObject(next);
+  destination.start(c);
+  solveCurrent(destination, qd, out);
+  if (out.qp.fallback == QpFallback::none && !occlusionRisk(c, facts_)) {
+    current_ = &destination;
+    entered_at_ = t;
+    out.state_changed = true;
+    return true;
   }
-  out.build_us += slide_us;
+  probe_us = out.qp.solve_us;
+  c.tasks.roll.setReference(Eigen::Matrix<double, 1, 1>(roll_reference));
+  c.tasks.tracking.holdOrientation(held);
+  c.tasks.tool.setReference(tool_reference, tool_rate);
+  c.tasks.goal.setReference(goal_reference, goal_rate);
+  return false;
+}
+
+void Controller::finishOutput(const JointVector& qd, ControlOutput& out) {
+  ServoContext& c = context_;
   out.operator_release = c.memory.operator_release;
   was_sliding_ = out.sliding;
   predictor_.sent(out.qp.qdd);
@@ -343,11 +364,10 @@ ControlOutput Controller::tick(double t, const RobotState& robot, const Observat
   c.snapshot(out.features);
   out.command.acceleration = out.qp.qdd;
   // A lagged servo closes alpha of the gap per tick: the reference asks 1 / alpha of the change wanted.
-  out.command.velocity = predicted.qd + out.qp.qdd * c.dt / lag_.alpha();
+  out.command.velocity = qd + out.qp.qdd * c.dt / lag_.alpha();
   out.command.has_acceleration = true;
   out.servo_lag_s = lag_.timeConstant(c.dt);
   if (context_.config.servo_lag_compensation) lag_.sent(out.command.velocity);
-  return out;
 }
 
 std::string Controller::failureCause(const ControlOutput& out) const {

@@ -39,6 +39,18 @@ class Controller final : public ServoController {
   void solveCurrent(const FsmState& state, const JointVector& qd, ControlOutput& out);
   void solveHold(const JointVector& qd, ControlOutput& out);
   void solveAssembled(const JointVector& qd, ControlOutput& out);
+  /// The master tracking's reference from the operator's command (with the slide's way round) and the
+  /// operator's release; returns the slide's time (us).
+  double shapeReference(const MasterCommand& master, ControlOutput& out);
+  /// The FSM's step at t: S_O's yield, or the current state's transition (S_O's exit probed). True when
+  /// the probe's solve is the tick's (out holds it).
+  bool step(double t, const JointVector& qd, ControlOutput& out, double& probe_us);
+  /// Leaving S_O for `next` only if next's own QP, solved now, shows no risk; else the references are put
+  /// back and probe_us is the rejected solve's time. True when the exit was taken (out holds its solve).
+  bool probeExit(FsmStateId next, double t, const JointVector& qd, ControlOutput& out, double& probe_us);
+  /// The tick's output after the solve: the FSM's figures, the snapshot, the command for the predicted
+  /// velocity qd.
+  void finishOutput(const JointVector& qd, ControlOutput& out);
   /// FsmMemory::operator_release from this tick's master reference (camera frame, m/s) and the TCP's
   /// velocity at the predicted state; `excused`: the tool is held off a surface (not released for that).
   void updateOperatorRelease(const Eigen::Vector3d& reference_c, bool excused);
