@@ -74,6 +74,32 @@ double OcclusionConstraint::apply(QpProblem& problem) const {
   return margin;
 }
 
+void OcclusionConstraint::appendExitRow(QpProblem& problem, const ProtectedPoint& pp, int n) const {
+  const Eigen::Vector2d& pt = pp.motion->value;
+  // Exit barrier on the nearest edge's line.
+  int nearest = 0;
+  double best = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < n; ++i) {
+    const double dist = distanceToSegment(pt, outline_[i]->value, outline_[(i + 1) % n]->value);
+    if (dist < best) {
+      best = dist;
+      nearest = i;
+    }
+  }
+  const PointMotion& A = *outline_[nearest];
+  const PointMotion& B = *outline_[(nearest + 1) % n];
+  const Eigen::Vector2d e = B.value - A.value;
+  const double len = std::max(e.norm(), 1e-12);
+  const Eigen::Vector2d outward(e.y() / len, -e.x() / len);  // right of a CCW edge is outside
+  const double s = nearestOnSegment(pt, A.value, B.value);
+  // h = n^T (p_t - p_s), the edge direction taken as fixed over the tick.
+  const double h = outward.dot(pt - A.value);
+  const double hd = outward.dot(pp.motion->rate - (A.rate + s * (B.rate - A.rate)));
+  const Eigen::Matrix<double, 1, kDof> Jh = outward.transpose() * (pp.motion->J - (A.J + s * (B.J - A.J)));
+  const double dh = outward.dot(pp.motion->drift - (A.drift + s * (B.drift - A.drift)));
+  problem.appendBarrierRow(Jh, dh, hd, h, config_.exit_lambda);
+}
+
 double OcclusionConstraint::applyPair(QpProblem& problem, int k, const OccluderRef& o) const {
   const OccluderProjection* occluder = o.projection;
   const ProtectedPoint& pp = points_[k];
@@ -110,28 +136,7 @@ double OcclusionConstraint::applyPair(QpProblem& problem, int k, const OccluderR
     // Inside the outline: hidden when it is exact, else only if the solid lies between the camera and the
     // point (ray cast). A point in front of the solid cannot become hidden without passing through it.
     if (!exact && !occluder->hides(pp.cP)) return margin;
-    // Exit barrier on the nearest edge's line.
-    int nearest = 0;
-    double best = std::numeric_limits<double>::infinity();
-    for (int i = 0; i < n; ++i) {
-      const double dist = distanceToSegment(pt, outline_[i]->value, outline_[(i + 1) % n]->value);
-      if (dist < best) {
-        best = dist;
-        nearest = i;
-      }
-    }
-    const PointMotion& A = *outline_[nearest];
-    const PointMotion& B = *outline_[(nearest + 1) % n];
-    const Eigen::Vector2d e = B.value - A.value;
-    const double len = std::max(e.norm(), 1e-12);
-    const Eigen::Vector2d outward(e.y() / len, -e.x() / len);  // right of a CCW edge is outside
-    const double s = nearestOnSegment(pt, A.value, B.value);
-    // h = n^T (p_t - p_s), the edge direction taken as fixed over the tick.
-    const double h = outward.dot(pt - A.value);
-    const double hd = outward.dot(pp.motion->rate - (A.rate + s * (B.rate - A.rate)));
-    const Eigen::Matrix<double, 1, kDof> Jh = outward.transpose() * (pp.motion->J - (A.J + s * (B.J - A.J)));
-    const double dh = outward.dot(pp.motion->drift - (A.drift + s * (B.drift - A.drift)));
-    problem.appendBarrierRow(Jh, dh, hd, h, config_.exit_lambda);
+    appendExitRow(problem, pp, n);
     state = OcclusionState::inside;
     if (previous != OcclusionState::inside) ++inside_events_;
     return signed_distance;

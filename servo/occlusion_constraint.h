@@ -117,6 +117,9 @@ class OcclusionConstraint final : public Constraint {
  private:
   /// The rows of one (point, occluder) pair; returns its margin.
   double applyPair(QpProblem& problem, int point, const OccluderRef& occluder) const;
+  /// The exit barrier of a point inside the guarded outline (outline_, n vertices): on the line of the
+  /// outline's edge nearest to it.
+  void appendExitRow(QpProblem& problem, const ProtectedPoint& point, int n) const;
 
   OcclusionConfig config_;
   int max_ids_;
