@@ -23,9 +23,10 @@ add_library(clearview_servo
   qp_problem.cpp
   qp_solver.cpp
   safe_qp_solve.cpp
-  servo_lag.cpp
   servo_context.cpp
   servo_controller.cpp
+  servo_lag.cpp
+  slide_around.cpp
   vpquadprog_solver.cpp
 )
 clearview_include_root(clearview_servo servo ${CMAKE_CURRENT_SOURCE_DIR})

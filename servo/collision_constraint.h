@@ -130,13 +130,6 @@ struct CollisionPairState {
   double rate = 0.0, drift = 0.0;
 };
 
-/// The way round the last slideAround() took (see there): the object it went around (-1: none) and the
-/// direction, in the base frame.
-struct SlideMemory {
-  int object = -1;
-  Eigen::Vector3d way = Eigen::Vector3d::Zero();
-};
-
 class CollisionConstraint final : public Constraint {
  public:
   CollisionConstraint(std::string name, const DualArmModel* model, const CollisionConfig& config, double dt);
@@ -153,25 +146,6 @@ class CollisionConstraint final : public Constraint {
   double apply(QpProblem& problem) const override;
   RowRange rowsOf(std::string_view part) const override;
 
-  /// Shared autonomy at a surface: the velocity (base frame, m/s) to add to the operator's TCP velocity `v`
-  /// so that the part of it that pushes into an object the tool arm touches (a row at the last apply())
-  /// takes the tool around the object instead, towards the nearest edge of the outline (seen along `v`) of
-  /// the object pushed into fastest. When that way leads into another object (a gap narrower than the tool
-  /// plus 2 d_s), the objects are one obstacle: towards the nearest point across `v` where every tool capsule
-  /// with a row clears every object it has a row against by its radius plus d_s. Zero when nothing blocks
-  /// `v`; blended in from nothing at d_i to the whole blocked speed at d_s. The table has no way around: it
-  /// adds no way of its own, but no way leads into it (the tool arm's capsules from the forearm on, moved
-  /// along the way, keep d_s from it). The camera arm is no obstacle of the way: it moves and gives way by
-  /// itself (the arms' dampers, the image release). With no such way: zero, and `no_way` set (the rows then
-  /// stop the tool at d_s).
-  ///
-  /// With `memory` (kept by the caller from tick to tick), the way taken stays taken while it still leads
-  /// clear within CollisionConfig::slide_keep times the shortest way's length (both marched out along the
-  /// way): two ways about as long were chosen afresh each tick, now one, now the other (the blocking
-  /// capsule changing between the gripper and the fingers), and the tool stood still, held off the box for
-  /// the whole run.
-  Eigen::Vector3d slideAround(const Eigen::Vector3d& v, bool* no_way = nullptr,
-                              SlideMemory* memory = nullptr) const;
   /// A pair's name for messages and summaries, e.g. "camera_arm.wrist-tool_arm.fingers", "tool_arm.fingers-
   /// occluder2", "camera_arm.camera-table" (object k < its count - 1: occluder k; the last: goal). Allocates.
   std::string describe(const CollisionPairState& pair) const;
@@ -179,6 +153,12 @@ class CollisionConstraint final : public Constraint {
   const CollisionConfig& config() const { return config_; }
   const std::vector<PlacedCapsule>& capsules() const { return capsules_; }
   const std::vector<CollisionPairState>& pairs() const { return pairs_; }
+  /// The first pairs(): the tool arm's against the objects and the table (their rows are the tool's
+  /// contacts, slideAround() reads them).
+  int toolContactPairs() const { return tool_contact_pairs_; }
+  /// This tick's objects (setObjects()).
+  const CollisionObject* objects() const { return objects_; }
+  int objectCount() const { return object_count_; }
   /// At the last apply(): the smallest distance between the arms (their links from the elbows on), and
   /// between any capsule and an object or the table (m; +inf when nothing was within reach of the check).
   double minArmDistance() const { return min_arm_; }

@@ -283,7 +283,7 @@ double Controller::shapeReference(const MasterCommand& master, ControlOutput& ou
     const auto start = std::chrono::steady_clock::now();
     const Eigen::Matrix3d bRc = c.model.bMc().linear();
     reference_c += bRc.transpose() *
-                   c.constraints.collision.slideAround(bRc * reference_c, &out.no_way_round, &slide_memory_);
+                   slideAround(c.constraints.collision, bRc * reference_c, &out.no_way_round, &slide_memory_);
     slide_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count();
   }
   c.tasks.tracking.setReference(reference_c);

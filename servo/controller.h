@@ -9,6 +9,7 @@
 #include "servo/safe_qp_solve.h"
 #include "servo/servo_controller.h"
 #include "servo/servo_lag.h"
+#include "servo/slide_around.h"
 
 #include <array>
 #include <memory>

@@ -7,6 +7,7 @@
 #include "servo/collision_geometry.h"
 #include "servo/joint_limit_constraint.h"
 #include "servo/safe_qp_solve.h"
+#include "servo/slide_around.h"
 #include "servo_test_support.h"
 
 #include <gtest/gtest.h>
@@ -440,7 +441,7 @@ TEST_F(CollisionRows, APushIsTurnedTheShortestWayAroundTheBoxes) {
     touching.clear();
     for (const CollisionPairState& p : constraint.pairs())
       if (p.row >= 0 && p.kind == CollisionPairKind::object) touching.push_back(p.first);
-    return constraint.slideAround(push, nullptr, memory);
+    return slideAround(constraint, push, nullptr, memory);
   };
   auto clearingShift = [&](const std::vector<CollisionObject>& objects,
                            const Eigen::Vector3d& dir) -> double {
@@ -546,7 +547,7 @@ TEST_F(CollisionRows, ThePushIsNeverTurnedIntoTheTable) {
     QpProblem problem(constraint.maxRows());
     constraint.apply(problem);
     bool no_way = false;
-    const Eigen::Vector3d s = constraint.slideAround(0.05 * u, &no_way);
+    const Eigen::Vector3d s = slideAround(constraint, 0.05 * u, &no_way);
     if (wall) {
       EXPECT_TRUE(no_way) << trial;
       EXPECT_EQ(s.norm(), 0.0) << trial;
