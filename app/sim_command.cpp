@@ -27,6 +27,56 @@ std::string timestamp() {
   return text;
 }
 
+/// The run's options from the command line (its output files unchecked: runSimCommand checks them).
+SimOptions simOptions(const po::variables_map& vm, const Scenario& scenario) {
+  SimOptions opt;
+  opt.out_dir = vm.count("out") ? vm["out"].as<std::string>()
+                                : (fs::path("runs") / (scenario.name + "-" + timestamp())).string();
+  opt.progress = !vm.count("quiet");
+  opt.plots = !vm.count("no-plots");
+  opt.stop = &stopOnInterrupt();
+  opt.live = !vm.count("headless");
+  if (vm.count("record")) opt.record = vm["record"].as<std::string>();
+  if (vm.count("record-camera")) opt.record_camera = vm["record-camera"].as<std::string>();
+  if (vm.count("mcap"))
+    opt.mcap = vm["mcap"].as<std::string>().empty() ? (fs::path(opt.out_dir) / "run.mcap").string()
+                                                    : vm["mcap"].as<std::string>();
+  return opt;
+}
+
+/// The console's account of a run: the verdict, the states and the figures that judge it, then where its
+/// files are.
+void printResult(const SimSummary& s, const SimOptions& opt) {
+  std::cout << (s.success() ? "success" : "FAILED") << (s.unsafe ? " (UNSAFE: a safety layer off)" : "")
+            << ": states ";
+  for (const auto& st : s.states)
+    std::cout << st;
+  std::cout << "  goal " << (s.goal_reached ? "reached" : "not reached");
+  if (s.goal_reached) std::cout << " at " << s.time_to_goal_s << " s";
+  std::cout << "  occluded ticks " << s.occluded_ticks << "  collision ticks " << s.collision_ticks
+            << "  fov exits " << s.fov_exit_ticks << "  limit violations " << s.joint_limit_violations
+            << "  qp failures " << s.qp_failures << "\n";
+  if (s.collision_ticks > 0) {
+    std::cout << "collisions:";
+    for (const auto& [pair, ticks] : s.collision_ticks_by_pair)
+      if (ticks > 0) std::cout << " " << pair << " " << ticks << " ticks";
+    std::cout << "\n";
+  }
+  if (s.vision_source == "rendered")
+    std::cout << "vision: " << s.vision_frames << " frames, goal found in " << s.goal_seen_frames << " ("
+              << s.goal_found_when_detectable << " of the " << s.goal_detectable_frames
+              << " showing one of its tags), occluder in " << s.occluder_seen_frames << " ("
+              << s.occluder_found_when_detectable << " of " << s.occluder_detectable_frames
+              << "); goal vertex error p50 " << s.goal_error_px_p50 << " px, max " << s.goal_error_px_max
+              << " px; tracker " << s.vision_ms_p50 << " ms p50, render " << s.render_ms_p50
+              << " ms; camera held " << s.hold_ticks << " ticks\n";
+  std::cout << "solve p50 " << s.solve_p50_us << " us, p99 " << s.solve_p99_us << " us; real-time factor "
+            << (s.wall_time_s > 0 ? s.sim_time_s / s.wall_time_s : 0)
+            << (s.interrupted ? " (interrupted)" : "") << "\nresults in " << opt.out_dir
+            << "/ (summary.json, log.csv, scene.png, camera_view.png"
+            << (opt.plots ? ", image_trails.png, velocities.png, states.png" : "") << ")\n";
+}
+
 }  // namespace
 
 int runSimCommand(const std::vector<std::string>& args) {
@@ -71,18 +121,7 @@ int runSimCommand(const std::vector<std::string>& args) {
     std::cerr << "clearview sim: " << e.what() << "\n";
     return kExitUsage;
   }
-  SimOptions opt;
-  opt.out_dir = vm.count("out") ? vm["out"].as<std::string>()
-                                : (fs::path("runs") / (scenario.name + "-" + timestamp())).string();
-  opt.progress = !vm.count("quiet");
-  opt.plots = !vm.count("no-plots");
-  opt.stop = &stopOnInterrupt();
-  opt.live = !vm.count("headless");
-  if (vm.count("record")) opt.record = vm["record"].as<std::string>();
-  if (vm.count("record-camera")) opt.record_camera = vm["record-camera"].as<std::string>();
-  if (vm.count("mcap"))
-    opt.mcap = vm["mcap"].as<std::string>().empty() ? (fs::path(opt.out_dir) / "run.mcap").string()
-                                                    : vm["mcap"].as<std::string>();
+  const SimOptions opt = simOptions(vm, scenario);
   try {
     if (vm.count("mcap") && !vm["mcap"].as<std::string>().empty())
       checkMcapOutputName("--mcap '" + opt.mcap + "'", opt.mcap, opt.out_dir);
@@ -101,34 +140,7 @@ int runSimCommand(const std::vector<std::string>& args) {
               << ", " << toString(scenario.controller.occlusion) << " occlusion constraint, "
               << scenario.controller.solver << ")\n";
     const SimSummary s = runSimulation(scenario, opt);
-    std::cout << (s.success() ? "success" : "FAILED") << (s.unsafe ? " (UNSAFE: a safety layer off)" : "")
-              << ": states ";
-    for (const auto& st : s.states)
-      std::cout << st;
-    std::cout << "  goal " << (s.goal_reached ? "reached" : "not reached");
-    if (s.goal_reached) std::cout << " at " << s.time_to_goal_s << " s";
-    std::cout << "  occluded ticks " << s.occluded_ticks << "  collision ticks " << s.collision_ticks
-              << "  fov exits " << s.fov_exit_ticks << "  limit violations " << s.joint_limit_violations
-              << "  qp failures " << s.qp_failures << "\n";
-    if (s.collision_ticks > 0) {
-      std::cout << "collisions:";
-      for (const auto& [pair, ticks] : s.collision_ticks_by_pair)
-        if (ticks > 0) std::cout << " " << pair << " " << ticks << " ticks";
-      std::cout << "\n";
-    }
-    if (s.vision_source == "rendered")
-      std::cout << "vision: " << s.vision_frames << " frames, goal found in " << s.goal_seen_frames << " ("
-                << s.goal_found_when_detectable << " of the " << s.goal_detectable_frames
-                << " showing one of its tags), occluder in " << s.occluder_seen_frames << " ("
-                << s.occluder_found_when_detectable << " of " << s.occluder_detectable_frames
-                << "); goal vertex error p50 " << s.goal_error_px_p50 << " px, max " << s.goal_error_px_max
-                << " px; tracker " << s.vision_ms_p50 << " ms p50, render " << s.render_ms_p50
-                << " ms; camera held " << s.hold_ticks << " ticks\n";
-    std::cout << "solve p50 " << s.solve_p50_us << " us, p99 " << s.solve_p99_us << " us; real-time factor "
-              << (s.wall_time_s > 0 ? s.sim_time_s / s.wall_time_s : 0)
-              << (s.interrupted ? " (interrupted)" : "") << "\nresults in " << opt.out_dir
-              << "/ (summary.json, log.csv, scene.png, camera_view.png"
-              << (opt.plots ? ", image_trails.png, velocities.png, states.png" : "") << ")\n";
+    printResult(s, opt);
     if (!opt.mcap.empty()) std::cout << "MCAP: " << opt.mcap << " (docs/viewing.md)\n";
     return s.interrupted ? kExitFailure : kExitOk;
   } catch (const std::exception& e) {
