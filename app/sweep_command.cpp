@@ -383,94 +383,143 @@ int writeSlurmJob(const std::vector<std::string>& args, const po::variables_map&
 
 }  // namespace
 
-int runSweepCommand(const std::vector<std::string>& args) {
-  if (!args.empty() && args.front() == "merge") return runSweepMerge({args.begin() + 1, args.end()});
-  po::variables_map vm;
-  std::string config_dir;
-  if (const std::optional<int> exit_code = parseSweepArguments(args, vm, config_dir)) return *exit_code;
+/// What `clearview sweep` is asked to do, from its options (and the sweep file's).
+struct SweepRequest {
+  std::vector<std::string> scenarios, modes, sets;
+  int samples = 200, jobs = 1;
+  unsigned long seed = 1;
+  double clearance = 0.01;
+  SweepShard shard;
+  bool job_only = false;  ///< --slurm: write the shards' job, draw nothing
+  std::string out_dir;
+};
 
-  std::vector<std::string> scenarios;
+/// Every mode known and named once (else says which is not).
+bool modesAreKnownAndDistinct(const std::vector<std::string>& modes) {
+  for (size_t i = 0; i < modes.size(); ++i) {
+    const std::string& m = modes[i];
+    if (m != "qp-fsm" && m != "ibvs" && m != "qp-no-occlusion") {
+      std::cerr << "clearview sweep: --modes: unknown mode '" << m << "' (qp-fsm, ibvs, qp-no-occlusion)\n";
+      return false;
+    }
+    if (std::find(modes.begin(), modes.begin() + i, m) != modes.begin() + i) {
+      std::cerr << "clearview sweep: --modes: '" << m << "' is named twice (every case would run twice)\n";
+      return false;
+    }
+  }
+  return true;
+}
+
+/// The request checked, or the exit code (its message said) when an option is out of its range.
+std::optional<int> readSweepRequest(const po::variables_map& vm, const std::string& config_dir,
+                                    SweepRequest& r) {
   if (vm.count("scenario"))
     for (std::string s : vm["scenario"].as<std::vector<std::string>>()) {
       // A path from the sweep file is relative to it; from the command line, to the working directory.
       if (!config_dir.empty() && fs::path(s).is_relative() && !fs::exists(s))
         s = (fs::path(config_dir) / s).string();
-      scenarios.push_back(fs::path(s).lexically_normal().string());
+      r.scenarios.push_back(fs::path(s).lexically_normal().string());
     }
-  if (scenarios.empty())
-    scenarios.push_back((fs::path(dataDirectory()) / "scenarios" / "reach-behind-occluder.ini").string());
-  const int samples = vm.count("samples") ? vm["samples"].as<int>() : 200;
+  if (r.scenarios.empty())
+    r.scenarios.push_back((fs::path(dataDirectory()) / "scenarios" / "reach-behind-occluder.ini").string());
+  r.samples = vm.count("samples") ? vm["samples"].as<int>() : 200;
   long seed_value = 1;
   if (vm.count("seed") && !parseCount(vm["seed"].as<std::string>(), seed_value)) {
     std::cerr << "clearview sweep: --seed '" << vm["seed"].as<std::string>()
               << "': expected a whole number, 0 or more\n";
     return kExitUsage;
   }
-  const unsigned long seed = static_cast<unsigned long>(seed_value);
-  const std::vector<std::string> modes =
-      splitList(vm.count("modes") ? vm["modes"].as<std::string>() : "qp-fsm,ibvs,qp-no-occlusion");
+  r.seed = static_cast<unsigned long>(seed_value);
+  r.modes = splitList(vm.count("modes") ? vm["modes"].as<std::string>() : "qp-fsm,ibvs,qp-no-occlusion");
   const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  const int jobs = vm.count("jobs") ? vm["jobs"].as<int>() : cores;
-  const double clearance = vm.count("clearance") ? vm["clearance"].as<double>() : 0.01;
-  const std::vector<std::string> sets =
-      vm.count("set") ? vm["set"].as<std::vector<std::string>>() : std::vector<std::string>();
-  SweepShard shard;
+  r.jobs = vm.count("jobs") ? vm["jobs"].as<int>() : cores;
+  r.clearance = vm.count("clearance") ? vm["clearance"].as<double>() : 0.01;
+  r.sets = vm.count("set") ? vm["set"].as<std::vector<std::string>>() : std::vector<std::string>();
   try {
     if (vm.count("shard"))
-      shard = parseShard(vm["shard"].as<std::string>(), std::getenv("SLURM_ARRAY_TASK_ID"));
+      r.shard = parseShard(vm["shard"].as<std::string>(), std::getenv("SLURM_ARRAY_TASK_ID"));
   } catch (const std::exception& e) {
     std::cerr << "clearview sweep: " << e.what() << "\n";
     return kExitUsage;
   }
   // The bounds keep a process's drawing to kMaxCasesPerProcess, and the threads to what a machine runs.
   constexpr int kMaxSamples = 1000000, kMaxJobs = 256;
-  const bool job_only = vm.count("slurm") > 0;  // writes the shards' job: this process draws nothing
-  if (samples < 1 || samples > kMaxSamples || jobs < 1 || jobs > kMaxJobs || modes.empty() ||
-      !(clearance >= 0)) {
-    std::cerr << "clearview sweep: --samples must be 1.." << kMaxSamples << " (got " << samples
-              << "), --jobs 1.." << kMaxJobs << " (got " << jobs
-              << "), --modes not empty, --clearance >= 0 (got " << clearance << ")\n";
+  r.job_only = vm.count("slurm") > 0;  // writes the shards' job: this process draws nothing
+  if (r.samples < 1 || r.samples > kMaxSamples || r.jobs < 1 || r.jobs > kMaxJobs || r.modes.empty() ||
+      !(r.clearance >= 0)) {
+    std::cerr << "clearview sweep: --samples must be 1.." << kMaxSamples << " (got " << r.samples
+              << "), --jobs 1.." << kMaxJobs << " (got " << r.jobs
+              << "), --modes not empty, --clearance >= 0 (got " << r.clearance << ")\n";
     return kExitUsage;
   }
-  if (!job_only && (samples - shard.k + shard.n - 1) / shard.n > kMaxCasesPerProcess) {
-    std::cerr << "clearview sweep: --samples " << samples << " gives "
-              << (samples - shard.k + shard.n - 1) / shard.n << " cases to this process, more than "
+  if (!r.job_only && (r.samples - r.shard.k + r.shard.n - 1) / r.shard.n > kMaxCasesPerProcess) {
+    std::cerr << "clearview sweep: --samples " << r.samples << " gives "
+              << (r.samples - r.shard.k + r.shard.n - 1) / r.shard.n << " cases to this process, more than "
               << kMaxCasesPerProcess << ": split the family with --shard K/N (or --slurm N)\n";
     return kExitUsage;
   }
   if (vm.count("mcap-case"))
     for (int c : vm["mcap-case"].as<std::vector<int>>())
-      if (c < 0 || c >= samples) {
-        std::cerr << "clearview sweep: --mcap-case " << c << ": expected a case index 0.." << samples - 1
+      if (c < 0 || c >= r.samples) {
+        std::cerr << "clearview sweep: --mcap-case " << c << ": expected a case index 0.." << r.samples - 1
                   << "\n";
         return kExitUsage;
       }
-  if (shard.k >= samples) {
-    std::cerr << "clearview sweep: --shard " << shard.label() << " has no case of the " << samples
+  if (r.shard.k >= r.samples) {
+    std::cerr << "clearview sweep: --shard " << r.shard.label() << " has no case of the " << r.samples
               << " (use N no larger than --samples)\n";
     return kExitUsage;
   }
-  for (size_t i = 0; i < modes.size(); ++i) {
-    const std::string& m = modes[i];
-    if (m != "qp-fsm" && m != "ibvs" && m != "qp-no-occlusion") {
-      std::cerr << "clearview sweep: --modes: unknown mode '" << m << "' (qp-fsm, ibvs, qp-no-occlusion)\n";
-      return kExitUsage;
-    }
-    if (std::find(modes.begin(), modes.begin() + i, m) != modes.begin() + i) {
-      std::cerr << "clearview sweep: --modes: '" << m << "' is named twice (every case would run twice)\n";
-      return kExitUsage;
-    }
-  }
+  if (!modesAreKnownAndDistinct(r.modes)) return kExitUsage;
   try {
-    rejectRepeatedSets(sets);
+    rejectRepeatedSets(r.sets);
   } catch (const std::exception& e) {
     std::cerr << "clearview sweep: " << e.what() << "\n";
     return kExitUsage;
   }
-  const std::string out_dir =
-      vm.count("out")
-          ? vm["out"].as<std::string>()
-          : (fs::path("runs") / ("sweep-" + fs::path(scenarios.front()).stem().string())).string();
+  r.out_dir = vm.count("out")
+                  ? vm["out"].as<std::string>()
+                  : (fs::path("runs") / ("sweep-" + fs::path(r.scenarios.front()).stem().string())).string();
+
+  return std::nullopt;
+}
+
+/// The cases --mcap-case asks to record (each said when it is not run here).
+std::set<int> mcapCases(const po::variables_map& vm, const std::vector<SweepCase>& cases,
+                        const SweepShard& shard) {
+  std::set<int> mcap_cases;
+  if (vm.count("mcap-case"))
+    for (int c : vm["mcap-case"].as<std::vector<int>>()) {
+      const auto it =
+          std::find_if(cases.begin(), cases.end(), [c](const SweepCase& x) { return x.index == c; });
+      if (it == cases.end())
+        std::cerr << "clearview sweep: --mcap-case " << c << ": not a case of "
+                  << (shard.n > 1 ? "this shard" : "the family") << ", no MCAP file\n";
+      else if (!it->invalid.empty())
+        std::cerr << "clearview sweep: --mcap-case " << c << ": not run (" << it->invalid
+                  << "), no MCAP file\n";
+      mcap_cases.insert(c);
+    }
+  return mcap_cases;
+}
+
+int runSweepCommand(const std::vector<std::string>& args) {
+  if (!args.empty() && args.front() == "merge") return runSweepMerge({args.begin() + 1, args.end()});
+  po::variables_map vm;
+  std::string config_dir;
+  if (const std::optional<int> exit_code = parseSweepArguments(args, vm, config_dir)) return *exit_code;
+
+  SweepRequest r;
+  if (const std::optional<int> exit_code = readSweepRequest(vm, config_dir, r)) return *exit_code;
+  const std::vector<std::string>& scenarios = r.scenarios;
+  const std::vector<std::string>& modes = r.modes;
+  const std::vector<std::string>& sets = r.sets;
+  const int samples = r.samples, jobs = r.jobs;
+  const unsigned long seed = r.seed;
+  const double clearance = r.clearance;
+  const SweepShard& shard = r.shard;
+  const bool job_only = r.job_only;
+  const std::string& out_dir = r.out_dir;
 
   // Ctrl-C from here on ends the sweep with the report of what was done (exit 1), also while the family
   // is still being drawn (a large one takes a while; the signal killed the process then).
@@ -508,19 +557,7 @@ int runSweepCommand(const std::vector<std::string>& args) {
             << modes.size() << " modes = " << work.size() << " runs on " << jobs << " jobs; results in "
             << out_dir << "/\n";
 
-  std::set<int> mcap_cases;
-  if (vm.count("mcap-case"))
-    for (int c : vm["mcap-case"].as<std::vector<int>>()) {
-      const auto it =
-          std::find_if(cases.begin(), cases.end(), [c](const SweepCase& x) { return x.index == c; });
-      if (it == cases.end())
-        std::cerr << "clearview sweep: --mcap-case " << c << ": not a case of "
-                  << (shard.n > 1 ? "this shard" : "the family") << ", no MCAP file\n";
-      else if (!it->invalid.empty())
-        std::cerr << "clearview sweep: --mcap-case " << c << ": not run (" << it->invalid
-                  << "), no MCAP file\n";
-      mcap_cases.insert(c);
-    }
+  const std::set<int> mcap_cases = mcapCases(vm, cases, shard);
   if (vm.count("dry-run")) work.clear();
   const std::string first_error = runAll(work, runs, out_dir, jobs, stop, !vm.count("quiet"), mcap_cases);
   if (!first_error.empty()) std::cerr << "clearview sweep: a run failed: " << first_error << "\n";
