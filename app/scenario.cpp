@@ -710,22 +710,12 @@ DualArmModel loadRobotModel(const Scenario& sc) {
   return DualArmModel(d);
 }
 
-Scenario loadScenario(const std::string& file, const std::vector<std::string>& overrides) {
-  const Settings s = scenarioSettings(file, overrides);
-  const SettingsSchema& schema = scenarioSchema();
-  schema.check(s, file + " (or the controller defaults, or --set)");  // every key, before any is used
+namespace {
 
-  Scenario sc;
-  sc.file = file;
-  sc.name = fs::path(file).stem().string();
-  sc.duration = schema.number(s, "duration");
-  sc.seed = static_cast<unsigned>(schema.integer(s, "seed"));
-  if (s.has("log.decimation")) sc.log_decimation = static_cast<int>(schema.integer(s, "log.decimation"));
-  sc.controller.control_rate_hz = schema.number(s, "control.rate_hz");
-  sc.vision_rate_hz = schema.number(s, "vision.rate_hz");
-  sc.vision_noise_px = schema.number(s, "vision.noise_px");
-  sc.vision_latency_ms = schema.number(s, "vision.latency_ms");
-
+/// loadScenario()'s parts, in the order their keys are checked: the controller's keys and their
+/// consistency; the goal and the occluders; the operator; the robot (its model, start and response); the
+/// camera and the vision.
+void readController(const Settings& s, const SettingsSchema& schema, Scenario& sc) {
   const std::string mode = schema.choice(s, "controller.mode");
   sc.controller.mode = mode == "qp-fsm" ? ControllerMode::qp_fsm
                        : mode == "ibvs" ? ControllerMode::ibvs
@@ -761,6 +751,9 @@ Scenario loadScenario(const std::string& file, const std::vector<std::string>& o
                         formatBound(sc.controller.grasp_zone_margin) +
                         " m is more than controller.grasp_zone (" + formatBound(sc.controller.grasp_zone) +
                         " m): the gripper could never come over the goal");
+}
+
+void readObjects(const Settings& s, const SettingsSchema& schema, Scenario& sc) {
   sc.goal.name = "goal";
   readBox(s, "goal", sc.goal);
   sc.goal_tolerance = schema.number(s, "goal.tolerance");
@@ -782,7 +775,9 @@ Scenario loadScenario(const std::string& file, const std::vector<std::string>& o
   sc.controller.occluder_vertices.clear();
   for (const SimBox& box : sc.occluders)
     sc.controller.occluder_vertices.push_back(static_cast<int>(box.model->points.size()));
+}
 
+void readOperator(const Settings& s, const SettingsSchema& schema, Scenario& sc) {
   if (s.has("operator.replay") && !s.text("operator.replay").empty())
     sc.operator_replay = s.path("operator.replay");
   if (!sc.operator_replay.empty() && !fs::is_regular_file(sc.operator_replay))
@@ -804,7 +799,9 @@ Scenario loadScenario(const std::string& file, const std::vector<std::string>& o
   if (s.has("operator.max_speed")) sc.mapping.max_speed = schema.number(s, "operator.max_speed");
   if (s.has("operator.max_acceleration"))
     sc.mapping.max_acceleration = schema.number(s, "operator.max_acceleration");
+}
 
+void readRobot(const Settings& s, const SettingsSchema& schema, Scenario& sc) {
   sc.robot_model = s.path("robot.model");
   if (!fs::is_regular_file(sc.robot_model))
     throw SettingsError(s.where("robot.model") + ": " + sc.robot_model + ": no such robot model file");
@@ -829,6 +826,9 @@ Scenario loadScenario(const std::string& file, const std::vector<std::string>& o
   sc.robot_lag_s = s.has("robot.lag_ms") ? schema.number(s, "robot.lag_ms") * 1e-3 : 0.0;
   // The controller compensates the latency it is told of (on hardware: the measured EGM latency).
   sc.controller.command_latency_ticks = sc.robot_latency_ticks;
+}
+
+void readCamera(const Settings& s, Scenario& sc) {
   sc.camera_file = s.path("camera.calibration");
   sc.camera_name = s.text("camera.name");
   try {
@@ -847,6 +847,31 @@ Scenario loadScenario(const std::string& file, const std::vector<std::string>& o
       sc.controller.occluder_vertices.push_back(
           std::min(static_cast<int>(o->model.points.size()), kMaxOccluderVertices));
   }
+}
+
+}  // namespace
+
+Scenario loadScenario(const std::string& file, const std::vector<std::string>& overrides) {
+  const Settings s = scenarioSettings(file, overrides);
+  const SettingsSchema& schema = scenarioSchema();
+  schema.check(s, file + " (or the controller defaults, or --set)");  // every key, before any is used
+
+  Scenario sc;
+  sc.file = file;
+  sc.name = fs::path(file).stem().string();
+  sc.duration = schema.number(s, "duration");
+  sc.seed = static_cast<unsigned>(schema.integer(s, "seed"));
+  if (s.has("log.decimation")) sc.log_decimation = static_cast<int>(schema.integer(s, "log.decimation"));
+  sc.controller.control_rate_hz = schema.number(s, "control.rate_hz");
+  sc.vision_rate_hz = schema.number(s, "vision.rate_hz");
+  sc.vision_noise_px = schema.number(s, "vision.noise_px");
+  sc.vision_latency_ms = schema.number(s, "vision.latency_ms");
+
+  readController(s, schema, sc);
+  readObjects(s, schema, sc);
+  readOperator(s, schema, sc);
+  readRobot(s, schema, sc);
+  readCamera(s, sc);
   checkPlausible(s, sc);
   checkWorld(sc, file);
   return sc;
