@@ -101,6 +101,111 @@ SweepVariation parseVariation(const std::string& spec) {
   return v;
 }
 
+namespace {
+
+using Rng = std::mt19937_64;
+
+/// --vary extra_boxes=LO:HI: that many boxes more, each on the table where it stands clear of the others
+/// (their overrides into extra_boxes, after the others').
+void drawExtraBoxes(const SweepVariation& v, const Settings& base, Rng& rng, SweepCase& c,
+                    std::vector<std::string>& extra_boxes) {
+  const int lo = static_cast<int>(std::ceil(v.lo)), hi = static_cast<int>(std::floor(v.hi));
+  if (lo < 0 || hi < lo || hi > kMaxOccluders)
+    throw SettingsError("--vary '" + v.spec + "': the count must be whole numbers in [0, " +
+                        std::to_string(kMaxOccluders) + "]");
+  const int n = std::uniform_int_distribution<int>(lo, hi)(rng);
+  c.drawn.push_back(n);
+  // The first free sections: occluder2, occluder3, ... (the scene's own boxes keep theirs).
+  int k = 2, made = 0;
+  auto u = [&](double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); };
+  using R = ExtraBoxRanges;
+  // Footprints (x, y, half sides) already on the table: the goal and the scene's boxes, then the new
+  // ones. A new box is redrawn (up to kTries times) while it would stand within kGap of one of them:
+  // boxes are solid, and a case is not thrown away for a draw the table would not allow.
+  std::vector<Eigen::Vector4d> footprints;
+  auto addFootprint = [&](const std::string& b) {
+    if (!base.has(b + ".position") || !base.has(b + ".size")) return;
+    const std::vector<double> p = base.numberList(b + ".position"), sz = base.numberList(b + ".size");
+    if (p.size() == 3 && sz.size() == 3) footprints.emplace_back(p[0], p[1], 0.5 * sz[0], 0.5 * sz[1]);
+  };
+  addFootprint("goal");
+  addFootprint("occluder");
+  constexpr int kTries = 50;
+  constexpr double kGap = 0.01;  // m
+  for (; made < n; ++k) {
+    const std::string box = "occluder" + std::to_string(k);
+    if (k > kMaxOccluders)
+      throw SettingsError("--vary '" + v.spec + "': " + c.scenario_file +
+                          " leaves too few box sections free");
+    if (base.has(box + ".position")) {
+      addFootprint(box);
+      continue;
+    }
+    double x = 0, y = 0, sx = 0, sy = 0, h = 0;
+    for (int attempt = 0; attempt < kTries; ++attempt) {
+      x = u(R::x_lo, R::x_hi);
+      y = u(R::y_lo, R::y_hi);
+      sx = u(R::side_lo, R::side_hi);
+      sy = u(R::side_lo, R::side_hi);
+      h = u(R::height_lo, R::height_hi);
+      bool clear = true;
+      for (const Eigen::Vector4d& f : footprints)
+        clear = clear && (std::abs(x - f[0]) >= 0.5 * sx + f[2] + kGap ||
+                          std::abs(y - f[1]) >= 0.5 * sy + f[3] + kGap);
+      if (clear) break;
+    }
+    footprints.emplace_back(x, y, 0.5 * sx, 0.5 * sy);
+    extra_boxes.push_back(box + ".position=" + formatNumber(x) + " " + formatNumber(y) + " " +
+                          formatNumber(0.5 * h));
+    extra_boxes.push_back(box + ".size=" + formatNumber(sx) + " " + formatNumber(sy) + " " + formatNumber(h));
+    ++made;
+  }
+}
+
+/// --vary BOX.height: the box's size.z, its bottom kept where it is (a box standing on the table stays on
+/// it).
+void drawHeight(const SweepVariation& v, const std::string& height, const Settings& base, Rng& rng,
+                SweepCase& c, std::map<std::string, std::vector<double>>& values) {
+  const std::string box = v.key.substr(0, v.key.size() - height.size());
+  for (const char* part : {".size", ".position"}) {
+    if (!base.has(box + part))
+      throw SettingsError("--vary '" + v.spec + "': " + c.scenario_file + " has no key '" + box + part + "'");
+    if (!values.count(box + part)) values[box + part] = base.numberList(box + part);
+  }
+  std::vector<double>&size = values[box + ".size"], &position = values[box + ".position"];
+  if (size.size() != 3 || position.size() != 3 || v.component >= 0)
+    throw SettingsError("--vary '" + v.spec + "': " + box + ".size and .position must be three numbers");
+  const double r = std::uniform_real_distribution<double>(v.lo, v.hi)(rng);
+  c.drawn.push_back(r);
+  const double bottom = position[2] - 0.5 * size[2];
+  size[2] = v.op == SweepVariation::Op::set ? r : v.op == SweepVariation::Op::add ? size[2] + r : size[2] * r;
+  position[2] = bottom + 0.5 * size[2];
+}
+
+/// --vary KEY: a number, or a component of three, set, moved or scaled.
+void drawValue(const SweepVariation& v, const Settings& base, Rng& rng, SweepCase& c,
+               std::map<std::string, std::vector<double>>& values) {
+  if (!base.has(v.key))
+    throw SettingsError("--vary '" + v.spec + "': " + c.scenario_file + " has no key '" + v.key + "'");
+  if (!values.count(v.key)) values[v.key] = base.numberList(v.key);
+  std::vector<double>& value = values[v.key];
+  if (v.component >= 0 && value.size() != 3)
+    throw SettingsError("--vary '" + v.spec + "': " + base.where(v.key) + " is not three numbers");
+  if (v.component < 0 && value.size() != 1 && v.op != SweepVariation::Op::scale)
+    throw SettingsError("--vary '" + v.spec + "': " + base.where(v.key) +
+                        " has several numbers: name a component (.x, .y, .z) or scale it (*=)");
+  const double r = std::uniform_real_distribution<double>(v.lo, v.hi)(rng);
+  c.drawn.push_back(r);
+  for (size_t i = 0; i < value.size(); ++i) {
+    if (v.component >= 0 && static_cast<int>(i) != v.component) continue;
+    value[i] = v.op == SweepVariation::Op::set   ? r
+               : v.op == SweepVariation::Op::add ? value[i] + r
+                                                 : value[i] * r;
+  }
+}
+
+}  // namespace
+
 SweepCase makeSweepCase(int index, const std::vector<std::string>& scenarios,
                         const std::vector<SweepVariation>& variations, unsigned long seed,
                         const std::vector<std::string>& sets) {
@@ -117,100 +222,16 @@ SweepCase makeSweepCase(int index, const std::vector<std::string>& scenarios,
   std::vector<std::string> extra_boxes;  ///< overrides of the boxes extra_boxes adds, after the others
   for (const SweepVariation& v : variations) {
     if (v.key == "extra_boxes") {
-      const int lo = static_cast<int>(std::ceil(v.lo)), hi = static_cast<int>(std::floor(v.hi));
-      if (lo < 0 || hi < lo || hi > kMaxOccluders)
-        throw SettingsError("--vary '" + v.spec + "': the count must be whole numbers in [0, " +
-                            std::to_string(kMaxOccluders) + "]");
-      const int n = std::uniform_int_distribution<int>(lo, hi)(rng);
-      c.drawn.push_back(n);
-      // The first free sections: occluder2, occluder3, ... (the scene's own boxes keep theirs).
-      int k = 2, made = 0;
-      auto u = [&](double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); };
-      using R = ExtraBoxRanges;
-      // Footprints (x, y, half sides) already on the table: the goal and the scene's boxes, then the new
-      // ones. A new box is redrawn (up to kTries times) while it would stand within kGap of one of them:
-      // boxes are solid, and a case is not thrown away for a draw the table would not allow.
-      std::vector<Eigen::Vector4d> footprints;
-      auto addFootprint = [&](const std::string& b) {
-        if (!base.has(b + ".position") || !base.has(b + ".size")) return;
-        const std::vector<double> p = base.numberList(b + ".position"), sz = base.numberList(b + ".size");
-        if (p.size() == 3 && sz.size() == 3) footprints.emplace_back(p[0], p[1], 0.5 * sz[0], 0.5 * sz[1]);
-      };
-      addFootprint("goal");
-      addFootprint("occluder");
-      constexpr int kTries = 50;
-      constexpr double kGap = 0.01;  // m
-      for (; made < n; ++k) {
-        const std::string box = "occluder" + std::to_string(k);
-        if (k > kMaxOccluders)
-          throw SettingsError("--vary '" + v.spec + "': " + c.scenario_file +
-                              " leaves too few box sections free");
-        if (base.has(box + ".position")) {
-          addFootprint(box);
-          continue;
-        }
-        double x = 0, y = 0, sx = 0, sy = 0, h = 0;
-        for (int attempt = 0; attempt < kTries; ++attempt) {
-          x = u(R::x_lo, R::x_hi);
-          y = u(R::y_lo, R::y_hi);
-          sx = u(R::side_lo, R::side_hi);
-          sy = u(R::side_lo, R::side_hi);
-          h = u(R::height_lo, R::height_hi);
-          bool clear = true;
-          for (const Eigen::Vector4d& f : footprints)
-            clear = clear && (std::abs(x - f[0]) >= 0.5 * sx + f[2] + kGap ||
-                              std::abs(y - f[1]) >= 0.5 * sy + f[3] + kGap);
-          if (clear) break;
-        }
-        footprints.emplace_back(x, y, 0.5 * sx, 0.5 * sy);
-        extra_boxes.push_back(box + ".position=" + formatNumber(x) + " " + formatNumber(y) + " " +
-                              formatNumber(0.5 * h));
-        extra_boxes.push_back(box + ".size=" + formatNumber(sx) + " " + formatNumber(sy) + " " +
-                              formatNumber(h));
-        ++made;
-      }
+      drawExtraBoxes(v, base, rng, c, extra_boxes);
       continue;
     }
-    // BOX.height: the box's size.z, its bottom kept where it is (a box standing on the table stays on it).
     const std::string height = ".height";
     if (v.key.size() > height.size() &&
         v.key.compare(v.key.size() - height.size(), height.size(), height) == 0) {
-      const std::string box = v.key.substr(0, v.key.size() - height.size());
-      for (const char* part : {".size", ".position"}) {
-        if (!base.has(box + part))
-          throw SettingsError("--vary '" + v.spec + "': " + c.scenario_file + " has no key '" + box + part +
-                              "'");
-        if (!values.count(box + part)) values[box + part] = base.numberList(box + part);
-      }
-      std::vector<double>&size = values[box + ".size"], &position = values[box + ".position"];
-      if (size.size() != 3 || position.size() != 3 || v.component >= 0)
-        throw SettingsError("--vary '" + v.spec + "': " + box + ".size and .position must be three numbers");
-      const double r = std::uniform_real_distribution<double>(v.lo, v.hi)(rng);
-      c.drawn.push_back(r);
-      const double bottom = position[2] - 0.5 * size[2];
-      size[2] = v.op == SweepVariation::Op::set   ? r
-                : v.op == SweepVariation::Op::add ? size[2] + r
-                                                  : size[2] * r;
-      position[2] = bottom + 0.5 * size[2];
+      drawHeight(v, height, base, rng, c, values);
       continue;
     }
-    if (!base.has(v.key))
-      throw SettingsError("--vary '" + v.spec + "': " + c.scenario_file + " has no key '" + v.key + "'");
-    if (!values.count(v.key)) values[v.key] = base.numberList(v.key);
-    std::vector<double>& value = values[v.key];
-    if (v.component >= 0 && value.size() != 3)
-      throw SettingsError("--vary '" + v.spec + "': " + base.where(v.key) + " is not three numbers");
-    if (v.component < 0 && value.size() != 1 && v.op != SweepVariation::Op::scale)
-      throw SettingsError("--vary '" + v.spec + "': " + base.where(v.key) +
-                          " has several numbers: name a component (.x, .y, .z) or scale it (*=)");
-    const double r = std::uniform_real_distribution<double>(v.lo, v.hi)(rng);
-    c.drawn.push_back(r);
-    for (size_t i = 0; i < value.size(); ++i) {
-      if (v.component >= 0 && static_cast<int>(i) != v.component) continue;
-      value[i] = v.op == SweepVariation::Op::set   ? r
-                 : v.op == SweepVariation::Op::add ? value[i] + r
-                                                   : value[i] * r;
-    }
+    drawValue(v, base, rng, c, values);
     if (v.key == "seed") seed_varied = true;
   }
   for (const auto& [key, value] : values) {
