@@ -112,6 +112,7 @@ struct ScenePicture::Impl {
   }
 
   void panel(cv::Mat& image, int index, const OutputTick& k, const std::string& caption) const;
+  class Painter;
 
   const Scenario& sc;
   bool world_truth;
@@ -150,72 +151,87 @@ void ScenePicture::add(const OutputTick& k) {
   }
 }
 
-void ScenePicture::Impl::panel(cv::Mat& image, int index, const OutputTick& k,
-                               const std::string& caption) const {
-  const cv::Rect area(index * kScenePanelWidth, 0, kScenePanelWidth, kScenePanelHeight + kSceneCaptionHeight);
-  cv::Mat p = image(area);
-  p.setTo(kBackground);
-  // Pixels of this panel (the view's projection less the panel's offset), in fixed point.
-  auto px = [&](const Eigen::Vector3d& b, double* depth = nullptr) {
-    const Eigen::Vector3d c = view.cMb * b;
+/// One panel of the picture: the view's projection into it (pixels below the caption, fixed point for
+/// OpenCV), and the table, the objects and the robot's capsules as shapes painted far to near.
+class ScenePicture::Impl::Painter {
+ public:
+  Painter(const Impl& impl, cv::Mat panel) : m(impl), p(panel), eye(impl.view.cMb.inverse().translation()) {}
+
+  Eigen::Vector2d px(const Eigen::Vector3d& b, double* depth = nullptr) const {
+    const Eigen::Vector3d c = m.view.cMb * b;
     if (depth) *depth = c.z();
-    const CameraIntrinsics::Projection pr = view.camera.project(c, 0.05);
+    const CameraIntrinsics::Projection pr = m.view.camera.project(c, 0.05);
     return pr.in_front ? Eigen::Vector2d(pr.uv + Eigen::Vector2d(0, kSceneCaptionHeight))
                        : Eigen::Vector2d::Constant(NAN);
-  };
+  }
+  /// The table at height h, its 10 cm grid (drawn at once: everything stands on it).
+  void table(double h);
+  /// A convex solid's faces turned to the view, shaded by the light.
+  void solid(const CaoModel& model, const Eigen::Vector3d& centre, const cv::Scalar& colour);
+  /// The goal, the boxes (the world's, or as measured on a real robot: their bounding boxes).
+  void objects(const OutputTick& k, const Eigen::Isometry3d& bMc,
+               std::vector<std::vector<Eigen::Vector3d>>& boxes);
+  /// The robot's capsules: a band between the two end discs, coloured by their clearance.
+  void capsules(const std::vector<std::vector<Eigen::Vector3d>>& boxes, const CollisionConfig& cc);
+  /// The shapes, far to near.
+  void paint();
+  /// On top: the tool's whole path (up to this moment darker), the camera's frustum, the TCP.
+  void overlays(const OutputTick& k, const Eigen::Isometry3d& bMc);
+
+ private:
+  const Impl& m;
+  cv::Mat p;
   const Eigen::Vector3d light = Eigen::Vector3d(0.3, -0.5, 0.8).normalized();
-  const Eigen::Vector3d eye = view.cMb.inverse().translation();
+  const Eigen::Vector3d eye;
   std::vector<Shape> shapes;
+};
 
-  // The table, its 10 cm grid.
-  const CollisionConfig& cc = sc.controller.collision_config;
-  const double h = std::isfinite(cc.table_height) ? cc.table_height : 0.0;
-  {
-    Shape t;
-    t.depth = INFINITY;
-    for (const Eigen::Vector3d& c : {Eigen::Vector3d(-0.1, -0.55, h), Eigen::Vector3d(0.8, -0.55, h),
-                                     Eigen::Vector3d(0.8, 0.55, h), Eigen::Vector3d(-0.1, 0.55, h)})
-      t.polygon.push_back(fixedPoint(px(c)));
-    t.fill = kTableColour;
-    t.edge = kGrid;
-    cv::fillConvexPoly(p, t.polygon, t.fill, cv::LINE_AA, kShift);
-    for (double s = -0.1; s <= 0.8 + 1e-9; s += 0.1)
-      cv::line(p, fixedPoint(px({s, -0.55, h})), fixedPoint(px({s, 0.55, h})), kGrid, 1, cv::LINE_AA, kShift);
-    for (double s = -0.5; s <= 0.5 + 1e-9; s += 0.1)
-      cv::line(p, fixedPoint(px({-0.1, s, h})), fixedPoint(px({0.8, s, h})), kGrid, 1, cv::LINE_AA, kShift);
-  }
+void ScenePicture::Impl::Painter::table(double h) {
+  Shape t;
+  t.depth = INFINITY;
+  for (const Eigen::Vector3d& c : {Eigen::Vector3d(-0.1, -0.55, h), Eigen::Vector3d(0.8, -0.55, h),
+                                   Eigen::Vector3d(0.8, 0.55, h), Eigen::Vector3d(-0.1, 0.55, h)})
+    t.polygon.push_back(fixedPoint(px(c)));
+  t.fill = kTableColour;
+  t.edge = kGrid;
+  cv::fillConvexPoly(p, t.polygon, t.fill, cv::LINE_AA, kShift);
+  for (double s = -0.1; s <= 0.8 + 1e-9; s += 0.1)
+    cv::line(p, fixedPoint(px({s, -0.55, h})), fixedPoint(px({s, 0.55, h})), kGrid, 1, cv::LINE_AA, kShift);
+  for (double s = -0.5; s <= 0.5 + 1e-9; s += 0.1)
+    cv::line(p, fixedPoint(px({-0.1, s, h})), fixedPoint(px({0.8, s, h})), kGrid, 1, cv::LINE_AA, kShift);
+}
 
-  // A convex solid's faces turned to the view, shaded by the light.
-  auto solid = [&](const CaoModel& model, const Eigen::Vector3d& centre, const cv::Scalar& colour) {
-    for (size_t f = 0; f < model.faces.size(); ++f) {
-      const Eigen::Vector3d n = model.normals[f];
-      Eigen::Vector3d mid = Eigen::Vector3d::Zero();
-      for (int i : model.faces[f])
-        mid += centre + model.points[static_cast<size_t>(i)];
-      mid /= static_cast<double>(model.faces[f].size());
-      if (n.dot(eye - mid) <= 0) continue;
-      Shape s;
-      double depth = 0;
-      px(mid, &depth);
-      s.depth = depth;
-      for (int i : model.faces[f])
-        s.polygon.push_back(fixedPoint(px(centre + model.points[static_cast<size_t>(i)])));
-      s.fill = shaded(colour, 0.6 + 0.4 * std::max(0.0, n.dot(light)));
-      s.edge = shaded(colour, 0.45);
-      shapes.push_back(std::move(s));
-    }
-  };
-  solid(goal_model, sc.goal.centreAt(k.t), kGoalColour);
-  std::vector<std::vector<Eigen::Vector3d>> boxes;
-  if (world_truth) {
-    for (size_t i = 0; i < sc.occluders.size(); ++i) {
-      solid(box_models[i], sc.occluders[i].centreAt(k.t), kBoxColour);
-      boxes.push_back(sc.occluders[i].verticesAt(k.t));
+void ScenePicture::Impl::Painter::solid(const CaoModel& model, const Eigen::Vector3d& centre,
+                                        const cv::Scalar& colour) {
+  for (size_t f = 0; f < model.faces.size(); ++f) {
+    const Eigen::Vector3d n = model.normals[f];
+    Eigen::Vector3d mid = Eigen::Vector3d::Zero();
+    for (int i : model.faces[f])
+      mid += centre + model.points[static_cast<size_t>(i)];
+    mid /= static_cast<double>(model.faces[f].size());
+    if (n.dot(eye - mid) <= 0) continue;
+    Shape s;
+    double depth = 0;
+    px(mid, &depth);
+    s.depth = depth;
+    for (int i : model.faces[f])
+      s.polygon.push_back(fixedPoint(px(centre + model.points[static_cast<size_t>(i)])));
+    s.fill = shaded(colour, 0.6 + 0.4 * std::max(0.0, n.dot(light)));
+    s.edge = shaded(colour, 0.45);
+    shapes.push_back(std::move(s));
+  }
+}
+
+void ScenePicture::Impl::Painter::objects(const OutputTick& k, const Eigen::Isometry3d& bMc,
+                                          std::vector<std::vector<Eigen::Vector3d>>& boxes) {
+  solid(m.goal_model, m.sc.goal.centreAt(k.t), kGoalColour);
+  if (m.world_truth) {
+    for (size_t i = 0; i < m.sc.occluders.size(); ++i) {
+      solid(m.box_models[i], m.sc.occluders[i].centreAt(k.t), kBoxColour);
+      boxes.push_back(m.sc.occluders[i].verticesAt(k.t));
     }
   }
-  model.update(k.q, k.qd);
-  const Eigen::Isometry3d bMc = model.bMc();
-  if (!world_truth)  // a real robot: the boxes as measured, their bounding boxes
+  if (!m.world_truth)  // a real robot: the boxes as measured, their bounding boxes
     for (int i = 0; i < k.measured_count; ++i) {
       const ObservedSolid& o = k.measured[static_cast<size_t>(i)];
       if (o.count == 0) continue;
@@ -227,15 +243,18 @@ void ScenePicture::Impl::panel(cv::Mat& image, int index, const OutputTick& k,
       }
       solid(boxModel((hi - lo).cwiseMax(1e-3)), 0.5 * (lo + hi), kMeasuredColour);
     }
+}
 
+void ScenePicture::Impl::Painter::capsules(const std::vector<std::vector<Eigen::Vector3d>>& boxes,
+                                           const CollisionConfig& cc) {
   // The robot's capsules: a band between the two end discs.
   std::vector<PlacedCapsule> capsules;
-  placeRobotCapsules(model, capsules);
+  placeRobotCapsules(m.model, capsules);
   for (const PlacedCapsule& c : capsules) {
     double za = 0, zb = 0;
     const Eigen::Vector2d a = px(c.a, &za), b = px(c.b, &zb);
     if (!a.allFinite() || !b.allFinite()) continue;
-    const double ra = view.camera.px * c.radius / za, rb = view.camera.px * c.radius / zb;
+    const double ra = m.view.camera.px * c.radius / za, rb = m.view.camera.px * c.radius / zb;
     const double clearance = capsuleClearance(c, boxes, cc.table_height);
     const cv::Scalar base = c.onBody() ? kBodyColour : c.role == ArmRole::camera ? kCameraArm : kToolArm;
     Shape s;
@@ -252,7 +271,9 @@ void ScenePicture::Impl::panel(cv::Mat& image, int index, const OutputTick& k,
                {fixedPoint(b), static_cast<int>(std::lround(rb * kScale))}};
     shapes.push_back(std::move(s));
   }
+}
 
+void ScenePicture::Impl::Painter::paint() {
   std::sort(shapes.begin(), shapes.end(), [](const Shape& x, const Shape& y) { return x.depth > y.depth; });
   for (const Shape& s : shapes) {
     for (const auto& [centre, radius] : s.discs) {
@@ -264,10 +285,12 @@ void ScenePicture::Impl::panel(cv::Mat& image, int index, const OutputTick& k,
       if (s.discs.empty()) cv::polylines(p, s.polygon, true, s.edge, 1, cv::LINE_AA, kShift);
     }
   }
+}
 
+void ScenePicture::Impl::Painter::overlays(const OutputTick& k, const Eigen::Isometry3d& bMc) {
   // On top: the tool's whole path (up to this moment darker), the camera's frustum.
-  for (size_t i = 1; i < path.size(); ++i) {
-    const Eigen::Vector2d a = px(path[i - 1]), b = px(path[i]);
+  for (size_t i = 1; i < m.path.size(); ++i) {
+    const Eigen::Vector2d a = px(m.path[i - 1]), b = px(m.path[i]);
     if (!a.allFinite() || !b.allFinite()) continue;
     const bool done = static_cast<double>(i * Impl::kPathStride) <= static_cast<double>(k.k);
     cv::line(p, fixedPoint(a), fixedPoint(b), done ? kPath : shaded(kPath, 3.5), 2, cv::LINE_AA, kShift);
@@ -276,8 +299,8 @@ void ScenePicture::Impl::panel(cv::Mat& image, int index, const OutputTick& k,
   const double corners[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
   Eigen::Vector2d far[4];
   for (int i = 0; i < 4; ++i) {
-    const Eigen::Vector3d ray((corners[i][0] * camera.width - camera.u0) / camera.px,
-                              (corners[i][1] * camera.height - camera.v0) / camera.py, 1.0);
+    const Eigen::Vector3d ray((corners[i][0] * m.camera.width - m.camera.u0) / m.camera.px,
+                              (corners[i][1] * m.camera.height - m.camera.v0) / m.camera.py, 1.0);
     far[i] = px(bMc * (0.3 * ray));
   }
   for (int i = 0; i < 4; ++i) {
@@ -288,7 +311,23 @@ void ScenePicture::Impl::panel(cv::Mat& image, int index, const OutputTick& k,
   const Eigen::Vector2d tcp = px(k.tcp_b);
   if (tcp.allFinite())
     cv::circle(p, fixedPoint(tcp), 4 << kShift, bgr(250, 210, 0), cv::FILLED, cv::LINE_AA, kShift);
+}
 
+void ScenePicture::Impl::panel(cv::Mat& image, int index, const OutputTick& k,
+                               const std::string& caption) const {
+  const cv::Rect area(index * kScenePanelWidth, 0, kScenePanelWidth, kScenePanelHeight + kSceneCaptionHeight);
+  cv::Mat p = image(area);
+  p.setTo(kBackground);
+  Painter painter(*this, p);
+  const CollisionConfig& cc = sc.controller.collision_config;
+  painter.table(std::isfinite(cc.table_height) ? cc.table_height : 0.0);
+  model.update(k.q, k.qd);
+  const Eigen::Isometry3d bMc = model.bMc();
+  std::vector<std::vector<Eigen::Vector3d>> boxes;
+  painter.objects(k, bMc, boxes);
+  painter.capsules(boxes, cc);
+  painter.paint();
+  painter.overlays(k, bMc);
   cv::rectangle(p, cv::Rect(0, 0, kScenePanelWidth, kSceneCaptionHeight), bgr(232, 232, 236), cv::FILLED);
   cv::putText(p, caption, {8, 19}, cv::FONT_HERSHEY_SIMPLEX, 0.5, kText, 1, cv::LINE_AA);
   cv::line(p, {kScenePanelWidth - 1, 0}, {kScenePanelWidth - 1, p.rows - 1}, bgr(200, 200, 204), 1);
