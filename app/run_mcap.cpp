@@ -125,6 +125,11 @@ struct RunMcap::Impl {
 
   void frames(const OutputTick& k);
   void sceneUpdate(const OutputTick& k);
+  /// sceneUpdate()'s entities: the world; the objects as measured; the robot's capsules; the frustum.
+  void sceneWorld(foxglove::SceneUpdate& msg, const OutputTick& k);
+  void sceneMeasured(foxglove::SceneUpdate& msg, const OutputTick& k);
+  void sceneCapsules(foxglove::SceneUpdate& msg, const OutputTick& k);
+  void sceneFrustum(foxglove::SceneUpdate& msg, const OutputTick& k);
   void cameraImage(const OutputTick& k, const vpImage<unsigned char>* img);
   void cameraCalibration(double t);
   void imageAnnotations(const OutputTick& k);
@@ -196,46 +201,66 @@ void RunMcap::Impl::frames(const OutputTick& k) {
   write(tf, k.t, msg);
 }
 
+namespace {
+
+/// A scene entity of the update at time t, in `frame` (base: the world's; another: locked to it).
+foxglove::SceneEntity* addEntity(foxglove::SceneUpdate& msg, double t, const std::string& id,
+                                 const std::string& frame = "base") {
+  foxglove::SceneEntity* e = msg.add_entities();
+  stamp(e->mutable_timestamp(), t);
+  e->set_frame_id(frame);
+  e->set_id(id);
+  e->set_frame_locked(frame != "base");
+  return e;
+}
+
+void addCube(foxglove::SceneEntity* e, const Eigen::Vector3d& centre, const Eigen::Vector3d& size,
+             const Rgba& colour) {
+  foxglove::CubePrimitive* c = e->add_cubes();
+  set(c->mutable_pose(), centre);
+  set(c->mutable_size(), size);
+  set(c->mutable_color(), colour);
+}
+
+}  // namespace
+
 void RunMcap::Impl::sceneUpdate(const OutputTick& k) {
+  foxglove::SceneUpdate msg;
+  sceneWorld(msg, k);
+  sceneMeasured(msg, k);
+  sceneCapsules(msg, k);
+  sceneFrustum(msg, k);
+  write(scene, k.t, msg);
+}
+
+/// The table, the goal, and the world's boxes (a simulated robot's ground truth) with their vertices for
+/// the capsules' clearance.
+void RunMcap::Impl::sceneWorld(foxglove::SceneUpdate& msg, const OutputTick& k) {
   const Scenario& sc = *config.scenario;
   const CollisionConfig& cc = sc.controller.collision_config;
-  foxglove::SceneUpdate msg;
-  auto entity = [&](const std::string& id, const std::string& frame = "base") {
-    foxglove::SceneEntity* e = msg.add_entities();
-    stamp(e->mutable_timestamp(), k.t);
-    e->set_frame_id(frame);
-    e->set_id(id);
-    e->set_frame_locked(frame != "base");
-    return e;
-  };
-  auto cube = [](foxglove::SceneEntity* e, const Eigen::Vector3d& centre, const Eigen::Vector3d& size,
-                 const Rgba& colour) {
-    foxglove::CubePrimitive* c = e->add_cubes();
-    set(c->mutable_pose(), centre);
-    set(c->mutable_size(), size);
-    set(c->mutable_color(), colour);
-  };
   if (std::isfinite(cc.table_height))
-    cube(entity("table"), Eigen::Vector3d(0.4, 0.0, cc.table_height - 0.005), Eigen::Vector3d(0.9, 1.2, 0.01),
-         kTable);
-  cube(entity("goal"), sc.goal.centreAt(k.t), sc.goal.size, kGoal);
+    addCube(addEntity(msg, k.t, "table"), Eigen::Vector3d(0.4, 0.0, cc.table_height - 0.005),
+            Eigen::Vector3d(0.9, 1.2, 0.01), kTable);
+  addCube(addEntity(msg, k.t, "goal"), sc.goal.centreAt(k.t), sc.goal.size, kGoal);
 
-  // The world's boxes (a simulated robot's ground truth) and their vertices for the capsules' clearance.
   box_vertices.resize(config.world_truth ? sc.occluders.size() : 0);
   for (std::size_t i = 0; i < box_vertices.size(); ++i) {
     const SimBox& b = sc.occluders[i];
     b.verticesAt(k.t, box_vertices[i]);
-    foxglove::SceneEntity* e = entity("world/" + b.name);
-    cube(e, b.centreAt(k.t), b.size, kWorldBox);
+    foxglove::SceneEntity* e = addEntity(msg, k.t, "world/" + b.name);
+    addCube(e, b.centreAt(k.t), b.size, kWorldBox);
     foxglove::KeyValuePair* kv = e->add_metadata();
     kv->set_key("source");
     kv->set_value("world");
   }
+}
+
+void RunMcap::Impl::sceneMeasured(foxglove::SceneUpdate& msg, const OutputTick& k) {
   // As the controller measured them: the bounding box of each object's whole measured solid, base frame.
   const Eigen::Isometry3d bMc = model.bMc();
   for (int i = 0; i < k.measured_count; ++i) {
     const ObservedSolid& s = k.measured[static_cast<std::size_t>(i)];
-    foxglove::SceneEntity* e = entity("measured/" + std::to_string(i));
+    foxglove::SceneEntity* e = addEntity(msg, k.t, "measured/" + std::to_string(i));
     if (s.count == 0) continue;  // no pose: an empty entity clears the last one
     Eigen::Vector3d lo = Eigen::Vector3d::Constant(INFINITY), hi = -lo;
     foxglove::LinePrimitive* shadow = e->add_lines();
@@ -252,17 +277,20 @@ void RunMcap::Impl::sceneUpdate(const OutputTick& k) {
       set(shadow->add_points(), p);
       set(shadow->add_points(), p + 0.3 * (p - eye).normalized());
     }
-    cube(e, 0.5 * (lo + hi), (hi - lo).cwiseMax(1e-3), kMeasuredBox);
+    addCube(e, 0.5 * (lo + hi), (hi - lo).cwiseMax(1e-3), kMeasuredBox);
     foxglove::KeyValuePair* kv = e->add_metadata();
     kv->set_key("uncertainty_m");
     kv->set_value(std::to_string(s.uncertainty));
   }
+}
 
+void RunMcap::Impl::sceneCapsules(foxglove::SceneUpdate& msg, const OutputTick& k) {
+  const CollisionConfig& cc = config.scenario->controller.collision_config;
   // The robot's capsules, coloured by their clearance from the world's boxes and the table: in contact,
   // held off (at d_s), near (within d_i), clear.
   capsules.clear();
   placeRobotCapsules(model, capsules);
-  foxglove::SceneEntity* body = entity("robot/capsules");
+  foxglove::SceneEntity* body = addEntity(msg, k.t, "robot/capsules");
   for (const PlacedCapsule& c : capsules) {
     const double d = capsuleClearance(c, box_vertices, cc.table_height);
     const Rgba& colour = d < 0                      ? kContact
@@ -289,9 +317,11 @@ void RunMcap::Impl::sceneUpdate(const OutputTick& k) {
       set(s->mutable_color(), colour);
     }
   }
+}
 
+void RunMcap::Impl::sceneFrustum(foxglove::SceneUpdate& msg, const OutputTick& k) {
   // The camera's frustum to 0.35 m, in its own frame.
-  foxglove::SceneEntity* fr = entity("camera/frustum", "camera");
+  foxglove::SceneEntity* fr = addEntity(msg, k.t, "camera/frustum", "camera");
   foxglove::LinePrimitive* lines = fr->add_lines();
   lines->set_type(foxglove::LinePrimitive::LINE_LIST);
   lines->set_thickness(0.002);
@@ -312,7 +342,6 @@ void RunMcap::Impl::sceneUpdate(const OutputTick& k) {
     set(lines->add_points(), far[i]);
     set(lines->add_points(), far[(i + 1) % 4]);
   }
-  write(scene, k.t, msg);
 }
 
 void RunMcap::Impl::cameraImage(const OutputTick& k, const vpImage<unsigned char>* img) {
