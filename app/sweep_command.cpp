@@ -383,6 +383,8 @@ int writeSlurmJob(const std::vector<std::string>& args, const po::variables_map&
 
 }  // namespace
 
+namespace {
+
 /// What `clearview sweep` is asked to do, from its options (and the sweep file's).
 struct SweepRequest {
   std::vector<std::string> scenarios, modes, sets;
@@ -502,6 +504,8 @@ std::set<int> mcapCases(const po::variables_map& vm, const std::vector<SweepCase
     }
   return mcap_cases;
 }
+
+}  // namespace
 
 int runSweepCommand(const std::vector<std::string>& args) {
   if (!args.empty() && args.front() == "merge") return runSweepMerge({args.begin() + 1, args.end()});

@@ -20,6 +20,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <regex>
 
 #include <unistd.h>
@@ -318,9 +319,11 @@ class PoseSource {
 
 }  // namespace
 
-int runTrackCommand(const std::vector<std::string>& args) {
+namespace {
+
+/// The command line read and checked (or the exit code: --help, or bad options, said on stderr).
+std::optional<int> readTrackOptions(const std::vector<std::string>& args, po::variables_map& vm) {
   po::options_description options = trackOptions();
-  po::variables_map vm;
   try {
     po::store(parseCommandLine(args, options), vm);
     po::notify(vm);
@@ -350,6 +353,14 @@ int runTrackCommand(const std::vector<std::string>& args) {
     std::cerr << "clearview track: " << e.what() << "\n";
     return kExitUsage;
   }
+  return std::nullopt;
+}
+
+}  // namespace
+
+int runTrackCommand(const std::vector<std::string>& args) {
+  po::variables_map vm;
+  if (const std::optional<int> exit_code = readTrackOptions(args, vm)) return *exit_code;
   // Bad input (files, their contents) exits 2; a failure while tracking or writing exits 1.
   int failure = kExitUsage;
   try {
