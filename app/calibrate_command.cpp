@@ -23,6 +23,8 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <memory>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -81,6 +83,40 @@ std::vector<std::string> inputFiles(const std::vector<std::string>& inputs) {
   return files;
 }
 
+/// The board as found in the images: the views it was found whole in, which those are, which not.
+struct BoardViews {
+  std::vector<std::vector<Eigen::Vector2d>> views;
+  std::vector<std::string> used, missed;
+  int width = 0, height = 0;
+};
+
+/// Finds the board in every image (throws std::invalid_argument for an image of another size).
+BoardViews findBoard(const std::vector<std::string>& files, const CalibrationBoard& board) {
+  BoardViews f;
+  for (const std::string& file : files) {
+    vpImage<unsigned char> I;
+    readImage(I, file);
+    if (f.width == 0) {
+      f.width = static_cast<int>(I.getWidth());
+      f.height = static_cast<int>(I.getHeight());
+    } else if (static_cast<int>(I.getWidth()) != f.width || static_cast<int>(I.getHeight()) != f.height) {
+      throw std::invalid_argument(file + ": " + std::to_string(I.getWidth()) + " x " +
+                                  std::to_string(I.getHeight()) + " px, the images before it " +
+                                  std::to_string(f.width) + " x " + std::to_string(f.height) +
+                                  ": one calibration is for one image size");
+    }
+    std::vector<Eigen::Vector2d> points;
+    if (detectBoard(I, board, points)) {
+      f.views.push_back(points);
+      f.used.push_back(file);
+    } else {
+      f.missed.push_back(file);
+      std::cout << file << ": the board (" << board.describe() << ") not found whole\n";
+    }
+  }
+  return f;
+}
+
 int runCalibrateCamera(const std::vector<std::string>& args) {
   const po::options_description options = cameraOptions();
   po::variables_map vm;
@@ -107,56 +143,34 @@ int runCalibrateCamera(const std::vector<std::string>& args) {
     return kExitUsage;
   }
 
-  std::vector<std::vector<Eigen::Vector2d>> views;
-  std::vector<std::string> used, missed;
-  int width = 0, height = 0;
+  BoardViews found;
   try {
-    for (const std::string& file : files) {
-      vpImage<unsigned char> I;
-      readImage(I, file);
-      if (width == 0) {
-        width = static_cast<int>(I.getWidth());
-        height = static_cast<int>(I.getHeight());
-      } else if (static_cast<int>(I.getWidth()) != width || static_cast<int>(I.getHeight()) != height) {
-        throw std::invalid_argument(file + ": " + std::to_string(I.getWidth()) + " x " +
-                                    std::to_string(I.getHeight()) + " px, the images before it " +
-                                    std::to_string(width) + " x " + std::to_string(height) +
-                                    ": one calibration is for one image size");
-      }
-      std::vector<Eigen::Vector2d> points;
-      if (detectBoard(I, board, points)) {
-        views.push_back(points);
-        used.push_back(file);
-      } else {
-        missed.push_back(file);
-        std::cout << file << ": the board (" << board.describe() << ") not found whole\n";
-      }
-    }
+    found = findBoard(files, board);
   } catch (const std::exception& e) {
     std::cerr << "clearview calibrate camera: " << e.what() << "\n";
     return kExitUsage;
   }
   CameraCalibration c;
   try {
-    c = calibrateCamera(views, board, width, height);
+    c = calibrateCamera(found.views, board, found.width, found.height);
   } catch (const CalibrationError& e) {
     std::string names;
-    for (const std::string& f : missed)
+    for (const std::string& f : found.missed)
       names += (names.empty() ? "" : ", ") + f;
     std::cerr << "clearview calibrate camera: " << e.what()
-              << (missed.empty() ? "" : "; the board was not found in " + names) << "\n";
+              << (found.missed.empty() ? "" : "; the board was not found in " + names) << "\n";
     return kExitUsage;
   }
-  for (size_t i = 0; i < used.size(); ++i)
-    std::printf("%s: RMS %.3f px (with distortion %.3f px), board tilted %.1f deg\n", used[i].c_str(),
+  for (size_t i = 0; i < found.used.size(); ++i)
+    std::printf("%s: RMS %.3f px (with distortion %.3f px), board tilted %.1f deg\n", found.used[i].c_str(),
                 c.view_rms_px[i], c.view_rms_distorted_px[i], c.view_tilt_deg[i]);
   std::printf(
       "%zu of %zu images used, %d x %d px\n"
       "without distortion: px %.2f  py %.2f  u0 %.2f  v0 %.2f  RMS %.3f px\n"
       "with distortion:    px %.2f  py %.2f  u0 %.2f  v0 %.2f  kud %.5f  kdu %.5f  RMS %.3f px\n",
-      used.size(), files.size(), width, height, c.camera.px, c.camera.py, c.camera.u0, c.camera.v0, c.rms_px,
-      c.camera_distorted.px, c.camera_distorted.py, c.camera_distorted.u0, c.camera_distorted.v0, c.kud,
-      c.kdu, c.rms_distorted_px);
+      found.used.size(), files.size(), found.width, found.height, c.camera.px, c.camera.py, c.camera.u0,
+      c.camera.v0, c.rms_px, c.camera_distorted.px, c.camera_distorted.py, c.camera_distorted.u0,
+      c.camera_distorted.v0, c.kud, c.kdu, c.rms_distorted_px);
   if (vm.count("out")) {
     const std::string out = vm["out"].as<std::string>();
     try {
@@ -277,6 +291,105 @@ void writeMountFile(const std::string& file, const HandEyeResult& r, double tabl
   closeChecked(out, file);
 }
 
+/// The simulated procedure's options (throws std::invalid_argument naming the option at fault).
+HandEyeSimOptions handEyeSimOptions(const po::variables_map& vm, bool simulated) {
+  HandEyeSimOptions sim;
+  if (simulated && vm["robot"].as<std::string>() != "sim" && vm["robot"].as<std::string>() != "egm")
+    throw std::invalid_argument("--robot " + vm["robot"].as<std::string>() + ": expected sim or egm");
+  if (vm["camera"].as<std::string>() != "rendered")
+    throw std::invalid_argument("--camera " + vm["camera"].as<std::string>() +
+                                ": only rendered so far (a live camera's board poses: record the pairs with "
+                                "clearview track and solve them with --pairs)");
+  if (!(vm["egm.watchdog_ms"].as<double>() >= 8 && vm["egm.watchdog_ms"].as<double>() <= 1000))
+    throw std::invalid_argument("--egm.watchdog_ms: expected 8..1000");
+  for (const char* port : {"egm.port_left", "egm.port_right"})
+    if (vm[port].as<int>() < 1 || vm[port].as<int>() > 65535)
+      throw std::invalid_argument(std::string("--") + port + " " + std::to_string(vm[port].as<int>()) +
+                                  ": expected 1..65535");
+  sim.poses = vm["poses"].as<int>();
+  if (sim.poses < 3 || sim.poses > 100)
+    throw std::invalid_argument("--poses " + std::to_string(sim.poses) + ": expected 3..100");
+  if (vm.count("mount-error"))
+    sim.mount_error = parseMountError("--mount-error '" + vm["mount-error"].as<std::string>() + "'",
+                                      vm["mount-error"].as<std::string>());
+  sim.table_offset = vm["table-offset"].as<double>();
+  sim.image_noise = vm["image-noise"].as<double>();
+  if (!(std::abs(sim.table_offset) <= 0.1) || !(sim.image_noise >= 0 && sim.image_noise <= 50))
+    throw std::invalid_argument("--table-offset must be within 0.1 m, --image-noise 0..50 grey levels");
+  sim.progress = !vm.count("quiet");
+  return sim;
+}
+
+/// An EGM session on both arms, waited for up to 5 s.
+std::unique_ptr<Robot> connectEgm(const po::variables_map& vm, const Scenario& sc) {
+  RobotSetup setup;
+  setup.q0 = sc.q0;
+  setup.egm.robot_host = vm["egm.host"].as<std::string>();
+  setup.egm.port_left = vm["egm.port_left"].as<int>();
+  setup.egm.port_right = vm["egm.port_right"].as<int>();
+  setup.egm.watchdog = vm["egm.watchdog_ms"].as<double>() * 1e-3;
+  std::unique_ptr<Robot> egm = createRobot("egm", loadRobotModel(sc), setup);
+  const auto t0 = std::chrono::steady_clock::now();
+  while (!egm->connected()) {
+    if (std::chrono::steady_clock::now() - t0 > std::chrono::seconds(5))
+      throw std::runtime_error("no EGM session on both arms within 5 s from " + setup.egm.robot_host +
+                               " (ports " + std::to_string(setup.egm.port_left) + ", " +
+                               std::to_string(setup.egm.port_right) + ")");
+    std::this_thread::sleep_for(std::chrono::milliseconds(4));
+  }
+  return egm;
+}
+
+/// The poses' residuals and the mount, the board's and the table's place (and the errors against the
+/// simulated camera's, when it was simulated).
+void printHandEye(const HandEyeResult& r, const std::vector<HandEyePair>& pairs, double table,
+                  const HandEyeSimRun* simulated) {
+  for (size_t i = 0; i < pairs.size(); ++i)
+    std::printf("pose %zu: the board %.2f mm, %.3f deg from the mean\n", i + 1, r.residual_mm[i],
+                r.residual_deg[i]);
+  const auto m = toThetaU(r.eMc);
+  std::printf(
+      "%zu poses, the board's place consistent to %.2f mm and %.3f deg RMS, rotation axes %.0f deg apart\n"
+      "eMc: t %.4f %.4f %.4f m, theta-u %.5f %.5f %.5f rad\n"
+      "table height %.4f m\n",
+      pairs.size(), r.rms_mm, r.rms_deg, r.axis_spread_deg, m[0], m[1], m[2], m[3], m[4], m[5], table);
+  if (simulated) {
+    const Eigen::Isometry3d d = simulated->true_eMc.inverse() * r.eMc;
+    std::printf("against the simulated camera: %.3f mm, %.4f deg; table %.3f mm\n",
+                1000 * d.translation().norm(), Eigen::AngleAxisd(d.linear()).angle() * 180 / M_PI,
+                1000 * (table - simulated->true_table_height));
+  }
+}
+
+/// Takes the poses with the simulated robot or over EGM and keeps their pairs (saved when asked); the exit
+/// code when that failed (said on stderr).
+std::optional<int> takePoses(const po::variables_map& vm, const Scenario& sc, HandEyeSimOptions& sim,
+                             HandEyeSimRun& run, std::vector<HandEyePair>& pairs) {
+  try {
+    std::unique_ptr<Robot> egm;
+    if (vm["robot"].as<std::string>() == "egm") {
+      egm = connectEgm(vm, sc);
+      sim.robot = egm.get();
+    }
+    run = runHandEyeSim(sc, sim);
+  } catch (const std::exception& e) {
+    std::cerr << "clearview calibrate hand-eye: " << e.what() << "\n";
+    return kExitFailure;
+  }
+  pairs = run.pairs;
+  for (const std::string& s : run.skipped)
+    std::cout << s << "\n";
+  if (vm.count("save-pairs")) {
+    try {
+      writePairs(vm["save-pairs"].as<std::string>(), pairs);
+    } catch (const std::exception& e) {
+      std::cerr << "clearview calibrate hand-eye: " << e.what() << "\n";
+      return kExitFailure;
+    }
+  }
+  return std::nullopt;
+}
+
 int runCalibrateHandEye(const std::vector<std::string>& args) {
   const po::options_description options = handEyeOptions();
   po::variables_map vm;
@@ -299,30 +412,7 @@ int runCalibrateHandEye(const std::vector<std::string>& args) {
   try {
     if (simulated == (vm.count("pairs") > 0))
       throw std::invalid_argument("give --robot sim (take the poses) or --pairs FILE (solve recorded ones)");
-    if (simulated && vm["robot"].as<std::string>() != "sim" && vm["robot"].as<std::string>() != "egm")
-      throw std::invalid_argument("--robot " + vm["robot"].as<std::string>() + ": expected sim or egm");
-    if (vm["camera"].as<std::string>() != "rendered")
-      throw std::invalid_argument(
-          "--camera " + vm["camera"].as<std::string>() +
-          ": only rendered so far (a live camera's board poses: record the pairs with "
-          "clearview track and solve them with --pairs)");
-    if (!(vm["egm.watchdog_ms"].as<double>() >= 8 && vm["egm.watchdog_ms"].as<double>() <= 1000))
-      throw std::invalid_argument("--egm.watchdog_ms: expected 8..1000");
-    for (const char* port : {"egm.port_left", "egm.port_right"})
-      if (vm[port].as<int>() < 1 || vm[port].as<int>() > 65535)
-        throw std::invalid_argument(std::string("--") + port + " " + std::to_string(vm[port].as<int>()) +
-                                    ": expected 1..65535");
-    sim.poses = vm["poses"].as<int>();
-    if (sim.poses < 3 || sim.poses > 100)
-      throw std::invalid_argument("--poses " + std::to_string(sim.poses) + ": expected 3..100");
-    if (vm.count("mount-error"))
-      sim.mount_error = parseMountError("--mount-error '" + vm["mount-error"].as<std::string>() + "'",
-                                        vm["mount-error"].as<std::string>());
-    sim.table_offset = vm["table-offset"].as<double>();
-    sim.image_noise = vm["image-noise"].as<double>();
-    if (!(std::abs(sim.table_offset) <= 0.1) || !(sim.image_noise >= 0 && sim.image_noise <= 50))
-      throw std::invalid_argument("--table-offset must be within 0.1 m, --image-noise 0..50 grey levels");
-    sim.progress = !vm.count("quiet");
+    sim = handEyeSimOptions(vm, simulated);
     if (vm.count("out")) checkOutputName("--out", vm["out"].as<std::string>());
     if (vm.count("save-pairs")) checkOutputName("--save-pairs", vm["save-pairs"].as<std::string>());
     const std::string scenario =
@@ -338,44 +428,8 @@ int runCalibrateHandEye(const std::vector<std::string>& args) {
     std::cerr << "clearview calibrate hand-eye: " << e.what() << "\n";
     return kExitUsage;
   }
-  if (simulated) {
-    try {
-      std::unique_ptr<Robot> egm;
-      if (vm["robot"].as<std::string>() == "egm") {
-        RobotSetup setup;
-        setup.q0 = sc.q0;
-        setup.egm.robot_host = vm["egm.host"].as<std::string>();
-        setup.egm.port_left = vm["egm.port_left"].as<int>();
-        setup.egm.port_right = vm["egm.port_right"].as<int>();
-        setup.egm.watchdog = vm["egm.watchdog_ms"].as<double>() * 1e-3;
-        egm = createRobot("egm", loadRobotModel(sc), setup);
-        const auto t0 = std::chrono::steady_clock::now();
-        while (!egm->connected()) {
-          if (std::chrono::steady_clock::now() - t0 > std::chrono::seconds(5))
-            throw std::runtime_error("no EGM session on both arms within 5 s from " + setup.egm.robot_host +
-                                     " (ports " + std::to_string(setup.egm.port_left) + ", " +
-                                     std::to_string(setup.egm.port_right) + ")");
-          std::this_thread::sleep_for(std::chrono::milliseconds(4));
-        }
-        sim.robot = egm.get();
-      }
-      run = runHandEyeSim(sc, sim);
-    } catch (const std::exception& e) {
-      std::cerr << "clearview calibrate hand-eye: " << e.what() << "\n";
-      return kExitFailure;
-    }
-    pairs = run.pairs;
-    for (const std::string& s : run.skipped)
-      std::cout << s << "\n";
-    if (vm.count("save-pairs")) {
-      try {
-        writePairs(vm["save-pairs"].as<std::string>(), pairs);
-      } catch (const std::exception& e) {
-        std::cerr << "clearview calibrate hand-eye: " << e.what() << "\n";
-        return kExitFailure;
-      }
-    }
-  }
+  if (simulated)
+    if (const std::optional<int> exit_code = takePoses(vm, sc, sim, run, pairs)) return *exit_code;
   HandEyeResult r;
   try {
     r = solveHandEye(pairs);
@@ -383,23 +437,9 @@ int runCalibrateHandEye(const std::vector<std::string>& args) {
     std::cerr << "clearview calibrate hand-eye: " << e.what() << "\n";
     return kExitUsage;
   }
-  for (size_t i = 0; i < pairs.size(); ++i)
-    std::printf("pose %zu: the board %.2f mm, %.3f deg from the mean\n", i + 1, r.residual_mm[i],
-                r.residual_deg[i]);
   // The board's frame is at its middle (the tags on its top give it): the table is half its thickness lower.
   const double table = r.bMo.translation().z() - calibrationBoardThickness() / 2;
-  const auto m = toThetaU(r.eMc);
-  std::printf(
-      "%zu poses, the board's place consistent to %.2f mm and %.3f deg RMS, rotation axes %.0f deg apart\n"
-      "eMc: t %.4f %.4f %.4f m, theta-u %.5f %.5f %.5f rad\n"
-      "table height %.4f m\n",
-      pairs.size(), r.rms_mm, r.rms_deg, r.axis_spread_deg, m[0], m[1], m[2], m[3], m[4], m[5], table);
-  if (simulated) {
-    const Eigen::Isometry3d d = run.true_eMc.inverse() * r.eMc;
-    std::printf("against the simulated camera: %.3f mm, %.4f deg; table %.3f mm\n",
-                1000 * d.translation().norm(), Eigen::AngleAxisd(d.linear()).angle() * 180 / M_PI,
-                1000 * (table - run.true_table_height));
-  }
+  printHandEye(r, pairs, table, simulated ? &run : nullptr);
   if (vm.count("out")) {
     try {
       writeMountFile(vm["out"].as<std::string>(), r, table, pairs.size());
