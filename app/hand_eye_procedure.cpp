@@ -118,26 +118,114 @@ double calibrationBoardThickness() {
   return thickness(loadScene(calibrationBoardFile()).objects.front());
 }
 
+namespace {
+
+/// Steps the robot a control period: the simulated one at once, a robot of its own clock (EGM) in real
+/// time, its faults ending the procedure.
+struct Stepper {
+  Robot* robot;
+  SimulatedDualArm* sim;
+  std::chrono::steady_clock::time_point next_tick = std::chrono::steady_clock::now();
+
+  void advance() {
+    if (sim) {
+      sim->step(kDt);
+      return;
+    }
+    next_tick += std::chrono::microseconds(static_cast<long>(kDt * 1e6));
+    std::this_thread::sleep_until(next_tick);
+    const std::vector<Fault> faults = robot->takeFaults();
+    if (!faults.empty()) throw std::runtime_error("robot fault: " + faults.front().describe());
+  }
+};
+
+/// View k of `poses`: a cap above the board round the camera's start (`heading` from the board's centre), at
+/// two distances and three elevations, turned about the optical axis by up to 25 degrees, so that the
+/// motions turn about many axes.
+Eigen::Isometry3d viewTarget(int k, int poses, const Eigen::Vector3d& centre, double heading,
+                             const Eigen::Vector3d& x_start) {
+  const double azimuth = heading + rad(-70.0 + 140.0 * k / std::max(1, poses - 1));
+  const double elevation = rad(k % 3 == 0 ? 55.0 : k % 3 == 1 ? 67.0 : 79.0);
+  const double distance = k % 2 == 0 ? 0.30 : 0.38;
+  const double roll = rad(k % 4 == 0 ? -25.0 : k % 4 == 1 ? 10.0 : k % 4 == 2 ? 25.0 : -10.0);
+  const Eigen::Vector3d eye =
+      centre + distance * Eigen::Vector3d(std::cos(elevation) * std::cos(azimuth),
+                                          std::cos(elevation) * std::sin(azimuth), std::sin(elevation));
+  return lookAt(eye, centre, x_start, roll);
+}
+
+/// From start to q at the control rate: a quintic in joint space within half the velocity and acceleration
+/// limits (its peaks: 1.875 and 5.774 times dq / T and dq / T^2), then held 0.3 s.
+void followQuintic(const DualArmModel& model, const JointVector& start, const JointVector& q,
+                   Stepper& stepper) {
+  const JointVector dq = q - start;
+  double duration = 0.5;
+  for (int i = 0; i < kDof; ++i)
+    duration = std::max({duration, 1.875 * std::abs(dq[i]) / (0.5 * model.velocityLimits()[i]),
+                         std::sqrt(5.774 * std::abs(dq[i]) / (0.5 * model.accelerationLimits()[i]))});
+  const long ticks = static_cast<long>(std::ceil(duration / kDt)), settle = static_cast<long>(0.3 / kDt);
+  for (long t = 0; t <= ticks + settle; ++t) {
+    const double tau = std::min(1.0, t * kDt / duration);
+    const double s = tau * tau * tau * (10 - 15 * tau + 6 * tau * tau);
+    const double ds = t <= ticks ? 30 * tau * tau * (1 - tau) * (1 - tau) / duration : 0.0;
+    JointCommand cmd;
+    cmd.velocity = dq * ds + 10.0 * (start + dq * s - stepper.robot->state().q);
+    stepper.robot->send(cmd);
+    stepper.advance();
+  }
+}
+
+/// What of the tool arm or the table the joint-space motion from start to q comes too near (empty: none),
+/// checked at 30 points along it (the model left at the last).
+std::string wayBlocked(DualArmModel& model, const JointVector& start, const JointVector& q, double table) {
+  std::string blocked;
+  for (int s = 1; s <= 30 && blocked.empty(); ++s) {
+    model.update(start + (q - start) * (s / 30.0), JointVector::Zero());
+    blocked = clearance(model, table);
+  }
+  return blocked;
+}
+
+/// The board on the table in front of the camera arm, turned a little (nothing about it is known).
+Eigen::Isometry3d boardPlace(double table_height, double board_thickness) {
+  Eigen::Isometry3d bMo = Eigen::Isometry3d::Identity();
+  bMo.linear() = Eigen::AngleAxisd(rad(8.0), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  bMo.translation() = Eigen::Vector3d(0.42, -0.04, table_height + board_thickness / 2);
+  return bMo;
+}
+
+/// The robot as simulated: the model with its camera mount off by `error` (true_eMc: the mount it has).
+DualArmModel withMountError(const DualArmModel& model, const Eigen::Isometry3d& error,
+                            Eigen::Isometry3d& true_eMc) {
+  RobotDescription description = model.description();
+  ArmDescription& camera_arm = description.arms[static_cast<int>(description.camera_side)];
+  true_eMc = *camera_arm.lMc * error;
+  camera_arm.lMc = true_eMc;
+  return DualArmModel(description);
+}
+
+/// Pose k taken: one line redrawn on a terminal, a line per pose into a file.
+void reportPose(int k, int poses, bool tty) {
+  std::fprintf(stderr, "%scalibrate hand-eye: pose %d of %d taken%s", tty ? "\r" : "", k + 1, poses,
+               tty ? "" : "\n");
+  std::fflush(stderr);
+}
+
+}  // namespace
+
 HandEyeSimRun runHandEyeSim(const Scenario& sc, const HandEyeSimOptions& opt) {
   HandEyeSimRun run;
   const Scene scene = loadScene(calibrationBoardFile());
   const SceneObject& board = scene.objects.front();
   // The robot as its file says (what the calibration knows), and as simulated (its camera off by the error).
   DualArmModel model = loadRobotModel(sc);
-  RobotDescription world_description = model.description();
-  ArmDescription& camera_arm = world_description.arms[static_cast<int>(world_description.camera_side)];
-  run.true_eMc = *camera_arm.lMc * opt.mount_error;
-  camera_arm.lMc = run.true_eMc;
-  DualArmModel world(world_description);
+  DualArmModel world = withMountError(model, opt.mount_error, run.true_eMc);
 
   const double stated = sc.controller.collision_config.table_height;
   const double table_believed = std::isfinite(stated) ? stated : 0.0;  // what the planner knows of the table
   run.true_table_height = table_believed + opt.table_offset;
   run.board_thickness = thickness(board);
-  // The board on the table in front of the camera arm, turned a little (nothing about it is known).
-  run.true_bMo = Eigen::Isometry3d::Identity();
-  run.true_bMo.linear() = Eigen::AngleAxisd(rad(8.0), Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  run.true_bMo.translation() = Eigen::Vector3d(0.42, -0.04, run.true_table_height + run.board_thickness / 2);
+  run.true_bMo = boardPlace(run.true_table_height, run.board_thickness);
 
   SceneRenderer::Config rc = sc.renderer;
   rc.table = true;
@@ -154,22 +242,9 @@ HandEyeSimRun runHandEyeSim(const Scenario& sc, const HandEyeSimOptions& opt) {
   setup.q0 = sc.q0;
   const std::unique_ptr<Robot> owned = opt.robot ? nullptr : createRobot("sim", model, setup);
   Robot* robot = opt.robot ? opt.robot : owned.get();
-  auto* sim = dynamic_cast<SimulatedDualArm*>(robot);
-  // A robot of its own clock (EGM) is commanded in real time; the simulated one is stepped.
-  auto next_tick = std::chrono::steady_clock::now();
-  auto advance = [&] {
-    if (sim) {
-      sim->step(kDt);
-      return;
-    }
-    next_tick += std::chrono::microseconds(static_cast<long>(kDt * 1e6));
-    std::this_thread::sleep_until(next_tick);
-    const std::vector<Fault> faults = robot->takeFaults();
-    if (!faults.empty()) throw std::runtime_error("robot fault: " + faults.front().describe());
-  };
 
-  // The views: a cap above the board round the camera's start, at two distances and three elevations,
-  // turned about the optical axis by up to 25 degrees, so that the motions turn about many axes.
+  Stepper stepper{robot, dynamic_cast<SimulatedDualArm*>(robot)};
+  // The views round the camera's start (viewTarget).
   const Eigen::Vector3d centre = run.true_bMo.translation();
   model.update(robot->state().q, JointVector::Zero());
   const Eigen::Vector3d from_start = model.bMc().translation() - centre;
@@ -178,14 +253,7 @@ HandEyeSimRun runHandEyeSim(const Scenario& sc, const HandEyeSimOptions& opt) {
   vpImage<unsigned char> image;
   const bool tty = isatty(fileno(stderr));
   for (int k = 0; k < opt.poses; ++k) {
-    const double azimuth = heading + rad(-70.0 + 140.0 * k / std::max(1, opt.poses - 1));
-    const double elevation = rad(k % 3 == 0 ? 55.0 : k % 3 == 1 ? 67.0 : 79.0);
-    const double distance = k % 2 == 0 ? 0.30 : 0.38;
-    const double roll = rad(k % 4 == 0 ? -25.0 : k % 4 == 1 ? 10.0 : k % 4 == 2 ? 25.0 : -10.0);
-    const Eigen::Vector3d eye =
-        centre + distance * Eigen::Vector3d(std::cos(elevation) * std::cos(azimuth),
-                                            std::cos(elevation) * std::sin(azimuth), std::sin(elevation));
-    const Eigen::Isometry3d target = lookAt(eye, centre, x_start, roll);
+    const Eigen::Isometry3d target = viewTarget(k, opt.poses, centre, heading, x_start);
     const std::string label = "pose " + std::to_string(k + 1);
     JointVector q = robot->state().q;
     const JointVector start = q;
@@ -193,33 +261,12 @@ HandEyeSimRun runHandEyeSim(const Scenario& sc, const HandEyeSimOptions& opt) {
       run.skipped.push_back(label + ": out of the camera arm's reach within its joint limits");
       continue;
     }
-    // The whole joint-space motion clear of the tool arm and the table.
-    std::string blocked;
-    for (int s = 1; s <= 30 && blocked.empty(); ++s) {
-      model.update(start + (q - start) * (s / 30.0), JointVector::Zero());
-      blocked = clearance(model, table_believed);
-    }
+    const std::string blocked = wayBlocked(model, start, q, table_believed);
     if (!blocked.empty()) {
       run.skipped.push_back(label + ": the way there brings the " + blocked);
       continue;
     }
-    // Followed at the control rate: a quintic in joint space within half the velocity and acceleration
-    // limits (its peaks: 1.875 and 5.774 times dq / T and dq / T^2), then held.
-    const JointVector dq = q - start;
-    double duration = 0.5;
-    for (int i = 0; i < kDof; ++i)
-      duration = std::max({duration, 1.875 * std::abs(dq[i]) / (0.5 * model.velocityLimits()[i]),
-                           std::sqrt(5.774 * std::abs(dq[i]) / (0.5 * model.accelerationLimits()[i]))});
-    const long ticks = static_cast<long>(std::ceil(duration / kDt)), settle = static_cast<long>(0.3 / kDt);
-    for (long t = 0; t <= ticks + settle; ++t) {
-      const double tau = std::min(1.0, t * kDt / duration);
-      const double s = tau * tau * tau * (10 - 15 * tau + 6 * tau * tau);
-      const double ds = t <= ticks ? 30 * tau * tau * (1 - tau) * (1 - tau) / duration : 0.0;
-      JointCommand cmd;
-      cmd.velocity = dq * ds + 10.0 * (start + dq * s - robot->state().q);
-      robot->send(cmd);
-      advance();
-    }
+    followQuintic(model, start, q, stepper);
     const JointVector measured = robot->state().q;
     model.update(measured, JointVector::Zero());
     world.update(measured, JointVector::Zero());
@@ -233,18 +280,14 @@ HandEyeSimRun runHandEyeSim(const Scenario& sc, const HandEyeSimOptions& opt) {
     p.bMe = model.bMj(ArmRole::camera, kArmDof - 1);  // the frame the robot file's camera mount is given in
     p.cMo = found.front().cMo;
     run.pairs.push_back(p);
-    if (opt.progress) {  // one line redrawn on a terminal, a line per pose into a file
-      std::fprintf(stderr, "%scalibrate hand-eye: pose %d of %d taken%s", tty ? "\r" : "", k + 1, opt.poses,
-                   tty ? "" : "\n");
-      std::fflush(stderr);
-    }
+    if (opt.progress) reportPose(k, opt.poses, tty);
   }
   if (opt.progress && tty) std::fprintf(stderr, "\n");
   // At rest where it stands (a real robot's controller keeps the last reference).
   for (int k = 0; k < 50; ++k) {
     JointCommand hold;
     robot->send(hold);
-    advance();
+    stepper.advance();
   }
   return run;
 }
