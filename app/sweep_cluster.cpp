@@ -244,6 +244,76 @@ std::string caseList(const std::vector<int>& indexes) {
   return out;
 }
 
+/// The shard folders (paths[1..]) loaded, each named once.
+std::vector<LoadedShard> loadShards(const std::vector<std::string>& paths) {
+  std::vector<LoadedShard> shards;
+  std::set<std::string> seen;  // by canonical path: a folder named twice, however it is spelt
+  for (size_t i = 1; i < paths.size(); ++i) {
+    std::error_code ec;
+    const fs::path canonical = fs::weakly_canonical(paths[i], ec);
+    if (!seen.insert(ec ? paths[i] : canonical.string()).second)
+      throw MergeRefused(paths[i] + " is named twice");
+    shards.push_back(loadShard(paths[i]));
+  }
+  return shards;
+}
+
+/// Refuses shards of different families or splits, one shard twice, or a shard missing.
+void checkShardsMatch(const std::vector<LoadedShard>& shards) {
+  const LoadedShard& first = shards.front();
+  std::map<int, const LoadedShard*> by_k;
+  for (const LoadedShard& s : shards) {
+    if (const std::string diff = fingerprintDifference(first.fingerprint, s.fingerprint); !diff.empty())
+      throw MergeRefused(first.dir + " and " + s.dir + " are shards of different families (" + diff + ")");
+    if (s.shard.n != first.shard.n)
+      throw MergeRefused(first.dir + " is shard " + first.shard.label() + " and " + s.dir + " is shard " +
+                         s.shard.label() + ": the family was split in two different ways");
+    if (const auto [it, fresh] = by_k.emplace(s.shard.k, &s); !fresh)
+      throw MergeRefused(it->second->dir + " and " + s.dir + " are both shard " + s.shard.label());
+  }
+  if (static_cast<int>(by_k.size()) != first.shard.n) {
+    std::vector<int> missing_shards, missing_cases;
+    for (int k = 0; k < first.shard.n; ++k)
+      if (!by_k.count(k)) missing_shards.push_back(k);
+    for (int i = 0; i < first.samples; ++i)
+      if (!by_k.count(i % first.shard.n)) missing_cases.push_back(i);
+    std::string which;
+    for (int k : missing_shards)
+      which += (which.empty() ? "" : ", ") + std::to_string(k) + "/" + std::to_string(first.shard.n);
+    throw MergeRefused("missing shard" + std::string(missing_shards.size() > 1 ? "s " : " ") + which +
+                       " (cases " + caseList(missing_cases) + "): run " +
+                       (missing_shards.size() > 1 ? "each with its --shard" : "it with --shard " + which) +
+                       " and merge again");
+  }
+}
+
+/// The shards' cases and runs in the family's order (refused when a case is missing).
+void joinShards(const std::vector<LoadedShard>& shards, std::vector<SweepCase>& cases,
+                std::vector<SweepRun>& runs) {
+  const LoadedShard& first = shards.front();
+  for (const LoadedShard& s : shards) {
+    cases.insert(cases.end(), s.cases.begin(), s.cases.end());
+    runs.insert(runs.end(), s.runs.begin(), s.runs.end());
+  }
+  std::sort(cases.begin(), cases.end(),
+            [](const SweepCase& a, const SweepCase& b) { return a.index < b.index; });
+  std::vector<int> absent;
+  for (int i = 0, at = 0; i < first.samples; ++i)
+    if (at < static_cast<int>(cases.size()) && cases[at].index == i)
+      ++at;
+    else
+      absent.push_back(i);
+  if (!absent.empty() || static_cast<int>(cases.size()) != first.samples)
+    throw MergeRefused("the shards hold " + std::to_string(cases.size()) + " of the family's " +
+                       std::to_string(first.samples) + " cases (missing: " + caseList(absent) + ")");
+  auto mode_rank = [&](const std::string& m) {
+    return std::find(first.modes.begin(), first.modes.end(), m) - first.modes.begin();
+  };
+  std::sort(runs.begin(), runs.end(), [&](const SweepRun& a, const SweepRun& b) {
+    return a.case_index != b.case_index ? a.case_index < b.case_index : mode_rank(a.mode) < mode_rank(b.mode);
+  });
+}
+
 }  // namespace
 
 int runSweepMerge(const std::vector<std::string>& args) {
@@ -274,63 +344,12 @@ int runSweepMerge(const std::vector<std::string>& args) {
   const std::string out_dir = paths.front();
   std::vector<LoadedShard> shards;
   try {
-    std::set<std::string> seen;  // by canonical path: a folder named twice, however it is spelt
-    for (size_t i = 1; i < paths.size(); ++i) {
-      std::error_code ec;
-      const fs::path canonical = fs::weakly_canonical(paths[i], ec);
-      if (!seen.insert(ec ? paths[i] : canonical.string()).second)
-        throw MergeRefused(paths[i] + " is named twice");
-      shards.push_back(loadShard(paths[i]));
-    }
+    shards = loadShards(paths);
+    checkShardsMatch(shards);
     const LoadedShard& first = shards.front();
-    std::map<int, const LoadedShard*> by_k;
-    for (const LoadedShard& s : shards) {
-      if (const std::string diff = fingerprintDifference(first.fingerprint, s.fingerprint); !diff.empty())
-        throw MergeRefused(first.dir + " and " + s.dir + " are shards of different families (" + diff + ")");
-      if (s.shard.n != first.shard.n)
-        throw MergeRefused(first.dir + " is shard " + first.shard.label() + " and " + s.dir + " is shard " +
-                           s.shard.label() + ": the family was split in two different ways");
-      if (const auto [it, fresh] = by_k.emplace(s.shard.k, &s); !fresh)
-        throw MergeRefused(it->second->dir + " and " + s.dir + " are both shard " + s.shard.label());
-    }
-    if (static_cast<int>(by_k.size()) != first.shard.n) {
-      std::vector<int> missing_shards, missing_cases;
-      for (int k = 0; k < first.shard.n; ++k)
-        if (!by_k.count(k)) missing_shards.push_back(k);
-      for (int i = 0; i < first.samples; ++i)
-        if (!by_k.count(i % first.shard.n)) missing_cases.push_back(i);
-      std::string which;
-      for (int k : missing_shards)
-        which += (which.empty() ? "" : ", ") + std::to_string(k) + "/" + std::to_string(first.shard.n);
-      throw MergeRefused("missing shard" + std::string(missing_shards.size() > 1 ? "s " : " ") + which +
-                         " (cases " + caseList(missing_cases) + "): run " +
-                         (missing_shards.size() > 1 ? "each with its --shard" : "it with --shard " + which) +
-                         " and merge again");
-    }
     std::vector<SweepCase> cases;
     std::vector<SweepRun> runs;
-    for (const LoadedShard& s : shards) {
-      cases.insert(cases.end(), s.cases.begin(), s.cases.end());
-      runs.insert(runs.end(), s.runs.begin(), s.runs.end());
-    }
-    std::sort(cases.begin(), cases.end(),
-              [](const SweepCase& a, const SweepCase& b) { return a.index < b.index; });
-    std::vector<int> absent;
-    for (int i = 0, at = 0; i < first.samples; ++i)
-      if (at < static_cast<int>(cases.size()) && cases[at].index == i)
-        ++at;
-      else
-        absent.push_back(i);
-    if (!absent.empty() || static_cast<int>(cases.size()) != first.samples)
-      throw MergeRefused("the shards hold " + std::to_string(cases.size()) + " of the family's " +
-                         std::to_string(first.samples) + " cases (missing: " + caseList(absent) + ")");
-    auto mode_rank = [&](const std::string& m) {
-      return std::find(first.modes.begin(), first.modes.end(), m) - first.modes.begin();
-    };
-    std::sort(runs.begin(), runs.end(), [&](const SweepRun& a, const SweepRun& b) {
-      return a.case_index != b.case_index ? a.case_index < b.case_index
-                                          : mode_rank(a.mode) < mode_rank(b.mode);
-    });
+    joinShards(shards, cases, runs);
     std::vector<SweepVariation> variations;
     for (const std::string& spec : first.variation_specs)
       variations.push_back(parseVariation(spec));
