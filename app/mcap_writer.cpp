@@ -216,6 +216,48 @@ void McapWriter::flushChunk() {
   check("writing a chunk");
 }
 
+std::string McapWriter::statisticsRecord() const {
+  std::string st, counts;
+  put64(st, message_count_);
+  put16(st, static_cast<std::uint16_t>(schemas_.size()));
+  put32(st, static_cast<std::uint32_t>(channels_.size()));
+  put32(st, 0);  // attachments
+  put32(st, 0);  // metadata
+  put32(st, static_cast<std::uint32_t>(chunk_indexes_.size()));
+  put64(st, first_time_);
+  put64(st, last_time_);
+  for (const auto& [channel, n] : channel_counts_) {
+    put16(counts, channel);
+    put64(counts, n);
+  }
+  put32(st, static_cast<std::uint32_t>(counts.size()));
+  st += counts;
+  return record(kStatistics, st);
+}
+
+std::string McapWriter::chunkIndexRecords() const {
+  std::string g;
+  for (const ChunkIndex& ci : chunk_indexes_) {
+    std::string c, map;
+    put64(c, ci.start_time);
+    put64(c, ci.end_time);
+    put64(c, ci.offset);
+    put64(c, ci.length);
+    for (const auto& [channel, at] : ci.message_index_offsets) {
+      put16(map, channel);
+      put64(map, at);
+    }
+    put32(c, static_cast<std::uint32_t>(map.size()));
+    c += map;
+    put64(c, ci.message_index_length);
+    putString(c, ci.compression);
+    put64(c, ci.compressed_size);
+    put64(c, ci.uncompressed_size);
+    g += record(kChunkIndex, c);
+  }
+  return g;
+}
+
 void McapWriter::close() {
   if (closed_) return;
   closed_ = true;
@@ -248,42 +290,8 @@ void McapWriter::close() {
   for (const Channel& ch : channels_)
     g += channelRecord(ch.id, ch.schema, ch.topic, ch.encoding, ch.metadata);
   group(kChannel, g);
-  std::string st, counts;
-  put64(st, message_count_);
-  put16(st, static_cast<std::uint16_t>(schemas_.size()));
-  put32(st, static_cast<std::uint32_t>(channels_.size()));
-  put32(st, 0);  // attachments
-  put32(st, 0);  // metadata
-  put32(st, static_cast<std::uint32_t>(chunk_indexes_.size()));
-  put64(st, first_time_);
-  put64(st, last_time_);
-  for (const auto& [channel, n] : channel_counts_) {
-    put16(counts, channel);
-    put64(counts, n);
-  }
-  put32(st, static_cast<std::uint32_t>(counts.size()));
-  st += counts;
-  group(kStatistics, record(kStatistics, st));
-  g.clear();
-  for (const ChunkIndex& ci : chunk_indexes_) {
-    std::string c, map;
-    put64(c, ci.start_time);
-    put64(c, ci.end_time);
-    put64(c, ci.offset);
-    put64(c, ci.length);
-    for (const auto& [channel, at] : ci.message_index_offsets) {
-      put16(map, channel);
-      put64(map, at);
-    }
-    put32(c, static_cast<std::uint32_t>(map.size()));
-    c += map;
-    put64(c, ci.message_index_length);
-    putString(c, ci.compression);
-    put64(c, ci.compressed_size);
-    put64(c, ci.uncompressed_size);
-    g += record(kChunkIndex, c);
-  }
-  group(kChunkIndex, g);
+  group(kStatistics, statisticsRecord());
+  group(kChunkIndex, chunkIndexRecords());
 
   const std::uint64_t offsets_start = offset_;
   std::string offsets;

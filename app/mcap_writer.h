@@ -74,6 +74,9 @@ class McapWriter {
   /// Appends to the file (and to the data section's CRC while the data section lasts).
   void emit(const std::string& bytes);
   void flushChunk();
+  /// The summary's Statistics record, and its Chunk Index records (one per chunk written).
+  std::string statisticsRecord() const;
+  std::string chunkIndexRecords() const;
   void check(const char* what);
 
   std::string path_;
