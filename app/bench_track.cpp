@@ -247,6 +247,42 @@ void benchSheet(bool json, nlohmann::json& j) {
 /// The synthetic camera's frames of the table-top scene (20 viewpoints around the goal and the occluder,
 /// 30-45 cm away; 3 cm tags, 25-50 px), clean and with image noise and blur: time per frame, tags found,
 /// and the corners' error against the rendered truth.
+/// n views of the table-top scene from a circle round it, rising a little at each.
+std::vector<Eigen::Isometry3d> benchViewpoints(size_t n) {
+  std::vector<Eigen::Isometry3d> wMc(n);
+  for (size_t i = 0; i < n; ++i) {
+    const double a = 0.3 * static_cast<double>(i);
+    const Eigen::Vector3d eye(0.40 + 0.3 * std::cos(a), 0.10 + 0.3 * std::sin(a), 0.30 + 0.005 * i);
+    const Eigen::Vector3d z = (Eigen::Vector3d(0.42, 0.14, 0.04) - eye).normalized();
+    const Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitZ()).normalized();
+    wMc[i].setIdentity();
+    wMc[i].linear() << x, z.cross(x), z;
+    wMc[i].translation() = eye;
+  }
+  return wMc;
+}
+
+/// The RMS (px) of the found tags' corners from the exact ones (their world corners projected), and how
+/// many tags were found.
+double cornerRms(const std::vector<std::vector<Found>>& found,
+                 const std::map<int, std::array<Eigen::Vector3d, 4>>& world_corners,
+                 const std::vector<Eigen::Isometry3d>& wMc, const CameraIntrinsics& cam, long& tags) {
+  long corners = 0;
+  double squared = 0;
+  for (size_t i = 0; i < found.size(); ++i)
+    for (const Found& f : found[i]) {
+      ++tags;
+      const auto it = world_corners.find(f.id);
+      if (it == world_corners.end()) continue;
+      for (size_t k = 0; k < 4; ++k) {
+        const CameraIntrinsics::Projection p = cam.project(wMc[i].inverse() * it->second[k], 0.0);
+        squared += (f.corners[k] - p.uv).squaredNorm();
+        ++corners;
+      }
+    }
+  return corners ? std::sqrt(squared / static_cast<double>(corners)) : 0.0;
+}
+
 void benchRendered(bool json, nlohmann::json& j) {
   const Scene scene = loadScene((fs::path(dataDirectory()) / "scenes" / "tabletop.json").string());
   const CameraIntrinsics cam = loadCameraCalibration(
@@ -283,18 +319,10 @@ void benchRendered(bool json, nlohmann::json& j) {
       const SceneObject& o = *scene.find(role);
       renderer.setPose(renderer.addObject(o.model, o.tags), wMo);
     }
-    std::vector<vpImage<unsigned char>> frames(20);
-    std::vector<Eigen::Isometry3d> wMc(frames.size());
-    for (size_t i = 0; i < frames.size(); ++i) {
-      const double a = 0.3 * static_cast<double>(i);
-      const Eigen::Vector3d eye(0.40 + 0.3 * std::cos(a), 0.10 + 0.3 * std::sin(a), 0.30 + 0.005 * i);
-      const Eigen::Vector3d z = (Eigen::Vector3d(0.42, 0.14, 0.04) - eye).normalized();
-      const Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitZ()).normalized();
-      wMc[i].setIdentity();
-      wMc[i].linear() << x, z.cross(x), z;
-      wMc[i].translation() = eye;
+    const std::vector<Eigen::Isometry3d> wMc = benchViewpoints(20);
+    std::vector<vpImage<unsigned char>> frames(wMc.size());
+    for (size_t i = 0; i < frames.size(); ++i)
       renderer.render(wMc[i], frames[i]);
-    }
     if (!json) std::printf(" noise sigma %.0f, blur %.1f px:\n", noise, blur);
     char level[64];
     std::snprintf(level, sizeof level, "rendered_noise_%.0f_blur_%.1f", noise, blur);
@@ -303,20 +331,8 @@ void benchRendered(bool json, nlohmann::json& j) {
       std::vector<std::vector<Found>> found;
       const Timing t = timeOn(c, frames, 3, found);
       if (visp_p50 == 0) visp_p50 = t.p50;
-      long tags = 0, corners = 0;
-      double squared = 0;
-      for (size_t i = 0; i < frames.size(); ++i)
-        for (const Found& f : found[i]) {
-          ++tags;
-          const auto it = world_corners.find(f.id);
-          if (it == world_corners.end()) continue;
-          for (size_t k = 0; k < 4; ++k) {
-            const CameraIntrinsics::Projection p = cam.project(wMc[i].inverse() * it->second[k], 0.0);
-            squared += (f.corners[k] - p.uv).squaredNorm();
-            ++corners;
-          }
-        }
-      const double rms = corners ? std::sqrt(squared / static_cast<double>(corners)) : 0.0;
+      long tags = 0;
+      const double rms = cornerRms(found, world_corners, wMc, cam, tags);
       const double per_frame = static_cast<double>(tags) / static_cast<double>(frames.size());
       j[level][c.key] = {{"p50_ms", t.p50},      {"p99_ms", t.p99},
                          {"max_ms", t.max},      {"tags_per_frame", per_frame},
