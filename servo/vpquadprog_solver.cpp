@@ -121,43 +121,24 @@ Preconditioned precondition(const vpMatrix& C, const vpColVector& d) {
   return out;
 }
 
-}  // namespace
-
-struct VpQuadProgSolver::Impl {
-  InspectableQuadProg qp;
-  std::uint64_t structure = 0;
-  std::vector<RowSource> all_sources;                ///< every finite row and bound, in C's order
-  std::vector<RowSource> sources, previous_sources;  ///< what vpQuadProg saw: kept rows, then equalities
-  long resolves = 0;
-};
-
-VpQuadProgSolver::VpQuadProgSolver() : impl_(std::make_unique<Impl>()) {}
-VpQuadProgSolver::~VpQuadProgSolver() = default;
-void VpQuadProgSolver::reset() {
-  impl_->qp.resetActiveSet();
-  impl_->previous_sources.clear();
-}
-long VpQuadProgSolver::resolves() const {
-  return impl_->resolves;
-}
-
-void VpQuadProgSolver::solve(const QpProblem& p, QpSolution& out) {
-  Impl& im = *impl_;
-  prepareMultipliers(out, p);
-  out.mu_lower.setZero();
-  out.mu_upper.setZero();
-  out.iterations = 0;
+/// min x'Hx/2 + c'x  ==  min ||L^T x - r||^2 / 2 + const with H = L L^T and r = -L^{-1} c: vpQuadProg's
+/// Q = L^T and r. False when H is not positive definite or c is not finite.
+bool leastSquaresForm(const QpProblem& p, vpMatrix& Q, vpColVector& rv) {
   Eigen::LLT<QpMatrix> llt(p.H);
-  if (llt.info() != Eigen::Success || !p.c.allFinite()) {
-    out.status = QpStatus::numerical_error;
-    return;
-  }
-  // min x'Hx/2 + c'x  ==  min ||L^T x - r||^2 / 2 + const with H = L L^T and r = -L^{-1} c.
+  if (llt.info() != Eigen::Success || !p.c.allFinite()) return false;
   const QpMatrix Lt = llt.matrixU();
   const QpVector r = llt.matrixL().solve(-p.c);
+  for (int i = 0; i < kDof; ++i) {
+    rv[i] = r[i];
+    for (int j = 0; j < kDof; ++j)
+      Q[i][j] = Lt(i, j);
+  }
+  return true;
+}
 
-  // C x <= d in a fixed order: rows of E (finite g), then finite upper bounds, then finite lower bounds.
-  std::vector<RowSource>& all = im.all_sources;
+/// C x <= d in a fixed order: rows of E (finite g), then finite upper bounds, then finite lower bounds
+/// (their sources in `all`).
+void inequalities(const QpProblem& p, std::vector<RowSource>& all, vpMatrix& C, vpColVector& d) {
   all.clear();
   for (int i = 0; i < p.rows(); ++i)
     if (std::isfinite(p.g[i])) all.push_back({RowSource::row, i});
@@ -166,13 +147,8 @@ void VpQuadProgSolver::solve(const QpProblem& p, QpSolution& out) {
   for (int j = 0; j < kDof; ++j)
     if (std::isfinite(p.lower[j])) all.push_back({RowSource::lower, j});
   const int rows = static_cast<int>(all.size());
-  vpMatrix Q(kDof, kDof), C(rows, kDof);
-  vpColVector rv(kDof), d(rows), x(kDof);
-  for (int i = 0; i < kDof; ++i) {
-    rv[i] = r[i];
-    for (int j = 0; j < kDof; ++j)
-      Q[i][j] = Lt(i, j);
-  }
+  C.resize(rows, kDof);
+  d.resize(rows);
   for (int k = 0; k < rows; ++k) {
     const RowSource& s = all[k];
     for (int j = 0; j < kDof; ++j)
@@ -189,110 +165,54 @@ void VpQuadProgSolver::solve(const QpProblem& p, QpSolution& out) {
       d[k] = -p.lower[s.index];
     }
   }
+}
 
-  // What vpQuadProg sees: normalised rows, no zero, parallel or equality-pair rows (see precondition()).
-  const Preconditioned pre = precondition(C, d);
-  if (pre.infeasible) {
-    out.status = QpStatus::infeasible;
-    im.qp.resetActiveSet();
-    return;
-  }
-  const int m = static_cast<int>(pre.rows.size()), neq = static_cast<int>(pre.eq_upper.size());
-  vpMatrix Cr(m, kDof), A(neq, kDof);
-  vpColVector dr(m), b(neq);
+/// The rows `which` of C x <= d, each divided by its norm.
+void normalised(const vpMatrix& C, const vpColVector& d, const std::vector<int>& which,
+                const std::vector<double>& norm, vpMatrix& Cr, vpColVector& dr) {
+  const int m = static_cast<int>(which.size());
+  Cr.resize(m, kDof);
+  dr.resize(m);
   for (int i = 0; i < m; ++i) {
-    const int k = pre.rows[i];
+    const int k = which[i];
     for (int j = 0; j < kDof; ++j)
-      Cr[i][j] = C[k][j] / pre.norm[k];
-    dr[i] = d[k] / pre.norm[k];
+      Cr[i][j] = C[k][j] / norm[k];
+    dr[i] = d[k] / norm[k];
   }
-  for (int e = 0; e < neq; ++e) {
-    const int k = pre.eq_upper[e];
-    for (int j = 0; j < kDof; ++j)
-      A[e][j] = C[k][j] / pre.norm[k];
-    b[e] = d[k] / pre.norm[k];
-  }
-  std::vector<unsigned int> equalities(neq);
-  std::iota(equalities.begin(), equalities.end(), 0u);
-  if (!independentRows(A, equalities)) {
-    out.status = QpStatus::numerical_error;  // dependent equalities: qrPivot would overflow on them
-    im.qp.resetActiveSet();
-    return;
-  }
+}
 
-  // vpQuadProg silently reuses its stored active set for any problem with the same row count: reset it
-  // unless the rows it sees mean the same constraints as last time.
-  im.sources.clear();
-  for (int k : pre.rows)
-    im.sources.push_back(all[k]);
-  for (int k : pre.eq_upper)
-    im.sources.push_back(all[k]);
-  if (p.structure_id == 0 || p.structure_id != im.structure || im.sources != im.previous_sources)
-    im.qp.resetActiveSet();
-  im.structure = p.structure_id;
-  im.previous_sources = im.sources;
-  if (!independentRows(Cr, im.qp.activeSet())) im.qp.resetActiveSet();
-
-  QpVector xe = QpVector::Zero();
-  bool multipliers_ok = false;
-  Eigen::VectorXd mu;
-  std::vector<int> act;
-  for (int attempt = 0; attempt < kMaxSolves && !multipliers_ok; ++attempt) {
-    bool feasible = false;
-    {
-      QuietStdout quiet;  // vpQuadProg prints diagnostics on its own
-      try {
-        feasible = neq == 0 ? im.qp.solveQPi(Q, rv, Cr, dr, x, false, 1e-9)
-                            : im.qp.solveQP(Q, rv, A, b, Cr, dr, x, 1e-9);
-      } catch (const vpException&) {
-        out.status = QpStatus::numerical_error;
-        im.qp.resetActiveSet();
-        return;
-      }
-    }
-    ++out.iterations;
-    if (attempt > 0) ++im.resolves;
+/// The rows of Cr x <= dr active at x (act), and the multipliers from stationarity H x + c + Cr_A^T mu +
+/// A^T nu = 0 (least squares): mu >= 0 on the active inequality rows, nu free on the equalities. False
+/// when a multiplier of an inequality is negative (x is no optimum).
+bool multipliers(const QpProblem& p, const QpVector& xe, const vpMatrix& Cr, const vpColVector& dr,
+                 const vpMatrix& A, std::vector<int>& act, Eigen::VectorXd& mu) {
+  const int m = static_cast<int>(Cr.getRows()), neq = static_cast<int>(A.getRows());
+  act.clear();
+  for (int k = 0; k < m; ++k) {
+    double ck = 0;
     for (int j = 0; j < kDof; ++j)
-      xe[j] = x[j];
-    if (!feasible || !xe.allFinite() || p.maxViolation(xe) > 1e-6) {
-      out.x = xe;
-      out.status = QpStatus::infeasible;
-      // Its active set after a failure may hold dependent rows, from which vpQuadProg 3.5 crashes (in
-      // solveByProjection) on the next call: only an optimal answer is worth warm-starting from.
-      im.qp.resetActiveSet();
-      return;
-    }
-    // Multipliers from stationarity H x + c + Cr_A^T mu + A^T nu = 0 (least squares): mu >= 0 on the active
-    // inequality rows, nu free on the equalities.
-    act.clear();
-    for (int k = 0; k < m; ++k) {
-      double ck = 0;
-      for (int j = 0; j < kDof; ++j)
-        ck += Cr[k][j] * xe[j];
-      if (std::abs(ck - dr[k]) <= kActiveTol * std::max(1.0, std::abs(dr[k]))) act.push_back(k);
-    }
-    const QpVector grad = p.H * xe + p.c;
-    const int na = static_cast<int>(act.size());
-    Eigen::MatrixXd CA(kDof, na + neq);
-    for (int a = 0; a < na; ++a)
-      for (int j = 0; j < kDof; ++j)
-        CA(j, a) = Cr[act[a]][j];
-    for (int e = 0; e < neq; ++e)
-      for (int j = 0; j < kDof; ++j)
-        CA(j, na + e) = A[e][j];
-    mu = na + neq == 0 ? Eigen::VectorXd() : Eigen::VectorXd(CA.colPivHouseholderQr().solve(-grad));
-    const double scale = std::max(1.0, grad.cwiseAbs().maxCoeff());
-    multipliers_ok = na == 0 || mu.head(na).minCoeff() >= -kMultiplierTol * scale;
+      ck += Cr[k][j] * xe[j];
+    if (std::abs(ck - dr[k]) <= kActiveTol * std::max(1.0, std::abs(dr[k]))) act.push_back(k);
   }
-  out.x = xe;
-  out.cost = p.cost(xe);
-  if (!multipliers_ok) {
-    out.status = QpStatus::numerical_error;  // still a negative multiplier: not an optimum
-    im.qp.resetActiveSet();
-    return;
-  }
-  // Back to the caller's rows: a normalised row's multiplier divided by the row's norm; an equality's goes
-  // to whichever of its two rows it pushes against.
+  const QpVector grad = p.H * xe + p.c;
+  const int na = static_cast<int>(act.size());
+  Eigen::MatrixXd CA(kDof, na + neq);
+  for (int a = 0; a < na; ++a)
+    for (int j = 0; j < kDof; ++j)
+      CA(j, a) = Cr[act[a]][j];
+  for (int e = 0; e < neq; ++e)
+    for (int j = 0; j < kDof; ++j)
+      CA(j, na + e) = A[e][j];
+  mu = na + neq == 0 ? Eigen::VectorXd() : Eigen::VectorXd(CA.colPivHouseholderQr().solve(-grad));
+  const double scale = std::max(1.0, grad.cwiseAbs().maxCoeff());
+  return na == 0 || mu.head(na).minCoeff() >= -kMultiplierTol * scale;
+}
+
+/// Back to the caller's rows: a normalised row's multiplier divided by the row's norm; an equality's goes
+/// to whichever of its two rows it pushes against.
+void assignMultipliers(const std::vector<RowSource>& all, const Preconditioned& pre,
+                       const std::vector<int>& act, const Eigen::VectorXd& mu, QpSolution& out) {
+  const int neq = static_cast<int>(pre.eq_upper.size());
   auto assign = [&](int k, double value) {
     const RowSource& s = all[k];
     if (s.kind == RowSource::row)
@@ -311,6 +231,117 @@ void VpQuadProgSolver::solve(const QpProblem& p, QpSolution& out) {
     else
       assign(pre.eq_lower[e], -nu / pre.norm[pre.eq_lower[e]]);
   }
+}
+
+}  // namespace
+
+struct VpQuadProgSolver::Impl {
+  InspectableQuadProg qp;
+  std::uint64_t structure = 0;
+  std::vector<RowSource> all_sources;                ///< every finite row and bound, in C's order
+  std::vector<RowSource> sources, previous_sources;  ///< what vpQuadProg saw: kept rows, then equalities
+  long resolves = 0;
+
+  /// vpQuadProg silently reuses its stored active set for any problem with the same row count: reset it
+  /// unless the rows it sees (pre's, from all_sources) mean the same constraints as last time, and when
+  /// its rows of Cr are dependent.
+  void matchActiveSet(const Preconditioned& pre, std::uint64_t structure_id, const vpMatrix& Cr) {
+    sources.clear();
+    for (int k : pre.rows)
+      sources.push_back(all_sources[k]);
+    for (int k : pre.eq_upper)
+      sources.push_back(all_sources[k]);
+    if (structure_id == 0 || structure_id != structure || sources != previous_sources) qp.resetActiveSet();
+    structure = structure_id;
+    previous_sources = sources;
+    if (!independentRows(Cr, qp.activeSet())) qp.resetActiveSet();
+  }
+};
+
+VpQuadProgSolver::VpQuadProgSolver() : impl_(std::make_unique<Impl>()) {}
+VpQuadProgSolver::~VpQuadProgSolver() = default;
+void VpQuadProgSolver::reset() {
+  impl_->qp.resetActiveSet();
+  impl_->previous_sources.clear();
+}
+long VpQuadProgSolver::resolves() const {
+  return impl_->resolves;
+}
+
+void VpQuadProgSolver::solve(const QpProblem& p, QpSolution& out) {
+  Impl& im = *impl_;
+  prepareMultipliers(out, p);
+  out.mu_lower.setZero();
+  out.mu_upper.setZero();
+  out.iterations = 0;
+  vpMatrix Q(kDof, kDof), C;
+  vpColVector rv(kDof), d, x(kDof);
+  if (!leastSquaresForm(p, Q, rv)) {
+    out.status = QpStatus::numerical_error;
+    return;
+  }
+  std::vector<RowSource>& all = im.all_sources;
+  inequalities(p, all, C, d);
+
+  // What vpQuadProg sees: normalised rows, no zero, parallel or equality-pair rows (see precondition()).
+  const Preconditioned pre = precondition(C, d);
+  if (pre.infeasible) {
+    out.status = QpStatus::infeasible;
+    im.qp.resetActiveSet();
+    return;
+  }
+  const int neq = static_cast<int>(pre.eq_upper.size());
+  vpMatrix Cr, A;
+  vpColVector dr, b;
+  normalised(C, d, pre.rows, pre.norm, Cr, dr);
+  normalised(C, d, pre.eq_upper, pre.norm, A, b);
+  std::vector<unsigned int> equalities(neq);
+  std::iota(equalities.begin(), equalities.end(), 0u);
+  if (!independentRows(A, equalities)) {
+    out.status = QpStatus::numerical_error;  // dependent equalities: qrPivot would overflow on them
+    im.qp.resetActiveSet();
+    return;
+  }
+
+  im.matchActiveSet(pre, p.structure_id, Cr);
+
+  QpVector xe = QpVector::Zero();
+  bool multipliers_ok = false;
+  Eigen::VectorXd mu;
+  std::vector<int> act;
+  for (int attempt = 0; attempt < kMaxSolves && !multipliers_ok; ++attempt) {
+    bool feasible = false;
+    try {
+      QuietStdout quiet;  // vpQuadProg prints diagnostics on its own
+      feasible = neq == 0 ? im.qp.solveQPi(Q, rv, Cr, dr, x, false, 1e-9)
+                          : im.qp.solveQP(Q, rv, A, b, Cr, dr, x, 1e-9);
+    } catch (const vpException&) {
+      out.status = QpStatus::numerical_error;
+      im.qp.resetActiveSet();
+      return;
+    }
+    ++out.iterations;
+    if (attempt > 0) ++im.resolves;
+    for (int j = 0; j < kDof; ++j)
+      xe[j] = x[j];
+    if (!feasible || !xe.allFinite() || p.maxViolation(xe) > 1e-6) {
+      out.x = xe;
+      out.status = QpStatus::infeasible;
+      // Its active set after a failure may hold dependent rows, from which vpQuadProg 3.5 crashes (in
+      // solveByProjection) on the next call: only an optimal answer is worth warm-starting from.
+      im.qp.resetActiveSet();
+      return;
+    }
+    multipliers_ok = multipliers(p, xe, Cr, dr, A, act, mu);
+  }
+  out.x = xe;
+  out.cost = p.cost(xe);
+  if (!multipliers_ok) {
+    out.status = QpStatus::numerical_error;  // still a negative multiplier: not an optimum
+    im.qp.resetActiveSet();
+    return;
+  }
+  assignMultipliers(all, pre, act, mu, out);
   out.status = QpStatus::optimal;
 }
 
