@@ -35,42 +35,54 @@ struct ControllerKey {
   ConfigSetter set;
 };
 
-/// The controller's parameters (documented in data/controller/default.ini).
-std::vector<ControllerKey> controllerKeys() {
-  auto number = [](double ControllerConfig::*field) -> ConfigSetter {
-    return [=](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
-      c.*field = sc.number(s, k);
-    };
+// The setters of the controller's keys, by the kind of field they set.
+ConfigSetter number(double ControllerConfig::*field) {
+  return [=](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
+    c.*field = sc.number(s, k);
   };
-  auto vector2 = [](Eigen::Vector2d ControllerConfig::*field) -> ConfigSetter {
-    return [=](const SettingsSchema&, const Settings& s, const std::string& k, ControllerConfig& c) {
-      c.*field = s.vector2(k);
-    };
+}
+ConfigSetter vector2(Eigen::Vector2d ControllerConfig::*field) {
+  return [=](const SettingsSchema&, const Settings& s, const std::string& k, ControllerConfig& c) {
+    c.*field = s.vector2(k);
   };
-  auto gains = [](TaskGains ControllerConfig::*field) -> ConfigSetter {
-    return [=](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
-      c.*field = TaskGains::critical(sc.number(s, k));
-    };
+}
+ConfigSetter gains(TaskGains ControllerConfig::*field) {
+  return [=](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
+    c.*field = TaskGains::critical(sc.number(s, k));
   };
-  auto occlusion = [](double OcclusionConfig::*field) -> ConfigSetter {
-    return [=](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
-      c.occlusion_config.*field = sc.number(s, k);
-    };
+}
+ConfigSetter onOff(bool ControllerConfig::*field) {
+  return [=](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
+    c.*field = sc.choice(s, k) == "on";
   };
-  auto collision = [](double CollisionConfig::*field) -> ConfigSetter {
-    return [=](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
-      c.collision_config.*field = sc.number(s, k);
-    };
+}
+ConfigSetter occlusion(double OcclusionConfig::*field) {
+  return [=](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
+    c.occlusion_config.*field = sc.number(s, k);
   };
-  auto range = numberKey;
-  auto pair = [](const char* key) { return declareKey(key, KeyKind::vector2); };
-  const double big = 1e9;
+}
+ConfigSetter collision(double CollisionConfig::*field) {
+  return [=](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
+    c.collision_config.*field = sc.number(s, k);
+  };
+}
+ConfigSetter collisionOnOff(bool CollisionConfig::*field) {
+  return [=](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
+    c.collision_config.*field = sc.choice(s, k) == "on";
+  };
+}
+KeySpec vector2Key(const char* key) {
+  return declareKey(key, KeyKind::vector2);
+}
+constexpr auto range = numberKey;
+constexpr double big = 1e9;
+
+/// Section V's tasks: their references, gains, scales and weights; the FoV and the joint limits.
+std::vector<ControllerKey> taskKeys() {
   using C = ControllerConfig;
-  using O = OcclusionConfig;
-  const KeySpec reference = choiceKey("occluder_reference", {"quadrant", "away-from-path"});
   return {
-      {pair("tool_reference_offset"), vector2(&C::tool_reference_offset)},
-      {pair("goal_reference_offset"), vector2(&C::goal_reference_offset)},
+      {vector2Key("tool_reference_offset"), vector2(&C::tool_reference_offset)},
+      {vector2Key("goal_reference_offset"), vector2(&C::goal_reference_offset)},
       {range("goal_area_reference", 1, big), number(&C::goal_area_reference)},
       {range("goal_area_threshold", 1, big), number(&C::goal_area_threshold)},
       {range("occluder_area_threshold", 1, big), number(&C::occluder_area_threshold)},
@@ -107,15 +119,17 @@ std::vector<ControllerKey> controllerKeys() {
       {range("fov_lambda", 0.01, 1000), number(&C::fov_lambda)},
       {range("min_depth", 0, 10), number(&C::min_depth)},
       {range("joint_margin", 0, 0.5), number(&C::joint_margin)},
+  };
+}
+
+/// The FSM: its dwell, liveness (yield, stall release) and hysteresis; the servo lag compensation.
+std::vector<ControllerKey> fsmKeys() {
+  using C = ControllerConfig;
+  const KeySpec reference = choiceKey("occluder_reference", {"quadrant", "away-from-path"});
+  return {
       {range("occlusion_min_dwell", 0, 60), number(&C::occlusion_min_dwell)},
-      {choiceKey("servo_lag_compensation", {"on", "off"}),
-       [](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
-         c.servo_lag_compensation = sc.choice(s, k) == "on";
-       }},
-      {choiceKey("occlusion_yield", {"on", "off"}),
-       [](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
-         c.occlusion_yield = sc.choice(s, k) == "on";
-       }},
+      {choiceKey("servo_lag_compensation", {"on", "off"}), onOff(&C::servo_lag_compensation)},
+      {choiceKey("occlusion_yield", {"on", "off"}), onOff(&C::occlusion_yield)},
       {range("occlusion_max_s", 0.01, 3600), number(&C::occlusion_max_s)},
       {range("occlusion_progress_window", 0.01, 3600), number(&C::occlusion_progress_window)},
       {range("occlusion_progress_px", 0, 10000), number(&C::occlusion_progress_px)},
@@ -144,6 +158,14 @@ std::vector<ControllerKey> controllerKeys() {
              sc.choice(s, k) == "quadrant" ? OccluderReference::quadrant : OccluderReference::away_from_path;
        }},
       {range("active_tolerance", 0, 1), number(&C::active_tolerance)},
+  };
+}
+
+/// The occlusion constraint, the grasp zone, the tool arm's links, and 3D safety.
+std::vector<ControllerKey> safetyKeys() {
+  using C = ControllerConfig;
+  using O = OcclusionConfig;
+  return {
       {range("occlusion_braking_time", 1e-3, 10), occlusion(&O::t_b)},
       {range("occlusion_rate", 1e-3, 1000), occlusion(&O::delta)},
       {range("occlusion_position_bound", 0, 100), occlusion(&O::rho_p)},
@@ -152,14 +174,8 @@ std::vector<ControllerKey> controllerKeys() {
       {range("occlusion_prune_margin", 0, 10000), occlusion(&O::prune_margin)},
       {range("grasp_zone", 0, 1), number(&C::grasp_zone)},
       {range("grasp_zone_margin", 0, 1), number(&C::grasp_zone_margin)},
-      {choiceKey("link_occluders", {"on", "off"}),
-       [](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
-         c.link_occluders = sc.choice(s, k) == "on";
-       }},
-      {choiceKey("collision", {"on", "off"}),
-       [](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
-         c.collision_config.enabled = sc.choice(s, k) == "on";
-       }},
+      {choiceKey("link_occluders", {"on", "off"}), onOff(&C::link_occluders)},
+      {choiceKey("collision", {"on", "off"}), collisionOnOff(&CollisionConfig::enabled)},
       {range("collision_influence", 0.001, 1), collision(&CollisionConfig::influence)},
       {range("collision_security", 0, 0.5), collision(&CollisionConfig::security)},
       {range("collision_damping", 1e-4, 10), collision(&CollisionConfig::damping)},
@@ -170,15 +186,9 @@ std::vector<ControllerKey> controllerKeys() {
       {range("collision_release_recovery", 0, 60), collision(&CollisionConfig::release_recovery)},
       {range("collision_arm_braking", 0, 100), collision(&CollisionConfig::arm_braking)},
       {range("collision_arm_reach_max", 0.001, 2), collision(&CollisionConfig::arm_reach_max)},
-      {choiceKey("collision_slide_around", {"on", "off"}),
-       [](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
-         c.collision_config.slide_around = sc.choice(s, k) == "on";
-       }},
+      {choiceKey("collision_slide_around", {"on", "off"}), collisionOnOff(&CollisionConfig::slide_around)},
       {range("collision_slide_keep", 0, 10), collision(&CollisionConfig::slide_keep)},
-      {choiceKey("collision_slide_camera", {"on", "off"}),
-       [](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
-         c.collision_config.slide_camera = sc.choice(s, k) == "on";
-       }},
+      {choiceKey("collision_slide_camera", {"on", "off"}), collisionOnOff(&CollisionConfig::slide_camera)},
       {integerKey("collision_arm_pairs_from_link", 1, kArmDof),
        [](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
          c.collision_config.arm_pairs_from_link = static_cast<int>(sc.integer(s, k)) - 1;
@@ -190,6 +200,14 @@ std::vector<ControllerKey> controllerKeys() {
       {range("collision_camera_clearance", 0, 0.5), collision(&CollisionConfig::camera_clearance)},
       {range("collision_self_security", 0, 0.5), collision(&CollisionConfig::self_security)},
   };
+}
+
+/// The controller's parameters (documented in data/controller/default.ini).
+std::vector<ControllerKey> controllerKeys() {
+  std::vector<ControllerKey> keys = taskKeys();
+  for (const std::vector<ControllerKey>& more : {fsmKeys(), safetyKeys()})
+    keys.insert(keys.end(), more.begin(), more.end());
+  return keys;
 }
 
 }  // namespace
