@@ -57,6 +57,7 @@ add_executable(servo_tests
   servo/test_collision_pairs.cpp
   servo/test_controller_hold.cpp
   servo/test_features.cpp
+  servo/test_fsm_guards.cpp
   servo/test_occlusion.cpp
   servo/test_qp_solvers.cpp
   servo/test_tasks_constraints.cpp

@@ -1,0 +1,165 @@
+// Every guard of the FSM (docs/fsm.md) on hand-built features and facts, without a run: the entry test of
+// S_O and its cool-down after a yield, S_S -> S_A (the paper's test and the time bound), S_A -> S_C,
+// S_C -> S_S (the paper's abort), S_O's exit (dwell, area, destination) and its yield (issue 28).
+
+#include "servo/fsm.h"
+#include "servo_test_support.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+#include <optional>
+
+namespace clearview {
+namespace {
+
+class FsmGuards : public ::testing::Test {
+ protected:
+  FsmGuards() {
+    config.error_threshold = 5.0;
+    config.setup_max_s = 2.0;
+    config.goal_area_threshold = 14000.0;
+    config.occlusion_enter_margin = 20.0;
+    config.occlusion_min_dwell = 0.5;
+    config.occluder_area_exit_ratio = 0.8;
+    config.fov_margin = 10.0;
+    config.setup_return_margin = 15.0;
+    config.occlusion_yield = true;
+    config.occlusion_max_s = 4.0;
+    config.occlusion_progress_window = 1.5;
+    context = std::make_unique<ServoContext>(model, camera, config);
+    // The tool and the goal seen, each at its reference, the goal large: no state has a reason to wait.
+    ServoFeatures& f = context->features;
+    f.tool_projectable = f.goal_seen = true;
+    f.tool.value = {100.0, 380.0};
+    f.goal_centroid.value = {500.0, 120.0};
+    f.goal_area.value[0] = 15000.0;
+    f.tool_c = {0.0, 0.0, 0.5};
+    f.goal_c = {0.1, -0.1, 0.6};
+    context->tasks.tool.setReference(f.tool.value);
+    context->tasks.goal.setReference(f.goal_centroid.value);
+  }
+
+  /// Facts of a tick in a state entered `in_state` s ago, nothing guarded.
+  TickFacts facts(double in_state, double t = 10.0) const {
+    TickFacts facts;
+    facts.time_in_state = in_state;
+    facts.t = t;
+    return facts;
+  }
+
+  DualArmModel model = DualArmModel::load(test::yumiModelFile());
+  CameraIntrinsics camera = test::testCamera();
+  ControllerConfig config;
+  std::unique_ptr<ServoContext> context;
+  SetupState setup;
+  ApproachState approach;
+  ConclusionState conclusion;
+  OcclusionAvoidanceState occlusion;
+};
+
+TEST_F(FsmGuards, OcclusionRiskIsAHiddenPointOrAnActiveRowWithinTheEnterMargin) {
+  TickFacts f = facts(1.0);
+  EXPECT_FALSE(occlusionRisk(*context, f)) << "nothing guarded";
+  f.occlusion_margin = -0.1;
+  EXPECT_TRUE(occlusionRisk(*context, f)) << "a point hidden, no row active";
+  f.occlusion_margin = 19.0;
+  EXPECT_FALSE(occlusionRisk(*context, f)) << "near, but no row active";
+  f.occlusion_active = true;
+  EXPECT_TRUE(occlusionRisk(*context, f)) << "an active row within the enter margin";
+  f.occlusion_margin = 21.0;
+  EXPECT_FALSE(occlusionRisk(*context, f)) << "an active row beyond the enter margin";
+}
+
+TEST_F(FsmGuards, SetupLeavesWhenBothErrorsAreSmallOrAfterItsBoundWithBothSeen) {
+  EXPECT_EQ(setup.transition(*context, facts(0.1)), FsmStateId::approach) << "both at their references";
+  context->tasks.tool.setReference(context->features.tool.value + Eigen::Vector2d(4.0, 3.0));
+  EXPECT_EQ(setup.transition(*context, facts(0.1)), FsmStateId::approach) << "the tool 5 px off: at e_thr";
+  context->tasks.goal.setReference(context->features.goal_centroid.value + Eigen::Vector2d(6.0, 0.0));
+  EXPECT_EQ(setup.transition(*context, facts(0.1)), std::nullopt) << "the goal 6 px off";
+  EXPECT_EQ(setup.transition(*context, facts(1.99)), std::nullopt) << "before setup_max_s";
+  EXPECT_EQ(setup.transition(*context, facts(2.0)), FsmStateId::approach) << "setup_max_s: the operator";
+  context->features.goal_seen = false;
+  EXPECT_EQ(setup.transition(*context, facts(10.0)), std::nullopt) << "the goal unseen: no bound helps";
+}
+
+TEST_F(FsmGuards, ApproachEntersOcclusionOnRiskAndConcludesAtTheToolsReferenceWithTheGoalLarge) {
+  TickFacts risk = facts(1.0);
+  risk.occlusion_active = true;
+  risk.occlusion_margin = 5.0;
+  EXPECT_EQ(approach.transition(*context, risk), FsmStateId::occlusion);
+  EXPECT_EQ(approach.transition(*context, facts(1.0)), FsmStateId::conclusion);
+  context->features.goal_area.value[0] = 13999.0;
+  EXPECT_EQ(approach.transition(*context, facts(1.0)), std::nullopt) << "the goal below a_g,thr";
+  context->features.goal_area.value[0] = 15000.0;
+  context->tasks.tool.setReference(context->features.tool.value + Eigen::Vector2d(0.0, 6.0));
+  EXPECT_EQ(approach.transition(*context, facts(1.0)), std::nullopt) << "the tool 6 px from its reference";
+}
+
+TEST_F(FsmGuards, AfterAYieldOnlyAHiddenPointReentersOcclusionUntilTheCooldownEnds) {
+  context->memory.occlusion_blocked_until = 12.0;
+  context->tasks.tool.setReference(context->features.tool.value + Eigen::Vector2d(0.0, 6.0));  // no S_C
+  TickFacts near = facts(1.0, 11.0);
+  near.occlusion_active = true;
+  near.occlusion_margin = 5.0;
+  EXPECT_EQ(approach.transition(*context, near), std::nullopt) << "an active row within the cool-down";
+  EXPECT_EQ(conclusion.transition(*context, near), std::nullopt);
+  TickFacts hidden = near;
+  hidden.occlusion_margin = -1.0;
+  EXPECT_EQ(approach.transition(*context, hidden), FsmStateId::occlusion) << "a hidden point always does";
+  EXPECT_EQ(conclusion.transition(*context, hidden), FsmStateId::occlusion);
+  near.t = 12.0;
+  EXPECT_EQ(approach.transition(*context, near), FsmStateId::occlusion) << "the cool-down over";
+}
+
+TEST_F(FsmGuards, ConclusionReturnsToSetupOnlyWhenTheToolLeavesTheViewAwayFromTheGoal) {
+  TickFacts f = facts(1.0);
+  EXPECT_EQ(conclusion.transition(*context, f), std::nullopt);
+  f.tool_fov_active = true;
+  context->features.tool.value = {camera.width - 20.0, 300.0};  // 10 px inside the FoV margin's 15
+  context->tasks.tracking.setReference(context->features.goal_c - context->features.tool_c);
+  EXPECT_EQ(conclusion.transition(*context, f), std::nullopt) << "at the border on the way to the goal";
+  context->tasks.tracking.setReference(context->features.tool_c - context->features.goal_c);
+  EXPECT_EQ(conclusion.transition(*context, f), FsmStateId::setup) << "at the border, going away";
+  context->features.tool.value = {camera.width - 30.0, 300.0};  // 20 px from the margin
+  EXPECT_EQ(conclusion.transition(*context, f), std::nullopt) << "away, but not at the border";
+  f.tool_fov_active = false;
+  context->features.tool.value = {camera.width - 20.0, 300.0};
+  EXPECT_EQ(conclusion.transition(*context, f), std::nullopt) << "the FoV row not active";
+}
+
+TEST_F(FsmGuards, OcclusionExitsAfterItsDwellOnceTheOccluderShrankToItsDestination) {
+  ServoFeatures& f = context->features;
+  context->memory.occluder_area_at_entry = 10000.0;
+  f.selected_seen = true;
+  f.selected_area.value[0] = 7000.0;
+  EXPECT_EQ(occlusion.transition(*context, facts(0.4)), std::nullopt) << "within the dwell";
+  EXPECT_EQ(occlusion.transition(*context, facts(0.6)), FsmStateId::conclusion) << "a_g above a_g,thr";
+  f.goal_area.value[0] = 13000.0;
+  EXPECT_EQ(occlusion.transition(*context, facts(0.6)), FsmStateId::approach) << "a_g below a_g,thr";
+  context->memory.occlusion_from_conclusion = true;
+  EXPECT_EQ(occlusion.transition(*context, facts(0.6)), FsmStateId::conclusion) << "S_O interrupted S_C";
+  f.selected_area.value[0] = 8500.0;
+  EXPECT_EQ(occlusion.transition(*context, facts(0.6)), std::nullopt) << "the occluder above 0.8 x entry";
+}
+
+TEST_F(FsmGuards, OcclusionYieldsAfterItsBoundOrWithoutProgressOnlyWhenYieldIsOn) {
+  context->memory.occlusion_improved_at = 9.0;
+  EXPECT_FALSE(occlusion.yields(*context, facts(0.4, 20.0))) << "within the dwell";
+  EXPECT_FALSE(occlusion.yields(*context, facts(1.0, 10.4))) << "progress 1.4 s ago, 1 s in S_O";
+  EXPECT_TRUE(occlusion.yields(*context, facts(1.0, 10.5))) << "no progress for the window";
+  EXPECT_TRUE(occlusion.yields(*context, facts(4.0, 9.1))) << "occlusion_max_s in S_O";
+  EXPECT_FALSE(occlusion.yields(*context, facts(3.9, 9.1)));
+  context->memory.occlusion_from_conclusion = false;
+  EXPECT_EQ(occlusion.yieldTo(*context), FsmStateId::conclusion);
+  context->features.goal_area.value[0] = 100.0;
+  EXPECT_EQ(occlusion.yieldTo(*context), FsmStateId::approach);
+  ControllerConfig off = config;
+  off.occlusion_yield = false;
+  const ServoContext without(model, camera, off);
+  EXPECT_FALSE(occlusion.yields(without, facts(100.0, 100.0))) << "occlusion_yield off";
+}
+
+}  // namespace
+}  // namespace clearview
