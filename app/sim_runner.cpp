@@ -473,7 +473,7 @@ class RunLoop {
   RunVision vision_;
   SimSummary sum_;
   std::unique_ptr<RunRecorder> recorder_;
-  std::unique_ptr<RunOutput> output_;
+  std::unique_ptr<RunOutput> output_;  ///< after recorder_, its observer: its thread stops first
   OutputTick row_;
   FsmStateId state_ = FsmStateId::setup;
   bool teleop_on_ = true;  ///< the live window's t key stops and restarts teleoperation

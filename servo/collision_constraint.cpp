@@ -1,7 +1,6 @@
 #include "servo/collision_constraint.h"
 
 #include "servo/collision_geometry.h"
-#include "servo/convex_hull.h"
 
 #include <algorithm>
 #include <cmath>
