@@ -73,9 +73,10 @@ class WaySearch {
   void keepLastWay(const Eigen::Vector3d& last_way, Eigen::Vector2d& dir) const;
 
   int blockingObject() const { return pairs_[blocking_pair_].second; }
-  /// The way in the base frame, blended in over the influence distance: nothing at d_i, the whole blocked
-  /// speed at d_s.
+  /// The way's direction in the base frame.
   Eigen::Vector3d base(const Eigen::Vector2d& dir) const { return dir.x() * e1_ + dir.y() * e2_; }
+  /// The velocity along the way: the blocked speed, blended in over the influence distance (nothing at
+  /// d_i, all of it at d_s).
   Eigen::Vector3d blended(const Eigen::Vector2d& dir) const;
 
  private:
