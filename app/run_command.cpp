@@ -198,13 +198,14 @@ bool waitForEgm(const Robot& robot, const RunRequest& r, const std::atomic<bool>
 
 void printRunResult(const RunRequest& r, const SimOptions& opt, const SimSummary& s) {
   std::cout
-      << "robot " << r.robot_kind << ": " << s.ticks << " ticks, goal "
-      << (s.goal_reached ? "reached" : "not reached")
-      << (s.unsafe ? ", UNSAFE (--unsafe)" : "")
+      << "robot " << r.robot_kind << ": " << s.ticks
+      << " ticks"
       // The simulated world's ground truth describes no real cell: printed for the simulated robot only.
-      << (r.robot_kind == "sim" ? ", occluded ticks " + std::to_string(s.occluded_ticks) +
-                                      ", collision ticks " + std::to_string(s.collision_ticks)
-                                : std::string())
+      << (s.world_truth ? std::string(", goal ") + (s.goal_reached ? "reached" : "not reached") +
+                              ", occluded ticks " + std::to_string(s.occluded_ticks) + ", collision ticks " +
+                              std::to_string(s.collision_ticks)
+                        : std::string())
+      << (s.unsafe ? ", UNSAFE (--unsafe)" : "")
       << (s.robot_fault.empty() ? "" : ", robot fault: " + s.robot_fault)
       << (s.estop         ? " (e-stop)"
           : s.interrupted ? " (interrupted)"

@@ -209,33 +209,13 @@ void RunRecorder::objectTruth() {
 
 void RunRecorder::tick(OutputTick& row) {
   model_.update(row.q, row.qd);
-  const double t = row.t;
   const ControlOutput& out = row.out;
   if (sum_.states.empty() || sum_.states.back() != letter(out.state))
     sum_.states.push_back(letter(out.state));
-
-  // Ground truth.
-  const Eigen::Vector3d cam = model_.bMc().translation(), tcp = model_.bMtcp(ArmRole::tool).translation(),
-                        goal_top = sc_.goal.topCentreAt(t);
-  row.occluded = hiddenTruth(cam, tcp, goal_top, t);
-  double min_distance = INFINITY;
-  row.collision = collisionTruth(t, min_distance);
-  row.true_min_distance = min_distance;
-  if (row.collision) ++sum_.collision_ticks;
-  if (out.sliding) {
-    ++sum_.sliding_ticks;
-    if (nearest_pair_ >= 0 && static_cast<size_t>(nearest_pair_) < held_ticks_.size())
-      ++held_ticks_[static_cast<size_t>(nearest_pair_)];
-  }
+  const Eigen::Vector3d cam = model_.bMc().translation(), tcp = model_.bMtcp(ArmRole::tool).translation();
+  if (sum_.world_truth) worldTruth(row, cam, tcp);
+  if (out.sliding) ++sum_.sliding_ticks;
   if (out.occlusion_yield) ++sum_.occlusion_yields;
-  if (row.occluded) ++sum_.occluded_ticks;
-  viewTruth(tcp, t);
-  row.true_margin = occlusionMarginTruth(tcp, goal_top);
-  sum_.min_occlusion_margin_px = std::min(sum_.min_occlusion_margin_px, row.true_margin);
-  if (!sum_.goal_reached && (tcp - goal_top).norm() <= sc_.goal_tolerance) {
-    sum_.goal_reached = true;
-    sum_.time_to_goal_s = t;
-  }
 
   const Eigen::Vector3d tcp_c =
       model_.bMc().linear().transpose() * model_.tcpVelocity(ArmRole::tool).head<3>();
@@ -246,6 +226,26 @@ void RunRecorder::tick(OutputTick& row) {
   row.tool_uv = sc_.camera.toPixel({ct.x() / ct.z(), ct.y() / ct.z()});
   row.tcp_b = tcp;
   row.camera_b = cam;
+}
+
+void RunRecorder::worldTruth(OutputTick& row, const Eigen::Vector3d& cam, const Eigen::Vector3d& tcp) {
+  const double t = row.t;
+  const Eigen::Vector3d goal_top = sc_.goal.topCentreAt(t);
+  row.occluded = hiddenTruth(cam, tcp, goal_top, t);
+  double min_distance = INFINITY;
+  row.collision = collisionTruth(t, min_distance);
+  row.true_min_distance = min_distance;
+  if (row.collision) ++sum_.collision_ticks;
+  if (row.out.sliding && nearest_pair_ >= 0 && static_cast<size_t>(nearest_pair_) < held_ticks_.size())
+    ++held_ticks_[static_cast<size_t>(nearest_pair_)];
+  if (row.occluded) ++sum_.occluded_ticks;
+  viewTruth(tcp, t);
+  row.true_margin = occlusionMarginTruth(tcp, goal_top);
+  sum_.min_occlusion_margin_px = std::min(sum_.min_occlusion_margin_px, row.true_margin);
+  if (!sum_.goal_reached && (tcp - goal_top).norm() <= sc_.goal_tolerance) {
+    sum_.goal_reached = true;
+    sum_.time_to_goal_s = t;
+  }
 }
 
 bool RunRecorder::hiddenTruth(const Eigen::Vector3d& cam, const Eigen::Vector3d& tcp,

@@ -68,6 +68,9 @@ class RunRecorder {
   int nearest_pair_ = -1;                    ///< this tick's, into held_*
   double nearest_tool_distance_ = INFINITY;  ///< this tick's: that capsule's distance to the surface (m)
   int penetrations_ = 0;                     ///< this tick's
+  /// The simulated world's truth of the tick (SimSummary::world_truth): hidden, touched, in view, the
+  /// occlusion margin, the goal reached.
+  void worldTruth(OutputTick& row, const Eigen::Vector3d& cam, const Eigen::Vector3d& tcp);
   /// The 3D truth of one tick: distances into the summary, penetrations counted by pair; true if any.
   bool collisionTruth(double t, double& min_distance);
   const SimBox& box(size_t i) const;  ///< 0 the goal, then the occluders

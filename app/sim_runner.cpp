@@ -139,7 +139,8 @@ void writeRun(const SimSummary& s, nlohmann::json& j) {
   j["ticks"] = s.ticks;
   j["sim_time_s"] = s.sim_time_s;
   j["wall_time_s"] = s.wall_time_s;
-  j["success"] = s.success();  // SimSummary::success(): reached, never hidden, untouched, within limits
+  // SimSummary::success(): reached, never hidden, untouched, within limits (a real robot's run: unknown)
+  j["success"] = s.world_truth ? nlohmann::json(s.success()) : nlohmann::json(nullptr);
   j["unsafe"] = s.unsafe;
   j["real_time_factor"] = s.wall_time_s > 0 ? s.sim_time_s / s.wall_time_s : 0.0;
   j["interrupted"] = s.interrupted;
@@ -280,7 +281,7 @@ void readRun(SummaryReader& r, SimSummary& s) {
 void writeSummary(const SimSummary& s, const std::string& file) {
   nlohmann::json j;
   writeRun(s, j);
-  writeTruth(s, j);
+  if (s.world_truth) writeTruth(s, j);
   writeFigures(s, j);
   j["vision"] = visionJson(s);
   std::ofstream out(file);
@@ -302,7 +303,8 @@ SimSummary readSummary(const std::string& file) {
   try {
     SimSummary s;
     readRun(r, s);
-    readTruth(r, s);
+    s.world_truth = j.contains("occluded_ticks");
+    if (s.world_truth) readTruth(r, s);
     readFigures(r, s);
     readVision(r, s);
     return s;
@@ -398,6 +400,7 @@ class RunLoop {
     sum_.scenario = sc.name;
     sum_.controller_mode = toString(sc.controller.mode);
     sum_.unsafe = unsafeSafetyLayers(sc.controller);
+    sum_.world_truth = simulated_ != nullptr;  // the scenario's boxes describe no real cell
     sum_.occlusion_mode = toString(sc.controller.occlusion);
     sum_.solver = sc.controller.solver;
     recorder_ = std::make_unique<RunRecorder>(sc, world_model_, ticks_, sum_);

@@ -125,6 +125,9 @@ struct SimSummary {
   double render_ms_p50 = 0;                     ///< the synthetic camera per frame
   bool interrupted = false;
   std::string robot = "simulated";
+  /// The simulated world's figures exist (a simulated robot): what was hidden, touched, out of view, the
+  /// goal reached (RunRecorder's truth). A real robot's run has none, and summary.json no such keys.
+  bool world_truth = true;
   std::string robot_fault;  ///< the fault that ended the run, if any
   /// The run-time failure that ended the run (an output that could not be written, the vision thread's
   /// failure), empty if none; the run's command then exits 1.

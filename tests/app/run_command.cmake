@@ -11,10 +11,13 @@ execute_process(COMMAND ${CLEARVIEW} run --robot egm --egm-host 127.0.0.1 --egm.
                 COMMAND ${CLEARVIEW} fake-egm --duration 30 --until-idle 1 --egm.port_left 28511 --egm.port_right 28512
                 RESULTS_VARIABLE rcs OUTPUT_VARIABLE out ERROR_VARIABLE err)
 file(READ ${OUT}/egm/summary.json summary)
-# The whole run on the link (3000 ticks, no fault), the teleoperation started (S_A visited). Whether the
-# goal is reached in 12 s depends on the machine's timing here; it is not what this test is about.
+# The whole run on the link (3000 ticks, no fault), the teleoperation started (S_A visited), and no ground
+# truth: the scenario's boxes describe no real cell, so summary.json has no hidden, touched or goal-reached
+# figures and no verdict.
 if(NOT rcs STREQUAL "0;0" OR NOT summary MATCHES "\"ticks\": 3000," OR NOT summary MATCHES "\"A\""
    OR NOT summary MATCHES "\"robot\": \"external\"" OR NOT summary MATCHES "\"robot_fault\": null"
+   OR summary MATCHES "\"(occluded_ticks|collision_ticks|goal_reached|min_occlusion_margin_px)\""
+   OR NOT summary MATCHES "\"success\": null"
    OR NOT EXISTS ${OUT}/egm/scene.png)
   message(FATAL_ERROR "run --robot egm against fake-egm (and its scene.png, the boxes as measured): exits "
                       "${rcs}\n${summary}\n${out}\n${err}")
