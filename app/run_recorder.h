@@ -1,9 +1,9 @@
 #pragma once
 /// \file run_recorder.h
 /// The record of a run: the simulated world's ground truth each tick (occlusion, field of view, margins,
-/// goal reached) and the figures of summary.json that accumulate over the ticks. It observes each tick on
-/// the outputs' thread (RunOutputConfig::observe) and what it finds goes into the tick's OutputTick, for
-/// log.csv and the view.
+/// goal reached; a simulated robot's run only) and the figures of summary.json that accumulate over the
+/// ticks. It observes each tick as the outputs' observer (RunOutputConfig::observe), and what it finds goes
+/// into the tick's OutputTick, for log.csv and the view.
 
 #include "app/output_tick.h"
 #include "app/run_metrics.h"
@@ -27,8 +27,9 @@ class RunRecorder {
 
   /// Ground truth and summary figures of one tick, from the loop's side of `row` (k, t, q, qd, the
   /// command, the controller's output and the observation's flags); fills in the rest (the TCP's figures,
-  /// the truth, stalled). Runs on the outputs' thread (RunOutputConfig::observe) and writes only its own
-  /// fields of the summary; finish() only after that thread has stopped.
+  /// the truth, stalled). The outputs' observer (RunOutputConfig::observe: on their thread, or on the loop's
+  /// when the run keeps pace); it writes only its own fields of the summary, and finish() comes only after
+  /// the outputs have stopped.
   void tick(OutputTick& row);
   /// Completes the summary's per-tick figures (tracking, solve times).
   void finish();
