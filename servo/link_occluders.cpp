@@ -64,8 +64,8 @@ void updateLinkOccluder(const DualArmModel& model, const CameraIntrinsics& camer
     cP[k] = cMb * corners[k];
     if (cP[k].z() >= z_near) ++front;
   }
-  // All behind the near plane: nothing of the link is seen and no crossing moves (the camera arm's view
-  // has the tool arm's forearm behind it on some 4 in 10 of a cluttered run's calls with a corner behind).
+  // All behind the near plane: nothing of the link is seen and no crossing moves (4 in 10 of a cluttered
+  // run's calls with a corner behind have all eight there).
   if (front == 0) {
     out.updateFromMotions(camera, cP.data(), motions.data(), nullptr, 8, z_near);
     return;
