@@ -100,6 +100,12 @@ add_test(NAME app.sim_command_line
   COMMAND ${CMAKE_COMMAND} -DCLEARVIEW=$<TARGET_FILE:clearview> -DOUT=${CMAKE_CURRENT_BINARY_DIR}/sim-cli
           -P ${CMAKE_CURRENT_SOURCE_DIR}/app/sim_command.cmake)
 
+# A run reproduced exactly, and the comparer of two builds (tests/app/compare_runs.sh) telling runs apart.
+add_test(NAME app.runs_reproduce_exactly
+  COMMAND ${CMAKE_COMMAND} -DCLEARVIEW=$<TARGET_FILE:clearview> -DDATA=${CLEARVIEW_DATA_DIR}
+          -DSCRIPT=${CMAKE_CURRENT_SOURCE_DIR}/app/compare_runs.sh -DOUT=${CMAKE_CURRENT_BINARY_DIR}/runs-reproduce
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/app/runs_reproduce.cmake)
+
 # `clearview sweep`: argument errors, a small family, a dry run, Ctrl-C.
 add_test(NAME app.sweep_command_line
   COMMAND ${CMAKE_COMMAND} -DCLEARVIEW=$<TARGET_FILE:clearview> -DDATA=${CLEARVIEW_DATA_DIR}
@@ -190,6 +196,6 @@ set_tests_properties(architecture.include_arrows architecture.include_check_fail
                      PROPERTIES LABELS "unit")
 
 # The command-line tests' tiers.
-set_tests_properties(app.model_prints_reference_pose app.sim_command_line app.sweep_command_line
+set_tests_properties(app.model_prints_reference_pose app.sim_command_line app.sweep_command_line app.runs_reproduce_exactly
                      app.track_command_line app.bad_input_refused app.install_relocatable PROPERTIES LABELS "e2e")
 set_tests_properties(app.run_command_line app.egm_attacks PROPERTIES LABELS "e2e;realtime")
