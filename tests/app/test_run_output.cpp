@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -18,6 +19,8 @@
 #include <set>
 #include <sstream>
 #include <thread>
+
+#include <sys/stat.h>
 
 namespace clearview::app {
 namespace {
@@ -206,11 +209,23 @@ TEST(RunOutput, AnUnpacedRunsObserverFillsEveryTickOnTheOutputsThreadBeforeItsRo
 }
 
 // A paced run drops ticks from the outputs when they fall behind; the referee must still count each one
-// (a collision in a dropped tick is a collision), so there it runs in push(), on the loop's thread.
+// (a collision in a dropped tick is a collision), so there it runs in push(), on the loop's thread. The
+// outputs are held back without timing: log.csv is a FIFO that nobody reads until the loop is done, so
+// the outputs' thread blocks once the pipe is full and every tick after that is dropped.
 TEST(RunOutput, APacedRunsObserverSeesTheTicksItDropsAndFillsTheRowsItWrites) {
   const fs::path dir = freshDirectory("observer-paced");
+  const fs::path fifo = dir / "log.csv";
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0) << fifo;
+  std::atomic<bool> pushed{false};
+  std::string log;
+  std::thread reader([&] {
+    std::ifstream in(fifo);  // opens when the log's writer does
+    while (!pushed.load())
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    log.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  });
   RunOutputConfig config;
-  config.log_file = (dir / "log.csv").string();
+  config.log_file = fifo.string();
   config.ticks = 20000;
   config.capacity = 1;
   config.paced = true;
@@ -221,15 +236,22 @@ TEST(RunOutput, APacedRunsObserverSeesTheTicksItDropsAndFillsTheRowsItWrites) {
     if (std::this_thread::get_id() != loop) ++off_loop;
     tick.true_margin = 0.5 * static_cast<double>(tick.k);
   };
-  RunOutput output(camera(), config);
-  for (long k = 0; k < 20000; ++k)
-    output.push(tickAt(k));
-  output.finish();
-  std::printf("capacity 1, 20000 ticks: %ld dropped, %ld observed\n", output.droppedTicks(), seen);
-  EXPECT_EQ(seen, 20000);
-  EXPECT_EQ(off_loop, 0);
-  EXPECT_GT(output.droppedTicks(), 0) << "nothing dropped: the test proves nothing about dropped ticks";
-  const auto text = lines(config.log_file);
+  {
+    RunOutput output(camera(), config);
+    for (long k = 0; k < 20000; ++k)
+      output.push(tickAt(k));
+    pushed = true;
+    output.finish();
+    EXPECT_GT(output.droppedTicks(), 10000) << "the blocked outputs dropped too few ticks";
+    EXPECT_EQ(seen, 20000) << "every tick observed, dropped or not";
+    EXPECT_EQ(off_loop, 0);
+  }
+  reader.join();
+  std::vector<std::string> text;
+  std::stringstream in(log);
+  for (std::string line; std::getline(in, line);)
+    text.push_back(line);
+  ASSERT_GT(text.size(), 1u);
   const size_t margin = column(text[0], "true_occlusion_margin"), time = column(text[0], "t");
   for (size_t i = 1; i < text.size(); ++i) {
     const std::vector<std::string> f = fields(text[i]);
