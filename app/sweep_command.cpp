@@ -515,15 +515,6 @@ int runSweepCommand(const std::vector<std::string>& args) {
 
   SweepRequest r;
   if (const std::optional<int> exit_code = readSweepRequest(vm, config_dir, r)) return *exit_code;
-  const std::vector<std::string>& scenarios = r.scenarios;
-  const std::vector<std::string>& modes = r.modes;
-  const std::vector<std::string>& sets = r.sets;
-  const int samples = r.samples, jobs = r.jobs;
-  const unsigned long seed = r.seed;
-  const double clearance = r.clearance;
-  const SweepShard& shard = r.shard;
-  const bool job_only = r.job_only;
-  const std::string& out_dir = r.out_dir;
 
   // Ctrl-C from here on ends the sweep with the report of what was done (exit 1), also while the family
   // is still being drawn (a large one takes a while; the signal killed the process then).
@@ -533,22 +524,23 @@ int runSweepCommand(const std::vector<std::string>& args) {
   SweepFamily family;
   SweepFingerprint fingerprint;
   try {
-    fingerprint = familyFingerprint(vm, scenarios, samples, seed, modes, clearance, sets);
+    fingerprint = familyFingerprint(vm, r.scenarios, r.samples, r.seed, r.modes, r.clearance, r.sets);
     // --slurm checks the family on its first case before writing the job; the tasks draw the rest.
-    family = loadFamily(vm, scenarios, samples, seed, modes, clearance, sets,
-                        job_only ? SweepShard{0, samples} : shard);
+    family = loadFamily(vm, r.scenarios, r.samples, r.seed, r.modes, r.clearance, r.sets,
+                        r.job_only ? SweepShard{0, r.samples} : r.shard);
   } catch (const std::exception& e) {
     std::cerr << "clearview sweep: " << e.what() << "\n";
     return kExitUsage;
   }
-  if (job_only) return writeSlurmJob(args, vm, out_dir, samples);
+  if (r.job_only) return writeSlurmJob(args, vm, r.out_dir, r.samples);
   std::vector<SweepVariation>& variations = family.variations;
   std::vector<SweepCase>& cases = family.cases;
   std::vector<std::pair<int, Scenario>>& work = family.work;
   std::vector<SweepRun>& runs = family.runs;
   try {  // before hours of runs, not after; a shard says it has begun (a killed one is then told apart)
-    checkWritableDirectory(out_dir);
-    writeShardManifest(out_dir, shard, fingerprint, samples, modes, variations, cases, runs, false, false);
+    checkWritableDirectory(r.out_dir);
+    writeShardManifest(r.out_dir, r.shard, fingerprint, r.samples, r.modes, variations, cases, runs, false,
+                       false);
   } catch (const std::exception& e) {
     std::cerr << "clearview sweep: " << e.what() << "\n";
     return kExitFailure;
@@ -556,28 +548,28 @@ int runSweepCommand(const std::vector<std::string>& args) {
   const long valid =
       std::count_if(cases.begin(), cases.end(), [](const SweepCase& c) { return c.invalid.empty(); });
   const long drawn = static_cast<long>(cases.size());
-  std::cerr << "clearview sweep: " << (shard.n > 1 ? "shard " + shard.label() + ", " : "") << drawn
+  std::cerr << "clearview sweep: " << (r.shard.n > 1 ? "shard " + r.shard.label() + ", " : "") << drawn
             << " cases (" << valid << " valid, " << drawn - valid << " physically impossible, not run) x "
-            << modes.size() << " modes = " << work.size() << " runs on " << jobs << " jobs; results in "
-            << out_dir << "/\n";
+            << r.modes.size() << " modes = " << work.size() << " runs on " << r.jobs << " jobs; results in "
+            << r.out_dir << "/\n";
 
-  const std::set<int> mcap_cases = mcapCases(vm, cases, shard);
+  const std::set<int> mcap_cases = mcapCases(vm, cases, r.shard);
   if (vm.count("dry-run")) work.clear();
-  const std::string first_error = runAll(work, runs, out_dir, jobs, stop, !vm.count("quiet"), mcap_cases);
+  const std::string first_error = runAll(work, runs, r.out_dir, r.jobs, stop, !vm.count("quiet"), mcap_cases);
   if (!first_error.empty()) std::cerr << "clearview sweep: a run failed: " << first_error << "\n";
   const bool interrupted = stop.load();
   std::string table;
   try {
-    table = writeSweepReport(out_dir, cases, variations, modes, runs, !vm.count("no-plots"));
-    writeShardManifest(out_dir, shard, fingerprint, samples, modes, variations, cases, runs, !interrupted,
-                       interrupted);
+    table = writeSweepReport(r.out_dir, cases, variations, r.modes, runs, !vm.count("no-plots"));
+    writeShardManifest(r.out_dir, r.shard, fingerprint, r.samples, r.modes, variations, cases, runs,
+                       !interrupted, interrupted);
   } catch (const std::exception& e) {
     std::cerr << "clearview sweep: " << e.what() << "\n";
     return kExitFailure;
   }
   if (!vm.count("dry-run")) std::cout << table << "\n";
   std::cerr << "clearview sweep: " << (interrupted ? "interrupted; what was done is in " : "results in ")
-            << out_dir << "/ (sweep.csv, sweep.json" << (vm.count("no-plots") ? "" : ", success.png")
+            << r.out_dir << "/ (sweep.csv, sweep.json" << (vm.count("no-plots") ? "" : ", success.png")
             << ")\n";
   return interrupted || !first_error.empty() ? kExitFailure : kExitOk;
 }
