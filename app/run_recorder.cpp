@@ -328,6 +328,7 @@ void RunRecorder::controllerFigures(OutputTick& row, const Eigen::Vector3d& tcp_
   if (out.qp.fallback != QpFallback::none) {
     ++sum_.qp_failures;
     ++sum_.qp_failures_by_cause[row.failure_cause];
+    ++sum_.qp_relaxed_rows[row.failure_rows];
   }
   if (out.holding) ++sum_.hold_ticks;
   if (row.goal_lost) ++sum_.goal_lost_ticks;

@@ -110,6 +110,7 @@ void writeFigures(const SimSummary& s, nlohmann::json& j) {
   j["joint_limit_violations"] = s.joint_limit_violations;
   j["qp_failures"] = s.qp_failures;
   j["qp_failures_by_cause"] = s.qp_failures_by_cause;
+  j["qp_relaxed_rows"] = s.qp_relaxed_rows;
   j["inside_events"] = s.inside_events;
   j["solve_us"] = {{"p50", s.solve_p50_us}, {"p99", s.solve_p99_us}, {"max", s.solve_max_us}};
   j["hold_ticks"] = s.hold_ticks;
@@ -217,6 +218,7 @@ void readFigures(SummaryReader& r, SimSummary& s) {
   r.get("joint_limit_violations", s.joint_limit_violations);
   r.get("qp_failures", s.qp_failures);
   r.get("qp_failures_by_cause", s.qp_failures_by_cause);
+  r.get("qp_relaxed_rows", s.qp_relaxed_rows);
   r.get("inside_events", s.inside_events);
   r.at = "solve_us";
   const nlohmann::json& solve = r.j.at("solve_us");
@@ -582,10 +584,12 @@ bool RunLoop::tick(long k) {
   row_.command_enabled = command.enabled;
   row_.goal_lost = vision_.current().goal_lost;
   row_.occluder_lost = vision_.current().anyOccluderLost();
-  row_.failure_cause[0] = '\0';
-  if (out.qp.fallback != QpFallback::none)
+  row_.failure_cause[0] = row_.failure_rows[0] = '\0';
+  if (out.qp.fallback != QpFallback::none) {
     std::snprintf(row_.failure_cause, sizeof row_.failure_cause, "%s",
                   controller_->failureCause(out).c_str());
+    std::snprintf(row_.failure_rows, sizeof row_.failure_rows, "%s", controller_->failureRows(out).c_str());
+  }
   row_.out = out;
   row_.logged = k % sc_.log_decimation == 0;
   if (!opt_.mcap.empty() || (opt_.files && !simulated_)) {  // drawn: the MCAP's scene, a real robot's picture

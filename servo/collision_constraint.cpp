@@ -321,6 +321,12 @@ void CollisionConstraint::appendPair(QpProblem& problem, CollisionPairState& pai
   problem.appendRow(row, g);
 }
 
+std::string CollisionConstraint::describeRow(int row) const {
+  for (const CollisionPairState& pair : pairs_)
+    if (pair.row == row) return describe(pair);
+  return Constraint::describeRow(row);
+}
+
 std::string CollisionConstraint::describe(const CollisionPairState& pair) const {
   auto name = [&](const PlacedCapsule& c) { return capsuleName(*model_, c); };
   std::string text = name(capsules_[pair.first]) + "-";

@@ -140,11 +140,12 @@ class CollisionConstraint final : public Constraint {
   void update();
 
   int maxRows() const override { return static_cast<int>(pairs_.size()); }
-  RelaxTier relaxTier() const override { return RelaxTier::safety; }
   /// Appends one row per pair within the influence distance: the tool arm's rows against objects and the
   /// table first (rowsOf("tool_contact")), then the others. Returns the smallest d - d_s (m).
   double apply(QpProblem& problem) const override;
   RowRange rowsOf(std::string_view part) const override;
+  /// The pair of the row (describe()), e.g. "tool_arm.wrist-occluder2".
+  std::string describeRow(int row) const override;
 
   /// A pair's name for messages and summaries, e.g. "camera_arm.wrist-tool_arm.fingers", "tool_arm.fingers-
   /// occluder2", "camera_arm.camera-table" (object k < its count - 1: occluder k; the last: goal). Allocates.

@@ -10,11 +10,19 @@
 
 namespace clearview {
 
-/// When the tick's QP is infeasible, SafeQpSolve relaxes the violated rows tier by tier: the ordinary ones
-/// (joint limits, FoV) first, then the ones protecting the view (occlusion), the safety ones (collision)
-/// last. At most one constraint of a tick takes each of the last two tiers (SafeQpSolve takes one range of
-/// rows for each).
-enum class RelaxTier { ordinary, protects_view, safety };
+/// What a constraint is for in the tick's QP, declared where it is added (QpAssembly::addConstraint), as
+/// tsid declares a task's priority. SafeQpSolve relaxes an infeasible QP by it (the rows of `limits` and
+/// `field_of_view` first, then those of `protects_view`, those of `safety` last) and Controller reads the
+/// FSM's facts from the rows of each role. A tick's QP holds at most one constraint of `protects_view` and
+/// one of `safety`.
+enum class ConstraintRole {
+  limits,         ///< the joints' position and velocity limits
+  field_of_view,  ///< keeps image points inside the image and in front of the camera
+  protects_view,  ///< keeps the protected points from being hidden (the occlusion rows: S_O's trigger)
+  safety,         ///< keeps the robot off itself, the table and the objects (the tool slides on its rows)
+};
+
+const char* toString(ConstraintRole role);
 
 /// Rows [first, first + count) of a constraint's block, counted from the block's first row in the QP.
 struct RowRange {
@@ -29,7 +37,6 @@ class Constraint {
   const std::string& name() const { return name_; }
   /// The most rows apply() can append.
   virtual int maxRows() const = 0;
-  virtual RelaxTier relaxTier() const { return RelaxTier::ordinary; }
   /// Adds this constraint to `problem` and returns its smallest margin in its own units (px, rad, ...):
   /// >= 0 while the protected quantity is inside its admissible set, +inf when it has nothing to protect.
   virtual double apply(QpProblem& problem) const = 0;
@@ -39,6 +46,9 @@ class Constraint {
     (void)part;
     return {};
   }
+  /// What row `row` of the block (counted from its first row) guards, as apply() laid it out last, for
+  /// messages: e.g. "tool behind occluder 2, edge 3" or "tool_arm.wrist-occluder1". Allocates.
+  virtual std::string describeRow(int row) const { return name_ + " row " + std::to_string(row); }
 
  private:
   std::string name_;

@@ -58,22 +58,10 @@ void Controller::solveAssembled(const JointVector& qd, ControlOutput& out) {
   ServoContext& c = context_;
   const QpProblem& problem = c.assembly.finish();
   out.build_us = c.assembly.buildMicroseconds();
-  // Degrade by tier (SafeQpSolve, RelaxTier): the rows protecting the view are relaxed after the others,
-  // the safety ones last.
-  RowRange protects_view, safety;
-  const Constraint* taken[2] = {nullptr, nullptr};  // the constraint of each tier this tick
-  for (int i = 0; i < c.assembly.constraintCount(); ++i) {
-    const ConstraintReport& r = c.assembly.report(i);
-    const RelaxTier tier = r.constraint->relaxTier();
-    if (tier == RelaxTier::ordinary) continue;
-    const int k = tier == RelaxTier::protects_view ? 0 : 1;
-    if (taken[k])
-      throw std::logic_error("two constraints of one relax tier in a tick: " + r.constraint->name());
-    taken[k] = r.constraint;
-    (k == 0 ? protects_view : safety) = {r.first_row, r.rows};
-  }
-  out.qp =
-      safe_.solve(problem, qd, c.dt, protects_view.first, protects_view.count, safety.first, safety.count);
+  // Degrade by role (SafeQpSolve): the rows protecting the view are relaxed after the others, the safety
+  // ones last.
+  out.qp = safe_.solve(problem, qd, c.dt, c.assembly.rowsOf(ConstraintRole::protects_view),
+                       c.assembly.rowsOf(ConstraintRole::safety));
   out.qp_rows = problem.rows();
 
   // Which constraints hold with equality: the FSM's t_SA->SO, t_SC->SO and t_SC->SS.
@@ -82,37 +70,53 @@ void Controller::solveAssembled(const JointVector& qd, ControlOutput& out) {
   facts_.time_in_state = time_in_state;
   out.occlusion_margin = INFINITY;
   out.fov_margin = INFINITY;
+  held_count_ = 0;
   for (int i = 0; i < c.assembly.constraintCount(); ++i) {
     const ConstraintReport& r = c.assembly.report(i);
-    if (r.constraint == &c.constraints.occlusion) {
-      // S_O is entered for the scene's objects only: the tool arm's links follow the operator's tool, S_O's
-      // recipe (send the occluder's image away) has nothing to act on there, and their rows keep guarding
-      // the tool and the goal in every state. (With links as triggers the sweep family's p99 transitions
-      // went from 4 to 8.)
-      facts_.occlusion_trigger =
-          occlusionTrigger(problem, r, out.qp.qdd, facts_.occlusion_active, facts_.occlusion_margin);
-      out.occlusion_margin = r.margin;
-    } else if (r.constraint == &c.constraints.collision) {
-      out.collision_rows = r.rows;
-      out.min_arm_distance = c.constraints.collision.minArmDistance();
-      out.min_object_distance = c.constraints.collision.minObjectDistance();
-      held_count_ = 0;
-      if (const RowRange tool = r.constraint->rowsOf("tool_contact"); tool.count > 0) {
-        out.sliding = anyActive(problem, r, out.qp.qdd, c.config.active_tolerance, tool.first, tool.count);
-        if (out.sliding)
-          for (const CollisionPairState& pair : c.constraints.collision.pairs()) {
-            if (pair.row < tool.first || pair.row >= tool.first + tool.count) continue;
-            if (held_count_ < static_cast<int>(held_normals_.size()) &&
-                anyActive(problem, r, out.qp.qdd, c.config.active_tolerance, pair.row, 1))
-              held_normals_[held_count_++] = pair.normal;
-          }
-      }
-    } else if (r.constraint == &c.constraints.fov_all || r.constraint == &c.constraints.fov_goal) {
-      out.fov_margin = r.margin;
-      if (const RowRange tool = r.constraint->rowsOf("tool"); tool.count > 0)
-        facts_.tool_fov_active =
-            anyActive(problem, r, out.qp.qdd, c.config.active_tolerance, tool.first, tool.count);
+    switch (r.role) {
+      case ConstraintRole::limits:
+        break;
+      case ConstraintRole::field_of_view:
+        readFieldOfView(problem, r, out);
+        break;
+      case ConstraintRole::protects_view:
+        // S_O is entered for the scene's objects only: the tool arm's links follow the operator's tool,
+        // S_O's recipe (send the occluder's image away) has nothing to act on there, and their rows keep
+        // guarding the tool and the goal in every state. (With links as triggers the sweep family's p99
+        // transitions went from 4 to 8.)
+        facts_.occlusion_trigger =
+            occlusionTrigger(problem, r, out.qp.qdd, facts_.occlusion_active, facts_.occlusion_margin);
+        out.occlusion_margin = r.margin;
+        break;
+      case ConstraintRole::safety:
+        readSafety(problem, r, out);
+        break;
     }
+  }
+}
+
+void Controller::readFieldOfView(const QpProblem& problem, const ConstraintReport& r, ControlOutput& out) {
+  out.fov_margin = r.margin;
+  if (const RowRange tool = r.constraint->rowsOf("tool"); tool.count > 0)
+    facts_.tool_fov_active =
+        anyActive(problem, r, out.qp.qdd, context_.config.active_tolerance, tool.first, tool.count);
+}
+
+void Controller::readSafety(const QpProblem& problem, const ConstraintReport& r, ControlOutput& out) {
+  const ServoContext& c = context_;
+  const CollisionConstraint& collision = c.constraints.collision;  // the one constraint of this role
+  out.collision_rows = r.rows;
+  out.min_arm_distance = collision.minArmDistance();
+  out.min_object_distance = collision.minObjectDistance();
+  const RowRange tool = collision.rowsOf("tool_contact");
+  if (tool.count == 0) return;
+  out.sliding = anyActive(problem, r, out.qp.qdd, c.config.active_tolerance, tool.first, tool.count);
+  if (!out.sliding) return;
+  for (const CollisionPairState& pair : collision.pairs()) {
+    if (pair.row < tool.first || pair.row >= tool.first + tool.count) continue;
+    if (held_count_ < static_cast<int>(held_normals_.size()) &&
+        anyActive(problem, r, out.qp.qdd, c.config.active_tolerance, pair.row, 1))
+      held_normals_[held_count_++] = pair.normal;
   }
 }
 
@@ -387,6 +391,27 @@ std::string Controller::failureCause(const ControlOutput& out) const {
   if (!any) cause += "none";
   if (out.qp.fallback == QpFallback::brake) cause += "/brake";
   return cause;
+}
+
+std::string Controller::failureRows(const ControlOutput& out, int max_rows) const {
+  std::string rows;
+  if (out.qp.fallback == QpFallback::none) return rows;
+  const QpProblem& p = context_.assembly.problem();
+  int listed = 0, more = 0;
+  for (int i = 0; i < context_.assembly.constraintCount(); ++i) {
+    const ConstraintReport& r = context_.assembly.report(i);
+    for (int row = r.first_row; row < r.first_row + r.rows; ++row) {
+      if (!safe_.relaxed(p, row)) continue;
+      if (listed == max_rows) {
+        ++more;
+        continue;
+      }
+      rows += (listed++ > 0 ? "; " : "") + r.constraint->name() + ": " +
+              r.constraint->describeRow(row - r.first_row);
+    }
+  }
+  if (more > 0) rows += "; +" + std::to_string(more) + " more";
+  return rows;
 }
 
 }  // namespace clearview

@@ -30,6 +30,7 @@ class Controller final : public ServoController {
   /// Why the last tick's QP fell back (out from the last tick): "<solver status>:<relaxed constraints>", e.g.
   /// "infeasible:fov+occlusion", with "/brake" when the relaxed QP failed too. Allocates: for the log only.
   std::string failureCause(const ControlOutput& out) const override;
+  std::string failureRows(const ControlOutput& out, int max_rows = 3) const override;
   const ServoContext& context() const { return context_; }
   const QpProblem* lastProblem() const override { return &context_.assembly.problem(); }
 
@@ -63,6 +64,10 @@ class Controller final : public ServoController {
   /// The camera-frame command `v_c` without its parts that push into the surfaces holding the tool
   /// (held_normals_); `bRc` the camera's orientation in the base frame.
   Eigen::Vector3d alongHeldSurfaces(const Eigen::Vector3d& v_c, const Eigen::Matrix3d& bRc) const;
+  /// From the solved rows of the field of view: its margin and whether the tool's rows hold (S_C's abort).
+  void readFieldOfView(const QpProblem& problem, const ConstraintReport& r, ControlOutput& out);
+  /// From the solved safety rows: the distances, whether the tool slides and the normals holding it.
+  void readSafety(const QpProblem& problem, const ConstraintReport& r, ControlOutput& out);
   /// TickFacts::occlusion_trigger from the solved problem's occlusion block `r`, over the scene's objects
   /// (not the tool arm's links); also whether one of their rows is active and their smallest margin.
   int occlusionTrigger(const QpProblem& problem, const ConstraintReport& r, const JointVector& qdd,

@@ -1,5 +1,6 @@
 #include "servo/fov_constraint.h"
 
+#include <cstdio>
 #include <limits>
 
 namespace clearview {
@@ -29,6 +30,24 @@ RowRange FovConstraint::rowsOf(std::string_view part) const {
     row += depths_[k] ? 5 : 4;
   }
   return {};
+}
+
+std::string FovConstraint::describeRow(int row) const {
+  static const char* const kBorders[4] = {"u >=", "u <=", "v >=", "v <="};
+  const double limits[4] = {margin_, camera_->width - margin_, margin_, camera_->height - margin_};
+  char text[96];
+  int first = 0;
+  for (size_t k = 0; k < points_.size(); ++k) {
+    const int rows = depths_[k] ? 5 : 4, i = row - first;
+    first += rows;
+    if (i < 0 || i >= rows) continue;
+    if (i == 4)
+      std::snprintf(text, sizeof text, "%s: depth >= %g m", names_[k], min_depth_);
+    else
+      std::snprintf(text, sizeof text, "%s: %s %g px", names_[k], kBorders[i], limits[i]);
+    return text;
+  }
+  return Constraint::describeRow(row);
 }
 
 double FovConstraint::apply(QpProblem& problem) const {

@@ -42,6 +42,8 @@ class FovConstraint final : public Constraint {
   /// Appends 4 rows per point; returns the smallest h (px).
   double apply(QpProblem& problem) const override;
   RowRange rowsOf(std::string_view part) const override;
+  /// "tool: u >= 20 px" (the border row of a point), "goal0: depth >= 0.15 m".
+  std::string describeRow(int row) const override;
 
  private:
   const CameraIntrinsics* camera_;

@@ -18,10 +18,13 @@ void addReleaseHold(ServoContext& c) {
 }
 
 void addCommonConstraints(ServoContext& c, bool with_tool_fov) {
-  c.assembly.addConstraint(c.constraints.limits);
-  c.assembly.addConstraint(with_tool_fov ? c.constraints.fov_all : c.constraints.fov_goal);
-  if (c.constraints.occlusion_enabled && with_tool_fov) c.assembly.addConstraint(c.constraints.occlusion);
-  if (c.config.collision_config.enabled) c.assembly.addConstraint(c.constraints.collision);
+  c.assembly.addConstraint(c.constraints.limits, ConstraintRole::limits);
+  c.assembly.addConstraint(with_tool_fov ? c.constraints.fov_all : c.constraints.fov_goal,
+                           ConstraintRole::field_of_view);
+  if (c.constraints.occlusion_enabled && with_tool_fov)
+    c.assembly.addConstraint(c.constraints.occlusion, ConstraintRole::protects_view);
+  if (c.config.collision_config.enabled)
+    c.assembly.addConstraint(c.constraints.collision, ConstraintRole::safety);
 }
 
 /// What S_A and S_C add after their image tasks: the master tracking, the roll held, the joints damped, the

@@ -28,6 +28,7 @@ OcclusionConstraint::OcclusionConstraint(std::string name, OcclusionConfig confi
       rows_(static_cast<size_t>(max_occluder_ids)),
       margins_(static_cast<size_t>(max_occluder_ids), std::numeric_limits<double>::infinity()) {
   occluders_.reserve(static_cast<size_t>(max_occluder_ids));
+  row_tags_.reserve(4 * kDefaultQpRows);  // more than a tick's QP holds: apply() does not allocate
 }
 
 void OcclusionConstraint::setOccluders(const std::vector<OccluderRef>& occluders) {
@@ -54,9 +55,20 @@ int OcclusionConstraint::maxRows() const {
   return static_cast<int>(points_.size()) * hull_points;
 }
 
+std::string OcclusionConstraint::describeRow(int row) const {
+  if (row < 0 || row >= static_cast<int>(row_tags_.size())) return Constraint::describeRow(row);
+  const RowTag& tag = row_tags_[static_cast<size_t>(row)];
+  const std::string text = std::string(points_[static_cast<size_t>(tag.point)].name) +
+                           (tag.edge < 0 ? " inside occluder " : " behind occluder ") +
+                           std::to_string(tag.id);
+  if (tag.edge < 0) return text + ": exit row";
+  return text + ", edge " + std::to_string(tag.edge) + " of " + std::to_string(tag.edges);
+}
+
 double OcclusionConstraint::apply(QpProblem& problem) const {
   double margin = std::numeric_limits<double>::infinity();
   pruned_ = 0;
+  row_tags_.clear();
   const int block_first = problem.rows();
   for (int id = 0; id < max_ids_; ++id) {
     rows_[id] = RowRange();
@@ -137,6 +149,7 @@ double OcclusionConstraint::applyPair(QpProblem& problem, int k, const OccluderR
     // point (ray cast). A point in front of the solid cannot become hidden without passing through it.
     if (!exact && !occluder->hides(pp.cP)) return margin;
     appendExitRow(problem, pp, n);
+    row_tags_.push_back({k, o.id, -1, n});
     state = OcclusionState::inside;
     if (previous != OcclusionState::inside) ++inside_events_;
     return signed_distance;
@@ -170,6 +183,7 @@ double OcclusionConstraint::applyPair(QpProblem& problem, int k, const OccluderR
     double g;
     crit.row(s, config_.delta, E, g);
     problem.appendRow(E, g);
+    row_tags_.push_back({k, o.id, i, n});
     state = OcclusionState::guarded;
   }
   return margin;

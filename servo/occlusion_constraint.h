@@ -99,10 +99,13 @@ class OcclusionConstraint final : public Constraint {
 
   /// One row per (point, occluder, hull point), or one exit row: bounded by the hulls' sizes.
   int maxRows() const override;
-  RelaxTier relaxTier() const override { return RelaxTier::protects_view; }
   /// Appends the rows; returns the smallest signed image distance (px) from a protected point to the
   /// depth-clipped boundary of any occluder (negative when inside), +inf when nothing is guarded.
   double apply(QpProblem& problem) const override;
+
+  /// "tool behind occluder 2, edge 1 of 4" (the edge of the guarded outline, counted from 0), "goal0
+  /// inside occluder 2: exit row"; occluders from kMaxOccluders on are the tool arm's link boxes.
+  std::string describeRow(int row) const override;
 
   /// How point `point` stood against occluder `id` at the last apply().
   OcclusionState state(int point, int id = 0) const { return states_[point * max_ids_ + id]; }
@@ -121,6 +124,12 @@ class OcclusionConstraint final : public Constraint {
   /// outline's edge nearest to it.
   void appendExitRow(QpProblem& problem, const ProtectedPoint& point, int n) const;
 
+  /// What one row of the block guards (describeRow()): the point, the occluder, the outline's edge (-1: the
+  /// exit row) and the outline's size.
+  struct RowTag {
+    int point = 0, id = 0, edge = -1, edges = 0;
+  };
+
   OcclusionConfig config_;
   int max_ids_;
   std::vector<OccluderRef> occluders_;
@@ -128,6 +137,7 @@ class OcclusionConstraint final : public Constraint {
   mutable std::vector<OcclusionState> states_;  ///< point * max_ids_ + id
   mutable std::vector<RowRange> rows_;
   mutable std::vector<double> margins_;
+  mutable std::vector<RowTag> row_tags_;  ///< one per row of the block
   mutable int pruned_ = 0;
   mutable OccluderCut cut_;  ///< scratch of applyPair
   mutable std::array<const PointMotion*, kMaxProjectedOccluderPoints + 1> outline_{};

@@ -23,6 +23,20 @@ std::uint64_t mix(std::uint64_t h, std::uint64_t v) {
 
 }  // namespace
 
+const char* toString(ConstraintRole role) {
+  switch (role) {
+    case ConstraintRole::limits:
+      return "limits";
+    case ConstraintRole::field_of_view:
+      return "field_of_view";
+    case ConstraintRole::protects_view:
+      return "protects_view";
+    case ConstraintRole::safety:
+      return "safety";
+  }
+  return "unknown";
+}
+
 void QpAssembly::begin() {
   start_ns_ = nowNs();
   problem_.H.setZero();
@@ -47,15 +61,27 @@ void QpAssembly::addTask(const Task& task, const TaskVector& weights) {
   problem_.c.noalias() -= rows_.A.transpose() * weights.asDiagonal() * rows_.b;
 }
 
-void QpAssembly::addConstraint(const Constraint& constraint) {
+void QpAssembly::addConstraint(const Constraint& constraint, ConstraintRole role) {
   if (constraint_count_ == kMaxConstraints)
     throw std::length_error("more than " + std::to_string(kMaxConstraints) + " constraints in one QP");
+  if ((role == ConstraintRole::protects_view || role == ConstraintRole::safety))
+    for (int i = 0; i < constraint_count_; ++i)
+      if (reports_[i].role == role)
+        throw std::logic_error("two constraints of role " + std::string(toString(role)) +
+                               " in one QP: " + reports_[i].constraint->name() + " and " + constraint.name());
   ConstraintReport& r = reports_[constraint_count_++];
   r.constraint = &constraint;
+  r.role = role;
   r.first_row = problem_.rows();
   r.margin = constraint.apply(problem_);
   r.rows = problem_.rows() - r.first_row;
   structure_hash_ = mix(mix(structure_hash_, reinterpret_cast<std::uintptr_t>(&constraint)), r.rows);
+}
+
+RowRange QpAssembly::rowsOf(ConstraintRole role) const {
+  for (int i = 0; i < constraint_count_; ++i)
+    if (reports_[i].role == role) return {reports_[i].first_row, reports_[i].rows};
+  return {};
 }
 
 const QpProblem& QpAssembly::finish() {

@@ -16,6 +16,7 @@ namespace clearview {
 /// What the assembly measured, per constraint, for logs.
 struct ConstraintReport {
   const Constraint* constraint = nullptr;
+  ConstraintRole role = ConstraintRole::limits;
   int first_row = 0;
   int rows = 0;
   double margin = 0.0;
@@ -36,13 +37,18 @@ class QpAssembly {
   void addTask(const Task& task, double weight);
   /// Adds \f$ \|A\ddot q - b\|^2_{diag(w)} \f$ with one weight per row.
   void addTask(const Task& task, const TaskVector& weights);
-  void addConstraint(const Constraint& constraint);
+  /// Appends the constraint's rows, in the role it plays in this QP (at most one constraint of
+  /// ConstraintRole::protects_view and one of ConstraintRole::safety: std::logic_error otherwise).
+  void addConstraint(const Constraint& constraint, ConstraintRole role);
   /// Adds the regularisation and seals the problem (sets structure_id from the constraints and row counts).
   const QpProblem& finish();
 
   const QpProblem& problem() const { return problem_; }
   int constraintCount() const { return constraint_count_; }
   const ConstraintReport& report(int i) const { return reports_[i]; }
+  /// The rows of the problem's constraint of `role` (empty without one; the first one for `limits` and
+  /// `field_of_view`, of which there may be several).
+  RowRange rowsOf(ConstraintRole role) const;
   /// Wall time of the last begin() .. finish(), microseconds.
   double buildMicroseconds() const { return build_us_; }
 

@@ -32,8 +32,9 @@ const char* toString(QpFallback f) {
 }
 
 SafeQpResult SafeQpSolve::solve(const QpProblem& problem, const JointVector& qd, double dt,
-                                int protected_first, int protected_count, int safety_first,
-                                int safety_count) {
+                                RowRange protects_view, RowRange safety) {
+  const int protected_first = protects_view.first, protected_count = protects_view.count;
+  const int safety_first = safety.first, safety_count = safety.count;
   SafeQpResult r;
   const auto t0 = std::chrono::steady_clock::now();
   solver_.solve(problem, solution_);

@@ -2,6 +2,7 @@
 /// \file safe_qp_solve.h
 /// The controller's use of a QP solver: it never returns garbage.
 
+#include "servo/constraint.h"
 #include "servo/qp_solver.h"
 
 namespace clearview {
@@ -42,10 +43,10 @@ class SafeQpSolve {
   /// `row_capacity`: that of the problems it will be given (its relaxed copy is allocated here).
   explicit SafeQpSolve(QpSolver& solver, int row_capacity = kDefaultQpRows)
       : solver_(solver), relaxed_(row_capacity) {}
-  /// Rows [protected_first, protected_first + protected_count) are the protected ones, [safety_first,
-  /// safety_first + safety_count) the safety ones.
-  SafeQpResult solve(const QpProblem& problem, const JointVector& qd, double dt, int protected_first = 0,
-                     int protected_count = 0, int safety_first = 0, int safety_count = 0);
+  /// `protects_view` and `safety`: the rows of the constraints of those roles (ConstraintRole,
+  /// QpAssembly::rowsOf); every other row is relaxed first.
+  SafeQpResult solve(const QpProblem& problem, const JointVector& qd, double dt, RowRange protects_view = {},
+                     RowRange safety = {});
   /// After a solve that fell back: was row i relaxed?
   bool relaxed(const QpProblem& problem, int i) const { return relaxed_.g[i] != problem.g[i]; }
 

@@ -114,6 +114,14 @@ class ServoController {
   /// Why the last tick's QP fell back (out from the last tick), e.g. "infeasible:fov+occlusion".
   /// Allocates: for the log only.
   virtual std::string failureCause(const ControlOutput& out) const { return toString(out.qp.status); }
+  /// Which rows the fallback of the last tick relaxed, as their constraints describe them
+  /// (Constraint::describeRow), "; "-separated, at most `max_rows` (then "; +N more"), e.g.
+  /// "collision: tool_arm.wrist-occluder2". Empty when nothing was relaxed. Allocates: for the log only.
+  virtual std::string failureRows(const ControlOutput& out, int max_rows = 3) const {
+    (void)out;
+    (void)max_rows;
+    return {};
+  }
   /// The last tick's QP; null for a controller that solves none.
   virtual const QpProblem* lastProblem() const { return nullptr; }
 };

@@ -173,6 +173,9 @@ TEST_F(CollisionRows, JacobiansAndDriftsMatchFiniteDifferences) {
     QpProblem problem(constraint.maxRows());
     constraint.apply(problem);
     for (const CollisionPairState& pair : constraint.pairs()) {
+      if (pair.row >= 0) {
+        EXPECT_EQ(constraint.describeRow(pair.row), constraint.describe(pair));
+      }
       if (pair.row < 0 || pair.distance < 1e-3) continue;
       const PlacedCapsule& a = caps[pair.first];
       // The second shape moves with its link, or not at all (the table, an object, the body).
@@ -321,7 +324,7 @@ double closestApproach(DualArmModel& model, ArmRole driven, double speed, const 
       p.c[i] += 1e-4 * 2.0 * qd[i];
     limits.apply(p);
     if (with_constraint) collision.apply(p);
-    const SafeQpResult r = safe.solve(p, qd, dt, 0, 0, 0, p.rows());
+    const SafeQpResult r = safe.solve(p, qd, dt, {}, {0, p.rows()});
     qd += r.qdd * dt;
     q += qd * dt;
     collision.apply(p);  // the distances at this state
@@ -583,7 +586,7 @@ TEST(SafeQpSolvePriority, SafetyRowsAreRelaxedOnlyAfterTheProtectedAndTheOthers)
   // the bounds; relaxing the two other rows to what braking gives is enough.
   const QpProblem a =
       problem({{{1, 0, 0, 0}, 1.0}, {{-1, 0, -1, 0}, 1.0}, {{0, 1, 0, 0}, 1.0}, {{0, -1, 0, -1}, 1.0}});
-  SafeQpResult res = safe.solve(a, JointVector::Zero(), 0.004, 1, 1, 2, 1);
+  SafeQpResult res = safe.solve(a, JointVector::Zero(), 0.004, {1, 1}, {2, 1});
   EXPECT_EQ(res.fallback, QpFallback::relaxed_lower);
   EXPECT_TRUE(safe.relaxed(a, 0));
   EXPECT_FALSE(safe.relaxed(a, 1));
@@ -593,7 +596,7 @@ TEST(SafeQpSolvePriority, SafetyRowsAreRelaxedOnlyAfterTheProtectedAndTheOthers)
   // 0 other x0 >= 1, 1 protected x0 <= -1, 2 safety x1 >= 1: the protected row must give too, the safety
   // row does not.
   const QpProblem b = problem({{{1, 0, 0, 0}, 1.0}, {{-1, 0, 0, 0}, 1.0}, {{0, 1, 0, 0}, 1.0}});
-  res = safe.solve(b, JointVector::Zero(), 0.004, 1, 1, 2, 1);
+  res = safe.solve(b, JointVector::Zero(), 0.004, {1, 1}, {2, 1});
   EXPECT_EQ(res.fallback, QpFallback::relaxed_protected);
   EXPECT_TRUE(safe.relaxed(b, 1));
   EXPECT_FALSE(safe.relaxed(b, 2));

@@ -176,6 +176,7 @@ TEST_F(Occlusion, PointOnAnEdgeOrInsideGetsAFiniteExitRowAndIsReported) {
     ASSERT_EQ(p.rows(), 1);
     EXPECT_TRUE(p.E.row(0).allFinite() && std::isfinite(p.g[0]));
     EXPECT_GT(p.E.row(0).norm(), 0.0);
+    EXPECT_EQ(c.describeRow(0), "point inside occluder 0: exit row");
   }
   EXPECT_EQ(c.insideEvents(), 1);  // one entry into the state (it stayed inside)
   // In front of the whole box: no rows, state clear.
@@ -554,6 +555,10 @@ TEST_F(Occlusion, FarEdgesArePrunedAndOnlyThose) {
     for (int k = 0; k < 8; ++k) {
       const RowRange r = without.rowsOfOccluder(k);
       EXPECT_EQ(r.first, sum);
+      // Unpruned and outside every box, occluder k's rows are the edges of its outline in order.
+      for (int e = 0; e < r.count; ++e)
+        EXPECT_EQ(without.describeRow(r.first + e), "point behind occluder " + std::to_string(k) + ", edge " +
+                                                        std::to_string(e) + " of " + std::to_string(r.count));
       sum += r.count;
       EXPECT_GE(without.marginOf(k), m_without);
     }
@@ -651,8 +656,8 @@ int runMicroScenario(DualArmModel& model, const CameraIntrinsics& camera, const 
     assembly.begin();
     assembly.addTask(hold, 1.0);
     assembly.addTask(damping, 1e-3);
-    assembly.addConstraint(limits);
-    if (constrained) assembly.addConstraint(occlusion);
+    assembly.addConstraint(limits, ConstraintRole::limits);
+    if (constrained) assembly.addConstraint(occlusion, ConstraintRole::protects_view);
     const SafeQpResult r = safe.solve(assembly.finish(), st.qd, kDt);
     JointVector qdd = r.qdd;
     qdd.tail<kArmDof>().setZero();  // camera arm only
@@ -747,8 +752,8 @@ int runLinkMicroScenario(DualArmModel& model, const CameraIntrinsics& camera, co
     assembly.addTask(hold, 1.0);
     assembly.addTask(tool_arm, 1.0);
     assembly.addTask(damping, 1e-3);
-    assembly.addConstraint(limits);
-    if (constrained) assembly.addConstraint(occlusion);
+    assembly.addConstraint(limits, ConstraintRole::limits);
+    if (constrained) assembly.addConstraint(occlusion, ConstraintRole::protects_view);
     const SafeQpResult r = safe.solve(assembly.finish(), st.qd, kDt);
     sim.send(test::accelerationCommand(r.qdd));
     sim.step(kDt);

@@ -38,7 +38,7 @@ class Tasks : public ::testing::Test {
     JointDampingTask damping("joint_damping", &model, 1.0);
     assembly.begin();
     assembly.addTask(damping, 1.0);
-    assembly.addConstraint(limits);
+    assembly.addConstraint(limits, ConstraintRole::limits);
     return assembly.finish();
   }
 };
@@ -292,8 +292,8 @@ TEST_F(Tasks, FovConstraintKeepsAPointInsideTheImageInClosedLoop) {
       assembly.begin();
       assembly.addTask(pull, 1.0);
       assembly.addTask(damping, 1e-3);
-      assembly.addConstraint(limits);
-      if (constrained) assembly.addConstraint(fov);
+      assembly.addConstraint(limits, ConstraintRole::limits);
+      if (constrained) assembly.addConstraint(fov, ConstraintRole::field_of_view);
       const SafeQpResult r = safe.solve(assembly.finish(), st.qd, kDt);
       EXPECT_EQ(r.fallback, QpFallback::none) << "tick " << k;
       JointVector qdd = r.qdd;
@@ -310,6 +310,38 @@ TEST_F(Tasks, FovConstraintKeepsAPointInsideTheImageInClosedLoop) {
               free_min, constrained_min);
   EXPECT_LT(free_min, 0.0);
   EXPECT_GT(constrained_min, 30.0 - 0.5);
+}
+
+// Roles are declared where a constraint is added and read back by role; a second constraint of a role that
+// SafeQpSolve takes one range for is refused; every row names what it guards.
+TEST_F(Tasks, AssemblyKeepsRolesAndRowsNameWhatTheyGuard) {
+  test::RandomState s = test::randomState(model, rng);
+  model.update(s.q, s.qd);
+  PointMotion tool, goal;
+  ScalarMotion tool_depth;
+  tool_depth.value[0] = 0.4;
+  FovConstraint fov("fov_all", &camera, 20.0, 10.0, 0.15), other("fov_goal", &camera, 20.0, 10.0);
+  fov.addPoint(&tool, &tool_depth, "tool");
+  fov.addPoint(&goal, nullptr, "goal0");
+  JointLimitConstraint limits(&model, kDt);
+  QpAssembly assembly;
+  assembly.begin();
+  assembly.addConstraint(limits, ConstraintRole::limits);
+  assembly.addConstraint(fov, ConstraintRole::field_of_view);
+  assembly.addConstraint(other, ConstraintRole::protects_view);
+  EXPECT_THROW(assembly.addConstraint(other, ConstraintRole::protects_view), std::logic_error);
+  assembly.finish();
+  ASSERT_EQ(assembly.constraintCount(), 3);
+  EXPECT_EQ(assembly.report(1).role, ConstraintRole::field_of_view);
+  EXPECT_EQ(assembly.rowsOf(ConstraintRole::field_of_view).first, 0);  // the limits are bounds: no rows
+  EXPECT_EQ(assembly.rowsOf(ConstraintRole::field_of_view).count, 9);
+  EXPECT_EQ(assembly.rowsOf(ConstraintRole::protects_view).first, 9);
+  EXPECT_EQ(assembly.rowsOf(ConstraintRole::safety).count, 0);
+  EXPECT_EQ(fov.describeRow(0), "tool: u >= 20 px");
+  EXPECT_EQ(fov.describeRow(3), "tool: v <= " + std::to_string(static_cast<int>(camera.height - 20)) + " px");
+  EXPECT_EQ(fov.describeRow(4), "tool: depth >= 0.15 m");
+  EXPECT_EQ(fov.describeRow(6), "goal0: u <= " + std::to_string(static_cast<int>(camera.width - 20)) + " px");
+  EXPECT_EQ(fov.describeRow(9), "fov_all row 9");  // past the block
 }
 
 TEST_F(Tasks, SafeSolveRelaxesAnInfeasibleQpAndBrakesOnBadData) {
@@ -349,7 +381,7 @@ TEST_F(Tasks, SafeSolveRelaxesLowerRowsBeforeProtectedOnes) {
   p.appendRow(-row, -(a - 0.1 * range));  // lower: qdd_1 <= a - 0.1 range, in conflict with it
   ActiveSetSolver solver;
   SafeQpSolve safe(solver);
-  const SafeQpResult r = safe.solve(p, s.qd, kDt, protected_row, 1);
+  const SafeQpResult r = safe.solve(p, s.qd, kDt, {protected_row, 1});
   EXPECT_EQ(r.status, QpStatus::infeasible);
   ASSERT_EQ(r.fallback, QpFallback::relaxed_lower);
   EXPECT_EQ(r.relaxed_rows, 1);
