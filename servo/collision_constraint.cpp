@@ -132,7 +132,7 @@ CollisionConstraint::CollisionConstraint(std::string name, const DualArmModel* m
   span_.assign(pairs_.size(), 0.0);
 }
 
-double CollisionConstraint::armReach(size_t k, double d, double previous) const {
+double CollisionConstraint::armReach(size_t k, double d, double previous) {
   const double security = pairs_[k].security;
   if (span_[k] > 0.0) return security + span_[k];
   double span = config_.influence - security;
@@ -159,7 +159,7 @@ RowRange CollisionConstraint::rowsOf(std::string_view part) const {
   return {};
 }
 
-double CollisionConstraint::apply(QpProblem& problem) const {
+double CollisionConstraint::apply(QpProblem& problem) {
   min_arm_ = min_object_ = INFINITY;
   tool_contact_rows_ = 0;
   const int first_row = problem.rows();
@@ -186,7 +186,7 @@ double CollisionConstraint::apply(QpProblem& problem) const {
   return smallest;
 }
 
-void CollisionConstraint::evaluate(QpProblem& problem, CollisionPairState& pair) const {
+void CollisionConstraint::evaluate(QpProblem& problem, CollisionPairState& pair) {
   const double previous = pair.distance;
   pair.distance = INFINITY;
   pair.row = -1;
@@ -258,7 +258,7 @@ void CollisionConstraint::evaluate(QpProblem& problem, CollisionPairState& pair)
 void CollisionConstraint::appendPair(QpProblem& problem, CollisionPairState& pair, const Eigen::Vector3d& pa,
                                      const PlacedCapsule& a, const Eigen::Vector3d& pb,
                                      const PlacedCapsule* b, const Eigen::Vector3d& b_velocity,
-                                     const Eigen::Vector3d& n, double d) const {
+                                     const Eigen::Vector3d& n, double d) {
   // d's rate and acceleration along the normal n (from b to a), with the witness points held on their
   // bodies: d_dot = n^T (v_a - v_b), d_ddot = n^T (J_a qdd + a_a - J_b qdd - a_b) (the rotation of n and the
   // sliding of the witness points are second order near a face and neglected, as in Tasks).

@@ -142,7 +142,7 @@ class CollisionConstraint final : public Constraint {
   int maxRows() const override { return static_cast<int>(pairs_.size()); }
   /// Appends one row per pair within the influence distance: the tool arm's rows against objects and the
   /// table first (rowsOf("tool_contact")), then the others. Returns the smallest d - d_s (m).
-  double apply(QpProblem& problem) const override;
+  double apply(QpProblem& problem) override;
   RowRange rowsOf(std::string_view part) const override;
   /// The pair of the row (describe()), e.g. "tool_arm.wrist-occluder2".
   std::string describeRow(int row) const override;
@@ -168,26 +168,26 @@ class CollisionConstraint final : public Constraint {
  private:
   void appendPair(QpProblem& problem, CollisionPairState& pair, const Eigen::Vector3d& pa,
                   const PlacedCapsule& a, const Eigen::Vector3d& pb, const PlacedCapsule* b,
-                  const Eigen::Vector3d& b_velocity, const Eigen::Vector3d& normal, double d) const;
+                  const Eigen::Vector3d& b_velocity, const Eigen::Vector3d& normal, double d);
   /// Evaluates one pair: its distance, and its row when within the influence distance.
-  void evaluate(QpProblem& problem, CollisionPairState& pair) const;
+  void evaluate(QpProblem& problem, CollisionPairState& pair);
 
   const DualArmModel* model_;
   CollisionConfig config_;
   double dt_;
   std::vector<PlacedCapsule> capsules_;
-  mutable std::vector<CollisionPairState> pairs_;  ///< tool contacts first
+  std::vector<CollisionPairState> pairs_;  ///< tool contacts first
   int tool_contact_pairs_ = 0;
-  mutable std::vector<double> xi_;  ///< per pair: its damping (automatic while within d_i), 0 outside
+  std::vector<double> xi_;  ///< per pair: its damping (automatic while within d_i), 0 outside
   /// Per pair: d_i - d_s, or more for an arm pair that entered fast (from its entry on), 0 outside.
-  mutable std::vector<double> span_;
+  std::vector<double> span_;
   /// The reach (m) of arm pair k at distance d, `previous` the distance at the last tick (entering sets its
   /// span).
-  double armReach(size_t k, double d, double previous) const;
+  double armReach(size_t k, double d, double previous);
   const CollisionObject* objects_ = nullptr;
   int object_count_ = 0;
-  mutable int tool_contact_rows_ = 0;
-  mutable double min_arm_ = INFINITY, min_object_ = INFINITY;
+  int tool_contact_rows_ = 0;
+  double min_arm_ = INFINITY, min_object_ = INFINITY;
 };
 
 }  // namespace clearview

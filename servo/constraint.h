@@ -39,7 +39,7 @@ class Constraint {
   virtual int maxRows() const = 0;
   /// Adds this constraint to `problem` and returns its smallest margin in its own units (px, rad, ...):
   /// >= 0 while the protected quantity is inside its admissible set, +inf when it has nothing to protect.
-  virtual double apply(QpProblem& problem) const = 0;
+  virtual double apply(QpProblem& problem) = 0;
   /// The rows of one named part of the block, as apply() lays them out for the current inputs (e.g.
   /// FovConstraint's "tool"); empty when there is no such part.
   virtual RowRange rowsOf(std::string_view part) const {

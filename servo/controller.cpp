@@ -40,7 +40,8 @@ Controller::Controller(const DualArmModel& model, const CameraIntrinsics& camera
       lag_(config.command_latency_ticks),
       solver_(createQpSolver(config.solver)),
       safe_(*solver_, context_.assembly.problem().capacity()),
-      current_(&setup_) {}
+      current_(&setup_),
+      before_probe_(context_) {}
 
 void Controller::solveCurrent(const FsmState& state, const JointVector& qd, ControlOutput& out) {
   context_.assembly.begin();
@@ -68,8 +69,11 @@ void Controller::solveAssembled(const JointVector& qd, ControlOutput& out) {
   const double time_in_state = facts_.time_in_state;
   facts_ = TickFacts();
   facts_.time_in_state = time_in_state;
-  out.occlusion_margin = INFINITY;
-  out.fov_margin = INFINITY;
+  // What the rows of each role tell (a refused exit probe's solve wrote them too).
+  out.occlusion_margin = out.fov_margin = INFINITY;
+  out.collision_rows = 0;
+  out.min_arm_distance = out.min_object_distance = INFINITY;
+  out.sliding = false;
   held_count_ = 0;
   for (int i = 0; i < c.assembly.constraintCount(); ++i) {
     const ConstraintReport& r = c.assembly.report(i);
@@ -332,12 +336,10 @@ bool Controller::step(double t, const JointVector& qd, ControlOutput& out, doubl
 bool Controller::probeExit(FsmStateId next, double t, const JointVector& qd, ControlOutput& out,
                            double& probe_us) {
   // Leave S_O only if the destination's own QP, solved now, shows no risk: otherwise S_O would be
-  // re-entered on the next tick (the O -> A -> O chatter of a test made on S_O's damped QP).
+  // re-entered on the next tick (the O -> A -> O chatter of a test made on S_O's damped QP). The trial
+  // runs on the context itself, which is put back whole if the exit is refused.
   ServoContext& c = context_;
-  const double roll_reference = c.tasks.roll.reference()[0];
-  const Eigen::Matrix3d held = c.tasks.tracking.heldOrientation();
-  const auto tool_reference = c.tasks.tool.reference(), tool_rate = c.tasks.tool.referenceRate();
-  const auto goal_reference = c.tasks.goal.reference(), goal_rate = c.tasks.goal.referenceRate();
+  before_probe_.saveFrom(c);
   const FsmState& destination = stateObject(next);
   destination.start(c);
   solveCurrent(destination, qd, out);
@@ -348,10 +350,7 @@ bool Controller::probeExit(FsmStateId next, double t, const JointVector& qd, Con
     return true;
   }
   probe_us = out.qp.solve_us;
-  c.tasks.roll.setReference(Eigen::Matrix<double, 1, 1>(roll_reference));
-  c.tasks.tracking.holdOrientation(held);
-  c.tasks.tool.setReference(tool_reference, tool_rate);
-  c.tasks.goal.setReference(goal_reference, goal_rate);
+  before_probe_.restoreInto(c);
   return false;
 }
 

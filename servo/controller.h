@@ -47,8 +47,9 @@ class Controller final : public ServoController {
   /// The FSM's step at t: S_O's yield, or the current state's transition (S_O's exit probed). True when
   /// the probe's solve is the tick's (out holds it).
   bool step(double t, const JointVector& qd, ControlOutput& out, double& probe_us);
-  /// Leaving S_O for `next` only if next's own QP, solved now, shows no risk; else the references are put
-  /// back and probe_us is the rejected solve's time. True when the exit was taken (out holds its solve).
+  /// Leaving S_O for `next` only if next's own QP, solved now, shows no risk; else the context's tick state
+  /// is put back (ServoTickState) and probe_us is the rejected solve's time. True when the exit was taken
+  /// (out holds its solve).
   bool probeExit(FsmStateId next, double t, const JointVector& qd, ControlOutput& out, double& probe_us);
   /// The tick's output after the solve: the FSM's figures, the snapshot, the command for the predicted
   /// velocity qd.
@@ -86,9 +87,10 @@ class Controller final : public ServoController {
   double entered_at_ = 0.0;
   bool started_ = false;
   TickFacts facts_;
-  SlideMemory slide_memory_;   ///< the way round the slide took last tick
-  bool was_sliding_ = false;   ///< the last tick's ControlOutput::sliding
-  double held_stall_s_ = 0.0;  ///< how long the held tool has gone nowhere, s (orientation_release_floor)
+  ServoTickState before_probe_;  ///< the context's tick state before an S_O exit probe (probeExit)
+  SlideMemory slide_memory_;     ///< the way round the slide took last tick
+  bool was_sliding_ = false;     ///< the last tick's ControlOutput::sliding
+  double held_stall_s_ = 0.0;    ///< how long the held tool has gone nowhere, s (orientation_release_floor)
   /// The TCP's positions of the last kTrailTicks ticks (base frame), a ring: 0.5 s at 250 Hz.
   static constexpr int kTrailTicks = 125;
   std::array<Eigen::Vector3d, kTrailTicks> tcp_trail_;

@@ -50,7 +50,7 @@ std::string FovConstraint::describeRow(int row) const {
   return Constraint::describeRow(row);
 }
 
-double FovConstraint::apply(QpProblem& problem) const {
+double FovConstraint::apply(QpProblem& problem) {
   double smallest = std::numeric_limits<double>::infinity();
   const double limits[2][2] = {{margin_, camera_->width - margin_}, {margin_, camera_->height - margin_}};
   for (size_t k = 0; k < points_.size(); ++k) {

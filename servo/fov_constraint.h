@@ -40,7 +40,7 @@ class FovConstraint final : public Constraint {
   }
   int maxRows() const override { return 5 * static_cast<int>(points_.size()); }
   /// Appends 4 rows per point; returns the smallest h (px).
-  double apply(QpProblem& problem) const override;
+  double apply(QpProblem& problem) override;
   RowRange rowsOf(std::string_view part) const override;
   /// "tool: u >= 20 px" (the border row of a point), "goal0: depth >= 0.15 m".
   std::string describeRow(int row) const override;

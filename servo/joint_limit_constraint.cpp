@@ -30,7 +30,7 @@ JointLimitConstraint::JointLimitConstraint(const DualArmModel* model, double dt,
   if (!(dt > 0)) throw std::invalid_argument("joint limit constraint: dt must be positive");
 }
 
-void JointLimitConstraint::bounds(JointVector& lower, JointVector& upper) const {
+void JointLimitConstraint::bounds(JointVector& lower, JointVector& upper) {
   const JointVector& q = model_->q();
   const JointVector& qd = model_->qd();
   const JointVector& qmin = model_->lowerLimits();
@@ -59,7 +59,7 @@ void JointLimitConstraint::bounds(JointVector& lower, JointVector& upper) const 
   }
 }
 
-double JointLimitConstraint::apply(QpProblem& problem) const {
+double JointLimitConstraint::apply(QpProblem& problem) {
   JointVector lb, ub;
   bounds(lb, ub);
   problem.lower = problem.lower.cwiseMax(lb);

@@ -28,10 +28,10 @@ class JointLimitConstraint final : public Constraint {
 
   int maxRows() const override { return 0; }
   /// Tightens the bounds; the margin returned is the smallest distance (rad) to a position limit.
-  double apply(QpProblem& problem) const override;
+  double apply(QpProblem& problem) override;
 
   /// The bounds for the current state (what apply() intersects with the problem's).
-  void bounds(JointVector& lower, JointVector& upper) const;
+  void bounds(JointVector& lower, JointVector& upper);
   /// Joints whose bounds crossed at the last bounds() call (non-viable state).
   int crossedJoints() const { return crossed_; }
   void setDt(double dt) { dt_ = dt; }
@@ -40,7 +40,7 @@ class JointLimitConstraint final : public Constraint {
   const DualArmModel* model_;
   double dt_;
   double margin_;
-  mutable int crossed_ = 0;
+  int crossed_ = 0;
 };
 
 }  // namespace clearview

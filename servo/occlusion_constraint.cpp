@@ -65,7 +65,7 @@ std::string OcclusionConstraint::describeRow(int row) const {
   return text + ", edge " + std::to_string(tag.edge) + " of " + std::to_string(tag.edges);
 }
 
-double OcclusionConstraint::apply(QpProblem& problem) const {
+double OcclusionConstraint::apply(QpProblem& problem) {
   double margin = std::numeric_limits<double>::infinity();
   pruned_ = 0;
   row_tags_.clear();
@@ -112,7 +112,7 @@ void OcclusionConstraint::appendExitRow(QpProblem& problem, const ProtectedPoint
   problem.appendBarrierRow(Jh, dh, hd, h, config_.exit_lambda);
 }
 
-double OcclusionConstraint::applyPair(QpProblem& problem, int k, const OccluderRef& o) const {
+double OcclusionConstraint::applyPair(QpProblem& problem, int k, const OccluderRef& o) {
   const OccluderProjection* occluder = o.projection;
   const ProtectedPoint& pp = points_[k];
   OcclusionState& state = states_[k * max_ids_ + o.id];

@@ -101,7 +101,7 @@ class OcclusionConstraint final : public Constraint {
   int maxRows() const override;
   /// Appends the rows; returns the smallest signed image distance (px) from a protected point to the
   /// depth-clipped boundary of any occluder (negative when inside), +inf when nothing is guarded.
-  double apply(QpProblem& problem) const override;
+  double apply(QpProblem& problem) override;
 
   /// "tool behind occluder 2, edge 1 of 4" (the edge of the guarded outline, counted from 0), "goal0
   /// inside occluder 2: exit row"; occluders from kMaxOccluders on are the tool arm's link boxes.
@@ -119,7 +119,7 @@ class OcclusionConstraint final : public Constraint {
 
  private:
   /// The rows of one (point, occluder) pair; returns its margin.
-  double applyPair(QpProblem& problem, int point, const OccluderRef& occluder) const;
+  double applyPair(QpProblem& problem, int point, const OccluderRef& occluder);
   /// The exit barrier of a point inside the guarded outline (outline_, n vertices): on the line of the
   /// outline's edge nearest to it.
   void appendExitRow(QpProblem& problem, const ProtectedPoint& point, int n) const;
@@ -134,14 +134,14 @@ class OcclusionConstraint final : public Constraint {
   int max_ids_;
   std::vector<OccluderRef> occluders_;
   std::vector<ProtectedPoint> points_;
-  mutable std::vector<OcclusionState> states_;  ///< point * max_ids_ + id
-  mutable std::vector<RowRange> rows_;
-  mutable std::vector<double> margins_;
-  mutable std::vector<RowTag> row_tags_;  ///< one per row of the block
-  mutable int pruned_ = 0;
-  mutable OccluderCut cut_;  ///< scratch of applyPair
-  mutable std::array<const PointMotion*, kMaxProjectedOccluderPoints + 1> outline_{};
-  mutable long inside_events_ = 0;
+  std::vector<OcclusionState> states_;  ///< point * max_ids_ + id
+  std::vector<RowRange> rows_;
+  std::vector<double> margins_;
+  std::vector<RowTag> row_tags_;  ///< one per row of the block
+  int pruned_ = 0;
+  OccluderCut cut_;  ///< scratch of applyPair
+  std::array<const PointMotion*, kMaxProjectedOccluderPoints + 1> outline_{};
+  long inside_events_ = 0;
 };
 
 }  // namespace clearview

@@ -61,7 +61,7 @@ void QpAssembly::addTask(const Task& task, const TaskVector& weights) {
   problem_.c.noalias() -= rows_.A.transpose() * weights.asDiagonal() * rows_.b;
 }
 
-void QpAssembly::addConstraint(const Constraint& constraint, ConstraintRole role) {
+void QpAssembly::addConstraint(Constraint& constraint, ConstraintRole role) {
   if (constraint_count_ == kMaxConstraints)
     throw std::length_error("more than " + std::to_string(kMaxConstraints) + " constraints in one QP");
   if ((role == ConstraintRole::protects_view || role == ConstraintRole::safety))

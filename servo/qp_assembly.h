@@ -39,7 +39,7 @@ class QpAssembly {
   void addTask(const Task& task, const TaskVector& weights);
   /// Appends the constraint's rows, in the role it plays in this QP (at most one constraint of
   /// ConstraintRole::protects_view and one of ConstraintRole::safety: std::logic_error otherwise).
-  void addConstraint(const Constraint& constraint, ConstraintRole role);
+  void addConstraint(Constraint& constraint, ConstraintRole role);
   /// Adds the regularisation and seals the problem (sets structure_id from the constraints and row counts).
   const QpProblem& finish();
 

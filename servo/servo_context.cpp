@@ -329,4 +329,19 @@ void ServoContext::snapshot(FeatureSnapshot& s) const {
   s.occluder_reference = tasks.occluder.reference();
 }
 
+ServoTickState::ServoTickState(const ServoContext& c)
+    : memory(c.memory), tasks(c.tasks), constraints(c.constraints) {}
+
+void ServoTickState::saveFrom(const ServoContext& c) {
+  memory = c.memory;
+  tasks = c.tasks;
+  constraints = c.constraints;
+}
+
+void ServoTickState::restoreInto(ServoContext& c) const {
+  c.memory = memory;
+  c.tasks = tasks;
+  c.constraints = constraints;
+}
+
 }  // namespace clearview

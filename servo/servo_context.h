@@ -148,6 +148,23 @@ struct ServoConstraints {
   std::array<unsigned, kMaxLinkOccluders> link_groups{};
 };
 
+struct ServoContext;
+
+/// What a tick writes in the context besides the model and the features (which every tick rebuilds from its
+/// inputs): the FSM's memory, the tasks (their references) and the constraints (their per-tick data and
+/// what they carry from tick to tick). A value: Controller's S_O exit probe copies it whole before trying
+/// the exit and puts it back whole when the exit is refused, so the trial leaves nothing behind whatever a
+/// state or a constraint keeps. Copying reuses the storage of the last copy (no allocation once grown).
+struct ServoTickState {
+  explicit ServoTickState(const ServoContext& c);
+  void saveFrom(const ServoContext& c);
+  void restoreInto(ServoContext& c) const;
+
+  FsmMemory memory;
+  ServoTasks tasks;
+  ServoConstraints constraints;
+};
+
 struct ServoContext {
   ServoContext(const DualArmModel& robot, const CameraIntrinsics& intrinsics, const ControllerConfig& cfg);
   ServoContext(const ServoContext&) = delete;

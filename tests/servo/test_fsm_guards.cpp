@@ -163,3 +163,76 @@ TEST_F(FsmGuards, OcclusionYieldsAfterItsBoundOrWithoutProgressOnlyWhenYieldIsOn
 
 }  // namespace
 }  // namespace clearview
+
+namespace clearview {
+namespace {
+
+/// Two contexts fed alike; the first also runs a trial of S_A (as Controller's S_O exit probe does) and
+/// puts back its ServoTickState. The next tick's S_O QP must come out of both bit for bit.
+TEST(ProbeTrial, ARefusedTrialLeavesNothingBehind) {
+  const DualArmModel model = DualArmModel::load(test::yumiModelFile());
+  const CameraIntrinsics camera = test::testCamera();
+  ControllerConfig config;
+  config.collision_config.enabled = true;
+  ServoContext tried(model, camera, config), untried(model, camera, config);
+  Observation obs;
+  obs.goal_count = 4;
+  for (int i = 0; i < 4; ++i)
+    obs.goal[i] = test::observePoint(
+        camera, {0.05 + (i == 1 || i == 2 ? 0.02 : -0.02), -0.02 + (i >= 2 ? 0.02 : -0.02), 0.45});
+  obs.occluder_count = 1;
+  obs.occluders[0].count = 8;
+  for (int i = 0; i < 8; ++i)
+    obs.occluders[0].vertices[i] = test::observePoint(
+        camera, {0.01 + (i & 1 ? 0.02 : -0.02), 0.0 + (i & 2 ? 0.03 : -0.03), 0.35 + (i & 4 ? 0.03 : 0)});
+  JointVector q = test::scenarioJoints(), qd = JointVector::Constant(0.3);
+  const OcclusionAvoidanceState occlusion;
+  const ApproachState approach;
+  auto observe = [&](ServoContext& c) {
+    c.model.update(q, qd);
+    c.updateFeatures(obs);
+  };
+  auto solveOcclusion = [&](ServoContext& c) -> const QpProblem& {
+    c.assembly.begin();
+    occlusion.assemble(c);
+    return c.assembly.finish();
+  };
+  for (ServoContext* c : {&tried, &untried}) {
+    observe(*c);
+    c->selectOccluder(0);
+    occlusion.start(*c);
+    solveOcclusion(*c);
+  }
+  // The next tick, the arms moved on (the camera arm's wrist towards the tool arm: pairs carry their
+  // distances from tick to tick).
+  q += 0.02 * qd;
+  observe(tried);
+  observe(untried);
+  ServoTickState before(tried);
+  before.saveFrom(tried);
+  approach.start(tried);  // the trial: S_A's references and QP (its constraints applied)
+  tried.assembly.begin();
+  approach.assemble(tried);
+  tried.assembly.finish();
+  ASSERT_NE(tried.tasks.roll.reference()[0], before.tasks.roll.reference()[0])
+      << "the trial changed nothing the test could see";
+  before.restoreInto(tried);
+  // What the constraints carry to the next apply (each pair's last distance: an arm pair closing fast
+  // widens its reach) is the untried context's.
+  const auto& pairs = tried.constraints.collision.pairs();
+  ASSERT_EQ(pairs.size(), untried.constraints.collision.pairs().size());
+  for (size_t k = 0; k < pairs.size(); ++k)
+    ASSERT_EQ(pairs[k].distance, untried.constraints.collision.pairs()[k].distance)
+        << tried.constraints.collision.describe(pairs[k]);
+  const QpProblem& a = solveOcclusion(tried);
+  const QpProblem& b = solveOcclusion(untried);
+  ASSERT_EQ(a.rows(), b.rows());
+  EXPECT_TRUE(a.H == b.H && a.c == b.c && a.lower == b.lower && a.upper == b.upper);
+  for (int i = 0; i < a.rows(); ++i)
+    EXPECT_TRUE(a.E.row(i) == b.E.row(i) && a.g[i] == b.g[i]) << "row " << i;
+  EXPECT_EQ(tried.tasks.tool.reference(), untried.tasks.tool.reference());
+  EXPECT_EQ(tried.tasks.goal.reference(), untried.tasks.goal.reference());
+}
+
+}  // namespace
+}  // namespace clearview
