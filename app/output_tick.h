@@ -35,7 +35,7 @@ struct OutputTick {
   bool goal_lost = false;        ///< the observation had lost the goal (the controller holds)
   bool occluder_lost = false;    ///< ... or an object
   char failure_cause[160] = {};  ///< why the QP fell back, when it did (Controller::failureCause)
-  char failure_rows[320] = {};   ///< the rows it relaxed (Controller::failureRows), "; "-separated
+  char failure_rows[1024] = {};  ///< the rows it relaxed (Controller::failureRows), "; "-separated
   /// The objects' whole solids as the controller measured them (camera frame), for the MCAP's scene and a
   /// real robot's scene.png; filled only for those (measured_count 0 otherwise).
   std::array<ObservedSolid, kMaxOccluders> measured{};

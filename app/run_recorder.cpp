@@ -6,9 +6,26 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <string_view>
 
 namespace clearview::app {
 namespace {
+
+/// Adds one tick to each row of a "; "-separated Controller::failureRows() list ("+N more" counts N ticks
+/// under "more rows": the row names past the first 12 are not known).
+void countRelaxedRows(const char* rows, std::map<std::string, long>& counts) {
+  std::string_view list(rows);
+  while (!list.empty()) {
+    const size_t end = list.find("; ");
+    const std::string_view item = list.substr(0, end);
+    if (!item.empty() && item.front() == '+')
+      counts["more rows"] += std::atol(std::string(item.substr(1)).c_str());
+    else if (!item.empty())
+      ++counts[std::string(item)];
+    list = end == std::string_view::npos ? std::string_view() : list.substr(end + 2);
+  }
+}
 
 /// Does the segment a -> b (its end b excluded, as SimBox::blocks) pass through the link box? Slab test in
 /// the box's frame.
@@ -328,7 +345,7 @@ void RunRecorder::controllerFigures(OutputTick& row, const Eigen::Vector3d& tcp_
   if (out.qp.fallback != QpFallback::none) {
     ++sum_.qp_failures;
     ++sum_.qp_failures_by_cause[row.failure_cause];
-    ++sum_.qp_relaxed_rows[row.failure_rows];
+    countRelaxedRows(row.failure_rows, sum_.qp_relaxed_rows);
   }
   if (out.holding) ++sum_.hold_ticks;
   if (row.goal_lost) ++sum_.goal_lost_ticks;

@@ -107,8 +107,9 @@ struct SimSummary {
   long qp_failures = 0;  ///< ticks on which the QP's own answer could not be used
   /// Those ticks by cause: "<solver status>:<constraints relaxed>", e.g. "infeasible:fov+occlusion".
   std::map<std::string, long> qp_failures_by_cause;
-  /// Those ticks by the rows relaxed (up to 3 of them, Controller::failureRows), e.g.
-  /// "collision: tool_arm.wrist-occluder2; occlusion: tool behind occluder 1, edge 2 of 5".
+  /// The ticks on which each row was relaxed, by the row's name (Controller::failureRows: the first 12 rows
+  /// relaxed in a tick; the others, one count each, under "more rows"), e.g. "collision:
+  /// tool_arm.wrist-occluder2", "occlusion: tool behind occluder2, edge 2 of 5".
   std::map<std::string, long> qp_relaxed_rows;
   long inside_events = 0;  ///< entries of a protected point into the measured occluder polygon
   double solve_p50_us = 0, solve_p99_us = 0, solve_max_us = 0;

@@ -30,7 +30,7 @@ class Controller final : public ServoController {
   /// Why the last tick's QP fell back (out from the last tick): "<solver status>:<relaxed constraints>", e.g.
   /// "infeasible:fov+occlusion", with "/brake" when the relaxed QP failed too. Allocates: for the log only.
   std::string failureCause(const ControlOutput& out) const override;
-  std::string failureRows(const ControlOutput& out, int max_rows = 3) const override;
+  std::string failureRows(const ControlOutput& out, int max_rows = 12) const override;
   const ServoContext& context() const { return context_; }
   const QpProblem* lastProblem() const override { return &context_.assembly.problem(); }
 

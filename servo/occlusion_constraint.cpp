@@ -58,9 +58,13 @@ int OcclusionConstraint::maxRows() const {
 std::string OcclusionConstraint::describeRow(int row) const {
   if (row < 0 || row >= static_cast<int>(row_tags_.size())) return Constraint::describeRow(row);
   const RowTag& tag = row_tags_[static_cast<size_t>(row)];
+  // The scene's objects by their scenario sections ([occluder], [occluder2], ...), then the tool arm's boxes.
+  const std::string occluder = tag.id == 0 ? std::string("occluder")
+                               : tag.id < kMaxOccluders
+                                   ? "occluder" + std::to_string(tag.id + 1)
+                                   : "tool-arm link box " + std::to_string(tag.id - kMaxOccluders);
   const std::string text = std::string(points_[static_cast<size_t>(tag.point)].name) +
-                           (tag.edge < 0 ? " inside occluder " : " behind occluder ") +
-                           std::to_string(tag.id);
+                           (tag.edge < 0 ? " inside " : " behind ") + occluder;
   if (tag.edge < 0) return text + ": exit row";
   return text + ", edge " + std::to_string(tag.edge) + " of " + std::to_string(tag.edges);
 }

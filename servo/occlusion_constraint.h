@@ -103,8 +103,9 @@ class OcclusionConstraint final : public Constraint {
   /// depth-clipped boundary of any occluder (negative when inside), +inf when nothing is guarded.
   double apply(QpProblem& problem) override;
 
-  /// "tool behind occluder 2, edge 1 of 4" (the edge of the guarded outline, counted from 0), "goal0
-  /// inside occluder 2: exit row"; occluders from kMaxOccluders on are the tool arm's link boxes.
+  /// "tool behind occluder3, edge 1 of 4" (the edge of the guarded outline, counted from 0), "goal0 inside
+  /// occluder: exit row": the objects named by their scenario sections ([occluder], [occluder2], ...), ids
+  /// from kMaxOccluders on "tool-arm link box N".
   std::string describeRow(int row) const override;
 
   /// How point `point` stood against occluder `id` at the last apply().

@@ -115,9 +115,10 @@ class ServoController {
   /// Allocates: for the log only.
   virtual std::string failureCause(const ControlOutput& out) const { return toString(out.qp.status); }
   /// Which rows the fallback of the last tick relaxed, as their constraints describe them
-  /// (Constraint::describeRow), "; "-separated, at most `max_rows` (then "; +N more"), e.g.
-  /// "collision: tool_arm.wrist-occluder2". Empty when nothing was relaxed. Allocates: for the log only.
-  virtual std::string failureRows(const ControlOutput& out, int max_rows = 3) const {
+  /// (Constraint::describeRow) after the constraint's name, "; "-separated, at most `max_rows` (then "; +N
+  /// more"), e.g. "collision: tool_arm.wrist-occluder2". Empty when nothing was relaxed. Allocates: for the
+  /// log only.
+  virtual std::string failureRows(const ControlOutput& out, int max_rows = 12) const {
     (void)out;
     (void)max_rows;
     return {};

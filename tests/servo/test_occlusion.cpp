@@ -176,7 +176,7 @@ TEST_F(Occlusion, PointOnAnEdgeOrInsideGetsAFiniteExitRowAndIsReported) {
     ASSERT_EQ(p.rows(), 1);
     EXPECT_TRUE(p.E.row(0).allFinite() && std::isfinite(p.g[0]));
     EXPECT_GT(p.E.row(0).norm(), 0.0);
-    EXPECT_EQ(c.describeRow(0), "point inside occluder 0: exit row");
+    EXPECT_EQ(c.describeRow(0), "point inside occluder: exit row");
   }
   EXPECT_EQ(c.insideEvents(), 1);  // one entry into the state (it stayed inside)
   // In front of the whole box: no rows, state clear.
@@ -557,8 +557,9 @@ TEST_F(Occlusion, FarEdgesArePrunedAndOnlyThose) {
       EXPECT_EQ(r.first, sum);
       // Unpruned and outside every box, occluder k's rows are the edges of its outline in order.
       for (int e = 0; e < r.count; ++e)
-        EXPECT_EQ(without.describeRow(r.first + e), "point behind occluder " + std::to_string(k) + ", edge " +
-                                                        std::to_string(e) + " of " + std::to_string(r.count));
+        EXPECT_EQ(without.describeRow(r.first + e),
+                  "point behind occluder" + (k == 0 ? std::string() : std::to_string(k + 1)) + ", edge " +
+                      std::to_string(e) + " of " + std::to_string(r.count));
       sum += r.count;
       EXPECT_GE(without.marginOf(k), m_without);
     }
