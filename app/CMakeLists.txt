@@ -42,6 +42,7 @@ add_library(clearview_app STATIC
   run_output.cpp
   run_recorder.cpp
   run_vision.cpp
+  vision_source.cpp
   sim_runner.cpp
   track_command.cpp
 )

@@ -1,9 +1,10 @@
 #pragma once
 /// \file run_vision.h
-/// What the controller sees of the world in a run, by the scenario's vision.source: `projected` (the
-/// simulated world's truth projected, with pixel noise), `rendered` (the synthetic camera, the tracker in
-/// its thread) or `camera` (a live camera and the tracker, real time only). Frames are captured at the
-/// vision rate, delivered after the vision latency and propagated with the camera's motion in between.
+/// What the controller sees of the world in a run, from the scenario's VisionSource (app/vision_source.h:
+/// the simulated world's truth projected with pixel noise, the synthetic camera and the tracker in its
+/// thread, or a live camera and the tracker, real time only). A simulated source's frames are captured at
+/// the vision rate and delivered after the vision latency; every frame is propagated with the camera's
+/// motion until the next.
 
 #include "core/observation.h"
 

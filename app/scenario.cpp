@@ -359,11 +359,33 @@ void checkSameSolid(const Settings& s, const SimBox& box, const SceneObject* obj
                         "): make them the same solid");
 }
 
+}  // namespace
+
+const char* toString(VisionSourceKind kind) {
+  switch (kind) {
+    case VisionSourceKind::truth:
+      return "truth";
+    case VisionSourceKind::rendered:
+      return "rendered";
+    case VisionSourceKind::camera:
+      return "camera";
+  }
+  return "unknown";
+}
+
+VisionSourceKind visionSourceKind(const std::string& name) {
+  for (VisionSourceKind k : {VisionSourceKind::truth, VisionSourceKind::rendered, VisionSourceKind::camera})
+    if (name == toString(k)) return k;
+  throw std::invalid_argument("unknown vision source '" + name + "' (truth, rendered or camera)");
+}
+
+namespace {
+
 void readVision(const Settings& s, Scenario& sc) {
   const SettingsSchema& schema = scenarioSchema();
-  sc.vision_source = s.has("vision.source") ? schema.choice(s, "vision.source") : "truth";
+  if (s.has("vision.source")) sc.vision_source = visionSourceKind(schema.choice(s, "vision.source"));
   if (s.has("vision.camera")) sc.vision_camera = s.text("vision.camera");
-  if (sc.vision_source == "camera" && sc.vision_camera.empty())
+  if (sc.vision_source == VisionSourceKind::camera && sc.vision_camera.empty())
     throw SettingsError(s.where("vision.source") +
                         ": camera needs vision.camera (a device index, /dev/videoN or a video file)");
   if (s.has("vision.lost_timeout_s")) sc.vision_lost_timeout_s = schema.number(s, "vision.lost_timeout_s");
@@ -389,7 +411,7 @@ void readVision(const Settings& s, Scenario& sc) {
   sc.renderer.seed = sc.seed;
   sc.scene_file = s.has("vision.scene") ? s.path("vision.scene")
                                         : (fs::path(dataDirectory()) / "scenes" / "tabletop.json").string();
-  if (sc.vision_source == "truth") return;
+  if (sc.vision_source == VisionSourceKind::truth) return;
   try {
     sc.scene = std::make_shared<Scene>(loadScene(sc.scene_file));
   } catch (const SceneError& e) {
@@ -858,7 +880,7 @@ void readCamera(const Settings& s, Scenario& sc) {
   if (s.has("camera.mount_error"))
     sc.camera_mount_error = parseMountError(s.where("camera.mount_error"), s.text("camera.mount_error"));
   readVision(s, sc);
-  if (sc.scene && sc.vision_source == "camera") {
+  if (sc.scene && sc.vision_source == VisionSourceKind::camera) {
     // A live camera measures the scene's occluders, whatever the scenario's sections say: size for those.
     sc.controller.occluder_vertices.clear();
     for (const SceneObject* o : sc.scene->occluders())

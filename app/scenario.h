@@ -84,6 +84,15 @@ inline bool unsafeSafetyLayers(const ControllerConfig& controller) {
   return !unsafeReason(controller).empty();
 }
 
+/// Where a run's measurements come from (vision.source): `truth` (the objects' vertices projected, with pixel
+/// noise), `rendered` (the synthetic camera's images through the AprilTag tracker, in its own thread) or
+/// `camera` (a live camera, vision.camera, and the tracker; clearview run only).
+enum class VisionSourceKind { truth, rendered, camera };
+/// "truth", "rendered", "camera": vision.source's values.
+const char* toString(VisionSourceKind kind);
+/// The kind named by vision.source's value; std::invalid_argument for another.
+VisionSourceKind visionSourceKind(const std::string& name);
+
 struct Scenario {
   std::string name;  ///< file stem
   std::string file;
@@ -120,13 +129,12 @@ struct Scenario {
   std::optional<Eigen::Isometry3d> camera_mount_error;
   CameraIntrinsics camera;
 
-  /// Where the measurements come from: "truth" (the objects' vertices projected, with pixel noise) or
-  /// "rendered" (the synthetic camera's images through the AprilTag tracker, in its own thread).
-  std::string vision_source = "truth";  ///< or "camera": a live camera (vision.camera), clearview run only
-  std::string vision_camera;            ///< device index, /dev/videoN or a video file
-  std::string scene_file;               ///< vision.scene
-  std::shared_ptr<const Scene> scene;   ///< loaded for "rendered"
-  double vision_lost_timeout_s = 0.5;   ///< an object unseen longer is reported lost (camera held)
+  /// Where the measurements come from (vision.source; app/vision_source.h).
+  VisionSourceKind vision_source = VisionSourceKind::truth;
+  std::string vision_camera;           ///< device index, /dev/videoN or a video file
+  std::string scene_file;              ///< vision.scene
+  std::shared_ptr<const Scene> scene;  ///< loaded for "rendered"
+  double vision_lost_timeout_s = 0.5;  ///< an object unseen longer is reported lost (camera held)
   ObjectTracker::Config tracker;
   SceneRenderer::Config renderer;
 };

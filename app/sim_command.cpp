@@ -62,7 +62,7 @@ void printResult(const SimSummary& s, const SimOptions& opt) {
       if (ticks > 0) std::cout << " " << pair << " " << ticks << " ticks";
     std::cout << "\n";
   }
-  if (s.vision_source == "rendered")
+  if (s.vision_source == toString(VisionSourceKind::rendered))
     std::cout << "vision: " << s.vision_frames << " frames, goal found in " << s.goal_seen_frames << " ("
               << s.goal_found_when_detectable << " of the " << s.goal_detectable_frames
               << " showing one of its tags), occluder in " << s.occluder_seen_frames << " ("
@@ -114,7 +114,7 @@ int runSimCommand(const std::vector<std::string>& args) {
         vm.count("set") ? vm["set"].as<std::vector<std::string>>() : std::vector<std::string>();
     rejectRepeatedSets(sets);
     scenario = loadScenario(vm["scenario"].as<std::string>(), sets);
-    if (scenario.vision_source == "camera")
+    if (scenario.vision_source == VisionSourceKind::camera)
       throw std::invalid_argument(
           "vision.source = camera: a real camera runs in real time, with clearview run");
   } catch (const std::exception& e) {
@@ -127,9 +127,9 @@ int runSimCommand(const std::vector<std::string>& args) {
       checkMcapOutputName("--mcap '" + opt.mcap + "'", opt.mcap, opt.out_dir);
     if (!opt.record.empty()) checkImageOutputName("--record", opt.record, false);
     if (!opt.record_camera.empty()) checkImageOutputName("--record-camera", opt.record_camera, false);
-    if (!opt.record_camera.empty() && scenario.vision_source != "rendered")
+    if (!opt.record_camera.empty() && scenario.vision_source != VisionSourceKind::rendered)
       throw SettingsError("--record-camera '" + opt.record_camera +
-                          "' needs vision.source = rendered (it is " + scenario.vision_source +
+                          "' needs vision.source = rendered (it is " + toString(scenario.vision_source) +
                           ": there is no camera image to record)");
   } catch (const std::exception& e) {
     std::cerr << "clearview sim: " << e.what() << "\n";

@@ -370,7 +370,7 @@ RunOutputConfig outputConfig(const Scenario& sc, const SimOptions& opt, long tic
   c.mcap.scenario = &sc;
   c.mcap.world_truth = simulated;
   c.mcap.vision_rate_hz = sc.vision_rate_hz;
-  c.mcap.images = sc.vision_source != "truth";
+  c.mcap.images = sc.vision_source != VisionSourceKind::truth;
   if (const std::string why = unsafeReason(sc.controller); !why.empty())
     c.warning = "UNSAFE: " + why.substr(0, why.find(':'));
   return c;

@@ -258,7 +258,7 @@ SweepFingerprint familyFingerprint(const po::variables_map& vm, const std::vecto
     file(name + " robot.model", sc.robot_model);
     file(name + " robot URDF", loadRobotDescription(sc.robot_model).urdf_file);
     file(name + " camera.calibration", sc.camera_file);
-    if (sc.vision_source != "truth") file(name + " vision.scene", sc.scene_file);
+    if (sc.vision_source != VisionSourceKind::truth) file(name + " vision.scene", sc.scene_file);
     if (!sc.operator_replay.empty()) file(name + " operator.replay", sc.operator_replay);
   }
   return fp;
