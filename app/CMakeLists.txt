@@ -27,7 +27,9 @@ add_library(clearview_app STATIC
   velocity_plot.cpp
   model_command.cpp
   run_plots.cpp
+  camera_calibration.cpp
   scenario.cpp
+  sim_box.cpp
   scene_picture.cpp
   output_files.cpp
   sim_command.cpp

@@ -1,5 +1,6 @@
 #include "app/bench_track.h"
 
+#include "app/camera_calibration.h"
 #include "app/commands.h"
 #include "app/scenario.h"
 #include "core/data_directory.h"

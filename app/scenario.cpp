@@ -1,16 +1,15 @@
 #include "app/scenario.h"
+
+#include "app/camera_calibration.h"
 #include "core/data_directory.h"
 #include "core/number_parsing.h"
-#include "core/quiet_stdout.h"
-
 #include "core/observation.h"
 #include "core/settings.h"
 #include "core/settings_schema.h"
 #include "robots/dual_arm_model.h"
 #include "robots/robot_description.h"
+#include "servo/controller_keys.h"
 #include "teleop/scripted_master.h"
-
-#include <visp3/core/vpXmlParserCamera.h>
 
 #include <cmath>
 #include <cstdint>
@@ -25,203 +24,6 @@ namespace clearview::app {
 namespace {
 
 namespace fs = std::filesystem;
-
-/// How a controller key's value goes into the config.
-using ConfigSetter =
-    std::function<void(const SettingsSchema&, const Settings&, const std::string&, ControllerConfig&)>;
-
-struct ControllerKey {
-  KeySpec spec;  ///< its key without the "controller." prefix
-  ConfigSetter set;
-};
-
-// The setters of the controller's keys, by the kind of field they set.
-ConfigSetter number(double ControllerConfig::*field) {
-  return [=](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
-    c.*field = sc.number(s, k);
-  };
-}
-ConfigSetter vector2(Eigen::Vector2d ControllerConfig::*field) {
-  return [=](const SettingsSchema&, const Settings& s, const std::string& k, ControllerConfig& c) {
-    c.*field = s.vector2(k);
-  };
-}
-ConfigSetter gains(TaskGains ControllerConfig::*field) {
-  return [=](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
-    c.*field = TaskGains::critical(sc.number(s, k));
-  };
-}
-ConfigSetter onOff(bool ControllerConfig::*field) {
-  return [=](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
-    c.*field = sc.choice(s, k) == "on";
-  };
-}
-ConfigSetter occlusion(double OcclusionConfig::*field) {
-  return [=](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
-    c.occlusion_config.*field = sc.number(s, k);
-  };
-}
-ConfigSetter collision(double CollisionConfig::*field) {
-  return [=](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
-    c.collision_config.*field = sc.number(s, k);
-  };
-}
-ConfigSetter collisionOnOff(bool CollisionConfig::*field) {
-  return [=](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
-    c.collision_config.*field = sc.choice(s, k) == "on";
-  };
-}
-KeySpec vector2Key(const char* key) {
-  return declareKey(key, KeyKind::vector2);
-}
-constexpr auto range = numberKey;
-constexpr double big = 1e9;
-
-/// Section V's tasks: their references, gains, scales and weights; the FoV and the joint limits.
-std::vector<ControllerKey> taskKeys() {
-  using C = ControllerConfig;
-  return {
-      {vector2Key("tool_reference_offset"), vector2(&C::tool_reference_offset)},
-      {vector2Key("goal_reference_offset"), vector2(&C::goal_reference_offset)},
-      {range("goal_area_reference", 1, big), number(&C::goal_area_reference)},
-      {range("goal_area_threshold", 1, big), number(&C::goal_area_threshold)},
-      {range("occluder_area_threshold", 1, big), number(&C::occluder_area_threshold)},
-      {range("error_threshold", 0.01, 1000), number(&C::error_threshold)},
-      {range("reference_rate", 0, 100000), number(&C::reference_rate)},
-      {range("point_frequency", 0.01, 100), gains(&C::point_gains)},
-      {range("area_frequency", 0.01, 100), gains(&C::area_gains)},
-      {range("roll_frequency", 0.01, 100), gains(&C::roll_gains)},
-      {range("occluder_centroid_frequency", 0.01, 100), gains(&C::occluder_centroid_gains)},
-      {range("orientation_frequency", 0.01, 100), gains(&C::orientation_gains)},
-      {range("damping_gain", 0, 1000), number(&C::damping_gain)},
-      {range("joint_damping_gain", 0, 1000), number(&C::joint_damping_gain)},
-      {range("camera_hold_gain", 0, 1000), number(&C::camera_hold_gain)},
-      {range("tracking_gain", 0, 1000), number(&C::tracking_gain)},
-      {range("point_acceleration_scale", 1e-6, big), number(&C::point_acceleration_scale)},
-      {range("tcp_acceleration_scale", 1e-6, big), number(&C::tcp_acceleration_scale)},
-      {range("area_acceleration_scale", 1e-6, big), number(&C::area_acceleration_scale)},
-      {range("roll_acceleration_scale", 1e-6, big), number(&C::roll_acceleration_scale)},
-      {range("axial_acceleration_scale", 1e-6, big), number(&C::axial_acceleration_scale)},
-      {range("weight_tool", 0, big), number(&C::weight_tool)},
-      {range("weight_goal", 0, big), number(&C::weight_goal)},
-      {range("weight_tool_rate", 0, big), number(&C::weight_tool_rate)},
-      {range("weight_goal_rate", 0, big), number(&C::weight_goal_rate)},
-      {range("weight_tracking", 0, big), number(&C::weight_tracking)},
-      {range("weight_roll", 0, big), number(&C::weight_roll)},
-      {range("weight_area", 0, big), number(&C::weight_area)},
-      {range("weight_occluder_centroid", 0, big), number(&C::weight_occluder_centroid)},
-      {range("weight_occluder_area", 0, big), number(&C::weight_occluder_area)},
-      {range("weight_axial", 0, big), number(&C::weight_axial)},
-      {range("weight_joint_damping", 0, big), number(&C::weight_joint_damping)},
-      {range("weight_camera_hold", 0, big), number(&C::weight_camera_hold)},
-      {range("regularisation", 1e-12, 1), number(&C::regularisation)},
-      {range("fov_margin", 0, 200), number(&C::fov_margin)},
-      {range("fov_lambda", 0.01, 1000), number(&C::fov_lambda)},
-      {range("min_depth", 0, 10), number(&C::min_depth)},
-      {range("joint_margin", 0, 0.5), number(&C::joint_margin)},
-  };
-}
-
-/// The FSM: its dwell, liveness (yield, stall release) and hysteresis; the servo lag compensation.
-std::vector<ControllerKey> fsmKeys() {
-  using C = ControllerConfig;
-  const KeySpec reference = choiceKey("occluder_reference", {"quadrant", "away-from-path"});
-  return {
-      {range("occlusion_min_dwell", 0, 60), number(&C::occlusion_min_dwell)},
-      {choiceKey("servo_lag_compensation", {"on", "off"}), onOff(&C::servo_lag_compensation)},
-      {choiceKey("occlusion_yield", {"on", "off"}), onOff(&C::occlusion_yield)},
-      {range("occlusion_max_s", 0.01, 3600), number(&C::occlusion_max_s)},
-      {range("occlusion_progress_window", 0.01, 3600), number(&C::occlusion_progress_window)},
-      {range("occlusion_progress_px", 0, 10000), number(&C::occlusion_progress_px)},
-      {range("occlusion_yield_cooldown", 0, 3600), number(&C::occlusion_yield_cooldown)},
-      {range("setup_max_s", 0.01, 3600), number(&C::setup_max_s)},
-      {range("stall_window", 0, 60), number(&C::stall_window)},
-      {range("stall_release_time", 1e-3, 60), number(&C::stall_release_time)},
-      {range("stall_release_recovery", 1e-3, 60), number(&C::stall_release_recovery)},
-      {range("orientation_release_floor", 0, 1), number(&C::orientation_release_floor)},
-      {range("release_camera_hold", 0, 1e6), number(&C::release_camera_hold)},
-      {choiceKey("stall_release_sliding", {"off", "on", "after-yield", "tangent"}),
-       [](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
-         const std::string v = sc.choice(s, k);
-         c.stall_release_sliding = v == "on"            ? C::SlidingStall::judged
-                                   : v == "after-yield" ? C::SlidingStall::after_yield
-                                   : v == "tangent"     ? C::SlidingStall::tangent
-                                                        : C::SlidingStall::excused;
-       }},
-      {range("occlusion_enter_margin", 0, 10000), number(&C::occlusion_enter_margin)},
-      {range("occlusion_exit_clearance", 0, 10000), number(&C::occlusion_exit_clearance)},
-      {range("occluder_area_exit_ratio", 0.01, 100), number(&C::occluder_area_exit_ratio)},
-      {range("setup_return_margin", 0, 10000), number(&C::setup_return_margin)},
-      {reference,
-       [](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
-         c.occluder_reference =
-             sc.choice(s, k) == "quadrant" ? OccluderReference::quadrant : OccluderReference::away_from_path;
-       }},
-      {range("active_tolerance", 0, 1), number(&C::active_tolerance)},
-  };
-}
-
-/// The occlusion constraint, the grasp zone, the tool arm's links, and 3D safety.
-std::vector<ControllerKey> safetyKeys() {
-  using C = ControllerConfig;
-  using O = OcclusionConfig;
-  return {
-      {range("occlusion_braking_time", 1e-3, 10), occlusion(&O::t_b)},
-      {range("occlusion_rate", 1e-3, 1000), occlusion(&O::delta)},
-      {range("occlusion_position_bound", 0, 100), occlusion(&O::rho_p)},
-      {range("occlusion_velocity_bound", 0, 10000), occlusion(&O::rho_v)},
-      {range("occlusion_exit_rate", 0.01, 1000), occlusion(&O::exit_lambda)},
-      {range("occlusion_prune_margin", 0, 10000), occlusion(&O::prune_margin)},
-      {range("grasp_zone", 0, 1), number(&C::grasp_zone)},
-      {range("grasp_zone_margin", 0, 1), number(&C::grasp_zone_margin)},
-      {choiceKey("link_occluders", {"on", "off"}), onOff(&C::link_occluders)},
-      {choiceKey("collision", {"on", "off"}), collisionOnOff(&CollisionConfig::enabled)},
-      {range("collision_influence", 0.001, 1), collision(&CollisionConfig::influence)},
-      {range("collision_security", 0, 0.5), collision(&CollisionConfig::security)},
-      {range("collision_damping", 1e-4, 10), collision(&CollisionConfig::damping)},
-      {range("collision_damping_offset", 0, 10), collision(&CollisionConfig::damping_offset)},
-      {range("table_height", -10, 10), collision(&CollisionConfig::table_height)},
-      {range("collision_image_release", 0, 1), collision(&CollisionConfig::image_release)},
-      {range("collision_release_distance", 0.001, 1), collision(&CollisionConfig::release_distance)},
-      {range("collision_release_recovery", 0, 60), collision(&CollisionConfig::release_recovery)},
-      {range("collision_arm_braking", 0, 100), collision(&CollisionConfig::arm_braking)},
-      {range("collision_arm_reach_max", 0.001, 2), collision(&CollisionConfig::arm_reach_max)},
-      {choiceKey("collision_slide_around", {"on", "off"}), collisionOnOff(&CollisionConfig::slide_around)},
-      {range("collision_slide_keep", 0, 10), collision(&CollisionConfig::slide_keep)},
-      {choiceKey("collision_slide_camera", {"on", "off"}), collisionOnOff(&CollisionConfig::slide_camera)},
-      {integerKey("collision_arm_pairs_from_link", 1, kArmDof),
-       [](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
-         c.collision_config.arm_pairs_from_link = static_cast<int>(sc.integer(s, k)) - 1;
-       }},
-      {integerKey("collision_body_pairs_from_link", 1, kArmDof),
-       [](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
-         c.collision_config.body_pairs_from_link = static_cast<int>(sc.integer(s, k)) - 1;
-       }},
-      {range("collision_camera_clearance", 0, 0.5), collision(&CollisionConfig::camera_clearance)},
-      {range("collision_self_security", 0, 0.5), collision(&CollisionConfig::self_security)},
-  };
-}
-
-/// The controller's parameters (documented in data/controller/default.ini).
-std::vector<ControllerKey> controllerKeys() {
-  std::vector<ControllerKey> keys = taskKeys();
-  for (const std::vector<ControllerKey>& more : {fsmKeys(), safetyKeys()})
-    keys.insert(keys.end(), more.begin(), more.end());
-  return keys;
-}
-
-}  // namespace
-
-std::string unsafeReason(const ControllerConfig& controller) {
-  if (controller.mode == ControllerMode::ibvs)
-    return "controller.mode = ibvs: the IBVS baseline has no constraints at all (no joint limits, no field "
-           "of view, no occlusion, no collision)";
-  if (!controller.collision_config.enabled)
-    return "controller.collision = off: nothing keeps the arms apart, off the table and off the objects";
-  return {};
-}
-
-namespace {
 
 /// The scenario's own keys (docs/scenarios.md).
 std::vector<KeySpec> scenarioKeys() {
@@ -248,9 +50,6 @@ std::vector<KeySpec> scenarioKeys() {
       integerKey("vision.full_search_every", 1, 1000),
       integerKey("vision.detector_threads", 1, 8),
       declareKey("vision.camera", text),
-      choiceKey("controller.mode", {"qp-fsm", "qp-no-occlusion", "ibvs"}).mandatory(),
-      choiceKey("controller.occlusion", {"robust", "nominal", "off"}).mandatory(),
-      choiceKey("controller.solver", {"active-set", "ipopt", "vpquadprog"}).mandatory(),
       declareKey("controller.defaults", path),
       numberKey("goal.tolerance", 1e-4, 1).mandatory(),
       declareKey("operator.waypoints", KeyKind::points),  // unless operator.replay
@@ -303,13 +102,6 @@ bool hasSection(const Settings& s, const std::string& section) {
   for (const std::string& key : s.keys())
     if (key.rfind(section + ".", 0) == 0) return true;
   return false;
-}
-
-/// A bound or a measured value for a message: %g.
-std::string formatBound(double v) {
-  std::ostringstream o;
-  o << v;
-  return o.str();
 }
 
 void readBox(const Settings& s, const std::string& prefix, SimBox& box) {
@@ -432,218 +224,11 @@ void readVision(const Settings& s, Scenario& sc) {
 
 }  // namespace
 
-CaoModel SimBox::scaledModel() const {
-  CaoModel m = *model;
-  for (Eigen::Vector3d& p : m.points)
-    p = size.cwiseProduct(p);
-  for (Eigen::Vector3d& n : m.normals)
-    n = n.cwiseQuotient(size).normalized();
-  return m;
-}
-
-Eigen::Vector3d SimBox::centreAt(double t) const {
-  const double moving = std::clamp(t, move_start, move_stop) - move_start;
-  return position + velocity * std::max(0.0, moving);
-}
-
-Eigen::Vector3d SimBox::velocityAt(double t) const {
-  return t >= move_start && t < move_stop ? velocity : Eigen::Vector3d::Zero();
-}
-
-std::vector<Eigen::Vector3d> SimBox::verticesAt(double t) const {
-  std::vector<Eigen::Vector3d> out;
-  verticesAt(t, out);
-  return out;
-}
-
-void SimBox::verticesAt(double t, std::vector<Eigen::Vector3d>& out) const {
-  out.clear();
-  for (const auto& v : model->points)
-    out.push_back(toBase(v, t));
-}
-
-int SimBox::topFace() const {
-  int best = 0;
-  for (size_t f = 1; f < model->faces.size(); ++f)
-    if (model->normals[f].z() > model->normals[best].z()) best = static_cast<int>(f);
-  return best;
-}
-
-std::vector<Eigen::Vector3d> SimBox::topFaceAt(double t) const {
-  std::vector<Eigen::Vector3d> out;
-  topFaceAt(t, out);
-  return out;
-}
-
-void SimBox::topFaceAt(double t, std::vector<Eigen::Vector3d>& out) const {
-  out.clear();
-  for (int i : model->faces[topFace()])
-    out.push_back(toBase(model->points[i], t));
-}
-
-Eigen::Vector3d SimBox::topCentreAt(double t) const {
-  Eigen::Vector3d c = Eigen::Vector3d::Zero();
-  const std::vector<int>& face = model->faces[topFace()];
-  for (int i : face)
-    c += toBase(model->points[i], t) / static_cast<double>(face.size());
-  return c;
-}
-
-bool SimBox::clip(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double t, double clearance, double& s0,
-                  double& s1) const {
-  // Cyrus-Beck: keep the part of a + s (b - a), s in [0, 1], inside every face plane (moved outwards by
-  // `clearance`). A scaled model's plane normals transform with the inverse scale.
-  const Eigen::Vector3d d = b - a;
-  s0 = 0.0;
-  s1 = 1.0;
-  for (size_t f = 0; f < model->faces.size(); ++f) {
-    const Eigen::Vector3d n = model->normals[f].cwiseQuotient(size);
-    const Eigen::Vector3d p = toBase(model->points[model->faces[f][0]], t);
-    const double num = n.dot(a - p) - clearance * n.norm(), den = n.dot(d);  // inside: num + s den <= 0
-    if (std::abs(den) < 1e-15) {
-      if (num > 0) return false;
-      continue;
-    }
-    const double s = -num / den;
-    if (den > 0)
-      s1 = std::min(s1, s);
-    else
-      s0 = std::max(s0, s);
-    if (s0 > s1) return false;
-  }
-  return true;
-}
-
-bool SimBox::blocks(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double t) const {
-  double s0, s1;
-  return clip(a, b, t, 0.0, s0, s1) && s0 < 1.0 - 1e-9;
-}
-
-bool SimBox::passesWithin(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double t,
-                          double clearance) const {
-  double s0, s1;
-  return clip(a, b, t, clearance, s0, s1);
-}
-
-bool SimBox::overlaps(const SimBox& other, double t, double clearance) const {
-  // Separating axes of two convex solids, enough for the boxes of the scenarios: every face normal of either.
-  return overlap(*this, verticesAt(t), other, other.verticesAt(t), clearance);
-}
-
-bool SimBox::overlap(const SimBox& a, const std::vector<Eigen::Vector3d>& a_vertices, const SimBox& b,
-                     const std::vector<Eigen::Vector3d>& b_vertices, double clearance) {
-  auto separated = [&](const SimBox& owner, const std::vector<Eigen::Vector3d>& own,
-                       const std::vector<Eigen::Vector3d>& others) {
-    for (size_t f = 0; f < owner.model->faces.size(); ++f) {
-      const Eigen::Vector3d n = owner.model->normals[f].cwiseQuotient(owner.size).normalized();
-      double own_max = -INFINITY, other_min = INFINITY;
-      for (const auto& v : own)
-        own_max = std::max(own_max, n.dot(v));
-      for (const auto& v : others)
-        other_min = std::min(other_min, n.dot(v));
-      if (other_min > own_max + clearance) return true;
-    }
-    return false;
-  };
-  return !separated(a, a_vertices, b_vertices) && !separated(b, b_vertices, a_vertices);
-}
-
-namespace {
-
-/// ViSP's XML parser reads numbers with atof and atoi: "abc" and 1e-300 came out as px = 0, -640 as width
-/// 0, 640.5 as 640. The text of every <px>, <py>, <u0>, <v0> (numbers) and <image_width>, <image_height>
-/// (whole numbers) of the file is checked first, as written.
-void checkCameraXmlText(const std::string& file, const std::string& name) {
-  std::error_code ec;
-  const auto bytes = fs::file_size(file, ec);
-  constexpr std::uintmax_t kMaxBytes = 1 << 20;  // calibration files are a few kB
-  if (ec || bytes > kMaxBytes)
-    throw SettingsError(file + ": not a camera calibration file (" +
-                        (ec ? ec.message() : std::to_string(bytes) + " bytes, at most 1 MiB") + ")");
-  std::ifstream in(file);
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  for (const char* tag : {"px", "py", "u0", "v0", "image_width", "image_height"}) {
-    const std::string open = std::string("<") + tag + ">", close = std::string("</") + tag + ">";
-    const bool whole = tag[0] == 'i';
-    for (size_t at = text.find(open); at != std::string::npos; at = text.find(open, at + 1)) {
-      const size_t begin = at + open.size(), end = text.find(close, begin);
-      if (end == std::string::npos) break;  // ViSP's parser reports the broken file
-      std::string value = text.substr(begin, end - begin);
-      value.erase(0, value.find_first_not_of(" \t\r\n"));
-      value.erase(value.find_last_not_of(" \t\r\n") + 1);
-      double number = 0;
-      long count = 0;
-      const bool ok = whole ? parseCount(value, count) && count > 0 : parseFiniteNumber(value, number);
-      if (!ok)
-        throw SettingsError(file + ": camera '" + name + "': " + tag + " = '" + shortened(value) +
-                            "': expected " + (whole ? "a whole number of pixels" : "a finite number"));
-      if ((tag == std::string("px") || tag == std::string("py")) && !(number >= 1.0))
-        throw SettingsError(file + ": camera '" + name + "': " + tag + " = '" + value +
-                            "': must be a focal length in pixels, in [1, 100000]");
-    }
-  }
-}
-
-}  // namespace
-
-CameraIntrinsics loadCameraCalibration(const std::string& file, const std::string& name) {
-  if (!fs::exists(file)) throw SettingsError(file + ": camera calibration file not found");
-  checkCameraXmlText(file, name);
-  vpXmlParserCamera parser;
-  vpCameraParameters cam;
-  int rc = vpXmlParserCamera::SEQUENCE_ERROR;
-  {
-    // The parser prints its own diagnostics on std::cout, and throws on some values (e.g. px = 0).
-    QuietStdout quiet;
-    try {
-      rc = parser.parse(cam, file, name, vpCameraParameters::perspectiveProjWithoutDistortion);
-    } catch (const std::exception& e) {
-      throw SettingsError(file + ": camera '" + name + "' cannot be read: " + e.what());
-    }
-  }
-  if (rc != vpXmlParserCamera::SEQUENCE_OK)
-    throw SettingsError(file + ": no camera '" + name + "' with a perspectiveProjWithoutDistortion model");
-  CameraIntrinsics c;
-  c.px = cam.get_px();
-  c.py = cam.get_py();
-  c.u0 = cam.get_u0();
-  c.v0 = cam.get_v0();
-  const unsigned width = parser.getWidth(), height = parser.getHeight();
-  checkCameraIntrinsics(file + ": camera '" + name + "'", c.px, c.py, c.u0, c.v0, width, height);
-  c.width = static_cast<int>(width);
-  c.height = static_cast<int>(height);
-  return c;
-}
-
-void checkCameraIntrinsics(const std::string& where, double px, double py, double u0, double v0,
-                           unsigned width, unsigned height) {
-  auto bad = [&](const std::string& key, const std::string& value, const std::string& why) {
-    throw SettingsError(where + ": " + key + " = " + value + ": " + why);
-  };
-  auto text = formatBound;
-  // 1e5 px is a 0.3 degree field of view across 640 px: no camera that sees a table (px = 1e308 was taken
-  // and failed every QP).
-  constexpr double kMaxFocal = 1e5;
-  if (!(std::isfinite(px) && px >= 1 && px <= kMaxFocal))
-    bad("px", text(px), "must be a focal length in pixels, in [1, 100000]");
-  if (!(std::isfinite(py) && py >= 1 && py <= kMaxFocal))
-    bad("py", text(py), "must be a focal length in pixels, in [1, 100000]");
-  if (width < kMinImageSide || width > kMaxImageSide || height < kMinImageSide || height > kMaxImageSide)
-    bad("image_width x image_height", std::to_string(width) + " x " + std::to_string(height),
-        "each side must be " + std::to_string(kMinImageSide) + ".." + std::to_string(kMaxImageSide) + " px");
-  if (!(std::isfinite(u0) && u0 >= 0 && u0 <= width))
-    bad("u0", text(u0), "must lie in the image, 0.." + std::to_string(width));
-  if (!(std::isfinite(v0) && v0 >= 0 && v0 <= height))
-    bad("v0", text(v0), "must lie in the image, 0.." + std::to_string(height));
-}
-
 const SettingsSchema& scenarioSchema() {
   static const SettingsSchema schema = [] {
     std::vector<KeySpec> keys = scenarioKeys();
-    for (ControllerKey& c : controllerKeys()) {
-      c.spec.key = "controller." + c.spec.key;
-      keys.push_back(c.spec);
-    }
+    for (KeySpec& c : controllerKeySpecs())
+      keys.push_back(std::move(c));
     return SettingsSchema(std::move(keys));
   }();
   return schema;
@@ -756,41 +341,7 @@ namespace {
 /// consistency; the goal and the occluders; the operator; the robot (its model, start and response); the
 /// camera and the vision.
 void readController(const Settings& s, const SettingsSchema& schema, Scenario& sc) {
-  const std::string mode = schema.choice(s, "controller.mode");
-  sc.controller.mode = mode == "qp-fsm" ? ControllerMode::qp_fsm
-                       : mode == "ibvs" ? ControllerMode::ibvs
-                                        : ControllerMode::qp_no_occlusion;
-  const std::string occlusion = schema.choice(s, "controller.occlusion");
-  sc.controller.occlusion = occlusion == "robust"    ? OcclusionMode::robust
-                            : occlusion == "nominal" ? OcclusionMode::nominal
-                                                     : OcclusionMode::off;
-  sc.controller.solver = schema.choice(s, "controller.solver");
-  // Preconditioned rows keep it from most crashes, not all: three or more dependent rows in general position
-  // still reach ViSP 3.5's qrPivot heap overflow in closed loop (a case of the shipped sweep family did). A
-  // controller that can take the process down is refused; `clearview bench qp` still compares it.
-  if (sc.controller.solver == "vpquadprog")
-    throw SettingsError(
-        s.where("controller.solver") +
-        ": vpquadprog is refused for a control loop: ViSP 3.5's vpQuadProg can crash the process "
-        "on linearly dependent constraint rows (vpMatrix::qrPivot heap overflow); use active-set "
-        "or ipopt (clearview bench qp compares all three)");
-  for (const ControllerKey& c : controllerKeys()) {
-    const std::string key = "controller." + c.spec.key;
-    if (s.has(key)) c.set(schema, s, key, sc.controller);
-  }
-
-  {  // pruning keeps F_r > 0 on the pruned edges only with a margin of at least 2 rho_p (OcclusionConstraint)
-    const OcclusionConfig& oc = sc.controller.occlusion_config;
-    if (oc.prune_margin > 0 && oc.prune_margin < 2 * oc.rho_p)
-      throw SettingsError(
-          s.where("controller.occlusion_prune_margin") + ": must be 0 (no pruning) or at least " +
-          "2 x controller.occlusion_position_bound = " + std::to_string(2 * oc.rho_p) + " px");
-  }
-  if (sc.controller.grasp_zone_margin > sc.controller.grasp_zone)
-    throw SettingsError(s.where("controller.grasp_zone_margin") + ": " +
-                        formatBound(sc.controller.grasp_zone_margin) +
-                        " m is more than controller.grasp_zone (" + formatBound(sc.controller.grasp_zone) +
-                        " m): the gripper could never come over the goal");
+  readControllerConfig(s, schema, sc.controller);
 }
 
 void readObjects(const Settings& s, const SettingsSchema& schema, Scenario& sc) {
@@ -929,23 +480,23 @@ void checkPlausible(const Settings& s, const Scenario& sc) {
   for (const SimBox* b : boxes) {
     if (!within(b->position, kWorkspaceBound))
       fail(b->name + ".position",
-           "every coordinate must lie within " + formatBound(kWorkspaceBound) + " m of the robot's base");
+           "every coordinate must lie within " + formatNumber(kWorkspaceBound) + " m of the robot's base");
     if (!within(b->size, kWorkspaceBound))
-      fail(b->name + ".size", "every side must be at most " + formatBound(kWorkspaceBound) + " m");
+      fail(b->name + ".size", "every side must be at most " + formatNumber(kWorkspaceBound) + " m");
     if (b->velocity.norm() > kMaxObjectSpeed)
-      fail(b->name + ".velocity", "objects move at most " + formatBound(kMaxObjectSpeed) + " m/s");
+      fail(b->name + ".velocity", "objects move at most " + formatNumber(kMaxObjectSpeed) + " m/s");
     if (!std::isfinite(table)) continue;
     if (b->position.z() + 0.5 * b->size.z() <= table)
       fail(b->name + ".position", "the object lies wholly under the table (its top at z = " +
-                                      formatBound(b->position.z() + 0.5 * b->size.z()) + " m, the table at " +
-                                      formatBound(table) + " m)");
+                                      formatNumber(b->position.z() + 0.5 * b->size.z()) +
+                                      " m, the table at " + formatNumber(table) + " m)");
     const double end = std::min(b->move_stop, sc.duration);
     const double bottom_then = b->centreAt(end).z() - 0.5 * b->size.z(),
                  bottom_now = b->position.z() - 0.5 * b->size.z();
     if (b->velocity.z() < 0 && bottom_then < std::min(bottom_now, table) - kTableSlack)
       fail(b->name + ".velocity",
-           "the object moves down into the table (its bottom at z = " + formatBound(bottom_then) +
-               " m at t = " + formatBound(end) + " s, the table at " + formatBound(table) + " m)");
+           "the object moves down into the table (its bottom at z = " + formatNumber(bottom_then) +
+               " m at t = " + formatNumber(end) + " s, the table at " + formatNumber(table) + " m)");
   }
   if (!sc.waypoints.empty()) {
     // The farthest the tool arm's TCP can be from its first joint: every link's length laid end to end.
@@ -961,14 +512,14 @@ void checkPlausible(const Settings& s, const Scenario& sc) {
       const std::string which = "waypoint " + std::to_string(i + 1);
       if (!within(w, kWorkspaceBound))
         fail("operator.waypoints", which + ": every coordinate must lie within " +
-                                       formatBound(kWorkspaceBound) + " m of the robot's base");
+                                       formatNumber(kWorkspaceBound) + " m of the robot's base");
       if (std::isfinite(table) && w.z() < table)
-        fail("operator.waypoints", which + " lies under the table (z = " + formatBound(w.z()) +
-                                       " m, the table at " + formatBound(table) + " m)");
+        fail("operator.waypoints", which + " lies under the table (z = " + formatNumber(w.z()) +
+                                       " m, the table at " + formatNumber(table) + " m)");
       if ((w - shoulder).norm() > reach)
         fail("operator.waypoints", which + " is out of the tool arm's reach: " +
-                                       formatBound((w - shoulder).norm()) + " m from its first joint, its " +
-                                       "links laid end to end reach " + formatBound(reach) + " m");
+                                       formatNumber((w - shoulder).norm()) + " m from its first joint, its " +
+                                       "links laid end to end reach " + formatNumber(reach) + " m");
     }
   }
   // The image references lie inside the field of view's limits (measured from the image's corners).
@@ -977,9 +528,9 @@ void checkPlausible(const Settings& s, const Scenario& sc) {
     const Eigen::Vector2d o = s.vector2(key);
     if (!(o.x() >= margin && o.x() <= sc.camera.width - margin && o.y() >= margin &&
           o.y() <= sc.camera.height - margin))
-      fail(key, "the reference must lie inside the field of view's limits: " + formatBound(margin) + ".." +
-                    formatBound(sc.camera.width - margin) + " x " + formatBound(margin) + ".." +
-                    formatBound(sc.camera.height - margin) + " px from the image's corner");
+      fail(key, "the reference must lie inside the field of view's limits: " + formatNumber(margin) + ".." +
+                    formatNumber(sc.camera.width - margin) + " x " + formatNumber(margin) + ".." +
+                    formatNumber(sc.camera.height - margin) + " px from the image's corner");
   }
 }
 

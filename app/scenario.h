@@ -7,6 +7,7 @@
 #include "core/settings.h"
 #include "robots/joint_layout.h"
 #include "servo/controller_config.h"
+#include "servo/controller_keys.h"
 #include "teleop/master_device.h"
 #include "tracking/cao_model.h"
 #include "tracking/object_tracker.h"
@@ -75,14 +76,6 @@ struct SimBox {
   bool clip(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double t, double clearance, double& s0,
             double& s1) const;
 };
-
-/// Why a controller configuration is not safe on a robot, or empty when it is: the collision constraint
-/// off (`controller.collision=off`), or the IBVS baseline (`controller.mode=ibvs`: no constraints at all).
-/// Simulation runs such ablations and says so; `clearview run --robot egm` refuses them without --unsafe.
-std::string unsafeReason(const ControllerConfig& controller);
-inline bool unsafeSafetyLayers(const ControllerConfig& controller) {
-  return !unsafeReason(controller).empty();
-}
 
 /// Where a run's measurements come from (vision.source): `truth` (the objects' vertices projected, with pixel
 /// noise), `rendered` (the synthetic camera's images through the AprilTag tracker, in its own thread) or
@@ -184,17 +177,5 @@ Settings scenarioSettings(const std::string& file, const std::vector<std::string
 /// Reads data/controller/default.ini, then `file`, then the `--set` overrides (later ones win), and checks
 /// every value. Throws SettingsError naming the file, key and value at fault.
 Scenario loadScenario(const std::string& file, const std::vector<std::string>& overrides);
-
-/// Reads a ViSP XML camera calibration (vpXmlParserCamera), perspective model without distortion.
-CameraIntrinsics loadCameraCalibration(const std::string& file, const std::string& camera_name);
-
-/// Image sides the application accepts (px): the tag detector needs a few tags' worth of pixels, and the
-/// renderer and the tracker allocate per pixel (8192 x 8192 is 64 MB per grey image).
-inline constexpr unsigned kMinImageSide = 64, kMaxImageSide = 8192;
-
-/// Throws SettingsError naming `where`, the key and its value unless px, py are finite and positive, the
-/// image sides within kMinImageSide..kMaxImageSide and the principal point inside the image.
-void checkCameraIntrinsics(const std::string& where, double px, double py, double u0, double v0,
-                           unsigned width, unsigned height);
 
 }  // namespace clearview::app

@@ -1,6 +1,7 @@
 #include "app/sweep.h"
 
 #include "app/output_files.h"
+#include "core/number_parsing.h"
 #include "core/settings.h"
 #include "core/statistics.h"
 #include "robots/dual_arm_model.h"
@@ -24,12 +25,6 @@ namespace clearview::app {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string formatNumber(double v) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%.6g", v);
-  return text;
-}
 
 double parseBound(const std::string& spec, const std::string& text) {
   char* end = nullptr;

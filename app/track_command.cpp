@@ -1,3 +1,4 @@
+#include "app/camera_calibration.h"
 #include "app/command_settings.h"
 #include "app/commands.h"
 #include "app/image_draw.h"

@@ -31,7 +31,6 @@ ObservedPoint project(const DualArmModel& model, const CameraIntrinsics& cam, co
   return p;
 }
 
-
 /// Truth vision's pose estimate of a box: its true vertices (camera frame) moved by the mean error of its
 /// noisy measured points (what a translation fit to them gives; the scenarios' boxes do not rotate), with
 /// three standard errors of that mean as the bound. A box whose points are all invalid (behind the camera)
@@ -62,7 +61,6 @@ void truthSolid(const DualArmModel& model, const CameraIntrinsics& cam,
       n > 0 ? 3.0 * noise_px * depth / std::min(cam.px, cam.py) / std::sqrt(static_cast<double>(n)) : 0.0;
 }
 
-
 /// Truth vision: an object is expected to be measured while a vertex of it projects into the image from in
 /// front of the camera; one wholly out of view keeps its last points (propagated) and is not lost.
 Expected truthExpected(const DualArmModel& model, const Scenario& sc, double t) {
@@ -81,7 +79,6 @@ Expected truthExpected(const DualArmModel& model, const Scenario& sc, double t) 
   return e;
 }
 
-
 /// A click in the live window on a tag makes that tag's object the goal (tracking/object_tracker.h).
 void pickGoal(Scene& scene, const std::vector<TagDetection>& tags, const Eigen::Vector2d& click) {
   const int i = objectAtPixel(scene, tags, click);
@@ -97,7 +94,6 @@ void pickGoal(Scene& scene, const std::vector<TagDetection>& tags, const Eigen::
     std::fprintf(stderr, "\nclearview: %s\n", e.what());
   }
 }
-
 
 /// Truth vision: the simulated world's objects projected into the camera, with pixel noise; their solids
 /// from the true vertices moved by the noise's mean (truthSolid).
@@ -336,7 +332,6 @@ class RenderedVision final : public VisionSource {
   std::vector<TagDetection> last_tags_;
 };
 
-
 /// A live camera (or a video file played as one) and the tracker, each in its own thread: the loop picks up
 /// the newest result without waiting.
 class LiveVision final : public VisionSource {
@@ -373,7 +368,6 @@ class LiveVision final : public VisionSource {
   CameraCapture capture_;
   std::vector<TagDetection> last_tags_;
 };
-
 
 }  // namespace
 

@@ -6,6 +6,7 @@ add_library(clearview_servo
   collision_geometry.cpp
   controller.cpp
   controller_config.cpp
+  controller_keys.cpp
   convex_hull.cpp
   fov_constraint.cpp
   fsm.cpp

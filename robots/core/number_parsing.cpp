@@ -3,6 +3,7 @@
 #include <cctype>
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 
 namespace clearview {
@@ -27,6 +28,12 @@ bool parseCount(const std::string& token, long& value) {
   if (errno == ERANGE || end != token.c_str() + token.size()) return false;
   value = v;
   return true;
+}
+
+std::string formatNumber(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", v);
+  return text;
 }
 
 }  // namespace clearview

@@ -15,4 +15,7 @@ bool parseFiniteNumber(const std::string& token, double& value);
 /// false (value untouched) for anything else.
 bool parseCount(const std::string& token, long& value);
 
+/// A number for a message or a generated file: as printf's %g (6 significant digits, no trailing zeros).
+std::string formatNumber(double v);
+
 }  // namespace clearview

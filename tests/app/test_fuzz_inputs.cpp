@@ -3,6 +3,7 @@
 // input errors the commands turn into exit 2 (a message naming the file); a crash fails the test program, a
 // hang its ctest timeout, any other exception (std::out_of_range from a parser, nlohmann's own, a logic
 // error) fails the check.
+#include "app/camera_calibration.h"
 #include "app/scenario.h"
 #include "core/settings.h"
 #include "robots/robot_description.h"
