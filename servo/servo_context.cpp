@@ -222,6 +222,11 @@ void ServoFeatures::updatePoints(const DualArmModel& model, const CameraIntrinsi
   }
 }
 
+namespace {
+/// The near plane of the objects' projections (m): OccluderProjection's default.
+constexpr double kOccluderNearPlane = 0.05;
+}  // namespace
+
 void ServoFeatures::updateOccluders(const DualArmModel& model, const CameraIntrinsics& camera,
                                     const Observation& obs) {
   object_count = obs.occluder_count;
@@ -237,7 +242,24 @@ void ServoFeatures::updateOccluders(const DualArmModel& model, const CameraIntri
         uv[n] = o.vertices[i].uv;
         depth[n++] = o.vertices[i].depth;
       }
-    occluders[k].updateFromImage(model, camera, uv.data(), depth.data(), n, o.velocity);
+    // Part of the object nearer than the near plane: its measured points there are left out, and the hull
+    // of the others is its far part alone (a tall box under the camera projected as its bottom face, and
+    // the goal it hid looked 97 px clear: scattered-boxes, seed 1, case 132). The whole solid, where the
+    // object has one, gives the hull with its near-plane crossings instead (as the tool arm's links do).
+    bool near = false;
+    for (int i = 0; i < o.solid.count && !near; ++i)
+      near = !(o.solid.points_c[static_cast<size_t>(i)].z() >= kOccluderNearPlane);
+    if (near) {
+      std::array<Eigen::Vector3d, kMaxOccluderVertices> b;
+      const Eigen::Isometry3d& bMc = model.bMc();
+      for (int i = 0; i < o.solid.count; ++i)
+        b[static_cast<size_t>(i)] = bMc * o.solid.points_c[static_cast<size_t>(i)];
+      occluders[k].update(model, camera, b.data(), o.solid.count, o.velocity, Eigen::Vector3d::Zero(),
+                          kOccluderNearPlane);
+    } else {
+      occluders[k].updateFromImage(model, camera, uv.data(), depth.data(), n, o.velocity,
+                                   Eigen::Vector3d::Zero(), kOccluderNearPlane);
+    }
     occluder_seen[k] = occluders[k].hullSize() >= 3;
   }
   const std::vector<LinkBox>& boxes = model.description().arm(model.sideOf(ArmRole::tool)).link_boxes;

@@ -214,5 +214,40 @@ TEST(CollisionRelease, TheImageTasksComeBackGentlyAsTheArmsPart) {
   EXPECT_DOUBLE_EQ(near_snap, near_gentle);
 }
 
+/// The image of a box whose top is nearer than the near plane (5 cm): its measured points there are not
+/// used, and the hull of the rest (the far face) left a point the box hides 141 px "clear" of it
+/// (scenarios' family scattered-boxes, seed 1, case 132: the goal hidden under a tall box for 18 s). The
+/// projection must cover what the box's near part covers: from the solid, with its near-plane crossings.
+TEST(OccluderImage, ABoxNearerThanTheNearPlaneStillCoversWhatItHides) {
+  DualArmModel model = DualArmModel::load(test::yumiModelFile());
+  model.update(test::scenarioJoints(), JointVector::Zero());
+  const CameraIntrinsics camera = test::testCamera();
+  ServoContext context(model, camera, ControllerConfig());
+  // Under the camera: the top at 3 cm, the bottom at 17 cm, 6 cm square.
+  const Eigen::Vector3d centre_c(0.0, 0.0, 0.10), half(0.03, 0.03, 0.07);
+  Observation obs;
+  obs.occluder_count = 1;
+  ObservedOccluder& o = obs.occluders[0];
+  o.count = 8;
+  for (int k = 0; k < 8; ++k) {
+    const Eigen::Vector3d p_c =
+        centre_c + Eigen::Vector3d(k & 1 ? half.x() : -half.x(), k & 2 ? half.y() : -half.y(),
+                                   k & 4 ? half.z() : -half.z());
+    o.vertices[k] = test::observePoint(camera, p_c);
+    o.solid.points_c[k] = p_c;
+  }
+  o.solid.count = 8;
+  context.updateFeatures(obs);
+  // A point 40 cm away seen 250 px right of the centre: its line of sight passes x = 2 cm at z = 5 cm,
+  // inside the box. The far face alone reaches 0.03 / 0.17 * 615 = 109 px.
+  const Eigen::Vector2d hidden(camera.u0 + 250.0, camera.v0);
+  ASSERT_TRUE(context.features.occluder_seen[0]);
+  double signed_distance = 0.0;
+  EXPECT_TRUE(context.features.occluders[0].contains(hidden, &signed_distance))
+      << "the box's image misses a point it hides by " << signed_distance << " px";
+  // And a point beyond the near part's image stays outside: the crossings are where the box is.
+  EXPECT_FALSE(context.features.occluders[0].contains(Eigen::Vector2d(camera.u0 + 500.0, camera.v0)));
+}
+
 }  // namespace
 }  // namespace clearview
