@@ -317,19 +317,25 @@ bool Controller::step(double t, const JointVector& qd, ControlOutput& out, doubl
   facts_.t = t;
   if (current_->id() == FsmStateId::occlusion && c.config.occlusion_yield)
     OcclusionAvoidanceState::trackProgress(c, t);
-  if (current_->id() == FsmStateId::occlusion && occlusion_.yields(c, facts_)) {
-    // Liveness: S_O gives way without the probe (that is the point); the occlusion rows keep guarding and
-    // S_O waits out the cool-down unless a point is hidden.
-    c.memory.occlusion_blocked_until = t + c.config.occlusion_yield_cooldown;
-    enter(occlusion_.yieldTo(c), t);
-    c.memory.yielded = true;
-    out.state_changed = true;
-    out.occlusion_yield = true;
-  } else if (const auto next = current_->transition(c, facts_)) {
-    if (current_->id() == FsmStateId::occlusion) return probeExit(*next, t, qd, out, probe_us);
-    enter(*next, t);
-    out.state_changed = true;
+  const FsmTransition* edge = firstTransition(current_->id(), c, facts_);
+  if (!edge) return false;
+  const FsmStateId next = edge->to(c);
+  switch (edge->kind) {
+    case FsmEdgeKind::probed:
+      return probeExit(next, t, qd, out, probe_us);
+    case FsmEdgeKind::yield:
+      // Liveness: S_O gives way without the probe (that is the point); the occlusion rows keep guarding and
+      // S_O waits out the cool-down unless a point is hidden.
+      c.memory.occlusion_blocked_until = t + c.config.occlusion_yield_cooldown;
+      enter(next, t);
+      c.memory.yielded = true;
+      out.occlusion_yield = true;
+      break;
+    case FsmEdgeKind::plain:
+      enter(next, t);
+      break;
   }
+  out.state_changed = true;
   return false;
 }
 

@@ -173,15 +173,13 @@ void SetupState::assemble(ServoContext& c) const {
   addCommonConstraints(c, false);
 }
 
-std::optional<FsmStateId> SetupState::transition(const ServoContext& c, const TickFacts& f) const {
+bool SetupState::done(const ServoContext& c, const TickFacts& f) {
   const double thr = c.config.error_threshold;
-  if (!c.features.tool_projectable || !c.features.goal_seen) return std::nullopt;
+  if (!c.features.tool_projectable || !c.features.goal_seen) return false;
   // The paper's test, or the bound: the operator is not kept waiting for the last pixels (S_A starts its
   // references where the projections are and walks them on).
-  if ((c.tasks.tool.error().norm() <= thr && c.tasks.goal.error().norm() <= thr) ||
-      f.time_in_state >= c.config.setup_max_s)
-    return FsmStateId::approach;
-  return std::nullopt;
+  return (c.tasks.tool.error().norm() <= thr && c.tasks.goal.error().norm() <= thr) ||
+         f.time_in_state >= c.config.setup_max_s;
 }
 
 // --- S_A -------------------------------------------------------------------------------------------------
@@ -201,14 +199,12 @@ void ApproachState::assemble(ServoContext& c) const {
   addOperatorAndPosture(c);
 }
 
-std::optional<FsmStateId> ApproachState::transition(const ServoContext& c, const TickFacts& f) const {
-  if (entersOcclusion(c, f)) return FsmStateId::occlusion;
+bool ApproachState::done(const ServoContext& c, const TickFacts& f) {
+  (void)f;
   // The error to the task's own reference, which may still be on its way to S_S's: S_C releases the tool,
   // and waiting for the tool to reach its quadrant after S_O cost 10 s on reach-behind-occluder.
-  if (c.features.goal_seen && c.tasks.tool.error().norm() <= c.config.error_threshold &&
-      c.features.goal_area.value[0] >= c.config.goal_area_threshold)
-    return FsmStateId::conclusion;
-  return std::nullopt;
+  return c.features.goal_seen && c.tasks.tool.error().norm() <= c.config.error_threshold &&
+         c.features.goal_area.value[0] >= c.config.goal_area_threshold;
 }
 
 // --- S_C -------------------------------------------------------------------------------------------------
@@ -228,8 +224,7 @@ void ConclusionState::assemble(ServoContext& c) const {
   addOperatorAndPosture(c);
 }
 
-std::optional<FsmStateId> ConclusionState::transition(const ServoContext& c, const TickFacts& f) const {
-  if (entersOcclusion(c, f)) return FsmStateId::occlusion;
+bool ConclusionState::aborts(const ServoContext& c, const TickFacts& f) {
   // The paper's abort: the user leaves the FoV moving away from the goal. Touching the FoV limit on the
   // way to the goal is not an abort: the FoV row and the camera handle it.
   if (f.tool_fov_active && c.features.tool_projectable) {
@@ -237,9 +232,9 @@ std::optional<FsmStateId> ConclusionState::transition(const ServoContext& c, con
     const double border = std::min({p.x(), p.y(), c.camera.width - p.x(), c.camera.height - p.y()});
     const bool away = !c.features.goal_seen ||
                       (c.features.tool_c - c.features.goal_c).dot(c.tasks.tracking.reference()) > 0.0;
-    if (border - c.config.fov_margin < c.config.setup_return_margin && away) return FsmStateId::setup;
+    if (border - c.config.fov_margin < c.config.setup_return_margin && away) return true;
   }
-  return std::nullopt;
+  return false;
 }
 
 // --- S_O -------------------------------------------------------------------------------------------------
@@ -359,12 +354,11 @@ void OcclusionAvoidanceState::assemble(ServoContext& c) const {
   addCommonConstraints(c, true);
 }
 
-std::optional<FsmStateId> OcclusionAvoidanceState::transition(const ServoContext& c,
-                                                              const TickFacts& f) const {
-  if (f.time_in_state < c.config.occlusion_min_dwell) return std::nullopt;
+bool OcclusionAvoidanceState::exits(const ServoContext& c, const TickFacts& f) {
+  if (f.time_in_state < c.config.occlusion_min_dwell) return false;
   if (c.features.selected_seen &&
       c.features.selected_area.value[0] > c.config.occluder_area_exit_ratio * c.memory.occluder_area_at_entry)
-    return std::nullopt;
+    return false;
   // The path must clear the occluder S_O regulates by the exit clearance, and be hidden by no other. Asking
   // the full clearance of every occluder would keep S_O for good next to a box that stands by the goal (a
   // cluttered table); the others' rows keep guarding the tool and the goal in S_A and S_C, and the probe
@@ -374,12 +368,12 @@ std::optional<FsmStateId> OcclusionAvoidanceState::transition(const ServoContext
     const double needed = o.id == c.memory.occluder ? c.config.occlusion_exit_clearance : 0.0;
     if (c.features.tool_projectable && c.features.goal_seen &&
         pathClearance(c, *o.projection, needed) < needed)
-      return std::nullopt;
+      return false;
   }
-  return yieldTo(c);
+  return true;
 }
 
-FsmStateId OcclusionAvoidanceState::yieldTo(const ServoContext& c) const {
+FsmStateId OcclusionAvoidanceState::yieldTo(const ServoContext& c) {
   // S_O interrupted S_C: resume it (its area task restores a_g). Going to S_A instead would regulate the tool
   // back to its quadrant and repeat the approach past the occluder (C O A C O ... on the sweep family).
   if (c.memory.occlusion_from_conclusion) return FsmStateId::conclusion;
@@ -388,7 +382,7 @@ FsmStateId OcclusionAvoidanceState::yieldTo(const ServoContext& c) const {
              : FsmStateId::approach;
 }
 
-bool OcclusionAvoidanceState::yields(const ServoContext& c, const TickFacts& f) const {
+bool OcclusionAvoidanceState::yields(const ServoContext& c, const TickFacts& f) {
   if (!c.config.occlusion_yield || f.time_in_state < c.config.occlusion_min_dwell) return false;
   return f.time_in_state >= c.config.occlusion_max_s ||
          f.t - c.memory.occlusion_improved_at >= c.config.occlusion_progress_window;
@@ -412,6 +406,51 @@ void OcclusionAvoidanceState::trackProgress(ServoContext& c, double t) {
     improved = true;
   }
   if (improved) m.occlusion_improved_at = t;
+}
+
+// --- The edges ---------------------------------------------------------------------------------------------
+
+namespace {
+
+template <FsmStateId id>
+FsmStateId to(const ServoContext&) {
+  return id;
+}
+
+// docs/fsm.md's table of transitions, row by row. A state's edges in the order they are tried.
+const std::vector<FsmTransition> kTransitions = {
+    {"setup_done", FsmStateId::setup, FsmEdgeKind::plain, &SetupState::done, &to<FsmStateId::approach>},
+    {"approach_occlusion", FsmStateId::approach, FsmEdgeKind::plain, &entersOcclusion,
+     &to<FsmStateId::occlusion>},
+    {"approach_done", FsmStateId::approach, FsmEdgeKind::plain, &ApproachState::done,
+     &to<FsmStateId::conclusion>},
+    {"conclusion_occlusion", FsmStateId::conclusion, FsmEdgeKind::plain, &entersOcclusion,
+     &to<FsmStateId::occlusion>},
+    {"conclusion_abort", FsmStateId::conclusion, FsmEdgeKind::plain, &ConclusionState::aborts,
+     &to<FsmStateId::setup>},
+    // The yield is tried first: it gives way whatever the exit test says.
+    {"occlusion_yield", FsmStateId::occlusion, FsmEdgeKind::yield, &OcclusionAvoidanceState::yields,
+     &OcclusionAvoidanceState::yieldTo},
+    {"occlusion_exit", FsmStateId::occlusion, FsmEdgeKind::probed, &OcclusionAvoidanceState::exits,
+     &OcclusionAvoidanceState::yieldTo},
+};
+
+}  // namespace
+
+const std::vector<FsmTransition>& fsmTransitions() {
+  return kTransitions;
+}
+
+const FsmTransition* firstTransition(FsmStateId from, const ServoContext& c, const TickFacts& f,
+                                     bool with_yield) {
+  for (const FsmTransition& e : kTransitions)
+    if (e.from == from && (with_yield || e.kind != FsmEdgeKind::yield) && e.guard(c, f)) return &e;
+  return nullptr;
+}
+
+std::optional<FsmStateId> FsmState::transition(const ServoContext& c, const TickFacts& f) const {
+  if (const FsmTransition* e = firstTransition(id(), c, f, /*with_yield=*/false)) return e->to(c);
+  return std::nullopt;
 }
 
 }  // namespace clearview

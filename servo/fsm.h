@@ -1,13 +1,15 @@
 #pragma once
 /// \file fsm.h
 /// The four-state machine of the paper's Section IV. Each state is an object that says which tasks and
-/// constraints make up its QP (assemble) and when to leave (transition); Controller runs them.
+/// constraints make up its QP (assemble); when to leave is data, a table of edges with their guards
+/// (fsmTransitions(), docs/fsm.md's table of transitions); Controller runs them.
 
 #include "servo/servo_context.h"
 #include "servo/servo_controller.h"
 
 #include <cmath>
 #include <optional>
+#include <vector>
 
 namespace clearview {
 
@@ -36,6 +38,29 @@ double pathClearance(const ServoContext& c);
 /// at or above it (samples farther from the hull's box than what was found are skipped).
 double pathClearance(const ServoContext& c, const OccluderProjection& occluder, double bound = INFINITY);
 
+/// How Controller takes an edge.
+enum class FsmEdgeKind {
+  plain,   ///< at once
+  probed,  ///< S_O's exit: only if the destination's QP, solved on that tick, shows no occlusionRisk()
+  yield,  ///< S_O gives way: at once, and S_O is not re-entered within its cool-down unless a point is hidden
+};
+
+/// One edge of the FSM: from a state, the guard that takes it (a pure test of the context and the tick's
+/// facts), where it leads. Named as in docs/fsm.md's table of transitions (a test checks the two agree).
+struct FsmTransition {
+  const char* name;
+  FsmStateId from;
+  FsmEdgeKind kind;
+  bool (*guard)(const ServoContext& c, const TickFacts& f);
+  FsmStateId (*to)(const ServoContext& c);
+};
+
+/// Every edge, in the order a state's edges are tried: the first whose guard holds is taken.
+const std::vector<FsmTransition>& fsmTransitions();
+/// The first edge out of `from` whose guard holds, or null; `with_yield`: S_O's yield edge counts too.
+const FsmTransition* firstTransition(FsmStateId from, const ServoContext& c, const TickFacts& f,
+                                     bool with_yield = true);
+
 class FsmState {
  public:
   virtual ~FsmState() = default;
@@ -44,8 +69,8 @@ class FsmState {
   virtual void start(ServoContext& context) const = 0;
   /// Adds this state's tasks and constraints to context.assembly (between begin() and finish()).
   virtual void assemble(ServoContext& context) const = 0;
-  /// The state to go to, if any.
-  virtual std::optional<FsmStateId> transition(const ServoContext& context, const TickFacts& facts) const = 0;
+  /// Where the state's first edge whose guard holds leads (S_O's yield aside: yields()), if any.
+  std::optional<FsmStateId> transition(const ServoContext& context, const TickFacts& facts) const;
 };
 
 /// S_S: tool point to the nearest quadrant reference, goal centroid to the opposite one; goal FoV and joint
@@ -55,8 +80,9 @@ class SetupState final : public FsmState {
   FsmStateId id() const override { return FsmStateId::setup; }
   void start(ServoContext& c) const override;
   void assemble(ServoContext& c) const override;
-  /// -> S_A when ||e_t|| <= e_thr and ||e_g,com|| <= e_thr, or after setup_max_s with both seen.
-  std::optional<FsmStateId> transition(const ServoContext& c, const TickFacts& f) const override;
+  /// Edge setup_done: -> S_A when ||e_t|| <= e_thr and ||e_g,com|| <= e_thr, or after setup_max_s with
+  /// both seen.
+  static bool done(const ServoContext& c, const TickFacts& f);
 };
 
 /// S_A: S_S's regulation plus master tracking and the camera roll; tool FoV and occlusion constraints.
@@ -65,9 +91,9 @@ class ApproachState final : public FsmState {
   FsmStateId id() const override { return FsmStateId::approach; }
   void start(ServoContext& c) const override;
   void assemble(ServoContext& c) const override;
-  /// -> S_O on occlusionRisk() (not within occlusion_blocked_until of a yield unless a point is hidden);
-  /// -> S_C when ||e_t|| <= e_thr and a_g >= a_g,thr.
-  std::optional<FsmStateId> transition(const ServoContext& c, const TickFacts& f) const override;
+  /// Edge approach_occlusion: -> S_O on occlusionRisk() (not within occlusion_blocked_until of a yield
+  /// unless a point is hidden); edge approach_done: -> S_C when ||e_t|| <= e_thr and a_g >= a_g,thr.
+  static bool done(const ServoContext& c, const TickFacts& f);
 };
 
 /// S_C: goal centroid and area a_g*, master tracking, roll; the tool is free in the image.
@@ -76,9 +102,10 @@ class ConclusionState final : public FsmState {
   FsmStateId id() const override { return FsmStateId::conclusion; }
   void start(ServoContext& c) const override;
   void assemble(ServoContext& c) const override;
-  /// -> S_O on occlusionRisk(); -> S_S when the tool's FoV row is active within setup_return_margin of
-  /// the FoV limit while the operator commands the tool away from the goal (the paper's abort).
-  std::optional<FsmStateId> transition(const ServoContext& c, const TickFacts& f) const override;
+  /// Edge conclusion_occlusion: -> S_O as from S_A; edge conclusion_abort: -> S_S when the tool's FoV row
+  /// is active within setup_return_margin of the FoV limit while the operator commands the tool away from
+  /// the goal (the paper's abort).
+  static bool aborts(const ServoContext& c, const TickFacts& f);
 };
 
 /// S_O: minimise the tool and goal image velocities, the occluder's area and the camera's axial velocity,
@@ -88,18 +115,18 @@ class OcclusionAvoidanceState final : public FsmState {
   FsmStateId id() const override { return FsmStateId::occlusion; }
   void start(ServoContext& c) const override;
   void assemble(ServoContext& c) const override;
-  /// The candidate exit: after the dwell time, when the path clears the regulated occluder by
-  /// occlusion_exit_clearance and is hidden by no other (pathClearance per occluder >= 0), and the
-  /// occluder's area is at most occluder_area_exit_ratio of its area at entry: S_C if S_O interrupted S_C,
-  /// otherwise S_A if a_g < a_g,thr, else S_C. Controller then solves the destination's QP and leaves only if
-  /// that shows no occlusionRisk().
-  std::optional<FsmStateId> transition(const ServoContext& c, const TickFacts& f) const override;
-  /// Liveness (ControllerConfig::occlusion_yield, off by default): S_O gives way, whatever the exit test
-  /// says, after occlusion_max_s in it or when its regulated occluder's path clearance and margin have not
-  /// improved by occlusion_progress_px for occlusion_progress_window (FsmMemory::occlusion_improved_at). The
-  /// destination is yieldTo()'s.
-  bool yields(const ServoContext& c, const TickFacts& f) const;
-  FsmStateId yieldTo(const ServoContext& c) const;
+  /// Edge occlusion_exit (probed), the candidate exit: after the dwell time, when the path clears the
+  /// regulated occluder by occlusion_exit_clearance and is hidden by no other (pathClearance per occluder
+  /// >= 0), and the occluder's area is at most occluder_area_exit_ratio of its area at entry. Controller
+  /// then solves the destination's QP and leaves only if that shows no occlusionRisk().
+  static bool exits(const ServoContext& c, const TickFacts& f);
+  /// Edge occlusion_yield, liveness (ControllerConfig::occlusion_yield, off by default): S_O gives way,
+  /// whatever the exit test says, after occlusion_max_s in it or when its regulated occluder's path
+  /// clearance and margin have not improved by occlusion_progress_px for occlusion_progress_window
+  /// (FsmMemory::occlusion_improved_at).
+  static bool yields(const ServoContext& c, const TickFacts& f);
+  /// Where S_O's exit and yield lead: S_C if S_O interrupted S_C, otherwise S_A if a_g < a_g,thr, else S_C.
+  static FsmStateId yieldTo(const ServoContext& c);
   /// Records this tick's progress of the regulated occluder (called before the transition test).
   static void trackProgress(ServoContext& c, double t);
 };

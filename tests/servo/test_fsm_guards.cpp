@@ -8,8 +8,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
+#include <map>
 #include <memory>
 #include <optional>
+#include <regex>
+#include <sstream>
+#include <string>
 
 namespace clearview {
 namespace {
@@ -232,6 +237,51 @@ TEST(ProbeTrial, ARefusedTrialLeavesNothingBehind) {
     EXPECT_TRUE(a.E.row(i) == b.E.row(i) && a.g[i] == b.g[i]) << "row " << i;
   EXPECT_EQ(tried.tasks.tool.reference(), untried.tasks.tool.reference());
   EXPECT_EQ(tried.tasks.goal.reference(), untried.tasks.goal.reference());
+}
+
+}  // namespace
+}  // namespace clearview
+
+namespace clearview {
+namespace {
+
+/// The transitions are data: docs/fsm.md's table names every edge of fsmTransitions(), from the state it
+/// leaves, and no other.
+TEST(FsmTable, TheDocumentedEdgesAreTheCodesEdges) {
+  std::ifstream in(std::string(CLEARVIEW_TEST_DATA_DIR) + "/../docs/fsm.md");
+  ASSERT_TRUE(in) << "docs/fsm.md";
+  std::map<std::string, std::string> documented;  // edge -> its row's transition column
+  std::string line;
+  bool table = false;
+  while (std::getline(in, line)) {
+    if (line.rfind("| edge | transition |", 0) == 0) {
+      table = true;
+      continue;
+    }
+    if (!table) continue;
+    if (line.empty() || line[0] != '|') break;
+    std::istringstream row(line.substr(1));
+    std::string edges, transition;
+    std::getline(row, edges, '|');
+    std::getline(row, transition, '|');
+    const std::regex name("`([a-z_]+)`");
+    for (auto m = std::sregex_iterator(edges.begin(), edges.end(), name); m != std::sregex_iterator(); ++m)
+      documented[(*m)[1]] = transition;
+  }
+  const char* symbol[] = {"S_S", "S_A", "S_C", "S_O"};
+  static_assert(static_cast<int>(FsmStateId::setup) == 0 && static_cast<int>(FsmStateId::approach) == 1 &&
+                static_cast<int>(FsmStateId::conclusion) == 2 &&
+                static_cast<int>(FsmStateId::occlusion) == 3);
+  size_t found = 0;
+  for (const FsmTransition& e : fsmTransitions()) {
+    const auto it = documented.find(e.name);
+    ASSERT_NE(it, documented.end()) << e.name << " is not in docs/fsm.md's table";
+    EXPECT_NE(it->second.find(std::string(symbol[static_cast<int>(e.from)]) + " "), std::string::npos)
+        << e.name << " leaves " << symbol[static_cast<int>(e.from)] << ", its row says " << it->second;
+    ++found;
+  }
+  EXPECT_EQ(found, documented.size()) << "docs/fsm.md names an edge the code does not have";
+  EXPECT_EQ(found, 7u);
 }
 
 }  // namespace
