@@ -167,7 +167,7 @@ const FsmState& Controller::stateObject(FsmStateId id) const {
 
 void Controller::updateOperatorRelease(const Eigen::Vector3d& reference_c, bool excused) {
   ServoContext& c = context_;
-  FsmMemory& m = c.memory;
+  ReleaseMemory& m = c.memory.release;
   const Eigen::Vector3d tcp_c =
       c.model.bMc().linear().transpose() * c.model.tcpVelocity(ArmRole::tool).head<3>();
   // The stall of the summary's longest_stall_s (app/run_metrics.h), seen from inside: the command at least
@@ -225,16 +225,16 @@ bool Controller::slidingStallJudged() const {
     case ControllerConfig::SlidingStall::tangent:
       return false;  // judged along the surfaces, see tick()
     case ControllerConfig::SlidingStall::after_yield:
-      return context_.memory.yielded;
+      return context_.memory.occlusion.yielded;
   }
   return false;
 }
 
 void Controller::enter(FsmStateId id, double t) {
-  context_.memory.yielded = false;  // (set again below by a yield)
+  context_.memory.occlusion.yielded = false;  // (set again below by a yield)
   if (id == FsmStateId::occlusion) {
-    context_.memory.occlusion_improved_at = t;
-    context_.memory.occlusion_from_conclusion = started_ && current_->id() == FsmStateId::conclusion;
+    context_.memory.occlusion.improved_at = t;
+    context_.memory.occlusion.from_conclusion = started_ && current_->id() == FsmStateId::conclusion;
     if (facts_.occlusion_trigger >= 0) context_.selectOccluder(facts_.occlusion_trigger);
   }
   current_ = &stateObject(id);
@@ -326,9 +326,9 @@ bool Controller::step(double t, const JointVector& qd, ControlOutput& out, doubl
     case FsmEdgeKind::yield:
       // Liveness: S_O gives way without the probe (that is the point); the occlusion rows keep guarding and
       // S_O waits out the cool-down unless a point is hidden.
-      c.memory.occlusion_blocked_until = t + c.config.occlusion_yield_cooldown;
+      c.memory.occlusion.blocked_until = t + c.config.occlusion_yield_cooldown;
       enter(next, t);
-      c.memory.yielded = true;
+      c.memory.occlusion.yielded = true;
       out.occlusion_yield = true;
       break;
     case FsmEdgeKind::plain:
@@ -362,7 +362,7 @@ bool Controller::probeExit(FsmStateId next, double t, const JointVector& qd, Con
 
 void Controller::finishOutput(const JointVector& qd, ControlOutput& out) {
   ServoContext& c = context_;
-  out.operator_release = c.memory.operator_release;
+  out.operator_release = c.memory.release.operator_release;
   was_sliding_ = out.sliding;
   predictor_.sent(out.qp.qdd);
   out.occlusion_active = facts_.occlusion_active;

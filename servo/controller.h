@@ -54,7 +54,7 @@ class Controller final : public ServoController {
   /// The tick's output after the solve: the FSM's figures, the snapshot, the command for the predicted
   /// velocity qd.
   void finishOutput(const JointVector& qd, ControlOutput& out);
-  /// FsmMemory::operator_release from this tick's master reference (camera frame, m/s) and the TCP's
+  /// ReleaseMemory::operator_release from this tick's master reference (camera frame, m/s) and the TCP's
   /// velocity at the predicted state; `excused`: the tool is held off a surface (not released for that).
   void updateOperatorRelease(const Eigen::Vector3d& reference_c, bool excused);
   /// The master tracking's orientation weight and reference while the held tool goes nowhere

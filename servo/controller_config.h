@@ -74,8 +74,8 @@ struct ControllerConfig {
   double weight_joint_damping = 1e-3;
   double weight_camera_hold = 100.0;  ///< camera-arm braking while an object is lost ((rad/s^2)^-2)
   /// Camera-arm braking while the operator's release holds the image tasks back (S_A, S_C, S_O), as a factor
-  /// on weight_camera_hold times the release's depth (1 - FsmMemory::operator_release): released, the camera
-  /// holds still unless a constraint moves it, instead of being left to the roll task and the rows.
+  /// on weight_camera_hold times the release's depth (1 - ReleaseMemory::operator_release): released, the
+  /// camera holds still unless a constraint moves it, instead of being left to the roll task and the rows.
   double release_camera_hold = 0.0;
   double regularisation = 1e-6;
 

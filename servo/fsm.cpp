@@ -7,12 +7,13 @@
 namespace clearview {
 namespace {
 
-/// While the operator's release holds the image tasks back (FsmMemory::operator_release below 1) the camera
-/// arm brakes, in proportion to the release (ControllerConfig::release_camera_hold). Not for the release
-/// near the other arm (FsmMemory::image_release): braked there, the camera stayed at its clearance from the
-/// tool arm instead of moving off (tall-boxes: 109 of 113 runs within 5 cm of it, against 7).
+/// While the operator's release holds the image tasks back (ReleaseMemory::operator_release below 1) the
+/// camera arm brakes, in proportion to the release (ControllerConfig::release_camera_hold). Not for the
+/// release near the other arm (ReleaseMemory::image_release): braked there, the camera stayed at its
+/// clearance from the tool arm instead of moving off (tall-boxes: 109 of 113 runs within 5 cm of it, against
+/// 7).
 void addReleaseHold(ServoContext& c) {
-  const double depth = 1.0 - c.memory.operator_release;
+  const double depth = 1.0 - c.memory.release.operator_release;
   if (c.config.release_camera_hold > 0 && depth > 0)
     c.assembly.addTask(c.tasks.camera_hold, c.weights.camera_hold * c.config.release_camera_hold * depth);
 }
@@ -78,7 +79,7 @@ namespace {
 /// The entry test of S_O from S_A and S_C: occlusionRisk(), except within the cool-down after S_O yielded,
 /// where only a hidden point re-enters it (the occlusion rows keep guarding meanwhile).
 bool entersOcclusion(const ServoContext& c, const TickFacts& f) {
-  if (f.t < c.memory.occlusion_blocked_until) return f.occlusion_margin < 0.0;
+  if (f.t < c.memory.occlusion.blocked_until) return f.occlusion_margin < 0.0;
   return occlusionRisk(c, f);
 }
 
@@ -86,7 +87,7 @@ bool entersOcclusion(const ServoContext& c, const TickFacts& f) {
 /// references follow their projections (and walk back to S_S's at reference_rate once released no more),
 /// so that the error gathered while released is not snapped back.
 void followWhileReleased(ServoContext& c, bool tool) {
-  if (c.memory.operator_release >= 1.0) return;
+  if (c.memory.release.operator_release >= 1.0) return;
   if (tool && c.features.tool_projectable) c.tasks.tool.setReference(c.features.tool.value);
   if (c.features.goal_seen) c.tasks.goal.setReference(c.features.goal_centroid.value);
 }
@@ -156,11 +157,13 @@ const char* toString(FsmStateId id) {
 
 void SetupState::start(ServoContext& c) const {
   // The tool takes the quadrant nearest to where it is seen, the goal the opposite one.
-  c.memory.tool_quadrant = c.features.tool_projectable ? c.quadrantOf(c.features.tool.value) : 2;
-  c.memory.tool_target = c.quadrantReference(c.memory.tool_quadrant, c.config.tool_reference_offset);
-  c.memory.goal_target = c.quadrantReference(c.memory.tool_quadrant, c.config.goal_reference_offset);
-  c.tasks.tool.setReference(c.memory.tool_target);
-  c.tasks.goal.setReference(c.memory.goal_target);
+  c.memory.setup.tool_quadrant = c.features.tool_projectable ? c.quadrantOf(c.features.tool.value) : 2;
+  c.memory.setup.tool_target =
+      c.quadrantReference(c.memory.setup.tool_quadrant, c.config.tool_reference_offset);
+  c.memory.setup.goal_target =
+      c.quadrantReference(c.memory.setup.tool_quadrant, c.config.goal_reference_offset);
+  c.tasks.tool.setReference(c.memory.setup.tool_target);
+  c.tasks.goal.setReference(c.memory.setup.goal_target);
   c.tasks.tracking.holdOrientation();
 }
 
@@ -192,8 +195,8 @@ void ApproachState::start(ServoContext& c) const {
 
 void ApproachState::assemble(ServoContext& c) const {
   followWhileReleased(c, true);
-  shapeReference(c, c.tasks.tool, c.memory.tool_target);
-  shapeReference(c, c.tasks.goal, c.memory.goal_target);
+  shapeReference(c, c.tasks.tool, c.memory.setup.tool_target);
+  shapeReference(c, c.tasks.goal, c.memory.setup.goal_target);
   if (c.features.tool_projectable) c.assembly.addTask(c.tasks.tool, c.weights.tool * c.imageRelease());
   if (c.features.goal_seen) c.assembly.addTask(c.tasks.goal, c.weights.goal * c.imageRelease());
   addOperatorAndPosture(c);
@@ -216,7 +219,7 @@ void ConclusionState::start(ServoContext& c) const {
 
 void ConclusionState::assemble(ServoContext& c) const {
   followWhileReleased(c, false);
-  shapeReference(c, c.tasks.goal, c.memory.goal_target);
+  shapeReference(c, c.tasks.goal, c.memory.setup.goal_target);
   if (c.features.goal_seen) {
     c.assembly.addTask(c.tasks.goal, c.weights.goal * c.imageRelease());
     c.assembly.addTask(c.tasks.goal_area, c.weights.area * c.imageRelease());
@@ -265,7 +268,7 @@ double hullRadius(const OccluderProjection& p) {
 /// occluders' projections (px): the sum over the others seen of the overlap of their enclosing discs with
 /// the selected one's disc moved to the reference.
 double clutterAt(const ServoContext& c, const Eigen::Vector2d& reference) {
-  const int selected = c.memory.occluder;
+  const int selected = c.memory.occlusion.occluder;
   const double r = hullRadius(c.features.occluders[selected]);
   double overlap = 0;
   for (const OccluderRef& o : c.constraints.occluders) {
@@ -283,7 +286,7 @@ void OcclusionAvoidanceState::start(ServoContext& c) const {
   const Eigen::Vector2d o = c.features.selected_centroid.value;
   // The occluder's centroid goes to the free quadrant (neither the tool's nor the goal's) nearest to it,
   // towards that quadrant's image corner: out of the way, and out of the FoV if the camera can.
-  const int tool_q = c.memory.tool_quadrant, goal_q = 3 - c.memory.tool_quadrant;
+  const int tool_q = c.memory.setup.tool_quadrant, goal_q = 3 - c.memory.setup.tool_quadrant;
   std::array<Eigen::Vector2d, 3> candidates;
   int count = 0;
   int best = -1;
@@ -298,10 +301,10 @@ void OcclusionAvoidanceState::start(ServoContext& c) const {
       best = q;
     }
   }
-  c.memory.occluder_quadrant = best;
-  c.memory.occlusion_best_clearance = -INFINITY;
-  c.memory.occlusion_best_margin = -INFINITY;
-  c.memory.occluder_area_at_entry = c.features.selected_seen ? c.features.selected_area.value[0] : INFINITY;
+  c.memory.occlusion.occluder_quadrant = best;
+  c.memory.occlusion.best_clearance = -INFINITY;
+  c.memory.occlusion.best_margin = -INFINITY;
+  c.memory.occlusion.area_at_entry = c.features.selected_seen ? c.features.selected_area.value[0] : INFINITY;
   Eigen::Vector2d reference = c.quadrantReference(best, Eigen::Vector2d::Zero());
   if (c.config.occluder_reference == OccluderReference::away_from_path && c.features.tool_projectable &&
       c.features.goal_seen && (c.features.goal_centroid.value - c.features.tool.value).norm() > 1.0) {
@@ -356,8 +359,8 @@ void OcclusionAvoidanceState::assemble(ServoContext& c) const {
 
 bool OcclusionAvoidanceState::exits(const ServoContext& c, const TickFacts& f) {
   if (f.time_in_state < c.config.occlusion_min_dwell) return false;
-  if (c.features.selected_seen &&
-      c.features.selected_area.value[0] > c.config.occluder_area_exit_ratio * c.memory.occluder_area_at_entry)
+  if (c.features.selected_seen && c.features.selected_area.value[0] >
+                                      c.config.occluder_area_exit_ratio * c.memory.occlusion.area_at_entry)
     return false;
   // The path must clear the occluder S_O regulates by the exit clearance, and be hidden by no other. Asking
   // the full clearance of every occluder would keep S_O for good next to a box that stands by the goal (a
@@ -365,7 +368,7 @@ bool OcclusionAvoidanceState::exits(const ServoContext& c, const TickFacts& f) {
   // solve (Controller) refuses an exit that would re-enter S_O at once.
   for (const OccluderRef& o : c.constraints.occluders) {
     if (o.group == kTcpLinkOccluder) continue;
-    const double needed = o.id == c.memory.occluder ? c.config.occlusion_exit_clearance : 0.0;
+    const double needed = o.id == c.memory.occlusion.occluder ? c.config.occlusion_exit_clearance : 0.0;
     if (c.features.tool_projectable && c.features.goal_seen &&
         pathClearance(c, *o.projection, needed) < needed)
       return false;
@@ -376,7 +379,7 @@ bool OcclusionAvoidanceState::exits(const ServoContext& c, const TickFacts& f) {
 FsmStateId OcclusionAvoidanceState::yieldTo(const ServoContext& c) {
   // S_O interrupted S_C: resume it (its area task restores a_g). Going to S_A instead would regulate the tool
   // back to its quadrant and repeat the approach past the occluder (C O A C O ... on the sweep family).
-  if (c.memory.occlusion_from_conclusion) return FsmStateId::conclusion;
+  if (c.memory.occlusion.from_conclusion) return FsmStateId::conclusion;
   return c.features.goal_seen && c.features.goal_area.value[0] >= c.config.goal_area_threshold
              ? FsmStateId::conclusion
              : FsmStateId::approach;
@@ -385,27 +388,27 @@ FsmStateId OcclusionAvoidanceState::yieldTo(const ServoContext& c) {
 bool OcclusionAvoidanceState::yields(const ServoContext& c, const TickFacts& f) {
   if (!c.config.occlusion_yield || f.time_in_state < c.config.occlusion_min_dwell) return false;
   return f.time_in_state >= c.config.occlusion_max_s ||
-         f.t - c.memory.occlusion_improved_at >= c.config.occlusion_progress_window;
+         f.t - c.memory.occlusion.improved_at >= c.config.occlusion_progress_window;
 }
 
 void OcclusionAvoidanceState::trackProgress(ServoContext& c, double t) {
-  const int id = c.memory.occluder;
+  const int id = c.memory.occlusion.occluder;
   double clearance = INFINITY;
   if (c.features.tool_projectable && c.features.goal_seen && c.features.occluder_seen[id])
     clearance = std::min(pathClearance(c, c.features.occluders[id]), 1e4);  // +inf: wholly clear
   const double margin = std::min(c.constraints.occlusion.marginOf(id), 1e4);
-  FsmMemory& m = c.memory;
+  OcclusionMemory& m = c.memory.occlusion;
   const double step = c.config.occlusion_progress_px;
   bool improved = false;
-  if (std::isfinite(clearance) && clearance >= m.occlusion_best_clearance + step) {
-    m.occlusion_best_clearance = clearance;
+  if (std::isfinite(clearance) && clearance >= m.best_clearance + step) {
+    m.best_clearance = clearance;
     improved = true;
   }
-  if (std::isfinite(margin) && margin >= m.occlusion_best_margin + step) {
-    m.occlusion_best_margin = margin;
+  if (std::isfinite(margin) && margin >= m.best_margin + step) {
+    m.best_margin = margin;
     improved = true;
   }
-  if (improved) m.occlusion_improved_at = t;
+  if (improved) m.improved_at = t;
 }
 
 // --- The edges ---------------------------------------------------------------------------------------------

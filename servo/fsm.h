@@ -123,7 +123,7 @@ class OcclusionAvoidanceState final : public FsmState {
   /// Edge occlusion_yield, liveness (ControllerConfig::occlusion_yield, off by default): S_O gives way,
   /// whatever the exit test says, after occlusion_max_s in it or when its regulated occluder's path
   /// clearance and margin have not improved by occlusion_progress_px for occlusion_progress_window
-  /// (FsmMemory::occlusion_improved_at).
+  /// (OcclusionMemory::improved_at).
   static bool yields(const ServoContext& c, const TickFacts& f);
   /// Where S_O's exit and yield lead: S_C if S_O interrupted S_C, otherwise S_A if a_g < a_g,thr, else S_C.
   static FsmStateId yieldTo(const ServoContext& c);

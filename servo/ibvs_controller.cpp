@@ -33,8 +33,8 @@ ControlOutput IbvsController::tick(double, const RobotState& robot, const Observ
   c.updateFeatures(LatencyPredictor::moveObservation(observation, c.camera, bMc_now, c.model.bMc(),
                                                      predictor_.latency() * c.dt));
   if (!started_) {
-    c.memory.tool_quadrant = c.features.tool_projectable ? c.quadrantOf(c.features.tool.value) : 2;
-    reference_ = c.quadrantReference(c.memory.tool_quadrant, c.config.tool_reference_offset);
+    c.memory.setup.tool_quadrant = c.features.tool_projectable ? c.quadrantOf(c.features.tool.value) : 2;
+    reference_ = c.quadrantReference(c.memory.setup.tool_quadrant, c.config.tool_reference_offset);
     c.tasks.tracking.holdOrientation();
     started_ = true;
   }

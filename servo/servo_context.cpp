@@ -159,7 +159,7 @@ double releaseAt(const CollisionConfig& cc, double d) {
 }  // namespace
 
 void ServoContext::selectOccluder(int id) {
-  memory.occluder = id;
+  memory.occlusion.occluder = id;
   features.select(id);
 }
 
@@ -167,9 +167,9 @@ void ServoContext::updateFeatures(const Observation& observation) {
   const CollisionConfig& cc = config.collision_config;
   const double target = releaseAt(cc, constraints.collision.minArmDistance());
   const double rise = cc.release_recovery > 0.0 ? dt / cc.release_recovery : 1.0;
-  memory.image_release = std::min(target, memory.image_release + rise);
+  memory.release.image_release = std::min(target, memory.release.image_release + rise);
   features.update(model, camera, observation);
-  features.select(memory.occluder);
+  features.select(memory.occlusion.occluder);
   constraints.bind(features);
 }
 
@@ -342,7 +342,7 @@ void ServoContext::snapshot(FeatureSnapshot& s) const {
     for (int i = 0; i < s.occluders[id].size; ++i)
       s.occluders[id].hull[i] = o.hullPoint(i).motion.value;
   }
-  s.occluder = memory.occluder;
+  s.occluder = memory.occlusion.occluder;
   s.occluder_seen = f.selected_seen;
   s.occluder_centroid = f.selected_seen ? f.selected_centroid.value : Eigen::Vector2d::Constant(NAN);
   s.occluder_area = f.selected_seen ? f.selected_area.value[0] : NAN;

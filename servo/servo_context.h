@@ -62,7 +62,7 @@ struct ServoFeatures {
   /// The TCP within `grasp_zone` of the goal centroid (ControllerConfig::grasp_zone less its margin): the
   /// gripper may cover the goal there, and the goal is not protected against the tool arm's links.
   bool in_grasp_zone = false;
-  /// The occluder S_O regulates (FsmMemory::occluder), copied: what its centroid and area tasks see.
+  /// The occluder S_O regulates (OcclusionMemory::occluder), copied: what its centroid and area tasks see.
   PointMotion selected_centroid;
   ScalarMotion selected_area;
   bool selected_seen = false;
@@ -78,29 +78,46 @@ struct ServoFeatures {
   void select(int id);
 };
 
-/// What the FSM's states choose when they are entered and keep until the next entry.
-struct FsmMemory {
-  int occluder = 0;  ///< the occluder id S_O regulates: the one that triggered it
+/// What S_S chooses when entered (the quadrants and the image targets of the tool and the goal); S_A and S_C
+/// keep it and walk their tasks' references towards the targets at ControllerConfig::reference_rate
+/// (servo/fsm.cpp, shapeReference).
+struct SetupMemory {
   int tool_quadrant = 2;
+  Eigen::Vector2d tool_target = Eigen::Vector2d::Zero(), goal_target = Eigen::Vector2d::Zero();
+};
+
+/// What S_O chooses when entered, what it tracks while in it, and what its yield leaves behind.
+struct OcclusionMemory {
+  int occluder = 0;  ///< the occluder id S_O regulates: the one that triggered it
   int occluder_quadrant = 1;
-  double occluder_area_at_entry = INFINITY;  ///< a_o when S_O was entered, px^2
-  bool occlusion_from_conclusion = false;    ///< S_O was entered from S_C (it returns there)
-  double image_release = 1.0;                ///< the arms' part of imageRelease() (updateFeatures)
+  double area_at_entry = INFINITY;  ///< a_o when S_O was entered, px^2
+  bool from_conclusion = false;     ///< S_O was entered from S_C (it returns there)
+  /// S_O's progress (OcclusionAvoidanceState::yields): the best path clearance and margin of the regulated
+  /// occluder since entry (px) and when either last improved by occlusion_progress_px (s).
+  double best_clearance = -INFINITY, best_margin = -INFINITY;
+  double improved_at = 0.0;
+  /// After S_O yielded: it is not re-entered before this time (s) unless a point is hidden.
+  double blocked_until = -INFINITY;
+  /// S_O yielded and the state it handed back to has not been left since (stall_release_sliding after-yield).
+  bool yielded = false;
+};
+
+/// The release of the image tasks (ServoContext::imageRelease), written by the context and the controller
+/// every tick, read by every state.
+struct ReleaseMemory {
+  double image_release = 1.0;  ///< the arms' part of imageRelease() (updateFeatures)
   /// The operator's part of imageRelease(): 1, falling to 0 while the operator is stalled
   /// (Controller::updateOperatorRelease, ControllerConfig::stall_window).
   double operator_release = 1.0;
   double stall_s = 0.0;  ///< how long the operator has been stalled, s
-  /// S_O's progress (OcclusionAvoidanceState::yields): the best path clearance and margin of the regulated
-  /// occluder since entry (px) and when either last improved by occlusion_progress_px (s).
-  double occlusion_best_clearance = -INFINITY, occlusion_best_margin = -INFINITY;
-  double occlusion_improved_at = 0.0;
-  /// After S_O yielded: it is not re-entered before this time (s) unless a point is hidden.
-  double occlusion_blocked_until = -INFINITY;
-  /// S_O yielded and the state it handed back to has not been left since (stall_release_sliding after-yield).
-  bool yielded = false;
-  /// Where S_S put the tool's and the goal's image references (their quadrants). S_A and S_C move the
-  /// tasks' references towards these at ControllerConfig::reference_rate (servo/fsm.cpp, shapeReference).
-  Eigen::Vector2d tool_target = Eigen::Vector2d::Zero(), goal_target = Eigen::Vector2d::Zero();
+};
+
+/// What the FSM remembers between ticks, by owner: each state writes its own part when entered (and S_O
+/// while in it); the release is the controller's.
+struct FsmMemory {
+  SetupMemory setup;
+  OcclusionMemory occlusion;
+  ReleaseMemory release;
 };
 
 /// The tasks, each bound at construction to the feature (or the model) it regulates.
@@ -191,11 +208,11 @@ struct ServoContext {
   /// comes back at most 1 / CollisionConfig::release_recovery per second: the image error gathered while
   /// released is then corrected gently (measured: at once, it swung both arms at 4 rad/s into each other).
   /// Set once per tick by updateFeatures() from the arms' distance at the last tick.
-  /// Times the operator's release (FsmMemory::operator_release): with the operator's tool stalled against a
-  /// row (tool-arm-crossing: the tool at the FoV's depth limit, S_A pinning its projection at weight 20
+  /// Times the operator's release (ReleaseMemory::operator_release): with the operator's tool stalled against
+  /// a row (tool-arm-crossing: the tool at the FoV's depth limit, S_A pinning its projection at weight 20
   /// against master tracking's 1, the operator at 1-4 mm/s of 4 cm/s for 12 s) the pinned image tasks
   /// give way to the operator; the constraints still guard everything.
-  double imageRelease() const { return memory.image_release * memory.operator_release; }
+  double imageRelease() const { return memory.release.image_release * memory.release.operator_release; }
 
   DualArmModel model;
   CameraIntrinsics camera;

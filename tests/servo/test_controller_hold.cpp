@@ -87,7 +87,7 @@ double brakingResidual(double hold, double release) {
   c.updateFeatures(obs);
   const ApproachState approach;
   approach.start(c);
-  c.memory.operator_release = release;
+  c.memory.release.operator_release = release;
   c.assembly.begin();
   approach.assemble(c);
   const QpProblem& problem = c.assembly.finish();

@@ -103,7 +103,7 @@ TEST_F(FsmGuards, ApproachEntersOcclusionOnRiskAndConcludesAtTheToolsReferenceWi
 }
 
 TEST_F(FsmGuards, AfterAYieldOnlyAHiddenPointReentersOcclusionUntilTheCooldownEnds) {
-  context->memory.occlusion_blocked_until = 12.0;
+  context->memory.occlusion.blocked_until = 12.0;
   context->tasks.tool.setReference(context->features.tool.value + Eigen::Vector2d(0.0, 6.0));  // no S_C
   TickFacts near = facts(1.0, 11.0);
   near.occlusion_active = true;
@@ -136,27 +136,27 @@ TEST_F(FsmGuards, ConclusionReturnsToSetupOnlyWhenTheToolLeavesTheViewAwayFromTh
 
 TEST_F(FsmGuards, OcclusionExitsAfterItsDwellOnceTheOccluderShrankToItsDestination) {
   ServoFeatures& f = context->features;
-  context->memory.occluder_area_at_entry = 10000.0;
+  context->memory.occlusion.area_at_entry = 10000.0;
   f.selected_seen = true;
   f.selected_area.value[0] = 7000.0;
   EXPECT_EQ(occlusion.transition(*context, facts(0.4)), std::nullopt) << "within the dwell";
   EXPECT_EQ(occlusion.transition(*context, facts(0.6)), FsmStateId::conclusion) << "a_g above a_g,thr";
   f.goal_area.value[0] = 13000.0;
   EXPECT_EQ(occlusion.transition(*context, facts(0.6)), FsmStateId::approach) << "a_g below a_g,thr";
-  context->memory.occlusion_from_conclusion = true;
+  context->memory.occlusion.from_conclusion = true;
   EXPECT_EQ(occlusion.transition(*context, facts(0.6)), FsmStateId::conclusion) << "S_O interrupted S_C";
   f.selected_area.value[0] = 8500.0;
   EXPECT_EQ(occlusion.transition(*context, facts(0.6)), std::nullopt) << "the occluder above 0.8 x entry";
 }
 
 TEST_F(FsmGuards, OcclusionYieldsAfterItsBoundOrWithoutProgressOnlyWhenYieldIsOn) {
-  context->memory.occlusion_improved_at = 9.0;
+  context->memory.occlusion.improved_at = 9.0;
   EXPECT_FALSE(occlusion.yields(*context, facts(0.4, 20.0))) << "within the dwell";
   EXPECT_FALSE(occlusion.yields(*context, facts(1.0, 10.4))) << "progress 1.4 s ago, 1 s in S_O";
   EXPECT_TRUE(occlusion.yields(*context, facts(1.0, 10.5))) << "no progress for the window";
   EXPECT_TRUE(occlusion.yields(*context, facts(4.0, 9.1))) << "occlusion_max_s in S_O";
   EXPECT_FALSE(occlusion.yields(*context, facts(3.9, 9.1)));
-  context->memory.occlusion_from_conclusion = false;
+  context->memory.occlusion.from_conclusion = false;
   EXPECT_EQ(occlusion.yieldTo(*context), FsmStateId::conclusion);
   context->features.goal_area.value[0] = 100.0;
   EXPECT_EQ(occlusion.yieldTo(*context), FsmStateId::approach);
