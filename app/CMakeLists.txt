@@ -41,6 +41,7 @@ add_library(clearview_app STATIC
   run_log.cpp
   run_mcap.cpp
   run_metrics.cpp
+  run_motion.cpp
   run_output.cpp
   run_recorder.cpp
   run_vision.cpp

@@ -7,6 +7,7 @@
 
 #include "app/output_tick.h"
 #include "app/run_metrics.h"
+#include "app/run_observer.h"
 #include "app/scenario.h"
 #include "app/sim_runner.h"
 #include "robots/dual_arm_model.h"
@@ -20,7 +21,7 @@
 
 namespace clearview::app {
 
-class RunRecorder {
+class RunRecorder final : public RunObserver {
  public:
   /// `world`: the robot as the simulated world has it (loadWorldModel: its camera where the world puts it).
   RunRecorder(const Scenario& scenario, const DualArmModel& world, long ticks, SimSummary& summary);
@@ -30,7 +31,7 @@ class RunRecorder {
   /// the truth, stalled). The outputs' observer (RunOutputConfig::observe: on their thread, or on the loop's
   /// when the run keeps pace); it writes only its own fields of the summary, and finish() comes only after
   /// the outputs have stopped.
-  void tick(OutputTick& row);
+  void tick(OutputTick& row) override;
   /// Completes the summary's per-tick figures (tracking, solve times).
   void finish();
 

@@ -2,6 +2,7 @@
 
 #include "app/camera_view.h"
 #include "app/output_files.h"
+#include "app/run_motion.h"
 #include "app/run_output.h"
 #include "app/run_plots.h"
 #include "app/run_recorder.h"
@@ -286,6 +287,8 @@ void writeSummary(const SimSummary& s, const std::string& file) {
   if (s.world_truth) writeTruth(s, j);
   writeFigures(s, j);
   j["vision"] = visionJson(s);
+  for (const auto& [key, text] : s.sections)
+    j[key] = nlohmann::json::parse(text);
   std::ofstream out(file);
   out << j.dump(2) << "\n";
   out.close();
@@ -406,8 +409,14 @@ class RunLoop {
     sum_.occlusion_mode = toString(sc.controller.occlusion);
     sum_.solver = sc.controller.solver;
     recorder_ = std::make_unique<RunRecorder>(sc, world_model_, ticks_, sum_);
+    // The observers, in the order they see a tick: the referee first (it fills in the truth and the TCP's
+    // figures the others read). A new one is one line here.
+    observers_ = {recorder_.get(), &motion_};
     RunOutputConfig output = outputConfig(sc, opt, ticks_, realtime(), simulated_);
-    output.observe = [this](OutputTick& row) { recorder_->tick(row); };
+    output.observe = [this](OutputTick& row) {
+      for (RunObserver* o : observers_)
+        o->tick(row);
+    };
     output_ = std::make_unique<RunOutput>(sc.camera, output);
   }
 
@@ -478,7 +487,9 @@ class RunLoop {
   RunVision vision_;
   SimSummary sum_;
   std::unique_ptr<RunRecorder> recorder_;
-  std::unique_ptr<RunOutput> output_;  ///< after recorder_, its observer: its thread stops first
+  MotionObserver motion_{dt_};
+  std::vector<RunObserver*> observers_;  ///< recorder_ first, then the others
+  std::unique_ptr<RunOutput> output_;    ///< after the observers: its thread stops first
   OutputTick row_;
   FsmStateId state_ = FsmStateId::setup;
   bool teleop_on_ = true;  ///< the live window's t key stops and restarts teleoperation
@@ -627,6 +638,12 @@ void RunLoop::finish(long k) {
 void RunLoop::completeSummary(long k) {
   sum_.final_joint_speed = robot_.state().qd.cwiseAbs().maxCoeff();
   recorder_->finish();
+  for (const RunObserver* o : observers_) {
+    if (o->section().empty()) continue;
+    nlohmann::json section = nlohmann::json::object();
+    o->summarize(section);
+    sum_.sections[o->section()] = section.dump();
+  }
   vision_.summarize(sum_);
   sum_.ticks = k;
   sum_.sim_time_s = k * dt_;

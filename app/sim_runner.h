@@ -150,6 +150,9 @@ struct SimSummary {
   double screenshot_std = -1;     ///< grey-level standard deviation of the screenshot (-1: none taken)
   long output_dropped_ticks = 0;  ///< ticks a paced run could not hand to its outputs (RunOutput)
   std::string controller_mode, occlusion_mode, solver;
+  /// The sections of the run's other observers (RunObserver::section(), ::summarize()), each a JSON
+  /// object's text by its summary.json key (e.g. "motion"); written, not read back (readSummary).
+  std::map<std::string, std::string> sections;
   /// The run was started with a safety layer off on request (`--unsafe`, or in simulation the ablations
   /// controller.collision=off and controller.mode=ibvs): named in summary.json and in the view.
   bool unsafe = false;

@@ -1,8 +1,12 @@
-// The liveness figures of summary.json (app/run_metrics.h): stalls, stays in a state, velocity ripple.
+// The liveness figures of summary.json (app/run_metrics.h): stalls, stays in a state, velocity ripple; and
+// the motion observer's peak speeds (app/run_motion.h).
 
+#include "app/output_tick.h"
 #include "app/run_metrics.h"
+#include "app/run_motion.h"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <cmath>
 
@@ -76,6 +80,38 @@ TEST(HighPassRms, PassesTheRippleAndStopsTheOperatorsMotion) {
   EXPECT_NEAR(highPassedSine(0.2, a), 0.01 * a / std::sqrt(2.0), 0.001 * a);
   // A constant velocity leaves nothing but what is left of the start's step after the settling second.
   EXPECT_LT(highPassedSine(1.0, 0.0), 1e-6);
+}
+
+// Peak speeds from positions tick to tick, peak joint speeds and accelerations per arm, into the "motion"
+// section: the TCP along x at 0.1 m/s, then a 0.3 m/s burst of 0.2 s; the camera at 0.05 m/s; the camera
+// arm's joint 3 ramping to 0.6 rad/s over 1 s, the tool arm's joint 7 at -0.25 rad/s.
+TEST(MotionObserver, PeakSpeedsAndAccelerationsArePerArmAndFromTheMotionAlone) {
+  MotionObserver m(kDt);
+  OutputTick row;
+  Eigen::Vector3d tcp(0.4, 0.2, 0.1), camera(0.5, 0.0, 0.4);
+  for (long k = 0; k < 750; ++k) {
+    const double t = k * kDt;
+    const double tcp_speed = t >= 1.0 && t < 1.2 ? 0.3 : 0.1;
+    row.k = k;
+    row.tcp_b = tcp;
+    row.camera_b = camera;
+    row.qd.setZero();
+    row.qd[2] = 0.6 * std::min(t, 1.0);
+    row.qd[kArmDof + 6] = -0.25;
+    m.tick(row);
+    tcp.x() += tcp_speed * kDt;
+    camera.z() -= 0.05 * kDt;
+  }
+  EXPECT_NEAR(m.tcpSpeedMax(), 0.3, 1e-9);
+  EXPECT_NEAR(m.cameraSpeedMax(), 0.05, 1e-9);
+  nlohmann::json section = nlohmann::json::object();
+  m.summarize(section);
+  EXPECT_EQ(m.section(), "motion");
+  EXPECT_NEAR(section["tcp_speed_max_m_s"].get<double>(), 0.3, 1e-9);
+  EXPECT_NEAR(section["joint_speed_max_rad_s"]["camera_arm"].get<double>(), 0.6, 1e-9);
+  EXPECT_NEAR(section["joint_speed_max_rad_s"]["tool_arm"].get<double>(), 0.25, 1e-9);
+  EXPECT_NEAR(section["joint_acceleration_max_rad_s2"]["camera_arm"].get<double>(), 0.6, 1e-6);
+  EXPECT_NEAR(section["joint_acceleration_max_rad_s2"]["tool_arm"].get<double>(), 0.0, 1e-12);
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include "../common/test_data.h"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -132,6 +133,15 @@ TEST(ReachBehindOccluder, TheDefaultRunIsASafeSuccess) {
     const fs::path path = fs::path(dir) / f;
     EXPECT_GT(fs::exists(path) ? fs::file_size(path) : 0, least) << path;
   }
+  // The motion observer's section: the TCP at about the operator's 4 cm/s, the camera well under 1 m/s.
+  std::ifstream in(fs::path(dir) / "summary.json");
+  const nlohmann::json summary = nlohmann::json::parse(in);
+  ASSERT_TRUE(summary.contains("motion")) << "no motion section";
+  const nlohmann::json& motion = summary["motion"];
+  EXPECT_GT(motion["tcp_speed_max_m_s"].get<double>(), 0.035);
+  EXPECT_LT(motion["tcp_speed_max_m_s"].get<double>(), 0.08);
+  EXPECT_GT(motion["camera_speed_max_m_s"].get<double>(), 0.0);
+  EXPECT_LT(motion["camera_speed_max_m_s"].get<double>(), 1.0);
 }
 
 TEST(ReachBehindOccluder, QpFsmReachesTheGoalUnoccludedThroughSO) {
