@@ -141,10 +141,6 @@ Eigen::Isometry3d parseMountError(const std::string& what, const std::string& te
 /// The simulated world's robot: the robot file's, its camera off by camera.mount_error when given.
 DualArmModel loadWorldModel(const Scenario& scenario);
 
-inline std::string occluderSection(int k) {
-  return k == 0 ? std::string("occluder") : "occluder" + std::to_string(k + 1);
-}
-
 /// A scenario whose world is impossible: solid objects that start inside each other or whose motion takes
 /// one through another. The message names the file, both sections and the time.
 class WorldError : public SettingsError {

@@ -337,8 +337,7 @@ std::string CollisionConstraint::describe(const CollisionPairState& pair) const 
       return text + "table";
     case CollisionPairKind::object:
       if (pair.second == object_count_ - 1) return text + "goal";
-      return text +
-             (pair.second == 0 ? std::string("occluder") : "occluder" + std::to_string(pair.second + 1));
+      return text + occluderSection(pair.second);
   }
   return text;
 }

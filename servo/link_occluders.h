@@ -23,6 +23,6 @@ CarriedPoint toolLinkPoint(const DualArmModel& model, int link, const Eigen::Vec
 /// Projects link box `box` of the tool arm (at the model's state) into `out` (z_near: as
 /// OccluderProjection's).
 void updateLinkOccluder(const DualArmModel& model, const CameraIntrinsics& camera, const LinkBox& box,
-                        OccluderProjection& out, double z_near = 0.05);
+                        OccluderProjection& out, double z_near = kOccluderNearPlane);
 
 }  // namespace clearview

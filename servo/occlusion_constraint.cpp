@@ -59,9 +59,8 @@ std::string OcclusionConstraint::describeRow(int row) const {
   if (row < 0 || row >= static_cast<int>(row_tags_.size())) return Constraint::describeRow(row);
   const RowTag& tag = row_tags_[static_cast<size_t>(row)];
   // The scene's objects by their scenario sections ([occluder], [occluder2], ...), then the tool arm's boxes.
-  const std::string occluder = tag.id == 0 ? std::string("occluder")
-                               : tag.id < kMaxOccluders
-                                   ? "occluder" + std::to_string(tag.id + 1)
+  const std::string occluder = tag.id < kMaxOccluders
+                                   ? occluderSection(tag.id)
                                    : "tool-arm link box " + std::to_string(tag.id - kMaxOccluders);
   const std::string text = std::string(points_[static_cast<size_t>(tag.point)].name) +
                            (tag.edge < 0 ? " inside " : " behind ") + occluder;

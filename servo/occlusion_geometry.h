@@ -77,6 +77,10 @@ struct SegmentCriterion {
   double row(double s, double delta, Eigen::Matrix<double, 1, kDof>& E, double& g) const;
 };
 
+/// The near plane of the occluders' projections (m): vertices nearer than it are replaced by the crossings
+/// of their edges with it.
+inline constexpr double kOccluderNearPlane = 0.05;
+
 /// The occluder as seen by the camera: the image points of its vertices (and of the near-plane crossings of
 /// vertex-to-vertex segments, when part of it is behind the camera), their convex hull, area and centroid.
 class OccluderProjection {
@@ -92,19 +96,21 @@ class OccluderProjection {
   /// says.
   void update(const DualArmModel& model, const CameraIntrinsics& camera, const Eigen::Vector3d* b_vertices,
               int count, const Eigen::Vector3d& b_velocity = Eigen::Vector3d::Zero(),
-              const Eigen::Vector3d& b_acceleration = Eigen::Vector3d::Zero(), double z_near = 0.05);
+              const Eigen::Vector3d& b_acceleration = Eigen::Vector3d::Zero(),
+              double z_near = kOccluderNearPlane);
 
   /// The same with the points' pixels only, their motions left zero: for a referee that asks where the
   /// hull is and what it hides (the run's ground truth), not how it moves.
   void updatePositions(const DualArmModel& model, const CameraIntrinsics& camera,
-                       const Eigen::Vector3d* b_vertices, int count, double z_near = 0.05);
+                       const Eigen::Vector3d* b_vertices, int count, double z_near = kOccluderNearPlane);
 
   /// The same from measured image points (px) with their depths (m): what tracking delivers. Points with
   /// depth below z_near are left out.
   void updateFromImage(const DualArmModel& model, const CameraIntrinsics& camera, const Eigen::Vector2d* uv,
                        const double* depth, int count,
                        const Eigen::Vector3d& b_velocity = Eigen::Vector3d::Zero(),
-                       const Eigen::Vector3d& b_acceleration = Eigen::Vector3d::Zero(), double z_near = 0.05);
+                       const Eigen::Vector3d& b_acceleration = Eigen::Vector3d::Zero(),
+                       double z_near = kOccluderNearPlane);
 
   /// The same from camera-frame points with their image motions already known (a tool-arm link's box:
   /// servo/link_occluders.h). Where part of it is behind z_near, each near-plane crossing moves as
@@ -112,7 +118,7 @@ class OccluderProjection {
   /// only when every vertex is in front of z_near, else std::logic_error).
   void updateFromMotions(const CameraIntrinsics& camera, const Eigen::Vector3d* cP,
                          const PointMotion* motions, const SpaceMotion* space, int count,
-                         double z_near = 0.05);
+                         double z_near = kOccluderNearPlane);
 
   int hullSize() const { return hull_size_; }
   const Point& hullPoint(int i) const { return points_[hull_[i]]; }

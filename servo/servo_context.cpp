@@ -222,11 +222,6 @@ void ServoFeatures::updatePoints(const DualArmModel& model, const CameraIntrinsi
   }
 }
 
-namespace {
-/// The near plane of the objects' projections (m): OccluderProjection's default.
-constexpr double kOccluderNearPlane = 0.05;
-}  // namespace
-
 void ServoFeatures::updateOccluders(const DualArmModel& model, const CameraIntrinsics& camera,
                                     const Observation& obs) {
   object_count = obs.occluder_count;

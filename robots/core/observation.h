@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 
 #include <array>
+#include <string>
 
 namespace clearview {
 
@@ -17,6 +18,10 @@ inline constexpr int kMaxGoalVertices = 8;
 inline constexpr int kMaxOccluderVertices = 16;
 /// Occluding objects of a scene (scenario sections [occluder], [occluder2] .. [occluder8]).
 inline constexpr int kMaxOccluders = 8;
+/// Scene object k's scenario section, as every message and summary names it: "occluder", "occluder2", ...
+inline std::string occluderSection(int k) {
+  return k == 0 ? std::string("occluder") : "occluder" + std::to_string(k + 1);
+}
 /// An occluder's projection: its vertices plus the points where vertex-to-vertex segments cross the
 /// camera's near plane (the controller's clipped hull has at most this many points).
 inline constexpr int kMaxProjectedOccluderPoints = kMaxOccluderVertices + 64;
