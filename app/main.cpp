@@ -2,6 +2,7 @@
 
 #include "app/commands.h"
 
+#include <exception>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -39,14 +40,21 @@ int main(int argc, char** argv) {
     printUsage(std::cout);
     return kExitOk;
   }
-  if (command == "model") return runModelCommand(args);
-  if (command == "sim") return runSimCommand(args);
-  if (command == "bench") return runBenchCommand(args);
-  if (command == "track") return runTrackCommand(args);
-  if (command == "run") return runRunCommand(args);
-  if (command == "fake-egm") return runFakeEgmCommand(args);
-  if (command == "sweep") return runSweepCommand(args);
-  if (command == "calibrate") return runCalibrateCommand(args);
+  // Each command reports its own errors; this is the last word for what escapes them (the data directory
+  // looked up before a command's own parsing, for one): a message and exit 2, never an abort.
+  try {
+    if (command == "model") return runModelCommand(args);
+    if (command == "sim") return runSimCommand(args);
+    if (command == "bench") return runBenchCommand(args);
+    if (command == "track") return runTrackCommand(args);
+    if (command == "run") return runRunCommand(args);
+    if (command == "fake-egm") return runFakeEgmCommand(args);
+    if (command == "sweep") return runSweepCommand(args);
+    if (command == "calibrate") return runCalibrateCommand(args);
+  } catch (const std::exception& e) {
+    std::cerr << "clearview " << command << ": " << e.what() << "\n";
+    return kExitUsage;
+  }
   std::cerr << "clearview: unknown command '" << command << "'\n\n";
   printUsage(std::cerr);
   return kExitUsage;
