@@ -21,6 +21,8 @@ void MotionObserver::tick(OutputTick& row) {
           std::max(joint_acceleration_max_[arm],
                    armSegment(JointVector(row.qd - qd_last_), kArms[arm]).cwiseAbs().maxCoeff() / dt_);
   }
+  reference_gap_max_ = std::max(reference_gap_max_, row.out.reference_gap);
+  if (row.out.reference_reseeded) ++reference_reseeds_;
   first_ = false;
   tcp_last_ = row.tcp_b;
   camera_last_ = row.camera_b;
@@ -33,6 +35,8 @@ void MotionObserver::summarize(nlohmann::json& section) const {
   section["joint_speed_max_rad_s"] = {{"camera_arm", joint_speed_max_[0]}, {"tool_arm", joint_speed_max_[1]}};
   section["joint_acceleration_max_rad_s2"] = {{"camera_arm", joint_acceleration_max_[0]},
                                               {"tool_arm", joint_acceleration_max_[1]}};
+  section["reference_gap_max_rad"] = reference_gap_max_;
+  section["reference_reseeds"] = reference_reseeds_;
 }
 
 }  // namespace clearview::app

@@ -20,7 +20,9 @@ class MotionObserver final : public RunObserver {
   void tick(OutputTick& row) override;
   std::string section() const override { return "motion"; }
   /// {"tcp_speed_max_m_s", "camera_speed_max_m_s", "joint_speed_max_rad_s": {"camera_arm", "tool_arm"},
-  /// "joint_acceleration_max_rad_s2": {"camera_arm", "tool_arm"}}.
+  /// "joint_acceleration_max_rad_s2": {"camera_arm", "tool_arm"}, "reference_gap_max_rad",
+  /// "reference_reseeds"}: the last two how far the joints trailed the controller's reference
+  /// (ServoReference) and how often it was taken again from the feedback.
   void summarize(nlohmann::json& section) const override;
 
   double tcpSpeedMax() const { return tcp_speed_max_; }
@@ -33,6 +35,8 @@ class MotionObserver final : public RunObserver {
   JointVector qd_last_ = JointVector::Zero();
   double tcp_speed_max_ = 0.0, camera_speed_max_ = 0.0;
   std::array<double, 2> joint_speed_max_{}, joint_acceleration_max_{};  ///< camera arm, tool arm
+  double reference_gap_max_ = 0.0;
+  long reference_reseeds_ = 0;
 };
 
 }  // namespace clearview::app

@@ -27,6 +27,7 @@ add_library(clearview_servo
   servo_context.cpp
   servo_controller.cpp
   servo_lag.cpp
+  servo_reference.cpp
   slide_around.cpp
   vpquadprog_solver.cpp
 )

@@ -3,11 +3,17 @@
 #include "core/stall.h"
 
 #include <chrono>
+#include <cmath>
 #include <limits>
 #include <stdexcept>
 
 namespace clearview {
 namespace {
+
+/// s: how far the joint feedback may trail the controller's reference before the robot counts as not
+/// following it (ServoReference): a servo's lag. EGM cells answer within 25 ms
+/// (docs/calibration.md); the robot-response family draws lags of up to 40 ms.
+constexpr double kReferenceWindow = 0.1;
 
 /// One tick of a release that fades while a stall lasts and recovers once it ends: after stall_window s
 /// of stall (`stall_s` counts it) `release` falls towards `floor` within stall_release_time s, and it
@@ -37,6 +43,8 @@ Controller::Controller(const DualArmModel& model, const CameraIntrinsics& camera
                        const ControllerConfig& config)
     : context_(model, camera, config),
       predictor_(config.command_latency_ticks),
+      reference_(config.command_latency_ticks, config.reference_tolerance,
+                 static_cast<int>(std::ceil(kReferenceWindow * config.control_rate_hz))),
       lag_(config.command_latency_ticks),
       solver_(createQpSolver(config.solver)),
       safe_(*solver_, context_.assembly.problem().capacity()),
@@ -246,16 +254,26 @@ ControlOutput Controller::tick(double t, const RobotState& robot, const Observat
                                const MasterCommand& master) {
   ServoContext& c = context_;
   ControlOutput out;
-  // Solve for the state in which this tick's command will be executed (see LatencyPredictor).
+  // Solve for the state in which this tick's command will be executed: the controller's own reference
+  // (ServoReference), or the feedback moved on by the commands in flight (LatencyPredictor).
   c.model.update(robot.q, robot.qd);
   if (context_.config.servo_lag_compensation) lag_.measured(robot.qd);
-  const RobotState predicted = predictor_.predict(robot, c.dt);
-  if (predictor_.latency() > 0) {
+  const bool from_reference = c.config.servo_state == ControllerConfig::ServoState::reference;
+  const RobotState predicted =
+      from_reference ? reference_.state(robot, predictor_, c.dt) : predictor_.predict(robot, c.dt);
+  if (from_reference) {
+    out.reference_gap = reference_.gap();
+    out.reference_reseeded = reference_.reseeded();
+  }
+  // Moved to the predicted camera, and the moving objects on by the latency (without a latency the
+  // reference differs from the feedback when the servo lags).
+  if (predictor_.latency() > 0 || predicted.q != robot.q) {
     const Eigen::Isometry3d bMc_now = c.model.bMc();
     c.model.update(predicted.q, predicted.qd);
     c.updateFeatures(LatencyPredictor::moveObservation(observation, c.camera, bMc_now, c.model.bMc(),
                                                        predictor_.latency() * c.dt));
   } else {
+    if (predicted.qd != robot.qd) c.model.update(predicted.q, predicted.qd);
     c.updateFeatures(observation);
   }
   const double slide_us = shapeReference(master, out);
@@ -365,6 +383,7 @@ void Controller::finishOutput(const JointVector& qd, ControlOutput& out) {
   out.operator_release = c.memory.release.operator_release;
   was_sliding_ = out.sliding;
   predictor_.sent(out.qp.qdd);
+  reference_.sent(out.qp.qdd, c.dt);
   out.occlusion_active = facts_.occlusion_active;
   out.tool_fov_active = facts_.tool_fov_active;
   out.inside_events = c.constraints.occlusion.insideEvents();

@@ -9,6 +9,7 @@
 #include "servo/safe_qp_solve.h"
 #include "servo/servo_controller.h"
 #include "servo/servo_lag.h"
+#include "servo/servo_reference.h"
 #include "servo/slide_around.h"
 
 #include <array>
@@ -76,6 +77,7 @@ class Controller final : public ServoController {
 
   ServoContext context_;
   LatencyPredictor predictor_;
+  ServoReference reference_;
   ServoLagEstimator lag_;
   std::unique_ptr<QpSolver> solver_;
   SafeQpSolve safe_;

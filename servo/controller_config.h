@@ -33,6 +33,12 @@ struct ControllerConfig {
   /// The robot's servo lag measured from the joint feedback and compensated (ServoLagEstimator); off: the
   /// robot is taken for an ideal servo.
   bool servo_lag_compensation = false;
+  /// Solve from the controller's own reference (ServoReference: the commands integrated, re-seeded from the
+  /// feedback when the robot is farther than reference_tolerance from every reference it may trail) or from
+  /// the feedback moved on by the commands in flight (feedback: a lagged servo is then asked accelerations
+  /// past its limits).
+  enum class ServoState { reference, feedback } servo_state = ServoState::reference;
+  double reference_tolerance = 0.1;  ///< rad
 
   // Section V.
   Eigen::Vector2d tool_reference_offset{80.0, 60.0};    ///< px from the FoV limits of the tool's quadrant

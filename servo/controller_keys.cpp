@@ -108,13 +108,18 @@ std::vector<ControllerKey> taskKeys() {
   };
 }
 
-/// The FSM: its dwell, liveness (yield, stall release) and hysteresis; the servo lag compensation.
+/// The FSM: its dwell, liveness (yield, stall release) and hysteresis; the servo's state and lag.
 std::vector<ControllerKey> fsmKeys() {
   using C = ControllerConfig;
   const KeySpec reference = choiceKey("occluder_reference", {"quadrant", "away-from-path"});
   return {
       {range("occlusion_min_dwell", 0, 60), number(&C::occlusion_min_dwell)},
       {choiceKey("servo_lag_compensation", {"on", "off"}), onOff(&C::servo_lag_compensation)},
+      {choiceKey("servo_state", {"reference", "feedback"}),
+       [](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
+         c.servo_state = sc.choice(s, k) == "feedback" ? C::ServoState::feedback : C::ServoState::reference;
+       }},
+      {range("reference_tolerance", 1e-4, 3.2), number(&C::reference_tolerance)},
       {choiceKey("occlusion_yield", {"on", "off"}), onOff(&C::occlusion_yield)},
       {range("occlusion_max_s", 0.01, 3600), number(&C::occlusion_max_s)},
       {range("occlusion_progress_window", 0.01, 3600), number(&C::occlusion_progress_window)},

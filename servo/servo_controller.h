@@ -101,6 +101,10 @@ struct ControlOutput {
   double operator_release = 1.0;
   /// The robot's servo lag as measured (s; 0: an ideal servo, or the compensation off).
   double servo_lag_s = 0.0;
+  /// ServoReference: this tick's gap between the joint feedback and the nearest reference it may trail (rad,
+  /// the largest joint's), and whether it took the reference again from the feedback.
+  double reference_gap = 0.0;
+  bool reference_reseeded = false;
   FeatureSnapshot features;
 };
 

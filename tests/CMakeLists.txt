@@ -53,6 +53,7 @@ add_test(NAME app.model_prints_reference_pose
 
 add_executable(servo_tests
   servo/test_servo_lag.cpp
+  servo/test_servo_reference.cpp
   servo/test_collision.cpp
   servo/test_collision_pairs.cpp
   servo/test_controller_hold.cpp

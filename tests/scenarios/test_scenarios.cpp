@@ -1380,12 +1380,14 @@ namespace clearview::app {
 namespace {
 
 // Issue 33: a robot that answers like a real one, 12 ms of delay and a 30 ms servo lag, costs the default
-// scenario less than a fifth of its ideal-servo time to the goal, unhidden and untouched.
+// scenario no more than the lag itself (the controller solves from its own reference, ServoReference),
+// unhidden and untouched; solved from the feedback it cost 15 %.
 TEST(RobotResponse, TheDefaultScenarioCopesWithDelayAndLag) {
   const SimSummary ideal = run("reach-behind-occluder", {"robot.latency_ticks=0", "robot.lag_ms=0"});
   const SimSummary real = run("reach-behind-occluder", {"robot.latency_ticks=3", "robot.lag_ms=30"});
   ASSERT_TRUE(ideal.goal_reached && real.goal_reached);
-  EXPECT_LE(real.time_to_goal_s, 1.2 * ideal.time_to_goal_s);
+  EXPECT_LE(real.time_to_goal_s, 1.02 * ideal.time_to_goal_s);
+  EXPECT_EQ(real.joint_limit_violations, 0);
   EXPECT_EQ(real.occluded_ticks, 0);
   EXPECT_EQ(real.collision_ticks, 0);
   EXPECT_TRUE(real.success());
@@ -1395,6 +1397,32 @@ TEST(RobotResponse, TheDefaultScenarioCopesWithDelayAndLag) {
   ASSERT_TRUE(compensated.goal_reached);
   EXPECT_LE(compensated.time_to_goal_s, 1.02 * ideal.time_to_goal_s);
   EXPECT_TRUE(compensated.success());
+}
+
+// The robot-response family (the cluttered table behind 12 ms of delay and a 0-40 ms servo lag the
+// controller is not told of): the defaults live on it as on an ideal servo. Solved from the feedback, 51.6 %
+// of the family's 157 succeeded, the failures the simulated robot clamping accelerations past its limits.
+TEST(Family, RobotResponseVariantsSucceed) {
+  const std::vector<std::string> scenarios = {scenarioFile("cluttered-table")};
+  const std::vector<SweepVariation> variations = sweepVariations("robot-response");
+  ASSERT_EQ(variations.size(), 16u);
+  ASSERT_EQ(variations.back().key, "robot.lag_ms");
+  int success = 0, clamped = 0, touched = 0, hidden = 0;
+  for (const SweepCase& c : firstValidCases(scenarios, variations, 20)) {
+    const SimSummary s = run("cluttered-table", c.overrides);
+    success += sweepSuccess(s);
+    clamped += s.joint_limit_violations > 0;
+    touched += s.collision_ticks > 0;
+    hidden += s.occluded_ticks > 0;
+    if (!sweepSuccess(s)) std::printf("  failed: %s\n", reproduceCommand(c, "qp-fsm").c_str());
+  }
+  std::printf("robot-response variants: %d of 20 succeed, %d clamped, %d hidden, %d touched\n", success,
+              clamped, hidden, touched);
+  EXPECT_EQ(clamped, 0);
+  EXPECT_EQ(touched, 0);
+  EXPECT_EQ(hidden, 0);
+  // Measured: 20 of 20 (the family's 157: 98.1 %, the three failures the scenes that fail at no lag).
+  EXPECT_GE(success, 19) << "of 20";
 }
 
 }  // namespace
