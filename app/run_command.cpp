@@ -145,6 +145,10 @@ RunRequest readRunRequest(const po::variables_map& vm) {
         r.scenario.file +
         ": camera.mount_error moves the simulated camera; a real robot's camera sits where "
         "it sits (calibrate it: clearview calibrate hand-eye, camera.mount)");
+  if (r.robot_kind == "egm" && r.scenario.world_table_offset != 0.0)
+    throw std::invalid_argument(r.scenario.file +
+                                ": world.table_offset moves the simulated table; a real cell's table stands "
+                                "where it stands (measure it: clearview calibrate hand-eye, camera.mount)");
   if (s.has("out")) r.out = s.path("out");
   if (s.has("screenshot")) r.screenshot = s.path("screenshot");
   if (s.has("mcap")) {
@@ -300,9 +304,9 @@ const SettingsSchema& fakeEgmSchema() {
       numberKey("loss", 0, 1).defaultsTo("0").help("probability of losing a datagram, either way"),
       numberKey("delay_ms", 0, big).defaultsTo("0").help("added to every datagram"),
       numberKey("lag_ms", 0, 500)
-          .defaultsTo("0")
           .help("the joints follow EGM's control law through a first-order lag of this time constant (a real "
-                "controller's servo; 0: at once)"),
+                "controller's servo; 0: at once; default: the scenario's robot.lag_ms, or its robot file's "
+                "response.lag_ms)"),
       numberKey("jitter_ms", 0, big).defaultsTo("0").help("uniform 0..jitter on top"),
       numberKey("stamp_jitter_ms", 0, big)
           .defaultsTo("0")
@@ -345,7 +349,7 @@ int runFakeEgmCommand(const std::vector<std::string>& args) {
     fc.port_right = static_cast<int>(schema.integer(s, "egm.port_right"));
     fc.faults.loss = schema.number(s, "loss");
     fc.faults.delay_ms = schema.number(s, "delay_ms");
-    fc.lag_s = schema.number(s, "lag_ms") * 1e-3;
+    fc.lag_s = s.has("lag_ms") ? schema.number(s, "lag_ms") * 1e-3 : sc.robot_lag_s;
     fc.faults.jitter_ms = schema.number(s, "jitter_ms");
     fc.faults.stamp_jitter_ms = schema.number(s, "stamp_jitter_ms");
     fc.faults.attack = parseEgmAttack(s.text("attack"));

@@ -73,6 +73,8 @@ RunRecorder::RunRecorder(const Scenario& sc, const DualArmModel& world, long tic
       tool_ripple_(kRippleCutoffHz, sc.controller.control_rate_hz),
       master_ripple_(kRippleCutoffHz, sc.controller.control_rate_hz) {
   solve_times_.reserve(static_cast<size_t>(std::max(0L, ticks)));
+  const double believed = sc.controller.collision_config.table_height;
+  sum_.table_height_error_m = believed - sc.world_table_height.value_or(believed);
   // Every object's counter exists from the start (summary.json lists the zeros; no insertion in the loop).
   for (const SimBox& o : sc.occluders)
     occluded_by_.push_back(&sum_.occluded_ticks_by_object[o.name]);
@@ -136,7 +138,7 @@ void RunRecorder::placeBoxes(double t) {
 
 double RunRecorder::surfaceTruth() {
   const DualArmModel& model = model_;
-  const CollisionConfig& cc = sc_.controller.collision_config;
+  const double table = sc_.world_table_height.value_or(sc_.controller.collision_config.table_height);
   double min_distance = INFINITY;
   const size_t surfaces = box_vertices_.size() + 1;
   nearest_tool_distance_ = INFINITY;
@@ -163,8 +165,8 @@ double RunRecorder::surfaceTruth() {
   for (size_t ci = 0; ci < capsules_.size(); ++ci) {
     const PlacedCapsule& c = capsules_[ci];
     if (c.onBody()) continue;  // the body stands on the table; scenario loading keeps boxes out of it
-    if (std::isfinite(cc.table_height)) {
-      const double d = std::min(c.a.z(), c.b.z()) - c.radius - cc.table_height;
+    if (std::isfinite(table)) {
+      const double d = std::min(c.a.z(), c.b.z()) - c.radius - table;
       min_distance = std::min(min_distance, d);
       nearTool(ci, surfaces - 1, d);
       if (d < 0) penetrated(capsuleName(model, c) + "-table");

@@ -64,9 +64,15 @@ std::vector<KeySpec> scenarioKeys() {
       declareKey("robot.model", path).mandatory(),
       numbersKey("robot.q_camera", kArmDof).mandatory(),
       numbersKey("robot.q_tool", kArmDof).mandatory(),
-      integerKey("robot.latency_ticks", 0, 100).mandatory(),
+      integerKey("robot.latency_ticks", 0, 100)
+          .help("control ticks between a command sent and its execution (default: the robot file's "
+                "response.latency_ticks)"),
       numberKey("robot.lag_ms", 0, 500)
-          .help("the simulated joint servo's first-order lag on the commanded velocity (ms; 0: ideal)"),
+          .help("the simulated joint servo's first-order lag on the commanded velocity (ms; 0: ideal; "
+                "default: the robot file's response.lag_ms)"),
+      numberKey("world.table_offset", -0.05, 0.05)
+          .help("simulated runs: the world's table, and every object on it, stands this far above the "
+                "table the scenario states (m), and the controller is not told"),
       declareKey("camera.calibration", path).mandatory(),
       declareKey("camera.mount_error", text)
           .help("simulated runs: \"dx dy dz rx ry rz\" (m, degrees about the optical frame's x, y, z): the "
@@ -368,6 +374,17 @@ void readObjects(const Settings& s, const SettingsSchema& schema, Scenario& sc) 
     sc.controller.occluder_vertices.push_back(static_cast<int>(box.model->points.size()));
 }
 
+/// The simulated world's table: the stated one, or world.table_offset above it with the objects on it.
+void readWorld(const Settings& s, const SettingsSchema& schema, Scenario& sc) {
+  if (s.has("world.table_offset")) sc.world_table_offset = schema.number(s, "world.table_offset");
+  sc.world_table_height = sc.controller.collision_config.table_height + sc.world_table_offset;
+  sc.renderer.table_height = *sc.world_table_height;  // the rendered camera sees the world's table
+  if (sc.world_table_offset == 0.0) return;
+  sc.goal.position.z() += sc.world_table_offset;
+  for (SimBox& box : sc.occluders)
+    box.position.z() += sc.world_table_offset;
+}
+
 void readOperator(const Settings& s, const SettingsSchema& schema, Scenario& sc) {
   if (s.has("operator.replay") && !s.text("operator.replay").empty())
     sc.operator_replay = s.path("operator.replay");
@@ -401,8 +418,8 @@ void readRobot(const Settings& s, const SettingsSchema& schema, Scenario& sc) {
     sc.q0[i] = qc[i];
     sc.q0[kArmDof + i] = qt[i];
   }
+  const DualArmModel model = loadRobotModel(sc);
   {  // the start inside the model's joint limits (the simulated arm would refuse it at run time)
-    const DualArmModel model = loadRobotModel(sc);
     for (int i = 0; i < kDof; ++i)
       if (!(sc.q0[i] >= model.lowerLimits()[i] && sc.q0[i] <= model.upperLimits()[i])) {
         const char* key = i < kArmDof ? "robot.q_camera" : "robot.q_tool";
@@ -413,8 +430,12 @@ void readRobot(const Settings& s, const SettingsSchema& schema, Scenario& sc) {
         throw SettingsError(o.str());
       }
   }
-  sc.robot_latency_ticks = static_cast<int>(schema.integer(s, "robot.latency_ticks"));
-  sc.robot_lag_s = s.has("robot.lag_ms") ? schema.number(s, "robot.lag_ms") * 1e-3 : 0.0;
+  // The robot's response: the robot file's, unless the scenario states it.
+  const RobotDescription::Response& response = model.description().response;
+  sc.robot_latency_ticks = s.has("robot.latency_ticks")
+                               ? static_cast<int>(schema.integer(s, "robot.latency_ticks"))
+                               : response.latency_ticks;
+  sc.robot_lag_s = s.has("robot.lag_ms") ? schema.number(s, "robot.lag_ms") * 1e-3 : response.lag_s;
   // The controller compensates the latency it is told of (on hardware: the measured EGM latency).
   sc.controller.command_latency_ticks = sc.robot_latency_ticks;
 }
@@ -460,6 +481,7 @@ Scenario loadScenario(const std::string& file, const std::vector<std::string>& o
 
   readController(s, schema, sc);
   readObjects(s, schema, sc);
+  readWorld(s, schema, sc);
   readOperator(s, schema, sc);
   readRobot(s, schema, sc);
   readCamera(s, sc);

@@ -120,6 +120,12 @@ struct Scenario {
   /// camera.mount_error: the simulated camera's mount against the robot file's (its lMc times this), so that
   /// a calibration has a known answer; the controller is not told (simulated runs only).
   std::optional<Eigen::Isometry3d> camera_mount_error;
+  /// world.table_offset (m): the simulated world's table, and the objects on it (goal, occluders: their
+  /// positions here include it), this far above the stated table, which the controller keeps believing
+  /// (simulated runs only). world_table_height: the world's table, what the referee judges contacts by
+  /// (loadScenario sets it; unset, the controller's table is the world's).
+  double world_table_offset = 0.0;
+  std::optional<double> world_table_height;
   CameraIntrinsics camera;
 
   /// Where the measurements come from (vision.source; app/vision_source.h).

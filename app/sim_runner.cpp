@@ -84,6 +84,7 @@ void writeTruth(const SimSummary& s, nlohmann::json& j) {
   j["min_arm_distance_m"] = finiteOrNull(s.min_arm_distance_m);
   j["min_object_distance_m"] = finiteOrNull(s.min_object_distance_m);
   j["min_self_distance_m"] = finiteOrNull(s.min_self_distance_m);
+  j["table_height_error_m"] = s.table_height_error_m;
   j["collision_ticks"] = s.collision_ticks;
   j["collision_ticks_by_pair"] = s.collision_ticks_by_pair;
   j["sliding_ticks"] = s.sliding_ticks;
@@ -194,6 +195,7 @@ void readTruth(SummaryReader& r, SimSummary& s) {
   s.min_arm_distance_m = r.number(r.j, "min_arm_distance_m", INFINITY);
   s.min_object_distance_m = r.number(r.j, "min_object_distance_m", INFINITY);
   s.min_self_distance_m = r.number(r.j, "min_self_distance_m", INFINITY);
+  s.table_height_error_m = r.number(r.j, "table_height_error_m", 0.0);
   r.get("collision_ticks", s.collision_ticks);
   r.get("collision_ticks_by_pair", s.collision_ticks_by_pair);
   r.get("sliding_ticks", s.sliding_ticks);

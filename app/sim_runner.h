@@ -75,6 +75,9 @@ struct SimSummary {
   /// ticks the controller held the tool off a surface (ControlOutput::sliding).
   double min_arm_distance_m = INFINITY;
   double min_object_distance_m = INFINITY;
+  /// The table the controller believes in (stated, or camera.mount's) minus the world's (world.table_offset),
+  /// m.
+  double table_height_error_m = 0.0;
   /// The smallest distance between capsules of one arm, or of an arm and the body (the same pairs as the
   /// constraint's, selfPairs), m.
   double min_self_distance_m = INFINITY;

@@ -103,9 +103,12 @@ Eigen::Isometry3d fixedOffset(const urdf::ModelInterface& model, const std::stri
 /// The keys of a robot model file (data/robots/yumi.ini documents them).
 const SettingsSchema& robotFileSchema() {
   static const SettingsSchema schema = [] {
-    std::vector<KeySpec> keys = {
-        declareKey("urdf", KeyKind::path).mandatory(), declareKey("base_link", KeyKind::text).mandatory(),
-        choiceKey("camera_arm", {"left", "right"}).mandatory(), declareKey("body_collision", KeyKind::text)};
+    std::vector<KeySpec> keys = {declareKey("urdf", KeyKind::path).mandatory(),
+                                 declareKey("base_link", KeyKind::text).mandatory(),
+                                 choiceKey("camera_arm", {"left", "right"}).mandatory(),
+                                 declareKey("body_collision", KeyKind::text),
+                                 integerKey("response.latency_ticks", 0, 100),
+                                 numberKey("response.lag_ms", 0, 500)};
     for (const std::string side : {"left", "right"})
       for (const KeySpec& k :
            {declareKey(side + ".tool0_link", KeyKind::text).mandatory(),
@@ -331,6 +334,10 @@ RobotDescription loadRobotDescription(const std::string& model_file) {
   for (ArmSide side : {ArmSide::left, ArmSide::right})
     d.arms[static_cast<int>(side)] = loadArm(*model, model_file, s, d.base_link, side);
   d.body_capsules = parseCapsules(s, "body_collision", /*body=*/true);
+  const SettingsSchema& schema = robotFileSchema();
+  if (s.has("response.latency_ticks"))
+    d.response.latency_ticks = static_cast<int>(schema.integer(s, "response.latency_ticks"));
+  if (s.has("response.lag_ms")) d.response.lag_s = schema.number(s, "response.lag_ms") * 1e-3;
   if (!d.arm(d.camera_side).lMc)
     fail(model_file, std::string("camera_arm = ") + toString(d.camera_side) + " but [" +
                          toString(d.camera_side) + "] camera_link is empty");

@@ -81,6 +81,14 @@ struct RobotDescription {
   std::array<ArmDescription, 2> arms;    ///< indexed by ArmSide
   /// The body's collision shapes (the torso), base frame: optional key `body_collision`.
   std::vector<CollisionCapsule> body_capsules;
+  /// How the robot's joint servo answers a velocity reference ([response], optional; docs/calibration.md):
+  /// the control ticks between a command sent and its execution, and the first-order lag of the joints on
+  /// the commanded velocity (s). The simulated robot answers so, and the controller is told the latency; a
+  /// scenario's robot.latency_ticks and robot.lag_ms override them. Absent: an ideal servo.
+  struct Response {
+    int latency_ticks = 0;
+    double lag_s = 0.0;
+  } response;
 
   const ArmDescription& arm(ArmSide side) const { return arms[static_cast<int>(side)]; }
 };

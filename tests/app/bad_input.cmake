@@ -154,6 +154,8 @@ expect(2 "camera.lMc.*expected six numbers" ${SIM} --set camera.mount=${OUT}/mou
 expect(2 "camera.mount_error = '0.5 0 0 0 0 0'.*at most 0.1 m" ${SIM} "--set=camera.mount_error=0.5 0 0 0 0 0")
 expect(2 "camera.mount_error moves the simulated camera" run --headless --robot egm
        "--set=camera.mount_error=0.001 0 0 0 0 0")
+expect(2 "world.table_offset = '0.2'.*\\[-0.05, 0.05\\]" ${SIM} --set world.table_offset=0.2)
+expect(2 "world.table_offset moves the simulated table" run --headless --robot egm --set world.table_offset=0.003)
 # One that cannot be written: the run ends at once, the robot brought to rest, log.csv and summary.json
 # whole with the cause, exit 1.
 file(REMOVE_RECURSE ${OUT}/unwritable)

@@ -145,6 +145,27 @@ TEST_F(ModelFiles, UnknownKeyIsNamed) {
   EXPECT_NE(msg.find("right.tool_link"), std::string::npos) << msg;
 }
 
+// [response]: the shipped YuMi's 3 ticks and no lag; absent, an ideal servo; out of range, named.
+TEST_F(ModelFiles, TheServoResponseIsReadAndItsFaultsNamed) {
+  const RobotDescription shipped = loadRobotDescription(write());
+  EXPECT_EQ(shipped.response.latency_ticks, 3);
+  EXPECT_EQ(shipped.response.lag_s, 0.0);
+  const std::string original = ini;
+  ini = replaced(ini, "lag_ms = 0", "lag_ms = 25");
+  EXPECT_DOUBLE_EQ(loadRobotDescription(write()).response.lag_s, 0.025);
+  ini = replaced(replaced(original, "latency_ticks = 3\n", ""), "lag_ms = 0\n", "");
+  const RobotDescription ideal = loadRobotDescription(write());
+  EXPECT_EQ(ideal.response.latency_ticks, 0);
+  EXPECT_EQ(ideal.response.lag_s, 0.0);
+  ini = replaced(original, "lag_ms = 0", "lag_ms = -3");
+  std::string msg = loadError();
+  EXPECT_NE(msg.find("yumi.ini"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("response.lag_ms = '-3'"), std::string::npos) << msg;
+  ini = replaced(original, "latency_ticks = 3", "latency_ticks = 2.5");
+  msg = loadError();
+  EXPECT_NE(msg.find("response.latency_ticks = '2.5'"), std::string::npos) << msg;
+}
+
 TEST_F(ModelFiles, BadCameraArmValueIsNamed) {
   ini = replaced(ini, "camera_arm = right", "camera_arm = middle");
   const std::string msg = loadError();

@@ -26,6 +26,8 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 namespace clearview::app {
 namespace {
 
@@ -1378,6 +1380,45 @@ TEST(Family, ScatteredBoxesSucceed) {
 
 namespace clearview::app {
 namespace {
+
+// Issue 33: the robot's response is the robot file's ([response]) unless the scenario states it.
+TEST(RobotResponse, ComesFromTheRobotFileUnlessTheScenarioStatesIt) {
+  const fs::path dir = fs::temp_directory_path() / ("clearview_response_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const fs::path data = fs::path(scenarioFile("reach-behind-occluder")).parent_path().parent_path();
+  auto read = [](const fs::path& f) {
+    std::ifstream in(f);
+    std::stringstream text;
+    text << in.rdbuf();
+    return text.str();
+  };
+  auto replace = [](std::string text, const std::string& from, const std::string& to) {
+    const size_t at = text.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    return at == std::string::npos ? text : text.replace(at, from.size(), to);
+  };
+  std::string robot = read(data / "robots" / "yumi.ini");
+  robot = replace(robot, "urdf = yumi.urdf", "urdf = " + (data / "robots" / "yumi.urdf").string());
+  robot = replace(replace(robot, "latency_ticks = 3", "latency_ticks = 5"), "lag_ms = 0", "lag_ms = 20");
+  std::ofstream(dir / "robot.ini") << robot;
+  std::string scenario = read(data / "scenarios" / "reach-behind-occluder.ini");
+  scenario = replace(scenario, "model = ../robots/yumi.ini", "model = " + (dir / "robot.ini").string());
+  scenario = replace(scenario, "latency_ticks = 3\n", "");
+  for (size_t at; (at = scenario.find("= ../")) != std::string::npos;)
+    scenario.replace(at, 5, "= " + data.string() + "/");
+  std::ofstream(dir / "scenario.ini") << scenario;
+
+  const Scenario from_robot = loadScenario((dir / "scenario.ini").string(), {});
+  EXPECT_EQ(from_robot.robot_latency_ticks, 5);
+  EXPECT_EQ(from_robot.controller.command_latency_ticks, 5);
+  EXPECT_DOUBLE_EQ(from_robot.robot_lag_s, 0.020);
+  const Scenario stated =
+      loadScenario((dir / "scenario.ini").string(), {"robot.latency_ticks=2", "robot.lag_ms=7"});
+  EXPECT_EQ(stated.robot_latency_ticks, 2);
+  EXPECT_EQ(stated.controller.command_latency_ticks, 2);
+  EXPECT_DOUBLE_EQ(stated.robot_lag_s, 0.007);
+  fs::remove_all(dir);
+}
 
 // Issue 33: a robot that answers like a real one, 12 ms of delay and a 30 ms servo lag, costs the default
 // scenario no more than the lag itself (the controller solves from its own reference, ServoReference),
