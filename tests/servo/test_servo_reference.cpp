@@ -83,9 +83,8 @@ size_t laggedServoClamps(double lag_s, bool from_reference, double* end_gap, int
     const RobotState measured = robot.state();
     last = from_reference ? reference.state(measured, predictor, kDt) : predictor.predict(measured, kDt);
     if (reseeds && reference.reseeded()) ++*reseeds;
-    // At rest from kMoving on: the last half period's acceleration undone, then nothing.
-    JointVector qdd = k < kMoving ? bangBang(model, k, 1.0, 20) : JointVector::Zero();
-    if (k >= kMoving) qdd = -last.qd / kDt;  // the reference stops at once (within the bound: |qd| small)
+    // From kMoving on the reference brakes to rest as fast as the bounds allow, then stays there.
+    JointVector qdd = k < kMoving ? bangBang(model, k, 1.0, 20) : JointVector(-last.qd / kDt);
     qdd = qdd.cwiseMax(-model.accelerationLimits()).cwiseMin(model.accelerationLimits());
     JointCommand command;
     command.acceleration = qdd;
