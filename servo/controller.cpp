@@ -43,7 +43,7 @@ Controller::Controller(const DualArmModel& model, const CameraIntrinsics& camera
                        const ControllerConfig& config)
     : context_(model, camera, config),
       predictor_(config.command_latency_ticks),
-      reference_(config.command_latency_ticks, config.reference_tolerance,
+      reference_(config.reference_tolerance,
                  static_cast<int>(std::ceil(kReferenceWindow * config.control_rate_hz))),
       lag_(config.command_latency_ticks),
       solver_(createQpSolver(config.solver)),
@@ -382,8 +382,7 @@ void Controller::finishOutput(const JointVector& qd, ControlOutput& out) {
   ServoContext& c = context_;
   out.operator_release = c.memory.release.operator_release;
   was_sliding_ = out.sliding;
-  predictor_.sent(out.qp.qdd);
-  reference_.sent(out.qp.qdd, c.dt);
+  reference_.executed(predictor_.sent(out.qp.qdd), c.dt);
   out.occlusion_active = facts_.occlusion_active;
   out.tool_fov_active = facts_.tool_fov_active;
   out.inside_events = c.constraints.occlusion.insideEvents();

@@ -14,10 +14,12 @@ RobotState LatencyPredictor::predict(const RobotState& measured, double dt) cons
   return s;
 }
 
-void LatencyPredictor::sent(const JointVector& qdd) {
-  if (pending_.empty()) return;
+JointVector LatencyPredictor::sent(const JointVector& qdd) {
+  if (pending_.empty()) return qdd;
+  const JointVector executed = pending_[head_];
   pending_[head_] = qdd;
   head_ = (head_ + 1) % pending_.size();
+  return executed;
 }
 
 Observation LatencyPredictor::moveObservation(const Observation& obs, const CameraIntrinsics& camera,

@@ -21,8 +21,9 @@ class LatencyPredictor {
 
   /// The state after the in-flight accelerations, each held for dt (exact integration).
   RobotState predict(const RobotState& measured, double dt) const;
-  /// Records the acceleration just sent (the oldest in flight is then executed and dropped).
-  void sent(const JointVector& qdd);
+  /// Records the acceleration just sent; returns the one the robot executes now (the oldest in flight, then
+  /// dropped; at latency 0 the one just sent).
+  JointVector sent(const JointVector& qdd);
 
   /// Re-expresses image measurements taken in the camera frame `bMc_now` in the camera frame `bMc_then`.
   static Observation moveObservation(const Observation& obs, const CameraIntrinsics& camera,

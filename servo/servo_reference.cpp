@@ -5,10 +5,8 @@
 
 namespace clearview {
 
-ServoReference::ServoReference(int latency_ticks, double tolerance, int window_ticks)
-    : tolerance_(tolerance),
-      in_flight_(static_cast<size_t>(latency_ticks), JointVector::Zero()),
-      past_q_(static_cast<size_t>(window_ticks) + 1, JointVector::Zero()) {}
+ServoReference::ServoReference(double tolerance, int window_ticks)
+    : tolerance_(tolerance), past_q_(static_cast<size_t>(window_ticks) + 1, JointVector::Zero()) {}
 
 RobotState ServoReference::state(const RobotState& measured, const LatencyPredictor& predictor, double dt) {
   reseeded_ = false;
@@ -33,17 +31,11 @@ RobotState ServoReference::state(const RobotState& measured, const LatencyPredic
   return predictor.predict(at_feedback_, dt);
 }
 
-void ServoReference::sent(const JointVector& qdd, double dt) {
-  JointVector executed = qdd;  // at latency 0 the robot executes it at once
-  if (!in_flight_.empty()) {
-    executed = in_flight_[in_flight_next_];
-    in_flight_[in_flight_next_] = qdd;
-    in_flight_next_ = (in_flight_next_ + 1) % in_flight_.size();
-  }
+void ServoReference::executed(const JointVector& qdd, double dt) {
   // The simulated ideal servo's integration (SimulatedDualArm::step), term for term: on such a servo the
   // reference is its state to the last bit.
   for (int i = 0; i < kDof; ++i) {
-    const double qd_next = at_feedback_.qd[i] + executed[i] * dt;
+    const double qd_next = at_feedback_.qd[i] + qdd[i] * dt;
     at_feedback_.q[i] = at_feedback_.q[i] + 0.5 * (at_feedback_.qd[i] + qd_next) * dt;
     at_feedback_.qd[i] = qd_next;
   }

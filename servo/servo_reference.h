@@ -27,14 +27,14 @@ class ServoReference {
  public:
   /// `tolerance`: rad, the largest gap between a joint's feedback and the reference before a re-seed;
   /// `window_ticks`: how far back the feedback may trail the reference (a servo's lag).
-  ServoReference(int latency_ticks, double tolerance, int window_ticks);
+  ServoReference(double tolerance, int window_ticks);
 
   /// The state this tick's command will be executed in: the reference moved on by `predictor`'s commands
-  /// in flight (call once per tick, before sent()).
+  /// in flight (call once per tick, before executed()).
   RobotState state(const RobotState& measured, const LatencyPredictor& predictor, double dt);
-  /// Records the acceleration sent this tick; the one sent `latency` ticks ago moves the reference on, held
+  /// The acceleration the robot executes this tick (LatencyPredictor::sent's) moves the reference on, held
   /// for dt.
-  void sent(const JointVector& qdd, double dt);
+  void executed(const JointVector& qdd, double dt);
 
   /// Whether this tick's state() took the reference again from the feedback (the first tick aside).
   bool reseeded() const { return reseeded_; }
@@ -47,9 +47,7 @@ class ServoReference {
   bool have_ = false;
   bool reseeded_ = false;
   double gap_ = 0.0;
-  RobotState at_feedback_;              ///< the reference the feedback should show now
-  std::vector<JointVector> in_flight_;  ///< the last `latency` accelerations sent, a ring
-  size_t in_flight_next_ = 0;
+  RobotState at_feedback_;           ///< the reference the feedback should show now
   std::vector<JointVector> past_q_;  ///< at_feedback_'s q of the last window + 1 ticks, a ring
   size_t past_next_ = 0;             ///< the ring slot of this tick's
 };

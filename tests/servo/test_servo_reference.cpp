@@ -31,12 +31,25 @@ JointVector midRange(const DualArmModel& model) {
   return 0.5 * (model.lowerLimits() + model.upperLimits());
 }
 
+/// One tick as the controller ends it (Controller::finishOutput): the command for the state solved from,
+/// velocity qd + qdd dt with the acceleration, sent; the predictor and the reference told; the robot stepped.
+void sendAndStep(SimulatedDualArm& robot, LatencyPredictor& predictor, ServoReference& reference,
+                 const JointVector& qd, const JointVector& qdd) {
+  JointCommand command;
+  command.acceleration = qdd;
+  command.velocity = qd + qdd * kDt;
+  command.has_acceleration = true;
+  robot.send(command);
+  reference.executed(predictor.sent(qdd), kDt);
+  robot.step(kDt);
+}
+
 TEST(ServoReference, OnAnIdealServoItIsTheRobotsStateToTheLastBit) {
   const DualArmModel model = DualArmModel::load(test::yumiModelFile());
   SimulatedDualArmConfig config;
   config.latency_ticks = kLatency;
   SimulatedDualArm robot(model, midRange(model), config);
-  ServoReference reference(kLatency, 0.1, 25);
+  ServoReference reference(0.1, 25);
   LatencyPredictor predictor(kLatency);
   for (int k = 0; k < 600; ++k) {
     const RobotState measured = robot.state();
@@ -48,14 +61,7 @@ TEST(ServoReference, OnAnIdealServoItIsTheRobotsStateToTheLastBit) {
     EXPECT_EQ(s.q, from_feedback.q) << "tick " << k;
     EXPECT_EQ(s.qd, from_feedback.qd) << "tick " << k;
     const JointVector qdd = bangBang(model, k, 0.5, 40);
-    JointCommand command;
-    command.acceleration = qdd;
-    command.velocity = s.qd + qdd * kDt;
-    command.has_acceleration = true;
-    robot.send(command);
-    predictor.sent(qdd);
-    reference.sent(qdd, kDt);
-    robot.step(kDt);
+    sendAndStep(robot, predictor, reference, s.qd, qdd);
   }
   EXPECT_GT(robot.state().qd.cwiseAbs().maxCoeff(), 0.1);  // it moved
   for (FaultKind kind : {FaultKind::position_limit, FaultKind::velocity_limit, FaultKind::acceleration_limit,
@@ -74,7 +80,7 @@ size_t laggedServoClamps(double lag_s, bool from_reference, double* end_gap, int
   config.lag_s = lag_s;
   SimulatedDualArm robot(model, midRange(model), config);
   // A tolerance under the lag's trail (0.06 s at 0.6 rad/s): the window, not the tolerance, lets it trail.
-  ServoReference reference(kLatency, 0.01, 25);
+  ServoReference reference(0.01, 25);
   LatencyPredictor predictor(kLatency);
   if (reseeds) *reseeds = 0;
   constexpr int kMoving = 400, kTicks = 700;  // then at rest for 1.2 s, 40 lag time constants
@@ -86,14 +92,7 @@ size_t laggedServoClamps(double lag_s, bool from_reference, double* end_gap, int
     // From kMoving on the reference brakes to rest as fast as the bounds allow, then stays there.
     JointVector qdd = k < kMoving ? bangBang(model, k, 1.0, 20) : JointVector(-last.qd / kDt);
     qdd = qdd.cwiseMax(-model.accelerationLimits()).cwiseMin(model.accelerationLimits());
-    JointCommand command;
-    command.acceleration = qdd;
-    command.velocity = last.qd + qdd * kDt;
-    command.has_acceleration = true;
-    robot.send(command);
-    predictor.sent(qdd);
-    reference.sent(qdd, kDt);
-    robot.step(kDt);
+    sendAndStep(robot, predictor, reference, last.qd, qdd);
   }
   *end_gap = (robot.state().q - last.q).cwiseAbs().maxCoeff();
   return robot.faultCount(FaultKind::acceleration_limit);
@@ -116,7 +115,7 @@ TEST(ServoReference, ALaggedServoFollowsItsCommandsWithinTheLimitsAndEndsWhereTh
 
 TEST(ServoReference, ARobotThatStopsFollowingIsTakenAgainFromTheFeedback) {
   const DualArmModel model = DualArmModel::load(test::yumiModelFile());
-  ServoReference reference(kLatency, 0.05, 25);
+  ServoReference reference(0.05, 25);
   LatencyPredictor predictor(kLatency);
   RobotState held;  // the robot does not move, whatever it is sent
   held.q = midRange(model);
@@ -135,8 +134,7 @@ TEST(ServoReference, ARobotThatStopsFollowingIsTakenAgainFromTheFeedback) {
     } else {
       EXPECT_LE(reference.gap(), 0.05);
     }
-    predictor.sent(qdd);
-    reference.sent(qdd, kDt);
+    reference.executed(predictor.sent(qdd), kDt);
   }
   EXPECT_TRUE(reseeded);
   // 0.05 rad at 2 rad/s^2 from rest: sqrt(2 * 0.05 / 2) = 0.22 s of reference, 56 ticks, and then it is
