@@ -162,6 +162,10 @@ std::vector<ControllerKey> safetyKeys() {
       {range("occlusion_position_bound", 0, 100), occlusion(&O::rho_p)},
       {range("occlusion_velocity_bound", 0, 10000), occlusion(&O::rho_v)},
       {range("occlusion_exit_rate", 0.01, 1000), occlusion(&O::exit_lambda)},
+      {choiceKey("occlusion_cut_motion", {"fixed", "exact"}),
+       [](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
+         c.occlusion_config.exact_cut_motion = sc.choice(s, k) == "exact";
+       }},
       {range("occlusion_prune_margin", 0, 10000), occlusion(&O::prune_margin)},
       {range("grasp_zone", 0, 1), number(&C::grasp_zone)},
       {range("grasp_zone_margin", 0, 1), number(&C::grasp_zone_margin)},

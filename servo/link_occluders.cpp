@@ -59,6 +59,7 @@ void updateLinkOccluder(const DualArmModel& model, const CameraIntrinsics& camer
   const Eigen::Isometry3d cMb = model.bMc().inverse();
   std::array<Eigen::Vector3d, 8> cP;
   std::array<PointMotion, 8> motions;
+  std::array<ScalarMotion, 8> depths;
   int front = 0;
   for (int k = 0; k < 8; ++k) {
     cP[k] = cMb * corners[k];
@@ -67,15 +68,15 @@ void updateLinkOccluder(const DualArmModel& model, const CameraIntrinsics& camer
   // All behind the near plane: nothing of the link is seen and no crossing moves (4 in 10 of a cluttered
   // run's calls with a corner behind have all eight there).
   if (front == 0) {
-    out.updateFromMotions(camera, cP.data(), motions.data(), nullptr, 8, z_near);
+    out.updateFromMotions(camera, cP.data(), motions.data(), depths.data(), nullptr, 8, z_near);
     return;
   }
   const LinkOrigin origin = linkOrigin(model, box.link);
   for (int k = 0; k < 8; ++k)
     if (cP[k].z() >= z_near)
-      motions[k] = imagePointMotionCarried(model, camera, cP[k], carried(origin, corners[k]));
+      motions[k] = imagePointMotionCarried(model, camera, cP[k], carried(origin, corners[k]), &depths[k]);
   if (front == 8) {
-    out.updateFromMotions(camera, cP.data(), motions.data(), nullptr, 8, z_near);
+    out.updateFromMotions(camera, cP.data(), motions.data(), depths.data(), nullptr, 8, z_near);
     return;
   }
   // The link within z_near of the camera (it happens: the camera arm beside the tool arm's wrist): its
@@ -83,7 +84,7 @@ void updateLinkOccluder(const DualArmModel& model, const CameraIntrinsics& camer
   std::array<SpaceMotion, 8> space;
   for (int k = 0; k < 8; ++k)
     space[k] = cameraFrameMotion(model, cP[k], carried(origin, corners[k]));
-  out.updateFromMotions(camera, cP.data(), motions.data(), space.data(), 8, z_near);
+  out.updateFromMotions(camera, cP.data(), motions.data(), depths.data(), space.data(), 8, z_near);
 }
 
 }  // namespace clearview

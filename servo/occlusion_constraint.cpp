@@ -133,7 +133,9 @@ double OcclusionConstraint::applyPair(QpProblem& problem, int k, const OccluderR
   bool exact = pp.depth >= occluder->maxDepth();
   bool clip = false;
   int n = 0;
-  if (!exact && cut_.build(*occluder, pp.depth)) {
+  ScalarMotion still;
+  if (!pp.depth_motion) still.value(0) = pp.depth;
+  if (!exact && cut_.build(*occluder, pp.depth_motion ? *pp.depth_motion : still, config_.exact_cut_motion)) {
     n = cut_.hullSize();
     for (int i = 0; i < n; ++i)
       outline_[i] = &cut_.hullMotion(i);

@@ -19,6 +19,9 @@ struct OcclusionConfig {
   double rho_v = 20.0;  ///< bound on the relative velocity uncertainty |Delta_pdot|, px/s
   /// Rate of the exit barrier used while a point is inside the occluder's polygon, 1/s.
   double exit_lambda = 10.0;
+  /// How the cut outline's crossings move (OccluderCut): exactly (true), or held at their image
+  /// parameter on their segments (false, the default; docs/occlusion-constraint.md says why).
+  bool exact_cut_motion = false;
   /// Edge pruning: an edge gets no row while the lower bound of F_r along it exceeds what one tick can
   /// consume by this margin (px; see OcclusionConstraint and docs/occlusion-constraint.md). <= 0: no pruning.
   double prune_margin = 20.0;
@@ -46,6 +49,9 @@ struct ProtectedPoint {
   Eigen::Vector3d cP = Eigen::Vector3d::Zero();  ///< the point in the camera frame, m (for the ray cast)
   const char* name = "";  ///< identifies the point from tick to tick (a string literal: no allocation)
   unsigned ignore = 0;    ///< OccluderGroup bits this point is not protected against
+  /// `depth` with its kinematics (the cut of an occluder at the point's depth moves with it); null: the
+  /// depth held still.
+  const ScalarMotion* depth_motion = nullptr;
 };
 
 /// How the constraint treated a protected point at the last apply().

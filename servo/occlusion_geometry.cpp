@@ -23,6 +23,20 @@ constexpr int kGoldenIterations = 30;
 
 }  // namespace
 
+DistanceTerm SegmentCriterion::distanceTerm(double n) const {
+  // (n - rho_p)_+^2 - t_b rho_v (n + rho_p) is least at n* = rho_p + t_b rho_v / 2 and falls towards n*
+  // from below: as it stood, a point nearer the edge than n* satisfied its row by coming nearer still. Below
+  // n* the parabola is mirrored downwards (value and slope continuous at n*): it rises with n everywhere, and
+  // it is below the bound, so the criterion stays a lower bound of eq. (17). Nominal (both bounds 0): n^2.
+  const double reach = t_b * rho_v;
+  if (n >= knee()) {
+    const double shrunk = n - rho_p;
+    return {shrunk * shrunk - reach * (n + rho_p), 2.0 * shrunk - reach};
+  }
+  const double below = knee() - n;
+  return {-0.25 * reach * reach - 2.0 * reach * rho_p - below * below, 2.0 * below};
+}
+
 ParabolaCoefficients parabolaCoefficients(const Eigen::Vector2d& pa, const Eigen::Vector2d& pb,
                                           const Eigen::Vector2d& pt, const Eigen::Vector2d& va,
                                           const Eigen::Vector2d& vb, const Eigen::Vector2d& vt, double t_b) {
@@ -64,7 +78,10 @@ bool clipByDepth(const Eigen::Vector3d& Pa, const Eigen::Vector3d& Pb, double z,
 double SegmentCriterion::value(double s) const {
   const Eigen::Vector2d dv = d(s), dd = dRate(s);
   const double n = dv.norm();
-  const double shrunk = std::max(n - rho_p, 0.0);
+  if (n < knee())
+    return distanceTerm(n).value + t_b * dv.dot(dd) -
+           t_b * rho_p * std::sqrt(dd.squaredNorm() + kRateSmoothing * kRateSmoothing);
+  const double shrunk = n - rho_p;
   return shrunk * shrunk + t_b * dv.dot(dd) -
          t_b * rho_p * std::sqrt(dd.squaredNorm() + kRateSmoothing * kRateSmoothing) -
          t_b * rho_v * (n + rho_p);
@@ -115,12 +132,19 @@ double SegmentCriterion::row(double s, double delta, Eigen::Matrix<double, 1, kD
   const Eigen::Vector2d drift = (a->drift - t->drift) + s * (b->drift - a->drift);
   const double n = std::max(dv.norm(), kTinyDistance);
   const double rate_norm = std::sqrt(dd.squaredNorm() + kRateSmoothing * kRateSmoothing);
-  const double shrunk = std::max(n - rho_p, 0.0);
-  const double F = shrunk * shrunk + t_b * dv.dot(dd) - t_b * rho_p * rate_norm - t_b * rho_v * (n + rho_p);
   // dF/dt = w^T d'' + rest, with d'' = Jd qdd + drift.
   const Eigen::Vector2d w = t_b * dv - t_b * rho_p * dd / rate_norm;
   const double n_rate = dv.dot(dd) / n;  // d|d|/dt
-  const double rest = 2.0 * shrunk * n_rate + t_b * dd.squaredNorm() - t_b * rho_v * n_rate;
+  double F, rest;
+  if (n < knee()) {
+    const DistanceTerm term = distanceTerm(n);
+    F = term.value + t_b * dv.dot(dd) - t_b * rho_p * rate_norm;
+    rest = term.slope * n_rate + t_b * dd.squaredNorm();
+  } else {
+    const double shrunk = n - rho_p;
+    F = shrunk * shrunk + t_b * dv.dot(dd) - t_b * rho_p * rate_norm - t_b * rho_v * (n + rho_p);
+    rest = 2.0 * shrunk * n_rate + t_b * dd.squaredNorm() - t_b * rho_v * n_rate;
+  }
   E = w.transpose() * Jd;
   g = -delta * F - rest - w.dot(drift);
   return F;
@@ -138,7 +162,7 @@ void OccluderProjection::add(const DualArmModel& model, const CameraIntrinsics& 
   if (count_ == kMaxProjectedOccluderPoints) return;
   Point& p = points_[count_];
   p.cP = cP;
-  p.motion = imagePointMotion(model, camera, cP, PointCarrier::world, b_velocity, b_acceleration);
+  p.motion = imagePointMotion(model, camera, cP, PointCarrier::world, b_velocity, b_acceleration, &p.depth);
   pixels_[count_] = p.motion.value;
   min_depth_ = std::min(min_depth_, cP.z());
   max_depth_ = std::max(max_depth_, cP.z());
@@ -183,8 +207,7 @@ void OccluderProjection::update(const DualArmModel& model, const CameraIntrinsic
     if (back < 0)
       add(model, camera, P, b_velocity, b_acceleration);
     else
-      addWithMotion(P,
-                    nearPlaneCrossingMotion(camera, cV[front], space[front], cV[back], space[back], z_near));
+      addCrossing(P, nearPlaneCrossingMotion(camera, cV[front], space[front], cV[back], space[back], z_near));
   });
   finish();
 }
@@ -210,6 +233,8 @@ void OccluderProjection::updatePositions(const DualArmModel& model, const Camera
     p.cP = P;
     p.motion = PointMotion();
     p.motion.value = camera.toPixel(P.head<2>() / P.z());
+    p.depth = ScalarMotion();
+    p.depth.value(0) = P.z();
     pixels_[count_++] = p.motion.value;
     min_depth_ = std::min(min_depth_, P.z());
     max_depth_ = std::max(max_depth_, P.z());
@@ -251,10 +276,18 @@ void OccluderProjection::updateFromImage(const DualArmModel& model, const Camera
   finish();
 }
 
-void OccluderProjection::addWithMotion(const Eigen::Vector3d& cP, const PointMotion& motion) {
+void OccluderProjection::addCrossing(const Eigen::Vector3d& cP, const PointMotion& motion) {
+  ScalarMotion depth;
+  depth.value(0) = cP.z();
+  addWithMotion(cP, motion, depth);
+}
+
+void OccluderProjection::addWithMotion(const Eigen::Vector3d& cP, const PointMotion& motion,
+                                       const ScalarMotion& depth) {
   if (count_ == kMaxProjectedOccluderPoints) return;
   points_[count_].cP = cP;
   points_[count_].motion = motion;
+  points_[count_].depth = depth;
   pixels_[count_] = motion.value;
   min_depth_ = std::min(min_depth_, cP.z());
   max_depth_ = std::max(max_depth_, cP.z());
@@ -262,22 +295,22 @@ void OccluderProjection::addWithMotion(const Eigen::Vector3d& cP, const PointMot
 }
 
 void OccluderProjection::updateFromMotions(const CameraIntrinsics& camera, const Eigen::Vector3d* cP,
-                                           const PointMotion* motions, const SpaceMotion* space, int count,
-                                           double z_near) {
+                                           const PointMotion* motions, const ScalarMotion* depths,
+                                           const SpaceMotion* space, int count, double z_near) {
   if (count > kMaxOccluderVertices)
     throw std::length_error("occluder with " + std::to_string(count) + " vertices (at most " +
                             std::to_string(kMaxOccluderVertices) + ")");
   begin();
   forEachVisiblePoint(cP, count, z_near, [&](const Eigen::Vector3d& P, int front, int back) {
     if (back < 0) {
-      addWithMotion(P, motions[front]);
+      addWithMotion(P, motions[front], depths[front]);
       return;
     }
     if (!space)
       throw std::logic_error(
           "OccluderProjection::updateFromMotions: a vertex behind the near plane and no "
           "space motions for its crossings");
-    addWithMotion(P, nearPlaneCrossingMotion(camera, cP[front], space[front], cP[back], space[back], z_near));
+    addCrossing(P, nearPlaneCrossingMotion(camera, cP[front], space[front], cP[back], space[back], z_near));
   });
   finish();
 }
@@ -373,29 +406,86 @@ bool polygonContains(const PointMotion* const* v, int n, const Eigen::Vector2d& 
       n, [v](int i) -> const Eigen::Vector2d& { return v[i]->value; }, p, signed_distance);
 }
 
-bool OccluderCut::build(const OccluderProjection& occ, double z) {
+namespace {
+
+/// The image parameter of the crossing of segment a -> b with the plane at depth z, from the three depths
+/// x = (a_z, b_z, z) with a_z < z < b_z: the crossing is the 3D point of depth z on the segment, and its
+/// image point is p_a + s (p_b - p_a) with s = b_z (z - a_z) / (z (b_z - a_z)) exactly (perspective keeps
+/// lines but not ratios). With its gradient and Hessian in x, so that the crossing's image motion can follow
+/// the plane and the ends as they move.
+struct CrossingParameter {
+  double s = 0.0;
+  Eigen::Vector3d gradient = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d hessian = Eigen::Matrix3d::Zero();
+};
+
+CrossingParameter crossingParameter(double a, double b, double z) {
+  // s = u v with u = b / (b - a), v = 1 - a / z.
+  const double D = b - a, D2 = D * D, D3 = D2 * D;
+  const double u = b / D, v = 1.0 - a / z;
+  const Eigen::Vector3d gu(b / D2, -a / D2, 0.0), gv(-1.0 / z, 0.0, a / (z * z));
+  Eigen::Matrix3d Hu = Eigen::Matrix3d::Zero(), Hv = Eigen::Matrix3d::Zero();
+  Hu(0, 0) = 2.0 * b / D3;
+  Hu(0, 1) = Hu(1, 0) = -(a + b) / D3;
+  Hu(1, 1) = 2.0 * a / D3;
+  Hv(0, 2) = Hv(2, 0) = 1.0 / (z * z);
+  Hv(2, 2) = -2.0 * a / (z * z * z);
+  CrossingParameter c;
+  c.s = u * v;
+  c.gradient = v * gu + u * gv;
+  c.hessian = v * Hu + u * Hv + gu * gv.transpose() + gv * gu.transpose();
+  return c;
+}
+
+}  // namespace
+
+PointMotion cutCrossingMotion(const PointMotion& a, const ScalarMotion& a_depth, const PointMotion& b,
+                              const ScalarMotion& b_depth, const ScalarMotion& z) {
+  const CrossingParameter c = crossingParameter(a_depth.value(0), b_depth.value(0), z.value(0));
+  const Eigen::Vector3d x_rate(a_depth.rate(0), b_depth.rate(0), z.rate(0));
+  const double s_rate = c.gradient.dot(x_rate);
+  const Eigen::Matrix<double, 1, kDof> s_J =
+      c.gradient(0) * a_depth.J + c.gradient(1) * b_depth.J + c.gradient(2) * z.J;
+  const double s_drift = c.gradient(0) * a_depth.drift(0) + c.gradient(1) * b_depth.drift(0) +
+                         c.gradient(2) * z.drift(0) + x_rate.dot(c.hessian * x_rate);
+  // p = p_a + s (p_b - p_a): p'' = p_a'' + s Delta'' + 2 s' Delta' + s'' Delta.
+  const Eigen::Vector2d delta = b.value - a.value, delta_rate = b.rate - a.rate;
+  PointMotion m;
+  m.value = a.value + c.s * delta;
+  m.rate = a.rate + c.s * delta_rate + s_rate * delta;
+  m.J = a.J + c.s * (b.J - a.J) + delta * s_J;
+  m.drift = a.drift + c.s * (b.drift - a.drift) + 2.0 * s_rate * delta_rate + s_drift * delta;
+  return m;
+}
+
+bool OccluderCut::build(const OccluderProjection& occ, const ScalarMotion& z, bool exact_motion) {
   hull_size_ = 0;
   const int n = occ.pointCount();
   if (n > kMaxOccluderVertices) return false;
+  const double depth = z.value(0);
   int count = 0;
   for (int i = 0; i < n; ++i) {
     const OccluderProjection::Point& a = occ.point(i);
-    if (a.cP.z() >= z) continue;
+    if (a.cP.z() >= depth) continue;
     motions_[count] = a.motion;
     pixels_[count++] = a.motion.value;
     for (int j = 0; j < n; ++j) {
       const OccluderProjection::Point& b = occ.point(j);
-      if (b.cP.z() <= z) continue;
-      // Where a -> b reaches depth z, and its parameter on the image segment (perspective keeps lines).
-      const double sigma = (z - a.cP.z()) / (b.cP.z() - a.cP.z());
-      const Eigen::Vector3d P = a.cP + sigma * (b.cP - a.cP);
-      const double s =
-          nearestOnSegment(P.head<2>() / P.z(), a.cP.head<2>() / a.cP.z(), b.cP.head<2>() / b.cP.z());
+      if (b.cP.z() <= depth) continue;
       PointMotion& m = motions_[count];
-      m.value = a.motion.value + s * (b.motion.value - a.motion.value);
-      m.rate = a.motion.rate + s * (b.motion.rate - a.motion.rate);
-      m.J = a.motion.J + s * (b.motion.J - a.motion.J);
-      m.drift = a.motion.drift + s * (b.motion.drift - a.motion.drift);
+      if (exact_motion) {
+        m = cutCrossingMotion(a.motion, a.depth, b.motion, b.depth, z);
+      } else {
+        // Where a -> b reaches depth z, and its parameter on the image segment (perspective keeps lines).
+        const double sigma = (depth - a.cP.z()) / (b.cP.z() - a.cP.z());
+        const Eigen::Vector3d P = a.cP + sigma * (b.cP - a.cP);
+        const double s =
+            nearestOnSegment(P.head<2>() / P.z(), a.cP.head<2>() / a.cP.z(), b.cP.head<2>() / b.cP.z());
+        m.value = a.motion.value + s * (b.motion.value - a.motion.value);
+        m.rate = a.motion.rate + s * (b.motion.rate - a.motion.rate);
+        m.J = a.motion.J + s * (b.motion.J - a.motion.J);
+        m.drift = a.motion.drift + s * (b.motion.drift - a.motion.drift);
+      }
       pixels_[count++] = m.value;
     }
   }

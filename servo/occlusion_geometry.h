@@ -52,11 +52,19 @@ double parabolaMinimiser(const ParabolaCoefficients& c, double lo, double hi);
 /// parameter s (perspective preserves lines, not ratios).
 bool clipByDepth(const Eigen::Vector3d& Pa, const Eigen::Vector3d& Pb, double z, double& lo, double& hi);
 
+/// The part of the robust criterion that depends on n = |d| alone, and its derivative in n.
+struct DistanceTerm {
+  double value = 0.0, slope = 0.0;
+};
+
 /// Criterion (7) on a segment, in the robust form of eq. (17) (nominal when both bounds are 0), with
 /// d(s) = p_s - p_t:
-/// \f[ F_r(s) = (|d| - \rho_p)_+^2 + t_b d^T\dot d - t_b\rho_p|\dot d| - t_b\rho_v(|d| + \rho_p) \f]
+/// \f[ F_r(s) = \phi(|d|) + t_b d^T\dot d - t_b\rho_p|\dot d|, \quad
+///     \phi(n) = (n - \rho_p)^2 - t_b\rho_v(n + \rho_p) \ (n \ge n^*), \quad
+///     \phi(n^*) - (n^* - n)^2 \ (n < n^*), \quad n^* = \rho_p + t_b\rho_v/2 \f]
 /// a lower bound of \f$ |d+\Delta_p|^2 + t_b (d+\Delta_p)^T(\dot d+\Delta_{\dot p}) \f$ over every
-/// \f$ |\Delta_p| \le \rho_p, |\Delta_{\dot p}| \le \rho_v \f$ (docs/occlusion-constraint.md derives it).
+/// \f$ |\Delta_p| \le \rho_p, |\Delta_{\dot p}| \le \rho_v \f$ that rises with |d| everywhere
+/// (docs/occlusion-constraint.md derives it).
 struct SegmentCriterion {
   const PointMotion* a = nullptr;
   const PointMotion* b = nullptr;
@@ -68,6 +76,10 @@ struct SegmentCriterion {
   Eigen::Vector2d d(double s) const { return (a->value - t->value) + s * (b->value - a->value); }
   Eigen::Vector2d dRate(double s) const { return (a->rate - t->rate) + s * (b->rate - a->rate); }
   double value(double s) const;
+  /// phi(n) and phi'(n) (see above).
+  DistanceTerm distanceTerm(double n) const;
+  /// n*, where the distance term is least as derived and below which it is mirrored.
+  double knee() const { return rho_p + 0.5 * t_b * rho_v; }
   /// The minimiser of value() over [lo, hi]: the parabola rule when nominal, a grid plus golden-section
   /// search when robust (F_r is no parabola).
   double minimiser(double lo, double hi) const;
@@ -88,6 +100,7 @@ class OccluderProjection {
   struct Point {
     Eigen::Vector3d cP;  ///< in the camera frame
     PointMotion motion;  ///< image point and kinematics
+    ScalarMotion depth;  ///< cP.z with its kinematics (constant for a near-plane crossing)
   };
 
   /// Recomputes from the occluder's vertices in the base frame and its known linear velocity and
@@ -112,13 +125,14 @@ class OccluderProjection {
                        const Eigen::Vector3d& b_acceleration = Eigen::Vector3d::Zero(),
                        double z_near = kOccluderNearPlane);
 
-  /// The same from camera-frame points with their image motions already known (a tool-arm link's box:
-  /// servo/link_occluders.h). Where part of it is behind z_near, each near-plane crossing moves as
-  /// nearPlaneCrossingMotion() says, from the ends' motions in space (`space`, one per vertex; may be null
-  /// only when every vertex is in front of z_near, else std::logic_error).
+  /// The same from camera-frame points with their image motions and their depths' motions already known
+  /// (a tool-arm link's box: servo/link_occluders.h; both read only for vertices in front of z_near). Where
+  /// part of it is behind z_near, each near-plane crossing moves as nearPlaneCrossingMotion() says, from the
+  /// ends' motions in space (`space`, one per vertex; may be null only when every vertex is in front of
+  /// z_near, else std::logic_error).
   void updateFromMotions(const CameraIntrinsics& camera, const Eigen::Vector3d* cP,
-                         const PointMotion* motions, const SpaceMotion* space, int count,
-                         double z_near = kOccluderNearPlane);
+                         const PointMotion* motions, const ScalarMotion* depths, const SpaceMotion* space,
+                         int count, double z_near = kOccluderNearPlane);
 
   int hullSize() const { return hull_size_; }
   const Point& hullPoint(int i) const { return points_[hull_[i]]; }
@@ -166,7 +180,9 @@ class OccluderProjection {
   void add(const DualArmModel& model, const CameraIntrinsics& camera, const Eigen::Vector3d& cP,
            const Eigen::Vector3d& b_velocity, const Eigen::Vector3d& b_acceleration);
   void finish();
-  void addWithMotion(const Eigen::Vector3d& cP, const PointMotion& motion);
+  void addWithMotion(const Eigen::Vector3d& cP, const PointMotion& motion, const ScalarMotion& depth);
+  /// A near-plane crossing (its depth is z_near for good).
+  void addCrossing(const Eigen::Vector3d& cP, const PointMotion& motion);
   void computeMoments() const;
   /// The vertices in the camera frame (refusing more than kMaxOccluderVertices).
   static void toCamera(const DualArmModel& model, const Eigen::Vector3d* b_vertices, int count,
@@ -203,6 +219,15 @@ PointMotion nearPlaneCrossingMotion(const CameraIntrinsics& camera, const Eigen:
 bool polygonContains(const PointMotion* const* vertices, int count, const Eigen::Vector2d& p,
                      double* signed_distance = nullptr);
 
+/// The image motion of the point where segment a -> b (a nearer than the plane, b farther) reaches the
+/// plane at depth z, from the ends' image motions and depths and the plane's depth, all moving: the
+/// crossing slides along the segment as they change (when the camera is a few centimetres from a link,
+/// faster than the ends move; a crossing held at a fixed parameter let a wrist's cut run over the TCP past
+/// its rows). Exact: the crossing's image point is p_a + s (p_b - p_a) with
+/// s = b_z (z - a_z) / (z (b_z - a_z)).
+PointMotion cutCrossingMotion(const PointMotion& a, const ScalarMotion& a_depth, const PointMotion& b,
+                              const ScalarMotion& b_depth, const ScalarMotion& z);
+
 /// The part of an occluder's solid closer to the camera than a depth z, projected: the convex hull of the
 /// vertices closer than z and of the points where the segments from those to the farther ones reach depth z
 /// (every edge of the solid is such a segment, and every such segment lies inside the convex solid, so the
@@ -210,13 +235,16 @@ bool polygonContains(const PointMotion* const* vertices, int count, const Eigen:
 /// this outline. The paper's depth rule clips only the occluder's own outline: when the camera comes close
 /// and a point lies within the occluder's depth range, the cut's face at depth z bounds the hidden region
 /// where no clipped outline edge is, and a point could be carried into it past every row (measured on the
-/// cluttered-table family). Each crossing point moves as the point of its image segment at fixed parameter
-/// (the depth rule's own approximation). No allocation.
+/// cluttered-table family). With `exact_motion` each crossing point moves as the crossing does
+/// (cutCrossingMotion: along its segment as the ends' depths and the plane's depth z, the protected
+/// point's, change); without, as the point of its image segment at a fixed parameter (the depth rule's own
+/// approximation, the default: docs/occlusion-constraint.md). No allocation.
 class OccluderCut {
  public:
-  /// Builds the cut of `occluder` at depth z; false (and empty) when the occluder has more projected points
-  /// than kMaxOccluderVertices (part of it behind the near plane), or none is closer than z.
-  bool build(const OccluderProjection& occluder, double z);
+  /// Builds the cut of `occluder` at depth z (with its kinematics); false (and empty) when the occluder has
+  /// more projected points than kMaxOccluderVertices (part of it behind the near plane), or none is closer
+  /// than z.
+  bool build(const OccluderProjection& occluder, const ScalarMotion& z, bool exact_motion);
   int hullSize() const { return hull_size_; }
   const PointMotion& hullMotion(int i) const { return motions_[hull_[i]]; }
 

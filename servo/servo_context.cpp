@@ -99,11 +99,13 @@ void ServoConstraints::bind(const ServoFeatures& f) {
   protected_points.clear();  // keeps its capacity: no allocation in the loop
   // The gripper cannot hide the TCP it carries.
   if (f.tool_projectable)
-    protected_points.push_back({&f.tool, f.tool_depth, f.tool_c, "tool", kTcpLinkOccluder});
+    protected_points.push_back(
+        {&f.tool, f.tool_depth, f.tool_c, "tool", kTcpLinkOccluder, &f.tool_depth_motion});
   // Within the grasp zone the gripper must come over the goal: the links do not count against it there.
   if (f.goal_seen)
     protected_points.push_back({&f.goal_centroid, f.goal_depth, f.goal_c, "goal",
-                                f.in_grasp_zone ? unsigned{kTcpLinkOccluder | kArmLinkOccluder} : 0u});
+                                f.in_grasp_zone ? unsigned{kTcpLinkOccluder | kArmLinkOccluder} : 0u,
+                                &f.goal_depth_motion});
   occlusion.setProtectedPoints(protected_points);
   occluders.clear();
   for (int id = 0; id < f.object_count; ++id)
@@ -213,7 +215,20 @@ void ServoFeatures::updatePoints(const DualArmModel& model, const CameraIntrinsi
     goal_depth += p.depth;
   }
   goal_seen = goal_count >= 3;
-  if (goal_count > 0) goal_depth /= goal_count;
+  goal_depth_motion = ScalarMotion();
+  if (goal_count > 0) {
+    goal_depth /= goal_count;
+    for (int i = 0; i < goal_count; ++i) {
+      goal_depth_motion.rate += goal_vertex_depths[i].rate;
+      goal_depth_motion.J += goal_vertex_depths[i].J;
+      goal_depth_motion.drift += goal_vertex_depths[i].drift;
+    }
+    const double share = 1.0 / goal_count;
+    goal_depth_motion.rate *= share;
+    goal_depth_motion.J *= share;
+    goal_depth_motion.drift *= share;
+  }
+  goal_depth_motion.value(0) = goal_depth;
   if (goal_seen) {
     goal_area = polygonArea(goal_vertices.data(), goal_count);
     goal_centroid = polygonCentroid(goal_vertices.data(), goal_count);

@@ -48,7 +48,8 @@ struct ServoFeatures {
   std::array<PointMotion, kMaxGoalVertices> goal_vertices;
   std::array<ScalarMotion, kMaxGoalVertices> goal_vertex_depths;
   int goal_count = 0;
-  double goal_depth = 0.0;  ///< mean depth of the goal vertices
+  double goal_depth = 0.0;         ///< mean depth of the goal vertices
+  ScalarMotion goal_depth_motion;  ///< goal_depth with its kinematics (the mean of goal_vertex_depths')
   ScalarMotion goal_area;
   PointMotion goal_centroid;
   /// The goal centroid at the goal's mean depth, camera frame, m.

@@ -19,6 +19,7 @@
 #include <array>
 #include <cstdio>
 #include <map>
+#include <tuple>
 
 namespace clearview {
 namespace {
@@ -481,7 +482,7 @@ TEST_F(Occlusion, TheCutOutlineIsExactlyWhereAPointIsHidden) {
   auto blocked = [&](const Eigen::Vector3d& P) {  // the segment camera -> P, in the box's frame
     return segmentMeetsBox(R.transpose() * -centre, R.transpose() * P, half);
   };
-  OccluderCut cut;
+  OccluderCut cut, exact_cut;
   std::array<const PointMotion*, kMaxProjectedOccluderPoints + 1> outline{};
   std::uniform_real_distribution<double> sym(-1, 1);
   int hidden = 0, checked = 0, clipped_rule_blind = 0;
@@ -490,7 +491,16 @@ TEST_F(Occlusion, TheCutOutlineIsExactlyWhereAPointIsHidden) {
     if (solid(P) || P.z() <= occ.minDepth() || P.z() >= occ.maxDepth()) continue;
     const Eigen::Vector2d p = camera.toPixel(P.head<2>() / P.z());
     // Rounding at the outline itself: leave a 1e-3 px band.
-    ASSERT_TRUE(cut.build(occ, P.z()));
+    ScalarMotion depth;
+    depth.value(0) = P.z();
+    ASSERT_TRUE(cut.build(occ, depth, false));
+    // The exact crossing motion (occlusion_cut_motion = exact) places the same outline (its crossings
+    // computed another way: a vertex all but on the hull may be in one and not the other).
+    ASSERT_TRUE(exact_cut.build(occ, depth, true));
+    for (int i = 0; i < exact_cut.hullSize(); ++i)
+      outline[i] = &exact_cut.hullMotion(i);
+    double sd_exact;
+    const bool inside_exact = polygonContains(outline.data(), exact_cut.hullSize(), p, &sd_exact);
     for (int i = 0; i < cut.hullSize(); ++i)
       outline[i] = &cut.hullMotion(i);
     double sd;
@@ -500,6 +510,9 @@ TEST_F(Occlusion, TheCutOutlineIsExactlyWhereAPointIsHidden) {
     ++checked;
     hidden += truth;
     ASSERT_EQ(inside, truth) << "point " << P.transpose() << " at " << sd << " px from the cut outline";
+    if (std::abs(sd_exact) >= 1e-3) {
+      ASSERT_EQ(inside_exact, truth) << "point " << P.transpose() << " (exact crossing motion)";
+    }
     // The depth rule's margin: distance to the closer parts of the whole outline's edges.
     double clipped = INFINITY;
     for (int i = 0; i < occ.hullSize(); ++i) {
@@ -515,6 +528,108 @@ TEST_F(Occlusion, TheCutOutlineIsExactlyWhereAPointIsHidden) {
   EXPECT_GT(hidden, 200);
   EXPECT_LT(hidden, checked - 200);
   EXPECT_GT(clipped_rule_blind, 10) << "hidden points more than 20 px from every clipped edge";
+}
+
+// The cut's crossings move as the crossing does: where a segment between two of the box's vertices reaches
+// the protected point's depth, the crossing slides along the segment as the camera and the point move.
+// cutCrossingMotion against finite differences of the exact crossing along simulated trajectories, close to
+// the camera (where the slide is fast); the crossing held at a fixed image parameter, as the cut's points
+// moved before, is far off there.
+TEST_F(Occlusion, CutCrossingsMoveAsTheCrossingDoes) {
+  const auto box = [&] { return boxInView({0.02, 0.01, 0.12}, {0.03, 0.03, 0.05}); };
+  int checked = 0;
+  double worst = 0, worst_fixed = 0;
+  for (int n = 0; n < 40; ++n) {
+    test::RandomState s = test::randomState(model, rng, 0.3);
+    s.q = viewingConfiguration() + 0.05 * JointVector::Random();
+    model.update(s.q, s.qd);
+    const std::array<Eigen::Vector3d, 8> bV = box();
+    const Eigen::Vector3d bP = model.bMc() * Eigen::Vector3d(0.01, 0.0, 0.12);  // the plane's point
+    // The exact crossing of vertices i -> j with the plane through bP, at the model's state.
+    auto exact = [&](int i, int j) {
+      const Eigen::Isometry3d cMb = model.bMc().inverse();
+      const Eigen::Vector3d a = cMb * bV[i], b = cMb * bV[j];
+      const double z = (cMb * bP).z(), sigma = (z - a.z()) / (b.z() - a.z());
+      const Eigen::Vector3d C = a + sigma * (b - a);
+      return Eigen::Vector2d(camera.toPixel(C.head<2>() / C.z()));
+    };
+    auto motionAt = [&](int i, int j) {
+      const Eigen::Isometry3d cMb = model.bMc().inverse();
+      ScalarMotion da, db, dz;
+      const PointMotion a = imagePointMotion(model, camera, cMb * bV[i], PointCarrier::world,
+                                             Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), &da);
+      const PointMotion b = imagePointMotion(model, camera, cMb * bV[j], PointCarrier::world,
+                                             Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), &db);
+      imagePointMotion(model, camera, cMb * bP, PointCarrier::world, Eigen::Vector3d::Zero(),
+                       Eigen::Vector3d::Zero(), &dz);
+      return std::make_tuple(cutCrossingMotion(a, da, b, db, dz), a, b);
+    };
+    const Eigen::Isometry3d cMb = model.bMc().inverse();
+    const double z = (cMb * bP).z();
+    const double h = 1e-4;
+    const double ts[5] = {-2 * h, -h, 0, h, 2 * h};
+    for (int i = 0; i < 8; ++i)
+      for (int j = 0; j < 8; ++j) {
+        if (!((cMb * bV[i]).z() < z - 1e-3 && (cMb * bV[j]).z() > z + 1e-3)) continue;
+        model.update(s.q, s.qd);
+        const auto [m, a, b] = motionAt(i, j);
+        ASSERT_LT((m.value - exact(i, j)).norm(), 1e-9);
+        std::array<Eigen::Vector2d, 5> value, rate;
+        for (int k = 0; k < 5; ++k) {
+          model.update(s.q + s.qd * ts[k] + 0.5 * s.qdd * ts[k] * ts[k], s.qd + s.qdd * ts[k]);
+          value[k] = exact(i, j);
+          rate[k] = std::get<0>(motionAt(i, j)).rate;
+        }
+        auto fd = [&](const std::array<Eigen::Vector2d, 5>& f) {
+          return Eigen::Vector2d((8 * (f[3] - f[1]) - (f[4] - f[0])) / (12 * h));
+        };
+        const Eigen::Vector2d v = fd(value), acc = fd(rate);
+        EXPECT_LT((m.rate - v).norm(), 1e-5 * std::max(1.0, v.norm())) << "pair " << i << "-" << j;
+        EXPECT_LT((m.J * s.qdd + m.drift - acc).norm(), 1e-4 * std::max(1.0, acc.norm()))
+            << "pair " << i << "-" << j;
+        worst = std::max(worst, (m.rate - v).norm() / std::max(1.0, v.norm()));
+        const double s_fixed = nearestOnSegment(m.value, a.value, b.value);
+        const Eigen::Vector2d fixed = a.rate + s_fixed * (b.rate - a.rate);
+        worst_fixed = std::max(worst_fixed, (fixed - v).norm() / std::max(1.0, v.norm()));
+        ++checked;
+      }
+  }
+  model.update(viewingConfiguration(), JointVector::Zero());
+  std::printf("cut crossings checked: %d; worst relative rate error %.2g (held at a fixed parameter: %.2g)\n",
+              checked, worst, worst_fixed);
+  EXPECT_GT(checked, 100);
+  EXPECT_GT(worst_fixed, 0.1);
+}
+
+// The robust criterion rises with the distance to the edge everywhere. As derived first, its distance
+// term (|d| - rho_p)_+^2 - t_b rho_v (|d| + rho_p) was least at n* = rho_p + t_b rho_v / 2 and fell towards
+// n* from below: a point within n* of an edge satisfied its row by coming nearer (the tool arm's wrist ran
+// over the TCP so). Below n* the term is mirrored downwards, continuous with its slope, and stays below the
+// derived bound (so the soundness tests above still hold).
+TEST(OcclusionGeometry, TheRobustDistanceTermRisesWithTheDistance) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> unit(0, 1);
+  for (int k = 0; k < 200; ++k) {
+    SegmentCriterion crit;
+    crit.t_b = 0.1 + 0.5 * unit(rng);
+    crit.rho_p = k % 10 == 0 ? 0.0 : 5 * unit(rng);
+    crit.rho_v = k % 7 == 0 ? 0.0 : 40 * unit(rng);
+    double previous = -INFINITY;
+    for (double n = 0; n < 60; n += 0.05) {
+      const DistanceTerm t = crit.distanceTerm(n);
+      const double shrunk = std::max(n - crit.rho_p, 0.0);
+      const double derived = shrunk * shrunk - crit.t_b * crit.rho_v * (n + crit.rho_p);
+      EXPECT_LE(t.value, derived + 1e-9) << "n " << n;
+      EXPECT_GE(t.slope, 0.0) << "n " << n;
+      EXPECT_GT(t.value, previous) << "n " << n;
+      const double e = 1e-6;
+      EXPECT_NEAR(t.slope, (crit.distanceTerm(n + e).value - crit.distanceTerm(n - e).value) / (2 * e), 1e-5);
+      if (n >= crit.rho_p + 0.5 * crit.t_b * crit.rho_v) {
+        EXPECT_NEAR(t.value, derived, 1e-9);
+      }
+      previous = t.value;
+    }
+  }
 }
 
 // Pruning (OcclusionConfig::prune_margin) drops only edges along which the criterion stays positive, and
