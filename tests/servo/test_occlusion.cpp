@@ -632,6 +632,56 @@ TEST(OcclusionGeometry, TheRobustDistanceTermRisesWithTheDistance) {
   }
 }
 
+// The row below n* predicts the criterion's rate: points within n* of a segment, moving with random
+// Jacobians and drifts, F_r at fixed s along the motion against the row's E qdd + rest (as the test above
+// does on the robot, where points this near an edge seldom occur).
+TEST(OcclusionGeometry, TheRowBelowTheKneePredictsTheCriterionsRate) {
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> unit(0, 1), sym(-1, 1);
+  int checked = 0;
+  for (int k = 0; k < 200; ++k) {
+    std::array<PointMotion, 3> m;
+    for (PointMotion& p : m) {
+      p.value << 100 * sym(rng), 100 * sym(rng);
+      p.rate << 30 * sym(rng), 30 * sym(rng);
+      p.J = Eigen::Matrix<double, 2, kDof>::Random() * 50;
+      p.drift << 100 * sym(rng), 100 * sym(rng);
+    }
+    // The protected point within n* of the segment's middle.
+    const Eigen::Vector2d mid = 0.5 * (m[0].value + m[1].value),
+                          along = (m[1].value - m[0].value).normalized();
+    const double t_b = 0.3, rho_p = 1 + 3 * unit(rng), rho_v = 10 + 30 * unit(rng), delta = 8;
+    const double knee = rho_p + 0.5 * t_b * rho_v;
+    m[2].value = mid + knee * unit(rng) * Eigen::Vector2d(-along.y(), along.x());
+    const JointVector qdd = JointVector::Random();
+    auto at = [&](double tau) {
+      std::array<PointMotion, 3> q = m;
+      for (int i = 0; i < 3; ++i) {
+        const Eigen::Vector2d acc = m[i].J * qdd + m[i].drift;
+        q[i].value = m[i].value + m[i].rate * tau + 0.5 * acc * tau * tau;
+        q[i].rate = m[i].rate + acc * tau;
+      }
+      return q;
+    };
+    const SegmentCriterion crit{&m[0], &m[1], &m[2], t_b, rho_p, rho_v};
+    const double s = 0.5;
+    if (!(crit.d(s).norm() < knee)) continue;
+    Eigen::Matrix<double, 1, kDof> E;
+    double g;
+    const double F = crit.row(s, delta, E, g);
+    const double predicted = E.dot(qdd) - g - delta * F;
+    const double h = 1e-5;
+    const auto plus = at(h), minus = at(-h);
+    const SegmentCriterion cp{&plus[0], &plus[1], &plus[2], t_b, rho_p, rho_v};
+    const SegmentCriterion cm{&minus[0], &minus[1], &minus[2], t_b, rho_p, rho_v};
+    const double rate = (cp.value(s) - cm.value(s)) / (2 * h);
+    EXPECT_NEAR(predicted, rate, 1e-4 * std::max(1.0, std::abs(rate))) << "case " << k;
+    EXPECT_NEAR(F, crit.value(s), 1e-9);
+    ++checked;
+  }
+  EXPECT_GT(checked, 150);
+}
+
 // Pruning (OcclusionConfig::prune_margin) drops only edges along which the criterion stays positive, and
 // row counts follow what is near the point, not how many occluders there are.
 TEST_F(Occlusion, FarEdgesArePrunedAndOnlyThose) {
