@@ -192,7 +192,7 @@ class OccluderProjection {
   template <class Visit>
   static void forEachVisiblePoint(const Eigen::Vector3d* cV, int count, double z_near, Visit visit);
 
-  std::array<Point, kMaxProjectedOccluderPoints> points_;  // (the largest member: ~25 kB)
+  std::array<Point, kMaxProjectedOccluderPoints> points_;  // (the largest member: ~36 kB)
   std::array<Eigen::Vector2d, kMaxProjectedOccluderPoints> pixels_;
   std::array<int, kMaxProjectedOccluderPoints + 1> hull_{};
   std::array<int, kMaxProjectedOccluderPoints> scratch_{};
