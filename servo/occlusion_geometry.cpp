@@ -81,6 +81,8 @@ double SegmentCriterion::value(double s) const {
   if (n < knee())
     return distanceTerm(n).value + t_b * dv.dot(dd) -
            t_b * rho_p * std::sqrt(dd.squaredNorm() + kRateSmoothing * kRateSmoothing);
+  // From n* on, distanceTerm()'s value written out in the order the criterion always summed it, so that
+  // rows from n* on are the same to the bit as before the mirror (runs compared with compare_runs.sh).
   const double shrunk = n - rho_p;
   return shrunk * shrunk + t_b * dv.dot(dd) -
          t_b * rho_p * std::sqrt(dd.squaredNorm() + kRateSmoothing * kRateSmoothing) -
@@ -140,7 +142,7 @@ double SegmentCriterion::row(double s, double delta, Eigen::Matrix<double, 1, kD
     const DistanceTerm term = distanceTerm(n);
     F = term.value + t_b * dv.dot(dd) - t_b * rho_p * rate_norm;
     rest = term.slope * n_rate + t_b * dd.squaredNorm();
-  } else {
+  } else {  // distanceTerm() written out, as in value()
     const double shrunk = n - rho_p;
     F = shrunk * shrunk + t_b * dv.dot(dd) - t_b * rho_p * rate_norm - t_b * rho_v * (n + rho_p);
     rest = 2.0 * shrunk * n_rate + t_b * dd.squaredNorm() - t_b * rho_v * n_rate;
