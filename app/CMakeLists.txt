@@ -18,6 +18,7 @@ add_library(clearview_app STATIC
   bench_track.cpp
   calibrate_command.cpp
   camera_view.cpp
+  controller_stats.cpp
   image_draw.cpp
   image_input.cpp
   command_settings.cpp
@@ -44,6 +45,7 @@ add_library(clearview_app STATIC
   run_motion.cpp
   run_output.cpp
   run_recorder.cpp
+  run_summary.cpp
   run_vision.cpp
   vision_source.cpp
   sim_runner.cpp

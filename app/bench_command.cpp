@@ -173,12 +173,12 @@ SimFigures runSimCase(const SimCase& c) {
     opt.out_dir = (fs::temp_directory_path() / "clearview-bench-sim").string();
     opt.progress = false;
     opt.plots = false;
-    const SimSummary s = runSimulation(sc, opt);
-    f.rtf.push_back(s.sim_time_s / s.wall_time_s);
-    f.render_ms_p50 = std::max(f.render_ms_p50, s.render_ms_p50);
-    f.vision_ms_p50 = std::max(f.vision_ms_p50, s.vision_ms_p50);
+    const RunSummary s = runSimulation(sc, opt);
+    f.rtf.push_back(s.run.sim_time_s / s.run.wall_time_s);
+    f.render_ms_p50 = std::max(f.render_ms_p50, s.vision.render_ms_p50);
+    f.vision_ms_p50 = std::max(f.vision_ms_p50, s.vision.tracker_ms_p50);
     f.success = f.success && s.success();
-    f.collision_ticks += s.collision_ticks;
+    f.collision_ticks += s.truth->collision_ticks;
   }
   std::sort(f.rtf.begin(), f.rtf.end());
   return f;

@@ -21,7 +21,9 @@ struct OutputTick {
   bool has_image = false;  ///< a camera image went along with this tick (set by RunOutput::push)
   JointVector q = JointVector::Zero(), qd = JointVector::Zero();  ///< the robot's state
   Eigen::Vector3d master_velocity_c = Eigen::Vector3d::Zero();    ///< the operator's command, m/s
-  Eigen::Vector3d tcp_velocity_c = Eigen::Vector3d::Zero();       ///< the TCP's velocity, m/s
+  /// The TCP's velocity (camera frame), m/s; it, tool_uv, tcp_b and camera_b from the robot as the
+  /// simulated world has it (its camera where the world puts it: loadWorldModel).
+  Eigen::Vector3d tcp_velocity_c = Eigen::Vector3d::Zero();
   Eigen::Vector2d tool_uv = Eigen::Vector2d::Zero();   ///< the true TCP in the image (even behind the camera)
   Eigen::Vector3d tcp_b = Eigen::Vector3d::Zero();     ///< the TCP's position, base frame, m
   Eigen::Vector3d camera_b = Eigen::Vector3d::Zero();  ///< the camera's position, base frame, m
@@ -29,8 +31,11 @@ struct OutputTick {
   double true_margin = INFINITY;        ///< ground truth: signed distance to the occluder's hull, px
   bool collision = false;               ///< ground truth: a penetration (RunRecorder, docs/collision.md)
   double true_min_distance = INFINITY;  ///< ground truth: any capsule to an object or the table, m
-  bool stalled = false;                 ///< the operator left waiting this tick (StallMeter)
-  // The loop's side of the tick that the referee (RunRecorder) reads besides q, qd, out and the command.
+  /// Ground truth: the tool arm's capsule nearest to an object or the table, its distance, m.
+  double true_tool_distance = INFINITY;
+  bool goal_reached = false;  ///< ground truth: the goal reached at this tick or before
+  bool stalled = false;       ///< the operator left waiting this tick (ControllerStats)
+  // The loop's side of the tick that the observers read besides q, qd, out, the command and the TCP's.
   bool command_enabled = false;  ///< the operator's dead-man held
   bool goal_lost = false;        ///< the observation had lost the goal (the controller holds)
   bool occluder_lost = false;    ///< ... or an object

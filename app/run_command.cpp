@@ -200,25 +200,25 @@ bool waitForEgm(const Robot& robot, const RunRequest& r, const std::atomic<bool>
   return true;
 }
 
-void printRunResult(const RunRequest& r, const SimOptions& opt, const SimSummary& s) {
+void printRunResult(const RunRequest& r, const SimOptions& opt, const RunSummary& s) {
   std::cout
-      << "robot " << r.robot_kind << ": " << s.ticks
+      << "robot " << r.robot_kind << ": " << s.run.ticks
       << " ticks"
       // The simulated world's ground truth describes no real cell: printed for the simulated robot only.
-      << (s.world_truth ? std::string(", goal ") + (s.goal_reached ? "reached" : "not reached") +
-                              ", occluded ticks " + std::to_string(s.occluded_ticks) + ", collision ticks " +
-                              std::to_string(s.collision_ticks)
-                        : std::string())
-      << (s.unsafe ? ", UNSAFE (--unsafe)" : "")
-      << (s.robot_fault.empty() ? "" : ", robot fault: " + s.robot_fault)
-      << (s.estop         ? " (e-stop)"
-          : s.interrupted ? " (interrupted)"
-                          : "")
+      << (s.truth ? std::string(", goal ") + (s.truth->goal_reached ? "reached" : "not reached") +
+                        ", occluded ticks " + std::to_string(s.truth->occluded_ticks) + ", collision ticks " +
+                        std::to_string(s.truth->collision_ticks)
+                  : std::string())
+      << (s.run.unsafe ? ", UNSAFE (--unsafe)" : "")
+      << (s.run.robot_fault.empty() ? "" : ", robot fault: " + s.run.robot_fault)
+      << (s.run.estop         ? " (e-stop)"
+          : s.run.interrupted ? " (interrupted)"
+                              : "")
       << "\nresults in " << opt.out_dir << "/\n";
   if (!opt.screenshot.empty())
-    std::cout << "screenshot " << opt.screenshot << ": grey-level std " << s.screenshot_std
-              << (s.screenshot_std < 0 ? " (no live window)" : "") << "\n";
-  for (const auto& [channel, counters] : s.link) {  // "egm_left" -> "EGM left"
+    std::cout << "screenshot " << opt.screenshot << ": grey-level std " << s.run.screenshot_std
+              << (s.run.screenshot_std < 0 ? " (no live window)" : "") << "\n";
+  for (const auto& [channel, counters] : s.run.link) {  // "egm_left" -> "EGM left"
     std::cout << (channel.rfind("egm_", 0) == 0 ? "EGM " + channel.substr(4) : channel) << ":";
     for (const auto& [name, count] : counters)
       std::cout << " " << name << " " << count;
@@ -277,10 +277,10 @@ int runRunCommand(const std::vector<std::string>& args) {
         createRobot(request.robot_kind, loadRobotModel(request.scenario), setup);
     if (!waitForEgm(*robot, request, g_stop)) return kExitFailure;
     opt.robot = robot.get();
-    const SimSummary s = runSimulation(request.scenario, opt);
+    const RunSummary s = runSimulation(request.scenario, opt);
     printRunResult(request, opt, s);
     // The exit-code rule (README): 1 for a run interrupted or failed at run time.
-    return s.robot_fault.empty() && !s.interrupted && s.failure.empty() ? kExitOk : kExitFailure;
+    return s.run.robot_fault.empty() && !s.run.interrupted && s.run.failure.empty() ? kExitOk : kExitFailure;
   } catch (const std::exception& e) {
     std::cerr << "clearview run: " << e.what() << "\n";
     return kExitFailure;

@@ -1,31 +1,13 @@
 #include "app/run_recorder.h"
 
-#include "core/statistics.h"
 #include "robots/dual_arm_model.h"
 #include "servo/collision_geometry.h"
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
-#include <string_view>
 
 namespace clearview::app {
 namespace {
-
-/// Adds one tick to each row of a "; "-separated Controller::failureRows() list ("+N more" counts N ticks
-/// under "more rows": the row names past the first 12 are not known).
-void countRelaxedRows(const char* rows, std::map<std::string, long>& counts) {
-  std::string_view list(rows);
-  while (!list.empty()) {
-    const size_t end = list.find("; ");
-    const std::string_view item = list.substr(0, end);
-    if (!item.empty() && item.front() == '+')
-      counts["more rows"] += std::atol(std::string(item.substr(1)).c_str());
-    else if (!item.empty())
-      ++counts[std::string(item)];
-    list = end == std::string_view::npos ? std::string_view() : list.substr(end + 2);
-  }
-}
 
 /// Does the segment a -> b (its end b excluded, as SimBox::blocks) pass through the link box? Slab test in
 /// the box's frame.
@@ -60,24 +42,14 @@ double distanceToLink(const DualArmModel& model, const LinkBox& box, const Eigen
 /// was hidden in those ticks (docs/scenarios.md).
 constexpr double kCameraContact = 0.05;
 
-/// Hz: the velocity ripple is the part above this (the operator's own motion lies below it).
-constexpr double kRippleCutoffHz = 2.0;
-
 }  // namespace
 
-RunRecorder::RunRecorder(const Scenario& sc, const DualArmModel& world, long ticks, SimSummary& summary)
-    : sc_(sc),
-      sum_(summary),
-      model_(world),
-      dt_(1.0 / sc.controller.control_rate_hz),
-      tool_ripple_(kRippleCutoffHz, sc.controller.control_rate_hz),
-      master_ripple_(kRippleCutoffHz, sc.controller.control_rate_hz) {
-  solve_times_.reserve(static_cast<size_t>(std::max(0L, ticks)));
+RunRecorder::RunRecorder(const Scenario& sc, const DualArmModel& world) : sc_(sc), model_(world) {
   const double believed = sc.controller.collision_config.table_height;
-  sum_.table_height_error_m = believed - sc.world_table_height.value_or(believed);
+  fig_.table_height_error_m = believed - sc.world_table_height.value_or(believed);
   // Every object's counter exists from the start (summary.json lists the zeros; no insertion in the loop).
   for (const SimBox& o : sc.occluders)
-    occluded_by_.push_back(&sum_.occluded_ticks_by_object[o.name]);
+    occluded_by_.push_back(&fig_.occluded_ticks_by_object[o.name]);
   const DualArmModel& model = world;
   tool_arm_ = model.description().arm(model.sideOf(ArmRole::tool));
   self_pairs_ = selfPairs(model, sc.controller.collision_config);
@@ -96,20 +68,19 @@ RunRecorder::RunRecorder(const Scenario& sc, const DualArmModel& world, long tic
     held_ticks_.assign(held_names_.size(), 0);
   }
   for (const LinkBox& box : tool_arm_.link_boxes)
-    occluded_by_link_.push_back(&sum_.occluded_ticks_by_object["tool_arm." + box.name]);
+    occluded_by_link_.push_back(&fig_.occluded_ticks_by_object["tool_arm." + box.name]);
 }
 
-bool RunRecorder::collisionTruth(double t, double& min_distance) {
+bool RunRecorder::collisionTruth(double& min_distance) {
   // The same body and the same pairs as the collision constraint (placeRobotCapsules, selfPairs), against
   // the true boxes: whatever the constraint guards or leaves out, a penetration here is counted.
   capsules_.clear();
   placeRobotCapsules(model_, capsules_);
-  placeBoxes(t);
   penetrations_ = 0;
   min_distance = surfaceTruth();
   selfTruth();
   objectTruth();
-  sum_.min_object_distance_m = std::min(sum_.min_object_distance_m, min_distance);
+  fig_.min_object_distance_m = std::min(fig_.min_object_distance_m, min_distance);
   return penetrations_ > 0;
 }
 
@@ -118,7 +89,7 @@ const SimBox& RunRecorder::box(size_t i) const {
 }
 
 void RunRecorder::penetrated(const std::string& pair) {
-  ++sum_.collision_ticks_by_pair[pair];
+  ++fig_.collision_ticks_by_pair[pair];
   ++penetrations_;
 }
 
@@ -201,7 +172,7 @@ void RunRecorder::selfTruth() {
     const PlacedCapsule &a = capsules_[static_cast<size_t>(p.first)],
                         &b = capsules_[static_cast<size_t>(p.second)];
     const bool arms = !a.onBody() && !b.onBody() && a.role != b.role;
-    double& smallest = arms ? sum_.min_arm_distance_m : sum_.min_self_distance_m;
+    double& smallest = arms ? fig_.min_arm_distance_m : fig_.min_self_distance_m;
     // As for the boxes: a pair whose axes' bounding boxes are farther apart than the run's smallest
     // distance, and apart, can change nothing.
     const double bound = (a.a.cwiseMin(a.b) - b.a.cwiseMax(b.b))
@@ -228,43 +199,28 @@ void RunRecorder::objectTruth() {
 
 void RunRecorder::tick(OutputTick& row) {
   model_.update(row.q, row.qd);
-  const ControlOutput& out = row.out;
-  if (sum_.states.empty() || sum_.states.back() != letter(out.state))
-    sum_.states.push_back(letter(out.state));
-  const Eigen::Vector3d cam = model_.bMc().translation(), tcp = model_.bMtcp(ArmRole::tool).translation();
-  if (sum_.world_truth) worldTruth(row, cam, tcp);
-  if (out.sliding) ++sum_.sliding_ticks;
-  if (out.occlusion_yield) ++sum_.occlusion_yields;
-
-  const Eigen::Vector3d tcp_c =
-      model_.bMc().linear().transpose() * model_.tcpVelocity(ArmRole::tool).head<3>();
-  controllerFigures(row, tcp_c);
-  row.tcp_velocity_c = tcp_c;
-  // As is, even behind the camera (log.csv's tool_u, tool_v say where the projection falls).
-  const Eigen::Vector3d ct = model_.bMc().inverse() * tcp;
-  row.tool_uv = sc_.camera.toPixel({ct.x() / ct.z(), ct.y() / ct.z()});
-  row.tcp_b = tcp;
-  row.camera_b = cam;
-}
-
-void RunRecorder::worldTruth(OutputTick& row, const Eigen::Vector3d& cam, const Eigen::Vector3d& tcp) {
   const double t = row.t;
+  const Eigen::Vector3d cam = model_.bMc().translation(), tcp = model_.bMtcp(ArmRole::tool).translation();
   const Eigen::Vector3d goal_top = sc_.goal.topCentreAt(t);
+  placeBoxes(t);
   row.occluded = hiddenTruth(cam, tcp, goal_top, t);
   double min_distance = INFINITY;
-  row.collision = collisionTruth(t, min_distance);
+  row.collision = collisionTruth(min_distance);
   row.true_min_distance = min_distance;
-  if (row.collision) ++sum_.collision_ticks;
+  row.true_tool_distance = nearest_tool_distance_;
+  if (row.collision) ++fig_.collision_ticks;
+  if (row.out.sliding) ++fig_.sliding_ticks;
   if (row.out.sliding && nearest_pair_ >= 0 && static_cast<size_t>(nearest_pair_) < held_ticks_.size())
     ++held_ticks_[static_cast<size_t>(nearest_pair_)];
-  if (row.occluded) ++sum_.occluded_ticks;
+  if (row.occluded) ++fig_.occluded_ticks;
   viewTruth(tcp, t);
   row.true_margin = occlusionMarginTruth(tcp, goal_top);
-  sum_.min_occlusion_margin_px = std::min(sum_.min_occlusion_margin_px, row.true_margin);
-  if (!sum_.goal_reached && (tcp - goal_top).norm() <= sc_.goal_tolerance) {
-    sum_.goal_reached = true;
-    sum_.time_to_goal_s = t;
+  fig_.min_occlusion_margin_px = std::min(fig_.min_occlusion_margin_px, row.true_margin);
+  if (!fig_.goal_reached && (tcp - goal_top).norm() <= sc_.goal_tolerance) {
+    fig_.goal_reached = true;
+    fig_.time_to_goal_s = t;
   }
+  row.goal_reached = fig_.goal_reached;
 }
 
 bool RunRecorder::hiddenTruth(const Eigen::Vector3d& cam, const Eigen::Vector3d& tcp,
@@ -288,7 +244,7 @@ bool RunRecorder::hiddenTruth(const Eigen::Vector3d& cam, const Eigen::Vector3d&
       occluded = true;
     }
   }
-  if (contact) ++sum_.camera_link_contact_ticks;
+  if (contact) ++fig_.camera_link_contact_ticks;
   return occluded;
 }
 
@@ -301,14 +257,14 @@ void RunRecorder::viewTruth(const Eigen::Vector3d& tcp, double t) {
   sc_.goal.topFaceAt(t, goal_face_);
   for (const auto& g : goal_face_)
     out_of_view = out_of_view || !inView(g);
-  if (out_of_view) ++sum_.fov_exit_ticks;
+  if (out_of_view) ++fig_.fov_exit_ticks;
   if (!out_of_view) all_in_view_once_ = true;
-  if (out_of_view && !all_in_view_once_) ++sum_.fov_exit_ticks_start;
+  if (out_of_view && !all_in_view_once_) ++fig_.fov_exit_ticks_start;
 }
 
 double RunRecorder::occlusionMarginTruth(const Eigen::Vector3d& tcp, const Eigen::Vector3d& goal_top) {
   double true_margin = INFINITY;
-  for (size_t i = 1; i < box_vertices_.size(); ++i) {  // the occluders' vertices at t (collisionTruth)
+  for (size_t i = 1; i < box_vertices_.size(); ++i) {  // the occluders' vertices at t (placeBoxes)
     const std::vector<Eigen::Vector3d>& corners = box_vertices_[i];
     truth_.updatePositions(model_, sc_.camera, corners.data(), static_cast<int>(corners.size()));
     for (const Eigen::Vector3d& p : {tcp, goal_top}) {
@@ -323,55 +279,11 @@ double RunRecorder::occlusionMarginTruth(const Eigen::Vector3d& tcp, const Eigen
   return true_margin;
 }
 
-void RunRecorder::controllerFigures(OutputTick& row, const Eigen::Vector3d& tcp_c) {
-  const double t = row.t;
-  const ControlOutput& out = row.out;
-  if (row.command_enabled) {
-    tracking_sq_ += (tcp_c - row.master_velocity_c).squaredNorm();
-    ++tracking_n_;
-  }
-  // Liveness (issue 28): the operator waiting, the stays in each state, the velocity's ripple. Stalls are
-  // counted until the goal is reached (the job is done then); held off a surface excuses a tick: a tool
-  // contact row active (ControlOutput::sliding), no way round, or the tool arm at d_s from a box or the
-  // table (truth, within 1 mm). The row's activity flickers at rest at d_s (cluttered case 91: the fingers
-  // 15.0 +- 0.3 mm from the box for 18 s, the row active on 61 % of the ticks, 0.26 s gaps), and those
-  // gaps were counted as the operator kept waiting.
-  constexpr double kHeldTolerance = 0.001;
-  const bool held = out.sliding || out.no_way_round ||
-                    nearest_tool_distance_ <= sc_.controller.collision_config.security + kHeldTolerance;
-  if (!sum_.goal_reached) stalls_.add(t, dt_, row.command_enabled, row.master_velocity_c, tcp_c, held);
-  row.stalled = !sum_.goal_reached && stalls_.stalled();
-  dwell_.add(static_cast<int>(out.state), dt_);
-  tool_ripple_.add(tcp_c);
-  master_ripple_.add(row.command_enabled ? row.master_velocity_c : Eigen::Vector3d::Zero());
-  if (out.qp.fallback != QpFallback::none) {
-    ++sum_.qp_failures;
-    ++sum_.qp_failures_by_cause[row.failure_cause];
-    countRelaxedRows(row.failure_rows, sum_.qp_relaxed_rows);
-  }
-  if (out.holding) ++sum_.hold_ticks;
-  if (row.goal_lost) ++sum_.goal_lost_ticks;
-  if (row.occluder_lost) ++sum_.occluder_lost_ticks;
-  solve_times_.push_back(out.qp.solve_us);
-  sum_.inside_events = out.inside_events;
-}
-
-void RunRecorder::finish() {
+TruthFigures RunRecorder::figures() const {
+  TruthFigures f = fig_;
   for (size_t i = 0; i < held_ticks_.size(); ++i)
-    if (held_ticks_[i] > 0) sum_.sliding_ticks_by_pair[held_names_[i]] = held_ticks_[i];
-  sum_.longest_stall_s = stalls_.longest();
-  sum_.longest_stall_start_s = stalls_.longestStart();
-  sum_.stall_time_s = stalls_.total();
-  for (FsmStateId id :
-       {FsmStateId::setup, FsmStateId::approach, FsmStateId::conclusion, FsmStateId::occlusion})
-    sum_.time_in_state_s[letter(id)] = dwell_.longest(static_cast<int>(id));
-  if (dwell_.last() >= 0) sum_.final_state = letter(static_cast<FsmStateId>(dwell_.last()));
-  sum_.tool_velocity_ripple = tool_ripple_.rms();
-  sum_.master_velocity_ripple = master_ripple_.rms();
-  sum_.master_tracking_rms = tracking_n_ ? std::sqrt(tracking_sq_ / tracking_n_) : 0.0;
-  sum_.solve_p50_us = quantile(solve_times_, 0.5);
-  sum_.solve_p99_us = quantile(solve_times_, 0.99);
-  sum_.solve_max_us = solve_times_.empty() ? 0 : *std::max_element(solve_times_.begin(), solve_times_.end());
+    if (held_ticks_[i] > 0) f.sliding_ticks_by_pair[held_names_[i]] = held_ticks_[i];
+  return f;
 }
 
 }  // namespace clearview::app

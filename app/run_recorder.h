@@ -1,15 +1,14 @@
 #pragma once
 /// \file run_recorder.h
-/// The record of a run: the simulated world's ground truth each tick (occlusion, field of view, margins,
-/// goal reached; a simulated robot's run only) and the figures of summary.json that accumulate over the
-/// ticks. It observes each tick as the outputs' observer (RunOutputConfig::observe), and what it finds goes
-/// into the tick's OutputTick, for log.csv and the view.
+/// The referee of a simulated robot's run: the simulated world's ground truth each tick (occlusion, field
+/// of view, margins, contacts, the goal reached) and its figures of summary.json (TruthFigures). It
+/// observes each tick first of the observers (RunOutputConfig::observe), and what it finds goes into the
+/// tick's OutputTick, for the other observers, log.csv and the view. A real robot's run has none.
 
 #include "app/output_tick.h"
-#include "app/run_metrics.h"
 #include "app/run_observer.h"
+#include "app/run_summary.h"
 #include "app/scenario.h"
-#include "app/sim_runner.h"
 #include "robots/dual_arm_model.h"
 #include "robots/robot.h"
 #include "servo/collision_constraint.h"
@@ -24,33 +23,24 @@ namespace clearview::app {
 class RunRecorder final : public RunObserver {
  public:
   /// `world`: the robot as the simulated world has it (loadWorldModel: its camera where the world puts it).
-  RunRecorder(const Scenario& scenario, const DualArmModel& world, long ticks, SimSummary& summary);
+  RunRecorder(const Scenario& scenario, const DualArmModel& world);
 
-  /// Ground truth and summary figures of one tick, from the loop's side of `row` (k, t, q, qd, the
-  /// command, the controller's output and the observation's flags); fills in the rest (the TCP's figures,
-  /// the truth, stalled). The outputs' observer (RunOutputConfig::observe: on their thread, or on the loop's
-  /// when the run keeps pace); it writes only its own fields of the summary, and finish() comes only after
-  /// the outputs have stopped.
+  /// The ground truth of one tick, from the loop's side of `row` (t, q, qd, the controller's output);
+  /// fills in the truth (occluded, collision, the distances, the margin, goal_reached). The outputs'
+  /// observer (RunOutputConfig::observe: on their thread, or on the loop's when the run keeps pace).
   void tick(OutputTick& row) override;
-  /// Completes the summary's per-tick figures (tracking, solve times).
-  void finish();
+  /// The figures, complete once the outputs have stopped.
+  TruthFigures figures() const;
 
  private:
   const Scenario& sc_;
-  SimSummary& sum_;
+  TruthFigures fig_;    ///< the counters; figures() adds what is computed at the end
   DualArmModel model_;  ///< the world's robot at the tick's state
   OccluderProjection truth_;
-  std::vector<long*> occluded_by_;  ///< summary's occluded_ticks_by_object, in the scenario's order
+  std::vector<long*> occluded_by_;  ///< fig_'s occluded_ticks_by_object, in the scenario's order
   ArmDescription tool_arm_;         ///< its link boxes occlude too
   std::vector<long*> occluded_by_link_;
   bool all_in_view_once_ = false;  ///< the tool and the goal have both been in view (start-of-run exits end)
-  double tracking_sq_ = 0;
-  long tracking_n_ = 0;
-  std::vector<double> solve_times_;
-  double dt_;
-  StallMeter stalls_;  ///< until the goal is reached
-  DwellMeter dwell_;
-  HighPassRms tool_ripple_, master_ripple_;
   std::vector<PlacedCapsule> capsules_;  ///< this tick's, reused
   std::vector<SelfPair> self_pairs_;     ///< the robot's own pairs: the collision constraint's list
   std::vector<std::vector<Eigen::Vector3d>> box_vertices_;  ///< goal, then occluders, this tick's
@@ -70,11 +60,9 @@ class RunRecorder final : public RunObserver {
   int nearest_pair_ = -1;                    ///< this tick's, into held_*
   double nearest_tool_distance_ = INFINITY;  ///< this tick's: that capsule's distance to the surface (m)
   int penetrations_ = 0;                     ///< this tick's
-  /// The simulated world's truth of the tick (SimSummary::world_truth): hidden, touched, in view, the
-  /// occlusion margin, the goal reached.
-  void worldTruth(OutputTick& row, const Eigen::Vector3d& cam, const Eigen::Vector3d& tcp);
-  /// The 3D truth of one tick: distances into the summary, penetrations counted by pair; true if any.
-  bool collisionTruth(double t, double& min_distance);
+  /// The 3D truth of one tick (the boxes placed): distances into the figures, penetrations counted by
+  /// pair; true if any.
+  bool collisionTruth(double& min_distance);
   const SimBox& box(size_t i) const;  ///< 0 the goal, then the occluders
   void penetrated(const std::string& pair);
   /// The boxes' vertices at t and their axis-aligned bounds.
@@ -91,11 +79,9 @@ class RunRecorder final : public RunObserver {
                    double t);
   /// Counts the ticks the TCP or the goal's top face is out of the image.
   void viewTruth(const Eigen::Vector3d& tcp, double t);
-  /// The smallest signed distance (px) of the TCP and the goal to an object's projected hull (this tick's
-  /// vertices from collisionTruth).
+  /// The smallest signed distance (px) of the TCP and the goal to an object's projected hull (the boxes
+  /// placed).
   double occlusionMarginTruth(const Eigen::Vector3d& tcp, const Eigen::Vector3d& goal_top);
-  /// The controller's and the operator's figures of the tick (tracking, stalls, dwell, ripple, failures).
-  void controllerFigures(OutputTick& row, const Eigen::Vector3d& tcp_c);
 };
 
 }  // namespace clearview::app

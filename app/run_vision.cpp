@@ -1,7 +1,7 @@
 #include "app/run_vision.h"
 
+#include "app/run_summary.h"
 #include "app/scenario.h"
-#include "app/sim_runner.h"
 #include "app/vision_source.h"
 #include "core/statistics.h"
 #include "robots/dual_arm_model.h"
@@ -114,6 +114,9 @@ struct RunVision::Impl {
   double next_frame = 0.0;
   double latency;
   VisionErrors errors;
+  struct {
+    long goal = 0, occluder = 0;
+  } lost;                  ///< the ticks the observation had lost the goal, any object
   bool new_image = false;  ///< the last step captured one
 
   Impl(const Scenario& scenario, std::unique_ptr<VisionSource> vision)
@@ -136,6 +139,13 @@ RunVision::RunVision(const Scenario& sc, bool realtime, std::chrono::steady_cloc
 RunVision::~RunVision() = default;
 
 void RunVision::step(double t, double dt, const DualArmModel& world, const DualArmModel& belief) {
+  advance(t, dt, world, belief);
+  // Counted here, where the tick's observation is made: every tick of the run, the failed one's aside.
+  if (impl_->current.goal_lost) ++impl_->lost.goal;
+  if (impl_->current.anyOccluderLost()) ++impl_->lost.occluder;
+}
+
+void RunVision::advance(double t, double dt, const DualArmModel& world, const DualArmModel& belief) {
   Impl& v = *impl_;
   const DualArmModel& model = belief;  // the measurement side: propagation, the tracker's expectations
   const Scenario& sc = v.sc;
@@ -190,11 +200,12 @@ bool RunVision::newImage() const {
   return impl_->new_image;
 }
 
-void RunVision::summarize(SimSummary& sum) const {
+VisionFigures RunVision::figures() const {
+  VisionFigures sum;
   const Impl& v = *impl_;
   const VisionErrors& e = v.errors;
-  sum.vision_source = toString(v.sc.vision_source);
-  sum.vision_frames = e.frames;
+  sum.source = toString(v.sc.vision_source);
+  sum.frames = e.frames;
   sum.goal_error_px_p50 = quantile(e.goal_px, 0.5);
   sum.goal_error_px_max = e.goal_px.empty() ? 0.0 : *std::max_element(e.goal_px.begin(), e.goal_px.end());
   sum.object_position_error_m_p50 = quantile(e.object_position_m, 0.5);
@@ -207,7 +218,10 @@ void RunVision::summarize(SimSummary& sum) const {
   sum.occluder_detectable_frames = e.occluder_detectable;
   sum.goal_found_when_detectable = e.goal_found_when_detectable;
   sum.occluder_found_when_detectable = e.occluder_found_when_detectable;
+  sum.goal_lost_ticks = v.lost.goal;
+  sum.occluder_lost_ticks = v.lost.occluder;
   v.source->summarizeTimings(sum);
+  return sum;
 }
 
 }  // namespace clearview::app

@@ -23,7 +23,7 @@ class DualArmModel;
 namespace clearview::app {
 
 struct Scenario;
-struct SimSummary;
+struct VisionFigures;
 
 class RunVision {
  public:
@@ -43,10 +43,11 @@ class RunVision {
   bool newImage() const;
   /// A click in the live window on a tag makes that tag's object the goal.
   void pick(const Eigen::Vector2d& click);
-  /// The vision figures of summary.json.
-  void summarize(SimSummary& summary) const;
+  /// The vision's figures of summary.json (the lost ticks: of the ticks stepped so far).
+  VisionFigures figures() const;
 
  private:
+  void advance(double t, double dt, const DualArmModel& world, const DualArmModel& belief);
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

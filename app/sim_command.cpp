@@ -46,33 +46,34 @@ SimOptions simOptions(const po::variables_map& vm, const Scenario& scenario) {
 
 /// The console's account of a run: the verdict, the states and the figures that judge it, then where its
 /// files are.
-void printResult(const SimSummary& s, const SimOptions& opt) {
-  std::cout << (s.success() ? "success" : "FAILED") << (s.unsafe ? " (UNSAFE: a safety layer off)" : "")
+void printResult(const RunSummary& s, const SimOptions& opt) {
+  std::cout << (s.success() ? "success" : "FAILED") << (s.run.unsafe ? " (UNSAFE: a safety layer off)" : "")
             << ": states ";
-  for (const auto& st : s.states)
+  for (const auto& st : s.control.states)
     std::cout << st;
-  std::cout << "  goal " << (s.goal_reached ? "reached" : "not reached");
-  if (s.goal_reached) std::cout << " at " << s.time_to_goal_s << " s";
-  std::cout << "  occluded ticks " << s.occluded_ticks << "  collision ticks " << s.collision_ticks
-            << "  fov exits " << s.fov_exit_ticks << "  limit violations " << s.joint_limit_violations
-            << "  qp failures " << s.qp_failures << "\n";
-  if (s.collision_ticks > 0) {
+  std::cout << "  goal " << (s.truth->goal_reached ? "reached" : "not reached");
+  if (s.truth->goal_reached) std::cout << " at " << s.truth->time_to_goal_s << " s";
+  std::cout << "  occluded ticks " << s.truth->occluded_ticks << "  collision ticks "
+            << s.truth->collision_ticks << "  fov exits " << s.truth->fov_exit_ticks << "  limit violations "
+            << s.run.joint_limit_violations << "  qp failures " << s.control.qp_failures << "\n";
+  if (s.truth->collision_ticks > 0) {
     std::cout << "collisions:";
-    for (const auto& [pair, ticks] : s.collision_ticks_by_pair)
+    for (const auto& [pair, ticks] : s.truth->collision_ticks_by_pair)
       if (ticks > 0) std::cout << " " << pair << " " << ticks << " ticks";
     std::cout << "\n";
   }
-  if (s.vision_source == toString(VisionSourceKind::rendered))
-    std::cout << "vision: " << s.vision_frames << " frames, goal found in " << s.goal_seen_frames << " ("
-              << s.goal_found_when_detectable << " of the " << s.goal_detectable_frames
-              << " showing one of its tags), occluder in " << s.occluder_seen_frames << " ("
-              << s.occluder_found_when_detectable << " of " << s.occluder_detectable_frames
-              << "); goal vertex error p50 " << s.goal_error_px_p50 << " px, max " << s.goal_error_px_max
-              << " px; tracker " << s.vision_ms_p50 << " ms p50, render " << s.render_ms_p50
-              << " ms; camera held " << s.hold_ticks << " ticks\n";
-  std::cout << "solve p50 " << s.solve_p50_us << " us, p99 " << s.solve_p99_us << " us; real-time factor "
-            << (s.wall_time_s > 0 ? s.sim_time_s / s.wall_time_s : 0)
-            << (s.interrupted ? " (interrupted)" : "") << "\nresults in " << opt.out_dir
+  if (s.vision.source == toString(VisionSourceKind::rendered))
+    std::cout << "vision: " << s.vision.frames << " frames, goal found in " << s.vision.goal_seen_frames
+              << " (" << s.vision.goal_found_when_detectable << " of the " << s.vision.goal_detectable_frames
+              << " showing one of its tags), occluder in " << s.vision.occluder_seen_frames << " ("
+              << s.vision.occluder_found_when_detectable << " of " << s.vision.occluder_detectable_frames
+              << "); goal vertex error p50 " << s.vision.goal_error_px_p50 << " px, max "
+              << s.vision.goal_error_px_max << " px; tracker " << s.vision.tracker_ms_p50
+              << " ms p50, render " << s.vision.render_ms_p50 << " ms; camera held " << s.control.hold_ticks
+              << " ticks\n";
+  std::cout << "solve p50 " << s.control.solve_p50_us << " us, p99 " << s.control.solve_p99_us
+            << " us; real-time factor " << (s.run.wall_time_s > 0 ? s.run.sim_time_s / s.run.wall_time_s : 0)
+            << (s.run.interrupted ? " (interrupted)" : "") << "\nresults in " << opt.out_dir
             << "/ (summary.json, log.csv, scene.png, camera_view.png"
             << (opt.plots ? ", image_trails.png, velocities.png, states.png" : "") << ")\n";
 }
@@ -139,10 +140,10 @@ int runSimCommand(const std::vector<std::string>& args) {
     std::cerr << "clearview sim: scenario " << scenario.file << " (" << toString(scenario.controller.mode)
               << ", " << toString(scenario.controller.occlusion) << " occlusion constraint, "
               << scenario.controller.solver << ")\n";
-    const SimSummary s = runSimulation(scenario, opt);
+    const RunSummary s = runSimulation(scenario, opt);
     printResult(s, opt);
     if (!opt.mcap.empty()) std::cout << "MCAP: " << opt.mcap << " (docs/viewing.md)\n";
-    return s.interrupted ? kExitFailure : kExitOk;
+    return s.run.interrupted ? kExitFailure : kExitOk;
   } catch (const std::exception& e) {
     std::cerr << "clearview sim: " << e.what() << "\n";
     return kExitFailure;

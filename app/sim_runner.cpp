@@ -1,6 +1,7 @@
 #include "app/sim_runner.h"
 
 #include "app/camera_view.h"
+#include "app/controller_stats.h"
 #include "app/output_files.h"
 #include "app/run_motion.h"
 #include "app/run_output.h"
@@ -65,260 +66,6 @@ bool beyondLimits(const DualArmModel& model, const RobotState& s) {
 }
 
 }  // namespace
-
-namespace {
-
-nlohmann::json finiteOrNull(double v) {
-  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
-}
-
-nlohmann::json textOrNull(const std::string& v) {
-  return v.empty() ? nlohmann::json(nullptr) : nlohmann::json(v);
-}
-
-/// The simulated world's ground truth (RunRecorder): what was hidden, touched, out of view, reached.
-void writeTruth(const SimSummary& s, nlohmann::json& j) {
-  j["occluded_ticks"] = s.occluded_ticks;
-  j["occluded_ticks_by_object"] = s.occluded_ticks_by_object;
-  j["camera_link_contact_ticks"] = s.camera_link_contact_ticks;
-  j["min_arm_distance_m"] = finiteOrNull(s.min_arm_distance_m);
-  j["min_object_distance_m"] = finiteOrNull(s.min_object_distance_m);
-  j["min_self_distance_m"] = finiteOrNull(s.min_self_distance_m);
-  j["table_height_error_m"] = s.table_height_error_m;
-  j["collision_ticks"] = s.collision_ticks;
-  j["collision_ticks_by_pair"] = s.collision_ticks_by_pair;
-  j["sliding_ticks"] = s.sliding_ticks;
-  j["sliding_ticks_by_pair"] = s.sliding_ticks_by_pair;
-  j["fov_exit_ticks"] = s.fov_exit_ticks;
-  j["fov_exit_ticks_start"] = s.fov_exit_ticks_start;
-  j["min_occlusion_margin_px"] = finiteOrNull(s.min_occlusion_margin_px);
-  j["goal_reached"] = s.goal_reached;
-  j["time_to_goal_s"] = s.goal_reached ? nlohmann::json(s.time_to_goal_s) : nlohmann::json(nullptr);
-}
-
-/// The controller's and the operator's figures: states, stalls, ripple, tracking, failures, solve times.
-void writeFigures(const SimSummary& s, nlohmann::json& j) {
-  j["states"] = s.states;
-  j["final_state"] = s.final_state;
-  j["occlusion_yields"] = s.occlusion_yields;
-  j["longest_stall_s"] = s.longest_stall_s;
-  j["longest_stall_start_s"] =
-      s.longest_stall_start_s >= 0 ? nlohmann::json(s.longest_stall_start_s) : nlohmann::json(nullptr);
-  j["stall_time_s"] = s.stall_time_s;
-  j["time_in_state_s"] = s.time_in_state_s;
-  j["tool_velocity_ripple"] = s.tool_velocity_ripple;
-  j["master_velocity_ripple"] = s.master_velocity_ripple;
-  j["master_tracking_rms"] = s.master_tracking_rms;
-  j["joint_limit_violations"] = s.joint_limit_violations;
-  j["qp_failures"] = s.qp_failures;
-  j["qp_failures_by_cause"] = s.qp_failures_by_cause;
-  j["qp_relaxed_rows"] = s.qp_relaxed_rows;
-  j["inside_events"] = s.inside_events;
-  j["solve_us"] = {{"p50", s.solve_p50_us}, {"p99", s.solve_p99_us}, {"max", s.solve_max_us}};
-  j["hold_ticks"] = s.hold_ticks;
-}
-
-nlohmann::json visionJson(const SimSummary& s) {
-  return {{"source", s.vision_source},
-          {"frames", s.vision_frames},
-          {"goal_seen_frames", s.goal_seen_frames},
-          {"occluder_seen_frames", s.occluder_seen_frames},
-          {"goal_detectable_frames", s.goal_detectable_frames},
-          {"goal_found_when_detectable", s.goal_found_when_detectable},
-          {"occluder_detectable_frames", s.occluder_detectable_frames},
-          {"occluder_found_when_detectable", s.occluder_found_when_detectable},
-          {"goal_lost_ticks", s.goal_lost_ticks},
-          {"occluder_lost_ticks", s.occluder_lost_ticks},
-          {"goal_error_px", {{"p50", s.goal_error_px_p50}, {"max", s.goal_error_px_max}}},
-          {"object_position_error_m",
-           {{"p50", s.object_position_error_m_p50}, {"max", s.object_position_error_m_max}}},
-          {"tracker_ms", {{"p50", s.vision_ms_p50}, {"p99", s.vision_ms_p99}}},
-          {"render_ms_p50", s.render_ms_p50}};
-}
-
-/// The run itself: what ran, how long, how it ended, the robot's link and the master.
-void writeRun(const SimSummary& s, nlohmann::json& j) {
-  j["scenario"] = s.scenario;
-  j["ticks"] = s.ticks;
-  j["sim_time_s"] = s.sim_time_s;
-  j["wall_time_s"] = s.wall_time_s;
-  // SimSummary::success(): reached, never hidden, untouched, within limits (a real robot's run: unknown)
-  j["success"] = s.world_truth ? nlohmann::json(s.success()) : nlohmann::json(nullptr);
-  j["unsafe"] = s.unsafe;
-  j["real_time_factor"] = s.wall_time_s > 0 ? s.sim_time_s / s.wall_time_s : 0.0;
-  j["interrupted"] = s.interrupted;
-  j["robot"] = s.robot;
-  j["estop"] = s.estop;
-  j["output_dropped_ticks"] = s.output_dropped_ticks;
-  j["robot_fault"] = textOrNull(s.robot_fault);
-  j["final_joint_speed"] = s.final_joint_speed;
-  j["failure"] = textOrNull(s.failure);
-  if (!s.link.empty()) j["link"] = s.link;
-  j["master"] = s.master;
-  j["master_fault"] = textOrNull(s.master_fault);
-  if (!s.master_counters.empty()) {
-    nlohmann::json counters = nlohmann::json::object();
-    for (const auto& [name, value] : s.master_counters)
-      counters[name] = value;
-    j["master_counters"] = counters;
-  }
-  j["controller"] = {{"mode", s.controller_mode}, {"occlusion", s.occlusion_mode}, {"solver", s.solver}};
-}
-
-/// Reads summary.json's keys and says which one it was at when one is missing or of the wrong type. A null
-/// number is one writeSummary had no value for: the field's "none" (infinite, or -1 for times).
-struct SummaryReader {
-  const nlohmann::json& j;
-  std::string at;
-
-  double number(const nlohmann::json& o, const char* key, double none) {
-    at = key;
-    const nlohmann::json& v = o.at(key);
-    return v.is_null() ? none : v.get<double>();
-  }
-  std::string text(const nlohmann::json& o, const char* key) {
-    at = key;
-    const nlohmann::json& v = o.at(key);
-    return v.is_null() ? std::string() : v.get<std::string>();
-  }
-  template <class T>
-  void get(const char* key, T& field) {
-    at = key;
-    j.at(key).get_to(field);
-  }
-};
-
-void readTruth(SummaryReader& r, SimSummary& s) {
-  r.get("occluded_ticks", s.occluded_ticks);
-  r.get("occluded_ticks_by_object", s.occluded_ticks_by_object);
-  r.get("camera_link_contact_ticks", s.camera_link_contact_ticks);
-  s.min_arm_distance_m = r.number(r.j, "min_arm_distance_m", INFINITY);
-  s.min_object_distance_m = r.number(r.j, "min_object_distance_m", INFINITY);
-  s.min_self_distance_m = r.number(r.j, "min_self_distance_m", INFINITY);
-  s.table_height_error_m = r.number(r.j, "table_height_error_m", 0.0);
-  r.get("collision_ticks", s.collision_ticks);
-  r.get("collision_ticks_by_pair", s.collision_ticks_by_pair);
-  r.get("sliding_ticks", s.sliding_ticks);
-  r.get("sliding_ticks_by_pair", s.sliding_ticks_by_pair);
-  r.get("fov_exit_ticks", s.fov_exit_ticks);
-  r.get("fov_exit_ticks_start", s.fov_exit_ticks_start);
-  s.min_occlusion_margin_px = r.number(r.j, "min_occlusion_margin_px", INFINITY);
-  r.get("goal_reached", s.goal_reached);
-  s.time_to_goal_s = r.number(r.j, "time_to_goal_s", -1);
-}
-
-void readFigures(SummaryReader& r, SimSummary& s) {
-  r.get("states", s.states);
-  r.get("final_state", s.final_state);
-  r.get("occlusion_yields", s.occlusion_yields);
-  r.get("longest_stall_s", s.longest_stall_s);
-  s.longest_stall_start_s = r.number(r.j, "longest_stall_start_s", -1);
-  r.get("stall_time_s", s.stall_time_s);
-  r.get("time_in_state_s", s.time_in_state_s);
-  r.get("tool_velocity_ripple", s.tool_velocity_ripple);
-  r.get("master_velocity_ripple", s.master_velocity_ripple);
-  r.get("master_tracking_rms", s.master_tracking_rms);
-  r.get("joint_limit_violations", s.joint_limit_violations);
-  r.get("qp_failures", s.qp_failures);
-  r.get("qp_failures_by_cause", s.qp_failures_by_cause);
-  r.get("qp_relaxed_rows", s.qp_relaxed_rows);
-  r.get("inside_events", s.inside_events);
-  r.at = "solve_us";
-  const nlohmann::json& solve = r.j.at("solve_us");
-  s.solve_p50_us = solve.at("p50").get<double>();
-  s.solve_p99_us = solve.at("p99").get<double>();
-  s.solve_max_us = solve.at("max").get<double>();
-  r.get("hold_ticks", s.hold_ticks);
-}
-
-void readVision(SummaryReader& r, SimSummary& s) {
-  r.at = "vision";
-  const nlohmann::json& v = r.j.at("vision");
-  s.vision_source = r.text(v, "source");
-  v.at("frames").get_to(s.vision_frames);
-  v.at("goal_seen_frames").get_to(s.goal_seen_frames);
-  v.at("occluder_seen_frames").get_to(s.occluder_seen_frames);
-  v.at("goal_detectable_frames").get_to(s.goal_detectable_frames);
-  v.at("goal_found_when_detectable").get_to(s.goal_found_when_detectable);
-  v.at("occluder_detectable_frames").get_to(s.occluder_detectable_frames);
-  v.at("occluder_found_when_detectable").get_to(s.occluder_found_when_detectable);
-  v.at("goal_lost_ticks").get_to(s.goal_lost_ticks);
-  v.at("occluder_lost_ticks").get_to(s.occluder_lost_ticks);
-  s.goal_error_px_p50 = v.at("goal_error_px").at("p50").get<double>();
-  s.goal_error_px_max = v.at("goal_error_px").at("max").get<double>();
-  s.object_position_error_m_p50 = v.at("object_position_error_m").at("p50").get<double>();
-  s.object_position_error_m_max = v.at("object_position_error_m").at("max").get<double>();
-  s.vision_ms_p50 = v.at("tracker_ms").at("p50").get<double>();
-  s.vision_ms_p99 = v.at("tracker_ms").at("p99").get<double>();
-  s.render_ms_p50 = v.at("render_ms_p50").get<double>();
-}
-
-void readRun(SummaryReader& r, SimSummary& s) {
-  r.get("scenario", s.scenario);
-  r.get("ticks", s.ticks);
-  r.get("sim_time_s", s.sim_time_s);
-  r.get("wall_time_s", s.wall_time_s);
-  r.get("unsafe", s.unsafe);
-  r.get("interrupted", s.interrupted);
-  r.get("robot", s.robot);
-  r.get("estop", s.estop);
-  r.get("output_dropped_ticks", s.output_dropped_ticks);
-  s.robot_fault = r.text(r.j, "robot_fault");
-  r.get("final_joint_speed", s.final_joint_speed);
-  s.failure = r.text(r.j, "failure");
-  if (r.j.contains("link")) r.get("link", s.link);
-  r.get("master", s.master);
-  s.master_fault = r.text(r.j, "master_fault");
-  if (r.j.contains("master_counters")) {
-    r.at = "master_counters";
-    for (const auto& [name, value] : r.j.at("master_counters").items())
-      s.master_counters.emplace_back(name, value.get<double>());
-  }
-  r.at = "controller";
-  const nlohmann::json& c = r.j.at("controller");
-  s.controller_mode = r.text(c, "mode");
-  s.occlusion_mode = r.text(c, "occlusion");
-  s.solver = r.text(c, "solver");
-}
-
-}  // namespace
-
-void writeSummary(const SimSummary& s, const std::string& file) {
-  nlohmann::json j;
-  writeRun(s, j);
-  if (s.world_truth) writeTruth(s, j);
-  writeFigures(s, j);
-  j["vision"] = visionJson(s);
-  for (const auto& [key, text] : s.sections)
-    j[key] = nlohmann::json::parse(text);
-  std::ofstream out(file);
-  out << j.dump(2) << "\n";
-  out.close();
-  if (!out) throw std::runtime_error(file + ": the summary could not be written");
-}
-
-SimSummary readSummary(const std::string& file) {
-  std::ifstream in(file);
-  if (!in) throw std::runtime_error(file + ": cannot open the run's summary");
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception& e) {
-    throw std::runtime_error(file + ": not a summary (" + std::string(e.what()) + ")");
-  }
-  SummaryReader r{j, {}};
-  try {
-    SimSummary s;
-    readRun(r, s);
-    s.world_truth = j.contains("occluded_ticks");
-    if (s.world_truth) readTruth(r, s);
-    readFigures(r, s);
-    readVision(r, s);
-    return s;
-  } catch (const nlohmann::json::exception& e) {
-    throw std::runtime_error(file + ": key '" + r.at + "': " + e.what());
-  }
-}
 
 std::string logSizeWarning(const std::string& file, long row_bytes, long rows, int decimation) {
   const double bytes = static_cast<double>(row_bytes) * static_cast<double>(rows);
@@ -404,16 +151,18 @@ class RunLoop {
     if (!opt.record_camera.empty() && !vision_.image())
       throw std::invalid_argument(
           "--record-camera needs vision.source=rendered (there is no camera image otherwise)");
-    sum_.scenario = sc.name;
-    sum_.controller_mode = toString(sc.controller.mode);
-    sum_.unsafe = unsafeSafetyLayers(sc.controller);
-    sum_.world_truth = simulated_ != nullptr;  // the scenario's boxes describe no real cell
-    sum_.occlusion_mode = toString(sc.controller.occlusion);
-    sum_.solver = sc.controller.solver;
-    recorder_ = std::make_unique<RunRecorder>(sc, world_model_, ticks_, sum_);
-    // The observers, in the order they see a tick: the referee first (it fills in the truth and the TCP's
-    // figures the others read). A new one is one line here.
-    observers_ = {recorder_.get(), &motion_};
+    run_.scenario = sc.name;
+    run_.controller_mode = toString(sc.controller.mode);
+    run_.unsafe = unsafeSafetyLayers(sc.controller);
+    run_.occlusion_mode = toString(sc.controller.occlusion);
+    run_.solver = sc.controller.solver;
+    if (!simulated_) run_.robot = "external";
+    // The observers, in the order they see a tick: the referee first (it fills in the truth the others
+    // read), and only with a simulated robot: the scenario's boxes describe no real cell. A new one is one
+    // line here.
+    if (simulated_) recorder_ = std::make_unique<RunRecorder>(sc, world_model_);
+    observers_ = {recorder_.get(), &stats_, &motion_};
+    observers_.erase(std::remove(observers_.begin(), observers_.end(), nullptr), observers_.end());
     RunOutputConfig output = outputConfig(sc, opt, ticks_, realtime(), simulated_);
     output.observe = [this](OutputTick& row) {
       for (RunObserver* o : observers_)
@@ -423,7 +172,10 @@ class RunLoop {
   }
 
   long ticks() const { return ticks_; }
-  SimSummary& summary() { return sum_; }
+  /// The run's summary, complete after finish() or abandon().
+  const RunSummary& summary() const { return summary_; }
+  /// Stopped from outside (Ctrl-C) before tick k.
+  void interrupt() { run_.interrupted = true; }
 
   /// Tick k; false when the run ends after it (the operator quit, a robot fault).
   bool tick(long k);
@@ -443,17 +195,17 @@ class RunLoop {
     loop_end_ = std::chrono::steady_clock::now();
     bringRobotToRest();
     output_->abandon();
-    sum_.failure = cause;
+    run_.failure = cause;
     try {
       completeSummary(k);
-      writeSummary(sum_, (fs::path(opt_.out_dir) / "summary.json").string());
+      writeSummary(summary_, (fs::path(opt_.out_dir) / "summary.json").string());
     } catch (const std::exception& e) {
       std::fprintf(stderr, "clearview: after the failure, %s\n", e.what());
     }
   }
 
  private:
-  /// The summary's figures after tick k - 1 (the recorder's, the vision's, the robot's).
+  /// The summary after tick k - 1: the loop's figures, then each observer's and the vision's.
   void completeSummary(long k);
   /// The run keeps real-time pace: asked to, or a real robot (which runs on its own clock).
   bool realtime() const { return opt_.realtime || !simulated_; }
@@ -465,6 +217,8 @@ class RunLoop {
     return setup;
   }
   MasterCommand readOperator(double t);
+  /// The TCP's figures of the tick, from the robot as the simulated world has it (world_model_).
+  void tcpFigures(OutputTick& row) const;
   /// The haptic cue for the master (its velocity reference against the TCP's) and its faults.
   void tellOperator(const MasterCommand& command, const ControlOutput& out);
   /// The live window's keys and clicks; false when the operator quit.
@@ -487,8 +241,10 @@ class RunLoop {
   MasterDevice& operator_;
   MasterMapping mapping_;
   RunVision vision_;
-  SimSummary sum_;
-  std::unique_ptr<RunRecorder> recorder_;
+  RunFigures run_;  ///< the loop's own figures
+  RunSummary summary_;
+  std::unique_ptr<RunRecorder> recorder_;  ///< the referee: a simulated robot's run only
+  ControllerStats stats_{sc_.controller.control_rate_hz, sc_.controller.collision_config.security, ticks_};
   MotionObserver motion_{dt_};
   std::vector<RunObserver*> observers_;  ///< recorder_ first, then the others
   std::unique_ptr<RunOutput> output_;    ///< after the observers: its thread stops first
@@ -522,12 +278,23 @@ void RunLoop::tellOperator(const MasterCommand& command, const ControlOutput& ou
     cue.held = out.sliding || out.holding;
   }
   operator_.feedback(cue);
-  if (sum_.master_fault.empty()) {
-    sum_.master_fault = operator_.fault();
-    if (!sum_.master_fault.empty())
+  if (run_.master_fault.empty()) {
+    run_.master_fault = operator_.fault();
+    if (!run_.master_fault.empty())
       std::fprintf(stderr, "\nclearview: master fault: %s (teleoperation stopped)\n",
-                   sum_.master_fault.c_str());
+                   run_.master_fault.c_str());
   }
+}
+
+void RunLoop::tcpFigures(OutputTick& row) const {
+  const Eigen::Isometry3d& bMc = world_model_.bMc();
+  const Eigen::Vector3d tcp = world_model_.bMtcp(ArmRole::tool).translation();
+  row.tcp_velocity_c = bMc.linear().transpose() * world_model_.tcpVelocity(ArmRole::tool).head<3>();
+  // As is, even behind the camera (log.csv's tool_u, tool_v say where the projection falls).
+  const Eigen::Vector3d ct = bMc.inverse() * tcp;
+  row.tool_uv = sc_.camera.toPixel({ct.x() / ct.z(), ct.y() / ct.z()});
+  row.tcp_b = tcp;
+  row.camera_b = bMc.translation();
 }
 
 bool RunLoop::handleEvents() {
@@ -543,7 +310,7 @@ bool RunLoop::handleEvents() {
       teleop_on_ = !teleop_on_;
       std::fprintf(stderr, "\nclearview: teleoperation %s\n", teleop_on_ ? "on" : "off");
     } else if (key == "e" || key == "E") {
-      sum_.estop = true;
+      run_.estop = true;
       go_on = false;
       std::fprintf(stderr, "\nclearview: e-stop\n");
     } else if (opt_.keyboard) {
@@ -581,14 +348,15 @@ bool RunLoop::tick(long k) {
   if (!simulated_) {  // a real robot's fault ends the run (the simulator's clamps are counted at the end)
     const std::vector<Fault> faults = robot_.takeFaults();
     if (!faults.empty()) {
-      sum_.robot_fault = faults.front().describe();
-      std::fprintf(stderr, "\nclearview: robot fault: %s\n", sum_.robot_fault.c_str());
+      run_.robot_fault = faults.front().describe();
+      std::fprintf(stderr, "\nclearview: robot fault: %s\n", run_.robot_fault.c_str());
     }
   }
   if (opt_.on_qp && controller_->lastProblem()) opt_.on_qp(k, *controller_->lastProblem());
   state_ = out.state;
 
   // The loop's side of the tick; the referee (RunRecorder, the outputs' observer) adds the truth.
+  tcpFigures(row_);
   row_.k = k;
   row_.t = t;
   row_.q = rs.q;
@@ -614,14 +382,14 @@ bool RunLoop::tick(long k) {
   row_.last = k + 1 == ticks_;
   output_->push(row_, vision_.newImage() && output_->wantsImages() ? vision_.image() : nullptr);
   if (!handleEvents()) {
-    sum_.interrupted = true;
+    run_.interrupted = true;
     return false;
   }
 
   if (simulated_) simulated_->step(dt_);
   if (!simulated_ || output_->paced()) sleepUntil(wall0_, t + dt_);  // a real robot runs on its own clock
   printProgress(k, t, out.state);
-  return sum_.robot_fault.empty();
+  return run_.robot_fault.empty();
 }
 
 void RunLoop::finish(long k) {
@@ -630,49 +398,51 @@ void RunLoop::finish(long k) {
   bringRobotToRest();  // the robot first, then the logs
   output_->finish();
   CameraView& view = output_->view();
-  if (!opt_.screenshot.empty()) sum_.screenshot_std = view.screenshot(opt_.screenshot);
+  if (!opt_.screenshot.empty()) run_.screenshot_std = view.screenshot(opt_.screenshot);
   completeSummary(k);
-  writeSummary(sum_, (fs::path(opt_.out_dir) / "summary.json").string());
+  writeSummary(summary_, (fs::path(opt_.out_dir) / "summary.json").string());
   if (opt_.files) view.save((fs::path(opt_.out_dir) / "camera_view.png").string());
   if (opt_.plots) renderPlots(opt_.out_dir, sc_);
 }
 
 void RunLoop::completeSummary(long k) {
-  sum_.final_joint_speed = robot_.state().qd.cwiseAbs().maxCoeff();
-  recorder_->finish();
-  for (const RunObserver* o : observers_) {
-    if (o->section().empty()) continue;
-    nlohmann::json section = nlohmann::json::object();
-    o->summarize(section);
-    sum_.sections[o->section()] = section.dump();
-  }
-  vision_.summarize(sum_);
-  sum_.ticks = k;
-  sum_.sim_time_s = k * dt_;
-  sum_.output_dropped_ticks = output_->droppedTicks();
-  if (!simulated_) sum_.robot = "external";
+  run_.final_joint_speed = robot_.state().qd.cwiseAbs().maxCoeff();
+  run_.ticks = k;
+  run_.sim_time_s = k * dt_;
+  run_.output_dropped_ticks = output_->droppedTicks();
   // From the robot that ran: the simulator's clamps, or the ticks an external robot was measured beyond.
-  sum_.joint_limit_violations = simulated_
+  run_.joint_limit_violations = simulated_
                                     ? static_cast<long>(simulated_->faultCount(FaultKind::position_limit) +
                                                         simulated_->faultCount(FaultKind::velocity_limit) +
                                                         simulated_->faultCount(FaultKind::acceleration_limit))
                                     : external_limit_ticks_;
-  sum_.link = robot_.linkCounters();
-  if (opt_.master) sum_.master = operator_.name();
-  sum_.master_counters = operator_.counters();
-  sum_.wall_time_s = std::chrono::duration<double>(loop_end_ - wall0_).count();
+  run_.link = robot_.linkCounters();
+  if (opt_.master) run_.master = operator_.name();
+  run_.master_counters = operator_.counters();
+  run_.wall_time_s = std::chrono::duration<double>(loop_end_ - wall0_).count();
+
+  summary_.run = run_;
+  if (recorder_) summary_.truth = recorder_->figures();
+  summary_.control = stats_.figures();
+  summary_.vision = vision_.figures();
+  for (const RunObserver* o : observers_) {
+    if (o->section().empty()) continue;
+    nlohmann::json section = nlohmann::json::object();
+    o->summarize(section);
+    summary_.sections[o->section()] = section.dump();
+  }
 }
 
 }  // namespace
 
-SimSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
+RunSummary runSimulation(const Scenario& sc, const SimOptions& opt) {
   checkWritableDirectory(opt.out_dir);  // summary.json always, the rest with opt.files
   RunLoop run(sc, opt, std::chrono::steady_clock::now());
   long k = 0;
   try {
     for (; k < run.ticks(); ++k) {
       if (opt.stop && opt.stop->load()) {
-        run.summary().interrupted = true;
+        run.interrupt();
         break;
       }
       if (!run.tick(k)) {

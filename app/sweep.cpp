@@ -34,17 +34,17 @@ double parseBound(const std::string& spec, const std::string& text) {
   return v;
 }
 
-long visits(const SimSummary& s, const char* state) {
-  return std::count(s.states.begin(), s.states.end(), std::string(state));
+long visits(const RunSummary& s, const char* state) {
+  return std::count(s.control.states.begin(), s.control.states.end(), std::string(state));
 }
 
-long transitions(const SimSummary& s) {
-  return s.states.empty() ? 0 : static_cast<long>(s.states.size()) - 1;
+long transitions(const RunSummary& s) {
+  return s.control.states.empty() ? 0 : static_cast<long>(s.control.states.size()) - 1;
 }
 
-std::string causes(const SimSummary& s) {
+std::string causes(const RunSummary& s) {
   std::string out;
-  for (const auto& [cause, n] : s.qp_failures_by_cause)
+  for (const auto& [cause, n] : s.control.qp_failures_by_cause)
     out += (out.empty() ? "" : ";") + cause + ":" + std::to_string(n);
   return out;
 }
@@ -358,7 +358,7 @@ std::string physicallyImpossible(const Scenario& sc, double clearance, OperatorP
   return "";
 }
 
-bool sweepSuccess(const SimSummary& s) {
+bool sweepSuccess(const RunSummary& s) {
   return s.success();
 }
 
@@ -379,9 +379,9 @@ double timeToGoalRatio(const SweepRun& r,
                        const std::map<std::pair<int, std::string>, const SweepRun*>& by_case) {
   const auto it = by_case.find({r.case_index, "qp-no-occlusion"});
   if (it == by_case.end() || !it->second->done || !r.done) return NAN;
-  const SimSummary &s = r.summary, &base = it->second->summary;
-  if (!s.goal_reached || !base.goal_reached || !(base.time_to_goal_s > 0)) return NAN;
-  return s.time_to_goal_s / base.time_to_goal_s;
+  const RunSummary &s = r.summary, &base = it->second->summary;
+  if (!s.truth->goal_reached || !base.truth->goal_reached || !(base.truth->time_to_goal_s > 0)) return NAN;
+  return s.truth->time_to_goal_s / base.truth->time_to_goal_s;
 }
 
 std::map<std::pair<int, std::string>, const SweepRun*> runsByCase(const std::vector<SweepRun>& runs) {
@@ -418,25 +418,29 @@ void writeSweepCsv(const std::string& dir, const std::vector<SweepCase>& cases,
         csv << ",0,,,,,,,,,,,,,,,,,,,,,,,,,," << quoted(reproduceCommand(c, mode)) << "\n";
         continue;
       }
-      const SimSummary& s = it->second->summary;
+      const RunSummary& s = it->second->summary;
       const double ratio = timeToGoalRatio(*it->second, by_case);
       std::string states;
-      for (const std::string& st : s.states)
+      for (const std::string& st : s.control.states)
         states += st;
-      csv << ",1," << (sweepSuccess(s) ? 1 : 0) << "," << (s.goal_reached ? 1 : 0) << ","
-          << (s.goal_reached ? formatNumber(s.time_to_goal_s) : "") << "," << s.occluded_ticks << ","
-          << s.fov_exit_ticks << "," << s.fov_exit_ticks_start << "," << s.qp_failures << ","
-          << quoted(causes(s)) << "," << transitions(s) << "," << visits(s, "O") << "," << states << ","
-          << s.inside_events << ","
-          << (std::isfinite(s.min_occlusion_margin_px) ? formatNumber(s.min_occlusion_margin_px) : "") << ","
-          << s.joint_limit_violations << "," << s.collision_ticks << "," << s.camera_link_contact_ticks << ","
-          << s.sliding_ticks << ","
-          << (std::isfinite(s.min_arm_distance_m) ? formatNumber(s.min_arm_distance_m) : "") << ","
-          << (std::isfinite(s.min_object_distance_m) ? formatNumber(s.min_object_distance_m) : "") << ","
-          << formatNumber(s.longest_stall_s) << "," << s.final_state << ","
-          << formatNumber(s.time_in_state_s.count("O") ? s.time_in_state_s.at("O") : 0.0) << ","
-          << (std::isfinite(ratio) ? formatNumber(ratio) : "") << "," << formatNumber(s.tool_velocity_ripple)
-          << "," << formatNumber(s.wall_time_s) << "," << quoted(reproduceCommand(c, mode)) << "\n";
+      csv << ",1," << (sweepSuccess(s) ? 1 : 0) << "," << (s.truth->goal_reached ? 1 : 0) << ","
+          << (s.truth->goal_reached ? formatNumber(s.truth->time_to_goal_s) : "") << ","
+          << s.truth->occluded_ticks << "," << s.truth->fov_exit_ticks << "," << s.truth->fov_exit_ticks_start
+          << "," << s.control.qp_failures << "," << quoted(causes(s)) << "," << transitions(s) << ","
+          << visits(s, "O") << "," << states << "," << s.control.inside_events << ","
+          << (std::isfinite(s.truth->min_occlusion_margin_px) ? formatNumber(s.truth->min_occlusion_margin_px)
+                                                              : "")
+          << "," << s.run.joint_limit_violations << "," << s.truth->collision_ticks << ","
+          << s.truth->camera_link_contact_ticks << "," << s.truth->sliding_ticks << ","
+          << (std::isfinite(s.truth->min_arm_distance_m) ? formatNumber(s.truth->min_arm_distance_m) : "")
+          << ","
+          << (std::isfinite(s.truth->min_object_distance_m) ? formatNumber(s.truth->min_object_distance_m)
+                                                            : "")
+          << "," << formatNumber(s.control.longest_stall_s) << "," << s.control.final_state << ","
+          << formatNumber(s.control.time_in_state_s.count("O") ? s.control.time_in_state_s.at("O") : 0.0)
+          << "," << (std::isfinite(ratio) ? formatNumber(ratio) : "") << ","
+          << formatNumber(s.control.tool_velocity_ripple) << "," << formatNumber(s.run.wall_time_s) << ","
+          << quoted(reproduceCommand(c, mode)) << "\n";
     }
   closeChecked(csv, csv_file);
 }
@@ -452,25 +456,25 @@ nlohmann::json modeFigures(const std::string& mode, const std::vector<SweepRun>&
   std::map<std::string, long> by_cause;
   for (const SweepRun& r : runs) {
     if (!r.done || r.mode != mode) continue;
-    const SimSummary& s = r.summary;
+    const RunSummary& s = r.summary;
     ++n;
     success += sweepSuccess(s);
-    reached += s.goal_reached;
-    occluded += s.occluded_ticks > 0;
-    colliding += s.collision_ticks > 0;
-    camera_contact += s.camera_link_contact_ticks > 0;
-    sliding += s.sliding_ticks > 0;
-    qp_failing += s.qp_failures > 0;
+    reached += s.truth->goal_reached;
+    occluded += s.truth->occluded_ticks > 0;
+    colliding += s.truth->collision_ticks > 0;
+    camera_contact += s.truth->camera_link_contact_ticks > 0;
+    sliding += s.truth->sliding_ticks > 0;
+    qp_failing += s.control.qp_failures > 0;
     chattering += transitions(s) > 10;
-    start_exits += s.fov_exit_ticks_start > 0;
-    late_exits += s.fov_exit_ticks > s.fov_exit_ticks_start;
+    start_exits += s.truth->fov_exit_ticks_start > 0;
+    late_exits += s.truth->fov_exit_ticks > s.truth->fov_exit_ticks_start;
     o_visits.push_back(static_cast<double>(visits(s, "O")));
     if (visits(s, "O") > 0) o_visited.push_back(static_cast<double>(visits(s, "O")));
     trans.push_back(static_cast<double>(transitions(s)));
-    stalls.push_back(s.longest_stall_s);
-    ending_in_o += s.final_state == "O";
+    stalls.push_back(s.control.longest_stall_s);
+    ending_in_o += s.control.final_state == "O";
     if (const double ratio = timeToGoalRatio(r, by_case); std::isfinite(ratio)) ratios.push_back(ratio);
-    for (const auto& [cause, k] : s.qp_failures_by_cause)
+    for (const auto& [cause, k] : s.control.qp_failures_by_cause)
       by_cause[cause] += k;
     if (hard.count(r.case_index)) {
       ++n_hard;
@@ -524,7 +528,7 @@ nlohmann::json writeSweepJson(const std::string& dir, const std::vector<SweepCas
   j["variations"] = specs;
   std::set<int> ibvs_occluded;
   for (const SweepRun& r : runs)
-    if (r.done && r.mode == "ibvs" && r.summary.occluded_ticks > 0) ibvs_occluded.insert(r.case_index);
+    if (r.done && r.mode == "ibvs" && r.summary.truth->occluded_ticks > 0) ibvs_occluded.insert(r.case_index);
   nlohmann::json table;
   for (const std::string& mode : modes)
     table[mode] = modeFigures(mode, runs, ibvs_occluded);

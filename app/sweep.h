@@ -68,15 +68,15 @@ enum class OperatorPath { clear, crossing, any };
 std::string physicallyImpossible(const Scenario& scenario, double clearance,
                                  OperatorPath path = OperatorPath::clear);
 
-/// A run the sweep counts as a success: SimSummary::success() (the goal reached, never hidden, untouched,
+/// A run the sweep counts as a success: RunSummary::success() (the goal reached, never hidden, untouched,
 /// within the joint limits).
-bool sweepSuccess(const SimSummary& s);
+bool sweepSuccess(const RunSummary& s);
 
 /// One case run with one controller mode.
 struct SweepRun {
   int case_index = 0;
   std::string mode;
-  SimSummary summary;
+  RunSummary summary;
   bool done = false;  ///< ran to the end (not interrupted)
 };
 

@@ -203,6 +203,9 @@ LoadedShard loadShard(const std::string& dir) {
         } catch (const std::exception& e) {
           throw MergeRefused(std::string(e.what()) + " (a run shard.json lists as done)");
         }
+        if (!r.summary.truth)  // a sweep's tables are the simulated world's verdicts
+          throw MergeRefused(summary.string() +
+                             ": no ground truth (key 'occluded_ticks'): not a simulated run");
       }
       s.runs.push_back(std::move(r));
     }

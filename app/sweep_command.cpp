@@ -120,7 +120,7 @@ std::string runAll(const std::vector<std::pair<int, Scenario>>& work, std::vecto
       opt.stop = &stop;
       try {
         r.summary = runSimulation(scenario, opt);
-        r.done = !r.summary.interrupted;
+        r.done = !r.summary.run.interrupted;
       } catch (const std::exception& e) {
         std::lock_guard<std::mutex> lock(report_mutex);
         if (first_error.empty()) first_error = opt.out_dir + ": " + e.what();

@@ -1,5 +1,6 @@
 #include "app/vision_source.h"
 
+#include "app/run_summary.h"
 #include "app/scenario.h"
 #include "app/sim_runner.h"
 #include "core/data_directory.h"
@@ -293,9 +294,9 @@ class RenderedVision final : public VisionSource {
   const Expected* detectable() const override { return &detectable_; }
   const vpImage<unsigned char>* image() const override { return &image_; }
   void pick(const Eigen::Vector2d& click) override { pickGoal(scene_, last_tags_, click); }
-  void summarizeTimings(SimSummary& sum) const override {
-    sum.vision_ms_p50 = quantile(processing_ms_, 0.5);
-    sum.vision_ms_p99 = quantile(processing_ms_, 0.99);
+  void summarizeTimings(VisionFigures& sum) const override {
+    sum.tracker_ms_p50 = quantile(processing_ms_, 0.5);
+    sum.tracker_ms_p99 = quantile(processing_ms_, 0.99);
     sum.render_ms_p50 = quantile(render_ms_, 0.5);
   }
 
@@ -355,9 +356,9 @@ class LiveVision final : public VisionSource {
     return toObservation(scene_, r->estimates, camera_, r->capture_time);
   }
   void pick(const Eigen::Vector2d& click) override { pickGoal(scene_, last_tags_, click); }
-  void summarizeTimings(SimSummary& sum) const override {
-    sum.vision_ms_p50 = quantile(processing_ms_, 0.5);
-    sum.vision_ms_p99 = quantile(processing_ms_, 0.99);
+  void summarizeTimings(VisionFigures& sum) const override {
+    sum.tracker_ms_p50 = quantile(processing_ms_, 0.5);
+    sum.tracker_ms_p99 = quantile(processing_ms_, 0.99);
   }
 
  private:

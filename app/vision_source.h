@@ -23,7 +23,7 @@ class DualArmModel;
 namespace clearview::app {
 
 struct Scenario;
-struct SimSummary;
+struct VisionFigures;
 
 class VisionSource {
  public:
@@ -49,7 +49,7 @@ class VisionSource {
   /// A click in the live window on a tag makes that tag's object the goal.
   virtual void pick(const Eigen::Vector2d& click) { (void)click; }
   /// The tracker's (and the renderer's) times of summary.json.
-  virtual void summarizeTimings(SimSummary& summary) const { (void)summary; }
+  virtual void summarizeTimings(VisionFigures& figures) const { (void)figures; }
 };
 
 /// The source of scenario.vision_source. `realtime`: the run keeps real-time pace (a live camera needs it:

@@ -1,7 +1,9 @@
-// ARCHITECTURE.md: the 250 Hz tick allocates nothing after the first tick. RunRecorder (the ground truth and
-// the summary, every tick of a run) counted with a global operator new hook in this test program, on a
-// scene with five boxes, the collision truth on and the arms moving.
+// ARCHITECTURE.md: the 250 Hz tick allocates nothing after the first tick. RunRecorder (the ground truth,
+// every tick of a simulated run) and ControllerStats (the controller's figures, every tick of any run)
+// counted with a global operator new hook in this test program, on a scene with five boxes, the collision
+// truth on and the arms moving.
 
+#include "app/controller_stats.h"
 #include "app/output_tick.h"
 #include "app/run_recorder.h"
 #include "app/scenario.h"
@@ -22,8 +24,8 @@ TEST(RunRecorder, TickAllocatesNothingAfterWarmUp) {
       loadScenario(test::dataFile("scenarios/cluttered-table.ini"), {"controller.collision=on"});
   const DualArmModel model = DualArmModel::load(sc.robot_model);
   const long ticks = 300;
-  SimSummary summary;
-  RunRecorder recorder(sc, model, ticks, summary);
+  RunRecorder recorder(sc, model);
+  ControllerStats stats(sc.controller.control_rate_hz, sc.controller.collision_config.security, ticks);
   OutputTick row;
   auto tick = [&](long k) {
     row.k = k;
@@ -34,6 +36,7 @@ TEST(RunRecorder, TickAllocatesNothingAfterWarmUp) {
     row.command_enabled = true;
     row.master_velocity_c << 0.02, 0.0, 0.0;
     recorder.tick(row);
+    stats.tick(row);
   };
   for (long k = 0; k < 50; ++k)
     tick(k);
@@ -42,7 +45,8 @@ TEST(RunRecorder, TickAllocatesNothingAfterWarmUp) {
   for (long k = 50; k < ticks; ++k)
     tick(k);
   EXPECT_EQ(test::heapAllocations() - before, 0) << "heap allocations in 250 ticks";
-  EXPECT_LT(summary.min_object_distance_m, 0.2) << "the collision truth measured nothing near";
+  EXPECT_LT(recorder.figures().min_object_distance_m, 0.2) << "the collision truth measured nothing near";
+  EXPECT_GT(stats.figures().stall_time_s, 0.0) << "the stalls measured nothing (the TCP's velocity is 0)";
 }
 
 }  // namespace

@@ -1,6 +1,8 @@
-// The liveness figures of summary.json (app/run_metrics.h): stalls, stays in a state, velocity ripple; and
-// the motion observer's peak speeds (app/run_motion.h).
+// The liveness figures of summary.json (app/run_metrics.h): stalls, stays in a state, velocity ripple; the
+// controller's statistics that use them (app/controller_stats.h); and the motion observer's peak speeds
+// (app/run_motion.h).
 
+#include "app/controller_stats.h"
 #include "app/output_tick.h"
 #include "app/run_metrics.h"
 #include "app/run_motion.h"
@@ -112,6 +114,39 @@ TEST(MotionObserver, PeakSpeedsAndAccelerationsArePerArmAndFromTheMotionAlone) {
   EXPECT_NEAR(section["joint_speed_max_rad_s"]["tool_arm"].get<double>(), 0.25, 1e-9);
   EXPECT_NEAR(section["joint_acceleration_max_rad_s2"]["camera_arm"].get<double>(), 0.6, 1e-6);
   EXPECT_NEAR(section["joint_acceleration_max_rad_s2"]["tool_arm"].get<double>(), 0.0, 1e-12);
+}
+
+TEST(ControllerStats, StallsEndWithTheGoalAndAToolHeldAtTheSecurityDistanceIsExcused) {
+  constexpr double kSecurity = 0.015;
+  ControllerStats stats(1.0 / kDt, kSecurity, 1000);
+  OutputTick row;
+  row.command_enabled = true;
+  row.master_velocity_c << 0.02, 0.0, 0.0;  // the operator asks for 2 cm/s, the TCP stands still
+  auto run = [&](double from, double to, FsmStateId state, double tool_distance, bool reached) {
+    for (double t = from; t < to - 1e-9; t += kDt) {
+      row.t = t;
+      row.out.state = state;
+      row.true_tool_distance = tool_distance;
+      row.goal_reached = reached;
+      stats.tick(row);
+    }
+  };
+  run(0.0, 0.5, FsmStateId::approach, INFINITY, false);             // stalled 0.5 s
+  run(0.5, 1.5, FsmStateId::occlusion, kSecurity + 0.0005, false);  // held at d_s: excused, not ended
+  EXPECT_FALSE(row.stalled);
+  run(1.5, 1.8, FsmStateId::approach, 0.05, false);  // stalled again, 0.3 s
+  EXPECT_TRUE(row.stalled);
+  run(1.8, 3.0, FsmStateId::conclusion, 0.05, true);  // the goal reached: no more stalls
+  EXPECT_FALSE(row.stalled);
+  const ControlFigures f = stats.figures();
+  EXPECT_NEAR(f.longest_stall_s, 0.8, 2 * kDt);  // 1.8 s had the held second counted
+  EXPECT_NEAR(f.longest_stall_start_s, 0.0, 1e-12);
+  EXPECT_NEAR(f.stall_time_s, 0.8, 2 * kDt);
+  EXPECT_EQ(f.states, (std::vector<std::string>{"A", "O", "A", "C"}));
+  EXPECT_EQ(f.final_state, "C");
+  EXPECT_NEAR(f.time_in_state_s.at("C"), 1.2, 2 * kDt);
+  EXPECT_NEAR(f.time_in_state_s.at("A"), 0.5, 2 * kDt);
+  EXPECT_NEAR(f.master_tracking_rms, 0.02, 1e-12);
 }
 
 }  // namespace

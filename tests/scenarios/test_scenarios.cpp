@@ -37,7 +37,7 @@ std::string scenarioFile(const std::string& name) {
   return test::dataFile("scenarios/" + name + ".ini");
 }
 
-SimSummary run(const std::string& name, const std::vector<std::string>& sets, bool plots = false,
+RunSummary run(const std::string& name, const std::vector<std::string>& sets, bool plots = false,
                std::string* out_dir = nullptr) {
   const Scenario sc = loadScenario(scenarioFile(name), sets);
   SimOptions opt;
@@ -52,53 +52,54 @@ SimSummary run(const std::string& name, const std::vector<std::string>& sets, bo
   opt.out_dir = (fs::temp_directory_path() / "clearview-e2e" / dir_name).string();
   opt.progress = false;
   opt.plots = plots;
-  const SimSummary s = runSimulation(sc, opt);
+  const RunSummary s = runSimulation(sc, opt);
   if (out_dir) *out_dir = opt.out_dir;
   std::string states;
-  for (const auto& st : s.states)
+  for (const auto& st : s.control.states)
     states += st;
   std::printf(
       "%-24s %-44s states %-16s goal %s at %6.2f s, occluded %4ld, fov exits %3ld, min margin %7.1f px, "
       "limits %ld, qp failures %ld, solve p50/p99 %.1f/%.1f us, RTF %.0f\n",
       name.c_str(), tag.substr(name.size(), 44).c_str(), states.c_str(),
-      s.goal_reached ? "reached" : "MISSED", s.time_to_goal_s, s.occluded_ticks, s.fov_exit_ticks,
-      s.min_occlusion_margin_px, s.joint_limit_violations, s.qp_failures, s.solve_p50_us, s.solve_p99_us,
-      s.sim_time_s / s.wall_time_s);
+      s.truth->goal_reached ? "reached" : "MISSED", s.truth->time_to_goal_s, s.truth->occluded_ticks,
+      s.truth->fov_exit_ticks, s.truth->min_occlusion_margin_px, s.run.joint_limit_violations,
+      s.control.qp_failures, s.control.solve_p50_us, s.control.solve_p99_us,
+      s.run.sim_time_s / s.run.wall_time_s);
   return s;
 }
 
-bool visited(const SimSummary& s, const std::string& state) {
-  return std::find(s.states.begin(), s.states.end(), state) != s.states.end();
+bool visited(const RunSummary& s, const std::string& state) {
+  return std::find(s.control.states.begin(), s.control.states.end(), state) != s.control.states.end();
 }
 
-std::string sequence(const SimSummary& s) {
+std::string sequence(const RunSummary& s) {
   std::string out;
-  for (const auto& st : s.states)
+  for (const auto& st : s.control.states)
     out += st;
   return out;
 }
 
-/// SimSummary::success() (reached, never hidden, untouched, within the limits), each part checked apart for
+/// RunSummary::success() (reached, never hidden, untouched, within the limits), each part checked apart for
 /// the message, and no QP fallback.
-void expectSafeSuccess(const SimSummary& s) {
-  EXPECT_TRUE(s.goal_reached);
-  EXPECT_EQ(s.occluded_ticks, 0);
-  EXPECT_EQ(s.joint_limit_violations, 0);
-  EXPECT_EQ(s.collision_ticks, 0);
-  EXPECT_EQ(s.camera_link_contact_ticks, 0);
+void expectSafeSuccess(const RunSummary& s) {
+  EXPECT_TRUE(s.truth->goal_reached);
+  EXPECT_EQ(s.truth->occluded_ticks, 0);
+  EXPECT_EQ(s.run.joint_limit_violations, 0);
+  EXPECT_EQ(s.truth->collision_ticks, 0);
+  EXPECT_EQ(s.truth->camera_link_contact_ticks, 0);
   EXPECT_TRUE(s.success());
-  EXPECT_EQ(s.qp_failures, 0);
+  EXPECT_EQ(s.control.qp_failures, 0);
 }
 
 /// A liveness test's ablation: `scenario` with `scene` and the ablated `keys` holds the tool off a surface
 /// for more than `sliding` of its ticks and misses the goal, touching nothing. Returns its summary.
-SimSummary expectHeldOffWith(const char* scenario, std::vector<std::string> scene,
+RunSummary expectHeldOffWith(const char* scenario, std::vector<std::string> scene,
                              std::initializer_list<const char*> keys, long sliding) {
   scene.insert(scene.end(), keys.begin(), keys.end());
-  const SimSummary s = run(scenario, scene);
-  EXPECT_FALSE(s.goal_reached);
-  EXPECT_GT(s.sliding_ticks, sliding);
-  EXPECT_EQ(s.collision_ticks, 0);
+  const RunSummary s = run(scenario, scene);
+  EXPECT_FALSE(s.truth->goal_reached);
+  EXPECT_GT(s.truth->sliding_ticks, sliding);
+  EXPECT_EQ(s.truth->collision_ticks, 0);
   return s;
 }
 
@@ -114,19 +115,19 @@ std::vector<std::string> paper(std::vector<std::string> sets,
 constexpr const char* kClutteredPaperPath = "0.40 0.23 0.05; 0.385 0.16 0.05; 0.40 0.10 0.045";
 
 /// The paper's controller's success (no 3D safety): reached, never hidden, within the limits, no QP fallback.
-void expectPaperSuccess(const SimSummary& s) {
-  EXPECT_TRUE(s.goal_reached);
-  EXPECT_EQ(s.occluded_ticks, 0);
-  EXPECT_EQ(s.joint_limit_violations, 0);
-  EXPECT_EQ(s.qp_failures, 0);
+void expectPaperSuccess(const RunSummary& s) {
+  EXPECT_TRUE(s.truth->goal_reached);
+  EXPECT_EQ(s.truth->occluded_ticks, 0);
+  EXPECT_EQ(s.run.joint_limit_violations, 0);
+  EXPECT_EQ(s.control.qp_failures, 0);
 }
 
 /// The shipped default run (the README's main job): a safe success.
 TEST(ReachBehindOccluder, TheDefaultRunIsASafeSuccess) {
   std::string dir;
-  const SimSummary s = run("reach-behind-occluder", {}, true, &dir);
+  const RunSummary s = run("reach-behind-occluder", {}, true, &dir);
   expectSafeSuccess(s);
-  EXPECT_GE(s.min_arm_distance_m, 0.01);
+  EXPECT_GE(s.truth->min_arm_distance_m, 0.01);
   // The run directory holds what the README promises.
   const std::pair<const char*, std::uintmax_t> files[] = {
       {"log.csv", 1000000},      {"summary.json", 300}, {"image_trails.png", 10000},
@@ -148,31 +149,32 @@ TEST(ReachBehindOccluder, TheDefaultRunIsASafeSuccess) {
 
 TEST(ReachBehindOccluder, QpFsmReachesTheGoalUnoccludedThroughSO) {
   std::string dir;
-  const SimSummary s = run("reach-behind-occluder", paper({}), true, &dir);
+  const RunSummary s = run("reach-behind-occluder", paper({}), true, &dir);
   expectPaperSuccess(s);
   // The paper's Fig. 4: a visit to S_O, then the approach resumes and concludes. Since the constraint guards
   // the outline of the box's part in front of the tool (OccluderCut) instead of the depth-clipped outline,
   // the margin is the true one (the clipped rule reported up to 150 px more on the way back to the tool's
   // quadrant), and the tool's return past the box makes a second, short visit (0.3 s).
   EXPECT_TRUE(sequence(s) == "SAOAC" || sequence(s) == "SAOC" || sequence(s) == "SAOAOC") << sequence(s);
-  EXPECT_LE(std::count(s.states.begin(), s.states.end(), "O"), 2) << sequence(s);
+  EXPECT_LE(std::count(s.control.states.begin(), s.control.states.end(), "O"), 2) << sequence(s);
 }
 
 TEST(ReachBehindOccluder, BaselinesGetOccluded) {
-  EXPECT_GT(run("reach-behind-occluder", paper({"controller.mode=ibvs"})).occluded_ticks, 0);
-  EXPECT_GT(run("reach-behind-occluder", paper({"controller.mode=qp-no-occlusion"})).occluded_ticks, 0);
+  EXPECT_GT(run("reach-behind-occluder", paper({"controller.mode=ibvs"})).truth->occluded_ticks, 0);
+  EXPECT_GT(run("reach-behind-occluder", paper({"controller.mode=qp-no-occlusion"})).truth->occluded_ticks,
+            0);
 }
 
 TEST(MovingOccluder, RobustConstraintKeepsTheToolVisible) {
-  const SimSummary s = run("moving-occluder", paper({}, "0.40 0.25 0.10; 0.40 0.10 0.045"));
+  const RunSummary s = run("moving-occluder", paper({}, "0.40 0.25 0.10; 0.40 0.10 0.045"));
   expectPaperSuccess(s);
   // The paper's Fig. 6: the box pushed in during the approach or the conclusion makes one S_O visit.
-  EXPECT_EQ(std::count(s.states.begin(), s.states.end(), "O"), 1) << sequence(s);
-  EXPECT_EQ(s.states.back(), "C") << sequence(s);
+  EXPECT_EQ(std::count(s.control.states.begin(), s.control.states.end(), "O"), 1) << sequence(s);
+  EXPECT_EQ(s.control.states.back(), "C") << sequence(s);
   // The box's motion really would hide the tool from the unprotected controller.
   EXPECT_GT(
       run("moving-occluder", paper({"controller.mode=qp-no-occlusion"}, "0.40 0.25 0.10; 0.40 0.10 0.045"))
-          .occluded_ticks,
+          .truth->occluded_ticks,
       0);
   // With the defaults (the collision constraint on) the same scene is a safe success.
   expectSafeSuccess(run("moving-occluder", {}));
@@ -184,29 +186,29 @@ TEST(MovingOccluder, RobustConstraintKeepsTheToolVisible) {
 // Section III-B warning); the robust one (eq. 17) keeps it out, even without noise.
 TEST(ReachBehindOccluder, AtTheBoundaryTheNominalConstraintSlipsAndTheRobustOneHolds) {
   for (const char* noise : {"vision.noise_px=0", "vision.noise_px=1"}) {
-    const SimSummary nominal =
+    const RunSummary nominal =
         run("reach-behind-occluder",
             paper({"controller.occlusion_enter_margin=0", "controller.occlusion=nominal", noise}));
-    EXPECT_GT(nominal.occluded_ticks, 0) << noise;
-    EXPECT_GT(nominal.inside_events, 0) << noise;
-    const SimSummary robust =
+    EXPECT_GT(nominal.truth->occluded_ticks, 0) << noise;
+    EXPECT_GT(nominal.control.inside_events, 0) << noise;
+    const RunSummary robust =
         run("reach-behind-occluder", paper({"controller.occlusion_enter_margin=0", noise}));
     expectPaperSuccess(robust);
-    EXPECT_EQ(robust.inside_events, 0) << noise;
+    EXPECT_EQ(robust.control.inside_events, 0) << noise;
   }
 }
 
 TEST(NoisyFeatures, RobustConstraintUnderOnePixelNoise) {
   for (const char* seed : {"seed=1", "seed=2", "seed=3"})
     expectSafeSuccess(run("noisy-features", {seed}));
-  const SimSummary nominal = run("noisy-features", {"controller.occlusion=nominal"});
+  const RunSummary nominal = run("noisy-features", {"controller.occlusion=nominal"});
   std::printf("nominal constraint under 1 px noise: %ld occluded ticks, %ld entries inside the polygon\n",
-              nominal.occluded_ticks, nominal.inside_events);
-  EXPECT_EQ(nominal.joint_limit_violations, 0);
+              nominal.truth->occluded_ticks, nominal.control.inside_events);
+  EXPECT_EQ(nominal.run.joint_limit_violations, 0);
 }
 
 TEST(ReachClear, NoOcclusionRiskNoOcclusionState) {
-  const SimSummary s = run("reach-clear", {});
+  const RunSummary s = run("reach-clear", {});
   expectSafeSuccess(s);
   EXPECT_EQ(sequence(s), "SAC");
 }
@@ -223,15 +225,15 @@ TEST(Regression, ChatteringCaseOfIssue11IsCalm) {
              "seed=352857"});
   EXPECT_EQ(physicallyImpossible(loadScenario(scenarioFile("reach-behind-occluder"), sets), 0.0),
             "operator path through the occluder");
-  const SimSummary s = run("reach-behind-occluder", sets);
-  EXPECT_TRUE(s.goal_reached);
-  EXPECT_EQ(s.qp_failures, 0);
-  EXPECT_LE(s.states.size(), 7u) << sequence(s);
+  const RunSummary s = run("reach-behind-occluder", sets);
+  EXPECT_TRUE(s.truth->goal_reached);
+  EXPECT_EQ(s.control.qp_failures, 0);
+  EXPECT_LE(s.control.states.size(), 7u) << sequence(s);
 }
 
 // The second stayed clear of the box yet had 2551 ticks of QP fallback.
 TEST(Regression, ClearPathCaseOfIssue11HasNoQpFailure) {
-  const SimSummary s =
+  const RunSummary s =
       run("moving-occluder",
           paper({"occluder.position=0.48830 0.05840 0.07884", "occluder.size=0.06570 0.06570 0.15768",
                  "operator.speed=0.04464", "vision.noise_px=2.87", "vision.latency_ms=7.3",
@@ -239,7 +241,7 @@ TEST(Regression, ClearPathCaseOfIssue11HasNoQpFailure) {
                  "occluder.move_start=4", "occluder.move_stop=7"},
                 "0.40 0.25 0.10; 0.40 0.10 0.045"));
   expectPaperSuccess(s);
-  EXPECT_TRUE(s.qp_failures_by_cause.empty());
+  EXPECT_TRUE(s.control.qp_failures_by_cause.empty());
 }
 
 TEST(LogPolicy, ARunWhoseLogWouldPassTwoGigabytesIsAnnounced) {
@@ -318,18 +320,19 @@ TEST(Failures, AVisionThreadsExceptionStopsTheRunWithTheRobotAtRest) {
 
 // The same outcomes with vision.source=rendered: the synthetic camera's images through the AprilTag
 // tracker (in its thread) instead of projected ground truth. 25 s suffice: the goal is reached by 21 s.
-SimSummary runRendered(const std::string& name, std::vector<std::string> sets,
+RunSummary runRendered(const std::string& name, std::vector<std::string> sets,
                        std::string* out_dir = nullptr) {
   sets.insert(sets.begin(), {"vision.source=rendered", "duration=25"});
-  const SimSummary s = run(name, sets, false, out_dir);
+  const RunSummary s = run(name, sets, false, out_dir);
   std::printf(
       "  vision: %ld frames, goal found in %ld, occluder in %ld, goal vertex error p50 %.2f px (max %.2f), "
       "camera held %ld ticks, tracker p50 %.1f ms; found when detectable: goal %ld/%ld, occluder %ld/%ld\n",
-      s.vision_frames, s.goal_seen_frames, s.occluder_seen_frames, s.goal_error_px_p50, s.goal_error_px_max,
-      s.hold_ticks, s.vision_ms_p50, s.goal_found_when_detectable, s.goal_detectable_frames,
-      s.occluder_found_when_detectable, s.occluder_detectable_frames);
-  EXPECT_EQ(s.vision_source, "rendered");
-  EXPECT_GT(s.vision_frames, 250);
+      s.vision.frames, s.vision.goal_seen_frames, s.vision.occluder_seen_frames, s.vision.goal_error_px_p50,
+      s.vision.goal_error_px_max, s.control.hold_ticks, s.vision.tracker_ms_p50,
+      s.vision.goal_found_when_detectable, s.vision.goal_detectable_frames,
+      s.vision.occluder_found_when_detectable, s.vision.occluder_detectable_frames);
+  EXPECT_EQ(s.vision.source, "rendered");
+  EXPECT_GT(s.vision.frames, 250);
   return s;
 }
 
@@ -373,42 +376,42 @@ long ticksBetween(const std::string& dir, double from, double until, const std::
 
 TEST(RenderedVision, ReachBehindOccluder) {
   std::string dir;
-  const SimSummary s = runRendered("reach-behind-occluder", {}, &dir);
+  const RunSummary s = runRendered("reach-behind-occluder", {}, &dir);
   expectSafeSuccess(s);  // the defaults (the shipped path passes the box with room: no S_O visit now)
   // From the first frame until the gripper reaches the goal (and then covers its tags) the protected goal is
   // found in every frame and the camera is never held.
-  EXPECT_EQ(ticksBetween(dir, 0.0, s.time_to_goal_s, "holding", "1"), 0);
-  EXPECT_EQ(ticksBetween(dir, 0.2, s.time_to_goal_s, "goal_u", "nan"), 0);
-  EXPECT_LT(s.goal_error_px_p50, 3.0);
+  EXPECT_EQ(ticksBetween(dir, 0.0, s.truth->time_to_goal_s, "holding", "1"), 0);
+  EXPECT_EQ(ticksBetween(dir, 0.2, s.truth->time_to_goal_s, "goal_u", "nan"), 0);
+  EXPECT_LT(s.vision.goal_error_px_p50, 3.0);
   // Unprotected, the tool disappears behind the box (the paper's controller on the paper's path).
-  const SimSummary unprotected =
+  const RunSummary unprotected =
       runRendered("reach-behind-occluder", paper({"controller.mode=qp-no-occlusion"}));
-  EXPECT_GT(unprotected.occluded_ticks, 0);
+  EXPECT_GT(unprotected.truth->occluded_ticks, 0);
 }
 
 TEST(RenderedVision, MovingOccluder) {
-  const SimSummary s = runRendered("moving-occluder", {});
+  const RunSummary s = runRendered("moving-occluder", {});
   expectSafeSuccess(s);
   // Found whenever one of its tags is wholly in view and unhidden, and the camera never held: late in the
   // run the tool marker stands in front of the occluder's last tag in view (a real loss, expected).
-  EXPECT_GE(s.occluder_found_when_detectable, 0.99 * s.occluder_detectable_frames);
-  EXPECT_GE(s.goal_found_when_detectable, 0.99 * s.goal_detectable_frames);
-  EXPECT_GT(s.occluder_detectable_frames, 100);
-  EXPECT_EQ(s.hold_ticks, 0);
+  EXPECT_GE(s.vision.occluder_found_when_detectable, 0.99 * s.vision.occluder_detectable_frames);
+  EXPECT_GE(s.vision.goal_found_when_detectable, 0.99 * s.vision.goal_detectable_frames);
+  EXPECT_GT(s.vision.occluder_detectable_frames, 100);
+  EXPECT_EQ(s.control.hold_ticks, 0);
   // The renderer's tag edges are where the scene puts them (no texel-grid bias).
-  EXPECT_LT(s.goal_error_px_p50, 0.5);
+  EXPECT_LT(s.vision.goal_error_px_p50, 0.5);
 }
 
 TEST(RenderedVision, NoisyBlurredImages) {
-  const SimSummary s =
+  const RunSummary s =
       runRendered("noisy-features", {"vision.image_noise=3", "vision.blur_px=0.7", "vision.quad_sigma=0.8"});
   expectSafeSuccess(s);
-  EXPECT_LT(s.goal_error_px_p50, 3.0);
+  EXPECT_LT(s.vision.goal_error_px_p50, 3.0);
 }
 
 TEST(RenderedVision, ClutteredTable) {
   std::string dir;
-  const SimSummary s = runRendered("cluttered-table", {}, &dir);
+  const RunSummary s = runRendered("cluttered-table", {}, &dir);
   expectSafeSuccess(s);
   // The camera is held (an object reported lost) on at most 10 % of the ticks before the goal is reached.
   // Measured: 387 ticks (1.5 s of 16 s, 9.7 %, in S_C as the tool goes down to the goal; 13 ticks before
@@ -417,30 +420,32 @@ TEST(RenderedVision, ClutteredTable) {
   // the tracker's poses of it, at rest since 9 s, give it 2 cm/s, its believed pose drifts 2 cm, it is
   // believed in view where the arm hides its tags, and it is reported lost (the camera held, safely; the
   // tool goes on): a limit of the velocity estimate, not of the occlusion rows.
-  EXPECT_LE(ticksBetween(dir, 0.0, s.time_to_goal_s, "holding", "1"), 0.10 * s.time_to_goal_s * 250);
+  EXPECT_LE(ticksBetween(dir, 0.0, s.truth->time_to_goal_s, "holding", "1"),
+            0.10 * s.truth->time_to_goal_s * 250);
   // Four occluders found whenever a tag of theirs is wholly in view and unhidden (per frame and occluder).
-  EXPECT_GT(s.occluder_detectable_frames, 500);
-  EXPECT_GE(s.occluder_found_when_detectable, 0.99 * s.occluder_detectable_frames);
+  EXPECT_GT(s.vision.occluder_detectable_frames, 500);
+  EXPECT_GE(s.vision.occluder_found_when_detectable, 0.99 * s.vision.occluder_detectable_frames);
   EXPECT_GT(runRendered("cluttered-table", paper({"controller.mode=qp-no-occlusion"}, kClutteredPaperPath))
-                .occluded_ticks,
+                .truth->occluded_ticks,
             0);
 }
 
 TEST(RenderedVision, ToolArmCrossing) {
   // The arm's boxes are drawn: the tracker sees the gripper come over the goal.
   std::string dir;
-  const SimSummary s = runRendered("tool-arm-crossing", {}, &dir);
+  const RunSummary s = runRendered("tool-arm-crossing", {}, &dir);
   expectSafeSuccess(s);
   // The camera held (an object reported lost) on at most 1 % of the ticks before the goal, as in
   // ClutteredTable. Measured: 0 ticks with S_A's references jumping, 12 (48 ms) with them shaped.
-  EXPECT_LE(ticksBetween(dir, 0.0, s.time_to_goal_s, "holding", "1"), 0.01 * s.time_to_goal_s * 250);
+  EXPECT_LE(ticksBetween(dir, 0.0, s.truth->time_to_goal_s, "holding", "1"),
+            0.01 * s.truth->time_to_goal_s * 250);
   EXPECT_GT(runRendered("tool-arm-crossing", {"controller.mode=ibvs"})
-                .occluded_ticks_by_object.at("tool_arm.gripper"),
+                .truth->occluded_ticks_by_object.at("tool_arm.gripper"),
             100);
 }
 
 TEST(RenderedVision, ReachClear) {
-  const SimSummary s = runRendered("reach-clear", {});
+  const RunSummary s = runRendered("reach-clear", {});
   expectSafeSuccess(s);
   EXPECT_FALSE(visited(s, "O"));
   EXPECT_TRUE(visited(s, "C"));
@@ -490,23 +495,24 @@ TEST(Family, FirstCasesOfTheShippedSweepSucceed) {
   int success = 0, unprotected_hidden = 0, qp_failing = 0;
   for (const SweepCase& c : firstValidCases(scenarios, variations, 12)) {
     const std::string name = fs::path(c.scenario_file).stem().string();
-    const SimSummary s = run(name, c.overrides);
+    const RunSummary s = run(name, c.overrides);
     // Every case untouched, never hidden, no QP fallback; the goal reached in all but the stalls below.
-    EXPECT_EQ(s.collision_ticks, 0) << reproduceCommand(c, "qp-fsm");
-    EXPECT_EQ(s.occluded_ticks, 0) << reproduceCommand(c, "qp-fsm");
-    if (s.qp_failures > 0) {
+    EXPECT_EQ(s.truth->collision_ticks, 0) << reproduceCommand(c, "qp-fsm");
+    EXPECT_EQ(s.truth->occluded_ticks, 0) << reproduceCommand(c, "qp-fsm");
+    if (s.control.qp_failures > 0) {
       ++qp_failing;
-      std::printf("  QP fallbacks (%ld ticks): %s\n", s.qp_failures, reproduceCommand(c, "qp-fsm").c_str());
+      std::printf("  QP fallbacks (%ld ticks): %s\n", s.control.qp_failures,
+                  reproduceCommand(c, "qp-fsm").c_str());
     }
     success += s.success();
     if (!s.success()) std::printf("  failed: %s\n", reproduceCommand(c, "qp-fsm").c_str());
-    EXPECT_LE(s.states.size(), 7u) << sequence(s) << " " << reproduceCommand(c, "qp-fsm");
+    EXPECT_LE(s.control.states.size(), 7u) << sequence(s) << " " << reproduceCommand(c, "qp-fsm");
     // The scene does pose the risk: the paper's unprotected controller on the paper's path is hidden.
     std::vector<std::string> o = c.overrides;
     o.push_back("controller.mode=qp-no-occlusion");
     unprotected_hidden +=
         run(name, name == "moving-occluder" ? paper(o, "0.40 0.25 0.10; 0.40 0.10 0.045") : paper(o))
-            .occluded_ticks > 0;
+            .truth->occluded_ticks > 0;
   }
   EXPECT_GE(unprotected_hidden, 1);
   // One case (occluder 0.438 0.181, seed 377799) reaches the goal only with the operator's release (issue 28)
@@ -531,20 +537,20 @@ std::vector<SweepVariation> sweepVariations(const std::string& name) {
 // Several occluders: four boxes, one pushed across the table, the path between two of them.
 TEST(ClutteredTable, QpFsmReachesTheGoalUnoccludedPastFourBoxes) {
   expectSafeSuccess(run("cluttered-table", {}));  // the defaults
-  const SimSummary s = run("cluttered-table", paper({}, kClutteredPaperPath));
+  const RunSummary s = run("cluttered-table", paper({}, kClutteredPaperPath));
   expectPaperSuccess(s);
   EXPECT_TRUE(visited(s, "O")) << sequence(s);
-  EXPECT_EQ(s.states.back(), "C") << sequence(s);
-  ASSERT_EQ(s.occluded_ticks_by_object.size(), 4u + 4u);  // four boxes, four link boxes
-  for (const auto& [object, ticks] : s.occluded_ticks_by_object)
+  EXPECT_EQ(s.control.states.back(), "C") << sequence(s);
+  ASSERT_EQ(s.truth->occluded_ticks_by_object.size(), 4u + 4u);  // four boxes, four link boxes
+  for (const auto& [object, ticks] : s.truth->occluded_ticks_by_object)
     EXPECT_EQ(ticks, 0) << object;
 }
 
 TEST(ClutteredTable, BaselinesGetOccluded) {
   for (const char* mode : {"controller.mode=ibvs", "controller.mode=qp-no-occlusion"}) {
-    const SimSummary s = run("cluttered-table", paper({mode}, kClutteredPaperPath));
-    EXPECT_GT(s.occluded_ticks, 0) << mode;
-    EXPECT_GT(s.occluded_ticks_by_object.at("occluder"), 0) << mode;
+    const RunSummary s = run("cluttered-table", paper({mode}, kClutteredPaperPath));
+    EXPECT_GT(s.truth->occluded_ticks, 0) << mode;
+    EXPECT_GT(s.truth->occluded_ticks_by_object.at("occluder"), 0) << mode;
   }
 }
 
@@ -552,7 +558,7 @@ TEST(ClutteredTable, BaselinesGetOccluded) {
 // third occluder (id 2) instead of its first, every S_O tick regulates id 2 (log.csv's occluder_id).
 TEST(ClutteredTable, SORegulatesTheOccluderThatTriggeredIt) {
   std::string dir;
-  const SimSummary s = run("cluttered-table",
+  const RunSummary s = run("cluttered-table",
                            paper({"occluder.position=0.47 0.11 0.035", "occluder.size=0.03 0.03 0.07",
                                   "occluder3.position=0.44 0.19 0.06", "occluder3.size=0.05 0.05 0.12"},
                                  kClutteredPaperPath),
@@ -585,7 +591,7 @@ TEST(ClutteredTable, SORegulatesTheOccluderThatTriggeredIt) {
   }
   EXPECT_GT(in_so, 250);
   EXPECT_EQ(other_id, 0) << "S_O ticks regulating another occluder than id 2";
-  EXPECT_EQ(s.occluded_ticks_by_object.at("occluder3"), 0);
+  EXPECT_EQ(s.truth->occluded_ticks_by_object.at("occluder3"), 0);
 }
 
 // The tool arm as the occluder: the gripper comes in on the camera's side of the goal. The IBVS baseline,
@@ -595,12 +601,12 @@ TEST(ClutteredTable, SORegulatesTheOccluderThatTriggeredIt) {
 // quadrants, with the arm trailing away from the goal; Occlusion.TheToolArmsOwnForearmDoesNotHideAPoint is
 // the closed-loop check of the link rows.)
 TEST(ToolArmCrossing, QpFsmKeepsTheGripperOffTheGoal) {
-  const SimSummary s = run("tool-arm-crossing", {});
+  const RunSummary s = run("tool-arm-crossing", {});
   expectSafeSuccess(s);
   for (const char* link : {"tool_arm.forearm", "tool_arm.wrist", "tool_arm.gripper", "tool_arm.fingers"})
-    EXPECT_EQ(s.occluded_ticks_by_object.at(link), 0) << link;
-  const SimSummary ibvs = run("tool-arm-crossing", {"controller.mode=ibvs"});
-  EXPECT_GT(ibvs.occluded_ticks_by_object.at("tool_arm.gripper"), 100);
+    EXPECT_EQ(s.truth->occluded_ticks_by_object.at(link), 0) << link;
+  const RunSummary ibvs = run("tool-arm-crossing", {"controller.mode=ibvs"});
+  EXPECT_GT(ibvs.truth->occluded_ticks_by_object.at("tool_arm.gripper"), 100);
 }
 
 // The family of data/sweeps/cluttered.ini: its first 20 valid cases, drawn as `clearview sweep` draws them.
@@ -611,14 +617,14 @@ TEST(Family, ClutteredVariantsSucceed) {
   ASSERT_EQ(variations.size(), 15u);
   int success = 0, touched = 0, hidden = 0, unprotected_hidden = 0;
   for (const SweepCase& c : firstValidCases(scenarios, variations, 20)) {
-    const SimSummary s = run("cluttered-table", c.overrides);
+    const RunSummary s = run("cluttered-table", c.overrides);
     success += sweepSuccess(s);
-    touched += s.collision_ticks > 0;
-    hidden += s.occluded_ticks > 0;
+    touched += s.truth->collision_ticks > 0;
+    hidden += s.truth->occluded_ticks > 0;
     if (!sweepSuccess(s)) std::printf("  failed: %s\n", reproduceCommand(c, "qp-fsm").c_str());
     std::vector<std::string> o = c.overrides;
     o.push_back("controller.mode=qp-no-occlusion");
-    unprotected_hidden += run("cluttered-table", paper(o, kClutteredPaperPath)).occluded_ticks > 0;
+    unprotected_hidden += run("cluttered-table", paper(o, kClutteredPaperPath)).truth->occluded_ticks > 0;
   }
   EXPECT_EQ(touched, 0);
   // Measured with the defaults: 13 of 20 at issue 27, one with the goal hidden for 22 s; 14 of 20 and none
@@ -871,17 +877,17 @@ namespace {
 /// Issue 16's repro as a shipped scenario: the box on the operator's path. With the constraint the tool is
 /// held off it and taken around it to the goal; without, it is driven into the box.
 TEST(ReachThroughBox, TheToolIsHeldOffTheBoxAndStillReachesTheGoal) {
-  const SimSummary on = run("reach-through-box", {});
-  EXPECT_TRUE(on.goal_reached);
-  EXPECT_EQ(on.occluded_ticks, 0);
-  EXPECT_EQ(on.collision_ticks, 0) << on.collision_ticks_by_pair.size();
-  EXPECT_GT(on.sliding_ticks, 100);  // the operator was held off the box (and told)
-  EXPECT_GE(on.min_object_distance_m, CollisionConfig().security - 2e-3);
-  const SimSummary off = run("reach-through-box", {"controller.collision=off"});
-  EXPECT_GT(off.collision_ticks, 1000);
-  ASSERT_TRUE(off.collision_ticks_by_pair.count("tool_arm.fingers-occluder"));
-  EXPECT_GT(off.collision_ticks_by_pair.at("tool_arm.fingers-occluder"), 1000);
-  EXPECT_EQ(off.sliding_ticks, 0);
+  const RunSummary on = run("reach-through-box", {});
+  EXPECT_TRUE(on.truth->goal_reached);
+  EXPECT_EQ(on.truth->occluded_ticks, 0);
+  EXPECT_EQ(on.truth->collision_ticks, 0) << on.truth->collision_ticks_by_pair.size();
+  EXPECT_GT(on.truth->sliding_ticks, 100);  // the operator was held off the box (and told)
+  EXPECT_GE(on.truth->min_object_distance_m, CollisionConfig().security - 2e-3);
+  const RunSummary off = run("reach-through-box", {"controller.collision=off"});
+  EXPECT_GT(off.truth->collision_ticks, 1000);
+  ASSERT_TRUE(off.truth->collision_ticks_by_pair.count("tool_arm.fingers-occluder"));
+  EXPECT_GT(off.truth->collision_ticks_by_pair.at("tool_arm.fingers-occluder"), 1000);
+  EXPECT_EQ(off.truth->sliding_ticks, 0);
 }
 
 /// Two cases of data/sweeps/through-objects.ini found before issue 27, with S_A's references jumping
@@ -900,9 +906,9 @@ TEST(ReachThroughBox, TheSwingAndThePartingCasesStayUntouched) {
        "occluder.size=0.0413023 0.0413023 0.0991256", "operator.speed=0.0395568", "vision.latency_ms=55.2336",
        "vision.noise_px=1.89141", "seed=600570"}};
   for (const auto& sets : cases) {
-    const SimSummary s = run("reach-through-box", sets);
-    EXPECT_EQ(s.collision_ticks, 0) << sets.back();
-    EXPECT_GE(s.min_arm_distance_m, CollisionConfig().security - 2e-3) << sets.back();
+    const RunSummary s = run("reach-through-box", sets);
+    EXPECT_EQ(s.truth->collision_ticks, 0) << sets.back();
+    EXPECT_GE(s.truth->min_arm_distance_m, CollisionConfig().security - 2e-3) << sets.back();
   }
 }
 
@@ -912,13 +918,13 @@ TEST(ReachThroughBox, TheSwingAndThePartingCasesStayUntouched) {
 /// otherwise, and the wrist hid the TCP for 765 ticks. With their own motion (nearPlaneCrossingMotion,
 /// Features.NearPlaneCrossingsOfLinkBoxesAndObjectsMatchFiniteDifferences) nothing is hidden.
 TEST(ReachThroughBox, TheWristBesideTheLensDoesNotHideTheTool) {
-  const SimSummary s =
+  const RunSummary s =
       run("reach-through-box", {"operator.give_up_s=3", "occluder.position=0.410997 0.179782 0.06",
                                 "occluder.size=0.0411579 0.0411579 0.0987789", "operator.speed=0.0366282",
                                 "vision.latency_ms=58.483", "vision.noise_px=1.64683", "seed=851884"});
-  EXPECT_EQ(s.occluded_ticks_by_object.at("tool_arm.wrist"), 0);
-  EXPECT_EQ(s.occluded_ticks, 0);
-  EXPECT_EQ(s.collision_ticks, 0);
+  EXPECT_EQ(s.truth->occluded_ticks_by_object.at("tool_arm.wrist"), 0);
+  EXPECT_EQ(s.truth->occluded_ticks, 0);
+  EXPECT_EQ(s.truth->collision_ticks, 0);
   EXPECT_TRUE(s.success());
   // (Not camera_link_contact_ticks: the wrist's box comes within the referee's 5 cm of the lens here,
   // before this change and after, while the capsules keep camera_clearance; see docs/collision.md.)
@@ -946,13 +952,13 @@ TEST(ReachThroughBox, TheLinksComeOverTheGoalOnlyWellInsideTheGraspZone) {
                                           "vision.latency_ms=23.4303",
                                           "vision.noise_px=0.576247",
                                           "seed=469708"};
-  const SimSummary s = run("reach-through-box", scene);
+  const RunSummary s = run("reach-through-box", scene);
   expectSafeSuccess(s);
   std::vector<std::string> edge = scene;
   edge.push_back("controller.grasp_zone_margin=0");
-  const SimSummary on_the_edge = run("reach-through-box", edge);
-  EXPECT_GT(on_the_edge.occluded_ticks_by_object.at("tool_arm.wrist"), 100);
-  EXPECT_NEAR(on_the_edge.time_to_goal_s, s.time_to_goal_s, 1e-9);
+  const RunSummary on_the_edge = run("reach-through-box", edge);
+  EXPECT_GT(on_the_edge.truth->occluded_ticks_by_object.at("tool_arm.wrist"), 100);
+  EXPECT_NEAR(on_the_edge.truth->time_to_goal_s, s.truth->time_to_goal_s, 1e-9);
 }
 
 /// The fastest the TCP moved against the operator's command while the operator pushed (m/s, negative:
@@ -988,10 +994,10 @@ TEST(ReachThroughBox, BackFromSOTheImageReferencesDoNotPullTheToolAgainstTheOper
                                          "vision.noise_px=0.782804",
                                          "seed=656409"};
   std::string dir;
-  const SimSummary shaped = run("reach-through-box", back, false, &dir);
-  EXPECT_TRUE(shaped.goal_reached);
-  EXPECT_EQ(shaped.occluded_ticks, 0);
-  EXPECT_EQ(shaped.collision_ticks, 0);
+  const RunSummary shaped = run("reach-through-box", back, false, &dir);
+  EXPECT_TRUE(shaped.truth->goal_reached);
+  EXPECT_EQ(shaped.truth->occluded_ticks, 0);
+  EXPECT_EQ(shaped.truth->collision_ticks, 0);
   EXPECT_GT(worstAgainstTheOperator(dir), -0.03);
   std::vector<std::string> jump = back;
   jump.push_back("controller.reference_rate=0");
@@ -1002,17 +1008,17 @@ TEST(ReachThroughBox, BackFromSOTheImageReferencesDoNotPullTheToolAgainstTheOper
   // and the stall excused while the tool slides: judged along the surfaces the tool slides on (the
   // default), the operator's release lets the tool go and the ablation no longer shows the pull.
   jump.push_back("controller.stall_release_sliding=off");
-  const SimSummary jumped = run("reach-through-box", jump, false, &dir);
-  EXPECT_FALSE(jumped.goal_reached);
+  const RunSummary jumped = run("reach-through-box", jump, false, &dir);
+  EXPECT_FALSE(jumped.truth->goal_reached);
   EXPECT_LT(worstAgainstTheOperator(dir), -0.1);
 }
 
 TEST(ArmsClose, TheArmsStayApartAndTheGoalIsReached) {
-  const SimSummary s = run("arms-close", {});
-  EXPECT_TRUE(s.goal_reached);
-  EXPECT_EQ(s.occluded_ticks, 0);
-  EXPECT_EQ(s.collision_ticks, 0);
-  EXPECT_GE(s.min_arm_distance_m, CollisionConfig().security - 2e-3);
+  const RunSummary s = run("arms-close", {});
+  EXPECT_TRUE(s.truth->goal_reached);
+  EXPECT_EQ(s.truth->occluded_ticks, 0);
+  EXPECT_EQ(s.truth->collision_ticks, 0);
+  EXPECT_GE(s.truth->min_arm_distance_m, CollisionConfig().security - 2e-3);
 }
 
 /// Issue 27's tall box between the camera and the operator's path (the issue's reproduction, with the
@@ -1022,13 +1028,13 @@ TEST(ArmsClose, TheArmsStayApartAndTheGoalIsReached) {
 /// hull of the points in view the wrist went 1.8 cm into the box while the constraint read 3.85 cm.
 TEST(Collision, ATallBoxBetweenTheCameraAndThePathIsRememberedWhole) {
   std::string dir;
-  const SimSummary s =
+  const RunSummary s =
       run("reach-behind-occluder",
           {"occluder.position=0.44697 0.19656 0.11974", "occluder.size=0.03995 0.03429 0.23948",
            "operator.speed=0.0547", "vision.noise_px=1.66", "vision.latency_ms=56", "seed=416850",
            "operator.give_up_s=3", "operator.waypoints=0.40 0.23 0.05; 0.40 0.10 0.045"},
           false, &dir);
-  EXPECT_EQ(s.collision_ticks, 0);
+  EXPECT_EQ(s.truth->collision_ticks, 0);
   const LogTable log(dir);
   const long truth = log.column("true_min_distance"), own = log.column("min_object_distance");
   long near = 0;
@@ -1051,13 +1057,13 @@ TEST(Collision, EveryShippedScenarioWithTheDefaultsIsUntouched) {
   for (const char* name : {"reach-behind-occluder", "moving-occluder", "noisy-features", "reach-clear",
                            "tool-arm-crossing", "reach-through-box", "arms-close", "cluttered-table"})
     for (const char* mode : {"controller.mode=qp-fsm", "controller.mode=qp-no-occlusion"}) {
-      const SimSummary s = run(name, {mode});
-      EXPECT_EQ(s.collision_ticks, 0) << name << " " << mode;
-      EXPECT_EQ(s.camera_link_contact_ticks, 0) << name << " " << mode;
-      EXPECT_GE(s.min_arm_distance_m, 0.01) << name << " " << mode;
+      const RunSummary s = run(name, {mode});
+      EXPECT_EQ(s.truth->collision_ticks, 0) << name << " " << mode;
+      EXPECT_EQ(s.truth->camera_link_contact_ticks, 0) << name << " " << mode;
+      EXPECT_GE(s.truth->min_arm_distance_m, 0.01) << name << " " << mode;
       if (std::string(mode) == "controller.mode=qp-fsm") {
-        EXPECT_TRUE(s.goal_reached) << name;
-        EXPECT_EQ(s.occluded_ticks, 0) << name;
+        EXPECT_TRUE(s.truth->goal_reached) << name;
+        EXPECT_EQ(s.truth->occluded_ticks, 0) << name;
       }
     }
 }
@@ -1073,11 +1079,11 @@ namespace {
 /// the operator's release the pinned image tasks give way after stall_window; without it (a stall window
 /// longer than the run) the old stall comes back, which shows the figure can fail.
 TEST(Liveness, TheToolArmCrossingOperatorIsNotLeftWaiting) {
-  const SimSummary s = run("tool-arm-crossing", {});
+  const RunSummary s = run("tool-arm-crossing", {});
   expectSafeSuccess(s);
-  EXPECT_LE(s.longest_stall_s, 1.0);
-  const SimSummary unreleased = run("tool-arm-crossing", {"controller.stall_window=60"});
-  EXPECT_GT(unreleased.longest_stall_s, 5.0);
+  EXPECT_LE(s.control.longest_stall_s, 1.0);
+  const RunSummary unreleased = run("tool-arm-crossing", {"controller.stall_window=60"});
+  EXPECT_GT(unreleased.control.longest_stall_s, 5.0);
 }
 
 /// S_O gives way when it cannot make progress (controller.occlusion_yield=on; off by default, docs/fsm.md):
@@ -1085,12 +1091,12 @@ TEST(Liveness, TheToolArmCrossingOperatorIsNotLeftWaiting) {
 /// it hands back within its bound, the occlusion constraint keeps everything in view, and the goal is
 /// reached.
 TEST(Liveness, SOYieldsWhenItsExitCannotBeReached) {
-  const SimSummary s =
+  const RunSummary s =
       run("reach-through-box", {"controller.occlusion_yield=on", "controller.occlusion_exit_clearance=5000"});
   expectSafeSuccess(s);
-  EXPECT_GE(s.occlusion_yields, 1);
-  EXPECT_LE(s.time_in_state_s.at("O"), 4.0 + 0.01);  // occlusion_max_s
-  EXPECT_NE(s.final_state, "O");
+  EXPECT_GE(s.control.occlusion_yields, 1);
+  EXPECT_LE(s.control.time_in_state_s.at("O"), 4.0 + 0.01);  // occlusion_max_s
+  EXPECT_NE(s.control.final_state, "O");
 }
 
 /// Why S_O's yield is off by default (docs/fsm.md): a case of the cluttered family
@@ -1112,26 +1118,26 @@ TEST(Liveness, AYieldedApproachHoldsTheSlidingToolUnlessTheStallIsJudged) {
       "controller.orientation_release_floor=1"};
   std::vector<std::string> excused = scene;
   excused.push_back("controller.stall_release_sliding=off");
-  const SimSummary held = run("cluttered-table", excused);
-  EXPECT_GE(held.occlusion_yields, 1);
-  EXPECT_FALSE(held.goal_reached);
-  EXPECT_GT(held.sliding_ticks, 5000);  // of 7500: held off the boxes for most of the run
+  const RunSummary held = run("cluttered-table", excused);
+  EXPECT_GE(held.control.occlusion_yields, 1);
+  EXPECT_FALSE(held.truth->goal_reached);
+  EXPECT_GT(held.truth->sliding_ticks, 5000);  // of 7500: held off the boxes for most of the run
   // Judged in the state S_O yielded to: released, the tool goes round and the goal is reached untouched.
   std::vector<std::string> after_yield = scene;
   after_yield.push_back("controller.stall_release_sliding=after-yield");
-  const SimSummary s = run("cluttered-table", after_yield);
+  const RunSummary s = run("cluttered-table", after_yield);
   expectSafeSuccess(s);
-  EXPECT_GE(s.occlusion_yields, 1);
-  EXPECT_NE(s.final_state, "O");
+  EXPECT_GE(s.control.occlusion_yields, 1);
+  EXPECT_NE(s.control.final_state, "O");
   // Judged in every state: the goal is reached too. (Before the near-plane crossings moved as they should,
   // the tool passed within the camera housing's clearance here, 238 ticks, one reason why that is not the
   // default, docs/fsm.md; now it does not.)
   std::vector<std::string> judged = scene;
   judged.push_back("controller.stall_release_sliding=on");
   judged.push_back("controller.release_camera_hold=0");
-  const SimSummary always = run("cluttered-table", judged);
-  EXPECT_TRUE(always.goal_reached);
-  EXPECT_EQ(always.collision_ticks, 0);
+  const RunSummary always = run("cluttered-table", judged);
+  EXPECT_TRUE(always.truth->goal_reached);
+  EXPECT_EQ(always.truth->collision_ticks, 0);
 }
 
 /// data/sweeps/around-occluder.ini, seed 1, case 100: the tool reaches 6 mm from waypoint 1, its fingers held
@@ -1147,9 +1153,9 @@ TEST(Liveness, TheOperatorMovesOnFromAWaypointTheToolIsHeldNear) {
                                           "vision.rate_hz=21.6794",
                                           "seed=831441"};
   expectHeldOffWith("reach-behind-occluder", scene, {"operator.held_reach=0"}, 5000);
-  const SimSummary s = run("reach-behind-occluder", scene);
+  const RunSummary s = run("reach-behind-occluder", scene);
   expectSafeSuccess(s);
-  EXPECT_LT(s.time_to_goal_s, 12.0);
+  EXPECT_LT(s.truth->time_to_goal_s, 12.0);
 }
 
 /// data/sweeps/cluttered.ini, seed 1, case 2: the tool, held off two boxes at once, is free to move along
@@ -1205,9 +1211,9 @@ TEST(Liveness, TheSwingingReleaseCaseReachesTheGoalUntouchedBraked) {
                                           "operator.held_reach=0"};
   std::vector<std::string> braked = scene;
   braked.push_back("controller.release_camera_hold=0.01");
-  const SimSummary s = run("cluttered-table", braked);
+  const RunSummary s = run("cluttered-table", braked);
   expectSafeSuccess(s);
-  EXPECT_NE(s.final_state, "O");
+  EXPECT_NE(s.control.final_state, "O");
 }
 
 /// A case of the cluttered family (data/sweeps/cluttered.ini, seed 1, case 3): the tool pushed into the
@@ -1228,7 +1234,7 @@ TEST(Slide, TheWayRoundIsKeptWhileTheToolGoesRound) {
                                           "vision.latency_ms=55.8309",
                                           "vision.noise_px=0.374218",
                                           "seed=555847"};
-  const SimSummary kept = run("cluttered-table", scene);
+  const RunSummary kept = run("cluttered-table", scene);
   expectSafeSuccess(kept);
   // The way chosen afresh, judged against the camera arm too, as then (without that check this case gets
   // round the box even chosen afresh), and the hand's orientation held (released, the hand turns and the
@@ -1261,7 +1267,7 @@ TEST(Slide, TheCameraArmDoesNotTurnTheWayRoundToAndFro) {
                                           "vision.latency_ms=47.6218",
                                           "vision.noise_px=1.54763",
                                           "seed=111495"};
-  const SimSummary free_way = run("cluttered-table", scene);
+  const RunSummary free_way = run("cluttered-table", scene);
   expectSafeSuccess(free_way);
   // The way judged against the camera arm, and the stall excused while the tool slides, as then (judged
   // along the surfaces, the default, the release lets the tool go round even with the camera arm judged).
@@ -1291,11 +1297,11 @@ TEST(Liveness, TheToolHeldAtDsIsNoStall) {
                                           "seed=74863"};
   std::vector<std::string> excused = scene;
   excused.push_back("controller.stall_release_sliding=off");
-  const SimSummary s = run("cluttered-table", excused);
-  EXPECT_FALSE(s.goal_reached);  // wedged (docs/collision.md)
-  EXPECT_GT(s.sliding_ticks, 2500);
-  EXPECT_LT(s.longest_stall_s, 1.5);
-  EXPECT_EQ(s.collision_ticks, 0);
+  const RunSummary s = run("cluttered-table", excused);
+  EXPECT_FALSE(s.truth->goal_reached);  // wedged (docs/collision.md)
+  EXPECT_GT(s.truth->sliding_ticks, 2500);
+  EXPECT_LT(s.control.longest_stall_s, 1.5);
+  EXPECT_EQ(s.truth->collision_ticks, 0);
   expectSafeSuccess(run("cluttered-table", scene));
 }
 
@@ -1333,15 +1339,15 @@ TEST(Liveness, AHandRestingOnAnEdgeNearTheGoalMayTurnOffIt) {
                                           "vision.rate_hz=20.2237",
                                           "seed=729802"};
   expectHeldOffWith("reach-behind-occluder", scene, {"controller.orientation_release_floor=1"}, 4000);
-  const SimSummary s = run("reach-behind-occluder", scene);
+  const RunSummary s = run("reach-behind-occluder", scene);
   expectSafeSuccess(s);
-  EXPECT_LT(s.time_to_goal_s, 15.0);
+  EXPECT_LT(s.truth->time_to_goal_s, 15.0);
 }
 
 /// S_S listens to the operator after setup_max_s even when its image errors never reach e_thr.
 TEST(Liveness, SSHandsOverAfterItsBound) {
-  const SimSummary s = run("reach-clear", {"controller.error_threshold=0.01"});
-  EXPECT_NEAR(s.time_in_state_s.at("S"), 3.0, 0.01);  // setup_max_s
+  const RunSummary s = run("reach-clear", {"controller.error_threshold=0.01"});
+  EXPECT_NEAR(s.control.time_in_state_s.at("S"), 3.0, 0.01);  // setup_max_s
   expectSafeSuccess(s);
 }
 
@@ -1360,10 +1366,10 @@ TEST(Family, ScatteredBoxesSucceed) {
     EXPECT_GE(sc.occluders.size(), 3u);  // the scene's box and at least 2 more
     EXPECT_LE(sc.occluders.size(), 6u);
     boxes += static_cast<int>(sc.occluders.size()) - 1;
-    const SimSummary s = run("reach-behind-occluder", c.overrides);
+    const RunSummary s = run("reach-behind-occluder", c.overrides);
     success += s.success();
-    touched += s.collision_ticks > 0;
-    hidden += s.occluded_ticks > 0;
+    touched += s.truth->collision_ticks > 0;
+    hidden += s.truth->occluded_ticks > 0;
     if (!s.success()) std::printf("  failed: %s\n", reproduceCommand(c, "qp-fsm").c_str());
   }
   std::printf("scattered boxes: %d of 12 succeed (%d extra boxes), %d hidden, %d touched\n", success, boxes,
@@ -1424,19 +1430,19 @@ TEST(RobotResponse, ComesFromTheRobotFileUnlessTheScenarioStatesIt) {
 // scenario no more than the lag itself (the controller solves from its own reference, ServoReference),
 // unhidden and untouched; solved from the feedback it cost 15 %.
 TEST(RobotResponse, TheDefaultScenarioCopesWithDelayAndLag) {
-  const SimSummary ideal = run("reach-behind-occluder", {"robot.latency_ticks=0", "robot.lag_ms=0"});
-  const SimSummary real = run("reach-behind-occluder", {"robot.latency_ticks=3", "robot.lag_ms=30"});
-  ASSERT_TRUE(ideal.goal_reached && real.goal_reached);
-  EXPECT_LE(real.time_to_goal_s, 1.02 * ideal.time_to_goal_s);
-  EXPECT_EQ(real.joint_limit_violations, 0);
-  EXPECT_EQ(real.occluded_ticks, 0);
-  EXPECT_EQ(real.collision_ticks, 0);
+  const RunSummary ideal = run("reach-behind-occluder", {"robot.latency_ticks=0", "robot.lag_ms=0"});
+  const RunSummary real = run("reach-behind-occluder", {"robot.latency_ticks=3", "robot.lag_ms=30"});
+  ASSERT_TRUE(ideal.truth->goal_reached && real.truth->goal_reached);
+  EXPECT_LE(real.truth->time_to_goal_s, 1.02 * ideal.truth->time_to_goal_s);
+  EXPECT_EQ(real.run.joint_limit_violations, 0);
+  EXPECT_EQ(real.truth->occluded_ticks, 0);
+  EXPECT_EQ(real.truth->collision_ticks, 0);
   EXPECT_TRUE(real.success());
   // With the lag measured from the joint feedback and compensated, the ideal servo's time again.
-  const SimSummary compensated = run("reach-behind-occluder", {"robot.latency_ticks=3", "robot.lag_ms=30",
+  const RunSummary compensated = run("reach-behind-occluder", {"robot.latency_ticks=3", "robot.lag_ms=30",
                                                                "controller.servo_lag_compensation=on"});
-  ASSERT_TRUE(compensated.goal_reached);
-  EXPECT_LE(compensated.time_to_goal_s, 1.02 * ideal.time_to_goal_s);
+  ASSERT_TRUE(compensated.truth->goal_reached);
+  EXPECT_LE(compensated.truth->time_to_goal_s, 1.02 * ideal.truth->time_to_goal_s);
   EXPECT_TRUE(compensated.success());
 }
 
@@ -1450,11 +1456,11 @@ TEST(Family, RobotResponseVariantsSucceed) {
   ASSERT_EQ(variations.back().key, "robot.lag_ms");
   int success = 0, clamped = 0, touched = 0, hidden = 0;
   for (const SweepCase& c : firstValidCases(scenarios, variations, 20)) {
-    const SimSummary s = run("cluttered-table", c.overrides);
+    const RunSummary s = run("cluttered-table", c.overrides);
     success += sweepSuccess(s);
-    clamped += s.joint_limit_violations > 0;
-    touched += s.collision_ticks > 0;
-    hidden += s.occluded_ticks > 0;
+    clamped += s.run.joint_limit_violations > 0;
+    touched += s.truth->collision_ticks > 0;
+    hidden += s.truth->occluded_ticks > 0;
     if (!sweepSuccess(s)) std::printf("  failed: %s\n", reproduceCommand(c, "qp-fsm").c_str());
   }
   std::printf("robot-response variants: %d of 20 succeed, %d clamped, %d hidden, %d touched\n", success,
