@@ -140,6 +140,7 @@ class CollisionConstraint final : public Constraint {
   void update();
 
   int maxRows() const override { return static_cast<int>(pairs_.size()); }
+  int rowCapacity() const override { return maxRows(); }  ///< the pairs are fixed when it is made
   /// Appends one row per pair within the influence distance: the tool arm's rows against objects and the
   /// table first (rowsOf("tool_contact")), then the others. Returns the smallest d - d_s (m).
   double apply(QpProblem& problem) override;

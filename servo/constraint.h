@@ -35,8 +35,11 @@ class Constraint {
   explicit Constraint(std::string name) : name_(std::move(name)) {}
   virtual ~Constraint() = default;
   const std::string& name() const { return name_; }
-  /// The most rows apply() can append.
+  /// The most rows apply() can append for the current inputs.
   virtual int maxRows() const = 0;
+  /// The most rows apply() appends in any tick, fixed when the constraint is made: the controller's QP
+  /// storage is sized from it once (ServoContext: over the constraints registerConstraints() adds).
+  virtual int rowCapacity() const = 0;
   /// Adds this constraint to `problem` and returns its smallest margin in its own units (px, rad, ...):
   /// >= 0 while the protected quantity is inside its admissible set, +inf when it has nothing to protect.
   virtual double apply(QpProblem& problem) = 0;

@@ -5,16 +5,17 @@
 
 namespace clearview {
 
-FovConstraint::FovConstraint(std::string name, const CameraIntrinsics* camera, double margin_px,
-                             double lambda, double min_depth)
+FovConstraint::FovConstraint(std::string name, int max_points, const CameraIntrinsics* camera,
+                             double margin_px, double lambda, double min_depth)
     : Constraint(std::move(name)),
+      max_points_(max_points),
       camera_(camera),
       margin_(margin_px),
       lambda_(lambda),
       min_depth_(min_depth) {
-  points_.reserve(16);
-  depths_.reserve(16);
-  names_.reserve(16);
+  points_.reserve(static_cast<size_t>(max_points));
+  depths_.reserve(static_cast<size_t>(max_points));
+  names_.reserve(static_cast<size_t>(max_points));
 }
 
 RowRange FovConstraint::rowsOf(std::string_view part) const {

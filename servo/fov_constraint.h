@@ -6,6 +6,8 @@
 #include "servo/constraint.h"
 #include "servo/feature_motion.h"
 
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 namespace clearview {
@@ -22,8 +24,9 @@ namespace clearview {
 /// rowsOf(name + ".depth") its depth row.
 class FovConstraint final : public Constraint {
  public:
-  FovConstraint(std::string name, const CameraIntrinsics* camera, double margin_px, double lambda,
-                double min_depth = 0.0);
+  /// `max_points`: the most points it is given in a tick (addPoint refuses more).
+  FovConstraint(std::string name, int max_points, const CameraIntrinsics* camera, double margin_px,
+                double lambda, double min_depth = 0.0);
 
   /// Removes every point (keeps the storage: no allocation once the lists have grown).
   void clearPoints() {
@@ -34,11 +37,14 @@ class FovConstraint final : public Constraint {
   /// A point to keep in view (bound by pointer, refreshed by the caller every tick), with its depth motion
   /// or nullptr, and its name (a string that outlives the constraint, e.g. a literal).
   void addPoint(const PointMotion* point, const ScalarMotion* depth, const char* name) {
+    if (static_cast<int>(points_.size()) >= max_points_)
+      throw std::logic_error(this->name() + ": more than " + std::to_string(max_points_) + " points");
     points_.push_back(point);
     depths_.push_back(depth);
     names_.push_back(name);
   }
   int maxRows() const override { return 5 * static_cast<int>(points_.size()); }
+  int rowCapacity() const override { return 5 * max_points_; }
   /// Appends 4 rows per point; returns the smallest h (px).
   double apply(QpProblem& problem) override;
   RowRange rowsOf(std::string_view part) const override;
@@ -46,6 +52,7 @@ class FovConstraint final : public Constraint {
   std::string describeRow(int row) const override;
 
  private:
+  int max_points_;
   const CameraIntrinsics* camera_;
   double margin_;
   double lambda_;

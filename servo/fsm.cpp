@@ -19,13 +19,7 @@ void addReleaseHold(ServoContext& c) {
 }
 
 void addCommonConstraints(ServoContext& c, bool with_tool_fov) {
-  c.assembly.addConstraint(c.constraints.limits, ConstraintRole::limits);
-  c.assembly.addConstraint(with_tool_fov ? c.constraints.fov_all : c.constraints.fov_goal,
-                           ConstraintRole::field_of_view);
-  if (c.constraints.occlusion_enabled && with_tool_fov)
-    c.assembly.addConstraint(c.constraints.occlusion, ConstraintRole::protects_view);
-  if (c.config.collision_config.enabled)
-    c.assembly.addConstraint(c.constraints.collision, ConstraintRole::safety);
+  c.constraints.addTo(c.assembly, with_tool_fov);
 }
 
 /// What S_A and S_C add after their image tasks: the master tracking, the roll held, the joints damped, the

@@ -27,6 +27,7 @@ class JointLimitConstraint final : public Constraint {
   JointLimitConstraint(const DualArmModel* model, double dt, double margin = 0.0);
 
   int maxRows() const override { return 0; }
+  int rowCapacity() const override { return 0; }
   /// Tightens the bounds; the margin returned is the smallest distance (rad) to a position limit.
   double apply(QpProblem& problem) override;
 

@@ -21,10 +21,13 @@ const char* toString(OcclusionState s) {
   return "unknown";
 }
 
-OcclusionConstraint::OcclusionConstraint(std::string name, OcclusionConfig config, int max_occluder_ids)
+OcclusionConstraint::OcclusionConstraint(std::string name, OcclusionConfig config, int max_occluder_ids,
+                                         int max_points, int max_hull_points)
     : Constraint(std::move(name)),
       config_(config),
       max_ids_(max_occluder_ids),
+      max_points_(max_points),
+      max_hull_points_(max_hull_points),
       rows_(static_cast<size_t>(max_occluder_ids)),
       margins_(static_cast<size_t>(max_occluder_ids), std::numeric_limits<double>::infinity()) {
   occluders_.reserve(static_cast<size_t>(max_occluder_ids));
@@ -40,6 +43,9 @@ void OcclusionConstraint::setOccluders(const std::vector<OccluderRef>& occluders
 }
 
 void OcclusionConstraint::setProtectedPoints(const std::vector<ProtectedPoint>& points) {
+  if (static_cast<int>(points.size()) > max_points_)
+    throw std::logic_error(name() + ": " + std::to_string(points.size()) + " protected points, more than " +
+                           std::to_string(max_points_));
   // The same points (by name) as before keep their state, so that entries into `inside` count once.
   bool same = points.size() == points_.size();
   for (size_t i = 0; same && i < points.size(); ++i)

@@ -92,8 +92,11 @@ const char* toString(OcclusionState state);
 /// marginOf(id) tell the FSM which occluder is the one at risk.
 class OcclusionConstraint final : public Constraint {
  public:
-  /// `max_occluder_ids`: ids run over [0, max_occluder_ids) (storage sized here).
-  OcclusionConstraint(std::string name, OcclusionConfig config, int max_occluder_ids);
+  /// `max_occluder_ids`: ids run over [0, max_occluder_ids) (storage sized here); `max_points`: the most
+  /// protected points in a tick (setProtectedPoints refuses more); `max_hull_points`: the most points of
+  /// all the occluders' hulls together in a tick (rowCapacity() is their product).
+  OcclusionConstraint(std::string name, OcclusionConfig config, int max_occluder_ids, int max_points,
+                      int max_hull_points);
 
   /// The occluders of this tick (copied; no allocation once the list has reached its usual length).
   void setOccluders(const std::vector<OccluderRef>& occluders);
@@ -105,6 +108,7 @@ class OcclusionConstraint final : public Constraint {
 
   /// One row per (point, occluder, hull point), or one exit row: bounded by the hulls' sizes.
   int maxRows() const override;
+  int rowCapacity() const override { return max_points_ * max_hull_points_; }
   /// Appends the rows; returns the smallest signed image distance (px) from a protected point to the
   /// depth-clipped boundary of any occluder (negative when inside), +inf when nothing is guarded.
   double apply(QpProblem& problem) override;
@@ -139,6 +143,7 @@ class OcclusionConstraint final : public Constraint {
 
   OcclusionConfig config_;
   int max_ids_;
+  int max_points_, max_hull_points_;
   std::vector<OccluderRef> occluders_;
   std::vector<ProtectedPoint> points_;
   std::vector<OcclusionState> states_;  ///< point * max_ids_ + id

@@ -24,7 +24,30 @@ struct ConstraintReport {
 
 inline constexpr int kMaxConstraints = 16;
 
-class QpAssembly {
+/// What constraints are added to, with the role each plays: the tick's QpAssembly, or at start-up a
+/// RowCapacityCounter that sizes its storage (registerConstraints, servo/fsm.h, adds them to either).
+class ConstraintSink {
+ public:
+  virtual void addConstraint(Constraint& constraint, ConstraintRole role) = 0;
+
+ protected:
+  ~ConstraintSink() = default;
+};
+
+/// Sums the row capacities of the constraints added to it.
+class RowCapacityCounter final : public ConstraintSink {
+ public:
+  void addConstraint(Constraint& constraint, ConstraintRole role) override {
+    (void)role;
+    rows_ += constraint.rowCapacity();
+  }
+  int rows() const { return rows_; }
+
+ private:
+  int rows_ = 0;
+};
+
+class QpAssembly final : public ConstraintSink {
  public:
   /// `regularisation`: \f$ \epsilon \f$ added to H's diagonal, making H positive definite whatever the tasks.
   /// `row_capacity`: the most inequality rows a problem will hold (its storage is allocated here once).
@@ -39,7 +62,7 @@ class QpAssembly {
   void addTask(const Task& task, const TaskVector& weights);
   /// Appends the constraint's rows, in the role it plays in this QP (at most one constraint of
   /// ConstraintRole::protects_view and one of ConstraintRole::safety: std::logic_error otherwise).
-  void addConstraint(Constraint& constraint, ConstraintRole role);
+  void addConstraint(Constraint& constraint, ConstraintRole role) override;
   /// Adds the regularisation and seals the problem (sets structure_id from the constraints and row counts).
   const QpProblem& finish();
 

@@ -23,7 +23,7 @@ void QpProblem::resizeRows(int rows) {
 void QpProblem::appendRow(const QpRow& row, double g_i) {
   if (rows_ == capacity())
     throw std::length_error("QP inequality rows exceed the capacity of " + std::to_string(capacity()) +
-                            ": a constraint appended more rows than its maxRows()");
+                            ": a constraint appended more rows than its rowCapacity()");
   E.row(rows_) = row;
   g[rows_] = g_i;
   ++rows_;

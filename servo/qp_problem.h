@@ -12,7 +12,7 @@
 namespace clearview {
 
 /// The row capacity of a QpProblem built without one (tests, tools). The controller sizes its problem at
-/// start-up from the scene (Controller: the sum of its constraints' maxRows()).
+/// start-up from the scene (ServoConstraints::rowCapacity: its constraints' rowCapacity()).
 inline constexpr int kDefaultQpRows = 160;
 
 using QpMatrix = Eigen::Matrix<double, kDof, kDof>;

@@ -58,14 +58,34 @@ TaskWeights::TaskWeights(const ControllerConfig& cfg)
       joint(cfg.weight_joint_damping),
       camera_hold(cfg.weight_camera_hold) {}
 
+namespace {
+
+/// The protected points of a tick (bind): the tool and the goal's centroid.
+constexpr int kProtectedPoints = 2;
+
+/// The most projected points of all the occluders' hulls together in one tick: each of the scene's
+/// objects and each of the tool arm's link boxes (8 vertices) at its largest hull.
+int maxHullPoints(const ControllerConfig& cfg, const DualArmModel& model) {
+  constexpr int kLinkVertices = 8;
+  const int links = static_cast<int>(model.description().arm(model.sideOf(ArmRole::tool)).link_boxes.size());
+  int points = links * maxProjectedPoints(kLinkVertices);
+  for (int v : cfg.occluder_vertices)
+    points += maxProjectedPoints(v);
+  return points;
+}
+
+}  // namespace
+
 ServoConstraints::ServoConstraints(const ServoFeatures&, const DualArmModel* model,
                                    const CameraIntrinsics* camera, const ControllerConfig& cfg)
     : limits(model, 1.0 / cfg.control_rate_hz, cfg.joint_margin),
-      fov_all("fov", camera, cfg.fov_margin, cfg.fov_lambda, cfg.min_depth),
-      fov_goal("fov_goal", camera, cfg.fov_margin, cfg.fov_lambda, cfg.min_depth),
-      occlusion("occlusion", cfg.occlusion_config, kMaxOccluderIds),
+      fov_all("fov", 1 + kMaxGoalVertices, camera, cfg.fov_margin, cfg.fov_lambda, cfg.min_depth),
+      fov_goal("fov_goal", kMaxGoalVertices, camera, cfg.fov_margin, cfg.fov_lambda, cfg.min_depth),
+      occlusion("occlusion", cfg.occlusion_config, kMaxOccluderIds, kProtectedPoints,
+                maxHullPoints(cfg, *model)),
       occlusion_enabled(cfg.mode == ControllerMode::qp_fsm && cfg.occlusion != OcclusionMode::off),
-      collision("collision", model, cfg.collision_config, 1.0 / cfg.control_rate_hz) {
+      collision("collision", model, cfg.collision_config, 1.0 / cfg.control_rate_hz),
+      collision_enabled(cfg.collision_config.enabled) {
   OcclusionConfig oc = cfg.occlusion_config;
   oc.robust = cfg.occlusion == OcclusionMode::robust;
   occlusion.setConfig(oc);
@@ -76,13 +96,21 @@ ServoConstraints::ServoConstraints(const ServoFeatures&, const DualArmModel* mod
     link_groups[j] = tool_arm.carriesTcp(tool_arm.link_boxes[j]) ? kTcpLinkOccluder : kArmLinkOccluder;
 }
 
-int ServoConstraints::rowCapacity(const ControllerConfig& cfg, int link_occluders, int collision_pairs) {
-  constexpr int kProtectedPoints = 2;  // the tool and the goal centroid
-  constexpr int kLinkVertices = 8;     // a box per link
-  int hull_points = link_occluders * maxProjectedPoints(kLinkVertices);
-  for (int v : cfg.occluder_vertices)
-    hull_points += maxProjectedPoints(v);
-  return 5 * (1 + kMaxGoalVertices) + kProtectedPoints * hull_points + collision_pairs;
+void ServoConstraints::addTo(ConstraintSink& sink, bool with_tool_fov) {
+  sink.addConstraint(limits, ConstraintRole::limits);
+  sink.addConstraint(with_tool_fov ? fov_all : fov_goal, ConstraintRole::field_of_view);
+  if (occlusion_enabled && with_tool_fov) sink.addConstraint(occlusion, ConstraintRole::protects_view);
+  if (collision_enabled) sink.addConstraint(collision, ConstraintRole::safety);
+}
+
+int ServoConstraints::rowCapacity() {
+  int rows = 0;
+  for (bool with_tool_fov : {false, true}) {
+    RowCapacityCounter counter;
+    addTo(counter, with_tool_fov);
+    rows = std::max(rows, counter.rows());
+  }
+  return rows;
 }
 
 void ServoConstraints::bind(const ServoFeatures& f) {
@@ -128,11 +156,7 @@ ServoContext::ServoContext(const DualArmModel& robot, const CameraIntrinsics& in
       tasks(features, &model, cfg),
       constraints(features, &model, &camera, cfg),
       weights(cfg),
-      assembly(
-          cfg.regularisation,
-          ServoConstraints::rowCapacity(
-              cfg, static_cast<int>(robot.description().arm(robot.sideOf(ArmRole::tool)).link_boxes.size()),
-              constraints.collision.maxRows())) {
+      assembly(cfg.regularisation, constraints.rowCapacity()) {
   features.grasp_zone = cfg.grasp_zone - cfg.grasp_zone_margin;
   features.table_height = cfg.collision_config.table_height;
   features.dt = dt;

@@ -149,10 +149,14 @@ struct ServoConstraints {
   /// protected points to the features of this tick (keeps the storage: no allocation once the lists have
   /// grown).
   void bind(const ServoFeatures& features);
-  /// The most inequality rows one tick's QP can hold for this configuration: the FoV rows of the tool and
-  /// the goal, and one occlusion row per (protected point, projected point of each occluder's largest hull).
-  /// Plus one row per collision pair (`collision_pairs`).
-  static int rowCapacity(const ControllerConfig& config, int link_occluders, int collision_pairs);
+  /// The one place the constraints are registered, each with its role (ConstraintRole: how an infeasible
+  /// QP relaxes it, and the only thing Controller and SafeQpSolve read): into the tick's QP (the states'
+  /// assemble()) or, at start-up, into a RowCapacityCounter (rowCapacity()). `with_tool_fov`: the tool's
+  /// FoV rows and the occlusion rows (not in S_S, where only the goal is kept in view).
+  void addTo(ConstraintSink& sink, bool with_tool_fov);
+  /// The most inequality rows one tick's QP can hold: the most that addTo() adds, by the constraints'
+  /// rowCapacity().
+  int rowCapacity();
 
   JointLimitConstraint limits;
   FovConstraint fov_all;   ///< tool and goal vertices
@@ -160,6 +164,7 @@ struct ServoConstraints {
   OcclusionConstraint occlusion;
   bool occlusion_enabled = true;
   CollisionConstraint collision;
+  bool collision_enabled = true;
   std::vector<ProtectedPoint> protected_points;  ///< this tick's, handed to `occlusion`
   std::vector<OccluderRef> occluders;            ///< this tick's (seen), handed to `occlusion`
   /// The OccluderGroup of each tool-arm link box (the gripper's carry the TCP).

@@ -162,7 +162,7 @@ TEST_F(Occlusion, PointOnAnEdgeOrInsideGetsAFiniteExitRowAndIsReported) {
   OccluderProjection occ;
   occ.update(model, camera, box.data(), 8);
   ASSERT_GE(occ.hullSize(), 4);
-  OcclusionConstraint c("occ", OcclusionConfig(), 1);
+  OcclusionConstraint c("occ", OcclusionConfig(), 1, 4, 64);
   c.setOccluders({{&occ, 0, kObjectOccluder}});
   // Behind the box, exactly at the image of a hull vertex (on the boundary), then at its centre.
   for (const Eigen::Vector2d& where : {occ.hullPoint(0).motion.value, occ.centroid().value}) {
@@ -705,7 +705,7 @@ TEST_F(Occlusion, FarEdgesArePrunedAndOnlyThose) {
     pruning.robust = n % 2 == 0;
     OcclusionConfig all = pruning;
     all.prune_margin = 0;
-    OcclusionConstraint with("occ", pruning, 8), without("occ", all, 8);
+    OcclusionConstraint with("occ", pruning, 8, 4, 64), without("occ", all, 8, 4, 64);
     for (OcclusionConstraint* c : {&with, &without}) {
       c->setOccluders(refs);
       c->setProtectedPoints({{&pm, cT.z(), cT, "point", 0u}});
@@ -790,7 +790,7 @@ int runMicroScenario(DualArmModel& model, const CameraIntrinsics& camera, const 
   config.robust = robust;
   config.rho_p = 2.5 * noise_px + 0.5;
   config.rho_v = 20.0;
-  OcclusionConstraint occlusion("occlusion", config, 1);
+  OcclusionConstraint occlusion("occlusion", config, 1, 4, 64);
   occlusion.setOccluders({{&measured, 0, kObjectOccluder}});
   ActiveSetSolver solver;
   SafeQpSolve safe(solver);
@@ -891,7 +891,7 @@ int runLinkMicroScenario(DualArmModel& model, const CameraIntrinsics& camera, co
   JointDampingTask damping("joint_damping", &model, 5.0);
   JointLimitConstraint limits(&model, kDt);
   OcclusionConfig config;
-  OcclusionConstraint occlusion("occlusion", config, 1);
+  OcclusionConstraint occlusion("occlusion", config, 1, 4, 64);
   occlusion.setOccluders({{&link, 0, kArmLinkOccluder}});
   ActiveSetSolver solver;
   SafeQpSolve safe(solver);

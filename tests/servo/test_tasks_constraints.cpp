@@ -8,9 +8,11 @@
 #include "servo/image_point.h"
 #include "servo/joint_limit_constraint.h"
 #include "servo/master_tracking_task.h"
+#include "servo/occlusion_constraint.h"
 #include "servo/qp_assembly.h"
 #include "servo/regulation_task.h"
 #include "servo/safe_qp_solve.h"
+#include "servo/servo_context.h"
 #include "servo_test_support.h"
 
 #include <gtest/gtest.h>
@@ -242,7 +244,7 @@ TEST_F(Tasks, FovConstraintNamesTheRowsOfEachPoint) {
   b.value = Eigen::Vector2d(300.0, 50.0);
   ScalarMotion depth;
   depth.value[0] = 0.4;
-  FovConstraint fov("fov", &camera, 30.0, 10.0, 0.05);
+  FovConstraint fov("fov", 9, &camera, 30.0, 10.0, 0.05);
   fov.addPoint(&a, &depth, "tool");
   fov.addPoint(&b, nullptr, "goal0");
   QpProblem problem;
@@ -277,7 +279,7 @@ TEST_F(Tasks, FovConstraintKeepsAPointInsideTheImageInClosedLoop) {
     RegulationTask<2> pull("pull", &point, TaskGains::critical(4.0));
     pull.setReference(Eigen::Vector2d(-200.0, camera.v0));
     JointDampingTask damping("joint_damping", &model, 5.0);
-    FovConstraint fov("fov", &camera, 30.0, 10.0);
+    FovConstraint fov("fov", 9, &camera, 30.0, 10.0);
     fov.addPoint(&point, nullptr, "point");
     JointLimitConstraint limits(&model, kDt);
     ActiveSetSolver solver;
@@ -320,7 +322,7 @@ TEST_F(Tasks, AssemblyKeepsRolesAndRowsNameWhatTheyGuard) {
   PointMotion tool, goal;
   ScalarMotion tool_depth;
   tool_depth.value[0] = 0.4;
-  FovConstraint fov("fov_all", &camera, 20.0, 10.0, 0.15), other("fov_goal", &camera, 20.0, 10.0);
+  FovConstraint fov("fov_all", 9, &camera, 20.0, 10.0, 0.15), other("fov_goal", 9, &camera, 20.0, 10.0);
   fov.addPoint(&tool, &tool_depth, "tool");
   fov.addPoint(&goal, nullptr, "goal0");
   JointLimitConstraint limits(&model, kDt);
@@ -342,6 +344,35 @@ TEST_F(Tasks, AssemblyKeepsRolesAndRowsNameWhatTheyGuard) {
   EXPECT_EQ(fov.describeRow(4), "tool: depth >= 0.15 m");
   EXPECT_EQ(fov.describeRow(6), "goal0: u <= " + std::to_string(static_cast<int>(camera.width - 20)) + " px");
   EXPECT_EQ(fov.describeRow(9), "fov_all row 9");  // past the block
+}
+
+TEST_F(Tasks, ConstraintsDeclareTheirRowCapacityAndTheControllersQpIsSizedFromIt) {
+  // A constraint refuses inputs beyond the capacity it declared, and with all of them its rows fill it.
+  FovConstraint fov("fov", 2, &camera, 20.0, 10.0, 0.15);
+  PointMotion a, b;
+  fov.addPoint(&a, nullptr, "a");
+  fov.addPoint(&b, nullptr, "b");
+  EXPECT_THROW(fov.addPoint(&a, nullptr, "c"), std::logic_error);
+  EXPECT_EQ(fov.maxRows(), fov.rowCapacity());
+  OcclusionConstraint occlusion("occlusion", OcclusionConfig(), 1, 2, 24);
+  EXPECT_EQ(occlusion.rowCapacity(), 48);
+  EXPECT_THROW(occlusion.setProtectedPoints(std::vector<ProtectedPoint>(3)), std::logic_error);
+  // The controller's QP holds the most that ServoConstraints::addTo registers in any state: the tool's
+  // FoV rows, the occlusion's and the collision pairs'; without a layer, without its rows.
+  for (bool collision : {true, false}) {
+    for (OcclusionMode mode : {OcclusionMode::robust, OcclusionMode::off}) {
+      ControllerConfig config;
+      config.collision_config.enabled = collision;
+      config.occlusion = mode;
+      const ServoContext c(model, camera, config);
+      const int expected = c.constraints.fov_all.rowCapacity() +
+                           (mode == OcclusionMode::off ? 0 : c.constraints.occlusion.rowCapacity()) +
+                           (collision ? c.constraints.collision.rowCapacity() : 0);
+      EXPECT_EQ(c.assembly.problem().capacity(), expected) << "collision " << collision;
+      EXPECT_GT(c.constraints.occlusion.rowCapacity(), 0);
+      EXPECT_GT(c.constraints.collision.rowCapacity(), 0);
+    }
+  }
 }
 
 TEST_F(Tasks, SafeSolveRelaxesAnInfeasibleQpAndBrakesOnBadData) {
