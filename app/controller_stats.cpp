@@ -55,7 +55,8 @@ void ControllerStats::tick(OutputTick& row) {
   }
   // Stalls are counted until the goal is reached (the job is done then). Held off a surface excuses a
   // tick: a tool contact row active (ControlOutput::sliding), no way round, or the tool arm at d_s from a
-  // box or the table (truth, within 1 mm: the row's activity flickers at rest there, docs/fsm.md).
+  // box or the table (truth, within 1 mm: the row's activity flickers at rest there, docs/decisions.md,
+  // "A tool held at d_s excuses a stall").
   const bool held = out.sliding || out.no_way_round || row.true_tool_distance <= security_ + kHeldTolerance;
   if (!row.goal_reached) stalls_.add(row.t, dt_, row.command_enabled, row.master_velocity_c, tcp_c, held);
   row.stalled = !row.goal_reached && stalls_.stalled();

@@ -10,8 +10,8 @@ class vpImage;
 
 namespace clearview::app {
 
-/// The largest image side read (px): CameraIntrinsics' own bound. A 20000 x 20000 PNG was decoded whole
-/// (2.47 GB, 6.6 s) before its size was refused.
+/// The largest image side read (px): CameraIntrinsics' own bound, checked from the file's header before
+/// it is decoded (docs/decisions.md, "The largest image side read").
 inline constexpr unsigned long kMaxImageSideRead = 8192;
 
 /// The size an image file's header announces, read before anything is decoded (PNG's IHDR, the PNM header,

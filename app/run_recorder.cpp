@@ -38,8 +38,8 @@ double distanceToLink(const DualArmModel& model, const LinkBox& box, const Eigen
 
 /// A link box this close to the camera centre (m) blinds the camera (camera_link_contact_ticks; the
 /// collision constraint keeps the capsules camera_clearance apart, and the boxes' corners stand out of the
-/// capsules). What the link hides is judged then too: once it was not, and no run of the five families
-/// was hidden in those ticks (docs/scenarios.md).
+/// capsules). What the link hides is judged then too (docs/decisions.md, "Camera contact does not excuse
+/// what the link hides").
 constexpr double kCameraContact = 0.05;
 
 }  // namespace
@@ -130,8 +130,8 @@ double RunRecorder::surfaceTruth() {
   };
   // The table first, then the capsule-box pairs by their bounding boxes' gap, the smallest first: the gap
   // is no longer than the distance, so a pair whose gap cannot beat the figures kept so far (the smallest
-  // distance, the tool's nearest), nor touch, needs no exact distance, and taken in this order few do (a
-  // cluttered run asked GJK for 25 pairs a tick in capsule order; the referee was a sixth of its time).
+  // distance, the tool's nearest), nor touch, needs no exact distance, and taken in this order few do
+  // (docs/decisions.md, "The referee's pairs by their bounding boxes' gap").
   box_pairs_.clear();
   for (size_t ci = 0; ci < capsules_.size(); ++ci) {
     const PlacedCapsule& c = capsules_[ci];

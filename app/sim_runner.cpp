@@ -113,9 +113,9 @@ RunOutputConfig outputConfig(const Scenario& sc, const SimOptions& opt, long tic
   c.save_view = opt.files;
   c.paced = paced;
   // A loop at real-time pace needs the ring's slack to ride out the outputs' hiccups (a slow disk write);
-  // one as fast as it can only waits for room when the ring is full, whatever its size. 1024 ticks of 20 kB
-  // cost a headless cluttered run a tenth of its time in page faults (128: 6 ms of its start, 64: 3 ms).
-  // Headless is also `sim` asked for its window where there is no display.
+  // one as fast as it can only waits for room when the ring is full, whatever its size, and a large ring
+  // costs it page faults (docs/decisions.md, "A headless run's output ring of 64 ticks"). Headless is also
+  // `sim` asked for its window where there is no display.
   if (!paced && !CameraView::opensWindow(opt.live)) c.capacity = 64;
   c.mcap.file = opt.mcap;
   if (opt.files) c.scene_picture = (fs::path(opt.out_dir) / "scene.png").string();

@@ -266,8 +266,8 @@ class RenderedVision final : public VisionSource {
         believed[i] = {&scene_.objects[i].model, cMb * model.bMtcp(ArmRole::tool) * tcpMmarker_};
       } else if (it != last_bMo_.end()) {
         // Moved on at its estimated velocity, for at most the estimator's window: beyond, the velocity
-        // is as old as the sighting (measured: a static goal's last, partly hidden, sightings gave it 2
-        // cm/s, and its belief drifted on until the camera was held for a goal believed in view).
+        // is as old as the sighting (docs/decisions.md, "A believed object's drift bounded by the
+        // estimator's window").
         Eigen::Isometry3d bMo = it->second.second;
         bMo.translation() += motion_[i].velocity() * std::min(now - it->second.first, motion_[i].window());
         believed[i] = {&scene_.objects[i].model, cMb * bMo};

@@ -94,8 +94,8 @@ void Controller::solveAssembled(const JointVector& qd, ControlOutput& out) {
       case ConstraintRole::protects_view:
         // S_O is entered for the scene's objects only: the tool arm's links follow the operator's tool,
         // S_O's recipe (send the occluder's image away) has nothing to act on there, and their rows keep
-        // guarding the tool and the goal in every state. (With links as triggers the sweep family's p99
-        // transitions went from 4 to 8.)
+        // guarding the tool and the goal in every state (docs/decisions.md, "S_O is entered for the
+        // scene's objects only").
         facts_.occlusion_trigger =
             occlusionTrigger(problem, r, out.qp.qdd, facts_.occlusion_active, facts_.occlusion_margin);
         out.occlusion_margin = r.margin;

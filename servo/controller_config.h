@@ -146,8 +146,8 @@ struct ControllerConfig {
   /// orientation hold fades within stall_release_time s to this share of its weight, its reference
   /// following the TCP, so that the hand may turn off an edge it rests on; it comes back within
   /// stall_release_recovery s once the tool moves.
-  /// 1: never released. At 0.1 the weakly damped hand turned into the camera arm (cluttered case 19: the
-  /// arms 7 mm into each other, 5193 ticks of QP fallback); at 0.5 no run of the families touched anything.
+  /// 1: never released. Too low a floor lets the weakly damped hand turn into the camera arm
+  /// (docs/decisions.md, "The orientation release floor at 0.5").
   double orientation_release_floor = 0.5;
   /// When the stall is also judged while the tool arm is held off a surface with a way round it (the slide's
   /// direction is then the command judged): never (such ticks neither count nor end a stall; after S_O

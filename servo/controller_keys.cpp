@@ -231,8 +231,8 @@ void readControllerConfig(const Settings& s, const SettingsSchema& schema, Contr
                                               : OcclusionMode::off;
   config.solver = schema.choice(s, "controller.solver");
   // Preconditioned rows keep it from most crashes, not all: three or more dependent rows in general position
-  // still reach ViSP 3.5's qrPivot heap overflow in closed loop (a case of the shipped sweep family did). A
-  // controller that can take the process down is refused; `clearview bench qp` still compares it.
+  // still reach ViSP 3.5's qrPivot heap overflow (docs/decisions.md). A controller that can take the
+  // process down is refused; `clearview bench qp` still compares it.
   if (config.solver == "vpquadprog")
     throw SettingsError(
         s.where("controller.solver") +

@@ -9,9 +9,8 @@ namespace {
 
 /// While the operator's release holds the image tasks back (ReleaseMemory::operator_release below 1) the
 /// camera arm brakes, in proportion to the release (ControllerConfig::release_camera_hold). Not for the
-/// release near the other arm (ReleaseMemory::image_release): braked there, the camera stayed at its
-/// clearance from the tool arm instead of moving off (tall-boxes: 109 of 113 runs within 5 cm of it, against
-/// 7).
+/// release near the other arm (ReleaseMemory::image_release), where the camera must move off the tool arm
+/// (docs/decisions.md, "The camera hold only for the operator's release").
 void addReleaseHold(ServoContext& c) {
   const double depth = 1.0 - c.memory.release.operator_release;
   if (c.config.release_camera_hold > 0 && depth > 0)
@@ -33,9 +32,9 @@ void addOperatorAndPosture(ServoContext& c) {
 }
 
 /// S_A and S_C start the tool's and the goal's references where the projections are now: after S_O (or a
-/// release of the image tasks, docs/collision.md) they can lie 200 px from S_S's references, and the image
-/// tasks, weighted 20 times the master tracking, would snap them back in a jerk of both arms (the tool
-/// arm against the operator at 0.13 m/s: through-objects family, seed 1, case 14).
+/// release of the image tasks, docs/collision.md) they can lie far from S_S's references, and the image
+/// tasks, weighted 20 times the master tracking, would snap them back in a jerk of both arms
+/// (docs/decisions.md, "The references restart where the projections are").
 void restartReferences(ServoContext& c, bool tool) {
   if (!(c.config.reference_rate > 0.0)) return;
   if (tool && c.features.tool_projectable) c.tasks.tool.setReference(c.features.tool.value);

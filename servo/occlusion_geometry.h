@@ -164,8 +164,8 @@ class OccluderProjection {
     return (p - p.cwiseMax(box_min_).cwiseMin(box_max_)).norm();
   }
   /// Area and centroid of the hull (image moments) with their kinematics, computed on the first request
-  /// after an update: only the occluder S_O regulates needs them whole (every occluder's, every tick, took
-  /// some 3 % of `bench tick`).
+  /// after an update: only the occluder S_O regulates needs them whole (docs/decisions.md, "The hull's
+  /// moments on first request").
   const ScalarMotion& area() const {
     if (!moments_ready_) computeMoments();
     return area_;

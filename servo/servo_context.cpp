@@ -277,9 +277,9 @@ void ServoFeatures::updateOccluders(const DualArmModel& model, const CameraIntri
         depth[n++] = o.vertices[i].depth;
       }
     // Part of the object nearer than the near plane: its measured points there are left out, and the hull
-    // of the others is its far part alone (a tall box under the camera projected as its bottom face, and
-    // the goal it hid looked 97 px clear: scattered-boxes, seed 1, case 132). The whole solid, where the
-    // object has one, gives the hull with its near-plane crossings instead (as the tool arm's links do).
+    // of the others would be its far part alone. The whole solid, where the object has one, gives the hull
+    // with its near-plane crossings instead, as the tool arm's links do (docs/decisions.md, "A near
+    // object's outline from its whole solid").
     bool near = false;
     for (int i = 0; i < o.solid.count && !near; ++i)
       near = !(o.solid.points_c[static_cast<size_t>(i)].z() >= kOccluderNearPlane);

@@ -208,16 +208,16 @@ struct ServoContext {
   /// The factor on the tool's image tasks (S_S, S_A: its point; S_O: its rate) while the camera arm is
   /// held off the tool arm: 1 with the arms at least d_i apart at the last tick, falling linearly to
   /// CollisionConfig::image_release at d_s. The paper's S_A pins the tool's projection and moves the
-  /// camera; with the camera stopped by the tool arm the pinned projection would stop the tool as well
-  /// (measured: reach-behind-occluder stalled from 16 s on). Released, the operator moves the tool in the
-  /// image, the FoV and occlusion rows still guarding it. docs/collision.md. The factor falls at once but
-  /// comes back at most 1 / CollisionConfig::release_recovery per second: the image error gathered while
-  /// released is then corrected gently (measured: at once, it swung both arms at 4 rad/s into each other).
-  /// Set once per tick by updateFeatures() from the arms' distance at the last tick.
-  /// Times the operator's release (ReleaseMemory::operator_release): with the operator's tool stalled against
-  /// a row (tool-arm-crossing: the tool at the FoV's depth limit, S_A pinning its projection at weight 20
-  /// against master tracking's 1, the operator at 1-4 mm/s of 4 cm/s for 12 s) the pinned image tasks
-  /// give way to the operator; the constraints still guard everything.
+  /// camera; with the camera stopped by the tool arm the pinned projection would stop the tool as well.
+  /// Released, the operator moves the tool in the image, the FoV and occlusion rows still guarding it
+  /// (docs/collision.md). The factor falls at once but comes back at most 1 /
+  /// CollisionConfig::release_recovery per second: the image error gathered while released is then
+  /// corrected gently (docs/decisions.md, "The image release and its gentle return"). Set once per tick by
+  /// updateFeatures() from the arms' distance at the last tick.
+  /// Times the operator's release (ReleaseMemory::operator_release): with the operator's tool stalled
+  /// against a row (e.g. the tool at the FoV's depth limit, S_A pinning its projection at weight 20 against
+  /// the master tracking's 1) the pinned image tasks give way to the operator; the constraints still guard
+  /// everything.
   double imageRelease() const { return memory.release.image_release * memory.release.operator_release; }
 
   DualArmModel model;

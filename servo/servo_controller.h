@@ -45,8 +45,7 @@ struct FeatureSnapshot {
   /// Every occluder's projected convex hull (objects in the observation's order, then the tool arm's
   /// links); an empty hull when it is not seen.
   /// Only the first `size` points are meaningful, and only those are copied: a snapshot goes into every
-  /// tick's output (the ring of 1024 ticks was 20 MB, zeroed at the start and copied whole every tick, for
-  /// outlines mostly empty).
+  /// tick's output (docs/decisions.md, "A snapshot copies only the outline's used points").
   struct Outline {
     int size = 0;
     std::array<Eigen::Vector2d, kMaxProjectedOccluderPoints> hull;  // not zeroed: see above

@@ -138,10 +138,9 @@ bool WaySearch::makeShadow(const CollisionPairState& pair, Shadow& s) const {
 // The way must not lead into the table either: the tool arm's capsules beyond the elbow, moved by the
 // way's displacement, keep d_s from it (or stay no nearer than now where they already are nearer). The
 // camera arm is no obstacle of the way: it moves, and it gives way (the arms' dampers hold d_s between
-// them, the image release frees the camera's tasks). Judged where the camera arm stood that tick
-// (CollisionConfig::slide_camera, now an ablation), a way was taken and dropped as the camera moved, two
-// ways in turn, and the tool stood held off the box for 23 s (cluttered case 16); on the cluttered
-// family success went from 86.6 to 95.5 % without it, with no collision (docs/collision.md).
+// them, the image release frees the camera's tasks). CollisionConfig::slide_camera, an ablation, judges
+// the way where the camera arm stands (docs/decisions.md, "The way round is judged without the camera
+// arm").
 bool WaySearch::bodyClear(const Eigen::Vector2d& x) const {
   const Eigen::Vector3d X = x.x() * e1_ + x.y() * e2_;
   for (const PlacedCapsule& c : capsules_) {

@@ -53,9 +53,9 @@ bool independentRows(const vpMatrix& C, const std::vector<unsigned int>& set) {
 /// The rows C x <= d as vpQuadProg may see them. ViSP 3.5's vpMatrix::qrPivot (GSL branch, Debian's build)
 /// overflows its output for a rank-deficient input, and solveByProjection reaches it whenever the active rows
 /// are linearly dependent: a zero row, a repeated or scaled row, an inequality pair that is an equality
-/// (issue 12: 71 to 187 crashes in 300 QPs per kind, 0 with rows like these removed). So every row is
-/// normalised; zero rows are dropped (or the QP is infeasible); parallel rows are merged into the tightest;
-/// an anti-parallel pair that pins C x to one value becomes one equality (A x = b) instead of two
+/// (docs/decisions.md, "vpQuadProg's rows preconditioned, and the solver refused in the loop"). So every row
+/// is normalised; zero rows are dropped (or the QP is infeasible); parallel rows are merged into the
+/// tightest; an anti-parallel pair that pins C x to one value becomes one equality (A x = b) instead of two
 /// inequalities. Three or more dependent rows in general position are not caught here.
 struct Preconditioned {
   std::vector<int> rows;      ///< kept inequality rows: index into the caller's C
