@@ -1,5 +1,5 @@
-// Sweeps past one machine (app/sweep_cluster.h): the summary a merge reads back, --shard's parsing, the
-// quoting of the Slurm scripts' arguments.
+// Sweeps past one machine (app/sweep_cluster.h): the summary a merge reads back (and refuses without the
+// world's truth), --shard's parsing, the quoting of the Slurm scripts' arguments.
 
 #include "app/sim_runner.h"
 #include "app/sweep_cluster.h"
@@ -145,6 +145,41 @@ TEST(SweepMerge, ABrokenSummaryIsNamedWithItsKey) {
   EXPECT_THROW(readSummary(file.string()), std::runtime_error);
   fs::remove(file);
   EXPECT_THROW(readSummary(file.string()), std::runtime_error);
+}
+
+TEST(SweepMerge, ARunWithoutTheWorldsTruthIsRefused) {
+  // A sweep's tables are the simulated world's verdicts: a summary without them (a real robot's run,
+  // RunSummary::truth empty) listed as a done run of a shard makes the merge refuse the shard, naming it.
+  const fs::path dir = fs::temp_directory_path() / ("clearview-shard-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir / "cases" / "0-qp-fsm");
+  SweepCase c;
+  c.index = 0;
+  c.scenario_file = "reach-behind-occluder.ini";
+  SweepRun r;
+  r.case_index = 0;
+  r.mode = "qp-fsm";
+  r.done = true;
+  RunSummary s = everyFieldSet();
+  s.truth.reset();
+  const std::string summary = (dir / "cases" / "0-qp-fsm" / "summary.json").string();
+  writeSummary(s, summary);
+  writeShardManifest(dir.string(), SweepShard{}, {}, 1, {"qp-fsm"}, {}, {c}, {r}, true, false);
+  testing::internal::CaptureStderr();
+  const int code = runSweepMerge({"--no-plots", (dir / "merged").string(), dir.string()});
+  const std::string err = testing::internal::GetCapturedStderr();
+  EXPECT_EQ(code, 2);
+  EXPECT_NE(err.find(summary + ": no ground truth"), std::string::npos) << err;
+  // The same shard with the truth is merged.
+  s.truth.emplace();
+  writeSummary(s, summary);
+  testing::internal::CaptureStdout();
+  testing::internal::CaptureStderr();
+  const int ok = runSweepMerge({"--no-plots", (dir / "merged").string(), dir.string()});
+  testing::internal::GetCapturedStdout();
+  const std::string err2 = testing::internal::GetCapturedStderr();
+  EXPECT_EQ(ok, 0) << err2;
+  fs::remove_all(dir);
 }
 
 TEST(SweepShard, KModuloNOrTheSlurmTask) {
