@@ -140,7 +140,7 @@ RunVision::~RunVision() = default;
 
 void RunVision::step(double t, double dt, const DualArmModel& world, const DualArmModel& belief) {
   advance(t, dt, world, belief);
-  // Counted here, where the tick's observation is made: every tick of the run, the failed one's aside.
+  // Counted where the tick's observation is made, once per tick stepped.
   if (impl_->current.goal_lost) ++impl_->lost.goal;
   if (impl_->current.anyOccluderLost()) ++impl_->lost.occluder;
 }
