@@ -178,7 +178,7 @@ SimFigures runSimCase(const SimCase& c) {
     f.render_ms_p50 = std::max(f.render_ms_p50, s.vision.render_ms_p50);
     f.vision_ms_p50 = std::max(f.vision_ms_p50, s.vision.tracker_ms_p50);
     f.success = f.success && s.success();
-    f.collision_ticks += s.truth->collision_ticks;
+    f.collision_ticks += s.truth.value().collision_ticks;
   }
   std::sort(f.rtf.begin(), f.rtf.end());
   return f;

@@ -47,18 +47,19 @@ SimOptions simOptions(const po::variables_map& vm, const Scenario& scenario) {
 /// The console's account of a run: the verdict, the states and the figures that judge it, then where its
 /// files are.
 void printResult(const RunSummary& s, const SimOptions& opt) {
+  const TruthFigures& truth = s.truth.value();  // `sim` runs the simulated robot: its world is there
   std::cout << (s.success() ? "success" : "FAILED") << (s.run.unsafe ? " (UNSAFE: a safety layer off)" : "")
             << ": states ";
   for (const auto& st : s.control.states)
     std::cout << st;
-  std::cout << "  goal " << (s.truth->goal_reached ? "reached" : "not reached");
-  if (s.truth->goal_reached) std::cout << " at " << s.truth->time_to_goal_s << " s";
-  std::cout << "  occluded ticks " << s.truth->occluded_ticks << "  collision ticks "
-            << s.truth->collision_ticks << "  fov exits " << s.truth->fov_exit_ticks << "  limit violations "
-            << s.run.joint_limit_violations << "  qp failures " << s.control.qp_failures << "\n";
-  if (s.truth->collision_ticks > 0) {
+  std::cout << "  goal " << (truth.goal_reached ? "reached" : "not reached");
+  if (truth.goal_reached) std::cout << " at " << truth.time_to_goal_s << " s";
+  std::cout << "  occluded ticks " << truth.occluded_ticks << "  collision ticks " << truth.collision_ticks
+            << "  fov exits " << truth.fov_exit_ticks << "  limit violations " << s.run.joint_limit_violations
+            << "  qp failures " << s.control.qp_failures << "\n";
+  if (truth.collision_ticks > 0) {
     std::cout << "collisions:";
-    for (const auto& [pair, ticks] : s.truth->collision_ticks_by_pair)
+    for (const auto& [pair, ticks] : truth.collision_ticks_by_pair)
       if (ticks > 0) std::cout << " " << pair << " " << ticks << " ticks";
     std::cout << "\n";
   }

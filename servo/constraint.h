@@ -38,7 +38,7 @@ class Constraint {
   /// The most rows apply() can append for the current inputs.
   virtual int maxRows() const = 0;
   /// The most rows apply() appends in any tick, fixed when the constraint is made: the controller's QP
-  /// storage is sized from it once (ServoContext: over the constraints registerConstraints() adds).
+  /// storage is sized from it once (ServoConstraints::rowCapacity: over the constraints addTo() adds).
   virtual int rowCapacity() const = 0;
   /// Adds this constraint to `problem` and returns its smallest margin in its own units (px, rad, ...):
   /// >= 0 while the protected quantity is inside its admissible set, +inf when it has nothing to protect.

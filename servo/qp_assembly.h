@@ -25,7 +25,8 @@ struct ConstraintReport {
 inline constexpr int kMaxConstraints = 16;
 
 /// What constraints are added to, with the role each plays: the tick's QpAssembly, or at start-up a
-/// RowCapacityCounter that sizes its storage (registerConstraints, servo/fsm.h, adds them to either).
+/// RowCapacityCounter that sizes its storage (ServoConstraints::addTo, servo/servo_context.h, adds them to
+/// either).
 class ConstraintSink {
  public:
   virtual void addConstraint(Constraint& constraint, ConstraintRole role) = 0;
