@@ -31,7 +31,7 @@ OcclusionConstraint::OcclusionConstraint(std::string name, OcclusionConfig confi
       rows_(static_cast<size_t>(max_occluder_ids)),
       margins_(static_cast<size_t>(max_occluder_ids), std::numeric_limits<double>::infinity()) {
   occluders_.reserve(static_cast<size_t>(max_occluder_ids));
-  row_tags_.reserve(4 * kDefaultQpRows);  // more than a tick's QP holds: apply() does not allocate
+  row_tags_.reserve(static_cast<size_t>(rowCapacity()));  // a tag per row: apply() does not allocate
 }
 
 void OcclusionConstraint::setOccluders(const std::vector<OccluderRef>& occluders) {
