@@ -150,6 +150,7 @@ void drawExtraBoxes(const SweepVariation& v, const Settings& base, Rng& rng, Swe
       if (clear) break;
     }
     footprints.emplace_back(x, y, 0.5 * sx, 0.5 * sy);
+    c.extra_boxes.push_back(box);
     extra_boxes.push_back(box + ".position=" + formatNumber(x) + " " + formatNumber(y) + " " +
                           formatNumber(0.5 * h));
     extra_boxes.push_back(box + ".size=" + formatNumber(sx) + " " + formatNumber(sy) + " " + formatNumber(h));
@@ -309,7 +310,12 @@ std::string handCannotReach(const Scenario& sc, const std::vector<PlacedCapsule>
 
 }  // namespace
 
-std::string physicallyImpossible(const Scenario& sc, double clearance, OperatorPath path_rule) {
+std::string physicallyImpossible(const Scenario& sc, double clearance, OperatorPath path_rule,
+                                 const std::map<std::string, double>& own_clearance) {
+  auto clearanceOf = [&](const SimBox& box) {
+    const auto it = own_clearance.find(box.name);
+    return it == own_clearance.end() ? clearance : std::max(clearance, it->second);
+  };
   DualArmModel model = loadRobotModel(sc);
   model.update(sc.q0, JointVector::Zero());
   const Eigen::Vector3d tcp = model.bMtcp(ArmRole::tool).translation(), cam = model.bMc().translation();
@@ -335,7 +341,7 @@ std::string physicallyImpossible(const Scenario& sc, double clearance, OperatorP
   for (size_t k = 0; k < sc.occluders.size(); ++k)
     for (double t : {0.0, sc.occluders[k].move_stop})
       for (size_t i = 0; i + 1 < path.size(); ++i)
-        if (sc.occluders[k].passesWithin(path[i], path[i + 1], t, clearance)) {
+        if (sc.occluders[k].passesWithin(path[i], path[i + 1], t, clearanceOf(sc.occluders[k]))) {
           if (path_rule == OperatorPath::clear) return "operator path through " + label(k);
           crosses = true;
         }
@@ -347,7 +353,7 @@ std::string physicallyImpossible(const Scenario& sc, double clearance, OperatorP
     last_motion = std::max(last_motion, occluder.move_stop);
   for (double t = 0.0; t <= sc.duration + 1e-9; t += step) {
     for (size_t k = 0; k < sc.occluders.size(); ++k) {
-      if (sc.occluders[k].overlaps(sc.goal, t, clearance))
+      if (sc.occluders[k].overlaps(sc.goal, t, clearanceOf(sc.occluders[k])))
         return (k == 0 ? std::string("occluder") : sc.occluders[k].name) + " through the goal";
       for (size_t j = k + 1; j < sc.occluders.size(); ++j)
         if (sc.occluders[k].overlaps(sc.occluders[j], t, 0.0))
@@ -356,6 +362,14 @@ std::string physicallyImpossible(const Scenario& sc, double clearance, OperatorP
     if (t > last_motion) break;
   }
   return "";
+}
+
+std::string caseImpossible(const SweepCase& c, const SweepValidity& rules) {
+  std::map<std::string, double> own;
+  if (rules.extra_clearance > rules.clearance)
+    for (const std::string& box : c.extra_boxes)
+      own[box] = rules.extra_clearance;
+  return physicallyImpossible(loadScenario(c.scenario_file, c.overrides), rules.clearance, rules.path, own);
 }
 
 bool sweepSuccess(const RunSummary& s) {

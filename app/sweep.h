@@ -5,6 +5,7 @@
 
 #include "app/sim_runner.h"
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -42,9 +43,10 @@ SweepVariation parseVariation(const std::string& spec);
 struct SweepCase {
   int index = 0;
   std::string scenario_file;
-  std::vector<double> drawn;           ///< per variation, the value drawn from [lo, hi]
-  std::vector<std::string> overrides;  ///< "key=value", seed included
-  std::string invalid;                 ///< why the case cannot be a fair test; empty when valid
+  std::vector<double> drawn;             ///< per variation, the value drawn from [lo, hi]
+  std::vector<std::string> overrides;    ///< "key=value", seed included
+  std::vector<std::string> extra_boxes;  ///< the sections extra_boxes drew (occluder2, ...)
+  std::string invalid;                   ///< why the case cannot be a fair test; empty when valid
 };
 
 /// Case `index`: scenario index mod count, its values drawn from a generator seeded by (seed, index) alone,
@@ -57,7 +59,8 @@ SweepCase makeSweepCase(int index, const std::vector<std::string>& scenarios,
 
 /// Why the scene is physically impossible (empty when it is not): the operator's path (from the TCP at q0
 /// through the waypoints) comes within `clearance` of an occluder at rest (before or after its motion); an
-/// occluder comes within `clearance` of the goal, or two occluders interpenetrate, at any time of the run;
+/// occluder comes within `clearance` of the goal, or two occluders interpenetrate, at any time of the run
+/// (`own_clearance` gives named occluders a larger clearance than `clearance`, for the path and the goal);
 /// or the tool or the goal is hidden behind an occluder at the start, or a capsule of the robot is inside an
 /// occluder at the start; or, with the collision constraint on, the hand (gripper and fingers at their start
 /// orientation) cannot reach the goal, or an intermediate waypoint the operator never gives up, clear of
@@ -66,7 +69,19 @@ SweepCase makeSweepCase(int index, const std::vector<std::string>& scenarios,
 /// family of docs/collision.md: the robot holds the tool off it), with OperatorPath::any it may or not.
 enum class OperatorPath { clear, crossing, any };
 std::string physicallyImpossible(const Scenario& scenario, double clearance,
-                                 OperatorPath path = OperatorPath::clear);
+                                 OperatorPath path = OperatorPath::clear,
+                                 const std::map<std::string, double>& own_clearance = {});
+
+/// What sets a family's cases aside (the sweep file's operator-path, clearance and extra-clearance).
+struct SweepValidity {
+  double clearance = 0.01;        ///< m: of every occluder from the operator's path and the goal
+  double extra_clearance = -1.0;  ///< m: of the boxes extra_boxes drew (below clearance: clearance)
+  OperatorPath path = OperatorPath::clear;
+};
+
+/// physicallyImpossible for the case's scenario under `rules` (the boxes it drew at extra_clearance). Throws
+/// what loadScenario throws (WorldError for objects through each other).
+std::string caseImpossible(const SweepCase& c, const SweepValidity& rules);
 
 /// A run the sweep counts as a success: RunSummary::success() (the goal reached, never hidden, untouched,
 /// within the joint limits).

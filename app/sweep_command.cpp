@@ -80,6 +80,8 @@ po::options_description sweepOptions() {
       "crossing: one whose path does not is; any: neither")(
       "clearance", po::value<double>(),
       "m: a case whose operator path or goal comes this close to the occluder is invalid (default 0.01)")(
+      "extra-clearance", po::value<double>(),
+      "m: the same for the boxes extra_boxes draws, when larger (default: the clearance)")(
       "out", po::value<std::string>(), "output folder (default runs/sweep-<first scenario>)")(
       "no-plots", "do not render success.png")("quiet", "no progress bar")(
       "dry-run", "draw and classify the cases, write sweep.csv and sweep.json, run nothing")(
@@ -158,15 +160,15 @@ struct SweepFamily {
 /// Draws the cases, sets the physically impossible ones aside and loads a scenario per valid case and
 /// mode (throws naming the key or file at fault).
 SweepFamily loadFamily(const po::variables_map& vm, const std::vector<std::string>& scenarios, int samples,
-                       unsigned long seed, const std::vector<std::string>& modes, double clearance,
+                       unsigned long seed, const std::vector<std::string>& modes, SweepValidity rules,
                        const std::vector<std::string>& sets, const SweepShard& shard) {
   SweepFamily f;
   const std::string path_text = vm.count("operator-path") ? vm["operator-path"].as<std::string>() : "clear";
   if (path_text != "clear" && path_text != "crossing" && path_text != "any")
     throw SettingsError("operator-path = '" + path_text + "': expected clear, crossing or any");
-  const OperatorPath path_rule = path_text == "crossing" ? OperatorPath::crossing
-                                 : path_text == "any"    ? OperatorPath::any
-                                                         : OperatorPath::clear;
+  rules.path = path_text == "crossing" ? OperatorPath::crossing
+               : path_text == "any"    ? OperatorPath::any
+                                       : OperatorPath::clear;
   if (vm.count("vary"))
     for (const std::string& v : vm["vary"].as<std::vector<std::string>>())
       f.variations.push_back(parseVariation(v));
@@ -174,8 +176,7 @@ SweepFamily loadFamily(const po::variables_map& vm, const std::vector<std::strin
   for (int i = shard.k; i < samples; i += shard.n) {
     SweepCase c = makeSweepCase(i, scenarios, f.variations, seed, sets);
     try {
-      const Scenario probe = loadScenario(c.scenario_file, c.overrides);
-      c.invalid = physicallyImpossible(probe, clearance, path_rule);
+      c.invalid = caseImpossible(c, rules);
     } catch (const WorldError& e) {
       // Objects through each other: an impossible case, not a failure of the sweep's file. The reason
       // names the sections (the file is the same for every case).
@@ -221,7 +222,7 @@ SweepFamily loadFamily(const po::variables_map& vm, const std::vector<std::strin
 /// binary's. Paths enter by their file names only: shards run from other folders are still one family.
 SweepFingerprint familyFingerprint(const po::variables_map& vm, const std::vector<std::string>& scenarios,
                                    int samples, unsigned long seed, const std::vector<std::string>& modes,
-                                   double clearance, const std::vector<std::string>& sets) {
+                                   const SweepValidity& rules, const std::vector<std::string>& sets) {
   SweepFingerprint fp;
   auto file = [&](const std::string& name, const std::string& path) {
     fp.emplace_back(name, fs::path(path).filename().string() + ": " + fileDigest(path));
@@ -237,8 +238,10 @@ SweepFingerprint familyFingerprint(const po::variables_map& vm, const std::vecto
   fp.emplace_back("operator-path",
                   vm.count("operator-path") ? vm["operator-path"].as<std::string>() : "clear");
   char number[32];
-  std::snprintf(number, sizeof number, "%.17g", clearance);
+  std::snprintf(number, sizeof number, "%.17g", rules.clearance);
   fp.emplace_back("clearance", number);
+  std::snprintf(number, sizeof number, "%.17g", std::max(rules.clearance, rules.extra_clearance));
+  fp.emplace_back("extra-clearance", number);
   fp.emplace_back("dry-run", vm.count("dry-run") ? "yes" : "no");
   if (vm.count("vary")) {
     const auto& vary = vm["vary"].as<std::vector<std::string>>();
@@ -390,7 +393,7 @@ struct SweepRequest {
   std::vector<std::string> scenarios, modes, sets;
   int samples = 200, jobs = 1;
   unsigned long seed = 1;
-  double clearance = 0.01;
+  SweepValidity validity;
   SweepShard shard;
   bool job_only = false;  ///< --slurm: write the shards' job, draw nothing
   std::string out_dir;
@@ -435,7 +438,9 @@ std::optional<int> readSweepRequest(const po::variables_map& vm, const std::stri
   r.modes = splitList(vm.count("modes") ? vm["modes"].as<std::string>() : "qp-fsm,ibvs,qp-no-occlusion");
   const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   r.jobs = vm.count("jobs") ? vm["jobs"].as<int>() : cores;
-  r.clearance = vm.count("clearance") ? vm["clearance"].as<double>() : 0.01;
+  r.validity.clearance = vm.count("clearance") ? vm["clearance"].as<double>() : 0.01;
+  r.validity.extra_clearance =
+      vm.count("extra-clearance") ? vm["extra-clearance"].as<double>() : r.validity.clearance;
   r.sets = vm.count("set") ? vm["set"].as<std::vector<std::string>>() : std::vector<std::string>();
   try {
     if (vm.count("shard"))
@@ -448,10 +453,11 @@ std::optional<int> readSweepRequest(const po::variables_map& vm, const std::stri
   constexpr int kMaxSamples = 1000000, kMaxJobs = 256;
   r.job_only = vm.count("slurm") > 0;  // writes the shards' job: this process draws nothing
   if (r.samples < 1 || r.samples > kMaxSamples || r.jobs < 1 || r.jobs > kMaxJobs || r.modes.empty() ||
-      !(r.clearance >= 0)) {
+      !(r.validity.clearance >= 0) || !(r.validity.extra_clearance >= 0)) {
     std::cerr << "clearview sweep: --samples must be 1.." << kMaxSamples << " (got " << r.samples
               << "), --jobs 1.." << kMaxJobs << " (got " << r.jobs
-              << "), --modes not empty, --clearance >= 0 (got " << r.clearance << ")\n";
+              << "), --modes not empty, --clearance >= 0 (got " << r.validity.clearance
+              << "), --extra-clearance >= 0 (got " << r.validity.extra_clearance << ")\n";
     return kExitUsage;
   }
   if (!r.job_only && (r.samples - r.shard.k + r.shard.n - 1) / r.shard.n > kMaxCasesPerProcess) {
@@ -524,9 +530,9 @@ int runSweepCommand(const std::vector<std::string>& args) {
   SweepFamily family;
   SweepFingerprint fingerprint;
   try {
-    fingerprint = familyFingerprint(vm, r.scenarios, r.samples, r.seed, r.modes, r.clearance, r.sets);
+    fingerprint = familyFingerprint(vm, r.scenarios, r.samples, r.seed, r.modes, r.validity, r.sets);
     // --slurm checks the family on its first case before writing the job; the tasks draw the rest.
-    family = loadFamily(vm, r.scenarios, r.samples, r.seed, r.modes, r.clearance, r.sets,
+    family = loadFamily(vm, r.scenarios, r.samples, r.seed, r.modes, r.validity, r.sets,
                         r.job_only ? SweepShard{0, r.samples} : r.shard);
   } catch (const std::exception& e) {
     std::cerr << "clearview sweep: " << e.what() << "\n";

@@ -451,11 +451,13 @@ TEST(RenderedVision, ReachClear) {
   EXPECT_TRUE(visited(s, "C"));
 }
 
-/// The first `n` cases of a family that `clearview sweep` would run (drawn as it draws them, seed 1, its
-/// clearance of 0.01 m): the physically impossible ones and those whose boxes pass through each other (the
-/// scenario refuses them) are skipped. Fails the test when 100 draws do not give n.
+/// The first `n` cases of a family that `clearview sweep` would run (drawn as it draws them, seed 1, set
+/// aside by `rules`: by default its clearance of 0.01 m): the physically impossible ones and those whose
+/// boxes pass through each other (the scenario refuses them) are skipped. Fails the test when 100 draws do
+/// not give n.
 std::vector<SweepCase> firstValidCases(const std::vector<std::string>& scenarios,
-                                       const std::vector<SweepVariation>& variations, int n) {
+                                       const std::vector<SweepVariation>& variations, int n,
+                                       const SweepValidity& rules = {}) {
   std::vector<SweepCase> cases;
   for (int i = 0; static_cast<int>(cases.size()) < n; ++i) {
     if (i >= 100) {
@@ -464,7 +466,7 @@ std::vector<SweepCase> firstValidCases(const std::vector<std::string>& scenarios
     }
     SweepCase c = makeSweepCase(i, scenarios, variations, 1);
     try {
-      if (!physicallyImpossible(loadScenario(c.scenario_file, c.overrides), 0.01).empty()) continue;
+      if (!caseImpossible(c, rules).empty()) continue;
     } catch (const WorldError&) {
       continue;
     }
@@ -532,6 +534,18 @@ std::vector<SweepVariation> sweepVariations(const std::string& name) {
   for (std::string line; std::getline(in, line);)
     if (line.rfind("vary = ", 0) == 0) variations.push_back(parseVariation(line.substr(7)));
   return variations;
+}
+
+/// The sweep file's clearance and extra-clearance (the clear operator path).
+SweepValidity sweepValidity(const std::string& name) {
+  std::ifstream in(test::dataFile("sweeps/" + name + ".ini"));
+  EXPECT_TRUE(in.good()) << name;
+  SweepValidity rules;
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("clearance = ", 0) == 0) rules.clearance = std::stod(line.substr(12));
+    if (line.rfind("extra-clearance = ", 0) == 0) rules.extra_clearance = std::stod(line.substr(18));
+  }
+  return rules;
 }
 
 // Several occluders: four boxes, one pushed across the table, the path between two of them.
@@ -777,6 +791,28 @@ TEST(Sweep, PhysicallyImpossibleScenesAreNamed) {
                                         {"occluder.position=0.43 0.07 0.25", "occluder.size=0.04 0.04 0.04"}),
                            0.0),
       "hidden at the start");
+}
+
+// extra_boxes names the boxes it draws, and extra-clearance holds them (not the scene's own box) further from
+// the operator's path and the goal, as issue 28's family asks (3 cm; data/sweeps/scattered-boxes.ini).
+TEST(Sweep, ExtraBoxesKeepTheirOwnClearanceFromThePathAndTheGoal) {
+  const std::vector<std::string> scenarios = {scenarioFile("reach-behind-occluder")};
+  const SweepCase drawn = makeSweepCase(0, scenarios, {parseVariation("extra_boxes=3:3")}, 7);
+  EXPECT_EQ(drawn.extra_boxes, (std::vector<std::string>{"occluder2", "occluder3", "occluder4"}));
+  EXPECT_EQ(overrideValues(drawn, "occluder4.size").size(), 3u);
+  // A box 2 cm beside the goal (whose side is at x = 0.38).
+  SweepCase beside;
+  beside.scenario_file = scenarioFile("reach-behind-occluder");
+  beside.overrides = {"occluder2.position=0.34 0.10 0.04", "occluder2.size=0.04 0.04 0.08"};
+  beside.extra_boxes = {"occluder2"};
+  EXPECT_EQ(caseImpossible(beside, {0.01, -1.0}), "");
+  EXPECT_EQ(caseImpossible(beside, {0.01, 0.015}), "");
+  EXPECT_EQ(caseImpossible(beside, {0.01, 0.03}), "occluder2 through the goal");
+  // The scene's own box, 2.5 cm from the path, keeps the family's clearance.
+  beside.overrides.clear();
+  beside.extra_boxes.clear();
+  EXPECT_EQ(caseImpossible(beside, {0.01, 0.03}), "");
+  EXPECT_EQ(caseImpossible(beside, {0.03, 0.03}), "operator path through the occluder");
 }
 
 // The world's line-of-sight test (a convex polyhedron from the .cao model) against the analytic one for a
@@ -1352,16 +1388,16 @@ TEST(Liveness, SSHandsOverAfterItsBound) {
 }
 
 /// Issue 28's family of boxes anywhere (data/sweeps/scattered-boxes.ini): 2 to 5 extra boxes dropped on the
-/// table's working area, drawn as `clearview sweep` draws them (app/sweep.h ExtraBoxRanges). Its first 12
-/// valid cases with the defaults: nothing touches anything, nothing is hidden, and at least the measured
-/// number succeed.
+/// table's working area, drawn and set aside as `clearview sweep` does (app/sweep.h ExtraBoxRanges). Its
+/// first 12 valid cases with the defaults: nothing touches anything, nothing is hidden, and at least the
+/// measured number succeed.
 TEST(Family, ScatteredBoxesSucceed) {
   const std::vector<std::string> scenarios = {scenarioFile("reach-behind-occluder")};
   const std::vector<SweepVariation> variations = sweepVariations("scattered-boxes");
   ASSERT_EQ(variations.size(), 4u);
   ASSERT_EQ(variations[0].key, "extra_boxes");
   int success = 0, touched = 0, hidden = 0, boxes = 0;
-  for (const SweepCase& c : firstValidCases(scenarios, variations, 12)) {
+  for (const SweepCase& c : firstValidCases(scenarios, variations, 12, sweepValidity("scattered-boxes"))) {
     const Scenario sc = loadScenario(c.scenario_file, c.overrides);
     EXPECT_GE(sc.occluders.size(), 3u);  // the scene's box and at least 2 more
     EXPECT_LE(sc.occluders.size(), 6u);
@@ -1376,9 +1412,10 @@ TEST(Family, ScatteredBoxesSucceed) {
               hidden, touched);
   EXPECT_EQ(touched, 0);
   EXPECT_EQ(hidden, 0);
-  // Measured with the defaults (issue 28): 9 of 12; the other three end held off the scene's own box, in S_O
-  // or short of the operator's first waypoint (issue 28's liveness is not done).
-  EXPECT_GE(success, 9) << "of 12";
+  // Measured with the defaults and the issue's 3 cm between an extra box and the path or the goal: 12 of 12
+  // (one case may turn on rounding: the family's rate is the sweep's, README "Families"). With 1 cm
+  // (scattered-boxes-close.ini) the hand is held in a channel beside the goal in some.
+  EXPECT_GE(success, 11) << "of 12";
 }
 
 }  // namespace
