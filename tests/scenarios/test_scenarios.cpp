@@ -1387,6 +1387,28 @@ TEST(Liveness, SSHandsOverAfterItsBound) {
   expectSafeSuccess(s);
 }
 
+/// Issue 27's family of a tall box anywhere between the camera and the operator's path
+/// (data/sweeps/tall-boxes.ini), drawn and set aside as `clearview sweep` does. Its first 12 valid cases with
+/// the defaults: the box is at least 15 cm tall, nothing touches anything, nothing is hidden and every one
+/// succeeds (seed 1: 113 of 113, README "Families").
+TEST(Family, TallBoxesSucceed) {
+  const std::vector<std::string> scenarios = {scenarioFile("reach-behind-occluder")};
+  const std::vector<SweepVariation> variations = sweepVariations("tall-boxes");
+  ASSERT_EQ(variations.size(), 8u);
+  int success = 0;
+  for (const SweepCase& c : firstValidCases(scenarios, variations, 12, sweepValidity("tall-boxes"))) {
+    const Scenario sc = loadScenario(c.scenario_file, c.overrides);
+    ASSERT_EQ(sc.occluders.size(), 1u);
+    EXPECT_GE(sc.occluders[0].size.z(), 0.15);
+    const RunSummary s = run("reach-behind-occluder", c.overrides);
+    EXPECT_EQ(s.truth->collision_ticks, 0) << reproduceCommand(c, "qp-fsm");
+    EXPECT_EQ(s.truth->occluded_ticks, 0) << reproduceCommand(c, "qp-fsm");
+    success += s.success();
+    if (!s.success()) std::printf("  failed: %s\n", reproduceCommand(c, "qp-fsm").c_str());
+  }
+  EXPECT_EQ(success, 12) << "of 12";
+}
+
 /// Issue 28's family of boxes anywhere (data/sweeps/scattered-boxes.ini): 2 to 5 extra boxes dropped on the
 /// table's working area, drawn and set aside as `clearview sweep` does (app/sweep.h ExtraBoxRanges). Its
 /// first 12 valid cases with the defaults: nothing touches anything, nothing is hidden, and at least the
