@@ -105,6 +105,7 @@ void Controller::solveAssembled(const JointVector& qd, ControlOutput& out) {
         break;
     }
   }
+  c.memory.release.tool_at_fov = facts_.tool_fov_active;
 }
 
 void Controller::readFieldOfView(const QpProblem& problem, const ConstraintReport& r, ControlOutput& out) {

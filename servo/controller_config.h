@@ -83,6 +83,13 @@ struct ControllerConfig {
   /// on weight_camera_hold times the release's depth (1 - ReleaseMemory::operator_release): released, the
   /// camera holds still unless a constraint moves it, instead of being left to the roll task and the rows.
   double release_camera_hold = 0.0;
+  /// While the operator's release holds the image tasks back and the tool's FoV row held the tool at the
+  /// image's border on the last tick, a task on the tool's image point through the camera arm's joints alone
+  /// moves it release_tool_view_px inward (towards the principal point), weighted weight_tool times this
+  /// factor times the release's depth: the camera makes room for the tool instead of the FoV row holding the
+  /// tool against the operator (0: off).
+  double release_tool_view = 1.0;
+  double release_tool_view_px = 60.0;
   double regularisation = 1e-6;
 
   // Constraints.

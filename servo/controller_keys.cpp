@@ -131,6 +131,8 @@ std::vector<ControllerKey> fsmKeys() {
       {range("stall_release_recovery", 1e-3, 60), number(&C::stall_release_recovery)},
       {range("orientation_release_floor", 0, 1), number(&C::orientation_release_floor)},
       {range("release_camera_hold", 0, 1e6), number(&C::release_camera_hold)},
+      {range("release_tool_view", 0, 1e6), number(&C::release_tool_view)},
+      {range("release_tool_view_px", 0, 1000), number(&C::release_tool_view_px)},
       {choiceKey("stall_release_sliding", {"off", "on", "after-yield", "tangent"}),
        [](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
          const std::string v = sc.choice(s, k);

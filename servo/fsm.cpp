@@ -11,10 +11,25 @@ namespace {
 /// camera arm brakes, in proportion to the release (ControllerConfig::release_camera_hold). Not for the
 /// release near the other arm (ReleaseMemory::image_release), where the camera must move off the tool arm
 /// (docs/decisions.md, "The camera hold only for the operator's release").
+///
+/// And while the tool's FoV row held the tool at the image's border on the last tick, the camera arm alone
+/// moves the tool's projection inward (ControllerConfig::release_tool_view): released, no image task moves
+/// the camera for the tool any more, and the FoV row, a hard constraint, held the tool against the operator
+/// instead (docs/fsm.md, "The camera makes room at the image's border").
 void addReleaseHold(ServoContext& c) {
   const double depth = 1.0 - c.memory.release.operator_release;
   if (c.config.release_camera_hold > 0 && depth > 0)
     c.assembly.addTask(c.tasks.camera_hold, c.weights.camera_hold * c.config.release_camera_hold * depth);
+  if (c.config.release_tool_view > 0 && depth > 0 && c.memory.release.tool_at_fov &&
+      c.features.tool_projectable) {
+    const Eigen::Vector2d p = c.features.tool.value;
+    const Eigen::Vector2d to_centre = Eigen::Vector2d(c.camera.u0, c.camera.v0) - p;
+    // (A tool held by the FoV's depth row may project anywhere, the principal point included.)
+    if (to_centre.norm() > 1.0) {
+      c.tasks.tool_view.setReference(p + c.config.release_tool_view_px * to_centre.normalized());
+      c.assembly.addTask(c.tasks.tool_view, c.weights.tool * c.config.release_tool_view * depth);
+    }
+  }
 }
 
 void addCommonConstraints(ServoContext& c, bool with_tool_fov) {

@@ -30,6 +30,8 @@ class RegulationTask final : public Task {
   const Vector& reference() const { return ref_; }
   const Vector& referenceRate() const { return ref_rate_; }
   void setGains(TaskGains gains) { gains_ = gains; }
+  /// The rows through the camera arm's joints alone (the tool arm's columns zero).
+  void setCameraArmOnly(bool on) { camera_arm_only_ = on; }
   const TaskGains& gains() const { return gains_; }
 
   /// The error y - y_ref (wrapped for angles).
@@ -46,6 +48,7 @@ class RegulationTask final : public Task {
     rows.resize(R);
     const Vector desired = ref_acc_ - gains_.kp * error() - gains_.kd * (feature_->rate - ref_rate_);
     rows.A = feature_->J;
+    if (camera_arm_only_) rows.A.rightCols(kArmDof).setZero();
     rows.b = desired - feature_->drift;
   }
 
@@ -53,6 +56,7 @@ class RegulationTask final : public Task {
   const FeatureMotion<R>* feature_;
   TaskGains gains_;
   bool wrap_angle_;
+  bool camera_arm_only_ = false;
   Vector ref_ = Vector::Zero(), ref_rate_ = Vector::Zero(), ref_acc_ = Vector::Zero();
 };
 

@@ -33,6 +33,7 @@ ServoTasks::ServoTasks(const ServoFeatures& f, const DualArmModel* model, const 
       occluder("occluder_centroid", &f.selected_centroid, cfg.occluder_centroid_gains),
       tool_damping("tool_point_rate", &f.tool, dampingOnly(cfg.damping_gain)),
       goal_damping("goal_centroid_rate", &f.goal_centroid, dampingOnly(cfg.damping_gain)),
+      tool_view("tool_view", &f.tool, cfg.point_gains),
       goal_area("goal_area", &f.goal_area, cfg.area_gains),
       occluder_area("occluder_area", &f.selected_area, cfg.area_gains),
       roll("camera_roll", &f.roll, cfg.roll_gains, true),
@@ -40,6 +41,7 @@ ServoTasks::ServoTasks(const ServoFeatures& f, const DualArmModel* model, const 
       tracking(model, trackingGains(cfg)),
       joint_damping("joint_damping", model, cfg.joint_damping_gain),
       camera_hold("camera_hold", model, cfg.camera_hold_gain, offsetOf(ArmRole::camera), kArmDof) {
+  tool_view.setCameraArmOnly(true);
   goal_area.setReference(Eigen::Matrix<double, 1, 1>(cfg.goal_area_reference));
   occluder_area.setReference(Eigen::Matrix<double, 1, 1>(0.0));
 }

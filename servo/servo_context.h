@@ -110,7 +110,8 @@ struct ReleaseMemory {
   /// The operator's part of imageRelease(): 1, falling to 0 while the operator is stalled
   /// (Controller::updateOperatorRelease, ControllerConfig::stall_window).
   double operator_release = 1.0;
-  double stall_s = 0.0;  ///< how long the operator has been stalled, s
+  double stall_s = 0.0;      ///< how long the operator has been stalled, s
+  bool tool_at_fov = false;  ///< the tool's FoV row held with equality on the last tick
 };
 
 /// What the FSM remembers between ticks, by owner: each state writes its own part when entered (and S_O
@@ -127,6 +128,7 @@ struct ServoTasks {
 
   RegulationTask<2> tool, goal, occluder;            ///< image points to their references
   RegulationTask<2> tool_damping, goal_damping;      ///< S_O: their image rates to zero
+  RegulationTask<2> tool_view;                       ///< the tool point inward, camera arm alone
   RegulationTask<1> goal_area, occluder_area, roll;  ///< area and roll references
   RegulationTask<1> axial_damping;                   ///< S_O: the camera's axial velocity to zero
   MasterTrackingTask tracking;                       ///< the TCP follows the master

@@ -1380,6 +1380,37 @@ TEST(Liveness, AHandRestingOnAnEdgeNearTheGoalMayTurnOffIt) {
   EXPECT_LT(s.truth->time_to_goal_s, 15.0);
 }
 
+/// data/sweeps/scattered-boxes.ini, seed 1, case 128: released (the operator pushing at 1.2 cm/s towards a
+/// waypoint 5 mm away), the tool stood at the image's corner for 5.3 s in S_O, held there by its FoV row
+/// while no image task moved the camera for it, and the goal was not reached. With the camera arm making room
+/// for it (release_tool_view, the default) the goal is reached untouched and unhidden, the operator never
+/// waiting a second. On the way the camera passes within 5 cm of the tool arm's link boxes (the lens
+/// column of the families' table: reported, the capsules kept d_s apart, what the links hide judged).
+TEST(Liveness, TheCameraMakesRoomForAToolHeldAtTheImagesBorder) {
+  const std::vector<std::string> scene = {"operator.speed=0.049593",
+                                          "vision.latency_ms=36.1371",
+                                          "vision.noise_px=0.709129",
+                                          "occluder2.position=0.47381 0.328915 0.0722151",
+                                          "occluder2.size=0.0530663 0.033176 0.14443",
+                                          "occluder3.position=0.524555 0.0359029 0.0511795",
+                                          "occluder3.size=0.0466278 0.0492579 0.102359",
+                                          "occluder4.position=0.546718 0.129297 0.099992",
+                                          "occluder4.size=0.0405605 0.0623669 0.199984",
+                                          "seed=821162"};
+  std::vector<std::string> off = scene;
+  off.push_back("controller.release_tool_view=0");
+  const RunSummary held = run("reach-behind-occluder", off);
+  EXPECT_FALSE(held.truth->goal_reached);
+  EXPECT_GT(held.control.longest_stall_s, 5.0);
+  EXPECT_EQ(held.truth->collision_ticks, 0);
+  const RunSummary s = run("reach-behind-occluder", scene);
+  EXPECT_TRUE(s.success());  // reached, never hidden, untouched, within the limits
+  EXPECT_EQ(s.truth->collision_ticks, 0);
+  EXPECT_EQ(s.truth->occluded_ticks, 0);
+  EXPECT_EQ(s.control.qp_failures, 0);
+  EXPECT_LT(s.control.longest_stall_s, 1.0);
+}
+
 /// S_S listens to the operator after setup_max_s even when its image errors never reach e_thr.
 TEST(Liveness, SSHandsOverAfterItsBound) {
   const RunSummary s = run("reach-clear", {"controller.error_threshold=0.01"});
