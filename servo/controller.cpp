@@ -241,6 +241,7 @@ bool Controller::slidingStallJudged() const {
 
 void Controller::enter(FsmStateId id, double t) {
   context_.memory.occlusion.yielded = false;  // (set again below by a yield)
+  context_.memory.occlusion.arrived = false;  // (and by an arrival)
   if (id == FsmStateId::occlusion) {
     context_.memory.occlusion.improved_at = t;
     context_.memory.occlusion.from_conclusion = started_ && current_->id() == FsmStateId::conclusion;
@@ -349,6 +350,10 @@ bool Controller::step(double t, const JointVector& qd, ControlOutput& out, doubl
       enter(next, t);
       c.memory.occlusion.yielded = true;
       out.occlusion_yield = true;
+      break;
+    case FsmEdgeKind::arrival:
+      enter(next, t);
+      c.memory.occlusion.arrived = true;
       break;
     case FsmEdgeKind::plain:
       enter(next, t);

@@ -138,6 +138,10 @@ struct ControllerConfig {
   double occlusion_progress_window = 1.5;
   double occlusion_progress_px = 5.0;
   double occlusion_yield_cooldown = 3.0;
+  /// S_O hands over to S_C once the tool's estimated position is within this distance of the goal's (m),
+  /// nothing hidden: no path is left for S_O to clear. While the tool stays within 1.5 times it, S_O is
+  /// re-entered only for a hidden point (the occlusion rows keep guarding). 0: off.
+  double occlusion_arrival = 0.02;
   /// S_S hands over to S_A (the operator is listened to) after this long, s, even with the image errors
   /// above e_thr.
   double setup_max_s = 3.0;

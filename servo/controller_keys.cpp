@@ -125,6 +125,7 @@ std::vector<ControllerKey> fsmKeys() {
       {range("occlusion_progress_window", 0.01, 3600), number(&C::occlusion_progress_window)},
       {range("occlusion_progress_px", 0, 10000), number(&C::occlusion_progress_px)},
       {range("occlusion_yield_cooldown", 0, 3600), number(&C::occlusion_yield_cooldown)},
+      {range("occlusion_arrival", 0, 1), number(&C::occlusion_arrival)},
       {range("setup_max_s", 0.01, 3600), number(&C::setup_max_s)},
       {range("stall_window", 0, 60), number(&C::stall_window)},
       {range("stall_release_time", 1e-3, 60), number(&C::stall_release_time)},

@@ -84,10 +84,27 @@ bool occlusionRisk(const ServoContext& c, const TickFacts& f) {
 
 namespace {
 
+/// The tool's estimated position within `radius` of the goal's, both seen, and no object's outline cut by
+/// the projections' near plane. Such an outline leaves out the part within kOccluderNearPlane of the lens,
+/// and its margin proves nothing: in tall-boxes case 94 (seed 2) the lens stood 3.5 cm above a tall box,
+/// whose top edge hid the goal for 17 s with both margins (the controller's and the truth's) at 26-40 px.
+bool toolArrived(const ServoContext& c, double radius) {
+  if (!c.features.tool_projectable || !c.features.goal_seen ||
+      (c.features.tool_c - c.features.goal_c).norm() > radius)
+    return false;
+  for (const OccluderRef& o : c.constraints.occluders)
+    if (o.group == kObjectOccluder && o.projection->hullSize() > 0 &&
+        o.projection->minDepth() <= kOccluderNearPlane * (1 + 1e-9))
+      return false;
+  return true;
+}
+
 /// The entry test of S_O from S_A and S_C: occlusionRisk(), except within the cool-down after S_O yielded,
 /// where only a hidden point re-enters it (the occlusion rows keep guarding meanwhile).
 bool entersOcclusion(const ServoContext& c, const TickFacts& f) {
   if (f.t < c.memory.occlusion.blocked_until) return f.occlusion_margin < 0.0;
+  if (c.memory.occlusion.arrived && toolArrived(c, 1.5 * c.config.occlusion_arrival))
+    return f.occlusion_margin < 0.0;
   return occlusionRisk(c, f);
 }
 
@@ -393,6 +410,14 @@ FsmStateId OcclusionAvoidanceState::yieldTo(const ServoContext& c) {
              : FsmStateId::approach;
 }
 
+bool OcclusionAvoidanceState::arrives(const ServoContext& c, const TickFacts& f) {
+  // At the goal no path is left to clear: with the goal beside a box the exit's path clearance can never
+  // be met (cluttered case 112 stayed 12 s in S_O at the goal, 17-30 px from the box). The occlusion rows
+  // keep guarding the tool and the goal in S_C.
+  return c.config.occlusion_arrival > 0 && f.time_in_state >= c.config.occlusion_min_dwell &&
+         f.occlusion_margin >= 0.0 && toolArrived(c, c.config.occlusion_arrival);
+}
+
 bool OcclusionAvoidanceState::yields(const ServoContext& c, const TickFacts& f) {
   if (!c.config.occlusion_yield || f.time_in_state < c.config.occlusion_min_dwell) return false;
   return f.time_in_state >= c.config.occlusion_max_s ||
@@ -442,6 +467,8 @@ const std::vector<FsmTransition> kTransitions = {
     // The yield is tried first: it gives way whatever the exit test says.
     {"occlusion_yield", FsmStateId::occlusion, FsmEdgeKind::yield, &OcclusionAvoidanceState::yields,
      &OcclusionAvoidanceState::yieldTo},
+    {"occlusion_arrived", FsmStateId::occlusion, FsmEdgeKind::arrival, &OcclusionAvoidanceState::arrives,
+     &to<FsmStateId::conclusion>},
     {"occlusion_exit", FsmStateId::occlusion, FsmEdgeKind::probed, &OcclusionAvoidanceState::exits,
      &OcclusionAvoidanceState::yieldTo},
 };

@@ -43,6 +43,9 @@ enum class FsmEdgeKind {
   plain,   ///< at once
   probed,  ///< S_O's exit: only if the destination's QP, solved on that tick, shows no occlusionRisk()
   yield,  ///< S_O gives way: at once, and S_O is not re-entered within its cool-down unless a point is hidden
+  /// S_O hands over at the goal: at once, and while the tool stays there S_O is re-entered only for a hidden
+  /// point (OcclusionMemory::arrived)
+  arrival,
 };
 
 /// One edge of the FSM: from a state, the guard that takes it (a pure test of the context and the tick's
@@ -125,6 +128,10 @@ class OcclusionAvoidanceState final : public FsmState {
   /// clearance and margin have not improved by occlusion_progress_px for occlusion_progress_window
   /// (OcclusionMemory::improved_at).
   static bool yields(const ServoContext& c, const TickFacts& f);
+  /// Edge occlusion_arrived (ControllerConfig::occlusion_arrival): after the dwell, the tool's estimated
+  /// position within occlusion_arrival of the goal's, nothing hidden and no object's outline cut by the
+  /// near plane (kOccluderNearPlane): -> S_C.
+  static bool arrives(const ServoContext& c, const TickFacts& f);
   /// Where S_O's exit and yield lead: S_C if S_O interrupted S_C, otherwise S_A if a_g < a_g,thr, else S_C.
   static FsmStateId yieldTo(const ServoContext& c);
   /// Records this tick's progress of the regulated occluder (called before the transition test).

@@ -101,6 +101,8 @@ struct OcclusionMemory {
   double blocked_until = -INFINITY;
   /// S_O yielded and the state it handed back to has not been left since (stall_release_sliding after-yield).
   bool yielded = false;
+  /// S_C was entered by S_O's arrival edge (the tool at the goal) and has not been left since.
+  bool arrived = false;
 };
 
 /// The release of the image tasks (ServoContext::imageRelease), written by the context and the controller

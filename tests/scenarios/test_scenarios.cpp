@@ -1411,6 +1411,37 @@ TEST(Liveness, TheCameraMakesRoomForAToolHeldAtTheImagesBorder) {
   EXPECT_LT(s.control.longest_stall_s, 1.0);
 }
 
+/// data/sweeps/cluttered.ini, seed 1, case 112: S_O was entered on the way in with the goal 1.7 cm beside the
+/// main box; at the goal the path's image clearance from the box stayed 17-30 px, short of the exit's
+/// 60 px, and the run reached the goal in S_O at 18.1 s and ended there, 25 s in S_O. S_O now hands over to
+/// S_C once the tool is at the goal (occlusion_arrival): the run ends in S_C, reached, untouched, unhidden.
+TEST(Liveness, SOHandsOverToSCAtTheGoal) {
+  const std::vector<std::string> scene = {"occluder.position=0.439613 0.207708 0.06",
+                                          "occluder.size=0.0549561 0.0549561 0.131895",
+                                          "occluder2.position=0.335318 0.183711 0.04",
+                                          "occluder2.size=0.0460177 0.0690265 0.0920354",
+                                          "occluder3.position=0.481306 0.111092 0.035",
+                                          "occluder3.size=0.0249368 0.0249368 0.0581859",
+                                          "occluder4.position=0.28 0.0358056 0.05",
+                                          "occluder4.size=0.0469644 0.0469644 0.0939288",
+                                          "occluder4.velocity=0.025447 0 0",
+                                          "operator.speed=0.0276662",
+                                          "vision.latency_ms=39.4041",
+                                          "vision.noise_px=0.73559",
+                                          "seed=395473"};
+  std::vector<std::string> off = scene;
+  off.push_back("controller.occlusion_arrival=0");
+  const RunSummary held = run("cluttered-table", off);
+  EXPECT_TRUE(held.truth->goal_reached);
+  EXPECT_EQ(held.control.final_state, "O");
+  EXPECT_GT(held.control.time_in_state_s.at("O"), 20.0);
+  const RunSummary s = run("cluttered-table", scene);
+  expectSafeSuccess(s);
+  EXPECT_EQ(s.control.final_state, "C");
+  EXPECT_EQ(s.control.states, (std::vector<std::string>{"S", "A", "O", "C"}));
+  EXPECT_LT(s.control.time_in_state_s.at("O"), 20.0);
+}
+
 /// S_S listens to the operator after setup_max_s even when its image errors never reach e_thr.
 TEST(Liveness, SSHandsOverAfterItsBound) {
   const RunSummary s = run("reach-clear", {"controller.error_threshold=0.01"});

@@ -1,12 +1,14 @@
 // Every guard of the FSM (docs/fsm.md) on hand-built features and facts, without a run: the entry test of
 // S_O and its cool-down after a yield, S_S -> S_A (the paper's test and the time bound), S_A -> S_C,
-// S_C -> S_S (the paper's abort), S_O's exit (dwell, area, destination) and its yield (issue 28).
+// S_C -> S_S (the paper's abort), S_O's exit (dwell, area, destination), its hand-over at the goal and its
+// yield (issue 28).
 
 #include "servo/fsm.h"
 #include "servo_test_support.h"
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -149,6 +151,63 @@ TEST_F(FsmGuards, OcclusionExitsAfterItsDwellOnceTheOccluderShrankToItsDestinati
   EXPECT_EQ(occlusion.transition(*context, facts(0.6)), std::nullopt) << "the occluder above 0.8 x entry";
 }
 
+TEST_F(FsmGuards, OcclusionHandsOverToConclusionAtTheGoalAndIsReenteredThereOnlyWhenHidden) {
+  ServoFeatures& f = context->features;
+  context->memory.occlusion.area_at_entry = 10000.0;
+  f.selected_seen = true;
+  f.selected_area.value[0] = 12000.0;  // the exit's area test fails: only the arrival can leave
+  f.goal_area.value[0] = 100.0;        // a_g small: the exit would lead to S_A, the arrival leads to S_C
+  f.tool_c = f.goal_c + Eigen::Vector3d(0.015, 0.0, 0.0);  // within occlusion_arrival (2 cm)
+  TickFacts at = facts(0.6);
+  at.occlusion_active = true;
+  at.occlusion_margin = 5.0;  // near the box, nothing hidden
+  EXPECT_TRUE(occlusion.arrives(*context, at));
+  EXPECT_EQ(occlusion.transition(*context, at), FsmStateId::conclusion);
+  EXPECT_FALSE(occlusion.arrives(*context, facts(0.4))) << "within the dwell";
+  TickFacts hidden = at;
+  hidden.occlusion_margin = -1.0;
+  EXPECT_FALSE(occlusion.arrives(*context, hidden)) << "a point hidden";
+  f.tool_c = f.goal_c + Eigen::Vector3d(0.025, 0.0, 0.0);
+  EXPECT_FALSE(occlusion.arrives(*context, at)) << "2.5 cm from the goal";
+  f.goal_seen = false;
+  f.tool_c = f.goal_c;
+  EXPECT_FALSE(occlusion.arrives(*context, at)) << "the goal not seen";
+  f.goal_seen = true;
+  // An object partly within the near plane of the lens: its outline leaves that part out and its margin
+  // proves nothing, so S_O stays (and backs the camera off).
+  OccluderProjection near_lens;
+  std::array<Eigen::Vector3d, 8> box;
+  for (int k = 0; k < 8; ++k)
+    box[k] = context->model.bMc() * Eigen::Vector3d(k & 1 ? 0.03 : 0.01, k & 2 ? 0.01 : -0.01,
+                                                    k & 4 ? 0.3 : 0.5 * kOccluderNearPlane);
+  near_lens.update(context->model, camera, box.data(), 8);
+  ASSERT_DOUBLE_EQ(near_lens.minDepth(), kOccluderNearPlane);
+  context->constraints.occluders.push_back({&near_lens, 0, kObjectOccluder});
+  EXPECT_FALSE(occlusion.arrives(*context, at)) << "an object cut by the near plane";
+  for (int k = 0; k < 8; ++k)
+    box[k] += context->model.bMc().linear() * Eigen::Vector3d(0, 0, kOccluderNearPlane);
+  near_lens.update(context->model, camera, box.data(), 8);
+  EXPECT_TRUE(occlusion.arrives(*context, at)) << "the same object moved beyond the near plane";
+  context->constraints.occluders.clear();
+  ControllerConfig off = config;
+  off.occlusion_arrival = 0.0;
+  ServoContext without(model, camera, off);
+  without.features = f;
+  EXPECT_FALSE(occlusion.arrives(without, at)) << "occlusion_arrival 0";
+
+  // Arrived in S_C: an active row near the box re-enters S_O only once a point is hidden, while the tool
+  // stays within 1.5 times occlusion_arrival of the goal.
+  context->memory.occlusion.arrived = true;
+  f.tool_c = f.goal_c + Eigen::Vector3d(0.025, 0.0, 0.0);
+  EXPECT_EQ(conclusion.transition(*context, at), std::nullopt) << "at the goal, nothing hidden";
+  EXPECT_EQ(conclusion.transition(*context, hidden), FsmStateId::occlusion) << "at the goal, hidden";
+  f.tool_c = f.goal_c + Eigen::Vector3d(0.035, 0.0, 0.0);
+  EXPECT_EQ(conclusion.transition(*context, at), FsmStateId::occlusion) << "the tool left the goal";
+  context->memory.occlusion.arrived = false;
+  f.tool_c = f.goal_c;
+  EXPECT_EQ(conclusion.transition(*context, at), FsmStateId::occlusion) << "S_C not entered by arrival";
+}
+
 TEST_F(FsmGuards, OcclusionYieldsAfterItsBoundOrWithoutProgressOnlyWhenYieldIsOn) {
   context->memory.occlusion.improved_at = 9.0;
   EXPECT_FALSE(occlusion.yields(*context, facts(0.4, 20.0))) << "within the dwell";
@@ -281,7 +340,7 @@ TEST(FsmTable, TheDocumentedEdgesAreTheCodesEdges) {
     ++found;
   }
   EXPECT_EQ(found, documented.size()) << "docs/fsm.md names an edge the code does not have";
-  EXPECT_EQ(found, 7u);
+  EXPECT_EQ(found, 8u);
 }
 
 }  // namespace
