@@ -91,10 +91,10 @@ std::string scenarioPath(const std::string& name) {
   return (fs::path(dataDirectory()) / "scenarios" / (name + ".ini")).string();
 }
 
-/// The QPs of a representative controller run: reach-behind-occluder with qp-fsm and the robust constraint
+/// The QPs of a representative controller run: reach-behind-low-box with qp-fsm and the robust constraint
 /// (setup, approach, occlusion and conclusion phases), every tick of the first 12 s.
 std::vector<QpProblem> recordQps(std::vector<int>& rows) {
-  Scenario sc = loadScenario(scenarioPath("reach-behind-occluder"), {"duration=12"});
+  Scenario sc = loadScenario(scenarioPath("reach-behind-low-box"), {"duration=12"});
   std::vector<QpProblem> qps;
   qps.reserve(3000);
   SimOptions opt;
@@ -131,7 +131,7 @@ int benchQp(bool json) {
   }
   const auto [rmin, rmax] = std::minmax_element(rows.begin(), rows.end());
   std::printf(
-      "%zu QPs recorded from reach-behind-occluder (qp-fsm, robust occlusion constraint), 14 variables,\n"
+      "%zu QPs recorded from reach-behind-low-box (qp-fsm, robust occlusion constraint), 14 variables,\n"
       "28 bounds, %d to %d inequality rows; each solver solves them in tick order (warm start).\n\n",
       qps.size(), *rmin, *rmax);
   std::printf("%-12s %10s %10s %10s %9s %8s %14s\n", "solver", "p50 (us)", "p99 (us)", "max (us)", "optimal",
@@ -193,7 +193,7 @@ double median(const std::vector<double>& sorted) {
 /// issue 31), so the ratio is measured in one run on one machine.
 int benchSim(bool json) {
   const std::vector<SimCase> cases = {
-      {"truth_default", "reach-behind-occluder, truth vision", "reach-behind-occluder", {}, 3, 50},
+      {"truth_default", "reach-behind-low-box, truth vision", "reach-behind-low-box", {}, 3, 50},
       {"truth_cluttered",
        "cluttered-table (8 boxes, collision on), truth vision",
        "cluttered-table",
@@ -201,26 +201,26 @@ int benchSim(bool json) {
        3,
        100},
       {"rendered_visp",
-       "reach-behind-occluder, rendered by vpImageSimulator",
-       "reach-behind-occluder",
+       "reach-behind-low-box, rendered by vpImageSimulator",
+       "reach-behind-low-box",
        {"vision.source=rendered", "vision.renderer=visp"},
        1,
        0},
       {"rendered",
-       "reach-behind-occluder, rendered (scan-line)",
-       "reach-behind-occluder",
+       "reach-behind-low-box, rendered (scan-line)",
+       "reach-behind-low-box",
        {"vision.source=rendered"},
        3,
        10},
       {"rendered_noise_visp",
        "the same, image noise 3, vpImageSimulator",
-       "reach-behind-occluder",
+       "reach-behind-low-box",
        {"vision.source=rendered", "vision.image_noise=3", "vision.renderer=visp"},
        1,
        0},
       {"rendered_noise",
        "the same, image noise 3, scan-line",
-       "reach-behind-occluder",
+       "reach-behind-low-box",
        {"vision.source=rendered", "vision.image_noise=3"},
        3,
        6},

@@ -173,7 +173,8 @@ add_test(NAME app.bad_input_refused
 
 # `clearview run` on the simulated robot and, over EGM, on `clearview fake-egm` (127.0.0.1).
 add_test(NAME app.run_command_line
-  COMMAND ${CMAKE_COMMAND} -DCLEARVIEW=$<TARGET_FILE:clearview> -DOUT=${CMAKE_CURRENT_BINARY_DIR}/run-cli
+  COMMAND ${CMAKE_COMMAND} -DCLEARVIEW=$<TARGET_FILE:clearview> -DDATA=${CLEARVIEW_DATA_DIR}
+          -DOUT=${CMAKE_CURRENT_BINARY_DIR}/run-cli
           -P ${CMAKE_CURRENT_SOURCE_DIR}/app/run_command.cmake)
 
 # Issue 13's attacks from the robot's address, end to end: `clearview run --robot egm` against

@@ -72,9 +72,11 @@ expect(2 "robot.model = '/nonexistent.urdf': /nonexistent.urdf: no such robot mo
        --set robot.model=/nonexistent.urdf)
 expect(2 "operator.replay = '/nonexistent.csv': /nonexistent.csv: no such master recording" ${SIM}
        --set operator.replay=/nonexistent.csv)
-# Rendered vision with a box the default scene does not have (said "missing key 'vision.scene'").
+# Rendered vision with a box the default scene does not have (said "missing key 'vision.scene'"), on a
+# scenario that names no scene file.
 expect(2 "vision.scene \\(default\\): the occluder 'occluder' of .*tabletop.json .* is not the scenario's occluder \\(occluder.model scaled by --set: occluder.size = '0.06 0.06 0.12'\\)"
-       ${SIM} --set vision.source=rendered "--set" "occluder.size=0.06 0.06 0.12")
+       ${SIM} --scenario ${DATA}/scenarios/reach-behind-low-box.ini --set vision.source=rendered
+       "--set" "occluder.size=0.06 0.06 0.12")
 expect(2 "command line: egm.host = '300.1.1.1': expected an IPv4 address" run --headless --robot egm --egm-host 300.1.1.1)
 
 # A scene with a tag id beyond its family (4294967296 became tag 0), and a number out of range.

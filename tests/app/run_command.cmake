@@ -28,9 +28,10 @@ if(NOT out MATCHES "fake EGM left: [0-9]+ states sent, [0-9]+ references, 0 non-
 endif()
 
 # The same against a stand-in that answers as a real cell does, 12 ms of delay each way and a 30 ms servo lag
-# (docs/calibration.md): the defaults (the controller solving from its own reference) reach S_C as on the
-# ideal stand-in, no QP failure, the robot never left the reference; solved from the feedback, this run went
-# S A O A (a needless S_O) and was still short of S_C at 12 s.
+# (docs/calibration.md): the defaults (the controller solving from its own reference) run the scene's S A O A C
+# as the simulator does, no QP failure, the robot never left the reference. (On the paper's lower box,
+# reach-behind-low-box.ini, solved from the feedback, this run went S A O A, a needless S_O, and was still
+# short of S_C at 12 s.)
 execute_process(COMMAND ${CLEARVIEW} run --robot egm --egm-host 127.0.0.1 --egm.port_left 28521 --egm.port_right 28522 --egm.watchdog_ms 100
                         --headless --quiet --set duration=12 --out ${OUT}/egm-lagged
                 COMMAND ${CLEARVIEW} fake-egm --duration 30 --until-idle 1 --egm.port_left 28521 --egm.port_right 28522
@@ -40,7 +41,7 @@ file(READ ${OUT}/egm-lagged/summary.json summary)
 string(JSON states GET "${summary}" states)
 string(JSON failures GET "${summary}" qp_failures)
 string(JSON reseeds GET "${summary}" motion reference_reseeds)
-if(NOT rcs STREQUAL "0;0" OR NOT states STREQUAL "[ \"S\", \"A\", \"C\" ]" OR NOT failures EQUAL 0
+if(NOT rcs STREQUAL "0;0" OR NOT states STREQUAL "[ \"S\", \"A\", \"O\", \"A\", \"C\" ]" OR NOT failures EQUAL 0
    OR NOT reseeds EQUAL 0
    OR NOT out MATCHES "fake EGM left: [0-9]+ states sent, [0-9]+ references, 0 non-finite, 0 beyond limits, 0 jumps")
   message(FATAL_ERROR "run --robot egm against a lagged fake-egm: exits ${rcs}, states ${states}, "
@@ -148,6 +149,7 @@ endif()
 # blob, nothing of Novint's), homed, the emulated hand's moves drive the tool through the dead-man, the
 # force within falcon.max_force, no fault.
 execute_process(COMMAND ${CLEARVIEW} run --robot sim --headless --quiet --master falcon --falcon-emulator
+                        --scenario ${DATA}/scenarios/reach-behind-low-box.ini
                         --falcon.max_force 3 --set duration=8 --out ${OUT}/falcon
                 RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(NOT rc EQUAL 0 OR NOT EXISTS ${OUT}/falcon/summary.json)

@@ -169,7 +169,7 @@ TEST_F(FuzzInputs, ScenarioSettings) {
   fs::copy_file(data_ / "robots" / "yumi.ini", root_ / "robots" / "yumi.ini");
   fs::copy_file(data_ / "robots" / "yumi.urdf", root_ / "robots" / "yumi.urdf");
   fs::copy_file(data_ / "scenes" / "tabletop.json", root_ / "scenes" / "tabletop.json");
-  fuzz(data_ / "scenarios" / "reach-behind-occluder.ini", root_ / "scenarios" / "fuzzed.ini", 600, 1,
+  fuzz(data_ / "scenarios" / "reach-behind-low-box.ini", root_ / "scenarios" / "fuzzed.ini", 600, 1,
        [](const std::string& f) { loadScenario(f, {}); });
 }
 

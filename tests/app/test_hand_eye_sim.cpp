@@ -13,7 +13,7 @@ namespace {
 
 TEST(HandEyeSim, RecoversRandomMountErrors) {
   const Scenario sc =
-      loadScenario(std::string(CLEARVIEW_TEST_DATA_DIR) + "/scenarios/reach-behind-occluder.ini", {});
+      loadScenario(std::string(CLEARVIEW_TEST_DATA_DIR) + "/scenarios/reach-behind-low-box.ini", {});
   std::mt19937 rng(2026);
   std::uniform_real_distribution<double> u(-1, 1);
   double worst_mm = 0, worst_deg = 0, worst_table_mm = 0;

@@ -17,7 +17,7 @@ namespace {
 namespace fs = std::filesystem;
 
 Scenario defaultScenario() {
-  return loadScenario(std::string(CLEARVIEW_TEST_DATA_DIR) + "/scenarios/reach-behind-occluder.ini", {});
+  return loadScenario(std::string(CLEARVIEW_TEST_DATA_DIR) + "/scenarios/reach-behind-low-box.ini", {});
 }
 
 /// A three-tick run at the scenario's start posture, drawn into a PNG and read back. `measured`: as on a

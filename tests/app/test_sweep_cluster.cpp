@@ -34,7 +34,7 @@ RunSummary everyFieldSet() {
   double x = 0.5;
   auto next = [&x] { return x += 1.0 / 7.0; };  // values that take all of a double's digits
   long n = 3;
-  s.run.scenario = "reach-behind-occluder";
+  s.run.scenario = "reach-behind-low-box";
   s.run.ticks = ++n;
   s.run.sim_time_s = next();
   s.run.wall_time_s = next();
@@ -155,7 +155,7 @@ TEST(SweepMerge, ARunWithoutTheWorldsTruthIsRefused) {
   fs::create_directories(dir / "cases" / "0-qp-fsm");
   SweepCase c;
   c.index = 0;
-  c.scenario_file = "reach-behind-occluder.ini";
+  c.scenario_file = "reach-behind-low-box.ini";
   SweepRun r;
   r.case_index = 0;
   r.mode = "qp-fsm";

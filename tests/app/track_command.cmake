@@ -50,14 +50,16 @@ if(NOT rc EQUAL 2 OR NOT err MATCHES "--scene '36h11': expected a scene file")
   message(FATAL_ERROR "bad scene: exit ${rc}: ${err}")
 endif()
 
-# The synthetic camera's images of 1.5 s of reach-behind-occluder, tracked offline with the scene file.
+# The synthetic camera's images of 1.5 s of reach-behind-low-box, tracked offline with its scene file.
 file(REMOVE_RECURSE ${OUT}/sim)
 file(MAKE_DIRECTORY ${OUT}/sim/raw ${OUT}/sim/tracked)
 execute_process(COMMAND ${CLEARVIEW} sim --headless --no-plots --quiet --out ${OUT}/sim --set vision.source=rendered
+                        --scenario ${DATA}/scenarios/reach-behind-low-box.ini
                         --set duration=1.5 --record-camera ${OUT}/sim/raw/cam%04d.png --record ${OUT}/sim/view.avi
                 RESULT_VARIABLE rc ERROR_VARIABLE err OUTPUT_QUIET)
 # The same images as a video file (MJPG through OpenCV), for the video input path.
 execute_process(COMMAND ${CLEARVIEW} sim --headless --no-plots --quiet --out ${OUT}/sim-video
+                        --scenario ${DATA}/scenarios/reach-behind-low-box.ini
                         --set vision.source=rendered --set duration=1.5 --record-camera ${OUT}/sim/camera.avi
                 RESULT_VARIABLE rc2 ERROR_VARIABLE err2 OUTPUT_QUIET)
 if(NOT rc2 EQUAL 0 OR NOT EXISTS ${OUT}/sim/camera.avi)

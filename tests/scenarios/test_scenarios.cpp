@@ -125,7 +125,7 @@ void expectPaperSuccess(const RunSummary& s) {
 /// The shipped default run (the README's main job): a safe success.
 TEST(ReachBehindOccluder, TheDefaultRunIsASafeSuccess) {
   std::string dir;
-  const RunSummary s = run("reach-behind-occluder", {}, true, &dir);
+  const RunSummary s = run("reach-behind-low-box", {}, true, &dir);
   expectSafeSuccess(s);
   EXPECT_GE(s.truth->min_arm_distance_m, 0.01);
   // The run directory holds what the README promises.
@@ -149,7 +149,7 @@ TEST(ReachBehindOccluder, TheDefaultRunIsASafeSuccess) {
 
 TEST(ReachBehindOccluder, QpFsmReachesTheGoalUnoccludedThroughSO) {
   std::string dir;
-  const RunSummary s = run("reach-behind-occluder", paper({}), true, &dir);
+  const RunSummary s = run("reach-behind-low-box", paper({}), true, &dir);
   expectPaperSuccess(s);
   // The paper's Fig. 4: a visit to S_O, then the approach resumes and concludes. Since the constraint guards
   // the outline of the box's part in front of the tool (OccluderCut) instead of the depth-clipped outline,
@@ -160,9 +160,27 @@ TEST(ReachBehindOccluder, QpFsmReachesTheGoalUnoccludedThroughSO) {
 }
 
 TEST(ReachBehindOccluder, BaselinesGetOccluded) {
-  EXPECT_GT(run("reach-behind-occluder", paper({"controller.mode=ibvs"})).truth->occluded_ticks, 0);
-  EXPECT_GT(run("reach-behind-occluder", paper({"controller.mode=qp-no-occlusion"})).truth->occluded_ticks,
-            0);
+  EXPECT_GT(run("reach-behind-low-box", paper({"controller.mode=ibvs"})).truth->occluded_ticks, 0);
+  EXPECT_GT(run("reach-behind-low-box", paper({"controller.mode=qp-no-occlusion"})).truth->occluded_ticks, 0);
+}
+
+/// The shipped default (issue 27 item 5, issue 28): on reach-behind-occluder's 18.5 cm box, with no option
+/// set, qp-fsm runs the paper's S A O A C, untouched and never hidden, within 1.3 times the time of
+/// qp-no-occlusion, which (the collision rows on, untouched too) lets the box hide the tool, as ibvs does;
+/// the same with 1 px of noise (noisy-features).
+TEST(ReachBehindOccluder, TheDefaultRunAvoidsTheOcclusionTheBaselinesSuffer) {
+  for (const char* scene : {"reach-behind-occluder", "noisy-features"}) {
+    const RunSummary fsm = run(scene, {});
+    expectSafeSuccess(fsm);
+    EXPECT_EQ(sequence(fsm), "SAOAC") << scene;
+    EXPECT_LT(fsm.control.longest_stall_s, 1.0) << scene;
+    const RunSummary base = run(scene, {"controller.mode=qp-no-occlusion"});
+    EXPECT_TRUE(base.truth->goal_reached) << scene;
+    EXPECT_GT(base.truth->occluded_ticks, 0) << scene;
+    EXPECT_EQ(base.truth->collision_ticks, 0) << scene;
+    EXPECT_LE(fsm.truth->time_to_goal_s, 1.3 * base.truth->time_to_goal_s) << scene;
+    EXPECT_GT(run(scene, {"controller.mode=ibvs"}).truth->occluded_ticks, 0) << scene;
+  }
 }
 
 TEST(MovingOccluder, RobustConstraintKeepsTheToolVisible) {
@@ -187,12 +205,12 @@ TEST(MovingOccluder, RobustConstraintKeepsTheToolVisible) {
 TEST(ReachBehindOccluder, AtTheBoundaryTheNominalConstraintSlipsAndTheRobustOneHolds) {
   for (const char* noise : {"vision.noise_px=0", "vision.noise_px=1"}) {
     const RunSummary nominal =
-        run("reach-behind-occluder",
+        run("reach-behind-low-box",
             paper({"controller.occlusion_enter_margin=0", "controller.occlusion=nominal", noise}));
     EXPECT_GT(nominal.truth->occluded_ticks, 0) << noise;
     EXPECT_GT(nominal.control.inside_events, 0) << noise;
     const RunSummary robust =
-        run("reach-behind-occluder", paper({"controller.occlusion_enter_margin=0", noise}));
+        run("reach-behind-low-box", paper({"controller.occlusion_enter_margin=0", noise}));
     expectPaperSuccess(robust);
     EXPECT_EQ(robust.control.inside_events, 0) << noise;
   }
@@ -223,9 +241,9 @@ TEST(Regression, ChatteringCaseOfIssue11IsCalm) {
       paper({"occluder.position=0.44330 0.22520 0.05904", "occluder.size=0.04920 0.04920 0.11808",
              "operator.speed=0.03828", "vision.noise_px=0.87", "vision.latency_ms=85.4", "vision.rate_hz=26",
              "seed=352857"});
-  EXPECT_EQ(physicallyImpossible(loadScenario(scenarioFile("reach-behind-occluder"), sets), 0.0),
+  EXPECT_EQ(physicallyImpossible(loadScenario(scenarioFile("reach-behind-low-box"), sets), 0.0),
             "operator path through the occluder");
-  const RunSummary s = run("reach-behind-occluder", sets);
+  const RunSummary s = run("reach-behind-low-box", sets);
   EXPECT_TRUE(s.truth->goal_reached);
   EXPECT_EQ(s.control.qp_failures, 0);
   EXPECT_LE(s.control.states.size(), 7u) << sequence(s);
@@ -376,7 +394,7 @@ long ticksBetween(const std::string& dir, double from, double until, const std::
 
 TEST(RenderedVision, ReachBehindOccluder) {
   std::string dir;
-  const RunSummary s = runRendered("reach-behind-occluder", {}, &dir);
+  const RunSummary s = runRendered("reach-behind-low-box", {}, &dir);
   expectSafeSuccess(s);  // the defaults (the shipped path passes the box with room: no S_O visit now)
   // From the first frame until the gripper reaches the goal (and then covers its tags) the protected goal is
   // found in every frame and the camera is never held.
@@ -385,7 +403,7 @@ TEST(RenderedVision, ReachBehindOccluder) {
   EXPECT_LT(s.vision.goal_error_px_p50, 3.0);
   // Unprotected, the tool disappears behind the box (the paper's controller on the paper's path).
   const RunSummary unprotected =
-      runRendered("reach-behind-occluder", paper({"controller.mode=qp-no-occlusion"}));
+      runRendered("reach-behind-low-box", paper({"controller.mode=qp-no-occlusion"}));
   EXPECT_GT(unprotected.truth->occluded_ticks, 0);
 }
 
@@ -480,7 +498,7 @@ std::vector<SweepCase> firstValidCases(const std::vector<std::string>& scenarios
 // Every valid one must succeed without chatter or QP fallback; among them are cases that hide the tool or
 // the goal from the unprotected controller.
 TEST(Family, FirstCasesOfTheShippedSweepSucceed) {
-  const std::vector<std::string> scenarios = {scenarioFile("reach-behind-occluder"),
+  const std::vector<std::string> scenarios = {scenarioFile("reach-behind-low-box"),
                                               scenarioFile("moving-occluder")};
   const std::vector<std::string> specs = {"occluder.position.x+=-0.03:0.03",
                                           "occluder.position.y+=-0.03:0.03",
@@ -684,7 +702,7 @@ std::vector<double> overrideValues(const SweepCase& c, const std::string& key) {
 }
 
 TEST(Sweep, CasesAreDrawnInTheirRangesAndRebuiltFromTheirIndexAlone) {
-  const std::vector<std::string> scenarios = {scenarioFile("reach-behind-occluder")};
+  const std::vector<std::string> scenarios = {scenarioFile("reach-behind-low-box")};
   const std::vector<SweepVariation> vars = {parseVariation("occluder.position.x+=-0.03:0.03"),
                                             parseVariation("occluder.size*=2:2"),
                                             parseVariation("vision.noise_px=1:3")};
@@ -712,7 +730,7 @@ TEST(Sweep, CasesAreDrawnInTheirRangesAndRebuiltFromTheirIndexAlone) {
                                         {"occluder.position=0.50 0.19 0.06"});
   EXPECT_EQ(moved.overrides.front(), "occluder.position=0.50 0.19 0.06");
   EXPECT_NEAR(overrideValues(moved, "occluder.position")[0], 0.51, 1e-9);
-  // BOX.height: size.z drawn, the bottom kept on the table (reach-behind-occluder's box: 0.12 tall at 0.06).
+  // BOX.height: size.z drawn, the bottom kept on the table (reach-behind-low-box's box: 0.12 tall at 0.06).
   const SweepCase tall = makeSweepCase(0, scenarios, {parseVariation("occluder.height=0.2:0.3")}, 7);
   const std::vector<double> size = overrideValues(tall, "occluder.size"),
                             position = overrideValues(tall, "occluder.position");
@@ -726,12 +744,13 @@ TEST(Sweep, CasesAreDrawnInTheirRangesAndRebuiltFromTheirIndexAlone) {
 }
 
 TEST(Sweep, PhysicallyImpossibleScenesAreNamed) {
-  for (const char* name : {"reach-behind-occluder", "moving-occluder", "noisy-features", "reach-clear"})
+  for (const char* name :
+       {"reach-behind-occluder", "reach-behind-low-box", "moving-occluder", "noisy-features", "reach-clear"})
     EXPECT_EQ(physicallyImpossible(loadScenario(scenarioFile(name), {}), 0.01), "") << name;
   // The first waypoint inside the box.
   EXPECT_EQ(
       physicallyImpossible(
-          loadScenario(scenarioFile("reach-behind-occluder"), {"occluder.position=0.40 0.23 0.06"}), 0.01),
+          loadScenario(scenarioFile("reach-behind-low-box"), {"occluder.position=0.40 0.23 0.06"}), 0.01),
       "operator path through the occluder");
   // The moving box driven through the goal, at rest well away from the operator's path before and after:
   // solid objects, so the scenario itself is refused (WorldError), naming both and the time.
@@ -746,7 +765,7 @@ TEST(Sweep, PhysicallyImpossibleScenesAreNamed) {
         << e.what();
   }
   try {
-    loadScenario(scenarioFile("reach-behind-occluder"), {"occluder.position=0.40 0.12 0.06"});
+    loadScenario(scenarioFile("reach-behind-low-box"), {"occluder.position=0.40 0.12 0.06"});
     ADD_FAILURE() << "a box inside the goal was accepted";
   } catch (const WorldError& e) {
     EXPECT_NE(std::string(e.what()).find("[goal] and [occluder] interpenetrate at the start"),
@@ -755,29 +774,29 @@ TEST(Sweep, PhysicallyImpossibleScenesAreNamed) {
   }
   // A box where the tool arm's fingers stand at the start.
   EXPECT_EQ(physicallyImpossible(
-                loadScenario(scenarioFile("reach-behind-occluder"), {"occluder.position=0.5268 0.2473 0.0896",
-                                                                     "occluder.size=0.0591 0.0549 0.1792"}),
+                loadScenario(scenarioFile("reach-behind-low-box"), {"occluder.position=0.5268 0.2473 0.0896",
+                                                                    "occluder.size=0.0591 0.0549 0.1792"}),
                 0.0),
             "tool_arm.fingers inside occluder at the start");
   // With the collision constraint on, the hand cannot come within the goal's tolerance of a goal with a box
   // 1.2 cm from it (the gripper's radius and d_s are 4.3 cm), nor within reach of the paper's first waypoint
   // (1.5 cm from the shipped box) unless the operator gives that waypoint up.
   EXPECT_EQ(physicallyImpossible(
-                loadScenario(scenarioFile("reach-behind-occluder"),
+                loadScenario(scenarioFile("reach-behind-low-box"),
                              {"occluder.position=0.452 0.10 0.06", "occluder.size=0.04 0.04 0.12"}),
                 0.01),
             "the hand cannot reach the goal clear of occluder");
   const std::string paper_path = "operator.waypoints=0.40 0.23 0.05; 0.40 0.10 0.045";
-  EXPECT_EQ(physicallyImpossible(loadScenario(scenarioFile("reach-behind-occluder"), {paper_path}), 0.01),
+  EXPECT_EQ(physicallyImpossible(loadScenario(scenarioFile("reach-behind-low-box"), {paper_path}), 0.01),
             "the hand cannot reach waypoint 1 clear of occluder");
   EXPECT_EQ(
       physicallyImpossible(
-          loadScenario(scenarioFile("reach-behind-occluder"), {paper_path, "operator.give_up_s=3"}), 0.01),
+          loadScenario(scenarioFile("reach-behind-low-box"), {paper_path, "operator.give_up_s=3"}), 0.01),
       "");
-  EXPECT_EQ(physicallyImpossible(
-                loadScenario(scenarioFile("reach-behind-occluder"), {paper_path, "controller.collision=off"}),
-                0.01),
-            "");
+  EXPECT_EQ(
+      physicallyImpossible(
+          loadScenario(scenarioFile("reach-behind-low-box"), {paper_path, "controller.collision=off"}), 0.01),
+      "");
   // The path through a box: set aside by the clear rule, required by the crossing rule.
   const Scenario through = loadScenario(scenarioFile("reach-through-box"), {});
   EXPECT_EQ(physicallyImpossible(through, 0.005, OperatorPath::crossing), "");
@@ -796,13 +815,13 @@ TEST(Sweep, PhysicallyImpossibleScenesAreNamed) {
 // extra_boxes names the boxes it draws, and extra-clearance holds them (not the scene's own box) further from
 // the operator's path and the goal, as issue 28's family asks (3 cm; data/sweeps/scattered-boxes.ini).
 TEST(Sweep, ExtraBoxesKeepTheirOwnClearanceFromThePathAndTheGoal) {
-  const std::vector<std::string> scenarios = {scenarioFile("reach-behind-occluder")};
+  const std::vector<std::string> scenarios = {scenarioFile("reach-behind-low-box")};
   const SweepCase drawn = makeSweepCase(0, scenarios, {parseVariation("extra_boxes=3:3")}, 7);
   EXPECT_EQ(drawn.extra_boxes, (std::vector<std::string>{"occluder2", "occluder3", "occluder4"}));
   EXPECT_EQ(overrideValues(drawn, "occluder4.size").size(), 3u);
   // A box 2 cm beside the goal (whose side is at x = 0.38).
   SweepCase beside;
-  beside.scenario_file = scenarioFile("reach-behind-occluder");
+  beside.scenario_file = scenarioFile("reach-behind-low-box");
   beside.overrides = {"occluder2.position=0.34 0.10 0.04", "occluder2.size=0.04 0.04 0.08"};
   beside.extra_boxes = {"occluder2"};
   EXPECT_EQ(caseImpossible(beside, {0.01, -1.0}), "");
@@ -1065,7 +1084,7 @@ TEST(ArmsClose, TheArmsStayApartAndTheGoalIsReached) {
 TEST(Collision, ATallBoxBetweenTheCameraAndThePathIsRememberedWhole) {
   std::string dir;
   const RunSummary s =
-      run("reach-behind-occluder",
+      run("reach-behind-low-box",
           {"occluder.position=0.44697 0.19656 0.11974", "occluder.size=0.03995 0.03429 0.23948",
            "operator.speed=0.0547", "vision.noise_px=1.66", "vision.latency_ms=56", "seed=416850",
            "operator.give_up_s=3", "operator.waypoints=0.40 0.23 0.05; 0.40 0.10 0.045"},
@@ -1090,8 +1109,9 @@ TEST(Collision, ATallBoxBetweenTheCameraAndThePathIsRememberedWhole) {
 /// of the robot touches anything, the camera is never within 5 cm of a tool-arm link box, the arms stay at
 /// least 1 cm apart; qp-fsm reaches the goal unhidden in each.
 TEST(Collision, EveryShippedScenarioWithTheDefaultsIsUntouched) {
-  for (const char* name : {"reach-behind-occluder", "moving-occluder", "noisy-features", "reach-clear",
-                           "tool-arm-crossing", "reach-through-box", "arms-close", "cluttered-table"})
+  for (const char* name :
+       {"reach-behind-occluder", "reach-behind-low-box", "moving-occluder", "noisy-features", "reach-clear",
+        "tool-arm-crossing", "reach-through-box", "arms-close", "cluttered-table"})
     for (const char* mode : {"controller.mode=qp-fsm", "controller.mode=qp-no-occlusion"}) {
       const RunSummary s = run(name, {mode});
       EXPECT_EQ(s.truth->collision_ticks, 0) << name << " " << mode;
@@ -1188,8 +1208,8 @@ TEST(Liveness, TheOperatorMovesOnFromAWaypointTheToolIsHeldNear) {
                                           "vision.noise_px=1.26459",
                                           "vision.rate_hz=21.6794",
                                           "seed=831441"};
-  expectHeldOffWith("reach-behind-occluder", scene, {"operator.held_reach=0"}, 5000);
-  const RunSummary s = run("reach-behind-occluder", scene);
+  expectHeldOffWith("reach-behind-low-box", scene, {"operator.held_reach=0"}, 5000);
+  const RunSummary s = run("reach-behind-low-box", scene);
   expectSafeSuccess(s);
   EXPECT_LT(s.truth->time_to_goal_s, 12.0);
 }
@@ -1355,9 +1375,9 @@ TEST(Liveness, TheOperatorMovesOnFromAWaypointHeldJustOverACentimetreAway) {
                                           "vision.rate_hz=12.6833",
                                           "seed=137969"};
   // Within 1 cm, and the hand's orientation held (the hand turning frees it too).
-  expectHeldOffWith("reach-behind-occluder", scene,
+  expectHeldOffWith("reach-behind-low-box", scene,
                     {"operator.held_reach=0.01", "controller.orientation_release_floor=1"}, 5000);
-  expectSafeSuccess(run("reach-behind-occluder", scene));
+  expectSafeSuccess(run("reach-behind-low-box", scene));
 }
 
 /// data/sweeps/around-occluder.ini, seed 2, case 296: the gripper comes to rest on the box's edge with the
@@ -1374,8 +1394,8 @@ TEST(Liveness, AHandRestingOnAnEdgeNearTheGoalMayTurnOffIt) {
                                           "vision.noise_px=0.665435",
                                           "vision.rate_hz=20.2237",
                                           "seed=729802"};
-  expectHeldOffWith("reach-behind-occluder", scene, {"controller.orientation_release_floor=1"}, 4000);
-  const RunSummary s = run("reach-behind-occluder", scene);
+  expectHeldOffWith("reach-behind-low-box", scene, {"controller.orientation_release_floor=1"}, 4000);
+  const RunSummary s = run("reach-behind-low-box", scene);
   expectSafeSuccess(s);
   EXPECT_LT(s.truth->time_to_goal_s, 15.0);
 }
@@ -1399,11 +1419,11 @@ TEST(Liveness, TheCameraMakesRoomForAToolHeldAtTheImagesBorder) {
                                           "seed=821162"};
   std::vector<std::string> off = scene;
   off.push_back("controller.release_tool_view=0");
-  const RunSummary held = run("reach-behind-occluder", off);
+  const RunSummary held = run("reach-behind-low-box", off);
   EXPECT_FALSE(held.truth->goal_reached);
   EXPECT_GT(held.control.longest_stall_s, 5.0);
   EXPECT_EQ(held.truth->collision_ticks, 0);
-  const RunSummary s = run("reach-behind-occluder", scene);
+  const RunSummary s = run("reach-behind-low-box", scene);
   EXPECT_TRUE(s.success());  // reached, never hidden, untouched, within the limits
   EXPECT_EQ(s.truth->collision_ticks, 0);
   EXPECT_EQ(s.truth->occluded_ticks, 0);
@@ -1454,7 +1474,7 @@ TEST(Liveness, SSHandsOverAfterItsBound) {
 /// the defaults: the box is at least 15 cm tall, nothing touches anything, nothing is hidden and every one
 /// succeeds (seed 1: 113 of 113, README "Families").
 TEST(Family, TallBoxesSucceed) {
-  const std::vector<std::string> scenarios = {scenarioFile("reach-behind-occluder")};
+  const std::vector<std::string> scenarios = {scenarioFile("reach-behind-low-box")};
   const std::vector<SweepVariation> variations = sweepVariations("tall-boxes");
   ASSERT_EQ(variations.size(), 8u);
   int success = 0;
@@ -1462,7 +1482,7 @@ TEST(Family, TallBoxesSucceed) {
     const Scenario sc = loadScenario(c.scenario_file, c.overrides);
     ASSERT_EQ(sc.occluders.size(), 1u);
     EXPECT_GE(sc.occluders[0].size.z(), 0.15);
-    const RunSummary s = run("reach-behind-occluder", c.overrides);
+    const RunSummary s = run("reach-behind-low-box", c.overrides);
     EXPECT_EQ(s.truth->collision_ticks, 0) << reproduceCommand(c, "qp-fsm");
     EXPECT_EQ(s.truth->occluded_ticks, 0) << reproduceCommand(c, "qp-fsm");
     success += s.success();
@@ -1476,7 +1496,7 @@ TEST(Family, TallBoxesSucceed) {
 /// first 12 valid cases with the defaults: nothing touches anything, nothing is hidden, and at least the
 /// measured number succeed.
 TEST(Family, ScatteredBoxesSucceed) {
-  const std::vector<std::string> scenarios = {scenarioFile("reach-behind-occluder")};
+  const std::vector<std::string> scenarios = {scenarioFile("reach-behind-low-box")};
   const std::vector<SweepVariation> variations = sweepVariations("scattered-boxes");
   ASSERT_EQ(variations.size(), 4u);
   ASSERT_EQ(variations[0].key, "extra_boxes");
@@ -1486,7 +1506,7 @@ TEST(Family, ScatteredBoxesSucceed) {
     EXPECT_GE(sc.occluders.size(), 3u);  // the scene's box and at least 2 more
     EXPECT_LE(sc.occluders.size(), 6u);
     boxes += static_cast<int>(sc.occluders.size()) - 1;
-    const RunSummary s = run("reach-behind-occluder", c.overrides);
+    const RunSummary s = run("reach-behind-low-box", c.overrides);
     success += s.success();
     touched += s.truth->collision_ticks > 0;
     hidden += s.truth->occluded_ticks > 0;
@@ -1512,7 +1532,7 @@ namespace {
 TEST(RobotResponse, ComesFromTheRobotFileUnlessTheScenarioStatesIt) {
   const fs::path dir = fs::temp_directory_path() / ("clearview_response_" + std::to_string(::getpid()));
   fs::create_directories(dir);
-  const fs::path data = fs::path(scenarioFile("reach-behind-occluder")).parent_path().parent_path();
+  const fs::path data = fs::path(scenarioFile("reach-behind-low-box")).parent_path().parent_path();
   auto read = [](const fs::path& f) {
     std::ifstream in(f);
     std::stringstream text;
@@ -1528,7 +1548,7 @@ TEST(RobotResponse, ComesFromTheRobotFileUnlessTheScenarioStatesIt) {
   robot = replace(robot, "urdf = yumi.urdf", "urdf = " + (data / "robots" / "yumi.urdf").string());
   robot = replace(replace(robot, "latency_ticks = 3", "latency_ticks = 5"), "lag_ms = 0", "lag_ms = 20");
   std::ofstream(dir / "robot.ini") << robot;
-  std::string scenario = read(data / "scenarios" / "reach-behind-occluder.ini");
+  std::string scenario = read(data / "scenarios" / "reach-behind-low-box.ini");
   scenario = replace(scenario, "model = ../robots/yumi.ini", "model = " + (dir / "robot.ini").string());
   scenario = replace(scenario, "latency_ticks = 3\n", "");
   for (size_t at; (at = scenario.find("= ../")) != std::string::npos;)
@@ -1551,8 +1571,8 @@ TEST(RobotResponse, ComesFromTheRobotFileUnlessTheScenarioStatesIt) {
 // scenario no more than the lag itself (the controller solves from its own reference, ServoReference),
 // unhidden and untouched; solved from the feedback it cost 15 %.
 TEST(RobotResponse, TheDefaultScenarioCopesWithDelayAndLag) {
-  const RunSummary ideal = run("reach-behind-occluder", {"robot.latency_ticks=0", "robot.lag_ms=0"});
-  const RunSummary real = run("reach-behind-occluder", {"robot.latency_ticks=3", "robot.lag_ms=30"});
+  const RunSummary ideal = run("reach-behind-low-box", {"robot.latency_ticks=0", "robot.lag_ms=0"});
+  const RunSummary real = run("reach-behind-low-box", {"robot.latency_ticks=3", "robot.lag_ms=30"});
   ASSERT_TRUE(ideal.truth->goal_reached && real.truth->goal_reached);
   EXPECT_LE(real.truth->time_to_goal_s, 1.02 * ideal.truth->time_to_goal_s);
   EXPECT_EQ(real.run.joint_limit_violations, 0);
@@ -1560,8 +1580,8 @@ TEST(RobotResponse, TheDefaultScenarioCopesWithDelayAndLag) {
   EXPECT_EQ(real.truth->collision_ticks, 0);
   EXPECT_TRUE(real.success());
   // With the lag measured from the joint feedback and compensated, the ideal servo's time again.
-  const RunSummary compensated = run("reach-behind-occluder", {"robot.latency_ticks=3", "robot.lag_ms=30",
-                                                               "controller.servo_lag_compensation=on"});
+  const RunSummary compensated = run("reach-behind-low-box", {"robot.latency_ticks=3", "robot.lag_ms=30",
+                                                              "controller.servo_lag_compensation=on"});
   ASSERT_TRUE(compensated.truth->goal_reached);
   EXPECT_LE(compensated.truth->time_to_goal_s, 1.02 * ideal.truth->time_to_goal_s);
   EXPECT_TRUE(compensated.success());

@@ -92,7 +92,7 @@ TEST(Scene, BadFilesAreRejectedNamingKeyAndValue) {
       "objects[0].model = \"nowhere.cao\"");
 }
 
-/// The tabletop scene's goal and occluder placed as in reach-behind-occluder.
+/// The tabletop scene's goal and occluder placed as in reach-behind-low-box.
 struct RenderedWorld {
   Scene scene = loadScene(kData + "/scenes/tabletop.json");
   SceneRenderer renderer{webcam(), "36h11"};
