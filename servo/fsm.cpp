@@ -230,7 +230,7 @@ void ApproachState::assemble(ServoContext& c) const {
 bool ApproachState::done(const ServoContext& c, const TickFacts& f) {
   (void)f;
   // The error to the task's own reference, which may still be on its way to S_S's: S_C releases the tool,
-  // and waiting for the tool to reach its quadrant after S_O cost 10 s on reach-behind-occluder.
+  // and waiting for the tool to reach its quadrant after S_O cost 10 s on reach-behind-low-box.
   return c.features.goal_seen && c.tasks.tool.error().norm() <= c.config.error_threshold &&
          c.features.goal_area.value[0] >= c.config.goal_area_threshold;
 }

@@ -189,7 +189,7 @@ WaySearch::Result WaySearch::wayRound(Eigen::Vector2d& dir) {
   // the tool wedged in the gap). Then the objects are one obstacle: the way is the shortest one out of
   // every shadow, each inflated by its capsule's clearance. Only then: taken always, the inflated shadows
   // of the upper links (the wrist's reaches 5 cm beyond the box on each side) offer two ways of about the
-  // same length either side of a box, and the arm stalled between them (reach-behind-occluder).
+  // same length either side of a box, and the arm stalled between them (reach-behind-low-box).
   for (int i = 0; i < contact_count_; ++i) {
     const CollisionPairState& pair = pairs_[contacts_[i]];
     if (pair.second != blocking.second && makeShadow(pair, shadows_[count_])) ++count_;
