@@ -201,3 +201,6 @@ set_tests_properties(architecture.include_arrows architecture.include_check_fail
 set_tests_properties(app.model_prints_reference_pose app.sim_command_line app.sweep_command_line app.runs_reproduce_exactly
                      app.track_command_line app.bad_input_refused app.install_relocatable PROPERTIES LABELS "e2e")
 set_tests_properties(app.run_command_line app.egm_attacks PROPERTIES LABELS "e2e;realtime")
+# Its lagged EGM run checks the state sequence a real-time run goes through: alone, no other test's two
+# threads delay its ticks (it lasts about 30 s).
+set_tests_properties(app.run_command_line PROPERTIES RUN_SERIAL TRUE)
