@@ -32,10 +32,11 @@ endif()
 # as the simulator does, the robot never left the reference, and no QP failure on the way to the goal. (On the
 # paper's lower box, reach-behind-low-box.ini, solved from the feedback, this run went S A O A, a needless S_O,
 # and was still short of S_C at 12 s.) Held against a loaded machine: S_C comes at about 9.4 s here, the run
-# lasts 16 s; and in S_C, with the tool at the goal and the operator still pushing, the tool arm's own wrist
-# box can cut the goal's and the tool's occlusion rows for a tick or two when the wall clock's ticks are late
-# (2 of 3000 ticks in one of six runs beside four busy loops; 20 on a CI run). That safe fallback (the rows
-# relaxed to what braking satisfies) is counted and allowed there only (docs/fsm.md, "Open").
+# lasts 16 s; and in S_C, on the last few centimetres to the goal, the tool arm's own wrist box (link box 1)
+# crosses the goal's and the tool's lines of sight, and their occlusion rows can be infeasible for a tick or
+# two when the wall clock's ticks are late (2 of 3000 ticks in one of six runs beside four busy loops; 20 on
+# a CI run). That safe fallback (the protected rows relaxed, the collision rows kept) is allowed there only
+# (docs/fsm.md, "Open").
 execute_process(COMMAND ${CLEARVIEW} run --robot egm --egm-host 127.0.0.1 --egm.port_left 28521 --egm.port_right 28522 --egm.watchdog_ms 100
                         --headless --quiet --set duration=16 --out ${OUT}/egm-lagged
                 COMMAND ${CLEARVIEW} fake-egm --duration 40 --until-idle 1 --egm.port_left 28521 --egm.port_right 28522
