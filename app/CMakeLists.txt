@@ -17,6 +17,7 @@ add_library(clearview_app STATIC
   bench_tick.cpp
   bench_track.cpp
   calibrate_command.cpp
+  camera_pose_history.cpp
   camera_view.cpp
   controller_stats.cpp
   image_draw.cpp

@@ -1,11 +1,12 @@
 #include "app/run_vision.h"
 
+#include "app/camera_pose_history.h"
 #include "app/run_summary.h"
 #include "app/scenario.h"
 #include "app/vision_source.h"
 #include "core/statistics.h"
 #include "robots/dual_arm_model.h"
-#include "servo/image_point.h"
+#include "servo/latency_predictor.h"
 #include "tracking/vision_thread.h"
 
 #include <algorithm>
@@ -21,36 +22,11 @@ struct Frame {
   Observation observation;
 };
 
-/// Moves the measured points by their image motion over dt (the camera's known motion through the
-/// interaction matrix, and the occluder's known velocity): how the 250 Hz loop uses 20 Hz measurements.
-void propagate(const DualArmModel& model, const CameraIntrinsics& cam, Observation& obs, double dt) {
-  auto advance = [&](ObservedPoint& p, const Eigen::Vector3d& b_velocity) {
-    if (!p.valid) return;
-    const Eigen::Vector2d xy = cam.toNormalized(p.uv);
-    const Eigen::Vector3d cP(xy.x() * p.depth, xy.y() * p.depth, p.depth);
-    const Eigen::Vector3d Pdot = cameraFrameVelocity(model, cP, b_velocity);
-    p.uv += imageRate(cam, cP, Pdot) * dt;
-    p.depth += Pdot.z() * dt;
-    // A held point the camera has come up to (or passed) is no longer a measurement.
-    if (!(p.depth > 0.02) || !p.uv.allFinite()) p.valid = false;
-  };
-  // The whole solid moves as the camera does (a point behind the camera too: the solid is not an image).
-  const Vector6d& v = model.cameraVelocity();
-  const Eigen::Matrix3d cRb = model.bMc().linear().transpose();
-  auto advanceSolid = [&](ObservedSolid& s, const Eigen::Vector3d& b_velocity) {
-    for (int i = 0; i < s.count; ++i) {
-      Eigen::Vector3d& cP = s.points_c[i];
-      cP += (-v.head<3>() - v.tail<3>().cross(cP) + cRb * b_velocity) * dt;
-    }
-  };
-  for (int i = 0; i < obs.goal_count; ++i)
-    advance(obs.goal[i], Eigen::Vector3d::Zero());
-  advanceSolid(obs.goal_solid, Eigen::Vector3d::Zero());
-  for (int k = 0; k < obs.occluder_count; ++k) {
-    for (int i = 0; i < obs.occluders[k].count; ++i)
-      advance(obs.occluders[k].vertices[i], obs.occluders[k].velocity);
-    advanceSolid(obs.occluders[k].solid, obs.occluders[k].velocity);
-  }
+/// Moves measurements taken with the camera where it was at `from` to where it is at `to`: how the 250 Hz
+/// loop uses 20 Hz measurements.
+void propagate(const CameraPoseHistory& poses, const CameraIntrinsics& cam, Observation& obs, double from,
+               double to) {
+  obs = LatencyPredictor::moveObservation(obs, cam, poses.at(from), poses.at(to), to - from);
 }
 
 /// How far each delivered frame's goal vertices are from the simulated world's truth at delivery (px; not
@@ -118,9 +94,16 @@ struct RunVision::Impl {
     long goal = 0, occluder = 0;
   } lost;                  ///< the ticks the observation had lost the goal, any object
   bool new_image = false;  ///< the last step captured one
+  /// The believed camera's, tick by tick, back past the oldest measurement still to come (a frame in
+  /// flight, or a real camera's lag) by a second.
+  CameraPoseHistory poses;
+  double last_t = 0.0;  ///< the last step's time
 
   Impl(const Scenario& scenario, std::unique_ptr<VisionSource> vision)
-      : sc(scenario), source(std::move(vision)), latency(scenario.vision_latency_ms * 1e-3) {}
+      : sc(scenario),
+        source(std::move(vision)),
+        latency(scenario.vision_latency_ms * 1e-3),
+        poses(static_cast<int>(std::ceil((latency + 1.0) * scenario.controller.control_rate_hz)) + 2) {}
 
   void capture(double t, const DualArmModel& world, const DualArmModel& belief) {
     Frame f;
@@ -138,22 +121,25 @@ RunVision::RunVision(const Scenario& sc, bool realtime, std::chrono::steady_cloc
 
 RunVision::~RunVision() = default;
 
-void RunVision::step(double t, double dt, const DualArmModel& world, const DualArmModel& belief) {
-  advance(t, dt, world, belief);
+void RunVision::step(double t, const DualArmModel& world, const DualArmModel& belief) {
+  advance(t, world, belief);
   // Counted where the tick's observation is made, once per tick stepped.
   if (impl_->current.goal_lost) ++impl_->lost.goal;
   if (impl_->current.anyOccluderLost()) ++impl_->lost.occluder;
 }
 
-void RunVision::advance(double t, double dt, const DualArmModel& world, const DualArmModel& belief) {
+void RunVision::advance(double t, const DualArmModel& world, const DualArmModel& belief) {
   Impl& v = *impl_;
   const DualArmModel& model = belief;  // the measurement side: propagation, the tracker's expectations
   const Scenario& sc = v.sc;
   v.new_image = false;
+  v.poses.push(t, model.bMc());
+  const double previous = v.last_t;
+  v.last_t = t;
   if (!v.source->simulated()) {
-    if (v.have_observation) propagate(model, sc.camera, v.current, dt);
+    if (v.have_observation) propagate(v.poses, sc.camera, v.current, previous, t);
     if (auto fresh = v.source->poll()) {
-      propagate(model, sc.camera, *fresh, t - fresh->time);
+      propagate(v.poses, sc.camera, *fresh, fresh->time, t);
       recordVisionFrame(model, sc, t, *fresh, /*against_truth=*/false, v.errors);
       mergeObservation(*fresh, sc.vision_lost_timeout_s, Expected(), v.current);
       v.have_observation = true;
@@ -161,11 +147,11 @@ void RunVision::advance(double t, double dt, const DualArmModel& world, const Du
     return;
   }
   if (t + 1e-12 >= v.next_frame) v.capture(t, world, belief);
-  if (v.have_observation) propagate(model, sc.camera, v.current, dt);
+  if (v.have_observation) propagate(v.poses, sc.camera, v.current, previous, t);
   while (!v.in_flight.empty() && v.in_flight.front().time + v.latency <= t + 1e-12) {
     Frame& f = v.in_flight.front();
     v.source->deliver(f.time, f.observation);
-    propagate(model, sc.camera, f.observation, t - f.time);
+    propagate(v.poses, sc.camera, f.observation, f.time, t);
     recordVisionFrame(world, sc, t, f.observation, /*against_truth=*/true, v.errors, v.source->detectable());
     mergeObservation(f.observation, sc.vision_lost_timeout_s, v.source->expected(world, belief, t),
                      v.current);

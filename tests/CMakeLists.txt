@@ -77,7 +77,7 @@ clearview_gtests(controller_allocation_tests unit)
 # The run's outputs and their thread (app/).
 add_executable(app_tests app/test_fuzz_inputs.cpp app/test_image_draw.cpp app/test_run_metrics.cpp
                          app/test_run_output.cpp app/test_scene_picture.cpp app/test_settings_schema.cpp app/test_hand_eye_sim.cpp
-                         app/test_sweep_cluster.cpp)
+                         app/test_sweep_cluster.cpp app/test_camera_pose_history.cpp)
 target_link_libraries(app_tests PRIVATE clearview_app nlohmann_json::nlohmann_json visp_core visp_io Boost::program_options opencv_core
                                         opencv_imgcodecs GTest::gtest_main)
 target_compile_definitions(app_tests PRIVATE CLEARVIEW_TEST_DATA_DIR="${CLEARVIEW_DATA_DIR}"

@@ -392,6 +392,19 @@ long ticksBetween(const std::string& dir, double from, double until, const std::
   return n;
 }
 
+// A frame is delivered 100 ms after its capture, and then moved by the camera's motion between the two
+// (the believed camera's poses, tick by tick): with no pixel noise it lands where the world is, to rounding.
+// (Moved by the camera's velocity at delivery times the latency, as it was, the goal was up to 7.3 px and an
+// object 7.6 mm off, the camera arm's accelerations changing from tick to tick in S_O.)
+TEST(Vision, ALateFrameIsMovedByTheCamerasMotionSinceItsCapture) {
+  const RunSummary s =
+      run("reach-behind-occluder", {"vision.noise_px=0", "vision.latency_ms=100", "vision.rate_hz=10"});
+  EXPECT_GT(s.vision.frames, 100);
+  EXPECT_LT(s.vision.goal_error_px_max, 1e-6);
+  EXPECT_LT(s.vision.object_position_error_m_max, 1e-9);
+  EXPECT_EQ(s.control.states, (std::vector<std::string>{"S", "A", "O", "A", "C"}));
+}
+
 TEST(RenderedVision, ReachBehindOccluder) {
   std::string dir;
   const RunSummary s = runRendered("reach-behind-low-box", {}, &dir);
