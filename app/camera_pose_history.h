@@ -8,11 +8,12 @@
 
 namespace clearview::app {
 
-/// The believed camera pose of the recent ticks. A measurement captured at a past time is moved to now by
-/// the camera's motion since then (exact for a still object; a moving one's known velocity on top), not by
-/// the camera's velocity of now times the measurement's age: with the camera arm's accelerations changing
-/// from tick to tick, that first-order step put a frame delivered after 100 ms up to 7.3 px off the truth
-/// (docs/occlusion-constraint.md, "A late frame, moved by the camera's motion since its capture").
+/// The believed camera pose of the recent ticks. With vision.propagation = exact a measurement captured at
+/// a past time is moved to now by the camera's motion since then (exact for a still object; a moving one's
+/// known velocity on top), not by the camera's velocity of now times the measurement's age: with the camera
+/// arm's accelerations changing from tick to tick, that first-order step put a frame delivered after 100 ms
+/// up to 7.3 px off the truth (docs/occlusion-constraint.md, "A late frame, moved by the camera's motion
+/// since its capture").
 ///
 /// A ring of `capacity` poses, allocated once: the 250 Hz loop does not allocate.
 class CameraPoseHistory {

@@ -6,6 +6,7 @@
 #include "app/vision_source.h"
 #include "core/statistics.h"
 #include "robots/dual_arm_model.h"
+#include "servo/image_point.h"
 #include "servo/latency_predictor.h"
 #include "tracking/vision_thread.h"
 
@@ -22,11 +23,49 @@ struct Frame {
   Observation observation;
 };
 
+/// vision.propagation = first-order (the default): moves the measured points by their image motion over dt
+/// (the camera's velocity of now through the interaction matrix, and the occluder's known velocity).
+void propagateFirstOrder(const DualArmModel& model, const CameraIntrinsics& cam, Observation& obs,
+                         double dt) {
+  auto advance = [&](ObservedPoint& p, const Eigen::Vector3d& b_velocity) {
+    if (!p.valid) return;
+    const Eigen::Vector2d xy = cam.toNormalized(p.uv);
+    const Eigen::Vector3d cP(xy.x() * p.depth, xy.y() * p.depth, p.depth);
+    const Eigen::Vector3d Pdot = cameraFrameVelocity(model, cP, b_velocity);
+    p.uv += imageRate(cam, cP, Pdot) * dt;
+    p.depth += Pdot.z() * dt;
+    // A held point the camera has come up to (or passed) is no longer a measurement.
+    if (!(p.depth > 0.02) || !p.uv.allFinite()) p.valid = false;
+  };
+  // The whole solid moves as the camera does (a point behind the camera too: the solid is not an image).
+  const Vector6d& v = model.cameraVelocity();
+  const Eigen::Matrix3d cRb = model.bMc().linear().transpose();
+  auto advanceSolid = [&](ObservedSolid& s, const Eigen::Vector3d& b_velocity) {
+    for (int i = 0; i < s.count; ++i) {
+      Eigen::Vector3d& cP = s.points_c[i];
+      cP += (-v.head<3>() - v.tail<3>().cross(cP) + cRb * b_velocity) * dt;
+    }
+  };
+  for (int i = 0; i < obs.goal_count; ++i)
+    advance(obs.goal[i], Eigen::Vector3d::Zero());
+  advanceSolid(obs.goal_solid, Eigen::Vector3d::Zero());
+  for (int k = 0; k < obs.occluder_count; ++k) {
+    for (int i = 0; i < obs.occluders[k].count; ++i)
+      advance(obs.occluders[k].vertices[i], obs.occluders[k].velocity);
+    advanceSolid(obs.occluders[k].solid, obs.occluders[k].velocity);
+  }
+}
+
 /// Moves measurements taken with the camera where it was at `from` to where it is at `to`: how the 250 Hz
-/// loop uses 20 Hz measurements.
-void propagate(const CameraPoseHistory& poses, const CameraIntrinsics& cam, Observation& obs, double from,
-               double to) {
-  obs = LatencyPredictor::moveObservation(obs, cam, poses.at(from), poses.at(to), to - from);
+/// loop uses 20 Hz measurements. vision.propagation = exact: by the camera's motion between the two
+/// (CameraPoseHistory); first-order: by its velocity at `to` times `age` (the time between, as the caller
+/// has it: a tick's dt to the bit).
+void propagate(const Scenario& sc, const DualArmModel& model, const CameraPoseHistory& poses,
+               Observation& obs, double from, double to, double age) {
+  if (sc.vision_exact_propagation)
+    obs = LatencyPredictor::moveObservation(obs, sc.camera, poses.at(from), poses.at(to), age);
+  else
+    propagateFirstOrder(model, sc.camera, obs, age);
 }
 
 /// How far each delivered frame's goal vertices are from the simulated world's truth at delivery (px; not
@@ -121,14 +160,14 @@ RunVision::RunVision(const Scenario& sc, bool realtime, std::chrono::steady_cloc
 
 RunVision::~RunVision() = default;
 
-void RunVision::step(double t, const DualArmModel& world, const DualArmModel& belief) {
-  advance(t, world, belief);
+void RunVision::step(double t, double dt, const DualArmModel& world, const DualArmModel& belief) {
+  advance(t, dt, world, belief);
   // Counted where the tick's observation is made, once per tick stepped.
   if (impl_->current.goal_lost) ++impl_->lost.goal;
   if (impl_->current.anyOccluderLost()) ++impl_->lost.occluder;
 }
 
-void RunVision::advance(double t, const DualArmModel& world, const DualArmModel& belief) {
+void RunVision::advance(double t, double dt, const DualArmModel& world, const DualArmModel& belief) {
   Impl& v = *impl_;
   const DualArmModel& model = belief;  // the measurement side: propagation, the tracker's expectations
   const Scenario& sc = v.sc;
@@ -137,9 +176,9 @@ void RunVision::advance(double t, const DualArmModel& world, const DualArmModel&
   const double previous = v.last_t;
   v.last_t = t;
   if (!v.source->simulated()) {
-    if (v.have_observation) propagate(v.poses, sc.camera, v.current, previous, t);
+    if (v.have_observation) propagate(sc, model, v.poses, v.current, previous, t, dt);
     if (auto fresh = v.source->poll()) {
-      propagate(v.poses, sc.camera, *fresh, fresh->time, t);
+      propagate(sc, model, v.poses, *fresh, fresh->time, t, t - fresh->time);
       recordVisionFrame(model, sc, t, *fresh, /*against_truth=*/false, v.errors);
       mergeObservation(*fresh, sc.vision_lost_timeout_s, Expected(), v.current);
       v.have_observation = true;
@@ -147,11 +186,11 @@ void RunVision::advance(double t, const DualArmModel& world, const DualArmModel&
     return;
   }
   if (t + 1e-12 >= v.next_frame) v.capture(t, world, belief);
-  if (v.have_observation) propagate(v.poses, sc.camera, v.current, previous, t);
+  if (v.have_observation) propagate(sc, model, v.poses, v.current, previous, t, dt);
   while (!v.in_flight.empty() && v.in_flight.front().time + v.latency <= t + 1e-12) {
     Frame& f = v.in_flight.front();
     v.source->deliver(f.time, f.observation);
-    propagate(v.poses, sc.camera, f.observation, f.time, t);
+    propagate(sc, model, v.poses, f.observation, f.time, t, t - f.time);
     recordVisionFrame(world, sc, t, f.observation, /*against_truth=*/true, v.errors, v.source->detectable());
     mergeObservation(f.observation, sc.vision_lost_timeout_s, v.source->expected(world, belief, t),
                      v.current);

@@ -34,7 +34,7 @@ class RunVision {
   /// The tick at time t: captures (at the vision rate), delivers what the latency lets through, propagates
   /// the rest. Both models hold the robot's state of this tick: `world` as simulated (the camera's true
   /// mount: camera.mount_error), `belief` as the controller has it (the robot file's, or camera.mount's).
-  void step(double t, const DualArmModel& world, const DualArmModel& belief);
+  void step(double t, double dt, const DualArmModel& world, const DualArmModel& belief);
   /// The latest delivered measurements, propagated to the last step.
   const Observation& current() const;
   /// The synthetic camera's latest image (rendered vision), else null.
@@ -47,7 +47,7 @@ class RunVision {
   VisionFigures figures() const;
 
  private:
-  void advance(double t, const DualArmModel& world, const DualArmModel& belief);
+  void advance(double t, double dt, const DualArmModel& world, const DualArmModel& belief);
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

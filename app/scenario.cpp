@@ -36,6 +36,7 @@ std::vector<KeySpec> scenarioKeys() {
       numberKey("vision.rate_hz", 0.1, 1000).mandatory(),
       numberKey("vision.noise_px", 0, 100).mandatory(),
       numberKey("vision.latency_ms", 0, 5000).mandatory(),
+      choiceKey("vision.propagation", {"first-order", "exact"}),
       choiceKey("vision.source", {"truth", "rendered", "camera"}),
       declareKey("vision.scene", path),
       numberKey("vision.lost_timeout_s", 0, 60),
@@ -182,6 +183,8 @@ namespace {
 void readVision(const Settings& s, Scenario& sc) {
   const SettingsSchema& schema = scenarioSchema();
   if (s.has("vision.source")) sc.vision_source = visionSourceKind(schema.choice(s, "vision.source"));
+  sc.vision_exact_propagation =
+      s.has("vision.propagation") && schema.choice(s, "vision.propagation") == "exact";
   if (s.has("vision.camera")) sc.vision_camera = s.text("vision.camera");
   if (sc.vision_source == VisionSourceKind::camera && sc.vision_camera.empty())
     throw SettingsError(s.where("vision.source") +

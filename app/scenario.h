@@ -95,6 +95,11 @@ struct Scenario {
   double vision_rate_hz = 20.0;
   double vision_noise_px = 0.0;
   double vision_latency_ms = 0.0;
+  /// vision.propagation = exact: a late frame and the held measurement are moved by the camera's motion
+  /// since their capture (CameraPoseHistory); false (first-order, the default): by its velocity of now times
+  /// their age (docs/occlusion-constraint.md, "A late frame, moved by the camera's motion since its
+  /// capture").
+  bool vision_exact_propagation = false;
   ControllerConfig controller;
   SimBox goal;
   /// The occluding objects ([occluder], then [occluder2] .. [occluder8] that are present), in the order of

@@ -337,7 +337,7 @@ bool RunLoop::tick(long k) {
   model_.update(rs.q, rs.qd);
   if (!simulated_ && beyondLimits(model_, rs)) ++external_limit_ticks_;
   world_model_.update(rs.q, rs.qd);
-  vision_.step(t, world_model_, model_);
+  vision_.step(t, dt_, world_model_, model_);
 
   const MasterCommand command = readOperator(t);
   if (opt_.on_controller_input) opt_.on_controller_input(t, rs, vision_.current(), command);

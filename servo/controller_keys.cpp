@@ -170,6 +170,7 @@ std::vector<ControllerKey> safetyKeys() {
          c.occlusion_config.exact_cut_motion = sc.choice(s, k) == "exact";
        }},
       {range("occlusion_prune_margin", 0, 10000), occlusion(&O::prune_margin)},
+      {range("occlusion_side_rows", 0, 0.5), occlusion(&O::side_row_spacing)},
       {range("grasp_zone", 0, 1), number(&C::grasp_zone)},
       {range("grasp_zone_margin", 0, 1), number(&C::grasp_zone_margin)},
       {choiceKey("link_occluders", {"on", "off"}), onOff(&C::link_occluders)},

@@ -34,6 +34,11 @@ OcclusionConstraint::OcclusionConstraint(std::string name, OcclusionConfig confi
   row_tags_.reserve(static_cast<size_t>(rowCapacity()));  // a tag per row: apply() does not allocate
 }
 
+void OcclusionConstraint::setConfig(const OcclusionConfig& config) {
+  config_ = config;
+  row_tags_.reserve(static_cast<size_t>(rowCapacity()));
+}
+
 void OcclusionConstraint::setOccluders(const std::vector<OccluderRef>& occluders) {
   for (const OccluderRef& o : occluders)
     if (o.id < 0 || o.id >= max_ids_)
@@ -58,7 +63,7 @@ int OcclusionConstraint::maxRows() const {
   int hull_points = 0;
   for (const OccluderRef& o : occluders_)
     hull_points += o.projection->hullSize();
-  return static_cast<int>(points_.size()) * hull_points;
+  return rowsPerEdge() * static_cast<int>(points_.size()) * hull_points;
 }
 
 std::string OcclusionConstraint::describeRow(int row) const {
@@ -195,6 +200,19 @@ double OcclusionConstraint::applyPair(QpProblem& problem, int k, const OccluderR
     crit.row(s, config_.delta, E, g);
     problem.appendRow(E, g);
     row_tags_.push_back({k, o.id, i, n});
+    // The robust F_r is no parabola in s: its minimum along the edge can be flat and move from tick to
+    // tick, and a row at the minimiser alone let the minimum fall while the row held. Rows at s* -/+ the
+    // spacing bound F_r's fall next to it; not on an outline cut by the near plane, whose crossings' motion
+    // is approximate (docs/occlusion-constraint.md, "Rows beside the minimiser").
+    if (config_.side_row_spacing > 0 && (crit.rho_p > 0 || crit.rho_v > 0) &&
+        occluder->minDepth() > kOccluderNearPlane) {
+      for (const double side : {s - config_.side_row_spacing, s + config_.side_row_spacing}) {
+        if (side < lo || side > hi) continue;
+        crit.row(side, config_.delta, E, g);
+        problem.appendRow(E, g);
+        row_tags_.push_back({k, o.id, i, n});
+      }
+    }
     state = OcclusionState::guarded;
   }
   return margin;

@@ -25,6 +25,10 @@ struct OcclusionConfig {
   /// Edge pruning: an edge gets no row while the lower bound of F_r along it exceeds what one tick can
   /// consume by this margin (px; see OcclusionConstraint and docs/occlusion-constraint.md). <= 0: no pruning.
   double prune_margin = 20.0;
+  /// Robust form only: two more rows per guarded edge of an outline the near plane does not cut, at the
+  /// criterion's minimiser -/+ this much of the edge (its parameter s; 0, the default: the minimiser's row
+  /// alone). See "Rows beside the minimiser" in docs/occlusion-constraint.md for what it gave and cost.
+  double side_row_spacing = 0.0;
 };
 
 /// Kinds of occluder, as bits: a protected point may ignore some (ProtectedPoint::ignore).
@@ -103,12 +107,14 @@ class OcclusionConstraint final : public Constraint {
   /// The points to protect this tick. Copied into storage that keeps its capacity: no allocation once the
   /// list has reached its usual length.
   void setProtectedPoints(const std::vector<ProtectedPoint>& points);
-  void setConfig(const OcclusionConfig& config) { config_ = config; }
+  /// Also grows the row storage the config needs (set-up only: side rows triple the rows per edge).
+  void setConfig(const OcclusionConfig& config);
   const OcclusionConfig& config() const { return config_; }
 
-  /// One row per (point, occluder, hull point), or one exit row: bounded by the hulls' sizes.
+  /// One row per (point, occluder, hull point), three with side rows, or one exit row: bounded by the
+  /// hulls' sizes.
   int maxRows() const override;
-  int rowCapacity() const override { return max_points_ * max_hull_points_; }
+  int rowCapacity() const override { return rowsPerEdge() * max_points_ * max_hull_points_; }
   /// Appends the rows; returns the smallest signed image distance (px) from a protected point to the
   /// depth-clipped boundary of any occluder (negative when inside), +inf when nothing is guarded.
   double apply(QpProblem& problem) override;
@@ -140,6 +146,8 @@ class OcclusionConstraint final : public Constraint {
   struct RowTag {
     int point = 0, id = 0, edge = -1, edges = 0;
   };
+  /// Rows per guarded edge: the minimiser's, and the two beside it (OcclusionConfig::side_row_spacing).
+  int rowsPerEdge() const { return config_.side_row_spacing > 0 ? 3 : 1; }
 
   OcclusionConfig config_;
   int max_ids_;

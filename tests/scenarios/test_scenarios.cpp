@@ -392,17 +392,23 @@ long ticksBetween(const std::string& dir, double from, double until, const std::
   return n;
 }
 
-// A frame is delivered 100 ms after its capture, and then moved by the camera's motion between the two
-// (the believed camera's poses, tick by tick): with no pixel noise it lands where the world is, to rounding.
-// (Moved by the camera's velocity at delivery times the latency, as it was, the goal was up to 7.3 px and an
-// object 7.6 mm off, the camera arm's accelerations changing from tick to tick in S_O.)
+// vision.propagation = exact: a frame delivered 100 ms after its capture is moved by the camera's motion
+// between the two (the believed camera's poses, tick by tick), and with no pixel noise it lands where the
+// world is, to rounding. The default, first-order (the camera's velocity at delivery times the latency),
+// puts the goal up to 7.3 px and an object 7.6 mm off, the camera arm's accelerations changing from tick to
+// tick in S_O.
 TEST(Vision, ALateFrameIsMovedByTheCamerasMotionSinceItsCapture) {
-  const RunSummary s =
-      run("reach-behind-occluder", {"vision.noise_px=0", "vision.latency_ms=100", "vision.rate_hz=10"});
+  const std::vector<std::string> late = {"vision.noise_px=0", "vision.latency_ms=100", "vision.rate_hz=10"};
+  std::vector<std::string> exact = late;
+  exact.push_back("vision.propagation=exact");
+  const RunSummary s = run("reach-behind-occluder", exact);
   EXPECT_GT(s.vision.frames, 100);
   EXPECT_LT(s.vision.goal_error_px_max, 1e-6);
   EXPECT_LT(s.vision.object_position_error_m_max, 1e-9);
   EXPECT_EQ(s.control.states, (std::vector<std::string>{"S", "A", "O", "A", "C"}));
+  const RunSummary first_order = run("reach-behind-occluder", late);
+  EXPECT_GT(first_order.vision.goal_error_px_max, 1.0);
+  EXPECT_GT(first_order.vision.object_position_error_m_max, 1e-3);
 }
 
 TEST(RenderedVision, ReachBehindOccluder) {
@@ -1480,6 +1486,27 @@ TEST(Liveness, SSHandsOverAfterItsBound) {
   const RunSummary s = run("reach-clear", {"controller.error_threshold=0.01"});
   EXPECT_NEAR(s.control.time_in_state_s.at("S"), 3.0, 0.01);  // setup_max_s
   expectSafeSuccess(s);
+}
+
+/// data/sweeps/around-tall-box.ini, seed 1, case 56: the camera behind the tool arm, the gripper's outline
+/// slides over the goal's image. With the minimiser's row alone (the default) the robust criterion's minimum
+/// along the gripper's edge falls while that row holds (the minimiser moving from tick to tick), and the
+/// gripper hides the goal for 230 ticks; with the rows beside it (controller.occlusion_side_rows, off by
+/// default: docs/occlusion-constraint.md) nothing is hidden. Late frames moved exactly, as it was measured.
+TEST(Occlusion, RowsBesideTheMinimiserKeepTheGripperOffTheGoal) {
+  const std::vector<std::string> sets = {"occluder.position=0.463492 0.188859 0.0925",
+                                         "occluder.size=0.0451865 0.0406678 0.16719",
+                                         "operator.speed=0.0485102",
+                                         "vision.latency_ms=37.1877",
+                                         "vision.noise_px=0.0660535",
+                                         "vision.rate_hz=28.859",
+                                         "seed=567797",
+                                         "vision.propagation=exact"};
+  const RunSummary one_row = run("reach-behind-occluder", sets);
+  EXPECT_GT(one_row.truth->occluded_ticks_by_object.at("tool_arm.gripper"), 100);
+  std::vector<std::string> sides = sets;
+  sides.push_back("controller.occlusion_side_rows=0.06");
+  expectSafeSuccess(run("reach-behind-occluder", sides));
 }
 
 /// Issue 27's family of a tall box anywhere between the camera and the operator's path

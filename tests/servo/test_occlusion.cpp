@@ -682,6 +682,16 @@ TEST(OcclusionGeometry, TheRowBelowTheKneePredictsTheCriterionsRate) {
   EXPECT_GT(checked, 150);
 }
 
+/// The criterion the constraint evaluates for point pm with this config (its edge still to set).
+SegmentCriterion criterionOf(const PointMotion& pm, const OcclusionConfig& config) {
+  return {nullptr,
+          nullptr,
+          &pm,
+          config.t_b,
+          config.robust ? config.rho_p : 0.0,
+          config.robust ? config.rho_v : 0.0};
+}
+
 // Pruning (OcclusionConfig::prune_margin) drops only edges along which the criterion stays positive, and
 // row counts follow what is near the point, not how many occluders there are.
 TEST_F(Occlusion, FarEdgesArePrunedAndOnlyThose) {
@@ -734,12 +744,7 @@ TEST_F(Occlusion, FarEdgesArePrunedAndOnlyThose) {
               with.rowsOfOccluder(3).count + with.rowsOfOccluder(2).count + with.rowsOfOccluder(4).count);
     EXPECT_LT(p_with.rows(), p_without.rows() / 2);
     // Every pruned edge has F_r > 0 all along it (the documented bound), checked on a fine grid.
-    SegmentCriterion crit{nullptr,
-                          nullptr,
-                          &pm,
-                          pruning.t_b,
-                          pruning.robust ? pruning.rho_p : 0.0,
-                          pruning.robust ? pruning.rho_v : 0.0};
+    SegmentCriterion crit = criterionOf(pm, pruning);
     for (int k = 0; k < 8; ++k)
       for (int i = 0; i < occ[k].hullSize(); ++i) {
         crit.a = &occ[k].hullPoint(i).motion;
@@ -752,6 +757,90 @@ TEST_F(Occlusion, FarEdgesArePrunedAndOnlyThose) {
       }
   }
   EXPECT_GT(pruned_total, 40 * 20);
+}
+
+/// No pruning, rows beside the minimiser at 0.06 of the edge.
+OcclusionConfig sideRowsConfig() {
+  OcclusionConfig config;
+  config.prune_margin = 0;
+  config.side_row_spacing = 0.06;
+  return config;
+}
+
+/// The rows of one point (camera frame cT, image motion pm) behind one occluder.
+void guardOnePoint(OcclusionConstraint& c, const OccluderProjection& occ, const PointMotion& pm,
+                   const Eigen::Vector3d& cT, QpProblem& p) {
+  c.setOccluders({{&occ, 0, kObjectOccluder}});
+  c.setProtectedPoints({{&pm, cT.z(), cT, "point", 0u}});
+  c.apply(p);
+}
+
+// The robust form writes, for every guarded edge, the criterion's row at its minimiser and at the minimiser
+// -/+ side_row_spacing (those inside the edge), in that order; the nominal form (a parabola in s, whose
+// minimum the envelope theorem follows) only the first.
+TEST_F(Occlusion, SideRowsAreTheCriterionsRowsBesideTheMinimiser) {
+  int sides = 0, clipped = 0;
+  for (int n = 0; n < 40; ++n) {
+    test::RandomState s = test::randomState(model, rng, 0.1);
+    s.q = viewingConfiguration() + 0.05 * JointVector::Random();
+    model.update(s.q, s.qd);
+    OccluderProjection occ;
+    const auto box = boxInView(Eigen::Vector3d(-0.03, 0.02, 0.5), {0.02, 0.02, 0.02});
+    occ.update(model, camera, box.data(), 8, Eigen::Vector3d(0.01, 0, 0));
+    const Eigen::Vector3d cT(0.0, 0.0, 0.8);
+    const PointMotion pm = imagePointMotion(model, camera, cT, PointCarrier::world);
+    OcclusionConfig config = sideRowsConfig();
+    config.robust = n % 2 == 0;
+    OcclusionConstraint c("occ", config, 1, 1, 16);
+    QpProblem p(c.rowCapacity());
+    guardOnePoint(c, occ, pm, cT, p);
+    if (c.state(0, 0) != OcclusionState::guarded) continue;
+    SegmentCriterion crit = criterionOf(pm, config);
+    int row = 0;
+    for (int i = 0; i < occ.hullSize(); ++i) {
+      crit.a = &occ.hullPoint(i).motion;
+      crit.b = &occ.hullPoint((i + 1) % occ.hullSize()).motion;
+      const double s_min = crit.minimiser(0, 1);
+      std::vector<double> at = {s_min};
+      if (config.robust)
+        for (double side : {s_min - config.side_row_spacing, s_min + config.side_row_spacing}) {
+          if (side >= 0 && side <= 1)
+            at.push_back(side);
+          else
+            ++clipped;
+        }
+      for (double sv : at) {
+        Eigen::Matrix<double, 1, kDof> E;
+        double g;
+        crit.row(sv, config.delta, E, g);
+        ASSERT_LT(row, p.rows());
+        EXPECT_TRUE(p.E.row(row).isApprox(E, 1e-12)) << "edge " << i << " s " << sv;
+        EXPECT_NEAR(p.g[row], g, 1e-9 * (1 + std::abs(g)));
+        EXPECT_EQ(c.describeRow(row), "point behind occluder, edge " + std::to_string(i) + " of " +
+                                          std::to_string(occ.hullSize()));
+        ++row;
+      }
+      sides += static_cast<int>(at.size()) - 1;
+    }
+    EXPECT_EQ(row, p.rows());
+  }
+  EXPECT_GT(sides, 100);
+  EXPECT_GT(clipped, 0);
+  // An outline cut by the near plane (a box from 4 to 8 cm deep beside the lens) keeps one row per edge:
+  // its crossings' motion is approximate.
+  model.update(viewingConfiguration(), JointVector::Zero());
+  const auto near_box = boxInView(Eigen::Vector3d(0.04, 0.0, 0.06), {0.015, 0.015, 0.02});
+  OccluderProjection cut;
+  cut.update(model, camera, near_box.data(), 8);
+  ASSERT_LE(cut.minDepth(), kOccluderNearPlane);
+  const Eigen::Vector3d cT(0.0, 0.0, 0.8);
+  const PointMotion pm = imagePointMotion(model, camera, cT, PointCarrier::world);
+  OcclusionConstraint c("occ", sideRowsConfig(), 1, 1, 32);
+  QpProblem p(c.rowCapacity());
+  guardOnePoint(c, cut, pm, cT, p);
+  ASSERT_EQ(c.state(0, 0), OcclusionState::guarded);
+  EXPECT_GT(p.rows(), 0);
+  EXPECT_LE(p.rows(), cut.hullSize());
 }
 
 /// Closed loop, camera arm only (E_t = 0), as in the paper's scenario: a point 0.9 m away moves sideways

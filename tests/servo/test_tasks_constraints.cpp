@@ -356,6 +356,10 @@ TEST_F(Tasks, ConstraintsDeclareTheirRowCapacityAndTheControllersQpIsSizedFromIt
   EXPECT_EQ(fov.maxRows(), fov.rowCapacity());
   OcclusionConstraint occlusion("occlusion", OcclusionConfig(), 1, 2, 24);
   EXPECT_EQ(occlusion.rowCapacity(), 48);
+  OcclusionConfig sides;
+  sides.side_row_spacing = 0.06;
+  occlusion.setConfig(sides);
+  EXPECT_EQ(occlusion.rowCapacity(), 3 * 48);  // the minimiser's row and the two beside it, per edge
   EXPECT_THROW(occlusion.setProtectedPoints(std::vector<ProtectedPoint>(3)), std::logic_error);
   // The controller's QP holds the most that ServoConstraints::addTo registers in any state: the tool's
   // FoV rows, the occlusion's and the collision pairs'; without a layer, without its rows.
