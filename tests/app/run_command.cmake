@@ -144,6 +144,16 @@ string(REGEX MATCH "\"goal_seen_frames\": ([0-9]+)" m "${summary}")
 if(NOT rc EQUAL 0 OR NOT rc2 EQUAL 0 OR NOT summary MATCHES "\"source\": \"camera\"" OR CMAKE_MATCH_1 LESS 15)
   message(FATAL_ERROR "camera source: exits ${rc} ${rc2}, goal seen in ${CMAKE_MATCH_1} frames\n${summary}\n${err}\n${err2}")
 endif()
+# The same with vision.propagation = exact: the camera's frames, stamped between ticks, are moved by the
+# camera's poses interpolated at their stamps (CameraPoseHistory).
+execute_process(COMMAND ${CLEARVIEW} run --robot sim --headless --quiet --set duration=1.5 --set vision.source=camera
+                        --set vision.camera=${OUT}/camera.avi --set vision.propagation=exact --out ${OUT}/camera-exact
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+file(READ ${OUT}/camera-exact/summary.json summary)
+string(REGEX MATCH "\"goal_seen_frames\": ([0-9]+)" m "${summary}")
+if(NOT rc EQUAL 0 OR CMAKE_MATCH_1 LESS 15)
+  message(FATAL_ERROR "camera source, exact propagation: exit ${rc}, goal seen in ${CMAKE_MATCH_1} frames\n${summary}\n${err}")
+endif()
 execute_process(COMMAND ${CLEARVIEW} run --robot sim --headless --set vision.source=camera
                         --set vision.camera=${OUT}/no-such.avi RESULT_VARIABLE rc ERROR_VARIABLE err)
 if(NOT rc EQUAL 1 OR NOT err MATCHES "camera '.*no-such.avi': cannot open it")
