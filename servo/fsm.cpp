@@ -93,8 +93,7 @@ bool toolArrived(const ServoContext& c, double radius) {
       (c.features.tool_c - c.features.goal_c).norm() > radius)
     return false;
   for (const OccluderRef& o : c.constraints.occluders)
-    if (o.group == kObjectOccluder && o.projection->hullSize() > 0 &&
-        o.projection->minDepth() <= kOccluderNearPlane * (1 + 1e-9))
+    if (o.group == kObjectOccluder && o.projection->hullSize() > 0 && o.projection->cutByNearPlane())
       return false;
   return true;
 }

@@ -204,8 +204,7 @@ double OcclusionConstraint::applyPair(QpProblem& problem, int k, const OccluderR
     // tick, and a row at the minimiser alone let the minimum fall while the row held. Rows at s* -/+ the
     // spacing bound F_r's fall next to it; not on an outline cut by the near plane, whose crossings' motion
     // is approximate (docs/occlusion-constraint.md, "Rows beside the minimiser").
-    if (config_.side_row_spacing > 0 && (crit.rho_p > 0 || crit.rho_v > 0) &&
-        occluder->minDepth() > kOccluderNearPlane) {
+    if (config_.side_row_spacing > 0 && (crit.rho_p > 0 || crit.rho_v > 0) && !occluder->cutByNearPlane()) {
       for (const double side : {s - config_.side_row_spacing, s + config_.side_row_spacing}) {
         if (side < lo || side > hi) continue;
         crit.row(side, config_.delta, E, g);

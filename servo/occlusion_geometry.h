@@ -144,6 +144,10 @@ class OccluderProjection {
   int hullIndex(int i) const { return hull_[i]; }
   /// Smallest and largest depth of the vertices in front of the camera.
   double minDepth() const { return min_depth_; }
+  /// Some of it lies within the default near plane (kOccluderNearPlane, the one the controller projects
+  /// with): its outline there is the plane's crossings, whose motion is approximate (a crossing's depth is
+  /// z_near up to rounding).
+  bool cutByNearPlane() const { return min_depth_ <= kOccluderNearPlane * (1 + 1e-9); }
   double maxDepth() const { return max_depth_; }
   /// Is p inside the hull or on its boundary (within 1e-6 px)? Also gives the signed distance to the
   /// boundary (negative inside, px).

@@ -103,6 +103,12 @@ RunSummary expectHeldOffWith(const char* scenario, std::vector<std::string> scen
   return s;
 }
 
+/// `sets` with one more.
+std::vector<std::string> plus(std::vector<std::string> sets, const std::string& set) {
+  sets.push_back(set);
+  return sets;
+}
+
 /// The paper's experiments as published: its controller had no 3D safety and its operator passes the box
 /// closer than the fingers and d_s allow (the shipped scenes moved that waypoint, issue 27). These sets
 /// restore both, so that the occlusion constraint's own behaviour (S_O visits, hidden baselines, the nominal
@@ -399,8 +405,7 @@ long ticksBetween(const std::string& dir, double from, double until, const std::
 // tick in S_O.
 TEST(Vision, ALateFrameIsMovedByTheCamerasMotionSinceItsCapture) {
   const std::vector<std::string> late = {"vision.noise_px=0", "vision.latency_ms=100", "vision.rate_hz=10"};
-  std::vector<std::string> exact = late;
-  exact.push_back("vision.propagation=exact");
+  const std::vector<std::string> exact = plus(late, "vision.propagation=exact");
   const RunSummary s = run("reach-behind-occluder", exact);
   EXPECT_GT(s.vision.frames, 100);
   EXPECT_LT(s.vision.goal_error_px_max, 1e-6);
@@ -1028,8 +1033,7 @@ TEST(ReachThroughBox, TheLinksComeOverTheGoalOnlyWellInsideTheGraspZone) {
                                           "seed=469708"};
   const RunSummary s = run("reach-through-box", scene);
   expectSafeSuccess(s);
-  std::vector<std::string> edge = scene;
-  edge.push_back("controller.grasp_zone_margin=0");
+  const std::vector<std::string> edge = plus(scene, "controller.grasp_zone_margin=0");
   const RunSummary on_the_edge = run("reach-through-box", edge);
   EXPECT_GT(on_the_edge.truth->occluded_ticks_by_object.at("tool_arm.wrist"), 100);
   EXPECT_NEAR(on_the_edge.truth->time_to_goal_s, s.truth->time_to_goal_s, 1e-9);
@@ -1073,8 +1077,7 @@ TEST(ReachThroughBox, BackFromSOTheImageReferencesDoNotPullTheToolAgainstTheOper
   EXPECT_EQ(shaped.truth->occluded_ticks, 0);
   EXPECT_EQ(shaped.truth->collision_ticks, 0);
   EXPECT_GT(worstAgainstTheOperator(dir), -0.03);
-  std::vector<std::string> jump = back;
-  jump.push_back("controller.reference_rate=0");
+  std::vector<std::string> jump = plus(back, "controller.reference_rate=0");
   // The slide's way chosen afresh each tick, as then: with the way kept, the tool gets round the box before
   // the jump's pull and the ablation alone no longer shows it.
   jump.push_back("controller.collision_slide_keep=0");
@@ -1191,15 +1194,13 @@ TEST(Liveness, AYieldedApproachHoldsTheSlidingToolUnlessTheStallIsJudged) {
       // The hand's orientation held as when the case was found:
       // released, after the yield 47 ticks of QP fallback.
       "controller.orientation_release_floor=1"};
-  std::vector<std::string> excused = scene;
-  excused.push_back("controller.stall_release_sliding=off");
+  const std::vector<std::string> excused = plus(scene, "controller.stall_release_sliding=off");
   const RunSummary held = run("cluttered-table", excused);
   EXPECT_GE(held.control.occlusion_yields, 1);
   EXPECT_FALSE(held.truth->goal_reached);
   EXPECT_GT(held.truth->sliding_ticks, 5000);  // of 7500: held off the boxes for most of the run
   // Judged in the state S_O yielded to: released, the tool goes round and the goal is reached untouched.
-  std::vector<std::string> after_yield = scene;
-  after_yield.push_back("controller.stall_release_sliding=after-yield");
+  const std::vector<std::string> after_yield = plus(scene, "controller.stall_release_sliding=after-yield");
   const RunSummary s = run("cluttered-table", after_yield);
   expectSafeSuccess(s);
   EXPECT_GE(s.control.occlusion_yields, 1);
@@ -1207,8 +1208,7 @@ TEST(Liveness, AYieldedApproachHoldsTheSlidingToolUnlessTheStallIsJudged) {
   // Judged in every state: the goal is reached too. (Before the near-plane crossings moved as they should,
   // the tool passed within the camera housing's clearance here, 238 ticks, one reason why that is not the
   // default, docs/fsm.md; now it does not.)
-  std::vector<std::string> judged = scene;
-  judged.push_back("controller.stall_release_sliding=on");
+  std::vector<std::string> judged = plus(scene, "controller.stall_release_sliding=on");
   judged.push_back("controller.release_camera_hold=0");
   const RunSummary always = run("cluttered-table", judged);
   EXPECT_TRUE(always.truth->goal_reached);
@@ -1284,8 +1284,7 @@ TEST(Liveness, TheSwingingReleaseCaseReachesTheGoalUntouchedBraked) {
                                           "controller.occlusion_yield=on",
                                           "controller.stall_release_sliding=on",
                                           "operator.held_reach=0"};
-  std::vector<std::string> braked = scene;
-  braked.push_back("controller.release_camera_hold=0.01");
+  const std::vector<std::string> braked = plus(scene, "controller.release_camera_hold=0.01");
   const RunSummary s = run("cluttered-table", braked);
   expectSafeSuccess(s);
   EXPECT_NE(s.control.final_state, "O");
@@ -1370,8 +1369,7 @@ TEST(Liveness, TheToolHeldAtDsIsNoStall) {
                                           "vision.latency_ms=46.4829",
                                           "vision.noise_px=0.827718",
                                           "seed=74863"};
-  std::vector<std::string> excused = scene;
-  excused.push_back("controller.stall_release_sliding=off");
+  const std::vector<std::string> excused = plus(scene, "controller.stall_release_sliding=off");
   const RunSummary s = run("cluttered-table", excused);
   EXPECT_FALSE(s.truth->goal_reached);  // wedged (docs/collision.md)
   EXPECT_GT(s.truth->sliding_ticks, 2500);
@@ -1436,8 +1434,7 @@ TEST(Liveness, TheCameraMakesRoomForAToolHeldAtTheImagesBorder) {
                                           "occluder4.position=0.546718 0.129297 0.099992",
                                           "occluder4.size=0.0405605 0.0623669 0.199984",
                                           "seed=821162"};
-  std::vector<std::string> off = scene;
-  off.push_back("controller.release_tool_view=0");
+  const std::vector<std::string> off = plus(scene, "controller.release_tool_view=0");
   const RunSummary held = run("reach-behind-low-box", off);
   EXPECT_FALSE(held.truth->goal_reached);
   EXPECT_GT(held.control.longest_stall_s, 5.0);
@@ -1468,8 +1465,7 @@ TEST(Liveness, SOHandsOverToSCAtTheGoal) {
                                           "vision.latency_ms=39.4041",
                                           "vision.noise_px=0.73559",
                                           "seed=395473"};
-  std::vector<std::string> off = scene;
-  off.push_back("controller.occlusion_arrival=0");
+  const std::vector<std::string> off = plus(scene, "controller.occlusion_arrival=0");
   const RunSummary held = run("cluttered-table", off);
   EXPECT_TRUE(held.truth->goal_reached);
   EXPECT_EQ(held.control.final_state, "O");
@@ -1504,8 +1500,7 @@ TEST(Occlusion, RowsBesideTheMinimiserKeepTheGripperOffTheGoal) {
                                          "vision.propagation=exact"};
   const RunSummary one_row = run("reach-behind-occluder", sets);
   EXPECT_GT(one_row.truth->occluded_ticks_by_object.at("tool_arm.gripper"), 100);
-  std::vector<std::string> sides = sets;
-  sides.push_back("controller.occlusion_side_rows=0.06");
+  const std::vector<std::string> sides = plus(sets, "controller.occlusion_side_rows=0.06");
   expectSafeSuccess(run("reach-behind-occluder", sides));
 }
 

@@ -832,7 +832,7 @@ TEST_F(Occlusion, SideRowsAreTheCriterionsRowsBesideTheMinimiser) {
   const auto near_box = boxInView(Eigen::Vector3d(0.04, 0.0, 0.06), {0.015, 0.015, 0.02});
   OccluderProjection cut;
   cut.update(model, camera, near_box.data(), 8);
-  ASSERT_LE(cut.minDepth(), kOccluderNearPlane);
+  ASSERT_TRUE(cut.cutByNearPlane());
   const Eigen::Vector3d cT(0.0, 0.0, 0.8);
   const PointMotion pm = imagePointMotion(model, camera, cT, PointCarrier::world);
   OcclusionConstraint c("occ", sideRowsConfig(), 1, 1, 32);
