@@ -137,6 +137,7 @@ struct OursConfig {
   double decimate = 1;
   bool refine = false, roi = false;
   int threads = 1;
+  bool predicted = false;  ///< AprilTagDetector::predicted_regions
 };
 
 /// ViSP's, libapriltag's and ours in the configurations worth comparing, built for one camera and tag set.
@@ -159,6 +160,8 @@ std::vector<Contender> contenders(const std::string& family, const CameraIntrins
   };
   if (video) {
     ours.push_back({"ours, video, decimation 1", "ours_video_decimate_1", 1, false, true, 1});
+    ours.push_back({"ours, video, decimation 1, predicted regions", "ours_video_decimate_1_predicted", 1,
+                    false, true, 1, true});
     ours.push_back({"ours, video, decimation 2, refined", "ours_video_decimate_2_refined", 2, true, true, 1});
   }
   for (const OursConfig& o : ours) {
@@ -166,6 +169,7 @@ std::vector<Contender> contenders(const std::string& family, const CameraIntrins
     d->setRefineEdges(o.refine);
     d->setThreads(o.threads);
     d->roi_tracking = o.roi;
+    d->predicted_regions = o.predicted;
     all.push_back({o.name, o.key, [d](const vpImage<unsigned char>& I) {
                      std::vector<Found> out;
                      for (const TagDetection& t : d->detect(I))
@@ -180,19 +184,28 @@ struct Timing {
   double p50 = 0, p99 = 0, max = 0;
 };
 
-/// Runs `c` on `frames` for `passes` passes; returns the times and the first pass's findings per frame.
-Timing timeOn(const Contender& c, const std::vector<vpImage<unsigned char>>& frames, int passes,
-              std::vector<std::vector<Found>>& found) {
-  std::vector<double> ms;
-  found.assign(frames.size(), {});
+/// Runs every contender on `frames` for `passes` passes, interleaved frame by frame (each contender sees
+/// the frames in order, as a video), so that a machine whose speed drifts during the run slows them all
+/// alike and the ratios between them hold. Returns their times and each one's first pass's findings per
+/// frame.
+std::vector<Timing> timeAll(const std::vector<Contender>& contenders,
+                            const std::vector<vpImage<unsigned char>>& frames, int passes,
+                            std::vector<std::vector<std::vector<Found>>>& found) {
+  std::vector<std::vector<double>> ms(contenders.size());
+  found.assign(contenders.size(), std::vector<std::vector<Found>>(frames.size()));
   for (int pass = 0; pass < passes; ++pass)
-    for (size_t i = 0; i < frames.size(); ++i) {
-      const auto t0 = std::chrono::steady_clock::now();
-      std::vector<Found> f = c.detect(frames[i]);
-      ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-      if (pass == 0) found[i] = std::move(f);
-    }
-  return {quantile(ms, 0.5), quantile(ms, 0.99), quantile(ms, 1.0)};
+    for (size_t i = 0; i < frames.size(); ++i)
+      for (size_t c = 0; c < contenders.size(); ++c) {
+        const auto t0 = std::chrono::steady_clock::now();
+        std::vector<Found> f = contenders[c].detect(frames[i]);
+        ms[c].push_back(
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+        if (pass == 0) found[c][i] = std::move(f);
+      }
+  std::vector<Timing> t;
+  for (const std::vector<double>& m : ms)
+    t.push_back({quantile(m, 0.5), quantile(m, 0.99), quantile(m, 1.0)});
+  return t;
 }
 
 /// Debian's recorded 640x480 sheet of 12 tags, 200 passes per contender. Its ground truth is ViSP's own
@@ -212,11 +225,14 @@ void benchSheet(bool json, nlohmann::json& j) {
     std::printf(
         "Debian's recorded 640x480 sheet of 12 tags (visp-images-data), 200 frames each; worst position and "
         "rotation against its ground truth:\n");
-  double visp_p50 = 0;
-  for (const Contender& c : contenders("36h11", cam, {}, 0.053, true)) {
-    std::vector<std::vector<Found>> found;
-    const Timing t = timeOn(c, frames, 200, found);
-    if (visp_p50 == 0) visp_p50 = t.p50;
+  const std::vector<Contender> all = contenders("36h11", cam, {}, 0.053, true);
+  std::vector<std::vector<std::vector<Found>>> found_by;
+  const std::vector<Timing> times = timeAll(all, frames, 200, found_by);
+  const double visp_p50 = times[0].p50;
+  for (size_t ci = 0; ci < all.size(); ++ci) {
+    const Contender& c = all[ci];
+    const Timing& t = times[ci];
+    const std::vector<std::vector<Found>>& found = found_by[ci];
     double worst_t = 0, worst_r = 0;
     size_t matched = 0;
     for (const Found& f : found[0]) {
@@ -237,7 +253,7 @@ void benchSheet(bool json, nlohmann::json& j) {
                          {"p50_ratio_to_visp", t.p50 / visp_p50}};
     if (!json) {
       std::printf(
-          "  %-40s p50 %5.2f ms, p99 %5.2f ms, max %5.2f ms, %.2fx ViSP's; %2zu tags (%zu matched), %.2f mm",
+          "  %-58s p50 %5.2f ms, p99 %5.2f ms, max %5.2f ms, %.2fx ViSP's; %2zu tags (%zu matched), %.2f mm",
           c.name.c_str(), t.p50, t.p99, t.max, t.p50 / visp_p50, found[0].size(), matched, 1e3 * worst_t);
       if (frame_compares) std::printf(", %.4f rad", worst_r);
       std::printf("; p50 <= 3 ms, p99 <= 5 ms: %s\n", t.p50 <= 3.0 && t.p99 <= 5.0 ? "met" : "MISSED");
@@ -327,11 +343,14 @@ void benchRendered(bool json, nlohmann::json& j) {
     if (!json) std::printf(" noise sigma %.0f, blur %.1f px:\n", noise, blur);
     char level[64];
     std::snprintf(level, sizeof level, "rendered_noise_%.0f_blur_%.1f", noise, blur);
-    double visp_p50 = 0;
-    for (const Contender& c : contenders(scene.family, cam, sizes, 0.03, false)) {
-      std::vector<std::vector<Found>> found;
-      const Timing t = timeOn(c, frames, 3, found);
-      if (visp_p50 == 0) visp_p50 = t.p50;
+    const std::vector<Contender> all = contenders(scene.family, cam, sizes, 0.03, false);
+    std::vector<std::vector<std::vector<Found>>> found_by;
+    const std::vector<Timing> times = timeAll(all, frames, 3, found_by);
+    const double visp_p50 = times[0].p50;
+    for (size_t ci = 0; ci < all.size(); ++ci) {
+      const Contender& c = all[ci];
+      const Timing& t = times[ci];
+      const std::vector<std::vector<Found>>& found = found_by[ci];
       long tags = 0;
       const double rms = cornerRms(found, world_corners, wMc, cam, tags);
       const double per_frame = static_cast<double>(tags) / static_cast<double>(frames.size());
@@ -340,7 +359,7 @@ void benchRendered(bool json, nlohmann::json& j) {
                          {"corner_rms_px", rms}, {"p50_ratio_to_visp", t.p50 / visp_p50}};
       if (!json)
         std::printf(
-            "  %-40s p50 %5.2f ms, p99 %5.2f ms, max %5.2f ms, %.2fx ViSP's; %4.1f tags per frame, "
+            "  %-58s p50 %5.2f ms, p99 %5.2f ms, max %5.2f ms, %.2fx ViSP's; %4.1f tags per frame, "
             "corners %.2f px RMS from the truth\n",
             c.name.c_str(), t.p50, t.p99, t.max, t.p50 / visp_p50, per_frame, rms);
     }

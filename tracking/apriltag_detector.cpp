@@ -173,6 +173,7 @@ struct AprilTagDetector::Impl {
   std::map<int, double> sizes;
   std::map<int, Eigen::Isometry3d> previous;  ///< last pose per tag id
   std::vector<TagDetection> last;             ///< the last frame's tags (regions of interest)
+  std::map<int, Eigen::Vector2d> motion;      ///< per tag id, its centre's motion in px into the last frame
   bool refine_edges = false;                  ///< setRefineEdges
   int frames_since_full = 0;
   int full_frames_left = 0;                  ///< whole-image searches still due after a tag went missing
@@ -204,9 +205,12 @@ struct AprilTagDetector::Impl {
   /// The pose of d from its corners (planar ambiguity resolved); false when no pose is finite.
   bool estimatePose(TagDetection& d, double ambiguity_ratio);
   /// Pixel regions around `tags`, grown by `fraction` of a tag's extent (at least `at_least` px) each way,
-  /// overlapping ones merged.
-  static std::vector<Roi> regionsAround(const std::vector<TagDetection>& tags, double fraction,
-                                        double at_least, int W, int H);
+  /// overlapping ones merged. With `predicted`, each is first moved by its tag's `motion` (if known), and
+  /// its top-left corner put on libapriltag's 4 px threshold tiles and its size made whole tiles, so that a
+  /// region sees the tiles the whole image does: its tags' corners are the whole-image search's.
+  static std::vector<Roi> regionsAround(const std::vector<TagDetection>& tags,
+                                        const std::map<int, Eigen::Vector2d>& motion, bool predicted,
+                                        double fraction, double at_least, int W, int H);
 
   double sizeOf(int id) const {
     const auto it = sizes.find(id);
@@ -267,7 +271,9 @@ void AprilTagDetector::setQuadSigma(double sigma) {
 }
 
 std::vector<AprilTagDetector::Impl::Roi> AprilTagDetector::Impl::regionsAround(
-    const std::vector<TagDetection>& tags, double fraction, double at_least, int W, int H) {
+    const std::vector<TagDetection>& tags, const std::map<int, Eigen::Vector2d>& motion, bool predicted,
+    double fraction, double at_least, int W, int H) {
+  constexpr int kTile = 4;  // apriltag_quad_thresh.c's threshold tile
   std::vector<Roi> rois;
   for (const TagDetection& d : tags) {
     double u0 = W, v0 = H, u1 = 0, v1 = 0;
@@ -278,9 +284,22 @@ std::vector<AprilTagDetector::Impl::Roi> AprilTagDetector::Impl::regionsAround(
       v1 = std::max(v1, c.y());
     }
     const double grow = std::max(at_least, fraction * std::max(u1 - u0, v1 - v0));
-    rois.push_back({std::max(0, static_cast<int>(u0 - grow)), std::max(0, static_cast<int>(v0 - grow)),
-                    std::min(W, static_cast<int>(u1 + grow) + 1),
-                    std::min(H, static_cast<int>(v1 + grow) + 1)});
+    if (!predicted) {
+      rois.push_back({std::max(0, static_cast<int>(u0 - grow)), std::max(0, static_cast<int>(v0 - grow)),
+                      std::min(W, static_cast<int>(u1 + grow) + 1),
+                      std::min(H, static_cast<int>(v1 + grow) + 1)});
+      continue;
+    }
+    const auto m = motion.find(d.id);
+    const Eigen::Vector2d shift = m == motion.end() ? Eigen::Vector2d::Zero() : m->second;
+    const double left = std::clamp(u0 + shift.x() - grow, 0.0, static_cast<double>(W));
+    const double top = std::clamp(v0 + shift.y() - grow, 0.0, static_cast<double>(H));
+    const double right = std::clamp(u1 + shift.x() + grow + 1, 0.0, static_cast<double>(W));
+    const double bottom = std::clamp(v1 + shift.y() + grow + 1, 0.0, static_cast<double>(H));
+    Roi r{static_cast<int>(left) / kTile * kTile, static_cast<int>(top) / kTile * kTile, 0, 0};
+    r.right = std::min(W, r.left + (static_cast<int>(std::ceil(right)) - r.left + kTile - 1) / kTile * kTile);
+    r.bottom = std::min(H, r.top + (static_cast<int>(std::ceil(bottom)) - r.top + kTile - 1) / kTile * kTile);
+    if (r.width() > 0 && r.height() > 0) rois.push_back(r);
   }
   for (bool merged = true; merged;) {
     merged = false;
@@ -305,7 +324,8 @@ std::vector<TagDetection> AprilTagDetector::detect(const vpImage<unsigned char>&
       !roi_tracking || im.last.empty() || im.frames_since_full + 1 >= full_every || im.full_frames_left > 0;
   im.full_frames_left = std::max(0, im.full_frames_left - 1);
   if (!full) {
-    rois = Impl::regionsAround(im.last, 0.5, 16.0, W, H);
+    rois = Impl::regionsAround(im.last, im.motion, predicted_regions, predicted_regions ? 0.25 : 0.5, 16.0,
+                               W, H);
     long area = 0;
     for (const Impl::Roi& r : rois)
       area += static_cast<long>(r.width()) * r.height();
@@ -340,6 +360,18 @@ std::vector<TagDetection> AprilTagDetector::detect(const vpImage<unsigned char>&
   out.erase(std::unique(out.begin(), out.end(),
                         [](const TagDetection& a, const TagDetection& b) { return a.id == b.id; }),
             out.end());
+  // Each tag's motion into this frame, carried on to place its region in the next one (none for a tag
+  // not seen in the last frame).
+  auto centre = [](const TagDetection& d) {
+    return 0.25 * (d.corners[0] + d.corners[1] + d.corners[2] + d.corners[3]);
+  };
+  std::map<int, Eigen::Vector2d> motion;
+  for (const TagDetection& d : out) {
+    const auto before = std::find_if(im.last.begin(), im.last.end(),
+                                     [&](const TagDetection& l) { return l.id == d.id; });
+    if (before != im.last.end()) motion[d.id] = centre(d) - centre(*before);
+  }
+  im.motion = std::move(motion);
   for (const TagDetection& d : out)
     im.previous[d.id] = d.cMo;
   im.last = out;

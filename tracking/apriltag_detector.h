@@ -55,6 +55,13 @@ class AprilTagDetector {
   /// every call searches the whole image.
   bool roi_tracking = false;
   int full_every = 3;  ///< a tag entering the view is found within 3 frames
+  /// With roi_tracking, regions placed where each tag's last motion carries it, grown by a quarter of a
+  /// tag (at least 16 px) rather than half, their corners and sizes on libapriltag's 4 px threshold tiles
+  /// so that a region's tags have the whole image's corners (the half-tag regions, off the tiles, moved
+  /// those of 11-15 % of a video's tags by up to 1 px: AprilTag.PredictedRegionsFindTheWholeImages...).
+  /// `clearview bench track` on the recorded sheet: 0.85 of the half-tag regions' time at the median, the
+  /// same accuracy. Off by default: docs/performance.md says why.
+  bool predicted_regions = false;
   /// Each tag's sides re-fitted on the full-resolution image with bilinear samples (the .cpp says how):
   /// with quad decimation 2, corners as accurate as decimation 1's on rendered frames at less than half its
   /// time (decimation 2 still finds fewer small tags: `clearview bench track`).

@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <memory>
 #include <vector>
 
 namespace clearview {
@@ -173,6 +174,79 @@ TEST(AprilTag, AVideoFindsATagEnteringTheViewWithinThreeFrames) {
   }
   std::printf("%zu new tags found after at most %d frames\n", new_ids.size(), worst);
   EXPECT_LE(worst, 3);
+}
+
+TEST(AprilTag, PredictedRegionsFindTheWholeImagesTagsAndCorners) {
+  // A video in which the camera circles the table-top objects, faster than the tracker's own test, and
+  // swings its view up and back. Against the whole-image search of the same frames, the predicted regions
+  // (on the threshold tiles) give the very same corners for nearly every tag (measured: 99.5-99.8 %), and
+  // lose about as many tags as the half-tag regions do (21 of about 1000 against 19-20), each found back
+  // within 3 frames. The half-tag regions, off the tiles, move the corners of 11-15 % of the tags, by up to
+  // 1 px.
+  const Scene scene = loadScene(test::kData + "/scenes/tabletop.json");
+  for (const double noise : {0.0, 3.0}) {
+    SceneRenderer::Config rc;
+    rc.noise_sigma = noise;
+    SceneRenderer renderer(test::webcam(), scene.family, rc);
+    for (const auto& [role, where] : std::vector<std::pair<ObjectRole, Eigen::Vector3d>>{
+             {ObjectRole::goal, {0.40, 0.10, 0.02}}, {ObjectRole::occluder, {0.44, 0.19, 0.06}}}) {
+      const SceneObject& o = *scene.find(role);
+      renderer.setPose(renderer.addObject(o.model, o.tags), test::at(where));
+    }
+    const std::map<int, double> sizes = test::tagSizes(scene);
+    auto detector = [&](bool video, bool predicted) {
+      auto d = std::make_unique<AprilTagDetector>("36h11", 0.03, test::webcam(), sizes);
+      d->roi_tracking = video;
+      d->predicted_regions = predicted;
+      return d;
+    };
+    struct Tally {
+      int found = 0, identical = 0, lost = 0, longest_loss = 0;
+      std::map<int, int> losing;  // tag id -> frames in a row the whole image found it and this did not
+    };
+    const auto whole = detector(false, false);
+    const auto predicted = detector(true, true), halves = detector(true, false);
+    Tally tp, th;
+    const int frames = 120;
+    for (int k = 0; k < frames; ++k) {
+      const double a = 2.0 * M_PI * k / frames;
+      const Eigen::Vector3d centre(0.42, 0.14, 0.04);
+      const Eigen::Vector3d eye = centre + Eigen::Vector3d(0.3 * std::cos(a), 0.3 * std::sin(a), 0.3);
+      const Eigen::Vector3d target = centre + Eigen::Vector3d(0, 0, 0.25 * std::max(0.0, std::sin(3 * a)));
+      vpImage<unsigned char> I;
+      renderer.render(test::lookAt(eye, target), I);
+      const std::vector<TagDetection> w = whole->detect(I);
+      for (auto [regions, t] : {std::make_pair(predicted.get(), &tp), std::make_pair(halves.get(), &th)}) {
+        const std::vector<TagDetection> r = regions->detect(I);
+        std::map<int, int> losing;
+        for (const TagDetection& d : w) {
+          const auto in = std::find_if(r.begin(), r.end(), [&](const TagDetection& o) { return o.id == d.id; });
+          if (in == r.end()) {
+            ++t->lost;
+            losing[d.id] = t->losing[d.id] + 1;
+            t->longest_loss = std::max(t->longest_loss, losing[d.id]);
+            continue;
+          }
+          ++t->found;
+          double moved = 0;
+          for (size_t c = 0; c < 4; ++c)
+            moved = std::max(moved, (in->corners[c] - d.corners[c]).norm());
+          t->identical += moved < 1e-3;  // libapriltag keeps corners in floats: 3e-5 px at 640 px
+        }
+        t->losing = losing;
+      }
+    }
+    for (const auto& [name, t] : {std::make_pair("predicted", &tp), std::make_pair("half-tag", &th)})
+      std::printf(
+          "noise %.0f, %s regions: %d tags found as in the whole image, %d of them with the same corners; "
+          "%d lost, each found back within %d frames\n",
+          noise, name, t->found, t->identical, t->lost, t->longest_loss + 1);
+    EXPECT_GT(tp.found, 4 * frames) << "the video must show several tags in most frames";
+    EXPECT_GE(tp.identical, 0.99 * tp.found) << "noise " << noise;
+    EXPECT_LT(th.identical, 0.95 * th.found) << "noise " << noise << ": half-tag regions, off the tiles";
+    EXPECT_LE(tp.lost, 1.25 * th.lost + 2) << "noise " << noise;
+    EXPECT_LE(tp.longest_loss + 1, 3) << "noise " << noise;
+  }
 }
 
 TEST(AprilTag, TwoThreadsFindWhatOneFinds) {
