@@ -324,8 +324,8 @@ std::vector<TagDetection> AprilTagDetector::detect(const vpImage<unsigned char>&
       !roi_tracking || im.last.empty() || im.frames_since_full + 1 >= full_every || im.full_frames_left > 0;
   im.full_frames_left = std::max(0, im.full_frames_left - 1);
   if (!full) {
-    rois = Impl::regionsAround(im.last, im.motion, predicted_regions, predicted_regions ? 0.25 : 0.5, 16.0,
-                               W, H);
+    rois = Impl::regionsAround(im.last, im.motion, predicted_regions, predicted_regions ? 0.25 : 0.5, 16.0, W,
+                               H);
     long area = 0;
     for (const Impl::Roi& r : rois)
       area += static_cast<long>(r.width()) * r.height();
@@ -367,8 +367,8 @@ std::vector<TagDetection> AprilTagDetector::detect(const vpImage<unsigned char>&
   };
   std::map<int, Eigen::Vector2d> motion;
   for (const TagDetection& d : out) {
-    const auto before = std::find_if(im.last.begin(), im.last.end(),
-                                     [&](const TagDetection& l) { return l.id == d.id; });
+    const auto before =
+        std::find_if(im.last.begin(), im.last.end(), [&](const TagDetection& l) { return l.id == d.id; });
     if (before != im.last.end()) motion[d.id] = centre(d) - centre(*before);
   }
   im.motion = std::move(motion);

@@ -220,7 +220,8 @@ TEST(AprilTag, PredictedRegionsFindTheWholeImagesTagsAndCorners) {
         const std::vector<TagDetection> r = regions->detect(I);
         std::map<int, int> losing;
         for (const TagDetection& d : w) {
-          const auto in = std::find_if(r.begin(), r.end(), [&](const TagDetection& o) { return o.id == d.id; });
+          const auto in =
+              std::find_if(r.begin(), r.end(), [&](const TagDetection& o) { return o.id == d.id; });
           if (in == r.end()) {
             ++t->lost;
             losing[d.id] = t->losing[d.id] + 1;
