@@ -186,6 +186,7 @@ void RunVision::advance(double t, double dt, const DualArmModel& world, const Du
     return;
   }
   if (t + 1e-12 >= v.next_frame) v.capture(t, world, belief);
+  stopStaleVelocities(v.current, t);  // an object held unseen stands still past its velocity's horizon
   if (v.have_observation) propagate(sc, model, v.poses, v.current, previous, t, dt);
   while (!v.in_flight.empty() && v.in_flight.front().time + v.latency <= t + 1e-12) {
     Frame& f = v.in_flight.front();

@@ -245,7 +245,10 @@ class RenderedVision final : public VisionSource {
     Observation obs = toObservation(scene_, r.estimates, camera_, t);
     int k = 0;
     for (size_t i = 0; i < scene_.objects.size(); ++i)
-      if (scene_.objects[i].role == ObjectRole::occluder) obs.occluders[k++].velocity = motion_[i].velocity();
+      if (scene_.objects[i].role == ObjectRole::occluder) {
+        obs.occluders[k].velocity = motion_[i].velocity();
+        obs.occluders[k++].velocity_horizon_s = motion_[i].window();
+      }
     frame = obs;
   }
 

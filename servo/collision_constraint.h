@@ -74,6 +74,9 @@ struct CollisionObject {
   double radius = 0.0;                               ///< bounding sphere about centre
   Eigen::Vector3d box_min = Eigen::Vector3d::Zero(), box_max = Eigen::Vector3d::Zero();  ///< axis-aligned box
   Eigen::Vector3d velocity = Eigen::Vector3d::Zero();
+  /// While no pose comes, how much longer (s) `velocity` carries the object on (ObservedOccluder::
+  /// velocity_horizon_s, counted from its last placement).
+  double velocity_left_s = INFINITY;
   bool goal = false;  ///< the goal: the tool arm's last link may touch it (grasping)
   /// Sets centre, radius and the box from the points.
   void seal();

@@ -326,12 +326,16 @@ void ServoFeatures::updateSolids(const DualArmModel& model, const CameraIntrinsi
     if (o.solid.count > 0) {
       place(o.solid, c);
       c.velocity = o.velocity;
+      c.velocity_left_s = o.velocity_horizon_s;
     } else {
       // No pose now (never found, or lost): the object stays where it was last placed, moving at its last
-      // known velocity, so that an arm does not run into what the camera no longer sees. (Never placed: no
-      // shape; docs/collision.md says what the robot may do near space it has not seen.)
+      // known velocity for as long as that velocity may be carried, so that an arm does not run into what
+      // the camera no longer sees. (Never placed: no shape; docs/collision.md says what the robot may do
+      // near space it has not seen.)
+      const double carried = std::clamp(c.velocity_left_s, 0.0, dt);
+      c.velocity_left_s -= carried;
       for (int i = 0; i < c.count; ++i)
-        c.points[i] += c.velocity * dt;
+        c.points[i] += c.velocity * carried;
     }
     c.seal();
   }

@@ -163,6 +163,13 @@ void mergeObject(const std::array<ObservedPoint, N>& fresh, int fresh_count, dou
 
 }  // namespace
 
+void stopStaleVelocities(Observation& current, double now) {
+  for (int k = 0; k < current.occluder_count; ++k) {
+    ObservedOccluder& o = current.occluders[static_cast<size_t>(k)];
+    if (now - o.time > o.velocity_horizon_s) o.velocity.setZero();
+  }
+}
+
 void mergeObservation(const Observation& fresh, double lost_timeout, const Expected& expected,
                       Observation& current) {
   const double t = fresh.time;
@@ -183,6 +190,7 @@ void mergeObservation(const Observation& fresh, double lost_timeout, const Expec
                 o.lost);
     if (found) {
       o.velocity = in.velocity;
+      o.velocity_horizon_s = in.velocity_horizon_s;
       o.solid = in.solid;
     } else if (o.lost) {
       o.solid.count = 0;  // no pose: the safety layer keeps its own memory of the object

@@ -85,6 +85,10 @@ struct Expected {
   }
 };
 
+/// An occluder held unseen stands still from `now` on once its points are older than its velocity's
+/// horizon (ObservedOccluder::velocity_horizon_s): its velocity is zeroed until it is found again.
+void stopStaleVelocities(Observation& current, double now);
+
 /// Merges one frame's measurements (`fresh`, already moved to the present; `fresh.time` is its capture
 /// time) into `current`, whose points the caller keeps propagating with the camera's motion:
 /// - an object found in the frame replaces its points;

@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 
 #include <array>
+#include <cmath>
 #include <string>
 
 namespace clearview {
@@ -74,6 +75,11 @@ struct ObservedOccluder {
   bool lost = false;
   /// The object's linear velocity in the base frame when known (eq. 11's object terms), else zero.
   Eigen::Vector3d velocity = Eigen::Vector3d::Zero();
+  /// How long past the points' capture the velocity may carry the object on while it is not seen (s):
+  /// unbounded for a known motion; an estimate's window for an estimated one (an estimate from noisy
+  /// poses of a box at rest is not zero, and carried on for seconds it moved the believed box into the
+  /// tool's gripper: docs/decisions.md).
+  double velocity_horizon_s = INFINITY;
 };
 
 /// The latest measurements, stamped with the time of the image they come from. An object the tracker did

@@ -169,6 +169,44 @@ TEST(CollisionWorld, TheConstraintKeepsTheWholeBoxWhenPartOfItLeavesTheView) {
     EXPECT_NEAR((context.features.collision_objects[0].points[k] - box_b[k]).norm(), 0.0, 1e-12) << k;
 }
 
+/// A box lost with an estimated velocity moves on at it for the velocity's horizon only, then stands: a
+/// velocity estimated from noisy poses of a box at rest (rendered vision) is not zero, and carried on for
+/// as long as the box stayed unseen it moved the believed box 2 cm into the tool's gripper (before this,
+/// noisy-features with rendered vision, seed 14: 480 QP fallbacks, 65 with the horizon). A known motion
+/// (no horizon) is carried on for as long as the box is unseen.
+TEST(CollisionWorld, ALostBoxMovesOnAtItsEstimatedVelocityForItsHorizonOnly) {
+  DualArmModel model = DualArmModel::load(test::yumiModelFile());
+  model.update(test::scenarioJoints(), JointVector::Zero());
+  ControllerConfig config;
+  config.collision_config.enabled = true;
+  const Eigen::Vector3d velocity(0.02, -0.01, 0.0);  // m/s, base frame
+  for (const double horizon : {0.5, static_cast<double>(INFINITY)}) {
+    ServoContext context(model, test::testCamera(), config);
+    const Eigen::Isometry3d bMc = context.model.bMc();
+    Observation obs;
+    obs.occluder_count = 1;
+    ObservedOccluder& o = obs.occluders[0];
+    o.solid.count = 8;
+    for (int k = 0; k < 8; ++k)
+      o.solid.points_c[k] = Eigen::Vector3d(k & 1 ? 0.03 : -0.03, k & 2 ? 0.03 : -0.03, k & 4 ? 0.45 : 0.40);
+    o.velocity = velocity;
+    o.velocity_horizon_s = horizon;
+    context.updateFeatures(obs);
+    const Eigen::Vector3d placed = context.features.collision_objects[0].points[0];
+    EXPECT_NEAR((placed - bMc * o.solid.points_c[0]).norm(), 0.0, 1e-12);
+    Observation lost = obs;
+    lost.occluders[0].solid.count = 0;
+    lost.occluders[0].lost = true;
+    const int ticks = 500;  // 2 s at the default period
+    for (int i = 0; i < ticks; ++i)
+      context.updateFeatures(lost);
+    const double carried = std::min(horizon, ticks * context.features.dt);
+    EXPECT_NEAR((context.features.collision_objects[0].points[0] - (placed + velocity * carried)).norm(), 0.0,
+                1e-9)
+        << "horizon " << horizon;
+  }
+}
+
 }  // namespace
 }  // namespace clearview
 

@@ -157,6 +157,32 @@ TEST(MergeObservation, MissingObjectsAreHeldThenReportedLost) {
   EXPECT_TRUE(current.occluders[0].vertices[0].valid);  // held
 }
 
+TEST(MergeObservation, AnOccluderHeldUnseenStandsStillPastItsVelocitysHorizon) {
+  // Occluder 0's velocity is an estimate good for 0.5 s, occluder 1's a known motion (no horizon). Held
+  // unseen (not expected in view, so never lost), the first stands still once its points are older than
+  // 0.5 s, the second moves on; found again, the first takes its new velocity.
+  Expected hidden;
+  hidden.occluders[0] = hidden.occluders[1] = false;
+  Observation first = frame(0.0, true, true, true);
+  first.occluders[0].velocity_horizon_s = 0.5;
+  Observation current;
+  mergeObservation(first, 0.2, hidden, current);
+  mergeObservation(frame(0.3, true, false, false), 0.2, hidden, current);
+  stopStaleVelocities(current, 0.45);
+  EXPECT_DOUBLE_EQ(current.occluders[0].velocity.x(), 0.01);  // 0.45 s old: still carried
+  stopStaleVelocities(current, 0.55);
+  EXPECT_TRUE(current.occluders[0].vertices[0].valid);  // held, not lost
+  EXPECT_FALSE(current.occluders[0].lost);
+  EXPECT_EQ(current.occluders[0].velocity, Eigen::Vector3d::Zero());
+  EXPECT_DOUBLE_EQ(current.occluders[1].velocity.x(), 0.02);
+  Observation again = frame(0.6, true, true, true);
+  again.occluders[0].velocity = Eigen::Vector3d(0.03, 0, 0);
+  again.occluders[0].velocity_horizon_s = 0.5;
+  mergeObservation(again, 0.2, hidden, current);
+  stopStaleVelocities(current, 0.61);
+  EXPECT_DOUBLE_EQ(current.occluders[0].velocity.x(), 0.03);
+}
+
 TEST(MergeObservation, EachOccluderIsHeldAndLostOnItsOwn) {
   Observation current;
   mergeObservation(frame(0.0, true, true, true), 0.5, Expected(), current);
