@@ -47,6 +47,7 @@ std::vector<KeySpec> scenarioKeys() {
       choiceKey("vision.renderer", {"scanline", "visp"}),
       numberKey("vision.quad_sigma", 0, 10),
       choiceKey("vision.roi_tracking", {"on", "off"}),
+      choiceKey("vision.predicted_regions", {"on", "off"}),
       choiceKey("vision.refine_edges", {"on", "off"}),
       integerKey("vision.full_search_every", 1, 1000),
       integerKey("vision.detector_threads", 1, 8),
@@ -193,6 +194,8 @@ void readVision(const Settings& s, Scenario& sc) {
   if (s.has("vision.quad_decimate")) sc.tracker.quad_decimate = schema.number(s, "vision.quad_decimate");
   if (s.has("vision.quad_sigma")) sc.tracker.quad_sigma = schema.number(s, "vision.quad_sigma");
   sc.tracker.roi_tracking = !s.has("vision.roi_tracking") || schema.choice(s, "vision.roi_tracking") == "on";
+  sc.tracker.predicted_regions =
+      s.has("vision.predicted_regions") && schema.choice(s, "vision.predicted_regions") == "on";
   if (s.has("vision.full_search_every"))
     sc.tracker.full_search_every = static_cast<int>(schema.integer(s, "vision.full_search_every"));
   sc.tracker.refine_edges = s.has("vision.refine_edges") && schema.choice(s, "vision.refine_edges") == "on";

@@ -38,6 +38,7 @@ ObjectTracker::ObjectTracker(const Scene& scene, const CameraIntrinsics& camera,
   detector_.setRefineEdges(config.refine_edges);
   detector_.setThreads(config.detector_threads);
   detector_.roi_tracking = config.roi_tracking;
+  detector_.predicted_regions = config.predicted_regions;
   detector_.full_every = config.full_search_every;
   model_tracking_.assign(scene_.objects.size(), false);
   frames_without_tags_.assign(scene_.objects.size(), 0);

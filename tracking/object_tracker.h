@@ -43,7 +43,8 @@ class ObjectTracker {
     int detector_threads = 1;    ///< AprilTagDetector::setThreads
     /// The images are a video: search for tags around the last frame's (AprilTagDetector::roi_tracking).
     bool roi_tracking = false;
-    int full_search_every = 3;  ///< ... with a whole-image pass every this many frames (full_every)
+    bool predicted_regions = false;  ///< ... placed and laid as AprilTagDetector::predicted_regions says
+    int full_search_every = 3;       ///< ... with a whole-image pass every this many frames (full_every)
     /// An object whose tags fit their pose worse than this (px RMS) is not found (a wrong or mixed-up tag).
     double max_reprojection_px = 3.0;
     bool model_tracking = false;  ///< follow each object with vpMbGenericTracker between tag detections

@@ -103,6 +103,18 @@ TEST(ScenarioSchema, RefusesWhatItDoesNotDeclareOrAllowNamingKeyAndValue) {
   EXPECT_EQ(checkError({"duration=12", "controller.fov_margin=25"}), "");
 }
 
+TEST(ScenarioSchema, TheVideoSearchsKeysReachTheTracker) {
+  const std::string file = test::dataFile("scenarios/reach-behind-occluder.ini");
+  const Scenario by_default = loadScenario(file, {});
+  EXPECT_TRUE(by_default.tracker.roi_tracking);
+  EXPECT_FALSE(by_default.tracker.predicted_regions);
+  const Scenario predicted =
+      loadScenario(file, {"vision.predicted_regions=on", "vision.full_search_every=5"});
+  EXPECT_TRUE(predicted.tracker.predicted_regions);
+  EXPECT_EQ(predicted.tracker.full_search_every, 5);
+  EXPECT_THROW(loadScenario(file, {"vision.predicted_regions=maybe"}), SettingsError);
+}
+
 TEST(ScenarioSchema, NamesAMissingRequiredKeyWithWhatItTakes) {
   Settings s;
   s.set("duration=5");
