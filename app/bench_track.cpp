@@ -279,6 +279,25 @@ std::vector<Eigen::Isometry3d> benchViewpoints(size_t n) {
   return wMc;
 }
 
+/// A video of n frames: the camera circles the table-top objects once at 30 cm, 30 cm up, its view
+/// swinging up off them and back three times (AprilTag.PredictedRegionsFindTheWholeImagesTagsAndCorners'
+/// video): how the video searches fare when the tags move from frame to frame.
+std::vector<Eigen::Isometry3d> benchVideo(size_t n) {
+  std::vector<Eigen::Isometry3d> wMc(n);
+  const Eigen::Vector3d centre(0.42, 0.14, 0.04);
+  for (size_t i = 0; i < n; ++i) {
+    const double a = 2.0 * M_PI * static_cast<double>(i) / static_cast<double>(n);
+    const Eigen::Vector3d eye = centre + Eigen::Vector3d(0.3 * std::cos(a), 0.3 * std::sin(a), 0.3);
+    const Eigen::Vector3d target = centre + Eigen::Vector3d(0, 0, 0.25 * std::max(0.0, std::sin(3 * a)));
+    const Eigen::Vector3d z = (target - eye).normalized();
+    const Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitZ()).normalized();
+    wMc[i].setIdentity();
+    wMc[i].linear() << x, z.cross(x), z;
+    wMc[i].translation() = eye;
+  }
+  return wMc;
+}
+
 /// The RMS (px) of the found tags' corners from the exact ones (their world corners projected), and how
 /// many tags were found.
 double cornerRms(const std::vector<std::vector<Found>>& found,
@@ -326,8 +345,12 @@ void benchRendered(bool json, nlohmann::json& j) {
         "Rendered table-top frames (synthetic camera, 640x480, 20 viewpoints, 3 passes; %zu tags in the "
         "scene):\n",
         world_corners.size());
-  for (const auto& [noise, blur] :
-       std::vector<std::pair<double, double>>{{0, 0}, {3, 0}, {3, 0.7}, {8, 1.5}}) {
+  struct Level {
+    double noise, blur;
+    bool video;
+  };
+  for (const auto& [noise, blur, video] :
+       std::vector<Level>{{0, 0, false}, {3, 0, false}, {3, 0.7, false}, {8, 1.5, false}, {3, 0, true}}) {
     SceneRenderer::Config rc;
     rc.noise_sigma = noise;
     rc.blur_sigma_px = blur;
@@ -336,16 +359,18 @@ void benchRendered(bool json, nlohmann::json& j) {
       const SceneObject& o = *scene.find(role);
       renderer.setPose(renderer.addObject(o.model, o.tags), wMo);
     }
-    const std::vector<Eigen::Isometry3d> wMc = benchViewpoints(20);
+    const std::vector<Eigen::Isometry3d> wMc = video ? benchVideo(120) : benchViewpoints(20);
     std::vector<vpImage<unsigned char>> frames(wMc.size());
     for (size_t i = 0; i < frames.size(); ++i)
       renderer.render(wMc[i], frames[i]);
-    if (!json) std::printf(" noise sigma %.0f, blur %.1f px:\n", noise, blur);
+    if (!json)
+      std::printf(" noise sigma %.0f, blur %.1f px%s:\n", noise, blur,
+                  video ? ", a video of 120 frames circling the objects (1 pass)" : "");
     char level[64];
-    std::snprintf(level, sizeof level, "rendered_noise_%.0f_blur_%.1f", noise, blur);
-    const std::vector<Contender> all = contenders(scene.family, cam, sizes, 0.03, false);
+    std::snprintf(level, sizeof level, "rendered_%snoise_%.0f_blur_%.1f", video ? "video_" : "", noise, blur);
+    const std::vector<Contender> all = contenders(scene.family, cam, sizes, 0.03, video);
     std::vector<std::vector<std::vector<Found>>> found_by;
-    const std::vector<Timing> times = timeAll(all, frames, 3, found_by);
+    const std::vector<Timing> times = timeAll(all, frames, video ? 1 : 3, found_by);
     const double visp_p50 = times[0].p50;
     for (size_t ci = 0; ci < all.size(); ++ci) {
       const Contender& c = all[ci];

@@ -27,7 +27,10 @@ namespace {
 constexpr int kNoiseSpanFactor = 3;
 
 /// The grey-level span of image noise: over 4x4 tiles (apriltag's threshold tiles; every other one), the
-/// median of max - min. Flat surfaces fill most tiles, so edges hardly move the median.
+/// median of max - min. Flat surfaces fill most tiles, so edges hardly move the median. Tiles that reach
+/// black (0) or white (255) are left out: clipped, their noise is cut, and where they filled most of the
+/// image (the synthetic camera's black beyond the table) the span came out low, the quad threshold let the
+/// table's noise through, and a frame took twice as long (`clearview bench track`, the rendered video).
 int noiseSpan(const vpImage<unsigned char>& I) {
   const unsigned W = I.getWidth(), H = I.getHeight();
   std::array<long, 256> histogram{};
@@ -40,6 +43,7 @@ int noiseSpan(const vpImage<unsigned char>& I) {
           lo = std::min(lo, I[r][c]);
           hi = std::max(hi, I[r][c]);
         }
+      if (lo == 0 || hi == 255) continue;
       ++histogram[hi - lo];
       ++tiles;
     }
