@@ -175,6 +175,7 @@ void RunVision::advance(double t, double dt, const DualArmModel& world, const Du
   v.poses.push(t, model.bMc());
   const double previous = v.last_t;
   v.last_t = t;
+  stopStaleVelocities(v.current, t);  // an object held unseen stands still past its velocity's horizon
   if (!v.source->simulated()) {
     if (v.have_observation) propagate(sc, model, v.poses, v.current, previous, t, dt);
     if (auto fresh = v.source->poll()) {
@@ -186,7 +187,6 @@ void RunVision::advance(double t, double dt, const DualArmModel& world, const Du
     return;
   }
   if (t + 1e-12 >= v.next_frame) v.capture(t, world, belief);
-  stopStaleVelocities(v.current, t);  // an object held unseen stands still past its velocity's horizon
   if (v.have_observation) propagate(sc, model, v.poses, v.current, previous, t, dt);
   while (!v.in_flight.empty() && v.in_flight.front().time + v.latency <= t + 1e-12) {
     Frame& f = v.in_flight.front();

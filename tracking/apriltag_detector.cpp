@@ -21,17 +21,14 @@ extern "C" {
 namespace clearview {
 namespace {
 
-/// min_white_black_diff = this times noiseSpan (clamped to 5..60). The span of 16 Gaussian samples is about
-/// 3.5 sigma, so about 10 at sigma = 3, where a minimum of 30 was the smallest as fast as a clean image
+/// min_white_black_diff = this times imageNoiseSpan (clamped to 5..60). The span of 16 Gaussian samples is
+/// about 3.5 sigma, so about 10 at sigma = 3, where a minimum of 30 was the smallest as fast as a clean image
 /// (measured: 20 took 8.6 ms, 30 2.2 ms); 60 still keeps tags of 60 grey levels' contrast.
 constexpr int kNoiseSpanFactor = 3;
 
-/// The grey-level span of image noise: over 4x4 tiles (apriltag's threshold tiles; every other one), the
-/// median of max - min. Flat surfaces fill most tiles, so edges hardly move the median. Tiles that reach
-/// black (0) or white (255) are left out: clipped, their noise is cut, and where they filled most of the
-/// image (the synthetic camera's black beyond the table) the span came out low, the quad threshold let the
-/// table's noise through, and a frame took twice as long (`clearview bench track`, the rendered video).
-int noiseSpan(const vpImage<unsigned char>& I) {
+}  // namespace
+
+int imageNoiseSpan(const vpImage<unsigned char>& I) {
   const unsigned W = I.getWidth(), H = I.getHeight();
   std::array<long, 256> histogram{};
   long tiles = 0;
@@ -52,6 +49,8 @@ int noiseSpan(const vpImage<unsigned char>& I) {
     if ((below += histogram[static_cast<size_t>(span)]) * 2 >= tiles) return span;
   return 0;
 }
+
+namespace {
 
 /// The pose of a square tag of side `size` (corners in ViSP's order, object frame z = 0) from its corners
 /// in normalised image coordinates: the plane-to-image homography (DLT with h33 = 1) decomposed, its
@@ -338,7 +337,7 @@ std::vector<TagDetection> AprilTagDetector::detect(const vpImage<unsigned char>&
   }
   // A tile of the quad threshold counts as an edge only where its grey levels span more than noise does
   // (apriltag's default of 5 lets every noisy tile through: 10 times slower at sigma = 3, same tags).
-  im.detector->qtp.min_white_black_diff = std::clamp(kNoiseSpanFactor * noiseSpan(image), 5, 60);
+  im.detector->qtp.min_white_black_diff = std::clamp(kNoiseSpanFactor * imageNoiseSpan(image), 5, 60);
   std::vector<TagDetection> found;
   if (full) {
     im.detectIn(image, {0, 0, W, H}, found);

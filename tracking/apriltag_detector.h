@@ -75,6 +75,14 @@ class AprilTagDetector {
   std::unique_ptr<Impl> impl_;
 };
 
+/// The grey-level span of image noise: over 4x4 tiles (apriltag's threshold tiles; every other one), the
+/// median of max - min. Flat surfaces fill most tiles, so edges hardly move the median. Tiles that reach
+/// black (0) or white (255) are left out: clipped, their noise is cut, and where they filled most of the
+/// image (the synthetic camera's black beyond the table) the span came out low, the quad threshold let the
+/// table's noise through, and a frame took twice as long (`clearview bench track`, the rendered video).
+/// (The quad threshold's contrast floor is 3 times this, clamped to 5..60.)
+int imageNoiseSpan(const vpImage<unsigned char>& image);
+
 /// Tag poses in the format of ViSP's recorded data (visp-images-data AprilTag/ground_truth_pose.txt): per
 /// tag a name ending in "_<id>", then tx ty tz θux θuy θuz (m, rad). Throws std::runtime_error naming the
 /// file when it cannot be read or holds no pose.

@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <random>
 #include <vector>
 
 namespace clearview {
@@ -248,6 +249,29 @@ TEST(AprilTag, PredictedRegionsFindTheWholeImagesTagsAndCorners) {
     EXPECT_LE(tp.lost, 1.25 * th.lost + 2) << "noise " << noise;
     EXPECT_LE(tp.longest_loss + 1, 3) << "noise " << noise;
   }
+}
+
+TEST(AprilTag, TheNoiseSpanIsTheUnclippedPartsNoise) {
+  // 60 % of the image black, its noise cut at 0 (the synthetic camera's black beyond the table), the rest
+  // grey with the same Gaussian noise: the span is the grey part's, as on an all-grey image (10). Counting
+  // the clipped tiles gave 7, a contrast floor the grey part's noise passed, and frames that
+  // took twice as long (bench track's rendered video).
+  std::mt19937 rng(7);
+  std::normal_distribution<double> noise(0.0, 3.0);
+  auto pixel = [&](double level) {
+    return static_cast<unsigned char>(std::clamp(std::lround(level + noise(rng)), 0L, 255L));
+  };
+  vpImage<unsigned char> grey(480, 640), mixed(480, 640);
+  for (unsigned r = 0; r < 480; ++r)
+    for (unsigned c = 0; c < 640; ++c) {
+      grey[r][c] = pixel(120);
+      mixed[r][c] = r < 288 ? pixel(0) : pixel(120);
+    }
+  const int all_grey = imageNoiseSpan(grey), with_black = imageNoiseSpan(mixed);
+  std::printf("noise span: all grey %d, 60 %% clipped black %d\n", all_grey, with_black);
+  EXPECT_GE(all_grey, 8);  // 16 samples of sigma 3 span about 3.5 sigma
+  EXPECT_LE(all_grey, 13);
+  EXPECT_NEAR(with_black, all_grey, 1);
 }
 
 TEST(AprilTag, TwoThreadsFindWhatOneFinds) {
