@@ -40,6 +40,10 @@ struct CollisionConfig {
   /// camera arm moves and gives way, and judged where it stood the way was taken and dropped in turn as it
   /// moved; on is the ablation of docs/collision.md).
   bool slide_camera = false;
+  /// The object the slide goes around: the one the push is blocked by most (its speed into the object times
+  /// the slide's blend at the pair's distance), or, as before (`fastest`, an ablation), the one the push
+  /// goes into fastest wherever it stands within d_i (docs/collision.md, "Which object is gone around").
+  bool slide_fastest = false;
   /// The factor on the tool's image tasks with the arms at d_s (ServoContext::imageRelease()).
   double image_release = 0.0;
   double release_distance = 0.2;  ///< m: the arms' distance below which the release begins

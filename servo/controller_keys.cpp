@@ -188,6 +188,10 @@ std::vector<ControllerKey> safetyKeys() {
       {choiceKey("collision_slide_around", {"on", "off"}), collisionOnOff(&CollisionConfig::slide_around)},
       {range("collision_slide_keep", 0, 10), collision(&CollisionConfig::slide_keep)},
       {choiceKey("collision_slide_camera", {"on", "off"}), collisionOnOff(&CollisionConfig::slide_camera)},
+      {choiceKey("collision_slide_blocking", {"most-blocked", "fastest"}),
+       [](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
+         c.collision_config.slide_fastest = sc.choice(s, k) == "fastest";
+       }},
       {integerKey("collision_arm_pairs_from_link", 1, kArmDof),
        [](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
          c.collision_config.arm_pairs_from_link = static_cast<int>(sc.integer(s, k)) - 1;

@@ -49,7 +49,7 @@ double signedDistance(const Shadow& s, const Eigen::Vector2d& x, Eigen::Vector2d
 }
 
 /// One tick's search for the way round: the push's frame (u along it, e1 and e2 across), the tool's
-/// contacts, the one the push goes into fastest, and the shadows built so far.
+/// contacts, the one that blocks the push most, and the shadows built so far.
 class WaySearch {
  public:
   enum class Result { nothing, no_way, found };
@@ -78,6 +78,10 @@ class WaySearch {
   /// The velocity along the way: the blocked speed, blended in over the influence distance (nothing at
   /// d_i, all of it at d_s).
   Eigen::Vector3d blended(const Eigen::Vector2d& dir) const;
+  /// The share of a pair's blocked speed the slide takes over at this distance: 0 at d_i, 1 at d_s.
+  double blendWeight(double distance) const {
+    return std::clamp((config_.influence - distance) / (config_.influence - config_.security), 0.0, 1.0);
+  }
 
  private:
   bool makeShadow(const CollisionPairState& pair, Shadow& s) const;
@@ -95,22 +99,37 @@ class WaySearch {
   const Eigen::Vector3d v_, u_, e1_, e2_;
   std::array<int, kMaxShadows> contacts_{};
   int contact_count_ = 0, blocking_pair_ = -1;
-  double blocked_ = 0.0;
+  double blocked_ = 0.0;  ///< the blocking pair's speed into its object
   std::array<Shadow, kMaxShadows> shadows_;
   int count_ = 0;
 };
 
 bool WaySearch::findBlocking() {
-  // The one the push goes into fastest is the one to get around.
+  // The object the push is blocked by most is the one to get around: each pair's speed into it, blended as
+  // the slide blends it in (nothing at d_i, all of it at d_s). By the speed alone, a box 5 cm off that the
+  // push heads for squarely won over the box the fingers were held at, and the way round the far one
+  // cancelled the operator's push along the near one's face (cluttered case 76, held for 26 s). Of that
+  // object's pairs, the one pushed into fastest gives the shadow, as it does with one object.
+  int object = -1;
+  double most = 0.0;
   for (int k = 0; k < collision_.toolContactPairs() && contact_count_ < kMaxShadows; ++k) {
     const CollisionPairState& pair = pairs_[k];
     if (pair.row < 0 || pair.kind != CollisionPairKind::object || pair.second >= collision_.objectCount())
       continue;
     contacts_[contact_count_++] = k;
+    const double blocked = -v_.dot(pair.normal) * (config_.slide_fastest ? 1.0 : blendWeight(pair.distance));
+    if (blocked > most) {
+      most = blocked;
+      object = pair.second;
+    }
+  }
+  if (object < 0) return false;
+  for (int i = 0; i < contact_count_; ++i) {
+    const CollisionPairState& pair = pairs_[contacts_[i]];
     const double into = -v_.dot(pair.normal);  // the commanded speed into the object
-    if (into > blocked_) {
+    if (pair.second == object && into > blocked_) {
       blocked_ = into;
-      blocking_pair_ = k;
+      blocking_pair_ = contacts_[i];
     }
   }
   return blocking_pair_ >= 0;
@@ -277,10 +296,7 @@ void WaySearch::keepLastWay(const Eigen::Vector3d& last_way, Eigen::Vector2d& di
 }
 
 Eigen::Vector3d WaySearch::blended(const Eigen::Vector2d& dir) const {
-  const double distance = pairs_[blocking_pair_].distance;
-  const double w =
-      std::clamp((config_.influence - distance) / (config_.influence - config_.security), 0.0, 1.0);
-  return w * blocked_ * (dir.x() * e1_ + dir.y() * e2_);
+  return blendWeight(pairs_[blocking_pair_].distance) * blocked_ * (dir.x() * e1_ + dir.y() * e2_);
 }
 
 }  // namespace

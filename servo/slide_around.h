@@ -19,8 +19,9 @@ struct SlideMemory {
 
 /// The velocity (base frame, m/s) to add to the operator's TCP velocity `v` so that the part of it that
 /// pushes into an object the tool arm touches (a row of `collision` at its last apply()) takes the tool
-/// around the object instead, towards the nearest edge of the outline (seen along `v`) of the object pushed
-/// into fastest. When that way leads into another object (a gap narrower than the
+/// around the object instead, towards the nearest edge of the outline (seen along `v`) of the object that
+/// blocks `v` most (the speed into it, blended as below: the one the tool is held at, not one farther off
+/// that `v` heads for more squarely). When that way leads into another object (a gap narrower than the
 /// tool plus 2 d_s), the objects are one obstacle: towards the nearest point across `v` where every tool
 /// capsule with a row clears every object it has a row against by its radius plus d_s. Zero when nothing
 /// blocks `v`; blended in from nothing at d_i to the whole blocked speed at d_s. The table has no way around:

@@ -1194,7 +1194,10 @@ TEST(Liveness, AYieldedApproachHoldsTheSlidingToolUnlessTheStallIsJudged) {
       // The hand's orientation held as when the case was found:
       // released, after the yield 47 ticks of QP fallback.
       "controller.orientation_release_floor=1"};
-  const std::vector<std::string> excused = plus(scene, "controller.stall_release_sliding=off");
+  // The slide going round the object pushed into fastest, as when the case was found (the one blocking the
+  // push most frees it too).
+  const std::vector<std::string> excused = plus(plus(scene, "controller.stall_release_sliding=off"),
+                                                "controller.collision_slide_blocking=fastest");
   const RunSummary held = run("cluttered-table", excused);
   EXPECT_GE(held.control.occlusion_yields, 1);
   EXPECT_FALSE(held.truth->goal_reached);
@@ -1253,9 +1256,12 @@ TEST(Liveness, AToolHeldOffTwoBoxesIsReleasedWhereTheyLetItMove) {
                                           "vision.latency_ms=71.3529",
                                           "vision.noise_px=0.97207",
                                           "seed=74746"};
-  // Excused, and the hand's orientation held (released, that alone frees it too).
+  // Excused, the hand's orientation held, and the slide going round the object pushed into fastest, as when
+  // the case was found (the hand released, or the slide round the object blocking most, frees it too).
   expectHeldOffWith("cluttered-table", scene,
-                    {"controller.stall_release_sliding=off", "controller.orientation_release_floor=1"}, 4000);
+                    {"controller.stall_release_sliding=off", "controller.orientation_release_floor=1",
+                     "controller.collision_slide_blocking=fastest"},
+                    4000);
   expectSafeSuccess(run("cluttered-table", scene));
 }
 
@@ -1343,10 +1349,44 @@ TEST(Slide, TheCameraArmDoesNotTurnTheWayRoundToAndFro) {
                                           "seed=111495"};
   const RunSummary free_way = run("cluttered-table", scene);
   expectSafeSuccess(free_way);
-  // The way judged against the camera arm, and the stall excused while the tool slides, as then (judged
-  // along the surfaces, the default, the release lets the tool go round even with the camera arm judged).
+  // The way judged against the camera arm, the stall excused while the tool slides, and the way round the
+  // object pushed into fastest, as then (judged along the surfaces, the default, the release lets the tool
+  // go round even with the camera arm judged).
   expectHeldOffWith("cluttered-table", scene,
-                    {"controller.collision_slide_camera=on", "controller.stall_release_sliding=off"}, 5000);
+                    {"controller.collision_slide_camera=on", "controller.stall_release_sliding=off",
+                     "controller.collision_slide_blocking=fastest"},
+                    5000);
+}
+
+/// data/sweeps/cluttered.ini, seed 1, case 76: the fingers held at d_s behind the second box, the push (the
+/// operator steering back to the path, +x, and into the box, -y) was turned round the tall box 5 cm off,
+/// which it headed for faster: that way (-x) cancelled the operator's +x along the near box's face, the
+/// tool stood still to the image's border, and S_O held it there for 26 s. Turned round the box that
+/// blocks the push most (its speed into it blended in by distance, the default), the tool goes round the
+/// near box and the goal is reached untouched and unhidden
+/// (CollisionRows.ThePushIsTurnedAroundTheBoxItIsHeldAt checks the rule on its own).
+TEST(Slide, ThePushIsTurnedAroundTheBoxTheToolIsHeldAt) {
+  const std::vector<std::string> scene = {"occluder.position=0.427525 0.19207 0.06",
+                                          "occluder.size=0.0591236 0.0591236 0.141897",
+                                          "occluder2.position=0.348857 0.201648 0.04",
+                                          "occluder2.size=0.0414207 0.062131 0.0828413",
+                                          "occluder3.position=0.450562 0.108704 0.035",
+                                          "occluder3.size=0.0265646 0.0265646 0.0619841",
+                                          "occluder4.position=0.28 0.0213994 0.05",
+                                          "occluder4.size=0.0516959 0.0516959 0.103392",
+                                          "occluder4.velocity=0.0262353 0 0",
+                                          "operator.speed=0.0584567",
+                                          "vision.latency_ms=62.1605",
+                                          "vision.noise_px=1.07926",
+                                          "seed=397515"};
+  const RunSummary held =
+      expectHeldOffWith("cluttered-table", scene, {"controller.collision_slide_blocking=fastest"}, 5000);
+  EXPECT_EQ(held.control.final_state, "O");
+  const RunSummary s = run("cluttered-table", scene);
+  EXPECT_TRUE(s.success());  // reached, never hidden, untouched, within the limits
+  EXPECT_EQ(s.truth->collision_ticks, 0);
+  EXPECT_EQ(s.truth->occluded_ticks, 0);
+  EXPECT_LT(s.control.longest_stall_s, 1.0);
 }
 
 /// Case 91 of the cluttered family (seed 1): with the stall excused while the tool slides (as when it was
@@ -1369,7 +1409,10 @@ TEST(Liveness, TheToolHeldAtDsIsNoStall) {
                                           "vision.latency_ms=46.4829",
                                           "vision.noise_px=0.827718",
                                           "seed=74863"};
-  const std::vector<std::string> excused = plus(scene, "controller.stall_release_sliding=off");
+  // With the slide going round the object pushed into fastest, as when the case was found (round the one
+  // blocking the push most, it is not wedged).
+  const std::vector<std::string> excused = plus(plus(scene, "controller.stall_release_sliding=off"),
+                                                "controller.collision_slide_blocking=fastest");
   const RunSummary s = run("cluttered-table", excused);
   EXPECT_FALSE(s.truth->goal_reached);  // wedged (docs/collision.md)
   EXPECT_GT(s.truth->sliding_ticks, 2500);
@@ -1434,7 +1477,10 @@ TEST(Liveness, TheCameraMakesRoomForAToolHeldAtTheImagesBorder) {
                                           "occluder4.position=0.546718 0.129297 0.099992",
                                           "occluder4.size=0.0405605 0.0623669 0.199984",
                                           "seed=821162"};
-  const std::vector<std::string> off = plus(scene, "controller.release_tool_view=0");
+  // With the slide going round the object pushed into fastest, as when the case was found (round the one
+  // blocking the push most, the tool is not held at the border either).
+  const std::vector<std::string> off =
+      plus(plus(scene, "controller.release_tool_view=0"), "controller.collision_slide_blocking=fastest");
   const RunSummary held = run("reach-behind-low-box", off);
   EXPECT_FALSE(held.truth->goal_reached);
   EXPECT_GT(held.control.longest_stall_s, 5.0);

@@ -140,6 +140,24 @@ class CollisionRows : public ::testing::Test {
   DualArmModel model = DualArmModel::load(test::yumiModelFile());
   std::mt19937 rng{17};
 
+  /// The shipped scenarios' start pose (q_camera, q_tool), at rest.
+  void toStartPose() {
+    JointVector q;
+    q << 0.263, -0.230, 0.010, -0.035, -0.530, 1.420, 0.969, -1.148, -0.736, 1.295, -0.182, 1.150, 1.272,
+        1.045;
+    model.update(q, JointVector::Zero());
+  }
+  /// A box of these half sizes, axis-aligned, about `centre`.
+  static CollisionObject alignedBox(const Eigen::Vector3d& centre, const Eigen::Vector3d& half) {
+    CollisionObject o;
+    for (int k = 0; k < 8; ++k)
+      o.points[o.count++] =
+          centre + Eigen::Vector3d(k & 1 ? half.x() : -half.x(), k & 2 ? half.y() : -half.y(),
+                                   k & 4 ? half.z() : -half.z());
+    o.seal();
+    return o;
+  }
+
   /// A box around a point of the tool arm's capsule `index`, 2-5 cm off it.
   CollisionObject boxNear(const PlacedCapsule& c) {
     std::uniform_real_distribution<double> unit(0, 1);
@@ -407,9 +425,7 @@ TEST_F(CollisionRows, AFastSwingGetsItsRowsInTime) {
 /// other, and the two are one obstacle (the single-box rule fails these two scenes: the tool wedged in the
 /// gap of cluttered-table). Across the push, no faster than it; nothing for a box beside the way.
 TEST_F(CollisionRows, APushIsTurnedTheShortestWayAroundTheBoxes) {
-  JointVector q, qd = JointVector::Zero();
-  q << 0.263, -0.230, 0.010, -0.035, -0.530, 1.420, 0.969, -1.148, -0.736, 1.295, -0.182, 1.150, 1.272, 1.045;
-  model.update(q, qd);
+  toStartPose();
   CollisionConfig config;
   CollisionConstraint constraint("collision", &model, config, 0.004);
   constraint.update();
@@ -424,16 +440,9 @@ TEST_F(CollisionRows, APushIsTurnedTheShortestWayAroundTheBoxes) {
         z_mid = e.z();
       }
   }
-  auto box = [&](double x_centre, double half_x) {
-    CollisionObject o;
-    const Eigen::Vector3d centre(x_centre, y_front + 0.03 + 0.02, z_mid);
-    const Eigen::Vector3d half(half_x, 0.02, 0.15);  // tall: the ways around are to the sides
-    for (int k = 0; k < 8; ++k)
-      o.points[o.count++] =
-          centre + Eigen::Vector3d(k & 1 ? half.x() : -half.x(), k & 2 ? half.y() : -half.y(),
-                                   k & 4 ? half.z() : -half.z());
-    o.seal();
-    return o;
+  auto box = [&](double x_centre, double half_x) {  // tall: the ways around are to the sides
+    return alignedBox(Eigen::Vector3d(x_centre, y_front + 0.03 + 0.02, z_mid),
+                      Eigen::Vector3d(half_x, 0.02, 0.15));
   };
   const Eigen::Vector3d push(0, 0.05, 0);
   std::vector<int> touching;  // capsule indices with a row at the last slide()
@@ -497,15 +506,72 @@ TEST_F(CollisionRows, APushIsTurnedTheShortestWayAroundTheBoxes) {
   EXPECT_EQ(memory.object, -1);
 }
 
+/// The box the tool is held at is the one gone around, not one farther off that the push heads for more
+/// squarely: each pair's speed into its box counts as much as the slide blends it in (all of it at d_s,
+/// nothing at d_i). By the speed alone the far box won, and its way round cancelled the operator's push
+/// along the near box's face: cluttered case 76 (seed 1) stood held for 26 s and missed its goal.
+TEST_F(CollisionRows, ThePushIsTurnedAroundTheBoxItIsHeldAt) {
+  toStartPose();
+  CollisionConfig config;
+  CollisionConstraint constraint("collision", &model, config, 0.004);
+  constraint.update();
+  // The tool arm's front-most point along +y, on the capsule of this radius.
+  Eigen::Vector3d front = Eigen::Vector3d::Constant(-INFINITY);
+  double front_radius = 0.0;
+  for (const PlacedCapsule& c : constraint.capsules()) {
+    if (c.role != ArmRole::tool) continue;
+    for (const Eigen::Vector3d& e : {c.a, c.b})
+      if (e.y() + c.radius > front.y()) {
+        front = e + Eigen::Vector3d(0, c.radius, 0);
+        front_radius = c.radius;
+      }
+  }
+  // A short wall 1.6 cm ahead of the front point, and a box 6 cm off that a push at 45 degrees heads for
+  // squarely (its corner along the push from the capsule's axis end). Both tall: the ways round are to the
+  // sides.
+  const Eigen::Vector3d u = Eigen::Vector3d(1, 1, 0).normalized(), push = 0.05 * u;
+  const Eigen::Vector3d axis_end = front - Eigen::Vector3d(0, front_radius, 0);
+  const double half = 0.02;
+  const std::vector<CollisionObject> objects = {
+      alignedBox(front + Eigen::Vector3d(0.005, 0.016 + 0.005, 0), Eigen::Vector3d(0.025, 0.005, 0.15)),
+      alignedBox(axis_end + (front_radius + 0.06) * u + Eigen::Vector3d(half, half, 0),
+                 Eigen::Vector3d(half, half, 0.15))};
+  constraint.setObjects(objects.data(), static_cast<int>(objects.size()));
+  QpProblem problem(constraint.maxRows());
+  constraint.apply(problem);
+  // Per box: the nearest pair, the fastest push into it, and the most blocked speed (into it, blended).
+  auto blend = [&](double d) {
+    return std::clamp((config.influence - d) / (config.influence - config.security), 0.0, 1.0);
+  };
+  double nearest[2] = {INFINITY, INFINITY}, into[2] = {0, 0}, blocked[2] = {0, 0};
+  for (int k = 0; k < constraint.toolContactPairs(); ++k) {  // the tool arm's pairs with the boxes
+    const CollisionPairState& p = constraint.pairs()[k];
+    if (p.row < 0 || p.kind != CollisionPairKind::object) continue;
+    const double v = -push.dot(p.normal);
+    nearest[p.second] = std::min(nearest[p.second], p.distance);
+    into[p.second] = std::max(into[p.second], v);
+    blocked[p.second] = std::max(blocked[p.second], v * blend(p.distance));
+  }
+  // The scene is what it says: held at the wall, the push into the far box faster.
+  ASSERT_LT(nearest[0], config.security + 0.002);
+  ASSERT_GT(nearest[1], 0.05);
+  ASSERT_LT(nearest[1], config.influence);
+  ASSERT_GT(into[1], into[0] + 0.01);
+  SlideMemory memory;
+  const Eigen::Vector3d s = slideAround(constraint, push, nullptr, &memory);
+  EXPECT_EQ(memory.object, 0) << "the way goes round the box 6 cm off, not the wall the tool is held at";
+  // At the wall's speed into it, all but blended in (the far box's would be under half of it).
+  EXPECT_GT(s.norm(), 0.95 * into[0]) << blocked[1];
+  EXPECT_NEAR(s.dot(push), 0.0, 1e-9);
+}
+
 /// Issue 27: with the tool a few centimetres above the table and a box standing on the table in its way,
 /// the nearest way round the box was often under it, into the table (33 of 60 such scenes). The way is
 /// never downwards now; against a wall on the table, wider and taller than any way round, there is no way:
 /// the slide adds nothing and says so. (With the table left out of the rule, 3 of the 45 boxes are passed
 /// under, into the table.)
 TEST_F(CollisionRows, ThePushIsNeverTurnedIntoTheTable) {
-  JointVector q, qd = JointVector::Zero();
-  q << 0.263, -0.230, 0.010, -0.035, -0.530, 1.420, 0.969, -1.148, -0.736, 1.295, -0.182, 1.150, 1.272, 1.045;
-  model.update(q, qd);
+  toStartPose();
   std::uniform_real_distribution<double> unit(0, 1);
   int turned = 0, walls = 0;
   for (int trial = 0; trial < 60; ++trial) {
