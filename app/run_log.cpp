@@ -90,6 +90,10 @@ std::vector<LogColumn> makeColumns() {
   number("min_arm_distance", "%.4f", [](T k) { return finiteOr(k.out.min_arm_distance, -1.0); });
   number("min_object_distance", "%.4f", [](T k) { return finiteOr(k.out.min_object_distance, -1.0); });
   number("sliding", "%.0f", [](T k) { return k.out.sliding ? 1.0 : 0.0; });
+  // The slide's turn of the push (m/s along the way round, the object gone around: -1 none) and no way round.
+  number("slide_speed", "%.4f", [](T k) { return k.out.slide_speed; });
+  number("slide_object", "%.0f", [](T k) { return static_cast<double>(k.out.slide_object); });
+  number("no_way_round", "%.0f", [](T k) { return k.out.no_way_round ? 1.0 : 0.0; });
   number("true_min_distance", "%.4f", [](T k) { return finiteOr(k.true_min_distance, -1.0); });
   number("collision", "%.0f", [](T k) { return k.collision ? 1.0 : 0.0; });
   // Liveness (docs/fsm.md): the operator commands at least 1 cm/s and the tool moves at under a quarter.

@@ -453,6 +453,8 @@ void RunMcap::Impl::figures(const OutputTick& k) {
   c.set_operator_release(o.operator_release);
   c.set_occlusion_yield(o.occlusion_yield);
   c.set_servo_lag_ms(1000.0 * o.servo_lag_s);
+  c.set_slide_speed(o.slide_speed);
+  c.set_slide_object(o.slide_object);
   write(controller, k.t, c);
 
   clearview::OperatorState op;

@@ -310,8 +310,11 @@ double Controller::shapeReference(const MasterCommand& master, ControlOutput& ou
   if (c.config.collision_config.enabled && c.config.collision_config.slide_around) {
     const auto start = std::chrono::steady_clock::now();
     const Eigen::Matrix3d bRc = c.model.bMc().linear();
-    reference_c += bRc.transpose() *
-                   slideAround(c.constraints.collision, bRc * reference_c, &out.no_way_round, &slide_memory_);
+    const Eigen::Vector3d slide =
+        slideAround(c.constraints.collision, bRc * reference_c, &out.no_way_round, &slide_memory_);
+    reference_c += bRc.transpose() * slide;
+    out.slide_speed = slide.norm();
+    out.slide_object = out.slide_speed > 0.0 ? slide_memory_.object : -1;
     slide_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count();
   }
   c.tasks.tracking.setReference(reference_c);

@@ -94,6 +94,10 @@ struct ControlOutput {
   /// The operator pushes the tool into an object with no way round it clear of the table, the other
   /// objects and the camera arm (CollisionConstraint::slideAround): the tool stops at d_s.
   bool no_way_round = false;
+  /// The slide's turn of the operator's push this tick (slideAround): the speed it added along the way
+  /// round (m/s, 0: none) and the object it goes around (its index in the collision world, -1: none).
+  double slide_speed = 0.0;
+  int slide_object = -1;
   /// Liveness (docs/fsm.md): S_O gave way this tick (no progress, or its time bound), and the operator's
   /// release of the image tasks (1: none; ServoContext::imageRelease).
   bool occlusion_yield = false;

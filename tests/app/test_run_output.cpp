@@ -119,7 +119,8 @@ TEST(LogColumns, HaveUniqueNamesAndEveryRowHasOneFieldPerColumn) {
   for (const LogColumn& c : logColumns())
     EXPECT_TRUE(names.insert(c.name).second) << c.name;
   EXPECT_EQ(names.size(), logColumns().size());
-  for (const char* name : {"t", "state", "q_cam1", "qd_tool7", "true_occlusion_margin", "holding"})
+  for (const char* name : {"t", "state", "q_cam1", "qd_tool7", "true_occlusion_margin", "holding",
+                           "slide_speed", "slide_object"})
     EXPECT_EQ(names.count(name), 1u) << name;
 
   const fs::path dir = freshDirectory("columns");

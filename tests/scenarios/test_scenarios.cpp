@@ -1379,14 +1379,34 @@ TEST(Slide, ThePushIsTurnedAroundTheBoxTheToolIsHeldAt) {
                                           "vision.latency_ms=62.1605",
                                           "vision.noise_px=1.07926",
                                           "seed=397515"};
+  // Ticks from `from` to `until` (s) at which log.csv has the slide going round object `object` (the scene's
+  // occluders in order: 0 the tall box, 1 the second box).
+  auto slidingRound = [](const std::string& dir, double from, double until, const std::string& object) {
+    const LogTable log(dir);
+    const long speed = log.column("slide_speed"), round = log.column("slide_object");
+    long n = 0;
+    for (const auto& cells : log.rows) {
+      const double t = std::stod(cells[0]);
+      n += t >= from && t < until && std::stod(cells[speed]) > 0.0 && cells[round] == object;
+    }
+    return n;
+  };
+  std::string held_dir, dir;
   const RunSummary held =
-      expectHeldOffWith("cluttered-table", scene, {"controller.collision_slide_blocking=fastest"}, 5000);
+      run("cluttered-table", plus(scene, "controller.collision_slide_blocking=fastest"), false, &held_dir);
+  EXPECT_FALSE(held.truth->goal_reached);
+  EXPECT_GT(held.truth->sliding_ticks, 5000);
+  EXPECT_EQ(held.truth->collision_ticks, 0);
   EXPECT_EQ(held.control.final_state, "O");
-  const RunSummary s = run("cluttered-table", scene);
+  EXPECT_GT(slidingRound(held_dir, 10.0, 30.0, "0"), 4000);  // round the far box to the end
+  EXPECT_EQ(slidingRound(held_dir, 10.0, 30.0, "1"), 0);
+  const RunSummary s = run("cluttered-table", scene, false, &dir);
   EXPECT_TRUE(s.success());  // reached, never hidden, untouched, within the limits
   EXPECT_EQ(s.truth->collision_ticks, 0);
   EXPECT_EQ(s.truth->occluded_ticks, 0);
   EXPECT_LT(s.control.longest_stall_s, 1.0);
+  // Held at the second box from 5 s on, the push goes round it.
+  EXPECT_GT(slidingRound(dir, 5.0, 10.0, "1"), 10 * slidingRound(dir, 5.0, 10.0, "0"));
 }
 
 /// Case 91 of the cluttered family (seed 1): with the stall excused while the tool slides (as when it was
