@@ -13,6 +13,7 @@
 #include "servo/constraint.h"
 
 #include <array>
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -79,9 +80,10 @@ struct CollisionObject {
   Eigen::Vector3d box_min = Eigen::Vector3d::Zero(), box_max = Eigen::Vector3d::Zero();  ///< axis-aligned box
   Eigen::Vector3d velocity = Eigen::Vector3d::Zero();
   /// While no pose comes, how much longer (s) `velocity` carries the object on (ObservedOccluder::
-  /// velocity_horizon_s, counted from its last placement).
+  /// velocity_horizon_s, counted from the capture of the points it was last placed from, captured_s).
   double velocity_left_s = INFINITY;
-  bool goal = false;  ///< the goal: the tool arm's last link may touch it (grasping)
+  double captured_s = NAN;  ///< ObservedOccluder::time of the points last placed
+  bool goal = false;        ///< the goal: the tool arm's last link may touch it (grasping)
   /// Sets centre, radius and the box from the points.
   void seal();
 };

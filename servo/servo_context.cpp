@@ -326,7 +326,14 @@ void ServoFeatures::updateSolids(const DualArmModel& model, const CameraIntrinsi
     if (o.solid.count > 0) {
       place(o.solid, c);
       c.velocity = o.velocity;
-      c.velocity_left_s = o.velocity_horizon_s;
+      // The horizon runs from the points' capture: held unseen (the same capture), it runs on, so that a box
+      // lost after being held carries its velocity only for what is left of it.
+      if (o.time != c.captured_s) {
+        c.captured_s = o.time;
+        c.velocity_left_s = o.velocity_horizon_s;
+      } else {
+        c.velocity_left_s = std::max(0.0, c.velocity_left_s - dt);
+      }
     } else {
       // No pose now (never found, or lost): the object stays where it was last placed, moving at its last
       // known velocity for as long as that velocity may be carried, so that an arm does not run into what

@@ -173,7 +173,8 @@ TEST(CollisionWorld, TheConstraintKeepsTheWholeBoxWhenPartOfItLeavesTheView) {
 /// velocity estimated from noisy poses of a box at rest (rendered vision) is not zero, and carried on for
 /// as long as the box stayed unseen it moved the believed box 2 cm into the tool's gripper (before this,
 /// noisy-features with rendered vision, seed 14: 480 QP fallbacks, 65 with the horizon). A known motion
-/// (no horizon) is carried on for as long as the box is unseen.
+/// (no horizon) is carried on for as long as the box is unseen. The horizon runs from the points' capture,
+/// the time the box was held unseen before it was lost included.
 TEST(CollisionWorld, ALostBoxMovesOnAtItsEstimatedVelocityForItsHorizonOnly) {
   DualArmModel model = DualArmModel::load(test::yumiModelFile());
   model.update(test::scenarioJoints(), JointVector::Zero());
@@ -194,13 +195,18 @@ TEST(CollisionWorld, ALostBoxMovesOnAtItsEstimatedVelocityForItsHorizonOnly) {
     context.updateFeatures(obs);
     const Eigen::Vector3d placed = context.features.collision_objects[0].points[0];
     EXPECT_NEAR((placed - bMc * o.solid.points_c[0]).norm(), 0.0, 1e-12);
+    // Held unseen for 0.3 s (the same capture: the vision thread moves held points itself), then lost: the
+    // horizon runs from the capture, so 0.2 s of it are left.
+    const int held = 75;
+    for (int i = 0; i < held; ++i)
+      context.updateFeatures(obs);
     Observation lost = obs;
     lost.occluders[0].solid.count = 0;
     lost.occluders[0].lost = true;
     const int ticks = 500;  // 2 s at the default period
     for (int i = 0; i < ticks; ++i)
       context.updateFeatures(lost);
-    const double carried = std::min(horizon, ticks * context.features.dt);
+    const double carried = std::min(horizon - held * context.features.dt, ticks * context.features.dt);
     EXPECT_NEAR((context.features.collision_objects[0].points[0] - (placed + velocity * carried)).norm(), 0.0,
                 1e-9)
         << "horizon " << horizon;
