@@ -364,17 +364,18 @@ std::vector<TagDetection> AprilTagDetector::detect(const vpImage<unsigned char>&
                         [](const TagDetection& a, const TagDetection& b) { return a.id == b.id; }),
             out.end());
   // Each tag's motion into this frame, carried on to place its region in the next one (none for a tag
-  // not seen in the last frame).
-  auto centre = [](const TagDetection& d) {
-    return 0.25 * (d.corners[0] + d.corners[1] + d.corners[2] + d.corners[3]);
-  };
-  std::map<int, Eigen::Vector2d> motion;
-  for (const TagDetection& d : out) {
-    const auto before =
-        std::find_if(im.last.begin(), im.last.end(), [&](const TagDetection& l) { return l.id == d.id; });
-    if (before != im.last.end()) motion[d.id] = centre(d) - centre(*before);
+  // not seen in the last frame). Only the predicted regions use it.
+  im.motion.clear();
+  if (predicted_regions) {
+    auto centre = [](const TagDetection& d) {
+      return 0.25 * (d.corners[0] + d.corners[1] + d.corners[2] + d.corners[3]);
+    };
+    for (const TagDetection& d : out) {
+      const auto before =
+          std::find_if(im.last.begin(), im.last.end(), [&](const TagDetection& l) { return l.id == d.id; });
+      if (before != im.last.end()) im.motion[d.id] = centre(d) - centre(*before);
+    }
   }
-  im.motion = std::move(motion);
   for (const TagDetection& d : out)
     im.previous[d.id] = d.cMo;
   im.last = out;
