@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <stdexcept>
+#include <string>
 
 namespace clearview {
 namespace {
@@ -104,6 +105,12 @@ CollisionConstraint::CollisionConstraint(std::string name, const DualArmModel* m
         "security");
   if (!(config.damping > 0))
     throw std::invalid_argument("collision constraint: the damping must be positive");
+  if (config.release_from_clearance &&
+      !(config.release_margin >= 0 && config.release_margin < config.release_distance - config.security))
+    throw std::invalid_argument(
+        "collision constraint: collision_release_margin (" + std::to_string(config.release_margin) +
+        " m) must lie in [0, collision_release_distance - collision_security) = [0, " +
+        std::to_string(config.release_distance - config.security) + ")");
   capsules_.reserve(2 * kMaxArmCapsules + kMaxBodyCapsules);
   placeRobotCapsules(*model, capsules_);  // placed again by update(); here for the list
   const int n = static_cast<int>(capsules_.size());
@@ -160,7 +167,7 @@ RowRange CollisionConstraint::rowsOf(std::string_view part) const {
 }
 
 double CollisionConstraint::apply(QpProblem& problem) {
-  min_arm_ = min_object_ = INFINITY;
+  min_arm_ = min_arm_clearance_ = min_object_ = INFINITY;
   tool_contact_rows_ = 0;
   const int first_row = problem.rows();
   double smallest = INFINITY;
@@ -176,8 +183,10 @@ double CollisionConstraint::apply(QpProblem& problem) {
         // The two arms. The image release (ServoContext::imageRelease) reads this: only the links that
         // move with the camera and the tool count (the shoulders stand 4.5 cm apart for ever, and with
         // them in, the image tasks were released all the time and S_A stalled).
-        if (a.link >= kReleaseFromLink && b.link >= kReleaseFromLink)
+        if (a.link >= kReleaseFromLink && b.link >= kReleaseFromLink) {
           min_arm_ = std::min(min_arm_, pair.distance);
+          min_arm_clearance_ = std::min(min_arm_clearance_, pair.distance - pair.security);
+        }
       }
     } else
       min_object_ = std::min(min_object_, pair.distance);

@@ -45,10 +45,21 @@ struct CollisionConfig {
   /// the slide's blend at the pair's distance), or, as before (`fastest`, an ablation), the one the push
   /// goes into fastest wherever it stands within d_i (docs/collision.md, "Which object is gone around").
   bool slide_fastest = false;
-  /// The factor on the tool's image tasks with the arms at d_s (ServoContext::imageRelease()).
+  /// The factor on the tool's image tasks with the arms at d_s, or release_margin beyond their pair's d_s
+  /// (release_from_clearance; ServoContext::imageRelease()).
   double image_release = 0.0;
   double release_distance = 0.2;  ///< m: the arms' distance below which the release begins
   double release_recovery = 2.0;  ///< s for the release factor to come back from 0 to 1 (0: at once)
+  /// The release is measured from each pair's own d_s (the camera's housing: camera_clearance), so that it
+  /// reaches image_release where the camera arm is held; false (`distance`, an ablation): from `security`
+  /// for every pair, as before 2026-12-25, which left the tool's image task 13.5 % of its weight with the
+  /// camera held at its clearance, enough to push the tool arm away while the operator held still.
+  bool release_from_clearance = true;
+  /// With release_from_clearance: the release reaches image_release this far (m) beyond the pair's d_s (0:
+  /// at the row). 0.01 kept the camera off its row after the goal in two found cases, but in the families
+  /// the camera, released earlier, stood near the tool arm more: its lens within 5 cm of a link box in
+  /// 119 runs of around-occluder's 850 (seeds 1-3) against 14 (docs/collision.md).
+  double release_margin = 0.0;
   /// The arms close in faster than the damper can stop them within d_i when the camera arm swings (after
   /// S_O it swings back at up to 5 rad/s, closing on the tool arm at about 0.3 m/s): an arm pair
   /// approaching at v gets its row from
@@ -173,6 +184,9 @@ class CollisionConstraint final : public Constraint {
   /// At the last apply(): the smallest distance between the arms (their links from the elbows on), and
   /// between any capsule and an object or the table (m; +inf when nothing was within reach of the check).
   double minArmDistance() const { return min_arm_; }
+  /// The same pairs' smallest distance beyond their own d_s (the camera's housing keeps camera_clearance,
+  /// not security): how much room the arms have left (m; +inf as above).
+  double minArmClearance() const { return min_arm_clearance_; }
   double minObjectDistance() const { return min_object_; }
 
  private:
@@ -197,7 +211,7 @@ class CollisionConstraint final : public Constraint {
   const CollisionObject* objects_ = nullptr;
   int object_count_ = 0;
   int tool_contact_rows_ = 0;
-  double min_arm_ = INFINITY, min_object_ = INFINITY;
+  double min_arm_ = INFINITY, min_arm_clearance_ = INFINITY, min_object_ = INFINITY;
 };
 
 }  // namespace clearview

@@ -183,6 +183,11 @@ std::vector<ControllerKey> safetyKeys() {
       {range("collision_image_release", 0, 1), collision(&CollisionConfig::image_release)},
       {range("collision_release_distance", 0.001, 1), collision(&CollisionConfig::release_distance)},
       {range("collision_release_recovery", 0, 60), collision(&CollisionConfig::release_recovery)},
+      {choiceKey("collision_release_from", {"clearance", "distance"}),
+       [](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
+         c.collision_config.release_from_clearance = sc.choice(s, k) == "clearance";
+       }},
+      {range("collision_release_margin", 0, 0.5), collision(&CollisionConfig::release_margin)},
       {range("collision_arm_braking", 0, 100), collision(&CollisionConfig::arm_braking)},
       {range("collision_arm_reach_max", 0.001, 2), collision(&CollisionConfig::arm_reach_max)},
       {choiceKey("collision_slide_around", {"on", "off"}), collisionOnOff(&CollisionConfig::slide_around)},

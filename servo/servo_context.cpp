@@ -177,10 +177,12 @@ Eigen::Vector2d ServoContext::quadrantReference(int q, const Eigen::Vector2d& of
 
 namespace {
 
-/// The release factor for the arms at distance d (1 beyond the release distance).
-double releaseAt(const CollisionConfig& cc, double d) {
-  if (!cc.enabled || !(d < cc.release_distance)) return 1.0;
-  const double s = std::clamp((d - cc.security) / (cc.release_distance - cc.security), 0.0, 1.0);
+/// The release factor for the arms with `clearance` (m) left beyond their pair's d_s: image_release from
+/// `margin` on, 1 from release_distance - security on, linear between.
+double releaseAt(const CollisionConfig& cc, double clearance, double margin) {
+  const double span = cc.release_distance - cc.security;
+  if (!cc.enabled || !(clearance < span)) return 1.0;
+  const double s = std::clamp((clearance - margin) / (span - margin), 0.0, 1.0);
   return cc.image_release + (1.0 - cc.image_release) * s;
 }
 
@@ -193,7 +195,9 @@ void ServoContext::selectOccluder(int id) {
 
 void ServoContext::updateFeatures(const Observation& observation) {
   const CollisionConfig& cc = config.collision_config;
-  const double target = releaseAt(cc, constraints.collision.minArmDistance());
+  const double target = cc.release_from_clearance
+                            ? releaseAt(cc, constraints.collision.minArmClearance(), cc.release_margin)
+                            : releaseAt(cc, constraints.collision.minArmDistance() - cc.security, 0.0);
   const double rise = cc.release_recovery > 0.0 ? dt / cc.release_recovery : 1.0;
   memory.release.image_release = std::min(target, memory.release.image_release + rise);
   features.update(model, camera, observation);

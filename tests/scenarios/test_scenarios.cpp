@@ -24,6 +24,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <unistd.h>
@@ -1021,7 +1022,11 @@ TEST(ReachThroughBox, TheLinksComeOverTheGoalOnlyWellInsideTheGraspZone) {
   // 7.4 s, the released camera arm swings at its joints' speed limits into the 6 cm clearance's rows (80
   // ticks of QP fallback) and the wrist hides the goal for 120 ticks: a released camera arm that keeps its
   // pace is open work (issue 28). With the operator's 1.5 cm the wrist no longer comes over the goal.
+  // And the image release measured from collision_security, as then: measured from the 6 cm clearance, the
+  // camera arm, stopped 3 cm inside it, is parted from the tool arm by moving the tool arm (the image tasks
+  // released hold it no more), 6 cm off the goal at up to 9 cm/s with the operator still (docs/collision.md).
   const std::vector<std::string> scene = {"controller.collision_camera_clearance=0.06",
+                                          "controller.collision_release_from=distance",
                                           "controller.stall_release_sliding=off",
                                           "operator.held_reach=0.01",
                                           "operator.give_up_s=3",
@@ -1085,6 +1090,9 @@ TEST(ReachThroughBox, BackFromSOTheImageReferencesDoNotPullTheToolAgainstTheOper
   // and the stall excused while the tool slides: judged along the surfaces the tool slides on (the
   // default), the operator's release lets the tool go and the ablation no longer shows the pull.
   jump.push_back("controller.stall_release_sliding=off");
+  // And the image release measured from collision_security, as then: released to 0 at the camera's
+  // clearance, the jump's pull no longer holds the tool from the goal.
+  jump.push_back("controller.collision_release_from=distance");
   const RunSummary jumped = run("reach-through-box", jump, false, &dir);
   EXPECT_FALSE(jumped.truth->goal_reached);
   EXPECT_LT(worstAgainstTheOperator(dir), -0.1);
@@ -1196,8 +1204,11 @@ TEST(Liveness, AYieldedApproachHoldsTheSlidingToolUnlessTheStallIsJudged) {
       "controller.orientation_release_floor=1"};
   // The slide going round the object pushed into fastest, as when the case was found (the one blocking the
   // push most frees it too).
-  const std::vector<std::string> excused = plus(plus(scene, "controller.stall_release_sliding=off"),
-                                                "controller.collision_slide_blocking=fastest");
+  // And the image release measured from collision_security, as then: released to 0 at the camera's
+  // clearance, the image tasks no longer hold the tool and the ablation reaches the goal.
+  const std::vector<std::string> excused = plus(plus(plus(scene, "controller.stall_release_sliding=off"),
+                                                     "controller.collision_slide_blocking=fastest"),
+                                                "controller.collision_release_from=distance");
   const RunSummary held = run("cluttered-table", excused);
   EXPECT_GE(held.control.occlusion_yields, 1);
   EXPECT_FALSE(held.truth->goal_reached);
@@ -1292,8 +1303,14 @@ TEST(Liveness, TheSwingingReleaseCaseReachesTheGoalUntouchedBraked) {
                                           "operator.held_reach=0"};
   const std::vector<std::string> braked = plus(scene, "controller.release_camera_hold=0.01");
   const RunSummary s = run("cluttered-table", braked);
-  expectSafeSuccess(s);
+  EXPECT_TRUE(s.success());  // reached, never hidden, untouched, within the limits
+  EXPECT_EQ(s.control.qp_failures, 0);
   EXPECT_NE(s.control.final_state, "O");
+  // Not camera_link_contact_ticks: since the image release is measured from the camera's clearance
+  // (2026-12-25), released to 0 there, the camera parks on its row beside the wrist: 322 ticks with the lens
+  // within 5 cm of the wrist's box (0 before; docs/collision.md, "The camera gives way").
+  EXPECT_LT(s.truth->camera_link_contact_ticks, 500);
+  expectSafeSuccess(run("cluttered-table", plus(braked, "controller.collision_release_from=distance")));
 }
 
 /// A case of the cluttered family (data/sweeps/cluttered.ini, seed 1, case 3): the tool pushed into the
@@ -1409,6 +1426,77 @@ TEST(Slide, ThePushIsTurnedAroundTheBoxTheToolIsHeldAt) {
   EXPECT_GT(slidingRound(dir, 5.0, 10.0, "1"), 10 * slidingRound(dir, 5.0, 10.0, "0"));
 }
 
+/// The farthest the TCP moves (m) in log.csv of `dir` after the last tick at which the operator commands
+/// anything, and that tick's time (s; -1 when the operator never stops).
+std::pair<double, double> driftAfterTheOperatorStops(const std::string& dir) {
+  const LogTable log(dir);
+  const long mx = log.column("master_vx"), tx = log.column("tcp_x");
+  long last = -1;
+  for (size_t i = 0; i < log.rows.size(); ++i)
+    for (long k = 0; k < 3; ++k)
+      if (std::stod(log.rows[i][mx + k]) != 0.0) last = static_cast<long>(i);
+  if (last < 0 || last + 1 == static_cast<long>(log.rows.size())) return {0.0, -1.0};
+  auto tcp = [&](size_t i) {
+    return Eigen::Vector3d(std::stod(log.rows[i][tx]), std::stod(log.rows[i][tx + 1]),
+                           std::stod(log.rows[i][tx + 2]));
+  };
+  const Eigen::Vector3d at_stop = tcp(static_cast<size_t>(last));
+  double farthest = 0.0;
+  for (size_t i = static_cast<size_t>(last); i < log.rows.size(); ++i)
+    farthest = std::max(farthest, (tcp(i) - at_stop).norm());
+  return {farthest, std::stod(log.rows[static_cast<size_t>(last)][0])};
+}
+
+/// data/sweeps/through-objects.ini, seed 2, case 122: the goal reached, the operator holds still from
+/// 12.5 s on, and the camera arm rests at its housing's clearance (4 cm) from the tool arm's wrist. The
+/// image release, measured from collision_security (1.5 cm) for every pair, left the tool's image task
+/// 13.5 % of its weight there: the camera could not move the tool's projection, so the task moved the tool
+/// arm, 6 cm away from the goal over 16 s with no command, until the wrist hid the goal (304 ticks).
+/// Measured from each pair's own d_s (the default), the release is 0 where the camera is held and the tool
+/// stays where the operator left it (1 mm).
+TEST(Liveness, TheToolStaysWhereTheOperatorLeftItWithTheCameraHeldAtItsClearance) {
+  const std::vector<std::string> scene = {"occluder.position=0.39298 0.182204 0.06",
+                                          "occluder.size=0.0441707 0.0441707 0.10601",
+                                          "operator.speed=0.048931",
+                                          "vision.latency_ms=28.6252",
+                                          "vision.noise_px=1.29536",
+                                          "seed=327833"};
+  std::string pushed_dir;
+  const RunSummary pushed =
+      run("reach-through-box", plus(scene, "controller.collision_release_from=distance"), false, &pushed_dir);
+  EXPECT_TRUE(pushed.truth->goal_reached);
+  EXPECT_GT(pushed.truth->occluded_ticks_by_object.at("tool_arm.wrist"), 100);
+  const auto [pushed_drift, pushed_stop] = driftAfterTheOperatorStops(pushed_dir);
+  EXPECT_GT(pushed_stop, 0.0);
+  EXPECT_GT(pushed_drift, 0.03);
+  std::string dir;
+  const RunSummary s = run("reach-through-box", scene, false, &dir);
+  EXPECT_TRUE(s.success());  // reached, never hidden, untouched, within the limits
+  const auto [drift, stop] = driftAfterTheOperatorStops(dir);
+  EXPECT_GT(stop, 0.0);
+  EXPECT_LT(stop, 25.0);  // the operator still for at least 5 s of the 30
+  EXPECT_LT(drift, 0.005);
+}
+
+/// docs/fsm.md, "Open: the tool arm's wrist hides the TCP beside a tall box": the default scene with a 22 cm
+/// box, the camera pressed to its clearance from the wrist. With the image release measured from
+/// collision_security the tool's image tasks kept 13.5 % of their weight there and the wrist hid the TCP
+/// (244 ticks); measured from the clearance, nothing is hidden and the lens stays clear of the links.
+TEST(Liveness, TheCameraHeldAtTheWristNoLongerLetsItOverTheTool) {
+  const std::vector<std::string> scene = {"occluder.position=0.473456 0.191395 0.0925",
+                                          "occluder.size=0.0597311 0.053758 0.221005",
+                                          "occluder.velocity=-0.00947544 -0.000476584 0",
+                                          "operator.speed=0.0461488",
+                                          "vision.latency_ms=1.12858",
+                                          "vision.noise_px=1.44159",
+                                          "vision.rate_hz=10.7597",
+                                          "seed=377799"};
+  const RunSummary before =
+      run("reach-behind-occluder", plus(scene, "controller.collision_release_from=distance"));
+  EXPECT_GT(before.truth->occluded_ticks_by_object.at("tool_arm.wrist"), 100);
+  expectSafeSuccess(run("reach-behind-occluder", scene));
+}
+
 /// Case 91 of the cluttered family (seed 1): with the stall excused while the tool slides (as when it was
 /// found) the tool ends wedged between the boxes and the camera's clearance, the fingers at d_s from the box
 /// for 18 s. The contact row's activity flickers at rest there (active on 61 % of the ticks); counting the
@@ -1431,8 +1519,11 @@ TEST(Liveness, TheToolHeldAtDsIsNoStall) {
                                           "seed=74863"};
   // With the slide going round the object pushed into fastest, as when the case was found (round the one
   // blocking the push most, it is not wedged).
-  const std::vector<std::string> excused = plus(plus(scene, "controller.stall_release_sliding=off"),
-                                                "controller.collision_slide_blocking=fastest");
+  // And the image release measured from collision_security, as then: released to 0 at the camera's
+  // clearance, the image tasks no longer hold the tool and the ablation reaches the goal.
+  const std::vector<std::string> excused = plus(plus(plus(scene, "controller.stall_release_sliding=off"),
+                                                     "controller.collision_slide_blocking=fastest"),
+                                                "controller.collision_release_from=distance");
   const RunSummary s = run("cluttered-table", excused);
   EXPECT_FALSE(s.truth->goal_reached);  // wedged (docs/collision.md)
   EXPECT_GT(s.truth->sliding_ticks, 2500);
@@ -1457,7 +1548,15 @@ TEST(Liveness, TheOperatorMovesOnFromAWaypointHeldJustOverACentimetreAway) {
   // Within 1 cm, and the hand's orientation held (the hand turning frees it too).
   expectHeldOffWith("reach-behind-low-box", scene,
                     {"operator.held_reach=0.01", "controller.orientation_release_floor=1"}, 5000);
-  expectSafeSuccess(run("reach-behind-low-box", scene));
+  const RunSummary s = run("reach-behind-low-box", scene);
+  EXPECT_TRUE(s.success());  // reached, never hidden, untouched, within the limits
+  EXPECT_EQ(s.control.qp_failures, 0);
+  // Not camera_link_contact_ticks: since the image release is measured from the camera's clearance
+  // (2026-12-25) the camera, released to 0 there, parks on its row after the goal, the lens within 5 cm of
+  // the wrist's box (4319 ticks; 0 before). Its floor 1 cm short of the row keeps it off (0 ticks), at a
+  // cost in the families (docs/collision.md, "The camera gives way").
+  EXPECT_GT(s.truth->camera_link_contact_ticks, 0);
+  expectSafeSuccess(run("reach-behind-low-box", plus(scene, "controller.collision_release_margin=0.01")));
 }
 
 /// data/sweeps/around-occluder.ini, seed 2, case 296: the gripper comes to rest on the box's edge with the
@@ -1499,8 +1598,11 @@ TEST(Liveness, TheCameraMakesRoomForAToolHeldAtTheImagesBorder) {
                                           "seed=821162"};
   // With the slide going round the object pushed into fastest, as when the case was found (round the one
   // blocking the push most, the tool is not held at the border either).
+  // And the image release measured from collision_security, as then (released to 0 at the camera's
+  // clearance, the tool is not held at the border either).
   const std::vector<std::string> off =
-      plus(plus(scene, "controller.release_tool_view=0"), "controller.collision_slide_blocking=fastest");
+      plus(plus(plus(scene, "controller.release_tool_view=0"), "controller.collision_slide_blocking=fastest"),
+           "controller.collision_release_from=distance");
   const RunSummary held = run("reach-behind-low-box", off);
   EXPECT_FALSE(held.truth->goal_reached);
   EXPECT_GT(held.control.longest_stall_s, 5.0);
@@ -1531,7 +1633,10 @@ TEST(Liveness, SOHandsOverToSCAtTheGoal) {
                                           "vision.latency_ms=39.4041",
                                           "vision.noise_px=0.73559",
                                           "seed=395473"};
-  const std::vector<std::string> off = plus(scene, "controller.occlusion_arrival=0");
+  // With the image release measured from collision_security, as when it was found (measured from the
+  // camera's clearance, the camera regulating the box in S_O no longer pins the tool: S_O ends after 15.7 s).
+  const std::vector<std::string> off =
+      plus(plus(scene, "controller.occlusion_arrival=0"), "controller.collision_release_from=distance");
   const RunSummary held = run("cluttered-table", off);
   EXPECT_TRUE(held.truth->goal_reached);
   EXPECT_EQ(held.control.final_state, "O");
@@ -1554,7 +1659,10 @@ TEST(Liveness, SSHandsOverAfterItsBound) {
 /// slides over the goal's image. With the minimiser's row alone (the default) the robust criterion's minimum
 /// along the gripper's edge falls while that row holds (the minimiser moving from tick to tick), and the
 /// gripper hides the goal for 230 ticks; with the rows beside it (controller.occlusion_side_rows, off by
-/// default: docs/occlusion-constraint.md) nothing is hidden. Late frames moved exactly, as it was measured.
+/// default: docs/occlusion-constraint.md) nothing is hidden. Late frames moved exactly, as it was measured,
+/// and the image release measured from collision_security, as then: measured from the camera's clearance
+/// (the default since), the camera no longer pushes the tool arm, the gripper stays off the goal with one
+/// row too, and the run succeeds.
 TEST(Occlusion, RowsBesideTheMinimiserKeepTheGripperOffTheGoal) {
   const std::vector<std::string> sets = {"occluder.position=0.463492 0.188859 0.0925",
                                          "occluder.size=0.0451865 0.0406678 0.16719",
@@ -1564,10 +1672,12 @@ TEST(Occlusion, RowsBesideTheMinimiserKeepTheGripperOffTheGoal) {
                                          "vision.rate_hz=28.859",
                                          "seed=567797",
                                          "vision.propagation=exact"};
-  const RunSummary one_row = run("reach-behind-occluder", sets);
+  const std::vector<std::string> then = plus(sets, "controller.collision_release_from=distance");
+  const RunSummary one_row = run("reach-behind-occluder", then);
   EXPECT_GT(one_row.truth->occluded_ticks_by_object.at("tool_arm.gripper"), 100);
-  const std::vector<std::string> sides = plus(sets, "controller.occlusion_side_rows=0.06");
+  const std::vector<std::string> sides = plus(then, "controller.occlusion_side_rows=0.06");
   expectSafeSuccess(run("reach-behind-occluder", sides));
+  expectSafeSuccess(run("reach-behind-occluder", sets));
 }
 
 /// Issue 27's family of a tall box anywhere between the camera and the operator's path

@@ -219,6 +219,26 @@ TEST(CollisionWorld, ALostBoxMovesOnAtItsEstimatedVelocityForItsHorizonOnly) {
 namespace clearview {
 namespace {
 
+/// The release measured from the pairs' d_s reaches its floor collision_release_margin beyond them: a
+/// margin as wide as the release's whole span would divide by zero, and is refused with the keys named.
+TEST(CollisionRelease, AMarginAsWideAsTheReleaseSpanIsRefused) {
+  DualArmModel model = DualArmModel::load(test::yumiModelFile());
+  CollisionConfig config;
+  config.enabled = true;
+  config.release_margin = config.release_distance - config.security;
+  try {
+    CollisionConstraint c("collision", &model, config, 0.004);
+    FAIL() << "accepted a margin of " << config.release_margin;
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("collision_release_margin"), std::string::npos) << e.what();
+  }
+  config.release_margin = 0.01;
+  EXPECT_NO_THROW(CollisionConstraint("collision", &model, config, 0.004));
+  config.release_from_clearance = false;  // the ablation measures from collision_security, with no margin
+  config.release_margin = 1.0;
+  EXPECT_NO_THROW(CollisionConstraint("collision", &model, config, 0.004));
+}
+
 /// The image release (ServoContext::imageRelease) falls at once as the arms close and comes back no faster
 /// than 1 / collision_release_recovery per second as they part: coming back at once, the image error
 /// gathered meanwhile was corrected in a jerk that swung both arms into each other (before issue 27,
