@@ -1519,11 +1519,8 @@ TEST(Liveness, TheToolHeldAtDsIsNoStall) {
                                           "seed=74863"};
   // With the slide going round the object pushed into fastest, as when the case was found (round the one
   // blocking the push most, it is not wedged).
-  // And the image release measured from collision_security, as then: released to 0 at the camera's
-  // clearance, the image tasks no longer hold the tool and the ablation reaches the goal.
-  const std::vector<std::string> excused = plus(plus(plus(scene, "controller.stall_release_sliding=off"),
-                                                     "controller.collision_slide_blocking=fastest"),
-                                                "controller.collision_release_from=distance");
+  const std::vector<std::string> excused = plus(plus(scene, "controller.stall_release_sliding=off"),
+                                                "controller.collision_slide_blocking=fastest");
   const RunSummary s = run("cluttered-table", excused);
   EXPECT_FALSE(s.truth->goal_reached);  // wedged (docs/collision.md)
   EXPECT_GT(s.truth->sliding_ticks, 2500);
