@@ -54,6 +54,10 @@ std::vector<LogColumn> makeColumns() {
   number("occluder_u", "%.3f", [](T k) { return k.out.features.occluder_centroid.x(); });
   number("occluder_v", "%.3f", [](T k) { return k.out.features.occluder_centroid.y(); });
   number("occluder_area", "%.1f", [](T k) { return k.out.features.occluder_area; });
+  // The camera's roll and the roll task's reference, and the optical axis's angle from the vertical, rad.
+  number("camera_roll", "%.4f", [](T k) { return k.out.features.roll; });
+  number("roll_reference", "%.4f", [](T k) { return k.out.features.roll_reference; });
+  number("axis_from_vertical", "%.4f", [](T k) { return k.out.features.axis_from_vertical; });
   // Which occluder those are (0 [occluder], 1 [occluder2], ...; 8.. the tool arm's links): S_O's.
   number("occluder_id", "%g", [](T k) { return k.out.features.occluder; });
   // The operator's velocity command and the TCP's velocity, camera frame, m/s.

@@ -1,5 +1,6 @@
 #include "servo/camera_motion_features.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace clearview {
@@ -25,6 +26,10 @@ ScalarMotion cameraRoll(const DualArmModel& model) {
   m.J.leftCols<kArmDof>() = (b * Jg.row(0) + a * Jg.row(1)) / D;
   m.drift[0] = (b * dg.x() + a * dg.y()) / D - N * Dd / (D * D);
   return m;
+}
+
+double opticalAxisFromVertical(const DualArmModel& model) {
+  return std::acos(std::min(1.0, std::abs(model.bMc().linear()(2, 2))));
 }
 
 ScalarMotion cameraAxialMotion(const DualArmModel& model) {

@@ -13,6 +13,10 @@ namespace clearview {
 /// looks straight up or down (then g_x = g_y = 0 and the returned J is zero). Rows in the camera arm only.
 ScalarMotion cameraRoll(const DualArmModel& model);
 
+/// The angle (rad, 0 to pi/2) between the optical axis and the vertical, up or down: where cameraRoll is
+/// undefined (0) and how far from it.
+double opticalAxisFromVertical(const DualArmModel& model);
+
 /// The camera's linear velocity along its optical axis \f$ v^c_{c,z} \f$, as the rate of a ScalarMotion (its
 /// value, the position along the axis, is not used): for damping tasks \f$ \dot v_z = -k v_z \f$.
 ScalarMotion cameraAxialMotion(const DualArmModel& model);

@@ -77,6 +77,11 @@ struct ControllerConfig {
   /// S_O: the paper's relative factors on the characteristic accelerations (a re-tuning, see default.ini).
   double weight_tool_rate = 1.0, weight_goal_rate = 1.0;
   double weight_occluder_centroid = 0.8, weight_occluder_area = 1.0, weight_axial = 0.1;  ///< S_O
+  /// The roll (cameraRoll) is undefined with the optical axis vertical, and flips by pi as the axis passes
+  /// through it. Within roll_undefined_within (rad from the vertical) the roll task has no weight, beyond
+  /// roll_defined_beyond its full weight, a smoothstep between; wherever the weight is not full, the task's
+  /// reference follows the roll, so the camera is not swung back by the flip once through (docs/fsm.md).
+  double roll_undefined_within = 0.05, roll_defined_beyond = 0.17;
   double weight_joint_damping = 1e-3;
   double weight_camera_hold = 100.0;  ///< camera-arm braking while an object is lost ((rad/s^2)^-2)
   /// Camera-arm braking while the operator's release holds the image tasks back (S_A, S_C, S_O), as a factor

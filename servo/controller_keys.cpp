@@ -94,6 +94,8 @@ std::vector<ControllerKey> taskKeys() {
       {range("weight_goal_rate", 0, big), number(&C::weight_goal_rate)},
       {range("weight_tracking", 0, big), number(&C::weight_tracking)},
       {range("weight_roll", 0, big), number(&C::weight_roll)},
+      {range("roll_undefined_within", 0, 1.5), number(&C::roll_undefined_within)},
+      {range("roll_defined_beyond", 0, 1.5), number(&C::roll_defined_beyond)},
       {range("weight_area", 0, big), number(&C::weight_area)},
       {range("weight_occluder_centroid", 0, big), number(&C::weight_occluder_centroid)},
       {range("weight_occluder_area", 0, big), number(&C::weight_occluder_area)},
@@ -264,6 +266,11 @@ void readControllerConfig(const Settings& s, const SettingsSchema& schema, Contr
           s.where("controller.occlusion_prune_margin") + ": must be 0 (no pruning) or at least " +
           "2 x controller.occlusion_position_bound = " + std::to_string(2 * oc.rho_p) + " px");
   }
+  if (!(config.roll_defined_beyond > config.roll_undefined_within))
+    throw SettingsError(s.where("controller.roll_defined_beyond") + ": " +
+                        formatNumber(config.roll_defined_beyond) +
+                        " rad must be more than controller.roll_undefined_within (" +
+                        formatNumber(config.roll_undefined_within) + " rad)");
   if (config.grasp_zone_margin > config.grasp_zone)
     throw SettingsError(s.where("controller.grasp_zone_margin") + ": " +
                         formatNumber(config.grasp_zone_margin) + " m is more than controller.grasp_zone (" +

@@ -4,6 +4,8 @@
 #include <array>
 #include <cmath>
 
+#include "servo/camera_motion_features.h"
+
 namespace clearview {
 namespace {
 
@@ -36,11 +38,26 @@ void addCommonConstraints(ServoContext& c, bool with_tool_fov) {
   c.constraints.addTo(c.assembly, with_tool_fov);
 }
 
+/// How much of the roll task's weight stands: 0 with the optical axis within roll_undefined_within of the
+/// vertical, 1 beyond roll_defined_beyond, a smoothstep between.
+double rollDefinedness(const ServoContext& c) {
+  const double from_vertical = opticalAxisFromVertical(c.model);
+  const double lo = c.config.roll_undefined_within, hi = c.config.roll_defined_beyond;
+  const double x = std::clamp((from_vertical - lo) / (hi - lo), 0.0, 1.0);
+  return x * x * (3.0 - 2.0 * x);
+}
+
 /// What S_A and S_C add after their image tasks: the master tracking, the roll held, the joints damped, the
 /// camera arm braked while released, and the constraints with the tool's FoV rows.
 void addOperatorAndPosture(ServoContext& c) {
   c.assembly.addTask(c.tasks.tracking, c.weights.tracking);
-  c.assembly.addTask(c.tasks.roll, c.weights.roll);
+  // Near the vertical the roll is ill-defined: its Jacobian grows as 1/sin of the axis's angle from the
+  // vertical, and passing through it flips the roll by pi. Held there, the roll task swung the camera arm
+  // at 4 rad/s back by that half turn (through-objects seed 1 case 118, docs/fsm.md); faded and re-seated,
+  // the camera holds the roll it comes out with.
+  const double defined = rollDefinedness(c);
+  if (defined < 1.0) c.tasks.roll.setReference(c.features.roll.value);
+  if (defined > 0.0) c.assembly.addTask(c.tasks.roll, c.weights.roll * defined);
   c.assembly.addTask(c.tasks.joint_damping, c.weights.joint);
   addReleaseHold(c);
   addCommonConstraints(c, true);

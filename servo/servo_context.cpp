@@ -400,6 +400,9 @@ void ServoContext::snapshot(FeatureSnapshot& s) const {
   s.tool_reference = tasks.tool.reference();
   s.goal_reference = tasks.goal.reference();
   s.occluder_reference = tasks.occluder.reference();
+  s.roll = f.roll.value[0];
+  s.roll_reference = tasks.roll.reference()[0];
+  s.axis_from_vertical = opticalAxisFromVertical(model);
 }
 
 ServoTickState::ServoTickState(const ServoContext& c)

@@ -67,6 +67,9 @@ struct FeatureSnapshot {
   Eigen::Vector2d tool_reference = Eigen::Vector2d::Constant(NAN);
   Eigen::Vector2d goal_reference = Eigen::Vector2d::Constant(NAN);
   Eigen::Vector2d occluder_reference = Eigen::Vector2d::Constant(NAN);
+  /// The camera's roll (rad, cameraRoll: the base's up axis seen in the image) and the roll task's
+  /// reference, and how far the optical axis stands from the vertical (rad; the roll is undefined at 0).
+  double roll = NAN, roll_reference = NAN, axis_from_vertical = NAN;
 };
 
 /// What one tick produced, for the robot, the operator's view and the log.

@@ -930,6 +930,16 @@ TEST(Scenario, BadValuesNameFileKeyAndValue) {
         << e.what();
   }
   try {
+    loadScenario(scenarioFile("reach-clear"),
+                 {"controller.roll_undefined_within=0.2", "controller.roll_defined_beyond=0.1"});
+    FAIL();
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("controller.roll_defined_beyond = '0.1': 0.1 rad must be more than "
+                                         "controller.roll_undefined_within (0.2 rad)"),
+              std::string::npos)
+        << e.what();
+  }
+  try {
     loadScenario(scenarioFile("reach-clear"), {"occluder.colour=red"});
     FAIL();
   } catch (const std::exception& e) {
@@ -990,6 +1000,59 @@ TEST(ReachThroughBox, TheSwingAndThePartingCasesStayUntouched) {
     EXPECT_EQ(s.truth->collision_ticks, 0) << sets.back();
     EXPECT_GE(s.truth->min_arm_distance_m, CollisionConfig().security - 2e-3) << sets.back();
   }
+}
+
+/// The largest roll error (|roll - reference|, wrapped) over the S_A and S_C ticks of log.csv in `dir` where
+/// the roll is defined (the optical axis at least `defined_beyond` from the vertical), and the smallest
+/// angle of the axis from the vertical in those states.
+std::pair<double, double> rollErrorAndAxisFromVertical(const std::string& dir, double defined_beyond) {
+  const LogTable log(dir);
+  const long state = log.column("state"), roll = log.column("camera_roll"),
+             ref = log.column("roll_reference"), axis = log.column("axis_from_vertical");
+  double worst = 0.0, nearest = M_PI;
+  for (const auto& cells : log.rows) {
+    if (cells[state] != "A" && cells[state] != "C") continue;
+    const double a = std::stod(cells[axis]);
+    nearest = std::min(nearest, a);
+    if (a > defined_beyond)
+      worst =
+          std::max(worst, std::abs(std::remainder(std::stod(cells[roll]) - std::stod(cells[ref]), 2 * M_PI)));
+  }
+  return {worst, nearest};
+}
+
+/// data/sweeps/through-objects.ini, seed 1, case 118 (docs/fsm.md, "The roll near the vertical"): back in S_A
+/// after S_O the camera arm tilts its optical axis through the vertical, where the roll (the base's up axis
+/// seen in the image) is undefined and flips by pi. Held to its reference through the flip, the roll task
+/// swung the camera arm back by that half turn at 4 rad/s, and its wrist roll hit the torso (51 ticks).
+/// Faded near the vertical and re-seated there, the roll stays within 0.2 rad of the reference it comes out
+/// with and nothing touches.
+TEST(ReachThroughBox, TheCameraKeepsTheRollItComesOutOfTheVerticalWith) {
+  const std::vector<std::string> scene = {"operator.give_up_s=3",
+                                          "occluder.position=0.427015 0.198265 0.06",
+                                          "occluder.size=0.0519957 0.0519957 0.12479",
+                                          "operator.speed=0.0543554",
+                                          "vision.latency_ms=10.0584",
+                                          "vision.noise_px=0.0224632",
+                                          "seed=965997"};
+  const double beyond = ControllerConfig().roll_defined_beyond;
+  std::string dir;
+  const RunSummary s = run("reach-through-box", scene, false, &dir);
+  EXPECT_TRUE(s.success());  // reached, never hidden, untouched, within the limits
+  EXPECT_EQ(s.truth->camera_link_contact_ticks, 0);
+  // One tick relaxes the protected rows (the goal's FoV and occlusion rows, 12.49 s): the camera arm still
+  // passes the vertical at up to 2.9 rad/s, driven by no task that the log shows (docs/fsm.md, open work).
+  EXPECT_LE(s.control.qp_failures, 1);
+  const auto [error, nearest] = rollErrorAndAxisFromVertical(dir, beyond);
+  EXPECT_LT(nearest, ControllerConfig().roll_undefined_within) << "the case no longer passes the vertical";
+  EXPECT_LT(error, 0.2);
+  // The roll held everywhere but at the vertical itself: the half-turn swing and the collision come back.
+  const RunSummary held =
+      run("reach-through-box",
+          plus(plus(scene, "controller.roll_undefined_within=0"), "controller.roll_defined_beyond=1e-9"),
+          false, &dir);
+  EXPECT_GT(held.truth->collision_ticks, 0);
+  EXPECT_GT(rollErrorAndAxisFromVertical(dir, beyond).first, 2.5);
 }
 
 /// Case 8 of data/sweeps/through-objects.ini (seed 1): at the goal the camera stood beside the tool arm,
