@@ -110,6 +110,15 @@ std::vector<std::string> plus(std::vector<std::string> sets, const std::string& 
   return sets;
 }
 
+/// `sets` with the roll task held everywhere but at the vertical itself, as before 2026-12-25: the cases a
+/// test pins were found so, and with the roll faded near the vertical (the default, docs/fsm.md) most of them
+/// no longer show what they were found for.
+std::vector<std::string> rollHeld(std::vector<std::string> sets) {
+  sets.push_back("controller.roll_undefined_within=0");
+  sets.push_back("controller.roll_defined_beyond=1e-9");
+  return sets;
+}
+
 /// The paper's experiments as published: its controller had no 3D safety and its operator passes the box
 /// closer than the fingers and d_s allow (the shipped scenes moved that waypoint, issue 27). These sets
 /// restore both, so that the occlusion constraint's own behaviour (S_O visits, hidden baselines, the nominal
@@ -208,16 +217,18 @@ TEST(MovingOccluder, RobustConstraintKeepsTheToolVisible) {
 // The constraint alone at the occluder's boundary: with S_O entered only once a point is hidden
 // (occlusion_enter_margin = 0), the tool presses against the box's outline on its way behind it. The nominal
 // constraint (eq. 16) converges onto the edge and the discrete step carries the point across (the paper's
-// Section III-B warning); the robust one (eq. 17) keeps it out, even without noise.
+// Section III-B warning); the robust one (eq. 17) keeps it out, even without noise. What presses the tool
+// onto the outline here is the camera holding its roll through the vertical (the roll task held everywhere,
+// as before 2026-12-25): with the roll faded there (the default, docs/fsm.md "The roll near the vertical")
+// the camera makes room and neither constraint is reached (S A C, 21.6 px of margin at the closest).
 TEST(ReachBehindOccluder, AtTheBoundaryTheNominalConstraintSlipsAndTheRobustOneHolds) {
   for (const char* noise : {"vision.noise_px=0", "vision.noise_px=1"}) {
+    const std::vector<std::string> pressed = rollHeld({"controller.occlusion_enter_margin=0", noise});
     const RunSummary nominal =
-        run("reach-behind-low-box",
-            paper({"controller.occlusion_enter_margin=0", "controller.occlusion=nominal", noise}));
+        run("reach-behind-low-box", paper(plus(pressed, "controller.occlusion=nominal")));
     EXPECT_GT(nominal.truth->occluded_ticks, 0) << noise;
     EXPECT_GT(nominal.control.inside_events, 0) << noise;
-    const RunSummary robust =
-        run("reach-behind-low-box", paper({"controller.occlusion_enter_margin=0", noise}));
+    const RunSummary robust = run("reach-behind-low-box", paper(pressed));
     expectPaperSuccess(robust);
     EXPECT_EQ(robust.control.inside_events, 0) << noise;
   }
@@ -1088,23 +1099,27 @@ TEST(ReachThroughBox, TheLinksComeOverTheGoalOnlyWellInsideTheGraspZone) {
   // And the image release measured from collision_security, as then: measured from the 6 cm clearance, the
   // camera arm, stopped 3 cm inside it, is parted from the tool arm by moving the tool arm (the image tasks
   // released hold it no more), 6 cm off the goal at up to 9 cm/s with the operator still (docs/collision.md).
-  const std::vector<std::string> scene = {"controller.collision_camera_clearance=0.06",
-                                          "controller.collision_release_from=distance",
-                                          "controller.stall_release_sliding=off",
-                                          "operator.held_reach=0.01",
-                                          "operator.give_up_s=3",
-                                          "occluder.position=0.427857 0.175966 0.06",
-                                          "occluder.size=0.0493555 0.0493555 0.118453",
-                                          "operator.speed=0.0555495",
-                                          "vision.latency_ms=23.4303",
-                                          "vision.noise_px=0.576247",
-                                          "seed=469708"};
+  const std::vector<std::string> scene_found = {"controller.collision_camera_clearance=0.06",
+                                                "controller.collision_release_from=distance",
+                                                "controller.stall_release_sliding=off",
+                                                "operator.held_reach=0.01",
+                                                "operator.give_up_s=3",
+                                                "occluder.position=0.427857 0.175966 0.06",
+                                                "occluder.size=0.0493555 0.0493555 0.118453",
+                                                "operator.speed=0.0555495",
+                                                "vision.latency_ms=23.4303",
+                                                "vision.noise_px=0.576247",
+                                                "seed=469708"};
+  // Run as found, the roll held through the vertical (docs/fsm.md, "The roll near the vertical").
+  const std::vector<std::string> scene = rollHeld(scene_found);
   const RunSummary s = run("reach-through-box", scene);
   expectSafeSuccess(s);
   const std::vector<std::string> edge = plus(scene, "controller.grasp_zone_margin=0");
   const RunSummary on_the_edge = run("reach-through-box", edge);
   EXPECT_GT(on_the_edge.truth->occluded_ticks_by_object.at("tool_arm.wrist"), 100);
   EXPECT_NEAR(on_the_edge.truth->time_to_goal_s, s.truth->time_to_goal_s, 1e-9);
+  EXPECT_TRUE(run("reach-through-box", scene_found).success())
+      << "with the roll faded near the vertical (the default)";
 }
 
 /// The fastest the TCP moved against the operator's command while the operator pushed (m/s, negative:
@@ -1132,13 +1147,15 @@ double worstAgainstTheOperator(const std::string& dir) {
 /// Since the near-plane crossings move as they should (nearPlaneCrossingMotion) case 14's ablation reaches
 /// the goal; case 38 shows the same pull (0.18 m/s against the operator, the goal not reached).
 TEST(ReachThroughBox, BackFromSOTheImageReferencesDoNotPullTheToolAgainstTheOperator) {
-  const std::vector<std::string> back = {"operator.give_up_s=3",
-                                         "occluder.position=0.423944 0.192865 0.06",
-                                         "occluder.size=0.0529017 0.0529017 0.126964",
-                                         "operator.speed=0.0512319",
-                                         "vision.latency_ms=22.4627",
-                                         "vision.noise_px=0.782804",
-                                         "seed=656409"};
+  const std::vector<std::string> back_found = {"operator.give_up_s=3",
+                                               "occluder.position=0.423944 0.192865 0.06",
+                                               "occluder.size=0.0529017 0.0529017 0.126964",
+                                               "operator.speed=0.0512319",
+                                               "vision.latency_ms=22.4627",
+                                               "vision.noise_px=0.782804",
+                                               "seed=656409"};
+  // Run as found, the roll held through the vertical (docs/fsm.md, "The roll near the vertical").
+  const std::vector<std::string> back = rollHeld(back_found);
   std::string dir;
   const RunSummary shaped = run("reach-through-box", back, false, &dir);
   EXPECT_TRUE(shaped.truth->goal_reached);
@@ -1159,6 +1176,8 @@ TEST(ReachThroughBox, BackFromSOTheImageReferencesDoNotPullTheToolAgainstTheOper
   const RunSummary jumped = run("reach-through-box", jump, false, &dir);
   EXPECT_FALSE(jumped.truth->goal_reached);
   EXPECT_LT(worstAgainstTheOperator(dir), -0.1);
+  EXPECT_TRUE(run("reach-through-box", back_found).success())
+      << "with the roll faded near the vertical (the default)";
 }
 
 TEST(ArmsClose, TheArmsStayApartAndTheGoalIsReached) {
@@ -1255,7 +1274,7 @@ TEST(Liveness, SOYieldsWhenItsExitCannotBeReached) {
 /// Judging the stall while sliding in the state S_O yielded to (stall_release_sliding=after-yield) releases
 /// the tool, which goes round and reaches the goal untouched.
 TEST(Liveness, AYieldedApproachHoldsTheSlidingToolUnlessTheStallIsJudged) {
-  const std::vector<std::string> scene = {
+  const std::vector<std::string> scene_found = {
       "occluder.position=0.429674 0.200058 0.06", "occluder.size=0.0571712 0.0571712 0.137211",
       "occluder2.position=0.328437 0.197829 0.04", "occluder2.size=0.0418617 0.0627925 0.0837234",
       "occluder3.position=0.461945 0.129837 0.035", "occluder3.size=0.0376404 0.0376404 0.0878277",
@@ -1265,6 +1284,8 @@ TEST(Liveness, AYieldedApproachHoldsTheSlidingToolUnlessTheStallIsJudged) {
       // The hand's orientation held as when the case was found:
       // released, after the yield 47 ticks of QP fallback.
       "controller.orientation_release_floor=1"};
+  // Run as found, the roll held through the vertical (docs/fsm.md, "The roll near the vertical").
+  const std::vector<std::string> scene = rollHeld(scene_found);
   // The slide going round the object pushed into fastest, as when the case was found (the one blocking the
   // push most frees it too).
   // And the image release measured from collision_security, as then: released to 0 at the camera's
@@ -1290,6 +1311,8 @@ TEST(Liveness, AYieldedApproachHoldsTheSlidingToolUnlessTheStallIsJudged) {
   const RunSummary always = run("cluttered-table", judged);
   EXPECT_TRUE(always.truth->goal_reached);
   EXPECT_EQ(always.truth->collision_ticks, 0);
+  EXPECT_TRUE(run("cluttered-table", scene_found).success())
+      << "with the roll faded near the vertical (the default)";
 }
 
 /// data/sweeps/around-occluder.ini, seed 1, case 100: the tool reaches 6 mm from waypoint 1, its fingers held
@@ -1317,19 +1340,21 @@ TEST(Liveness, TheOperatorMovesOnFromAWaypointTheToolIsHeldNear) {
 /// surfaces that hold the tool (stall_release_sliding=tangent, the default), the release comes, the tool
 /// slides on and the goal is reached untouched and unhidden.
 TEST(Liveness, AToolHeldOffTwoBoxesIsReleasedWhereTheyLetItMove) {
-  const std::vector<std::string> scene = {"occluder.position=0.430165 0.171896 0.06",
-                                          "occluder.size=0.0529215 0.0529215 0.127012",
-                                          "occluder2.position=0.329927 0.172785 0.04",
-                                          "occluder2.size=0.0453544 0.0680316 0.0907088",
-                                          "occluder3.position=0.452886 0.0914693 0.035",
-                                          "occluder3.size=0.030648 0.030648 0.071512",
-                                          "occluder4.position=0.28 0.029647 0.05",
-                                          "occluder4.size=0.0563287 0.0563287 0.112657",
-                                          "occluder4.velocity=0.0231845 0 0",
-                                          "operator.speed=0.0594261",
-                                          "vision.latency_ms=71.3529",
-                                          "vision.noise_px=0.97207",
-                                          "seed=74746"};
+  const std::vector<std::string> scene_found = {"occluder.position=0.430165 0.171896 0.06",
+                                                "occluder.size=0.0529215 0.0529215 0.127012",
+                                                "occluder2.position=0.329927 0.172785 0.04",
+                                                "occluder2.size=0.0453544 0.0680316 0.0907088",
+                                                "occluder3.position=0.452886 0.0914693 0.035",
+                                                "occluder3.size=0.030648 0.030648 0.071512",
+                                                "occluder4.position=0.28 0.029647 0.05",
+                                                "occluder4.size=0.0563287 0.0563287 0.112657",
+                                                "occluder4.velocity=0.0231845 0 0",
+                                                "operator.speed=0.0594261",
+                                                "vision.latency_ms=71.3529",
+                                                "vision.noise_px=0.97207",
+                                                "seed=74746"};
+  // Run as found, the roll held through the vertical (docs/fsm.md, "The roll near the vertical").
+  const std::vector<std::string> scene = rollHeld(scene_found);
   // Excused, the hand's orientation held, and the slide going round the object pushed into fastest, as when
   // the case was found (the hand released, or the slide round the object blocking most, frees it too).
   expectHeldOffWith("cluttered-table", scene,
@@ -1337,6 +1362,8 @@ TEST(Liveness, AToolHeldOffTwoBoxesIsReleasedWhereTheyLetItMove) {
                      "controller.collision_slide_blocking=fastest"},
                     4000);
   expectSafeSuccess(run("cluttered-table", scene));
+  EXPECT_TRUE(run("cluttered-table", scene_found).success())
+      << "with the roll faded near the vertical (the default)";
 }
 
 /// The case that showed why release_camera_hold (docs/fsm.md): a case of the cluttered family (seed 1, case
@@ -1381,19 +1408,21 @@ TEST(Liveness, TheSwingingReleaseCaseReachesTheGoalUntouchedBraked) {
 /// (collision_slide_keep=0), the way flipped between them with the blocking capsule (gripper, fingers) and
 /// the tool stood held off the box for the rest of the run; kept, it goes round and the goal is reached.
 TEST(Slide, TheWayRoundIsKeptWhileTheToolGoesRound) {
-  const std::vector<std::string> scene = {"occluder.position=0.427204 0.194086 0.06",
-                                          "occluder.size=0.042526 0.042526 0.102062",
-                                          "occluder2.position=0.311075 0.180018 0.04",
-                                          "occluder2.size=0.0344955 0.0517433 0.068991",
-                                          "occluder3.position=0.47965 0.116488 0.035",
-                                          "occluder3.size=0.0313707 0.0313707 0.0731983",
-                                          "occluder4.position=0.28 0.0276216 0.05",
-                                          "occluder4.size=0.0418741 0.0418741 0.0837482",
-                                          "occluder4.velocity=0.0262317 0 0",
-                                          "operator.speed=0.0548269",
-                                          "vision.latency_ms=55.8309",
-                                          "vision.noise_px=0.374218",
-                                          "seed=555847"};
+  const std::vector<std::string> scene_found = {"occluder.position=0.427204 0.194086 0.06",
+                                                "occluder.size=0.042526 0.042526 0.102062",
+                                                "occluder2.position=0.311075 0.180018 0.04",
+                                                "occluder2.size=0.0344955 0.0517433 0.068991",
+                                                "occluder3.position=0.47965 0.116488 0.035",
+                                                "occluder3.size=0.0313707 0.0313707 0.0731983",
+                                                "occluder4.position=0.28 0.0276216 0.05",
+                                                "occluder4.size=0.0418741 0.0418741 0.0837482",
+                                                "occluder4.velocity=0.0262317 0 0",
+                                                "operator.speed=0.0548269",
+                                                "vision.latency_ms=55.8309",
+                                                "vision.noise_px=0.374218",
+                                                "seed=555847"};
+  // Run as found, the roll held through the vertical (docs/fsm.md, "The roll near the vertical").
+  const std::vector<std::string> scene = rollHeld(scene_found);
   const RunSummary kept = run("cluttered-table", scene);
   expectSafeSuccess(kept);
   // The way chosen afresh, judged against the camera arm too, as then (without that check this case gets
@@ -1403,6 +1432,8 @@ TEST(Slide, TheWayRoundIsKeptWhileTheToolGoesRound) {
                     {"controller.collision_slide_keep=0", "controller.collision_slide_camera=on",
                      "controller.orientation_release_floor=1"},
                     5000);
+  EXPECT_TRUE(run("cluttered-table", scene_found).success())
+      << "with the roll faded near the vertical (the default)";
 }
 
 /// Case 16 of the cluttered family (seed 1), where this was found: the tool pushed into the tall box's
@@ -1414,19 +1445,21 @@ TEST(Slide, TheWayRoundIsKeptWhileTheToolGoesRound) {
 /// (nearPlaneCrossingMotion) case 16 gets round either way; case 57 is held off the box as case 16 was (of
 /// the family's 157 valid cases, 20 are held so with the camera arm judged and reach the goal without).
 TEST(Slide, TheCameraArmDoesNotTurnTheWayRoundToAndFro) {
-  const std::vector<std::string> scene = {"occluder.position=0.446342 0.188358 0.06",
-                                          "occluder.size=0.0562946 0.0562946 0.135107",
-                                          "occluder2.position=0.34816 0.177616 0.04",
-                                          "occluder2.size=0.0453532 0.0680299 0.0907065",
-                                          "occluder3.position=0.489977 0.122703 0.035",
-                                          "occluder3.size=0.035663 0.035663 0.0832138",
-                                          "occluder4.position=0.28 0.0241796 0.05",
-                                          "occluder4.size=0.0529574 0.0529574 0.105915",
-                                          "occluder4.velocity=0.025013 0 0",
-                                          "operator.speed=0.0538929",
-                                          "vision.latency_ms=47.6218",
-                                          "vision.noise_px=1.54763",
-                                          "seed=111495"};
+  const std::vector<std::string> scene_found = {"occluder.position=0.446342 0.188358 0.06",
+                                                "occluder.size=0.0562946 0.0562946 0.135107",
+                                                "occluder2.position=0.34816 0.177616 0.04",
+                                                "occluder2.size=0.0453532 0.0680299 0.0907065",
+                                                "occluder3.position=0.489977 0.122703 0.035",
+                                                "occluder3.size=0.035663 0.035663 0.0832138",
+                                                "occluder4.position=0.28 0.0241796 0.05",
+                                                "occluder4.size=0.0529574 0.0529574 0.105915",
+                                                "occluder4.velocity=0.025013 0 0",
+                                                "operator.speed=0.0538929",
+                                                "vision.latency_ms=47.6218",
+                                                "vision.noise_px=1.54763",
+                                                "seed=111495"};
+  // Run as found, the roll held through the vertical (docs/fsm.md, "The roll near the vertical").
+  const std::vector<std::string> scene = rollHeld(scene_found);
   const RunSummary free_way = run("cluttered-table", scene);
   expectSafeSuccess(free_way);
   // The way judged against the camera arm, the stall excused while the tool slides, and the way round the
@@ -1436,6 +1469,8 @@ TEST(Slide, TheCameraArmDoesNotTurnTheWayRoundToAndFro) {
                     {"controller.collision_slide_camera=on", "controller.stall_release_sliding=off",
                      "controller.collision_slide_blocking=fastest"},
                     5000);
+  EXPECT_TRUE(run("cluttered-table", scene_found).success())
+      << "with the roll faded near the vertical (the default)";
 }
 
 /// data/sweeps/cluttered.ini, seed 1, case 76: the fingers held at d_s behind the second box, the push (the
@@ -1446,19 +1481,21 @@ TEST(Slide, TheCameraArmDoesNotTurnTheWayRoundToAndFro) {
 /// near box and the goal is reached untouched and unhidden
 /// (CollisionRows.ThePushIsTurnedAroundTheBoxItIsHeldAt checks the rule on its own).
 TEST(Slide, ThePushIsTurnedAroundTheBoxTheToolIsHeldAt) {
-  const std::vector<std::string> scene = {"occluder.position=0.427525 0.19207 0.06",
-                                          "occluder.size=0.0591236 0.0591236 0.141897",
-                                          "occluder2.position=0.348857 0.201648 0.04",
-                                          "occluder2.size=0.0414207 0.062131 0.0828413",
-                                          "occluder3.position=0.450562 0.108704 0.035",
-                                          "occluder3.size=0.0265646 0.0265646 0.0619841",
-                                          "occluder4.position=0.28 0.0213994 0.05",
-                                          "occluder4.size=0.0516959 0.0516959 0.103392",
-                                          "occluder4.velocity=0.0262353 0 0",
-                                          "operator.speed=0.0584567",
-                                          "vision.latency_ms=62.1605",
-                                          "vision.noise_px=1.07926",
-                                          "seed=397515"};
+  const std::vector<std::string> scene_found = {"occluder.position=0.427525 0.19207 0.06",
+                                                "occluder.size=0.0591236 0.0591236 0.141897",
+                                                "occluder2.position=0.348857 0.201648 0.04",
+                                                "occluder2.size=0.0414207 0.062131 0.0828413",
+                                                "occluder3.position=0.450562 0.108704 0.035",
+                                                "occluder3.size=0.0265646 0.0265646 0.0619841",
+                                                "occluder4.position=0.28 0.0213994 0.05",
+                                                "occluder4.size=0.0516959 0.0516959 0.103392",
+                                                "occluder4.velocity=0.0262353 0 0",
+                                                "operator.speed=0.0584567",
+                                                "vision.latency_ms=62.1605",
+                                                "vision.noise_px=1.07926",
+                                                "seed=397515"};
+  // Run as found, the roll held through the vertical (docs/fsm.md, "The roll near the vertical").
+  const std::vector<std::string> scene = rollHeld(scene_found);
   // Ticks from `from` to `until` (s) at which log.csv has the slide going round object `object` (the scene's
   // occluders in order: 0 the tall box, 1 the second box).
   auto slidingRound = [](const std::string& dir, double from, double until, const std::string& object) {
@@ -1487,6 +1524,8 @@ TEST(Slide, ThePushIsTurnedAroundTheBoxTheToolIsHeldAt) {
   EXPECT_LT(s.control.longest_stall_s, 1.0);
   // Held at the second box from 5 s on, the push goes round it.
   EXPECT_GT(slidingRound(dir, 5.0, 10.0, "1"), 10 * slidingRound(dir, 5.0, 10.0, "0"));
+  EXPECT_TRUE(run("cluttered-table", scene_found).success())
+      << "with the roll faded near the vertical (the default)";
 }
 
 /// The farthest the TCP moves (m) in log.csv of `dir` after the last tick at which the operator commands
@@ -1518,12 +1557,14 @@ std::pair<double, double> driftAfterTheOperatorStops(const std::string& dir) {
 /// Measured from each pair's own d_s (the default), the release is 0 where the camera is held and the tool
 /// stays where the operator left it (1 mm).
 TEST(Liveness, TheToolStaysWhereTheOperatorLeftItWithTheCameraHeldAtItsClearance) {
-  const std::vector<std::string> scene = {"occluder.position=0.39298 0.182204 0.06",
-                                          "occluder.size=0.0441707 0.0441707 0.10601",
-                                          "operator.speed=0.048931",
-                                          "vision.latency_ms=28.6252",
-                                          "vision.noise_px=1.29536",
-                                          "seed=327833"};
+  const std::vector<std::string> scene_found = {"occluder.position=0.39298 0.182204 0.06",
+                                                "occluder.size=0.0441707 0.0441707 0.10601",
+                                                "operator.speed=0.048931",
+                                                "vision.latency_ms=28.6252",
+                                                "vision.noise_px=1.29536",
+                                                "seed=327833"};
+  // Run as found, the roll held through the vertical (docs/fsm.md, "The roll near the vertical").
+  const std::vector<std::string> scene = rollHeld(scene_found);
   std::string pushed_dir;
   const RunSummary pushed =
       run("reach-through-box", plus(scene, "controller.collision_release_from=distance"), false, &pushed_dir);
@@ -1539,6 +1580,8 @@ TEST(Liveness, TheToolStaysWhereTheOperatorLeftItWithTheCameraHeldAtItsClearance
   EXPECT_GT(stop, 0.0);
   EXPECT_LT(stop, 25.0);  // the operator still for at least 5 s of the 30
   EXPECT_LT(drift, 0.005);
+  EXPECT_TRUE(run("reach-through-box", scene_found).success())
+      << "with the roll faded near the vertical (the default)";
 }
 
 /// docs/fsm.md, "Open: the tool arm's wrist hides the TCP beside a tall box": the default scene with a 22 cm
@@ -1546,18 +1589,22 @@ TEST(Liveness, TheToolStaysWhereTheOperatorLeftItWithTheCameraHeldAtItsClearance
 /// collision_security the tool's image tasks kept 13.5 % of their weight there and the wrist hid the TCP
 /// (244 ticks); measured from the clearance, nothing is hidden and the lens stays clear of the links.
 TEST(Liveness, TheCameraHeldAtTheWristNoLongerLetsItOverTheTool) {
-  const std::vector<std::string> scene = {"occluder.position=0.473456 0.191395 0.0925",
-                                          "occluder.size=0.0597311 0.053758 0.221005",
-                                          "occluder.velocity=-0.00947544 -0.000476584 0",
-                                          "operator.speed=0.0461488",
-                                          "vision.latency_ms=1.12858",
-                                          "vision.noise_px=1.44159",
-                                          "vision.rate_hz=10.7597",
-                                          "seed=377799"};
+  const std::vector<std::string> scene_found = {"occluder.position=0.473456 0.191395 0.0925",
+                                                "occluder.size=0.0597311 0.053758 0.221005",
+                                                "occluder.velocity=-0.00947544 -0.000476584 0",
+                                                "operator.speed=0.0461488",
+                                                "vision.latency_ms=1.12858",
+                                                "vision.noise_px=1.44159",
+                                                "vision.rate_hz=10.7597",
+                                                "seed=377799"};
+  // Run as found, the roll held through the vertical (docs/fsm.md, "The roll near the vertical").
+  const std::vector<std::string> scene = rollHeld(scene_found);
   const RunSummary before =
       run("reach-behind-occluder", plus(scene, "controller.collision_release_from=distance"));
   EXPECT_GT(before.truth->occluded_ticks_by_object.at("tool_arm.wrist"), 100);
   expectSafeSuccess(run("reach-behind-occluder", scene));
+  EXPECT_TRUE(run("reach-behind-occluder", scene_found).success())
+      << "with the roll faded near the vertical (the default)";
 }
 
 /// Case 91 of the cluttered family (seed 1): with the stall excused while the tool slides (as when it was
@@ -1567,19 +1614,21 @@ TEST(Liveness, TheCameraHeldAtTheWristNoLongerLetsItOverTheTool) {
 /// d_s is held off it (docs/fsm.md). With the stall judged along the surfaces (the default) the image tasks
 /// that pinned it there are released and the goal is reached untouched.
 TEST(Liveness, TheToolHeldAtDsIsNoStall) {
-  const std::vector<std::string> scene = {"occluder.position=0.428124 0.17525 0.06",
-                                          "occluder.size=0.048963 0.048963 0.117511",
-                                          "occluder2.position=0.327326 0.204239 0.04",
-                                          "occluder2.size=0.0396319 0.0594479 0.0792638",
-                                          "occluder3.position=0.48073 0.0980702 0.035",
-                                          "occluder3.size=0.0328835 0.0328835 0.0767282",
-                                          "occluder4.position=0.28 0.0317123 0.05",
-                                          "occluder4.size=0.0461252 0.0461252 0.0922504",
-                                          "occluder4.velocity=0.0253596 0 0",
-                                          "operator.speed=0.056381",
-                                          "vision.latency_ms=46.4829",
-                                          "vision.noise_px=0.827718",
-                                          "seed=74863"};
+  const std::vector<std::string> scene_found = {"occluder.position=0.428124 0.17525 0.06",
+                                                "occluder.size=0.048963 0.048963 0.117511",
+                                                "occluder2.position=0.327326 0.204239 0.04",
+                                                "occluder2.size=0.0396319 0.0594479 0.0792638",
+                                                "occluder3.position=0.48073 0.0980702 0.035",
+                                                "occluder3.size=0.0328835 0.0328835 0.0767282",
+                                                "occluder4.position=0.28 0.0317123 0.05",
+                                                "occluder4.size=0.0461252 0.0461252 0.0922504",
+                                                "occluder4.velocity=0.0253596 0 0",
+                                                "operator.speed=0.056381",
+                                                "vision.latency_ms=46.4829",
+                                                "vision.noise_px=0.827718",
+                                                "seed=74863"};
+  // Run as found, the roll held through the vertical (docs/fsm.md, "The roll near the vertical").
+  const std::vector<std::string> scene = rollHeld(scene_found);
   // With the slide going round the object pushed into fastest, as when the case was found (round the one
   // blocking the push most, it is not wedged).
   const std::vector<std::string> excused = plus(plus(scene, "controller.stall_release_sliding=off"),
@@ -1590,6 +1639,8 @@ TEST(Liveness, TheToolHeldAtDsIsNoStall) {
   EXPECT_LT(s.control.longest_stall_s, 1.5);
   EXPECT_EQ(s.truth->collision_ticks, 0);
   expectSafeSuccess(run("cluttered-table", scene));
+  EXPECT_TRUE(run("cluttered-table", scene_found).success())
+      << "with the roll faded near the vertical (the default)";
 }
 
 /// data/sweeps/around-occluder.ini, seed 1, case 58: the fingers held at d_s beside the box keep the TCP
@@ -1597,14 +1648,16 @@ TEST(Liveness, TheToolHeldAtDsIsNoStall) {
 /// and S_O regulated the box to the end of the run. Within 1.5 cm (the default) it moves on and the goal is
 /// reached untouched and unhidden.
 TEST(Liveness, TheOperatorMovesOnFromAWaypointHeldJustOverACentimetreAway) {
-  const std::vector<std::string> scene = {"occluder.position=0.465111 0.208764 0.06",
-                                          "occluder.size=0.0618938 0.0618938 0.148545",
-                                          "occluder.velocity=0.00410765 0.000794266 0",
-                                          "operator.speed=0.0411582",
-                                          "vision.latency_ms=26.0702",
-                                          "vision.noise_px=0.497965",
-                                          "vision.rate_hz=12.6833",
-                                          "seed=137969"};
+  const std::vector<std::string> scene_found = {"occluder.position=0.465111 0.208764 0.06",
+                                                "occluder.size=0.0618938 0.0618938 0.148545",
+                                                "occluder.velocity=0.00410765 0.000794266 0",
+                                                "operator.speed=0.0411582",
+                                                "vision.latency_ms=26.0702",
+                                                "vision.noise_px=0.497965",
+                                                "vision.rate_hz=12.6833",
+                                                "seed=137969"};
+  // Run as found, the roll held through the vertical (docs/fsm.md, "The roll near the vertical").
+  const std::vector<std::string> scene = rollHeld(scene_found);
   // Within 1 cm, and the hand's orientation held (the hand turning frees it too).
   expectHeldOffWith("reach-behind-low-box", scene,
                     {"operator.held_reach=0.01", "controller.orientation_release_floor=1"}, 5000);
@@ -1617,6 +1670,10 @@ TEST(Liveness, TheOperatorMovesOnFromAWaypointHeldJustOverACentimetreAway) {
   // cost in the families (docs/collision.md, "The camera gives way").
   EXPECT_GT(s.truth->camera_link_contact_ticks, 0);
   expectSafeSuccess(run("reach-behind-low-box", plus(scene, "controller.collision_release_margin=0.01")));
+  // With the roll faded near the vertical (the default) the camera no longer parks there: the lens stays
+  // 5 cm clear of every link box.
+  const RunSummary faded = run("reach-behind-low-box", scene_found);
+  expectSafeSuccess(faded);
 }
 
 /// data/sweeps/around-occluder.ini, seed 2, case 296: the gripper comes to rest on the box's edge with the
@@ -1646,16 +1703,18 @@ TEST(Liveness, AHandRestingOnAnEdgeNearTheGoalMayTurnOffIt) {
 /// waiting a second. On the way the camera passes within 5 cm of the tool arm's link boxes (the lens
 /// column of the families' table: reported, the capsules kept d_s apart, what the links hide judged).
 TEST(Liveness, TheCameraMakesRoomForAToolHeldAtTheImagesBorder) {
-  const std::vector<std::string> scene = {"operator.speed=0.049593",
-                                          "vision.latency_ms=36.1371",
-                                          "vision.noise_px=0.709129",
-                                          "occluder2.position=0.47381 0.328915 0.0722151",
-                                          "occluder2.size=0.0530663 0.033176 0.14443",
-                                          "occluder3.position=0.524555 0.0359029 0.0511795",
-                                          "occluder3.size=0.0466278 0.0492579 0.102359",
-                                          "occluder4.position=0.546718 0.129297 0.099992",
-                                          "occluder4.size=0.0405605 0.0623669 0.199984",
-                                          "seed=821162"};
+  const std::vector<std::string> scene_found = {"operator.speed=0.049593",
+                                                "vision.latency_ms=36.1371",
+                                                "vision.noise_px=0.709129",
+                                                "occluder2.position=0.47381 0.328915 0.0722151",
+                                                "occluder2.size=0.0530663 0.033176 0.14443",
+                                                "occluder3.position=0.524555 0.0359029 0.0511795",
+                                                "occluder3.size=0.0466278 0.0492579 0.102359",
+                                                "occluder4.position=0.546718 0.129297 0.099992",
+                                                "occluder4.size=0.0405605 0.0623669 0.199984",
+                                                "seed=821162"};
+  // Run as found, the roll held through the vertical (docs/fsm.md, "The roll near the vertical").
+  const std::vector<std::string> scene = rollHeld(scene_found);
   // With the slide going round the object pushed into fastest, as when the case was found (round the one
   // blocking the push most, the tool is not held at the border either).
   // And the image release measured from collision_security, as then (released to 0 at the camera's
@@ -1673,6 +1732,8 @@ TEST(Liveness, TheCameraMakesRoomForAToolHeldAtTheImagesBorder) {
   EXPECT_EQ(s.truth->occluded_ticks, 0);
   EXPECT_EQ(s.control.qp_failures, 0);
   EXPECT_LT(s.control.longest_stall_s, 1.0);
+  EXPECT_TRUE(run("reach-behind-low-box", scene_found).success())
+      << "with the roll faded near the vertical (the default)";
 }
 
 /// data/sweeps/cluttered.ini, seed 1, case 112: S_O was entered on the way in with the goal 1.7 cm beside the
@@ -1680,19 +1741,21 @@ TEST(Liveness, TheCameraMakesRoomForAToolHeldAtTheImagesBorder) {
 /// 60 px, and the run reached the goal in S_O at 18.1 s and ended there, 25 s in S_O. S_O now hands over to
 /// S_C once the tool is at the goal (occlusion_arrival): the run ends in S_C, reached, untouched, unhidden.
 TEST(Liveness, SOHandsOverToSCAtTheGoal) {
-  const std::vector<std::string> scene = {"occluder.position=0.439613 0.207708 0.06",
-                                          "occluder.size=0.0549561 0.0549561 0.131895",
-                                          "occluder2.position=0.335318 0.183711 0.04",
-                                          "occluder2.size=0.0460177 0.0690265 0.0920354",
-                                          "occluder3.position=0.481306 0.111092 0.035",
-                                          "occluder3.size=0.0249368 0.0249368 0.0581859",
-                                          "occluder4.position=0.28 0.0358056 0.05",
-                                          "occluder4.size=0.0469644 0.0469644 0.0939288",
-                                          "occluder4.velocity=0.025447 0 0",
-                                          "operator.speed=0.0276662",
-                                          "vision.latency_ms=39.4041",
-                                          "vision.noise_px=0.73559",
-                                          "seed=395473"};
+  const std::vector<std::string> scene_found = {"occluder.position=0.439613 0.207708 0.06",
+                                                "occluder.size=0.0549561 0.0549561 0.131895",
+                                                "occluder2.position=0.335318 0.183711 0.04",
+                                                "occluder2.size=0.0460177 0.0690265 0.0920354",
+                                                "occluder3.position=0.481306 0.111092 0.035",
+                                                "occluder3.size=0.0249368 0.0249368 0.0581859",
+                                                "occluder4.position=0.28 0.0358056 0.05",
+                                                "occluder4.size=0.0469644 0.0469644 0.0939288",
+                                                "occluder4.velocity=0.025447 0 0",
+                                                "operator.speed=0.0276662",
+                                                "vision.latency_ms=39.4041",
+                                                "vision.noise_px=0.73559",
+                                                "seed=395473"};
+  // Run as found, the roll held through the vertical (docs/fsm.md, "The roll near the vertical").
+  const std::vector<std::string> scene = rollHeld(scene_found);
   // With the image release measured from collision_security, as when it was found (measured from the
   // camera's clearance, the camera regulating the box in S_O no longer pins the tool: S_O ends after 15.7 s).
   const std::vector<std::string> off =
@@ -1706,6 +1769,8 @@ TEST(Liveness, SOHandsOverToSCAtTheGoal) {
   EXPECT_EQ(s.control.final_state, "C");
   EXPECT_EQ(s.control.states, (std::vector<std::string>{"S", "A", "O", "C"}));
   EXPECT_LT(s.control.time_in_state_s.at("O"), 20.0);
+  EXPECT_TRUE(run("cluttered-table", scene_found).success())
+      << "with the roll faded near the vertical (the default)";
 }
 
 /// S_S listens to the operator after setup_max_s even when its image errors never reach e_thr.
@@ -1724,20 +1789,24 @@ TEST(Liveness, SSHandsOverAfterItsBound) {
 /// (the default since), the camera no longer pushes the tool arm, the gripper stays off the goal with one
 /// row too, and the run succeeds.
 TEST(Occlusion, RowsBesideTheMinimiserKeepTheGripperOffTheGoal) {
-  const std::vector<std::string> sets = {"occluder.position=0.463492 0.188859 0.0925",
-                                         "occluder.size=0.0451865 0.0406678 0.16719",
-                                         "operator.speed=0.0485102",
-                                         "vision.latency_ms=37.1877",
-                                         "vision.noise_px=0.0660535",
-                                         "vision.rate_hz=28.859",
-                                         "seed=567797",
-                                         "vision.propagation=exact"};
+  const std::vector<std::string> sets_found = {"occluder.position=0.463492 0.188859 0.0925",
+                                               "occluder.size=0.0451865 0.0406678 0.16719",
+                                               "operator.speed=0.0485102",
+                                               "vision.latency_ms=37.1877",
+                                               "vision.noise_px=0.0660535",
+                                               "vision.rate_hz=28.859",
+                                               "seed=567797",
+                                               "vision.propagation=exact"};
+  // Run as found, the roll held through the vertical (docs/fsm.md, "The roll near the vertical").
+  const std::vector<std::string> sets = rollHeld(sets_found);
   const std::vector<std::string> then = plus(sets, "controller.collision_release_from=distance");
   const RunSummary one_row = run("reach-behind-occluder", then);
   EXPECT_GT(one_row.truth->occluded_ticks_by_object.at("tool_arm.gripper"), 100);
   const std::vector<std::string> sides = plus(then, "controller.occlusion_side_rows=0.06");
   expectSafeSuccess(run("reach-behind-occluder", sides));
   expectSafeSuccess(run("reach-behind-occluder", sets));
+  EXPECT_TRUE(run("reach-behind-occluder", sets_found).success())
+      << "with the roll faded near the vertical (the default)";
 }
 
 /// Issue 27's family of a tall box anywhere between the camera and the operator's path
