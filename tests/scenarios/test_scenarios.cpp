@@ -1052,7 +1052,8 @@ TEST(ReachThroughBox, TheCameraKeepsTheRollItComesOutOfTheVerticalWith) {
   EXPECT_TRUE(s.success());  // reached, never hidden, untouched, within the limits
   EXPECT_EQ(s.truth->camera_link_contact_ticks, 0);
   // One tick relaxes the protected rows (the goal's FoV and occlusion rows, 12.49 s): the camera arm still
-  // passes the vertical at up to 2.9 rad/s, driven by no task that the log shows (docs/fsm.md, open work).
+  // passes the vertical at up to 2.9 rad/s, closing in on the goal 5 times as fast as the tool as S_A holds
+  // both image points (docs/fsm.md, open work).
   EXPECT_LE(s.control.qp_failures, 1);
   const auto [error, nearest] = rollErrorAndAxisFromVertical(dir, beyond);
   EXPECT_LT(nearest, ControllerConfig().roll_undefined_within) << "the case no longer passes the vertical";
