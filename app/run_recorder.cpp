@@ -202,6 +202,11 @@ void RunRecorder::tick(OutputTick& row) {
   const double t = row.t;
   const Eigen::Vector3d cam = model_.bMc().translation(), tcp = model_.bMtcp(ArmRole::tool).translation();
   const Eigen::Vector3d goal_top = sc_.goal.topCentreAt(t);
+  const double camera_speed = model_.cameraVelocity().head<3>().norm();
+  if (camera_speed > fig_.max_camera_speed_mps) {
+    fig_.max_camera_speed_mps = camera_speed;
+    fig_.max_camera_speed_at_s = t;
+  }
   placeBoxes(t);
   row.occluded = hiddenTruth(cam, tcp, goal_top, t);
   double min_distance = INFINITY;

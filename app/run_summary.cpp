@@ -21,6 +21,8 @@ void writeFigures(const TruthFigures& s, nlohmann::json& j) {
   j["occluded_ticks"] = s.occluded_ticks;
   j["occluded_ticks_by_object"] = s.occluded_ticks_by_object;
   j["camera_link_contact_ticks"] = s.camera_link_contact_ticks;
+  j["max_camera_speed_mps"] = s.max_camera_speed_mps;
+  j["max_camera_speed_at_s"] = s.max_camera_speed_at_s;
   j["min_arm_distance_m"] = finiteOrNull(s.min_arm_distance_m);
   j["min_object_distance_m"] = finiteOrNull(s.min_object_distance_m);
   j["min_self_distance_m"] = finiteOrNull(s.min_self_distance_m);
@@ -130,6 +132,8 @@ void readFigures(SummaryReader& r, TruthFigures& s) {
   r.get("occluded_ticks", s.occluded_ticks);
   r.get("occluded_ticks_by_object", s.occluded_ticks_by_object);
   r.get("camera_link_contact_ticks", s.camera_link_contact_ticks);
+  r.get("max_camera_speed_mps", s.max_camera_speed_mps);
+  r.get("max_camera_speed_at_s", s.max_camera_speed_at_s);
   s.min_arm_distance_m = r.number(r.j, "min_arm_distance_m", INFINITY);
   s.min_object_distance_m = r.number(r.j, "min_object_distance_m", INFINITY);
   s.min_self_distance_m = r.number(r.j, "min_self_distance_m", INFINITY);

@@ -62,6 +62,9 @@ struct TruthFigures {
   /// Ticks the camera centre was within 5 cm of (or inside) a tool-arm link box: the arms are near contact
   /// there, and that link is not counted as an occluder on those ticks.
   long camera_link_contact_ticks = 0;
+  /// The camera's largest linear speed (m/s) and when (s): S_A closes the camera in on the goal several
+  /// times as fast as the tool (docs/fsm.md, "The roll near the vertical").
+  double max_camera_speed_mps = 0.0, max_camera_speed_at_s = -1.0;
   /// The smallest distance between the two arms' capsules (those the controller keeps apart,
   /// CollisionConfig::arm_pairs_from_link), and of any capsule to an object or the table (m; the tool arm's
   /// last link against the goal excluded: it grasps there).

@@ -41,6 +41,8 @@ RunSummary everyFieldSet() {
   s.truth->occluded_ticks = ++n;
   s.truth->occluded_ticks_by_object = {{"occluder", ++n}, {"occluder2", ++n}};
   s.truth->camera_link_contact_ticks = ++n;
+  s.truth->max_camera_speed_mps = next();
+  s.truth->max_camera_speed_at_s = next();
   s.truth->min_arm_distance_m = next();
   s.truth->min_object_distance_m = next();
   s.truth->min_self_distance_m = next();

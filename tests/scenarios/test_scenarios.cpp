@@ -23,6 +23,7 @@
 #include <initializer_list>
 #include <random>
 #include <sstream>
+#include <tuple>
 #include <string>
 #include <utility>
 #include <vector>
@@ -1055,6 +1056,23 @@ TEST(ReachThroughBox, TheCameraKeepsTheRollItComesOutOfTheVerticalWith) {
   // passes the vertical at up to 2.9 rad/s, closing in on the goal 5 times as fast as the tool as S_A holds
   // both image points (docs/fsm.md, open work).
   EXPECT_LE(s.control.qp_failures, 1);
+  // summary.json's largest camera speed is that pass, as the camera's positions in log.csv give it: central
+  // differences over 4 ticks (16 ms), the log's 0.1 mm rounding then worth about 2 % of the speed.
+  {
+    const LogTable log(dir);
+    const long t = log.column("t"), x = log.column("camera_x");
+    double fastest = 0.0, at = -1.0;
+    for (size_t i = 2; i + 2 < log.rows.size(); ++i) {
+      Eigen::Vector3d step;
+      for (int k = 0; k < 3; ++k)
+        step[k] = std::stod(log.rows[i + 2][x + k]) - std::stod(log.rows[i - 2][x + k]);
+      const double v = step.norm() / (std::stod(log.rows[i + 2][t]) - std::stod(log.rows[i - 2][t]));
+      if (v > fastest) std::tie(fastest, at) = std::make_pair(v, std::stod(log.rows[i][t]));
+    }
+    EXPECT_NEAR(s.truth->max_camera_speed_mps, fastest, 0.05 * fastest);
+    EXPECT_NEAR(s.truth->max_camera_speed_at_s, at, 0.1);
+    EXPECT_GT(s.truth->max_camera_speed_mps, 0.3);  // S_A closing in (docs/fsm.md): open work
+  }
   const auto [error, nearest] = rollErrorAndAxisFromVertical(dir, beyond);
   EXPECT_LT(nearest, ControllerConfig().roll_undefined_within) << "the case no longer passes the vertical";
   EXPECT_LT(error, 0.2);
