@@ -417,7 +417,7 @@ void writeSweepCsv(const std::string& dir, const std::vector<SweepCase>& cases,
   csv << ",done,success,goal_reached,time_to_goal_s,occluded_ticks,fov_exit_ticks,fov_exit_ticks_start,"
          "qp_failures,qp_failures_by_cause,transitions,o_visits,states,inside_events,min_occlusion_margin_px,"
          "joint_limit_violations,collision_ticks,camera_link_contact_ticks,sliding_ticks,min_arm_distance_m,"
-         "min_object_distance_m,"
+         "min_object_distance_m,max_camera_speed_mps,"
          "longest_stall_s,final_state,time_in_o_s,time_to_goal_ratio,tool_velocity_ripple,wall_time_s,"
          "command\n";
   const auto by_case = runsByCase(runs);
@@ -429,7 +429,7 @@ void writeSweepCsv(const std::string& dir, const std::vector<SweepCase>& cases,
         csv << "," << formatNumber(d);
       const auto it = by_case.find({c.index, mode});
       if (it == by_case.end() || !it->second->done) {
-        csv << ",0,,,,,,,,,,,,,,,,,,,,,,,,,," << quoted(reproduceCommand(c, mode)) << "\n";
+        csv << ",0,,,,,,,,,,,,,,,,,,,,,,,,,,," << quoted(reproduceCommand(c, mode)) << "\n";
         continue;
       }
       const RunSummary& s = it->second->summary;
@@ -450,7 +450,8 @@ void writeSweepCsv(const std::string& dir, const std::vector<SweepCase>& cases,
           << ","
           << (std::isfinite(s.truth->min_object_distance_m) ? formatNumber(s.truth->min_object_distance_m)
                                                             : "")
-          << "," << formatNumber(s.control.longest_stall_s) << "," << s.control.final_state << ","
+          << "," << formatNumber(s.truth->max_camera_speed_mps) << ","
+          << formatNumber(s.control.longest_stall_s) << "," << s.control.final_state << ","
           << formatNumber(s.control.time_in_state_s.count("O") ? s.control.time_in_state_s.at("O") : 0.0)
           << "," << (std::isfinite(ratio) ? formatNumber(ratio) : "") << ","
           << formatNumber(s.control.tool_velocity_ripple) << "," << formatNumber(s.run.wall_time_s) << ","
@@ -459,13 +460,20 @@ void writeSweepCsv(const std::string& dir, const std::vector<SweepCase>& cases,
   closeChecked(csv, csv_file);
 }
 
+/// p50, p99 and max of per-run figures (0 for none).
+nlohmann::json spread(const std::vector<double>& v) {
+  return {{"p50", quantile(v, 0.5)},
+          {"p99", quantile(v, 0.99)},
+          {"max", v.empty() ? 0.0 : *std::max_element(v.begin(), v.end())}};
+}
+
 /// sweep.json's figures of one mode; `hard` are the cases where IBVS was occluded.
 nlohmann::json modeFigures(const std::string& mode, const std::vector<SweepRun>& runs,
                            const std::set<int>& hard) {
   long n = 0, success = 0, reached = 0, occluded = 0, qp_failing = 0, chattering = 0, start_exits = 0,
        late_exits = 0, n_hard = 0, success_hard = 0, colliding = 0, camera_contact = 0, sliding = 0,
        ending_in_o = 0;
-  std::vector<double> o_visits, o_visited, trans, stalls, ratios;
+  std::vector<double> o_visits, o_visited, trans, stalls, ratios, camera_speeds;
   const auto by_case = runsByCase(runs);
   std::map<std::string, long> by_cause;
   for (const SweepRun& r : runs) {
@@ -486,6 +494,7 @@ nlohmann::json modeFigures(const std::string& mode, const std::vector<SweepRun>&
     if (visits(s, "O") > 0) o_visited.push_back(static_cast<double>(visits(s, "O")));
     trans.push_back(static_cast<double>(transitions(s)));
     stalls.push_back(s.control.longest_stall_s);
+    camera_speeds.push_back(s.truth->max_camera_speed_mps);
     ending_in_o += s.control.final_state == "O";
     if (const double ratio = timeToGoalRatio(r, by_case); std::isfinite(ratio)) ratios.push_back(ratio);
     for (const auto& [cause, k] : s.control.qp_failures_by_cause)
@@ -511,10 +520,8 @@ nlohmann::json modeFigures(const std::string& mode, const std::vector<SweepRun>&
           {"max_transitions", trans.empty() ? 0.0 : *std::max_element(trans.begin(), trans.end())},
           {"runs_over_10_transitions", chattering},
           {"runs_ending_in_o", ending_in_o},
-          {"longest_stall_s",
-           {{"p50", quantile(stalls, 0.5)},
-            {"p99", quantile(stalls, 0.99)},
-            {"max", stalls.empty() ? 0.0 : *std::max_element(stalls.begin(), stalls.end())}}},
+          {"longest_stall_s", spread(stalls)},
+          {"max_camera_speed_mps", spread(camera_speeds)},
           {"time_to_goal_ratio",
            {{"cases", ratios.size()}, {"p50", quantile(ratios, 0.5)}, {"p90", quantile(ratios, 0.9)}}},
           {"runs_with_fov_exit_at_start", start_exits},
