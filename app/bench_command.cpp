@@ -195,8 +195,8 @@ int benchSim(bool json) {
   const std::vector<SimCase> cases = {
       {"truth_default", "reach-behind-low-box, truth vision", "reach-behind-low-box", {}, 3, 50},
       {"truth_cluttered",
-       "cluttered-table (8 boxes, collision on), truth vision",
-       "cluttered-table",
+       "cluttered-low-box (8 boxes, collision on), truth vision",
+       "cluttered-low-box",
        {},
        3,
        100},

@@ -31,10 +31,11 @@ struct RecordedTick {
   MasterCommand command;
 };
 
-/// cluttered-table with four more boxes around the table (eight in all), every tick's inputs of its first
-/// 24 s (setup, approach, S_O visits, conclusion), run with the defaults (the 3D collision constraint on).
+/// cluttered-low-box (cluttered-table until 2026-12-25) with four more boxes around the table (eight in all),
+/// every tick's inputs of its first 24 s (setup, approach, S_O visits, conclusion), run with the defaults
+/// (the 3D collision constraint on).
 std::vector<RecordedTick> recordClutteredRun(Scenario& sc) {
-  sc = loadScenario((fs::path(dataDirectory()) / "scenarios" / "cluttered-table.ini").string(),
+  sc = loadScenario((fs::path(dataDirectory()) / "scenarios" / "cluttered-low-box.ini").string(),
                     {"duration=24", "occluder5.position=0.30 0.12 0.03", "occluder5.size=0.03 0.03 0.06",
                      "occluder6.position=0.52 0.24 0.03", "occluder6.size=0.04 0.04 0.06",
                      "occluder7.position=0.34 0.30 0.04", "occluder7.size=0.04 0.04 0.08",
@@ -160,7 +161,7 @@ int benchTick(bool json) {
     return kExitOk;
   }
   std::printf(
-      "%zu controller ticks recorded from cluttered-table with eight boxes (the defaults: qp-fsm, robust,\n"
+      "%zu controller ticks recorded from cluttered-low-box with eight boxes (the defaults: qp-fsm, robust,\n"
       "collision constraint on), replayed by controllers that see the first 1, 2, 4 and 8 of them (each "
       "also\n"
       "the tool arm's link boxes; +c: the collision constraint on), tick by tick side by side:\n\n",

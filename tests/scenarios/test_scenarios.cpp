@@ -23,8 +23,8 @@
 #include <initializer_list>
 #include <random>
 #include <sstream>
-#include <tuple>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -201,18 +201,42 @@ TEST(ReachBehindOccluder, TheDefaultRunAvoidsTheOcclusionTheBaselinesSuffer) {
 }
 
 TEST(MovingOccluder, RobustConstraintKeepsTheToolVisible) {
-  const RunSummary s = run("moving-occluder", paper({}, "0.40 0.25 0.10; 0.40 0.10 0.045"));
+  const RunSummary s = run("moving-low-box", paper({}, "0.40 0.25 0.10; 0.40 0.10 0.045"));
   expectPaperSuccess(s);
   // The paper's Fig. 6: the box pushed in during the approach or the conclusion makes one S_O visit.
   EXPECT_EQ(std::count(s.control.states.begin(), s.control.states.end(), "O"), 1) << sequence(s);
   EXPECT_EQ(s.control.states.back(), "C") << sequence(s);
   // The box's motion really would hide the tool from the unprotected controller.
   EXPECT_GT(
-      run("moving-occluder", paper({"controller.mode=qp-no-occlusion"}, "0.40 0.25 0.10; 0.40 0.10 0.045"))
+      run("moving-low-box", paper({"controller.mode=qp-no-occlusion"}, "0.40 0.25 0.10; 0.40 0.10 0.045"))
           .truth->occluded_ticks,
       0);
   // With the defaults (the collision constraint on) the same scene is a safe success.
-  expectSafeSuccess(run("moving-occluder", {}));
+  expectSafeSuccess(run("moving-low-box", {}));
+}
+
+/// Issue 27 item 5: the shipped moving-occluder with no option set. Its tall box, pushed during the first
+/// 3 s (3 cm at 1 cm/s), hides the tool from both unprotected baselines (ibvs early, qp-no-occlusion during
+/// the approach, its collision rows on and untouched); qp-fsm visits S_O once, is never hidden, touches
+/// nothing and takes at most 1.3 times qp-no-occlusion's time (measured: S A O A C, 11.46 s against 10.13 s,
+/// qp-no-occlusion 189 ticks hidden, ibvs 168; the paper's smaller box, moving-low-box, no longer hides the
+/// tool from anything once the fingers keep d_s from it).
+TEST(MovingOccluder, TheDefaultRunAvoidsTheOcclusionTheBaselinesSuffer) {
+  const RunSummary fsm = run("moving-occluder", {});
+  expectSafeSuccess(fsm);
+  EXPECT_EQ(std::count(fsm.control.states.begin(), fsm.control.states.end(), "O"), 1) << sequence(fsm);
+  EXPECT_EQ(fsm.control.states.back(), "C") << sequence(fsm);
+  EXPECT_LT(fsm.control.longest_stall_s, 1.0);
+  const RunSummary base = run("moving-occluder", {"controller.mode=qp-no-occlusion"});
+  EXPECT_TRUE(base.truth->goal_reached);
+  EXPECT_GT(base.truth->occluded_ticks, 0);
+  EXPECT_EQ(base.truth->collision_ticks, 0);
+  EXPECT_LE(fsm.truth->time_to_goal_s, 1.3 * base.truth->time_to_goal_s);
+  EXPECT_GT(run("moving-occluder", {"controller.mode=ibvs"}).truth->occluded_ticks, 0);
+  // Without the push (the box at rest where it starts) qp-no-occlusion is not hidden: the motion matters.
+  EXPECT_EQ(run("moving-occluder", {"controller.mode=qp-no-occlusion", "occluder.velocity=0 0 0"})
+                .truth->occluded_ticks,
+            0);
 }
 
 // The constraint alone at the occluder's boundary: with S_O entered only once a point is hidden
@@ -271,7 +295,7 @@ TEST(Regression, ChatteringCaseOfIssue11IsCalm) {
 // The second stayed clear of the box yet had 2551 ticks of QP fallback.
 TEST(Regression, ClearPathCaseOfIssue11HasNoQpFailure) {
   const RunSummary s =
-      run("moving-occluder",
+      run("moving-low-box",
           paper({"occluder.position=0.48830 0.05840 0.07884", "occluder.size=0.06570 0.06570 0.15768",
                  "operator.speed=0.04464", "vision.noise_px=2.87", "vision.latency_ms=7.3",
                  "vision.rate_hz=24", "seed=37764", "occluder.velocity=-0.01174 0.03522 0",
@@ -480,7 +504,7 @@ TEST(RenderedVision, ClutteredTable) {
   // Four occluders found whenever a tag of theirs is wholly in view and unhidden (per frame and occluder).
   EXPECT_GT(s.vision.occluder_detectable_frames, 500);
   EXPECT_GE(s.vision.occluder_found_when_detectable, 0.99 * s.vision.occluder_detectable_frames);
-  EXPECT_GT(runRendered("cluttered-table", paper({"controller.mode=qp-no-occlusion"}, kClutteredPaperPath))
+  EXPECT_GT(runRendered("cluttered-low-box", paper({"controller.mode=qp-no-occlusion"}, kClutteredPaperPath))
                 .truth->occluded_ticks,
             0);
 }
@@ -536,7 +560,7 @@ std::vector<SweepCase> firstValidCases(const std::vector<std::string>& scenarios
 // the goal from the unprotected controller.
 TEST(Family, FirstCasesOfTheShippedSweepSucceed) {
   const std::vector<std::string> scenarios = {scenarioFile("reach-behind-low-box"),
-                                              scenarioFile("moving-occluder")};
+                                              scenarioFile("moving-low-box")};
   const std::vector<std::string> specs = {"occluder.position.x+=-0.03:0.03",
                                           "occluder.position.y+=-0.03:0.03",
                                           "occluder.size*=0.8:1.3",
@@ -568,7 +592,7 @@ TEST(Family, FirstCasesOfTheShippedSweepSucceed) {
     std::vector<std::string> o = c.overrides;
     o.push_back("controller.mode=qp-no-occlusion");
     unprotected_hidden +=
-        run(name, name == "moving-occluder" ? paper(o, "0.40 0.25 0.10; 0.40 0.10 0.045") : paper(o))
+        run(name, name == "moving-low-box" ? paper(o, "0.40 0.25 0.10; 0.40 0.10 0.045") : paper(o))
             .truth->occluded_ticks > 0;
   }
   EXPECT_GE(unprotected_hidden, 1);
@@ -606,7 +630,8 @@ SweepValidity sweepValidity(const std::string& name) {
 // Several occluders: four boxes, one pushed across the table, the path between two of them.
 TEST(ClutteredTable, QpFsmReachesTheGoalUnoccludedPastFourBoxes) {
   expectSafeSuccess(run("cluttered-table", {}));  // the defaults
-  const RunSummary s = run("cluttered-table", paper({}, kClutteredPaperPath));
+  expectSafeSuccess(run("cluttered-low-box", {}));
+  const RunSummary s = run("cluttered-low-box", paper({}, kClutteredPaperPath));
   expectPaperSuccess(s);
   EXPECT_TRUE(visited(s, "O")) << sequence(s);
   EXPECT_EQ(s.control.states.back(), "C") << sequence(s);
@@ -617,17 +642,40 @@ TEST(ClutteredTable, QpFsmReachesTheGoalUnoccludedPastFourBoxes) {
 
 TEST(ClutteredTable, BaselinesGetOccluded) {
   for (const char* mode : {"controller.mode=ibvs", "controller.mode=qp-no-occlusion"}) {
-    const RunSummary s = run("cluttered-table", paper({mode}, kClutteredPaperPath));
+    const RunSummary s = run("cluttered-low-box", paper({mode}, kClutteredPaperPath));
     EXPECT_GT(s.truth->occluded_ticks, 0) << mode;
     EXPECT_GT(s.truth->occluded_ticks_by_object.at("occluder"), 0) << mode;
   }
+}
+
+/// Issue 27 item 5: the shipped cluttered-table with no option set. Its 18.5 cm box hides the tool from
+/// both unprotected baselines (qp-no-occlusion with its collision rows on, untouched); qp-fsm visits S_O,
+/// is never hidden by any box or link and touches nothing (measured: S A O A C at 14.7 s, qp-no-occlusion
+/// 16.8 s with 53 ticks hidden, ibvs 163). The paper's 12 cm box there (cluttered-low-box) hides nothing
+/// once the fingers keep d_s from it.
+TEST(ClutteredTable, TheDefaultRunAvoidsTheOcclusionTheBaselinesSuffer) {
+  const RunSummary fsm = run("cluttered-table", {});
+  expectSafeSuccess(fsm);
+  EXPECT_TRUE(visited(fsm, "O")) << sequence(fsm);
+  EXPECT_EQ(fsm.control.states.back(), "C") << sequence(fsm);
+  EXPECT_LT(fsm.control.longest_stall_s, 1.0);
+  for (const auto& [object, ticks] : fsm.truth->occluded_ticks_by_object)
+    EXPECT_EQ(ticks, 0) << object;
+  const RunSummary base = run("cluttered-table", {"controller.mode=qp-no-occlusion"});
+  EXPECT_TRUE(base.truth->goal_reached);
+  EXPECT_EQ(base.truth->collision_ticks, 0);
+  EXPECT_GT(base.truth->occluded_ticks_by_object.at("occluder"), 0);
+  EXPECT_LE(fsm.truth->time_to_goal_s, 1.3 * base.truth->time_to_goal_s);
+  EXPECT_GT(run("cluttered-table", {"controller.mode=ibvs"}).truth->occluded_ticks_by_object.at("occluder"),
+            0);
+  EXPECT_EQ(run("cluttered-low-box", {"controller.mode=qp-no-occlusion"}).truth->occluded_ticks, 0);
 }
 
 // S_O regulates the occluder that triggered it, whichever section it is: with the tall box as the scene's
 // third occluder (id 2) instead of its first, every S_O tick regulates id 2 (log.csv's occluder_id).
 TEST(ClutteredTable, SORegulatesTheOccluderThatTriggeredIt) {
   std::string dir;
-  const RunSummary s = run("cluttered-table",
+  const RunSummary s = run("cluttered-low-box",
                            paper({"occluder.position=0.47 0.11 0.035", "occluder.size=0.03 0.03 0.07",
                                   "occluder3.position=0.44 0.19 0.06", "occluder3.size=0.05 0.05 0.12"},
                                  kClutteredPaperPath),
@@ -681,19 +729,19 @@ TEST(ToolArmCrossing, QpFsmKeepsTheGripperOffTheGoal) {
 // The family of data/sweeps/cluttered.ini: its first 20 valid cases, drawn as `clearview sweep` draws them.
 // qp-fsm (robust) must succeed in at least 95 % of them; the unprotected controller is hidden in some.
 TEST(Family, ClutteredVariantsSucceed) {
-  const std::vector<std::string> scenarios = {scenarioFile("cluttered-table")};
+  const std::vector<std::string> scenarios = {scenarioFile("cluttered-low-box")};
   const std::vector<SweepVariation> variations = sweepVariations("cluttered");
   ASSERT_EQ(variations.size(), 15u);
   int success = 0, touched = 0, hidden = 0, unprotected_hidden = 0;
   for (const SweepCase& c : firstValidCases(scenarios, variations, 20)) {
-    const RunSummary s = run("cluttered-table", c.overrides);
+    const RunSummary s = run("cluttered-low-box", c.overrides);
     success += sweepSuccess(s);
     touched += s.truth->collision_ticks > 0;
     hidden += s.truth->occluded_ticks > 0;
     if (!sweepSuccess(s)) std::printf("  failed: %s\n", reproduceCommand(c, "qp-fsm").c_str());
     std::vector<std::string> o = c.overrides;
     o.push_back("controller.mode=qp-no-occlusion");
-    unprotected_hidden += run("cluttered-table", paper(o, kClutteredPaperPath)).truth->occluded_ticks > 0;
+    unprotected_hidden += run("cluttered-low-box", paper(o, kClutteredPaperPath)).truth->occluded_ticks > 0;
   }
   EXPECT_EQ(touched, 0);
   // Measured with the defaults: 13 of 20 at issue 27, one with the goal hidden for 22 s; 14 of 20 and none
@@ -781,8 +829,8 @@ TEST(Sweep, CasesAreDrawnInTheirRangesAndRebuiltFromTheirIndexAlone) {
 }
 
 TEST(Sweep, PhysicallyImpossibleScenesAreNamed) {
-  for (const char* name :
-       {"reach-behind-occluder", "reach-behind-low-box", "moving-occluder", "noisy-features", "reach-clear"})
+  for (const char* name : {"reach-behind-occluder", "reach-behind-low-box", "moving-occluder",
+                           "moving-low-box", "noisy-features", "reach-clear"})
     EXPECT_EQ(physicallyImpossible(loadScenario(scenarioFile(name), {}), 0.01), "") << name;
   // The first waypoint inside the box.
   EXPECT_EQ(
@@ -792,7 +840,7 @@ TEST(Sweep, PhysicallyImpossibleScenesAreNamed) {
   // The moving box driven through the goal, at rest well away from the operator's path before and after:
   // solid objects, so the scenario itself is refused (WorldError), naming both and the time.
   try {
-    loadScenario(scenarioFile("moving-occluder"),
+    loadScenario(scenarioFile("moving-low-box"),
                  {"occluder.position=0.50 0.10 0.06", "occluder.velocity=-0.2 0 0", "occluder.move_start=1",
                   "occluder.move_stop=2"});
     ADD_FAILURE() << "a box driven through the goal was accepted";
@@ -1240,9 +1288,9 @@ TEST(Collision, ATallBoxBetweenTheCameraAndThePathIsRememberedWhole) {
 /// of the robot touches anything, the camera is never within 5 cm of a tool-arm link box, the arms stay at
 /// least 1 cm apart; qp-fsm reaches the goal unhidden in each.
 TEST(Collision, EveryShippedScenarioWithTheDefaultsIsUntouched) {
-  for (const char* name :
-       {"reach-behind-occluder", "reach-behind-low-box", "moving-occluder", "noisy-features", "reach-clear",
-        "tool-arm-crossing", "reach-through-box", "arms-close", "cluttered-table"})
+  for (const char* name : {"reach-behind-occluder", "reach-behind-low-box", "moving-occluder",
+                           "moving-low-box", "noisy-features", "reach-clear", "tool-arm-crossing",
+                           "reach-through-box", "arms-close", "cluttered-table", "cluttered-low-box"})
     for (const char* mode : {"controller.mode=qp-fsm", "controller.mode=qp-no-occlusion"}) {
       const RunSummary s = run(name, {mode});
       EXPECT_EQ(s.truth->collision_ticks, 0) << name << " " << mode;
@@ -1312,13 +1360,13 @@ TEST(Liveness, AYieldedApproachHoldsTheSlidingToolUnlessTheStallIsJudged) {
   const std::vector<std::string> excused = plus(plus(plus(scene, "controller.stall_release_sliding=off"),
                                                      "controller.collision_slide_blocking=fastest"),
                                                 "controller.collision_release_from=distance");
-  const RunSummary held = run("cluttered-table", excused);
+  const RunSummary held = run("cluttered-low-box", excused);
   EXPECT_GE(held.control.occlusion_yields, 1);
   EXPECT_FALSE(held.truth->goal_reached);
   EXPECT_GT(held.truth->sliding_ticks, 5000);  // of 7500: held off the boxes for most of the run
   // Judged in the state S_O yielded to: released, the tool goes round and the goal is reached untouched.
   const std::vector<std::string> after_yield = plus(scene, "controller.stall_release_sliding=after-yield");
-  const RunSummary s = run("cluttered-table", after_yield);
+  const RunSummary s = run("cluttered-low-box", after_yield);
   expectSafeSuccess(s);
   EXPECT_GE(s.control.occlusion_yields, 1);
   EXPECT_NE(s.control.final_state, "O");
@@ -1327,10 +1375,10 @@ TEST(Liveness, AYieldedApproachHoldsTheSlidingToolUnlessTheStallIsJudged) {
   // default, docs/fsm.md; now it does not.)
   std::vector<std::string> judged = plus(scene, "controller.stall_release_sliding=on");
   judged.push_back("controller.release_camera_hold=0");
-  const RunSummary always = run("cluttered-table", judged);
+  const RunSummary always = run("cluttered-low-box", judged);
   EXPECT_TRUE(always.truth->goal_reached);
   EXPECT_EQ(always.truth->collision_ticks, 0);
-  EXPECT_TRUE(run("cluttered-table", scene_found).success())
+  EXPECT_TRUE(run("cluttered-low-box", scene_found).success())
       << "with the roll faded near the vertical (the default)";
 }
 
@@ -1376,12 +1424,12 @@ TEST(Liveness, AToolHeldOffTwoBoxesIsReleasedWhereTheyLetItMove) {
   const std::vector<std::string> scene = rollHeld(scene_found);
   // Excused, the hand's orientation held, and the slide going round the object pushed into fastest, as when
   // the case was found (the hand released, or the slide round the object blocking most, frees it too).
-  expectHeldOffWith("cluttered-table", scene,
+  expectHeldOffWith("cluttered-low-box", scene,
                     {"controller.stall_release_sliding=off", "controller.orientation_release_floor=1",
                      "controller.collision_slide_blocking=fastest"},
                     4000);
-  expectSafeSuccess(run("cluttered-table", scene));
-  EXPECT_TRUE(run("cluttered-table", scene_found).success())
+  expectSafeSuccess(run("cluttered-low-box", scene));
+  EXPECT_TRUE(run("cluttered-low-box", scene_found).success())
       << "with the roll faded near the vertical (the default)";
 }
 
@@ -1411,7 +1459,7 @@ TEST(Liveness, TheSwingingReleaseCaseReachesTheGoalUntouchedBraked) {
                                           "controller.stall_release_sliding=on",
                                           "operator.held_reach=0"};
   const std::vector<std::string> braked = plus(scene, "controller.release_camera_hold=0.01");
-  const RunSummary s = run("cluttered-table", braked);
+  const RunSummary s = run("cluttered-low-box", braked);
   EXPECT_TRUE(s.success());  // reached, never hidden, untouched, within the limits
   EXPECT_EQ(s.control.qp_failures, 0);
   EXPECT_NE(s.control.final_state, "O");
@@ -1419,7 +1467,7 @@ TEST(Liveness, TheSwingingReleaseCaseReachesTheGoalUntouchedBraked) {
   // (2026-12-25), released to 0 there, the camera parks on its row beside the wrist: 322 ticks with the lens
   // within 5 cm of the wrist's box (0 before; docs/collision.md, "The camera gives way").
   EXPECT_LT(s.truth->camera_link_contact_ticks, 500);
-  expectSafeSuccess(run("cluttered-table", plus(braked, "controller.collision_release_from=distance")));
+  expectSafeSuccess(run("cluttered-low-box", plus(braked, "controller.collision_release_from=distance")));
 }
 
 /// A case of the cluttered family (data/sweeps/cluttered.ini, seed 1, case 3): the tool pushed into the
@@ -1442,16 +1490,16 @@ TEST(Slide, TheWayRoundIsKeptWhileTheToolGoesRound) {
                                                 "seed=555847"};
   // Run as found, the roll held through the vertical (docs/fsm.md, "The roll near the vertical").
   const std::vector<std::string> scene = rollHeld(scene_found);
-  const RunSummary kept = run("cluttered-table", scene);
+  const RunSummary kept = run("cluttered-low-box", scene);
   expectSafeSuccess(kept);
   // The way chosen afresh, judged against the camera arm too, as then (without that check this case gets
   // round the box even chosen afresh), and the hand's orientation held (released, the hand turns and the
   // tool gets round): held off the box for most of the run.
-  expectHeldOffWith("cluttered-table", scene,
+  expectHeldOffWith("cluttered-low-box", scene,
                     {"controller.collision_slide_keep=0", "controller.collision_slide_camera=on",
                      "controller.orientation_release_floor=1"},
                     5000);
-  EXPECT_TRUE(run("cluttered-table", scene_found).success())
+  EXPECT_TRUE(run("cluttered-low-box", scene_found).success())
       << "with the roll faded near the vertical (the default)";
 }
 
@@ -1479,16 +1527,16 @@ TEST(Slide, TheCameraArmDoesNotTurnTheWayRoundToAndFro) {
                                                 "seed=111495"};
   // Run as found, the roll held through the vertical (docs/fsm.md, "The roll near the vertical").
   const std::vector<std::string> scene = rollHeld(scene_found);
-  const RunSummary free_way = run("cluttered-table", scene);
+  const RunSummary free_way = run("cluttered-low-box", scene);
   expectSafeSuccess(free_way);
   // The way judged against the camera arm, the stall excused while the tool slides, and the way round the
   // object pushed into fastest, as then (judged along the surfaces, the default, the release lets the tool
   // go round even with the camera arm judged).
-  expectHeldOffWith("cluttered-table", scene,
+  expectHeldOffWith("cluttered-low-box", scene,
                     {"controller.collision_slide_camera=on", "controller.stall_release_sliding=off",
                      "controller.collision_slide_blocking=fastest"},
                     5000);
-  EXPECT_TRUE(run("cluttered-table", scene_found).success())
+  EXPECT_TRUE(run("cluttered-low-box", scene_found).success())
       << "with the roll faded near the vertical (the default)";
 }
 
@@ -1529,21 +1577,21 @@ TEST(Slide, ThePushIsTurnedAroundTheBoxTheToolIsHeldAt) {
   };
   std::string held_dir, dir;
   const RunSummary held =
-      run("cluttered-table", plus(scene, "controller.collision_slide_blocking=fastest"), false, &held_dir);
+      run("cluttered-low-box", plus(scene, "controller.collision_slide_blocking=fastest"), false, &held_dir);
   EXPECT_FALSE(held.truth->goal_reached);
   EXPECT_GT(held.truth->sliding_ticks, 5000);
   EXPECT_EQ(held.truth->collision_ticks, 0);
   EXPECT_EQ(held.control.final_state, "O");
   EXPECT_GT(slidingRound(held_dir, 10.0, 30.0, "0"), 4000);  // round the far box to the end
   EXPECT_EQ(slidingRound(held_dir, 10.0, 30.0, "1"), 0);
-  const RunSummary s = run("cluttered-table", scene, false, &dir);
+  const RunSummary s = run("cluttered-low-box", scene, false, &dir);
   EXPECT_TRUE(s.success());  // reached, never hidden, untouched, within the limits
   EXPECT_EQ(s.truth->collision_ticks, 0);
   EXPECT_EQ(s.truth->occluded_ticks, 0);
   EXPECT_LT(s.control.longest_stall_s, 1.0);
   // Held at the second box from 5 s on, the push goes round it.
   EXPECT_GT(slidingRound(dir, 5.0, 10.0, "1"), 10 * slidingRound(dir, 5.0, 10.0, "0"));
-  EXPECT_TRUE(run("cluttered-table", scene_found).success())
+  EXPECT_TRUE(run("cluttered-low-box", scene_found).success())
       << "with the roll faded near the vertical (the default)";
 }
 
@@ -1652,13 +1700,13 @@ TEST(Liveness, TheToolHeldAtDsIsNoStall) {
   // blocking the push most, it is not wedged).
   const std::vector<std::string> excused = plus(plus(scene, "controller.stall_release_sliding=off"),
                                                 "controller.collision_slide_blocking=fastest");
-  const RunSummary s = run("cluttered-table", excused);
+  const RunSummary s = run("cluttered-low-box", excused);
   EXPECT_FALSE(s.truth->goal_reached);  // wedged (docs/collision.md)
   EXPECT_GT(s.truth->sliding_ticks, 2500);
   EXPECT_LT(s.control.longest_stall_s, 1.5);
   EXPECT_EQ(s.truth->collision_ticks, 0);
-  expectSafeSuccess(run("cluttered-table", scene));
-  EXPECT_TRUE(run("cluttered-table", scene_found).success())
+  expectSafeSuccess(run("cluttered-low-box", scene));
+  EXPECT_TRUE(run("cluttered-low-box", scene_found).success())
       << "with the roll faded near the vertical (the default)";
 }
 
@@ -1779,16 +1827,16 @@ TEST(Liveness, SOHandsOverToSCAtTheGoal) {
   // camera's clearance, the camera regulating the box in S_O no longer pins the tool: S_O ends after 15.7 s).
   const std::vector<std::string> off =
       plus(plus(scene, "controller.occlusion_arrival=0"), "controller.collision_release_from=distance");
-  const RunSummary held = run("cluttered-table", off);
+  const RunSummary held = run("cluttered-low-box", off);
   EXPECT_TRUE(held.truth->goal_reached);
   EXPECT_EQ(held.control.final_state, "O");
   EXPECT_GT(held.control.time_in_state_s.at("O"), 20.0);
-  const RunSummary s = run("cluttered-table", scene);
+  const RunSummary s = run("cluttered-low-box", scene);
   expectSafeSuccess(s);
   EXPECT_EQ(s.control.final_state, "C");
   EXPECT_EQ(s.control.states, (std::vector<std::string>{"S", "A", "O", "C"}));
   EXPECT_LT(s.control.time_in_state_s.at("O"), 20.0);
-  EXPECT_TRUE(run("cluttered-table", scene_found).success())
+  EXPECT_TRUE(run("cluttered-low-box", scene_found).success())
       << "with the roll faded near the vertical (the default)";
 }
 
@@ -1950,13 +1998,13 @@ TEST(RobotResponse, TheDefaultScenarioCopesWithDelayAndLag) {
 // controller is not told of): the defaults live on it as on an ideal servo. Solved from the feedback, 51.6 %
 // of the family's 157 succeeded, the failures the simulated robot clamping accelerations past its limits.
 TEST(Family, RobotResponseVariantsSucceed) {
-  const std::vector<std::string> scenarios = {scenarioFile("cluttered-table")};
+  const std::vector<std::string> scenarios = {scenarioFile("cluttered-low-box")};
   const std::vector<SweepVariation> variations = sweepVariations("robot-response");
   ASSERT_EQ(variations.size(), 16u);
   ASSERT_EQ(variations.back().key, "robot.lag_ms");
   int success = 0, clamped = 0, touched = 0, hidden = 0;
   for (const SweepCase& c : firstValidCases(scenarios, variations, 20)) {
-    const RunSummary s = run("cluttered-table", c.overrides);
+    const RunSummary s = run("cluttered-low-box", c.overrides);
     success += sweepSuccess(s);
     clamped += s.run.joint_limit_violations > 0;
     touched += s.truth->collision_ticks > 0;
