@@ -131,6 +131,10 @@ struct ControllerConfig {
   bool link_occluders = true;
   /// Least time in S_O before leaving it, s.
   double occlusion_min_dwell = 0.1;
+  /// S_S guards the tool and the goal against every occluder too (not in the paper, whose S_S has only the
+  /// goal's FoV rows and the joint limits): the camera's setup motion can carry a box over a point seen at
+  /// the start (docs/fsm.md). Off: the paper's S_S.
+  bool occlusion_in_setup = true;
   // Liveness (docs/fsm.md, not in the paper): no state holds the operator's tool back for long.
   /// S_O yields to S_A/S_C (the occlusion constraint still guarding) after this long in it, s; or when the
   /// regulated occluder's path clearance and margin have not improved by occlusion_progress_px for

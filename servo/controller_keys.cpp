@@ -116,6 +116,7 @@ std::vector<ControllerKey> fsmKeys() {
   const KeySpec reference = choiceKey("occluder_reference", {"quadrant", "away-from-path"});
   return {
       {range("occlusion_min_dwell", 0, 60), number(&C::occlusion_min_dwell)},
+      {choiceKey("occlusion_in_setup", {"on", "off"}), onOff(&C::occlusion_in_setup)},
       {choiceKey("servo_lag_compensation", {"on", "off"}), onOff(&C::servo_lag_compensation)},
       {choiceKey("servo_state", {"reference", "feedback"}),
        [](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {

@@ -35,7 +35,7 @@ void addReleaseHold(ServoContext& c) {
 }
 
 void addCommonConstraints(ServoContext& c, bool with_tool_fov) {
-  c.constraints.addTo(c.assembly, with_tool_fov);
+  c.constraints.addTo(c.assembly, with_tool_fov, with_tool_fov || c.config.occlusion_in_setup);
 }
 
 /// How much of the roll task's weight stands: 0 with the optical axis within roll_undefined_within of the

@@ -98,10 +98,10 @@ ServoConstraints::ServoConstraints(const ServoFeatures&, const DualArmModel* mod
     link_groups[j] = tool_arm.carriesTcp(tool_arm.link_boxes[j]) ? kTcpLinkOccluder : kArmLinkOccluder;
 }
 
-void ServoConstraints::addTo(ConstraintSink& sink, bool with_tool_fov) {
+void ServoConstraints::addTo(ConstraintSink& sink, bool with_tool_fov, bool with_occlusion) {
   sink.addConstraint(limits, ConstraintRole::limits);
   sink.addConstraint(with_tool_fov ? fov_all : fov_goal, ConstraintRole::field_of_view);
-  if (occlusion_enabled && with_tool_fov) sink.addConstraint(occlusion, ConstraintRole::protects_view);
+  if (occlusion_enabled && with_occlusion) sink.addConstraint(occlusion, ConstraintRole::protects_view);
   if (collision_enabled) sink.addConstraint(collision, ConstraintRole::safety);
 }
 
@@ -109,7 +109,7 @@ int ServoConstraints::rowCapacity() {
   int rows = 0;
   for (bool with_tool_fov : {false, true}) {
     RowCapacityCounter counter;
-    addTo(counter, with_tool_fov);
+    addTo(counter, with_tool_fov, true);
     rows = std::max(rows, counter.rows());
   }
   return rows;

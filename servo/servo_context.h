@@ -157,7 +157,9 @@ struct ServoConstraints {
   /// QP relaxes it, and the only thing Controller and SafeQpSolve read): into the tick's QP (the states'
   /// assemble()) or, at start-up, into a RowCapacityCounter (rowCapacity()). `with_tool_fov`: the tool's
   /// FoV rows and the occlusion rows (not in S_S, where only the goal is kept in view).
-  void addTo(ConstraintSink& sink, bool with_tool_fov);
+  /// The joint limits, the FoV rows (the tool's too with `with_tool_fov`), the occlusion rows with
+  /// `with_occlusion` and the collision rows, each where its mode enables it.
+  void addTo(ConstraintSink& sink, bool with_tool_fov, bool with_occlusion);
   /// The most inequality rows one tick's QP can hold: the most that addTo() adds, by the constraints'
   /// rowCapacity().
   int rowCapacity();

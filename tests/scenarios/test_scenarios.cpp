@@ -671,6 +671,45 @@ TEST(ClutteredTable, TheDefaultRunAvoidsTheOcclusionTheBaselinesSuffer) {
   EXPECT_EQ(run("cluttered-low-box", {"controller.mode=qp-no-occlusion"}).truth->occluded_ticks, 0);
 }
 
+/// Past the paper (whose S_S has only the goal's FoV rows and the joint limits): S_S guards the tool and the
+/// goal against every occluder too. Found around the re-laid cluttered-table (the family cluttered.ini's
+/// variations, --seed 1 case 178): the tool starts 7 px from the tall box's outline, and the camera's setup
+/// motion carried the box over it for 1.3 s (332 ticks, 300 of them in S_S; each of that family's four
+/// hidden runs was hidden so, from S_S on). With the rows in S_S the same scene is a safe success.
+TEST(ClutteredTable, TheSetupMotionDoesNotCarryABoxOverTheTool) {
+  const std::vector<std::string> scene = {"occluder.position=0.462688 0.21647 0.0925",
+                                          "occluder.size=0.0509729 0.0458756 0.1886",
+                                          "occluder2.position=0.315269 0.202813 0.04",
+                                          "occluder2.size=0.0462032 0.0693047 0.0924063",
+                                          "occluder3.position=0.466836 0.102444 0.035",
+                                          "occluder3.size=0.0351193 0.0351193 0.081945",
+                                          "occluder4.position=0.28 0.0338208 0.05",
+                                          "occluder4.size=0.0492011 0.0492011 0.0984021",
+                                          "occluder4.velocity=0.0241824 0 0",
+                                          "operator.speed=0.0359205",
+                                          "vision.latency_ms=39.0198",
+                                          "vision.noise_px=1.22065",
+                                          "seed=994024"};
+  std::string dir;
+  const RunSummary paper_setup =
+      run("cluttered-table", plus(scene, "controller.occlusion_in_setup=off"), false, &dir);
+  EXPECT_GT(paper_setup.truth->occluded_ticks_by_object.at("occluder"), 100);
+  // The box comes over the tool in S_S (the approach's rows then push it off within 0.13 s).
+  const LogTable log(dir);
+  const long state = log.column("state"), occluded = log.column("occluded");
+  std::string first_hidden_in;
+  long hidden_in_setup = 0;
+  for (const auto& cells : log.rows) {
+    if (cells[occluded] != "1") continue;
+    if (first_hidden_in.empty()) first_hidden_in = cells[state];
+    hidden_in_setup += cells[state] == "S";
+  }
+  EXPECT_EQ(first_hidden_in, "S");
+  EXPECT_GT(hidden_in_setup, 250);
+  const RunSummary s = run("cluttered-table", scene);
+  expectSafeSuccess(s);
+}
+
 // S_O regulates the occluder that triggered it, whichever section it is: with the tall box as the scene's
 // third occluder (id 2) instead of its first, every S_O tick regulates id 2 (log.csv's occluder_id).
 TEST(ClutteredTable, SORegulatesTheOccluderThatTriggeredIt) {
