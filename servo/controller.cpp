@@ -328,7 +328,15 @@ double Controller::shapeReference(const MasterCommand& master, ControlOutput& ou
     updateOperatorRelease(master.enabled ? alongHeldSurfaces(reference_c, bRc) : Eigen::Vector3d::Zero(),
                           false);
   } else {
-    updateOperatorRelease(master.enabled ? reference_c : Eigen::Vector3d::Zero(),
+    // With no surface holding the tool, judged on the operator's own command, as the summary's stall is:
+    // the slide's way round (added to the reference before any surface holds the tool) is the
+    // controller's answer, not the operator's wish, and a tool that follows it while the operator pushes
+    // elsewhere keeps the operator waiting (cluttered seed 3 case 5: the release recovered after 0.6 s
+    // while the stall went on for 2.3 s). Held, the slide's direction is the command judged.
+    const bool on_command =
+        c.config.stall_judged_on == ControllerConfig::StallJudgedOn::command && !was_sliding_;
+    const Eigen::Vector3d judged = on_command ? master.velocity_c : reference_c;
+    updateOperatorRelease(master.enabled ? judged : Eigen::Vector3d::Zero(),
                           (was_sliding_ && !slidingStallJudged()) || out.no_way_round);
   }
   return slide_us;

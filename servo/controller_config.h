@@ -177,6 +177,11 @@ struct ControllerConfig {
   /// it is pinned by something else, an image task; docs/fsm.md).
   enum class SlidingStall { excused, judged, after_yield, tangent };
   SlidingStall stall_release_sliding = SlidingStall::tangent;
+  /// What the operator's release judges a stall against while no surface holds the tool: the operator's
+  /// command (as the summary's longest_stall_s does) or the tracking's reference (the command plus the
+  /// slide's way round; the rule before 2026-12-25).
+  enum class StallJudgedOn { command, reference };
+  StallJudgedOn stall_judged_on = StallJudgedOn::command;
   /// t_SC->SS: the tool's FoV row holds with equality and the tool is within this of the FoV limit, px.
   double setup_return_margin = 5.0;
   /// A row counts as active (holds with equality) when its slack is below this (relative), for the FSM.

@@ -117,6 +117,11 @@ std::vector<ControllerKey> fsmKeys() {
   return {
       {range("occlusion_min_dwell", 0, 60), number(&C::occlusion_min_dwell)},
       {choiceKey("occlusion_in_setup", {"on", "off"}), onOff(&C::occlusion_in_setup)},
+      {choiceKey("stall_judged_on", {"command", "reference"}),
+       [](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {
+         c.stall_judged_on =
+             sc.choice(s, k) == "reference" ? C::StallJudgedOn::reference : C::StallJudgedOn::command;
+       }},
       {choiceKey("servo_lag_compensation", {"on", "off"}), onOff(&C::servo_lag_compensation)},
       {choiceKey("servo_state", {"reference", "feedback"}),
        [](const SettingsSchema& sc, const Settings& s, const std::string& k, ControllerConfig& c) {

@@ -1842,6 +1842,33 @@ TEST(Liveness, TheCameraMakesRoomForAToolHeldAtTheImagesBorder) {
       << "with the roll faded near the vertical (the default)";
 }
 
+/// data/sweeps/cluttered.ini, seed 3, case 5: going round the small box beside the goal, the slide added its
+/// way round to the tracking's reference before any surface held the tool, and the tool followed that at
+/// 1.9 cm/s while the operator pushed at 4.6 cm/s elsewhere. The operator's release, judging the stall
+/// against that reference, saw none and recovered after 0.6 s while the operator waited 2.3 s
+/// (stall_judged_on = reference, the rule before). Judged against the operator's own command, as
+/// summary.json's longest_stall_s is, the release holds and the wait is under 1 s.
+TEST(Liveness, TheReleaseJudgesTheStallOnTheOperatorsCommand) {
+  const std::vector<std::string> scene = {"occluder.position=0.457369 0.205417 0.06",
+                                          "occluder.size=0.0516525 0.0516525 0.123966",
+                                          "occluder2.position=0.349418 0.197284 0.04",
+                                          "occluder2.size=0.0468684 0.0703026 0.0937368",
+                                          "occluder3.position=0.45205 0.110327 0.035",
+                                          "occluder3.size=0.0377845 0.0377845 0.0881639",
+                                          "occluder4.position=0.28 0.0310864 0.05",
+                                          "occluder4.size=0.0550994 0.0550994 0.110199",
+                                          "occluder4.velocity=0.0246576 0 0",
+                                          "operator.speed=0.0460491",
+                                          "vision.latency_ms=29.5267",
+                                          "vision.noise_px=1.17725",
+                                          "seed=366338"};
+  const RunSummary before = run("cluttered-low-box", plus(scene, "controller.stall_judged_on=reference"));
+  EXPECT_GT(before.control.longest_stall_s, 2.0);
+  const RunSummary s = run("cluttered-low-box", scene);
+  expectSafeSuccess(s);
+  EXPECT_LT(s.control.longest_stall_s, 1.0);
+}
+
 /// data/sweeps/cluttered.ini, seed 1, case 112: S_O was entered on the way in with the goal 1.7 cm beside the
 /// main box; at the goal the path's image clearance from the box stayed 17-30 px, short of the exit's
 /// 60 px, and the run reached the goal in S_O at 18.1 s and ended there, 25 s in S_O. S_O now hands over to
@@ -1935,6 +1962,35 @@ TEST(Family, TallBoxesSucceed) {
     if (!s.success()) std::printf("  failed: %s\n", reproduceCommand(c, "qp-fsm").c_str());
   }
   EXPECT_EQ(success, 12) << "of 12";
+}
+
+/// The re-laid cluttered-table's family (data/sweeps/cluttered-tall.ini: its four boxes moved and resized as
+/// cluttered.ini does, the first the 18.5 cm one), where the unprotected baseline is hidden in about half of
+/// the cases. Its first 16 valid cases with the defaults: nothing touched, nothing hidden, all reached
+/// (measured: 16 of 16; qp-no-occlusion, its collision rows on, hidden in 5 of them). With the paper's S_S
+/// (occlusion_in_setup = off) this family lost 4 of 127 runs at seed 1 to a box carried over the tool in S_S.
+TEST(Family, TheReLaidClutteredTableSucceeds) {
+  const std::vector<std::string> scenarios = {scenarioFile("cluttered-table")};
+  const std::vector<SweepVariation> variations = sweepVariations("cluttered-tall");
+  ASSERT_EQ(variations.size(), 15u);
+  int success = 0, touched = 0, hidden = 0, unprotected_hidden = 0;
+  for (const SweepCase& c : firstValidCases(scenarios, variations, 16, sweepValidity("cluttered-tall"))) {
+    const RunSummary s = run("cluttered-table", c.overrides);
+    success += s.success();
+    touched += s.truth->collision_ticks > 0;
+    hidden += s.truth->occluded_ticks > 0;
+    if (!s.success()) std::printf("  failed: %s\n", reproduceCommand(c, "qp-fsm").c_str());
+    unprotected_hidden +=
+        run("cluttered-table", plus(c.overrides, "controller.mode=qp-no-occlusion")).truth->occluded_ticks >
+        0;
+  }
+  std::printf(
+      "re-laid cluttered table: %d of 16 succeed, %d hidden, %d touched; qp-no-occlusion hidden in %d\n",
+      success, hidden, touched, unprotected_hidden);
+  EXPECT_EQ(touched, 0);
+  EXPECT_EQ(hidden, 0);
+  EXPECT_GE(success, 15) << "of 16";
+  EXPECT_GE(unprotected_hidden, 3);
 }
 
 /// Issue 28's family of boxes anywhere (data/sweeps/scattered-boxes.ini): 2 to 5 extra boxes dropped on the
