@@ -99,6 +99,7 @@ CollisionConstraint::CollisionConstraint(std::string name, const DualArmModel* m
     throw std::invalid_argument(
         "collision constraint: the influence distance must exceed the security distance");
   if (!(config.camera_clearance >= 0) || !(config.influence > config.camera_clearance) ||
+      !(config.camera_object_clearance >= 0) || !(config.influence > config.camera_object_clearance) ||
       !(config.self_security >= 0) || !(config.influence > config.self_security))
     throw std::invalid_argument(
         "collision constraint: the influence distance must exceed the camera's clearance and the self "
@@ -124,12 +125,17 @@ CollisionConstraint::CollisionConstraint(std::string name, const DualArmModel* m
   };
   // The tool arm against the world first: rowsOf("tool_contact"). The body stands on the table and no
   // object can be inside it (scenario loading): it has no pairs with either.
+  const ArmDescription& camera_arm = model->description().arm(model->sideOf(ArmRole::camera));
   for (ArmRole role : {ArmRole::tool, ArmRole::camera}) {
     for (int i = 0; i < n; ++i) {
       if (capsules_[i].onBody() || capsules_[i].role != role) continue;
       if (std::isfinite(config.table_height)) add(CollisionPairKind::table, i, 0, config.security);
+      const bool housing = role == ArmRole::camera &&
+                           camera_arm.capsules[static_cast<size_t>(capsules_[i].index)].name == "camera";
+      const double object_security =
+          housing ? std::max(config.camera_object_clearance, config.security) : config.security;
       for (int k = 0; k < kMaxCollisionObjects; ++k)
-        add(CollisionPairKind::object, i, k, config.security);
+        add(CollisionPairKind::object, i, k, object_security);
     }
     if (role == ArmRole::tool) tool_contact_pairs_ = static_cast<int>(pairs_.size());
   }

@@ -71,6 +71,12 @@ struct CollisionConfig {
   /// instead of `security`: a link nearer than 5 cm to the lens blinds the camera and is, for the
   /// ground truth, in contact with it (camera_link_contact_ticks); the lens sits 1.5 cm inside the housing.
   double camera_clearance = 0.04;
+  /// The camera's housing is kept this far (m) from the measured objects instead of `security` (at least
+  /// `security`): the occlusion rows see an object only beyond the outline's near plane (5 cm in front of
+  /// the lens), so a box nearer than that to the lens could hide a point they hold clear (the lens guard,
+  /// docs/fsm.md; scattered-boxes seed 1 case 191: the camera 3 cm above a box's top, the goal hidden by its
+  /// edge for 54 ticks with the rows' margin at 76 px). 0.015 (`security`): as before 2026-12-25.
+  double camera_object_clearance = 0.04;
   /// Pairs within one arm, and an arm against the body, keep this distance (m) instead of `security`: both
   /// sides are placed by the joint encoders alone (no measurement, no other arm's latency), and the capsules
   /// already round the casing up.

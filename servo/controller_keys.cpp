@@ -214,6 +214,8 @@ std::vector<ControllerKey> safetyKeys() {
          c.collision_config.body_pairs_from_link = static_cast<int>(sc.integer(s, k)) - 1;
        }},
       {range("collision_camera_clearance", 0, 0.5), collision(&CollisionConfig::camera_clearance)},
+      {range("collision_camera_object_clearance", 0, 0.5),
+       collision(&CollisionConfig::camera_object_clearance)},
       {range("collision_self_security", 0, 0.5), collision(&CollisionConfig::self_security)},
   };
 }

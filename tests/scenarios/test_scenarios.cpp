@@ -1323,6 +1323,32 @@ TEST(Collision, ATallBoxBetweenTheCameraAndThePathIsRememberedWhole) {
   EXPECT_LT(worst, 0.005);
 }
 
+/// The lens guard (collision_camera_object_clearance): the occlusion rows see an object only beyond the
+/// outline's near plane, 5 cm in front of the lens. data/sweeps/scattered-boxes.ini seed 1 case 191 (with the
+/// stall judged on the operator's command): after the goal the camera stood 3 cm above a 17 cm box beside
+/// it, and the box's top edge, nearer than the near plane, hid the goal for 54 ticks while the rows' margin
+/// read 76 px. With the camera's housing kept 4 cm from the objects the run is a safe success.
+TEST(Collision, TheCameraKeepsObjectsBeyondTheOutlinesNearPlane) {
+  const std::vector<std::string> scene = {"operator.speed=0.0543585",
+                                          "vision.latency_ms=33.8514",
+                                          "vision.noise_px=1.06979",
+                                          "occluder2.position=0.545434 -0.0491518 0.0794451",
+                                          "occluder2.size=0.0510873 0.0578095 0.15889",
+                                          "occluder3.position=0.379297 0.0278831 0.0834467",
+                                          "occluder3.size=0.0511383 0.0305362 0.166893",
+                                          "occluder4.position=0.269588 0.0768784 0.0311222",
+                                          "occluder4.size=0.0451045 0.0506819 0.0622443",
+                                          "occluder5.position=0.525003 0.342486 0.0762992",
+                                          "occluder5.size=0.0528715 0.0382379 0.152598",
+                                          "seed=670022"};
+  const RunSummary unguarded =
+      run("reach-behind-low-box", plus(scene, "controller.collision_camera_object_clearance=0.015"));
+  EXPECT_GT(unguarded.truth->occluded_ticks_by_object.at("occluder3"), 20);
+  EXPECT_EQ(unguarded.truth->collision_ticks, 0);
+  const RunSummary s = run("reach-behind-low-box", scene);
+  expectSafeSuccess(s);
+}
+
 /// Issue 27's criterion: every shipped scenario with no option set, in qp-fsm and qp-no-occlusion: nothing
 /// of the robot touches anything, the camera is never within 5 cm of a tool-arm link box, the arms stay at
 /// least 1 cm apart; qp-fsm reaches the goal unhidden in each.
