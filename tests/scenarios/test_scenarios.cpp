@@ -111,12 +111,18 @@ std::vector<std::string> plus(std::vector<std::string> sets, const std::string& 
   return sets;
 }
 
-/// `sets` with the roll task held everywhere but at the vertical itself, as before 2026-12-25: the cases a
-/// test pins were found so, and with the roll faded near the vertical (the default, docs/fsm.md) most of them
-/// no longer show what they were found for.
+/// `sets` with the controller as it was before 2026-12-25: the roll task held everywhere but at the vertical
+/// itself, the paper's S_S (no occlusion rows), the operator's stall judged on the tracking's reference and
+/// the camera's housing kept only d_s from the objects. The cases a test pins were found so, and with
+/// today's defaults (docs/fsm.md: "The roll near the vertical", "S_S guards the view too", "The stall is
+/// judged on the operator's command"; docs/collision.md: the lens guard) most of them no longer show what
+/// they were found for.
 std::vector<std::string> rollHeld(std::vector<std::string> sets) {
   sets.push_back("controller.roll_undefined_within=0");
   sets.push_back("controller.roll_defined_beyond=1e-9");
+  sets.push_back("controller.occlusion_in_setup=off");
+  sets.push_back("controller.stall_judged_on=reference");
+  sets.push_back("controller.collision_camera_object_clearance=0.015");
   return sets;
 }
 
@@ -1163,11 +1169,10 @@ TEST(ReachThroughBox, TheCameraKeepsTheRollItComesOutOfTheVerticalWith) {
   const auto [error, nearest] = rollErrorAndAxisFromVertical(dir, beyond);
   EXPECT_LT(nearest, ControllerConfig().roll_undefined_within) << "the case no longer passes the vertical";
   EXPECT_LT(error, 0.2);
-  // The roll held everywhere but at the vertical itself: the half-turn swing and the collision come back.
-  const RunSummary held =
-      run("reach-through-box",
-          plus(plus(scene, "controller.roll_undefined_within=0"), "controller.roll_defined_beyond=1e-9"),
-          false, &dir);
+  // The controller before 2026-12-25 (rollHeld: the roll held everywhere but at the vertical itself): the
+  // half-turn swing and the collision come back. (With the roll held alone and the day's other changes,
+  // the swing comes back but the arms no longer touch: 113 ticks of QP fallback.)
+  const RunSummary held = run("reach-through-box", rollHeld(scene), false, &dir);
   EXPECT_GT(held.truth->collision_ticks, 0);
   EXPECT_GT(rollErrorAndAxisFromVertical(dir, beyond).first, 2.5);
 }
