@@ -57,16 +57,21 @@ std::string capsuleName(const DualArmModel& model, const PlacedCapsule& c) {
          arm.capsules[static_cast<size_t>(c.index)].name;
 }
 
+namespace {
+
+/// The camera arm's capsule named "camera": the housing, which keeps camera_clearance from the tool arm and
+/// camera_object_clearance from the objects.
+bool isCameraHousing(const DualArmModel& model, const PlacedCapsule& x) {
+  return !x.onBody() && x.role == ArmRole::camera &&
+         model.description().arm(model.sideOf(ArmRole::camera)).capsules[static_cast<size_t>(x.index)].name ==
+             "camera";
+}
+
+}  // namespace
+
 std::vector<SelfPair> selfPairs(const DualArmModel& model, const CollisionConfig& config) {
   std::vector<PlacedCapsule> c;
   placeRobotCapsules(model, c);
-  auto isCamera = [&](const PlacedCapsule& x) {
-    return !x.onBody() && x.role == ArmRole::camera &&
-           model.description()
-                   .arm(model.sideOf(ArmRole::camera))
-                   .capsules[static_cast<size_t>(x.index)]
-                   .name == "camera";
-  };
   std::vector<SelfPair> pairs;
   const int n = static_cast<int>(c.size());
   for (int i = 0; i < n; ++i)
@@ -84,7 +89,7 @@ std::vector<SelfPair> selfPairs(const DualArmModel& model, const CollisionConfig
       if (!guarded) continue;
       const bool two_arms = !a.onBody() && !b.onBody() && a.role != b.role;
       const double security = !two_arms ? config.self_security
-                              : isCamera(a) || isCamera(b)
+                              : isCameraHousing(model, a) || isCameraHousing(model, b)
                                   ? std::max(config.camera_clearance, config.security)
                                   : config.security;
       pairs.push_back({i, j, security});
@@ -102,8 +107,8 @@ CollisionConstraint::CollisionConstraint(std::string name, const DualArmModel* m
       !(config.camera_object_clearance >= 0) || !(config.influence > config.camera_object_clearance) ||
       !(config.self_security >= 0) || !(config.influence > config.self_security))
     throw std::invalid_argument(
-        "collision constraint: the influence distance must exceed the camera's clearance and the self "
-        "security");
+        "collision constraint: the influence distance must exceed the camera's clearances (from the tool arm "
+        "and from the objects) and the self security");
   if (!(config.damping > 0))
     throw std::invalid_argument("collision constraint: the damping must be positive");
   if (config.release_from_clearance &&
@@ -125,15 +130,13 @@ CollisionConstraint::CollisionConstraint(std::string name, const DualArmModel* m
   };
   // The tool arm against the world first: rowsOf("tool_contact"). The body stands on the table and no
   // object can be inside it (scenario loading): it has no pairs with either.
-  const ArmDescription& camera_arm = model->description().arm(model->sideOf(ArmRole::camera));
   for (ArmRole role : {ArmRole::tool, ArmRole::camera}) {
     for (int i = 0; i < n; ++i) {
       if (capsules_[i].onBody() || capsules_[i].role != role) continue;
       if (std::isfinite(config.table_height)) add(CollisionPairKind::table, i, 0, config.security);
-      const bool housing = role == ArmRole::camera &&
-                           camera_arm.capsules[static_cast<size_t>(capsules_[i].index)].name == "camera";
-      const double object_security =
-          housing ? std::max(config.camera_object_clearance, config.security) : config.security;
+      const double object_security = isCameraHousing(*model, capsules_[i])
+                                         ? std::max(config.camera_object_clearance, config.security)
+                                         : config.security;
       for (int k = 0; k < kMaxCollisionObjects; ++k)
         add(CollisionPairKind::object, i, k, object_security);
     }

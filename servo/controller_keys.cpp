@@ -279,6 +279,17 @@ void readControllerConfig(const Settings& s, const SettingsSchema& schema, Contr
                         formatNumber(config.roll_defined_beyond) +
                         " rad must be more than controller.roll_undefined_within (" +
                         formatNumber(config.roll_undefined_within) + " rad)");
+  {  // a pair's security distance must lie inside its influence distance, or the damper has no room
+    const CollisionConfig& cc = config.collision_config;
+    for (const auto& [key, value] : {std::pair<const char*, double>{"collision_security", cc.security},
+                                     {"collision_camera_clearance", cc.camera_clearance},
+                                     {"collision_camera_object_clearance", cc.camera_object_clearance},
+                                     {"collision_self_security", cc.self_security}})
+      if (!(value < cc.influence))
+        throw SettingsError(s.where(std::string("controller.") + key) + ": " + formatNumber(value) +
+                            " m must be less than controller.collision_influence (" +
+                            formatNumber(cc.influence) + " m)");
+  }
   if (config.grasp_zone_margin > config.grasp_zone)
     throw SettingsError(s.where("controller.grasp_zone_margin") + ": " +
                         formatNumber(config.grasp_zone_margin) + " m is more than controller.grasp_zone (" +

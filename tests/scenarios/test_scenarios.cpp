@@ -1045,6 +1045,16 @@ TEST(Scenario, BadValuesNameFileKeyAndValue) {
         << e.what();
   }
   try {
+    loadScenario(scenarioFile("reach-clear"), {"controller.collision_camera_object_clearance=0.2"});
+    FAIL();
+  } catch (const std::exception& e) {
+    EXPECT_NE(
+        std::string(e.what()).find("controller.collision_camera_object_clearance = '0.2': 0.2 m must be "
+                                   "less than controller.collision_influence (0.08 m)"),
+        std::string::npos)
+        << e.what();
+  }
+  try {
     loadScenario(scenarioFile("reach-clear"), {"occluder.colour=red"});
     FAIL();
   } catch (const std::exception& e) {
